@@ -1,0 +1,450 @@
+"""The tangent graph of a scene and exact shortest paths over it.
+
+Grow every obstacle by the clearance ``d``. A shortest path for a point robot
+then hugs the grown obstacles: it is made of common tangents between
+*corner circles* (radius ``d`` about each convex polygon corner), *disc
+circles* (radius ``R + d`` about each circular obstacle), and the route
+points, joined by arcs on those circles. Reflex corners never carry an arc.
+
+The graph's states are tangent segments; moving from one to the next costs
+the arc on the circle they share, in the orientation both were built with,
+plus the next segment. The arc must stay in the circle's *free* angular
+range, computed exactly from where the circle crosses the boundaries of the
+other grown obstacles and the floor. Search is A* with the straight-line
+distance to the goal.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import shapely
+from shapely import STRtree
+
+from .errors import NoPathError, UnsupportedError
+from .geometry import Arc, Line, Path, Point, Segment
+from .scene import CircleObstacle, PolygonObstacle, Scene
+from .tangents import (
+    TWO_PI,
+    ccw_gap,
+    circle_circle_angles,
+    circle_line_angles,
+    point_segment_distance,
+    tangent_segments,
+)
+from .tolerances import ANGLE_TOL, CLEARANCE_TOL, GEOMETRY_TOL
+
+__all__ = ["Circle", "TangentGraph", "build_graph", "shortest_path"]
+
+#: Arc end angles may fall this far (rad) outside a free interval: tangent
+#: points on a corner circle sit exactly on the edge of its free range.
+_ARC_SLACK = 1e-8
+
+
+@dataclass(frozen=True, slots=True)
+class Circle:
+    """A circle the path may wrap: centre and radius in u.
+
+    ``kind`` is ``"corner"``, ``"disc"`` or ``"point"``; ``obstacle`` the index
+    of the obstacle it belongs to (-1 for route points).
+    """
+
+    center: Point
+    radius: float
+    kind: str
+    obstacle: int
+
+
+@dataclass(frozen=True, slots=True)
+class _FreeArcs:
+    """Free angular intervals of one circle: ``lo[i]`` ccw to ``hi[i]`` (rad), or the whole circle."""
+
+    whole: bool
+    lo: np.ndarray
+    hi: np.ndarray
+
+    def interval_of(self, angles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Index of the interval holding each angle (-1 if blocked) and the ccw
+        position (rad) of the angle from that interval's start."""
+        angles = np.asarray(angles, dtype=float)
+        if self.whole:
+            return np.zeros(angles.shape, dtype=int), np.mod(angles, TWO_PI)
+        idx = np.full(angles.shape, -1, dtype=int)
+        pos = np.zeros(angles.shape)
+        for i, (lo, hi) in enumerate(zip(self.lo, self.hi)):
+            width = ccw_gap(lo, hi)
+            p = ccw_gap(lo - _ARC_SLACK, angles) - _ARC_SLACK
+            inside = (p <= width + _ARC_SLACK) & (idx < 0)
+            idx[inside] = i
+            pos[inside] = p[inside]
+        return idx, pos
+
+
+def _polygon_corners(poly: PolygonObstacle) -> list[tuple[Point, float, float]]:
+    """Convex corners of a CCW polygon: (vertex, angle of incoming edge's
+    outward normal, angle of outgoing edge's outward normal)."""
+    v = poly.vertices
+    n = len(v)
+    out = []
+    for i in range(n):
+        a, b, c = v[i - 1], v[i], v[(i + 1) % n]
+        e1 = (b[0] - a[0], b[1] - a[1])
+        e2 = (c[0] - b[0], c[1] - b[1])
+        cross = e1[0] * e2[1] - e1[1] * e2[0]
+        scale = math.hypot(*e1) * math.hypot(*e2)
+        if cross <= ANGLE_TOL * scale:
+            continue  # reflex or straight: the taut path never bends here
+        # Outward normal of a CCW edge (dx, dy) is (dy, -dx).
+        out.append((b, math.atan2(-e1[0], e1[1]), math.atan2(-e2[0], e2[1])))
+    return out
+
+
+@dataclass(frozen=True, slots=True)
+class _Obstacles:
+    """Shapely view of the scene's obstacles for exact distance queries."""
+
+    geoms: np.ndarray  # shapely geometries; circles as their centre Point
+    is_circle: np.ndarray  # bool
+    radius: np.ndarray  # circle radius, 0 for polygons
+    tree: STRtree
+
+
+def _obstacle_index(scene: Scene) -> _Obstacles:
+    geoms, is_circle, radius = [], [], []
+    for ob in scene.obstacles:
+        if isinstance(ob, CircleObstacle):
+            geoms.append(shapely.Point(ob.center))
+            is_circle.append(True)
+            radius.append(ob.radius)
+        else:
+            geoms.append(shapely.Polygon(ob.vertices))
+            is_circle.append(False)
+            radius.append(0.0)
+    arr = np.array(geoms, dtype=object)
+    return _Obstacles(arr, np.array(is_circle, dtype=bool), np.array(radius, dtype=float), STRtree(arr))
+
+
+def _segments_clear(obs: _Obstacles, scene: Scene, p1: np.ndarray, p2: np.ndarray) -> np.ndarray:
+    """True where segment p1[i]-p2[i] keeps the clearance from every obstacle and stays in bounds."""
+    d = scene.clearance
+    n = len(p1)
+    ok = np.ones(n, dtype=bool)
+    xmin, ymin, xmax, ymax = scene.bounds
+    for p in (p1, p2):
+        ok &= (p[:, 0] >= xmin - GEOMETRY_TOL) & (p[:, 0] <= xmax + GEOMETRY_TOL)
+        ok &= (p[:, 1] >= ymin - GEOMETRY_TOL) & (p[:, 1] <= ymax + GEOMETRY_TOL)
+    if n == 0 or len(obs.geoms) == 0:
+        return ok
+    lines = shapely.linestrings(np.stack([p1, p2], axis=1))
+    reach = d + float(obs.radius.max(initial=0.0))
+    seg_idx, ob_idx = obs.tree.query(lines, predicate="dwithin", distance=reach)
+    if len(seg_idx) == 0:
+        return ok
+    circ = obs.is_circle[ob_idx]
+    # Circles: closed-form distance from centre to segment.
+    if circ.any():
+        si, oi = seg_idx[circ], ob_idx[circ]
+        centres = np.array([[g.x, g.y] for g in obs.geoms[oi]]).reshape(-1, 2)
+        dist = point_segment_distance(centres, p1[si], p2[si]) - obs.radius[oi]
+        bad = dist < d - CLEARANCE_TOL
+        ok[si[bad]] = False
+    poly = ~circ
+    if poly.any():
+        si, oi = seg_idx[poly], ob_idx[poly]
+        if d > 0:
+            dist = shapely.distance(lines[si], obs.geoms[oi])
+            bad = dist < d - CLEARANCE_TOL
+        else:
+            # Clearance 0: touching is allowed, entering the interior is not.
+            bad = shapely.relate_pattern(lines[si], obs.geoms[oi], "T********")
+        ok[si[bad]] = False
+    return ok
+
+
+def _free_arcs(circle: Circle, scene: Scene, obs: _Obstacles, corners_of: dict[int, list]) -> _FreeArcs:
+    """Exact free angular intervals of ``circle``: where its points keep the
+    clearance from every obstacle and stay in bounds."""
+    c, r, d = circle.center, circle.radius, scene.clearance
+    if r == 0:
+        return _FreeArcs(True, np.empty(0), np.empty(0))
+    crit: list[float] = []
+    near = obs.tree.query(shapely.Point(c), predicate="dwithin", distance=r + d + float(obs.radius.max(initial=0.0)))
+    for oi in near:
+        ob = scene.obstacles[oi]
+        if isinstance(ob, CircleObstacle):
+            crit += circle_circle_angles(c, r, ob.center, ob.radius + d)
+            continue
+        v = ob.vertices
+        for i in range(len(v)):
+            a, b = v[i], v[(i + 1) % len(v)]
+            ex, ey = b[0] - a[0], b[1] - a[1]
+            el = math.hypot(ex, ey)
+            nx, ny = ey / el * d, -ex / el * d
+            for sgn in (1.0, -1.0):
+                pa = (a[0] + sgn * nx, a[1] + sgn * ny)
+                pb = (b[0] + sgn * nx, b[1] + sgn * ny)
+                crit += circle_line_angles(c, r, pa, pb)
+            crit += circle_circle_angles(c, r, a, d)
+    if circle.kind == "corner":
+        for vtx, n_in, n_out in corners_of.get(circle.obstacle, []):
+            if vtx == circle.center:
+                crit += [n_in, n_out]
+    xmin, ymin, xmax, ymax = scene.bounds
+    for a, b in (((xmin, 0), (xmin, 1)), ((xmax, 0), (xmax, 1)), ((0, ymin), (1, ymin)), ((0, ymax), (1, ymax))):
+        crit += circle_line_angles(c, r, a, b)
+    if not crit:
+        crit = [0.0]
+    ang = np.unique(np.mod(np.asarray(crit), TWO_PI))
+    nxt = np.append(ang[1:], ang[0] + TWO_PI)
+    mids = 0.5 * (ang + nxt)
+    free = _points_clear(c, r, mids, scene, obs, near)
+    if free.all():
+        return _FreeArcs(True, np.empty(0), np.empty(0))
+    if not free.any():
+        return _FreeArcs(False, np.empty(0), np.empty(0))
+    # Merge runs of free gaps into intervals [ang[i], nxt[j]].
+    k = int(np.argmin(free))  # start just after a blocked gap so runs don't wrap
+    order = [(k + 1 + i) % len(ang) for i in range(len(ang))]
+    lo, hi = [], []
+    run_start = None
+    for i in order:
+        if free[i]:
+            if run_start is None:
+                run_start = ang[i]
+            run_end = nxt[i]
+        elif run_start is not None:
+            lo.append(run_start)
+            hi.append(run_end)
+            run_start = None
+    if run_start is not None:
+        lo.append(run_start)
+        hi.append(run_end)
+    return _FreeArcs(False, np.mod(np.array(lo), TWO_PI), np.mod(np.array(hi), TWO_PI))
+
+
+def _points_clear(c, r, angles, scene: Scene, obs: _Obstacles, near) -> np.ndarray:
+    px = c[0] + r * np.cos(angles)
+    py = c[1] + r * np.sin(angles)
+    xmin, ymin, xmax, ymax = scene.bounds
+    ok = (px >= xmin - GEOMETRY_TOL) & (px <= xmax + GEOMETRY_TOL) & (py >= ymin - GEOMETRY_TOL) & (py <= ymax + GEOMETRY_TOL)
+    pts = shapely.points(px, py)
+    d = scene.clearance
+    for oi in near:
+        ob = scene.obstacles[oi]
+        if isinstance(ob, CircleObstacle):
+            dist = np.hypot(px - ob.center[0], py - ob.center[1]) - ob.radius
+        else:
+            dist = shapely.distance(pts, obs.geoms[oi])
+        ok &= dist >= d - CLEARANCE_TOL
+    return ok
+
+
+@dataclass(frozen=True, slots=True)
+class _Tangents:
+    """Valid directed tangent segments (all arrays indexed by tangent)."""
+
+    frm: np.ndarray  # circle index left
+    to: np.ndarray  # circle index joined
+    s_from: np.ndarray  # orientation on the circle left
+    s_to: np.ndarray  # orientation on the circle joined
+    p1: np.ndarray
+    p2: np.ndarray
+    length: np.ndarray
+    a1: np.ndarray  # polar angle of p1 about its circle
+    a2: np.ndarray  # polar angle of p2 about its circle
+
+
+def _orient(radius: np.ndarray, s: np.ndarray) -> np.ndarray:
+    # A point has no orientation: store +1 so its states are not duplicated.
+    return np.where(radius == 0, 1.0, s)
+
+
+def _tangents_between(circles: list[Circle], pairs: np.ndarray, scene: Scene, obs: _Obstacles) -> _Tangents:
+    """All valid directed tangents for unordered circle pairs, both directions."""
+    if len(pairs) == 0:
+        e = np.empty(0)
+        ei = np.empty(0, dtype=int)
+        e2 = np.empty((0, 2))
+        return _Tangents(ei, ei, e, e, e2, e2, e, e, e)
+    centers = np.array([c.center for c in circles], dtype=float).reshape(-1, 2)
+    radii = np.array([c.radius for c in circles], dtype=float)
+    combos = np.array([(1, 1), (1, -1), (-1, 1), (-1, -1)], dtype=float)
+    i = np.repeat(pairs[:, 0], 4)
+    j = np.repeat(pairs[:, 1], 4)
+    s1 = np.tile(combos[:, 0], len(pairs))
+    s2 = np.tile(combos[:, 1], len(pairs))
+    # Drop the duplicate orientations of points.
+    keep = ~((radii[i] == 0) & (s1 < 0)) & ~((radii[j] == 0) & (s2 < 0))
+    i, j, s1, s2 = i[keep], j[keep], s1[keep], s2[keep]
+    p1, p2, L = tangent_segments(centers[i], radii[i], s1, centers[j], radii[j], s2)
+    ok = np.isfinite(L)
+    i, j, s1, s2, p1, p2, L = i[ok], j[ok], s1[ok], s2[ok], p1[ok], p2[ok], L[ok]
+    clear = _segments_clear(obs, scene, p1, p2)
+    i, j, s1, s2, p1, p2, L = i[clear], j[clear], s1[clear], s2[clear], p1[clear], p2[clear], L[clear]
+    # Each segment also serves the reverse direction with flipped orientations.
+    frm = np.concatenate([i, j])
+    to = np.concatenate([j, i])
+    sf = _orient(radii[frm], np.concatenate([s1, -s2]))
+    st = _orient(radii[to], np.concatenate([s2, -s1]))
+    q1 = np.concatenate([p1, p2])
+    q2 = np.concatenate([p2, p1])
+    length = np.concatenate([L, L])
+    a1 = np.arctan2(q1[:, 1] - centers[frm, 1], q1[:, 0] - centers[frm, 0])
+    a2 = np.arctan2(q2[:, 1] - centers[to, 1], q2[:, 0] - centers[to, 0])
+    return _Tangents(frm, to, sf, st, q1, q2, length, a1, a2)
+
+
+def _concat_tangents(parts: list[_Tangents]) -> _Tangents:
+    return _Tangents(*(np.concatenate([getattr(p, f) for p in parts]) for f in _Tangents.__slots__))
+
+
+@dataclass(frozen=True)
+class TangentGraph:
+    """The static part of a scene's tangent graph: obstacle circles, their free
+    arcs and the tangents between them. Build once, query many times."""
+
+    scene: Scene
+    circles: tuple[Circle, ...]
+    free: tuple[_FreeArcs, ...]
+    tangents: _Tangents
+    obstacles: _Obstacles = field(repr=False)
+    corners_of: dict = field(repr=False)
+
+
+def build_graph(scene: Scene) -> TangentGraph:
+    """Build the tangent graph of ``scene`` (corner and disc circles, free arcs, tangents)."""
+    d = scene.clearance
+    if scene.min_turn_radius > d + GEOMETRY_TOL:
+        raise UnsupportedError(
+            f"min_turn_radius {scene.min_turn_radius:g} > clearance {d:g} is not supported yet "
+            "by the length planner"
+        )
+    circles: list[Circle] = []
+    corners_of: dict[int, list] = {}
+    for oi, ob in enumerate(scene.obstacles):
+        if isinstance(ob, CircleObstacle):
+            circles.append(Circle(ob.center, ob.radius + d, "disc", oi))
+        else:
+            corners = _polygon_corners(ob)
+            corners_of[oi] = corners
+            for vtx, _, _ in corners:
+                circles.append(Circle(vtx, d, "corner", oi))
+    obs = _obstacle_index(scene)
+    free = tuple(_free_arcs(c, scene, obs, corners_of) for c in circles)
+    usable = [k for k, f in enumerate(free) if f.whole or len(f.lo)]
+    pairs = np.array([(a, b) for ai, a in enumerate(usable) for b in usable[ai + 1 :]], dtype=int).reshape(-1, 2)
+    tangents = _tangents_between(circles, pairs, scene, obs)
+    return TangentGraph(scene, tuple(circles), free, tangents, obs, corners_of)
+
+
+def shortest_path(graph: TangentGraph, start: Point, goal: Point) -> Path:
+    """Exact shortest line–arc path from ``start`` to ``goal`` (free headings).
+
+    Raises :class:`NoPathError` when the grown obstacles separate them.
+    """
+    scene = graph.scene
+    circles = list(graph.circles) + [Circle(tuple(start), 0.0, "point", -1), Circle(tuple(goal), 0.0, "point", -1)]
+    n_static = len(graph.circles)
+    si, gi = n_static, n_static + 1
+    usable = [k for k, f in enumerate(graph.free) if f.whole or len(f.lo)]
+    pairs = [(si, k) for k in usable] + [(k, gi) for k in usable] + [(si, gi)]
+    extra = _tangents_between(circles, np.array(pairs, dtype=int), scene, graph.obstacles)
+    t = _concat_tangents([graph.tangents, extra])
+    # Tangents into a route point from it are useless in the wrong direction.
+    keep = (t.to != si) & (t.frm != gi)
+    t = _Tangents(*(getattr(t, f)[keep] for f in _Tangents.__slots__))
+    free = list(graph.free) + [_FreeArcs(True, np.empty(0), np.empty(0))] * 2
+    radii = np.array([c.radius for c in circles])
+
+    # Group departures by (circle, orientation).
+    key = t.frm * 2 + (t.s_from > 0)
+    order = np.argsort(key, kind="stable")
+    sorted_keys = key[order]
+    groups: dict[int, np.ndarray] = {}
+    if len(order):
+        bounds_idx = np.flatnonzero(np.diff(sorted_keys)) + 1
+        for chunk in np.split(order, bounds_idx):
+            groups[int(key[chunk[0]])] = chunk
+    dep_interval: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+
+    gx, gy = goal
+    h = np.hypot(t.p2[:, 0] - gx, t.p2[:, 1] - gy)
+    best = np.full(len(t.length), np.inf)
+    parent = np.full(len(t.length), -1, dtype=int)
+    heap: list[tuple[float, float, int]] = []
+    for e in groups.get(si * 2 + 1, np.empty(0, dtype=int)):
+        best[e] = t.length[e]
+        heapq.heappush(heap, (best[e] + h[e], best[e], int(e)))
+    done = np.zeros(len(t.length), dtype=bool)
+    found = -1
+    while heap:
+        _, cost, e = heapq.heappop(heap)
+        if done[e] or cost > best[e]:
+            continue
+        done[e] = True
+        j = int(t.to[e])
+        if j == gi:
+            found = e
+            break
+        s = float(t.s_to[e])
+        g = int(j * 2 + (s > 0))
+        deps = groups.get(g)
+        if deps is None:
+            continue
+        r = radii[j]
+        if r == 0:
+            sweep = np.zeros(len(deps))
+            feasible = np.ones(len(deps), dtype=bool)
+        else:
+            if g not in dep_interval:
+                dep_interval[g] = free[j].interval_of(t.a1[deps])
+            d_idx, d_pos = dep_interval[g]
+            a_idx, a_pos = free[j].interval_of(np.array([t.a2[e]]))
+            if a_idx[0] < 0:
+                continue
+            if free[j].whole:
+                sweep = ccw_gap(t.a2[e], t.a1[deps]) if s > 0 else ccw_gap(t.a1[deps], t.a2[e])
+                sweep = np.where(sweep > TWO_PI - _ARC_SLACK, 0.0, sweep)
+                feasible = np.ones(len(deps), dtype=bool)
+            else:
+                diff = (d_pos - a_pos[0]) * s
+                feasible = (d_idx == a_idx[0]) & (diff >= -_ARC_SLACK)
+                sweep = np.maximum(diff, 0.0)
+        new = cost + r * sweep + t.length[deps]
+        better = feasible & (new < best[deps]) & ~done[deps]
+        for e2, c2 in zip(deps[better], new[better]):
+            best[e2] = c2
+            parent[e2] = e
+            heapq.heappush(heap, (c2 + h[e2], c2, int(e2)))
+    if found < 0:
+        raise NoPathError()
+    chain = []
+    e = found
+    while e >= 0:
+        chain.append(e)
+        e = parent[e]
+    chain.reverse()
+    return _assemble(chain, t, circles)
+
+
+def _assemble(chain: list[int], t: _Tangents, circles: list[Circle]) -> Path:
+    segs: list[Segment] = []
+    for k, e in enumerate(chain):
+        if k > 0:
+            prev = chain[k - 1]
+            c = circles[int(t.to[prev])]
+            s = float(t.s_to[prev])
+            if c.radius > 0:
+                a0, a1 = float(t.a2[prev]), float(t.a1[e])
+                sweep = float(ccw_gap(a0, a1) if s > 0 else ccw_gap(a1, a0))
+                if sweep > TWO_PI - _ARC_SLACK:
+                    sweep = 0.0
+                if sweep * c.radius > GEOMETRY_TOL:
+                    segs.append(Arc(c.center, c.radius, a0, s * sweep))
+        p1 = (float(t.p1[e, 0]), float(t.p1[e, 1]))
+        p2 = (float(t.p2[e, 0]), float(t.p2[e, 1]))
+        segs.append(Line(p1, p2))
+    return Path(tuple(segs))
