@@ -1,0 +1,687 @@
+"""Reading and writing scene files (TOML), with one-line errors.
+
+A scene file looks like::
+
+    name = "cumcm2012-d"                  # optional, default: the file's stem
+    bounds = [0.0, 0.0, 800.0, 800.0]     # xmin, ymin, xmax, ymax (u)
+    clearance = 10.0                      # u, >= 0
+    min_turn_radius = 10.0                # u, >= 0
+
+    [speed]                               # optional, each key defaults as shown
+    straight = 5.0                        # u/s, > 0
+    turn_a = 10.0
+    turn_b = 0.1                          # 1/u^2, > 0
+
+    [points]                              # route points (u)
+    O = [0.0, 0.0]
+
+    [[obstacles]]
+    name = "square 1"                     # optional, default "obstacle N"
+    polygon = [[300, 400], [500, 400], [500, 600], [300, 600]]
+
+    [[obstacles]]
+    circle = { center = [550, 450], radius = 70 }
+
+Every problem raises :class:`~planner.errors.SceneError` whose message is one
+line naming the file, the field and the value, for example
+``scenes/x.toml: obstacles[3].polygon[1]: expected [x, y] numbers, got 'a'``.
+Indices in field names count from 1, like the default obstacle names.
+
+Nothing is silently repaired: the only change made to the input is that
+polygons are stored counter-clockwise (see :class:`PolygonObstacle`).
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import math
+import os
+import re
+import tomllib
+import unicodedata
+from pathlib import PurePath
+from typing import Any
+
+import numpy as np
+import shapely
+
+from .errors import RouteError, SceneError
+from .geometry import Point
+from .scene import CircleObstacle, Obstacle, PolygonObstacle, Scene, signed_area
+from .speed import SpeedLaw
+from .tolerances import CLEARANCE_TOL, GEOMETRY_TOL
+
+__all__ = [
+    "load_scene",
+    "parse_scene",
+    "scene_from_dict",
+    "resolve_point",
+    "check_route_point",
+    "scene_to_toml",
+    "MAX_SCENE_CHARS",
+    "MAX_POLYGON_VERTICES",
+    "MAX_TOTAL_VERTICES",
+    "MAX_OBSTACLES",
+    "MAX_POINTS",
+]
+
+#: Largest scene text accepted (characters); parsing it takes a few seconds.
+MAX_SCENE_CHARS: int = 8_000_000
+#: Most vertices one polygon may have.
+MAX_POLYGON_VERTICES: int = 10_000
+#: Most polygon vertices a scene may have in all.
+MAX_TOTAL_VERTICES: int = 100_000
+#: Most obstacles a scene may have.
+MAX_OBSTACLES: int = 10_000
+#: Most named route points a scene may have.
+MAX_POINTS: int = 10_000
+
+_TOP_KEYS = ("name", "bounds", "clearance", "min_turn_radius", "speed", "points", "obstacles")
+_SPEED_KEYS = ("straight", "turn_a", "turn_b")
+_OBSTACLE_KEYS = ("name", "polygon", "circle")
+_CIRCLE_KEYS = ("center", "radius")
+_BARE_KEY = re.compile(r"[A-Za-z0-9_-]+")
+_LOCATION = re.compile(r"\[\s*([^\s\]]+)\s+([^\s\]]+)")
+_SHOW_LIMIT = 60
+_SHOW_ITEMS = 6
+_KNOWN_LIMIT = 20
+
+
+# ----------------------------------------------------------------------------
+# Formatting values for messages and for TOML output
+# ----------------------------------------------------------------------------
+
+
+def _num(x: float) -> str:
+    """A number for messages: ``300`` not ``300.0``, 12 significant digits."""
+    return f"{float(x):.12g}"
+
+
+def _xy_text(p: Point) -> str:
+    return f"({_num(p[0])}, {_num(p[1])})"
+
+
+def _show(value: Any) -> str:
+    """A short one-line rendering of a TOML value for messages."""
+    text = _render(value)
+    if len(text) > _SHOW_LIMIT:
+        text = text[: _SHOW_LIMIT - 3] + "..."
+    return text
+
+
+def _render(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (int, float)):
+        return _num(value) if isinstance(value, float) else str(value)
+    if isinstance(value, str):
+        return repr(value)
+    if isinstance(value, list):
+        items = [_render(v) for v in value[:_SHOW_ITEMS]]
+        if len(value) > _SHOW_ITEMS:
+            items.append("...")
+        return "[" + ", ".join(items) + "]"
+    if isinstance(value, dict):
+        items = [f"{_toml_key(str(k))} = {_render(v)}" for k, v in list(value.items())[:_SHOW_ITEMS]]
+        if len(value) > _SHOW_ITEMS:
+            items.append("...")
+        return "{" + ", ".join(items) + "}"
+    if isinstance(value, (_dt.datetime, _dt.date, _dt.time)):
+        return value.isoformat()
+    return repr(value)
+
+
+def _toml_str(text: str) -> str:
+    """A TOML basic string."""
+    out = ['"']
+    for ch in text:
+        if ch == '"':
+            out.append('\\"')
+        elif ch == "\\":
+            out.append("\\\\")
+        elif ch < " " or ch == "\x7f":
+            out.append(f"\\u{ord(ch):04x}")
+        else:
+            out.append(ch)
+    out.append('"')
+    return "".join(out)
+
+
+def _toml_key(key: str) -> str:
+    return key if _BARE_KEY.fullmatch(key) else _toml_str(key)
+
+
+def _toml_float(x: float) -> str:
+    # repr is the shortest text that round-trips, and always a TOML float
+    # ("300.0", "1e-05", "inf", "nan").
+    return repr(float(x))
+
+
+# ----------------------------------------------------------------------------
+# Field readers
+# ----------------------------------------------------------------------------
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _bool_note(value: Any) -> str:
+    if isinstance(value, bool) or (isinstance(value, list) and any(isinstance(v, bool) for v in value)):
+        return " (booleans are not numbers)"
+    return ""
+
+
+def _number(source: str, field: str, value: Any) -> float:
+    if not _is_number(value):
+        raise SceneError(source, field, f"expected a number, got {_show(value)}{_bool_note(value)}")
+    try:
+        x = float(value)
+    except OverflowError:
+        raise SceneError(source, field, f"must be finite, got {_show(value)}") from None
+    if not math.isfinite(x):
+        raise SceneError(source, field, f"must be finite, got {_show(value)}")
+    return x
+
+
+def _numbers(source: str, field: str, value: Any, count: int, shape: str) -> tuple[float, ...]:
+    if not (isinstance(value, list) and len(value) == count and all(_is_number(v) for v in value)):
+        raise SceneError(source, field, f"expected {shape} numbers, got {_show(value)}{_bool_note(value)}")
+    try:
+        out = tuple(float(v) for v in value)
+    except OverflowError:
+        out = (math.inf,)
+    if not all(math.isfinite(v) for v in out):
+        raise SceneError(source, field, f"coordinates must be finite, got {_show(value)}")
+    return out
+
+
+def _xy(source: str, field: str, value: Any) -> Point:
+    x, y = _numbers(source, field, value, 2, "[x, y]")
+    return (x, y)
+
+
+def _table(source: str, field: str, value: Any, what: str) -> dict:
+    if not isinstance(value, dict):
+        raise SceneError(source, field, f"expected {what}, got {_show(value)}")
+    return value
+
+
+def _reject_unknown(source: str, prefix: str, table: dict, allowed: tuple[str, ...]) -> None:
+    for key in table:
+        if key not in allowed:
+            raise SceneError(
+                source,
+                prefix + _toml_key(key),
+                f"unknown field {key!r} (allowed: {', '.join(allowed)})",
+            )
+
+
+def _has_control(text: str) -> bool:
+    return any(unicodedata.category(ch) == "Cc" for ch in text)
+
+
+def _name(source: str, field: str, value: Any) -> str:
+    if not isinstance(value, str):
+        raise SceneError(source, field, f"expected a string, got {_show(value)}")
+    if not value.strip():
+        raise SceneError(source, field, f"must not be empty, got {_show(value)}")
+    if _has_control(value):
+        raise SceneError(source, field, f"must not contain control characters, got {_show(value)}")
+    return value
+
+
+def _point_name(source: str, field: str, name: str) -> str:
+    # Names are matched against command-line tokens by resolve_point, where
+    # "x,y" means coordinates: keep the two apart and unambiguous.
+    if not name.strip() or name != name.strip() or "," in name or _has_control(name):
+        raise SceneError(
+            source,
+            field,
+            f"invalid point name {name!r}: must be non-empty, without ',', control "
+            "characters or surrounding spaces",
+        )
+    return name
+
+
+def _required(source: str, data: dict, key: str, prefix: str = "") -> Any:
+    if key not in data:
+        raise SceneError(source, prefix + key, "missing required field")
+    return data[key]
+
+
+def _default_name(source: str) -> str:
+    if source.startswith("<"):
+        return "scene"
+    return PurePath(source).stem or "scene"
+
+
+# ----------------------------------------------------------------------------
+# Obstacles
+# ----------------------------------------------------------------------------
+
+
+def _edge_distance(p: Point, a: Point, b: Point) -> float:
+    ax, ay = a
+    dx, dy = b[0] - ax, b[1] - ay
+    dd = dx * dx + dy * dy
+    t = 0.0 if dd == 0.0 else min(max(((p[0] - ax) * dx + (p[1] - ay) * dy) / dd, 0.0), 1.0)
+    return math.hypot(p[0] - (ax + t * dx), p[1] - (ay + t * dy))
+
+
+def _crossing_message(verts: tuple[Point, ...], reason: str) -> str:
+    """Describe where a polygon's outline meets itself, from GEOS's reason."""
+    match = _LOCATION.search(reason)
+    if not match:
+        return f"edges cross or touch ({reason})"
+    try:
+        where = (float(match.group(1)), float(match.group(2)))
+    except ValueError:
+        return f"edges cross or touch ({reason})"
+    scale = max(1.0, max(abs(c) for v in verts for c in v))
+    tol = GEOMETRY_TOL * scale
+    n = len(verts)
+    edges = [
+        f"{i + 1}-{(i + 1) % n + 1}"
+        for i in range(n)
+        if _edge_distance(where, verts[i], verts[(i + 1) % n]) <= tol
+    ]
+    if len(edges) > 4:
+        edges = edges[:4] + ["..."]
+    on = f", on edges {', '.join(edges)} (vertices numbered from 1)" if edges else ""
+    return f"outline crosses or touches itself at {_xy_text(where)}{on}"
+
+
+def _polygon(source: str, field: str, value: Any, name: str, budget: int) -> PolygonObstacle:
+    if not isinstance(value, list):
+        raise SceneError(source, field, f"expected a list of [x, y] vertices, got {_show(value)}")
+    n = len(value)
+    if n > MAX_POLYGON_VERTICES:
+        raise SceneError(source, field, f"too many vertices: {n} (limit {MAX_POLYGON_VERTICES})")
+    if n > budget:
+        raise SceneError(
+            source, field, f"too many vertices in the scene: this polygon's {n} exceed the limit of "
+            f"{MAX_TOTAL_VERTICES} in all"
+        )
+    if n < 3:
+        raise SceneError(source, field, f"needs at least 3 vertices, got {n}: {_show(value)}")
+    verts = tuple(_xy(source, f"{field}[{i + 1}]", v) for i, v in enumerate(value))
+    shape = field.rsplit(".", 1)[-1]
+    for i in range(n):
+        j = (i + 1) % n
+        a, b = verts[i], verts[j]
+        if math.hypot(a[0] - b[0], a[1] - b[1]) <= GEOMETRY_TOL:
+            later, earlier = (j, i) if j else (i, j)
+            hint = " (do not repeat the first vertex at the end)" if j == 0 else ""
+            raise SceneError(
+                source,
+                f"{field}[{later + 1}]",
+                f"duplicate consecutive vertex {_xy_text(verts[later])}, same as {shape}[{earlier + 1}]{hint}",
+            )
+    distinct = len(set(verts))
+    if distinct < 3:
+        raise SceneError(source, field, f"needs at least 3 distinct vertices, got {distinct}: {_show(value)}")
+    geom = shapely.Polygon(verts)
+    hull = shapely.MultiPoint(verts).convex_hull
+    xs = [v[0] for v in verts]
+    ys = [v[1] for v in verts]
+    diameter = math.hypot(max(xs) - min(xs), max(ys) - min(ys))
+    # Zero area: all vertices on one line (within GEOMETRY_TOL of it).
+    if hull.area <= GEOMETRY_TOL * diameter:
+        raise SceneError(source, field, f"has zero area (all vertices on one line): {_show(value)}")
+    if not geom.is_valid:
+        raise SceneError(source, field, _crossing_message(verts, shapely.is_valid_reason(geom)))
+    if abs(signed_area(verts)) <= GEOMETRY_TOL * diameter:
+        raise SceneError(source, field, f"has zero area: {_show(value)}")
+    return PolygonObstacle(name, verts)
+
+
+def _circle(source: str, field: str, value: Any, name: str) -> CircleObstacle:
+    table = _table(source, field, value, "a table { center = [x, y], radius = r }")
+    _reject_unknown(source, field + ".", table, _CIRCLE_KEYS)
+    center = _xy(source, f"{field}.center", _required(source, table, "center", field + "."))
+    radius = _number(source, f"{field}.radius", _required(source, table, "radius", field + "."))
+    if radius <= 0:
+        raise SceneError(source, f"{field}.radius", f"must be > 0, got {_num(radius)}")
+    return CircleObstacle(name, center, radius)
+
+
+def _inside_bounds(box: tuple[float, float, float, float], bounds: tuple[float, ...]) -> bool:
+    tol = GEOMETRY_TOL
+    return (
+        box[0] >= bounds[0] - tol
+        and box[1] >= bounds[1] - tol
+        and box[2] <= bounds[2] + tol
+        and box[3] <= bounds[3] + tol
+    )
+
+
+def _obstacles(source: str, value: Any, bounds: tuple[float, ...]) -> tuple[Obstacle, ...]:
+    if not isinstance(value, list):
+        raise SceneError(source, "obstacles", f"expected an array of tables ([[obstacles]]), got {_show(value)}")
+    if len(value) > MAX_OBSTACLES:
+        raise SceneError(source, "obstacles", f"too many obstacles: {len(value)} (limit {MAX_OBSTACLES})")
+    out: list[Obstacle] = []
+    seen: dict[str, str] = {}
+    budget = MAX_TOTAL_VERTICES
+    for i, item in enumerate(value, start=1):
+        where = f"obstacles[{i}]"
+        table = _table(source, where, item, "a table with polygon or circle")
+        _reject_unknown(source, where + ".", table, _OBSTACLE_KEYS)
+        if "name" in table:
+            name_field = f"{where}.name"
+            name = _name(source, name_field, table["name"])
+        else:
+            name_field = where
+            name = f"obstacle {i}"
+        if name in seen:
+            raise SceneError(source, name_field, f"duplicate obstacle name {name!r} (also {seen[name]})")
+        seen[name] = name_field
+        shapes = [k for k in ("polygon", "circle") if k in table]
+        if len(shapes) != 1:
+            got = "both" if shapes else "neither"
+            raise SceneError(source, where, f"obstacle {name!r} needs exactly one of polygon or circle, got {got}")
+        shape_field = f"{where}.{shapes[0]}"
+        if shapes[0] == "polygon":
+            ob: Obstacle = _polygon(source, shape_field, table["polygon"], name, budget)
+            budget -= len(ob.vertices)
+        else:
+            ob = _circle(source, shape_field, table["circle"], name)
+        if not _inside_bounds(ob.bbox, bounds):
+            raise SceneError(
+                source,
+                shape_field,
+                f"obstacle {name!r} spans ({', '.join(_num(b) for b in ob.bbox)}), "
+                f"not inside the bounds ({', '.join(_num(b) for b in bounds)})",
+            )
+        out.append(ob)
+    return tuple(out)
+
+
+# ----------------------------------------------------------------------------
+# Route points
+# ----------------------------------------------------------------------------
+
+
+class _ClearanceIndex:
+    """Exact signed distances from points to a scene's obstacles.
+
+    Polygons go through a shapely STRtree (queried within the clearance);
+    circles use centre distance minus radius, never a polygon.
+    """
+
+    def __init__(self, scene: Scene) -> None:
+        self._scene = scene
+        poly_idx = [k for k, ob in enumerate(scene.obstacles) if isinstance(ob, PolygonObstacle)]
+        circ_idx = [k for k, ob in enumerate(scene.obstacles) if isinstance(ob, CircleObstacle)]
+        self._poly_idx = np.asarray(poly_idx, dtype=int)
+        self._polys = np.array(
+            [shapely.Polygon(scene.obstacles[k].vertices) for k in poly_idx], dtype=object
+        )
+        self._tree = shapely.STRtree(self._polys) if poly_idx else None
+        self._circ_idx = np.asarray(circ_idx, dtype=int)
+        self._centers = np.array([scene.obstacles[k].center for k in circ_idx], dtype=float).reshape(-1, 2)
+        self._radii = np.array([scene.obstacles[k].radius for k in circ_idx], dtype=float)
+
+    def check(self, label: str, point: Point) -> None:
+        scene = self._scene
+        x, y = float(point[0]), float(point[1])
+        here = f"route point {label!r} {_xy_text((x, y))}"
+        if not (math.isfinite(x) and math.isfinite(y)):
+            raise RouteError(f"{here} has non-finite coordinates")
+        xmin, ymin, xmax, ymax = scene.bounds
+        if not (xmin <= x <= xmax and ymin <= y <= ymax):
+            raise RouteError(f"{here} is outside the bounds ({_num(xmin)}, {_num(ymin)}, {_num(xmax)}, {_num(ymax)})")
+        limit = scene.clearance - CLEARANCE_TOL
+        worst: tuple[float, int] | None = None  # (signed distance, obstacle index)
+        if self._tree is not None:
+            pt = shapely.Point(x, y)
+            hits = self._tree.query(pt, predicate="dwithin", distance=scene.clearance)
+            if hits.size:
+                geoms = self._polys[hits]
+                dist = shapely.distance(geoms, pt)
+                inside = shapely.contains(geoms, pt)
+                if inside.any():
+                    dist = np.where(inside, -shapely.distance(shapely.get_exterior_ring(geoms), pt), dist)
+                for d, k in zip(dist.tolist(), self._poly_idx[hits].tolist()):
+                    if d < limit and (worst is None or (d, k) < worst):
+                        worst = (d, k)
+        if self._radii.size:
+            dist = np.hypot(self._centers[:, 0] - x, self._centers[:, 1] - y) - self._radii
+            bad = np.nonzero(dist < limit)[0]
+            for d, k in zip(dist[bad].tolist(), self._circ_idx[bad].tolist()):
+                if worst is None or (d, k) < worst:
+                    worst = (d, k)
+        if worst is None:
+            return
+        d, k = worst
+        name = scene.obstacles[k].name
+        if d < 0:
+            raise RouteError(f"{here} is inside obstacle {name!r}, {_num(-d)} from its boundary")
+        raise RouteError(
+            f"{here} is {_fmt_below(d, scene.clearance)} from obstacle {name!r}, "
+            f"closer than the clearance {_num(scene.clearance)}"
+        )
+
+
+def _fmt_below(d: float, clearance: float) -> str:
+    """``d`` with the fewest digits (from 4) that still show it below ``clearance``."""
+    for digits in (4, 6, 9, 12):
+        text = f"{d:.{digits}g}"
+        if float(text) < clearance:
+            return text
+    return repr(d)
+
+
+def check_route_point(scene: Scene, label: str, point: Point) -> None:
+    """Raise :class:`RouteError` unless ``point`` (u) is a usable route point.
+
+    A route point must lie inside ``scene.bounds`` (the boundary counts as
+    inside), outside every obstacle and at least ``scene.clearance`` (u) from
+    each, allowing ``CLEARANCE_TOL``. Distances are exact: shapely for
+    polygons, centre distance minus radius for circles.
+
+    The message names the point, the nearest offending obstacle and the
+    distance, e.g. ``route point 'A' (300, 300) is 4.2 from obstacle
+    'square 1', closer than the clearance 10``.
+    """
+    _ClearanceIndex(scene).check(label, point)
+
+
+def resolve_point(scene: Scene, token: str) -> tuple[str, Point]:
+    """Look up a route point given by name or as ``"x,y"`` (u).
+
+    Returns ``(label, (x, y))``: the label is the point's name, or the token
+    itself for coordinates. Raises :class:`RouteError` for an unknown name or
+    malformed or non-finite coordinates. The point is not checked against the
+    obstacles; see :func:`check_route_point`.
+    """
+    for name, p in scene.points:
+        if name == token:
+            return name, p
+    if "," not in token:
+        names = [n for n, _ in scene.points]
+        known = ", ".join(names[:_KNOWN_LIMIT]) + (", ..." if len(names) > _KNOWN_LIMIT else "")
+        raise RouteError(f"unknown point {token!r} (known: {known or 'none'})")
+    parts = token.split(",")
+    bad = RouteError(f"malformed point {token!r}: expected a point name or 'x,y' with two numbers")
+    if len(parts) != 2 or any("_" in part for part in parts):
+        raise bad
+    try:
+        x, y = float(parts[0]), float(parts[1])
+    except ValueError:
+        raise bad from None
+    if not (math.isfinite(x) and math.isfinite(y)):
+        raise RouteError(f"point {token!r} has non-finite coordinates")
+    return token, (x, y)
+
+
+# ----------------------------------------------------------------------------
+# Loading
+# ----------------------------------------------------------------------------
+
+
+def scene_from_dict(data: dict, source: str) -> Scene:
+    """Build and validate a :class:`Scene` from parsed TOML ``data``.
+
+    ``source`` names the file in messages. Raises :class:`SceneError`.
+    """
+    if not isinstance(data, dict):
+        raise SceneError(source, "", f"expected a table at the top level, got {_show(data)}")
+    _reject_unknown(source, "", data, _TOP_KEYS)
+
+    name = _name(source, "name", data["name"]) if "name" in data else _default_name(source)
+
+    b = _numbers(source, "bounds", _required(source, data, "bounds"), 4, "[xmin, ymin, xmax, ymax]")
+    if b[0] >= b[2]:
+        raise SceneError(source, "bounds", f"xmin {_num(b[0])} must be < xmax {_num(b[2])}")
+    if b[1] >= b[3]:
+        raise SceneError(source, "bounds", f"ymin {_num(b[1])} must be < ymax {_num(b[3])}")
+
+    clearance = _number(source, "clearance", _required(source, data, "clearance"))
+    if clearance < 0:
+        raise SceneError(source, "clearance", f"must be >= 0, got {_num(clearance)}")
+    turn = _number(source, "min_turn_radius", _required(source, data, "min_turn_radius"))
+    if turn < 0:
+        raise SceneError(source, "min_turn_radius", f"must be >= 0, got {_num(turn)}")
+
+    speed = SpeedLaw()
+    if "speed" in data:
+        table = _table(source, "speed", data["speed"], "a table [speed]")
+        _reject_unknown(source, "speed.", table, _SPEED_KEYS)
+        values = {k: _number(source, f"speed.{k}", table[k]) for k in _SPEED_KEYS if k in table}
+        for k in ("straight", "turn_b"):
+            if k in values and values[k] <= 0:
+                raise SceneError(source, f"speed.{k}", f"must be > 0, got {_num(values[k])}")
+        speed = SpeedLaw(**values)
+
+    raw_points = _table(source, "points", _required(source, data, "points"), "a table [points]")
+    if len(raw_points) > MAX_POINTS:
+        raise SceneError(source, "points", f"too many points: {len(raw_points)} (limit {MAX_POINTS})")
+    points = []
+    for pname, value in raw_points.items():
+        field = f"points.{_toml_key(pname)}"
+        points.append((_point_name(source, field, pname), _xy(source, field, value)))
+
+    obstacles = _obstacles(source, _required(source, data, "obstacles"), b)
+
+    scene = Scene(
+        name=name,
+        bounds=b,
+        clearance=clearance,
+        min_turn_radius=turn,
+        speed=speed,
+        points=tuple(points),
+        obstacles=obstacles,
+    )
+    if scene.points:
+        index = _ClearanceIndex(scene)
+        for pname, p in scene.points:
+            try:
+                index.check(pname, p)
+            except RouteError as err:
+                raise SceneError(source, f"points.{_toml_key(pname)}", str(err)) from None
+    return scene
+
+
+def parse_scene(text: str, source: str = "<string>") -> Scene:
+    """Parse and validate scene TOML ``text``; ``source`` names it in messages."""
+    if len(text) > MAX_SCENE_CHARS:
+        raise SceneError(source, "", f"too large: {len(text)} characters (limit {MAX_SCENE_CHARS})")
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise SceneError(source, "", _toml_error_message(str(err), text)) from None
+    except RecursionError:
+        raise SceneError(source, "", "invalid TOML: values nested too deeply") from None
+    return scene_from_dict(data, source)
+
+
+def _toml_error_message(message: str, text: str) -> str:
+    lines = text.splitlines()
+    match = re.search(r"at line (\d+)", message)
+    if match:
+        lineno = int(match.group(1))
+    else:
+        lineno = len(lines)
+        if "end of document" in message:
+            message = message.replace("end of document", f"end of document, line {lineno}")
+    message = message.replace("\n", " ")
+    if message.startswith("Cannot overwrite a value"):
+        message = "duplicate key or table: " + message
+    excerpt = ""
+    if 1 <= lineno <= len(lines) and lines[lineno - 1].strip():
+        excerpt = f": {_show(lines[lineno - 1].strip())}"
+    return f"invalid TOML: {message}{excerpt}"
+
+
+def load_scene(path: str | os.PathLike) -> Scene:
+    """Read, parse and validate the scene file at ``path``.
+
+    Raises :class:`SceneError` naming the file for every problem, including a
+    missing or unreadable file.
+    """
+    source = os.fspath(path)
+    try:
+        size = os.path.getsize(source)
+    except FileNotFoundError:
+        raise SceneError(source, "", "file not found") from None
+    except OSError as err:
+        raise SceneError(source, "", f"cannot read: {err.strerror or err}") from None
+    if os.path.isdir(source):
+        raise SceneError(source, "", "is a directory, not a scene file")
+    if size > 4 * MAX_SCENE_CHARS:
+        raise SceneError(source, "", f"too large: {size} bytes (limit {MAX_SCENE_CHARS} characters)")
+    try:
+        with open(source, "rb") as fh:
+            raw = fh.read(4 * MAX_SCENE_CHARS + 1)
+    except FileNotFoundError:
+        raise SceneError(source, "", "file not found") from None
+    except OSError as err:
+        raise SceneError(source, "", f"cannot read: {err.strerror or err}") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise SceneError(source, "", f"not UTF-8 text (bad byte at offset {err.start})") from None
+    return parse_scene(text, source)
+
+
+# ----------------------------------------------------------------------------
+# Writing
+# ----------------------------------------------------------------------------
+
+
+def scene_to_toml(scene: Scene) -> str:
+    """The scene as scene-file TOML; ``parse_scene`` reads it back equal.
+
+    Floats are written with ``repr`` so every value round-trips exactly.
+    """
+    f = _toml_float
+    out = [
+        f"name = {_toml_str(scene.name)}",
+        f"bounds = [{', '.join(f(b) for b in scene.bounds)}]",
+        f"clearance = {f(scene.clearance)}",
+        f"min_turn_radius = {f(scene.min_turn_radius)}",
+    ]
+    if not scene.obstacles:
+        out.append("obstacles = []")
+    out += [
+        "",
+        "[speed]",
+        f"straight = {f(scene.speed.straight)}",
+        f"turn_a = {f(scene.speed.turn_a)}",
+        f"turn_b = {f(scene.speed.turn_b)}",
+        "",
+        "[points]",
+    ]
+    out += [f"{_toml_key(n)} = [{f(p[0])}, {f(p[1])}]" for n, p in scene.points]
+    for ob in scene.obstacles:
+        out += ["", "[[obstacles]]", f"name = {_toml_str(ob.name)}"]
+        if isinstance(ob, PolygonObstacle):
+            verts = ", ".join(f"[{f(x)}, {f(y)}]" for x, y in ob.vertices)
+            out.append(f"polygon = [{verts}]")
+        else:
+            out.append(
+                f"circle = {{ center = [{f(ob.center[0])}, {f(ob.center[1])}], radius = {f(ob.radius)} }}"
+            )
+    return "\n".join(out) + "\n"
