@@ -1,0 +1,457 @@
+"""sim/recording.py: recordings written headless and checked by reading the file back."""
+
+from __future__ import annotations
+
+import datetime as dt
+import math
+import os
+import pathlib
+import subprocess
+import sys
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+from shapely.geometry import LineString
+from shapely.geometry import Point as ShapelyPoint
+from shapely.geometry import Polygon as ShapelyPolygon
+
+from planner.geometry import Arc, Line, Path
+from planner.scene import CircleObstacle, PolygonObstacle, Scene
+from planner.speed import SpeedLaw
+from sim.recording import (
+    STEP_KEYS,
+    RecordingParams,
+    ReplayError,
+    RunRecorder,
+    default_recording_path,
+    read_recording,
+    replay,
+    sanitize_name,
+    viewer_command,
+)
+
+RERUN_EXE = pathlib.Path(sys.executable).parent / "rerun"
+DT = 1.0 / 60.0  # s per physics step in the synthetic traces
+ROBOT_RADIUS = 1.5  # u
+PLANNED_TIME = 42.125  # s
+
+
+@pytest.fixture(autouse=True)
+def _private_home(tmp_path_factory, monkeypatch):
+    """Rerun may write config/analytics under HOME: keep it in a temp dir."""
+    home = tmp_path_factory.mktemp("home")
+    monkeypatch.setenv("HOME", str(home))
+    for var in ("XDG_CONFIG_HOME", "XDG_CACHE_HOME", "XDG_DATA_HOME", "XDG_STATE_HOME"):
+        monkeypatch.setenv(var, str(home / var.lower()))
+    monkeypatch.setenv("RERUN_ANALYTICS", "off")
+
+
+def small_scene() -> Scene:
+    return Scene(
+        name="unit box",
+        bounds=(0.0, 0.0, 200.0, 120.0),
+        clearance=10.0,
+        min_turn_radius=10.0,
+        speed=SpeedLaw(),
+        points=(("A", (0.0, 0.0)), ("B", (70.0, 60.0))),
+        obstacles=(
+            PolygonObstacle("block/1", ((40.0, 20.0), (60.0, 20.0), (60.0, 40.0), (40.0, 40.0))),
+            CircleObstacle("disc", (120.0, 80.0), 8.0),
+            PolygonObstacle("..", ((150.0, 10.0), (170.0, 10.0), (160.0, 30.0))),
+        ),
+    )
+
+
+def small_path() -> Path:
+    # A at the origin, east 20, a left quarter turn of radius 10, north 40, then a right turn.
+    return Path(
+        (
+            Line((0.0, 0.0), (20.0, 0.0)),
+            Arc(center=(20.0, 10.0), radius=10.0, start_angle=-math.pi / 2, sweep=math.pi / 2),
+            Line((30.0, 10.0), (30.0, 50.0)),
+            Arc(center=(40.0, 50.0), radius=10.0, start_angle=math.pi, sweep=-math.pi / 2),
+            Line((40.0, 60.0), (70.0, 60.0)),
+        )
+    )
+
+
+def synthetic_trace(path: Path, n: int, *, margin: float = 0.9) -> dict[str, np.ndarray]:
+    """``n`` steps driving ``path`` at ``margin`` times the local speed limit (laps repeat)."""
+    law = SpeedLaw()
+    t = np.arange(n) * DT
+    s = 0.0
+    out = {k: np.empty(n) for k in STEP_KEYS}
+    for i in range(n):
+        si = s % path.length
+        k = path.curvature_at(si)
+        radius = min(1e6, 1.0 / abs(k)) if k else 1e6
+        limit = law.straight if k == 0 else law.turn_limit(radius)
+        v = margin * limit
+        x, y = path.point_at(si)
+        out["t"][i] = t[i]
+        out["x"][i], out["y"][i] = x, y
+        out["heading"][i] = path.heading_at(si)
+        out["speed"][i] = v
+        out["turn_radius"][i] = radius
+        out["speed_limit"][i] = limit
+        out["cross_track_error"][i] = 0.05 * math.sin(0.3 * t[i])
+        out["clearance"][i] = 12.0 + math.cos(0.1 * t[i])
+        out["wheel_left"][i] = v * (1 - ROBOT_RADIUS * k)
+        out["wheel_right"][i] = v * (1 + ROBOT_RADIUS * k)
+        s += v * DT
+    return out
+
+
+def write_run(final: pathlib.Path, trace: dict[str, np.ndarray], *, events=(), batch: int = 1000,
+              params: RecordingParams | None = None) -> pathlib.Path:
+    rec = RunRecorder(final, recording_name="unit", params=params)
+    rec.log_static(small_scene(), small_path(), ROBOT_RADIUS, PLANNED_TIME)
+    n = trace["t"].size
+    pending = sorted(events, key=lambda e: e.t)
+    for start in range(0, n, batch):
+        part = {k: v[start:start + batch] for k, v in trace.items()}
+        rec.log_steps(part)
+        while pending and pending[0].t <= part["t"][-1]:
+            rec.log_event(pending.pop(0))
+    return rec.finish()
+
+
+ROLLOVER = SimpleNamespace(t=20.0, kind="rollover", position=(30.0, 25.0), details={"tilt_deg": 31.5, "wheel": "left"})
+
+
+@pytest.fixture(scope="module")
+def trace5000() -> dict[str, np.ndarray]:
+    return synthetic_trace(small_path(), 5000)
+
+
+@pytest.fixture(scope="module")
+def run5000(tmp_path_factory, trace5000):
+    out = tmp_path_factory.mktemp("run") / "logs" / "unit.rrd"
+    path = write_run(out, trace5000, events=[ROLLOVER])
+    return path, read_recording(path)
+
+
+# --------------------------------------------------------------------------- content
+
+
+def test_all_entities_present(run5000):
+    _, rec = run5000
+    expected = [
+        "world", "world/bounds", "world/obstacles/block_1", "world/obstacles/disc", "world/obstacles/__",
+        "world/hazard", "world/points", "world/plan", "plan/time", "plan/summary",
+        "world/robot", "world/robot/heading", "world/trail/00000", "events", "world/events",
+        "metrics/speed", "metrics/turn_radius", "metrics/speed_limit", "metrics/cross_track_error",
+        "metrics/clearance", "metrics/wheel_left", "metrics/wheel_right", "metrics/clearance_required",
+    ]
+    missing = [e for e in expected if not rec.has(e)]
+    assert missing == []
+    assert rec.blueprints == 1
+    kinds = [v[0] for v in rec.views]
+    assert kinds.count("2D") == 1 and kinds.count("TextLog") == 1 and kinds.count("TimeSeries") >= 3
+    names = {v[1] for v in rec.views}
+    assert {"World", "Events", "Speed vs limit (u/s)", "Clearance (u)", "Cross-track error (u)"} <= names
+    assert rec.application_id == "arcpath"
+    assert "Points2D:positions" in rec.components["/world/robot"]
+    assert "Points2D:radii" in rec.components["/world/robot"]
+    assert "Arrows2D:vectors" in rec.components["/world/robot/heading"]
+    assert "TextLog:text" in rec.components["/events"]
+
+
+def test_one_robot_position_per_step(run5000, trace5000):
+    _, rec = run5000
+    t, xy = rec.positions("world/robot")
+    assert len(t) == 5000 == rec.rows["/world/robot"] == rec.time_points["/world/robot"]
+    np.testing.assert_allclose(t, trace5000["t"], atol=1e-9)
+    np.testing.assert_allclose(xy[:, 0], trace5000["x"], atol=1e-4)  # stored as float32
+    np.testing.assert_allclose(xy[:, 1], trace5000["y"], atol=1e-4)
+    _, lengths, radii = rec.column("world/robot", "Points2D:radii")
+    np.testing.assert_allclose(radii.to_numpy(), ROBOT_RADIUS)
+    # heading arrows start at the robot and point along the heading
+    _, _, vec = rec.column("world/robot/heading", "Arrows2D:vectors")
+    v = vec.flatten().to_numpy().reshape(-1, 2)
+    np.testing.assert_allclose(np.arctan2(v[:, 1], v[:, 0]), np.arctan2(np.sin(trace5000["heading"]),
+                               np.cos(trace5000["heading"])), atol=1e-5)
+
+
+def test_speed_never_exceeds_limit_in_file(run5000):
+    _, rec = run5000
+    t, speed = rec.scalars("metrics/speed")
+    t2, limit = rec.scalars("metrics/speed_limit")
+    assert len(speed) == len(limit) == 5000
+    np.testing.assert_array_equal(t, t2)
+    assert np.all(speed <= limit)
+    assert limit.min() == pytest.approx(2.5)  # the radius-10 arcs
+    assert limit.max() == pytest.approx(5.0)
+
+
+def test_speed_check_catches_an_overspeed_step(tmp_path, trace5000):
+    broken = {k: v[:1200].copy() for k, v in trace5000.items()}
+    broken["speed"][777] = broken["speed_limit"][777] + 0.01
+    rec = read_recording(write_run(tmp_path / "bad.rrd", broken))
+    _, speed = rec.scalars("metrics/speed")
+    _, limit = rec.scalars("metrics/speed_limit")
+    assert np.flatnonzero(speed > limit).tolist() == [777]
+
+
+def test_rollover_event_logged(run5000):
+    _, rec = run5000
+    rows = rec.texts("events")
+    assert len(rows) == 1
+    (row,) = rows
+    assert row.level == "WARN"
+    assert row.t == pytest.approx(ROLLOVER.t, abs=1e-9)
+    assert row.text.startswith("rollover")
+    assert "tilt_deg=31.5" in row.text and "wheel=left" in row.text
+    t, xy = rec.positions("world/events")
+    assert t.tolist() == pytest.approx([ROLLOVER.t])
+    np.testing.assert_allclose(xy[0], ROLLOVER.position)
+
+
+def test_static_scene_and_plan(run5000):
+    _, rec = run5000
+    assert rec.static_scalar("plan/time") == pytest.approx(PLANNED_TIME)
+    scene, path = small_scene(), small_path()
+    # planned path: every drawn point on the path, spacing <= 0.5 u, both ends included
+    (_, strips) = rec.strips("world/plan")
+    (plan,) = strips[-1]
+    np.testing.assert_allclose(plan[0], path.start, atol=1e-5)
+    np.testing.assert_allclose(plan[-1], path.end, atol=1e-5)
+    assert np.max(np.hypot(*np.diff(plan, axis=0).T)) <= 0.5 + 1e-6
+    dense = LineString(path.sample(0.01))
+    assert max(dense.distance(ShapelyPoint(p)) for p in plan) < 1e-4  # drawn points lie on the path
+    mid = np.array([path.point_at(s) for s in np.linspace(0, path.length, 200)])
+    drawn = LineString(plan)
+    assert max(drawn.distance(ShapelyPoint(p)) for p in mid) < 0.005  # chord sag of 0.5 u on r=10: 0.003 u
+    # circle obstacle drawn closed, on its radius, finely
+    (_, strips) = rec.strips("world/obstacles/disc")
+    (ring,) = strips[-1]
+    np.testing.assert_allclose(ring[0], ring[-1])
+    np.testing.assert_allclose(np.hypot(ring[:, 0] - 120.0, ring[:, 1] - 80.0), 8.0, atol=1e-4)
+    assert np.max(np.hypot(*np.diff(ring, axis=0).T)) <= 0.5 + 1e-6
+    # polygon obstacle drawn closed through its vertices
+    (_, strips) = rec.strips("world/obstacles/block_1")
+    (poly,) = strips[-1]
+    np.testing.assert_allclose(poly[:-1], scene.obstacle("block/1").vertices)
+    np.testing.assert_allclose(poly[0], poly[-1])
+    # hazard outlines lie at the clearance from the obstacles
+    (_, strips) = rec.strips("world/hazard")
+    shapes = [ShapelyPolygon(ob.vertices) if isinstance(ob, PolygonObstacle) else ShapelyPoint(ob.center).buffer(
+        ob.radius, quad_segs=256) for ob in scene.obstacles]
+    for strip in strips[-1]:
+        dist = [min(s.distance(ShapelyPoint(p)) for s in shapes) for p in strip]
+        np.testing.assert_allclose(dist, scene.clearance, atol=0.05)
+    # labelled route points
+    _, _, labels = rec.column("world/points", "Points2D:labels")
+    assert labels.to_pylist() == ["A", "B"]
+
+
+def test_trail_follows_the_run(run5000, trace5000):
+    _, rec = run5000
+    trail = sorted(e for e in rec.entities if e.startswith("/world/trail/"))
+    params = RecordingParams()
+    kept = np.arange(0, 5000, params.trail_stride)  # every 5th step, then the last one
+    xy = np.column_stack([trace5000["x"], trace5000["y"]])
+    expected = np.vstack([xy[kept], xy[-1:]])
+    assert len(trail) == math.ceil((len(expected) - 1) / params.trail_segment_points)
+    joined = []
+    for k, ent in enumerate(trail):
+        t, rows = rec.strips(ent)
+        assert np.all(np.diff(t) > 0)
+        last = rows[-1][0]
+        assert all(len(r) == 1 for r in rows)
+        for a, b in zip(rows[:-1], rows[1:]):  # each row extends the previous one
+            np.testing.assert_allclose(b[0][: len(a[0])], a[0])
+        if joined:
+            np.testing.assert_allclose(last[0], joined[-1])  # segments join end to start
+            last = last[1:]
+        joined.extend(last)
+    joined = np.asarray(joined)
+    np.testing.assert_allclose(joined, expected, atol=1e-4)
+    # no trail row is bigger than a segment
+    assert max(len(rec.strips(e)[1][-1][0]) for e in trail) <= params.trail_segment_points + 1
+
+
+# --------------------------------------------------------------------------- files
+
+
+def test_finish_leaves_only_the_final_file(run5000):
+    path, _ = run5000
+    assert path.name == "unit.rrd"
+    assert sorted(p.name for p in path.parent.iterdir()) == ["unit.rrd"]
+
+
+def test_abort_leaves_a_readable_partial_file(tmp_path, trace5000):
+    final = tmp_path / "run.rrd"
+    rec = RunRecorder(final)
+    rec.log_static(small_scene(), small_path(), ROBOT_RADIUS, PLANNED_TIME)
+    rec.log_steps({k: v[:1500] for k, v in trace5000.items()})
+    assert rec.temp_path.exists() and rec.temp_path.parent == tmp_path
+    out = rec.abort("controller diverged")
+    assert out == tmp_path / "run.partial.rrd"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run.partial.rrd"]
+    back = read_recording(out)
+    assert back.rows["/world/robot"] == 1500
+    (row,) = back.texts("events")
+    assert row.level == "ERROR" and "controller diverged" in row.text
+    assert row.t == pytest.approx(trace5000["t"][1499])
+    with pytest.raises(RuntimeError, match="closed"):
+        rec.log_steps({k: v[1500:1600] for k, v in trace5000.items()})
+    with pytest.raises(RuntimeError, match="aborted"):
+        rec.finish()
+
+
+def test_context_manager_aborts_on_exception_and_reraises(tmp_path, trace5000):
+    final = tmp_path / "ctx.rrd"
+    with pytest.raises(ZeroDivisionError):
+        with RunRecorder(final) as rec:
+            rec.log_static(small_scene(), small_path(), ROBOT_RADIUS, PLANNED_TIME)
+            rec.log_steps({k: v[:10] for k, v in trace5000.items()})
+            1 / 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["ctx.partial.rrd"]
+    assert "ZeroDivisionError" in read_recording(tmp_path / "ctx.partial.rrd").texts()[0].text
+    with RunRecorder(tmp_path / "ok.rrd") as rec:
+        rec.log_static(small_scene(), small_path(), ROBOT_RADIUS, PLANNED_TIME)
+        rec.log_steps({k: v[:10] for k, v in trace5000.items()})
+    assert (tmp_path / "ok.rrd").is_file()
+    assert rec.finish() == tmp_path / "ok.rrd"  # idempotent
+
+
+@pytest.mark.skipif(not RERUN_EXE.is_file(), reason="no rerun CLI in this environment")
+def test_rerun_cli_verifies_the_file(run5000, tmp_path):
+    path, _ = run5000
+    env = dict(os.environ)
+    res = subprocess.run([str(RERUN_EXE), "rrd", "verify", str(path)], env=env, capture_output=True, text=True,
+                         timeout=60)
+    assert res.returncode == 0, res.stderr
+    broken = tmp_path / "broken.rrd"
+    broken.write_bytes(path.read_bytes()[: path.stat().st_size // 2])
+    res = subprocess.run([str(RERUN_EXE), "rrd", "verify", str(broken)], env=env, capture_output=True, text=True,
+                         timeout=60)
+    assert res.returncode != 0
+
+
+def test_23000_steps_stay_under_20_mb(tmp_path):
+    # a cheap synthetic trace: a slow circle, 23,000 steps
+    n = 23_000
+    t = np.arange(n) * DT
+    trace = {
+        "t": t, "x": 50 + 30 * np.cos(0.05 * t), "y": 50 + 30 * np.sin(0.05 * t), "heading": 0.05 * t + math.pi / 2,
+        "speed": np.full(n, 1.5), "turn_radius": np.full(n, 30.0), "speed_limit": np.full(n, 5.0),
+        "cross_track_error": 0.01 * np.sin(t), "clearance": 15 + np.sin(0.01 * t),
+        "wheel_left": np.full(n, 1.4), "wheel_right": np.full(n, 1.6),
+    }
+    path = write_run(tmp_path / "big.rrd", trace)
+    size = path.stat().st_size
+    assert size < 20e6, f"{size / 1e6:.1f} MB"
+    assert read_recording(path).rows["/world/robot"] == n
+
+
+# --------------------------------------------------------------------------- bad input
+
+
+def test_log_steps_rejects_bad_batches(tmp_path, trace5000):
+    rec = RunRecorder(tmp_path / "bad.rrd")
+    part = {k: v[:100] for k, v in trace5000.items()}
+    with pytest.raises(RuntimeError, match="log_static"):
+        rec.log_steps(part)
+    rec.log_static(small_scene(), small_path(), ROBOT_RADIUS, PLANNED_TIME)
+    with pytest.raises(ValueError, match="missing keys.*clearance"):
+        rec.log_steps({k: v for k, v in part.items() if k != "clearance"})
+    with pytest.raises(ValueError, match="'speed' has 99 values"):
+        rec.log_steps({**part, "speed": part["speed"][:99]})
+    with pytest.raises(ValueError, match="non-decreasing"):
+        rec.log_steps({**part, "t": part["t"][::-1].copy()})
+    with pytest.raises(ValueError, match="'x' must be finite"):
+        rec.log_steps({**part, "x": np.where(np.arange(100) == 3, np.nan, part["x"])})
+    rec.log_steps(part)
+    with pytest.raises(ValueError, match="before the previous batch"):
+        rec.log_steps(part)
+    with pytest.raises(ValueError, match="robot_radius"):
+        rec.log_static(small_scene(), small_path(), 0.0, PLANNED_TIME)
+    with pytest.raises(ValueError, match="planned_time"):
+        rec.log_static(small_scene(), small_path(), 1.0, math.inf)
+    rec.finish()
+    assert read_recording(tmp_path / "bad.rrd").rows["/world/robot"] == 100
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"plan_step": 0.0}, "plan_step"),
+        ({"circle_step": math.nan}, "circle_step"),
+        ({"trail_stride": 0}, "trail_stride"),
+        ({"trail_segment_points": 2.5}, "trail_segment_points"),
+        ({"trail_update_points": 10, "trail_segment_points": 5}, "trail_update_points"),
+        ({"heading_length": -1.0}, "heading_length"),
+    ],
+)
+def test_recording_params_checks(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        RecordingParams(**kwargs)
+
+
+# --------------------------------------------------------------------------- names and replay
+
+
+def test_default_recording_path():
+    now = dt.datetime(2026, 3, 4, 5, 6, 7, tzinfo=dt.timezone.utc)
+    p = default_recording_path("logs", "cumcm2012", ["O", "A", "B"], "time", now=now)
+    assert p == pathlib.Path("logs/cumcm2012-OAB-time-20260304T050607Z.rrd")
+    tz = dt.timezone(dt.timedelta(hours=8))
+    p = default_recording_path(pathlib.Path("/x/logs"), "../../etc/passwd", ["a/b", "c d"], "len\\gth",
+                               now=dt.datetime(2026, 3, 4, 13, 6, 7, tzinfo=tz))
+    assert p.parent == pathlib.Path("/x/logs")
+    assert p.name == ".._.._etc_passwd-a_bc_d-len_gth-20260304T050607Z.rrd"
+    assert "/" not in p.name and "\\" not in p.name
+    naive = default_recording_path("logs", "s", [], "o", now=dt.datetime(2026, 1, 2, 3, 4, 5))
+    assert naive.name == "s-_-o-20260102T030405Z.rrd"
+
+
+def test_sanitize_name():
+    assert sanitize_name("ok_name-1.5") == "ok_name-1.5"
+    assert sanitize_name("a/b\\c:d e") == "a_b_c_d_e"
+    assert sanitize_name("..") == "__"
+    assert sanitize_name("") == "_"
+    assert sanitize_name("障碍") == "__"
+
+
+def test_replay_without_display_says_how(tmp_path, monkeypatch, run5000):
+    path, _ = run5000
+    monkeypatch.setattr(sys, "platform", "linux")
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    with pytest.raises(ReplayError) as err:
+        replay(path)
+    msg = str(err.value)
+    assert f"rerun {path}" in msg and "--web-viewer" in msg
+    assert err.value.exit_code == 2
+    with pytest.raises(ReplayError, match="no such recording"):
+        replay(tmp_path / "missing.rrd", web=True)
+
+
+def test_viewer_command():
+    assert viewer_command("a.rrd", executable="/bin/rerun") == ["/bin/rerun", "a.rrd"]
+    assert viewer_command("a.rrd", web=True, executable="/bin/rerun") == ["/bin/rerun", "a.rrd", "--web-viewer"]
+
+
+@pytest.mark.parametrize("n, batch", [(1000, 1000), (1001, 333), (1006, 7), (7, 1000), (1, 1)])
+def test_trail_ends_at_the_last_step_whatever_the_batching(tmp_path, n, batch):
+    params = RecordingParams(trail_stride=5, trail_update_points=4, trail_segment_points=200)
+    trace = synthetic_trace(small_path(), n)
+    rec = read_recording(write_run(tmp_path / "r.rrd", trace, batch=batch, params=params))
+    trail = sorted(e for e in rec.entities if e.startswith("/world/trail/"))
+    assert rec.rows["/world/robot"] == n
+    if n == 1:
+        assert trail == []  # one point is no polyline
+        return
+    pts = []
+    for ent in trail:
+        t, rows = rec.strips(ent)
+        strip = rows[-1][0]
+        assert len(strip) <= params.trail_segment_points + 1
+        pts.extend(strip if not pts else strip[1:])
+    xy = np.column_stack([trace["x"], trace["y"]])
+    kept = np.arange(0, n, params.trail_stride)
+    expected = xy[kept] if kept[-1] == n - 1 else np.vstack([xy[kept], xy[-1:]])
+    np.testing.assert_allclose(np.asarray(pts), expected, atol=1e-4)
