@@ -16,7 +16,6 @@ distance to the goal.
 
 from __future__ import annotations
 
-import heapq
 import math
 from dataclasses import dataclass, field
 
@@ -24,8 +23,7 @@ import numpy as np
 import shapely
 from shapely import STRtree
 
-from .errors import NoPathError, UnsupportedError
-from .geometry import Arc, Line, Path, Point, Segment
+from .geometry import Point
 from .scene import CircleObstacle, PolygonObstacle, Scene
 from .tangents import (
     TWO_PI,
@@ -37,7 +35,7 @@ from .tangents import (
 )
 from .tolerances import ANGLE_TOL, CLEARANCE_TOL, GEOMETRY_TOL
 
-__all__ = ["Circle", "TangentGraph", "build_graph", "shortest_path"]
+__all__ = ["Circle", "TangentGraph", "build_graph", "corner_circle"]
 
 #: Arc end angles may fall this far (rad) outside a free interval: tangent
 #: points on a corner circle sit exactly on the edge of its free range.
@@ -48,14 +46,20 @@ _ARC_SLACK = 1e-8
 class Circle:
     """A circle the path may wrap: centre and radius in u.
 
-    ``kind`` is ``"corner"``, ``"disc"`` or ``"point"``; ``obstacle`` the index
-    of the obstacle it belongs to (-1 for route points).
+    ``kind`` is ``"corner"``, ``"disc"``, ``"waypoint"`` or ``"point"``;
+    ``obstacle`` the index of the obstacle it belongs to (-1 otherwise).
+    ``anchor`` is what the circle is built around (the corner vertex, the disc's
+    centre, the waypoint) and ``core`` the radius (u) of what it wraps there
+    (0 for a corner, R for a disc). A circle of radius ``rho`` keeps the
+    clearance ``d`` from its core while ``|center - anchor| <= rho - core - d``.
     """
 
     center: Point
     radius: float
     kind: str
-    obstacle: int
+    obstacle: int = -1
+    anchor: Point | None = None
+    core: float = 0.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -188,7 +192,7 @@ def _free_arcs(circle: Circle, scene: Scene, obs: _Obstacles, corners_of: dict[i
                 pb = (b[0] + sgn * nx, b[1] + sgn * ny)
                 crit += circle_line_angles(c, r, pa, pb)
             crit += circle_circle_angles(c, r, a, d)
-    if circle.kind == "corner":
+    if circle.kind == "corner" and circle.center == circle.anchor:
         for vtx, n_in, n_out in corners_of.get(circle.obstacle, []):
             if vtx == circle.center:
                 crit += [n_in, n_out]
@@ -314,137 +318,58 @@ class TangentGraph:
     corners_of: dict = field(repr=False)
 
 
-def build_graph(scene: Scene) -> TangentGraph:
-    """Build the tangent graph of ``scene`` (corner and disc circles, free arcs, tangents)."""
+#: Directions (rad) tried for the centre of a disc circle pushed off its disc.
+_DISC_OFFSET_DIRECTIONS = tuple(k * math.pi / 4 for k in range(8))
+
+
+def corner_circle(vertex: Point, n_in: float, n_out: float, radius: float, clearance: float, oi: int) -> Circle:
+    """The circle of ``radius`` (u) wrapping a convex corner at the clearance:
+    centre set back from the vertex by ``radius - clearance`` along the inward
+    bisector, so the arc passes the vertex at exactly the clearance."""
+    bis = math.atan2(math.sin(n_in) + math.sin(n_out), math.cos(n_in) + math.cos(n_out))
+    back = radius - clearance
+    centre = (vertex[0] - back * math.cos(bis), vertex[1] - back * math.sin(bis))
+    return Circle(centre if back > 0 else vertex, radius, "corner", oi, vertex, 0.0)
+
+
+def build_graph(scene: Scene, radii: tuple[float, ...] | None = None) -> TangentGraph:
+    """Build the tangent graph of ``scene``: corner and disc circles, their
+    free arcs and the valid tangents between them.
+
+    ``radii`` lists the turning radii (u) offered at each corner; the default
+    is the smallest allowed, ``max(clearance, min_turn_radius)``. A radius
+    above the clearance sets the centre back from the corner.
+    """
     d = scene.clearance
-    if scene.min_turn_radius > d + GEOMETRY_TOL:
-        raise UnsupportedError(
-            f"min_turn_radius {scene.min_turn_radius:g} > clearance {d:g} is not supported yet "
-            "by the length planner"
-        )
+    base = max(d, scene.min_turn_radius)
+    radii = tuple(sorted(set(radii))) if radii else (base,)
+    if min(radii) < base - GEOMETRY_TOL:
+        raise ValueError(f"corner radii must be >= {base:g}, got {min(radii):g}")
     circles: list[Circle] = []
     corners_of: dict[int, list] = {}
     for oi, ob in enumerate(scene.obstacles):
         if isinstance(ob, CircleObstacle):
-            circles.append(Circle(ob.center, ob.radius + d, "disc", oi))
+            rho = max(ob.radius + d, scene.min_turn_radius)
+            back = rho - ob.radius - d
+            if back <= GEOMETRY_TOL:
+                circles.append(Circle(ob.center, ob.radius + d, "disc", oi, ob.center, ob.radius))
+            else:
+                for a in _DISC_OFFSET_DIRECTIONS:
+                    c = (ob.center[0] + back * math.cos(a), ob.center[1] + back * math.sin(a))
+                    circles.append(Circle(c, rho, "disc", oi, ob.center, ob.radius))
         else:
             corners = _polygon_corners(ob)
             corners_of[oi] = corners
-            for vtx, _, _ in corners:
-                circles.append(Circle(vtx, d, "corner", oi))
+            for vtx, n_in, n_out in corners:
+                for rho in radii:
+                    circles.append(corner_circle(vtx, n_in, n_out, rho, d, oi))
     obs = _obstacle_index(scene)
     free = tuple(_free_arcs(c, scene, obs, corners_of) for c in circles)
     usable = [k for k, f in enumerate(free) if f.whole or len(f.lo)]
-    pairs = np.array([(a, b) for ai, a in enumerate(usable) for b in usable[ai + 1 :]], dtype=int).reshape(-1, 2)
+    anchors = [circles[k].anchor for k in usable]
+    pairs = np.array(
+        [(a, b) for ai, a in enumerate(usable) for bi, b in enumerate(usable[ai + 1 :], ai + 1) if anchors[ai] != anchors[bi]],
+        dtype=int,
+    ).reshape(-1, 2)
     tangents = _tangents_between(circles, pairs, scene, obs)
     return TangentGraph(scene, tuple(circles), free, tangents, obs, corners_of)
-
-
-def shortest_path(graph: TangentGraph, start: Point, goal: Point) -> Path:
-    """Exact shortest line–arc path from ``start`` to ``goal`` (free headings).
-
-    Raises :class:`NoPathError` when the grown obstacles separate them.
-    """
-    scene = graph.scene
-    circles = list(graph.circles) + [Circle(tuple(start), 0.0, "point", -1), Circle(tuple(goal), 0.0, "point", -1)]
-    n_static = len(graph.circles)
-    si, gi = n_static, n_static + 1
-    usable = [k for k, f in enumerate(graph.free) if f.whole or len(f.lo)]
-    pairs = [(si, k) for k in usable] + [(k, gi) for k in usable] + [(si, gi)]
-    extra = _tangents_between(circles, np.array(pairs, dtype=int), scene, graph.obstacles)
-    t = _concat_tangents([graph.tangents, extra])
-    # Tangents into a route point from it are useless in the wrong direction.
-    keep = (t.to != si) & (t.frm != gi)
-    t = _Tangents(*(getattr(t, f)[keep] for f in _Tangents.__slots__))
-    free = list(graph.free) + [_FreeArcs(True, np.empty(0), np.empty(0))] * 2
-    radii = np.array([c.radius for c in circles])
-
-    # Group departures by (circle, orientation).
-    key = t.frm * 2 + (t.s_from > 0)
-    order = np.argsort(key, kind="stable")
-    sorted_keys = key[order]
-    groups: dict[int, np.ndarray] = {}
-    if len(order):
-        bounds_idx = np.flatnonzero(np.diff(sorted_keys)) + 1
-        for chunk in np.split(order, bounds_idx):
-            groups[int(key[chunk[0]])] = chunk
-    dep_interval: dict[int, tuple[np.ndarray, np.ndarray]] = {}
-
-    gx, gy = goal
-    h = np.hypot(t.p2[:, 0] - gx, t.p2[:, 1] - gy)
-    best = np.full(len(t.length), np.inf)
-    parent = np.full(len(t.length), -1, dtype=int)
-    heap: list[tuple[float, float, int]] = []
-    for e in groups.get(si * 2 + 1, np.empty(0, dtype=int)):
-        best[e] = t.length[e]
-        heapq.heappush(heap, (best[e] + h[e], best[e], int(e)))
-    done = np.zeros(len(t.length), dtype=bool)
-    found = -1
-    while heap:
-        _, cost, e = heapq.heappop(heap)
-        if done[e] or cost > best[e]:
-            continue
-        done[e] = True
-        j = int(t.to[e])
-        if j == gi:
-            found = e
-            break
-        s = float(t.s_to[e])
-        g = int(j * 2 + (s > 0))
-        deps = groups.get(g)
-        if deps is None:
-            continue
-        r = radii[j]
-        if r == 0:
-            sweep = np.zeros(len(deps))
-            feasible = np.ones(len(deps), dtype=bool)
-        else:
-            if g not in dep_interval:
-                dep_interval[g] = free[j].interval_of(t.a1[deps])
-            d_idx, d_pos = dep_interval[g]
-            a_idx, a_pos = free[j].interval_of(np.array([t.a2[e]]))
-            if a_idx[0] < 0:
-                continue
-            if free[j].whole:
-                sweep = ccw_gap(t.a2[e], t.a1[deps]) if s > 0 else ccw_gap(t.a1[deps], t.a2[e])
-                sweep = np.where(sweep > TWO_PI - _ARC_SLACK, 0.0, sweep)
-                feasible = np.ones(len(deps), dtype=bool)
-            else:
-                diff = (d_pos - a_pos[0]) * s
-                feasible = (d_idx == a_idx[0]) & (diff >= -_ARC_SLACK)
-                sweep = np.maximum(diff, 0.0)
-        new = cost + r * sweep + t.length[deps]
-        better = feasible & (new < best[deps]) & ~done[deps]
-        for e2, c2 in zip(deps[better], new[better]):
-            best[e2] = c2
-            parent[e2] = e
-            heapq.heappush(heap, (c2 + h[e2], c2, int(e2)))
-    if found < 0:
-        raise NoPathError()
-    chain = []
-    e = found
-    while e >= 0:
-        chain.append(e)
-        e = parent[e]
-    chain.reverse()
-    return _assemble(chain, t, circles)
-
-
-def _assemble(chain: list[int], t: _Tangents, circles: list[Circle]) -> Path:
-    segs: list[Segment] = []
-    for k, e in enumerate(chain):
-        if k > 0:
-            prev = chain[k - 1]
-            c = circles[int(t.to[prev])]
-            s = float(t.s_to[prev])
-            if c.radius > 0:
-                a0, a1 = float(t.a2[prev]), float(t.a1[e])
-                sweep = float(ccw_gap(a0, a1) if s > 0 else ccw_gap(a1, a0))
-                if sweep > TWO_PI - _ARC_SLACK:
-                    sweep = 0.0
-                if sweep * c.radius > GEOMETRY_TOL:
-                    segs.append(Arc(c.center, c.radius, a0, s * sweep))
-        p1 = (float(t.p1[e, 0]), float(t.p1[e, 1]))
-        p2 = (float(t.p2[e, 0]), float(t.p2[e, 1]))
-        segs.append(Line(p1, p2))
-    return Path(tuple(segs))

@@ -1,0 +1,44 @@
+"""Argument helpers shared by the subcommands."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path as FilePath
+
+from planner.scene import Scene
+
+__all__ = ["DEFAULT_SCENE", "add_scene_args", "load_scene_arg", "resolve_route"]
+
+#: The bundled seed scene.
+DEFAULT_SCENE = FilePath(__file__).resolve().parents[2] / "scenes" / "cumcm2012.toml"
+
+
+def add_scene_args(p: argparse.ArgumentParser, *, route_required: bool = True) -> None:
+    p.add_argument("--scene", default=str(DEFAULT_SCENE), help="scene file (TOML); default: the bundled seed scene")
+    p.add_argument(
+        "--route",
+        nargs="+",
+        required=route_required,
+        metavar="POINT",
+        help="route points in order: names from the scene or x,y",
+    )
+    p.add_argument("--objective", choices=("length", "time"), default="length", help="what to minimise")
+
+
+def load_scene_arg(path: str) -> Scene:
+    from planner.scene_io import load_scene
+
+    return load_scene(path)
+
+
+def resolve_route(scene: Scene, tokens: list[str]) -> tuple[list[str], list[tuple[float, float]]]:
+    """Labels and coordinates of the route tokens, each checked against the scene."""
+    from planner.scene_io import check_route_point, resolve_point
+
+    labels, points = [], []
+    for tok in tokens:
+        label, pt = resolve_point(scene, tok)
+        check_route_point(scene, label, pt)
+        labels.append(label)
+        points.append(pt)
+    return labels, points

@@ -1,0 +1,162 @@
+"""The planning API: a scene, a route and an objective in, a checked path out.
+
+This is what the CLI and the tests call.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Sequence
+
+from .errors import PathCheckError, UnsupportedError
+from .geometry import Arc, Path, Point
+from .graph import TangentGraph, build_graph
+from .search import shortest_path
+from .scene import Scene
+
+__all__ = ["OBJECTIVES", "PlanResult", "Planner", "plan_route", "path_time", "segment_table"]
+
+OBJECTIVES = ("length", "time")
+
+
+def path_time(path: Path, scene: Scene) -> float:
+    """Time (s) to drive ``path`` at the scene's speed law, speed changes instantaneous."""
+    return sum(path.segment_times(scene.speed.turn_limit, scene.speed.straight))
+
+
+def segment_table(path: Path, scene: Scene) -> list[dict]:
+    """One JSON-ready dict per segment: type, ends, length, time (and centre,
+    radius, direction and speed for arcs). Units: u, s, u/s."""
+    rows = []
+    times = path.segment_times(scene.speed.turn_limit, scene.speed.straight)
+    for seg, t in zip(path.segments, times):
+        row: dict = {
+            "type": "arc" if isinstance(seg, Arc) else "line",
+            "start": [seg.start[0], seg.start[1]],
+            "end": [seg.end[0], seg.end[1]],
+        }
+        if isinstance(seg, Arc):
+            row.update(
+                center=[seg.center[0], seg.center[1]],
+                radius=seg.radius,
+                direction=seg.direction,
+                speed=float(scene.speed.turn_limit(seg.radius)),
+            )
+        else:
+            row["speed"] = scene.speed.straight
+        row["length"] = seg.length
+        row["time"] = t
+        rows.append(row)
+    return rows
+
+
+@dataclass(frozen=True)
+class PlanResult:
+    """A planned, checked path.
+
+    Attributes
+    ----------
+    route : labels of the route points
+    points : their coordinates (u)
+    objective : ``"length"`` or ``"time"``
+    path : the line–arc path
+    length : u
+    time : s, at the scene's speed law
+    """
+
+    scene: Scene = field(repr=False)
+    route: tuple[str, ...]
+    points: tuple[Point, ...]
+    objective: str
+    path: Path
+    length: float
+    time: float
+
+    def to_json(self) -> dict:
+        """The JSON object ``arcpath plan --json`` prints."""
+        return {
+            "scene": self.scene.name,
+            "route": list(self.route),
+            "objective": self.objective,
+            "length": self.length,
+            "time": self.time,
+            "segments": segment_table(self.path, self.scene),
+        }
+
+
+class Planner:
+    """Plans routes on one scene, reusing its tangent graph between queries."""
+
+    def __init__(self, scene: Scene) -> None:
+        self.scene = scene
+        self._graph: TangentGraph | None = None
+
+    @property
+    def graph(self) -> TangentGraph:
+        if self._graph is None:
+            self._graph = build_graph(self.scene)
+        return self._graph
+
+    def plan(
+        self,
+        points: Sequence[Point],
+        *,
+        labels: Sequence[str] | None = None,
+        objective: str = "length",
+        check: bool = True,
+    ) -> PlanResult:
+        """Plan through ``points`` in order; see :func:`plan_route`."""
+        if objective not in OBJECTIVES:
+            raise UnsupportedError(f"unknown objective {objective!r} (choose from {', '.join(OBJECTIVES)})")
+        points = tuple((float(p[0]), float(p[1])) for p in points)
+        if len(points) < 2:
+            raise UnsupportedError("a route needs at least two points")
+        labels = tuple(labels) if labels is not None else tuple(f"{p[0]:g},{p[1]:g}" for p in points)
+        if objective != "length" or len(points) > 2:
+            raise UnsupportedError(
+                "only two-point routes with objective 'length' are supported yet"
+            )
+        path = shortest_path(self.graph, points[0], points[1])
+        result = PlanResult(self.scene, labels, points, objective, path, path.length, path_time(path, self.scene))
+        if check:
+            verify(result)
+        return result
+
+
+def verify(result: PlanResult) -> None:
+    """Run the independent checker; a path it rejects is a bug, never an answer."""
+    from .checker import check_path
+
+    report = check_path(result.path, result.scene, result.points)
+    if not report.ok:
+        first = report.findings[0]
+        raise PathCheckError(
+            f"internal error: the planned path failed the checker ({len(report.findings)} findings; "
+            f"first: {first.message})"
+        )
+
+
+def plan_route(
+    scene: Scene,
+    points: Sequence[Point],
+    *,
+    labels: Sequence[str] | None = None,
+    objective: str = "length",
+    check: bool = True,
+) -> PlanResult:
+    """Plan the best path through ``points`` (u) in order.
+
+    Parameters
+    ----------
+    scene : the world
+    points : route points, start first
+    labels : names for the points (defaults to their coordinates)
+    objective : ``"length"`` (shortest) or ``"time"`` (fastest at the speed law)
+    check : run the independent checker and raise :class:`PathCheckError` if it fails
+
+    Raises
+    ------
+    NoPathError : the points are separated by obstacles
+    UnsupportedError : a combination not implemented
+    """
+    return Planner(scene).plan(points, labels=labels, objective=objective, check=check)

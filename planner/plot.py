@@ -1,0 +1,76 @@
+"""Pictures of scenes and plans (matplotlib, Agg). Imported only when plotting."""
+
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+import numpy as np
+
+from .scene import CircleObstacle, Scene
+
+__all__ = ["draw_scene", "draw_path", "plot_plans", "PATH_COLOURS"]
+
+PATH_COLOURS = ("tab:red", "tab:blue", "tab:green", "tab:purple", "tab:orange", "tab:brown")
+
+
+def _figure(width: float = 8.0, height: float = 8.0):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt.subplots(figsize=(width, height))
+
+
+def draw_scene(ax, scene: Scene, *, hazard: bool = True) -> None:
+    """Obstacles (grey), their clearance zones (pale), the bounds and the named points."""
+    import shapely
+    from matplotlib.patches import Circle as CirclePatch
+    from matplotlib.patches import Polygon as PolygonPatch
+
+    d = scene.clearance
+    for ob in scene.obstacles:
+        if isinstance(ob, CircleObstacle):
+            if hazard and d > 0:
+                ax.add_patch(CirclePatch(ob.center, ob.radius + d, color="#f5d0c5", zorder=1))
+            ax.add_patch(CirclePatch(ob.center, ob.radius, color="#777777", zorder=2))
+            cx, cy = ob.center
+        else:
+            if hazard and d > 0:
+                zone = shapely.Polygon(ob.vertices).buffer(d, quad_segs=32)
+                ax.add_patch(PolygonPatch(np.asarray(zone.exterior.coords), color="#f5d0c5", zorder=1))
+            ax.add_patch(PolygonPatch(np.asarray(ob.vertices), color="#777777", zorder=2))
+            cx, cy = np.mean(np.asarray(ob.vertices), axis=0)
+        ax.annotate(ob.name, (cx, cy), ha="center", va="center", fontsize=7, color="white", zorder=3)
+    xmin, ymin, xmax, ymax = scene.bounds
+    ax.plot([xmin, xmax, xmax, xmin, xmin], [ymin, ymin, ymax, ymax, ymin], color="black", lw=1)
+    for name, (x, y) in scene.points:
+        ax.plot(x, y, "ko", ms=4, zorder=5)
+        ax.annotate(name, (x, y), textcoords="offset points", xytext=(4, 4), fontsize=10, weight="bold", zorder=5)
+    ax.set_xlim(xmin - 0.02 * (xmax - xmin), xmax + 0.02 * (xmax - xmin))
+    ax.set_ylim(ymin - 0.02 * (ymax - ymin), ymax + 0.02 * (ymax - ymin))
+    ax.set_aspect("equal")
+
+
+def draw_path(ax, path, *, colour: str = "tab:red", label: str | None = None, step: float = 0.5) -> None:
+    """The path as a line, arcs sampled every ``step`` u."""
+    pts = path.sample(step)
+    ax.plot(pts[:, 0], pts[:, 1], color=colour, lw=1.6, label=label, zorder=4)
+
+
+def plot_plans(scene: Scene, results: Sequence, out_png: str, *, title: str | None = None) -> None:
+    """Draw ``scene`` and each planned result (anything with ``.path``, ``.route``,
+    ``.length`` and ``.time``) to ``out_png``."""
+    fig, ax = _figure()
+    draw_scene(ax, scene)
+    for k, r in enumerate(results):
+        label = f"{' → '.join(r.route)}: {r.length:.4f} u, {r.time:.2f} s"
+        draw_path(ax, r.path, colour=PATH_COLOURS[k % len(PATH_COLOURS)], label=label)
+    ax.legend(loc="upper right", fontsize=8)
+    ax.set_title(title or f"{scene.name}: clearance {scene.clearance:g}, min turn radius {scene.min_turn_radius:g}")
+    fig.tight_layout()
+    fig.savefig(out_png, dpi=110)
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)

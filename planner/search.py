@@ -1,0 +1,313 @@
+"""Search over a tangent graph: many sources, many targets, length or time.
+
+A *terminal* is an oriented circle and an angle on it: for a route point, a
+circle of radius 0; for a waypoint, a turning circle through the waypoint,
+entered or left exactly at the waypoint's angle. A search starts from
+sources (each with a cost already paid), leaves each along its circle to a
+tangent, hops across the static graph, and ends on a target circle, driving
+along it to the target's angle. One search gives the cheapest way into every
+target at once, which is what the tour's dynamic programme needs.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import NoPathError
+from .geometry import Arc, Line, Path, Point, Segment
+from .graph import (
+    _ARC_SLACK,
+    Circle,
+    TangentGraph,
+    _concat_tangents,
+    _FreeArcs,
+    _free_arcs,
+    _Tangents,
+    _tangents_between,
+)
+from .scene import Scene
+from .tangents import TWO_PI, ccw_gap
+from .tolerances import GEOMETRY_TOL
+
+__all__ = ["CostModel", "Terminal", "SearchResult", "search", "shortest_path", "sweep_between"]
+
+
+@dataclass(frozen=True, slots=True)
+class CostModel:
+    """What a path costs: its length (u) or its time (s) at the speed law."""
+
+    objective: str
+    v0: float = 5.0
+    turn_a: float = 10.0
+    turn_b: float = 0.1
+
+    @classmethod
+    def for_scene(cls, scene: Scene, objective: str) -> "CostModel":
+        return cls(objective, scene.speed.straight, scene.speed.turn_a, scene.speed.turn_b)
+
+    def line(self, length):
+        """Cost of straight segments of ``length`` u."""
+        return length if self.objective == "length" else length / self.v0
+
+    def arc(self, radius, sweep):
+        """Cost of arcs of ``radius`` u sweeping ``sweep`` rad (>= 0)."""
+        length = np.asarray(radius) * np.asarray(sweep)
+        if self.objective == "length":
+            return length
+        radius = np.asarray(radius, dtype=float)
+        with np.errstate(over="ignore"):
+            v = self.v0 / (1.0 + np.exp(self.turn_a - self.turn_b * radius * radius))
+        return np.where(length > 0, length / np.where(v > 0, v, 1.0), 0.0)
+
+    def lower_bound(self, distance):
+        """A cost no path covering ``distance`` u can beat (the A* heuristic)."""
+        return self.line(distance)
+
+
+@dataclass(frozen=True, slots=True)
+class Terminal:
+    """Where a search starts or ends.
+
+    ``circle`` indexes the search's extra circles; ``orient`` is +1/-1
+    (ignored for points); ``angle`` the polar angle (rad) of the waypoint on
+    its circle (ignored for points); ``cost`` what was paid before a source.
+    """
+
+    circle: int
+    orient: float = 1.0
+    angle: float = 0.0
+    cost: float = 0.0
+
+
+@dataclass(frozen=True)
+class SearchResult:
+    """Best cost into each target (inf where unreachable) and how it was reached."""
+
+    cost: np.ndarray
+    source: np.ndarray  # index of the source used, -1 if unreachable
+    chains: list  # per target: list of tangent indices (or None)
+    tangents: _Tangents
+    circles: list
+    sources: list
+    targets: list
+
+
+def sweep_between(from_angle, to_angle, orient):
+    """Angle (rad, >= 0) swept going from ``from_angle`` to ``to_angle`` in direction ``orient``."""
+    return ccw_gap(from_angle, to_angle) if orient > 0 else ccw_gap(to_angle, from_angle)
+
+
+def _arc_ok(free: _FreeArcs, a_from, a_to, orient):
+    """Feasible arcs from ``a_from`` to ``a_to`` (arrays) on a circle with free arcs ``free``, and their sweeps."""
+    a_from = np.broadcast_to(np.asarray(a_from, dtype=float), np.shape(a_to)) if np.ndim(a_to) else np.asarray(a_from)
+    if free.whole:
+        sweep = sweep_between(a_from, a_to, orient)
+        sweep = np.where(sweep > TWO_PI - _ARC_SLACK, 0.0, sweep)
+        return np.ones(np.shape(sweep), dtype=bool), sweep
+    i_from, p_from = free.interval_of(np.atleast_1d(a_from))
+    i_to, p_to = free.interval_of(np.atleast_1d(a_to))
+    diff = (p_to - p_from) * orient
+    ok = (i_from >= 0) & (i_from == i_to) & (diff >= -_ARC_SLACK)
+    return ok, np.maximum(diff, 0.0)
+
+
+def search(
+    graph: TangentGraph,
+    extra: list[Circle],
+    sources: list[Terminal],
+    targets: list[Terminal],
+    cost: CostModel,
+    *,
+    stop_at_first: bool = False,
+) -> SearchResult:
+    """Cheapest paths from any source to every target (multi-source A*/Dijkstra).
+
+    ``extra`` are the route circles (points or waypoint circles) that
+    ``sources`` and ``targets`` index. With several targets the heuristic is
+    zero and the search runs until every target is settled.
+    """
+    scene = graph.scene
+    n_static = len(graph.circles)
+    circles = list(graph.circles) + list(extra)
+    src_circles = sorted({n_static + s.circle for s in sources})
+    tgt_circles = sorted({n_static + t.circle for t in targets})
+    extra_free = [_free_arcs(c, scene, graph.obstacles, graph.corners_of) for c in extra]
+    free = list(graph.free) + extra_free
+    usable = [k for k, f in enumerate(graph.free) if f.whole or len(f.lo)]
+    pairs = (
+        [(s, k) for s in src_circles for k in usable]
+        + [(k, t) for t in tgt_circles for k in usable]
+        + [(s, t) for s in src_circles for t in tgt_circles if s != t]
+    )
+    added = _tangents_between(circles, np.array(pairs, dtype=int).reshape(-1, 2), scene, graph.obstacles)
+    t = _concat_tangents([graph.tangents, added])
+    # Keep tangents that leave a static or source circle and join a static or target circle.
+    is_src = np.zeros(len(circles), dtype=bool)
+    is_src[:n_static] = True
+    is_src[src_circles] = True
+    is_tgt = np.zeros(len(circles), dtype=bool)
+    is_tgt[:n_static] = True
+    is_tgt[tgt_circles] = True
+    keep = is_src[t.frm] & is_tgt[t.to]
+    t = _Tangents(*(getattr(t, f)[keep] for f in _Tangents.__slots__))
+    radii = np.array([c.radius for c in circles])
+    line_cost = cost.line(t.length)
+
+    key = t.frm * 2 + (t.s_from > 0)
+    order = np.argsort(key, kind="stable")
+    groups: dict[int, np.ndarray] = {}
+    if len(order):
+        cuts = np.flatnonzero(np.diff(key[order])) + 1
+        for chunk in np.split(order, cuts):
+            groups[int(key[chunk[0]])] = chunk
+
+    # Targets by (circle, orientation).
+    tgt_by_group: dict[int, list[int]] = {}
+    for ti, tg in enumerate(targets):
+        c = n_static + tg.circle
+        o = 1.0 if radii[c] == 0 else tg.orient
+        tgt_by_group.setdefault(int(c * 2 + (o > 0)), []).append(ti)
+
+    if stop_at_first and len(targets) == 1 and radii[n_static + targets[0].circle] == 0:
+        gx, gy = circles[n_static + targets[0].circle].center
+        h = cost.lower_bound(np.hypot(t.p2[:, 0] - gx, t.p2[:, 1] - gy))
+    else:
+        h = np.zeros(len(t.length))
+
+    n_t = len(t.length)
+    best = np.full(n_t, np.inf)
+    parent = np.full(n_t, -1, dtype=int)
+    origin = np.full(n_t, -1, dtype=int)
+    heap: list[tuple[float, float, int]] = []
+    for si, src in enumerate(sources):
+        c = n_static + src.circle
+        o = 1.0 if radii[c] == 0 else src.orient
+        deps = groups.get(int(c * 2 + (o > 0)))
+        if deps is None:
+            continue
+        if radii[c] == 0:
+            ok, sweep = np.ones(len(deps), dtype=bool), np.zeros(len(deps))
+        else:
+            ok, sweep = _arc_ok(free[c], src.angle, t.a1[deps], o)
+        new = src.cost + cost.arc(radii[c], sweep) + line_cost[deps]
+        for e, c2 in zip(deps[ok], np.asarray(new)[ok]):
+            if c2 < best[e]:
+                best[e], origin[e] = c2, si
+                heapq.heappush(heap, (c2 + h[e], c2, int(e)))
+
+    final = np.full(len(targets), np.inf)
+    final_edge = np.full(len(targets), -1, dtype=int)
+    settled = 0
+    is_settled = np.zeros(len(targets), dtype=bool)
+    done = np.zeros(n_t, dtype=bool)
+    while heap:
+        _, c_now, e = heapq.heappop(heap)
+        if e < 0:  # a target settles
+            ti = -e - 1
+            if not is_settled[ti] and c_now <= final[ti]:
+                is_settled[ti] = True
+                settled += 1
+                if stop_at_first or settled == len(targets):
+                    break
+            continue
+        if done[e] or c_now > best[e]:
+            continue
+        done[e] = True
+        j = int(t.to[e])
+        s = float(t.s_to[e])
+        g = int(j * 2 + (s > 0))
+        for ti in tgt_by_group.get(g, ()):
+            if radii[j] == 0:
+                ok, sweep = True, 0.0
+            else:
+                oks, sweeps = _arc_ok(free[j], np.array([t.a2[e]]), np.array([targets[ti].angle]), s)
+                ok, sweep = bool(oks[0]), float(sweeps[0])
+            if ok:
+                c_fin = c_now + float(cost.arc(radii[j], sweep))
+                if c_fin < final[ti]:
+                    final[ti], final_edge[ti] = c_fin, e
+                    heapq.heappush(heap, (c_fin, c_fin, -ti - 1))
+        if j >= n_static:
+            continue  # route circles are only entered at the end
+        deps = groups.get(g)
+        if deps is None:
+            continue
+        r = radii[j]
+        if r == 0:
+            ok, sweep = np.ones(len(deps), dtype=bool), np.zeros(len(deps))
+        else:
+            ok, sweep = _arc_ok(free[j], t.a2[e], t.a1[deps], s)
+        new = c_now + cost.arc(r, sweep) + line_cost[deps]
+        better = ok & (new < best[deps]) & ~done[deps]
+        for e2, c2 in zip(deps[better], np.asarray(new)[better]):
+            best[e2] = c2
+            parent[e2] = e
+            origin[e2] = origin[e]
+            heapq.heappush(heap, (c2 + h[e2], c2, int(e2)))
+
+    chains: list = []
+    src_used = np.full(len(targets), -1, dtype=int)
+    for ti in range(len(targets)):
+        e = int(final_edge[ti])
+        if e < 0:
+            chains.append(None)
+            continue
+        src_used[ti] = origin[e]
+        chain = []
+        while e >= 0:
+            chain.append(e)
+            e = int(parent[e])
+        chains.append(chain[::-1])
+    return SearchResult(final, src_used, chains, t, circles, list(sources), list(targets))
+
+
+def assemble(result: SearchResult, ti: int, n_static: int, *, include_source_arc: bool = True,
+             include_target_arc: bool = True) -> list[Segment]:
+    """The segments of the best path into target ``ti``, source arc and target arc included."""
+    chain = result.chains[ti]
+    t, circles = result.tangents, result.circles
+    src = result.sources[int(result.source[ti])]
+    tgt = result.targets[ti]
+    segs: list[Segment] = []
+
+    def arc(circle: Circle, a0: float, a1: float, orient: float) -> None:
+        if circle.radius <= 0:
+            return
+        sweep = float(sweep_between(a0, a1, orient))
+        if sweep > TWO_PI - _ARC_SLACK:
+            sweep = 0.0
+        if sweep * circle.radius > GEOMETRY_TOL:
+            segs.append(Arc(circle.center, circle.radius, a0, orient * sweep))
+
+    first = chain[0]
+    if include_source_arc:
+        arc(circles[n_static + src.circle], src.angle, float(t.a1[first]), float(t.s_from[first]))
+    for k, e in enumerate(chain):
+        if k > 0:
+            prev = chain[k - 1]
+            arc(circles[int(t.to[prev])], float(t.a2[prev]), float(t.a1[e]), float(t.s_to[prev]))
+        segs.append(Line((float(t.p1[e, 0]), float(t.p1[e, 1])), (float(t.p2[e, 0]), float(t.p2[e, 1]))))
+    if include_target_arc:
+        last = chain[-1]
+        arc(circles[n_static + tgt.circle], float(t.a2[last]), tgt.angle, float(t.s_to[last]))
+    return segs
+
+
+def shortest_path(graph: TangentGraph, start: Point, goal: Point, objective: str = "length") -> Path:
+    """Exact best line–arc path from ``start`` to ``goal`` (free headings) over ``graph``.
+
+    Raises :class:`NoPathError` when the grown obstacles separate them.
+    """
+    start, goal = (float(start[0]), float(start[1])), (float(goal[0]), float(goal[1]))
+    if math.dist(start, goal) <= GEOMETRY_TOL:
+        return Path((Line(start, goal),))
+    extra = [Circle(start, 0.0, "point", -1, start), Circle(goal, 0.0, "point", -1, goal)]
+    cost = CostModel.for_scene(graph.scene, objective)
+    res = search(graph, extra, [Terminal(0)], [Terminal(1)], cost, stop_at_first=True)
+    if res.chains[0] is None:
+        raise NoPathError()
+    return Path(tuple(assemble(res, 0, len(graph.circles))))

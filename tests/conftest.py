@@ -1,0 +1,18 @@
+"""Test-wide setup: keep rerun (and anything else) out of the real home directory."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+
+import pytest
+
+_HOME = tempfile.mkdtemp(prefix="arcpath-test-home-")
+for _var in ("HOME", "XDG_CONFIG_HOME", "XDG_CACHE_HOME", "XDG_DATA_HOME", "XDG_STATE_HOME"):
+    os.environ[_var] = os.path.join(_HOME, _var.lower()) if _var != "HOME" else _HOME
+os.environ.setdefault("MPLBACKEND", "Agg")
+os.environ["RERUN_ANALYTICS"] = "off"
+
+
+def pytest_addoption(parser: pytest.Parser) -> None:
+    parser.addoption("--fuzz-long", action="store_true", help="run the fuzz and property tests with large budgets")

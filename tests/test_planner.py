@@ -1,0 +1,153 @@
+"""The exact length planner on the seed scene and on random scenes."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from planner.checker import check_path
+from planner.errors import NoPathError, UnsupportedError
+from planner.geometry import Arc, Line
+from planner.graph import build_graph
+from planner.plan import Planner, plan_route
+from planner.scene import CircleObstacle, PolygonObstacle, Scene
+from planner.scene_io import load_scene
+from planner.tolerances import LENGTH_MATCH_TOL
+
+from .common import SEED_SCENE
+from .reference import visibility_length
+from .strategies import free_point, random_scene, scene_seeds
+
+
+@pytest.fixture(scope="module")
+def seed():
+    return load_scene(SEED_SCENE)
+
+
+@pytest.fixture(scope="module")
+def seed_planner(seed):
+    return Planner(seed)
+
+
+@pytest.mark.parametrize("goal, expected", [("A", 471.0372), ("B", 853.7001), ("C", 1088.1952)])
+def test_seed_shortest_lengths(seed, seed_planner, goal, expected):
+    res = seed_planner.plan([seed.point("O"), seed.point(goal)], labels=["O", goal])
+    assert res.length == pytest.approx(expected, abs=LENGTH_MATCH_TOL)
+    report = check_path(res.path, seed, res.points)
+    assert report.ok, report.findings
+    assert report.min_clearance == pytest.approx(10.0, abs=1e-6)
+
+
+def test_seed_OB_beats_the_paper(seed_planner, seed):
+    res = seed_planner.plan([seed.point("O"), seed.point("B")])
+    assert res.length < 854.3759 - 0.5
+
+
+def test_seed_OA_matches_table_3(seed_planner, seed):
+    segs = seed_planner.plan([seed.point("O"), seed.point("A")]).path.segments
+    assert [type(s) for s in segs] == [Line, Arc, Line]
+    line1, arc, line2 = segs
+    assert line1.end == pytest.approx((70.50596, 213.1406), abs=1e-4)
+    assert arc.center == pytest.approx((80.0, 210.0)) and arc.radius == pytest.approx(10.0)
+    assert arc.end == pytest.approx((76.6064, 219.4066), abs=1e-4)
+    # Table 3 lists the arc as 9.1105 and the last line as 237.4273, but its own
+    # tangent points give an arc of 2*10*asin(chord/20) = 9.0510 and a line of
+    # 237.4868; the three still sum to the paper's 471.0372.
+    chord = math.dist((70.50596, 213.1406), (76.6064, 219.4066))
+    paper_arc = 20 * math.asin(chord / 20)
+    assert paper_arc == pytest.approx(9.0510, abs=1e-3)
+    assert [s.length for s in segs] == pytest.approx([224.4994, paper_arc, 471.0372 - 224.4994 - paper_arc], abs=2e-3)
+    assert arc.direction == "cw"
+
+
+def test_seed_OA_time_at_the_speed_law(seed_planner, seed):
+    res = seed_planner.plan([seed.point("O"), seed.point("A")])
+    assert res.time == pytest.approx(96.0176, abs=1e-3)
+
+
+def test_straight_when_nothing_is_in_the_way():
+    scene = Scene("empty", (0, 0, 100, 100), 10.0, 10.0)
+    res = plan_route(scene, [(0, 0), (30, 40)])
+    assert res.length == pytest.approx(50.0)
+    assert len(res.path.segments) == 1
+
+
+def test_start_equals_goal_is_a_zero_length_path():
+    scene = Scene("empty", (0, 0, 100, 100), 10.0, 10.0)
+    res = plan_route(scene, [(5, 5), (5, 5)])
+    assert res.length == 0.0
+
+
+def test_walled_off_goal_has_no_path():
+    wall = PolygonObstacle("wall", ((40, -1), (60, -1), (60, 101), (40, 101)))
+    scene = Scene("wall", (0, 0, 100, 100), 10.0, 10.0, obstacles=(wall,))
+    with pytest.raises(NoPathError, match="no collision-free path"):
+        plan_route(scene, [(10, 50), (90, 50)])
+
+
+def test_gap_narrower_than_twice_the_clearance_is_closed():
+    # Two boxes 19.9 apart: grown by 10 they overlap, so the path must go around.
+    a = PolygonObstacle("a", ((40, 0), (60, 0), (60, 40.05), (40, 40.05)))
+    b = PolygonObstacle("b", ((40, 59.95), (60, 59.95), (60, 100), (40, 100)))
+    scene = Scene("gap", (0, 0, 100, 100), 10.0, 10.0, obstacles=(a, b))
+    with pytest.raises(NoPathError):
+        plan_route(scene, [(10, 50), (90, 50)])
+    wide = Scene("gap", (0, 0, 100, 100), 9.9, 9.9, obstacles=(a, b))
+    assert plan_route(wide, [(10, 50), (90, 50)]).length < 90
+
+
+def test_reflex_corners_carry_no_arc():
+    # A U shape whose inner corners are reflex; the path must wrap the outer ones.
+    u = PolygonObstacle("u", ((40, 20), (60, 20), (60, 80), (40, 80), (40, 70), (50, 70), (50, 30), (40, 30)))
+    scene = Scene("u", (0, 0, 100, 100), 5.0, 5.0, obstacles=(u,))
+    res = plan_route(scene, [(20, 50), (80, 50)])
+    for seg in res.path.segments:
+        if isinstance(seg, Arc):
+            assert seg.center in [(60.0, 20.0), (60.0, 80.0), (40.0, 20.0), (40.0, 80.0)]
+
+
+def test_turn_radius_above_clearance_sets_the_centre_back():
+    box = PolygonObstacle("box", ((40, 40), (60, 40), (60, 60), (40, 60)))
+    scene = Scene("r", (0, 0, 100, 100), 5.0, 10.0, obstacles=(box,))
+    res = plan_route(scene, [(20, 50), (80, 50)])
+    arcs = [s for s in res.path.segments if isinstance(s, Arc)]
+    assert arcs and all(a.radius == pytest.approx(10.0) for a in arcs)
+    report = check_path(res.path, scene, res.points)
+    assert report.ok and report.min_clearance >= 5.0 - 1e-6
+    # Shorter than with radius-10 arcs centred on the corners, longer than with radius 5.
+    tight = plan_route(scene.with_changes(min_turn_radius=5.0), [(20, 50), (80, 50)])
+    assert tight.length < res.length
+
+
+def test_circle_obstacle_is_wrapped_at_radius_plus_clearance():
+    disc = CircleObstacle("disc", (50, 50), 20)
+    scene = Scene("disc", (0, 0, 100, 100), 10.0, 10.0, obstacles=(disc,))
+    res = plan_route(scene, [(50, 5), (50, 95)])
+    arcs = [s for s in res.path.segments if isinstance(s, Arc)]
+    assert len(arcs) == 1 and arcs[0].radius == pytest.approx(30.0)
+    # Closed form: two tangents of length sqrt(45^2 - 30^2) and the arc between.
+    t = math.sqrt(45**2 - 30**2)
+    sweep = math.pi - 2 * math.acos(30 / 45)
+    assert res.length == pytest.approx(2 * t + 30 * sweep, abs=1e-9)
+
+
+@settings(max_examples=20, deadline=None, derandomize=True, suppress_health_check=list(HealthCheck))
+@given(seed=scene_seeds, n=st.integers(1, 5))
+def test_random_scenes_pass_the_checker_and_match_a_visibility_graph(seed, n):
+    scene = random_scene(seed, n)
+    rng = np.random.default_rng(seed + 1)
+    a, b = free_point(scene, rng), free_point(scene, rng)
+    if a is None or b is None:
+        return
+    ref = visibility_length(scene, a, b, quad_segs=6)
+    try:
+        res = plan_route(scene, [a, b])
+    except NoPathError:
+        assert math.isinf(ref)
+        return
+    assert check_path(res.path, scene, [a, b]).ok
+    assert res.length == pytest.approx(ref, rel=5e-3)
