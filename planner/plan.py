@@ -5,16 +5,16 @@ This is what the CLI and the tests call.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Sequence
 
 from .errors import PathCheckError, UnsupportedError
 from .geometry import Arc, Path, Point
 from .graph import TangentGraph, build_graph
-from .search import shortest_path
 from .scene import Scene
+from .search import shortest_path
 
-__all__ = ["OBJECTIVES", "PlanResult", "Planner", "plan_route", "path_time", "segment_table"]
+__all__ = ["OBJECTIVES", "PlanResult", "Planner", "path_time", "plan_route", "segment_table"]
 
 OBJECTIVES = ("length", "time")
 
@@ -42,8 +42,6 @@ def segment_table(path: Path, scene: Scene) -> list[dict]:
                 direction=seg.direction,
                 speed=float(scene.speed.turn_limit(seg.radius)),
             )
-        else:
-            row["speed"] = scene.speed.straight
         row["length"] = seg.length
         row["time"] = t
         rows.append(row)

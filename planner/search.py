@@ -24,8 +24,8 @@ from .graph import (
     Circle,
     TangentGraph,
     _concat_tangents,
-    _FreeArcs,
     _free_arcs,
+    _FreeArcs,
     _Tangents,
     _tangents_between,
 )
@@ -33,7 +33,7 @@ from .scene import Scene
 from .tangents import TWO_PI, ccw_gap
 from .tolerances import GEOMETRY_TOL
 
-__all__ = ["CostModel", "Terminal", "SearchResult", "search", "shortest_path", "sweep_between"]
+__all__ = ["CostModel", "QueryGraph", "SearchResult", "Terminal", "assemble", "search", "shortest_path", "sweep_between"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -46,7 +46,7 @@ class CostModel:
     turn_b: float = 0.1
 
     @classmethod
-    def for_scene(cls, scene: Scene, objective: str) -> "CostModel":
+    def for_scene(cls, scene: Scene, objective: str) -> CostModel:
         return cls(objective, scene.speed.straight, scene.speed.turn_a, scene.speed.turn_b)
 
     def line(self, length):
@@ -115,6 +115,87 @@ def _arc_ok(free: _FreeArcs, a_from, a_to, orient):
     return ok, np.maximum(diff, 0.0)
 
 
+class QueryGraph:
+    """The tangent graph of one query: the static graph plus route circles.
+
+    States are directed tangents. This is the adjacency every search method
+    walks (Dijkstra/A* here, the ant colony in :mod:`planner.aco`).
+    """
+
+    def __init__(self, graph: TangentGraph, extra: list[Circle], src_circles, tgt_circles, cost: CostModel) -> None:
+        scene = graph.scene
+        self.graph = graph
+        self.cost = cost
+        self.n_static = n_static = len(graph.circles)
+        self.circles = circles = list(graph.circles) + list(extra)
+        src = sorted({n_static + c for c in src_circles})
+        tgt = sorted({n_static + c for c in tgt_circles})
+        self.free = list(graph.free) + [_free_arcs(c, scene, graph.obstacles, graph.corners_of) for c in extra]
+        usable = [k for k, f in enumerate(graph.free) if f.whole or len(f.lo)]
+        pairs = [(s, k) for s in src for k in usable] + [(k, t) for t in tgt for k in usable]
+        pairs += [(s, t) for s in src for t in tgt if s != t]
+        added = _tangents_between(circles, np.array(pairs, dtype=int).reshape(-1, 2), scene, graph.obstacles)
+        t = _concat_tangents([graph.tangents, added])
+        # Keep tangents that leave a static or source circle and join a static or target circle.
+        leaves = np.zeros(len(circles), dtype=bool)
+        leaves[:n_static] = True
+        leaves[src] = True
+        joins = np.zeros(len(circles), dtype=bool)
+        joins[:n_static] = True
+        joins[tgt] = True
+        keep = leaves[t.frm] & joins[t.to]
+        self.tangents = t = _Tangents(*(getattr(t, f)[keep] for f in _Tangents.__slots__))
+        self.radii = np.array([c.radius for c in circles])
+        self.line_cost = cost.line(t.length)
+        key = t.frm * 2 + (t.s_from > 0)
+        order = np.argsort(key, kind="stable")
+        self._groups: dict[int, np.ndarray] = {}
+        if len(order):
+            cuts = np.flatnonzero(np.diff(key[order])) + 1
+            for chunk in np.split(order, cuts):
+                self._groups[int(key[chunk[0]])] = chunk
+
+    def orient_of(self, circle: int, orient: float) -> float:
+        """Points have one orientation, stored as +1."""
+        return 1.0 if self.radii[circle] == 0 else float(orient)
+
+    def leaving(self, circle: int, orient: float, angle: float | None):
+        """Tangents leaving ``circle`` (global index) driven in ``orient``, having
+        arrived at ``angle`` (None: anywhere on a point). Returns the feasible
+        tangents and the cost of the arc to each plus the tangent itself."""
+        o = self.orient_of(circle, orient)
+        deps = self._groups.get(int(circle * 2 + (o > 0)))
+        if deps is None:
+            return np.empty(0, dtype=int), np.empty(0)
+        r = self.radii[circle]
+        if r == 0:
+            return deps, self.line_cost[deps]
+        ok, sweep = _arc_ok(self.free[circle], angle, self.tangents.a1[deps], o)
+        step = self.cost.arc(r, sweep) + self.line_cost[deps]
+        return deps[ok], np.asarray(step)[ok]
+
+    def successors(self, e: int):
+        """Tangents that can follow tangent ``e`` on the circle it joins, and the
+        cost of the arc between plus the next tangent. Route circles have none."""
+        j = int(self.tangents.to[e])
+        if j >= self.n_static:
+            return np.empty(0, dtype=int), np.empty(0)
+        return self.leaving(j, float(self.tangents.s_to[e]), float(self.tangents.a2[e]))
+
+    def finish_cost(self, e: int, target: Terminal) -> float:
+        """Cost of driving from the end of tangent ``e`` to ``target`` on its
+        circle; inf when ``e`` does not join it or the arc is blocked."""
+        t = self.tangents
+        j = int(t.to[e])
+        c = self.n_static + target.circle
+        if j != c or float(t.s_to[e]) != self.orient_of(c, target.orient):
+            return math.inf
+        if self.radii[c] == 0:
+            return 0.0
+        ok, sweep = _arc_ok(self.free[c], np.array([t.a2[e]]), np.array([target.angle]), t.s_to[e])
+        return float(self.cost.arc(self.radii[c], sweep[0])) if ok[0] else math.inf
+
+
 def search(
     graph: TangentGraph,
     extra: list[Circle],
@@ -130,50 +211,14 @@ def search(
     ``sources`` and ``targets`` index. With several targets the heuristic is
     zero and the search runs until every target is settled.
     """
-    scene = graph.scene
-    n_static = len(graph.circles)
-    circles = list(graph.circles) + list(extra)
-    src_circles = sorted({n_static + s.circle for s in sources})
-    tgt_circles = sorted({n_static + t.circle for t in targets})
-    extra_free = [_free_arcs(c, scene, graph.obstacles, graph.corners_of) for c in extra]
-    free = list(graph.free) + extra_free
-    usable = [k for k, f in enumerate(graph.free) if f.whole or len(f.lo)]
-    pairs = (
-        [(s, k) for s in src_circles for k in usable]
-        + [(k, t) for t in tgt_circles for k in usable]
-        + [(s, t) for s in src_circles for t in tgt_circles if s != t]
-    )
-    added = _tangents_between(circles, np.array(pairs, dtype=int).reshape(-1, 2), scene, graph.obstacles)
-    t = _concat_tangents([graph.tangents, added])
-    # Keep tangents that leave a static or source circle and join a static or target circle.
-    is_src = np.zeros(len(circles), dtype=bool)
-    is_src[:n_static] = True
-    is_src[src_circles] = True
-    is_tgt = np.zeros(len(circles), dtype=bool)
-    is_tgt[:n_static] = True
-    is_tgt[tgt_circles] = True
-    keep = is_src[t.frm] & is_tgt[t.to]
-    t = _Tangents(*(getattr(t, f)[keep] for f in _Tangents.__slots__))
-    radii = np.array([c.radius for c in circles])
-    line_cost = cost.line(t.length)
-
-    key = t.frm * 2 + (t.s_from > 0)
-    order = np.argsort(key, kind="stable")
-    groups: dict[int, np.ndarray] = {}
-    if len(order):
-        cuts = np.flatnonzero(np.diff(key[order])) + 1
-        for chunk in np.split(order, cuts):
-            groups[int(key[chunk[0]])] = chunk
-
-    # Targets by (circle, orientation).
-    tgt_by_group: dict[int, list[int]] = {}
+    q = QueryGraph(graph, extra, [s.circle for s in sources], [t.circle for t in targets], cost)
+    t, n_static = q.tangents, q.n_static
+    targets_at: dict[int, list[int]] = {}
     for ti, tg in enumerate(targets):
-        c = n_static + tg.circle
-        o = 1.0 if radii[c] == 0 else tg.orient
-        tgt_by_group.setdefault(int(c * 2 + (o > 0)), []).append(ti)
+        targets_at.setdefault(n_static + tg.circle, []).append(ti)
 
-    if stop_at_first and len(targets) == 1 and radii[n_static + targets[0].circle] == 0:
-        gx, gy = circles[n_static + targets[0].circle].center
+    if stop_at_first and len(targets) == 1 and q.radii[n_static + targets[0].circle] == 0:
+        gx, gy = q.circles[n_static + targets[0].circle].center
         h = cost.lower_bound(np.hypot(t.p2[:, 0] - gx, t.p2[:, 1] - gy))
     else:
         h = np.zeros(len(t.length))
@@ -184,17 +229,8 @@ def search(
     origin = np.full(n_t, -1, dtype=int)
     heap: list[tuple[float, float, int]] = []
     for si, src in enumerate(sources):
-        c = n_static + src.circle
-        o = 1.0 if radii[c] == 0 else src.orient
-        deps = groups.get(int(c * 2 + (o > 0)))
-        if deps is None:
-            continue
-        if radii[c] == 0:
-            ok, sweep = np.ones(len(deps), dtype=bool), np.zeros(len(deps))
-        else:
-            ok, sweep = _arc_ok(free[c], src.angle, t.a1[deps], o)
-        new = src.cost + cost.arc(radii[c], sweep) + line_cost[deps]
-        for e, c2 in zip(deps[ok], np.asarray(new)[ok]):
+        deps, step = q.leaving(n_static + src.circle, src.orient, src.angle)
+        for e, c2 in zip(deps, src.cost + step):
             if c2 < best[e]:
                 best[e], origin[e] = c2, si
                 heapq.heappush(heap, (c2 + h[e], c2, int(e)))
@@ -217,33 +253,15 @@ def search(
         if done[e] or c_now > best[e]:
             continue
         done[e] = True
-        j = int(t.to[e])
-        s = float(t.s_to[e])
-        g = int(j * 2 + (s > 0))
-        for ti in tgt_by_group.get(g, ()):
-            if radii[j] == 0:
-                ok, sweep = True, 0.0
-            else:
-                oks, sweeps = _arc_ok(free[j], np.array([t.a2[e]]), np.array([targets[ti].angle]), s)
-                ok, sweep = bool(oks[0]), float(sweeps[0])
-            if ok:
-                c_fin = c_now + float(cost.arc(radii[j], sweep))
-                if c_fin < final[ti]:
-                    final[ti], final_edge[ti] = c_fin, e
-                    heapq.heappush(heap, (c_fin, c_fin, -ti - 1))
-        if j >= n_static:
-            continue  # route circles are only entered at the end
-        deps = groups.get(g)
-        if deps is None:
-            continue
-        r = radii[j]
-        if r == 0:
-            ok, sweep = np.ones(len(deps), dtype=bool), np.zeros(len(deps))
-        else:
-            ok, sweep = _arc_ok(free[j], t.a2[e], t.a1[deps], s)
-        new = c_now + cost.arc(r, sweep) + line_cost[deps]
-        better = ok & (new < best[deps]) & ~done[deps]
-        for e2, c2 in zip(deps[better], np.asarray(new)[better]):
+        for ti in targets_at.get(int(t.to[e]), ()):
+            c_fin = c_now + q.finish_cost(e, targets[ti])
+            if c_fin < final[ti]:
+                final[ti], final_edge[ti] = c_fin, e
+                heapq.heappush(heap, (c_fin, c_fin, -ti - 1))
+        deps, step = q.successors(e)
+        new = c_now + step
+        better = (new < best[deps]) & ~done[deps]
+        for e2, c2 in zip(deps[better], new[better]):
             best[e2] = c2
             parent[e2] = e
             origin[e2] = origin[e]
@@ -262,7 +280,7 @@ def search(
             chain.append(e)
             e = int(parent[e])
         chains.append(chain[::-1])
-    return SearchResult(final, src_used, chains, t, circles, list(sources), list(targets))
+    return SearchResult(final, src_used, chains, t, q.circles, list(sources), list(targets))
 
 
 def assemble(result: SearchResult, ti: int, n_static: int, *, include_source_arc: bool = True,

@@ -38,7 +38,7 @@ def format_table(result: PlanResult) -> str:
         radius = f"{r['radius']:.4f}" if r["type"] == "arc" else ""
         lines.append(
             f"{i:>3}  {_xy(r['start']):<22} {_xy(r['end']):<22} {r['type']:<5} {centre:<22} {radius:>8} "
-            f"{r['speed']:>7.4f} {r['length']:>10.4f} {r['time']:>9.4f}"
+            f"{r.get('speed', result.scene.speed.straight):>7.4f} {r['length']:>10.4f} {r['time']:>9.4f}"
         )
     lines.append("-" * len(head))
     lines.append(f"total length {result.length:.4f} u, time {result.time:.4f} s")
