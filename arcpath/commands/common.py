@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import os
 from pathlib import Path as FilePath
 
 from planner.scene import Scene
 
-__all__ = ["DEFAULT_SCENE", "add_scene_args", "load_scene_arg", "resolve_route"]
+__all__ = ["DEFAULT_SCENE", "add_scene_args", "load_scene_arg", "png_path", "resolve_route"]
 
 #: The bundled seed scene.
 DEFAULT_SCENE = FilePath(__file__).resolve().parents[2] / "scenes" / "cumcm2012.toml"
@@ -23,6 +24,22 @@ def add_scene_args(p: argparse.ArgumentParser, *, route_required: bool = True) -
         help="route points in order: names from the scene or x,y",
     )
     p.add_argument("--objective", choices=("length", "time"), default="length", help="what to minimise")
+
+
+def png_path(text: str) -> str:
+    """``type=`` for an output PNG option: checked before any work, so a bad name
+    is a one-line usage error (exit 2), not a traceback after planning."""
+    path = FilePath(text)
+    if path.suffix.lower() != ".png":
+        raise argparse.ArgumentTypeError(f"{text}: expected a file name ending in .png")
+    if path.is_dir():
+        raise argparse.ArgumentTypeError(f"{text} is a directory")
+    parent = path.parent
+    if not parent.is_dir():
+        raise argparse.ArgumentTypeError(f"{text}: directory {parent} does not exist")
+    if not os.access(parent, os.W_OK) or (path.exists() and not os.access(path, os.W_OK)):
+        raise argparse.ArgumentTypeError(f"{text}: not writable")
+    return text
 
 
 def load_scene_arg(path: str) -> Scene:

@@ -7,7 +7,7 @@ import json
 
 from planner.plan import PlanResult, Planner
 
-from .common import add_scene_args, load_scene_arg, resolve_route
+from .common import add_scene_args, load_scene_arg, png_path, resolve_route
 
 __all__ = ["add_parser", "run", "format_table"]
 
@@ -16,7 +16,7 @@ def add_parser(sub) -> None:
     p = sub.add_parser("plan", help="plan a path and print it", description="Plan an exact line-arc path.")
     add_scene_args(p)
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
-    p.add_argument("--plot", metavar="FILE.png", help="draw the scene and the path to a PNG")
+    p.add_argument("--plot", metavar="FILE.png", type=png_path, help="draw the scene and the path to a PNG")
     p.set_defaults(run=run)
 
 
