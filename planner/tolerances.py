@@ -13,6 +13,8 @@ __all__ = [
     "HEADING_TOL",
     "LENGTH_MATCH_TOL",
     "WAYPOINT_TOL",
+    "SPEED_TOL",
+    "TRACKING_TOL",
 ]
 
 #: Two points closer than this are the same point (u). Far above float64
@@ -39,3 +41,13 @@ LENGTH_MATCH_TOL: float = 1e-3
 
 #: A route point counts as visited when the path passes within this (u).
 WAYPOINT_TOL: float = 1e-6
+
+#: The simulation's rollover monitor flags a measured speed only when it
+#: exceeds the speed law's limit by more than this (u/s): float round-off in
+#: the physics solver, far below any speed a margin is made of.
+SPEED_TOL: float = 1e-6
+
+#: A simulated robot tracks its path to this (u): the simulation's clearance
+#: monitor flags a robot centre closer than ``clearance - TRACKING_TOL`` to an
+#: obstacle, and clean runs keep their cross-track error below it.
+TRACKING_TOL: float = 0.2

@@ -1,0 +1,19 @@
+"""Physics simulation of a differential-drive robot tracking a planned path (pymunk)."""
+
+from .params import RobotParams, SimParams
+from .run import planned_time, simulate
+from .types import END_REASONS, EVENT_KINDS, STEP_KEYS, Event, Recorder, SimResult, Trace
+
+__all__ = [
+    "RobotParams",
+    "SimParams",
+    "simulate",
+    "planned_time",
+    "Event",
+    "Trace",
+    "SimResult",
+    "Recorder",
+    "EVENT_KINDS",
+    "END_REASONS",
+    "STEP_KEYS",
+]

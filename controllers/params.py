@@ -1,0 +1,91 @@
+"""Parameters of the path-tracking controller."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+__all__ = ["PursuitParams"]
+
+
+def _check(name: str, value: float, lo: float, hi: float = math.inf, *, lo_open: bool = False) -> None:
+    ok = math.isfinite(value) and (value > lo if lo_open else value >= lo) and value <= hi
+    if not ok:
+        bound = f"> {lo}" if lo_open else f">= {lo}"
+        if math.isfinite(hi):
+            bound += f" and <= {hi}"
+        raise ValueError(f"PursuitParams.{name} must be finite and {bound}, got {value!r}")
+
+
+@dataclass(frozen=True, slots=True)
+class PursuitParams:
+    """Tuning of :class:`controllers.pursuit.PurePursuitController`.
+
+    Attributes
+    ----------
+    lookahead_gain : s
+        Lookahead distance per unit speed: ``L = clamp(k * v, L_min, L_max)``.
+    lookahead_min, lookahead_max : u
+        Bounds of the lookahead distance (arc length along the path).
+    speed_margin : fraction in [0, 0.5)
+        Arcs of the path are driven at ``v(rho) * (1 - speed_margin)``.
+    radius_margin : fraction in [0, 0.5)
+        The commanded curvature ``kappa`` caps the speed at
+        ``v(1 / (|kappa| * (1 + radius_margin)))``: the turn limit of a
+        slightly tighter turn than the one commanded. Negligible on straights
+        and wide arcs, where ``v(rho)`` is flat.
+    max_decel : u/s^2
+        Deceleration the speed profile plans with before each arc.
+    goal_decel : u/s^2
+        Deceleration of the final approach (stop at the path's end).
+    creep_speed : u/s
+        Least speed of the final approach, so the goal is reached in finite time.
+    goal_tolerance : u
+        The goal is reached when the robot is this close to the path's end
+        (and its progress is within this of the path's length).
+    preview_time : s
+        The feed-forward curvature is read this far ahead (``s + v * t``) to
+        make up for the command's hold and the wheels' rate limit.
+    max_curvature : 1/u
+        The curvature command is clamped to +-this (and to at least the
+        feed-forward's magnitude). It bounds how much a correction can slow
+        the robot through the turn-speed limit, so a transient heading error
+        cannot brake it to a standstill.
+    progress_window : u
+        The progress is searched within this arc length either side of the
+        previous progress (keeps it from jumping across a U-turn).
+    limit_turn_speed : bool
+        False disables every turn-speed limit (the arcs' and the commanded
+        curvature's): the robot drives ``v0`` through turns. For tests that
+        show the rollover monitor firing.
+    """
+
+    lookahead_gain: float = 0.6
+    lookahead_min: float = 2.0
+    lookahead_max: float = 5.0
+    speed_margin: float = 0.01
+    radius_margin: float = 0.001
+    max_decel: float = 10.0
+    goal_decel: float = 10.0
+    creep_speed: float = 0.2
+    goal_tolerance: float = 0.1
+    preview_time: float = 0.05
+    max_curvature: float = 1.0 / 9.5
+    progress_window: float = 3.0
+    limit_turn_speed: bool = True
+
+    def __post_init__(self) -> None:
+        _check("lookahead_gain", self.lookahead_gain, 0.0)
+        _check("lookahead_min", self.lookahead_min, 0.0, lo_open=True)
+        _check("lookahead_max", self.lookahead_max, self.lookahead_min)
+        _check("speed_margin", self.speed_margin, 0.0, 0.5)
+        _check("radius_margin", self.radius_margin, 0.0, 0.5)
+        _check("max_decel", self.max_decel, 0.0, lo_open=True)
+        _check("goal_decel", self.goal_decel, 0.0, lo_open=True)
+        _check("creep_speed", self.creep_speed, 0.0, lo_open=True)
+        _check("goal_tolerance", self.goal_tolerance, 0.0, lo_open=True)
+        _check("preview_time", self.preview_time, 0.0, 1.0)
+        _check("max_curvature", self.max_curvature, 0.0, lo_open=True)
+        _check("progress_window", self.progress_window, 0.0, lo_open=True)
+        if not isinstance(self.limit_turn_speed, bool):
+            raise ValueError(f"PursuitParams.limit_turn_speed must be a bool, got {self.limit_turn_speed!r}")

@@ -1,0 +1,167 @@
+"""Parameters of the simulated robot and of a simulation run."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from planner.tolerances import TRACKING_TOL
+
+__all__ = ["RobotParams", "SimParams"]
+
+
+def _check(owner: str, name: str, value: float, lo: float, hi: float = math.inf, *, lo_open: bool = True) -> None:
+    ok = isinstance(value, (int, float)) and math.isfinite(value) and (value > lo if lo_open else value >= lo)
+    ok = ok and value <= hi
+    if not ok:
+        bound = f"> {lo}" if lo_open else f">= {lo}"
+        if math.isfinite(hi):
+            bound += f" and <= {hi}"
+        raise ValueError(f"{owner}.{name} must be finite and {bound}, got {value!r}")
+
+
+@dataclass(frozen=True, slots=True)
+class RobotParams:
+    """A differential-drive robot.
+
+    Attributes
+    ----------
+    radius : u
+        Radius of the circular footprint (the collision shape).
+    track_width : u
+        Distance ``b`` between the wheels.
+    mass : mass units
+    moment : mass * u^2, or None
+        Moment of inertia about the centre; None means a uniform disc,
+        ``mass * radius^2 / 2``.
+    wheel_max_speed : u/s
+        Each wheel's ground speed is clamped to +-this.
+    wheel_max_accel : u/s^2
+        Each wheel's speed changes at most this fast (both wheels are slewed
+        along the same line in wheel space, so a turn's curvature blends
+        linearly into the next).
+    drive_force : force units (mass * u / s^2)
+        Traction: the largest force the wheels exert to make the body follow
+        them (the limit of the linear drive joint).
+    drive_torque : mass * u^2 / s^2
+        The largest torque of the angular drive joint.
+    friction, elasticity : dimensionless
+        Contact properties of the footprint.
+    """
+
+    radius: float = 2.0
+    track_width: float = 4.0
+    mass: float = 10.0
+    moment: float | None = None
+    wheel_max_speed: float = 7.5
+    wheel_max_accel: float = 20.0
+    drive_force: float = 400.0
+    drive_torque: float = 800.0
+    friction: float = 0.5
+    elasticity: float = 0.0
+
+    def __post_init__(self) -> None:
+        o = "RobotParams"
+        _check(o, "radius", self.radius, 0.0)
+        _check(o, "track_width", self.track_width, 0.0)
+        _check(o, "mass", self.mass, 0.0)
+        if self.moment is None:
+            object.__setattr__(self, "moment", 0.5 * self.mass * self.radius**2)
+        _check(o, "moment", self.moment, 0.0)
+        _check(o, "wheel_max_speed", self.wheel_max_speed, 0.0)
+        _check(o, "wheel_max_accel", self.wheel_max_accel, 0.0)
+        _check(o, "drive_force", self.drive_force, 0.0)
+        _check(o, "drive_torque", self.drive_torque, 0.0)
+        _check(o, "friction", self.friction, 0.0, lo_open=False)
+        _check(o, "elasticity", self.elasticity, 0.0, 1.0, lo_open=False)
+
+
+@dataclass(frozen=True, slots=True)
+class SimParams:
+    """How a run is simulated and judged.
+
+    Attributes
+    ----------
+    dt : s
+        Physics step (default 1/240 s).
+    control_rate : Hz
+        Controller updates per second; ``1 / (dt * control_rate)`` must be a
+        whole number of physics steps.
+    time_limit : s, or None
+        The run ends with a fault when the goal is not reached by then. None
+        means ``time_limit_factor * planned_time + time_limit_slack``.
+    time_limit_factor : dimensionless
+    time_limit_slack : s
+    max_cross_track : u
+        A cross-track error above this ends the run (tracking fault).
+    clearance_tol : u
+        The clearance monitor flags a robot centre closer than
+        ``scene.clearance - clearance_tol`` to an obstacle.
+    stop_on_rollover : bool
+        End the run at the first rollover.
+    speed_scale : dimensionless
+        The controller's speed and turn-rate commands are multiplied by this
+        (curvature unchanged) before they reach the wheels: 1 normally; above
+        1 in tests that show the rollover monitor firing.
+    stall_time : s
+    stall_distance : u
+        The run ends (stalled) when the progress along the path grows by less
+        than ``stall_distance`` in ``stall_time``: the robot is stuck.
+    max_speed : u/s
+        A body faster than this (or a non-finite state) ends the run.
+    batch_steps : steps
+        Monitors run on (and the recorder receives) batches of this many
+        physics steps.
+    progress_interval : s of wall time
+        Least time between two calls of the ``progress`` callback.
+    turn_radius_cap : u
+        ``turn_radius`` sent to the recorder is capped at this (straights are
+        infinite in the trace).
+    """
+
+    dt: float = 1.0 / 240.0
+    control_rate: float = 60.0
+    time_limit: float | None = None
+    time_limit_factor: float = 1.5
+    time_limit_slack: float = 20.0
+    max_cross_track: float = 2.0
+    clearance_tol: float = TRACKING_TOL
+    stop_on_rollover: bool = True
+    speed_scale: float = 1.0
+    stall_time: float = 5.0
+    stall_distance: float = 0.05
+    max_speed: float = 100.0
+    batch_steps: int = 960
+    progress_interval: float = 0.1
+    turn_radius_cap: float = 1000.0
+
+    def __post_init__(self) -> None:
+        o = "SimParams"
+        _check(o, "dt", self.dt, 0.0, 0.1)
+        _check(o, "control_rate", self.control_rate, 0.0)
+        ratio = 1.0 / (self.dt * self.control_rate)
+        if ratio < 1.0 - 1e-9 or abs(ratio - round(ratio)) > 1e-6:
+            raise ValueError(
+                f"SimParams: 1 / (dt * control_rate) must be a whole number of physics steps, got {ratio:g}"
+            )
+        if self.time_limit is not None:
+            _check(o, "time_limit", self.time_limit, 0.0)
+        _check(o, "time_limit_factor", self.time_limit_factor, 0.0)
+        _check(o, "time_limit_slack", self.time_limit_slack, 0.0, lo_open=False)
+        _check(o, "max_cross_track", self.max_cross_track, 0.0)
+        _check(o, "clearance_tol", self.clearance_tol, 0.0, lo_open=False)
+        if not isinstance(self.stop_on_rollover, bool):
+            raise ValueError(f"SimParams.stop_on_rollover must be a bool, got {self.stop_on_rollover!r}")
+        _check(o, "speed_scale", self.speed_scale, 0.0, 100.0)
+        _check(o, "stall_time", self.stall_time, 0.0)
+        _check(o, "stall_distance", self.stall_distance, 0.0, lo_open=False)
+        _check(o, "max_speed", self.max_speed, 0.0)
+        if not (isinstance(self.batch_steps, int) and self.batch_steps >= 1):
+            raise ValueError(f"SimParams.batch_steps must be an int >= 1, got {self.batch_steps!r}")
+        _check(o, "progress_interval", self.progress_interval, 0.0, lo_open=False)
+        _check(o, "turn_radius_cap", self.turn_radius_cap, 0.0)
+
+    @property
+    def substeps(self) -> int:
+        """Physics steps per controller update."""
+        return int(round(1.0 / (self.dt * self.control_rate)))

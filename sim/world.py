@@ -1,0 +1,224 @@
+"""The pymunk world: static obstacles and walls, and a differential-drive robot.
+
+The robot is a dynamic body with a circular footprint. It is driven the way
+pymunk's tank example drives its tank: a kinematic *control body* is given
+the velocity and turn rate of the wheels, and two force-limited joints drag
+the robot body after it (a :class:`pymunk.PivotJoint` for the velocity, a
+:class:`pymunk.GearJoint` for the turn rate; both with ``max_bias = 0`` so
+they only match velocities and never correct positions). The robot's
+position is never written: contacts push back on it, and the drive cannot
+push harder than :attr:`RobotParams.drive_force`.
+
+Every obstacle is a static shape (a polygon as one convex :class:`pymunk.Poly`,
+or triangles when it is not convex; a circle as a :class:`pymunk.Circle`).
+The floor's edge is four static segments placed one footprint radius
+outside the bounds, so the robot's centre may reach the boundary itself
+(the scene's rule for the point robot) but not cross it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import pymunk
+import shapely
+from shapely.geometry import Polygon as _ShapelyPolygon
+
+from controllers.drive import body_speeds
+from planner.geometry import Point
+from planner.scene import CircleObstacle, PolygonObstacle, Scene, signed_area
+from planner.tolerances import GEOMETRY_TOL
+
+from .params import RobotParams
+
+__all__ = [
+    "ROBOT_TYPE",
+    "OBSTACLE_TYPE",
+    "WALL_TYPE",
+    "WALL_NAME",
+    "Contact",
+    "convex_pieces",
+    "World",
+]
+
+#: pymunk collision types.
+ROBOT_TYPE = 1
+OBSTACLE_TYPE = 2
+WALL_TYPE = 3
+
+#: Obstacle name reported for contacts with the floor's edge.
+WALL_NAME = "bounds"
+
+_WALL_RADIUS = 1.0  # u; thick walls so nothing tunnels through them
+
+
+@dataclass(frozen=True, slots=True)
+class Contact:
+    """A contact that began: time (s), robot centre (u), obstacle name, contact point (u)."""
+
+    t: float
+    position: Point
+    obstacle: str
+    point: Point
+
+
+def _is_convex(vertices: tuple[Point, ...]) -> bool:
+    n = len(vertices)
+    for i in range(n):
+        (x0, y0), (x1, y1), (x2, y2) = vertices[i], vertices[(i + 1) % n], vertices[(i + 2) % n]
+        if (x1 - x0) * (y2 - y1) - (y1 - y0) * (x2 - x1) < -GEOMETRY_TOL:
+            return False
+    return True
+
+
+def convex_pieces(vertices: tuple[Point, ...]) -> list[tuple[Point, ...]]:
+    """Split a simple polygon (u) into convex pieces that tile it exactly.
+
+    A convex polygon is returned whole; any other is cut into the triangles
+    of its constrained Delaunay triangulation (which uses only the polygon's
+    own vertices and stays inside it). Each piece is counter-clockwise.
+    """
+    verts = tuple((float(x), float(y)) for x, y in vertices)
+    if signed_area(verts) < 0:
+        verts = tuple(reversed(verts))
+    if _is_convex(verts):
+        return [verts]
+    tris = shapely.constrained_delaunay_triangles(_ShapelyPolygon(verts))
+    pieces = []
+    for tri in shapely.get_parts(tris):
+        coords = tuple((float(x), float(y)) for x, y in list(tri.exterior.coords)[:-1])
+        if abs(signed_area(coords)) <= GEOMETRY_TOL:
+            continue
+        if signed_area(coords) < 0:
+            coords = tuple(reversed(coords))
+        pieces.append(coords)
+    return pieces
+
+
+class World:
+    """A pymunk space holding the scene and the robot.
+
+    Parameters
+    ----------
+    scene : the obstacles and bounds
+    robot : the robot's parameters
+    start : (x, y, heading), u and rad: the robot's initial pose, at rest
+
+    Attributes
+    ----------
+    space, body, control : the pymunk space, robot body and kinematic control body
+    time : s, simulated time
+    contacts : every :class:`Contact` that began, in order
+    shape_names : obstacle name of each static shape
+    """
+
+    def __init__(self, scene: Scene, robot: RobotParams, start: tuple[float, float, float]) -> None:
+        self.scene = scene
+        self.robot = robot
+        self.time = 0.0
+        self.contacts: list[Contact] = []
+        self.shape_names: dict[pymunk.Shape, str] = {}
+        self.wheel_left = 0.0
+        self.wheel_right = 0.0
+        self._target_left = 0.0
+        self._target_right = 0.0
+        self._t_step = 0.0
+
+        space = pymunk.Space()
+        space.gravity = (0.0, 0.0)
+        self.space = space
+
+        x, y, heading = start
+        body = pymunk.Body(robot.mass, robot.moment)
+        body.position = (x, y)
+        body.angle = heading
+        foot = pymunk.Circle(body, robot.radius)
+        foot.collision_type = ROBOT_TYPE
+        foot.friction = robot.friction
+        foot.elasticity = robot.elasticity
+        control = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+        control.position = (x, y)
+        control.angle = heading
+        pivot = pymunk.PivotJoint(control, body, (0.0, 0.0), (0.0, 0.0))
+        pivot.max_bias = 0.0
+        pivot.max_force = robot.drive_force
+        gear = pymunk.GearJoint(control, body, 0.0, 1.0)
+        gear.max_bias = 0.0
+        gear.max_force = robot.drive_torque
+        space.add(body, foot, control, pivot, gear)
+        self.body, self.footprint, self.control = body, foot, control
+
+        static = space.static_body
+        for ob in scene.obstacles:
+            if isinstance(ob, PolygonObstacle):
+                shapes = [pymunk.Poly(static, piece) for piece in convex_pieces(ob.vertices)]
+            elif isinstance(ob, CircleObstacle):
+                shapes = [pymunk.Circle(static, ob.radius, ob.center)]
+            else:  # pragma: no cover - the scene types are closed
+                raise TypeError(f"unknown obstacle type {type(ob).__name__}")
+            for sh in shapes:
+                sh.collision_type = OBSTACLE_TYPE
+                sh.friction = robot.friction
+                sh.elasticity = robot.elasticity
+                self.shape_names[sh] = ob.name
+            space.add(*shapes)
+
+        xmin, ymin, xmax, ymax = scene.bounds
+        off = robot.radius + _WALL_RADIUS
+        corners = [(xmin - off, ymin - off), (xmax + off, ymin - off), (xmax + off, ymax + off), (xmin - off, ymax + off)]
+        for i in range(4):
+            wall = pymunk.Segment(static, corners[i], corners[(i + 1) % 4], _WALL_RADIUS)
+            wall.collision_type = WALL_TYPE
+            wall.friction = robot.friction
+            wall.elasticity = robot.elasticity
+            self.shape_names[wall] = WALL_NAME
+            space.add(wall)
+
+        space.on_collision(ROBOT_TYPE, OBSTACLE_TYPE, begin=self._on_contact)
+        space.on_collision(ROBOT_TYPE, WALL_TYPE, begin=self._on_contact)
+
+    def _on_contact(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data) -> None:
+        a, b = arbiter.shapes
+        other = b if a is self.footprint else a
+        pts = arbiter.contact_point_set.points
+        point = (float(pts[0].point_a.x), float(pts[0].point_a.y)) if pts else (math.nan, math.nan)
+        p = self.body.position
+        self.contacts.append(Contact(self._t_step, (float(p.x), float(p.y)), self.shape_names.get(other, "?"), point))
+
+    def set_wheel_targets(self, left: float, right: float) -> None:
+        """Wheel speed set-points (u/s), clamped to the wheel's top speed."""
+        top = self.robot.wheel_max_speed
+        self._target_left = min(max(left, -top), top)
+        self._target_right = min(max(right, -top), top)
+
+    def step(self, dt: float) -> None:
+        """Advance ``dt`` (s): slew the wheels toward their set-points, drive the
+        control body at the wheels' velocity and turn rate, step the physics."""
+        dl = self._target_left - self.wheel_left
+        dr = self._target_right - self.wheel_right
+        big = max(abs(dl), abs(dr))
+        lim = self.robot.wheel_max_accel * dt
+        if big > lim:
+            f = lim / big
+            dl *= f
+            dr *= f
+        self.wheel_left += dl
+        self.wheel_right += dr
+        v, omega = body_speeds(self.wheel_left, self.wheel_right, self.robot.track_width)
+        # pymunk moves a body with the velocity solved in the previous step, so
+        # the velocity solved now moves it during the next step, while its
+        # angle turns from (angle + current turn rate * dt) by omega * dt:
+        # drive along the heading at the middle of that step (exact on a
+        # circle up to O((omega dt)^2) in length).
+        th = self.body.angle + (self.body.angular_velocity + 0.5 * omega) * dt
+        self.control.velocity = (v * math.cos(th), v * math.sin(th))
+        self.control.angular_velocity = omega
+        self._t_step = self.time + dt
+        self.space.step(dt)
+        self.time = self._t_step
+
+    def pose(self) -> tuple[float, float, float]:
+        """(x, y, heading) of the body, u and rad."""
+        p = self.body.position
+        return float(p.x), float(p.y), float(self.body.angle)
