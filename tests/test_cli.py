@@ -4,6 +4,7 @@ JSON object or a PNG."""
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 import os
@@ -91,7 +92,7 @@ def arcpath_command() -> list[str]:
 def run_process(*argv: str, cwd: Path = REPO) -> subprocess.CompletedProcess:
     env = dict(os.environ, MPLBACKEND="Agg")
     return subprocess.run(
-        [*arcpath_command(), *argv], cwd=cwd, env=env, capture_output=True, text=True, timeout=60
+        [*arcpath_command(), *argv], check=False, cwd=cwd, env=env, capture_output=True, text=True, timeout=60
     )
 
 
@@ -139,8 +140,10 @@ BAD_SCENES = {
     ),
     "fewer than 3 distinct vertices": (
         _obstacle("polygon = [[10, 70], [20, 80], [10, 70], [20, 80]]"),
-        "obstacles[2].polygon: needs at least 3 distinct vertices, got 2: "
-        "[[10, 70], [20, 80], [10, 70], [20, 80]]",
+        (
+            "obstacles[2].polygon: needs at least 3 distinct vertices, got 2: "
+            "[[10, 70], [20, 80], [10, 70], [20, 80]]"
+        ),
     ),
     "zero-area polygon": (
         _obstacle("polygon = [[10, 70], [20, 80], [30, 90]]"),
@@ -148,8 +151,10 @@ BAD_SCENES = {
     ),
     "crossing edges": (
         _obstacle("polygon = [[10, 70], [30, 70], [10, 90], [30, 90]]"),
-        "obstacles[2].polygon: outline crosses or touches itself at (20, 80), on edges 2-3, 4-1 "
-        "(vertices numbered from 1)",
+        (
+            "obstacles[2].polygon: outline crosses or touches itself at (20, 80), on edges 2-3, 4-1 "
+            "(vertices numbered from 1)"
+        ),
     ),
     "non-finite number": (
         BASE.replace("clearance = 2", "clearance = inf"),
@@ -362,7 +367,7 @@ def test_plan_json_is_one_object(capsys):
             assert s["direction"] in ("cw", "ccw")
     assert segments[0]["start"] == [0.0, 0.0]
     assert segments[-1]["end"] == [300.0, 300.0]
-    for a, b in zip(segments, segments[1:]):
+    for a, b in itertools.pairwise(segments):
         assert math.dist(a["end"], b["start"]) < 1e-9
     assert sum(s["length"] for s in segments) == pytest.approx(result["length"], rel=1e-12)
     assert sum(s["time"] for s in segments) == pytest.approx(result["time"], rel=1e-12)
@@ -442,7 +447,7 @@ def test_process_plan_imports_no_plotting_or_scipy():
         "    rc = main(['plan', '--route', 'O', 'B', '--json'])\n"
         "print(rc, sorted(m for m in ('matplotlib', 'scipy', 'pymunk', 'rerun') if m in sys.modules))\n"
     )
-    res = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, timeout=60)
+    res = subprocess.run([sys.executable, "-c", code], check=False, cwd=REPO, capture_output=True, text=True, timeout=60)
     assert res.stderr == ""
     assert res.stdout.strip() == "0 []"
 
