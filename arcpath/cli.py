@@ -8,12 +8,18 @@ and keeps its traceback.
 
 from __future__ import annotations
 
-import argparse
-import importlib
-import sys
+import os
+
+# The route refinement makes thousands of tiny L-BFGS-B steps; OpenBLAS's
+# thread pool costs more than it saves on them. Set before NumPy loads.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import argparse  # noqa: E402
+import importlib  # noqa: E402
+import sys  # noqa: E402
 from typing import Sequence
 
-from planner.errors import EXIT_INPUT, ArcpathError
+from planner.errors import EXIT_INPUT, ArcpathError  # noqa: E402
 
 __all__ = ["main", "COMMANDS"]
 

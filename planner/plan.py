@@ -10,9 +10,9 @@ from dataclasses import dataclass, field
 
 from .errors import PathCheckError, UnsupportedError
 from .geometry import Arc, Path, Point
-from .graph import TangentGraph, build_graph
+from .graph import TangentGraph
+from .route import RouteParams, graph_for, plan_path
 from .scene import Scene
-from .search import shortest_path
 
 __all__ = ["OBJECTIVES", "PlanResult", "Planner", "path_time", "plan_route", "segment_table"]
 
@@ -83,17 +83,23 @@ class PlanResult:
 
 
 class Planner:
-    """Plans routes on one scene, reusing its tangent graph between queries."""
+    """Plans routes on one scene, reusing its tangent graphs between queries."""
 
-    def __init__(self, scene: Scene) -> None:
+    def __init__(self, scene: Scene, params: RouteParams | None = None) -> None:
         self.scene = scene
-        self._graph: TangentGraph | None = None
+        self.params = params if params is not None else RouteParams()
+        self._graphs: dict[str, TangentGraph] = {}
+
+    def graph_for(self, objective: str = "length") -> TangentGraph:
+        """The static tangent graph used for ``objective`` (built on first use)."""
+        if objective not in self._graphs:
+            self._graphs[objective] = graph_for(self.scene, objective, self.params)
+        return self._graphs[objective]
 
     @property
     def graph(self) -> TangentGraph:
-        if self._graph is None:
-            self._graph = build_graph(self.scene)
-        return self._graph
+        """The length objective's graph."""
+        return self.graph_for("length")
 
     def plan(
         self,
@@ -110,11 +116,7 @@ class Planner:
         if len(points) < 2:
             raise UnsupportedError("a route needs at least two points")
         labels = tuple(labels) if labels is not None else tuple(f"{p[0]:g},{p[1]:g}" for p in points)
-        if objective != "length" or len(points) > 2:
-            raise UnsupportedError(
-                "only two-point routes with objective 'length' are supported yet"
-            )
-        path = shortest_path(self.graph, points[0], points[1])
+        path = plan_path(self.graph_for(objective), list(points), objective, self.params)
         result = PlanResult(self.scene, labels, points, objective, path, path.length, path_time(path, self.scene))
         if check:
             verify(result)

@@ -53,6 +53,14 @@ class CostModel:
         """Cost of straight segments of ``length`` u."""
         return length if self.objective == "length" else length / self.v0
 
+    def arc_scalar(self, radius: float, sweep: float) -> float:
+        """:meth:`arc` for one arc, without NumPy's per-call overhead."""
+        length = radius * sweep
+        if self.objective == "length" or length <= 0:
+            return length
+        exponent = self.turn_a - self.turn_b * radius * radius
+        return length * (1.0 + math.exp(min(exponent, 700.0))) / self.v0
+
     def arc(self, radius, sweep):
         """Cost of arcs of ``radius`` u sweeping ``sweep`` rad (>= 0)."""
         length = np.asarray(radius) * np.asarray(sweep)

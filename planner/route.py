@@ -1,0 +1,450 @@
+"""Routes through waypoints, and paths of least time, over the tangent graph.
+
+The robot cannot stop or turn on the spot, so it passes each intermediate
+waypoint on an arc of some radius ``rho >= r_min`` whose centre lies at a free
+angle ``phi`` from the waypoint. Three steps find the best route:
+
+1. **Topology, globally.** Each waypoint gets a ring of candidate turning
+   circles (``phi`` on a grid, both turn directions). A dynamic programme over
+   the route's legs, one multi-source search per leg, gives the cheapest
+   route through every candidate of the last waypoint.
+2. **Placement, locally.** For the best few distinct topologies (which
+   circles are wrapped, in which direction) the continuous placements are
+   optimised jointly with L-BFGS-B on a closed-form cost: the waypoint
+   circles' ``phi`` and ``rho`` and, for the time objective, each corner's
+   turning radius and the direction its centre is set back from the corner.
+3. **Validation.** A refined route is kept only if every segment still keeps
+   the clearance exactly; otherwise its unrefined version stands.
+
+For the time objective the static graph offers several radii at each corner
+(a larger radius is driven faster but is longer), so step 1 already weighs
+speed against length.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from .errors import NoPathError
+from .geometry import Arc, Line, Path, Point, Segment
+from .graph import (
+    _ARC_SLACK,
+    Circle,
+    TangentGraph,
+    _free_arcs,
+    _segments_clear,
+    build_graph,
+)
+from .scene import Scene
+from .search import CostModel, SearchResult, Terminal, _arc_ok, search
+from .tangents import TWO_PI
+from .tolerances import GEOMETRY_TOL
+
+__all__ = ["RouteParams", "graph_for", "plan_path"]
+
+
+@dataclass(frozen=True, slots=True)
+class RouteParams:
+    """How hard the route search tries.
+
+    Attributes
+    ----------
+    waypoint_angles : number of candidate centre angles ``phi`` per waypoint
+    candidates : distinct topologies refined in step 2
+    time_radius_steps : extra corner radii (u above the smallest) offered for the time objective
+    waypoint_time_radii : waypoint circle radii (u above the smallest) for the time objective
+    max_radius_gain : largest radius increase (u) the refinement may choose
+    """
+
+    waypoint_angles: int = 24
+    candidates: int = 4
+    time_radius_steps: tuple[float, ...] = (0.0, 2.5)
+    waypoint_time_radii: tuple[float, ...] = (2.0, 3.0)
+    max_radius_gain: float = 40.0
+
+    def __post_init__(self) -> None:
+        if self.waypoint_angles < 4:
+            raise ValueError(f"waypoint_angles must be >= 4, got {self.waypoint_angles}")
+        if self.candidates < 1:
+            raise ValueError(f"candidates must be >= 1, got {self.candidates}")
+        if any(r < 0 for r in self.time_radius_steps + self.waypoint_time_radii):
+            raise ValueError("radius steps must be >= 0")
+
+
+def graph_for(scene: Scene, objective: str, params: RouteParams | None = None) -> TangentGraph:
+    """The static tangent graph suited to ``objective``."""
+    params = params if params is not None else RouteParams()
+    if objective == "time":
+        base = max(scene.clearance, scene.min_turn_radius)
+        return build_graph(scene, tuple(base + r for r in params.time_radius_steps))
+    return build_graph(scene)
+
+
+# ---------------------------------------------------------------- topology
+
+
+@dataclass(frozen=True, slots=True)
+class _Stop:
+    """One circle of a route's topology, driven in ``orient``.
+
+    ``waypoint`` is set on a waypoint's turning circle (the point it must
+    pass); ``point`` marks the route's start and end.
+    """
+
+    circle: Circle
+    orient: float
+    waypoint: Point | None = None
+    point: bool = False
+
+
+def _waypoint_circles(w: Point, radii: tuple[float, ...], n_angles: int) -> list[Circle]:
+    out = []
+    for rho in radii:
+        for k in range(n_angles):
+            phi = TWO_PI * k / n_angles
+            c = (w[0] + rho * math.cos(phi), w[1] + rho * math.sin(phi))
+            out.append(Circle(c, rho, "waypoint", -1, w))
+    return out
+
+
+def _waypoint_angle(c: Circle) -> float:
+    return math.atan2(c.anchor[1] - c.center[1], c.anchor[0] - c.center[0])
+
+
+def _terminals(circles: list[Circle], flip: bool = False) -> list[Terminal]:
+    """Both turn directions on each waypoint circle, entered or left at the waypoint."""
+    out = []
+    for i, c in enumerate(circles):
+        if c.radius == 0:
+            out.append(Terminal(i, 1.0, 0.0))
+            continue
+        for o in (1.0, -1.0):
+            out.append(Terminal(i, -o if flip else o, _waypoint_angle(c)))
+    return out
+
+
+def _chain_stops(res: SearchResult, ti: int, n_static: int) -> list[tuple[Circle, float]]:
+    """Circles and orientations of the best path into target ``ti``, source and target included."""
+    chain = res.chains[ti]
+    t, circles = res.tangents, res.circles
+    first = chain[0]
+    out = [(circles[int(t.frm[first])], float(t.s_from[first]))]
+    out += [(circles[int(t.to[e])], float(t.s_to[e])) for e in chain]
+    return out
+
+
+def _as_stops(pairs: list[tuple[Circle, float]]) -> list[_Stop]:
+    out = []
+    for k, (c, o) in enumerate(pairs):
+        if k == 0 or k == len(pairs) - 1:
+            out.append(_Stop(c, 1.0, None, point=True))
+        elif c.kind == "waypoint" or (c.kind == "point" and c.radius == 0):
+            out.append(_Stop(c, o, c.anchor))
+        else:
+            out.append(_Stop(c, o))
+    return out
+
+
+def _topologies(graph: TangentGraph, layers: list[list[Circle]], cost: CostModel, k: int):
+    """The ``k`` best distinct topologies on the candidate circles: (stops, cost).
+
+    Forward searches carry the dynamic programme up to the last waypoint; one
+    search from the goal, backwards, prices the last leg from each of its
+    candidates, so every candidate gets its best complete route.
+    """
+    n_static = len(graph.circles)
+    legs = []
+    prev = None
+    for i in range(len(layers) - 2):
+        a, b = layers[i], layers[i + 1]
+        srcs = [replace(s, cost=float(prev[j])) for j, s in enumerate(_terminals(a))] if prev is not None else _terminals(a)
+        keep = [j for j, s in enumerate(srcs) if math.isfinite(s.cost)]
+        tgts = [replace(t, circle=t.circle + len(a)) for t in _terminals(b)]
+        res = search(graph, a + b, [srcs[j] for j in keep], tgts, cost)
+        legs.append((res, keep))
+        prev = res.cost
+    last, goal = layers[-2], layers[-1]
+    back_targets = [replace(t, circle=t.circle + len(goal)) for t in _terminals(last, flip=True)]
+    back = search(graph, goal + last, _terminals(goal), back_targets, cost)
+    total = back.cost if prev is None else prev + back.cost
+    out, seen = [], set()
+    for ti in np.argsort(total, kind="stable"):
+        if not np.isfinite(total[ti]) or len(out) >= k:
+            break
+        rev = _chain_stops(back, int(ti), n_static)
+        pairs = [(c, -o) for c, o in reversed(rev)]
+        j = int(ti)
+        for res, keep in reversed(legs):
+            fwd = _chain_stops(res, j, n_static)
+            pairs = fwd[:-1] + pairs
+            j = keep[int(res.source[j])]
+        stops = _as_stops(pairs)
+        sig = _signature(stops)
+        if sig not in seen:
+            seen.add(sig)
+            out.append((stops, float(total[ti])))
+    return out
+
+
+def _signature(stops: list[_Stop]) -> tuple:
+    return tuple((s.circle.center, s.circle.radius, s.orient) for s in stops)
+
+
+# ---------------------------------------------------------------- refinement
+
+
+def _tangent(c1, r1, s1, c2, r2, s2):
+    """Scalar :func:`tangent_segments`: (p1, p2, length) or None."""
+    dx, dy = c2[0] - c1[0], c2[1] - c1[1]
+    k = s2 * r2 - s1 * r1
+    dd = dx * dx + dy * dy
+    disc = dd - k * k
+    if disc < 0:
+        if disc < -GEOMETRY_TOL * max(dd, 1.0):
+            return None
+        disc = 0.0
+    if dd == 0:
+        return None
+    L = math.sqrt(disc)
+    u = complex(dx, dy) / complex(L, k)
+    nx, ny = -u.imag, u.real
+    return (c1[0] - s1 * r1 * nx, c1[1] - s1 * r1 * ny), (c2[0] - s2 * r2 * nx, c2[1] - s2 * r2 * ny), L
+
+
+def _sweep(a_from: float, a_to: float, orient: float) -> float:
+    return (a_to - a_from) % TWO_PI if orient > 0 else (a_from - a_to) % TWO_PI
+
+
+class _Refiner:
+    """Closed-form cost of one topology as a function of its free placements.
+
+    Per stop, ``kind`` says what may move: ``"waypoint"`` (centre angle phi and
+    radius rho of the circle through the waypoint), ``"corner"`` (radius rho
+    and the direction psi in which the centre is set back from its anchor, by
+    ``rho - core - clearance``), ``"psi"`` (the direction only) or None.
+    """
+
+    def __init__(self, stops: list[_Stop], scene: Scene, cost: CostModel, max_gain: float) -> None:
+        self.stops = stops
+        self.scene = scene
+        self.cost = cost
+        d = scene.clearance
+        base = max(d, scene.min_turn_radius)
+        self.kinds: list[str | None] = []
+        self.lows: list[float] = []
+        self.offsets: list[int] = []
+        self.owner: list[int] = []  # stop index of each parameter
+        for i, st in enumerate(stops):
+            c = st.circle
+            if st.point or c.radius == 0:
+                kind, lo = None, 0.0
+            elif st.waypoint is not None:
+                kind, lo = "waypoint", max(scene.min_turn_radius, GEOMETRY_TOL)
+            elif cost.objective == "time":
+                kind, lo = "corner", max(base, c.core + d)
+            elif c.radius > c.core + d + GEOMETRY_TOL:
+                kind, lo = "psi", c.radius
+            else:
+                kind, lo = None, c.radius
+            self.kinds.append(kind)
+            self.lows.append(lo)
+            self.offsets.append(len(self.owner))
+            self.owner += [i] * {"waypoint": 2, "corner": 2, "psi": 1, None: 0}[kind]
+        self.max_gain = max_gain
+
+    def circle(self, i: int, x) -> tuple[Point, float]:
+        """Centre (u) and radius (u) of stop ``i`` under placements ``x``."""
+        st, kind, k = self.stops[i], self.kinds[i], self.offsets[i]
+        c = st.circle
+        if kind == "waypoint":
+            phi, rho = x[k], x[k + 1]
+            w = st.waypoint
+            return (w[0] + rho * math.cos(phi), w[1] + rho * math.sin(phi)), rho
+        if kind is None:
+            return c.center, c.radius
+        rho, psi = (x[k], x[k + 1]) if kind == "corner" else (c.radius, x[k])
+        back = max(rho - c.core - self.scene.clearance, 0.0)
+        a = c.anchor
+        return (a[0] + back * math.cos(psi), a[1] + back * math.sin(psi)), rho
+
+    def x0(self) -> tuple[np.ndarray, list]:
+        """The unrefined placements and their bounds."""
+        x, bounds = [], []
+        d = self.scene.clearance
+        geo = self.geometry([], 0, len(self.stops) - 1)
+        for i, (stop, kind, lo) in enumerate(zip(self.stops, self.kinds, self.lows)):
+            c = stop.circle
+            if kind == "waypoint":
+                w = stop.waypoint
+                x += [math.atan2(c.center[1] - w[1], c.center[0] - w[0]), c.radius]
+                bounds += [(None, None), (lo, lo + self.max_gain)]
+            elif kind is not None:
+                a = c.anchor
+                if c.radius - c.core - d > GEOMETRY_TOL:
+                    psi = math.atan2(c.center[1] - a[1], c.center[0] - a[0])
+                else:  # centred on its anchor: set back away from the middle of the arc
+                    arr, sweep = geo["arcs"].get(i, (0.0, 0.0))
+                    psi = arr + stop.orient * sweep / 2 + math.pi
+                if kind == "corner":
+                    x += [c.radius, psi]
+                    bounds += [(lo, lo + self.max_gain), (None, None)]
+                else:
+                    x += [psi]
+                    bounds += [(None, None)]
+        return np.array(x, dtype=float), bounds
+
+    def geometry(self, x, first: int, last: int) -> dict | None:
+        """Tangents between stops ``first``..``last`` and the arcs strictly inside.
+
+        Returns ``{"circles": {i: (centre, r)}, "lines": {i: (p1, p2, L)} (from
+        stop i to i+1), "arcs": {i: (arrival angle, sweep)}}``, or None where a
+        tangent does not exist.
+        """
+        circles = {i: (self.stops[i].circle.center, self.stops[i].circle.radius) if len(x) == 0 else self.circle(i, x)
+                   for i in range(first, last + 1)}
+        lines = {}
+        for i in range(first, last):
+            (c1, r1), (c2, r2) = circles[i], circles[i + 1]
+            t = _tangent(c1, r1, self.stops[i].orient, c2, r2, self.stops[i + 1].orient)
+            if t is None:
+                return None
+            lines[i] = t
+        arcs = {}
+        for i in range(first + 1, last):
+            c, r = circles[i]
+            if r == 0:
+                continue
+            st = self.stops[i]
+            p_in, p_out = lines[i - 1][1], lines[i][0]
+            arr = math.atan2(p_in[1] - c[1], p_in[0] - c[0])
+            dep = math.atan2(p_out[1] - c[1], p_out[0] - c[0])
+            if st.waypoint is not None:
+                wa = math.atan2(st.waypoint[1] - c[1], st.waypoint[0] - c[0])
+                sweep = _sweep(arr, wa, st.orient) + _sweep(wa, dep, st.orient)
+            else:
+                sweep = _sweep(arr, dep, st.orient)
+                if sweep > TWO_PI - _ARC_SLACK:
+                    sweep = 0.0
+            arcs[i] = (arr, sweep)
+        return {"circles": circles, "lines": lines, "arcs": arcs}
+
+    def _window_cost(self, x, first: int, last: int) -> float:
+        geo = self.geometry(x, first, last)
+        if geo is None:
+            return 1e12
+        cost = sum(self.cost.line(L) for _, _, L in geo["lines"].values())
+        for i, (_, sweep) in geo["arcs"].items():
+            cost += self.cost.arc_scalar(geo["circles"][i][1], sweep)
+        return float(cost)
+
+    def total(self, x) -> float:
+        return self._window_cost(x, 0, len(self.stops) - 1)
+
+    def value_and_grad(self, x: np.ndarray) -> tuple[float, np.ndarray]:
+        """Cost and its gradient by central differences, each over the few
+        terms that the parameter's stop touches."""
+        n = len(self.stops)
+        g = np.zeros(len(x))
+        h = 1e-7
+        xp = x.copy()
+        for j, i in enumerate(self.owner):
+            a, b = max(i - 2, 0), min(i + 2, n - 1)
+            xp[j] = x[j] + h
+            up = self._window_cost(xp, a, b)
+            xp[j] = x[j] - h
+            down = self._window_cost(xp, a, b)
+            xp[j] = x[j]
+            g[j] = (up - down) / (2 * h)
+        return self.total(x), g
+
+    def path(self, x) -> Path:
+        geo = self.geometry(x, 0, len(self.stops) - 1)
+        segs: list[Segment] = []
+        for i in range(len(self.stops)):
+            if i in geo["arcs"]:
+                arr, sweep = geo["arcs"][i]
+                c, r = geo["circles"][i]
+                if sweep * r > GEOMETRY_TOL:
+                    segs.append(Arc((float(c[0]), float(c[1])), float(r), float(arr), float(self.stops[i].orient * sweep)))
+            if i in geo["lines"]:
+                p1, p2, _ = geo["lines"][i]
+                segs.append(Line((float(p1[0]), float(p1[1])), (float(p2[0]), float(p2[1]))))
+        return Path(tuple(segs))
+
+    def valid(self, graph: TangentGraph, x) -> bool:
+        """Exact clearance and bounds of every segment under placements ``x``."""
+        geo = self.geometry(x, 0, len(self.stops) - 1)
+        if geo is None:
+            return False
+        lines = list(geo["lines"].values())
+        p1 = np.array([ln[0] for ln in lines], dtype=float)
+        p2 = np.array([ln[1] for ln in lines], dtype=float)
+        if not _segments_clear(graph.obstacles, graph.scene, p1, p2).all():
+            return False
+        for i, (arr, sweep) in geo["arcs"].items():
+            c, r = geo["circles"][i]
+            if sweep * r <= GEOMETRY_TOL:
+                continue
+            st = self.stops[i]
+            circle = replace(st.circle, center=(float(c[0]), float(c[1])), radius=float(r))
+            free = _free_arcs(circle, graph.scene, graph.obstacles, graph.corners_of)
+            ok, _ = _arc_ok(free, np.array([arr]), np.array([arr + st.orient * sweep]), st.orient)
+            if not ok[0]:
+                return False
+        return True
+
+
+def _refine(graph: TangentGraph, stops: list[_Stop], cost: CostModel, params: RouteParams) -> tuple[float, Path]:
+    """Best valid placement of a topology: (cost, path)."""
+    ref = _Refiner(stops, graph.scene, cost, params.max_radius_gain)
+    x0, bounds = ref.x0()
+    best_x, best_cost = x0, ref.total(x0)
+    if len(x0):
+        from scipy.optimize import minimize
+
+        res = minimize(ref.value_and_grad, x0, jac=True, method="L-BFGS-B", bounds=bounds,
+                       options={"maxiter": 300, "ftol": 1e-12, "gtol": 1e-8})
+        if res.fun < best_cost and ref.valid(graph, res.x):
+            best_x, best_cost = res.x, float(res.fun)
+    return best_cost, ref.path(best_x)
+
+
+# ---------------------------------------------------------------- entry point
+
+
+def plan_path(graph: TangentGraph, points: list[Point], objective: str, params: RouteParams | None = None) -> Path:
+    """Best path through ``points`` in order for ``objective`` (``"length"`` or ``"time"``).
+
+    Raises :class:`NoPathError` if some leg cannot be driven.
+    """
+    params = params if params is not None else RouteParams()
+    scene = graph.scene
+    cost = CostModel.for_scene(scene, objective)
+    points = [(float(p[0]), float(p[1])) for p in points]
+    if len(points) == 2 and math.dist(points[0], points[1]) <= GEOMETRY_TOL:
+        return Path((Line(points[0], points[1]),))
+    base = scene.min_turn_radius
+    if objective == "time":
+        radii = tuple(max(base, scene.clearance) + r for r in params.waypoint_time_radii)
+    else:
+        radii = (base,)
+    layers: list[list[Circle]] = [[Circle(points[0], 0.0, "point", -1, points[0])]]
+    for w in points[1:-1]:
+        if base == 0 and objective == "length":
+            layers.append([Circle(w, 0.0, "point", -1, w)])
+        else:
+            layers.append(_waypoint_circles(w, radii, params.waypoint_angles))
+    layers.append([Circle(points[-1], 0.0, "point", -1, points[-1])])
+    candidates = _topologies(graph, layers, cost, params.candidates)
+    if not candidates:
+        raise NoPathError()
+    best: tuple[float, Path] | None = None
+    for stops, _ in candidates:
+        c, p = _refine(graph, stops, cost, params)
+        if best is None or c < best[0]:
+            best = (c, p)
+    assert best is not None
+    return best[1]
