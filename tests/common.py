@@ -20,3 +20,41 @@ def seed_scene() -> Scene:
     from planner.scene_io import load_scene
 
     return load_scene(SEED_SCENE)
+
+
+# --- hand-made line-arc paths (sim/controller tests) -------------------------
+
+import math as _math
+
+from planner.geometry import Arc as _Arc
+from planner.geometry import Line as _Line
+from planner.geometry import Path as _Path
+
+__all__ += ["build_path"]
+
+
+def build_path(start: tuple[float, float], heading: float, pieces) -> _Path:
+    """A G1 path from ``start`` (u) facing ``heading`` (rad), built from pieces
+    ``("line", length)`` and ``("arc", radius, sweep)`` (u, rad; sweep > 0 turns
+    left), each starting where and how the previous one ends."""
+    x, y = float(start[0]), float(start[1])
+    h = float(heading)
+    segs = []
+    for piece in pieces:
+        if piece[0] == "line":
+            length = float(piece[1])
+            end = (x + length * _math.cos(h), y + length * _math.sin(h))
+            segs.append(_Line((x, y), end))
+            x, y = end
+        elif piece[0] == "arc":
+            radius, sweep = float(piece[1]), float(piece[2])
+            side = 1.0 if sweep >= 0 else -1.0
+            cx, cy = x - side * radius * _math.sin(h), y + side * radius * _math.cos(h)
+            a0 = _math.atan2(y - cy, x - cx)
+            arc = _Arc((cx, cy), radius, a0, sweep)
+            segs.append(arc)
+            x, y = arc.end
+            h += sweep
+        else:
+            raise ValueError(f"unknown piece {piece!r}")
+    return _Path(tuple(segs))
