@@ -424,8 +424,10 @@ def plan_path(graph: TangentGraph, points: list[Point], objective: str, params: 
     scene = graph.scene
     cost = CostModel.for_scene(scene, objective)
     points = [(float(p[0]), float(p[1])) for p in points]
-    if len(points) == 2 and math.dist(points[0], points[1]) <= GEOMETRY_TOL:
-        return Path((Line(points[0], points[1]),))
+    # A point repeated back to back is visited once: the robot is already there.
+    points = [p for k, p in enumerate(points) if k == 0 or math.dist(p, points[k - 1]) > GEOMETRY_TOL]
+    if len(points) == 1:
+        return Path((Line(points[0], points[0]),))
     base = scene.min_turn_radius
     if objective == "time":
         radii = tuple(max(base, scene.clearance) + r for r in params.waypoint_time_radii)

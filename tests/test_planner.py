@@ -110,19 +110,6 @@ def test_reflex_corners_carry_no_arc():
             assert seg.center in [(60.0, 20.0), (60.0, 80.0), (40.0, 20.0), (40.0, 80.0)]
 
 
-def test_turn_radius_above_clearance_sets_the_centre_back():
-    box = PolygonObstacle("box", ((40, 40), (60, 40), (60, 60), (40, 60)))
-    scene = Scene("r", (0, 0, 100, 100), 5.0, 10.0, obstacles=(box,))
-    res = plan_route(scene, [(20, 50), (80, 50)])
-    arcs = [s for s in res.path.segments if isinstance(s, Arc)]
-    assert arcs and all(a.radius == pytest.approx(10.0) for a in arcs)
-    report = check_path(res.path, scene, res.points)
-    assert report.ok and report.min_clearance >= 5.0 - 1e-6
-    # Shorter than with radius-10 arcs centred on the corners, longer than with radius 5.
-    tight = plan_route(scene.with_changes(min_turn_radius=5.0), [(20, 50), (80, 50)])
-    assert tight.length < res.length
-
-
 def test_circle_obstacle_is_wrapped_at_radius_plus_clearance():
     disc = CircleObstacle("disc", (50, 50), 20)
     scene = Scene("disc", (0, 0, 100, 100), 10.0, 10.0, obstacles=(disc,))

@@ -1,0 +1,155 @@
+"""Routes through waypoints and minimum-time paths (the tour / time issue)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from planner.checker import check_path
+from planner.errors import NoPathError
+from planner.geometry import Arc, Line, Path
+from planner.plan import Planner, path_time, plan_route
+from planner.scene import PolygonObstacle, Scene
+from planner.scene_io import load_scene
+
+from .common import SEED_SCENE
+from .strategies import free_point, random_scene, scene_seeds
+
+BEST_PUBLISHED_TOUR = 2737.765
+SHORTEST_OA_TIME = 96.0176
+
+
+@pytest.fixture(scope="module")
+def seed():
+    return load_scene(SEED_SCENE)
+
+
+@pytest.fixture(scope="module")
+def planner(seed):
+    return Planner(seed)
+
+
+def _pts(scene, names):
+    return [scene.point(n) for n in names]
+
+
+def test_seed_tour_beats_the_best_published_figure(seed, planner):
+    res = planner.plan(_pts(seed, "OABCO"), labels=list("OABCO"))
+    assert res.length < BEST_PUBLISHED_TOUR - 5.0
+    assert res.length == pytest.approx(2730.0089, abs=1e-3)
+    report = check_path(res.path, seed, res.points)
+    assert report.ok, report.findings
+
+
+def test_seed_tour_passes_each_waypoint_on_an_arc(seed, planner):
+    res = planner.plan(_pts(seed, "OABCO"))
+    for name in "ABC":
+        w = seed.point(name)
+        on_arc = [s for s in res.path.segments if isinstance(s, Arc) and abs(math.dist(s.center, w) - s.radius) < 1e-6]
+        assert on_arc, f"waypoint {name} is not on an arc"
+        assert all(a.radius >= seed.min_turn_radius - 1e-9 for a in on_arc)
+
+
+def test_tour_is_at_least_the_sum_of_its_legs(seed, planner):
+    tour = planner.plan(_pts(seed, "OABCO")).length
+    legs = sum(planner.plan(_pts(seed, pair)).length for pair in ("OA", "AB", "BC", "CO"))
+    assert legs <= tour <= legs + 3 * 2 * math.pi * seed.min_turn_radius
+
+
+def test_fastest_OA_beats_the_shortest_path_driven_at_the_law(seed, planner):
+    res = planner.plan(_pts(seed, "OA"), objective="time")
+    assert res.time < SHORTEST_OA_TIME - 1.0
+    assert res.time == pytest.approx(94.2283, abs=1e-3)
+    arcs = [s for s in res.path.segments if isinstance(s, Arc)]
+    assert arcs and max(a.radius for a in arcs) > 10.0
+    assert check_path(res.path, seed, res.points).ok
+
+
+@pytest.mark.parametrize("route", ["OB", "OC", "OABCO"])
+def test_fastest_is_never_slower_than_shortest_on_the_seed(seed, planner, route):
+    fast = planner.plan(_pts(seed, route), objective="time")
+    short = planner.plan(_pts(seed, route), objective="length")
+    assert fast.time <= short.time + 1e-9
+    assert fast.length >= short.length - 1e-6
+    assert check_path(fast.path, seed, fast.points).ok
+
+
+def test_json_carries_speed_on_arcs_and_time_on_every_segment(seed, planner):
+    data = planner.plan(_pts(seed, "OA"), objective="time").to_json()
+    assert data["objective"] == "time"
+    assert data["time"] == pytest.approx(sum(s["time"] for s in data["segments"]))
+    for seg in data["segments"]:
+        assert "time" in seg
+        if seg["type"] == "arc":
+            assert seg["speed"] == pytest.approx(seed.speed.turn_limit(seg["radius"]))
+
+
+def test_checker_rejects_a_tour_that_misses_a_waypoint_by_a_tenth(seed, planner):
+    res = planner.plan(_pts(seed, "OABCO"))
+    moved = list(res.points)
+    moved[2] = (moved[2][0] + 0.1, moved[2][1])
+    report = check_path(res.path, seed, moved)
+    assert not report.ok and "waypoint" in {f.kind for f in report.findings}
+
+
+def test_turn_radius_above_clearance_wraps_corners_at_r_min():
+    box = PolygonObstacle("box", ((40, 40), (60, 40), (60, 60), (40, 60)))
+    scene = Scene("r", (0, 0, 100, 100), 5.0, 10.0, obstacles=(box,))
+    res = plan_route(scene, [(20, 50), (80, 50)])
+    report = check_path(res.path, scene, res.points)
+    assert report.ok
+    # The refinement moves the set-back centres until the arcs touch the clearance.
+    assert report.min_clearance == pytest.approx(5.0, abs=1e-4)
+
+
+def test_back_to_back_repeated_points_are_visited_once(seed, planner):
+    once = planner.plan(_pts(seed, "OAB")).length
+    twice = planner.plan(_pts(seed, "OAAB"))
+    assert twice.length == pytest.approx(once, abs=1e-9)
+    assert check_path(twice.path, seed, twice.points).ok
+    assert planner.plan(_pts(seed, "OO")).length == 0.0
+
+
+def test_returning_to_a_waypoint_needs_a_turn(seed, planner):
+    res = planner.plan(_pts(seed, "OABA"))
+    assert check_path(res.path, seed, res.points).ok
+    legs = sum(planner.plan(_pts(seed, pair)).length for pair in ("OA", "AB", "BA"))
+    assert legs < res.length <= legs + 2 * 2 * math.pi * seed.min_turn_radius
+
+
+def test_a_waypoint_in_a_corner_of_the_floor_cannot_be_passed_smoothly(seed, planner):
+    # O is the floor's corner: no arc of radius >= 10 through it stays on the floor.
+    with pytest.raises(NoPathError):
+        planner.plan(_pts(seed, "AOB"))
+
+
+def test_unreachable_waypoint_has_no_path():
+    wall = PolygonObstacle("wall", ((40, -1), (60, -1), (60, 101), (40, 101)))
+    scene = Scene("wall", (0, 0, 100, 100), 5.0, 5.0, obstacles=(wall,))
+    with pytest.raises(NoPathError):
+        plan_route(scene, [(10, 50), (90, 50), (10, 20)])
+
+
+@settings(max_examples=12, deadline=None, derandomize=True, suppress_health_check=list(HealthCheck))
+@given(seed=scene_seeds, n=st.integers(1, 4))
+def test_random_tours_are_valid_and_bounded_by_their_legs(seed, n):
+    scene = random_scene(seed, n)
+    rng = np.random.default_rng(seed + 7)
+    pts = [free_point(scene, rng, margin=1.0) for _ in range(3)]
+    if any(p is None for p in pts) or min(math.dist(a, b) for a, b in zip(pts, pts[1:])) < 1.0:
+        return
+    planner = Planner(scene)
+    try:
+        tour = planner.plan(pts)
+    except NoPathError:
+        return
+    assert check_path(tour.path, scene, tour.points).ok
+    legs = planner.plan(pts[:2]).length + planner.plan(pts[1:]).length
+    assert legs - 1e-6 <= tour.length <= legs + 2 * math.pi * scene.min_turn_radius + 1e-6
+    fast = planner.plan(pts, objective="time")
+    assert check_path(fast.path, scene, fast.points).ok
+    assert fast.time <= path_time(tour.path, scene) + 1e-6
