@@ -10,9 +10,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from planner.checker import check_path
-from planner.errors import NoPathError, UnsupportedError
+from planner.errors import NoPathError
 from planner.geometry import Arc, Line
-from planner.graph import build_graph
 from planner.plan import Planner, plan_route
 from planner.scene import CircleObstacle, PolygonObstacle, Scene
 from planner.scene_io import load_scene

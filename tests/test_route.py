@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 from planner.checker import check_path
 from planner.errors import NoPathError
-from planner.geometry import Arc, Line, Path
+from planner.geometry import Arc
 from planner.plan import Planner, path_time, plan_route
 from planner.scene import PolygonObstacle, Scene
 from planner.scene_io import load_scene
