@@ -44,8 +44,16 @@ class PursuitParams:
         The goal is reached when the robot is this close to the path's end
         (and its progress is within this of the path's length).
     preview_time : s
-        The feed-forward curvature is read this far ahead (``s + v * t``) to
-        make up for the command's hold and the wheels' rate limit.
+        The feed-forward curvature is centred this far ahead (``s + v * t``)
+        to make up for the command's hold between controller ticks.
+    ramp_time : s
+        The feed-forward curvature is the path's mean curvature over
+        ``v * ramp_time`` (u) of arc length: a step in curvature (a line
+        meeting an arc, an S-bend) becomes a ramp the rate-limited wheels can
+        follow, centred on the joint. It should be at least the wheels' slew
+        time for the largest step, ``|dkappa| * v * b / (2 * wheel_accel)``
+        (0.08 s for an S-bend of radius 12 at full speed with b = 4 u and
+        20 u/s^2).
     max_curvature : 1/u
         The curvature command is clamped to +-this (and to at least the
         feed-forward's magnitude). It bounds how much a correction can slow
@@ -69,7 +77,8 @@ class PursuitParams:
     goal_decel: float = 10.0
     creep_speed: float = 0.2
     goal_tolerance: float = 0.1
-    preview_time: float = 0.05
+    preview_time: float = 0.02
+    ramp_time: float = 0.15
     max_curvature: float = 1.0 / 9.5
     progress_window: float = 3.0
     limit_turn_speed: bool = True
@@ -85,6 +94,7 @@ class PursuitParams:
         _check("creep_speed", self.creep_speed, 0.0, lo_open=True)
         _check("goal_tolerance", self.goal_tolerance, 0.0, lo_open=True)
         _check("preview_time", self.preview_time, 0.0, 1.0)
+        _check("ramp_time", self.ramp_time, 0.0, 2.0)
         _check("max_curvature", self.max_curvature, 0.0, lo_open=True)
         _check("progress_window", self.progress_window, 0.0, lo_open=True)
         if not isinstance(self.limit_turn_speed, bool):

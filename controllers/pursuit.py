@@ -1,7 +1,9 @@
 """Pure pursuit with curvature feed-forward and speed regulation.
 
-The curvature command is the path's own curvature (feed-forward, read a
-little ahead) plus a pursuit *correction*: the pure-pursuit curvature that
+The curvature command is the path's own curvature (feed-forward: its mean
+over a short window a little ahead, :func:`feed_forward_curvature`, so that a
+step in curvature becomes a ramp the rate-limited wheels can follow) plus a
+pursuit *correction*: the pure-pursuit curvature that
 steers the robot to the lookahead point, minus the pure-pursuit curvature
 that would steer a robot sitting exactly on the path (at the progress point,
 with the path's heading) to the same point. On the path the correction is
@@ -37,6 +39,7 @@ __all__ = [
     "project_progress",
     "pursuit_curvature",
     "curvature_command",
+    "feed_forward_curvature",
     "path_pose",
     "PurePursuitController",
 ]
@@ -211,6 +214,34 @@ def curvature_command(pose: Pose, target: Point, reference: Pose, path_curvature
     return path_curvature + pursuit_curvature(pose, target) - pursuit_curvature(reference, target)
 
 
+def feed_forward_curvature(path: Path, s_center: float, width: float) -> float:
+    """Mean signed curvature (1/u) of ``path`` over arc lengths
+    ``[s_center - width/2, s_center + width/2]`` (u); the path's curvature at
+    ``s_center`` when ``width`` is 0. Outside the path the curvature is 0.
+
+    Exact: the sum of each segment's curvature times its overlap with the
+    window (its heading change there), divided by ``width``.
+    """
+    length = path.length
+    if width <= 0.0:
+        return path.curvature_at(s_center) if 0.0 <= s_center <= length else 0.0
+    lo, hi = s_center - 0.5 * width, s_center + 0.5 * width
+    a, b = max(lo, 0.0), min(hi, length)
+    if b <= a:
+        return 0.0
+    starts = path.segment_starts
+    i0, _ = path.locate(a)
+    i1, _ = path.locate(b)
+    turn = 0.0
+    for i in range(i0, i1 + 1):
+        seg = path.segments[i]
+        if isinstance(seg, Arc):
+            overlap = min(b, starts[i + 1]) - max(a, starts[i])
+            if overlap > 0.0:
+                turn += seg.sign / seg.radius * overlap
+    return turn / width
+
+
 class PurePursuitController:
     """Tracks one path: holds the path, its speed profile and the progress (u).
 
@@ -246,8 +277,8 @@ class PurePursuitController:
             return Command(0.0, 0.0, 0.0, s, path.end, 0.0, proj.distance, True)
         look = lookahead_distance(velocity, p)
         _, target = find_lookahead(path, s, look)
-        s_ff = s + max(velocity, 0.0) * p.preview_time
-        k_ff = path.curvature_at(s_ff) if s_ff <= path.length else 0.0
+        v_pos = max(velocity, 0.0)
+        k_ff = feed_forward_curvature(path, s + v_pos * p.preview_time, v_pos * p.ramp_time)
         kappa = curvature_command(pose, target, path_pose(path, s), k_ff)
         k_max = max(p.max_curvature, abs(k_ff))
         kappa = min(max(kappa, -k_max), k_max)

@@ -79,8 +79,8 @@ def speed_limit_profile(path: Path, speed_law: SpeedLaw, params: PursuitParams =
     """The :class:`SpeedProfile` of ``path`` under ``speed_law``.
 
     Each arc's limit ``u = v(radius) * (1 - params.speed_margin)`` starts
-    ``u * params.preview_time`` (u) before the arc, where the controller's
-    curvature preview starts turning at that speed. With ``params.limit_turn_speed`` off
+    ``u * (params.preview_time + params.ramp_time / 2)`` (u) before the arc,
+    where the controller's feed-forward starts turning at that speed. With ``params.limit_turn_speed`` off
     the profile has no arc limits.
     """
     starts, ends, limits = [], [], []
@@ -89,7 +89,7 @@ def speed_limit_profile(path: Path, speed_law: SpeedLaw, params: PursuitParams =
             if isinstance(seg, Arc) and seg.length > 0.0:
                 u = float(speed_law.turn_limit(seg.radius)) * (1.0 - params.speed_margin)
                 if u < speed_law.straight:
-                    starts.append(s0 - u * params.preview_time)
+                    starts.append(s0 - u * (params.preview_time + 0.5 * params.ramp_time))
                     ends.append(s0 + seg.length)
                     limits.append(u)
     return SpeedProfile(

@@ -140,6 +140,12 @@ class ObstacleIndex:
         return best, who
 
 
+def _arc_point_distance(arc: Arc, s_local: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Distance (u) from each point to the arc's point at local arc length ``s_local`` (u)."""
+    ang = arc.start_angle + arc.sign * s_local / arc.radius
+    return np.hypot(x - (arc.center[0] + arc.radius * np.cos(ang)), y - (arc.center[1] + arc.radius * np.sin(ang)))
+
+
 def cross_track_errors(
     path: Path, x: np.ndarray, y: np.ndarray, s_hint: np.ndarray, window: float
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -186,12 +192,7 @@ def cross_track_errors(
             assert isinstance(seg, Arc)
             cx, cy = seg.center
             rad, a0, sg = seg.radius, seg.start_angle, seg.sign
-
-            def _dist_at(s_local: np.ndarray) -> np.ndarray:
-                ang = a0 + sg * s_local / rad
-                return np.hypot(x - (cx + rad * np.cos(ang)), y - (cy + rad * np.sin(ang)))
-
-            d_lo, d_hi = _dist_at(lo), _dist_at(hi)
+            d_lo, d_hi = (_arc_point_distance(seg, sl, x, y) for sl in (lo, hi))
             s_loc = np.where(d_hi < d_lo, hi, lo)
             d = np.minimum(d_lo, d_hi)
             r = np.hypot(x - cx, y - cy)

@@ -164,4 +164,4 @@ class SimParams:
     @property
     def substeps(self) -> int:
         """Physics steps per controller update."""
-        return int(round(1.0 / (self.dt * self.control_rate)))
+        return round(1.0 / (self.dt * self.control_rate))

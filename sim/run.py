@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 import time as _time
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 
@@ -99,7 +99,7 @@ def simulate(
     t_limit = sim.time_limit if sim.time_limit is not None else sim.time_limit_factor * t_plan + sim.time_limit_slack
     dt = sim.dt
     sub = sim.substeps
-    max_steps = int(math.ceil(t_limit / dt - 1e-9))
+    max_steps = math.ceil(t_limit / dt - 1e-9)
 
     x0, y0 = path.start
     world = World(scene, robot, (x0, y0, path.segments[0].start_heading))
@@ -158,8 +158,10 @@ def simulate(
                 (
                     i,
                     END_ROLLOVER,
-                    f"rollover at t={t[i]:.3f} s: speed {speed[i]:.4f} u/s above v(rho)={roll.speed_limit[i]:.4f} "
-                    f"u/s at turn radius {roll.turn_radius[i]:.3f} u",
+                    (
+                        f"rollover at t={t[i]:.3f} s: speed {speed[i]:.4f} u/s above "
+                        f"v(rho)={roll.speed_limit[i]:.4f} u/s at turn radius {roll.turn_radius[i]:.3f} u"
+                    ),
                 )
             )
         if trk.first_fault is not None:

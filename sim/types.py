@@ -7,7 +7,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, fields
 from types import MappingProxyType
-from typing import Any, Mapping, Protocol, runtime_checkable
+from collections.abc import Mapping
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -143,7 +144,7 @@ class Trace:
         return {f.name: getattr(self, f.name) for f in fields(self)}
 
     @classmethod
-    def empty(cls) -> "Trace":
+    def empty(cls) -> Trace:
         return cls(**{f.name: np.empty(0) for f in fields(cls)})
 
 

@@ -14,6 +14,7 @@ from controllers import (
     body_speeds,
     curvature_command,
     curvature_speed_limit,
+    feed_forward_curvature,
     find_lookahead,
     lookahead_distance,
     path_pose,
@@ -141,7 +142,7 @@ def test_project_progress_matches_dense_search(seed):
         point = (base[0] + rng.normal(0.0, 1.0), base[1] + rng.normal(0.0, 1.0))
         proj = project_progress(path, point, hint, window)
         lo, hi = max(hint - window, 0.0), min(hint + window, path.length)
-        s_b, d_b = _brute_projection(path, point, lo, hi)
+        _, d_b = _brute_projection(path, point, lo, hi)
         assert lo - 1e-12 <= proj.s <= hi + 1e-12
         assert proj.distance <= d_b + 1e-9
         assert proj.distance == pytest.approx(d_b, abs=1e-6)
@@ -206,6 +207,25 @@ def test_curvature_command_outside_an_arc_turns_tighter():
     assert curvature_command(inn, target, ref, 0.1) < 0.1
 
 
+def test_feed_forward_is_the_mean_curvature_over_the_window():
+    path = build_path((0.0, 0.0), 0.0, [("line", 20.0), ("arc", 10.0, 1.0), ("arc", 12.0, -1.0), ("line", 5.0)])
+    j1 = 20.0  # line -> left arc of radius 10
+    j2 = 30.0  # -> right arc of radius 12
+    assert feed_forward_curvature(path, 25.0, 0.0) == pytest.approx(0.1)
+    assert feed_forward_curvature(path, 25.0, 2.0) == pytest.approx(0.1)
+    assert feed_forward_curvature(path, 10.0, 2.0) == 0.0
+    # Centred on a joint: the mean of the two sides; a quarter in, a linear blend.
+    assert feed_forward_curvature(path, j1, 1.0) == pytest.approx(0.05)
+    assert feed_forward_curvature(path, j1 - 0.25, 1.0) == pytest.approx(0.025)
+    assert feed_forward_curvature(path, j2, 1.0) == pytest.approx(0.5 * (0.1 - 1.0 / 12.0))
+    # Past the end the path is straight.
+    assert feed_forward_curvature(path, path.length + 1.0, 1.0) == 0.0
+    # It equals the heading change across the window divided by its width.
+    h = lambda s: 1.0 * min(max(s - j1, 0.0), 10.0) / 10.0 - min(max(s - j2, 0.0), 12.0) / 12.0  # noqa: E731
+    for c in (19.6, 29.9, 30.3):
+        assert feed_forward_curvature(path, c, 0.8) == pytest.approx((h(c + 0.4) - h(c - 0.4)) / 0.8)
+
+
 # -- wheels --------------------------------------------------------------------------
 
 
@@ -246,7 +266,7 @@ def test_profile_deceleration_reaches_the_arc_at_its_limit():
     prof = speed_limit_profile(path, LAW, P)
     u = float(prof.arc_limit[0])
     start = float(prof.arc_start[0])
-    assert start == pytest.approx(100.0 - u * P.preview_time)
+    assert start == pytest.approx(100.0 - u * (P.preview_time + 0.5 * P.ramp_time))
     for d in (0.1, 0.5, 0.9):
         assert prof.path_limit(start - d) == pytest.approx(math.sqrt(u * u + 2.0 * P.max_decel * d))
     # Braking along the profile never needs more than max_decel: v dv/ds >= -a.

@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
-import os
 
 import numpy as np
 import pytest
@@ -218,7 +218,7 @@ def test_cross_track_errors_match_the_scalar_projection():
     base = np.array([path.point_at(v) for v in s])
     x = base[:, 0] + rng.normal(0, 0.8, s.size)
     y = base[:, 1] + rng.normal(0, 0.8, s.size)
-    err, s_near = cross_track_errors(path, x, y, s, 3.0)
+    err, _ = cross_track_errors(path, x, y, s, 3.0)
     for i in range(s.size):
         proj = project_progress(path, (x[i], y[i]), s[i], 3.0)
         assert err[i] == pytest.approx(proj.distance, abs=1e-9)
@@ -256,7 +256,7 @@ def clean_runs():
 
 @pytest.mark.parametrize("name", list(CLEAN_CASES))
 def test_hand_made_paths_run_clean(clean_runs, name):
-    (scene, path), r = clean_runs[name]
+    (_, path), r = clean_runs[name]
     assert r.end_reason == END_GOAL and r.reached_goal
     assert r.clean
     assert r.collisions == r.rollovers == r.overspeeds == r.clearance_violations == 0
@@ -280,7 +280,7 @@ def test_radius_10_arcs_are_tracked_within_0_2_at_their_speed_limit(clean_runs, 
 
 
 def test_square_wrap_keeps_the_clearance(clean_runs):
-    (scene, _), r = clean_runs["square wrap"]
+    _, r = clean_runs["square wrap"]
     assert r.min_clearance >= 9.8
     assert r.min_clearance <= 10.0 + 0.01  # it does hug the corners
 
@@ -444,7 +444,7 @@ def test_progress_callback_reports_fractions():
     simulate(EMPTY, _one_arc(), sim=SimParams(progress_interval=0.0), progress=seen.append)
     assert len(seen) > 100
     assert seen[0] == 0.0 and 0.99 < seen[-1] <= 1.0
-    assert all(b >= a - 1e-6 for a, b in zip(seen, seen[1:]))
+    assert all(b >= a - 1e-6 for a, b in itertools.pairwise(seen))
     once = []
     simulate(EMPTY, _one_arc(), sim=SimParams(progress_interval=1e9), progress=once.append)
     assert once == [0.0]
