@@ -89,6 +89,11 @@ class Event:
     def __hash__(self) -> int:
         return hash((self.t, self.kind, self.position))
 
+    def __reduce__(self):
+        # A mappingproxy cannot be pickled; rebuild from a plain dict (results
+        # travel between processes when runs are farmed out).
+        return (Event, (self.t, self.kind, self.position, dict(self.details)))
+
 
 @dataclass(frozen=True, slots=True)
 class Trace:

@@ -285,6 +285,16 @@ def test_square_wrap_keeps_the_clearance(clean_runs):
     assert r.min_clearance <= 10.0 + 0.01  # it does hug the corners
 
 
+def test_result_pickles(clean_runs):
+    import pickle
+
+    _, r = clean_runs["single arc"]
+    back = pickle.loads(pickle.dumps(r))
+    assert back.summary() == r.summary()
+    assert back.events == r.events
+    assert np.array_equal(back.trace.x, r.trace.x)
+
+
 def test_trace_is_consistent(clean_runs):
     _, r = clean_runs["single arc"]
     tr = r.trace
