@@ -35,7 +35,7 @@ from .tangents import (
 )
 from .tolerances import ANGLE_TOL, CLEARANCE_TOL, GEOMETRY_TOL
 
-__all__ = ["Circle", "TangentGraph", "build_graph", "corner_circle"]
+__all__ = ["LAZY_CIRCLES", "Circle", "TangentGraph", "build_graph", "corner_circle"]
 
 #: Arc end angles may fall this far (rad) outside a free interval: tangent
 #: points on a corner circle sit exactly on the edge of its free range.
@@ -113,27 +113,46 @@ class _Obstacles:
     geoms: np.ndarray  # shapely geometries; circles as their centre Point
     is_circle: np.ndarray  # bool
     radius: np.ndarray  # circle radius, 0 for polygons
-    tree: STRtree
+    centres: np.ndarray  # (n, 2) circle centres (NaN for polygons)
+    tree: STRtree  # over ``geoms``
+    boxes: STRtree  # over each obstacle's bounding box grown by the clearance
 
 
 def _obstacle_index(scene: Scene) -> _Obstacles:
-    geoms, is_circle, radius = [], [], []
+    geoms, is_circle, radius, centres, boxes = [], [], [], [], []
+    d = scene.clearance
     for ob in scene.obstacles:
         if isinstance(ob, CircleObstacle):
             geoms.append(shapely.Point(ob.center))
             is_circle.append(True)
             radius.append(ob.radius)
+            centres.append(ob.center)
         else:
             geoms.append(shapely.Polygon(ob.vertices))
             is_circle.append(False)
             radius.append(0.0)
+            centres.append((math.nan, math.nan))
+        x0, y0, x1, y1 = ob.bbox
+        boxes.append(shapely.box(x0 - d, y0 - d, x1 + d, y1 + d))
     arr = np.array(geoms, dtype=object)
-    return _Obstacles(arr, np.array(is_circle, dtype=bool), np.array(radius, dtype=float), STRtree(arr))
+    return _Obstacles(
+        arr,
+        np.array(is_circle, dtype=bool),
+        np.array(radius, dtype=float),
+        np.array(centres, dtype=float).reshape(-1, 2),
+        STRtree(arr),
+        STRtree(np.array(boxes, dtype=object)),
+    )
+
+
+#: Long segments are first tested by their ends, this long (in clearances)
+#: and growing: most blocked tangents are blocked near a circle, and a short
+#: piece is far cheaper to test than the whole segment.
+_END_PIECES = (4.0, 16.0, 64.0)
 
 
 def _segments_clear(obs: _Obstacles, scene: Scene, p1: np.ndarray, p2: np.ndarray) -> np.ndarray:
     """True where segment p1[i]-p2[i] keeps the clearance from every obstacle and stays in bounds."""
-    d = scene.clearance
     n = len(p1)
     ok = np.ones(n, dtype=bool)
     xmin, ymin, xmax, ymax = scene.bounds
@@ -142,25 +161,45 @@ def _segments_clear(obs: _Obstacles, scene: Scene, p1: np.ndarray, p2: np.ndarra
         ok &= (p[:, 1] >= ymin - GEOMETRY_TOL) & (p[:, 1] <= ymax + GEOMETRY_TOL)
     if n == 0 or len(obs.geoms) == 0:
         return ok
+    idx = np.flatnonzero(ok)
+    length = np.hypot(*(p2 - p1).T)
+    unit = (p2 - p1) / np.where(length > 0, length, 1.0)[:, None]
+    piece_scale = max(scene.clearance, 1.0)
+    for piece in _END_PIECES:
+        cut = piece * piece_scale
+        long = idx[length[idx] > 2 * cut]
+        if len(long) < 64:
+            break
+        head = _pieces_clear(obs, scene, p1[long], p1[long] + unit[long] * cut)
+        tail = _pieces_clear(obs, scene, p2[long] - unit[long] * cut, p2[long])
+        ok[long[~(head & tail)]] = False
+        idx = np.flatnonzero(ok)
+    ok[idx] = _pieces_clear(obs, scene, p1[idx], p2[idx])
+    return ok
+
+
+def _pieces_clear(obs: _Obstacles, scene: Scene, p1: np.ndarray, p2: np.ndarray) -> np.ndarray:
+    """Exact clearance test of segments against the obstacles (bounds not checked)."""
+    d = scene.clearance
+    ok = np.ones(len(p1), dtype=bool)
+    if len(p1) == 0:
+        return ok
     lines = shapely.linestrings(np.stack([p1, p2], axis=1))
-    reach = d + float(obs.radius.max(initial=0.0))
-    seg_idx, ob_idx = obs.tree.query(lines, predicate="dwithin", distance=reach)
+    seg_idx, ob_idx = obs.boxes.query(lines, predicate="intersects")
     if len(seg_idx) == 0:
         return ok
     circ = obs.is_circle[ob_idx]
-    # Circles: closed-form distance from centre to segment.
-    if circ.any():
+    if circ.any():  # closed-form distance from the centre to the segment
         si, oi = seg_idx[circ], ob_idx[circ]
-        centres = np.array([[g.x, g.y] for g in obs.geoms[oi]]).reshape(-1, 2)
-        dist = point_segment_distance(centres, p1[si], p2[si]) - obs.radius[oi]
-        bad = dist < d - CLEARANCE_TOL
-        ok[si[bad]] = False
+        dist = point_segment_distance(obs.centres[oi], p1[si], p2[si]) - obs.radius[oi]
+        ok[si[dist < d - CLEARANCE_TOL]] = False
     poly = ~circ
     if poly.any():
         si, oi = seg_idx[poly], ob_idx[poly]
+        live = ok[si]
+        si, oi = si[live], oi[live]
         if d > 0:
-            dist = shapely.distance(lines[si], obs.geoms[oi])
-            bad = dist < d - CLEARANCE_TOL
+            bad = shapely.distance(lines[si], obs.geoms[oi]) < d - CLEARANCE_TOL
         else:
             # Clearance 0: touching is allowed, entering the interior is not.
             bad = shapely.relate_pattern(lines[si], obs.geoms[oi], "T********")
@@ -316,6 +355,71 @@ class TangentGraph:
     tangents: _Tangents
     obstacles: _Obstacles = field(repr=False)
     corners_of: dict = field(repr=False)
+    #: Large scenes skip the all-pairs tangents: searches expand a circle's
+    #: tangents when they first reach it, and keep them here for later queries.
+    lazy: bool = False
+    expanded: dict = field(default_factory=dict, repr=False, compare=False)
+
+
+#: Above this many circles a graph is built lazily (all pairs would cost more
+#: than the handful of circles a query actually reaches).
+LAZY_CIRCLES = 200
+
+
+def _simple_free_arcs(circles: list[Circle], scene: Scene, obs: _Obstacles, corners_of: dict) -> list[_FreeArcs | None]:
+    """Free arcs of the circles whose surroundings are empty, in bulk; None for the rest.
+
+    A corner circle of radius ``d`` centred on its vertex is free exactly over
+    the vertex's normal cone when nothing else (another obstacle, a
+    non-adjacent edge of its own polygon, the floor's edge) lies within
+    ``2 d`` of the vertex; a disc circle is wholly free when nothing else lies
+    within ``d`` of it.
+    """
+    d = scene.clearance
+    out: list[_FreeArcs | None] = [None] * len(circles)
+    if not circles:
+        return out
+    centres = np.array([c.center for c in circles], dtype=float)
+    radii = np.array([c.radius for c in circles], dtype=float)
+    reach = np.where(radii > 0, radii, 0.0) + d  # how far a circle point's clearance disc reaches
+    xmin, ymin, xmax, ymax = scene.bounds
+    inside = (centres[:, 0] - radii >= xmin) & (centres[:, 0] + radii <= xmax) & (centres[:, 1] - radii >= ymin) & (centres[:, 1] + radii <= ymax)
+    near = np.zeros(len(circles), dtype=bool)
+    pts = shapely.points(centres)
+    ci, oi = obs.tree.query(pts, predicate="dwithin", distance=float(reach.max()) + float(obs.radius.max(initial=0.0)))
+    own = np.array([circles[i].obstacle for i in ci], dtype=int) == oi
+    other = ~own
+    if other.any():
+        a, b = ci[other], oi[other]
+        dist = np.where(obs.is_circle[b], 0.0, shapely.distance(pts[a], obs.geoms[b]))
+        circ = obs.is_circle[b]
+        if circ.any():
+            dist[circ] = np.hypot(*(centres[a[circ]] - obs.centres[b[circ]]).T) - obs.radius[b[circ]]
+        near[a[dist < reach[a] - CLEARANCE_TOL]] = True
+    for k, c in enumerate(circles):
+        if near[k] or not inside[k]:
+            continue
+        if c.kind == "disc" and c.center == c.anchor:
+            out[k] = _FreeArcs(True, np.empty(0), np.empty(0))
+        elif c.kind == "corner" and c.center == c.anchor and abs(c.radius - d) <= GEOMETRY_TOL:
+            poly = scene.obstacles[c.obstacle]
+            for vtx, n_in, n_out in corners_of[c.obstacle]:
+                if vtx == c.center:
+                    if _own_far(poly.vertices, vtx, 2 * d):
+                        out[k] = _FreeArcs(False, np.array([n_in % TWO_PI]), np.array([n_out % TWO_PI]))
+                    break
+    return out
+
+
+def _own_far(vertices, vtx: Point, distance: float) -> bool:
+    """True when every edge of the polygon not touching ``vtx`` is farther than ``distance``."""
+    v = np.asarray(vertices, dtype=float)
+    a, b = v, np.roll(v, -1, axis=0)
+    touching = np.all(a == vtx, axis=1) | np.all(b == vtx, axis=1)
+    if touching.all():
+        return True
+    dist = point_segment_distance(np.asarray(vtx, dtype=float), a[~touching], b[~touching])
+    return bool(np.min(dist) >= distance)
 
 
 #: Directions (rad) tried for the centre of a disc circle pushed off its disc.
@@ -332,13 +436,14 @@ def corner_circle(vertex: Point, n_in: float, n_out: float, radius: float, clear
     return Circle(centre if back > 0 else vertex, radius, "corner", oi, vertex, 0.0)
 
 
-def build_graph(scene: Scene, radii: tuple[float, ...] | None = None) -> TangentGraph:
+def build_graph(scene: Scene, radii: tuple[float, ...] | None = None, *, lazy: bool | None = None) -> TangentGraph:
     """Build the tangent graph of ``scene``: corner and disc circles, their
     free arcs and the valid tangents between them.
 
     ``radii`` lists the turning radii (u) offered at each corner; the default
     is the smallest allowed, ``max(clearance, min_turn_radius)``. A radius
-    above the clearance sets the centre back from the corner.
+    above the clearance sets the centre back from the corner. ``lazy`` skips
+    the all-pairs tangents (default: when there are over ``LAZY_CIRCLES``).
     """
     d = scene.clearance
     base = max(d, scene.min_turn_radius)
@@ -364,7 +469,14 @@ def build_graph(scene: Scene, radii: tuple[float, ...] | None = None) -> Tangent
                 for rho in radii:
                     circles.append(corner_circle(vtx, n_in, n_out, rho, d, oi))
     obs = _obstacle_index(scene)
-    free = tuple(_free_arcs(c, scene, obs, corners_of) for c in circles)
+    lazy = len(circles) > LAZY_CIRCLES if lazy is None else lazy
+    simple = _simple_free_arcs(circles, scene, obs, corners_of)
+    free = tuple(f if f is not None else _free_arcs(c, scene, obs, corners_of) for c, f in zip(circles, simple))
+    if lazy:
+        e = np.empty(0)
+        ei = np.empty(0, dtype=int)
+        e2 = np.empty((0, 2))
+        return TangentGraph(scene, tuple(circles), free, _Tangents(ei, ei, e, e, e2, e2, e, e, e), obs, corners_of, True)
     usable = [k for k, f in enumerate(free) if f.whole or len(f.lo)]
     anchors = [circles[k].anchor for k in usable]
     pairs = np.array(

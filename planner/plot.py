@@ -42,7 +42,8 @@ def draw_scene(ax, scene: Scene, *, hazard: bool = True) -> None:
                 ax.add_patch(PolygonPatch(np.asarray(zone.exterior.coords), color="#f5d0c5", zorder=1))
             ax.add_patch(PolygonPatch(np.asarray(ob.vertices), color="#777777", zorder=2))
             cx, cy = np.mean(np.asarray(ob.vertices), axis=0)
-        ax.annotate(ob.name, (cx, cy), ha="center", va="center", fontsize=7, color="white", zorder=3)
+        if len(scene.obstacles) <= 20:
+            ax.annotate(ob.name, (cx, cy), ha="center", va="center", fontsize=7, color="white", zorder=3)
     xmin, ymin, xmax, ymax = scene.bounds
     ax.plot([xmin, xmax, xmax, xmin, xmin], [ymin, ymin, ymax, ymax, ymin], color="black", lw=1)
     for name, (x, y) in scene.points:

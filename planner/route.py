@@ -168,7 +168,7 @@ def _topologies(graph: TangentGraph, layers: list[list[Circle]], cost: CostModel
         prev = res.cost
     last, goal = layers[-2], layers[-1]
     back_targets = [replace(t, circle=t.circle + len(goal)) for t in _terminals(last, flip=True)]
-    back = search(graph, goal + last, _terminals(goal), back_targets, cost)
+    back = search(graph, goal + last, _terminals(goal), back_targets, cost, stop_at_first=len(back_targets) == 1)
     total = back.cost if prev is None else prev + back.cost
     out, seen = [], set()
     for ti in np.argsort(total, kind="stable"):

@@ -26,11 +26,12 @@ from .graph import (
     _concat_tangents,
     _free_arcs,
     _FreeArcs,
+    _segments_clear,
     _Tangents,
     _tangents_between,
 )
 from .scene import Scene
-from .tangents import TWO_PI, ccw_gap
+from .tangents import TWO_PI, ccw_gap, tangent_segments
 from .tolerances import GEOMETRY_TOL
 
 __all__ = ["CostModel", "QueryGraph", "SearchResult", "Terminal", "assemble", "search", "shortest_path", "sweep_between"]
@@ -123,11 +124,49 @@ def _arc_ok(free: _FreeArcs, a_from, a_to, orient):
     return ok, np.maximum(diff, 0.0)
 
 
+class _TangentStore:
+    """Directed tangents in growable arrays (capacity doubling)."""
+
+    def __init__(self) -> None:
+        self.n = 0
+        self._cols: dict[str, np.ndarray] = {}
+
+    def append(self, block: _Tangents) -> np.ndarray:
+        """Add a block; return the indices it got."""
+        m = len(block.length)
+        if not self._cols:
+            for f in _Tangents.__slots__:
+                col = getattr(block, f)
+                self._cols[f] = np.empty((max(m, 64),) + col.shape[1:], dtype=col.dtype)
+        cap = len(self._cols["length"])
+        if self.n + m > cap:
+            new_cap = max(2 * cap, self.n + m)
+            for f, col in self._cols.items():
+                grown = np.empty((new_cap,) + col.shape[1:], dtype=col.dtype)
+                grown[: self.n] = col[: self.n]
+                self._cols[f] = grown
+        for f in _Tangents.__slots__:
+            self._cols[f][self.n : self.n + m] = getattr(block, f)
+        idx = np.arange(self.n, self.n + m)
+        self.n += m
+        return idx
+
+    def view(self) -> _Tangents:
+        if not self._cols:
+            e = np.empty(0)
+            ei = np.empty(0, dtype=int)
+            e2 = np.empty((0, 2))
+            return _Tangents(ei, ei, e, e, e2, e2, e, e, e)
+        return _Tangents(*(self._cols[f][: self.n] for f in _Tangents.__slots__))
+
+
 class QueryGraph:
     """The tangent graph of one query: the static graph plus route circles.
 
     States are directed tangents. This is the adjacency every search method
-    walks (Dijkstra/A* here, the ant colony in :mod:`planner.aco`).
+    walks (Dijkstra/A* here, the ant colony in :mod:`planner.aco`). On a lazy
+    graph a circle's tangents are worked out when a search first leaves it;
+    those between static circles are kept in the graph for later queries.
     """
 
     def __init__(self, graph: TangentGraph, extra: list[Circle], src_circles, tgt_circles, cost: CostModel) -> None:
@@ -136,10 +175,20 @@ class QueryGraph:
         self.cost = cost
         self.n_static = n_static = len(graph.circles)
         self.circles = circles = list(graph.circles) + list(extra)
-        src = sorted({n_static + c for c in src_circles})
-        tgt = sorted({n_static + c for c in tgt_circles})
+        self._src = src = sorted({n_static + c for c in src_circles})
+        self._tgt = tgt = sorted({n_static + c for c in tgt_circles})
         self.free = list(graph.free) + [_free_arcs(c, scene, graph.obstacles, graph.corners_of) for c in extra]
+        self.radii = np.array([c.radius for c in circles])
+        self._store = _TangentStore()
+        self._groups: dict[int, np.ndarray] = {}
         usable = [k for k, f in enumerate(graph.free) if f.whole or len(f.lo)]
+        if graph.lazy:
+            self._static_targets = np.array(usable, dtype=int)
+            self._route_targets = np.array(tgt, dtype=int)
+            self._centres = np.array([c.center for c in circles], dtype=float).reshape(-1, 2)
+            self._anchors = [c.anchor for c in circles]
+            self._interval_table()
+            return
         pairs = [(s, k) for s in src for k in usable] + [(k, t) for t in tgt for k in usable]
         pairs += [(s, t) for s in src for t in tgt if s != t]
         added = _tangents_between(circles, np.array(pairs, dtype=int).reshape(-1, 2), scene, graph.obstacles)
@@ -152,43 +201,121 @@ class QueryGraph:
         joins[:n_static] = True
         joins[tgt] = True
         keep = leaves[t.frm] & joins[t.to]
-        self.tangents = t = _Tangents(*(getattr(t, f)[keep] for f in _Tangents.__slots__))
-        self.radii = np.array([c.radius for c in circles])
-        self.line_cost = cost.line(t.length)
+        t = _Tangents(*(getattr(t, f)[keep] for f in _Tangents.__slots__))
+        self._store.append(t)
         key = t.frm * 2 + (t.s_from > 0)
         order = np.argsort(key, kind="stable")
-        self._groups: dict[int, np.ndarray] = {}
         if len(order):
             cuts = np.flatnonzero(np.diff(key[order])) + 1
             for chunk in np.split(order, cuts):
                 self._groups[int(key[chunk[0]])] = chunk
 
+    @property
+    def tangents(self) -> _Tangents:
+        """Every tangent worked out so far."""
+        return self._store.view()
+
+    @property
+    def line_cost(self) -> np.ndarray:
+        return self.cost.line(self.tangents.length)
+
     def orient_of(self, circle: int, orient: float) -> float:
         """Points have one orientation, stored as +1."""
         return 1.0 if self.radii[circle] == 0 else float(orient)
+
+    # -- lazy expansion ---------------------------------------------------
+
+    def _interval_table(self) -> None:
+        """Each circle's free arcs as flat arrays, for testing many angles on many circles."""
+        n = len(self.circles)
+        self._whole = np.array([f.whole for f in self.free], dtype=bool)
+        self._n_int = np.array([0 if f.whole else len(f.lo) for f in self.free], dtype=int)
+        self._lo = np.array([f.lo[0] if (not f.whole and len(f.lo)) else 0.0 for f in self.free], dtype=float)
+        self._width = np.array(
+            [float(ccw_gap(f.lo[0], f.hi[0])) if (not f.whole and len(f.lo)) else 0.0 for f in self.free], dtype=float
+        )
+        assert len(self._whole) == n
+
+    def _on_free_arcs(self, circles: np.ndarray, angles: np.ndarray) -> np.ndarray:
+        ok = self._whole[circles] | (self.radii[circles] == 0)
+        one = (self._n_int[circles] == 1) & ~ok
+        pos = ccw_gap(self._lo[circles] - _ARC_SLACK, angles) - _ARC_SLACK
+        ok |= one & (pos <= self._width[circles] + _ARC_SLACK)
+        for i in np.flatnonzero((self._n_int[circles] > 1) & ~ok):
+            ok[i] = self.free[circles[i]].interval_of(np.array([angles[i]]))[0][0] >= 0
+        return ok
+
+    def _tangents_to(self, j: int, o: float, targets: np.ndarray) -> _Tangents:
+        """Valid tangents leaving circle ``j`` driven in ``o`` to any of ``targets``."""
+        targets = targets[(targets != j)]
+        if self._anchors[j] is not None:
+            targets = np.array([k for k in targets if self._anchors[k] != self._anchors[j]], dtype=int)
+        rk = self.radii[targets]
+        k = np.concatenate([targets, targets[rk > 0]])
+        s2 = np.concatenate([np.ones(len(targets)), -np.ones(int(np.sum(rk > 0)))])
+        m = len(k)
+        cj = np.broadcast_to(self._centres[j], (m, 2))
+        rj = np.full(m, self.radii[j])
+        p1, p2, L = tangent_segments(cj, rj, np.full(m, o), self._centres[k], self.radii[k], s2)
+        ok = np.isfinite(L)
+        a1 = np.arctan2(p1[:, 1] - cj[:, 1], p1[:, 0] - cj[:, 0])
+        a2 = np.arctan2(p2[:, 1] - self._centres[k, 1], p2[:, 0] - self._centres[k, 0])
+        if self.radii[j] > 0 and ok.any():
+            idx, _ = self.free[j].interval_of(a1)
+            ok &= idx >= 0
+        ok[ok] = self._on_free_arcs(k[ok], a2[ok])
+        sel = np.flatnonzero(ok)
+        clear = _segments_clear(self.graph.obstacles, self.graph.scene, p1[sel], p2[sel])
+        sel = sel[clear]
+        n = len(sel)
+        return _Tangents(np.full(n, j), k[sel], np.full(n, o), s2[sel], p1[sel], p2[sel], L[sel], a1[sel], a2[sel])
+
+    def _expand(self, j: int, o: float) -> np.ndarray:
+        blocks = []
+        if j < self.n_static:
+            key = (j, o)
+            if key not in self.graph.expanded:
+                self.graph.expanded[key] = self._tangents_to(j, o, self._static_targets)
+            blocks.append(self.graph.expanded[key])
+        else:
+            blocks.append(self._tangents_to(j, o, self._static_targets))
+        if len(self._route_targets):
+            blocks.append(self._tangents_to(j, o, self._route_targets))
+        return self._store.append(_concat_tangents(blocks))
+
+    def _departures(self, circle: int, o: float) -> np.ndarray | None:
+        key = int(circle * 2 + (o > 0))
+        if key not in self._groups and self.graph.lazy:
+            self._groups[key] = self._expand(circle, o)
+        return self._groups.get(key)
+
+    # -- adjacency ---------------------------------------------------------
 
     def leaving(self, circle: int, orient: float, angle: float | None):
         """Tangents leaving ``circle`` (global index) driven in ``orient``, having
         arrived at ``angle`` (None: anywhere on a point). Returns the feasible
         tangents and the cost of the arc to each plus the tangent itself."""
         o = self.orient_of(circle, orient)
-        deps = self._groups.get(int(circle * 2 + (o > 0)))
-        if deps is None:
+        deps = self._departures(circle, o)
+        if deps is None or len(deps) == 0:
             return np.empty(0, dtype=int), np.empty(0)
+        t = self.tangents
+        line = self.cost.line(t.length[deps])
         r = self.radii[circle]
         if r == 0:
-            return deps, self.line_cost[deps]
-        ok, sweep = _arc_ok(self.free[circle], angle, self.tangents.a1[deps], o)
-        step = self.cost.arc(r, sweep) + self.line_cost[deps]
+            return deps, line
+        ok, sweep = _arc_ok(self.free[circle], angle, t.a1[deps], o)
+        step = self.cost.arc(r, sweep) + line
         return deps[ok], np.asarray(step)[ok]
 
     def successors(self, e: int):
         """Tangents that can follow tangent ``e`` on the circle it joins, and the
         cost of the arc between plus the next tangent. Route circles have none."""
-        j = int(self.tangents.to[e])
+        t = self.tangents
+        j = int(t.to[e])
         if j >= self.n_static:
             return np.empty(0, dtype=int), np.empty(0)
-        return self.leaving(j, float(self.tangents.s_to[e]), float(self.tangents.a2[e]))
+        return self.leaving(j, float(t.s_to[e]), float(t.a2[e]))
 
     def finish_cost(self, e: int, target: Terminal) -> float:
         """Cost of driving from the end of tangent ``e`` to ``target`` on its
@@ -220,34 +347,45 @@ def search(
     zero and the search runs until every target is settled.
     """
     q = QueryGraph(graph, extra, [s.circle for s in sources], [t.circle for t in targets], cost)
-    t, n_static = q.tangents, q.n_static
+    n_static = q.n_static
     targets_at: dict[int, list[int]] = {}
     for ti, tg in enumerate(targets):
         targets_at.setdefault(n_static + tg.circle, []).append(ti)
 
+    goal = None
     if stop_at_first and len(targets) == 1 and q.radii[n_static + targets[0].circle] == 0:
-        gx, gy = q.circles[n_static + targets[0].circle].center
-        h = cost.lower_bound(np.hypot(t.p2[:, 0] - gx, t.p2[:, 1] - gy))
-    else:
-        h = np.zeros(len(t.length))
+        goal = q.circles[n_static + targets[0].circle].center
 
-    n_t = len(t.length)
-    best = np.full(n_t, np.inf)
-    parent = np.full(n_t, -1, dtype=int)
-    origin = np.full(n_t, -1, dtype=int)
+    def h(edges: np.ndarray) -> np.ndarray:
+        if goal is None:
+            return np.zeros(len(edges))
+        p2 = q.tangents.p2[edges]
+        return cost.lower_bound(np.hypot(p2[:, 0] - goal[0], p2[:, 1] - goal[1]))
+
+    best: dict[int, float] = {}
+    parent: dict[int, int] = {}
+    origin: dict[int, int] = {}
+    done: set[int] = set()
     heap: list[tuple[float, float, int]] = []
+
+    def relax(edges: np.ndarray, costs: np.ndarray, via: int, src: int) -> None:
+        better = [i for i, (e, c) in enumerate(zip(edges.tolist(), costs.tolist())) if e not in done and c < best.get(e, math.inf)]
+        if not better:
+            return
+        sel = np.asarray(better)
+        hs = h(edges[sel])
+        for e, c, hh in zip(edges[sel].tolist(), costs[sel].tolist(), hs.tolist()):
+            best[e], parent[e], origin[e] = c, via, src
+            heapq.heappush(heap, (c + hh, c, e))
+
     for si, src in enumerate(sources):
         deps, step = q.leaving(n_static + src.circle, src.orient, src.angle)
-        for e, c2 in zip(deps, src.cost + step):
-            if c2 < best[e]:
-                best[e], origin[e] = c2, si
-                heapq.heappush(heap, (c2 + h[e], c2, int(e)))
+        relax(deps, src.cost + step, -1, si)
 
     final = np.full(len(targets), np.inf)
     final_edge = np.full(len(targets), -1, dtype=int)
     settled = 0
     is_settled = np.zeros(len(targets), dtype=bool)
-    done = np.zeros(n_t, dtype=bool)
     while heap:
         _, c_now, e = heapq.heappop(heap)
         if e < 0:  # a target settles
@@ -258,22 +396,17 @@ def search(
                 if stop_at_first or settled == len(targets):
                     break
             continue
-        if done[e] or c_now > best[e]:
+        if e in done or c_now > best[e]:
             continue
-        done[e] = True
+        done.add(e)
+        t = q.tangents
         for ti in targets_at.get(int(t.to[e]), ()):
             c_fin = c_now + q.finish_cost(e, targets[ti])
             if c_fin < final[ti]:
                 final[ti], final_edge[ti] = c_fin, e
                 heapq.heappush(heap, (c_fin, c_fin, -ti - 1))
         deps, step = q.successors(e)
-        new = c_now + step
-        better = (new < best[deps]) & ~done[deps]
-        for e2, c2 in zip(deps[better], new[better]):
-            best[e2] = c2
-            parent[e2] = e
-            origin[e2] = origin[e]
-            heapq.heappush(heap, (c2 + h[e2], c2, int(e2)))
+        relax(deps, c_now + step, e, origin[e])
 
     chains: list = []
     src_used = np.full(len(targets), -1, dtype=int)
@@ -286,9 +419,9 @@ def search(
         chain = []
         while e >= 0:
             chain.append(e)
-            e = int(parent[e])
+            e = parent[e]
         chains.append(chain[::-1])
-    return SearchResult(final, src_used, chains, t, q.circles, list(sources), list(targets))
+    return SearchResult(final, src_used, chains, q.tangents, q.circles, list(sources), list(targets))
 
 
 def assemble(result: SearchResult, ti: int, n_static: int, *, include_source_arc: bool = True,
