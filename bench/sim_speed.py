@@ -1,0 +1,115 @@
+"""How fast a simulated run is on this machine, with and without its recording.
+
+Plans the seed task (default ``O -> A``, shortest) once, then simulates it
+with :func:`sim.session.simulate_plan` at the default 240 Hz physics step,
+alternating runs without a recording and with one (``.rrd`` to a temporary
+directory, opened, written and finished inside the timed call), so a change
+in the machine's load hits both alike. Reports the median wall times, the
+real-time factor (simulated s per wall s, without recording), the recording
+overhead ratio (target <= 1.5x) and the ``.rrd`` size (target < 20 MB).
+
+Times are wall-clock on a shared machine (the load average is printed);
+there are no pass/fail assertions.
+
+Run: ``.venv/bin/python bench/sim_speed.py [--runs 5] [--route O A] [--objective length]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import statistics
+import sys
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+if str(REPO) not in sys.path:  # run as a script from anywhere
+    sys.path.insert(0, str(REPO))
+
+__all__ = ["OVERHEAD_TARGET", "SIZE_TARGET_MB", "main"]
+
+#: Recording overhead target: wall time with recording / without.
+OVERHEAD_TARGET = 1.5
+#: Recording size target (MB, 10^6 bytes).
+SIZE_TARGET_MB = 20.0
+
+
+def _s(x: float) -> str:
+    return f"{x:.3f} s"
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--runs", type=int, default=5, help="runs of each kind (default 5)")
+    ap.add_argument("--route", nargs="+", default=["O", "A"], metavar="POINT", help="route (default: O A)")
+    ap.add_argument("--objective", choices=("length", "time"), default="length")
+    args = ap.parse_args(argv)
+    if args.runs < 1:
+        ap.error("--runs must be >= 1")
+
+    from arcpath.commands.common import DEFAULT_SCENE, resolve_route
+    from planner.plan import Planner
+    from planner.scene_io import load_scene
+    from sim.params import SimParams
+    from sim.session import simulate_plan
+
+    scene = load_scene(DEFAULT_SCENE)
+    labels, points = resolve_route(scene, args.route)
+    plan = Planner(scene).plan(points, labels=labels, objective=args.objective)
+    params = SimParams()  # 240 Hz physics, 60 Hz control
+
+    plain: list[float] = []
+    recorded: list[float] = []
+    sim_wall: list[float] = []
+    sizes: list[int] = []
+    task = None
+    with tempfile.TemporaryDirectory(prefix="arcpath-bench-") as tmp:
+        simulate_plan(plan, sim_params=params)  # warm-up: imports, caches
+        simulate_plan(plan, sim_params=params, rrd_path=Path(tmp) / "warm.rrd")
+        for k in range(args.runs):
+            task = simulate_plan(plan, sim_params=params)
+            if not task.clean:
+                raise SystemExit(f"the run is not clean: {task.failure_reason()}")
+            plain.append(task.wall_time)
+            rec = simulate_plan(plan, sim_params=params, rrd_path=Path(tmp) / f"run{k}.rrd")
+            recorded.append(rec.wall_time)
+            sim_wall.append(rec.sim.wall_time)
+            sizes.append(rec.recording.stat().st_size)
+    assert task is not None
+    r = task.sim
+    t_plain = statistics.median(plain)
+    t_rec = statistics.median(recorded)
+    rtf = r.time / t_plain
+    ratio = t_rec / t_plain
+    size_mb = max(sizes) / 1e6
+
+    try:
+        cpus = f"{len(os.sched_getaffinity(0))} usable of {os.cpu_count()}"
+    except AttributeError:
+        cpus = str(os.cpu_count())
+    load = ", ".join(f"{x:.2f}" for x in os.getloadavg()) if hasattr(os, "getloadavg") else "n/a"
+    print(f"## arcpath simulation speed ({scene.name}, {' -> '.join(labels)}, {args.objective})\n")
+    print(f"- {r.steps} physics steps at {1 / params.dt:g} Hz (control {params.control_rate:g} Hz), "
+          f"{r.time:.3f} s simulated (planned {plan.time:.3f} s), {args.runs} runs of each kind")
+    print(f"- CPUs: {cpus}; load average (1, 5, 15 min): {load}")
+    print(f"- Python {platform.python_version()}, {platform.platform()}\n")
+    print("| measure | value | median of | min | max | target | met |")
+    print("|---|---:|---:|---:|---:|---|---|")
+    print(f"| wall time, no recording | {_s(t_plain)} | {len(plain)} | {_s(min(plain))} | {_s(max(plain))} | | |")
+    print(f"| wall time, recording (open + write + finish) | {_s(t_rec)} | {len(recorded)} | {_s(min(recorded))} "
+          f"| {_s(max(recorded))} | | |")
+    print(f"| of which inside `simulate()` | {_s(statistics.median(sim_wall))} | {len(sim_wall)} "
+          f"| {_s(min(sim_wall))} | {_s(max(sim_wall))} | | |")
+    print(f"| real-time factor (no recording) | {rtf:.0f}x | | | | | |")
+    print(f"| recording overhead (with / without) | {ratio:.2f}x | | | | <= {OVERHEAD_TARGET:g}x "
+          f"| {'yes' if ratio <= OVERHEAD_TARGET else '**no**'} |")
+    print(f"| .rrd size | {size_mb:.2f} MB | | | | < {SIZE_TARGET_MB:g} MB "
+          f"| {'yes' if size_mb < SIZE_TARGET_MB else '**no**'} |")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,347 @@
+"""One task end to end: plan a route, simulate the robot driving it, record the run.
+
+This is the orchestration ``arcpath simulate``, ``arcpath demo`` and the tests
+share: :func:`run_task` plans with :class:`planner.plan.Planner` (the
+independent checker runs inside the plan), opens a :class:`~sim.recording.RunRecorder`
+when asked for a recording, simulates, and finishes the recording, or aborts
+it on any exception (Ctrl-C included) so the partial file keeps a
+``.partial.rrd`` name. The exception then carries that file's path in its
+``partial_recording`` attribute (and a note).
+
+Units: lengths u, times s, speeds u/s.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import pathlib
+import tempfile
+import time as _time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from controllers.params import PursuitParams
+from planner.errors import EXIT_INPUT, ArcpathError
+from planner.geometry import Point
+from planner.plan import Planner, PlanResult
+from planner.scene import Scene
+
+from .params import RobotParams, SimParams
+from .run import simulate
+from .types import END_GOAL, SimResult
+
+__all__ = [
+    "RecordingPathError",
+    "TaskResult",
+    "check_recording_path",
+    "json_safe",
+    "run_task",
+    "simulate_plan",
+]
+
+
+class RecordingPathError(ArcpathError):
+    """The recording cannot be written where asked (checked before any work)."""
+
+    exit_code = EXIT_INPUT
+
+
+def check_recording_path(path: str | os.PathLike) -> pathlib.Path:
+    """Check that a recording can be written to ``path``; returns it as a Path.
+
+    The name must end in ``.rrd`` and must not be a directory; its directory
+    (or, when that does not exist yet, the nearest existing ancestor, since
+    the recorder creates missing directories) must be a directory in which a
+    file can be created: a temporary file is made and removed, which also
+    catches read-only file systems and the superuser's blind spots.
+
+    Raises
+    ------
+    RecordingPathError : one line naming the path and the problem
+    """
+    path = pathlib.Path(path)
+    if path.suffix.lower() != ".rrd":
+        raise RecordingPathError(f"{path}: a recording's file name must end in .rrd")
+    if path.is_dir():
+        raise RecordingPathError(f"{path}: is a directory, expected a file name ending in .rrd")
+    parent = path.parent if str(path.parent) else pathlib.Path(".")
+    existing = parent
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    if not existing.is_dir():
+        raise RecordingPathError(f"{path}: cannot create the recording's directory: {existing} is not a directory")
+    try:
+        with tempfile.TemporaryFile(dir=existing, prefix=".arcpath-write-check-"):
+            pass
+    except OSError as err:
+        reason = err.strerror or type(err).__name__
+        raise RecordingPathError(f"{path}: directory {existing} is not writable ({reason})") from None
+    if path.exists() and not os.access(path, os.W_OK):
+        raise RecordingPathError(f"{path}: exists and is not writable")
+    return path
+
+
+def json_safe(value: Any) -> Any:
+    """``value`` as plain JSON types with every non-finite float (inf, nan) as None.
+
+    Mappings become dicts (keys as str), tuples/lists/arrays lists, NumPy
+    scalars Python numbers, paths strings. ``json.dumps(json_safe(v),
+    allow_nan=False)`` always succeeds for the values arcpath produces.
+    """
+    if value is None or isinstance(value, (bool, str)):
+        return value
+    if isinstance(value, int):
+        return value
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, os.PathLike):
+        return os.fspath(value)
+    if isinstance(value, Mapping):
+        return {str(k): json_safe(v) for k, v in value.items()}
+    if hasattr(value, "tolist"):  # NumPy scalars and arrays
+        return json_safe(value.tolist())
+    if isinstance(value, (list, tuple)):
+        return [json_safe(v) for v in value]
+    raise TypeError(f"json_safe: cannot convert {type(value).__name__}")
+
+
+def _plural(n: int, word: str) -> str:
+    return f"{n} {word}" if n == 1 else f"{n} {word}s"
+
+
+@dataclass(frozen=True, slots=True)
+class TaskResult:
+    """A planned and simulated task.
+
+    Attributes
+    ----------
+    plan : the checked plan (scene, route, objective, path, length u, time s)
+    sim : the simulated run
+    recording : path of the finished ``.rrd`` file, or None without recording
+    wall_time : s of wall time for the whole task (plan, simulation, recording)
+    """
+
+    plan: PlanResult
+    sim: SimResult
+    recording: pathlib.Path | None
+    wall_time: float
+
+    @property
+    def clean(self) -> bool:
+        """Goal reached with no collision, rollover, overspeed or clearance violation."""
+        return self.sim.clean
+
+    @property
+    def time_difference(self) -> float:
+        """(simulated time - planned time) / planned time, dimensionless (nan if the plan takes 0 s)."""
+        planned = self.plan.time
+        return (self.sim.time - planned) / planned if planned > 0 else math.nan
+
+    @property
+    def realtime_factor(self) -> float:
+        """Simulated seconds per wall-clock second of the simulation (inf if unmeasurably fast)."""
+        return self.sim.time / self.sim.wall_time if self.sim.wall_time > 0 else math.inf
+
+    def failure_reason(self) -> str | None:
+        """One line saying why the run is not clean, or None when it is."""
+        r = self.sim
+        if r.clean:
+            return None
+        counts = [
+            _plural(n, word)
+            for n, word in (
+                (r.collisions, "collision"),
+                (r.rollovers, "rollover"),
+                (r.overspeeds, "overspeed"),
+                (r.clearance_violations, "clearance violation"),
+            )
+            if n
+        ]
+        if r.end_reason != END_GOAL:
+            line = f"run not clean: {r.end_reason}: {r.end_detail}"
+            return line + (f" ({', '.join(counts)})" if counts else "")
+        first = next(e for e in r.events if e.kind in ("collision", "rollover", "overspeed", "clearance"))
+        where = f"({first.position[0]:.2f}, {first.position[1]:.2f})"
+        detail = ", ".join(f"{k} {_short(v)}" for k, v in first.details.items())
+        return (
+            f"run not clean: goal reached with {', '.join(counts)}; first: {first.kind} at t={first.t:.3f} s "
+            f"at {where}" + (f" ({detail})" if detail else "")
+        )
+
+    def to_json(self) -> dict[str, Any]:
+        """The JSON object ``arcpath simulate --json`` prints (strict JSON: no inf/nan)."""
+        r = self.sim
+        events = []
+        for e in r.events:
+            row = {str(k): v for k, v in e.details.items() if k not in ("t", "kind", "position")}
+            events.append({"t": e.t, "kind": e.kind, "position": list(e.position), **row})
+        return json_safe(
+            {
+                "scene": self.plan.scene.name,
+                "route": list(self.plan.route),
+                "objective": self.plan.objective,
+                "planned": {"length": self.plan.length, "time": self.plan.time},
+                "sim": {
+                    "reached_goal": r.reached_goal,
+                    "clean": r.clean,
+                    "end_reason": r.end_reason,
+                    "end_detail": r.end_detail,
+                    "time": r.time,
+                    "distance": r.distance,
+                    "collisions": r.collisions,
+                    "rollovers": r.rollovers,
+                    "overspeeds": r.overspeeds,
+                    "clearance_violations": r.clearance_violations,
+                    "min_clearance": r.min_clearance,
+                    "max_tracking_error": r.max_tracking_error,
+                    "steps": r.steps,
+                    "wall_time": r.wall_time,
+                },
+                "events": events,
+                "rrd": str(self.recording) if self.recording is not None else None,
+            }
+        )
+
+    def summary_lines(self) -> list[str]:
+        """A short human summary of the task, one string per line."""
+        p, r = self.plan, self.sim
+        scene = p.scene
+        diff = self.time_difference
+        diff_text = f" ({100.0 * diff:+.2f} %)" if math.isfinite(diff) else ""
+        outcome = "goal reached" if r.reached_goal else f"stopped: {r.end_reason}"
+        clearance = f"{r.min_clearance:.3f} u" if math.isfinite(r.min_clearance) else "n/a (no obstacles)"
+        rtf = self.realtime_factor
+        rtf_text = f"{rtf:.0f}x real time" if math.isfinite(rtf) else "faster than measurable"
+        lines = [
+            f"scene {scene.name}: {' -> '.join(p.route)} (objective: {p.objective})",
+            f"  planned    length {p.length:10.4f} u   time {p.time:9.3f} s",
+            f"  simulated  driven {r.distance:10.4f} u   time {r.time:9.3f} s{diff_text}, {outcome}",
+            (
+                f"  min clearance {clearance} (required {scene.clearance:g} u), "
+                f"max tracking error {r.max_tracking_error:.4f} u"
+            ),
+            (
+                f"  events: {_plural(r.collisions, 'collision')}, {_plural(r.rollovers, 'rollover')}, "
+                f"{_plural(r.overspeeds, 'overspeed')}, {_plural(r.clearance_violations, 'clearance violation')}"
+            ),
+            (
+                f"  wall time {r.wall_time:.2f} s for {r.steps} physics steps ({rtf_text}); "
+                f"{self.wall_time:.2f} s in all"
+            ),
+            f"  recording: {self.recording}" if self.recording is not None else "  recording: off",
+        ]
+        if not r.reached_goal:
+            lines.insert(3, f"  end: {r.end_detail}")
+        return lines
+
+
+def _short(value: Any) -> str:
+    if isinstance(value, float):
+        return f"{value:.4g}"
+    return str(value)
+
+
+def _abort_recorder(recorder: Any, err: BaseException) -> pathlib.Path | None:
+    """Abort ``recorder`` after ``err``; the partial file's path (None if nothing is left)."""
+    reason = "interrupted (Ctrl-C)" if isinstance(err, KeyboardInterrupt) else f"{type(err).__name__}: {err}"
+    try:
+        if recorder.closed_path is not None:
+            return recorder.closed_path
+        return recorder.abort(reason)
+    except Exception:  # noqa: BLE001 - the stream itself failed: whatever reached the disk stays under the temp name
+        temp = pathlib.Path(recorder.temp_path)
+        return temp if temp.exists() else None
+
+
+def simulate_plan(
+    plan: PlanResult,
+    *,
+    rrd_path: str | os.PathLike | None = None,
+    progress: Callable[[float], None] | None = None,
+    sim_params: SimParams = SimParams(),
+    robot: RobotParams = RobotParams(),
+    pursuit: PursuitParams = PursuitParams(),
+    recording_params: Any = None,
+) -> TaskResult:
+    """Simulate a plan already made, recording it to ``rrd_path`` if given.
+
+    Parameters
+    ----------
+    plan : from :meth:`planner.plan.Planner.plan`
+    rrd_path : where the ``.rrd`` goes (checked with :func:`check_recording_path`
+        first), or None for no recording
+    progress : optional ``callable(fraction)`` (0..1 of the path driven)
+    sim_params, robot, pursuit : passed to :func:`sim.run.simulate`
+    recording_params : optional :class:`sim.recording.RecordingParams`
+
+    Raises
+    ------
+    RecordingPathError : ``rrd_path`` is not writable (before simulating)
+    BaseException : anything raised while simulating, after the recording was
+        aborted; its ``partial_recording`` attribute names the partial file
+    """
+    wall0 = _time.perf_counter()
+    recorder = None
+    if rrd_path is not None:
+        rrd_path = check_recording_path(rrd_path)
+        from .recording import RunRecorder  # rerun loads only when recording
+
+        name = f"{plan.scene.name}: {' -> '.join(plan.route)} ({plan.objective})"
+        try:
+            recorder = RunRecorder(rrd_path, recording_name=name, params=recording_params)
+        except OSError as err:
+            raise RecordingPathError(f"{rrd_path}: cannot write the recording ({err.strerror or err})") from None
+    try:
+        result = simulate(plan.scene, plan.path, robot=robot, sim=sim_params, pursuit=pursuit,
+                          recorder=recorder, progress=progress)
+        final = recorder.finish() if recorder is not None else None
+    except BaseException as err:
+        if recorder is not None:
+            partial = _abort_recorder(recorder, err)
+            if partial is not None:
+                err.partial_recording = partial  # type: ignore[attr-defined]
+                err.add_note(f"partial recording kept at {partial}")
+        raise
+    return TaskResult(plan=plan, sim=result, recording=final, wall_time=_time.perf_counter() - wall0)
+
+
+def run_task(
+    scene: Scene,
+    labels: Sequence[str],
+    points: Sequence[Point],
+    objective: str = "length",
+    *,
+    rrd_path: str | os.PathLike | None = None,
+    progress: Callable[[float], None] | None = None,
+    sim_params: SimParams = SimParams(),
+    robot: RobotParams = RobotParams(),
+    pursuit: PursuitParams = PursuitParams(),
+    planner: Planner | None = None,
+    recording_params: Any = None,
+) -> TaskResult:
+    """Plan ``points`` (u, in order, named ``labels``) on ``scene`` for
+    ``objective``, then :func:`simulate_plan` it.
+
+    ``rrd_path`` is checked before planning, so an unwritable recording fails
+    before any work. ``planner`` reuses a :class:`Planner` (and its tangent
+    graphs) across tasks on the same scene.
+
+    Raises
+    ------
+    RecordingPathError, RouteError, NoPathError, UnsupportedError, PathCheckError
+        (exit codes 2, 2, 3, 2, 1), and whatever :func:`simulate_plan` raises
+    """
+    wall0 = _time.perf_counter()
+    if rrd_path is not None:
+        rrd_path = check_recording_path(rrd_path)
+    if planner is None:
+        planner = Planner(scene)
+    elif planner.scene is not scene:
+        raise ValueError("run_task: the planner was made for another scene")
+    plan = planner.plan(points, labels=labels, objective=objective)
+    task = simulate_plan(plan, rrd_path=rrd_path, progress=progress, sim_params=sim_params, robot=robot,
+                         pursuit=pursuit, recording_params=recording_params)
+    return TaskResult(plan=task.plan, sim=task.sim, recording=task.recording,
+                      wall_time=_time.perf_counter() - wall0)
