@@ -190,7 +190,9 @@ def _topologies(graph: TangentGraph, layers: list[list[Circle]], cost: CostModel
 
 
 def _signature(stops: list[_Stop]) -> tuple:
-    return tuple((s.circle.center, s.circle.radius, s.orient) for s in stops)
+    """What makes two topologies the same: the anchors wrapped and the turn
+    directions, whatever the radius or the waypoint circle's centre angle."""
+    return tuple((s.circle.anchor, s.orient) for s in stops)
 
 
 # ---------------------------------------------------------------- refinement

@@ -153,3 +153,12 @@ def test_random_tours_are_valid_and_bounded_by_their_legs(seed, n):
     fast = planner.plan(pts, objective="time")
     assert check_path(fast.path, scene, fast.points).ok
     assert fast.time <= path_time(tour.path, scene) + 1e-6
+
+
+def test_a_denser_search_finds_no_better_tour(seed, planner):
+    """The tour is the global optimum, not an artefact of the waypoint grid:
+    three times the candidate angles and topologies change nothing."""
+    from planner.route import RouteParams
+
+    dense = Planner(seed, RouteParams(waypoint_angles=72, candidates=12)).plan(_pts(seed, "OABCO"))
+    assert dense.length == pytest.approx(planner.plan(_pts(seed, "OABCO")).length, abs=1e-6)
