@@ -16,6 +16,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import argparse  # noqa: E402
 import importlib  # noqa: E402
+import re  # noqa: E402
 import sys  # noqa: E402
 from typing import Sequence
 
@@ -45,9 +46,19 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+#: A route point such as ``-50,20`` starts with a dash; argparse would take it for an option.
+_NEGATIVE_POINT = re.compile(r"^-[0-9.]")
+
+
+def _protect_points(argv: Sequence[str]) -> list[str]:
+    # A leading space keeps argparse from reading the token as an option;
+    # route points are parsed with surrounding spaces stripped.
+    return [" " + a if _NEGATIVE_POINT.match(a) and "," in a else a for a in argv]
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = parser.parse_args(_protect_points(sys.argv[1:] if argv is None else argv))
     try:
         return int(args.run(args))
     except ArcpathError as err:
@@ -56,6 +67,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"arcpath {args.command}: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        # The reader (``| head``) went away: stop quietly, as other tools do.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 1
 
 
 if __name__ == "__main__":

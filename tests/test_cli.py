@@ -456,3 +456,21 @@ def test_default_scene_is_the_seed_scene():
     from arcpath.commands.common import DEFAULT_SCENE
 
     assert DEFAULT_SCENE == SEED_SCENE and SEED_SCENE.is_file()
+
+
+def test_negative_coordinates_are_route_points_not_options(capsys, tmp_path):
+    scene = (
+        'name = "neg"\nbounds = [-100.0, -100.0, 100.0, 100.0]\nclearance = 5.0\nmin_turn_radius = 5.0\n'
+        '[points]\nO = [0.0, 0.0]\n'
+    )
+    code, out, err = run_cli(capsys, "plan", "--scene", write(tmp_path, scene), "--route", "-50,-20", "O", "--json")
+    assert code == EXIT_OK, err
+    data = json.loads(out)
+    assert data["length"] == pytest.approx(math.hypot(50, 20))
+
+
+def test_a_closed_pipe_ends_quietly():
+    cmd = " ".join(arcpath_command()) + " plan --route O A B C O | head -n 1"
+    proc = subprocess.run(cmd, shell=True, cwd=REPO, capture_output=True, text=True, timeout=120)
+    assert proc.stdout.startswith("scene cumcm2012-d")
+    assert "Traceback" not in proc.stderr and "BrokenPipe" not in proc.stderr
