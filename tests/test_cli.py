@@ -460,7 +460,7 @@ def test_default_scene_is_the_seed_scene():
 
 def test_negative_coordinates_are_route_points_not_options(capsys, tmp_path):
     scene = (
-        'name = "neg"\nbounds = [-100.0, -100.0, 100.0, 100.0]\nclearance = 5.0\nmin_turn_radius = 5.0\n'
+        'name = "neg"\nbounds = [-100.0, -100.0, 100.0, 100.0]\nclearance = 5.0\nmin_turn_radius = 5.0\nobstacles = []\n'
         '[points]\nO = [0.0, 0.0]\n'
     )
     code, out, err = run_cli(capsys, "plan", "--scene", write(tmp_path, scene), "--route", "-50,-20", "O", "--json")
