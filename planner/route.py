@@ -417,6 +417,24 @@ def _refine(graph: TangentGraph, stops: list[_Stop], cost: CostModel, params: Ro
 # ---------------------------------------------------------------- entry point
 
 
+def _layers(scene: Scene, points: list[Point], objective: str, params: RouteParams) -> list[list[Circle]]:
+    """Candidate circles per route point: the ends as points, each waypoint a
+    ring of turning circles through it (or the point itself when turns are free)."""
+    base = scene.min_turn_radius
+    if objective == "time":
+        radii = tuple(max(base, scene.clearance) + r for r in params.waypoint_time_radii)
+    else:
+        radii = (base,)
+    layers: list[list[Circle]] = [[Circle(points[0], 0.0, "point", -1, points[0])]]
+    for w in points[1:-1]:
+        if base == 0 and objective == "length":
+            layers.append([Circle(w, 0.0, "point", -1, w)])
+        else:
+            layers.append(_waypoint_circles(w, radii, params.waypoint_angles))
+    layers.append([Circle(points[-1], 0.0, "point", -1, points[-1])])
+    return layers
+
+
 def plan_path(graph: TangentGraph, points: list[Point], objective: str, params: RouteParams | None = None) -> Path:
     """Best path through ``points`` in order for ``objective`` (``"length"`` or ``"time"``).
 
@@ -430,18 +448,7 @@ def plan_path(graph: TangentGraph, points: list[Point], objective: str, params: 
     points = [p for k, p in enumerate(points) if k == 0 or math.dist(p, points[k - 1]) > GEOMETRY_TOL]
     if len(points) == 1:
         return Path((Line(points[0], points[0]),))
-    base = scene.min_turn_radius
-    if objective == "time":
-        radii = tuple(max(base, scene.clearance) + r for r in params.waypoint_time_radii)
-    else:
-        radii = (base,)
-    layers: list[list[Circle]] = [[Circle(points[0], 0.0, "point", -1, points[0])]]
-    for w in points[1:-1]:
-        if base == 0 and objective == "length":
-            layers.append([Circle(w, 0.0, "point", -1, w)])
-        else:
-            layers.append(_waypoint_circles(w, radii, params.waypoint_angles))
-    layers.append([Circle(points[-1], 0.0, "point", -1, points[-1])])
+    layers = _layers(scene, points, objective, params)
     candidates = _topologies(graph, layers, cost, params.candidates)
     if not candidates:
         raise NoPathError()
