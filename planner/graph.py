@@ -165,7 +165,10 @@ def _segments_clear(obs: _Obstacles, scene: Scene, p1: np.ndarray, p2: np.ndarra
     length = np.hypot(*(p2 - p1).T)
     unit = (p2 - p1) / np.where(length > 0, length, 1.0)[:, None]
     piece_scale = max(scene.clearance, 1.0)
-    for piece in _END_PIECES:
+    # At clearance 0 the test is exact (interior contact), and a piece's cut
+    # end, rounded, can fall a hair inside an obstacle whose edge the segment
+    # runs along: such segments would be wrongly culled. Test them whole.
+    for piece in _END_PIECES if scene.clearance > 0 else ():
         cut = piece * piece_scale
         long = idx[length[idx] > 2 * cut]
         if len(long) < 64:
