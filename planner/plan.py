@@ -14,9 +14,12 @@ from .graph import TangentGraph
 from .route import RouteParams, graph_for, plan_path
 from .scene import Scene
 
-__all__ = ["OBJECTIVES", "PlanResult", "Planner", "path_time", "plan_route", "segment_table"]
+__all__ = ["METHODS", "OBJECTIVES", "PlanResult", "Planner", "path_time", "plan_route", "segment_table"]
 
 OBJECTIVES = ("length", "time")
+
+#: How a route is chosen: the exact search, or the ant colony (:mod:`planner.aco`).
+METHODS = ("exact", "aco")
 
 
 def path_time(path: Path, scene: Scene) -> float:
@@ -60,6 +63,7 @@ class PlanResult:
     path : the line–arc path
     length : u
     time : s, at the scene's speed law
+    extras : further JSON blocks, merged into :meth:`to_json` (e.g. ``"aco"``)
     """
 
     scene: Scene = field(repr=False)
@@ -69,6 +73,7 @@ class PlanResult:
     path: Path
     length: float
     time: float
+    extras: dict = field(default_factory=dict, repr=False)
 
     def to_json(self) -> dict:
         """The JSON object ``arcpath plan --json`` prints."""
@@ -79,6 +84,7 @@ class PlanResult:
             "length": self.length,
             "time": self.time,
             "segments": segment_table(self.path, self.scene),
+            **self.extras,
         }
 
 
@@ -108,16 +114,27 @@ class Planner:
         labels: Sequence[str] | None = None,
         objective: str = "length",
         check: bool = True,
+        method: str = "exact",
+        aco_params=None,
     ) -> PlanResult:
         """Plan through ``points`` in order; see :func:`plan_route`."""
+        if method not in METHODS:
+            raise UnsupportedError(f"unknown method {method!r} (choose from {', '.join(METHODS)})")
         if objective not in OBJECTIVES:
             raise UnsupportedError(f"unknown objective {objective!r} (choose from {', '.join(OBJECTIVES)})")
         points = tuple((float(p[0]), float(p[1])) for p in points)
         if len(points) < 2:
             raise UnsupportedError("a route needs at least two points")
         labels = tuple(labels) if labels is not None else tuple(f"{p[0]:g},{p[1]:g}" for p in points)
-        path = plan_path(self.graph_for(objective), list(points), objective, self.params)
-        result = PlanResult(self.scene, labels, points, objective, path, path.length, path_time(path, self.scene))
+        extras: dict = {}
+        if method == "aco":
+            from .aco import AcoParams, aco_route
+
+            aco = aco_route(self.graph_for(objective), list(points), objective, aco_params or AcoParams(), self.params)
+            path, extras = aco.path, {"aco": aco.to_json()}
+        else:
+            path = plan_path(self.graph_for(objective), list(points), objective, self.params)
+        result = PlanResult(self.scene, labels, points, objective, path, path.length, path_time(path, self.scene), extras)
         if check:
             verify(result)
         return result
@@ -143,6 +160,8 @@ def plan_route(
     labels: Sequence[str] | None = None,
     objective: str = "length",
     check: bool = True,
+    method: str = "exact",
+    aco_params=None,
 ) -> PlanResult:
     """Plan the best path through ``points`` (u) in order.
 
@@ -153,10 +172,14 @@ def plan_route(
     labels : names for the points (defaults to their coordinates)
     objective : ``"length"`` (shortest) or ``"time"`` (fastest at the speed law)
     check : run the independent checker and raise :class:`PathCheckError` if it fails
+    method : ``"exact"`` (the exact search) or ``"aco"`` (the ant colony picks
+        the route; the JSON gains an ``"aco"`` block with its convergence)
+    aco_params : :class:`planner.aco.AcoParams` for ``method="aco"`` (default: the paper's)
 
     Raises
     ------
     NoPathError : the points are separated by obstacles
     UnsupportedError : a combination not implemented
     """
-    return Planner(scene).plan(points, labels=labels, objective=objective, check=check)
+    return Planner(scene).plan(points, labels=labels, objective=objective, check=check, method=method,
+                               aco_params=aco_params)
