@@ -9,7 +9,7 @@ import numpy as np
 
 from .scene import CircleObstacle, Scene
 
-__all__ = ["draw_scene", "draw_path", "plot_plans", "PATH_COLOURS"]
+__all__ = ["draw_scene", "draw_path", "plot_convergence", "plot_plans", "PATH_COLOURS"]
 
 PATH_COLOURS = ("tab:red", "tab:blue", "tab:green", "tab:purple", "tab:orange", "tab:brown")
 
@@ -70,6 +70,32 @@ def plot_plans(scene: Scene, results: Sequence, out_png: str, *, title: str | No
         draw_path(ax, r.path, colour=PATH_COLOURS[k % len(PATH_COLOURS)], label=label)
     ax.legend(loc="upper right", fontsize=8)
     ax.set_title(title or f"{scene.name}: clearance {scene.clearance:g}, min turn radius {scene.min_turn_radius:g}")
+    fig.tight_layout()
+    fig.savefig(out_png, dpi=110)
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
+
+
+def plot_convergence(best: Sequence, mean: Sequence, out_png: str, *, title: str | None = None,
+                     reference: float | None = None, unit: str = "u") -> None:
+    """An ant colony's convergence, like the seed paper's Figure 6: the best-so-far
+    and the mean tour cost per generation (None/NaN where no ant finished), and
+    optionally a ``reference`` cost (e.g. the exact optimum) as a dashed line."""
+    best = np.array([np.nan if v is None else v for v in best], dtype=float)
+    mean = np.array([np.nan if v is None else v for v in mean], dtype=float)
+    best[~np.isfinite(best)] = np.nan
+    gens = np.arange(1, len(best) + 1)
+    fig, ax = _figure(7.0, 4.2)
+    ax.plot(gens, mean, color="tab:blue", lw=1.0, label="mean of the generation's tours")
+    ax.plot(gens, best, color="tab:red", lw=1.8, drawstyle="steps-post", label="best so far")
+    if reference is not None:
+        ax.axhline(reference, color="black", lw=0.8, ls="--", label=f"exact optimum {reference:.4f} {unit}")
+    ax.set_xlabel("generation")
+    ax.set_ylabel(f"tour cost ({unit})")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="upper right", fontsize=8)
+    ax.set_title(title or "ant colony convergence")
     fig.tight_layout()
     fig.savefig(out_png, dpi=110)
     import matplotlib.pyplot as plt

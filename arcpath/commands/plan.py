@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 import json
 
-from planner.plan import PlanResult, Planner
+from planner.errors import UnsupportedError
+from planner.plan import METHODS, PlanResult, Planner
 
 from .common import add_scene_args, load_scene_arg, png_path, resolve_route
 
@@ -16,8 +17,51 @@ def add_parser(sub) -> None:
     p = sub.add_parser("plan", help="plan a path and print it", description="Plan an exact line-arc path.")
     add_scene_args(p)
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
-    p.add_argument("--plot", metavar="FILE.png", type=png_path, help="draw the scene and the path to a PNG")
+    p.add_argument(
+        "--plot",
+        metavar="FILE.png",
+        type=png_path,
+        help="draw the scene and the path to a PNG (with --method aco also FILE-convergence.png)",
+    )
+    p.add_argument(
+        "--method",
+        choices=METHODS,
+        default="exact",
+        help="exact: the exact search; aco: an ant colony (MAX-MIN Ant System) picks the route",
+    )
+    aco = p.add_argument_group("ant colony (--method aco)")
+    aco.add_argument("--seed", type=int, help="random seed (default 1)")
+    aco.add_argument("--ants", type=int, help="ants per generation (default 50)")
+    aco.add_argument("--generations", type=int, help="generations (default 100)")
+    aco.add_argument("--evaporation", type=float, metavar="RHO", help="fraction of pheromone evaporating per generation, in (0, 1] (default 0.8)")
+    aco.add_argument("--alpha", type=float, help="pheromone exponent (default 1)")
+    aco.add_argument("--beta", type=float, help="heuristic exponent (default 1 for step, 5 for goal)")
+    aco.add_argument("--heuristic", choices=("step", "goal"), help="eta = 1/step cost, or 1/(step + straight line to the goal) (default step)")
     p.set_defaults(run=run)
+
+
+_ACO_FLAGS = ("seed", "ants", "generations", "evaporation", "alpha", "beta", "heuristic")
+
+
+def _aco_params(args: argparse.Namespace):
+    """The colony's parameters from the flags (None when not asked for ACO)."""
+    given = {k: getattr(args, k) for k in _ACO_FLAGS if getattr(args, k) is not None}
+    if args.method != "aco":
+        if given:
+            raise UnsupportedError(f"--{next(iter(given))} applies to --method aco only")
+        return None
+    from planner.aco import AcoParams
+
+    try:
+        return AcoParams(**given)
+    except ValueError as err:
+        raise UnsupportedError(f"invalid ant colony parameter: {err}") from None
+
+
+def convergence_png(plot: str) -> str:
+    """Where ``--plot FILE.png --method aco`` writes the convergence figure."""
+    stem = plot[: -len(".png")]
+    return f"{stem}-convergence.png"
 
 
 def _xy(p) -> str:
@@ -48,15 +92,31 @@ def format_table(result: PlanResult) -> str:
 def run(args: argparse.Namespace) -> int:
     scene = load_scene_arg(args.scene)
     labels, points = resolve_route(scene, args.route)
-    result = Planner(scene).plan(points, labels=labels, objective=args.objective)
+    aco_params = _aco_params(args)
+    result = Planner(scene).plan(points, labels=labels, objective=args.objective, method=args.method, aco_params=aco_params)
+    aco = result.extras.get("aco")
     if args.plot:
-        from planner.plot import plot_plans
+        from planner.plot import plot_convergence, plot_plans
 
         plot_plans(scene, [result], args.plot)
+        if aco is not None:
+            unit = "u" if result.objective == "length" else "s"
+            title = f"{scene.name}: {' -> '.join(result.route)}, ant colony ({aco['ants']} ants, seed {aco['seed']})"
+            plot_convergence(aco["best_per_generation"], aco["mean_per_generation"], convergence_png(args.plot),
+                             title=title, unit=unit)
     if args.json:
         print(json.dumps(result.to_json()))
     else:
         print(format_table(result))
+        if aco is not None:
+            print(
+                f"ant colony: {aco['ants']} ants x {aco['generations']} generations, seed {aco['seed']}, "
+                f"evaporation {aco['evaporation']:g}, alpha {aco['alpha']:g}, beta {aco['beta']:g} "
+                f"({aco['heuristic']} heuristic); best tour in generation {aco['generation_of_best'] + 1}, "
+                f"{aco['dead_ends']} dead-end ants"
+            )
         if args.plot:
             print(f"figure written to {args.plot}")
+            if aco is not None:
+                print(f"convergence figure written to {convergence_png(args.plot)}")
     return 0
