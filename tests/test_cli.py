@@ -474,3 +474,14 @@ def test_a_closed_pipe_ends_quietly():
     proc = subprocess.run(cmd, shell=True, cwd=REPO, capture_output=True, text=True, timeout=120)
     assert proc.stdout.startswith("scene cumcm2012-d")
     assert "Traceback" not in proc.stderr and "BrokenPipe" not in proc.stderr
+
+
+def test_several_routes_share_one_figure_and_one_json_object(capsys, tmp_path):
+    png = tmp_path / "three.png"
+    code, out, err = run_cli(capsys, "plan", "--route", "O", "A", "--route", "O", "B", "--route", "O", "C",
+                             "--plot", str(png), "--json")
+    assert code == EXIT_OK, err
+    data = json.loads(out)
+    assert [p["route"] for p in data["plans"]] == [["O", "A"], ["O", "B"], ["O", "C"]]
+    assert [round(p["length"], 4) for p in data["plans"]] == [471.0372, 853.7001, 1088.1952]
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -14,14 +14,15 @@ __all__ = ["DEFAULT_SCENE", "add_scene_args", "load_scene_arg", "png_path", "res
 DEFAULT_SCENE = FilePath(__file__).resolve().parents[2] / "scenes" / "cumcm2012.toml"
 
 
-def add_scene_args(p: argparse.ArgumentParser, *, route_required: bool = True) -> None:
+def add_scene_args(p: argparse.ArgumentParser, *, route_required: bool = True, many_routes: bool = False) -> None:
     p.add_argument("--scene", default=str(DEFAULT_SCENE), help="scene file (TOML); default: the bundled seed scene")
     p.add_argument(
         "--route",
         nargs="+",
         required=route_required,
+        action="append" if many_routes else "store",
         metavar="POINT",
-        help="route points in order: names from the scene or x,y",
+        help="route points in order: names from the scene or x,y" + ("; repeat --route for several routes" if many_routes else ""),
     )
     p.add_argument("--objective", choices=("length", "time"), default="length", help="what to minimise")
 

@@ -6,16 +6,16 @@ import argparse
 import json
 
 from planner.errors import UnsupportedError
-from planner.plan import METHODS, PlanResult, Planner
+from planner.plan import METHODS, Planner, PlanResult
 
 from .common import add_scene_args, load_scene_arg, png_path, resolve_route
 
-__all__ = ["add_parser", "run", "format_table"]
+__all__ = ["add_parser", "format_table", "run"]
 
 
 def add_parser(sub) -> None:
     p = sub.add_parser("plan", help="plan a path and print it", description="Plan an exact line-arc path.")
-    add_scene_args(p)
+    add_scene_args(p, many_routes=True)
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     p.add_argument(
         "--plot",
@@ -58,10 +58,11 @@ def _aco_params(args: argparse.Namespace):
         raise UnsupportedError(f"invalid ant colony parameter: {err}") from None
 
 
-def convergence_png(plot: str) -> str:
-    """Where ``--plot FILE.png --method aco`` writes the convergence figure."""
+def convergence_png(plot: str, number: int | None = None) -> str:
+    """Where ``--plot FILE.png --method aco`` writes the convergence figure
+    (of route ``number`` when there are several)."""
     stem = plot[: -len(".png")]
-    return f"{stem}-convergence.png"
+    return f"{stem}-convergence.png" if number is None else f"{stem}-convergence-{number}.png"
 
 
 def _xy(p) -> str:
@@ -91,22 +92,37 @@ def format_table(result: PlanResult) -> str:
 
 def run(args: argparse.Namespace) -> int:
     scene = load_scene_arg(args.scene)
-    labels, points = resolve_route(scene, args.route)
     aco_params = _aco_params(args)
-    result = Planner(scene).plan(points, labels=labels, objective=args.objective, method=args.method, aco_params=aco_params)
-    aco = result.extras.get("aco")
+    routes = [resolve_route(scene, tokens) for tokens in args.route]
+    planner = Planner(scene)
+    results = [
+        planner.plan(points, labels=labels, objective=args.objective, method=args.method, aco_params=aco_params)
+        for labels, points in routes
+    ]
+    colonies = [r.extras.get("aco") for r in results]
+    figures = []
     if args.plot:
         from planner.plot import plot_convergence, plot_plans
 
-        plot_plans(scene, [result], args.plot)
-        if aco is not None:
+        plot_plans(scene, results, args.plot)
+        figures.append(args.plot)
+        for k, (result, aco) in enumerate(zip(results, colonies)):
+            if aco is None:
+                continue
+            png = convergence_png(args.plot, k + 1 if len(results) > 1 else None)
             unit = "u" if result.objective == "length" else "s"
             title = f"{scene.name}: {' -> '.join(result.route)}, ant colony ({aco['ants']} ants, seed {aco['seed']})"
-            plot_convergence(aco["best_per_generation"], aco["mean_per_generation"], convergence_png(args.plot),
-                             title=title, unit=unit)
+            plot_convergence(aco["best_per_generation"], aco["mean_per_generation"], png, title=title, unit=unit)
+            figures.append(png)
     if args.json:
-        print(json.dumps(result.to_json()))
-    else:
+        if len(results) == 1:
+            print(json.dumps(results[0].to_json()))
+        else:
+            print(json.dumps({"scene": scene.name, "plans": [r.to_json() for r in results]}))
+        return 0
+    for k, (result, aco) in enumerate(zip(results, colonies)):
+        if k:
+            print()
         print(format_table(result))
         if aco is not None:
             print(
@@ -115,8 +131,6 @@ def run(args: argparse.Namespace) -> int:
                 f"({aco['heuristic']} heuristic); best tour in generation {aco['generation_of_best'] + 1}, "
                 f"{aco['dead_ends']} dead-end ants"
             )
-        if args.plot:
-            print(f"figure written to {args.plot}")
-            if aco is not None:
-                print(f"convergence figure written to {convergence_png(args.plot)}")
+    for png in figures:
+        print(f"figure written to {png}")
     return 0
