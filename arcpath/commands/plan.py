@@ -105,7 +105,7 @@ def run(args: argparse.Namespace) -> int:
         from planner.plot import plot_convergence, plot_plans
 
         plot_plans(scene, results, args.plot)
-        figures.append(args.plot)
+        figures.append(f"figure written to {args.plot}")
         for k, (result, aco) in enumerate(zip(results, colonies)):
             if aco is None:
                 continue
@@ -113,7 +113,7 @@ def run(args: argparse.Namespace) -> int:
             unit = "u" if result.objective == "length" else "s"
             title = f"{scene.name}: {' -> '.join(result.route)}, ant colony ({aco['ants']} ants, seed {aco['seed']})"
             plot_convergence(aco["best_per_generation"], aco["mean_per_generation"], png, title=title, unit=unit)
-            figures.append(png)
+            figures.append(f"convergence figure written to {png}")
     if args.json:
         if len(results) == 1:
             print(json.dumps(results[0].to_json()))
@@ -131,6 +131,6 @@ def run(args: argparse.Namespace) -> int:
                 f"({aco['heuristic']} heuristic); best tour in generation {aco['generation_of_best'] + 1}, "
                 f"{aco['dead_ends']} dead-end ants"
             )
-    for png in figures:
-        print(f"figure written to {png}")
+    for line in figures:
+        print(line)
     return 0
