@@ -61,11 +61,13 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from .checker import check_path
 from .errors import NoPathError
 from .geometry import Line, Path, Point
 from .graph import Circle, TangentGraph
 from .route import RouteParams, _as_stops, _chain_stops, _layers, _refine, _terminals
-from .search import CostModel, QueryGraph, SearchResult
+from .search import CostModel, QueryGraph, SearchResult, _arc_ok, assemble
+from .tangents import TWO_PI
 from .tolerances import GEOMETRY_TOL
 
 __all__ = ["HEURISTICS", "AcoParams", "AcoResult", "aco_path", "aco_route"]
@@ -79,6 +81,9 @@ _DEFAULT_BETA = {"step": 1.0, "goal": 5.0}
 #: The best-so-far ant (instead of the generation's best) deposits every this
 #: many generations (Stützle & Hoos's mixed schedule).
 _GLOBAL_BEST_EVERY = 5
+
+#: A waypoint's arc (in and out together) must stay this far (rad) below a full turn.
+_LOOP_SLACK = 1e-6
 
 #: A step costing less than this (u or s) counts as this much in ``eta = 1/cost``.
 _MIN_STEP_COST = 1e-9
@@ -110,8 +115,8 @@ class AcoParams:
     seed : seed (>= 0) of the run's random generator
     p_best : MMAS's probability that a converged colony rebuilds the best tour,
         which fixes ``tau_min``; in ``(0, 1)``
-    max_steps : step cap per ant; None: the number of circles of the query
-        graph (a tour joins each circle at most once, so it is never longer)
+    max_steps : step cap per ant and leg; None: the number of circles of the
+        leg's query graph (a leg joins each circle at most once, so it is never longer)
     """
 
     ants: int = 50
@@ -216,7 +221,11 @@ class _Leg:
     heuristic's estimate of the remaining cost. ``joins[r]`` is the circle a
     tangent joins (a source row: its own circle), ``term[r]`` the target
     terminal a tangent ends the leg in (-1: none). ``viable[s]``: the leg's
-    goal can be reached from source ``s``.
+    goal can be reached from source ``s``. ``sweep_in[r]`` is the angle (rad)
+    a leg-ending tangent still drives round its waypoint circle to the
+    waypoint, ``sweep_out[r, k]`` the angle a source row's move first drives
+    from the waypoint (0 elsewhere): an ant may not loop a waypoint circle,
+    so the two together stay below a full turn.
     """
 
     q: QueryGraph
@@ -227,6 +236,10 @@ class _Leg:
     joins: np.ndarray
     term: np.ndarray
     viable: np.ndarray
+    sweep_in: np.ndarray
+    sweep_out: np.ndarray
+    sources: list
+    targets: list
 
 
 def _leg(graph: TangentGraph, here: list[Circle], there: list[Circle], cost: CostModel, goal: Point,
@@ -241,6 +254,8 @@ def _leg(graph: TangentGraph, here: list[Circle], there: list[Circle], cost: Cos
     term_at = {(ns + t.circle, q.orient_of(ns + t.circle, t.orient)): ti for ti, t in enumerate(tgts)}
     tgt_circles = {ns + t.circle for t in tgts}
     src_moves = [q.leaving(ns + s.circle, s.orient, s.angle) for s in srcs]
+    t = q.tangents
+    src_sweeps = [_sweeps(q, ns + s.circle, s.orient, np.full(len(d), s.angle), t.a1[d]) for s, (d, _) in zip(srcs, src_moves)]
     moves: dict[int, tuple[np.ndarray, np.ndarray]] = {}
     ends: dict[int, tuple[int, float]] = {}
     todo = [int(e) for d, _ in src_moves for e in d]
@@ -257,7 +272,8 @@ def _leg(graph: TangentGraph, here: list[Circle], there: list[Circle], cost: Cos
             if ti is not None and (onward is None or onward[ti]):
                 fc = q.finish_cost(e, tgts[ti])
                 if math.isfinite(fc):
-                    ends[e] = (ti, fc)
+                    sweep = _sweeps(q, j, float(t.s_to[e]), np.array([t.a2[e]]), np.array([tgts[ti].angle]))[0]
+                    ends[e] = (ti, fc, float(sweep))
             continue
         moves[e] = q.successors(e)
         todo.extend(int(f) for f in moves[e][0] if int(f) not in moves)
@@ -279,23 +295,34 @@ def _leg(graph: TangentGraph, here: list[Circle], there: list[Circle], cost: Cos
                 todo.append(r)
     term = np.full(n_t + len(srcs), -1, dtype=int)
     finish = np.zeros(n_t)
-    for e, (ti, fc) in ends.items():
-        term[e], finish[e] = ti, fc
-    rows = [(d[reach[d]], c[reach[d]] + finish[d[reach[d]]]) for d, c in rows]
-    width = max(1, max(len(d) for d, _ in rows))
+    sweep_in = np.zeros(n_t + len(srcs))
+    for e, (ti, fc, sw) in ends.items():
+        term[e], finish[e], sweep_in[e] = ti, fc, sw
+    out = [np.zeros(len(d)) for d, _ in rows[:n_t]] + src_sweeps
+    rows = [(d[reach[d]], c[reach[d]] + finish[d[reach[d]]], o[reach[d]]) for (d, c), o in zip(rows, out)]
+    width = max(1, max(len(d) for d, _, _ in rows))
     nxt = np.full((len(rows), width), -1, dtype=int)
     step = np.full((len(rows), width), np.inf)
-    for r, (d, c) in enumerate(rows):
+    sweep_out = np.zeros((len(rows), width))
+    for r, (d, c, o) in enumerate(rows):
         nxt[r, : len(d)] = d
         step[r, : len(d)] = c
+        sweep_out[r, : len(d)] = o
     if n_t:
         left = np.where(term[:n_t] >= 0, 0.0, cost.lower_bound(np.hypot(t.p2[:, 0] - goal[0], t.p2[:, 1] - goal[1])))
         rest = np.where(nxt >= 0, np.append(left, 0.0)[nxt], 0.0)
     else:
         rest = np.zeros_like(step)
     joins = np.concatenate([t.to, [ns + s.circle for s in srcs]]).astype(int)
-    viable = np.array([len(d) > 0 for d, _ in rows[n_t:]], dtype=bool)
-    return _Leg(q, n_t, nxt, step, rest, joins, term, viable)
+    viable = np.array([len(d) > 0 for d, _, _ in rows[n_t:]], dtype=bool)
+    return _Leg(q, n_t, nxt, step, rest, joins, term, viable, sweep_in, sweep_out, srcs, tgts)
+
+
+def _sweeps(q: QueryGraph, circle: int, orient: float, a_from: np.ndarray, a_to: np.ndarray) -> np.ndarray:
+    """Angles (rad) driven round ``circle`` from ``a_from`` to ``a_to`` (0 on a point)."""
+    if q.radii[circle] == 0 or len(a_to) == 0:
+        return np.zeros(len(a_to))
+    return np.asarray(_arc_ok(q.free[circle], a_from, a_to, q.orient_of(circle, orient))[1], dtype=float)
 
 
 @dataclass(frozen=True)
@@ -307,14 +334,16 @@ class _Walk:
     cost: np.ndarray
     chain: np.ndarray
     term: np.ndarray
+    sweep: np.ndarray
     dead: int
 
 
 def _walk(leg: _Leg, tau_a: np.ndarray, eta_b: np.ndarray, start: np.ndarray, active: np.ndarray,
-          max_steps: int, rng: np.random.Generator) -> _Walk:
+          swept: np.ndarray, max_steps: int, rng: np.random.Generator) -> _Walk:
     """Let the ``active`` ants walk ``leg`` in lock-step from the rows ``start``,
     each step a roulette on ``tau_a[f] * eta_b[row, k]`` among the allowed
-    moves. An ant with no allowed move, or still walking after ``max_steps``,
+    moves; ``swept`` is what each ant already drove round its start circle
+    (rad). An ant with no allowed move, or still walking after ``max_steps``,
     is a dead end."""
     n_ants = len(start)
     n_circles = len(leg.q.circles)
@@ -334,6 +363,8 @@ def _walk(leg: _Leg, tau_a: np.ndarray, eta_b: np.ndarray, start: np.ndarray, ac
         rows = cur[idx]
         cand = leg.nxt[rows]  # (m, K); -1 pads, masked (they index the last row)
         ok = (cand >= 0) & ~visited[idx[:, None], leg.joins[cand]]
+        if step == 0:  # no loop round the waypoint circle the leg starts on
+            ok &= swept[idx, None] + leg.sweep_out[rows] < TWO_PI - _LOOP_SLACK
         cum = np.cumsum(np.where(ok, tau_a[cand] * eta_b[rows], 0.0), axis=1)
         total = cum[:, -1]
         stuck = total <= 0.0
@@ -358,7 +389,7 @@ def _walk(leg: _Leg, tau_a: np.ndarray, eta_b: np.ndarray, start: np.ndarray, ac
     cost = np.zeros(n_ants)
     for a in ix[complete]:  # left to right, as the exact search adds them
         cost[a] = math.fsum(step_cost[a][chain[a] >= 0])
-    return _Walk(complete, cost, chain, np.where(complete, leg.term[cur], -1), dead)
+    return _Walk(complete, cost, chain, np.where(complete, leg.term[cur], -1), leg.sweep_in[cur], dead)
 
 
 def _tau_min(tau_max: float, n: int, avg: float, p_best: float) -> float:
@@ -437,9 +468,11 @@ def aco_route(
         alive = np.ones(n_ants, dtype=bool)
         total = np.zeros(n_ants)
         start = np.full(n_ants, legs[0].n_t)  # leg 0 has one source: the start point
+        swept = np.zeros(n_ants)
         walks = []
         for i, leg in enumerate(legs):
-            w = _walk(leg, taus[i] ** float(params.alpha), etas[i], start, alive, caps[i], rng)
+            w = _walk(leg, taus[i] ** float(params.alpha), etas[i], start, alive, swept, caps[i], rng)
+            swept = w.sweep
             dead += w.dead
             walks.append(w)
             alive = w.complete
@@ -478,11 +511,21 @@ def aco_route(
             f"({dead} dead ends): use more ants, generations or max_steps"
         )
     pairs: list = []
+    unrefined: list = []
+    src = 0
     for leg, ch in zip(legs, best_chains):
-        res = SearchResult(np.array([0.0]), np.array([0]), [ch.tolist()], leg.q.tangents, leg.q.circles, [], [])
+        ti = int(leg.term[ch[-1]])
+        res = SearchResult(np.array([0.0]), np.array([0]), [ch.tolist()], leg.q.tangents, leg.q.circles,
+                           [leg.sources[src]], [leg.targets[ti]])
         stops = _chain_stops(res, 0, leg.q.n_static)
         pairs = pairs[:-1] + stops if pairs else stops
+        unrefined += assemble(res, 0, leg.q.n_static)
+        src = ti
     cost, path = _refine(graph, _as_stops(pairs), cost_model, route_params)
+    if not check_path(path, graph.scene, points).ok:
+        # The placement refinement can close a waypoint's arc into a full
+        # loop, which no path may drive; the tour as the ants drove it stands.
+        cost, path = best_cost, Path(tuple(unrefined))
     return AcoResult(
         path, float(cost), best_cost, tuple(tuple(int(e) for e in ch) for ch in best_chains), tuple(best_hist),
         tuple(mean_hist), tuple(done_hist), dead, best_gen, params, objective,

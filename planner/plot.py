@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import math
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
 from .scene import CircleObstacle, Scene
 
-__all__ = ["draw_scene", "draw_path", "plot_convergence", "plot_plans", "PATH_COLOURS"]
+__all__ = ["PATH_COLOURS", "draw_path", "draw_scene", "plot_convergence", "plot_plans"]
 
 PATH_COLOURS = ("tab:red", "tab:blue", "tab:green", "tab:purple", "tab:orange", "tab:brown")
 

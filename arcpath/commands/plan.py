@@ -10,7 +10,7 @@ from planner.plan import METHODS, Planner, PlanResult
 
 from .common import add_scene_args, load_scene_arg, png_path, resolve_route
 
-__all__ = ["add_parser", "format_table", "run"]
+__all__ = ["add_parser", "convergence_png", "format_table", "run"]
 
 
 def add_parser(sub) -> None:
