@@ -3,6 +3,7 @@
 Measures, in one run so the figures are comparable:
 
 * the whole process ``arcpath plan --route O B --json`` (wall time, subprocess),
+  and likewise the seed tour, the fastest O->A and the ant colony on O->B,
   next to the bare interpreter start ``python -c pass`` as a baseline and a
   process that only imports the CLI, which splits it into start, imports and work;
 * the planning call once the scene is loaded: ``Planner(scene).plan(...)``
@@ -10,8 +11,8 @@ Measures, in one run so the figures are comparable:
   time) and warm (one ``Planner`` reused, graph already built), plus the graph
   build alone. Both calls include the independent path check, as the CLI does.
 
-Prints a markdown table with the targets (whole process < 1 s, planning call
-< 50 ms). Times are wall-clock and depend on the load of this (shared) machine,
+Prints a markdown table with the targets (whole process < 1 s, the tour < 3 s,
+the ant colony < 2 s, planning call < 50 ms). Times are wall-clock and depend on the load of this (shared) machine,
 shown as the load average; there are no pass/fail assertions.
 
 Run: ``.venv/bin/python bench/plan_speed.py [--process-runs 7] [--call-runs 30]``
@@ -37,6 +38,10 @@ REPO = Path(__file__).resolve().parents[1]
 PROCESS_TARGET_S = 1.0
 #: Planning-call target (s).
 CALL_TARGET_S = 0.050
+#: Whole-process target for the seed tour O->A->B->C->O (s).
+TOUR_TARGET_S = 3.0
+#: Whole-process target for the ant colony on O->B with default parameters (s).
+ACO_TARGET_S = 2.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -130,7 +135,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     from planner.scene_io import load_scene
 
     # Whole process, with the bare interpreter start and a CLI-import-only process in the same rounds.
-    baseline, imports, process = time_processes(
+    baseline, imports, process, tour, fastest, colony = time_processes(
         [
             ("`python -c pass` (baseline)", [sys.executable, "-c", "pass"]),
             (
@@ -140,6 +145,15 @@ def main(argv: Sequence[str] | None = None) -> int:
             (
                 f"`arcpath plan --route {' '.join(args.route)} --json`",
                 [*_arcpath_command(), "plan", "--route", *args.route, "--json"],
+            ),
+            ("`arcpath plan --route O A B C O --json` (seed tour)", [*_arcpath_command(), "plan", "--route", "O", "A", "B", "C", "O", "--json"]),
+            (
+                "`arcpath plan --route O A --objective time --json` (fastest O→A)",
+                [*_arcpath_command(), "plan", "--route", "O", "A", "--objective", "time", "--json"],
+            ),
+            (
+                "`arcpath plan --route O B --method aco --json` (ant colony, defaults)",
+                [*_arcpath_command(), "plan", "--route", "O", "B", "--method", "aco", "--json"],
             ),
         ],
         args.process_runs,
@@ -170,6 +184,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(_row(baseline, "", None))
     print(_row(imports, "", None))
     print(_row(process, f"< {PROCESS_TARGET_S:g} s", process.median_s < PROCESS_TARGET_S))
+    print(_row(tour, f"< {TOUR_TARGET_S:g} s", tour.median_s < TOUR_TARGET_S))
+    print(_row(fastest, f"< {PROCESS_TARGET_S:g} s", fastest.median_s < PROCESS_TARGET_S))
+    print(_row(colony, f"< {ACO_TARGET_S:g} s", colony.median_s < ACO_TARGET_S))
     print(_row(cold, f"< {_ms(CALL_TARGET_S)}", cold.median_s < CALL_TARGET_S))
     print(_row(warm, f"< {_ms(CALL_TARGET_S)}", warm.median_s < CALL_TARGET_S))
     print(_row(graph, "", None))
