@@ -1,0 +1,55 @@
+"""What each benchmark section hands back, and number formatting shared by them."""
+
+from __future__ import annotations
+
+import math
+import statistics
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+__all__ = ["Section", "fmt_len", "fmt_ratio", "fmt_s", "median"]
+
+
+@dataclass(frozen=True)
+class Section:
+    """One section of ``docs/benchmarks.md``.
+
+    Attributes
+    ----------
+    title : the heading (without ``#``)
+    body : markdown under it
+    headline : one-line findings for the summary at the top
+    data : the numbers behind it, for other sections and the headline
+    seconds : wall time (s) the section took
+    """
+
+    title: str
+    body: str
+    headline: tuple[str, ...] = ()
+    data: dict = field(default_factory=dict)
+    seconds: float = 0.0
+
+
+def median(xs: Sequence[float]) -> float:
+    return statistics.median(xs) if len(xs) else math.nan
+
+
+def fmt_s(x: float | None) -> str:
+    """A duration (s) with a sensible unit."""
+    if x is None or not math.isfinite(x):
+        return "—"
+    if x < 1e-3:
+        return f"{x * 1e6:.0f} µs"
+    if x < 1.0:
+        return f"{x * 1e3:.1f} ms"
+    return f"{x:.2f} s"
+
+
+def fmt_len(x: float | None, digits: int = 4) -> str:
+    return "—" if x is None or not math.isfinite(x) else f"{x:.{digits}f}"
+
+
+def fmt_ratio(x: float | None) -> str:
+    if x is None or not math.isfinite(x):
+        return "—"
+    return f"{x:.0f}×" if x >= 100 else (f"{x:.1f}×" if x >= 1 else f"{x:.2f}×")
