@@ -21,13 +21,17 @@ Checks (each failure is one :class:`Finding`):
 ``arc_endpoint`` an arc sweep with |sweep| > 2 pi + ANGLE_TOL.
 ``clearance``    a segment comes closer than clearance - CLEARANCE_TOL to an
                  obstacle (exact: shapely for line/polygon, closed forms for
-                 everything involving a circle or an arc).
+                 everything involving a circle or an arc); at a clearance
+                 within CLEARANCE_TOL of 0, where every touching segment is at
+                 distance 0, a segment that enters an obstacle (by more than
+                 CLEARANCE_TOL - clearance).
 ``bounds``       a segment leaves ``scene.bounds`` by more than GEOMETRY_TOL.
 ``waypoint``     a route point is not passed within WAYPOINT_TOL, in order.
 """
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 from typing import Sequence
@@ -355,6 +359,70 @@ def _seg_obstacle_distance(s: _Seg, o: _Obs) -> tuple[float, Point]:
     return min((_arc_segment(s, a, b) for a, b in o.edges), key=lambda c: c[0])
 
 
+def _circle_crossings(s: _Seg, a: Point, b: Point) -> list[float]:
+    """Polar angles (about the arc's centre) where its full circle meets segment ``ab``."""
+    dx, dy = b[0] - a[0], b[1] - a[1]
+    fx, fy = a[0] - s.c[0], a[1] - s.c[1]
+    qa = dx * dx + dy * dy
+    if qa == 0.0:
+        return []
+    qb = 2.0 * (fx * dx + fy * dy)
+    qc = fx * fx + fy * fy - s.r * s.r
+    disc = qb * qb - 4.0 * qa * qc
+    if disc < 0.0:
+        return []
+    root = math.sqrt(disc)
+    return [math.atan2(fy + t * dy, fx + t * dx) for t in ((-qb - root) / (2.0 * qa), (-qb + root) / (2.0 * qa))
+            if 0.0 <= t <= 1.0]
+
+
+def _arc_point_inside(s: _Seg, region) -> Point | None:
+    """A point of arc ``s`` strictly inside the polygonal ``region``, or None.
+
+    Between two consecutive places where the arc meets the region's boundary
+    it is wholly inside or wholly outside, so the middle of each such piece
+    decides it.
+    """
+    total = abs(s.sweep)
+    sign = 1.0 if s.sweep >= 0.0 else -1.0
+    cuts = [0.0, total]
+    for part in shapely.get_parts(region):
+        for ring in (part.exterior, *part.interiors):
+            xy = list(ring.coords)
+            for a, b in itertools.pairwise(xy):
+                for ang in _circle_crossings(s, a, b):
+                    u = (sign * (ang - s.a0)) % _TWO_PI
+                    if u <= total:
+                        cuts.append(u)
+    cuts.sort()
+    for u0, u1 in itertools.pairwise(cuts):
+        if u1 > u0:
+            q = _on_circle(s, s.a0 + sign * 0.5 * (u0 + u1))
+            if region.contains(ShapelyPoint(q)):
+                return q
+    return None
+
+
+def _enters(s: _Seg, o: _Obs, depth: float) -> Point | None:
+    """A point where segment ``s`` is more than ``depth`` (u, >= 0) inside
+    obstacle ``o``, or None: exact for discs, for polygons against the
+    polygon shrunk by ``depth`` (its interior when ``depth`` is 0)."""
+    if o.circle is not None:
+        c, radius = o.circle
+        d, q = _point_arc(c, s) if s.is_arc else _point_segment(c, s.p0, s.p1)
+        return q if d < radius - depth else None
+    core = o.polygon.buffer(-depth) if depth > 0.0 else o.polygon
+    if core.is_empty:
+        return None
+    if s.is_arc:
+        return _arc_point_inside(s, core)
+    geom = ShapelyPoint(s.p0) if s.length == 0.0 else LineString([s.p0, s.p1])
+    if not shapely.relate_pattern(geom, core, "T********"):
+        return None
+    p = geom.intersection(core).representative_point()
+    return (float(p.x), float(p.y))
+
+
 def _fmt(x: float) -> str:
     return f"{x:.6g}"
 
@@ -555,6 +623,17 @@ def check_path(
                                 f"segment {i} ({s.name}) comes {_fmt(d)} from {o.name!r} at "
                                 f"{_fmt_pt(where)}, clearance is {_fmt(clearance)}")
                     )
+                elif clearance <= tol.clearance and d <= tol.clearance:
+                    # The distance is 0 whether a segment touches an obstacle or
+                    # crosses it, so at a clearance within the tolerance of 0 the
+                    # test above cannot fail: test for entering the obstacle.
+                    inside = _enters(s, o, tol.clearance - clearance)
+                    if inside is not None:
+                        findings.append(
+                            Finding("clearance", i, inside, 0.0, clearance,
+                                    f"segment {i} ({s.name}) enters {o.name!r} at {_fmt_pt(inside)}, "
+                                    f"clearance is {_fmt(clearance)}")
+                        )
 
     # 6. Bounds.
     xmin, ymin, xmax, ymax = scene.bounds

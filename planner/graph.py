@@ -168,7 +168,7 @@ def _segments_clear(obs: _Obstacles, scene: Scene, p1: np.ndarray, p2: np.ndarra
     # At clearance 0 the test is exact (interior contact), and a piece's cut
     # end, rounded, can fall a hair inside an obstacle whose edge the segment
     # runs along: such segments would be wrongly culled. Test them whole.
-    for piece in _END_PIECES if scene.clearance > 0 else ():
+    for piece in _END_PIECES if scene.clearance > CLEARANCE_TOL else ():
         cut = piece * piece_scale
         long = idx[length[idx] > 2 * cut]
         if len(long) < 64:
@@ -201,10 +201,12 @@ def _pieces_clear(obs: _Obstacles, scene: Scene, p1: np.ndarray, p2: np.ndarray)
         si, oi = seg_idx[poly], ob_idx[poly]
         live = ok[si]
         si, oi = si[live], oi[live]
-        if d > 0:
+        if d > CLEARANCE_TOL:
             bad = shapely.distance(lines[si], obs.geoms[oi]) < d - CLEARANCE_TOL
         else:
-            # Clearance 0: touching is allowed, entering the interior is not.
+            # Clearance (within the tolerance of) 0: the distance of a segment
+            # that crosses an obstacle is 0 too. Touching is allowed, entering
+            # the interior is not.
             bad = shapely.relate_pattern(lines[si], obs.geoms[oi], "T********")
         ok[si[bad]] = False
     return ok
@@ -216,24 +218,30 @@ def _free_arcs(circle: Circle, scene: Scene, obs: _Obstacles, corners_of: dict[i
     c, r, d = circle.center, circle.radius, scene.clearance
     if r == 0:
         return _FreeArcs(True, np.empty(0), np.empty(0))
+    # Cut the circle where it meets the obstacles grown by a hair less than the
+    # clearance (CLEARANCE_TOL / 2, within what a path may come closer): a
+    # circle that only touches the clearance boundary (a waypoint in a gap of
+    # exactly 2 d) keeps the touching point as a short free arc instead of a
+    # free set of zero width, which no interval midpoint would ever find.
+    cut = d - 0.5 * CLEARANCE_TOL if d > CLEARANCE_TOL else d
     crit: list[float] = []
     near = obs.tree.query(shapely.Point(c), predicate="dwithin", distance=r + d + float(obs.radius.max(initial=0.0)))
     for oi in near:
         ob = scene.obstacles[oi]
         if isinstance(ob, CircleObstacle):
-            crit += circle_circle_angles(c, r, ob.center, ob.radius + d)
+            crit += circle_circle_angles(c, r, ob.center, ob.radius + cut)
             continue
         v = ob.vertices
         for i in range(len(v)):
             a, b = v[i], v[(i + 1) % len(v)]
             ex, ey = b[0] - a[0], b[1] - a[1]
             el = math.hypot(ex, ey)
-            nx, ny = ey / el * d, -ex / el * d
+            nx, ny = ey / el * cut, -ex / el * cut
             for sgn in (1.0, -1.0):
                 pa = (a[0] + sgn * nx, a[1] + sgn * ny)
                 pb = (b[0] + sgn * nx, b[1] + sgn * ny)
                 crit += circle_line_angles(c, r, pa, pb)
-            crit += circle_circle_angles(c, r, a, d)
+            crit += circle_circle_angles(c, r, a, cut)
     if circle.kind == "corner" and circle.center == circle.anchor:
         for vtx, n_in, n_out in corners_of.get(circle.obstacle, []):
             if vtx == circle.center:
@@ -284,6 +292,8 @@ def _points_clear(c, r, angles, scene: Scene, obs: _Obstacles, near) -> np.ndarr
             dist = np.hypot(px - ob.center[0], py - ob.center[1]) - ob.radius
         else:
             dist = shapely.distance(pts, obs.geoms[oi])
+            if d <= CLEARANCE_TOL:  # unsigned distance: points inside are at 0 too
+                dist = np.where(shapely.contains_xy(obs.geoms[oi], px, py), -1.0, dist)
         ok &= dist >= d - CLEARANCE_TOL
     return ok
 

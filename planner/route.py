@@ -227,9 +227,23 @@ class _Refiner:
     radius rho of the circle through the waypoint), ``"corner"`` (radius rho
     and the direction psi in which the centre is set back from its anchor, by
     ``rho - core - clearance``), ``"psi"`` (the direction only) or None.
+
+    The cost is worked out in a local frame centred on the route's start, so
+    that round-off does not grow with the scene's coordinates: at 1e6 u the
+    spacing of doubles (1e-10 u) would otherwise swamp the finite-difference
+    gradient's steps (1e-7) and the optimum would move with a translation of
+    the scene. :meth:`path` and :meth:`valid` return to scene coordinates.
     """
 
     def __init__(self, stops: list[_Stop], scene: Scene, cost: CostModel, max_gain: float) -> None:
+        self.origin = ox, oy = stops[0].circle.center
+        self.given = stops
+
+        def local(p: Point | None) -> Point | None:
+            return None if p is None else (p[0] - ox, p[1] - oy)
+
+        stops = [replace(st, circle=replace(st.circle, center=local(st.circle.center), anchor=local(st.circle.anchor)),
+                         waypoint=local(st.waypoint)) for st in stops]
         self.stops = stops
         self.scene = scene
         self.cost = cost
@@ -362,18 +376,23 @@ class _Refiner:
             g[j] = (up - down) / (2 * h)
         return self.total(x), g
 
+    def _scene_xy(self, p) -> Point:
+        """A local point back in scene coordinates (u)."""
+        return (float(p[0]) + self.origin[0], float(p[1]) + self.origin[1])
+
     def path(self, x) -> Path:
         geo = self.geometry(x, 0, len(self.stops) - 1)
         segs: list[Segment] = []
+        xy = self._scene_xy
         for i in range(len(self.stops)):
             if i in geo["arcs"]:
                 arr, sweep = geo["arcs"][i]
                 c, r = geo["circles"][i]
                 if sweep * r > GEOMETRY_TOL:
-                    segs.append(Arc((float(c[0]), float(c[1])), float(r), float(arr), float(self.stops[i].orient * sweep)))
+                    segs.append(Arc(xy(c), float(r), float(arr), float(self.stops[i].orient * sweep)))
             if i in geo["lines"]:
                 p1, p2, _ = geo["lines"][i]
-                segs.append(Line((float(p1[0]), float(p1[1])), (float(p2[0]), float(p2[1]))))
+                segs.append(Line(xy(p1), xy(p2)))
         return Path(tuple(segs))
 
     def valid(self, graph: TangentGraph, x) -> bool:
@@ -382,16 +401,16 @@ class _Refiner:
         if geo is None:
             return False
         lines = list(geo["lines"].values())
-        p1 = np.array([ln[0] for ln in lines], dtype=float)
-        p2 = np.array([ln[1] for ln in lines], dtype=float)
+        p1 = np.array([self._scene_xy(ln[0]) for ln in lines], dtype=float).reshape(-1, 2)
+        p2 = np.array([self._scene_xy(ln[1]) for ln in lines], dtype=float).reshape(-1, 2)
         if not _segments_clear(graph.obstacles, graph.scene, p1, p2).all():
             return False
         for i, (arr, sweep) in geo["arcs"].items():
             c, r = geo["circles"][i]
             if sweep * r <= GEOMETRY_TOL:
                 continue
-            st = self.stops[i]
-            circle = replace(st.circle, center=(float(c[0]), float(c[1])), radius=float(r))
+            st = self.given[i]
+            circle = replace(st.circle, center=self._scene_xy(c), radius=float(r))
             free = _free_arcs(circle, graph.scene, graph.obstacles, graph.corners_of)
             ok, _ = _arc_ok(free, np.array([arr]), np.array([arr + st.orient * sweep]), st.orient)
             if not ok[0]:

@@ -49,7 +49,7 @@ from .errors import RouteError, SceneError
 from .geometry import Point
 from .scene import CircleObstacle, Obstacle, PolygonObstacle, Scene, signed_area
 from .speed import SpeedLaw
-from .tolerances import CLEARANCE_TOL, GEOMETRY_TOL
+from .tolerances import CLEARANCE_TOL, GEOMETRY_TOL, MAX_COORDINATE
 
 __all__ = [
     "load_scene",
@@ -207,13 +207,18 @@ def _table(source: str, field: str, value: Any, what: str) -> dict:
     return value
 
 
+def _short_text(text: str) -> str:
+    """``text`` cut to a length fit for a one-line message."""
+    return text if len(text) <= _SHOW_LIMIT else text[: _SHOW_LIMIT - 3] + "..."
+
+
 def _reject_unknown(source: str, prefix: str, table: dict, allowed: tuple[str, ...]) -> None:
     for key in table:
         if key not in allowed:
             raise SceneError(
                 source,
-                prefix + _toml_key(key),
-                f"unknown field {key!r} (allowed: {', '.join(allowed)})",
+                prefix + _short_text(_toml_key(key)),
+                f"unknown field {_short_text(key)!r} (allowed: {', '.join(allowed)})",
             )
 
 
@@ -238,7 +243,7 @@ def _point_name(source: str, field: str, name: str) -> str:
         raise SceneError(
             source,
             field,
-            f"invalid point name {name!r}: must be non-empty, without ',', control "
+            f"invalid point name {_short_text(name)!r}: must be non-empty, without ',', control "
             "characters or surrounding spaces",
         )
     return name
@@ -306,6 +311,10 @@ def _polygon(source: str, field: str, value: Any, name: str, budget: int) -> Pol
     if n < 3:
         raise SceneError(source, field, f"needs at least 3 vertices, got {n}: {_show(value)}")
     verts = tuple(_xy(source, f"{field}[{i + 1}]", v) for i, v in enumerate(value))
+    for i, v in enumerate(verts):
+        if max(abs(v[0]), abs(v[1])) > MAX_COORDINATE:  # outside any bounds; keeps GEOS from overflowing
+            raise SceneError(source, f"{field}[{i + 1}]", f"coordinates must be within +-{MAX_COORDINATE:g}, "
+                             f"got {_xy_text(v)}")
     shape = field.rsplit(".", 1)[-1]
     for i in range(n):
         j = (i + 1) % n
@@ -322,7 +331,7 @@ def _polygon(source: str, field: str, value: Any, name: str, budget: int) -> Pol
     if distinct < 3:
         raise SceneError(source, field, f"needs at least 3 distinct vertices, got {distinct}: {_show(value)}")
     geom = shapely.Polygon(verts)
-    hull = shapely.MultiPoint(verts).convex_hull
+    hull = shapely.multipoints(np.asarray(verts, dtype=float)).convex_hull  # vectorised: 10k vertices in ms
     xs = [v[0] for v in verts]
     ys = [v[1] for v in verts]
     diameter = math.hypot(max(xs) - min(xs), max(ys) - min(ys))
@@ -375,7 +384,7 @@ def _obstacles(source: str, value: Any, bounds: tuple[float, ...]) -> tuple[Obst
             name_field = where
             name = f"obstacle {i}"
         if name in seen:
-            raise SceneError(source, name_field, f"duplicate obstacle name {name!r} (also {seen[name]})")
+            raise SceneError(source, name_field, f"duplicate obstacle name {_short_text(name)!r} (also {seen[name]})")
         seen[name] = name_field
         shapes = [k for k in ("polygon", "circle") if k in table]
         if len(shapes) != 1:
@@ -426,7 +435,7 @@ class _ClearanceIndex:
     def check(self, label: str, point: Point) -> None:
         scene = self._scene
         x, y = float(point[0]), float(point[1])
-        here = f"route point {label!r} {_xy_text((x, y))}"
+        here = f"route point {_short_text(label)!r} {_xy_text((x, y))}"
         if not (math.isfinite(x) and math.isfinite(y)):
             raise RouteError(f"{here} has non-finite coordinates")
         xmin, ymin, xmax, ymax = scene.bounds
@@ -537,13 +546,20 @@ def scene_from_dict(data: dict, source: str) -> Scene:
         raise SceneError(source, "bounds", f"xmin {_num(b[0])} must be < xmax {_num(b[2])}")
     if b[1] >= b[3]:
         raise SceneError(source, "bounds", f"ymin {_num(b[1])} must be < ymax {_num(b[3])}")
+    if max(abs(v) for v in b) > MAX_COORDINATE:
+        raise SceneError(source, "bounds", f"coordinates must be within +-{MAX_COORDINATE:g} (float round-off beyond "
+                         f"that exceeds the planner's tolerances), got {_show(data['bounds'])}")
 
     clearance = _number(source, "clearance", _required(source, data, "clearance"))
     if clearance < 0:
         raise SceneError(source, "clearance", f"must be >= 0, got {_num(clearance)}")
+    if clearance > MAX_COORDINATE:
+        raise SceneError(source, "clearance", f"must be <= {MAX_COORDINATE:g}, got {_num(clearance)}")
     turn = _number(source, "min_turn_radius", _required(source, data, "min_turn_radius"))
     if turn < 0:
         raise SceneError(source, "min_turn_radius", f"must be >= 0, got {_num(turn)}")
+    if turn > MAX_COORDINATE:
+        raise SceneError(source, "min_turn_radius", f"must be <= {MAX_COORDINATE:g}, got {_num(turn)}")
 
     speed = SpeedLaw()
     if "speed" in data:
@@ -560,7 +576,7 @@ def scene_from_dict(data: dict, source: str) -> Scene:
         raise SceneError(source, "points", f"too many points: {len(raw_points)} (limit {MAX_POINTS})")
     points = []
     for pname, value in raw_points.items():
-        field = f"points.{_toml_key(pname)}"
+        field = f"points.{_short_text(_toml_key(pname))}"
         points.append((_point_name(source, field, pname), _xy(source, field, value)))
 
     obstacles = _obstacles(source, _required(source, data, "obstacles"), b)
@@ -580,7 +596,7 @@ def scene_from_dict(data: dict, source: str) -> Scene:
             try:
                 index.check(pname, p)
             except RouteError as err:
-                raise SceneError(source, f"points.{_toml_key(pname)}", str(err)) from None
+                raise SceneError(source, f"points.{_short_text(_toml_key(pname))}", str(err)) from None
     return scene
 
 

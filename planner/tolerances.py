@@ -15,6 +15,9 @@ __all__ = [
     "WAYPOINT_TOL",
     "SPEED_TOL",
     "TRACKING_TOL",
+    "MAX_COORDINATE",
+    "PLAN_MATCH_RTOL",
+    "OPTIMUM_MATCH_RTOL",
 ]
 
 #: Two points closer than this are the same point (u). Far above float64
@@ -26,7 +29,15 @@ ANGLE_TOL: float = 1e-9
 
 #: A path may come this much closer to an obstacle than the scene's clearance
 #: (u). Tangent segments touch their own corner discs exactly, so comparisons
-#: against the clearance need a little slack for round-off.
+#: against the clearance need a little slack for round-off. Consequences, on
+#: purpose: a gap of exactly 2 * clearance is open (and one of 2 * clearance
+#: - 1e-9 too), one narrower than 2 * (clearance - CLEARANCE_TOL) is closed.
+#: Free arcs are cut where a circle meets the obstacles grown by
+#: clearance - CLEARANCE_TOL / 2, so a circle that only touches the clearance
+#: boundary keeps a free arc there. At a clearance within CLEARANCE_TOL of 0,
+#: where the distance of a segment that touches an obstacle and of one that
+#: crosses it are both 0, the planner and the checker test for entering the
+#: obstacle instead: touching is allowed, crossing is not.
 CLEARANCE_TOL: float = 1e-6
 
 #: Consecutive segments of a path must meet within this distance (u).
@@ -51,3 +62,29 @@ SPEED_TOL: float = 1e-6
 #: monitor flags a robot centre closer than ``clearance - TRACKING_TOL`` to an
 #: obstacle, and clean runs keep their cross-track error below it.
 TRACKING_TOL: float = 0.2
+
+#: Largest magnitude (u) of any coordinate, clearance or turning radius a
+#: scene file may hold (the loader refuses more, in one line). Every
+#: tolerance above is absolute, so it must stay well above float64 round-off
+#: at the scene's coordinates: the spacing of doubles near 1e7 is 1.9e-9,
+#: 50 times below GEOMETRY_TOL and 500 times below CLEARANCE_TOL and
+#: JOIN_TOL. At 1e9 the spacing (1.2e-7) passes GEOMETRY_TOL and at 1e10
+#: planned paths fail the checker on round-off alone. The tests plan the seed
+#: scene translated by 1e6 and by this limit and get the same lengths.
+MAX_COORDINATE: float = 1e7
+
+#: Relative tolerance to which the same plan is found again after the scene
+#: (and its route) is translated by up to MAX_COORDINATE, rotated by 90
+#: degrees or mirrored, for the length objective: its paths are closed-form
+#: tangent constructions, so lengths differ only by round-off of the moved
+#: coordinates (measured: 1e-13 at 1e6, 2e-12 at 1e7). Segment end points of
+#: a shortest path (no waypoints) match to JOIN_TOL. Waypoint circles may
+#: slide by a few JOIN_TOL along a flat optimum without changing the length.
+PLAN_MATCH_RTOL: float = 1e-9
+
+#: The same for the time objective, whose radii and set-backs come out of
+#: L-BFGS-B on finite-difference gradients, stopped when the cost improves by
+#: less than 1e-12 relative per iteration: the optimiser's path, and where it
+#: stops, moves with round-off-sized changes of the input (measured: up to
+#: 4e-8 relative under a translation by 1e6, 1e-8 under a rotation).
+OPTIMUM_MATCH_RTOL: float = 1e-6

@@ -66,6 +66,17 @@ class _Batch:
         return {k: v[:n].copy() for k, v in self.cols.items()}
 
 
+def _last_finite(
+    x: np.ndarray, y: np.ndarray, earlier: list[dict[str, np.ndarray]], start: tuple[float, float]
+) -> tuple[float, float]:
+    """The last finite (x, y) of a batch's rows, else of the earlier chunks, else ``start`` (u)."""
+    for xs, ys in [(x, y)] + [(ch["x"], ch["y"]) for ch in reversed(earlier)]:
+        ok = np.flatnonzero(np.isfinite(xs) & np.isfinite(ys))
+        if ok.size:
+            return float(xs[ok[-1]]), float(ys[ok[-1]])
+    return start
+
+
 def simulate(
     scene: Scene,
     path: Path,
@@ -195,11 +206,15 @@ def simulate(
             )
         if end_reason in (END_INVALID, END_TRACKING):
             i = keep - 1
-            new_events.append(Event(t_last, "fault", (x[i], y[i]), {"reason": end_reason, "detail": end_detail}))
+            where = _last_finite(x[:keep], y[:keep], chunks[:-1], (x0, y0))
+            new_events.append(Event(t_last, "fault", where, {"reason": end_reason, "detail": end_detail}))
         new_events.sort(key=lambda e: e.t)
         events.extend(new_events)
         if recorder is not None:
             chunk = {k: rows[k] for k in STEP_KEYS}
+            drawable = np.isfinite(chunk["x"]) & np.isfinite(chunk["y"]) & np.isfinite(chunk["heading"])
+            if not drawable.all():  # a blown-up state cannot be drawn: the recording ends at the last sane one
+                chunk = {k: v[drawable] for k, v in chunk.items()}
             chunk["turn_radius"] = np.minimum(chunk["turn_radius"], sim.turn_radius_cap)
             recorder.log_steps(chunk)
             for e in new_events:
@@ -213,8 +228,7 @@ def simulate(
             px, py, heading = p.x, p.y, body.angle
             vel = body.velocity
             if not (math.isfinite(px) and math.isfinite(py) and math.isfinite(heading)):
-                stop = True  # the batch monitor names the step and the reason
-                break
+                break  # the last batch's monitors name the step and the reason
             v_fwd = vel.x * math.cos(heading) + vel.y * math.sin(heading)
             cmd = controller.command(Pose(px, py, heading), v_fwd, world.time)
             s_prog = cmd.progress
@@ -327,7 +341,7 @@ def simulate(
         rollovers=_count("rollover"),
         overspeeds=_count("overspeed"),
         clearance_violations=_count("clearance"),
-        min_clearance=float(np.min(trace.clearance)) if len(trace) else math.inf,
+        min_clearance=float(np.nanmin(trace.clearance)) if np.isfinite(trace.clearance).any() else math.inf,
         max_tracking_error=float(np.nanmax(trace.cross_track_error)) if len(trace) else 0.0,
         steps=len(trace),
         wall_time=_time.perf_counter() - wall0,

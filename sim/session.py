@@ -16,6 +16,8 @@ from __future__ import annotations
 import math
 import os
 import pathlib
+import re
+import shutil
 import tempfile
 import time as _time
 from collections.abc import Callable, Mapping, Sequence
@@ -33,29 +35,50 @@ from .run import simulate
 from .types import END_GOAL, SimResult
 
 __all__ = [
+    "RECORDING_BYTES_PER_STEP",
     "RecordingPathError",
     "TaskResult",
     "check_recording_path",
     "json_safe",
+    "recording_budget",
     "run_task",
     "simulate_plan",
 ]
 
 
 class RecordingPathError(ArcpathError):
-    """The recording cannot be written where asked (checked before any work)."""
+    """The recording cannot be written where asked (checked before any work),
+    or writing it failed during the run (the disk filled up)."""
 
     exit_code = EXIT_INPUT
 
 
-def check_recording_path(path: str | os.PathLike) -> pathlib.Path:
+#: Upper bound on a recording's size per physics step (bytes): measured
+#: 195 B/step with the default :class:`~sim.recording.RecordingParams` (the
+#: seed task O -> A: 23148 steps, 4.5 MB).
+RECORDING_BYTES_PER_STEP: int = 256
+#: Room a recording needs besides its steps (bytes): the scene, the plan, the
+#: blueprint.
+_RECORDING_BASE_BYTES = 1 << 20
+
+
+def recording_budget(plan: PlanResult, sim: SimParams = SimParams()) -> int:
+    """The most bytes the recording of ``plan`` can take: every physics step
+    up to the run's time limit, at :data:`RECORDING_BYTES_PER_STEP`."""
+    limit = sim.time_limit if sim.time_limit is not None else sim.time_limit_factor * plan.time + sim.time_limit_slack
+    return _RECORDING_BASE_BYTES + RECORDING_BYTES_PER_STEP * math.ceil(limit / sim.dt)
+
+
+def check_recording_path(path: str | os.PathLike, needed_bytes: int = 0) -> pathlib.Path:
     """Check that a recording can be written to ``path``; returns it as a Path.
 
     The name must end in ``.rrd`` and must not be a directory; its directory
     (or, when that does not exist yet, the nearest existing ancestor, since
     the recorder creates missing directories) must be a directory in which a
     file can be created: a temporary file is made and removed, which also
-    catches read-only file systems and the superuser's blind spots.
+    catches read-only file systems and the superuser's blind spots. Its file
+    system must have ``needed_bytes`` free (see :func:`recording_budget`), so
+    a full disk is found before the run, not after it.
 
     Raises
     ------
@@ -80,6 +103,12 @@ def check_recording_path(path: str | os.PathLike) -> pathlib.Path:
         raise RecordingPathError(f"{path}: directory {existing} is not writable ({reason})") from None
     if path.exists() and not os.access(path, os.W_OK):
         raise RecordingPathError(f"{path}: exists and is not writable")
+    free = shutil.disk_usage(existing).free
+    if free < needed_bytes:
+        raise RecordingPathError(
+            f"{path}: not enough free space on {existing}: {free / 1e6:.1f} MB free, the recording may need "
+            f"{needed_bytes / 1e6:.1f} MB"
+        )
     return path
 
 
@@ -250,9 +279,69 @@ def _abort_recorder(recorder: Any, err: BaseException) -> pathlib.Path | None:
         if recorder.closed_path is not None:
             return recorder.closed_path
         return recorder.abort(reason)
-    except Exception:  # noqa: BLE001 - the stream itself failed: whatever reached the disk stays under the temp name
+    except Exception:  # noqa: BLE001 - the stream itself failed: keep whatever reached the disk, named partial
         temp = pathlib.Path(recorder.temp_path)
-        return temp if temp.exists() else None
+        if not temp.exists():
+            return None
+        final = pathlib.Path(recorder.final_path)
+        partial = final.with_name(final.name[: -len(".rrd")] + ".partial.rrd")
+        try:
+            os.replace(temp, partial)
+        except OSError:
+            return temp
+        return partial
+
+
+#: How rerun reports a failed write (its file writer runs in a thread and
+#: surfaces the OS error as a RuntimeError on the next call or flush).
+_WRITE_FAILURE = re.compile(r"os error \d+|failed to write|file-writer", re.IGNORECASE)
+
+
+def _write_failure(err: BaseException) -> str | None:
+    """The reason, in one line, when ``err`` is a failure to write the recording; else None."""
+    if isinstance(err, OSError):
+        return err.strerror or str(err) or type(err).__name__
+    if isinstance(err, RuntimeError) and _WRITE_FAILURE.search(str(err)):
+        return " ".join(str(err).split())
+    return None
+
+
+class _RecordingFailed(Exception):
+    """A recorder call failed to write; ``reason`` says why, in one line."""
+
+    def __init__(self, reason: str) -> None:
+        super().__init__(reason)
+        self.reason = reason
+
+
+class _GuardedRecorder:
+    """The recorder as :func:`sim.run.simulate` sees it: a failure to write
+    (full disk, file too large, I/O error) raised by any of its calls becomes
+    :class:`_RecordingFailed`, told apart from errors of the simulation itself."""
+
+    def __init__(self, recorder: Any) -> None:
+        self._recorder = recorder
+
+    def _call(self, name: str, *args: Any) -> Any:
+        try:
+            return getattr(self._recorder, name)(*args)
+        except Exception as err:
+            reason = _write_failure(err)
+            if reason is None:
+                raise
+            raise _RecordingFailed(reason) from err
+
+    def log_static(self, *args: Any) -> None:
+        self._call("log_static", *args)
+
+    def log_steps(self, chunk: Any) -> None:
+        self._call("log_steps", chunk)
+
+    def log_event(self, event: Any) -> None:
+        self._call("log_event", event)
+
+    def finish(self) -> pathlib.Path:
+        return self._call("finish")
 
 
 def simulate_plan(
@@ -278,31 +367,39 @@ def simulate_plan(
 
     Raises
     ------
-    RecordingPathError : ``rrd_path`` is not writable (before simulating)
+    RecordingPathError : ``rrd_path`` is not writable or its disk has not the
+        room the recording may need (before simulating); or writing failed
+        during the run (the disk filled up): one line naming what was kept
     BaseException : anything raised while simulating, after the recording was
         aborted; its ``partial_recording`` attribute names the partial file
     """
     wall0 = _time.perf_counter()
-    recorder = None
+    recorder = guarded = None
     if rrd_path is not None:
-        rrd_path = check_recording_path(rrd_path)
+        rrd_path = check_recording_path(rrd_path, recording_budget(plan, sim_params))
         from .recording import RunRecorder  # rerun loads only when recording
 
         name = f"{plan.scene.name}: {' -> '.join(plan.route)} ({plan.objective})"
         try:
             recorder = RunRecorder(rrd_path, recording_name=name, params=recording_params)
-        except OSError as err:
-            raise RecordingPathError(f"{rrd_path}: cannot write the recording ({err.strerror or err})") from None
+        except Exception as err:
+            reason = _write_failure(err)
+            if reason is None:
+                raise
+            raise RecordingPathError(f"{rrd_path}: cannot write the recording ({reason})") from None
+        guarded = _GuardedRecorder(recorder)
     try:
         result = simulate(plan.scene, plan.path, robot=robot, sim=sim_params, pursuit=pursuit,
-                          recorder=recorder, progress=progress)
-        final = recorder.finish() if recorder is not None else None
+                          recorder=guarded, progress=progress)
+        final = guarded.finish() if guarded is not None else None
     except BaseException as err:
-        if recorder is not None:
-            partial = _abort_recorder(recorder, err)
-            if partial is not None:
-                err.partial_recording = partial  # type: ignore[attr-defined]
-                err.add_note(f"partial recording kept at {partial}")
+        partial = _abort_recorder(recorder, err) if recorder is not None else None
+        if isinstance(err, _RecordingFailed):
+            kept = f"; what was written is kept in {partial}" if partial is not None else ""
+            raise RecordingPathError(f"{rrd_path}: writing the recording failed ({err.reason}){kept}") from None
+        if partial is not None:
+            err.partial_recording = partial  # type: ignore[attr-defined]
+            err.add_note(f"partial recording kept at {partial}")
         raise
     return TaskResult(plan=plan, sim=result, recording=final, wall_time=_time.perf_counter() - wall0)
 
@@ -324,8 +421,9 @@ def run_task(
     """Plan ``points`` (u, in order, named ``labels``) on ``scene`` for
     ``objective``, then :func:`simulate_plan` it.
 
-    ``rrd_path`` is checked before planning, so an unwritable recording fails
-    before any work. ``planner`` reuses a :class:`Planner` (and its tangent
+    ``rrd_path`` is checked before planning, so an unwritable recording (or a
+    full disk) fails before any work; once planned, the room the recording may
+    need is checked again before simulating. ``planner`` reuses a :class:`Planner` (and its tangent
     graphs) across tasks on the same scene.
 
     Raises
@@ -335,7 +433,7 @@ def run_task(
     """
     wall0 = _time.perf_counter()
     if rrd_path is not None:
-        rrd_path = check_recording_path(rrd_path)
+        rrd_path = check_recording_path(rrd_path, _RECORDING_BASE_BYTES)
     if planner is None:
         planner = Planner(scene)
     elif planner.scene is not scene:

@@ -8,7 +8,7 @@ from pathlib import Path as FilePath
 
 from planner.scene import Scene
 
-__all__ = ["DEFAULT_SCENE", "add_scene_args", "load_scene_arg", "png_path", "resolve_route"]
+__all__ = ["DEFAULT_SCENE", "LARGE_SCENE_OBSTACLES", "add_scene_args", "load_scene_arg", "png_path", "resolve_route"]
 
 #: The bundled seed scene.
 DEFAULT_SCENE = FilePath(__file__).resolve().parents[2] / "scenes" / "cumcm2012.toml"
@@ -43,10 +43,22 @@ def png_path(text: str) -> str:
     return text
 
 
+#: The largest scenes whose planning time is measured (bench/scaling.py: about
+#: a second for 1000 obstacles); larger ones load (up to the loader's limits)
+#: with a warning on stderr that planning may take minutes.
+LARGE_SCENE_OBSTACLES = 1000
+
+
 def load_scene_arg(path: str) -> Scene:
+    import sys
+
     from planner.scene_io import load_scene
 
-    return load_scene(path)
+    scene = load_scene(path)
+    if len(scene.obstacles) > LARGE_SCENE_OBSTACLES:
+        print(f"arcpath: warning: {path} has {len(scene.obstacles)} obstacles, more than the {LARGE_SCENE_OBSTACLES} "
+              "whose planning time is measured; planning may take minutes", file=sys.stderr)
+    return scene
 
 
 def resolve_route(scene: Scene, tokens: list[str]) -> tuple[list[str], list[tuple[float, float]]]:

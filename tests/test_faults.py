@@ -1,0 +1,343 @@
+"""Faults while simulating and recording, with nothing lost.
+
+* A physics blow-up (a NaN or an extreme impulse injected into the body) is
+  caught at the step it happens, reported as a fault event, and the
+  recording so far is finished and readable.
+* A robot that cannot follow its path ends with a clear reason, in bounded time.
+* Ctrl-C (a real SIGINT, end to end) during ``arcpath simulate`` and
+  ``arcpath demo``: exit 130 within a second; finished recordings intact, the
+  interrupted one closed under a ``.partial.rrd`` name.
+* A full disk is refused before any work; a write failure during the run is
+  one line (exit 2), no traceback, and what was written is kept.
+* Recording names come from scene names only after sanitising: a scene named
+  ``../../etc/passwd`` records inside ``logs/``.
+
+Runs that ``sim/`` already tests (time limit, stall, tracking fault) are in
+tests/test_sim.py; this file adds what happens around them.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import errno
+import io
+import json
+import math
+import os
+import pathlib
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from arcpath.cli import main
+from planner.errors import EXIT_INPUT, EXIT_RUN_NOT_CLEAN
+from planner.plan import Planner
+from sim.params import RobotParams, SimParams
+from sim.recording import RunRecorder, read_recording
+from sim.session import RECORDING_BYTES_PER_STEP, recording_budget, run_task
+from sim.types import END_INVALID, END_TIME_LIMIT
+from sim.world import World
+
+from .common import REPO, SEED_SCENE, seed_scene
+
+ARCPATH = pathlib.Path(sys.executable).with_name("arcpath")
+SHORT = ["--route", "O", "30,20"]
+#: The step (1-based) at which a fault is injected: not a control step (those
+#: come every 4 physics steps) and not a batch boundary.
+AT_STEP = 501
+
+
+def _cli(argv):
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            rc = main(argv)
+        except SystemExit as exit_:
+            rc = exit_.code
+    return rc, out.getvalue(), err.getvalue()
+
+
+def _command(*argv: str) -> list[str]:
+    """``arcpath ARGV...``: the installed console script, else ``python -m arcpath``."""
+    base = [str(ARCPATH)] if ARCPATH.exists() else [sys.executable, "-m", "arcpath"]
+    return [*base, *argv]
+
+
+# --------------------------------------------------------------------------- physics blow-ups
+
+
+def _inject(monkeypatch, kind: str, at: int = AT_STEP) -> None:
+    """After physics step ``at`` corrupt the robot body: the fault-injection
+    point is :meth:`sim.world.World.step`, wrapped here for the test only."""
+    original = World.step
+
+    def step(self, dt):
+        original(self, dt)
+        self._fault_steps = getattr(self, "_fault_steps", 0) + 1
+        if self._fault_steps == at:
+            if kind == "nan velocity":
+                self.body.velocity = (math.nan, math.nan)
+            elif kind == "nan position":
+                self.body.position = (math.nan, self.body.position.y)
+            elif kind == "impulse":  # 1e9 impulse on a 10-mass body: 1e8 u/s
+                self.body.apply_impulse_at_local_point((1e9, 0.0))
+
+    monkeypatch.setattr(World, "step", step)
+
+
+@pytest.mark.parametrize("kind", ["nan velocity", "nan position", "impulse"])
+def test_a_blow_up_is_caught_at_its_step_and_the_recording_is_kept(tmp_path, monkeypatch, kind):
+    _inject(monkeypatch, kind)
+    scene = seed_scene()
+    final = tmp_path / "run.rrd"
+    task = run_task(scene, ["O", "A"], [scene.point("O"), scene.point("A")], rrd_path=final)
+    r, dt = task.sim, SimParams().dt
+    assert r.end_reason == END_INVALID and not r.reached_goal and not r.clean
+    assert r.time == pytest.approx(AT_STEP * dt, abs=1e-9)  # the very step of the blow-up
+    assert r.steps == AT_STEP  # every step before it is in the trace
+    fault = r.events[-1]
+    assert fault.kind == "fault" and fault.t == r.time and fault.details["reason"] == END_INVALID
+    assert all(math.isfinite(v) for v in fault.position)
+    assert "invalid state" in task.failure_reason()
+    # The recording is finished (not partial), readable, and holds every sane step and the fault.
+    assert task.recording == final and sorted(p.name for p in tmp_path.iterdir()) == ["run.rrd"]
+    rec = read_recording(final)
+    drawn = rec.rows["/world/robot"]
+    assert drawn == (AT_STEP - 1 if kind == "nan position" else AT_STEP)
+    t, _ = rec.positions()
+    assert t.max() <= r.time + 1e-9
+    assert any(row.text.startswith("fault at t=") and "invalid state" in row.text for row in rec.texts("events"))
+    assert json.dumps(task.to_json(), allow_nan=False)  # strict JSON even with NaN in the trace
+
+
+def test_a_blow_up_in_the_cli_is_a_not_clean_run_with_one_reason(tmp_path, monkeypatch):
+    _inject(monkeypatch, "nan velocity")
+    rc, out, err = _cli(["simulate", *SHORT, "--json", "--rrd", str(tmp_path / "x.rrd")])
+    assert rc == EXIT_RUN_NOT_CLEAN
+    assert json.loads(out)["sim"]["end_reason"] == END_INVALID
+    assert err.count("\n") == 1 and err.startswith("arcpath simulate: run not clean: invalid state: ")
+    assert read_recording(tmp_path / "x.rrd").rows["/world/robot"] == AT_STEP
+
+
+def test_a_robot_that_cannot_follow_ends_in_bounded_time_with_a_reason(tmp_path):
+    scene = seed_scene()
+    points = [scene.point("O"), (30.0, 20.0)]
+    task = run_task(scene, ["O", "30,20"], points, rrd_path=tmp_path / "slow.rrd",
+                    robot=RobotParams(wheel_max_speed=0.2))
+    r, sim = task.sim, SimParams()
+    limit = sim.time_limit_factor * task.plan.time + sim.time_limit_slack
+    assert r.end_reason == END_TIME_LIMIT and r.steps <= math.ceil(limit / sim.dt)
+    assert task.failure_reason().startswith("run not clean: time limit: goal not reached within the time limit")
+    rec = read_recording(task.recording)  # finished, with the fault in it
+    assert rec.rows["/world/robot"] == r.steps
+    assert any(row.text.startswith("fault at") for row in rec.texts("events"))
+
+
+# --------------------------------------------------------------------------- Ctrl-C, end to end
+
+
+def _wait_for(predicate, proc, timeout: float) -> None:
+    end = time.monotonic() + timeout
+    while not predicate():
+        if proc.poll() is not None:
+            raise AssertionError(f"exited early ({proc.returncode}): {proc.communicate()[1][-500:]}")
+        if time.monotonic() > end:
+            proc.kill()
+            raise AssertionError("timed out waiting")
+        time.sleep(0.02)
+
+
+def _interrupt(proc) -> tuple[int, float, str]:
+    """SIGINT ``proc``; its exit code, the seconds it took to exit, its stderr."""
+    sent = time.monotonic()
+    proc.send_signal(signal.SIGINT)
+    try:
+        proc.wait(timeout=30)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        raise
+    took = time.monotonic() - sent
+    return proc.returncode, took, proc.stderr.read()
+
+
+@pytest.mark.skipif(os.name != "posix", reason="needs POSIX signals")
+def test_sigint_during_simulate_exits_130_within_a_second_leaving_a_readable_partial(tmp_path):
+    proc = subprocess.Popen(_command("simulate", "--route", "O", "A", "B", "C", "O"), cwd=tmp_path,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    logs = tmp_path / "logs"
+    _wait_for(lambda: logs.is_dir() and any(logs.glob("*.rrd.partial-*")), proc, 60)  # recording started
+    time.sleep(1.0)
+    rc, took, err = _interrupt(proc)
+    assert rc == 130
+    assert took < 1.0, f"took {took:.2f} s to stop"
+    files = sorted(logs.iterdir())
+    assert len(files) == 1  # the temporary file renamed, nothing else
+    partial = files[0]
+    assert partial.name.startswith("cumcm2012-d-OABCO-length-") and partial.name.endswith(".partial.rrd")
+    assert err.strip().splitlines()[-1] == f"arcpath simulate: interrupted; partial recording kept at logs/{partial.name}"
+    rec = read_recording(partial)  # closed properly: readable to the end
+    assert rec.rows["/world/robot"] > 0
+    assert any(row.level == "ERROR" and "interrupted" in row.text for row in rec.texts("events"))
+
+
+@pytest.mark.skipif(os.name != "posix", reason="needs POSIX signals")
+def test_sigint_during_demo_keeps_finished_recordings_and_closes_the_partial_one(tmp_path):
+    if not (REPO / "arcpath" / "commands" / "demo.py").exists():
+        pytest.skip("arcpath demo is not there yet")
+    proc = subprocess.Popen(_command("demo", "--logs", "out"), cwd=tmp_path,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    logs = tmp_path / "out"
+
+    def second_task_recording():
+        done = [p for p in logs.glob("*.rrd") if not p.name.endswith(".partial.rrd")] if logs.is_dir() else []
+        return bool(done) and any(logs.glob("*.rrd.partial-*"))
+
+    _wait_for(second_task_recording, proc, 120)
+    time.sleep(1.0)
+    rc, took, err = _interrupt(proc)
+    assert rc == 130
+    assert took < 1.0, f"took {took:.2f} s to stop"
+    rrds = sorted(p for p in logs.glob("*.rrd"))
+    partial = [p for p in rrds if p.name.endswith(".partial.rrd")]
+    finished = [p for p in rrds if p not in partial]
+    assert len(partial) == 1 and finished and not list(logs.glob("*.partial-*"))
+    for path in finished:
+        assert not any(row.level == "ERROR" for row in read_recording(path).texts("events"))
+    cut = read_recording(partial[0])
+    assert any(row.level == "ERROR" and "interrupted" in row.text for row in cut.texts("events"))
+    assert "interrupted" in err
+
+
+# --------------------------------------------------------------------------- full disks and failing writes
+
+
+def _no_work(monkeypatch):
+    import sim.session
+
+    def boom(*args, **kwargs):
+        raise AssertionError("worked although the recording cannot be written")
+
+    monkeypatch.setattr(sim.session, "simulate", boom)
+    return boom
+
+
+def _free_space(monkeypatch, free: int):
+    import shutil
+
+    import sim.session
+
+    usage = shutil.disk_usage(".")
+    monkeypatch.setattr(sim.session.shutil, "disk_usage",
+                        lambda path: type(usage)(usage.total, usage.total - free, free))
+
+
+def test_a_full_disk_is_refused_before_planning(tmp_path, monkeypatch):
+    import sim.session
+
+    boom = _no_work(monkeypatch)
+    monkeypatch.setattr(sim.session.Planner, "plan", boom)
+    _free_space(monkeypatch, 0)
+    rc, out, err = _cli(["simulate", *SHORT, "--rrd", str(tmp_path / "x.rrd")])
+    assert rc == EXIT_INPUT and out == ""
+    assert err.count("\n") == 1 and "not enough free space" in err and "0.0 MB free" in err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_too_little_room_for_the_planned_run_is_refused_before_simulating(tmp_path, monkeypatch):
+    _no_work(monkeypatch)
+    scene = seed_scene()
+    plan = Planner(scene).plan([scene.point("O"), scene.point("A")])
+    need = recording_budget(plan)
+    assert need >= RECORDING_BYTES_PER_STEP * plan.time * 240  # every step of the planned time at least
+    _free_space(monkeypatch, need - 1)
+    rc, _, err = _cli(["simulate", "--route", "O", "A", "--rrd", str(tmp_path / "x.rrd")])
+    assert rc == EXIT_INPUT and err.count("\n") == 1
+    assert f"the recording may need {need / 1e6:.1f} MB" in err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_write_failure_during_the_run_is_one_line_and_keeps_what_was_written(tmp_path, monkeypatch):
+    calls = []
+    original = RunRecorder.log_steps
+
+    def log_steps(self, chunk):
+        calls.append(len(chunk["t"]))
+        if len(calls) == 2:
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        original(self, chunk)
+
+    monkeypatch.setattr(RunRecorder, "log_steps", log_steps)
+    rc, out, err = _cli(["simulate", *SHORT, "--rrd", str(tmp_path / "x.rrd")])
+    partial = tmp_path / "x.partial.rrd"
+    assert rc == EXIT_INPUT and out == "" and "Traceback" not in err
+    assert err == (f"arcpath simulate: {tmp_path / 'x.rrd'}: writing the recording failed (No space left on device); "
+                   f"what was written is kept in {partial}\n")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["x.partial.rrd"]
+    assert read_recording(partial).rows["/world/robot"] == calls[0]  # the first batch, closed properly
+
+
+def test_other_recorder_errors_are_not_mistaken_for_a_full_disk(tmp_path, monkeypatch):
+    def broken(self, chunk):
+        raise RuntimeError("log_static() must be called before log_steps()")
+
+    monkeypatch.setattr(RunRecorder, "log_steps", broken)
+    with pytest.raises(RuntimeError, match="must be called before"):  # a bug: it keeps its traceback
+        _cli(["simulate", *SHORT, "--rrd", str(tmp_path / "x.rrd")])
+    assert (tmp_path / "x.partial.rrd").is_file()
+
+
+@pytest.mark.skipif(not os.path.exists("/dev/full"), reason="needs /dev/full")
+def test_a_disk_that_is_full_from_the_first_byte_fails_before_simulating(tmp_path, monkeypatch):
+    """The recorder writes to ``<name>.partial-<pid>``; pointing that at /dev/full makes every write ENOSPC."""
+    _no_work(monkeypatch)
+    final = tmp_path / "x.rrd"
+    os.symlink("/dev/full", final.with_name(f"{final.name}.partial-{os.getpid()}"))
+    rc, _, err = _cli(["simulate", *SHORT, "--rrd", str(final)])
+    assert rc == EXIT_INPUT and err.count("\n") == 1
+    assert "cannot write the recording" in err and "No space left on device" in err
+
+
+@pytest.mark.skipif(sys.platform != "linux", reason="needs RLIMIT_FSIZE and SIGXFSZ")
+def test_a_disk_filling_up_mid_run_ends_in_one_clear_line_end_to_end(tmp_path):
+    """A real write failure in the recorder's writer thread: the process may
+    write at most 150 kB per file (RLIMIT_FSIZE, SIGXFSZ ignored: EFBIG)."""
+    import resource
+
+    limit = 150_000
+
+    def small_files():
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+        resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
+
+    proc = subprocess.run(_command("simulate", "--scene", str(SEED_SCENE), *SHORT, "--rrd", "x.rrd"), cwd=tmp_path,
+                          check=False, capture_output=True, text=True, timeout=120, preexec_fn=small_files)
+    assert proc.returncode == EXIT_INPUT and proc.stdout == ""
+    assert "Traceback" not in proc.stderr
+    ours = [ln for ln in proc.stderr.splitlines() if ln.startswith("arcpath simulate: ")]
+    assert len(ours) == 1 and ours[0].startswith("arcpath simulate: x.rrd: writing the recording failed (")
+    assert ours[0].endswith("); what was written is kept in x.partial.rrd")
+    kept = tmp_path / "x.partial.rrd"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["x.partial.rrd"]
+    assert 0 < kept.stat().st_size <= limit and kept.read_bytes()[:3] == b"RRF"
+
+
+# --------------------------------------------------------------------------- names from scene files
+
+
+def test_a_scene_named_like_a_path_records_inside_logs(tmp_path, monkeypatch):
+    text = SEED_SCENE.read_text(encoding="utf-8").replace('name = "cumcm2012-d"', 'name = "../../etc/passwd"')
+    scene_file = tmp_path / "evil.toml"
+    scene_file.write_text(text, encoding="utf-8")
+    work = tmp_path / "work"
+    work.mkdir()
+    monkeypatch.chdir(work)
+    rc, out, err = _cli(["simulate", "--scene", str(scene_file), "--route", "O", "30,20", "--json"])
+    assert rc == 0, err
+    written = pathlib.Path(json.loads(out)["rrd"])
+    assert written.parent == pathlib.Path("logs") and written.name.startswith(".._.._etc_passwd-O30_20-length-")
+    assert [p.name for p in work.rglob("*") if p.is_file()] == [written.name]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["evil.toml", "work"]
+    assert read_recording(written).has("world/plan")
