@@ -329,6 +329,7 @@ class _Refiner:
                 return None
             lines[i] = t
         arcs = {}
+        parts = {}  # waypoint stops: the sweeps into and out of the waypoint
         for i in range(first + 1, last):
             c, r = circles[i]
             if r == 0:
@@ -339,13 +340,15 @@ class _Refiner:
             dep = math.atan2(p_out[1] - c[1], p_out[0] - c[0])
             if st.waypoint is not None:
                 wa = math.atan2(st.waypoint[1] - c[1], st.waypoint[0] - c[0])
-                sweep = _sweep(arr, wa, st.orient) + _sweep(wa, dep, st.orient)
+                into = _sweep(arr, wa, st.orient)
+                parts[i] = (into, _sweep(wa, dep, st.orient))
+                sweep = into + parts[i][1]
             else:
                 sweep = _sweep(arr, dep, st.orient)
                 if sweep > TWO_PI - _ARC_SLACK:
                     sweep = 0.0
             arcs[i] = (arr, sweep)
-        return {"circles": circles, "lines": lines, "arcs": arcs}
+        return {"circles": circles, "lines": lines, "arcs": arcs, "parts": parts}
 
     def _window_cost(self, x, first: int, last: int) -> float:
         geo = self.geometry(x, first, last)
@@ -385,8 +388,7 @@ class _Refiner:
         segs: list[Segment] = []
         xy = self._scene_xy
         for i in range(len(self.stops)):
-            if i in geo["arcs"]:
-                arr, sweep = geo["arcs"][i]
+            for arr, sweep in self._arc_pieces(geo, i):
                 c, r = geo["circles"][i]
                 if sweep * r > GEOMETRY_TOL:
                     segs.append(Arc(xy(c), float(r), float(arr), float(self.stops[i].orient * sweep)))
@@ -405,17 +407,32 @@ class _Refiner:
         p2 = np.array([self._scene_xy(ln[1]) for ln in lines], dtype=float).reshape(-1, 2)
         if not _segments_clear(graph.obstacles, graph.scene, p1, p2).all():
             return False
-        for i, (arr, sweep) in geo["arcs"].items():
+        for i in geo["arcs"]:
             c, r = geo["circles"][i]
-            if sweep * r <= GEOMETRY_TOL:
-                continue
             st = self.given[i]
-            circle = replace(st.circle, center=self._scene_xy(c), radius=float(r))
-            free = _free_arcs(circle, graph.scene, graph.obstacles, graph.corners_of)
-            ok, _ = _arc_ok(free, np.array([arr]), np.array([arr + st.orient * sweep]), st.orient)
-            if not ok[0]:
-                return False
+            free = None
+            for arr, sweep in self._arc_pieces(geo, i):
+                if sweep * r <= GEOMETRY_TOL:
+                    continue
+                if free is None:
+                    circle = replace(st.circle, center=self._scene_xy(c), radius=float(r))
+                    free = _free_arcs(circle, graph.scene, graph.obstacles, graph.corners_of)
+                ok, _ = _arc_ok(free, np.array([arr]), np.array([arr + st.orient * sweep]), st.orient)
+                if not ok[0]:
+                    return False
         return True
+
+    def _arc_pieces(self, geo: dict, i: int) -> list[tuple[float, float]]:
+        """The arc at stop ``i`` as (start angle, sweep) pieces, each under a
+        full turn: a waypoint's arc that loops round its circle is split at
+        the waypoint."""
+        if i not in geo["arcs"]:
+            return []
+        arr, sweep = geo["arcs"][i]
+        if i in geo["parts"] and sweep > TWO_PI - _ARC_SLACK:
+            into, out = geo["parts"][i]
+            return [(arr, into), (arr + self.stops[i].orient * into, out)]
+        return [(arr, sweep)]
 
 
 def _refine(graph: TangentGraph, stops: list[_Stop], cost: CostModel, params: RouteParams) -> tuple[float, Path]:

@@ -162,3 +162,26 @@ def test_a_denser_search_finds_no_better_tour(seed, planner):
 
     dense = Planner(seed, RouteParams(waypoint_angles=72, candidates=12)).plan(_pts(seed, "OABCO"))
     assert dense.length == pytest.approx(planner.plan(_pts(seed, "OABCO")).length, abs=1e-6)
+
+
+def test_a_waypoint_arc_that_loops_its_circle_is_split_at_the_waypoint():
+    """Coming in past the waypoint and leaving before it drives more than a
+    full turn on the waypoint's circle: two arcs, each under a turn."""
+    from planner.graph import Circle
+    from planner.route import RouteParams, _Refiner, _Stop
+    from planner.search import CostModel
+
+    scene = Scene("open", (-100, -100, 100, 100), 10.0, 10.0)
+    start, w, goal = (30.0, -10.0), (0.0, 0.0), (-30.0, -5.0)
+    stops = [
+        _Stop(Circle(start, 0.0, "point", -1, start), 1.0, None, point=True),
+        _Stop(Circle((0.0, 10.0), 10.0, "waypoint", -1, w), 1.0, w),
+        _Stop(Circle(goal, 0.0, "point", -1, goal), 1.0, None, point=True),
+    ]
+    ref = _Refiner(stops, scene, CostModel.for_scene(scene, "length"), RouteParams().max_radius_gain)
+    x0, _ = ref.x0()
+    path = ref.path(x0)
+    arcs = [s for s in path.segments if isinstance(s, Arc)]
+    assert len(arcs) == 2 and all(abs(a.sweep) < 2 * math.pi for a in arcs)
+    assert sum(abs(a.sweep) for a in arcs) > 2 * math.pi
+    assert check_path(path, scene, [start, w, goal]).ok
