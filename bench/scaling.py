@@ -158,7 +158,7 @@ def plot(rows: list[dict], processes: list[dict], out: Path) -> None:
     bx.set_ylabel("memory (MB)")
     bx.set_title("memory")
     bx.grid(True, which="both", alpha=0.3)
-    bx.legend(fontsize=8, loc="upper left")
+    bx.legend(fontsize=8, loc="best")
     fig.tight_layout()
     fig.savefig(out, dpi=110)
     plt.close(fig)
