@@ -53,6 +53,8 @@ from planner.errors import EXIT_INPUT, ArcpathError
 from planner.geometry import Path
 from planner.scene import CircleObstacle, PolygonObstacle, Scene
 
+from .types import STEP_KEYS
+
 __all__ = [
     "SIM_TIMELINE",
     "STEP_KEYS",
@@ -71,22 +73,8 @@ __all__ = [
 #: Name of the duration timeline every per-step row is logged on.
 SIM_TIMELINE = "sim_time"
 
-#: Keys :meth:`RunRecorder.log_steps` requires; all but ``t``, ``x``, ``y``
-#: and ``heading`` become ``metrics/<key>`` scalar series.
-STEP_KEYS = (
-    "t",
-    "x",
-    "y",
-    "heading",
-    "speed",
-    "turn_radius",
-    "speed_limit",
-    "cross_track_error",
-    "clearance",
-    "wheel_left",
-    "wheel_right",
-)
-
+# STEP_KEYS (from sim.types) are the keys RunRecorder.log_steps requires; all
+# but t, x, y and heading become metrics/<key> scalar series.
 _POSE_KEYS = ("t", "x", "y", "heading")
 _METRIC_KEYS = tuple(k for k in STEP_KEYS if k not in _POSE_KEYS)
 
