@@ -136,9 +136,9 @@ class RecordingParams:
 
     plan_step: float = 0.5
     circle_step: float = 0.5
-    trail_stride: int = 5
-    trail_update_points: int = 4
-    trail_segment_points: int = 200
+    trail_stride: int = 10
+    trail_update_points: int = 8
+    trail_segment_points: int = 100
     heading_length: float = 2.0
 
     def __post_init__(self) -> None:
