@@ -39,6 +39,7 @@ import os
 import re
 import tomllib
 import unicodedata
+from collections.abc import Sequence
 from pathlib import PurePath
 from typing import Any
 
@@ -57,6 +58,7 @@ __all__ = [
     "scene_from_dict",
     "resolve_point",
     "check_route_point",
+    "resolve_route",
     "scene_to_toml",
     "MAX_SCENE_CHARS",
     "MAX_POLYGON_VERTICES",
@@ -523,6 +525,21 @@ def resolve_point(scene: Scene, token: str) -> tuple[str, Point]:
     if not (math.isfinite(x) and math.isfinite(y)):
         raise RouteError(f"point {token!r} has non-finite coordinates")
     return token, (x, y)
+
+
+def resolve_route(scene: Scene, tokens: Sequence[str]) -> tuple[list[str], list[Point]]:
+    """Labels and coordinates (u) of the route tokens, in order.
+
+    Each token is looked up with :func:`resolve_point` and checked with
+    :func:`check_route_point`; the first bad one raises :class:`RouteError`.
+    """
+    labels, points = [], []
+    for token in tokens:
+        label, point = resolve_point(scene, token)
+        check_route_point(scene, label, point)
+        labels.append(label)
+        points.append(point)
+    return labels, points
 
 
 # ----------------------------------------------------------------------------

@@ -69,7 +69,7 @@ from controllers.params import PursuitParams
 from planner.errors import EXIT_INPUT, ArcpathError, SceneError, UnsupportedError
 from planner.generate import RandomSceneParams, random_scene
 from planner.scene import Scene
-from planner.scene_io import check_route_point, load_scene, parse_scene, resolve_point
+from planner.scene_io import load_scene, parse_scene, resolve_route
 
 from .params import RobotParams, SimParams
 from .session import json_safe, run_task
@@ -555,16 +555,6 @@ def _reject_constant(token: str) -> None:
 # ----------------------------------------------------------------------------
 
 
-def _resolve_route(scene: Scene, tokens: Sequence[str]) -> tuple[list[str], list[tuple[float, float]]]:
-    labels, points = [], []
-    for token in tokens:
-        label, point = resolve_point(scene, token)
-        check_route_point(scene, label, point)
-        labels.append(label)
-        points.append(point)
-    return labels, points
-
-
 def run_case(case: Case) -> dict[str, Any]:
     """Run one case: build its scene, plan and simulate (no recording); one JSON-ready row.
 
@@ -583,7 +573,7 @@ def run_case(case: Case) -> dict[str, Any]:
     try:
         scene = build_scene(case)
         row["scene"] = scene.name
-        labels, points = _resolve_route(scene, case.route)
+        labels, points = resolve_route(scene, case.route)
         task = run_task(scene, labels, points, case.objective, rrd_path=None, sim_params=case.sim_params,
                         robot=case.robot_params, pursuit=case.pursuit_params)
     except ArcpathError as err:

@@ -7,6 +7,7 @@ import os
 from pathlib import Path as FilePath
 
 from planner.scene import Scene
+from planner.scene_io import resolve_route
 
 __all__ = ["DEFAULT_SCENE", "LARGE_SCENE_OBSTACLES", "add_scene_args", "load_scene_arg", "png_path", "resolve_route"]
 
@@ -59,16 +60,3 @@ def load_scene_arg(path: str) -> Scene:
         print(f"arcpath: warning: {path} has {len(scene.obstacles)} obstacles, more than the {LARGE_SCENE_OBSTACLES} "
               "whose planning time is measured; planning may take minutes", file=sys.stderr)
     return scene
-
-
-def resolve_route(scene: Scene, tokens: list[str]) -> tuple[list[str], list[tuple[float, float]]]:
-    """Labels and coordinates of the route tokens, each checked against the scene."""
-    from planner.scene_io import check_route_point, resolve_point
-
-    labels, points = [], []
-    for tok in tokens:
-        label, pt = resolve_point(scene, tok)
-        check_route_point(scene, label, pt)
-        labels.append(label)
-        points.append(pt)
-    return labels, points
