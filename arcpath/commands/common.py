@@ -9,7 +9,7 @@ from pathlib import Path as FilePath
 from planner.scene import Scene
 from planner.scene_io import resolve_route
 
-__all__ = ["DEFAULT_SCENE", "LARGE_SCENE_OBSTACLES", "add_scene_args", "load_scene_arg", "png_path", "resolve_route"]
+__all__ = ["DEFAULT_SCENE", "LARGE_SCENE_OBSTACLES", "add_scene_args", "load_scene_arg", "output_path", "png_path", "resolve_route"]
 
 #: The bundled seed scene.
 DEFAULT_SCENE = FilePath(__file__).resolve().parents[2] / "scenes" / "cumcm2012.toml"
@@ -28,12 +28,11 @@ def add_scene_args(p: argparse.ArgumentParser, *, route_required: bool = True, m
     p.add_argument("--objective", choices=("length", "time"), default="length", help="what to minimise")
 
 
-def png_path(text: str) -> str:
-    """``type=`` for an output PNG option: checked before any work, so a bad name
-    is a one-line usage error (exit 2), not a traceback after planning."""
+def output_path(text: str) -> str:
+    """``type=`` for an output file option: checked before any work, so a bad
+    name is a one-line usage error (exit 2): not a directory, in an existing
+    writable directory, and writable if it exists."""
     path = FilePath(text)
-    if path.suffix.lower() != ".png":
-        raise argparse.ArgumentTypeError(f"{text}: expected a file name ending in .png")
     if path.is_dir():
         raise argparse.ArgumentTypeError(f"{text} is a directory")
     parent = path.parent
@@ -42,6 +41,14 @@ def png_path(text: str) -> str:
     if not os.access(parent, os.W_OK) or (path.exists() and not os.access(path, os.W_OK)):
         raise argparse.ArgumentTypeError(f"{text}: not writable")
     return text
+
+
+def png_path(text: str) -> str:
+    """``type=`` for an output PNG option: checked before any work, so a bad name
+    is a one-line usage error (exit 2), not a traceback after planning."""
+    if FilePath(text).suffix.lower() != ".png":
+        raise argparse.ArgumentTypeError(f"{text}: expected a file name ending in .png")
+    return output_path(text)
 
 
 #: The largest scenes whose planning time is measured (bench/scaling.py: about

@@ -23,11 +23,12 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import pathlib
 import sys
 import time
 
 from planner.errors import EXIT_BUG, EXIT_OK, EXIT_RUN_NOT_CLEAN
+
+from .common import output_path
 
 __all__ = ["add_parser", "run"]
 
@@ -43,19 +44,6 @@ def _positive_int(text: str) -> int:
     if value < 1:
         raise argparse.ArgumentTypeError(f"{text}: must be >= 1")
     return value
-
-
-def _output_path(text: str) -> str:
-    """``type=`` for an output file: checked before any case runs."""
-    path = pathlib.Path(text)
-    if path.is_dir():
-        raise argparse.ArgumentTypeError(f"{text} is a directory")
-    parent = path.parent
-    if not parent.is_dir():
-        raise argparse.ArgumentTypeError(f"{text}: directory {parent} does not exist")
-    if not os.access(parent, os.W_OK) or (path.exists() and not os.access(path, os.W_OK)):
-        raise argparse.ArgumentTypeError(f"{text}: not writable")
-    return text
 
 
 def add_parser(sub) -> None:
@@ -74,9 +62,9 @@ def add_parser(sub) -> None:
     where.add_argument("--scheduler", metavar="ADDRESS",
                        help="run on the Dask distributed scheduler at ADDRESS (e.g. tcp://10.0.0.5:8786) "
                        "instead; needs the dask extra: pip install -e '.[dask]'")
-    p.add_argument("--out", metavar="FILE.md", type=_output_path,
+    p.add_argument("--out", metavar="FILE.md", type=output_path,
                    help="write the results table (Markdown) here instead of standard output")
-    p.add_argument("--json", metavar="FILE.json", type=_output_path,
+    p.add_argument("--json", metavar="FILE.json", type=output_path,
                    help="write the rows as JSON (a list, in case order) here")
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
                    help="show a progress bar on stderr (default: only on a terminal)")
