@@ -21,7 +21,6 @@ Run: ``.venv/bin/python bench/plan_speed.py [--process-runs 7] [--call-runs 30]`
 from __future__ import annotations
 
 import argparse
-import os
 import platform
 import statistics
 import subprocess
@@ -100,17 +99,6 @@ def time_call(label: str, fn: Callable[[], object], runs: int) -> Timing:
     return Timing(label, tuple(times))
 
 
-def _cpu_model() -> str:
-    try:
-        with open("/proc/cpuinfo", encoding="utf-8") as fh:
-            for line in fh:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
-
-
 def _ms(x: float) -> str:
     return f"{1000 * x:.1f} ms"
 
@@ -128,6 +116,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = ap.parse_args(argv)
     if args.process_runs < 1 or args.call_runs < 1:
         ap.error("run counts must be >= 1")
+
+    from report import cpu_count_text, cpu_model, load_average
 
     from arcpath.commands.common import DEFAULT_SCENE, resolve_route
     from planner.graph import build_graph
@@ -170,15 +160,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     warm = time_call("`planner.plan()` warm (graph reused)", lambda: planner.plan(points, labels=labels), args.call_runs)
     graph = time_call("`build_graph(scene)` alone", lambda: build_graph(scene), args.call_runs)
 
-    try:
-        cpus = f"{len(os.sched_getaffinity(0))} usable of {os.cpu_count()}"
-    except AttributeError:
-        cpus = str(os.cpu_count())
-    load = ", ".join(f"{x:.2f}" for x in os.getloadavg()) if hasattr(os, "getloadavg") else "n/a"
+    cpus = cpu_count_text()
+    load = load_average()
     print(f"## arcpath plan speed ({scene.name}, route {' -> '.join(labels)}, length {length:.4f} u)\n")
     print(f"- CPUs: {cpus}; load average (1, 5, 15 min): {load}")
     print(f"- Python {platform.python_version()} ({platform.python_implementation()}), {platform.platform()}")
-    print(f"- {_cpu_model()}\n")
+    print(f"- {cpu_model()}\n")
     print("| measure | runs | median | min | max | target | met |")
     print("|---|---:|---:|---:|---:|---|---|")
     print(_row(baseline, "", None))

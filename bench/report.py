@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import math
+import os
+import platform
 import statistics
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
-__all__ = ["Section", "fmt_len", "fmt_ratio", "fmt_s", "median"]
+__all__ = ["Section", "cpu_count_text", "cpu_model", "fmt_len", "fmt_ratio", "fmt_s", "load_average", "median"]
 
 
 @dataclass(frozen=True)
@@ -53,3 +55,28 @@ def fmt_ratio(x: float | None) -> str:
     if x is None or not math.isfinite(x):
         return "—"
     return f"{x:.0f}×" if x >= 100 else (f"{x:.1f}×" if x >= 1 else f"{x:.2f}×")
+
+
+def cpu_model() -> str:
+    """The CPU's model name (from ``/proc/cpuinfo``, else what ``platform`` knows)."""
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as fh:
+            for line in fh:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def cpu_count_text() -> str:
+    """The CPUs this process may use, e.g. ``"2 usable of 8"``."""
+    try:
+        return f"{len(os.sched_getaffinity(0))} usable of {os.cpu_count()}"
+    except AttributeError:
+        return str(os.cpu_count())
+
+
+def load_average() -> str:
+    """The 1, 5 and 15 min load averages, e.g. ``"0.52, 0.61, 0.70"`` (``"n/a"`` where unknown)."""
+    return ", ".join(f"{x:.2f}" for x in os.getloadavg()) if hasattr(os, "getloadavg") else "n/a"

@@ -49,17 +49,6 @@ def _log(msg: str) -> None:
     print(msg, file=sys.stderr, flush=True)
 
 
-def _cpu_model() -> str:
-    try:
-        with open("/proc/cpuinfo", encoding="utf-8") as fh:
-            for line in fh:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
-
-
 def _memory_gib() -> str:
     try:
         with open("/proc/meminfo", encoding="utf-8") as fh:
@@ -69,10 +58,6 @@ def _memory_gib() -> str:
     except (OSError, ValueError):
         pass
     return "unknown"
-
-
-def _load() -> str:
-    return ", ".join(f"{x:.2f}" for x in os.getloadavg()) if hasattr(os, "getloadavg") else "n/a"
 
 
 def _git(*args: str) -> str:
@@ -92,13 +77,12 @@ def _version(name: str) -> str:
 
 def machine_lines(load_start: str, peer_versions: dict[str, dict]) -> list[str]:
     """The machine and software the numbers were measured on, as markdown bullets."""
-    try:
-        cpus = f"{len(os.sched_getaffinity(0))} usable of {os.cpu_count()}"
-    except AttributeError:
-        cpus = str(os.cpu_count())
+    from report import cpu_count_text, cpu_model, load_average
+
+    cpus = cpu_count_text()
     lines = [
-        f"- CPU: {_cpu_model()}; {cpus} CPUs; memory {_memory_gib()}",
-        f"- load average (1, 5, 15 min): {load_start} at the start, {_load()} at the end (the machine is shared)",
+        f"- CPU: {cpu_model()}; {cpus} CPUs; memory {_memory_gib()}",
+        f"- load average (1, 5, 15 min): {load_start} at the start, {load_average()} at the end (the machine is shared)",
         f"- Python {platform.python_version()} ({platform.python_implementation()}), {platform.platform()}",
         "- arcpath's environment: " + ", ".join(f"{n} {_version(n)}" for n in OWN_PACKAGES),
     ]
@@ -175,11 +159,11 @@ def run_bench(args: argparse.Namespace) -> int:
     import compare_ompl
     import compare_visgraph
     import scaling
-    from report import Section
+    from report import Section, load_average
 
     t_start = time.perf_counter()
     started = dt.datetime.now(dt.UTC)
-    load_start = _load()
+    load_start = load_average()
     quick = bool(args.quick)
     out = None if args.out == "-" else Path(args.out) if args.out else (None if quick else REPO / "docs" / "benchmarks.md")
     plot = None if args.plot == "-" else Path(args.plot) if args.plot else (None if quick else REPO / "docs" / "scaling.png")

@@ -17,7 +17,6 @@ Run: ``.venv/bin/python bench/sim_speed.py [--runs 5] [--route O A] [--objective
 from __future__ import annotations
 
 import argparse
-import os
 import platform
 import statistics
 import sys
@@ -49,6 +48,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = ap.parse_args(argv)
     if args.runs < 1:
         ap.error("--runs must be >= 1")
+
+    from report import cpu_count_text, load_average
 
     from arcpath.commands.common import DEFAULT_SCENE, resolve_route
     from planner.plan import Planner
@@ -86,11 +87,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     ratio = t_rec / t_plain
     size_mb = max(sizes) / 1e6
 
-    try:
-        cpus = f"{len(os.sched_getaffinity(0))} usable of {os.cpu_count()}"
-    except AttributeError:
-        cpus = str(os.cpu_count())
-    load = ", ".join(f"{x:.2f}" for x in os.getloadavg()) if hasattr(os, "getloadavg") else "n/a"
+    cpus = cpu_count_text()
+    load = load_average()
     print(f"## arcpath simulation speed ({scene.name}, {' -> '.join(labels)}, {args.objective})\n")
     print(f"- {r.steps} physics steps at {1 / params.dt:g} Hz (control {params.control_rate:g} Hz), "
           f"{r.time:.3f} s simulated (planned {plan.time:.3f} s), {args.runs} runs of each kind")
