@@ -58,3 +58,27 @@ def build_path(start: tuple[float, float], heading: float, pieces) -> _Path:
         else:
             raise ValueError(f"unknown piece {piece!r}")
     return _Path(tuple(segs))
+
+
+# --- the CLI in-process --------------------------------------------------------
+
+__all__ += ["run_arcpath"]
+
+
+def run_arcpath(argv: list[str]) -> tuple[int, str, str]:
+    """Run ``arcpath argv`` in this process: ``(exit code, stdout, stderr)``.
+
+    argparse's usage errors (``SystemExit``) give their code like any other exit.
+    """
+    import contextlib
+    import io
+
+    from arcpath.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            rc = main(argv)
+        except SystemExit as exit_:
+            rc = exit_.code
+    return rc, out.getvalue(), err.getvalue()

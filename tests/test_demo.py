@@ -4,15 +4,12 @@ unwritable logs directory, Ctrl-C."""
 
 from __future__ import annotations
 
-import contextlib
 import functools
-import io
 import json
 import math
 
 import pytest
 
-from arcpath.cli import main
 from planner.errors import EXIT_INPUT, EXIT_RUN_NOT_CLEAN
 from planner.tolerances import LENGTH_MATCH_TOL
 from sim.demo import (
@@ -29,7 +26,7 @@ from sim.params import SimParams
 from sim.recording import read_recording
 from sim.session import RecordingPathError
 
-from .common import seed_scene
+from .common import run_arcpath, seed_scene
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 #: The seed paper's lengths (u) and ours for O→B, as the table prints them.
@@ -43,16 +40,6 @@ def _strict(text: str):
         raise ValueError(f"non-strict JSON constant {token}")
 
     return json.loads(text, parse_constant=bad)
-
-
-def _cli(argv: list[str]) -> tuple[int, str, str]:
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        try:
-            rc = main(argv)
-        except SystemExit as exit_:
-            rc = exit_.code
-    return rc, out.getvalue(), err.getvalue()
 
 
 @pytest.fixture(scope="module")
@@ -180,7 +167,7 @@ def test_unwritable_logs_dir_fails_before_any_work(tmp_path, monkeypatch):
     (tmp_path / "logs" / RESULTS_JSON).mkdir()
     with pytest.raises(RecordingPathError, match="cannot write the results"):
         run_demo(seed_scene(), tmp_path / "logs")
-    rc, out, err_text = _cli(["demo", "--logs", str(blocker)])
+    rc, out, err_text = run_arcpath(["demo", "--logs", str(blocker)])
     assert rc == EXIT_INPUT and out == ""
     assert err_text.count("\n") == 1 and str(blocker) in err_text and "not a directory" in err_text
     assert blocker.read_text() == "not a directory"
@@ -203,7 +190,7 @@ def test_a_run_that_is_not_clean_is_a_row_and_exit_4(tmp_path, monkeypatch):
         return reports[-1]
 
     monkeypatch.setattr(sim.demo, "run_demo", quick_demo)
-    rc, out, err = _cli(["demo", "--logs", str(tmp_path)])
+    rc, out, err = run_arcpath(["demo", "--logs", str(tmp_path)])
     assert rc == EXIT_RUN_NOT_CLEAN
     assert out.startswith("| task |") and "O→A (fastest)" in out and "**no**" in out
     assert "arcpath demo: O→A (fastest): run not clean" in err and "rollover" in err
@@ -285,7 +272,7 @@ def test_cli_interrupt_exits_130_and_says_what_was_done(tmp_path, monkeypatch):
 
     monkeypatch.setattr(arcpath.progress.ProgressBar, "__call__", interrupt)
     monkeypatch.setattr(sim.demo, "run_demo", functools.partial(sim.demo.run_demo, tasks=QUICK))
-    rc, out, err = _cli(["demo", "--logs", str(tmp_path), "--progress"])
+    rc, out, err = run_arcpath(["demo", "--logs", str(tmp_path), "--progress"])
     assert rc == 130 and out == ""
     assert "interrupted during O→A (fastest): 0 of 1 tasks finished" in err and str(tmp_path / RESULTS_JSON) in err
     results = _strict((tmp_path / RESULTS_JSON).read_text(encoding="utf-8"))

@@ -18,9 +18,7 @@ tests/test_sim.py; this file adds what happens around them.
 
 from __future__ import annotations
 
-import contextlib
 import errno
-import io
 import json
 import math
 import os
@@ -32,7 +30,6 @@ import time
 
 import pytest
 
-from arcpath.cli import main
 from planner.errors import EXIT_INPUT, EXIT_RUN_NOT_CLEAN
 from planner.plan import Planner
 from sim.params import RobotParams, SimParams
@@ -41,23 +38,13 @@ from sim.session import RECORDING_BYTES_PER_STEP, recording_budget, run_task
 from sim.types import END_INVALID, END_TIME_LIMIT
 from sim.world import World
 
-from .common import REPO, SEED_SCENE, seed_scene
+from .common import REPO, SEED_SCENE, run_arcpath, seed_scene
 
 ARCPATH = pathlib.Path(sys.executable).with_name("arcpath")
 SHORT = ["--route", "O", "30,20"]
 #: The step (1-based) at which a fault is injected: not a control step (those
 #: come every 4 physics steps) and not a batch boundary.
 AT_STEP = 501
-
-
-def _cli(argv):
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        try:
-            rc = main(argv)
-        except SystemExit as exit_:
-            rc = exit_.code
-    return rc, out.getvalue(), err.getvalue()
 
 
 def _command(*argv: str) -> list[str]:
@@ -115,7 +102,7 @@ def test_a_blow_up_is_caught_at_its_step_and_the_recording_is_kept(tmp_path, mon
 
 def test_a_blow_up_in_the_cli_is_a_not_clean_run_with_one_reason(tmp_path, monkeypatch):
     _inject(monkeypatch, "nan velocity")
-    rc, out, err = _cli(["simulate", *SHORT, "--json", "--rrd", str(tmp_path / "x.rrd")])
+    rc, out, err = run_arcpath(["simulate", *SHORT, "--json", "--rrd", str(tmp_path / "x.rrd")])
     assert rc == EXIT_RUN_NOT_CLEAN
     assert json.loads(out)["sim"]["end_reason"] == END_INVALID
     assert err.count("\n") == 1 and err.startswith("arcpath simulate: run not clean: invalid state: ")
@@ -245,7 +232,7 @@ def test_a_full_disk_is_refused_before_planning(tmp_path, monkeypatch):
     boom = _no_work(monkeypatch)
     monkeypatch.setattr(sim.session.Planner, "plan", boom)
     _free_space(monkeypatch, 0)
-    rc, out, err = _cli(["simulate", *SHORT, "--rrd", str(tmp_path / "x.rrd")])
+    rc, out, err = run_arcpath(["simulate", *SHORT, "--rrd", str(tmp_path / "x.rrd")])
     assert rc == EXIT_INPUT and out == ""
     assert err.count("\n") == 1 and "not enough free space" in err and "0.0 MB free" in err
     assert list(tmp_path.iterdir()) == []
@@ -258,7 +245,7 @@ def test_too_little_room_for_the_planned_run_is_refused_before_simulating(tmp_pa
     need = recording_budget(plan)
     assert need >= RECORDING_BYTES_PER_STEP * plan.time * 240  # every step of the planned time at least
     _free_space(monkeypatch, need - 1)
-    rc, _, err = _cli(["simulate", "--route", "O", "A", "--rrd", str(tmp_path / "x.rrd")])
+    rc, _, err = run_arcpath(["simulate", "--route", "O", "A", "--rrd", str(tmp_path / "x.rrd")])
     assert rc == EXIT_INPUT and err.count("\n") == 1
     assert f"the recording may need {need / 1e6:.1f} MB" in err
     assert list(tmp_path.iterdir()) == []
@@ -275,7 +262,7 @@ def test_a_write_failure_during_the_run_is_one_line_and_keeps_what_was_written(t
         original(self, chunk)
 
     monkeypatch.setattr(RunRecorder, "log_steps", log_steps)
-    rc, out, err = _cli(["simulate", *SHORT, "--rrd", str(tmp_path / "x.rrd")])
+    rc, out, err = run_arcpath(["simulate", *SHORT, "--rrd", str(tmp_path / "x.rrd")])
     partial = tmp_path / "x.partial.rrd"
     assert rc == EXIT_INPUT and out == "" and "Traceback" not in err
     assert err == (f"arcpath simulate: {tmp_path / 'x.rrd'}: writing the recording failed (No space left on device); "
@@ -290,7 +277,7 @@ def test_other_recorder_errors_are_not_mistaken_for_a_full_disk(tmp_path, monkey
 
     monkeypatch.setattr(RunRecorder, "log_steps", broken)
     with pytest.raises(RuntimeError, match="must be called before"):  # a bug: it keeps its traceback
-        _cli(["simulate", *SHORT, "--rrd", str(tmp_path / "x.rrd")])
+        run_arcpath(["simulate", *SHORT, "--rrd", str(tmp_path / "x.rrd")])
     assert (tmp_path / "x.partial.rrd").is_file()
 
 
@@ -300,7 +287,7 @@ def test_a_disk_that_is_full_from_the_first_byte_fails_before_simulating(tmp_pat
     _no_work(monkeypatch)
     final = tmp_path / "x.rrd"
     os.symlink("/dev/full", final.with_name(f"{final.name}.partial-{os.getpid()}"))
-    rc, _, err = _cli(["simulate", *SHORT, "--rrd", str(final)])
+    rc, _, err = run_arcpath(["simulate", *SHORT, "--rrd", str(final)])
     assert rc == EXIT_INPUT and err.count("\n") == 1
     assert "cannot write the recording" in err and "No space left on device" in err
 
@@ -339,7 +326,7 @@ def test_a_scene_named_like_a_path_records_inside_logs(tmp_path, monkeypatch):
     work = tmp_path / "work"
     work.mkdir()
     monkeypatch.chdir(work)
-    rc, out, err = _cli(["simulate", "--scene", str(scene_file), "--route", "O", "30,20", "--json"])
+    rc, out, err = run_arcpath(["simulate", "--scene", str(scene_file), "--route", "O", "30,20", "--json"])
     assert rc == 0, err
     written = pathlib.Path(json.loads(out)["rrd"])
     assert written.parent == pathlib.Path("logs") and written.name.startswith(".._.._etc_passwd-O30_20-length-")

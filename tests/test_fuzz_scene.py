@@ -14,9 +14,7 @@ Budgets are small by default; ``pytest --fuzz-long`` runs large ones.
 
 from __future__ import annotations
 
-import contextlib
 import datetime as dt
-import io
 import json
 import math
 import tomllib
@@ -25,14 +23,13 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from arcpath.cli import main
 from planner import scene_io
 from planner.errors import EXIT_INPUT, SceneError
 from planner.scene import CircleObstacle, PolygonObstacle, Scene
 from planner.scene_io import load_scene, parse_scene, scene_from_dict, scene_to_toml
 from planner.tolerances import MAX_COORDINATE
 
-from .common import SEED_SCENE
+from .common import SEED_SCENE, run_arcpath
 
 SEED_TEXT = SEED_SCENE.read_text(encoding="utf-8")
 SEED_BYTES = SEED_TEXT.encode("utf-8")
@@ -379,16 +376,6 @@ def test_mangled_and_random_bytes_load_faithfully_or_fail_in_one_line(budget, tm
     run()
 
 
-def _cli(argv):
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        try:
-            rc = main(argv)
-        except SystemExit as exit_:
-            rc = exit_.code
-    return rc, out.getvalue(), err.getvalue()
-
-
 def test_the_cli_gives_a_plan_or_one_line_and_exit_2_never_a_traceback(budget, tmp_path):
     """``arcpath plan`` on mangled files: exit 0 (the file is good) or one stderr line and exit 2."""
     path = tmp_path / "cli.toml"
@@ -397,7 +384,7 @@ def test_the_cli_gives_a_plan_or_one_line_and_exit_2_never_a_traceback(budget, t
     @given(raw=mangled_bytes() | mutated_scene().map(lambda d: to_toml(d).encode()))
     def run(raw):
         path.write_bytes(raw)
-        rc, out, err = _cli(["plan", "--scene", str(path), "--route", "O", "O", "--json"])
+        rc, out, err = run_arcpath(["plan", "--scene", str(path), "--route", "O", "O", "--json"])
         if rc == 0:
             assert json.loads(out)["length"] == 0.0 and err == ""
         else:
@@ -520,7 +507,7 @@ def test_nothing_in_a_scene_file_is_executed_or_used_as_a_path(tmp_path, monkeyp
         ob["name"] = name
     path = tmp_path / "hostile.toml"
     path.write_text(to_toml(data))
-    rc, out, err = _cli(["plan", "--scene", str(path), "--route", "O", "Z", "--json"])
+    rc, out, err = run_arcpath(["plan", "--scene", str(path), "--route", "O", "Z", "--json"])
     assert rc == 0, err
     result = json.loads(out)
     assert result["scene"] == hostile[0]
@@ -578,7 +565,7 @@ def test_scenes_beyond_the_measured_planning_size_load_with_a_warning(tmp_path):
                           for i in range(n)]}
     path = tmp_path / "crowd.toml"
     path.write_text(to_toml(data))
-    rc, out, err = _cli(["plan", "--scene", str(path), "--route", "O", "O", "--json"])
+    rc, out, err = run_arcpath(["plan", "--scene", str(path), "--route", "O", "O", "--json"])
     assert rc == 0 and json.loads(out)["length"] == 0.0
     assert err == (f"arcpath: warning: {path} has {n} obstacles, more than the {LARGE_SCENE_OBSTACLES} whose planning "
                    "time is measured; planning may take minutes\n")

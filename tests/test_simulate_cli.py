@@ -4,8 +4,6 @@ recording each run writes (read back from the file), plots, Ctrl-C."""
 
 from __future__ import annotations
 
-import contextlib
-import io
 import json
 import math
 import os
@@ -16,7 +14,6 @@ import sys
 import numpy as np
 import pytest
 
-from arcpath.cli import main
 from controllers.params import PursuitParams
 from planner.errors import EXIT_INPUT, EXIT_OK, EXIT_RUN_NOT_CLEAN
 from planner.tolerances import SPEED_TOL
@@ -24,7 +21,7 @@ from sim.params import SimParams
 from sim.recording import read_recording
 from sim.session import RecordingPathError, check_recording_path, json_safe, run_task
 
-from .common import seed_scene
+from .common import run_arcpath, seed_scene
 
 RERUN_EXE = pathlib.Path(sys.executable).parent / "rerun"
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
@@ -35,16 +32,6 @@ SIM_KEYS = {
 }
 #: A short task (36 u, ~7 s simulated): for the tests that need any run at all.
 SHORT = ["--route", "O", "30,20"]
-
-
-def _cli(argv: list[str]) -> tuple[int, str, str]:
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        try:
-            rc = main(argv)
-        except SystemExit as exit_:  # argparse's usage errors
-            rc = exit_.code
-    return rc, out.getvalue(), err.getvalue()
 
 
 def _strict(text: str):
@@ -60,7 +47,7 @@ def _strict(text: str):
 def seed_run(tmp_path_factory):
     """``arcpath simulate --route O A --json --rrd tmp/x.rrd`` on the seed scene."""
     path = tmp_path_factory.mktemp("seed") / "x.rrd"
-    rc, out, err = _cli(["simulate", "--route", "O", "A", "--json", "--rrd", str(path)])
+    rc, out, err = run_arcpath(["simulate", "--route", "O", "A", "--json", "--rrd", str(path)])
     return rc, out, err, path
 
 
@@ -73,7 +60,7 @@ def seed_recording(seed_run):
 def fast_run(tmp_path_factory):
     """The controller's commands scaled by 1.5: an overspeed, then a rollover that stops the run."""
     path = tmp_path_factory.mktemp("fast") / "fast.rrd"
-    rc, out, err = _cli(["simulate", "--route", "O", "A", "--json", "--speed-scale", "1.5", "--rrd", str(path)])
+    rc, out, err = run_arcpath(["simulate", "--route", "O", "A", "--json", "--speed-scale", "1.5", "--rrd", str(path)])
     return rc, out, err, path
 
 
@@ -184,7 +171,7 @@ def test_library_run_without_turn_limits_rolls_over(tmp_path):
 
 
 def test_keep_driving_after_a_rollover(tmp_path):
-    rc, out, err = _cli(["simulate", "--route", "O", "A", "--json", "--no-rrd", "--no-turn-limit",
+    rc, out, err = run_arcpath(["simulate", "--route", "O", "A", "--json", "--no-rrd", "--no-turn-limit",
                          "--no-stop-on-rollover"])
     assert rc == EXIT_RUN_NOT_CLEAN
     data = _strict(out)
@@ -197,7 +184,7 @@ def test_keep_driving_after_a_rollover(tmp_path):
 
 def test_no_rrd_writes_nothing_and_plot_writes_a_png(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    rc, out, err = _cli(["simulate", *SHORT, "--no-rrd", "--plot", "run.png"])
+    rc, out, err = run_arcpath(["simulate", *SHORT, "--no-rrd", "--plot", "run.png"])
     assert rc == EXIT_OK, err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run.png"]
     assert (tmp_path / "run.png").read_bytes()[:8] == PNG_SIGNATURE
@@ -210,7 +197,7 @@ def test_no_rrd_writes_nothing_and_plot_writes_a_png(tmp_path, monkeypatch):
 
 def test_default_recording_goes_to_logs(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    rc, out, err = _cli(["simulate", *SHORT, "--progress"])
+    rc, out, err = run_arcpath(["simulate", *SHORT, "--progress"])
     assert rc == EXIT_OK, err
     files = list((tmp_path / "logs").iterdir())
     assert len(files) == 1
@@ -222,7 +209,7 @@ def test_default_recording_goes_to_logs(tmp_path, monkeypatch):
 
 
 def test_summary_compares_plan_and_run(tmp_path):
-    rc, out, _ = _cli(["simulate", *SHORT, "--rrd", str(tmp_path / "s.rrd")])
+    rc, out, _ = run_arcpath(["simulate", *SHORT, "--rrd", str(tmp_path / "s.rrd")])
     assert rc == EXIT_OK
     assert "planned" in out and "simulated" in out and " %)" in out
     assert "min clearance" in out and "max tracking error" in out and "real time" in out
@@ -239,10 +226,10 @@ def test_unwritable_directory_fails_before_simulating(tmp_path, monkeypatch):
     monkeypatch.setattr(sim.session.Planner, "plan", boom)
     blocker = tmp_path / "a-file"
     blocker.write_text("not a directory")
-    rc, out, err = _cli(["simulate", *SHORT, "--rrd", str(blocker / "x.rrd")])
+    rc, out, err = run_arcpath(["simulate", *SHORT, "--rrd", str(blocker / "x.rrd")])
     assert rc == EXIT_INPUT and out == ""
     assert err.count("\n") == 1 and "not a directory" in err and str(blocker) in err
-    rc, out, err = _cli(["simulate", *SHORT, "--rrd", str(tmp_path / "x.txt")])
+    rc, out, err = run_arcpath(["simulate", *SHORT, "--rrd", str(tmp_path / "x.txt")])
     assert rc == EXIT_INPUT and "ending in .rrd" in err
 
 
@@ -252,7 +239,7 @@ def test_read_only_directory_fails_before_simulating(tmp_path):
     ro.mkdir()
     ro.chmod(0o500)
     try:
-        rc, _, err = _cli(["simulate", *SHORT, "--rrd", str(ro / "x.rrd")])
+        rc, _, err = run_arcpath(["simulate", *SHORT, "--rrd", str(ro / "x.rrd")])
     finally:
         ro.chmod(0o700)
     assert rc == EXIT_INPUT and "not writable" in err
@@ -318,7 +305,7 @@ def test_cli_interrupt_exits_130_and_says_where_the_partial_file_is(tmp_path, mo
 
     monkeypatch.setattr(arcpath.progress.ProgressBar, "__call__", _InterruptOnSecondCall())
     final = tmp_path / "run.rrd"
-    rc, out, err = _cli(["simulate", "--route", "O", "A", "--rrd", str(final), "--progress"])
+    rc, out, err = run_arcpath(["simulate", "--route", "O", "A", "--rrd", str(final), "--progress"])
     assert rc == 130 and out == ""
     partial = tmp_path / "run.partial.rrd"
     assert partial.is_file() and not final.exists()
@@ -333,22 +320,22 @@ def test_replay_without_a_display_says_how(seed_run, monkeypatch):
     monkeypatch.setattr(sys, "platform", "linux")
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
-    rc, out, err = _cli(["replay", str(path)])
+    rc, out, err = run_arcpath(["replay", str(path)])
     assert rc == EXIT_INPUT and out == ""
     assert err.count("\n") == 1 and "no display" in err
     assert f"rerun {path}" in err and "--web-viewer" in err
 
 
 def test_replay_rejects_missing_and_foreign_files(tmp_path):
-    rc, _, err = _cli(["replay", str(tmp_path / "missing.rrd")])
+    rc, _, err = run_arcpath(["replay", str(tmp_path / "missing.rrd")])
     assert rc == EXIT_INPUT and "no such recording" in err and err.count("\n") == 1
     png = tmp_path / "x.png"
     png.write_bytes(PNG_SIGNATURE)
-    rc, _, err = _cli(["replay", str(png)])
+    rc, _, err = run_arcpath(["replay", str(png)])
     assert rc == EXIT_INPUT and "ending in .rrd" in err
     fake = tmp_path / "fake.rrd"
     fake.write_bytes(PNG_SIGNATURE)
-    rc, _, err = _cli(["replay", str(fake)])
+    rc, _, err = run_arcpath(["replay", str(fake)])
     assert rc == EXIT_INPUT and "not a Rerun recording" in err
-    rc, _, err = _cli(["replay", str(tmp_path)])
+    rc, _, err = run_arcpath(["replay", str(tmp_path)])
     assert rc == EXIT_INPUT and "is a directory" in err

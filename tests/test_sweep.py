@@ -3,15 +3,12 @@ cluster (loopback only), and the command's outputs and exit codes."""
 
 from __future__ import annotations
 
-import contextlib
-import io
 import json
 import pathlib
 import sys
 
 import pytest
 
-from arcpath.cli import main
 from planner.errors import EXIT_BUG, EXIT_INPUT, EXIT_OK, EXIT_RUN_NOT_CLEAN
 from planner.generate import RandomSceneParams, random_scene
 from planner.scene_io import scene_to_toml
@@ -27,6 +24,8 @@ from sim.sweep import (
     summarize,
 )
 from sim.types import END_GOAL, END_TIME_LIMIT
+
+from .common import run_arcpath
 
 #: Tiny floors: 2 obstacles on 60 x 60, routes of 5..40 u (a few simulated seconds each).
 TINY = {"obstacles": 2, "size": 60.0}
@@ -63,16 +62,6 @@ CASES_JSON = {
     "random": {"floors": 2, "obstacles": 2, "size": 60.0, "seed": 1, "routes": [["O", "A"], ["A", "B"]],
                "objectives": ["length"], "robot": {"wheel_max_accel": 25.0}},
 }
-
-
-def _cli(argv: list[str]) -> tuple[int, str, str]:
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        try:
-            rc = main(argv)
-        except SystemExit as exit_:  # argparse's usage errors
-            rc = exit_.code
-    return rc, out.getvalue(), err.getvalue()
 
 
 def _timeless(rows: list[dict]) -> list[dict]:
@@ -333,7 +322,7 @@ def test_summary_and_table(serial_rows):
 
 def test_cli_writes_table_and_json_and_exits_4_on_a_failed_case(case_dir, tmp_path, serial_rows):
     out, js = tmp_path / "results.md", tmp_path / "results.json"
-    rc, stdout, stderr = _cli(["sweep", str(case_dir / "cases.toml"), "--workers", "1", "--out", str(out),
+    rc, stdout, stderr = run_arcpath(["sweep", str(case_dir / "cases.toml"), "--workers", "1", "--out", str(out),
                                "--json", str(js), "--no-progress"])
     assert rc == EXIT_RUN_NOT_CLEAN
     assert "6 cases: 5 clean, 0 not clean, 1 error" in stdout and "wall time" in stdout
@@ -348,7 +337,7 @@ def test_cli_writes_table_and_json_and_exits_4_on_a_failed_case(case_dir, tmp_pa
 def test_cli_exit_0_when_every_case_is_clean(case_dir, tmp_path):
     path = tmp_path / "clean.toml"
     path.write_text("[random]\nfloors = 1\nobstacles = 2\nsize = 60.0\nseed = 2\nroutes = [[\"O\", \"A\"]]\n")
-    rc, stdout, stderr = _cli(["sweep", str(path), "--workers", "1"])
+    rc, stdout, stderr = run_arcpath(["sweep", str(path), "--workers", "1"])
     assert rc == EXIT_OK and stderr == ""
     assert stdout.startswith("| case |") and "1 case: 1 clean, 0 not clean, 0 errors" in stdout
 
@@ -357,7 +346,7 @@ def test_cli_exit_4_when_a_case_is_not_clean(tmp_path):
     path = tmp_path / "late.toml"
     path.write_text("[random]\nfloors = 1\nobstacles = 2\nsize = 60.0\nseed = 2\nroutes = [[\"O\", \"A\"]]\n"
                     "[random.sim]\ntime_limit = 0.5\n")
-    rc, stdout, stderr = _cli(["sweep", str(path), "--workers", "1"])
+    rc, stdout, stderr = run_arcpath(["sweep", str(path), "--workers", "1"])
     assert rc == EXIT_RUN_NOT_CLEAN
     assert "0 clean, 1 not clean" in stdout and "not clean: time limit" in stderr
 
@@ -371,7 +360,7 @@ def test_cli_exit_1_when_a_case_crashes(tmp_path, monkeypatch):
     monkeypatch.setattr(sim.sweep, "run_task", broken)
     path = tmp_path / "c.toml"
     path.write_text("[random]\nfloors = 1\nobstacles = 2\nsize = 60.0\nroutes = [[\"O\", \"A\"]]\n")
-    rc, stdout, stderr = _cli(["sweep", str(path), "--workers", "1"])
+    rc, stdout, stderr = run_arcpath(["sweep", str(path), "--workers", "1"])
     assert rc == EXIT_BUG and "1 crashed" in stdout
     assert "crash: ZeroDivisionError" in stderr and "Traceback (most recent call last)" in stderr
 
@@ -385,14 +374,14 @@ def test_cli_exit_1_when_a_case_crashes(tmp_path, monkeypatch):
     ],
 )
 def test_cli_bad_options_exit_2(case_dir, argv, message):
-    rc, stdout, stderr = _cli(["sweep", str(case_dir / "cases.toml"), *argv])
+    rc, stdout, stderr = run_arcpath(["sweep", str(case_dir / "cases.toml"), *argv])
     assert rc == EXIT_INPUT and message in stderr and stdout == ""
 
 
 def test_cli_bad_case_file_exits_2_with_one_line(tmp_path):
     path = tmp_path / "bad.toml"
     path.write_text("[random]\nfloors = \"many\"\n")
-    rc, stdout, stderr = _cli(["sweep", str(path)])
+    rc, stdout, stderr = run_arcpath(["sweep", str(path)])
     assert rc == EXIT_INPUT and stdout == ""
     assert stderr == f"arcpath sweep: {path}: random.floors: expected an integer >= 1, got \"many\"\n"
 
@@ -400,7 +389,7 @@ def test_cli_bad_case_file_exits_2_with_one_line(tmp_path):
 def test_scheduler_without_dask_names_the_extra(case_dir, cases, monkeypatch):
     for name in ("dask", "dask.distributed", "distributed"):
         monkeypatch.setitem(sys.modules, name, None)  # import fails as if not installed
-    rc, stdout, stderr = _cli(["sweep", str(case_dir / "cases.toml"), "--scheduler", "tcp://127.0.0.1:1"])
+    rc, stdout, stderr = run_arcpath(["sweep", str(case_dir / "cases.toml"), "--scheduler", "tcp://127.0.0.1:1"])
     assert rc == EXIT_INPUT and stdout == ""
     assert stderr.count("\n") == 1 and "pip install -e '.[dask]'" in stderr
     with pytest.raises(MissingExtraError, match=r"the dask extra"):
@@ -424,7 +413,7 @@ def test_dask_cluster_gives_the_local_rows(cases, case_dir, serial_rows, tmp_pat
                          pursuit={"lookahead_gain": 0.5}, id="1")
         assert _timeless(run_sweep([path_case], scheduler=cluster.scheduler_address)) == _timeless(serial_rows[:1])
         js = tmp_path / "r.json"
-        rc, stdout, _ = _cli(["sweep", str(case_dir / "cases.toml"), "--scheduler", cluster.scheduler_address,
+        rc, stdout, _ = run_arcpath(["sweep", str(case_dir / "cases.toml"), "--scheduler", cluster.scheduler_address,
                               "--json", str(js)])
         assert rc == EXIT_RUN_NOT_CLEAN and f"on {cluster.scheduler_address}" in stdout
         assert _timeless(json.loads(js.read_text())) == _timeless(serial_rows)
