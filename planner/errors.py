@@ -4,6 +4,7 @@ from __future__ import annotations
 
 __all__ = [
     "ArcpathError",
+    "InputFileError",
     "SceneError",
     "RouteError",
     "UnsupportedError",
@@ -29,11 +30,13 @@ class ArcpathError(Exception):
     exit_code: int = EXIT_BUG
 
 
-class SceneError(ArcpathError):
-    """A scene file or scene value is unusable.
+class InputFileError(ArcpathError):
+    """An input file (or a value from one) is unusable: base of the errors that
+    name the file and the field.
 
-    The message names the file, the field and the offending value, e.g.
-    ``scenes/x.toml: obstacles[3].circle.radius: must be > 0, got -5``.
+    ``source`` names the file, ``field`` the offending field (``""`` for the
+    file as a whole) and ``detail`` what is wrong; the message is
+    ``"source: field: detail"``.
     """
 
     exit_code = EXIT_INPUT
@@ -44,6 +47,14 @@ class SceneError(ArcpathError):
         self.detail = message
         where = f"{source}: {field}" if field else source
         super().__init__(f"{where}: {message}")
+
+
+class SceneError(InputFileError):
+    """A scene file or scene value is unusable.
+
+    The message names the file, the field and the offending value, e.g.
+    ``scenes/x.toml: obstacles[3].circle.radius: must be > 0, got -5``.
+    """
 
 
 class RouteError(ArcpathError):

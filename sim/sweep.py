@@ -66,7 +66,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from controllers.params import PursuitParams
-from planner.errors import EXIT_INPUT, ArcpathError, SceneError, UnsupportedError
+from planner.errors import EXIT_INPUT, ArcpathError, InputFileError, SceneError, UnsupportedError
 from planner.generate import RandomSceneParams, random_scene
 from planner.scene import Scene
 from planner.scene_io import load_scene, parse_scene, resolve_route
@@ -139,18 +139,9 @@ _SCENE_PARAM_KEYS = ("obstacles", "seed", "size", "clearance", "min_turn_radius"
 _RANDOM_KEYS = ("floors", *_SCENE_PARAM_KEYS, "routes", "objectives", "pursuit", "robot", "sim")
 
 
-class CaseFileError(ArcpathError):
+class CaseFileError(InputFileError):
     """A case file is unusable; the message names the file and the field, e.g.
     ``sweep.toml: case[2].pursuit.lookahead_gain: expected a number, got "fast"``."""
-
-    exit_code = EXIT_INPUT
-
-    def __init__(self, source: str, field_name: str, message: str) -> None:
-        self.source = source
-        self.field = field_name
-        self.detail = message
-        where = f"{source}: {field_name}" if field_name else source
-        super().__init__(f"{where}: {message}")
 
 
 class MissingExtraError(ArcpathError):
