@@ -22,7 +22,7 @@ from typing import Sequence
 
 from planner.errors import EXIT_INPUT, ArcpathError  # noqa: E402
 
-__all__ = ["main", "COMMANDS"]
+__all__ = ["COMMANDS", "main"]
 
 COMMANDS = ("plan", "simulate", "replay", "demo", "scene", "bench", "sweep")
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["wheel_speeds", "body_speeds"]
+__all__ = ["body_speeds", "wheel_speeds"]
 
 
 def wheel_speeds(v: float, omega: float, track_width: float, wheel_max: float) -> tuple[float, float]:

@@ -30,18 +30,18 @@ from .params import PursuitParams
 from .speed_profile import SpeedProfile, regulated_speed, speed_limit_profile
 
 __all__ = [
-    "Pose",
     "Command",
+    "Pose",
     "Projection",
-    "lookahead_distance",
-    "find_lookahead",
-    "project_segment",
-    "project_progress",
-    "pursuit_curvature",
+    "PurePursuitController",
     "curvature_command",
     "feed_forward_curvature",
+    "find_lookahead",
+    "lookahead_distance",
     "path_pose",
-    "PurePursuitController",
+    "project_progress",
+    "project_segment",
+    "pursuit_curvature",
 ]
 
 _TWO_PI = 2.0 * math.pi

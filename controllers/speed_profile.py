@@ -24,7 +24,7 @@ from planner.speed import SpeedLaw
 
 from .params import PursuitParams
 
-__all__ = ["SpeedProfile", "speed_limit_profile", "curvature_speed_limit", "regulated_speed"]
+__all__ = ["SpeedProfile", "curvature_speed_limit", "regulated_speed", "speed_limit_profile"]
 
 
 @dataclass(frozen=True, slots=True)

@@ -54,13 +54,13 @@ from .tolerances import (
 )
 
 __all__ = [
-    "Finding",
+    "KINDS",
     "CheckReport",
     "CheckTolerances",
+    "Finding",
     "check_path",
     "format_report",
     "sampled_min_clearance",
-    "KINDS",
 ]
 
 _TWO_PI = 2.0 * math.pi

@@ -3,18 +3,18 @@
 from __future__ import annotations
 
 __all__ = [
-    "ArcpathError",
-    "InputFileError",
-    "SceneError",
-    "RouteError",
-    "UnsupportedError",
-    "NoPathError",
-    "PathCheckError",
-    "EXIT_OK",
     "EXIT_BUG",
     "EXIT_INPUT",
     "EXIT_NO_PATH",
+    "EXIT_OK",
     "EXIT_RUN_NOT_CLEAN",
+    "ArcpathError",
+    "InputFileError",
+    "NoPathError",
+    "PathCheckError",
+    "RouteError",
+    "SceneError",
+    "UnsupportedError",
 ]
 
 EXIT_OK = 0

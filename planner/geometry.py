@@ -23,7 +23,7 @@ from typing import Callable, Iterable, Union
 
 import numpy as np
 
-__all__ = ["Point", "Line", "Arc", "Segment", "Path", "wrap_angle"]
+__all__ = ["Arc", "Line", "Path", "Point", "Segment", "wrap_angle"]
 
 Point = tuple[float, float]
 

@@ -13,7 +13,7 @@ from typing import Union
 from .geometry import Point
 from .speed import SpeedLaw
 
-__all__ = ["PolygonObstacle", "CircleObstacle", "Obstacle", "Scene", "signed_area"]
+__all__ = ["CircleObstacle", "Obstacle", "PolygonObstacle", "Scene", "signed_area"]
 
 
 def signed_area(vertices: tuple[Point, ...]) -> float:

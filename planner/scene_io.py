@@ -53,18 +53,18 @@ from .speed import SpeedLaw
 from .tolerances import CLEARANCE_TOL, GEOMETRY_TOL, MAX_COORDINATE
 
 __all__ = [
-    "load_scene",
-    "parse_scene",
-    "scene_from_dict",
-    "resolve_point",
-    "check_route_point",
-    "resolve_route",
-    "scene_to_toml",
-    "MAX_SCENE_CHARS",
-    "MAX_POLYGON_VERTICES",
-    "MAX_TOTAL_VERTICES",
     "MAX_OBSTACLES",
     "MAX_POINTS",
+    "MAX_POLYGON_VERTICES",
+    "MAX_SCENE_CHARS",
+    "MAX_TOTAL_VERTICES",
+    "check_route_point",
+    "load_scene",
+    "parse_scene",
+    "resolve_point",
+    "resolve_route",
+    "scene_from_dict",
+    "scene_to_toml",
 ]
 
 #: Largest scene text accepted (characters); parsing it takes a few seconds.

@@ -20,11 +20,11 @@ import numpy as np
 from .tolerances import GEOMETRY_TOL
 
 __all__ = [
-    "tangent_segments",
-    "point_segment_distance",
-    "circle_line_angles",
-    "circle_circle_angles",
     "ccw_gap",
+    "circle_circle_angles",
+    "circle_line_angles",
+    "point_segment_distance",
+    "tangent_segments",
 ]
 
 TWO_PI = 2.0 * math.pi

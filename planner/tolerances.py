@@ -6,18 +6,18 @@ All lengths are in scene units (u), angles in radians.
 from __future__ import annotations
 
 __all__ = [
-    "GEOMETRY_TOL",
     "ANGLE_TOL",
     "CLEARANCE_TOL",
-    "JOIN_TOL",
+    "GEOMETRY_TOL",
     "HEADING_TOL",
+    "JOIN_TOL",
     "LENGTH_MATCH_TOL",
-    "WAYPOINT_TOL",
+    "MAX_COORDINATE",
+    "OPTIMUM_MATCH_RTOL",
+    "PLAN_MATCH_RTOL",
     "SPEED_TOL",
     "TRACKING_TOL",
-    "MAX_COORDINATE",
-    "PLAN_MATCH_RTOL",
-    "OPTIMUM_MATCH_RTOL",
+    "WAYPOINT_TOL",
 ]
 
 #: Two points closer than this are the same point (u). Far above float64

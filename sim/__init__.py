@@ -5,15 +5,15 @@ from .run import planned_time, simulate
 from .types import END_REASONS, EVENT_KINDS, STEP_KEYS, Event, Recorder, SimResult, Trace
 
 __all__ = [
+    "END_REASONS",
+    "EVENT_KINDS",
+    "STEP_KEYS",
+    "Event",
+    "Recorder",
     "RobotParams",
     "SimParams",
-    "simulate",
-    "planned_time",
-    "Event",
-    "Trace",
     "SimResult",
-    "Recorder",
-    "EVENT_KINDS",
-    "END_REASONS",
-    "STEP_KEYS",
+    "Trace",
+    "planned_time",
+    "simulate",
 ]

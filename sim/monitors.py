@@ -25,18 +25,18 @@ from planner.tolerances import SPEED_TOL
 from .types import Event
 
 __all__ = [
-    "turn_radius",
-    "turn_overspeed",
-    "ObstacleIndex",
-    "cross_track_errors",
-    "episode_starts",
-    "RolloverFindings",
-    "RolloverMonitor",
     "ClearanceFindings",
     "ClearanceMonitor",
+    "ObstacleIndex",
+    "RolloverFindings",
+    "RolloverMonitor",
     "TrackingFindings",
     "TrackingMonitor",
+    "cross_track_errors",
+    "episode_starts",
     "invalid_state",
+    "turn_overspeed",
+    "turn_radius",
 ]
 
 _TWO_PI = 2.0 * math.pi

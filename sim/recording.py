@@ -59,15 +59,15 @@ __all__ = [
     "SIM_TIMELINE",
     "STEP_KEYS",
     "RecordingParams",
-    "RunRecorder",
     "RecordingSummary",
-    "TextRow",
     "ReplayError",
+    "RunRecorder",
+    "TextRow",
     "default_recording_path",
-    "sanitize_name",
     "read_recording",
-    "viewer_command",
     "replay",
+    "sanitize_name",
+    "viewer_command",
 ]
 
 #: Name of the duration timeline every per-step row is logged on.

@@ -5,9 +5,9 @@ Units: time s, lengths u, speeds u/s, angles rad, turn rates rad/s.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
 from types import MappingProxyType
-from collections.abc import Mapping
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
@@ -16,19 +16,19 @@ from planner.geometry import Path, Point
 from planner.scene import Scene
 
 __all__ = [
-    "EVENT_KINDS",
     "END_GOAL",
-    "END_ROLLOVER",
-    "END_TRACKING",
-    "END_TIME_LIMIT",
-    "END_STALLED",
     "END_INVALID",
     "END_REASONS",
+    "END_ROLLOVER",
+    "END_STALLED",
+    "END_TIME_LIMIT",
+    "END_TRACKING",
+    "EVENT_KINDS",
     "STEP_KEYS",
     "Event",
-    "Trace",
-    "SimResult",
     "Recorder",
+    "SimResult",
+    "Trace",
 ]
 
 #: Kinds of :class:`Event`: a contact began with an obstacle or the floor's

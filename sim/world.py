@@ -33,13 +33,13 @@ from planner.tolerances import GEOMETRY_TOL
 from .params import RobotParams
 
 __all__ = [
-    "ROBOT_TYPE",
     "OBSTACLE_TYPE",
-    "WALL_TYPE",
+    "ROBOT_TYPE",
     "WALL_NAME",
+    "WALL_TYPE",
     "Contact",
-    "convex_pieces",
     "World",
+    "convex_pieces",
 ]
 
 #: pymunk collision types.

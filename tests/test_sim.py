@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 import shapely
 
+from controllers import PursuitParams, project_progress
 from planner.geometry import Line, Path
 from planner.scene import CircleObstacle, PolygonObstacle, Scene
 from planner.speed import SpeedLaw
 from planner.tolerances import SPEED_TOL
-from controllers import PursuitParams, project_progress
 from sim import STEP_KEYS, RobotParams, SimParams, planned_time, simulate
 from sim.monitors import (
     ObstacleIndex,
