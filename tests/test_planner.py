@@ -49,7 +49,7 @@ def test_seed_OB_beats_the_paper(seed_planner, seed):
 def test_seed_OA_matches_table_3(seed_planner, seed):
     segs = seed_planner.plan([seed.point("O"), seed.point("A")]).path.segments
     assert [type(s) for s in segs] == [Line, Arc, Line]
-    line1, arc, line2 = segs
+    line1, arc, _line2 = segs
     assert line1.end == pytest.approx((70.50596, 213.1406), abs=1e-4)
     assert arc.center == pytest.approx((80.0, 210.0)) and arc.radius == pytest.approx(10.0)
     assert arc.end == pytest.approx((76.6064, 219.4066), abs=1e-4)

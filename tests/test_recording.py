@@ -165,7 +165,7 @@ def test_one_robot_position_per_step(run5000, trace5000):
     np.testing.assert_allclose(t, trace5000["t"], atol=1e-9)
     np.testing.assert_allclose(xy[:, 0], trace5000["x"], atol=1e-4)  # stored as float32
     np.testing.assert_allclose(xy[:, 1], trace5000["y"], atol=1e-4)
-    _, lengths, radii = rec.column("world/robot", "Points2D:radii")
+    _, _lengths, radii = rec.column("world/robot", "Points2D:radii")
     np.testing.assert_allclose(radii.to_numpy(), ROBOT_RADIUS)
     # heading arrows start at the robot and point along the heading
     _, _, vec = rec.column("world/robot/heading", "Arrows2D:vectors")
@@ -447,7 +447,7 @@ def test_trail_ends_at_the_last_step_whatever_the_batching(tmp_path, n, batch):
         return
     pts = []
     for ent in trail:
-        t, rows = rec.strips(ent)
+        _t, rows = rec.strips(ent)
         strip = rows[-1][0]
         assert len(strip) <= params.trail_segment_points + 1
         pts.extend(strip if not pts else strip[1:])
