@@ -76,7 +76,6 @@ SIM_TIMELINE = "sim_time"
 # STEP_KEYS (from sim.types) are the keys RunRecorder.log_steps requires; all
 # but t, x, y and heading become metrics/<key> scalar series.
 _POSE_KEYS = ("t", "x", "y", "heading")
-_METRIC_KEYS = tuple(k for k in STEP_KEYS if k not in _POSE_KEYS)
 
 _SAFE_CHARS = re.compile(r"[^A-Za-z0-9_.-]")
 
