@@ -32,7 +32,6 @@ from planner.tolerances import MAX_COORDINATE
 from .common import SEED_SCENE, run_arcpath
 
 SEED_TEXT = SEED_SCENE.read_text(encoding="utf-8")
-SEED_BYTES = SEED_TEXT.encode("utf-8")
 
 #: A small valid scene: cheap to validate, so many mutations fit the budget.
 SMALL_TEXT = """\
