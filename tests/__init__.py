@@ -1,0 +1,1 @@
+"""arcpath's tests (a package, so test modules share :mod:`tests.common`)."""

@@ -16,6 +16,8 @@ from shapely import STRtree
 
 from planner.scene import CircleObstacle, Scene
 
+__all__ = ["grown_obstacles", "visibility_length"]
+
 
 def grown_obstacles(scene: Scene, quad_segs: int = 16):
     """The union of the obstacles grown by the clearance, as shapely polygons."""

@@ -10,6 +10,8 @@ from hypothesis import strategies as st
 
 from planner.scene import CircleObstacle, PolygonObstacle, Scene
 
+__all__ = ["SIZE", "free_point", "random_scene", "scene_seeds"]
+
 SIZE = 300.0
 
 

@@ -15,6 +15,8 @@ import time
 
 from extremitypathfinder import PolygonEnvironment
 
+__all__ = ["main"]
+
 
 def main() -> None:
     job = json.load(sys.stdin)

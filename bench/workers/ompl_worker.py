@@ -30,6 +30,8 @@ from ompl import base as ob
 from ompl import geometric as og
 from ompl import util as ou
 
+__all__ = ["main"]
+
 
 def main() -> None:
     job = json.load(sys.stdin)

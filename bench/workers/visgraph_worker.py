@@ -19,6 +19,8 @@ import time
 
 import pyvisgraph as vg
 
+__all__ = ["main"]
+
 
 def _length(path) -> float:
     return sum(math.hypot(q.x - p.x, q.y - p.y) for p, q in itertools.pairwise(path))
