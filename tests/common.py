@@ -82,3 +82,18 @@ def run_arcpath(argv: list[str]) -> tuple[int, str, str]:
         except SystemExit as exit_:
             rc = exit_.code
     return rc, out.getvalue(), err.getvalue()
+
+
+# --- strict JSON -------------------------------------------------------------
+
+__all__ += ["strict_json"]
+
+
+def strict_json(text: str):
+    """Parse JSON refusing the non-standard constants ``NaN``, ``Infinity`` and ``-Infinity``."""
+    import json
+
+    def bad(token):
+        raise ValueError(f"non-strict JSON constant {token}")
+
+    return json.loads(text, parse_constant=bad)

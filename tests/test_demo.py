@@ -5,7 +5,6 @@ unwritable logs directory, Ctrl-C."""
 from __future__ import annotations
 
 import functools
-import json
 import math
 
 import pytest
@@ -26,20 +25,13 @@ from sim.params import SimParams
 from sim.recording import read_recording
 from sim.session import RecordingPathError
 
-from .common import run_arcpath, seed_scene
+from .common import run_arcpath, seed_scene, strict_json
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 #: The seed paper's lengths (u) and ours for O→B, as the table prints them.
 PAPER_OA, PAPER_OB, OURS_OB = "471.0372", "854.3759", "853.70"
 #: The shortest seed task, for the tests that need any task at all.
 QUICK = (DemoTask("O→A (fastest)", ("O", "A"), "time"),)
-
-
-def _strict(text: str):
-    def bad(token):
-        raise ValueError(f"non-strict JSON constant {token}")
-
-    return json.loads(text, parse_constant=bad)
 
 
 @pytest.fixture(scope="module")
@@ -54,7 +46,7 @@ def demo(tmp_path_factory):
 @pytest.fixture(scope="module")
 def results(demo):
     _, logs, _ = demo
-    return _strict((logs / RESULTS_JSON).read_text(encoding="utf-8"))
+    return strict_json((logs / RESULTS_JSON).read_text(encoding="utf-8"))
 
 
 # -- the full demo -------------------------------------------------------------------------------------
@@ -198,7 +190,7 @@ def test_a_run_that_is_not_clean_is_a_row_and_exit_4(tmp_path, monkeypatch):
     assert report.status == STATUS_COMPLETED and not report.clean
     (row,) = report.not_clean
     assert row.task == "O→A (fastest)" and not row.clean and row.rollovers >= 1 and "rollover" in row.failure
-    results = _strict((tmp_path / RESULTS_JSON).read_text(encoding="utf-8"))
+    results = strict_json((tmp_path / RESULTS_JSON).read_text(encoding="utf-8"))
     assert results["status"] == "completed" and results["clean"] is False
     assert results["not_clean"] == ["O→A (fastest)"] and results["rows"][0]["clean"] is False
     md = (tmp_path / RESULTS_MD).read_text(encoding="utf-8")
@@ -249,7 +241,7 @@ def test_interrupt_keeps_what_was_done(tmp_path):
     assert partial is not None and partial.endswith(".partial.rrd")
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
         [first.rrd, first.png, partial, RESULTS_MD, RESULTS_JSON])
-    results = _strict((tmp_path / RESULTS_JSON).read_text(encoding="utf-8"))
+    results = strict_json((tmp_path / RESULTS_JSON).read_text(encoding="utf-8"))
     assert results["status"] == "interrupted" and results["finished_tasks"] == 1
     assert results["interrupted"]["task"] == "O→B" and results["interrupted"]["partial_recording"] == partial
     assert [r["task"] for r in results["rows"]] == ["O→A"] and results["rows"][0]["clean"] is True
@@ -275,6 +267,6 @@ def test_cli_interrupt_exits_130_and_says_what_was_done(tmp_path, monkeypatch):
     rc, out, err = run_arcpath(["demo", "--logs", str(tmp_path), "--progress"])
     assert rc == 130 and out == ""
     assert "interrupted during O→A (fastest): 0 of 1 tasks finished" in err and str(tmp_path / RESULTS_JSON) in err
-    results = _strict((tmp_path / RESULTS_JSON).read_text(encoding="utf-8"))
+    results = strict_json((tmp_path / RESULTS_JSON).read_text(encoding="utf-8"))
     assert results["status"] == "interrupted" and results["rows"] == []
     assert (tmp_path / results["interrupted"]["partial_recording"]).is_file()

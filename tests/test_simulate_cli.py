@@ -21,7 +21,7 @@ from sim.params import SimParams
 from sim.recording import read_recording
 from sim.session import RecordingPathError, check_recording_path, json_safe, run_task
 
-from .common import run_arcpath, seed_scene
+from .common import run_arcpath, seed_scene, strict_json
 
 RERUN_EXE = pathlib.Path(sys.executable).parent / "rerun"
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
@@ -32,15 +32,6 @@ SIM_KEYS = {
 }
 #: A short task (36 u, ~7 s simulated): for the tests that need any run at all.
 SHORT = ["--route", "O", "30,20"]
-
-
-def _strict(text: str):
-    """Parse JSON refusing NaN/Infinity."""
-
-    def bad(token):
-        raise ValueError(f"non-strict JSON constant {token}")
-
-    return json.loads(text, parse_constant=bad)
 
 
 @pytest.fixture(scope="module")
@@ -72,7 +63,7 @@ def test_seed_task_exits_0_with_one_strict_json_object(seed_run):
     assert rc == EXIT_OK, err
     assert err == ""
     assert len(out.strip().splitlines()) == 1
-    data = _strict(out)
+    data = strict_json(out)
     assert TOP_KEYS <= set(data)
     assert SIM_KEYS <= set(data["sim"])
     assert set(data["planned"]) == {"length", "time"}
@@ -83,7 +74,7 @@ def test_seed_task_exits_0_with_one_strict_json_object(seed_run):
 
 
 def test_seed_task_matches_the_plan(seed_run):
-    data = _strict(seed_run[1])
+    data = strict_json(seed_run[1])
     sim, planned = data["sim"], data["planned"]
     assert planned["length"] == pytest.approx(471.0372, abs=1e-3)
     assert sim["reached_goal"] is True
@@ -94,7 +85,7 @@ def test_seed_task_matches_the_plan(seed_run):
 
 
 def test_seed_recording_holds_the_run(seed_run, seed_recording):
-    data = _strict(seed_run[1])
+    data = strict_json(seed_run[1])
     rec = seed_recording
     for entity in ("world/robot", "world/robot/heading", "world/plan", "world/obstacles/square_5", "world/points",
                    "world/hazard", "world/bounds", "world/trail/00000", "metrics/speed", "metrics/speed_limit",
@@ -137,7 +128,7 @@ def test_rollover_run_exits_4_with_a_reason(fast_run):
     assert rc == EXIT_RUN_NOT_CLEAN
     lines = err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("arcpath simulate: run not clean: rollover")
-    data = _strict(out)
+    data = strict_json(out)
     assert data["sim"]["reached_goal"] is False and data["sim"]["rollovers"] == 1
     assert data["sim"]["time"] < 0.5 * data["planned"]["time"]
     kinds = [e["kind"] for e in data["events"]]
@@ -151,7 +142,7 @@ def test_rollover_is_in_the_recording(fast_run):
     rec = read_recording(fast_run[3])
     texts = [row for row in rec.texts("events") if row.text.startswith("rollover")]
     assert len(texts) == 1 and texts[0].level == "WARN"
-    data = _strict(fast_run[1])
+    data = strict_json(fast_run[1])
     assert texts[0].t == pytest.approx(data["events"][1]["t"], abs=1e-6)
     _, _, values = rec.column("world/events", "Points2D:labels")
     assert "rollover" in values.to_pylist()
@@ -174,7 +165,7 @@ def test_keep_driving_after_a_rollover(tmp_path):
     rc, out, err = run_arcpath(["simulate", "--route", "O", "A", "--json", "--no-rrd", "--no-turn-limit",
                          "--no-stop-on-rollover"])
     assert rc == EXIT_RUN_NOT_CLEAN
-    data = _strict(out)
+    data = strict_json(out)
     assert data["sim"]["reached_goal"] is True and data["sim"]["rollovers"] == 1
     assert "goal reached with 1 rollover" in err
 
