@@ -416,6 +416,7 @@ def _simple_free_arcs(circles: list[Circle], scene: Scene, obs: _Obstacles, corn
             out[k] = _FreeArcs(True, np.empty(0), np.empty(0))
         elif c.kind == "corner" and c.center == c.anchor and abs(c.radius - d) <= GEOMETRY_TOL:
             poly = scene.obstacles[c.obstacle]
+            assert isinstance(poly, PolygonObstacle), "corner circles belong to polygons"
             for vtx, n_in, n_out in corners_of[c.obstacle]:
                 if vtx == c.center:
                     if _own_far(poly.vertices, vtx, 2 * d):

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from typing import TypeVar
 
 import numpy as np
 
@@ -44,6 +45,8 @@ from .tangents import TWO_PI
 from .tolerances import GEOMETRY_TOL
 
 __all__ = ["RouteParams", "graph_for", "plan_path"]
+
+_T = TypeVar("_T")
 
 
 @dataclass(frozen=True, slots=True)
@@ -100,6 +103,13 @@ class _Stop:
     point: bool = False
 
 
+def _known(value: _T | None) -> _T:
+    """``value``, which the topology guarantees is there (a waypoint's point, a
+    circle's anchor, the geometry of a path the search found)."""
+    assert value is not None
+    return value
+
+
 def _waypoint_circles(w: Point, radii: tuple[float, ...], n_angles: int) -> list[Circle]:
     out = []
     for rho in radii:
@@ -111,7 +121,9 @@ def _waypoint_circles(w: Point, radii: tuple[float, ...], n_angles: int) -> list
 
 
 def _waypoint_angle(c: Circle) -> float:
-    return math.atan2(c.anchor[1] - c.center[1], c.anchor[0] - c.center[0])
+    w = c.anchor
+    assert w is not None, "a waypoint circle is anchored at its waypoint"
+    return math.atan2(w[1] - c.center[1], w[0] - c.center[0])
 
 
 def _terminals(circles: list[Circle], flip: bool = False) -> list[Terminal]:
@@ -170,7 +182,8 @@ def _topologies(graph: TangentGraph, layers: list[list[Circle]], cost: CostModel
     back_targets = [replace(t, circle=t.circle + len(goal)) for t in _terminals(last, flip=True)]
     back = search(graph, goal + last, _terminals(goal), back_targets, cost, stop_at_first=len(back_targets) == 1)
     total = back.cost if prev is None else prev + back.cost
-    out, seen = [], set()
+    out: list[tuple[list[_Stop], float]] = []
+    seen: set[tuple] = set()
     for ti in np.argsort(total, kind="stable"):
         if not np.isfinite(total[ti]) or len(out) >= k:
             break
@@ -239,11 +252,15 @@ class _Refiner:
         self.origin = ox, oy = stops[0].circle.center
         self.given = stops
 
-        def local(p: Point | None) -> Point | None:
-            return None if p is None else (p[0] - ox, p[1] - oy)
+        def local(p: Point) -> Point:
+            return (p[0] - ox, p[1] - oy)
 
-        stops = [replace(st, circle=replace(st.circle, center=local(st.circle.center), anchor=local(st.circle.anchor)),
-                         waypoint=local(st.waypoint)) for st in stops]
+        def local_or_none(p: Point | None) -> Point | None:
+            return None if p is None else local(p)
+
+        stops = [replace(st, circle=replace(st.circle, center=local(st.circle.center),
+                                            anchor=local_or_none(st.circle.anchor)),
+                         waypoint=local_or_none(st.waypoint)) for st in stops]
         self.stops = stops
         self.scene = scene
         self.cost = cost
@@ -277,28 +294,28 @@ class _Refiner:
         c = st.circle
         if kind == "waypoint":
             phi, rho = x[k], x[k + 1]
-            w = st.waypoint
+            w = _known(st.waypoint)
             return (w[0] + rho * math.cos(phi), w[1] + rho * math.sin(phi)), rho
         if kind is None:
             return c.center, c.radius
         rho, psi = (x[k], x[k + 1]) if kind == "corner" else (c.radius, x[k])
         back = max(rho - c.core - self.scene.clearance, 0.0)
-        a = c.anchor
+        a = _known(c.anchor)
         return (a[0] + back * math.cos(psi), a[1] + back * math.sin(psi)), rho
 
     def x0(self) -> tuple[np.ndarray, list]:
         """The unrefined placements and their bounds."""
         x, bounds = [], []
         d = self.scene.clearance
-        geo = self.geometry([], 0, len(self.stops) - 1)
+        geo = _known(self.geometry([], 0, len(self.stops) - 1))
         for i, (stop, kind, lo) in enumerate(zip(self.stops, self.kinds, self.lows)):
             c = stop.circle
             if kind == "waypoint":
-                w = stop.waypoint
+                w = _known(stop.waypoint)
                 x += [math.atan2(c.center[1] - w[1], c.center[0] - w[0]), c.radius]
                 bounds += [(None, None), (lo, lo + self.max_gain)]
             elif kind is not None:
-                a = c.anchor
+                a = _known(c.anchor)
                 if c.radius - c.core - d > GEOMETRY_TOL:
                     psi = math.atan2(c.center[1] - a[1], c.center[0] - a[0])
                 else:  # centred on its anchor: set back away from the middle of the arc
@@ -384,7 +401,7 @@ class _Refiner:
         return (float(p[0]) + self.origin[0], float(p[1]) + self.origin[1])
 
     def path(self, x) -> Path:
-        geo = self.geometry(x, 0, len(self.stops) - 1)
+        geo = _known(self.geometry(x, 0, len(self.stops) - 1))
         segs: list[Segment] = []
         xy = self._scene_xy
         for i in range(len(self.stops)):
