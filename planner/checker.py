@@ -349,6 +349,7 @@ def _seg_obstacle_distance(s: _Seg, o: _Obs) -> tuple[float, Point]:
         else:
             d, q = _point_segment(c, s.p0, s.p1)
         return max(d - radius, 0.0), q
+    assert o.polygon is not None, "a non-disc _Obs always has a polygon (_to_obs)"
     if not s.is_arc:
         geom = ShapelyPoint(s.p0) if s.length == 0.0 else LineString([s.p0, s.p1])
         line = shapely.shortest_line(geom, o.polygon)
@@ -411,6 +412,7 @@ def _enters(s: _Seg, o: _Obs, depth: float) -> Point | None:
         c, radius = o.circle
         d, q = _point_arc(c, s) if s.is_arc else _point_segment(c, s.p0, s.p1)
         return q if d < radius - depth else None
+    assert o.polygon is not None, "a non-disc _Obs always has a polygon (_to_obs)"
     core = o.polygon.buffer(-depth) if depth > 0.0 else o.polygon
     if core.is_empty:
         return None
@@ -584,7 +586,9 @@ def check_path(
     for i, s in enumerate(segs):
         if not s.is_arc:
             continue
-        stored = float(raw[i].radius)
+        arc = raw[i]
+        assert isinstance(arc, Arc), "_to_seg sets is_arc only for Arc segments"
+        stored = float(arc.radius)
         if stored <= 0.0:
             findings.append(Finding("radius", i, s.p0, stored, max(r_min, 0.0),
                                     f"segment {i} (arc) has radius {_fmt(stored)}, must be > 0"))
@@ -638,15 +642,16 @@ def check_path(
     # 6. Bounds.
     xmin, ymin, xmax, ymax = scene.bounds
     for i, s in enumerate(segs):
-        worst, where = -math.inf, None
+        worst = -math.inf
+        worst_at: Point | None = None
         for p in _seg_points_for_bounds(s):
             out = max(xmin - p[0], p[0] - xmax, ymin - p[1], p[1] - ymax)
             if out > worst:
-                worst, where = out, p
+                worst, worst_at = out, p
         if worst > tol.geometry:
             findings.append(
-                Finding("bounds", i, where, worst, tol.geometry,
-                        f"segment {i} ({s.name}) leaves the bounds by {_fmt(worst)} at {_fmt_pt(where)}; "
+                Finding("bounds", i, worst_at, worst, tol.geometry,
+                        f"segment {i} ({s.name}) leaves the bounds by {_fmt(worst)} at {_fmt_pt(worst_at)}; "
                         f"bounds are {_fmt_pt((xmin, ymin))}-{_fmt_pt((xmax, ymax))}")
             )
 

@@ -90,8 +90,9 @@ def random_scene(params: RandomSceneParams) -> Scene:
         kind = int(rng.integers(0, 3))
         name = f"obstacle {k + 1}"
         if kind == 0:
-            ob: Obstacle = CircleObstacle(name, (round(cx, 3), round(cy, 3)), round(r * 0.8, 3))
-            geom = shapely.Point(ob.center).buffer(ob.radius, quad_segs=32)
+            disc = CircleObstacle(name, (round(cx, 3), round(cy, 3)), round(r * 0.8, 3))
+            geom = shapely.Point(disc.center).buffer(disc.radius, quad_segs=32)
+            ob: Obstacle = disc
         else:
             verts = _convex(rng, (cx, cy), r) if kind == 1 else _star(rng, (cx, cy), r)
             if rng.random() < 0.5:

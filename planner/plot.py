@@ -81,13 +81,13 @@ def plot_convergence(best: Sequence, mean: Sequence, out_png: str, *, title: str
     """An ant colony's convergence, like the seed paper's Figure 6: the best-so-far
     and the mean tour cost per generation (None/NaN where no ant finished), and
     optionally a ``reference`` cost (e.g. the exact optimum) as a dashed line."""
-    best = np.array([np.nan if v is None else v for v in best], dtype=float)
-    mean = np.array([np.nan if v is None else v for v in mean], dtype=float)
-    best[~np.isfinite(best)] = np.nan
-    gens = np.arange(1, len(best) + 1)
+    best_arr = np.array([np.nan if v is None else v for v in best], dtype=float)
+    mean_arr = np.array([np.nan if v is None else v for v in mean], dtype=float)
+    best_arr[~np.isfinite(best_arr)] = np.nan
+    gens = np.arange(1, len(best_arr) + 1)
     fig, ax = _figure(7.0, 4.2)
-    ax.plot(gens, mean, color="tab:blue", lw=1.0, label="mean of the generation's tours")
-    ax.plot(gens, best, color="tab:red", lw=1.8, drawstyle="steps-post", label="best so far")
+    ax.plot(gens, mean_arr, color="tab:blue", lw=1.0, label="mean of the generation's tours")
+    ax.plot(gens, best_arr, color="tab:red", lw=1.8, drawstyle="steps-post", label="best so far")
     if reference is not None:
         ax.axhline(reference, color="black", lw=0.8, ls="--", label=f"exact optimum {reference:.4f} {unit}")
     ax.set_xlabel("generation")

@@ -394,8 +394,9 @@ def _obstacles(source: str, value: Any, bounds: tuple[float, ...]) -> tuple[Obst
             raise SceneError(source, where, f"obstacle {name!r} needs exactly one of polygon or circle, got {got}")
         shape_field = f"{where}.{shapes[0]}"
         if shapes[0] == "polygon":
-            ob: Obstacle = _polygon(source, shape_field, table["polygon"], name, budget)
-            budget -= len(ob.vertices)
+            poly = _polygon(source, shape_field, table["polygon"], name, budget)
+            budget -= len(poly.vertices)
+            ob: Obstacle = poly
         else:
             ob = _circle(source, shape_field, table["circle"], name)
         if not _inside_bounds(ob.bbox, bounds):
@@ -425,14 +426,14 @@ class _ClearanceIndex:
         self._scene = scene
         poly_idx = [k for k, ob in enumerate(scene.obstacles) if isinstance(ob, PolygonObstacle)]
         circ_idx = [k for k, ob in enumerate(scene.obstacles) if isinstance(ob, CircleObstacle)]
+        polys = [ob for ob in scene.obstacles if isinstance(ob, PolygonObstacle)]
+        circles = [ob for ob in scene.obstacles if isinstance(ob, CircleObstacle)]
         self._poly_idx = np.asarray(poly_idx, dtype=int)
-        self._polys = np.array(
-            [shapely.Polygon(scene.obstacles[k].vertices) for k in poly_idx], dtype=object
-        )
+        self._polys = np.array([shapely.Polygon(ob.vertices) for ob in polys], dtype=object)
         self._tree = shapely.STRtree(self._polys) if poly_idx else None
         self._circ_idx = np.asarray(circ_idx, dtype=int)
-        self._centers = np.array([scene.obstacles[k].center for k in circ_idx], dtype=float).reshape(-1, 2)
-        self._radii = np.array([scene.obstacles[k].radius for k in circ_idx], dtype=float)
+        self._centers = np.array([ob.center for ob in circles], dtype=float).reshape(-1, 2)
+        self._radii = np.array([ob.radius for ob in circles], dtype=float)
 
     def check(self, label: str, point: Point) -> None:
         scene = self._scene
@@ -600,7 +601,7 @@ def scene_from_dict(data: dict, source: str) -> Scene:
 
     scene = Scene(
         name=name,
-        bounds=b,
+        bounds=(b[0], b[1], b[2], b[3]),  # _numbers checked exactly 4 values
         clearance=clearance,
         min_turn_radius=turn,
         speed=speed,
