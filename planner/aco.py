@@ -257,7 +257,7 @@ def _leg(graph: TangentGraph, here: list[Circle], there: list[Circle], cost: Cos
     t = q.tangents
     src_sweeps = [_sweeps(q, ns + s.circle, s.orient, np.full(len(d), s.angle), t.a1[d]) for s, (d, _) in zip(srcs, src_moves)]
     moves: dict[int, tuple[np.ndarray, np.ndarray]] = {}
-    ends: dict[int, tuple[int, float]] = {}
+    ends: dict[int, tuple[int, float, float]] = {}  # tangent -> (terminal, finish cost, sweep)
     todo = [int(e) for d, _ in src_moves for e in d]
     empty = (np.empty(0, dtype=int), np.empty(0))
     while todo:  # expand the graph from the sources (a lazy graph grows here)
@@ -446,6 +446,7 @@ def aco_route(
             raise NoPathError()
         legs.insert(0, leg)
         onward = leg.viable
+    assert params.beta is not None, "AcoParams.__post_init__ replaces a None beta with the default"
     beta = float(params.beta)
     with np.errstate(divide="ignore"):
         etas = [
@@ -502,7 +503,9 @@ def aco_route(
             for i, tau in enumerate(taus):
                 tau *= 1.0 - rho
                 if deposit is not None:
-                    tau[deposit[0][i]] += 1.0 / max(deposit[1], _MIN_STEP_COST)
+                    chains, cost = deposit
+                    assert chains is not None, "deposit holds it_chains, or best_chains which is set in this branch"
+                    tau[chains[i]] += 1.0 / max(cost, _MIN_STEP_COST)
                 np.clip(tau, tau_min, tau_max, out=tau)
         best_hist.append(best_cost)
     if best_chains is None:
