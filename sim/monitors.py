@@ -99,20 +99,22 @@ class ObstacleIndex:
 
     def __init__(self, scene: Scene) -> None:
         self.names: list[str] = []
-        polys, self._poly_ids = [], []
-        circ, self._circ_ids = [], []
+        polys: list[shapely.Polygon] = []
+        poly_ids: list[int] = []
+        circ: list[tuple[float, float, float]] = []
+        circ_ids: list[int] = []
         for i, ob in enumerate(scene.obstacles):
             self.names.append(ob.name)
             if isinstance(ob, PolygonObstacle):
                 polys.append(shapely.Polygon(ob.vertices))
-                self._poly_ids.append(i)
+                poly_ids.append(i)
             elif isinstance(ob, CircleObstacle):
                 circ.append((ob.center[0], ob.center[1], ob.radius))
-                self._circ_ids.append(i)
+                circ_ids.append(i)
         self._tree = shapely.STRtree(polys) if polys else None
-        self._poly_ids = np.asarray(self._poly_ids, dtype=int)
+        self._poly_ids = np.asarray(poly_ids, dtype=int)
         self._circ = np.asarray(circ, dtype=float).reshape(-1, 3)
-        self._circ_ids = np.asarray(self._circ_ids, dtype=int)
+        self._circ_ids = np.asarray(circ_ids, dtype=int)
 
     def distances(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Least distance (u) from each point to any obstacle, and that

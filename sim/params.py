@@ -67,6 +67,7 @@ class RobotParams:
         _check(o, "mass", self.mass, 0.0)
         if self.moment is None:
             object.__setattr__(self, "moment", 0.5 * self.mass * self.radius**2)
+        assert self.moment is not None, "a None moment was filled in just above"
         _check(o, "moment", self.moment, 0.0)
         _check(o, "wheel_max_speed", self.wheel_max_speed, 0.0)
         _check(o, "wheel_max_accel", self.wheel_max_accel, 0.0)

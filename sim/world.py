@@ -130,6 +130,7 @@ class World:
         self.space = space
 
         x, y, heading = start
+        assert robot.moment is not None, "RobotParams.__post_init__ fills in a None moment"
         body = pymunk.Body(robot.mass, robot.moment)
         body.position = (x, y)
         body.angle = heading
@@ -151,6 +152,7 @@ class World:
 
         static = space.static_body
         for ob in scene.obstacles:
+            shapes: list[pymunk.Shape]
             if isinstance(ob, PolygonObstacle):
                 shapes = [pymunk.Poly(static, piece) for piece in convex_pieces(ob.vertices)]
             elif isinstance(ob, CircleObstacle):
