@@ -37,7 +37,7 @@ import subprocess
 import sys
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import Any, Iterable, Mapping, Sequence
+from typing import Any, Iterable, Literal, Mapping, Sequence, overload
 
 import numpy as np
 import pyarrow as pa
@@ -295,8 +295,13 @@ def _blueprint() -> rrb.Blueprint:
     )
 
 
-def _ns(t: np.ndarray | float) -> np.ndarray:
-    """Seconds to integer nanoseconds (rounded), as timedelta64[ns]."""
+@overload
+def _ns(t: float) -> np.timedelta64: ...
+@overload
+def _ns(t: np.ndarray) -> np.ndarray: ...
+def _ns(t: np.ndarray | float) -> np.ndarray | np.timedelta64:
+    """Seconds to integer nanoseconds (rounded), as timedelta64[ns]
+    (a numpy scalar for a float, an array for an array)."""
     return np.round(np.asarray(t, dtype=float) * 1e9).astype(np.int64).astype("timedelta64[ns]")
 
 
@@ -360,7 +365,7 @@ class RunRecorder:
     def __enter__(self) -> "RunRecorder":
         return self
 
-    def __exit__(self, exc_type, exc, tb) -> bool:
+    def __exit__(self, exc_type, exc, tb) -> Literal[False]:
         if self._closed is None:
             if exc_type is None:
                 self.finish()
@@ -777,7 +782,7 @@ class RecordingSummary:
         order = np.argsort(np.where(np.isnan(t), -np.inf, t), kind="stable")
         if np.any(order != np.arange(order.size)):
             starts = np.concatenate([[0], np.cumsum(lengths)[:-1]])
-            take = np.concatenate([np.arange(starts[i], starts[i] + lengths[i]) for i in order]) if order.size else []
+            take: np.ndarray | list[int] = np.concatenate([np.arange(starts[i], starts[i] + lengths[i]) for i in order]) if order.size else []
             values = values.take(pa.array(take, type=pa.int64()))
             t, lengths = t[order], lengths[order]
         return t, lengths, values
