@@ -418,7 +418,7 @@ def _machine() -> dict[str, Any]:
     """Where the demo ran: platform, CPUs, Python and the main libraries' versions."""
     from importlib import metadata
 
-    versions = {}
+    versions: dict[str, str | None] = {}
     for dist in ("arcpath", "numpy", "scipy", "shapely", "pymunk", "rerun-sdk", "matplotlib"):
         try:
             versions[dist] = metadata.version(dist)

@@ -391,8 +391,8 @@ def _scene_text(source: str, field_name: str, path: str, cache: dict[str, str]) 
     return cache[path]
 
 
-def _overrides(source: str, prefix: str, table: dict) -> dict[str, dict]:
-    out = {}
+def _overrides(source: str, prefix: str, table: dict) -> dict[str, Any]:
+    out: dict[str, Any] = {}
     for name, _ in _OVERRIDES:
         if name in table:
             out[name] = _require_table(source, prefix + name, table[name])
@@ -408,8 +408,9 @@ def _single_case(source: str, base: pathlib.Path, k: int, table: dict, cache: di
         path = table["scene"]
         if not isinstance(path, str) or not path:
             raise CaseFileError(source, prefix + "scene", f"expected a scene file's path, got {_show(path)}")
-        scene: str | RandomSceneParams = os.path.join(base, path) if str(base) != "." else path
-        text = _scene_text(source, prefix + "scene", scene, cache)
+        scene_path = os.path.join(base, path) if str(base) != "." else path
+        scene: str | RandomSceneParams = scene_path
+        text = _scene_text(source, prefix + "scene", scene_path, cache)
     else:
         spec = _require_table(source, prefix + "random_scene", table["random_scene"])
         _reject_unknown(source, prefix + "random_scene.", spec, _SCENE_PARAM_KEYS)
@@ -710,6 +711,7 @@ def run_sweep(
     if scheduler is not None:
         _run_dask(cases, scheduler, report)
     else:
+        assert workers is not None, "filled in and checked above when there is no scheduler"
         _run_local(cases, workers, report)
     return rows  # type: ignore[return-value]  # every slot is filled
 
