@@ -18,7 +18,7 @@ import argparse  # noqa: E402
 import importlib  # noqa: E402
 import re  # noqa: E402
 import sys  # noqa: E402
-from typing import Sequence
+from typing import NoReturn, Sequence
 
 from planner.errors import EXIT_INPUT, ArcpathError  # noqa: E402
 
@@ -28,7 +28,7 @@ COMMANDS = ("plan", "simulate", "replay", "demo", "scene", "bench", "sweep")
 
 
 class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # one line, exit 2, like every input error
+    def error(self, message: str) -> NoReturn:  # one line, exit 2, like every input error
         self.exit(EXIT_INPUT, f"{self.prog}: error: {message}\n")
 
 

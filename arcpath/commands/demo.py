@@ -13,12 +13,15 @@ from __future__ import annotations
 
 import argparse
 import sys
-from typing import Self
+from typing import TYPE_CHECKING, Self
 
 from planner.errors import EXIT_OK, EXIT_RUN_NOT_CLEAN
 
 from .common import DEFAULT_SCENE, load_scene_arg
 from .simulate import DEFAULT_LOGS_DIR
+
+if TYPE_CHECKING:
+    from arcpath.progress import ProgressBar
 
 __all__ = ["add_parser", "run"]
 
@@ -44,7 +47,7 @@ class _TaskBars:
     def __init__(self, enabled: bool | None) -> None:
         self.enabled = enabled
         self._label: str | None = None
-        self._bar = None
+        self._bar: ProgressBar | None = None
 
     def __call__(self, label: str, fraction: float) -> None:
         from arcpath.progress import ProgressBar
@@ -53,6 +56,7 @@ class _TaskBars:
             self.close()
             self._label = label
             self._bar = ProgressBar(label, enabled=self.enabled)
+        assert self._bar is not None, "the current label's bar is open (opened above when the label changed)"
         self._bar(fraction)
 
     def close(self) -> None:
