@@ -97,3 +97,8 @@ def strict_json(text: str):
         raise ValueError(f"non-strict JSON constant {token}")
 
     return json.loads(text, parse_constant=bad)
+
+
+def route_points(scene: Scene, names) -> list[tuple[float, float]]:
+    """Coordinates of the named points, in order (``names`` may be a string like "OAB")."""
+    return [scene.point(n) for n in names]

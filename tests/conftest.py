@@ -17,3 +17,19 @@ os.environ["RERUN_ANALYTICS"] = "off"
 
 def pytest_addoption(parser: pytest.Parser) -> None:
     parser.addoption("--fuzz-long", action="store_true", help="run the fuzz and property tests with large budgets")
+
+
+@pytest.fixture(scope="module")
+def seed():
+    """The bundled seed scene (a module may define its own ``seed`` instead)."""
+    from .common import seed_scene
+
+    return seed_scene()
+
+
+@pytest.fixture(scope="module")
+def planner(seed):
+    """A Planner on the seed scene, its tangent graphs shared by the module's tests."""
+    from planner.plan import Planner
+
+    return Planner(seed)

@@ -19,32 +19,17 @@ from planner.geometry import Arc
 from planner.plan import Planner
 from planner.plot import plot_convergence
 from planner.scene import PolygonObstacle, Scene
-from planner.scene_io import load_scene
 from planner.tolerances import LENGTH_MATCH_TOL
 
-from .common import SEED_SCENE
+from .common import SEED_SCENE, route_points
 from .strategies import free_point, random_scene, scene_seeds
 
 SHORTEST_OB = 853.7001
 PAPER_OB = 854.3759
 
 
-@pytest.fixture(scope="module")
-def seed():
-    return load_scene(SEED_SCENE)
-
-
-@pytest.fixture(scope="module")
-def planner(seed):
-    return Planner(seed)
-
-
-def _pts(scene, names):
-    return [scene.point(n) for n in names]
-
-
 def test_default_colony_finds_the_exact_OB_optimum_for_most_seeds(seed, planner):
-    lengths = [planner.plan(_pts(seed, "OB"), method="aco", aco_params=AcoParams(seed=s)).length for s in range(1, 6)]
+    lengths = [planner.plan(route_points(seed, "OB"), method="aco", aco_params=AcoParams(seed=s)).length for s in range(1, 6)]
     hits = [abs(x - SHORTEST_OB) <= LENGTH_MATCH_TOL for x in lengths]
     assert sum(hits) >= 4, lengths
     # Every run beats the paper's own ant colony result.
@@ -71,11 +56,11 @@ def test_a_seed_reproduces_its_run(seed, planner):
 
 
 def test_the_aco_path_passes_the_checker(seed, planner):
-    res = planner.plan(_pts(seed, "OC"), method="aco", aco_params=AcoParams(ants=20, generations=20))
+    res = planner.plan(route_points(seed, "OC"), method="aco", aco_params=AcoParams(ants=20, generations=20))
     report = check_path(res.path, seed, res.points)
     assert report.ok, report.findings
     assert report.min_clearance >= seed.clearance - 1e-6
-    exact = planner.plan(_pts(seed, "OC"))
+    exact = planner.plan(route_points(seed, "OC"))
     assert res.length >= exact.length - 1e-9
 
 
@@ -96,12 +81,12 @@ def test_convergence_history_is_consistent(seed, planner):
 
 
 def test_json_carries_the_aco_block(seed, planner):
-    res = planner.plan(_pts(seed, "OA"), method="aco", aco_params=AcoParams(ants=9, generations=7, seed=4))
+    res = planner.plan(route_points(seed, "OA"), method="aco", aco_params=AcoParams(ants=9, generations=7, seed=4))
     block = json.loads(json.dumps(res.to_json()))["aco"]
     assert len(block["best_per_generation"]) == 7 and len(block["mean_per_generation"]) == 7
     assert (block["generations"], block["ants"], block["seed"]) == (7, 9, 4)
     assert block["cost"] == pytest.approx(res.length)
-    assert "aco" not in planner.plan(_pts(seed, "OA")).to_json()
+    assert "aco" not in planner.plan(route_points(seed, "OA")).to_json()
 
 
 @pytest.mark.parametrize(
@@ -126,11 +111,11 @@ def test_bad_parameters_are_refused(bad, message):
 
 
 def test_one_ant_one_generation_is_still_a_valid_path_or_a_clear_refusal(seed, planner):
-    exact = planner.plan(_pts(seed, "OB")).length
+    exact = planner.plan(route_points(seed, "OB")).length
     found = 0
     for s in range(10):
         try:
-            res = planner.plan(_pts(seed, "OB"), method="aco", aco_params=AcoParams(ants=1, generations=1, seed=s))
+            res = planner.plan(route_points(seed, "OB"), method="aco", aco_params=AcoParams(ants=1, generations=1, seed=s))
         except NoPathError as err:
             assert "completed no tour in 1 generations of 1 ants" in str(err)
             continue
@@ -164,12 +149,12 @@ def test_straight_line_and_repeated_point():
 
 def test_unknown_method_is_refused(seed, planner):
     with pytest.raises(UnsupportedError, match="unknown method 'ga'"):
-        planner.plan(_pts(seed, "OA"), method="ga")
+        planner.plan(route_points(seed, "OA"), method="ga")
 
 
 def test_multi_point_tour_with_the_goal_heuristic_finds_the_exact_tour(seed, planner):
-    exact = planner.plan(_pts(seed, "OABCO"))
-    res = planner.plan(_pts(seed, "OABCO"), method="aco", aco_params=AcoParams(heuristic="goal", seed=1))
+    exact = planner.plan(route_points(seed, "OABCO"))
+    res = planner.plan(route_points(seed, "OABCO"), method="aco", aco_params=AcoParams(heuristic="goal", seed=1))
     assert check_path(res.path, seed, res.points).ok
     assert res.length == pytest.approx(exact.length, abs=LENGTH_MATCH_TOL)
 
@@ -179,22 +164,22 @@ def test_tours_never_loop_a_waypoint_circle(seed, planner, colony_seed):
     # Seed 3 once drove 6.82 rad round C's circle (an ant's arc in plus its arc
     # out), seed 11's refinement closed such an arc into a full turn; no path
     # may sweep a full turn, and the checker says so.
-    res = planner.plan(_pts(seed, "OABCO"), method="aco", aco_params=AcoParams(seed=colony_seed), check=False)
+    res = planner.plan(route_points(seed, "OABCO"), method="aco", aco_params=AcoParams(seed=colony_seed), check=False)
     report = check_path(res.path, seed, res.points)
     assert report.ok, report.findings
     assert all(abs(s.sweep) < 2 * math.pi for s in res.path.segments if isinstance(s, Arc))
 
 
 def test_multi_point_tour_with_a_small_colony_is_valid(seed, planner):
-    res = planner.plan(_pts(seed, "OAB"), method="aco", aco_params=AcoParams(ants=10, generations=10))
+    res = planner.plan(route_points(seed, "OAB"), method="aco", aco_params=AcoParams(ants=10, generations=10))
     assert check_path(res.path, seed, res.points).ok
-    legs = planner.plan(_pts(seed, "OA")).length + planner.plan(_pts(seed, "AB")).length
+    legs = planner.plan(route_points(seed, "OA")).length + planner.plan(route_points(seed, "AB")).length
     assert res.length >= legs - 1e-9
 
 
 def test_time_objective(seed, planner):
-    exact = planner.plan(_pts(seed, "OA"), objective="time")
-    res = planner.plan(_pts(seed, "OA"), objective="time", method="aco", aco_params=AcoParams(ants=20, generations=20))
+    exact = planner.plan(route_points(seed, "OA"), objective="time")
+    res = planner.plan(route_points(seed, "OA"), objective="time", method="aco", aco_params=AcoParams(ants=20, generations=20))
     assert check_path(res.path, seed, res.points).ok
     assert res.time >= exact.time - 1e-6
     assert res.extras["aco"]["cost"] == pytest.approx(res.time, rel=1e-9)
@@ -278,6 +263,6 @@ def test_plot_convergence_handles_generations_without_tours(tmp_path):
 
 def test_route_params_reach_the_colony(seed, planner):
     # The colony uses the exact planner's waypoint rings: the waypoint is passed on an arc.
-    r = aco_route(planner.graph, _pts(seed, "OAB"), "length", AcoParams(ants=10, generations=5))
-    assert check_path(r.path, seed, _pts(seed, "OAB")).ok
+    r = aco_route(planner.graph, route_points(seed, "OAB"), "length", AcoParams(ants=10, generations=5))
+    assert check_path(r.path, seed, route_points(seed, "OAB")).ok
     assert len(r.chains) == 2

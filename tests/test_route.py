@@ -14,31 +14,16 @@ from planner.errors import NoPathError
 from planner.geometry import Arc
 from planner.plan import Planner, path_time, plan_route
 from planner.scene import PolygonObstacle, Scene
-from planner.scene_io import load_scene
 
-from .common import SEED_SCENE
+from .common import route_points
 from .strategies import free_point, random_scene, scene_seeds
 
 BEST_PUBLISHED_TOUR = 2737.765
 SHORTEST_OA_TIME = 96.0176
 
 
-@pytest.fixture(scope="module")
-def seed():
-    return load_scene(SEED_SCENE)
-
-
-@pytest.fixture(scope="module")
-def planner(seed):
-    return Planner(seed)
-
-
-def _pts(scene, names):
-    return [scene.point(n) for n in names]
-
-
 def test_seed_tour_beats_the_best_published_figure(seed, planner):
-    res = planner.plan(_pts(seed, "OABCO"), labels=list("OABCO"))
+    res = planner.plan(route_points(seed, "OABCO"), labels=list("OABCO"))
     assert res.length < BEST_PUBLISHED_TOUR - 5.0
     assert res.length == pytest.approx(2730.0089, abs=1e-3)
     report = check_path(res.path, seed, res.points)
@@ -46,7 +31,7 @@ def test_seed_tour_beats_the_best_published_figure(seed, planner):
 
 
 def test_seed_tour_passes_each_waypoint_on_an_arc(seed, planner):
-    res = planner.plan(_pts(seed, "OABCO"))
+    res = planner.plan(route_points(seed, "OABCO"))
     for name in "ABC":
         w = seed.point(name)
         on_arc = [s for s in res.path.segments if isinstance(s, Arc) and abs(math.dist(s.center, w) - s.radius) < 1e-6]
@@ -55,13 +40,13 @@ def test_seed_tour_passes_each_waypoint_on_an_arc(seed, planner):
 
 
 def test_tour_is_at_least_the_sum_of_its_legs(seed, planner):
-    tour = planner.plan(_pts(seed, "OABCO")).length
-    legs = sum(planner.plan(_pts(seed, pair)).length for pair in ("OA", "AB", "BC", "CO"))
+    tour = planner.plan(route_points(seed, "OABCO")).length
+    legs = sum(planner.plan(route_points(seed, pair)).length for pair in ("OA", "AB", "BC", "CO"))
     assert legs <= tour <= legs + 3 * 2 * math.pi * seed.min_turn_radius
 
 
 def test_fastest_OA_beats_the_shortest_path_driven_at_the_law(seed, planner):
-    res = planner.plan(_pts(seed, "OA"), objective="time")
+    res = planner.plan(route_points(seed, "OA"), objective="time")
     assert res.time < SHORTEST_OA_TIME - 1.0
     assert res.time == pytest.approx(94.2283, abs=1e-3)
     arcs = [s for s in res.path.segments if isinstance(s, Arc)]
@@ -71,15 +56,15 @@ def test_fastest_OA_beats_the_shortest_path_driven_at_the_law(seed, planner):
 
 @pytest.mark.parametrize("route", ["OB", "OC", "OABCO"])
 def test_fastest_is_never_slower_than_shortest_on_the_seed(seed, planner, route):
-    fast = planner.plan(_pts(seed, route), objective="time")
-    short = planner.plan(_pts(seed, route), objective="length")
+    fast = planner.plan(route_points(seed, route), objective="time")
+    short = planner.plan(route_points(seed, route), objective="length")
     assert fast.time <= short.time + 1e-9
     assert fast.length >= short.length - 1e-6
     assert check_path(fast.path, seed, fast.points).ok
 
 
 def test_json_carries_speed_on_arcs_and_time_on_every_segment(seed, planner):
-    data = planner.plan(_pts(seed, "OA"), objective="time").to_json()
+    data = planner.plan(route_points(seed, "OA"), objective="time").to_json()
     assert data["objective"] == "time"
     assert data["time"] == pytest.approx(sum(s["time"] for s in data["segments"]))
     for seg in data["segments"]:
@@ -89,7 +74,7 @@ def test_json_carries_speed_on_arcs_and_time_on_every_segment(seed, planner):
 
 
 def test_checker_rejects_a_tour_that_misses_a_waypoint_by_a_tenth(seed, planner):
-    res = planner.plan(_pts(seed, "OABCO"))
+    res = planner.plan(route_points(seed, "OABCO"))
     moved = list(res.points)
     moved[2] = (moved[2][0] + 0.1, moved[2][1])
     report = check_path(res.path, seed, moved)
@@ -107,24 +92,24 @@ def test_turn_radius_above_clearance_wraps_corners_at_r_min():
 
 
 def test_back_to_back_repeated_points_are_visited_once(seed, planner):
-    once = planner.plan(_pts(seed, "OAB")).length
-    twice = planner.plan(_pts(seed, "OAAB"))
+    once = planner.plan(route_points(seed, "OAB")).length
+    twice = planner.plan(route_points(seed, "OAAB"))
     assert twice.length == pytest.approx(once, abs=1e-9)
     assert check_path(twice.path, seed, twice.points).ok
-    assert planner.plan(_pts(seed, "OO")).length == 0.0
+    assert planner.plan(route_points(seed, "OO")).length == 0.0
 
 
 def test_returning_to_a_waypoint_needs_a_turn(seed, planner):
-    res = planner.plan(_pts(seed, "OABA"))
+    res = planner.plan(route_points(seed, "OABA"))
     assert check_path(res.path, seed, res.points).ok
-    legs = sum(planner.plan(_pts(seed, pair)).length for pair in ("OA", "AB", "BA"))
+    legs = sum(planner.plan(route_points(seed, pair)).length for pair in ("OA", "AB", "BA"))
     assert legs < res.length <= legs + 2 * 2 * math.pi * seed.min_turn_radius
 
 
 def test_a_waypoint_in_a_corner_of_the_floor_cannot_be_passed_smoothly(seed, planner):
     # O is the floor's corner: no arc of radius >= 10 through it stays on the floor.
     with pytest.raises(NoPathError):
-        planner.plan(_pts(seed, "AOB"))
+        planner.plan(route_points(seed, "AOB"))
 
 
 def test_unreachable_waypoint_has_no_path():
@@ -160,8 +145,8 @@ def test_a_denser_search_finds_no_better_tour(seed, planner):
     three times the candidate angles and topologies change nothing."""
     from planner.route import RouteParams
 
-    dense = Planner(seed, RouteParams(waypoint_angles=72, candidates=12)).plan(_pts(seed, "OABCO"))
-    assert dense.length == pytest.approx(planner.plan(_pts(seed, "OABCO")).length, abs=1e-6)
+    dense = Planner(seed, RouteParams(waypoint_angles=72, candidates=12)).plan(route_points(seed, "OABCO"))
+    assert dense.length == pytest.approx(planner.plan(route_points(seed, "OABCO")).length, abs=1e-6)
 
 
 def test_a_waypoint_arc_that_loops_its_circle_is_split_at_the_waypoint():
