@@ -5,16 +5,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from planner.params import check_range
+
 __all__ = ["PursuitParams"]
 
 
 def _check(name: str, value: float, lo: float, hi: float = math.inf, *, lo_open: bool = False) -> None:
-    ok = math.isfinite(value) and (value > lo if lo_open else value >= lo) and value <= hi
-    if not ok:
-        bound = f"> {lo}" if lo_open else f">= {lo}"
-        if math.isfinite(hi):
-            bound += f" and <= {hi}"
-        raise ValueError(f"PursuitParams.{name} must be finite and {bound}, got {value!r}")
+    check_range("PursuitParams", name, value, lo, hi, lo_open=lo_open)
 
 
 @dataclass(frozen=True, slots=True)

@@ -5,19 +5,14 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from planner.params import check_range
 from planner.tolerances import TRACKING_TOL
 
 __all__ = ["RobotParams", "SimParams"]
 
 
 def _check(owner: str, name: str, value: float, lo: float, hi: float = math.inf, *, lo_open: bool = True) -> None:
-    ok = isinstance(value, (int, float)) and math.isfinite(value) and (value > lo if lo_open else value >= lo)
-    ok = ok and value <= hi
-    if not ok:
-        bound = f"> {lo}" if lo_open else f">= {lo}"
-        if math.isfinite(hi):
-            bound += f" and <= {hi}"
-        raise ValueError(f"{owner}.{name} must be finite and {bound}, got {value!r}")
+    check_range(owner, name, value, lo, hi, lo_open=lo_open)
 
 
 @dataclass(frozen=True, slots=True)
