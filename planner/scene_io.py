@@ -46,7 +46,7 @@ from typing import Any
 import numpy as np
 import shapely
 
-from .errors import RouteError, SceneError
+from .errors import InputFileError, RouteError, SceneError
 from .geometry import Point
 from .scene import CircleObstacle, Obstacle, PolygonObstacle, Scene, signed_area
 from .speed import SpeedLaw
@@ -61,6 +61,7 @@ __all__ = [
     "check_route_point",
     "load_scene",
     "parse_scene",
+    "read_input_text",
     "resolve_point",
     "resolve_route",
     "scene_from_dict",
@@ -649,6 +650,31 @@ def _toml_error_message(message: str, text: str) -> str:
     return f"invalid TOML: {message}{excerpt}"
 
 
+def read_input_text(source: str, max_chars: int, error: type[InputFileError], what: str) -> str:
+    """The UTF-8 text of an input file, read at most ``4 * max_chars`` bytes deep.
+
+    Every problem (missing, unreadable, a directory, too large, not UTF-8) is an
+    ``error(source, "", ...)``: one line naming the file. ``what`` names the kind
+    of file in the directory message. The caller checks the character count.
+    """
+    try:
+        if os.path.isdir(source):
+            raise error(source, "", f"is a directory, not a {what}")
+        size = os.path.getsize(source)
+        if size > 4 * max_chars:
+            raise error(source, "", f"too large: {size} bytes (limit {max_chars} characters)")
+        with open(source, "rb") as fh:
+            raw = fh.read(4 * max_chars + 1)
+    except FileNotFoundError:
+        raise error(source, "", "file not found") from None
+    except OSError as err:
+        raise error(source, "", f"cannot read: {err.strerror or err}") from None
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise error(source, "", f"not UTF-8 text (bad byte at offset {err.start})") from None
+
+
 def load_scene(path: str | os.PathLike) -> Scene:
     """Read, parse and validate the scene file at ``path``.
 
@@ -656,28 +682,7 @@ def load_scene(path: str | os.PathLike) -> Scene:
     missing or unreadable file.
     """
     source = os.fspath(path)
-    try:
-        size = os.path.getsize(source)
-    except FileNotFoundError:
-        raise SceneError(source, "", "file not found") from None
-    except OSError as err:
-        raise SceneError(source, "", f"cannot read: {err.strerror or err}") from None
-    if os.path.isdir(source):
-        raise SceneError(source, "", "is a directory, not a scene file")
-    if size > 4 * MAX_SCENE_CHARS:
-        raise SceneError(source, "", f"too large: {size} bytes (limit {MAX_SCENE_CHARS} characters)")
-    try:
-        with open(source, "rb") as fh:
-            raw = fh.read(4 * MAX_SCENE_CHARS + 1)
-    except FileNotFoundError:
-        raise SceneError(source, "", "file not found") from None
-    except OSError as err:
-        raise SceneError(source, "", f"cannot read: {err.strerror or err}") from None
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError as err:
-        raise SceneError(source, "", f"not UTF-8 text (bad byte at offset {err.start})") from None
-    return parse_scene(text, source)
+    return parse_scene(read_input_text(source, MAX_SCENE_CHARS, SceneError, "scene file"), source)
 
 
 # ----------------------------------------------------------------------------

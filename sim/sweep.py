@@ -69,7 +69,7 @@ from controllers.params import PursuitParams
 from planner.errors import EXIT_INPUT, ArcpathError, InputFileError, SceneError, UnsupportedError
 from planner.generate import RandomSceneParams, random_scene
 from planner.scene import Scene
-from planner.scene_io import load_scene, parse_scene, resolve_route
+from planner.scene_io import load_scene, parse_scene, read_input_text, resolve_route
 
 from .params import RobotParams, SimParams
 from .session import json_safe, run_task
@@ -506,20 +506,7 @@ def load_cases(path: str | os.PathLike) -> list[Case]:
     suffix = pathlib.PurePath(source).suffix.lower()
     if suffix not in (".toml", ".json"):
         raise CaseFileError(source, "", "expected a case file ending in .toml or .json")
-    try:
-        if os.path.isdir(source):
-            raise CaseFileError(source, "", "is a directory, not a case file")
-        if os.path.getsize(source) > 4 * MAX_CASE_FILE_CHARS:
-            raise CaseFileError(source, "", f"too large (limit {MAX_CASE_FILE_CHARS} characters)")
-        raw = pathlib.Path(source).read_bytes()
-    except FileNotFoundError:
-        raise CaseFileError(source, "", "file not found") from None
-    except OSError as err:
-        raise CaseFileError(source, "", f"cannot read: {err.strerror or err}") from None
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError as err:
-        raise CaseFileError(source, "", f"not UTF-8 text (bad byte at offset {err.start})") from None
+    text = read_input_text(source, MAX_CASE_FILE_CHARS, CaseFileError, "case file")
     if len(text) > MAX_CASE_FILE_CHARS:
         raise CaseFileError(source, "", f"too large: {len(text)} characters (limit {MAX_CASE_FILE_CHARS})")
     try:
