@@ -10,6 +10,7 @@ import argparse
 import importlib.util
 from pathlib import Path
 
+from arcpath.commands.common import positive_number, whole_number
 from planner.errors import UnsupportedError
 
 __all__ = ["REPO", "SECTIONS", "add_arguments", "add_parser", "run"]
@@ -20,36 +21,16 @@ REPO = Path(__file__).resolve().parents[2]
 SECTIONS = ("ompl", "visgraph", "aco", "scaling", "sim")
 
 
-def _positive(text: str) -> float:
-    try:
-        x = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not x > 0:
-        raise argparse.ArgumentTypeError(f"must be > 0, got {text}")
-    return x
-
-
-def _count(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {text}")
-    return n
-
-
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """The benchmark options (shared by ``arcpath bench`` and ``python bench/run.py``)."""
     p.add_argument("--sections", nargs="+", choices=SECTIONS, default=list(SECTIONS), metavar="SECTION",
                    help=f"sections to run (default: all of {', '.join(SECTIONS)})")
     p.add_argument("--out", help="report to write (default docs/benchmarks.md; '-' writes none)")
     p.add_argument("--plot", help="scaling plot to write (default docs/scaling.png; '-' writes none)")
-    p.add_argument("--ompl-budgets", nargs="+", type=_positive, default=[1.0, 5.0], metavar="S",
+    p.add_argument("--ompl-budgets", nargs="+", type=positive_number(), default=[1.0, 5.0], metavar="S",
                    help="OMPL time budgets in s (default 1 5)")
-    p.add_argument("--ompl-seeds", type=_count, default=5, help="OMPL runs per budget and planner (default 5)")
-    p.add_argument("--peer-timeout", type=_positive, default=120.0, metavar="S",
+    p.add_argument("--ompl-seeds", type=whole_number, default=5, help="OMPL runs per budget and planner (default 5)")
+    p.add_argument("--peer-timeout", type=positive_number(), default=120.0, metavar="S",
                    help="stop a visibility-graph peer after this many s on one scene (default 120)")
     p.add_argument("--quick", action="store_true",
                    help="a fast smoke run on tiny settings; writes no files unless --out/--plot are given")

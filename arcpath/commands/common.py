@@ -3,13 +3,25 @@
 from __future__ import annotations
 
 import argparse
+import math
 import os
+from collections.abc import Callable
 from pathlib import Path as FilePath
 
 from planner.scene import Scene
 from planner.scene_io import resolve_route
 
-__all__ = ["DEFAULT_SCENE", "LARGE_SCENE_OBSTACLES", "add_scene_args", "load_scene_arg", "output_path", "png_path", "resolve_route"]
+__all__ = [
+    "DEFAULT_SCENE",
+    "LARGE_SCENE_OBSTACLES",
+    "add_scene_args",
+    "load_scene_arg",
+    "output_path",
+    "png_path",
+    "positive_number",
+    "resolve_route",
+    "whole_number",
+]
 
 #: The bundled seed scene.
 DEFAULT_SCENE = FilePath(__file__).resolve().parents[2] / "scenes" / "cumcm2012.toml"
@@ -67,3 +79,30 @@ def load_scene_arg(path: str) -> Scene:
         print(f"arcpath: warning: {path} has {len(scene.obstacles)} obstacles, more than the {LARGE_SCENE_OBSTACLES} "
               "whose planning time is measured; planning may take minutes", file=sys.stderr)
     return scene
+
+
+def positive_number(hi: float = math.inf) -> Callable[[str], float]:
+    """An argparse ``type`` for a finite number in (0, ``hi``]."""
+
+    def parse(text: str) -> float:
+        try:
+            x = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text}: not a number") from None
+        if not (0.0 < x <= hi and math.isfinite(x)):
+            bound = "> 0" if math.isinf(hi) else f"> 0 and <= {hi:g}"
+            raise argparse.ArgumentTypeError(f"{text}: must be {bound}")
+        return x
+
+    return parse
+
+
+def whole_number(text: str) -> int:
+    """An argparse ``type`` for a whole number >= 1."""
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text}: not a whole number") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"{text}: must be >= 1")
+    return n

@@ -15,7 +15,7 @@ import sys
 
 from planner.errors import EXIT_OK, EXIT_RUN_NOT_CLEAN
 
-from .common import add_scene_args, load_scene_arg, png_path, resolve_route
+from .common import add_scene_args, load_scene_arg, png_path, positive_number, resolve_route
 
 __all__ = ["DEFAULT_LOGS_DIR", "add_parser", "add_recording_args", "recording_path", "run", "sim_options"]
 
@@ -27,16 +27,6 @@ def _rrd_name(text: str) -> str:
     if not text.lower().endswith(".rrd"):
         raise argparse.ArgumentTypeError(f"{text}: expected a file name ending in .rrd")
     return text
-
-
-def _positive(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text}: not a number") from None
-    if not (0.0 < value <= 100.0):
-        raise argparse.ArgumentTypeError(f"{text}: must be > 0 and <= 100")
-    return value
 
 
 def add_recording_args(p: argparse.ArgumentParser) -> None:
@@ -86,7 +76,7 @@ def add_parser(sub) -> None:
     p.add_argument("--no-stop-on-rollover", action="store_true",
                    help="keep driving after a rollover (every episode is still counted)")
     adv = p.add_argument_group("advanced (to see the monitors fire)")
-    adv.add_argument("--speed-scale", type=_positive, default=1.0, metavar="FACTOR",
+    adv.add_argument("--speed-scale", type=positive_number(100.0), default=1.0, metavar="FACTOR",
                      help="multiply the controller's speed and turn-rate commands by FACTOR (default 1)")
     adv.add_argument("--no-turn-limit", action="store_true",
                      help="disable the controller's turn-speed limits: drive v0 through the turns")

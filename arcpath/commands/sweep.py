@@ -28,22 +28,12 @@ import time
 
 from planner.errors import EXIT_BUG, EXIT_OK, EXIT_RUN_NOT_CLEAN
 
-from .common import output_path
+from .common import output_path, whole_number
 
 __all__ = ["add_parser", "run"]
 
 #: Failed cases listed on stderr, at most.
 _MAX_LISTED = 20
-
-
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text}: not an integer") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"{text}: must be >= 1")
-    return value
 
 
 def add_parser(sub) -> None:
@@ -56,7 +46,7 @@ def add_parser(sub) -> None:
     )
     p.add_argument("cases", metavar="CASES_FILE", help="the case file (.toml or .json)")
     where = p.add_mutually_exclusive_group()
-    where.add_argument("--workers", type=_positive_int, metavar="N",
+    where.add_argument("--workers", type=whole_number, metavar="N",
                        help=f"processes of the local pool (default: the CPU count, {os.cpu_count()}); "
                        "1 runs the cases in this process")
     where.add_argument("--scheduler", metavar="ADDRESS",
