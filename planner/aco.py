@@ -61,12 +61,11 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .checker import check_path
 from .errors import NoPathError
 from .geometry import Line, Path, Point
 from .graph import Circle, TangentGraph
 from .route import RouteParams, _as_stops, _chain_stops, _layers, _refine, _terminals
-from .search import CostModel, QueryGraph, SearchResult, _arc_ok, assemble
+from .search import CostModel, QueryGraph, SearchResult, _arc_ok
 from .tangents import TWO_PI
 from .tolerances import GEOMETRY_TOL
 
@@ -514,7 +513,6 @@ def aco_route(
             f"({dead} dead ends): use more ants, generations or max_steps"
         )
     pairs: list = []
-    unrefined: list = []
     src = 0
     for leg, ch in zip(legs, best_chains):
         ti = int(leg.term[ch[-1]])
@@ -522,13 +520,8 @@ def aco_route(
                            [leg.sources[src]], [leg.targets[ti]])
         stops = _chain_stops(res, 0, leg.q.n_static)
         pairs = pairs[:-1] + stops if pairs else stops
-        unrefined += assemble(res, 0, leg.q.n_static)
         src = ti
     cost, path = _refine(graph, _as_stops(pairs), cost_model, route_params)
-    if not check_path(path, graph.scene, points).ok:
-        # The placement refinement can close a waypoint's arc into a full
-        # loop, which no path may drive; the tour as the ants drove it stands.
-        cost, path = best_cost, Path(tuple(unrefined))
     return AcoResult(
         path, float(cost), best_cost, tuple(tuple(int(e) for e in ch) for ch in best_chains), tuple(best_hist),
         tuple(mean_hist), tuple(done_hist), dead, best_gen, params, objective,

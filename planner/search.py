@@ -17,8 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import NoPathError
-from .geometry import Arc, Line, Path, Point, Segment
+from .geometry import Arc, Line, Segment
 from .graph import (
     _ARC_SLACK,
     Circle,
@@ -34,7 +33,7 @@ from .scene import Scene
 from .tangents import TWO_PI, ccw_gap, tangent_segments
 from .tolerances import GEOMETRY_TOL
 
-__all__ = ["CostModel", "QueryGraph", "SearchResult", "Terminal", "assemble", "search", "shortest_path", "sweep_between"]
+__all__ = ["CostModel", "QueryGraph", "SearchResult", "Terminal", "assemble", "search", "sweep_between"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -214,10 +213,6 @@ class QueryGraph:
     def tangents(self) -> _Tangents:
         """Every tangent worked out so far."""
         return self._store.view()
-
-    @property
-    def line_cost(self) -> np.ndarray:
-        return self.cost.line(self.tangents.length)
 
     def orient_of(self, circle: int, orient: float) -> float:
         """Points have one orientation, stored as +1."""
@@ -454,19 +449,3 @@ def assemble(result: SearchResult, ti: int, n_static: int, *, include_source_arc
         last = chain[-1]
         arc(circles[n_static + tgt.circle], float(t.a2[last]), tgt.angle, float(t.s_to[last]))
     return segs
-
-
-def shortest_path(graph: TangentGraph, start: Point, goal: Point, objective: str = "length") -> Path:
-    """Exact best line–arc path from ``start`` to ``goal`` (free headings) over ``graph``.
-
-    Raises :class:`NoPathError` when the grown obstacles separate them.
-    """
-    start, goal = (float(start[0]), float(start[1])), (float(goal[0]), float(goal[1]))
-    if math.dist(start, goal) <= GEOMETRY_TOL:
-        return Path((Line(start, goal),))
-    extra = [Circle(start, 0.0, "point", -1, start), Circle(goal, 0.0, "point", -1, goal)]
-    cost = CostModel.for_scene(graph.scene, objective)
-    res = search(graph, extra, [Terminal(0)], [Terminal(1)], cost, stop_at_first=True)
-    if res.chains[0] is None:
-        raise NoPathError()
-    return Path(tuple(assemble(res, 0, len(graph.circles))))
