@@ -20,7 +20,7 @@ import re  # noqa: E402
 import sys  # noqa: E402
 from typing import NoReturn, Sequence
 
-from planner.errors import EXIT_INPUT, ArcpathError  # noqa: E402
+from arcpath.planner.errors import EXIT_INPUT, ArcpathError  # noqa: E402
 
 __all__ = ["COMMANDS", "main"]
 

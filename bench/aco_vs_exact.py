@@ -35,13 +35,13 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from planner.aco import AcoParams
-from planner.checker import check_path
-from planner.errors import NoPathError
-from planner.generate import RandomSceneParams, random_scene
-from planner.plan import Planner
-from planner.scene_io import load_scene
-from planner.tolerances import LENGTH_MATCH_TOL
+from arcpath.planner.aco import AcoParams
+from arcpath.planner.checker import check_path
+from arcpath.planner.errors import NoPathError
+from arcpath.planner.generate import RandomSceneParams, random_scene
+from arcpath.planner.plan import Planner
+from arcpath.planner.scene_io import load_scene
+from arcpath.planner.tolerances import LENGTH_MATCH_TOL
 
 __all__ = ["Query", "Score", "main", "run_config"]
 

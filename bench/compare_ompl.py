@@ -40,7 +40,7 @@ def _seeds(n: int) -> str:
 
 
 def _job(scene, result, planner: str, budget: float, seed: int) -> dict:
-    from planner.scene import CircleObstacle
+    from arcpath.planner.scene import CircleObstacle
 
     path = result.path
     return {
@@ -64,8 +64,8 @@ def run(*, budgets: Sequence[float] = (1.0, 5.0), seeds: int = 5, goals: Sequenc
     from plan_speed import time_call
 
     from arcpath.commands.common import DEFAULT_SCENE
-    from planner.plan import Planner
-    from planner.scene_io import load_scene
+    from arcpath.planner.plan import Planner
+    from arcpath.planner.scene_io import load_scene
 
     t_start = time.perf_counter()
     title = "1. Against OMPL (sampling-based, Dubins car)"

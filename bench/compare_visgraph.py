@@ -56,8 +56,8 @@ PEERS = (
 
 def point_robot_scene(obstacles: int, seed: int):
     """A ``random_scene`` with clearance 0, turning radius 0 and its circles dropped."""
-    from planner.generate import RandomSceneParams, random_scene
-    from planner.scene import CircleObstacle
+    from arcpath.planner.generate import RandomSceneParams, random_scene
+    from arcpath.planner.scene import CircleObstacle
 
     scene = random_scene(RandomSceneParams(obstacles, seed, clearance=0.0, min_turn_radius=0.0))
     polys = tuple(ob for ob in scene.obstacles if not isinstance(ob, CircleObstacle))
@@ -66,7 +66,7 @@ def point_robot_scene(obstacles: int, seed: int):
 
 def arcpath_lengths(scene, queries: Sequence[tuple[str, str]] = QUERIES, *, planner=None) -> list[float]:
     """arcpath's checked shortest lengths (u) for ``queries`` on one Planner (a new one by default)."""
-    from planner.plan import Planner
+    from arcpath.planner.plan import Planner
 
     planner = planner if planner is not None else Planner(scene)
     return [planner.plan([scene.point(a), scene.point(b)], labels=[a, b]).length for a, b in queries]
@@ -97,7 +97,7 @@ def run(*, sizes: Sequence[int] = (10, 100, 300, 1000), seed: int = 1, timeout_s
     """The point-robot section (see the module docstring)."""
     from plan_speed import time_call
 
-    from planner.plan import Planner
+    from arcpath.planner.plan import Planner
 
     t_start = time.perf_counter()
     title = "2. Point robots: against visibility-graph libraries"

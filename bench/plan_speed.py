@@ -120,9 +120,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     from report import cpu_count_text, cpu_model, load_average
 
     from arcpath.commands.common import DEFAULT_SCENE, resolve_route
-    from planner.graph import build_graph
-    from planner.plan import Planner
-    from planner.scene_io import load_scene
+    from arcpath.planner.graph import build_graph
+    from arcpath.planner.plan import Planner
+    from arcpath.planner.scene_io import load_scene
 
     # Whole process, with the bare interpreter start and a CLI-import-only process in the same rounds.
     baseline, imports, process, tour, fastest, colony = time_processes(

@@ -44,9 +44,9 @@ def measure(n: int, seed: int, repeats: int, size: float | None = None) -> dict:
     """Time and memory of planning O -> Z on ``random_scene(n, seed, size)`` in this process."""
     import tracemalloc
 
-    from planner.generate import RandomSceneParams, random_scene
-    from planner.plan import Planner
-    from planner.scene import CircleObstacle
+    from arcpath.planner.generate import RandomSceneParams, random_scene
+    from arcpath.planner.plan import Planner
+    from arcpath.planner.scene import CircleObstacle
 
     scene = random_scene(RandomSceneParams(n, seed, size))
     pts = [scene.point("O"), scene.point("Z")]
@@ -167,8 +167,8 @@ def plot(rows: list[dict], processes: list[dict], out: Path) -> None:
 def _processes(runs: int, log: Callable[[str], None]) -> list[dict]:
     from plan_speed import time_processes
 
-    from planner.generate import RandomSceneParams, random_scene
-    from planner.scene_io import scene_to_toml
+    from arcpath.planner.generate import RandomSceneParams, random_scene
+    from arcpath.planner.scene_io import scene_to_toml
 
     arcpath = Path(sys.executable).with_name("arcpath")
     cmd = [str(arcpath)] if arcpath.exists() else [sys.executable, "-m", "arcpath"]
@@ -197,7 +197,7 @@ def _processes(runs: int, log: Callable[[str], None]) -> list[dict]:
 def run(*, sizes: Sequence[int] = (10, 30, 100, 300, 1000), seed: int = 0, repeats: int = 3, process_runs: int = 3,
         plot_path: Path | None = None, plot_link: str | None = None, log: Callable[[str], None] = print) -> Section:
     """The scaling section (see the module docstring)."""
-    from planner.graph import LAZY_CIRCLES
+    from arcpath.planner.graph import LAZY_CIRCLES
 
     t_start = time.perf_counter()
     title = "4. Scaling with the number of obstacles"

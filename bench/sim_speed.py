@@ -1,7 +1,7 @@
 """How fast a simulated run is on this machine, with and without its recording.
 
 Plans the seed task (default ``O -> A``, shortest) once, then simulates it
-with :func:`sim.session.simulate_plan` at the default 240 Hz physics step,
+with :func:`arcpath.session.simulate_plan` at the default 240 Hz physics step,
 alternating runs without a recording and with one (``.rrd`` to a temporary
 directory, opened, written and finished inside the timed call), so a change
 in the machine's load hits both alike. Reports the median wall times, the
@@ -52,10 +52,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     from report import cpu_count_text, load_average
 
     from arcpath.commands.common import DEFAULT_SCENE, resolve_route
-    from planner.plan import Planner
-    from planner.scene_io import load_scene
-    from sim.params import SimParams
-    from sim.session import simulate_plan
+    from arcpath.planner.plan import Planner
+    from arcpath.planner.scene_io import load_scene
+    from arcpath.sim.params import SimParams
+    from arcpath.session import simulate_plan
 
     scene = load_scene(DEFAULT_SCENE)
     labels, points = resolve_route(scene, args.route)

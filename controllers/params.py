@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from planner.params import check_range
+from arcpath.planner.params import check_range
 
 __all__ = ["PursuitParams"]
 

@@ -23,8 +23,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from planner.geometry import Arc, Line, Path, Point, Segment
-from planner.speed import SpeedLaw
+from arcpath.planner.geometry import Arc, Line, Path, Point, Segment
+from arcpath.planner.speed import SpeedLaw
 
 from .params import PursuitParams
 from .speed_profile import SpeedProfile, regulated_speed, speed_limit_profile

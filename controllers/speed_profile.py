@@ -19,8 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner.geometry import Arc, Path
-from planner.speed import SpeedLaw
+from arcpath.planner.geometry import Arc, Path
+from arcpath.planner.speed import SpeedLaw
 
 from .params import PursuitParams
 

@@ -17,10 +17,10 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
-from planner.geometry import Arc, Line, Path
-from planner.scene import CircleObstacle, PolygonObstacle, Scene
-from planner.speed import SpeedLaw
-from planner.tolerances import SPEED_TOL
+from arcpath.planner.geometry import Arc, Line, Path
+from arcpath.planner.scene import CircleObstacle, PolygonObstacle, Scene
+from arcpath.planner.speed import SpeedLaw
+from arcpath.planner.tolerances import SPEED_TOL
 
 from .types import Event
 

@@ -5,8 +5,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from planner.params import check_range
-from planner.tolerances import TRACKING_TOL
+from arcpath.planner.params import check_range
+from arcpath.planner.tolerances import TRACKING_TOL
 
 __all__ = ["RobotParams", "SimParams"]
 

@@ -12,10 +12,10 @@ import os
 
 import numpy as np
 
-from planner.geometry import Path
-from planner.plot import draw_path, draw_scene
-from planner.scene import Scene
-from planner.tolerances import SPEED_TOL
+from arcpath.planner.geometry import Path
+from arcpath.planner.plot import draw_path, draw_scene
+from arcpath.planner.scene import Scene
+from arcpath.planner.tolerances import SPEED_TOL
 
 from .types import SimResult
 

@@ -49,9 +49,9 @@ from shapely.geometry import Point as _ShapelyPoint
 from shapely.geometry import Polygon as _ShapelyPolygon
 from shapely.ops import unary_union
 
-from planner.errors import EXIT_INPUT, ArcpathError
-from planner.geometry import Path
-from planner.scene import CircleObstacle, PolygonObstacle, Scene
+from arcpath.planner.errors import EXIT_INPUT, ArcpathError
+from arcpath.planner.geometry import Path
+from arcpath.planner.scene import CircleObstacle, PolygonObstacle, Scene
 
 from .types import STEP_KEYS
 

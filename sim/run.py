@@ -17,12 +17,12 @@ from collections.abc import Callable
 
 import numpy as np
 
-from controllers.drive import wheel_speeds
-from controllers.params import PursuitParams
-from controllers.pursuit import Pose, PurePursuitController
-from planner.geometry import Path
-from planner.scene import Scene
-from planner.speed import SpeedLaw
+from arcpath.controllers.drive import wheel_speeds
+from arcpath.controllers.params import PursuitParams
+from arcpath.controllers.pursuit import Pose, PurePursuitController
+from arcpath.planner.geometry import Path
+from arcpath.planner.scene import Scene
+from arcpath.planner.speed import SpeedLaw
 
 from .monitors import ClearanceMonitor, RolloverMonitor, TrackingMonitor, invalid_state
 from .params import RobotParams, SimParams

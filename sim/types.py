@@ -12,8 +12,8 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-from planner.geometry import Path, Point
-from planner.scene import Scene
+from arcpath.planner.geometry import Path, Point
+from arcpath.planner.scene import Scene
 
 __all__ = [
     "END_GOAL",

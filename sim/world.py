@@ -25,10 +25,10 @@ import pymunk
 import shapely
 from shapely.geometry import Polygon as _ShapelyPolygon
 
-from controllers.drive import body_speeds
-from planner.geometry import Point
-from planner.scene import CircleObstacle, PolygonObstacle, Scene, signed_area
-from planner.tolerances import GEOMETRY_TOL
+from arcpath.controllers.drive import body_speeds
+from arcpath.planner.geometry import Point
+from arcpath.planner.scene import CircleObstacle, PolygonObstacle, Scene, signed_area
+from arcpath.planner.tolerances import GEOMETRY_TOL
 
 from .params import RobotParams
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from planner.scene import Scene
+from arcpath.planner.scene import Scene
 
 __all__ = ["REPO", "SEED_SCENE", "seed_scene"]
 
@@ -17,7 +17,7 @@ SEED_SCENE = REPO / "scenes" / "cumcm2012.toml"
 
 def seed_scene() -> Scene:
     """The seed scene, freshly loaded from :data:`SEED_SCENE`."""
-    from planner.scene_io import load_scene
+    from arcpath.planner.scene_io import load_scene
 
     return load_scene(SEED_SCENE)
 
@@ -26,9 +26,9 @@ def seed_scene() -> Scene:
 
 import math as _math
 
-from planner.geometry import Arc as _Arc
-from planner.geometry import Line as _Line
-from planner.geometry import Path as _Path
+from arcpath.planner.geometry import Arc as _Arc
+from arcpath.planner.geometry import Line as _Line
+from arcpath.planner.geometry import Path as _Path
 
 __all__ += ["build_path"]
 

@@ -30,6 +30,6 @@ def seed():
 @pytest.fixture(scope="module")
 def planner(seed):
     """A Planner on the seed scene, its tangent graphs shared by the module's tests."""
-    from planner.plan import Planner
+    from arcpath.planner.plan import Planner
 
     return Planner(seed)

@@ -14,7 +14,7 @@ import numpy as np
 import shapely
 from shapely import STRtree
 
-from planner.scene import CircleObstacle, Scene
+from arcpath.planner.scene import CircleObstacle, Scene
 
 __all__ = ["grown_obstacles", "visibility_length"]
 

@@ -8,7 +8,7 @@ import numpy as np
 import shapely
 from hypothesis import strategies as st
 
-from planner.scene import CircleObstacle, PolygonObstacle, Scene
+from arcpath.planner.scene import CircleObstacle, PolygonObstacle, Scene
 
 __all__ = ["SIZE", "free_point", "random_scene", "scene_seeds"]
 

@@ -12,14 +12,14 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from arcpath.cli import main
-from planner.aco import AcoParams, aco_path, aco_route
-from planner.checker import check_path
-from planner.errors import EXIT_INPUT, EXIT_OK, NoPathError, UnsupportedError
-from planner.geometry import Arc
-from planner.plan import Planner
-from planner.plot import plot_convergence
-from planner.scene import PolygonObstacle, Scene
-from planner.tolerances import LENGTH_MATCH_TOL
+from arcpath.planner.aco import AcoParams, aco_path, aco_route
+from arcpath.planner.checker import check_path
+from arcpath.planner.errors import EXIT_INPUT, EXIT_OK, NoPathError, UnsupportedError
+from arcpath.planner.geometry import Arc
+from arcpath.planner.plan import Planner
+from arcpath.planner.plot import plot_convergence
+from arcpath.planner.scene import PolygonObstacle, Scene
+from arcpath.planner.tolerances import LENGTH_MATCH_TOL
 
 from .common import SEED_SCENE, route_points
 from .strategies import free_point, random_scene, scene_seeds

@@ -30,7 +30,7 @@ def test_arcpath_bench_rejects_an_unknown_section():
 def test_point_robot_scene_has_no_circles_and_zero_clearance():
     from compare_visgraph import point_robot_scene
 
-    from planner.scene import CircleObstacle
+    from arcpath.planner.scene import CircleObstacle
 
     scene = point_robot_scene(10, 1)
     assert scene.clearance == 0 and scene.min_turn_radius == 0
@@ -41,7 +41,7 @@ def test_arcpath_point_robot_length_is_the_visibility_graph_length():
     # Three squares in a row between O and Z: the shortest path hugs their corners.
     from compare_visgraph import arcpath_lengths
 
-    from planner.scene import PolygonObstacle, Scene
+    from arcpath.planner.scene import PolygonObstacle, Scene
 
     squares = tuple(PolygonObstacle(f"s{i}", ((x, 40.0), (x + 20.0, 40.0), (x + 20.0, 60.0), (x, 60.0)))
                     for i, x in enumerate((20.0, 50.0, 80.0)))

@@ -12,7 +12,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from planner.checker import (
+from arcpath.planner.checker import (
     CheckReport,
     CheckTolerances,
     Finding,
@@ -20,9 +20,9 @@ from planner.checker import (
     format_report,
     sampled_min_clearance,
 )
-from planner.geometry import Arc, Line, Path
-from planner.scene import CircleObstacle, PolygonObstacle, Scene
-from planner.tolerances import LENGTH_MATCH_TOL
+from arcpath.planner.geometry import Arc, Line, Path
+from arcpath.planner.scene import CircleObstacle, PolygonObstacle, Scene
+from arcpath.planner.tolerances import LENGTH_MATCH_TOL
 
 # ---------------------------------------------------------------------------
 # Scenes and paths built by hand.

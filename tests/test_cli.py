@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 
 from arcpath.cli import main
-from planner.errors import EXIT_INPUT, EXIT_NO_PATH, EXIT_OK
+from arcpath.planner.errors import EXIT_INPUT, EXIT_NO_PATH, EXIT_OK
 
 from .common import REPO, SEED_SCENE
 

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from controllers import (
+from arcpath.controllers import (
     Pose,
     PurePursuitController,
     PursuitParams,
@@ -25,8 +25,8 @@ from controllers import (
     speed_limit_profile,
     wheel_speeds,
 )
-from planner.geometry import Arc, Line, Path
-from planner.speed import SpeedLaw
+from arcpath.planner.geometry import Arc, Line, Path
+from arcpath.planner.speed import SpeedLaw
 from tests.common import build_path
 
 LAW = SpeedLaw()

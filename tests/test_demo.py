@@ -1,4 +1,4 @@
-"""``arcpath demo`` and :func:`sim.demo.run_demo`: the five seed tasks, their
+"""``arcpath demo`` and :func:`arcpath.demo.run_demo`: the five seed tasks, their
 files, the results table (markdown and strict JSON), not-clean runs, an
 unwritable logs directory, Ctrl-C."""
 
@@ -9,9 +9,9 @@ import math
 
 import pytest
 
-from planner.errors import EXIT_INPUT, EXIT_RUN_NOT_CLEAN
-from planner.tolerances import LENGTH_MATCH_TOL
-from sim.demo import (
+from arcpath.planner.errors import EXIT_INPUT, EXIT_RUN_NOT_CLEAN
+from arcpath.planner.tolerances import LENGTH_MATCH_TOL
+from arcpath.demo import (
     RESULTS_JSON,
     RESULTS_MD,
     SEED_TASKS,
@@ -21,9 +21,9 @@ from sim.demo import (
     check_logs_dir,
     run_demo,
 )
-from sim.params import SimParams
-from sim.recording import read_recording
-from sim.session import RecordingPathError
+from arcpath.sim.params import SimParams
+from arcpath.sim.recording import read_recording
+from arcpath.session import RecordingPathError
 
 from .common import run_arcpath, seed_scene, strict_json
 
@@ -141,13 +141,13 @@ def test_progress_names_each_task(demo):
 
 
 def test_unwritable_logs_dir_fails_before_any_work(tmp_path, monkeypatch):
-    import sim.demo
+    import arcpath.demo
 
     def boom(*args, **kwargs):
         raise AssertionError("worked although the logs directory cannot be written")
 
-    monkeypatch.setattr(sim.demo, "run_task", boom)
-    monkeypatch.setattr(sim.demo.Planner, "plan", boom)
+    monkeypatch.setattr(arcpath.demo, "run_task", boom)
+    monkeypatch.setattr(arcpath.demo.Planner, "plan", boom)
     blocker = tmp_path / "a-file"
     blocker.write_text("not a directory")
     with pytest.raises(RecordingPathError, match="not a directory") as err:
@@ -172,7 +172,7 @@ def test_check_logs_dir_creates_a_missing_directory(tmp_path):
 
 
 def test_a_run_that_is_not_clean_is_a_row_and_exit_4(tmp_path, monkeypatch):
-    import sim.demo
+    import arcpath.demo
 
     fast = SimParams(speed_scale=1.5)  # the controller overdrives the turns: a rollover stops the run
     reports = []
@@ -181,7 +181,7 @@ def test_a_run_that_is_not_clean_is_a_row_and_exit_4(tmp_path, monkeypatch):
         reports.append(run_demo(*args, **kwargs, tasks=QUICK, sim_params=fast))
         return reports[-1]
 
-    monkeypatch.setattr(sim.demo, "run_demo", quick_demo)
+    monkeypatch.setattr(arcpath.demo, "run_demo", quick_demo)
     rc, out, err = run_arcpath(["demo", "--logs", str(tmp_path)])
     assert rc == EXIT_RUN_NOT_CLEAN
     assert out.startswith("| task |") and "O→A (fastest)" in out and "**no**" in out
@@ -256,14 +256,14 @@ def test_interrupt_keeps_what_was_done(tmp_path):
 
 def test_cli_interrupt_exits_130_and_says_what_was_done(tmp_path, monkeypatch):
     import arcpath.progress
-    import sim.demo
+    import arcpath.demo
 
     def interrupt(self, fraction, note=""):
         if fraction > 0.0:
             raise KeyboardInterrupt
 
     monkeypatch.setattr(arcpath.progress.ProgressBar, "__call__", interrupt)
-    monkeypatch.setattr(sim.demo, "run_demo", functools.partial(sim.demo.run_demo, tasks=QUICK))
+    monkeypatch.setattr(arcpath.demo, "run_demo", functools.partial(arcpath.demo.run_demo, tasks=QUICK))
     rc, out, err = run_arcpath(["demo", "--logs", str(tmp_path), "--progress"])
     assert rc == 130 and out == ""
     assert "interrupted during O→A (fastest): 0 of 1 tasks finished" in err and str(tmp_path / RESULTS_JSON) in err

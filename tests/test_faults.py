@@ -30,13 +30,13 @@ import time
 
 import pytest
 
-from planner.errors import EXIT_INPUT, EXIT_RUN_NOT_CLEAN
-from planner.plan import Planner
-from sim.params import RobotParams, SimParams
-from sim.recording import RunRecorder, read_recording
-from sim.session import RECORDING_BYTES_PER_STEP, recording_budget, run_task
-from sim.types import END_INVALID, END_TIME_LIMIT
-from sim.world import World
+from arcpath.planner.errors import EXIT_INPUT, EXIT_RUN_NOT_CLEAN
+from arcpath.planner.plan import Planner
+from arcpath.sim.params import RobotParams, SimParams
+from arcpath.sim.recording import RunRecorder, read_recording
+from arcpath.session import RECORDING_BYTES_PER_STEP, recording_budget, run_task
+from arcpath.sim.types import END_INVALID, END_TIME_LIMIT
+from arcpath.sim.world import World
 
 from .common import REPO, SEED_SCENE, run_arcpath, seed_scene
 
@@ -207,30 +207,30 @@ def test_sigint_during_demo_keeps_finished_recordings_and_closes_the_partial_one
 
 
 def _no_work(monkeypatch):
-    import sim.session
+    import arcpath.session
 
     def boom(*args, **kwargs):
         raise AssertionError("worked although the recording cannot be written")
 
-    monkeypatch.setattr(sim.session, "simulate", boom)
+    monkeypatch.setattr(arcpath.session, "simulate", boom)
     return boom
 
 
 def _free_space(monkeypatch, free: int):
     import shutil
 
-    import sim.session
+    import arcpath.session
 
     usage = shutil.disk_usage(".")
-    monkeypatch.setattr(sim.session.shutil, "disk_usage",
+    monkeypatch.setattr(arcpath.session.shutil, "disk_usage",
                         lambda path: type(usage)(usage.total, usage.total - free, free))
 
 
 def test_a_full_disk_is_refused_before_planning(tmp_path, monkeypatch):
-    import sim.session
+    import arcpath.session
 
     boom = _no_work(monkeypatch)
-    monkeypatch.setattr(sim.session.Planner, "plan", boom)
+    monkeypatch.setattr(arcpath.session.Planner, "plan", boom)
     _free_space(monkeypatch, 0)
     rc, out, err = run_arcpath(["simulate", *SHORT, "--rrd", str(tmp_path / "x.rrd")])
     assert rc == EXIT_INPUT and out == ""

@@ -23,11 +23,11 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from planner import scene_io
-from planner.errors import EXIT_INPUT, SceneError
-from planner.scene import CircleObstacle, PolygonObstacle, Scene
-from planner.scene_io import load_scene, parse_scene, scene_from_dict, scene_to_toml
-from planner.tolerances import MAX_COORDINATE
+from arcpath.planner import scene_io
+from arcpath.planner.errors import EXIT_INPUT, SceneError
+from arcpath.planner.scene import CircleObstacle, PolygonObstacle, Scene
+from arcpath.planner.scene_io import load_scene, parse_scene, scene_from_dict, scene_to_toml
+from arcpath.planner.tolerances import MAX_COORDINATE
 
 from .common import SEED_SCENE, run_arcpath
 

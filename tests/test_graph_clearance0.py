@@ -6,8 +6,8 @@ import math
 
 import numpy as np
 
-from planner.graph import _obstacle_index, _segments_clear
-from planner.scene import PolygonObstacle, Scene
+from arcpath.planner.graph import _obstacle_index, _segments_clear
+from arcpath.planner.scene import PolygonObstacle, Scene
 
 
 def _ring_scene(clearance: float) -> tuple[Scene, np.ndarray]:

@@ -9,13 +9,13 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from planner.checker import check_path
-from planner.errors import NoPathError
-from planner.geometry import Arc, Line
-from planner.plan import Planner, plan_route
-from planner.scene import CircleObstacle, PolygonObstacle, Scene
-from planner.scene_io import load_scene
-from planner.tolerances import LENGTH_MATCH_TOL
+from arcpath.planner.checker import check_path
+from arcpath.planner.errors import NoPathError
+from arcpath.planner.geometry import Arc, Line
+from arcpath.planner.plan import Planner, plan_route
+from arcpath.planner.scene import CircleObstacle, PolygonObstacle, Scene
+from arcpath.planner.scene_io import load_scene
+from arcpath.planner.tolerances import LENGTH_MATCH_TOL
 
 from .common import SEED_SCENE
 from .reference import visibility_length

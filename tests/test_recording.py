@@ -16,10 +16,10 @@ from shapely.geometry import LineString
 from shapely.geometry import Point as ShapelyPoint
 from shapely.geometry import Polygon as ShapelyPolygon
 
-from planner.geometry import Arc, Line, Path
-from planner.scene import CircleObstacle, PolygonObstacle, Scene
-from planner.speed import SpeedLaw
-from sim.recording import (
+from arcpath.planner.geometry import Arc, Line, Path
+from arcpath.planner.scene import CircleObstacle, PolygonObstacle, Scene
+from arcpath.planner.speed import SpeedLaw
+from arcpath.sim.recording import (
     STEP_KEYS,
     RecordingParams,
     ReplayError,

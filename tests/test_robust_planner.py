@@ -19,13 +19,13 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from planner.checker import check_path
-from planner.errors import NoPathError, RouteError
-from planner.geometry import Arc, Line, Path
-from planner.plan import Planner, plan_route
-from planner.scene import CircleObstacle, PolygonObstacle, Scene
-from planner.scene_io import check_route_point
-from planner.tolerances import (
+from arcpath.planner.checker import check_path
+from arcpath.planner.errors import NoPathError, RouteError
+from arcpath.planner.geometry import Arc, Line, Path
+from arcpath.planner.plan import Planner, plan_route
+from arcpath.planner.scene import CircleObstacle, PolygonObstacle, Scene
+from arcpath.planner.scene_io import check_route_point
+from arcpath.planner.tolerances import (
     CLEARANCE_TOL,
     JOIN_TOL,
     MAX_COORDINATE,

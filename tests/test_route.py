@@ -9,11 +9,11 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from planner.checker import check_path
-from planner.errors import NoPathError
-from planner.geometry import Arc
-from planner.plan import Planner, path_time, plan_route
-from planner.scene import PolygonObstacle, Scene
+from arcpath.planner.checker import check_path
+from arcpath.planner.errors import NoPathError
+from arcpath.planner.geometry import Arc
+from arcpath.planner.plan import Planner, path_time, plan_route
+from arcpath.planner.scene import PolygonObstacle, Scene
 
 from .common import route_points
 from .strategies import free_point, random_scene, scene_seeds
@@ -143,7 +143,7 @@ def test_random_tours_are_valid_and_bounded_by_their_legs(seed, n):
 def test_a_denser_search_finds_no_better_tour(seed, planner):
     """The tour is the global optimum, not an artefact of the waypoint grid:
     three times the candidate angles and topologies change nothing."""
-    from planner.route import RouteParams
+    from arcpath.planner.route import RouteParams
 
     dense = Planner(seed, RouteParams(waypoint_angles=72, candidates=12)).plan(route_points(seed, "OABCO"))
     assert dense.length == pytest.approx(planner.plan(route_points(seed, "OABCO")).length, abs=1e-6)
@@ -152,9 +152,9 @@ def test_a_denser_search_finds_no_better_tour(seed, planner):
 def test_a_waypoint_arc_that_loops_its_circle_is_split_at_the_waypoint():
     """Coming in past the waypoint and leaving before it drives more than a
     full turn on the waypoint's circle: two arcs, each under a turn."""
-    from planner.graph import Circle
-    from planner.route import RouteParams, _Refiner, _Stop
-    from planner.search import CostModel
+    from arcpath.planner.graph import Circle
+    from arcpath.planner.route import RouteParams, _Refiner, _Stop
+    from arcpath.planner.search import CostModel
 
     scene = Scene("open", (-100, -100, 100, 100), 10.0, 10.0)
     start, w, goal = (30.0, -10.0), (0.0, 0.0), (-30.0, -5.0)

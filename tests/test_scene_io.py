@@ -6,10 +6,10 @@ import math
 
 import pytest
 
-from planner import scene_io
-from planner.errors import EXIT_INPUT, RouteError, SceneError
-from planner.scene import CircleObstacle, PolygonObstacle, Scene, signed_area
-from planner.scene_io import (
+from arcpath.planner import scene_io
+from arcpath.planner.errors import EXIT_INPUT, RouteError, SceneError
+from arcpath.planner.scene import CircleObstacle, PolygonObstacle, Scene, signed_area
+from arcpath.planner.scene_io import (
     check_route_point,
     load_scene,
     parse_scene,
@@ -17,8 +17,8 @@ from planner.scene_io import (
     scene_from_dict,
     scene_to_toml,
 )
-from planner.speed import SpeedLaw
-from planner.tolerances import CLEARANCE_TOL
+from arcpath.planner.speed import SpeedLaw
+from arcpath.planner.tolerances import CLEARANCE_TOL
 
 from .common import SEED_SCENE, seed_scene
 

@@ -10,21 +10,21 @@ import numpy as np
 import pytest
 import shapely
 
-from controllers import PursuitParams, project_progress
-from planner.geometry import Line, Path
-from planner.scene import CircleObstacle, PolygonObstacle, Scene
-from planner.speed import SpeedLaw
-from planner.tolerances import SPEED_TOL
-from sim import STEP_KEYS, RobotParams, SimParams, planned_time, simulate
-from sim.monitors import (
+from arcpath.controllers import PursuitParams, project_progress
+from arcpath.planner.geometry import Line, Path
+from arcpath.planner.scene import CircleObstacle, PolygonObstacle, Scene
+from arcpath.planner.speed import SpeedLaw
+from arcpath.planner.tolerances import SPEED_TOL
+from arcpath.sim import STEP_KEYS, RobotParams, SimParams, planned_time, simulate
+from arcpath.sim.monitors import (
     ObstacleIndex,
     cross_track_errors,
     episode_starts,
     invalid_state,
     turn_overspeed,
 )
-from sim.types import END_GOAL, END_ROLLOVER, END_STALLED, END_TIME_LIMIT, END_TRACKING, Event
-from sim.world import WALL_NAME, World, convex_pieces
+from arcpath.sim.types import END_GOAL, END_ROLLOVER, END_STALLED, END_TIME_LIMIT, END_TRACKING, Event
+from arcpath.sim.world import WALL_NAME, World, convex_pieces
 from tests.common import build_path, seed_scene
 
 LAW = SpeedLaw()
@@ -440,7 +440,7 @@ def test_recorder_receives_static_batches_and_events():
 
 
 def test_real_recorder_writes_the_run(tmp_path):
-    from sim.recording import RunRecorder, read_recording
+    from arcpath.sim.recording import RunRecorder, read_recording
 
     rec = RunRecorder(tmp_path / "run.rrd")
     r = simulate(EMPTY, build_path((0.0, 0.0), 0.0, [("line", 20.0)]), recorder=rec)
@@ -462,7 +462,7 @@ def test_progress_callback_reports_fractions():
 
 # -- the seed scene -------------------------------------------------------------------------------
 
-_plan = pytest.importorskip("planner.plan")
+import arcpath.planner.plan as _plan  # noqa: E402  (a failed import must fail the suite, not skip it)
 
 
 @pytest.mark.parametrize("goal", ["A", "B", "C"])

@@ -1,5 +1,5 @@
 """``arcpath simulate`` and ``arcpath replay`` end to end, and the library
-orchestration they share (:mod:`sim.session`): exit codes, strict JSON, the
+orchestration they share (:mod:`arcpath.session`): exit codes, strict JSON, the
 recording each run writes (read back from the file), plots, Ctrl-C."""
 
 from __future__ import annotations
@@ -14,12 +14,12 @@ import sys
 import numpy as np
 import pytest
 
-from controllers.params import PursuitParams
-from planner.errors import EXIT_INPUT, EXIT_OK, EXIT_RUN_NOT_CLEAN
-from planner.tolerances import SPEED_TOL
-from sim.params import SimParams
-from sim.recording import read_recording
-from sim.session import RecordingPathError, check_recording_path, json_safe, run_task
+from arcpath.controllers.params import PursuitParams
+from arcpath.planner.errors import EXIT_INPUT, EXIT_OK, EXIT_RUN_NOT_CLEAN
+from arcpath.planner.tolerances import SPEED_TOL
+from arcpath.sim.params import SimParams
+from arcpath.sim.recording import read_recording
+from arcpath.session import RecordingPathError, check_recording_path, json_safe, run_task
 
 from .common import run_arcpath, seed_scene, strict_json
 
@@ -208,13 +208,13 @@ def test_summary_compares_plan_and_run(tmp_path):
 
 
 def test_unwritable_directory_fails_before_simulating(tmp_path, monkeypatch):
-    import sim.session
+    import arcpath.session
 
     def boom(*args, **kwargs):
         raise AssertionError("simulated although the recording cannot be written")
 
-    monkeypatch.setattr(sim.session, "simulate", boom)
-    monkeypatch.setattr(sim.session.Planner, "plan", boom)
+    monkeypatch.setattr(arcpath.session, "simulate", boom)
+    monkeypatch.setattr(arcpath.session.Planner, "plan", boom)
     blocker = tmp_path / "a-file"
     blocker.write_text("not a directory")
     rc, out, err = run_arcpath(["simulate", *SHORT, "--rrd", str(blocker / "x.rrd")])

@@ -1,4 +1,4 @@
-"""``arcpath sweep`` and :mod:`sim.sweep`: case files, rows, the local pool, a Dask
+"""``arcpath sweep`` and :mod:`arcpath.sweep`: case files, rows, the local pool, a Dask
 cluster (loopback only), and the command's outputs and exit codes."""
 
 from __future__ import annotations
@@ -9,10 +9,10 @@ import sys
 
 import pytest
 
-from planner.errors import EXIT_BUG, EXIT_INPUT, EXIT_OK, EXIT_RUN_NOT_CLEAN
-from planner.generate import RandomSceneParams, random_scene
-from planner.scene_io import scene_to_toml
-from sim.sweep import (
+from arcpath.planner.errors import EXIT_BUG, EXIT_INPUT, EXIT_OK, EXIT_RUN_NOT_CLEAN
+from arcpath.planner.generate import RandomSceneParams, random_scene
+from arcpath.planner.scene_io import scene_to_toml
+from arcpath.sweep import (
     ROW_FIELDS,
     Case,
     CaseFileError,
@@ -23,7 +23,7 @@ from sim.sweep import (
     run_sweep,
     summarize,
 )
-from sim.types import END_GOAL, END_TIME_LIMIT
+from arcpath.sim.types import END_GOAL, END_TIME_LIMIT
 
 from .common import run_arcpath
 
@@ -267,16 +267,16 @@ def test_not_clean_run_is_an_ok_row_that_is_not_clean(cases):
 
 
 def test_unexpected_exception_is_a_crash_row(cases, monkeypatch):
-    import sim.sweep
+    import arcpath.sweep
 
-    real = sim.sweep.run_task
+    real = arcpath.sweep.run_task
 
     def flaky(scene, labels, *args, **kwargs):
         if list(labels) == ["A", "B"]:
             raise RuntimeError("boom\nsecond line")
         return real(scene, labels, *args, **kwargs)
 
-    monkeypatch.setattr(sim.sweep, "run_task", flaky)
+    monkeypatch.setattr(arcpath.sweep, "run_task", flaky)
     rows = run_sweep(cases[2:4], workers=1)
     assert rows[0]["status"] == "ok"
     assert rows[1]["status"] == "crash" and rows[1]["error"] == "boom second line"
@@ -352,12 +352,12 @@ def test_cli_exit_4_when_a_case_is_not_clean(tmp_path):
 
 
 def test_cli_exit_1_when_a_case_crashes(tmp_path, monkeypatch):
-    import sim.sweep
+    import arcpath.sweep
 
     def broken(*args, **kwargs):
         raise ZeroDivisionError("division by zero")
 
-    monkeypatch.setattr(sim.sweep, "run_task", broken)
+    monkeypatch.setattr(arcpath.sweep, "run_task", broken)
     path = tmp_path / "c.toml"
     path.write_text("[random]\nfloors = 1\nobstacles = 2\nsize = 60.0\nroutes = [[\"O\", \"A\"]]\n")
     rc, stdout, stderr = run_arcpath(["sweep", str(path), "--workers", "1"])
@@ -429,10 +429,10 @@ def test_dask_cluster_gives_the_local_rows(cases, case_dir, serial_rows, tmp_pat
 )
 def test_unusable_scheduler_is_one_line_exit_2(cases, monkeypatch, address, message):
     pytest.importorskip("dask.distributed")
-    import sim.sweep
+    import arcpath.sweep
 
-    monkeypatch.setattr(sim.sweep, "_CONNECT_TIMEOUT", 1.0)
-    with pytest.raises(sim.sweep.SchedulerError) as info:
+    monkeypatch.setattr(arcpath.sweep, "_CONNECT_TIMEOUT", 1.0)
+    with pytest.raises(arcpath.sweep.SchedulerError) as info:
         run_sweep(cases[:1], scheduler=address)
     assert message in str(info.value) and "\n" not in str(info.value)
     assert info.value.exit_code == EXIT_INPUT

@@ -11,7 +11,7 @@ import importlib.util
 from pathlib import Path
 
 from arcpath.commands.common import positive_number, whole_number
-from planner.errors import UnsupportedError
+from arcpath.planner.errors import UnsupportedError
 
 __all__ = ["REPO", "SECTIONS", "add_arguments", "add_parser", "run"]
 

@@ -8,8 +8,9 @@ import os
 from collections.abc import Callable
 from pathlib import Path as FilePath
 
-from planner.scene import Scene
-from planner.scene_io import resolve_route
+from arcpath.scenes import bundled_scene_path
+from arcpath.planner.scene import Scene
+from arcpath.planner.scene_io import resolve_route
 
 __all__ = [
     "DEFAULT_SCENE",
@@ -24,7 +25,7 @@ __all__ = [
 ]
 
 #: The bundled seed scene.
-DEFAULT_SCENE = FilePath(__file__).resolve().parents[2] / "scenes" / "cumcm2012.toml"
+DEFAULT_SCENE = bundled_scene_path()
 
 
 def add_scene_args(p: argparse.ArgumentParser, *, route_required: bool = True, many_routes: bool = False) -> None:
@@ -72,7 +73,7 @@ LARGE_SCENE_OBSTACLES = 1000
 def load_scene_arg(path: str) -> Scene:
     import sys
 
-    from planner.scene_io import load_scene
+    from arcpath.planner.scene_io import load_scene
 
     scene = load_scene(path)
     if len(scene.obstacles) > LARGE_SCENE_OBSTACLES:

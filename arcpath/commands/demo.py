@@ -1,6 +1,6 @@
 """``arcpath demo``: the seed paper's five tasks planned, simulated, recorded and tabled.
 
-A thin layer over :func:`sim.demo.run_demo` on the bundled scene. Writes one
+A thin layer over :func:`arcpath.demo.run_demo` on the bundled scene. Writes one
 ``.rrd`` and one PNG per task, ``results.md`` and ``results.json`` into
 ``--logs`` (default ``logs/`` under the working directory), shows a progress
 bar per task on a terminal, and prints the results table (markdown) to
@@ -15,7 +15,7 @@ import argparse
 import sys
 from typing import TYPE_CHECKING, Self
 
-from planner.errors import EXIT_OK, EXIT_RUN_NOT_CLEAN
+from arcpath.planner.errors import EXIT_OK, EXIT_RUN_NOT_CLEAN
 
 from .common import DEFAULT_SCENE, load_scene_arg
 from .simulate import DEFAULT_LOGS_DIR
@@ -72,7 +72,7 @@ class _TaskBars:
 
 
 def run(args: argparse.Namespace) -> int:
-    from sim.demo import check_logs_dir, run_demo
+    from arcpath.demo import check_logs_dir, run_demo
 
     logs = check_logs_dir(args.logs)  # before loading anything heavy
     scene = load_scene_arg(str(DEFAULT_SCENE))

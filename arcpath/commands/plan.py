@@ -5,8 +5,8 @@ from __future__ import annotations
 import argparse
 import json
 
-from planner.errors import UnsupportedError
-from planner.plan import METHODS, Planner, PlanResult
+from arcpath.planner.errors import UnsupportedError
+from arcpath.planner.plan import METHODS, Planner, PlanResult
 
 from .common import add_scene_args, load_scene_arg, png_path, resolve_route
 
@@ -50,7 +50,7 @@ def _aco_params(args: argparse.Namespace):
         if given:
             raise UnsupportedError(f"--{next(iter(given))} applies to --method aco only")
         return None
-    from planner.aco import AcoParams
+    from arcpath.planner.aco import AcoParams
 
     try:
         return AcoParams(**given)
@@ -102,7 +102,7 @@ def run(args: argparse.Namespace) -> int:
     colonies = [r.extras.get("aco") for r in results]
     figures = []
     if args.plot:
-        from planner.plot import plot_convergence, plot_plans
+        from arcpath.planner.plot import plot_convergence, plot_plans
 
         plot_plans(scene, results, args.plot)
         figures.append(f"figure written to {args.plot}")

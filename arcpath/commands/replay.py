@@ -30,7 +30,7 @@ def add_parser(sub) -> None:
 
 def check_rrd_file(text: str) -> pathlib.Path:
     """The recording's path, if it names a readable Rerun file; else a one-line ReplayError."""
-    from sim.recording import ReplayError
+    from arcpath.sim.recording import ReplayError
 
     path = pathlib.Path(text)
     if not path.exists():
@@ -50,7 +50,7 @@ def check_rrd_file(text: str) -> pathlib.Path:
 
 
 def run(args: argparse.Namespace) -> int:
-    from sim.recording import replay
+    from arcpath.sim.recording import replay
 
     path = check_rrd_file(args.file)
     return replay(path, web=args.web_viewer)

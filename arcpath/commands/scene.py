@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from planner.errors import UnsupportedError
+from arcpath.planner.errors import UnsupportedError
 
 __all__ = ["add_parser", "run"]
 
@@ -24,8 +24,8 @@ def add_parser(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from planner.generate import RandomSceneParams, random_scene
-    from planner.scene_io import scene_to_toml
+    from arcpath.planner.generate import RandomSceneParams, random_scene
+    from arcpath.planner.scene_io import scene_to_toml
 
     try:
         params = RandomSceneParams(args.obstacles, args.seed, args.size, args.clearance, args.min_turn_radius)

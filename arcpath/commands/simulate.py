@@ -1,6 +1,6 @@
 """``arcpath simulate``: plan a route, drive it in the physics simulation, record it.
 
-A thin layer over :func:`sim.session.run_task`. Exit 0 when the goal was
+A thin layer over :func:`arcpath.session.run_task`. Exit 0 when the goal was
 reached cleanly, 4 when the run was not clean (collision, rollover,
 overspeed, clearance violation or fault; the reason goes to stderr), 2 for
 bad input (an unwritable recording is caught before any work), 130 on Ctrl-C.
@@ -13,7 +13,7 @@ import json
 import pathlib
 import sys
 
-from planner.errors import EXIT_OK, EXIT_RUN_NOT_CLEAN
+from arcpath.planner.errors import EXIT_OK, EXIT_RUN_NOT_CLEAN
 
 from .common import add_scene_args, load_scene_arg, png_path, positive_number, resolve_route
 
@@ -45,15 +45,15 @@ def recording_path(args: argparse.Namespace, scene_name: str, labels, objective:
         return None
     if args.rrd:
         return pathlib.Path(args.rrd)
-    from sim.recording import default_recording_path
+    from arcpath.sim.recording import default_recording_path
 
     return default_recording_path(DEFAULT_LOGS_DIR, scene_name, labels, objective)
 
 
 def sim_options(args: argparse.Namespace):
     """The :class:`SimParams` and :class:`PursuitParams` the flags ask for."""
-    from controllers.params import PursuitParams
-    from sim.params import SimParams
+    from arcpath.controllers.params import PursuitParams
+    from arcpath.sim.params import SimParams
 
     sim_params = SimParams(stop_on_rollover=not args.no_stop_on_rollover, speed_scale=args.speed_scale)
     pursuit = PursuitParams(limit_turn_speed=not args.no_turn_limit)
@@ -85,7 +85,7 @@ def add_parser(sub) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from arcpath.progress import ProgressBar
-    from sim.session import run_task
+    from arcpath.session import run_task
 
     scene = load_scene_arg(args.scene)
     labels, points = resolve_route(scene, args.route)
@@ -108,7 +108,7 @@ def run(args: argparse.Namespace) -> int:
             print(f"arcpath simulate: partial recording kept at {partial}", file=sys.stderr)
         raise
     if args.plot:
-        from sim.plot import plot_run
+        from arcpath.sim.plot import plot_run
 
         plot_run(scene, task.plan.path, task.sim, args.plot)
     if args.json:

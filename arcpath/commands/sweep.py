@@ -26,7 +26,7 @@ import os
 import sys
 import time
 
-from planner.errors import EXIT_BUG, EXIT_OK, EXIT_RUN_NOT_CLEAN
+from arcpath.planner.errors import EXIT_BUG, EXIT_OK, EXIT_RUN_NOT_CLEAN
 
 from .common import output_path, whole_number
 
@@ -66,7 +66,7 @@ def _plural(n: int, word: str) -> str:
 
 
 def _write(path: str, text: str) -> None:
-    from planner.errors import UnsupportedError
+    from arcpath.planner.errors import UnsupportedError
 
     try:
         with open(path, "w", encoding="utf-8") as fh:
@@ -79,7 +79,7 @@ def run(args: argparse.Namespace) -> int:
     import importlib
 
     from arcpath.progress import ProgressBar
-    from sim.sweep import MissingExtraError, load_cases, results_table, run_sweep, summarize
+    from arcpath.sweep import MissingExtraError, load_cases, results_table, run_sweep, summarize
 
     if args.scheduler is not None:
         try:  # fail fast, before reading the cases

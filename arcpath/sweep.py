@@ -65,14 +65,14 @@ from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-from controllers.params import PursuitParams
-from planner.errors import EXIT_INPUT, ArcpathError, InputFileError, SceneError, UnsupportedError
-from planner.generate import RandomSceneParams, random_scene
-from planner.scene import Scene
-from planner.scene_io import load_scene, parse_scene, read_input_text, resolve_route
+from arcpath.controllers.params import PursuitParams
+from arcpath.planner.errors import EXIT_INPUT, ArcpathError, InputFileError, SceneError, UnsupportedError
+from arcpath.planner.generate import RandomSceneParams, random_scene
+from arcpath.planner.scene import Scene
+from arcpath.planner.scene_io import load_scene, parse_scene, read_input_text, resolve_route
 
-from .params import RobotParams, SimParams
-from .session import json_safe, run_task
+from arcpath.sim.params import RobotParams, SimParams
+from arcpath.session import json_safe, run_task
 
 __all__ = [
     "MAX_CASES",

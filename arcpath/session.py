@@ -24,15 +24,15 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from controllers.params import PursuitParams
-from planner.errors import EXIT_INPUT, ArcpathError
-from planner.geometry import Point
-from planner.plan import Planner, PlanResult
-from planner.scene import Scene
+from arcpath.controllers.params import PursuitParams
+from arcpath.planner.errors import EXIT_INPUT, ArcpathError
+from arcpath.planner.geometry import Point
+from arcpath.planner.plan import Planner, PlanResult
+from arcpath.planner.scene import Scene
 
-from .params import RobotParams, SimParams
-from .run import simulate
-from .types import END_GOAL, SimResult
+from arcpath.sim.params import RobotParams, SimParams
+from arcpath.sim.run import simulate
+from arcpath.sim.types import END_GOAL, SimResult
 
 __all__ = [
     "RECORDING_BYTES_PER_STEP",
@@ -377,7 +377,7 @@ def simulate_plan(
     recorder = guarded = None
     if rrd_path is not None:
         rrd_path = check_recording_path(rrd_path, recording_budget(plan, sim_params))
-        from .recording import RunRecorder  # rerun loads only when recording
+        from arcpath.sim.recording import RunRecorder  # rerun loads only when recording
 
         name = f"{plan.scene.name}: {' -> '.join(plan.route)} ({plan.objective})"
         try:

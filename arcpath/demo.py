@@ -16,7 +16,7 @@ never mixes two runs' outputs for one task.
 
 On Ctrl-C (or any other exception) the finished tasks' files stay as they
 are, the running task's recording is closed under a ``.partial.rrd`` name
-(:func:`sim.session.run_task` does that), ``results.json`` and
+(:func:`arcpath.session.run_task` does that), ``results.json`` and
 ``results.md`` are written with what was done, and the exception is raised
 again carrying the :class:`DemoReport` in its ``demo_report`` attribute.
 
@@ -37,13 +37,13 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-from controllers.params import PursuitParams
-from planner.errors import RouteError
-from planner.plan import OBJECTIVES, Planner
-from planner.scene import Scene
+from arcpath.controllers.params import PursuitParams
+from arcpath.planner.errors import RouteError
+from arcpath.planner.plan import OBJECTIVES, Planner
+from arcpath.planner.scene import Scene
 
-from .params import RobotParams, SimParams
-from .session import RecordingPathError, TaskResult, json_safe, run_task
+from arcpath.sim.params import RobotParams, SimParams
+from arcpath.session import RecordingPathError, TaskResult, json_safe, run_task
 
 __all__ = [
     "PAPER_SCENE",
@@ -101,7 +101,7 @@ class DemoTask:
 
     def stem(self, scene_name: str) -> str:
         """File stem of the task's recording and figure: ``<scene>-<route>-<objective>``."""
-        from .recording import sanitize_name
+        from arcpath.sim.recording import sanitize_name
 
         return "-".join((sanitize_name(scene_name), sanitize_name("".join(self.route)), sanitize_name(self.objective)))
 
@@ -467,7 +467,7 @@ def run_demo(
         task like ``"[3/5] O→C"``, ``fraction`` (0..1) is how much of it is
         driven; called with 0 when a task starts and 1 when it is done
     tasks : the tasks, default :data:`SEED_TASKS`
-    sim_params, robot, pursuit : passed to :func:`sim.session.run_task`
+    sim_params, robot, pursuit : passed to :func:`arcpath.session.run_task`
 
     Returns
     -------
@@ -521,7 +521,7 @@ def run_demo(
             result = run_task(scene, task.route, pts, task.objective, rrd_path=rrd, progress=on_progress,
                               sim_params=sim_params, robot=robot, pursuit=pursuit, planner=planner)
             current_rrd = result.recording
-            from .plot import plot_run  # matplotlib loads only now
+            from arcpath.sim.plot import plot_run  # matplotlib loads only now
 
             plot_run(scene, result.plan.path, result.sim, png, title=_figure_title(scene, task, result))
             paper = task.paper_length if scene.name == PAPER_SCENE else None

@@ -1,0 +1,35 @@
+"""Scenes bundled with arcpath, as package data.
+
+``arcpath.scenes`` holds TOML scene files (and the seed paper's task list);
+:func:`bundled_scene_path` finds one by name wherever arcpath is installed.
+"""
+
+from __future__ import annotations
+
+import importlib.resources
+import pathlib
+
+__all__ = ["SEED_SCENE_NAME", "bundled_scene_names", "bundled_scene_path"]
+
+#: The seed paper's floor (Guo, Shen & Zhu; CUMCM 2012 problem D).
+SEED_SCENE_NAME = "cumcm2012"
+
+
+def bundled_scene_names() -> tuple[str, ...]:
+    """Names (file stems) of the bundled scenes, sorted."""
+    root = importlib.resources.files(__name__)
+    return tuple(sorted(p.name.removesuffix(".toml") for p in root.iterdir() if p.name.endswith(".toml")
+                        and not p.name.endswith(".tasks.toml")))
+
+
+def bundled_scene_path(name: str = SEED_SCENE_NAME) -> pathlib.Path:
+    """The file of the bundled scene ``name`` (a stem such as ``"cumcm2012"``).
+
+    Raises
+    ------
+    KeyError : no bundled scene has that name
+    """
+    path = importlib.resources.files(__name__) / f"{name}.toml"
+    if not path.is_file():
+        raise KeyError(name)
+    return pathlib.Path(str(path))
