@@ -64,8 +64,8 @@ import numpy as np
 from .errors import NoPathError
 from .geometry import Line, Path, Point
 from .graph import Circle, TangentGraph
-from .route import RouteParams, _as_stops, _chain_stops, _layers, _refine, _terminals
-from .search import CostModel, QueryGraph, SearchResult, _arc_ok
+from .route import RouteParams, as_stops, chain_stops, ring_layers, refine_stops, circle_terminals
+from .search import CostModel, QueryGraph, SearchResult, arc_ok
 from .tangents import TWO_PI
 from .tolerances import GEOMETRY_TOL
 
@@ -246,8 +246,8 @@ def _leg(graph: TangentGraph, here: list[Circle], there: list[Circle], cost: Cos
     """The move tables of the leg from the circles ``here`` to the circles
     ``there`` (route terminals as the exact planner sets them up). ``onward``
     marks the terminals of ``there`` from which the rest of the route can go on."""
-    srcs = _terminals(here)
-    tgts = [replace(t, circle=t.circle + len(here)) for t in _terminals(there)]
+    srcs = circle_terminals(here)
+    tgts = [replace(t, circle=t.circle + len(here)) for t in circle_terminals(there)]
     q = QueryGraph(graph, here + there, [s.circle for s in srcs], [t.circle for t in tgts], cost)
     ns = q.n_static
     term_at = {(ns + t.circle, q.orient_of(ns + t.circle, t.orient)): ti for ti, t in enumerate(tgts)}
@@ -321,7 +321,7 @@ def _sweeps(q: QueryGraph, circle: int, orient: float, a_from: np.ndarray, a_to:
     """Angles (rad) driven round ``circle`` from ``a_from`` to ``a_to`` (0 on a point)."""
     if q.radii[circle] == 0 or len(a_to) == 0:
         return np.zeros(len(a_to))
-    return np.asarray(_arc_ok(q.free[circle], a_from, a_to, q.orient_of(circle, orient))[1], dtype=float)
+    return np.asarray(arc_ok(q.free[circle], a_from, a_to, q.orient_of(circle, orient))[1], dtype=float)
 
 
 @dataclass(frozen=True)
@@ -436,7 +436,7 @@ def aco_route(
         zeros = (0.0,) * g_count
         path = Path((Line(points[0], points[0]),))
         return AcoResult(path, 0.0, 0.0, (), zeros, zeros, (n_ants,) * g_count, 0, 0, params, objective)
-    layers = _layers(graph.scene, points, objective, route_params)
+    layers = ring_layers(graph.scene, points, objective, route_params)
     legs: list[_Leg] = []
     onward = None
     for i in reversed(range(len(layers) - 1)):
@@ -518,10 +518,10 @@ def aco_route(
         ti = int(leg.term[ch[-1]])
         res = SearchResult(np.array([0.0]), np.array([0]), [ch.tolist()], leg.q.tangents, leg.q.circles,
                            [leg.sources[src]], [leg.targets[ti]])
-        stops = _chain_stops(res, 0, leg.q.n_static)
+        stops = chain_stops(res, 0, leg.q.n_static)
         pairs = pairs[:-1] + stops if pairs else stops
         src = ti
-    cost, path = _refine(graph, _as_stops(pairs), cost_model, route_params)
+    cost, path = refine_stops(graph, as_stops(pairs), cost_model, route_params)
     return AcoResult(
         path, float(cost), best_cost, tuple(tuple(int(e) for e in ch) for ch in best_chains), tuple(best_hist),
         tuple(mean_hist), tuple(done_hist), dead, best_gen, params, objective,

@@ -35,11 +35,11 @@ from .tangents import (
 )
 from .tolerances import ANGLE_TOL, CLEARANCE_TOL, GEOMETRY_TOL
 
-__all__ = ["LAZY_CIRCLES", "Circle", "TangentGraph", "build_graph", "corner_circle"]
+__all__ = ["ARC_SLACK", "LAZY_CIRCLES", "Circle", "FreeArcs", "TangentGraph", "TangentTable", "build_graph", "concat_tangents", "corner_circle", "free_arcs", "segments_clear", "tangents_between"]
 
 #: Arc end angles may fall this far (rad) outside a free interval: tangent
 #: points on a corner circle sit exactly on the edge of its free range.
-_ARC_SLACK = 1e-8
+ARC_SLACK = 1e-8
 
 
 @dataclass(frozen=True, slots=True)
@@ -63,7 +63,7 @@ class Circle:
 
 
 @dataclass(frozen=True, slots=True)
-class _FreeArcs:
+class FreeArcs:
     """Free angular intervals of one circle: ``lo[i]`` ccw to ``hi[i]`` (rad), or the whole circle."""
 
     whole: bool
@@ -80,8 +80,8 @@ class _FreeArcs:
         pos = np.zeros(angles.shape)
         for i, (lo, hi) in enumerate(zip(self.lo, self.hi)):
             width = ccw_gap(lo, hi)
-            p = ccw_gap(lo - _ARC_SLACK, angles) - _ARC_SLACK
-            inside = (p <= width + _ARC_SLACK) & (idx < 0)
+            p = ccw_gap(lo - ARC_SLACK, angles) - ARC_SLACK
+            inside = (p <= width + ARC_SLACK) & (idx < 0)
             idx[inside] = i
             pos[inside] = p[inside]
         return idx, pos
@@ -151,7 +151,7 @@ def _obstacle_index(scene: Scene) -> _Obstacles:
 _END_PIECES = (4.0, 16.0, 64.0)
 
 
-def _segments_clear(obs: _Obstacles, scene: Scene, p1: np.ndarray, p2: np.ndarray) -> np.ndarray:
+def segments_clear(obs: _Obstacles, scene: Scene, p1: np.ndarray, p2: np.ndarray) -> np.ndarray:
     """True where segment p1[i]-p2[i] keeps the clearance from every obstacle and stays in bounds."""
     n = len(p1)
     ok = np.ones(n, dtype=bool)
@@ -212,12 +212,12 @@ def _pieces_clear(obs: _Obstacles, scene: Scene, p1: np.ndarray, p2: np.ndarray)
     return ok
 
 
-def _free_arcs(circle: Circle, scene: Scene, obs: _Obstacles, corners_of: dict[int, list]) -> _FreeArcs:
+def free_arcs(circle: Circle, scene: Scene, obs: _Obstacles, corners_of: dict[int, list]) -> FreeArcs:
     """Exact free angular intervals of ``circle``: where its points keep the
     clearance from every obstacle and stay in bounds."""
     c, r, d = circle.center, circle.radius, scene.clearance
     if r == 0:
-        return _FreeArcs(True, np.empty(0), np.empty(0))
+        return FreeArcs(True, np.empty(0), np.empty(0))
     # Cut the circle where it meets the obstacles grown by a hair less than the
     # clearance (CLEARANCE_TOL / 2, within what a path may come closer): a
     # circle that only touches the clearance boundary (a waypoint in a gap of
@@ -256,9 +256,9 @@ def _free_arcs(circle: Circle, scene: Scene, obs: _Obstacles, corners_of: dict[i
     mids = 0.5 * (ang + nxt)
     free = _points_clear(c, r, mids, scene, obs, near)
     if free.all():
-        return _FreeArcs(True, np.empty(0), np.empty(0))
+        return FreeArcs(True, np.empty(0), np.empty(0))
     if not free.any():
-        return _FreeArcs(False, np.empty(0), np.empty(0))
+        return FreeArcs(False, np.empty(0), np.empty(0))
     # Merge runs of free gaps into intervals [ang[i], nxt[j]].
     k = int(np.argmin(free))  # start just after a blocked gap so runs don't wrap
     order = [(k + 1 + i) % len(ang) for i in range(len(ang))]
@@ -276,7 +276,7 @@ def _free_arcs(circle: Circle, scene: Scene, obs: _Obstacles, corners_of: dict[i
     if run_start is not None:
         lo.append(run_start)
         hi.append(run_end)
-    return _FreeArcs(False, np.mod(np.array(lo), TWO_PI), np.mod(np.array(hi), TWO_PI))
+    return FreeArcs(False, np.mod(np.array(lo), TWO_PI), np.mod(np.array(hi), TWO_PI))
 
 
 def _points_clear(c, r, angles, scene: Scene, obs: _Obstacles, near) -> np.ndarray:
@@ -299,7 +299,7 @@ def _points_clear(c, r, angles, scene: Scene, obs: _Obstacles, near) -> np.ndarr
 
 
 @dataclass(frozen=True, slots=True)
-class _Tangents:
+class TangentTable:
     """Valid directed tangent segments (all arrays indexed by tangent)."""
 
     frm: np.ndarray  # circle index left
@@ -318,13 +318,13 @@ def _orient(radius: np.ndarray, s: np.ndarray) -> np.ndarray:
     return np.where(radius == 0, 1.0, s)
 
 
-def _tangents_between(circles: list[Circle], pairs: np.ndarray, scene: Scene, obs: _Obstacles) -> _Tangents:
+def tangents_between(circles: list[Circle], pairs: np.ndarray, scene: Scene, obs: _Obstacles) -> TangentTable:
     """All valid directed tangents for unordered circle pairs, both directions."""
     if len(pairs) == 0:
         e = np.empty(0)
         ei = np.empty(0, dtype=int)
         e2 = np.empty((0, 2))
-        return _Tangents(ei, ei, e, e, e2, e2, e, e, e)
+        return TangentTable(ei, ei, e, e, e2, e2, e, e, e)
     centers = np.array([c.center for c in circles], dtype=float).reshape(-1, 2)
     radii = np.array([c.radius for c in circles], dtype=float)
     combos = np.array([(1, 1), (1, -1), (-1, 1), (-1, -1)], dtype=float)
@@ -338,7 +338,7 @@ def _tangents_between(circles: list[Circle], pairs: np.ndarray, scene: Scene, ob
     p1, p2, L = tangent_segments(centers[i], radii[i], s1, centers[j], radii[j], s2)
     ok = np.isfinite(L)
     i, j, s1, s2, p1, p2, L = i[ok], j[ok], s1[ok], s2[ok], p1[ok], p2[ok], L[ok]
-    clear = _segments_clear(obs, scene, p1, p2)
+    clear = segments_clear(obs, scene, p1, p2)
     i, j, s1, s2, p1, p2, L = i[clear], j[clear], s1[clear], s2[clear], p1[clear], p2[clear], L[clear]
     # Each segment also serves the reverse direction with flipped orientations.
     frm = np.concatenate([i, j])
@@ -350,11 +350,11 @@ def _tangents_between(circles: list[Circle], pairs: np.ndarray, scene: Scene, ob
     length = np.concatenate([L, L])
     a1 = np.arctan2(q1[:, 1] - centers[frm, 1], q1[:, 0] - centers[frm, 0])
     a2 = np.arctan2(q2[:, 1] - centers[to, 1], q2[:, 0] - centers[to, 0])
-    return _Tangents(frm, to, sf, st, q1, q2, length, a1, a2)
+    return TangentTable(frm, to, sf, st, q1, q2, length, a1, a2)
 
 
-def _concat_tangents(parts: list[_Tangents]) -> _Tangents:
-    return _Tangents(*(np.concatenate([getattr(p, f) for p in parts]) for f in _Tangents.__slots__))
+def concat_tangents(parts: list[TangentTable]) -> TangentTable:
+    return TangentTable(*(np.concatenate([getattr(p, f) for p in parts]) for f in TangentTable.__slots__))
 
 
 @dataclass(frozen=True)
@@ -364,8 +364,8 @@ class TangentGraph:
 
     scene: Scene
     circles: tuple[Circle, ...]
-    free: tuple[_FreeArcs, ...]
-    tangents: _Tangents
+    free: tuple[FreeArcs, ...]
+    tangents: TangentTable
     obstacles: _Obstacles = field(repr=False)
     corners_of: dict = field(repr=False)
     #: Large scenes skip the all-pairs tangents: searches expand a circle's
@@ -379,7 +379,7 @@ class TangentGraph:
 LAZY_CIRCLES = 200
 
 
-def _simple_free_arcs(circles: list[Circle], scene: Scene, obs: _Obstacles, corners_of: dict) -> list[_FreeArcs | None]:
+def _simple_free_arcs(circles: list[Circle], scene: Scene, obs: _Obstacles, corners_of: dict) -> list[FreeArcs | None]:
     """Free arcs of the circles whose surroundings are empty, in bulk; None for the rest.
 
     A corner circle of radius ``d`` centred on its vertex is free exactly over
@@ -389,7 +389,7 @@ def _simple_free_arcs(circles: list[Circle], scene: Scene, obs: _Obstacles, corn
     within ``d`` of it.
     """
     d = scene.clearance
-    out: list[_FreeArcs | None] = [None] * len(circles)
+    out: list[FreeArcs | None] = [None] * len(circles)
     if not circles:
         return out
     centres = np.array([c.center for c in circles], dtype=float)
@@ -413,14 +413,14 @@ def _simple_free_arcs(circles: list[Circle], scene: Scene, obs: _Obstacles, corn
         if near[k] or not inside[k]:
             continue
         if c.kind == "disc" and c.center == c.anchor:
-            out[k] = _FreeArcs(True, np.empty(0), np.empty(0))
+            out[k] = FreeArcs(True, np.empty(0), np.empty(0))
         elif c.kind == "corner" and c.center == c.anchor and abs(c.radius - d) <= GEOMETRY_TOL:
             poly = scene.obstacles[c.obstacle]
             assert isinstance(poly, PolygonObstacle), "corner circles belong to polygons"
             for vtx, n_in, n_out in corners_of[c.obstacle]:
                 if vtx == c.center:
                     if _own_far(poly.vertices, vtx, 2 * d):
-                        out[k] = _FreeArcs(False, np.array([n_in % TWO_PI]), np.array([n_out % TWO_PI]))
+                        out[k] = FreeArcs(False, np.array([n_in % TWO_PI]), np.array([n_out % TWO_PI]))
                     break
     return out
 
@@ -485,17 +485,17 @@ def build_graph(scene: Scene, radii: tuple[float, ...] | None = None, *, lazy: b
     obs = _obstacle_index(scene)
     lazy = len(circles) > LAZY_CIRCLES if lazy is None else lazy
     simple = _simple_free_arcs(circles, scene, obs, corners_of)
-    free = tuple(f if f is not None else _free_arcs(c, scene, obs, corners_of) for c, f in zip(circles, simple))
+    free = tuple(f if f is not None else free_arcs(c, scene, obs, corners_of) for c, f in zip(circles, simple))
     if lazy:
         e = np.empty(0)
         ei = np.empty(0, dtype=int)
         e2 = np.empty((0, 2))
-        return TangentGraph(scene, tuple(circles), free, _Tangents(ei, ei, e, e, e2, e2, e, e, e), obs, corners_of, True)
+        return TangentGraph(scene, tuple(circles), free, TangentTable(ei, ei, e, e, e2, e2, e, e, e), obs, corners_of, True)
     usable = [k for k, f in enumerate(free) if f.whole or len(f.lo)]
     anchors = [circles[k].anchor for k in usable]
     pairs = np.array(
         [(a, b) for ai, a in enumerate(usable) for bi, b in enumerate(usable[ai + 1 :], ai + 1) if anchors[ai] != anchors[bi]],
         dtype=int,
     ).reshape(-1, 2)
-    tangents = _tangents_between(circles, pairs, scene, obs)
+    tangents = tangents_between(circles, pairs, scene, obs)
     return TangentGraph(scene, tuple(circles), free, tangents, obs, corners_of)

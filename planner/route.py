@@ -32,19 +32,19 @@ import numpy as np
 from .errors import NoPathError
 from .geometry import Arc, Line, Path, Point, Segment
 from .graph import (
-    _ARC_SLACK,
+    ARC_SLACK,
     Circle,
     TangentGraph,
-    _free_arcs,
-    _segments_clear,
+    free_arcs,
+    segments_clear,
     build_graph,
 )
 from .scene import Scene
-from .search import CostModel, SearchResult, Terminal, _arc_ok, search
+from .search import CostModel, SearchResult, Terminal, arc_ok, search
 from .tangents import TWO_PI
 from .tolerances import GEOMETRY_TOL
 
-__all__ = ["RouteParams", "graph_for", "plan_path"]
+__all__ = ["RouteParams", "Stop", "as_stops", "chain_stops", "circle_terminals", "graph_for", "plan_path", "refine_stops", "ring_layers"]
 
 _T = TypeVar("_T")
 
@@ -90,7 +90,7 @@ def graph_for(scene: Scene, objective: str, params: RouteParams | None = None) -
 
 
 @dataclass(frozen=True, slots=True)
-class _Stop:
+class Stop:
     """One circle of a route's topology, driven in ``orient``.
 
     ``waypoint`` is set on a waypoint's turning circle (the point it must
@@ -126,7 +126,7 @@ def _waypoint_angle(c: Circle) -> float:
     return math.atan2(w[1] - c.center[1], w[0] - c.center[0])
 
 
-def _terminals(circles: list[Circle], flip: bool = False) -> list[Terminal]:
+def circle_terminals(circles: list[Circle], flip: bool = False) -> list[Terminal]:
     """Both turn directions on each waypoint circle, entered or left at the waypoint."""
     out = []
     for i, c in enumerate(circles):
@@ -138,7 +138,7 @@ def _terminals(circles: list[Circle], flip: bool = False) -> list[Terminal]:
     return out
 
 
-def _chain_stops(res: SearchResult, ti: int, n_static: int) -> list[tuple[Circle, float]]:
+def chain_stops(res: SearchResult, ti: int, n_static: int) -> list[tuple[Circle, float]]:
     """Circles and orientations of the best path into target ``ti``, source and target included."""
     chain = res.chains[ti]
     t, circles = res.tangents, res.circles
@@ -148,15 +148,15 @@ def _chain_stops(res: SearchResult, ti: int, n_static: int) -> list[tuple[Circle
     return out
 
 
-def _as_stops(pairs: list[tuple[Circle, float]]) -> list[_Stop]:
+def as_stops(pairs: list[tuple[Circle, float]]) -> list[Stop]:
     out = []
     for k, (c, o) in enumerate(pairs):
         if k == 0 or k == len(pairs) - 1:
-            out.append(_Stop(c, 1.0, None, point=True))
+            out.append(Stop(c, 1.0, None, point=True))
         elif c.kind == "waypoint" or (c.kind == "point" and c.radius == 0):
-            out.append(_Stop(c, o, c.anchor))
+            out.append(Stop(c, o, c.anchor))
         else:
-            out.append(_Stop(c, o))
+            out.append(Stop(c, o))
     return out
 
 
@@ -172,29 +172,29 @@ def _topologies(graph: TangentGraph, layers: list[list[Circle]], cost: CostModel
     prev = None
     for i in range(len(layers) - 2):
         a, b = layers[i], layers[i + 1]
-        srcs = [replace(s, cost=float(prev[j])) for j, s in enumerate(_terminals(a))] if prev is not None else _terminals(a)
+        srcs = [replace(s, cost=float(prev[j])) for j, s in enumerate(circle_terminals(a))] if prev is not None else circle_terminals(a)
         keep = [j for j, s in enumerate(srcs) if math.isfinite(s.cost)]
-        tgts = [replace(t, circle=t.circle + len(a)) for t in _terminals(b)]
+        tgts = [replace(t, circle=t.circle + len(a)) for t in circle_terminals(b)]
         res = search(graph, a + b, [srcs[j] for j in keep], tgts, cost)
         legs.append((res, keep))
         prev = res.cost
     last, goal = layers[-2], layers[-1]
-    back_targets = [replace(t, circle=t.circle + len(goal)) for t in _terminals(last, flip=True)]
-    back = search(graph, goal + last, _terminals(goal), back_targets, cost, stop_at_first=len(back_targets) == 1)
+    back_targets = [replace(t, circle=t.circle + len(goal)) for t in circle_terminals(last, flip=True)]
+    back = search(graph, goal + last, circle_terminals(goal), back_targets, cost, stop_at_first=len(back_targets) == 1)
     total = back.cost if prev is None else prev + back.cost
-    out: list[tuple[list[_Stop], float]] = []
+    out: list[tuple[list[Stop], float]] = []
     seen: set[tuple] = set()
     for ti in np.argsort(total, kind="stable"):
         if not np.isfinite(total[ti]) or len(out) >= k:
             break
-        rev = _chain_stops(back, int(ti), n_static)
+        rev = chain_stops(back, int(ti), n_static)
         pairs = [(c, -o) for c, o in reversed(rev)]
         j = int(ti)
         for res, keep in reversed(legs):
-            fwd = _chain_stops(res, j, n_static)
+            fwd = chain_stops(res, j, n_static)
             pairs = fwd[:-1] + pairs
             j = keep[int(res.source[j])]
-        stops = _as_stops(pairs)
+        stops = as_stops(pairs)
         sig = _signature(stops)
         if sig not in seen:
             seen.add(sig)
@@ -202,7 +202,7 @@ def _topologies(graph: TangentGraph, layers: list[list[Circle]], cost: CostModel
     return out
 
 
-def _signature(stops: list[_Stop]) -> tuple:
+def _signature(stops: list[Stop]) -> tuple:
     """What makes two topologies the same: the anchors wrapped and the turn
     directions, whatever the radius or the waypoint circle's centre angle."""
     return tuple((s.circle.anchor, s.orient) for s in stops)
@@ -248,7 +248,7 @@ class _Refiner:
     the scene. :meth:`path` and :meth:`valid` return to scene coordinates.
     """
 
-    def __init__(self, stops: list[_Stop], scene: Scene, cost: CostModel, max_gain: float) -> None:
+    def __init__(self, stops: list[Stop], scene: Scene, cost: CostModel, max_gain: float) -> None:
         self.origin = ox, oy = stops[0].circle.center
         self.given = stops
 
@@ -362,7 +362,7 @@ class _Refiner:
                 sweep = into + parts[i][1]
             else:
                 sweep = _sweep(arr, dep, st.orient)
-                if sweep > TWO_PI - _ARC_SLACK:
+                if sweep > TWO_PI - ARC_SLACK:
                     sweep = 0.0
             arcs[i] = (arr, sweep)
         return {"circles": circles, "lines": lines, "arcs": arcs, "parts": parts}
@@ -422,7 +422,7 @@ class _Refiner:
         lines = list(geo["lines"].values())
         p1 = np.array([self._scene_xy(ln[0]) for ln in lines], dtype=float).reshape(-1, 2)
         p2 = np.array([self._scene_xy(ln[1]) for ln in lines], dtype=float).reshape(-1, 2)
-        if not _segments_clear(graph.obstacles, graph.scene, p1, p2).all():
+        if not segments_clear(graph.obstacles, graph.scene, p1, p2).all():
             return False
         for i in geo["arcs"]:
             c, r = geo["circles"][i]
@@ -433,8 +433,8 @@ class _Refiner:
                     continue
                 if free is None:
                     circle = replace(st.circle, center=self._scene_xy(c), radius=float(r))
-                    free = _free_arcs(circle, graph.scene, graph.obstacles, graph.corners_of)
-                ok, _ = _arc_ok(free, np.array([arr]), np.array([arr + st.orient * sweep]), st.orient)
+                    free = free_arcs(circle, graph.scene, graph.obstacles, graph.corners_of)
+                ok, _ = arc_ok(free, np.array([arr]), np.array([arr + st.orient * sweep]), st.orient)
                 if not ok[0]:
                     return False
         return True
@@ -446,13 +446,13 @@ class _Refiner:
         if i not in geo["arcs"]:
             return []
         arr, sweep = geo["arcs"][i]
-        if i in geo["parts"] and sweep > TWO_PI - _ARC_SLACK:
+        if i in geo["parts"] and sweep > TWO_PI - ARC_SLACK:
             into, out = geo["parts"][i]
             return [(arr, into), (arr + self.stops[i].orient * into, out)]
         return [(arr, sweep)]
 
 
-def _refine(graph: TangentGraph, stops: list[_Stop], cost: CostModel, params: RouteParams) -> tuple[float, Path]:
+def refine_stops(graph: TangentGraph, stops: list[Stop], cost: CostModel, params: RouteParams) -> tuple[float, Path]:
     """Best valid placement of a topology: (cost, path)."""
     ref = _Refiner(stops, graph.scene, cost, params.max_radius_gain)
     x0, bounds = ref.x0()
@@ -470,7 +470,7 @@ def _refine(graph: TangentGraph, stops: list[_Stop], cost: CostModel, params: Ro
 # ---------------------------------------------------------------- entry point
 
 
-def _layers(scene: Scene, points: list[Point], objective: str, params: RouteParams) -> list[list[Circle]]:
+def ring_layers(scene: Scene, points: list[Point], objective: str, params: RouteParams) -> list[list[Circle]]:
     """Candidate circles per route point: the ends as points, each waypoint a
     ring of turning circles through it (or the point itself when turns are free)."""
     base = scene.min_turn_radius
@@ -501,13 +501,13 @@ def plan_path(graph: TangentGraph, points: list[Point], objective: str, params: 
     points = [p for k, p in enumerate(points) if k == 0 or math.dist(p, points[k - 1]) > GEOMETRY_TOL]
     if len(points) == 1:
         return Path((Line(points[0], points[0]),))
-    layers = _layers(scene, points, objective, params)
+    layers = ring_layers(scene, points, objective, params)
     candidates = _topologies(graph, layers, cost, params.candidates)
     if not candidates:
         raise NoPathError()
     best: tuple[float, Path] | None = None
     for stops, _ in candidates:
-        c, p = _refine(graph, stops, cost, params)
+        c, p = refine_stops(graph, stops, cost, params)
         if best is None or c < best[0]:
             best = (c, p)
     assert best is not None

@@ -19,21 +19,21 @@ import numpy as np
 
 from .geometry import Arc, Line, Segment
 from .graph import (
-    _ARC_SLACK,
+    ARC_SLACK,
     Circle,
     TangentGraph,
-    _concat_tangents,
-    _free_arcs,
-    _FreeArcs,
-    _segments_clear,
-    _Tangents,
-    _tangents_between,
+    concat_tangents,
+    free_arcs,
+    FreeArcs,
+    segments_clear,
+    TangentTable,
+    tangents_between,
 )
 from .scene import Scene
 from .tangents import TWO_PI, ccw_gap, tangent_segments
 from .tolerances import GEOMETRY_TOL
 
-__all__ = ["CostModel", "QueryGraph", "SearchResult", "Terminal", "assemble", "search", "sweep_between"]
+__all__ = ["CostModel", "QueryGraph", "SearchResult", "Terminal", "arc_ok", "assemble", "search", "sweep_between"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -98,7 +98,7 @@ class SearchResult:
     cost: np.ndarray
     source: np.ndarray  # index of the source used, -1 if unreachable
     chains: list  # per target: list of tangent indices (or None)
-    tangents: _Tangents
+    tangents: TangentTable
     circles: list
     sources: list
     targets: list
@@ -109,17 +109,17 @@ def sweep_between(from_angle, to_angle, orient):
     return ccw_gap(from_angle, to_angle) if orient > 0 else ccw_gap(to_angle, from_angle)
 
 
-def _arc_ok(free: _FreeArcs, a_from, a_to, orient):
+def arc_ok(free: FreeArcs, a_from, a_to, orient):
     """Feasible arcs from ``a_from`` to ``a_to`` (arrays) on a circle with free arcs ``free``, and their sweeps."""
     a_from = np.broadcast_to(np.asarray(a_from, dtype=float), np.shape(a_to)) if np.ndim(a_to) else np.asarray(a_from)
     if free.whole:
         sweep = sweep_between(a_from, a_to, orient)
-        sweep = np.where(sweep > TWO_PI - _ARC_SLACK, 0.0, sweep)
+        sweep = np.where(sweep > TWO_PI - ARC_SLACK, 0.0, sweep)
         return np.ones(np.shape(sweep), dtype=bool), sweep
     i_from, p_from = free.interval_of(np.atleast_1d(a_from))
     i_to, p_to = free.interval_of(np.atleast_1d(a_to))
     diff = (p_to - p_from) * orient
-    ok = (i_from >= 0) & (i_from == i_to) & (diff >= -_ARC_SLACK)
+    ok = (i_from >= 0) & (i_from == i_to) & (diff >= -ARC_SLACK)
     return ok, np.maximum(diff, 0.0)
 
 
@@ -130,11 +130,11 @@ class _TangentStore:
         self.n = 0
         self._cols: dict[str, np.ndarray] = {}
 
-    def append(self, block: _Tangents) -> np.ndarray:
+    def append(self, block: TangentTable) -> np.ndarray:
         """Add a block; return the indices it got."""
         m = len(block.length)
         if not self._cols:
-            for f in _Tangents.__slots__:
+            for f in TangentTable.__slots__:
                 col = getattr(block, f)
                 self._cols[f] = np.empty((max(m, 64),) + col.shape[1:], dtype=col.dtype)
         cap = len(self._cols["length"])
@@ -144,19 +144,19 @@ class _TangentStore:
                 grown = np.empty((new_cap,) + col.shape[1:], dtype=col.dtype)
                 grown[: self.n] = col[: self.n]
                 self._cols[f] = grown
-        for f in _Tangents.__slots__:
+        for f in TangentTable.__slots__:
             self._cols[f][self.n : self.n + m] = getattr(block, f)
         idx = np.arange(self.n, self.n + m)
         self.n += m
         return idx
 
-    def view(self) -> _Tangents:
+    def view(self) -> TangentTable:
         if not self._cols:
             e = np.empty(0)
             ei = np.empty(0, dtype=int)
             e2 = np.empty((0, 2))
-            return _Tangents(ei, ei, e, e, e2, e2, e, e, e)
-        return _Tangents(*(self._cols[f][: self.n] for f in _Tangents.__slots__))
+            return TangentTable(ei, ei, e, e, e2, e2, e, e, e)
+        return TangentTable(*(self._cols[f][: self.n] for f in TangentTable.__slots__))
 
 
 class QueryGraph:
@@ -176,7 +176,7 @@ class QueryGraph:
         self.circles = circles = list(graph.circles) + list(extra)
         self._src = src = sorted({n_static + c for c in src_circles})
         self._tgt = tgt = sorted({n_static + c for c in tgt_circles})
-        self.free = list(graph.free) + [_free_arcs(c, scene, graph.obstacles, graph.corners_of) for c in extra]
+        self.free = list(graph.free) + [free_arcs(c, scene, graph.obstacles, graph.corners_of) for c in extra]
         self.radii = np.array([c.radius for c in circles])
         self._store = _TangentStore()
         self._groups: dict[int, np.ndarray] = {}
@@ -190,8 +190,8 @@ class QueryGraph:
             return
         pairs = [(s, k) for s in src for k in usable] + [(k, t) for t in tgt for k in usable]
         pairs += [(s, t) for s in src for t in tgt if s != t]
-        added = _tangents_between(circles, np.array(pairs, dtype=int).reshape(-1, 2), scene, graph.obstacles)
-        t = _concat_tangents([graph.tangents, added])
+        added = tangents_between(circles, np.array(pairs, dtype=int).reshape(-1, 2), scene, graph.obstacles)
+        t = concat_tangents([graph.tangents, added])
         # Keep tangents that leave a static or source circle and join a static or target circle.
         leaves = np.zeros(len(circles), dtype=bool)
         leaves[:n_static] = True
@@ -200,7 +200,7 @@ class QueryGraph:
         joins[:n_static] = True
         joins[tgt] = True
         keep = leaves[t.frm] & joins[t.to]
-        t = _Tangents(*(getattr(t, f)[keep] for f in _Tangents.__slots__))
+        t = TangentTable(*(getattr(t, f)[keep] for f in TangentTable.__slots__))
         self._store.append(t)
         key = t.frm * 2 + (t.s_from > 0)
         order = np.argsort(key, kind="stable")
@@ -210,7 +210,7 @@ class QueryGraph:
                 self._groups[int(key[chunk[0]])] = chunk
 
     @property
-    def tangents(self) -> _Tangents:
+    def tangents(self) -> TangentTable:
         """Every tangent worked out so far."""
         return self._store.view()
 
@@ -234,13 +234,13 @@ class QueryGraph:
     def _on_free_arcs(self, circles: np.ndarray, angles: np.ndarray) -> np.ndarray:
         ok = self._whole[circles] | (self.radii[circles] == 0)
         one = (self._n_int[circles] == 1) & ~ok
-        pos = ccw_gap(self._lo[circles] - _ARC_SLACK, angles) - _ARC_SLACK
-        ok |= one & (pos <= self._width[circles] + _ARC_SLACK)
+        pos = ccw_gap(self._lo[circles] - ARC_SLACK, angles) - ARC_SLACK
+        ok |= one & (pos <= self._width[circles] + ARC_SLACK)
         for i in np.flatnonzero((self._n_int[circles] > 1) & ~ok):
             ok[i] = self.free[circles[i]].interval_of(np.array([angles[i]]))[0][0] >= 0
         return ok
 
-    def _tangents_to(self, j: int, o: float, targets: np.ndarray) -> _Tangents:
+    def _tangents_to(self, j: int, o: float, targets: np.ndarray) -> TangentTable:
         """Valid tangents leaving circle ``j`` driven in ``o`` to any of ``targets``."""
         targets = targets[(targets != j)]
         if self._anchors[j] is not None:
@@ -260,10 +260,10 @@ class QueryGraph:
             ok &= idx >= 0
         ok[ok] = self._on_free_arcs(k[ok], a2[ok])
         sel = np.flatnonzero(ok)
-        clear = _segments_clear(self.graph.obstacles, self.graph.scene, p1[sel], p2[sel])
+        clear = segments_clear(self.graph.obstacles, self.graph.scene, p1[sel], p2[sel])
         sel = sel[clear]
         n = len(sel)
-        return _Tangents(np.full(n, j), k[sel], np.full(n, o), s2[sel], p1[sel], p2[sel], L[sel], a1[sel], a2[sel])
+        return TangentTable(np.full(n, j), k[sel], np.full(n, o), s2[sel], p1[sel], p2[sel], L[sel], a1[sel], a2[sel])
 
     def _expand(self, j: int, o: float) -> np.ndarray:
         blocks = []
@@ -276,7 +276,7 @@ class QueryGraph:
             blocks.append(self._tangents_to(j, o, self._static_targets))
         if len(self._route_targets):
             blocks.append(self._tangents_to(j, o, self._route_targets))
-        return self._store.append(_concat_tangents(blocks))
+        return self._store.append(concat_tangents(blocks))
 
     def _departures(self, circle: int, o: float) -> np.ndarray | None:
         key = int(circle * 2 + (o > 0))
@@ -299,7 +299,7 @@ class QueryGraph:
         r = self.radii[circle]
         if r == 0:
             return deps, line
-        ok, sweep = _arc_ok(self.free[circle], angle, t.a1[deps], o)
+        ok, sweep = arc_ok(self.free[circle], angle, t.a1[deps], o)
         step = self.cost.arc(r, sweep) + line
         return deps[ok], np.asarray(step)[ok]
 
@@ -322,7 +322,7 @@ class QueryGraph:
             return math.inf
         if self.radii[c] == 0:
             return 0.0
-        ok, sweep = _arc_ok(self.free[c], np.array([t.a2[e]]), np.array([target.angle]), t.s_to[e])
+        ok, sweep = arc_ok(self.free[c], np.array([t.a2[e]]), np.array([target.angle]), t.s_to[e])
         return float(self.cost.arc(self.radii[c], sweep[0])) if ok[0] else math.inf
 
 
@@ -432,7 +432,7 @@ def assemble(result: SearchResult, ti: int, n_static: int, *, include_source_arc
         if circle.radius <= 0:
             return
         sweep = float(sweep_between(a0, a1, orient))
-        if sweep > TWO_PI - _ARC_SLACK:
+        if sweep > TWO_PI - ARC_SLACK:
             sweep = 0.0
         if sweep * circle.radius > GEOMETRY_TOL:
             segs.append(Arc(circle.center, circle.radius, a0, orient * sweep))

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from arcpath.planner.graph import _obstacle_index, _segments_clear
+from arcpath.planner.graph import _obstacle_index, segments_clear
 from arcpath.planner.scene import PolygonObstacle, Scene
 
 
@@ -23,17 +23,17 @@ def test_edges_of_an_obstacle_are_clear_at_clearance_zero():
     # 80 long segments is enough to take the end-piece prefilter path; every one
     # lies on the obstacle's boundary, so every one is clear.
     scene, v = _ring_scene(0.0)
-    ok = _segments_clear(_obstacle_index(scene), scene, v, np.roll(v, -1, axis=0))
+    ok = segments_clear(_obstacle_index(scene), scene, v, np.roll(v, -1, axis=0))
     assert ok.all(), f"{int((~ok).sum())} of {len(ok)} boundary segments culled"
 
 
 def test_chords_through_the_obstacle_are_blocked_at_clearance_zero():
     scene, v = _ring_scene(0.0)
-    ok = _segments_clear(_obstacle_index(scene), scene, v, np.roll(v, -2, axis=0))
+    ok = segments_clear(_obstacle_index(scene), scene, v, np.roll(v, -2, axis=0))
     assert not ok.any()
 
 
 def test_edges_are_blocked_at_a_positive_clearance():
     scene, v = _ring_scene(10.0)
-    ok = _segments_clear(_obstacle_index(scene), scene, v, np.roll(v, -1, axis=0))
+    ok = segments_clear(_obstacle_index(scene), scene, v, np.roll(v, -1, axis=0))
     assert not ok.any()

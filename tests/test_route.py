@@ -153,15 +153,15 @@ def test_a_waypoint_arc_that_loops_its_circle_is_split_at_the_waypoint():
     """Coming in past the waypoint and leaving before it drives more than a
     full turn on the waypoint's circle: two arcs, each under a turn."""
     from arcpath.planner.graph import Circle
-    from arcpath.planner.route import RouteParams, _Refiner, _Stop
+    from arcpath.planner.route import RouteParams, _Refiner, Stop
     from arcpath.planner.search import CostModel
 
     scene = Scene("open", (-100, -100, 100, 100), 10.0, 10.0)
     start, w, goal = (30.0, -10.0), (0.0, 0.0), (-30.0, -5.0)
     stops = [
-        _Stop(Circle(start, 0.0, "point", -1, start), 1.0, None, point=True),
-        _Stop(Circle((0.0, 10.0), 10.0, "waypoint", -1, w), 1.0, w),
-        _Stop(Circle(goal, 0.0, "point", -1, goal), 1.0, None, point=True),
+        Stop(Circle(start, 0.0, "point", -1, start), 1.0, None, point=True),
+        Stop(Circle((0.0, 10.0), 10.0, "waypoint", -1, w), 1.0, w),
+        Stop(Circle(goal, 0.0, "point", -1, goal), 1.0, None, point=True),
     ]
     ref = _Refiner(stops, scene, CostModel.for_scene(scene, "length"), RouteParams().max_radius_gain)
     x0, _ = ref.x0()
