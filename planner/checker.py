@@ -487,6 +487,226 @@ def _point_path_distance(w: Point, segs: Sequence[_Seg]) -> float:
 # --------------------------------------------------------------------------
 
 
+def _check_params(scene: Scene, clearance: float | None, min_turn_radius: float | None) -> tuple[float, float]:
+    """The clearance and minimum turn radius (u) to check against, validated."""
+    clearance = scene.clearance if clearance is None else float(clearance)
+    r_min = scene.min_turn_radius if min_turn_radius is None else float(min_turn_radius)
+    if not (math.isfinite(clearance) and clearance >= 0.0):
+        raise ValueError(f"clearance must be finite and >= 0, got {clearance}")
+    if not (math.isfinite(r_min) and r_min >= 0.0):
+        raise ValueError(f"min_turn_radius must be finite and >= 0, got {r_min}")
+    return clearance, r_min
+
+
+def _nonfinite_findings(raw: Sequence, route: Sequence[Point]) -> list[Finding]:
+    """A ``nonfinite`` finding per segment or route point holding a NaN or inf."""
+    findings: list[Finding] = []
+    for i, seg in enumerate(raw):
+        bad = [v for v in _raw_fields(seg) if not math.isfinite(float(v))]
+        if bad:
+            findings.append(
+                Finding("nonfinite", i, None, float(bad[0]), math.inf,
+                        f"segment {i} ({type(seg).__name__.lower()}) has a non-finite field: {bad[0]}")
+            )
+    for k, w in enumerate(route):
+        if not all(math.isfinite(float(v)) for v in w):
+            findings.append(Finding("nonfinite", None, None, math.nan, math.inf,
+                                    f"route point {k} {tuple(w)} is not finite"))
+    return findings
+
+
+def _join_findings(segs: Sequence[_Seg], join_tol: float) -> list[Finding]:
+    """A ``join`` finding per joint whose ends are more than ``join_tol`` (u) apart."""
+    findings: list[Finding] = []
+    for i in range(1, len(segs)):
+        a, b = segs[i - 1].p1, segs[i].p0
+        gap = math.hypot(b[0] - a[0], b[1] - a[1])
+        if gap > join_tol:
+            findings.append(
+                Finding("join", i, a, gap, join_tol,
+                        f"segment {i - 1} ({segs[i - 1].name}) ends at {_fmt_pt(a)} but segment {i} "
+                        f"({segs[i].name}) starts at {_fmt_pt(b)}: gap {_fmt(gap)}")
+            )
+    return findings
+
+
+def _end_headings(s: _Seg) -> tuple[float, float]:
+    """Direction of travel (rad) at the start and the end of a segment of positive length."""
+    if s.is_arc:
+        sign = 1.0 if s.sweep >= 0.0 else -1.0
+        return s.a0 + sign * math.pi / 2.0, s.a0 + s.sweep + sign * math.pi / 2.0
+    h = math.atan2(s.p1[1] - s.p0[1], s.p1[0] - s.p0[0])
+    return h, h
+
+
+def _heading_findings(segs: Sequence[_Seg], tol: CheckTolerances) -> list[Finding]:
+    """A ``heading`` finding per joint where the direction of travel jumps by
+    more than ``tol.heading`` (rad); segments no longer than ``tol.join`` (u)
+    have no direction and are skipped, their neighbours compared."""
+    findings: list[Finding] = []
+    prev: tuple[int, float] | None = None
+    for i, s in enumerate(segs):
+        if s.length <= tol.join:
+            continue  # no meaningful direction of travel
+        h0, h1 = _end_headings(s)
+        if prev is not None:
+            j, h_prev = prev
+            diff = abs((h0 - h_prev + math.pi) % _TWO_PI - math.pi)
+            if diff > tol.heading:
+                findings.append(
+                    Finding("heading", i, s.p0, diff, tol.heading,
+                            f"heading jumps by {_fmt(math.degrees(diff))} deg between segment {j} "
+                            f"({segs[j].name}) and segment {i} ({s.name}) at {_fmt_pt(s.p0)}")
+                )
+        prev = (i, h1)
+    return findings
+
+
+def _arc_findings(raw: Sequence, segs: Sequence[_Seg], r_min: float, tol: CheckTolerances) -> list[Finding]:
+    """``radius`` findings for arcs tighter than ``r_min`` (u) or of radius <= 0,
+    ``arc_endpoint`` findings for arcs sweeping more than a full turn."""
+    findings: list[Finding] = []
+    for i, s in enumerate(segs):
+        if not s.is_arc:
+            continue
+        arc = raw[i]
+        assert isinstance(arc, Arc), "_to_seg sets is_arc only for Arc segments"
+        stored = float(arc.radius)
+        if stored <= 0.0:
+            findings.append(Finding("radius", i, s.p0, stored, max(r_min, 0.0),
+                                    f"segment {i} (arc) has radius {_fmt(stored)}, must be > 0"))
+        elif stored < r_min - tol.geometry:
+            findings.append(Finding("radius", i, s.p0, stored, r_min,
+                                    f"segment {i} (arc) has radius {_fmt(stored)}, "
+                                    f"minimum turn radius is {_fmt(r_min)}"))
+        if abs(s.sweep) > _TWO_PI + tol.angle:
+            findings.append(Finding("arc_endpoint", i, s.p0, abs(s.sweep), _TWO_PI,
+                                    f"segment {i} (arc) sweeps {_fmt(s.sweep)} rad, more than a full turn"))
+    return findings
+
+
+def _candidate_obstacles(tree: STRtree, obs: Sequence[_Obs], s: _Seg, clearance: float, clear_tol: float) -> list[int]:
+    """Indices (sorted) of every obstacle that may be nearest to ``s`` or closer than ``clearance`` (u).
+
+    Any obstacle's exact distance bounds the minimum from above; the one
+    nearest the segment's start is a good guess. Every obstacle closer than
+    that (or than the clearance) has its pruning envelope within ``reach`` of
+    the segment's bounding box. (Envelope queries only: GEOS predicates
+    misbehave on the degenerate boxes of zero-length segments.)
+    """
+    near = tree.query_nearest(ShapelyPoint(s.p0))
+    upper = min(_seg_obstacle_distance(s, obs[int(k)])[0] for k in near)
+    reach = max(upper, clearance) + clear_tol + 1e-9 * (1.0 + upper)
+    x0, y0, x1, y1 = _seg_bbox(s)
+    window = box(x0 - reach, y0 - reach, x1 + reach, y1 + reach)
+    return sorted(int(k) for k in tree.query(window))
+
+
+def _clearance_finding(i: int, s: _Seg, o: _Obs, d: float, where: Point, clearance: float,
+                       clear_tol: float) -> Finding | None:
+    """The ``clearance`` finding for segment ``i`` at exact distance ``d`` (u) from ``o``, or None."""
+    if d < clearance - clear_tol:
+        return Finding("clearance", i, where, d, clearance,
+                       f"segment {i} ({s.name}) comes {_fmt(d)} from {o.name!r} at "
+                       f"{_fmt_pt(where)}, clearance is {_fmt(clearance)}")
+    if clearance <= clear_tol and d <= clear_tol:
+        # The distance is 0 whether a segment touches an obstacle or crosses
+        # it, so at a clearance within the tolerance of 0 the test above
+        # cannot fail: test for entering the obstacle.
+        inside = _enters(s, o, clear_tol - clearance)
+        if inside is not None:
+            return Finding("clearance", i, inside, 0.0, clearance,
+                           f"segment {i} ({s.name}) enters {o.name!r} at {_fmt_pt(inside)}, "
+                           f"clearance is {_fmt(clearance)}")
+    return None
+
+
+def _clearance_findings(segs: Sequence[_Seg], scene: Scene, clearance: float,
+                        clear_tol: float) -> tuple[list[Finding], float, str | None]:
+    """``clearance`` findings, the least distance (u) to any obstacle and that obstacle's name."""
+    findings: list[Finding] = []
+    obs = [_to_obs(ob) for ob in scene.obstacles]
+    min_clear, min_name = math.inf, None
+    if not obs:
+        return findings, min_clear, min_name
+    tree = STRtree([_prune_geometry(o) for o in obs])
+    for i, s in enumerate(segs):
+        for k in _candidate_obstacles(tree, obs, s, clearance, clear_tol):
+            o = obs[k]
+            d, where = _seg_obstacle_distance(s, o)
+            if d < min_clear:
+                min_clear, min_name = d, o.name
+            found = _clearance_finding(i, s, o, d, where, clearance, clear_tol)
+            if found is not None:
+                findings.append(found)
+    return findings, min_clear, min_name
+
+
+def _bounds_findings(segs: Sequence[_Seg], bounds: tuple[float, float, float, float],
+                     geometry_tol: float) -> list[Finding]:
+    """A ``bounds`` finding per segment leaving ``bounds`` by more than ``geometry_tol`` (u)."""
+    findings: list[Finding] = []
+    xmin, ymin, xmax, ymax = bounds
+    for i, s in enumerate(segs):
+        worst = -math.inf
+        worst_at: Point | None = None
+        for p in _seg_points_for_bounds(s):
+            out = max(xmin - p[0], p[0] - xmax, ymin - p[1], p[1] - ymax)
+            if out > worst:
+                worst, worst_at = out, p
+        if worst > geometry_tol:
+            findings.append(
+                Finding("bounds", i, worst_at, worst, geometry_tol,
+                        f"segment {i} ({s.name}) leaves the bounds by {_fmt(worst)} at {_fmt_pt(worst_at)}; "
+                        f"bounds are {_fmt_pt((xmin, ymin))}-{_fmt_pt((xmax, ymax))}")
+            )
+    return findings
+
+
+def _end_findings(segs: Sequence[_Seg], route: Sequence[Point], tol: float) -> list[Finding]:
+    """``waypoint`` findings when the path does not start at the first route point and end at the last."""
+    findings: list[Finding] = []
+    ends = ((0, route[0], segs[0].p0, "start"), (len(route) - 1, route[-1], segs[-1].p1, "end"))
+    for k, w, p, which in ends:
+        d = math.hypot(w[0] - p[0], w[1] - p[1])
+        if d > tol:
+            findings.append(Finding("waypoint", None, w, d, tol,
+                                    f"route point {k} {_fmt_pt(w)} is not the path {which} "
+                                    f"{_fmt_pt(p)}: off by {_fmt(d)}"))
+    return findings
+
+
+def _first_visit(segs: Sequence[_Seg], w: Point, seg_i: int, s_from: float, tol: float) -> tuple[int, float] | None:
+    """The first (segment, local arc length u) at or after (``seg_i``, ``s_from``)
+    passing within ``tol`` (u) of ``w``, or None."""
+    for j in range(seg_i, len(segs)):
+        start = s_from if j == seg_i else 0.0
+        s = segs[j]
+        local = (_earliest_on_arc if s.is_arc else _earliest_on_line)(s, w, start, tol)
+        if local is not None:
+            return j, local
+    return None
+
+
+def _waypoint_findings(segs: Sequence[_Seg], route: Sequence[Point], tol: float) -> list[Finding]:
+    """``waypoint`` findings: the ends, then every inner route point not passed in order."""
+    if not route:
+        return []
+    findings = _end_findings(segs, route, tol)
+    seg_i, s_from = 0, 0.0
+    for k in range(1, len(route) - 1):
+        w = route[k]
+        hit = _first_visit(segs, w, seg_i, s_from, tol)
+        if hit is not None:
+            seg_i, s_from = hit
+            continue
+        d = _point_path_distance(w, segs)
+        why = "only out of order" if d <= tol else f"nearest approach {_fmt(d)}"
+        findings.append(Finding("waypoint", None, w, d, tol,
+                                f"route point {k} {_fmt_pt(w)} is not visited in order: {why}"))
+    return findings
+
+
 def check_path(
     path: Path,
     scene: Scene,
@@ -517,175 +737,24 @@ def check_path(
     CheckReport
         Data only; the caller decides whether to raise.
     """
-    clearance = scene.clearance if clearance is None else float(clearance)
-    r_min = scene.min_turn_radius if min_turn_radius is None else float(min_turn_radius)
-    if not (math.isfinite(clearance) and clearance >= 0.0):
-        raise ValueError(f"clearance must be finite and >= 0, got {clearance}")
-    if not (math.isfinite(r_min) and r_min >= 0.0):
-        raise ValueError(f"min_turn_radius must be finite and >= 0, got {r_min}")
-
-    findings: list[Finding] = []
+    clearance, r_min = _check_params(scene, clearance, min_turn_radius)
     raw = tuple(path.segments)
     if not raw:
-        findings.append(Finding("empty", None, None, 0.0, 1.0, "path has no segments"))
-        return CheckReport(tuple(findings), math.nan, None, 0.0)
-
-    # 0. Finite numbers everywhere.
-    for i, seg in enumerate(raw):
-        bad = [v for v in _raw_fields(seg) if not math.isfinite(float(v))]
-        if bad:
-            findings.append(
-                Finding("nonfinite", i, None, float(bad[0]), math.inf,
-                        f"segment {i} ({type(seg).__name__.lower()}) has a non-finite field: {bad[0]}")
-            )
-    for k, w in enumerate(route):
-        if not all(math.isfinite(float(v)) for v in w):
-            findings.append(Finding("nonfinite", None, None, math.nan, math.inf,
-                                    f"route point {k} {tuple(w)} is not finite"))
-    if findings:
-        return CheckReport(tuple(findings), math.nan, None, math.nan)
+        return CheckReport((Finding("empty", None, None, 0.0, 1.0, "path has no segments"),), math.nan, None, 0.0)
+    bad = _nonfinite_findings(raw, route)
+    if bad:
+        return CheckReport(tuple(bad), math.nan, None, math.nan)
 
     segs = [_to_seg(seg) for seg in raw]
-    length = math.fsum(s.length for s in segs)
-
-    # 1. Joins.
-    for i in range(1, len(segs)):
-        a, b = segs[i - 1].p1, segs[i].p0
-        gap = math.hypot(b[0] - a[0], b[1] - a[1])
-        if gap > tol.join:
-            findings.append(
-                Finding("join", i, a, gap, tol.join,
-                        f"segment {i - 1} ({segs[i - 1].name}) ends at {_fmt_pt(a)} but segment {i} "
-                        f"({segs[i].name}) starts at {_fmt_pt(b)}: gap {_fmt(gap)}")
-            )
-
-    # 2. Heading continuity (G1), only for a robot that cannot turn on the spot.
-    if r_min > 0.0:
-        prev: tuple[int, float] | None = None
-        for i, s in enumerate(segs):
-            if s.length <= tol.join:
-                continue  # no meaningful direction of travel
-            if s.is_arc:
-                sign = 1.0 if s.sweep >= 0.0 else -1.0
-                h0 = s.a0 + sign * math.pi / 2.0
-                h1 = s.a0 + s.sweep + sign * math.pi / 2.0
-            else:
-                h0 = h1 = math.atan2(s.p1[1] - s.p0[1], s.p1[0] - s.p0[0])
-            if prev is not None:
-                j, h_prev = prev
-                diff = abs((h0 - h_prev + math.pi) % _TWO_PI - math.pi)
-                if diff > tol.heading:
-                    findings.append(
-                        Finding("heading", i, s.p0, diff, tol.heading,
-                                f"heading jumps by {_fmt(math.degrees(diff))} deg between segment {j} "
-                                f"({segs[j].name}) and segment {i} ({s.name}) at {_fmt_pt(s.p0)}")
-                    )
-            prev = (i, h1)
-
-    # 3./4. Arc radius and sweep.
-    for i, s in enumerate(segs):
-        if not s.is_arc:
-            continue
-        arc = raw[i]
-        assert isinstance(arc, Arc), "_to_seg sets is_arc only for Arc segments"
-        stored = float(arc.radius)
-        if stored <= 0.0:
-            findings.append(Finding("radius", i, s.p0, stored, max(r_min, 0.0),
-                                    f"segment {i} (arc) has radius {_fmt(stored)}, must be > 0"))
-        elif stored < r_min - tol.geometry:
-            findings.append(Finding("radius", i, s.p0, stored, r_min,
-                                    f"segment {i} (arc) has radius {_fmt(stored)}, "
-                                    f"minimum turn radius is {_fmt(r_min)}"))
-        if abs(s.sweep) > _TWO_PI + tol.angle:
-            findings.append(Finding("arc_endpoint", i, s.p0, abs(s.sweep), _TWO_PI,
-                                    f"segment {i} (arc) sweeps {_fmt(s.sweep)} rad, more than a full turn"))
-
-    # 5. Clearance.
-    obs = [_to_obs(ob) for ob in scene.obstacles]
-    min_clear, min_name = math.inf, None
-    if obs:
-        tree = STRtree([_prune_geometry(o) for o in obs])
-        for i, s in enumerate(segs):
-            # Any obstacle's exact distance bounds the minimum from above; the one
-            # nearest the segment's start is a good guess. Every obstacle closer than
-            # that (or than the clearance) has its pruning envelope within ``reach``
-            # of the segment's bounding box. (Envelope queries only: GEOS predicates
-            # misbehave on the degenerate boxes of zero-length segments.)
-            near = tree.query_nearest(ShapelyPoint(s.p0))
-            upper = min(_seg_obstacle_distance(s, obs[int(k)])[0] for k in near)
-            reach = max(upper, clearance) + tol.clearance + 1e-9 * (1.0 + upper)
-            x0, y0, x1, y1 = _seg_bbox(s)
-            window = box(x0 - reach, y0 - reach, x1 + reach, y1 + reach)
-            for k in sorted(int(k) for k in tree.query(window)):
-                o = obs[k]
-                d, where = _seg_obstacle_distance(s, o)
-                if d < min_clear:
-                    min_clear, min_name = d, o.name
-                if d < clearance - tol.clearance:
-                    findings.append(
-                        Finding("clearance", i, where, d, clearance,
-                                f"segment {i} ({s.name}) comes {_fmt(d)} from {o.name!r} at "
-                                f"{_fmt_pt(where)}, clearance is {_fmt(clearance)}")
-                    )
-                elif clearance <= tol.clearance and d <= tol.clearance:
-                    # The distance is 0 whether a segment touches an obstacle or
-                    # crosses it, so at a clearance within the tolerance of 0 the
-                    # test above cannot fail: test for entering the obstacle.
-                    inside = _enters(s, o, tol.clearance - clearance)
-                    if inside is not None:
-                        findings.append(
-                            Finding("clearance", i, inside, 0.0, clearance,
-                                    f"segment {i} ({s.name}) enters {o.name!r} at {_fmt_pt(inside)}, "
-                                    f"clearance is {_fmt(clearance)}")
-                        )
-
-    # 6. Bounds.
-    xmin, ymin, xmax, ymax = scene.bounds
-    for i, s in enumerate(segs):
-        worst = -math.inf
-        worst_at: Point | None = None
-        for p in _seg_points_for_bounds(s):
-            out = max(xmin - p[0], p[0] - xmax, ymin - p[1], p[1] - ymax)
-            if out > worst:
-                worst, worst_at = out, p
-        if worst > tol.geometry:
-            findings.append(
-                Finding("bounds", i, worst_at, worst, tol.geometry,
-                        f"segment {i} ({s.name}) leaves the bounds by {_fmt(worst)} at {_fmt_pt(worst_at)}; "
-                        f"bounds are {_fmt_pt((xmin, ymin))}-{_fmt_pt((xmax, ymax))}")
-            )
-
-    # 7. Waypoints, in order.
-    route = [(float(w[0]), float(w[1])) for w in route]
-    if route:
-        ends = [(0, route[0], segs[0].p0, "start")]
-        ends.append((len(route) - 1, route[-1], segs[-1].p1, "end"))
-        for k, w, p, which in ends:
-            d = math.hypot(w[0] - p[0], w[1] - p[1])
-            if d > tol.waypoint:
-                findings.append(Finding("waypoint", None, w, d, tol.waypoint,
-                                        f"route point {k} {_fmt_pt(w)} is not the path {which} "
-                                        f"{_fmt_pt(p)}: off by {_fmt(d)}"))
-        seg_i, s_from = 0, 0.0
-        for k in range(1, len(route) - 1):
-            w = route[k]
-            hit = None
-            for j in range(seg_i, len(segs)):
-                start = s_from if j == seg_i else 0.0
-                s = segs[j]
-                local = (_earliest_on_arc if s.is_arc else _earliest_on_line)(s, w, start, tol.waypoint)
-                if local is not None:
-                    hit = (j, local)
-                    break
-            if hit is not None:
-                seg_i, s_from = hit
-                continue
-            d = _point_path_distance(w, segs)
-            why = "only out of order" if d <= tol.waypoint else f"nearest approach {_fmt(d)}"
-            findings.append(Finding("waypoint", None, w, d, tol.waypoint,
-                                    f"route point {k} {_fmt_pt(w)} is not visited in order: {why}"))
-
-    return CheckReport(tuple(findings), min_clear, min_name, length)
+    findings = _join_findings(segs, tol.join)
+    if r_min > 0.0:  # heading continuity (G1) only for a robot that cannot turn on the spot
+        findings += _heading_findings(segs, tol)
+    findings += _arc_findings(raw, segs, r_min, tol)
+    near, min_clear, min_name = _clearance_findings(segs, scene, clearance, tol.clearance)
+    findings += near
+    findings += _bounds_findings(segs, scene.bounds, tol.geometry)
+    findings += _waypoint_findings(segs, [(float(w[0]), float(w[1])) for w in route], tol.waypoint)
+    return CheckReport(tuple(findings), min_clear, min_name, math.fsum(s.length for s in segs))
 
 
 def sampled_min_clearance(path: Path, scene: Scene, step: float = 0.05) -> float:

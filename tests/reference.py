@@ -16,7 +16,7 @@ from shapely import STRtree
 
 from arcpath.planner.scene import CircleObstacle, Scene
 
-__all__ = ["grown_obstacles", "visibility_length"]
+__all__ = ["grown_obstacles", "sampled_clearance", "visibility_length"]
 
 
 def grown_obstacles(scene: Scene, quad_segs: int = 16):
@@ -75,3 +75,37 @@ def visibility_length(scene: Scene, start, goal, quad_segs: int = 16) -> float:
                 dist[v] = d + w
                 heapq.heappush(heap, (d + w, v))
     return math.inf
+
+
+def sampled_clearance(path, scene: Scene, step: float) -> float:
+    """Least distance (u) from points every ``step`` u (or closer) along ``path``
+    to the scene's obstacles, by brute force: the points come straight from the
+    segments' raw fields (``Line.start/end``, ``Arc.center/radius/start_angle/
+    sweep``; a negative radius traces the circle shifted by pi, as it is
+    driven), distances from shapely for polygons and ``|p - c| - r`` for discs.
+    Shares no code with ``planner/``. Overestimates the true minimum by at most
+    ``step / 2``; ``inf`` without obstacles.
+    """
+    pts = []
+    for seg in path.segments:
+        if hasattr(seg, "sweep"):
+            n = max(1, math.ceil(abs(seg.radius * seg.sweep) / step))
+            ang = seg.start_angle + seg.sweep * np.linspace(0.0, 1.0, n + 1)
+            cx, cy = seg.center
+            pts.append(np.column_stack((cx + seg.radius * np.cos(ang), cy + seg.radius * np.sin(ang))))
+        else:
+            (x0, y0), (x1, y1) = seg.start, seg.end
+            n = max(1, math.ceil(math.hypot(x1 - x0, y1 - y0) / step))
+            t = np.linspace(0.0, 1.0, n + 1)
+            pts.append(np.column_stack((x0 + t * (x1 - x0), y0 + t * (y1 - y0))))
+    if not pts or not scene.obstacles:
+        return math.inf
+    xy = np.vstack(pts)
+    best = math.inf
+    for ob in scene.obstacles:
+        if isinstance(ob, CircleObstacle):
+            d = np.maximum(np.hypot(xy[:, 0] - ob.center[0], xy[:, 1] - ob.center[1]) - ob.radius, 0.0)
+        else:
+            d = shapely.distance(shapely.points(xy), shapely.Polygon(ob.vertices))
+        best = min(best, float(np.min(d)))
+    return best

@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 
 from arcpath.planner.scene import CircleObstacle, PolygonObstacle, Scene
 
-__all__ = ["SIZE", "free_point", "random_scene", "scene_seeds"]
+__all__ = ["SIZE", "free_point", "random_scene", "scene_seeds", "waypoint_turn", "with_gapped_wall"]
 
 SIZE = 300.0
 
@@ -71,6 +71,36 @@ def free_point(scene: Scene, rng: np.random.Generator, margin: float = 0.0):
         if all(g.distance(shapely.Point(p)) >= scene.clearance + margin for g in geoms):
             return p
     return None
+
+
+def with_gapped_wall(scene: Scene, rng: np.random.Generator, x: float = SIZE / 2, width: float = 10.0,
+                     gaps: tuple[float, float] = (1.5, 2.5)) -> tuple[Scene, float]:
+    """``scene`` with a wall across the whole floor at ``x`` (u) holding one gap,
+    and the gap's width (u): between ``gaps`` times the clearance, never
+    within 0.1 of twice it, so it is open or closed by a clear margin. The
+    wall's pieces end flat, so grown by the clearance the passage is exactly
+    ``gap - 2 d`` wide (any polygonal buffer of a box is exact there)."""
+    _, ymin, _, ymax = scene.bounds
+    d = scene.clearance
+    gap = float(rng.uniform(gaps[0] * d, gaps[1] * d))
+    if abs(gap - 2.0 * d) < 0.1:
+        gap = 2.0 * d + (0.1 if gap >= 2.0 * d else -0.1)
+    y0 = float(rng.uniform(ymin + 0.3 * (ymax - ymin), ymax - 0.3 * (ymax - ymin)))
+    lo = PolygonObstacle("wall low", ((x, ymin), (x + width, ymin), (x + width, y0), (x, y0)))
+    hi = PolygonObstacle("wall high", ((x, y0 + gap), (x + width, y0 + gap), (x + width, ymax), (x, ymax)))
+    return scene.with_changes(obstacles=scene.obstacles + (lo, hi)), gap
+
+
+def waypoint_turn(path, w: tuple[float, float], tol: float = 1e-6) -> float:
+    """Total |sweep| (rad) of the path's arcs whose circle passes within ``tol`` (u) of ``w``:
+    more than pi when the path loops round a waypoint to leave the way it came."""
+    total = 0.0
+    for seg in path.segments:
+        if hasattr(seg, "sweep"):
+            rho = math.hypot(w[0] - seg.center[0], w[1] - seg.center[1])
+            if abs(rho - abs(seg.radius)) <= tol:
+                total += abs(seg.sweep)
+    return total
 
 
 scene_seeds = st.integers(min_value=0, max_value=2**31 - 1)

@@ -24,6 +24,8 @@ from arcpath.planner.geometry import Arc, Line, Path
 from arcpath.planner.scene import CircleObstacle, PolygonObstacle, Scene
 from arcpath.planner.tolerances import LENGTH_MATCH_TOL
 
+from .reference import sampled_clearance
+
 # ---------------------------------------------------------------------------
 # Scenes and paths built by hand.
 
@@ -454,7 +456,7 @@ def arcs_near_origin(draw):
 def _assert_matches_sampling(path, obstacle) -> float:
     scene = Scene("h", (-1e4, -1e4, 1e4, 1e4), clearance=0.0, min_turn_radius=0.0, obstacles=(obstacle,))
     exact = check_path(path, scene).min_clearance
-    sampled = sampled_min_clearance(path, scene, step=STEP)
+    sampled = sampled_clearance(path, scene, step=STEP)  # the tests' own sampler, not the checker's
     # The exact minimum is never above a sample, and at most step/2 below the nearest one.
     assert exact <= sampled + 1e-9
     assert exact >= sampled - STEP / 2 - 1e-9
@@ -536,7 +538,8 @@ def test_degenerate_segments_are_still_measured():
 def test_sampling_cross_check_on_the_seed_path():
     scene = seed_scene()
     path = seed_o_to_a()
-    sampled = sampled_min_clearance(path, scene, step=0.05)
+    sampled = sampled_clearance(path, scene, step=0.05)
+    assert sampled_min_clearance(path, scene, step=0.05) == pytest.approx(sampled, abs=1e-9)
     exact = check_path(path, scene).min_clearance
     assert exact <= sampled + 1e-9
     assert sampled == pytest.approx(10.0, abs=0.025)

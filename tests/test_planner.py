@@ -6,8 +6,6 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
-from hypothesis import strategies as st
 
 from arcpath.planner.checker import check_path
 from arcpath.planner.errors import NoPathError
@@ -19,7 +17,7 @@ from arcpath.planner.tolerances import LENGTH_MATCH_TOL
 
 from .common import SEED_SCENE
 from .reference import visibility_length
-from .strategies import free_point, random_scene, scene_seeds
+from .strategies import free_point, random_scene, with_gapped_wall
 
 
 @pytest.fixture(scope="module")
@@ -121,19 +119,44 @@ def test_circle_obstacle_is_wrapped_at_radius_plus_clearance():
     assert res.length == pytest.approx(2 * t + 30 * sweep, abs=1e-9)
 
 
-@settings(max_examples=20, deadline=None, derandomize=True, suppress_health_check=list(HealthCheck))
-@given(seed=scene_seeds, n=st.integers(1, 5))
-def test_random_scenes_pass_the_checker_and_match_a_visibility_graph(seed, n):
-    scene = random_scene(seed, n)
-    rng = np.random.default_rng(seed + 1)
-    a, b = free_point(scene, rng), free_point(scene, rng)
-    if a is None or b is None:
-        return
-    ref = visibility_length(scene, a, b, quad_segs=6)
-    try:
-        res = plan_route(scene, [a, b])
-    except NoPathError:
-        assert math.isinf(ref)
-        return
-    assert check_path(res.path, scene, [a, b]).ok
-    assert res.length == pytest.approx(ref, rel=5e-3)
+def _free_point_in(scene, rng, x_lo, x_hi):
+    """A free point (``free_point``) with ``x_lo <= x <= x_hi`` (u), or None."""
+    for _ in range(100):
+        p = free_point(scene, rng)
+        if p is not None and x_lo <= p[0] <= x_hi:
+            return p
+    return None
+
+
+def test_random_scenes_pass_the_checker_and_match_a_visibility_graph():
+    """Start on the left third, goal on the right third, so obstacles lie
+    between them; every third scene has a wall across the floor whose one gap
+    is open or closed by construction. The outcomes are counted: the hard
+    cases must occur, not just straight lines."""
+    outcomes = {"straight": 0, "one arc": 0, "multi-arc": 0, "no path": 0}
+    for seed in range(20):
+        scene = random_scene(seed, 2 + seed % 4)
+        rng = np.random.default_rng(seed + 1)
+        gap = math.inf
+        if seed % 3 == 0:
+            scene, gap = with_gapped_wall(scene, rng)
+        a, b = _free_point_in(scene, rng, 0.0, 100.0), _free_point_in(scene, rng, 200.0, 300.0)
+        assert a is not None and b is not None
+        if gap < 2.0 * scene.clearance:  # the wall's gap is the witness: closed
+            with pytest.raises(NoPathError):
+                plan_route(scene, [a, b])
+            outcomes["no path"] += 1
+            continue
+        ref = visibility_length(scene, a, b, quad_segs=6)
+        try:
+            res = plan_route(scene, [a, b])
+        except NoPathError:
+            assert math.isinf(ref), f"seed {seed}: no path, but the visibility graph has {ref}"
+            outcomes["no path"] += 1
+            continue
+        assert check_path(res.path, scene, [a, b]).ok
+        assert res.length == pytest.approx(ref, rel=5e-3)
+        arcs = sum(isinstance(s, Arc) for s in res.path.segments)
+        outcomes["straight" if arcs == 0 else "one arc" if arcs == 1 else "multi-arc"] += 1
+    assert outcomes["multi-arc"] >= 5 and outcomes["no path"] >= 2 and outcomes["one arc"] >= 1, outcomes
+    assert outcomes["straight"] <= 10, outcomes

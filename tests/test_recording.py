@@ -146,6 +146,11 @@ def test_all_entities_present(run5000):
     ]
     missing = [e for e in expected if not rec.has(e)]
     assert missing == []
+    # A style alone (logged statically for every series) is not data: each
+    # per-step series holds one row per step.
+    for e in expected:
+        if e.startswith("metrics/") and e != "metrics/clearance_required":
+            assert len(rec.scalars(e)[1]) == 5000, e
     assert rec.blueprints == 1
     kinds = [v[0] for v in rec.views]
     assert kinds.count("2D") == 1 and kinds.count("TextLog") == 1 and kinds.count("TimeSeries") >= 3
@@ -174,12 +179,16 @@ def test_one_robot_position_per_step(run5000, trace5000):
                                np.cos(trace5000["heading"])), atol=1e-5)
 
 
-def test_speed_never_exceeds_limit_in_file(run5000):
+def test_speed_never_exceeds_limit_in_file(run5000, trace5000):
     _, rec = run5000
     t, speed = rec.scalars("metrics/speed")
     t2, limit = rec.scalars("metrics/speed_limit")
     assert len(speed) == len(limit) == 5000
     np.testing.assert_array_equal(t, t2)
+    # The file holds the trace's own values (driven at 0.9 x the limit), so a
+    # recorder that raised the speed or lowered the limit would fail here.
+    np.testing.assert_allclose(speed, trace5000["speed"], rtol=1e-12)
+    np.testing.assert_allclose(limit, trace5000["speed_limit"], rtol=1e-12)
     assert np.all(speed <= limit)
     assert limit.min() == pytest.approx(2.5)  # the radius-10 arcs
     assert limit.max() == pytest.approx(5.0)

@@ -6,8 +6,6 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
-from hypothesis import strategies as st
 
 from arcpath.planner.checker import check_path
 from arcpath.planner.errors import NoPathError
@@ -16,7 +14,7 @@ from arcpath.planner.plan import Planner, path_time, plan_route
 from arcpath.planner.scene import PolygonObstacle, Scene
 
 from .common import route_points
-from .strategies import free_point, random_scene, scene_seeds
+from .strategies import free_point, random_scene, waypoint_turn, with_gapped_wall
 
 BEST_PUBLISHED_TOUR = 2737.765
 SHORTEST_OA_TIME = 96.0176
@@ -119,25 +117,66 @@ def test_unreachable_waypoint_has_no_path():
         plan_route(scene, [(10, 50), (90, 50), (10, 20)])
 
 
-@settings(max_examples=12, deadline=None, derandomize=True, suppress_health_check=list(HealthCheck))
-@given(seed=scene_seeds, n=st.integers(1, 4))
-def test_random_tours_are_valid_and_bounded_by_their_legs(seed, n):
-    scene = random_scene(seed, n)
-    rng = np.random.default_rng(seed + 7)
-    pts = [free_point(scene, rng, margin=1.0) for _ in range(3)]
-    if any(p is None for p in pts) or min(math.dist(a, b) for a, b in zip(pts, pts[1:])) < 1.0:
-        return
-    planner = Planner(scene)
-    try:
-        tour = planner.plan(pts)
-    except NoPathError:
-        return
-    assert check_path(tour.path, scene, tour.points).ok
-    legs = planner.plan(pts[:2]).length + planner.plan(pts[1:]).length
-    assert legs - 1e-6 <= tour.length <= legs + 2 * math.pi * scene.min_turn_radius + 1e-6
-    fast = planner.plan(pts, objective="time")
-    assert check_path(fast.path, scene, fast.points).ok
-    assert fast.time <= path_time(tour.path, scene) + 1e-6
+def test_random_tours_are_valid_and_bounded_by_their_legs():
+    """Three-point tours on random scenes; every third one turns back toward
+    its start (the waypoint must be looped round), every fourth has a wall
+    with one gap between start and waypoint (closed or wide open). Outcomes
+    are counted and a "no path" must come from a closed wall, never just pass."""
+    outcomes = {"loop": 0, "multi-arc": 0, "no path": 0}
+    for seed in range(12):
+        scene = random_scene(seed, 1 + seed % 4)
+        rng = np.random.default_rng(seed + 7)
+        gap = math.inf
+        if seed % 4 == 1:  # alternately closed and wide open
+            scene, gap = with_gapped_wall(scene, rng, gaps=(1.5, 1.9) if seed % 8 == 1 else (4.0, 5.0))
+        pts = [free_point(scene, rng, margin=1.0) for _ in range(3)]
+        assert all(p is not None for p in pts)
+        if gap < math.inf:  # start left of the wall, waypoint and goal right of it
+            pts = [(min(p[0], 100.0), p[1]) if k == 0 else (max(p[0], 200.0), p[1]) for k, p in enumerate(pts)]
+            pts = [p if free_point_ok(scene, p) else None for p in pts]
+            assert all(p is not None for p in pts), seed
+        if seed % 3 == 0:  # back toward the start: halfway along the first leg, off to one side
+            a, w = pts[0], pts[1]
+            pts[2] = (0.5 * (a[0] + w[0]) + 3.0, 0.5 * (a[1] + w[1]))
+            if not free_point_ok(scene, pts[2]):
+                pts[2] = a
+        planner = Planner(scene)
+        try:
+            tour = planner.plan(pts)
+        except NoPathError:
+            # Only a closed wall gap separates the points in these scenes ...
+            assert gap < 2.0 * scene.clearance, f"seed {seed}: no path without a closed wall"
+            outcomes["no path"] += 1
+            continue
+        assert gap >= 2.0 * scene.clearance  # ... and a closed one always does
+        assert check_path(tour.path, scene, tour.points).ok
+        legs = planner.plan(pts[:2]).length + planner.plan(pts[1:]).length
+        assert legs - 1e-6 <= tour.length <= legs + 2 * math.pi * scene.min_turn_radius + 1e-6
+        fast = planner.plan(pts, objective="time")
+        assert check_path(fast.path, scene, fast.points).ok
+        assert fast.time <= path_time(tour.path, scene) + 1e-6
+        if waypoint_turn(tour.path, pts[1]) > math.pi:
+            outcomes["loop"] += 1
+        if sum(isinstance(seg, Arc) for seg in tour.path.segments) >= 2:
+            outcomes["multi-arc"] += 1
+    assert outcomes["loop"] >= 4 and outcomes["multi-arc"] >= 3 and outcomes["no path"] >= 2, outcomes
+
+
+def free_point_ok(scene: Scene, p) -> bool:
+    """Is ``p`` at least the clearance + 1 u from every obstacle and inside the floor?"""
+    import shapely
+
+    from arcpath.planner.scene import CircleObstacle
+
+    xmin, ymin, xmax, ymax = scene.bounds
+    if not (xmin <= p[0] <= xmax and ymin <= p[1] <= ymax):
+        return False
+    for o in scene.obstacles:
+        geom = shapely.Point(o.center).buffer(o.radius, quad_segs=64) if isinstance(o, CircleObstacle) \
+            else shapely.Polygon(o.vertices)
+        if geom.distance(shapely.Point(p)) < scene.clearance + 1.0:
+            return False
+    return True
 
 
 def test_a_denser_search_finds_no_better_tour(seed, planner):
