@@ -8,26 +8,32 @@ and keeps its traceback.
 
 from __future__ import annotations
 
+import argparse
+import importlib
 import os
+import re
+import sys
+from typing import Any, NoReturn, Sequence
 
-# The route refinement makes thousands of tiny L-BFGS-B steps; OpenBLAS's
-# thread pool costs more than it saves on them. Set before NumPy loads.
-os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
-
-import argparse  # noqa: E402
-import importlib  # noqa: E402
-import re  # noqa: E402
-import sys  # noqa: E402
-from typing import NoReturn, Sequence
-
-from arcpath.planner.errors import EXIT_INPUT, ArcpathError  # noqa: E402
+from arcpath.planner.errors import EXIT_INPUT, ArcpathError
 
 __all__ = ["COMMANDS", "main"]
 
 COMMANDS = ("plan", "simulate", "replay", "demo", "scene", "bench", "sweep")
 
 
+#: A route point such as ``-50,20`` or ``-.5,3`` starts with a dash, like an option.
+_NEGATIVE_POINT = re.compile(r"^-\d+$|^-\d*\.\d+$|^-\d*\.?\d*(e[-+]?\d+)?,")
+
+
 class _Parser(argparse.ArgumentParser):
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        # argparse reads a token as a negative number, not an option, when this
+        # pattern matches it (and the parser has no option that looks like one);
+        # widening it to "x,y" points lets `--route -50,20 O` parse as written.
+        self._negative_number_matcher = _NEGATIVE_POINT
+
     def error(self, message: str) -> NoReturn:  # one line, exit 2, like every input error
         self.exit(EXIT_INPUT, f"{self.prog}: error: {message}\n")
 
@@ -46,19 +52,9 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-#: A route point such as ``-50,20`` starts with a dash; argparse would take it for an option.
-_NEGATIVE_POINT = re.compile(r"^-[0-9.]")
-
-
-def _protect_points(argv: Sequence[str]) -> list[str]:
-    # A leading space keeps argparse from reading the token as an option;
-    # route points are parsed with surrounding spaces stripped.
-    return [" " + a if _NEGATIVE_POINT.match(a) and "," in a else a for a in argv]
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(_protect_points(sys.argv[1:] if argv is None else argv))
+    args = parser.parse_args(sys.argv[1:] if argv is None else argv)
     try:
         return int(args.run(args))
     except ArcpathError as err:

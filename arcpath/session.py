@@ -163,6 +163,31 @@ class TaskResult:
         return self.sim.clean
 
     @property
+    def reached_goal(self) -> bool:
+        """The robot came to rest at the goal."""
+        return self.sim.reached_goal
+
+    @property
+    def collisions(self) -> int:
+        """Contact episodes with an obstacle or the floor's edge."""
+        return self.sim.collisions
+
+    @property
+    def rollovers(self) -> int:
+        """Episodes of turning faster than v(rho) allows."""
+        return self.sim.rollovers
+
+    @property
+    def min_clearance(self) -> float:
+        """Least distance (u) from the robot's centre to any obstacle over the run."""
+        return self.sim.min_clearance
+
+    @property
+    def time(self) -> float:
+        """Simulated time (s) at the end of the run."""
+        return self.sim.time
+
+    @property
     def time_difference(self) -> float:
         """(simulated time - planned time) / planned time, dimensionless (nan if the plan takes 0 s)."""
         planned = self.plan.time

@@ -7,12 +7,18 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+from threadpoolctl import threadpool_limits
 
 from .errors import PathCheckError, UnsupportedError
-from .geometry import Arc, Path, Point
+from .geometry import Arc, Path, Point, Segment
 from .graph import TangentGraph
 from .route import RouteParams, graph_for, plan_path
 from .scene import Scene
+
+if TYPE_CHECKING:
+    from .aco import AcoParams, AcoResult
 
 __all__ = ["METHODS", "OBJECTIVES", "PlanResult", "Planner", "path_time", "plan_route", "segment_table"]
 
@@ -63,7 +69,8 @@ class PlanResult:
     path : the line–arc path
     length : u
     time : s, at the scene's speed law
-    extras : further JSON blocks, merged into :meth:`to_json` (e.g. ``"aco"``)
+    aco : for ``method="aco"``, the colony's best route and convergence
+        (:class:`planner.aco.AcoResult`); None for the exact method
     """
 
     scene: Scene = field(repr=False)
@@ -73,7 +80,12 @@ class PlanResult:
     path: Path
     length: float
     time: float
-    extras: dict = field(default_factory=dict, repr=False)
+    aco: AcoResult | None = field(default=None, repr=False)
+
+    @property
+    def segments(self) -> tuple[Segment, ...]:
+        """The path's lines and arcs, in driving order."""
+        return self.path.segments
 
     def to_json(self) -> dict:
         """The JSON object ``arcpath plan --json`` prints."""
@@ -84,7 +96,7 @@ class PlanResult:
             "length": self.length,
             "time": self.time,
             "segments": segment_table(self.path, self.scene),
-            **self.extras,
+            **({"aco": self.aco.to_json()} if self.aco is not None else {}),
         }
 
 
@@ -115,7 +127,7 @@ class Planner:
         objective: str = "length",
         check: bool = True,
         method: str = "exact",
-        aco_params=None,
+        aco_params: AcoParams | None = None,
     ) -> PlanResult:
         """Plan through ``points`` in order; see :func:`plan_route`."""
         if method not in METHODS:
@@ -126,18 +138,27 @@ class Planner:
         if len(points) < 2:
             raise UnsupportedError("a route needs at least two points")
         labels = tuple(labels) if labels is not None else tuple(f"{p[0]:g},{p[1]:g}" for p in points)
-        extras: dict = {}
+        # The refinement makes thousands of tiny L-BFGS-B steps; a BLAS thread
+        # pool costs more than it saves on them (2x slower on the seed tour).
+        with threadpool_limits(limits=1, user_api="blas"):
+            path, aco = self._search(points, objective, method, aco_params)
+        result = PlanResult(self.scene, labels, points, objective, path, path.length, path_time(path, self.scene), aco)
+        if check:
+            verify(result)
+        return result
+
+    def _search(
+        self, points: tuple[Point, ...], objective: str, method: str, aco_params: AcoParams | None
+    ) -> tuple[Path, AcoResult | None]:
+        aco = None
         if method == "aco":
             from .aco import AcoParams, aco_route
 
             aco = aco_route(self.graph_for(objective), list(points), objective, aco_params or AcoParams(), self.params)
-            path, extras = aco.path, {"aco": aco.to_json()}
+            path = aco.path
         else:
             path = plan_path(self.graph_for(objective), list(points), objective, self.params)
-        result = PlanResult(self.scene, labels, points, objective, path, path.length, path_time(path, self.scene), extras)
-        if check:
-            verify(result)
-        return result
+        return path, aco
 
 
 def verify(result: PlanResult) -> None:
@@ -161,7 +182,7 @@ def plan_route(
     objective: str = "length",
     check: bool = True,
     method: str = "exact",
-    aco_params=None,
+    aco_params: AcoParams | None = None,
 ) -> PlanResult:
     """Plan the best path through ``points`` (u) in order.
 

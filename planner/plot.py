@@ -14,12 +14,12 @@ PATH_COLOURS = ("tab:red", "tab:blue", "tab:green", "tab:purple", "tab:orange", 
 
 
 def _figure(width: float = 8.0, height: float = 8.0):
-    import matplotlib
+    # A bare Figure, not pyplot: no global backend switch and no figure registry
+    # for a library caller to clean up; savefig picks the Agg canvas itself.
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt.subplots(figsize=(width, height))
+    fig = Figure(figsize=(width, height))
+    return fig, fig.subplots()
 
 
 def draw_scene(ax, scene: Scene, *, hazard: bool = True) -> None:
@@ -71,9 +71,6 @@ def plot_plans(scene: Scene, results: Sequence, out_png: str, *, title: str | No
     ax.set_title(title or f"{scene.name}: clearance {scene.clearance:g}, min turn radius {scene.min_turn_radius:g}")
     fig.tight_layout()
     fig.savefig(out_png, dpi=110)
-    import matplotlib.pyplot as plt
-
-    plt.close(fig)
 
 
 def plot_convergence(best: Sequence, mean: Sequence, out_png: str, *, title: str | None = None,
@@ -97,6 +94,3 @@ def plot_convergence(best: Sequence, mean: Sequence, out_png: str, *, title: str
     ax.set_title(title or "ant colony convergence")
     fig.tight_layout()
     fig.savefig(out_png, dpi=110)
-    import matplotlib.pyplot as plt
-
-    plt.close(fig)

@@ -130,62 +130,56 @@ def plot_run(
     title : figure title (default: scene name, planned and simulated times)
     zoom : frame the route rather than the whole floor
     """
-    import matplotlib
+    from matplotlib.figure import Figure  # not pyplot: no global backend switch (see planner.plot)
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig = plt.figure(figsize=(15.0, 7.5))
+    fig = Figure(figsize=(15.0, 7.5))
     grid = fig.add_gridspec(2, 2, width_ratios=[1.0, 1.25], height_ratios=[3.0, 1.0])
     ax_map = fig.add_subplot(grid[:, 0])
     ax_speed = fig.add_subplot(grid[0, 1])
     ax_track = fig.add_subplot(grid[1, 1], sharex=ax_speed)
-    try:
-        draw_scene(ax_map, scene)
-        draw_path(ax_map, path, colour="tab:red", label=f"plan: {path.length:.2f} u, {result.planned_time:.2f} s")
-        draw_trajectory(ax_map, result, label=f"driven: {result.distance:.2f} u, {result.time:.2f} s")
-        draw_events(ax_map, result)
-        if zoom:
-            _zoom(ax_map, result, path, scene)
-        ax_map.set_xlabel("x (u)")
-        ax_map.set_ylabel("y (u)")
-        ax_map.legend(loc="upper left", fontsize=8, framealpha=0.9)
-        ax_map.set_title("trajectory over the plan")
+    draw_scene(ax_map, scene)
+    draw_path(ax_map, path, colour="tab:red", label=f"plan: {path.length:.2f} u, {result.planned_time:.2f} s")
+    draw_trajectory(ax_map, result, label=f"driven: {result.distance:.2f} u, {result.time:.2f} s")
+    draw_events(ax_map, result)
+    if zoom:
+        _zoom(ax_map, result, path, scene)
+    ax_map.set_xlabel("x (u)")
+    ax_map.set_ylabel("y (u)")
+    ax_map.legend(loc="upper left", fontsize=8, framealpha=0.9)
+    ax_map.set_title("trajectory over the plan")
 
-        draw_speed(ax_speed, result, straight_speed=scene.speed.straight)
-        top = max(
-            scene.speed.straight,
-            float(np.nanmax(result.trace.speed)) if len(result.trace) else 0.0,
+    draw_speed(ax_speed, result, straight_speed=scene.speed.straight)
+    top = max(
+        scene.speed.straight,
+        float(np.nanmax(result.trace.speed)) if len(result.trace) else 0.0,
+    )
+    ax_speed.set_ylim(0.0, 1.12 * top)
+    ax_speed.set_xlim(0.0, 1.02 * max(result.time, 1e-9))
+    draw_events(ax_speed, result, time_axis=True, ymax=1.06 * top)
+    ax_speed.legend(loc="lower center", fontsize=8, framealpha=0.9, ncol=2)
+    ax_speed.set_xlabel("")
+    ax_speed.tick_params(labelbottom=False)
+    draw_tracking(ax_track, result)
+    ax_track.set_title(
+        f"max cross-track error {result.max_tracking_error:.4f} u, min clearance "
+        f"{_fmt(result.min_clearance)} u (required {scene.clearance:g} u)",
+        fontsize=9,
+    )
+    ax_speed.set_title(
+        f"speed: max {_fmt(np.nanmax(result.trace.speed) if len(result.trace) else math.nan)} u/s, "
+        f"{result.rollovers} rollover(s), {result.overspeeds} overspeed(s)"
+    )
+    diff = (result.time - result.planned_time) / result.planned_time if result.planned_time > 0 else math.nan
+    outcome = "goal reached" if result.reached_goal else result.end_reason
+    fig.suptitle(
+        title
+        or (
+            f"{scene.name}: planned {result.planned_time:.2f} s, simulated {result.time:.2f} s "
+            f"({100.0 * diff:+.2f} %), {outcome}"
         )
-        ax_speed.set_ylim(0.0, 1.12 * top)
-        ax_speed.set_xlim(0.0, 1.02 * max(result.time, 1e-9))
-        draw_events(ax_speed, result, time_axis=True, ymax=1.06 * top)
-        ax_speed.legend(loc="lower center", fontsize=8, framealpha=0.9, ncol=2)
-        ax_speed.set_xlabel("")
-        ax_speed.tick_params(labelbottom=False)
-        draw_tracking(ax_track, result)
-        ax_track.set_title(
-            f"max cross-track error {result.max_tracking_error:.4f} u, min clearance "
-            f"{_fmt(result.min_clearance)} u (required {scene.clearance:g} u)",
-            fontsize=9,
-        )
-        ax_speed.set_title(
-            f"speed: max {_fmt(np.nanmax(result.trace.speed) if len(result.trace) else math.nan)} u/s, "
-            f"{result.rollovers} rollover(s), {result.overspeeds} overspeed(s)"
-        )
-        diff = (result.time - result.planned_time) / result.planned_time if result.planned_time > 0 else math.nan
-        outcome = "goal reached" if result.reached_goal else result.end_reason
-        fig.suptitle(
-            title
-            or (
-                f"{scene.name}: planned {result.planned_time:.2f} s, simulated {result.time:.2f} s "
-                f"({100.0 * diff:+.2f} %), {outcome}"
-            )
-        )
-        fig.tight_layout()
-        fig.savefig(out_png, dpi=110)
-    finally:
-        plt.close(fig)
+    )
+    fig.tight_layout()
+    fig.savefig(out_png, dpi=110)
 
 
 def _fmt(value: float) -> str:

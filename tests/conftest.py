@@ -11,7 +11,6 @@ _HOME = tempfile.mkdtemp(prefix="arcpath-test-home-")
 for _var in ("HOME", "XDG_CONFIG_HOME", "XDG_CACHE_HOME", "XDG_DATA_HOME", "XDG_STATE_HOME"):
     os.environ[_var] = os.path.join(_HOME, _var.lower()) if _var != "HOME" else _HOME
 os.environ.setdefault("MPLBACKEND", "Agg")
-os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 os.environ["RERUN_ANALYTICS"] = "off"
 
 

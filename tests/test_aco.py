@@ -144,7 +144,7 @@ def test_straight_line_and_repeated_point():
     res = pl.plan([(0, 0), (30, 40)], method="aco", aco_params=AcoParams(ants=2, generations=2))
     assert res.length == pytest.approx(50.0) and len(res.path.segments) == 1
     same = pl.plan([(5, 5), (5, 5)], method="aco", aco_params=AcoParams(ants=2, generations=3))
-    assert same.length == 0.0 and same.extras["aco"]["best_per_generation"] == [0.0] * 3
+    assert same.length == 0.0 and same.aco.to_json()["best_per_generation"] == [0.0] * 3
 
 
 def test_unknown_method_is_refused(seed, planner):
@@ -182,7 +182,7 @@ def test_time_objective(seed, planner):
     res = planner.plan(route_points(seed, "OA"), objective="time", method="aco", aco_params=AcoParams(ants=20, generations=20))
     assert check_path(res.path, seed, res.points).ok
     assert res.time >= exact.time - 1e-6
-    assert res.extras["aco"]["cost"] == pytest.approx(res.time, rel=1e-9)
+    assert res.aco.cost == pytest.approx(res.time, rel=1e-9)
 
 
 @settings(max_examples=12, deadline=None, derandomize=True, suppress_health_check=list(HealthCheck))

@@ -29,7 +29,8 @@ DEFAULT_SCENE = bundled_scene_path()
 
 
 def add_scene_args(p: argparse.ArgumentParser, *, route_required: bool = True, many_routes: bool = False) -> None:
-    p.add_argument("--scene", default=str(DEFAULT_SCENE), help="scene file (TOML); default: the bundled seed scene")
+    p.add_argument("--scene", default=str(DEFAULT_SCENE),
+                   help="scene file (TOML) or a bundled scene's name; default: the bundled seed scene")
     p.add_argument(
         "--route",
         nargs="+",
@@ -73,7 +74,7 @@ LARGE_SCENE_OBSTACLES = 1000
 def load_scene_arg(path: str) -> Scene:
     import sys
 
-    from arcpath.planner.scene_io import load_scene
+    from arcpath.api import load_scene
 
     scene = load_scene(path)
     if len(scene.obstacles) > LARGE_SCENE_OBSTACLES:

@@ -6,9 +6,10 @@ import argparse
 import json
 
 from arcpath.planner.errors import UnsupportedError
+from arcpath.api import plan, resolve_points
 from arcpath.planner.plan import METHODS, Planner, PlanResult
 
-from .common import add_scene_args, load_scene_arg, png_path, resolve_route
+from .common import add_scene_args, load_scene_arg, png_path
 
 __all__ = ["add_parser", "convergence_png", "format_table", "run"]
 
@@ -93,13 +94,14 @@ def format_table(result: PlanResult) -> str:
 def run(args: argparse.Namespace) -> int:
     scene = load_scene_arg(args.scene)
     aco_params = _aco_params(args)
-    routes = [resolve_route(scene, tokens) for tokens in args.route]
+    for tokens in args.route:  # every route's points checked before any planning
+        resolve_points(scene, tokens)
     planner = Planner(scene)
     results = [
-        planner.plan(points, labels=labels, objective=args.objective, method=args.method, aco_params=aco_params)
-        for labels, points in routes
+        plan(scene, tokens, objective=args.objective, method=args.method, aco_params=aco_params, planner=planner)
+        for tokens in args.route
     ]
-    colonies = [r.extras.get("aco") for r in results]
+    colonies = [r.aco.to_json() if r.aco is not None else None for r in results]
     figures = []
     if args.plot:
         from arcpath.planner.plot import plot_convergence, plot_plans
