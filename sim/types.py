@@ -229,7 +229,7 @@ class SimResult:
 
 @runtime_checkable
 class Recorder(Protocol):
-    """What :func:`sim.run.simulate` calls on a recorder (``sim/recording.py``
+    """What :func:`sim.run.simulate` calls on a recorder (``sim/recording/``
     implements it). The caller of ``simulate`` opens and finishes/aborts it."""
 
     def log_static(self, scene: Scene, path: Path, robot_radius: float, planned_time: float) -> None:

@@ -1,4 +1,4 @@
-"""sim/recording.py: recordings written headless and checked by reading the file back."""
+"""sim/recording/: recordings written headless and checked by reading the file back."""
 
 from __future__ import annotations
 

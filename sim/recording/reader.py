@@ -1,0 +1,257 @@
+"""Reading a recording back from its ``.rrd`` file (for tests, reports and other tools)."""
+
+from __future__ import annotations
+
+import math
+import os
+import pathlib
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.compute as pc
+from rerun.chunk import RrdReader
+
+from .names import SIM_TIMELINE
+
+__all__ = ["RecordingSummary", "TextRow", "entity_path", "read_recording"]
+
+
+@dataclass(frozen=True, slots=True)
+class TextRow:
+    """One TextLog row: time (s, ``nan`` if static), level and text."""
+
+    t: float
+    level: str
+    text: str
+
+
+def entity_path(path: str) -> str:
+    """Canonical entity path: a leading ``/``, no trailing one."""
+    return "/" + str(path).strip("/")
+
+
+@dataclass(frozen=True, slots=True)
+class RecordingSummary:
+    """What an ``.rrd`` file holds, read back with :class:`rerun.chunk.RrdReader`.
+
+    Attributes
+    ----------
+    path : file read
+    application_id, recording_id : str
+        Of the (first) recording store.
+    blueprints : int
+        Blueprint stores in the file.
+    entities : tuple of str
+        Entity paths (``/world/robot``...), sorted.
+    components : mapping entity -> tuple of component ids (``Points2D:positions``...)
+    rows : mapping entity -> int
+        Rows on the ``sim_time`` timeline (static rows not counted).
+    time_points : mapping entity -> int
+        Distinct ``sim_time`` values.
+    static_entities : frozenset of str
+        Entities with any static row.
+    views : tuple of (kind, name, origin)
+        Views of the (first) blueprint, e.g. ``("2D", "World", "/")``.
+    """
+
+    path: pathlib.Path
+    application_id: str
+    recording_id: str
+    blueprints: int
+    entities: tuple[str, ...]
+    components: Mapping[str, tuple[str, ...]]
+    rows: Mapping[str, int]
+    time_points: Mapping[str, int]
+    static_entities: frozenset[str]
+    views: tuple[tuple[str, str, str], ...]
+    _batches: Mapping[str, tuple[pa.RecordBatch, ...]] = field(repr=False, compare=False)
+
+    def has(self, entity: str) -> bool:
+        """Whether ``entity`` (with or without the leading ``/``) is in the file."""
+        return entity_path(entity) in self.components
+
+    def column(self, entity: str, component: str) -> tuple[np.ndarray, np.ndarray, pa.Array]:
+        """One component of one entity over time.
+
+        Returns
+        -------
+        t : (R,) s, ``nan`` for static rows; rows sorted by time (static first)
+        lengths : (R,) int, instances in each row
+        values : pyarrow array of all instances, row after row
+        """
+        ent = entity_path(entity)
+        if ent not in self._batches:
+            raise KeyError(f"{ent}: not in {self.path} (entities: {', '.join(self.entities)})")
+        ts, lens, vals = [], [], []
+        for batch in self._batches[ent]:
+            names = batch.schema.names
+            if component not in names:
+                continue
+            col = batch.column(names.index(component))
+            keep = np.asarray(col.is_valid())
+            if not keep.any():
+                continue
+            if SIM_TIMELINE in names:
+                tcol = batch.column(names.index(SIM_TIMELINE)).cast(pa.int64())
+                t = tcol.to_numpy(zero_copy_only=False).astype(float) / 1e9
+            else:
+                t = np.full(batch.num_rows, np.nan)
+            col = col.filter(pa.array(keep))
+            ts.append(t[keep])
+            lens.append(np.asarray(pc.list_value_length(col).to_numpy(zero_copy_only=False), dtype=int))
+            vals.append(col.flatten())
+        if not ts:
+            raise KeyError(f"{ent}: no {component!r} (has {', '.join(self.components[ent])})")
+        t = np.concatenate(ts)
+        lengths = np.concatenate(lens)
+        values = pa.concat_arrays(vals)
+        order = np.argsort(np.where(np.isnan(t), -np.inf, t), kind="stable")
+        if np.any(order != np.arange(order.size)):
+            starts = np.concatenate([[0], np.cumsum(lengths)[:-1]])
+            take: np.ndarray | list[int] = np.concatenate([np.arange(starts[i], starts[i] + lengths[i]) for i in order]) if order.size else []
+            values = values.take(pa.array(take, type=pa.int64()))
+            t, lengths = t[order], lengths[order]
+        return t, lengths, values
+
+    def scalars(self, entity: str) -> tuple[np.ndarray, np.ndarray]:
+        """Temporal ``Scalars`` rows of ``entity``: (t in s, values), sorted by time."""
+        t, lengths, values = self.column(entity, "Scalars:scalars")
+        temporal = ~np.isnan(t)
+        if np.any(lengths != 1):
+            raise ValueError(f"{entity_path(entity)}: expected one scalar per row")
+        v = values.to_numpy(zero_copy_only=False).astype(float)
+        return t[temporal], v[temporal]
+
+    def static_scalar(self, entity: str) -> float:
+        """The static ``Scalars`` value of ``entity`` (e.g. ``plan/time``)."""
+        t, lengths, values = self.column(entity, "Scalars:scalars")
+        static = np.flatnonzero(np.isnan(t))
+        if static.size == 0:
+            raise KeyError(f"{entity_path(entity)}: no static scalar")
+        starts = np.concatenate([[0], np.cumsum(lengths)[:-1]])
+        return float(values[int(starts[static[-1]])].as_py())
+
+    def positions(self, entity: str = "world/robot", component: str = "Points2D:positions") -> tuple[np.ndarray, np.ndarray]:
+        """One-point-per-row temporal positions: (t in s, (R, 2) u)."""
+        t, lengths, values = self.column(entity, component)
+        temporal = ~np.isnan(t)
+        if np.any(lengths[temporal] != 1):
+            raise ValueError(f"{entity_path(entity)}: expected one position per row")
+        starts = np.concatenate([[0], np.cumsum(lengths)[:-1]]).astype(int)
+        xy = values.flatten().to_numpy(zero_copy_only=False).astype(float).reshape(-1, 2)
+        return t[temporal], xy[starts[temporal]]
+
+    def strips(self, entity: str) -> tuple[np.ndarray, list[list[np.ndarray]]]:
+        """``LineStrips2D`` rows of ``entity``: (t in s, per row a list of (N, 2) polylines)."""
+        t, lengths, values = self.column(entity, "LineStrips2D:strips")
+        flat = values.flatten().flatten().to_numpy(zero_copy_only=False).astype(float).reshape(-1, 2)
+        per_strip = np.asarray(pc.list_value_length(values).to_numpy(zero_copy_only=False), dtype=int)
+        strip_ends = np.cumsum(per_strip)
+        out, k = [], 0
+        for n in lengths:
+            row = []
+            for j in range(k, k + int(n)):
+                row.append(flat[strip_ends[j] - per_strip[j]: strip_ends[j]])
+            out.append(row)
+            k += int(n)
+        return t, out
+
+    def texts(self, entity: str = "events") -> list[TextRow]:
+        """``TextLog`` rows of ``entity`` in time order (static rows first)."""
+        ent = entity_path(entity)
+        if ent not in self._batches:
+            raise KeyError(f"{ent}: not in {self.path} (entities: {', '.join(self.entities)})")
+        out: list[TextRow] = []
+        for batch in self._batches[ent]:
+            names = batch.schema.names
+            if "TextLog:text" not in names:
+                continue
+            texts = batch.column(names.index("TextLog:text")).to_pylist()
+            levels = (
+                batch.column(names.index("TextLog:level")).to_pylist()
+                if "TextLog:level" in names
+                else [None] * batch.num_rows
+            )
+            if SIM_TIMELINE in names:
+                tcol = batch.column(names.index(SIM_TIMELINE)).cast(pa.int64())
+                t = tcol.to_numpy(zero_copy_only=False).astype(float) / 1e9
+            else:
+                t = np.full(batch.num_rows, np.nan)
+            for ti, tx, lv in zip(t, texts, levels):
+                for k, text in enumerate(tx or []):
+                    level = lv[k] if lv and k < len(lv) else (lv[0] if lv else "")
+                    out.append(TextRow(float(ti), str(level), str(text)))
+        out.sort(key=lambda r: -math.inf if math.isnan(r.t) else r.t)
+        return out
+
+
+def _blueprint_views(reader: RrdReader) -> tuple[tuple[str, str, str], ...]:
+    blueprints = reader.blueprints()
+    if not blueprints:
+        return ()
+    views = []
+    for chunk in reader.stream(store=blueprints[0]):
+        batch = chunk.to_record_batch()
+        names = batch.schema.names
+        if "ViewBlueprint:class_identifier" not in names:
+            continue
+
+        def first(name: str) -> str:
+            if name not in names:
+                return ""
+            value = batch.column(names.index(name)).to_pylist()[-1]
+            return str(value[0]) if value else ""
+
+        views.append((first("ViewBlueprint:class_identifier"), first("ViewBlueprint:display_name"),
+                      first("ViewBlueprint:space_origin")))
+    return tuple(sorted(views))
+
+
+def read_recording(path: str | os.PathLike) -> RecordingSummary:
+    """Read an ``.rrd`` file's first recording store into a :class:`RecordingSummary`."""
+    path = pathlib.Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: no such recording")
+    reader = RrdReader(path)
+    stores = reader.recordings()
+    if not stores:
+        raise ValueError(f"{path}: no recording store")
+    batches: dict[str, list[pa.RecordBatch]] = {}
+    components: dict[str, set[str]] = {}
+    rows: dict[str, int] = {}
+    times: dict[str, set[int]] = {}
+    static: set[str] = set()
+    for chunk in reader.stream(store=stores[0]):
+        ent = entity_path(chunk.entity_path)
+        batch = chunk.to_record_batch()
+        batches.setdefault(ent, []).append(batch)
+        comp = components.setdefault(ent, set())
+        for f in batch.schema:
+            md = f.metadata or {}
+            if md.get(b"rerun:kind") == b"data":
+                comp.add(f.name)
+        rows.setdefault(ent, 0)
+        times.setdefault(ent, set())
+        if chunk.is_static:
+            static.add(ent)
+        elif SIM_TIMELINE in batch.schema.names:
+            rows[ent] += batch.num_rows
+            tcol = batch.column(batch.schema.names.index(SIM_TIMELINE)).cast(pa.int64())
+            times[ent].update(tcol.to_numpy(zero_copy_only=False).tolist())
+    return RecordingSummary(
+        path=path,
+        views=_blueprint_views(reader),
+        application_id=stores[0].application_id,
+        recording_id=stores[0].recording_id,
+        blueprints=len(reader.blueprints()),
+        entities=tuple(sorted(batches)),
+        components=MappingProxyType({e: tuple(sorted(c)) for e, c in components.items()}),
+        rows=MappingProxyType(rows),
+        time_points=MappingProxyType({e: len(s) for e, s in times.items()}),
+        static_entities=frozenset(static),
+        _batches=MappingProxyType({e: tuple(b) for e, b in batches.items()}),
+    )
+

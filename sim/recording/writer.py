@@ -1,0 +1,474 @@
+"""Writing one simulated run to an ``.rrd`` file: :class:`RunRecorder`."""
+
+from __future__ import annotations
+
+import math
+import os
+import pathlib
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any, Literal, overload
+
+import numpy as np
+import rerun as rr
+from arcpath.planner.geometry import Path
+from arcpath.planner.scene import Scene
+
+from ..types import STEP_KEYS
+from .blueprint import run_blueprint
+from .geometry import closed, hazard_strips, obstacle_strip
+from .names import SIM_TIMELINE, partial_path, sanitize_name, unique_names
+from .style import (
+    BOUNDS,
+    EVENT_COLORS,
+    EVENT_DEFAULT,
+    GREY,
+    HAZARD,
+    PLAN,
+    POINT,
+    ROBOT,
+    SERIES_STYLE,
+    TRAIL,
+)
+
+__all__ = ["POSE_KEYS", "RecordingParams", "RunRecorder", "validate_chunk"]
+
+#: STEP_KEYS (from sim.types) are the keys RunRecorder.log_steps requires; all
+#: but these become metrics/<key> scalar series.
+POSE_KEYS = ("t", "x", "y", "heading")
+
+
+@dataclass(frozen=True, slots=True)
+class RecordingParams:
+    """How densely a recording samples what it draws.
+
+    Attributes
+    ----------
+    plan_step : u
+        Spacing of the points drawn along the planned path (arcs are polylines).
+    circle_step : u
+        Spacing of the points drawn around circular obstacles and hazard zones.
+    trail_stride : steps
+        Keep one trail point every this many physics steps (the robot marker
+        itself is logged at every step).
+    trail_update_points : points
+        A trail entity gets a new (longer) row every this many trail points.
+    trail_segment_points : points
+        Trail points per ``world/trail/<k>`` entity; bounds the size of a row.
+    heading_length : robot radii
+        Length of the heading arrow.
+    """
+
+    plan_step: float = 0.5
+    circle_step: float = 0.5
+    trail_stride: int = 10
+    trail_update_points: int = 8
+    trail_segment_points: int = 100
+    heading_length: float = 2.0
+
+    def __post_init__(self) -> None:
+        for name in ("plan_step", "circle_step", "heading_length"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"RecordingParams.{name} must be finite and > 0, got {value}")
+        for name in ("trail_stride", "trail_update_points", "trail_segment_points"):
+            value = getattr(self, name)
+            if not (isinstance(value, int) and value >= 1):
+                raise ValueError(f"RecordingParams.{name} must be an integer >= 1, got {value!r}")
+        if self.trail_update_points > self.trail_segment_points:
+            raise ValueError(
+                "RecordingParams.trail_update_points must be <= trail_segment_points, got "
+                f"{self.trail_update_points} > {self.trail_segment_points}"
+            )
+
+
+
+@overload
+def _ns(t: float) -> np.timedelta64: ...
+@overload
+def _ns(t: np.ndarray) -> np.ndarray: ...
+def _ns(t: np.ndarray | float) -> np.ndarray | np.timedelta64:
+    """Seconds to integer nanoseconds (rounded), as timedelta64[ns]
+    (a numpy scalar for a float, an array for an array)."""
+    return np.round(np.asarray(t, dtype=float) * 1e9).astype(np.int64).astype("timedelta64[ns]")
+
+
+
+class RunRecorder:
+    """Write one simulated run to an ``.rrd`` file, headless.
+
+    Parameters
+    ----------
+    final_path : path
+        Where the finished recording goes. Until :meth:`finish` the data is
+        written to ``<final_path>.partial-<pid>`` in the same directory (the
+        directory is created if missing).
+    application_id : str
+        Rerun application id (the viewer groups recordings and blueprints by it).
+    recording_name : str, optional
+        Shown by the viewer; defaults to the final file's stem.
+    params : RecordingParams, optional
+
+    Use :meth:`log_static` once, then :meth:`log_steps` and :meth:`log_event`
+    in time order, then :meth:`finish` (or :meth:`abort`). As a context manager
+    an exception inside the block aborts the recording and propagates; a clean
+    exit finishes it if nothing else did.
+    """
+
+    def __init__(
+        self,
+        final_path: str | os.PathLike,
+        *,
+        application_id: str = "arcpath",
+        recording_name: str | None = None,
+        params: RecordingParams | None = None,
+    ) -> None:
+        self.final_path = pathlib.Path(final_path)
+        self.params = params if params is not None else RecordingParams()
+        self.final_path.parent.mkdir(parents=True, exist_ok=True)
+        self.temp_path = self.final_path.with_name(f"{self.final_path.name}.partial-{os.getpid()}")
+        self._rec = rr.RecordingStream(application_id, send_properties=True)
+        self._rec.set_log_time_enabled(False)
+        self._rec.set_log_tick_enabled(False)
+        self._rec.save(self.temp_path, default_blueprint=run_blueprint())
+        self._rec.send_recording_name(recording_name or self.final_path.stem)
+        self._closed: pathlib.Path | None = None
+        self._robot_radius: float | None = None
+        self._clearance: float | None = None
+        self._steps = 0
+        self._t_first: float | None = None
+        self._t_last: float | None = None
+        self._last_pose: tuple[float, float] | None = None
+        # trail state: the points of the open trail entity and its index
+        self._trail_seg = 0
+        self._trail_pts: list[tuple[float, float]] = []
+        self._trail_logged = 0  # points of the open entity already written in a row
+        self._trail_seg_styled = -1  # last trail entity given its static style
+        self._events: list[tuple[float, str, tuple[float, float]]] = []
+
+    # -- context manager ------------------------------------------------------
+
+    def __enter__(self) -> RunRecorder:
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> Literal[False]:
+        if self._closed is None:
+            if exc_type is None:
+                self.finish()
+            else:
+                self.abort(f"{exc_type.__name__}: {exc}")
+        return False
+
+    # -- properties -----------------------------------------------------------
+
+    @property
+    def steps_logged(self) -> int:
+        """Physics steps logged so far."""
+        return self._steps
+
+    @property
+    def closed_path(self) -> pathlib.Path | None:
+        """The file's name after :meth:`finish`/:meth:`abort`, else ``None``."""
+        return self._closed
+
+    def _require_open(self) -> None:
+        if self._closed is not None:
+            raise RuntimeError(f"recording already closed ({self._closed})")
+
+    # -- static content -------------------------------------------------------
+
+    def log_static(self, scene: Scene, path: Path, robot_radius: float, planned_time: float) -> None:
+        """Log the scene, the planned path and the planned time (s), all static.
+
+        Parameters
+        ----------
+        scene : Scene
+        path : Path
+            The planned path; arcs are drawn as polylines every ``plan_step`` u.
+        robot_radius : u, > 0
+        planned_time : s, >= 0
+        """
+        self._require_open()
+        if not (math.isfinite(robot_radius) and robot_radius > 0):
+            raise ValueError(f"robot_radius must be finite and > 0, got {robot_radius}")
+        if not (math.isfinite(planned_time) and planned_time >= 0):
+            raise ValueError(f"planned_time must be finite and >= 0, got {planned_time}")
+        self._robot_radius = float(robot_radius)
+        self._clearance = float(scene.clearance)
+        p = self.params
+        rec = self._rec
+        log = rec.log
+
+        # The 2D view draws +y downwards; mirror the world so +y points up.
+        log("world", rr.Transform3D(scale=[1.0, -1.0, 1.0]), static=True)
+        xmin, ymin, xmax, ymax = scene.bounds
+        log(
+            "world/bounds",
+            rr.LineStrips2D([closed([(xmin, ymin), (xmax, ymin), (xmax, ymax), (xmin, ymax)])],
+                            colors=[BOUNDS], radii=rr.Radius.ui_points(1.0), draw_order=5.0),
+            static=True,
+        )
+        names = unique_names(ob.name for ob in scene.obstacles)
+        for ob, name in zip(scene.obstacles, names):
+            log(
+                f"world/obstacles/{name}",
+                rr.LineStrips2D([obstacle_strip(ob, p.circle_step)], colors=[GREY],
+                                radii=rr.Radius.ui_points(1.5), labels=[ob.name], show_labels=False,
+                                draw_order=20.0),
+                static=True,
+            )
+        hazard = hazard_strips(scene, p.circle_step)
+        if hazard:
+            log(
+                "world/hazard",
+                rr.LineStrips2D(hazard, colors=[HAZARD] * len(hazard), radii=rr.Radius.ui_points(1.0),
+                                draw_order=10.0),
+                static=True,
+            )
+        if scene.points:
+            log(
+                "world/points",
+                rr.Points2D([pt for _, pt in scene.points], labels=[n for n, _ in scene.points],
+                            colors=[POINT] * len(scene.points), radii=rr.Radius.ui_points(4.0),
+                            show_labels=True, draw_order=50.0),
+                static=True,
+            )
+        if path.segments:
+            log(
+                "world/plan",
+                rr.LineStrips2D([path.sample(p.plan_step)], colors=[PLAN], radii=rr.Radius.ui_points(1.5),
+                                draw_order=30.0),
+                static=True,
+            )
+        log("plan/time", rr.Scalars([float(planned_time)]), static=True)
+        summary = (
+            f"# Plan\n\n"
+            f"* scene: `{scene.name}`\n"
+            f"* planned time: {planned_time:.4f} s\n"
+            f"* path length: {path.length:.4f} u in {len(path.segments)} segments\n"
+            f"* clearance: {scene.clearance:g} u, min turn radius: {scene.min_turn_radius:g} u\n"
+            f"* robot radius: {robot_radius:g} u\n"
+        )
+        log("plan/summary", rr.TextDocument(summary, media_type=rr.MediaType.MARKDOWN), static=True)
+        for key, (label, color) in SERIES_STYLE.items():
+            log(f"metrics/{key}", rr.SeriesLines(names=[label], colors=[color], widths=[1.5]), static=True)
+
+    # -- per-step trace -------------------------------------------------------
+
+    def log_steps(self, chunk: Mapping[str, np.ndarray]) -> None:
+        """Log a batch of physics steps (one row per step, on ``sim_time``).
+
+        Parameters
+        ----------
+        chunk : mapping of 1-D arrays, all the same length
+            Every key of :data:`STEP_KEYS`: ``t`` (s, non-decreasing, not before
+            the previous batch), ``x``, ``y`` (u), ``heading`` (rad), ``speed``,
+            ``speed_limit``, ``wheel_left``, ``wheel_right`` (u/s),
+            ``turn_radius`` (u, capped by the caller), ``cross_track_error``,
+            ``clearance`` (u). Extra numeric keys are logged as
+            ``metrics/<key>`` as well.
+        """
+        self._require_open()
+        if self._robot_radius is None:
+            raise RuntimeError("log_static() must be called before log_steps()")
+        cols = validate_chunk(chunk, self._t_last)
+        t = cols["t"]
+        n = t.size
+        if n == 0:
+            return
+        rec = self._rec
+        times = [rr.TimeColumn(SIM_TIMELINE, duration=_ns(t))]
+        xy = np.column_stack([cols["x"], cols["y"]])
+        rec.send_columns(
+            "world/robot",
+            indexes=times,
+            columns=rr.Points2D.columns(positions=xy, radii=np.full(n, self._robot_radius, dtype=np.float32)),
+            strict=True,
+        )
+        length = self.params.heading_length * self._robot_radius
+        vec = length * np.column_stack([np.cos(cols["heading"]), np.sin(cols["heading"])])
+        rec.send_columns(
+            "world/robot/heading",
+            indexes=times,
+            columns=rr.Arrows2D.columns(origins=xy, vectors=vec),
+            strict=True,
+        )
+        for key, values in cols.items():
+            if key in POSE_KEYS:
+                continue
+            rec.send_columns(
+                f"metrics/{sanitize_name(key)}",
+                indexes=times,
+                columns=rr.Scalars.columns(scalars=values),
+                strict=True,
+            )
+        if self._t_first is None:
+            self._t_first = float(t[0])
+            self._log_robot_style()
+        self._trail(t, xy)
+        self._steps += n
+        self._t_last = float(t[-1])
+        self._last_pose = (float(xy[-1, 0]), float(xy[-1, 1]))
+
+    def _log_robot_style(self) -> None:
+        self._rec.log("world/robot", rr.Points2D.from_fields(colors=[ROBOT], draw_order=60.0), static=True)
+        self._rec.log(
+            "world/robot/heading",
+            rr.Arrows2D.from_fields(colors=[ROBOT], radii=rr.Radius.ui_points(1.5), draw_order=61.0),
+            static=True,
+        )
+
+    def _trail(self, t: np.ndarray, xy: np.ndarray) -> None:
+        """Append trail points (every ``trail_stride`` global steps) and log grown rows."""
+        p = self.params
+        first = (-self._steps) % p.trail_stride  # index in this batch of the next strided step
+        idx = np.arange(first, t.size, p.trail_stride)
+        rows_t: list[float] = []
+        rows: list[np.ndarray] = []
+        for i in idx:
+            self._trail_pts.append((float(xy[i, 0]), float(xy[i, 1])))
+            full = len(self._trail_pts) >= p.trail_segment_points + 1
+            if full or (len(self._trail_pts) - self._trail_logged) >= p.trail_update_points:
+                rows_t.append(float(t[i]))
+                rows.append(np.asarray(self._trail_pts))
+                self._trail_logged = len(self._trail_pts)
+            if full:
+                self._send_trail_rows(rows_t, rows)
+                rows_t, rows = [], []
+                self._trail_seg += 1
+                self._trail_pts = [self._trail_pts[-1]]
+                self._trail_logged = 1
+        self._send_trail_rows(rows_t, rows)
+
+    def _send_trail_rows(self, rows_t: list[float], rows: list[np.ndarray]) -> None:
+        if not rows:
+            return
+        entity = f"world/trail/{self._trail_seg:05d}"
+        self._rec.send_columns(
+            entity,
+            indexes=[rr.TimeColumn(SIM_TIMELINE, duration=_ns(np.asarray(rows_t)))],
+            columns=rr.LineStrips2D.columns(strips=rows),
+            strict=True,
+        )
+        if self._trail_seg_styled != self._trail_seg:
+            self._rec.log(
+                entity,
+                rr.LineStrips2D.from_fields(colors=[TRAIL], radii=rr.Radius.ui_points(1.5), draw_order=40.0),
+                static=True,
+            )
+            self._trail_seg_styled = self._trail_seg
+
+    # -- events ---------------------------------------------------------------
+
+    def log_event(self, event: Any) -> None:
+        """Log a monitor event: a WARN TextLog on ``events`` and a marker on ``world/events``.
+
+        ``event`` needs ``t`` (s), ``kind`` (str), ``position`` (x, y in u) and
+        ``details`` (mapping). The marker row at ``t`` shows every event so far.
+        """
+        self._require_open()
+        t = float(event.t)
+        if not math.isfinite(t):
+            raise ValueError(f"event time must be finite, got {event.t}")
+        kind = str(event.kind)
+        x, y = (float(v) for v in event.position)
+        details = dict(getattr(event, "details", {}) or {})
+        detail_text = ", ".join(f"{k}={_fmt(v)}" for k, v in details.items())
+        text = f"{kind} at t={t:.3f} s, ({x:.3f}, {y:.3f})" + (f": {detail_text}" if detail_text else "")
+        self._events.append((t, kind, (x, y)))
+        shown = sorted((e for e in self._events if e[0] <= t), key=lambda e: e[0])
+        rec = self._rec
+        rec.set_time(SIM_TIMELINE, duration=_ns(t))
+        rec.log("events", rr.TextLog(text, level=rr.TextLogLevel.WARN), strict=True)
+        rec.log(
+            "world/events",
+            rr.Points2D(
+                [e[2] for e in shown],
+                labels=[e[1] for e in shown],
+                colors=[EVENT_COLORS.get(e[1], EVENT_DEFAULT) for e in shown],
+                radii=rr.Radius.ui_points(6.0),
+                draw_order=70.0,
+            ),
+            strict=True,
+        )
+
+    # -- closing --------------------------------------------------------------
+
+    def _close_trail(self) -> None:
+        """Write the open trail entity's last row, ending at the last logged step."""
+        if self._last_pose is None or self._t_last is None:
+            return
+        if not self._trail_pts or self._trail_pts[-1] != self._last_pose:
+            if len(self._trail_pts) >= self.params.trail_segment_points + 1:  # open entity is full
+                self._trail_seg += 1
+                self._trail_pts = [self._trail_pts[-1]]
+                self._trail_logged = 1
+            self._trail_pts.append(self._last_pose)
+        if len(self._trail_pts) > self._trail_logged and len(self._trail_pts) >= 2:
+            self._send_trail_rows([self._t_last], [np.asarray(self._trail_pts)])
+            self._trail_logged = len(self._trail_pts)
+
+    def _close(self, target: pathlib.Path) -> pathlib.Path:
+        self._close_trail()
+        if self._t_first is not None and self._t_last is not None and self._clearance is not None:
+            self._rec.send_columns(
+                "metrics/clearance_required",
+                indexes=[rr.TimeColumn(SIM_TIMELINE, duration=_ns(np.array([self._t_first, self._t_last])))],
+                columns=rr.Scalars.columns(scalars=np.full(2, self._clearance)),
+                strict=True,
+            )
+        self._rec.flush()
+        self._rec.disconnect()  # finalises the file sink: footer written, file closed
+        os.replace(self.temp_path, target)
+        self._closed = target
+        return target
+
+    def finish(self) -> pathlib.Path:
+        """Flush, close and rename to ``final_path``; returns it (again if already finished)."""
+        if self._closed is not None:
+            if self._closed == self.final_path:
+                return self._closed
+            raise RuntimeError(f"recording was aborted ({self._closed}); cannot finish it")
+        return self._close(self.final_path)
+
+    def abort(self, reason: str) -> pathlib.Path:
+        """Log ``reason`` (ERROR), close and rename to ``<stem>.partial.rrd``; returns that path."""
+        if self._closed is not None:
+            raise RuntimeError(f"recording already closed ({self._closed})")
+        self._rec.set_time(SIM_TIMELINE, duration=_ns(self._t_last if self._t_last is not None else 0.0))
+        self._rec.log("events", rr.TextLog(f"run aborted: {reason}", level=rr.TextLogLevel.ERROR))
+        return self._close(partial_path(self.final_path))
+
+
+def _fmt(value: Any) -> str:
+    if isinstance(value, float):
+        return f"{value:.4g}"
+    return str(value)
+
+
+def validate_chunk(chunk: Mapping[str, Any], t_prev: float | None) -> dict[str, np.ndarray]:
+    missing = [k for k in STEP_KEYS if k not in chunk]
+    if missing:
+        raise ValueError(f"log_steps: missing keys {missing} (need {list(STEP_KEYS)})")
+    cols: dict[str, np.ndarray] = {}
+    n = None
+    for key in list(STEP_KEYS) + [k for k in chunk if k not in STEP_KEYS]:
+        arr = np.asarray(chunk[key], dtype=float)
+        if arr.ndim != 1:
+            raise ValueError(f"log_steps: {key!r} must be 1-D, got shape {arr.shape}")
+        if n is None:
+            n = arr.size
+        elif arr.size != n:
+            raise ValueError(f"log_steps: {key!r} has {arr.size} values, 't' has {n}")
+        cols[key] = arr
+    t = cols["t"]
+    for key in POSE_KEYS:
+        if not np.all(np.isfinite(cols[key])):
+            raise ValueError(f"log_steps: {key!r} must be finite")
+    if t.size:
+        if np.any(np.diff(t) < 0):
+            raise ValueError("log_steps: 't' must be non-decreasing")
+        if t_prev is not None and t[0] < t_prev:
+            raise ValueError(f"log_steps: batch starts at t={t[0]} s, before the previous batch's end {t_prev} s")
+    return cols
+
