@@ -13,6 +13,7 @@ from .geometry import Arc, Path, Point
 from .graph import TangentGraph
 from .route import RouteParams, graph_for, plan_path
 from .scene import Scene
+from .speed import path_time
 
 __all__ = ["METHODS", "OBJECTIVES", "PlanResult", "Planner", "path_time", "plan_route", "segment_table"]
 
@@ -20,11 +21,6 @@ OBJECTIVES = ("length", "time")
 
 #: How a route is chosen: the exact search, or the ant colony (:mod:`planner.aco`).
 METHODS = ("exact", "aco")
-
-
-def path_time(path: Path, scene: Scene) -> float:
-    """Time (s) to drive ``path`` at the scene's speed law, speed changes instantaneous."""
-    return sum(path.segment_times(scene.speed.turn_limit, scene.speed.straight))
 
 
 def segment_table(path: Path, scene: Scene) -> list[dict]:
@@ -134,7 +130,7 @@ class Planner:
             path, extras = aco.path, {"aco": aco.to_json()}
         else:
             path = plan_path(self.graph_for(objective), list(points), objective, self.params)
-        result = PlanResult(self.scene, labels, points, objective, path, path.length, path_time(path, self.scene), extras)
+        result = PlanResult(self.scene, labels, points, objective, path, path.length, path_time(path, self.scene.speed), extras)
         if check:
             verify(result)
         return result

@@ -7,7 +7,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["SpeedLaw", "turn_speed_limit"]
+from .geometry import Path
+
+__all__ = ["SpeedLaw", "path_time", "turn_speed_limit"]
 
 
 def turn_speed_limit(rho, v0: float = 5.0, turn_a: float = 10.0, turn_b: float = 0.1):
@@ -56,3 +58,9 @@ class SpeedLaw:
     def turn_limit(self, rho):
         """v(rho) in u/s for a radius ``rho`` in u (float or array)."""
         return turn_speed_limit(rho, self.straight, self.turn_a, self.turn_b)
+
+
+def path_time(path: Path, law: SpeedLaw) -> float:
+    """The paper's time (s) of ``path``: ``v0`` on lines and ``v(radius)`` on
+    arcs (u/s), speed changes instantaneous, the robot's wheels ignored."""
+    return float(sum(path.segment_times(law.turn_limit, law.straight)))

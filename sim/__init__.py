@@ -1,7 +1,7 @@
 """Physics simulation of a differential-drive robot tracking a planned path (pymunk)."""
 
 from .params import RobotParams, SimParams
-from .run import planned_time, simulate
+from .run import simulate
 from .types import END_REASONS, EVENT_KINDS, STEP_KEYS, Event, Recorder, SimResult, Trace
 
 __all__ = [
@@ -14,6 +14,5 @@ __all__ = [
     "SimParams",
     "SimResult",
     "Trace",
-    "planned_time",
     "simulate",
 ]

@@ -30,6 +30,7 @@ __all__ = [
     "ObstacleIndex",
     "RolloverFindings",
     "RolloverMonitor",
+    "StallMonitor",
     "TrackingFindings",
     "TrackingMonitor",
     "cross_track_errors",
@@ -328,3 +329,22 @@ class TrackingMonitor:
         err, _ = cross_track_errors(self.path, x, y, s_hint, self.window)
         bad = np.flatnonzero(~(err <= self.bound))
         return TrackingFindings(err, int(bad[0]) if bad.size else None)
+
+
+class StallMonitor:
+    """Flags a robot stuck in place: its progress (u) along the path grows by
+    less than ``distance`` (u) in ``duration`` (s)."""
+
+    def __init__(self, duration: float, distance: float) -> None:
+        self.duration = duration
+        self.distance = distance
+        self._ref_t = 0.0
+        self._ref_s = 0.0
+
+    def update(self, t: float, s: float) -> str | None:
+        """Progress ``s`` (u) at time ``t`` (s); a one-line finding when stalled, else None."""
+        if s > self._ref_s + self.distance:
+            self._ref_t, self._ref_s = t, s
+        elif t - self._ref_t >= self.duration:
+            return f"no progress for {self.duration:g} s"
+        return None

@@ -7,6 +7,13 @@ slew toward them and the physics advances. Every ``batch_steps`` steps the
 monitors check the batch, events go to the result (and the recorder), and
 a stopping finding (rollover, tracking fault, invalid state) ends the run
 at the step it happened: later steps of that batch are dropped.
+
+The pieces, each small: :class:`StepLog` holds one batch of raw per-step
+columns; :func:`check_batch` runs the monitors over a batch and says where
+(and why) it must stop; :class:`Run` owns one run's state and advances it
+one control tick (:meth:`Run.control`) and one physics step
+(:meth:`Run.physics_step`) at a time; :func:`end_of_run` names how the run
+ended; :func:`build_result` assembles the :class:`~sim.types.SimResult`.
 """
 
 from __future__ import annotations
@@ -14,17 +21,18 @@ from __future__ import annotations
 import math
 import time as _time
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 
 from arcpath.controllers.drive import wheel_speeds
 from arcpath.controllers.params import PursuitParams
 from arcpath.controllers.pursuit import Pose, PurePursuitController
-from arcpath.planner.geometry import Path
+from arcpath.planner.geometry import Path, Point
 from arcpath.planner.scene import Scene
-from arcpath.planner.speed import SpeedLaw
+from arcpath.planner.speed import path_time
 
-from .monitors import ClearanceMonitor, RolloverMonitor, TrackingMonitor, invalid_state
+from .monitors import ClearanceMonitor, RolloverMonitor, StallMonitor, TrackingMonitor, invalid_state
 from .params import RobotParams, SimParams
 from .types import (
     END_GOAL,
@@ -41,33 +49,64 @@ from .types import (
 )
 from .world import World
 
-__all__ = ["planned_time", "simulate"]
+__all__ = ["BatchFindings", "Run", "StepLog", "build_result", "check_batch", "end_of_run", "simulate", "time_limit"]
 
-# Raw per-step columns recorded by the loop.
-_RAW = ("t", "x", "y", "heading", "vx", "vy", "omega", "wheel_left", "wheel_right", "progress", "command_speed")
+#: Raw per-step columns recorded by the loop.
+RAW_KEYS = ("t", "x", "y", "heading", "vx", "vy", "omega", "wheel_left", "wheel_right", "progress", "command_speed")
+
+#: Trace fields, in :class:`~sim.types.Trace` order, and the chunk column each comes from.
+_TRACE_KEYS = (
+    "t",
+    "x",
+    "y",
+    "heading",
+    "speed",
+    "omega",
+    "turn_radius",
+    "speed_limit",
+    "cross_track_error",
+    "clearance",
+    "wheel_left",
+    "wheel_right",
+    "progress",
+    "command_speed",
+)
 
 
-def planned_time(path: Path, law: SpeedLaw) -> float:
-    """Time (s) to drive ``path`` at ``v0`` on lines and ``v(radius)`` on arcs,
-    with instantaneous speed changes (the planner's figure)."""
-    return float(sum(path.segment_times(law.turn_limit, law.straight)))
+def time_limit(sim: SimParams, planned: float) -> float:
+    """The run's time limit (s): ``sim.time_limit``, else ``factor * planned + slack``."""
+    return sim.time_limit if sim.time_limit is not None else sim.time_limit_factor * planned + sim.time_limit_slack
 
 
-class _Batch:
-    """Preallocated per-step columns for one batch."""
+class StepLog:
+    """Preallocated raw per-step columns (:data:`RAW_KEYS`) for one batch of ``size`` steps."""
 
     def __init__(self, size: int) -> None:
         self.size = size
-        self.cols = {k: np.empty(size) for k in _RAW}
+        self.cols = {k: np.empty(size) for k in RAW_KEYS}
+        self._order = tuple(self.cols[k] for k in RAW_KEYS)
         self.n = 0
 
-    def view(self, n: int | None = None) -> dict[str, np.ndarray]:
-        n = self.n if n is None else n
-        return {k: v[:n].copy() for k, v in self.cols.items()}
+    @property
+    def full(self) -> bool:
+        return self.n == self.size
+
+    def append(self, *values: float) -> None:
+        """One step's values, in :data:`RAW_KEYS` order."""
+        i = self.n
+        for col, v in zip(self._order, values, strict=True):
+            col[i] = v
+        self.n = i + 1
+
+    def take(self) -> dict[str, np.ndarray]:
+        """Copies of the filled rows; the log is empty afterwards."""
+        out = {k: v[: self.n].copy() for k, v in self.cols.items()}
+        self.n = 0
+        return out
 
 
 def _last_finite(
-    x: np.ndarray, y: np.ndarray, earlier: list[dict[str, np.ndarray]], start: tuple[float, float]
+    x: np.ndarray, y: np.ndarray, earlier: list[dict[str, np.ndarray]], start: Point
 ) -> tuple[float, float]:
     """The last finite (x, y) of a batch's rows, else of the earlier chunks, else ``start`` (u)."""
     for xs, ys in [(x, y)] + [(ch["x"], ch["y"]) for ch in reversed(earlier)]:
@@ -75,6 +114,283 @@ def _last_finite(
         if ok.size:
             return float(xs[ok[-1]]), float(ys[ok[-1]])
     return start
+
+
+@dataclass(frozen=True, slots=True)
+class BatchFindings:
+    """What the monitors found in one batch.
+
+    Attributes
+    ----------
+    rows : the batch's columns (raw plus ``speed``, ``turn_radius``,
+        ``speed_limit``, ``cross_track_error``, ``clearance``), cut after the stopping step
+    events : rollover, overspeed and clearance events up to the last kept step
+    stop : (reason, detail, t) of the earliest stopping finding, or None
+    """
+
+    rows: dict[str, np.ndarray]
+    events: tuple[Event, ...]
+    stop: tuple[str, str, float] | None
+
+
+def check_batch(
+    raw: dict[str, np.ndarray],
+    rollover: RolloverMonitor,
+    clearance: ClearanceMonitor,
+    tracking: TrackingMonitor,
+    sim: SimParams,
+) -> BatchFindings:
+    """Run the monitors over one batch of raw columns and find where it must stop."""
+    t, x, y = raw["t"], raw["x"], raw["y"]
+    n = t.size
+    speed = np.hypot(raw["vx"], raw["vy"])
+    roll = rollover.check(t, x, y, speed, raw["omega"])
+    clr = clearance.check(t, x, y)
+    trk = tracking.check(x, y, raw["progress"])
+    bad = np.flatnonzero(invalid_state(x, y, speed, raw["omega"], sim.max_speed))
+    stops: list[tuple[int, str, str]] = []
+    if bad.size:
+        i = int(bad[0])
+        stops.append((i, END_INVALID, f"non-finite or exploding state at t={t[i]:.3f} s (speed {speed[i]:.3g} u/s)"))
+    if sim.stop_on_rollover and roll.first_rollover is not None:
+        i = roll.first_rollover
+        stops.append(
+            (
+                i,
+                END_ROLLOVER,
+                (
+                    f"rollover at t={t[i]:.3f} s: speed {speed[i]:.4f} u/s above "
+                    f"v(rho)={roll.speed_limit[i]:.4f} u/s at turn radius {roll.turn_radius[i]:.3f} u"
+                ),
+            )
+        )
+    if trk.first_fault is not None:
+        i = trk.first_fault
+        stops.append(
+            (i, END_TRACKING, f"cross-track error {trk.error[i]:.3f} u above {sim.max_cross_track:g} u at t={t[i]:.3f} s")
+        )
+    keep, stop = n, None
+    if stops:
+        i, reason, detail = min(stops, key=lambda item: item[0])
+        keep, stop = i + 1, (reason, detail, float(t[i]))
+    rows = {k: v[:keep] for k, v in raw.items()}
+    rows["speed"] = speed[:keep]
+    rows["turn_radius"] = roll.turn_radius[:keep]
+    rows["speed_limit"] = roll.speed_limit[:keep]
+    rows["cross_track_error"] = trk.error[:keep]
+    rows["clearance"] = clr.clearance[:keep]
+    t_last = float(t[keep - 1])
+    events = tuple(e for e in roll.events + clr.events if e.t <= t_last)
+    return BatchFindings(rows, events, stop)
+
+
+class Run:
+    """One run's state: the world, the controller, the monitors, the kept rows and events.
+
+    :func:`simulate` drives it: :meth:`control` every controller tick,
+    :meth:`physics_step` every physics step, :meth:`flush` every full batch.
+    """
+
+    def __init__(
+        self,
+        scene: Scene,
+        path: Path,
+        robot: RobotParams,
+        sim: SimParams,
+        pursuit: PursuitParams,
+        recorder: Recorder | None,
+        progress: Callable[[float], None] | None,
+    ) -> None:
+        if not path.segments or path.length <= 0.0:
+            raise ValueError("simulate needs a path of positive length")
+        self.scene, self.path, self.robot, self.sim = scene, path, robot, sim
+        self.recorder, self.progress_callback = recorder, progress
+        self.planned_time = path_time(path, scene.speed)
+        self.t_limit = time_limit(sim, self.planned_time)
+        self.max_steps = math.ceil(self.t_limit / sim.dt - 1e-9)
+        self.start: Point = path.start
+        self.world = World(scene, robot, (path.start[0], path.start[1], path.segments[0].start_heading))
+        self.controller = PurePursuitController(path, scene.speed, pursuit)
+        self.rollover = RolloverMonitor(scene.speed)
+        self.clearance = ClearanceMonitor(scene, sim.clearance_tol)
+        self.tracking = TrackingMonitor(path, pursuit.progress_window, sim.max_cross_track)
+        self.stall = StallMonitor(sim.stall_time, sim.stall_distance)
+        self.log = StepLog(sim.batch_steps)
+        self.chunks: list[dict[str, np.ndarray]] = []
+        self.events: list[Event] = []
+        self.end_reason, self.end_detail = "", ""
+        self.end_t: float | None = None  # set when a batch finding ends the run early
+        self.steps = 0
+        self.s_progress = 0.0
+        self.v_command = 0.0
+        self.reached = False
+        self._contacts_done = 0
+        self._last_report = -math.inf
+
+    def control(self) -> bool:
+        """One controller tick: read the body, command the wheels. False when the
+        loop must end (goal reached, stalled, or a non-finite pose)."""
+        world, body = self.world, self.world.body
+        p = body.position
+        px, py, heading = p.x, p.y, body.angle
+        if not (math.isfinite(px) and math.isfinite(py) and math.isfinite(heading)):
+            return False  # the last batch's monitors name the step and the reason
+        vel = body.velocity
+        v_fwd = vel.x * math.cos(heading) + vel.y * math.sin(heading)
+        cmd = self.controller.command(Pose(px, py, heading), v_fwd, world.time)
+        self.s_progress = cmd.progress
+        if cmd.done:
+            self.reached = True
+            return False
+        stalled = self.stall.update(world.time, cmd.progress)
+        if stalled:
+            self.end_reason = END_STALLED
+            self.end_detail = f"{stalled} (stuck at {cmd.progress:.2f} of {self.path.length:.2f} u, t={world.time:.3f} s)"
+            return False
+        scale = self.sim.speed_scale
+        self.v_command = cmd.v * scale
+        vl, vr = wheel_speeds(self.v_command, cmd.omega * scale, self.robot.track_width, self.robot.wheel_max_speed)
+        world.set_wheel_targets(vl, vr)
+        self._report_progress()
+        return True
+
+    def _report_progress(self) -> None:
+        if self.progress_callback is None:
+            return
+        now = _time.perf_counter()
+        if now - self._last_report >= self.sim.progress_interval:
+            self._last_report = now
+            self.progress_callback(min(max(self.s_progress / self.path.length, 0.0), 1.0))
+
+    def physics_step(self) -> None:
+        """Advance the world one physics step and log the body's state."""
+        world, body = self.world, self.world.body
+        world.step(self.sim.dt)
+        self.steps += 1
+        p, vel = body.position, body.velocity
+        self.log.append(
+            world.time,
+            p.x,
+            p.y,
+            body.angle,
+            vel.x,
+            vel.y,
+            body.angular_velocity,
+            world.wheel_left,
+            world.wheel_right,
+            self.s_progress,
+            self.v_command,
+        )
+
+    def _contact_events(self, t_last: float) -> list[Event]:
+        """Collision events for the contacts that began up to ``t_last`` (s) not yet reported."""
+        out = []
+        contacts = self.world.contacts
+        while self._contacts_done < len(contacts) and contacts[self._contacts_done].t <= t_last + 1e-12:
+            c = contacts[self._contacts_done]
+            self._contacts_done += 1
+            out.append(
+                Event(c.t, "collision", c.position, {"obstacle": c.obstacle, "contact_x": c.point[0], "contact_y": c.point[1]})
+            )
+        return out
+
+    def flush(self) -> bool:
+        """Monitor the logged batch, keep its rows and events; True when the run must stop."""
+        if self.log.n == 0:
+            return False
+        found = check_batch(self.log.take(), self.rollover, self.clearance, self.tracking, self.sim)
+        rows = found.rows
+        if found.stop is not None:
+            self.end_reason, self.end_detail, self.end_t = found.stop
+        self.chunks.append(rows)
+        t_last = float(rows["t"][-1])
+        new_events = list(found.events) + self._contact_events(t_last)
+        if self.end_reason in (END_INVALID, END_TRACKING):
+            where = _last_finite(rows["x"], rows["y"], self.chunks[:-1], self.start)
+            new_events.append(Event(t_last, "fault", where, {"reason": self.end_reason, "detail": self.end_detail}))
+        new_events.sort(key=lambda e: e.t)
+        self.events.extend(new_events)
+        self._record(rows, new_events)
+        return found.stop is not None
+
+    def _record(self, rows: dict[str, np.ndarray], events: list[Event]) -> None:
+        if self.recorder is None:
+            return
+        chunk = {k: rows[k] for k in STEP_KEYS}
+        drawable = np.isfinite(chunk["x"]) & np.isfinite(chunk["y"]) & np.isfinite(chunk["heading"])
+        if not drawable.all():  # a blown-up state cannot be drawn: the recording ends at the last sane one
+            chunk = {k: v[drawable] for k, v in chunk.items()}
+        chunk["turn_radius"] = np.minimum(chunk["turn_radius"], self.sim.turn_radius_cap)
+        self.recorder.log_steps(chunk)
+        for e in events:
+            self.recorder.log_event(e)
+
+    def add_event(self, event: Event) -> None:
+        """An end-of-run event (fault or goal): kept and recorded."""
+        self.events.append(event)
+        if self.recorder is not None:
+            self.recorder.log_event(event)
+
+
+def end_of_run(run: Run) -> tuple[bool, float, str, str]:
+    """How ``run`` ended: (reached, t_end s, end_reason, end_detail)."""
+    t_end = run.world.time if run.end_t is None else run.end_t
+    reached = run.reached and run.end_t is None  # a monitor stopping the run beats the goal
+    reason, detail = run.end_reason, run.end_detail
+    if not reason:
+        if reached:
+            reason, detail = END_GOAL, f"goal reached at t={t_end:.3f} s"
+        elif run.steps >= run.max_steps:
+            reason, detail = END_TIME_LIMIT, f"goal not reached within the time limit of {run.t_limit:.3f} s"
+        else:  # a non-finite pose seen by the controller before the monitors
+            reason, detail = END_INVALID, f"non-finite state at t={t_end:.3f} s"
+    return reached, t_end, reason, detail
+
+
+def _trace(chunks: list[dict[str, np.ndarray]]) -> Trace:
+    if not chunks:
+        return Trace.empty()
+    return Trace(**{k: np.concatenate([ch[k] for ch in chunks]) for k in _TRACE_KEYS})
+
+
+def _distance(trace: Trace, start: Point) -> float:
+    """Length (u) of the polyline through ``start`` and the trace's finite positions."""
+    xs = np.concatenate([[start[0]], trace.x])
+    ys = np.concatenate([[start[1]], trace.y])
+    finite = np.isfinite(xs) & np.isfinite(ys)
+    return float(np.hypot(np.diff(xs[finite]), np.diff(ys[finite])).sum()) if finite.sum() > 1 else 0.0
+
+
+def build_result(run: Run, reached: bool, t_end: float, reason: str, detail: str, wall_time: float) -> SimResult:
+    """The :class:`SimResult` of a finished run."""
+    trace = _trace(run.chunks)
+    events = sorted(run.events, key=lambda e: e.t)
+
+    def count(kind: str) -> int:
+        return sum(1 for e in events if e.kind == kind)
+
+    return SimResult(
+        reached_goal=reached,
+        time=t_end,
+        distance=_distance(trace, run.start),
+        collisions=count("collision"),
+        rollovers=count("rollover"),
+        overspeeds=count("overspeed"),
+        clearance_violations=count("clearance"),
+        min_clearance=float(np.nanmin(trace.clearance)) if np.isfinite(trace.clearance).any() else math.inf,
+        max_tracking_error=float(np.nanmax(trace.cross_track_error)) if len(trace) else 0.0,
+        steps=len(trace),
+        wall_time=wall_time,
+        events=tuple(events),
+        end_reason=reason,
+        end_detail=detail,
+        planned_time=run.planned_time,
+        trace=trace,
+    )
+
+
+def _finite_or_zero(v: float) -> float:
+    return v if math.isfinite(v) else 0.0
 
 
 def simulate(
@@ -103,251 +419,25 @@ def simulate(
     SimResult
     """
     wall0 = _time.perf_counter()
-    if not path.segments or path.length <= 0.0:
-        raise ValueError("simulate needs a path of positive length")
-    law = scene.speed
-    t_plan = planned_time(path, law)
-    t_limit = sim.time_limit if sim.time_limit is not None else sim.time_limit_factor * t_plan + sim.time_limit_slack
-    dt = sim.dt
-    sub = sim.substeps
-    max_steps = math.ceil(t_limit / dt - 1e-9)
-
-    x0, y0 = path.start
-    world = World(scene, robot, (x0, y0, path.segments[0].start_heading))
-    body = world.body
-    controller = PurePursuitController(path, law, pursuit)
-    rollover = RolloverMonitor(law)
-    clearance = ClearanceMonitor(scene, sim.clearance_tol)
-    tracking = TrackingMonitor(path, pursuit.progress_window, sim.max_cross_track)
-
+    run = Run(scene, path, robot, sim, pursuit, recorder, progress)
     if recorder is not None:
-        recorder.log_static(scene, path, robot.radius, t_plan)
-
-    chunks: list[dict[str, np.ndarray]] = []
-    events: list[Event] = []
-    end_reason, end_detail = "", ""
-    end_t: float | None = None  # set when a batch finding ends the run early
-
-    batch = _Batch(sim.batch_steps)
-    cols = batch.cols
-    c_t, c_x, c_y, c_h = cols["t"], cols["x"], cols["y"], cols["heading"]
-    c_vx, c_vy, c_w = cols["vx"], cols["vy"], cols["omega"]
-    c_wl, c_wr, c_s, c_vc = cols["wheel_left"], cols["wheel_right"], cols["progress"], cols["command_speed"]
-
-    scale = sim.speed_scale
-    b = robot.track_width
-    wmax = robot.wheel_max_speed
-    length = path.length
-    last_report = -math.inf
-    stall_ref_t, stall_ref_s = 0.0, 0.0
-    s_prog, v_cmd = 0.0, 0.0
-    step = 0
-    contacts_done = [0]
-    reached = False
+        recorder.log_static(scene, path, robot.radius, run.planned_time)
+    sub = sim.substeps
     stop = False
-
-    def flush() -> bool:
-        """Monitor the batch, keep its rows and events; True when the run must stop."""
-        nonlocal end_reason, end_detail, end_t
-        n = batch.n
-        if n == 0:
-            return False
-        raw = batch.view(n)
-        t, x, y = raw["t"], raw["x"], raw["y"]
-        speed = np.hypot(raw["vx"], raw["vy"])
-        roll = rollover.check(t, x, y, speed, raw["omega"])
-        clr = clearance.check(t, x, y)
-        trk = tracking.check(x, y, raw["progress"])
-        bad = np.flatnonzero(invalid_state(x, y, speed, raw["omega"], sim.max_speed))
-        stops = []
-        if bad.size:
-            i = int(bad[0])
-            stops.append((i, END_INVALID, f"non-finite or exploding state at t={t[i]:.3f} s (speed {speed[i]:.3g} u/s)"))
-        if sim.stop_on_rollover and roll.first_rollover is not None:
-            i = roll.first_rollover
-            stops.append(
-                (
-                    i,
-                    END_ROLLOVER,
-                    (
-                        f"rollover at t={t[i]:.3f} s: speed {speed[i]:.4f} u/s above "
-                        f"v(rho)={roll.speed_limit[i]:.4f} u/s at turn radius {roll.turn_radius[i]:.3f} u"
-                    ),
-                )
-            )
-        if trk.first_fault is not None:
-            i = trk.first_fault
-            stops.append(
-                (
-                    i,
-                    END_TRACKING,
-                    f"cross-track error {trk.error[i]:.3f} u above {sim.max_cross_track:g} u at t={t[i]:.3f} s",
-                )
-            )
-        keep = n
-        if stops:
-            i, reason, detail = min(stops, key=lambda item: item[0])
-            keep = i + 1
-            end_reason, end_detail, end_t = reason, detail, float(t[i])
-        rows = {k: v[:keep] for k, v in raw.items()}
-        rows["speed"] = speed[:keep]
-        rows["turn_radius"] = roll.turn_radius[:keep]
-        rows["speed_limit"] = roll.speed_limit[:keep]
-        rows["cross_track_error"] = trk.error[:keep]
-        rows["clearance"] = clr.clearance[:keep]
-        chunks.append(rows)
-        t_last = float(t[keep - 1])
-        new_events = [e for e in roll.events + clr.events if e.t <= t_last]
-        while contacts_done[0] < len(world.contacts) and world.contacts[contacts_done[0]].t <= t_last + 1e-12:
-            c = world.contacts[contacts_done[0]]
-            contacts_done[0] += 1
-            new_events.append(
-                Event(c.t, "collision", c.position, {"obstacle": c.obstacle, "contact_x": c.point[0], "contact_y": c.point[1]})
-            )
-        if end_reason in (END_INVALID, END_TRACKING):
-            i = keep - 1
-            where = _last_finite(x[:keep], y[:keep], chunks[:-1], (x0, y0))
-            new_events.append(Event(t_last, "fault", where, {"reason": end_reason, "detail": end_detail}))
-        new_events.sort(key=lambda e: e.t)
-        events.extend(new_events)
-        if recorder is not None:
-            chunk = {k: rows[k] for k in STEP_KEYS}
-            drawable = np.isfinite(chunk["x"]) & np.isfinite(chunk["y"]) & np.isfinite(chunk["heading"])
-            if not drawable.all():  # a blown-up state cannot be drawn: the recording ends at the last sane one
-                chunk = {k: v[drawable] for k, v in chunk.items()}
-            chunk["turn_radius"] = np.minimum(chunk["turn_radius"], sim.turn_radius_cap)
-            recorder.log_steps(chunk)
-            for e in new_events:
-                recorder.log_event(e)
-        batch.n = 0
-        return bool(stops)
-
-    while step < max_steps and not stop:
-        if step % sub == 0:
-            p = body.position
-            px, py, heading = p.x, p.y, body.angle
-            vel = body.velocity
-            if not (math.isfinite(px) and math.isfinite(py) and math.isfinite(heading)):
-                break  # the last batch's monitors name the step and the reason
-            v_fwd = vel.x * math.cos(heading) + vel.y * math.sin(heading)
-            cmd = controller.command(Pose(px, py, heading), v_fwd, world.time)
-            s_prog = cmd.progress
-            if cmd.done:
-                reached = True
-                break
-            if s_prog > stall_ref_s + sim.stall_distance:
-                stall_ref_t, stall_ref_s = world.time, s_prog
-            elif world.time - stall_ref_t >= sim.stall_time:
-                end_reason = END_STALLED
-                end_detail = (
-                    f"no progress for {sim.stall_time:g} s (stuck at {s_prog:.2f} of {length:.2f} u, "
-                    f"t={world.time:.3f} s)"
-                )
-                break
-            v_cmd = cmd.v * scale
-            vl, vr = wheel_speeds(v_cmd, cmd.omega * scale, b, wmax)
-            world.set_wheel_targets(vl, vr)
-            if progress is not None:
-                now = _time.perf_counter()
-                if now - last_report >= sim.progress_interval:
-                    last_report = now
-                    progress(min(max(s_prog / length, 0.0), 1.0))
-        world.step(dt)
-        step += 1
-        i = batch.n
-        p = body.position
-        vel = body.velocity
-        c_t[i] = world.time
-        c_x[i] = p.x
-        c_y[i] = p.y
-        c_h[i] = body.angle
-        c_vx[i] = vel.x
-        c_vy[i] = vel.y
-        c_w[i] = body.angular_velocity
-        c_wl[i] = world.wheel_left
-        c_wr[i] = world.wheel_right
-        c_s[i] = s_prog
-        c_vc[i] = v_cmd
-        batch.n = i + 1
-        if batch.n == batch.size:
-            stop = flush()
+    while run.steps < run.max_steps and not stop:
+        if run.steps % sub == 0 and not run.control():
+            break
+        run.physics_step()
+        if run.log.full:
+            stop = run.flush()
     if not stop:
-        stop = flush()
-
-    t_end = world.time if end_t is None else end_t
-    if end_t is not None:
-        reached = False  # a monitor stopped the run before the goal
-    if not end_reason:
-        if reached:
-            end_reason, end_detail = END_GOAL, f"goal reached at t={t_end:.3f} s"
-        elif step >= max_steps:
-            end_reason = END_TIME_LIMIT
-            end_detail = f"goal not reached within the time limit of {t_limit:.3f} s"
-        else:  # a non-finite pose seen by the controller before the monitors
-            end_reason, end_detail = END_INVALID, f"non-finite state at t={t_end:.3f} s"
-    if end_reason in (END_TIME_LIMIT, END_STALLED) or (end_reason == END_INVALID and end_t is None):
-        x_e, y_e = (float(body.position.x), float(body.position.y))
-        fault = Event(t_end, "fault", (x_e if math.isfinite(x_e) else 0.0, y_e if math.isfinite(y_e) else 0.0),
-                      {"reason": end_reason, "detail": end_detail})
-        events.append(fault)
-        if recorder is not None:
-            recorder.log_event(fault)
+        run.flush()
+    reached, t_end, reason, detail = end_of_run(run)
+    body = run.world.body
+    end_xy = (_finite_or_zero(float(body.position.x)), _finite_or_zero(float(body.position.y)))
+    if reason in (END_TIME_LIMIT, END_STALLED) or (reason == END_INVALID and run.end_t is None):
+        run.add_event(Event(t_end, "fault", end_xy, {"reason": reason, "detail": detail}))
     if reached:
-        x_e, y_e = float(body.position.x), float(body.position.y)
-        goal = Event(t_end, "goal", (x_e, y_e), {"distance_to_end": math.hypot(x_e - path.end[0], y_e - path.end[1])})
-        events.append(goal)
-        if recorder is not None:
-            recorder.log_event(goal)
-
-    events.sort(key=lambda e: e.t)
-
-    if chunks:
-        trace = Trace(
-            **{
-                name: np.concatenate([ch[key] for ch in chunks])
-                for name, key in (
-                    ("t", "t"),
-                    ("x", "x"),
-                    ("y", "y"),
-                    ("heading", "heading"),
-                    ("speed", "speed"),
-                    ("omega", "omega"),
-                    ("turn_radius", "turn_radius"),
-                    ("speed_limit", "speed_limit"),
-                    ("cross_track_error", "cross_track_error"),
-                    ("clearance", "clearance"),
-                    ("wheel_left", "wheel_left"),
-                    ("wheel_right", "wheel_right"),
-                    ("progress", "progress"),
-                    ("command_speed", "command_speed"),
-                )
-            }
-        )
-    else:
-        trace = Trace.empty()
-    xs = np.concatenate([[x0], trace.x])
-    ys = np.concatenate([[y0], trace.y])
-    finite = np.isfinite(xs) & np.isfinite(ys)
-    distance = float(np.hypot(np.diff(xs[finite]), np.diff(ys[finite])).sum()) if finite.sum() > 1 else 0.0
-
-    def _count(kind: str) -> int:
-        return sum(1 for e in events if e.kind == kind)
-
-    return SimResult(
-        reached_goal=reached,
-        time=t_end,
-        distance=distance,
-        collisions=_count("collision"),
-        rollovers=_count("rollover"),
-        overspeeds=_count("overspeed"),
-        clearance_violations=_count("clearance"),
-        min_clearance=float(np.nanmin(trace.clearance)) if np.isfinite(trace.clearance).any() else math.inf,
-        max_tracking_error=float(np.nanmax(trace.cross_track_error)) if len(trace) else 0.0,
-        steps=len(trace),
-        wall_time=_time.perf_counter() - wall0,
-        events=tuple(events),
-        end_reason=end_reason,
-        end_detail=end_detail,
-        planned_time=t_plan,
-        trace=trace,
-    )
+        d_end = math.hypot(end_xy[0] - path.end[0], end_xy[1] - path.end[1])
+        run.add_event(Event(t_end, "goal", end_xy, {"distance_to_end": d_end}))
+    return build_result(run, reached, t_end, reason, detail, _time.perf_counter() - wall0)

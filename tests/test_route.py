@@ -137,7 +137,7 @@ def test_random_tours_are_valid_and_bounded_by_their_legs(seed, n):
     assert legs - 1e-6 <= tour.length <= legs + 2 * math.pi * scene.min_turn_radius + 1e-6
     fast = planner.plan(pts, objective="time")
     assert check_path(fast.path, scene, fast.points).ok
-    assert fast.time <= path_time(tour.path, scene) + 1e-6
+    assert fast.time <= path_time(tour.path, scene.speed) + 1e-6
 
 
 def test_a_denser_search_finds_no_better_tour(seed, planner):

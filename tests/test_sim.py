@@ -13,9 +13,9 @@ import shapely
 from arcpath.controllers import PursuitParams, project_progress
 from arcpath.planner.geometry import Line, Path
 from arcpath.planner.scene import CircleObstacle, PolygonObstacle, Scene
-from arcpath.planner.speed import SpeedLaw
+from arcpath.planner.speed import SpeedLaw, path_time
 from arcpath.planner.tolerances import SPEED_TOL
-from arcpath.sim import STEP_KEYS, RobotParams, SimParams, planned_time, simulate
+from arcpath.sim import STEP_KEYS, RobotParams, SimParams, simulate
 from arcpath.sim.monitors import (
     ObstacleIndex,
     cross_track_errors,
@@ -261,7 +261,7 @@ def test_hand_made_paths_run_clean(clean_runs, name):
     assert r.clean
     assert r.collisions == r.rollovers == r.overspeeds == r.clearance_violations == 0
     assert r.max_tracking_error <= 0.2
-    assert r.planned_time == pytest.approx(planned_time(path, LAW))
+    assert r.planned_time == pytest.approx(path_time(path, LAW))
     assert abs(r.time - r.planned_time) <= 0.02 * r.planned_time
     assert r.time > r.planned_time  # starting from rest and stopping cost time
     assert math.hypot(r.trace.x[-1] - path.end[0], r.trace.y[-1] - path.end[1]) <= PursuitParams().goal_tolerance
