@@ -64,7 +64,8 @@ import numpy as np
 from .errors import NoPathError
 from .geometry import Line, Path, Point
 from .graph import Circle, TangentGraph
-from .route import RouteParams, as_stops, chain_stops, ring_layers, refine_stops, circle_terminals
+from .refine import refine_stops
+from .route import RouteParams, as_stops, chain_stops, circle_terminals, ring_layers
 from .search import CostModel, QueryGraph, SearchResult, arc_ok
 from .tangents import TWO_PI
 from .tolerances import GEOMETRY_TOL
@@ -521,7 +522,7 @@ def aco_route(
         stops = chain_stops(res, 0, leg.q.n_static)
         pairs = pairs[:-1] + stops if pairs else stops
         src = ti
-    cost, path = refine_stops(graph, as_stops(pairs), cost_model, route_params)
+    cost, path = refine_stops(graph, as_stops(pairs), cost_model, route_params.max_radius_gain)
     return AcoResult(
         path, float(cost), best_cost, tuple(tuple(int(e) for e in ch) for ch in best_chains), tuple(best_hist),
         tuple(mean_hist), tuple(done_hist), dead, best_gen, params, objective,

@@ -153,7 +153,8 @@ def test_a_waypoint_arc_that_loops_its_circle_is_split_at_the_waypoint():
     """Coming in past the waypoint and leaving before it drives more than a
     full turn on the waypoint's circle: two arcs, each under a turn."""
     from arcpath.planner.graph import Circle
-    from arcpath.planner.route import RouteParams, _Refiner, Stop
+    from arcpath.planner.refine import Refiner, Stop
+    from arcpath.planner.route import RouteParams
     from arcpath.planner.search import CostModel
 
     scene = Scene("open", (-100, -100, 100, 100), 10.0, 10.0)
@@ -163,7 +164,7 @@ def test_a_waypoint_arc_that_loops_its_circle_is_split_at_the_waypoint():
         Stop(Circle((0.0, 10.0), 10.0, "waypoint", -1, w), 1.0, w),
         Stop(Circle(goal, 0.0, "point", -1, goal), 1.0, None, point=True),
     ]
-    ref = _Refiner(stops, scene, CostModel.for_scene(scene, "length"), RouteParams().max_radius_gain)
+    ref = Refiner(stops, scene, CostModel.for_scene(scene, "length"), RouteParams().max_radius_gain)
     x0, _ = ref.x0()
     path = ref.path(x0)
     arcs = [s for s in path.segments if isinstance(s, Arc)]
