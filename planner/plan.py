@@ -9,13 +9,12 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
-from threadpoolctl import threadpool_limits
-
 from .errors import PathCheckError, UnsupportedError
 from .geometry import Arc, Path, Point, Segment
 from .graph import TangentGraph
 from .route import RouteParams, graph_for, plan_path
 from .scene import Scene
+from .speed import path_time
 
 if TYPE_CHECKING:
     from .aco import AcoParams, AcoResult
@@ -26,11 +25,6 @@ OBJECTIVES = ("length", "time")
 
 #: How a route is chosen: the exact search, or the ant colony (:mod:`planner.aco`).
 METHODS = ("exact", "aco")
-
-
-def path_time(path: Path, scene: Scene) -> float:
-    """Time (s) to drive ``path`` at the scene's speed law, speed changes instantaneous."""
-    return sum(path.segment_times(scene.speed.turn_limit, scene.speed.straight))
 
 
 def segment_table(path: Path, scene: Scene) -> list[dict]:
@@ -138,11 +132,8 @@ class Planner:
         if len(points) < 2:
             raise UnsupportedError("a route needs at least two points")
         labels = tuple(labels) if labels is not None else tuple(f"{p[0]:g},{p[1]:g}" for p in points)
-        # The refinement makes thousands of tiny L-BFGS-B steps; a BLAS thread
-        # pool costs more than it saves on them (2x slower on the seed tour).
-        with threadpool_limits(limits=1, user_api="blas"):
-            path, aco = self._search(points, objective, method, aco_params)
-        result = PlanResult(self.scene, labels, points, objective, path, path.length, path_time(path, self.scene), aco)
+        path, aco = self._search(points, objective, method, aco_params)
+        result = PlanResult(self.scene, labels, points, objective, path, path.length, path_time(path, self.scene.speed), aco)
         if check:
             verify(result)
         return result
