@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: setup demo test bench clean
+.PHONY: setup demo test bench mutate clean
 
 setup: $(STAMP)
 
@@ -23,6 +23,12 @@ test: setup
 
 bench: setup
 	$(BIN)/python bench/run.py
+
+# Mutation testing (not part of `make test`): tools/mutate.py applies a fixed
+# list of small bugs, one at a time, to a copy of the code and reports the
+# ones the tests do not notice. Takes about 15 minutes.
+mutate: setup
+	$(BIN)/python tools/mutate.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache .hypothesis *.egg-info
