@@ -269,14 +269,14 @@ def test_not_clean_run_is_an_ok_row_that_is_not_clean(cases):
 def test_unexpected_exception_is_a_crash_row(cases, monkeypatch):
     import arcpath.sweep
 
-    real = arcpath.sweep.run_task
+    real = arcpath.sweep.rows.run_task
 
     def flaky(scene, labels, *args, **kwargs):
         if list(labels) == ["A", "B"]:
             raise RuntimeError("boom\nsecond line")
         return real(scene, labels, *args, **kwargs)
 
-    monkeypatch.setattr(arcpath.sweep, "run_task", flaky)
+    monkeypatch.setattr(arcpath.sweep.rows, "run_task", flaky)
     rows = run_sweep(cases[2:4], workers=1)
     assert rows[0]["status"] == "ok"
     assert rows[1]["status"] == "crash" and rows[1]["error"] == "boom second line"
@@ -357,7 +357,7 @@ def test_cli_exit_1_when_a_case_crashes(tmp_path, monkeypatch):
     def broken(*args, **kwargs):
         raise ZeroDivisionError("division by zero")
 
-    monkeypatch.setattr(arcpath.sweep, "run_task", broken)
+    monkeypatch.setattr(arcpath.sweep.rows, "run_task", broken)
     path = tmp_path / "c.toml"
     path.write_text("[random]\nfloors = 1\nobstacles = 2\nsize = 60.0\nroutes = [[\"O\", \"A\"]]\n")
     rc, stdout, stderr = run_arcpath(["sweep", str(path), "--workers", "1"])
@@ -431,7 +431,7 @@ def test_unusable_scheduler_is_one_line_exit_2(cases, monkeypatch, address, mess
     pytest.importorskip("dask.distributed")
     import arcpath.sweep
 
-    monkeypatch.setattr(arcpath.sweep, "_CONNECT_TIMEOUT", 1.0)
+    monkeypatch.setattr(arcpath.sweep.executors, "CONNECT_TIMEOUT", 1.0)
     with pytest.raises(arcpath.sweep.SchedulerError) as info:
         run_sweep(cases[:1], scheduler=address)
     assert message in str(info.value) and "\n" not in str(info.value)
