@@ -1,10 +1,11 @@
-# arcpath: `make demo` runs the main job, `make test` runs the tests.
+# arcpath: `make demo` runs the main job, `make test` runs the tests,
+# `make check` lints, checks the format and type-checks.
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: setup demo test bench clean
+.PHONY: setup demo test check wheel-check bench clean
 
 setup: $(STAMP)
 
@@ -12,7 +13,7 @@ $(STAMP): pyproject.toml
 	@$(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info >= (3, 11) else "arcpath needs Python 3.11 or newer")'
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test]'
+	$(BIN)/python -m pip install --quiet -e '.[test,dev]'
 	@touch $(STAMP)
 
 demo: setup
@@ -20,6 +21,16 @@ demo: setup
 
 test: setup
 	$(BIN)/python -m pytest
+
+check: setup
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
+	$(BIN)/mypy
+
+# Build the wheel a user installs, install it into a fresh venv and use it from
+# another folder (tests/test_wheel.py, which `make test` runs too).
+wheel-check: setup
+	$(BIN)/python -m pytest tests/test_wheel.py
 
 bench: setup
 	$(BIN)/python bench/run.py

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import shutil
 import tempfile
 
 import pytest
@@ -12,6 +13,11 @@ for _var in ("HOME", "XDG_CONFIG_HOME", "XDG_CACHE_HOME", "XDG_DATA_HOME", "XDG_
     os.environ[_var] = os.path.join(_HOME, _var.lower()) if _var != "HOME" else _HOME
 os.environ.setdefault("MPLBACKEND", "Agg")
 os.environ["RERUN_ANALYTICS"] = "off"
+
+
+def pytest_unconfigure(config: pytest.Config) -> None:
+    # The run's HOME goes with it: every run used to leave one in the temp directory.
+    shutil.rmtree(_HOME, ignore_errors=True)
 
 
 def pytest_addoption(parser: pytest.Parser) -> None:
