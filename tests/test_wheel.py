@@ -27,18 +27,23 @@ OURS = {"arcpath"}
 
 def _run(*cmd: str | os.PathLike, cwd: pathlib.Path, timeout: float = 300) -> subprocess.CompletedProcess[str]:
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
-    return subprocess.run([str(c) for c in cmd], cwd=cwd, env=env, capture_output=True, text=True,
-                          timeout=timeout, check=True)
+    res = subprocess.run([str(c) for c in cmd], cwd=cwd, env=env, capture_output=True, text=True,
+                         timeout=timeout, check=False)
+    if res.returncode != 0:
+        pytest.fail(f"{' '.join(map(str, cmd))} exited {res.returncode}:\n{res.stderr[-3000:]}")
+    return res
 
 
 def _link_dependencies(into: pathlib.Path) -> None:
     """Links to every installed distribution of this environment except arcpath."""
     into.mkdir()
-    for entry in pathlib.Path(sysconfig.get_paths()["purelib"]).iterdir():
-        name = entry.name.lower()
-        if name.startswith(("arcpath", "__editable__", "_main_deps")) or name.endswith(".pth"):
-            continue
-        (into / entry.name).symlink_to(entry)
+    sites = [pathlib.Path(p) for p in sys.path if pathlib.Path(p).name in ("site-packages", "dist-packages")]
+    for site in dict.fromkeys([pathlib.Path(sysconfig.get_paths()["purelib"]), *sites]):
+        for entry in site.iterdir() if site.is_dir() else ():
+            name = entry.name.lower()
+            if name.startswith(("arcpath", "__editable__")) or name.endswith(".pth") or (into / entry.name).exists():
+                continue
+            (into / entry.name).symlink_to(entry)
 
 
 @pytest.fixture(scope="module")
