@@ -42,7 +42,13 @@ def kinds(path: Path, sc: Scene | None = None, route=(), **kw) -> list[str]:
 def test_the_defaults_are_the_documented_tolerances():
     tol = CheckTolerances()
     assert (tol.join, tol.heading, tol.geometry, tol.angle, tol.clearance, tol.waypoint) == (
-        JOIN, HEADING, GEOMETRY, ANGLE, CLEARANCE, WAYPOINT)
+        JOIN,
+        HEADING,
+        GEOMETRY,
+        ANGLE,
+        CLEARANCE,
+        WAYPOINT,
+    )
 
 
 @pytest.mark.parametrize("factor, rejected", [(2.0, True), (0.5, False)])
@@ -182,7 +188,8 @@ def test_plan_route_refuses_a_path_the_checker_rejects(monkeypatch, seed):
 
     points = [seed.point("O"), seed.point("A")]
     _broken_planner(monkeypatch, 2.0 * JOIN)
-    with pytest.raises(PathCheckError, match=r"failed the checker \(1 findings; first: segment 1 \(arc\) ends .*gap 2e-06\)") as err:
+    pattern = r"failed the checker \(1 findings; first: segment 1 \(arc\) ends .*gap 2e-06\)"
+    with pytest.raises(PathCheckError, match=pattern) as err:
         plan_route(seed, points)
     assert err.value.exit_code == EXIT_BUG == 1
     # With the check off the broken path comes back: the net is what caught it.
@@ -203,5 +210,7 @@ def test_a_path_check_error_is_one_line_and_exit_1_from_the_cli(monkeypatch):
     rc, out, err = run_arcpath(["plan", "--route", "O", "A"])
     assert rc == 1 and out == ""
     assert err.count("\n") == 1
-    assert err.startswith("arcpath plan: internal error: the planned path failed the checker (2 findings; first: "
-                          "segment 1 (arc) ends at (76.6064, 219.407) but segment 2 (line) starts at (76.6064, 219.907)")
+    assert err.startswith(
+        "arcpath plan: internal error: the planned path failed the checker (2 findings; first: "
+        "segment 1 (arc) ends at (76.6064, 219.407) but segment 2 (line) starts at (76.6064, 219.907)"
+    )

@@ -50,8 +50,15 @@ def recorded(tmp_path_factory):
     path = build_path(
         (20.0, 90.0),
         0.0,
-        [("line", 100.0), ("arc", 10.0, math.pi / 2), ("line", 20.0), ("arc", 10.0, math.pi / 2), ("line", 20.0),
-         ("arc", 10.0, math.pi / 2), ("line", 60.0)],
+        [
+            ("line", 100.0),
+            ("arc", 10.0, math.pi / 2),
+            ("line", 20.0),
+            ("arc", 10.0, math.pi / 2),
+            ("line", 20.0),
+            ("arc", 10.0, math.pi / 2),
+            ("line", 60.0),
+        ],
     )
     out = tmp_path_factory.mktemp("rec") / "metrics.rrd"
     sim = SimParams(batch_steps=700)
