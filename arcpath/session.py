@@ -30,6 +30,7 @@ from arcpath.planner.geometry import Point
 from arcpath.planner.plan import Planner, PlanResult
 from arcpath.planner.scene import Scene
 
+from arcpath.sim.disturb import Disturbance
 from arcpath.sim.params import RobotParams, SimParams
 from arcpath.sim.run import simulate
 from arcpath.sim.types import END_GOAL, SimResult
@@ -363,6 +364,7 @@ def simulate_plan(
     robot: RobotParams = RobotParams(),
     pursuit: PursuitParams = PursuitParams(),
     recording_params: Any = None,
+    disturbance: Disturbance | None = None,
 ) -> TaskResult:
     """Simulate a plan already made, recording it to ``rrd_path`` if given.
 
@@ -374,6 +376,7 @@ def simulate_plan(
     progress : optional ``callable(fraction)`` (0..1 of the path driven)
     sim_params, robot, pursuit : passed to :func:`sim.run.simulate`
     recording_params : optional :class:`sim.recording.RecordingParams`
+    disturbance : optional :class:`sim.disturb.Disturbance` (seeded slip, pushes, pose noise)
 
     Raises
     ------
@@ -400,7 +403,7 @@ def simulate_plan(
         guarded = _GuardedRecorder(recorder)
     try:
         result = simulate(plan.scene, plan.path, robot=robot, sim=sim_params, pursuit=pursuit,
-                          recorder=guarded, progress=progress)
+                          recorder=guarded, progress=progress, disturbance=disturbance)
         final = guarded.finish() if guarded is not None else None
     except BaseException as err:
         partial = _abort_recorder(recorder, err) if recorder is not None else None
@@ -427,6 +430,7 @@ def run_task(
     pursuit: PursuitParams = PursuitParams(),
     planner: Planner | None = None,
     recording_params: Any = None,
+    disturbance: Disturbance | None = None,
 ) -> TaskResult:
     """Plan ``points`` (u, in order, named ``labels``) on ``scene`` for
     ``objective``, then :func:`simulate_plan` it.
@@ -450,6 +454,6 @@ def run_task(
         raise ValueError("run_task: the planner was made for another scene")
     plan = planner.plan(points, labels=labels, objective=objective)
     task = simulate_plan(plan, rrd_path=rrd_path, progress=progress, sim_params=sim_params, robot=robot,
-                         pursuit=pursuit, recording_params=recording_params)
+                         pursuit=pursuit, recording_params=recording_params, disturbance=disturbance)
     return TaskResult(plan=task.plan, sim=task.sim, recording=task.recording,
                       wall_time=_time.perf_counter() - wall0)

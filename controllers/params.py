@@ -63,6 +63,14 @@ class PursuitParams:
         False disables every turn-speed limit (the arcs' and the commanded
         curvature's): the robot drives ``v0`` through turns. For tests that
         show the rollover monitor firing.
+    slip_margin : fraction in [0, 0.5)
+        Wheel slip the turn-speed limits allow for: a turn of radius ``rho``
+        is driven no faster than ``v(rho_slip)``, ``rho_slip`` the radius the
+        robot drives when its inner wheel loses this fraction of its speed
+        (:func:`controllers.speed_profile.slip_radius`). 0 (the default)
+        trusts the wheels.
+    track_width : u
+        The robot's wheel track ``b``, for the slip margin.
     """
 
     lookahead_gain: float = 0.6
@@ -79,6 +87,8 @@ class PursuitParams:
     max_curvature: float = 1.0 / 9.5
     progress_window: float = 3.0
     limit_turn_speed: bool = True
+    slip_margin: float = 0.0
+    track_width: float = 4.0
 
     def __post_init__(self) -> None:
         _check("lookahead_gain", self.lookahead_gain, 0.0)
@@ -94,5 +104,7 @@ class PursuitParams:
         _check("ramp_time", self.ramp_time, 0.0, 2.0)
         _check("max_curvature", self.max_curvature, 0.0, lo_open=True)
         _check("progress_window", self.progress_window, 0.0, lo_open=True)
+        _check("slip_margin", self.slip_margin, 0.0, 0.5)
+        _check("track_width", self.track_width, 0.0, lo_open=True)
         if not isinstance(self.limit_turn_speed, bool):
             raise ValueError(f"PursuitParams.limit_turn_speed must be a bool, got {self.limit_turn_speed!r}")

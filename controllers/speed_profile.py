@@ -24,7 +24,7 @@ from arcpath.planner.speed import SpeedLaw
 
 from .params import PursuitParams
 
-__all__ = ["SpeedProfile", "curvature_speed_limit", "regulated_speed", "speed_limit_profile"]
+__all__ = ["SpeedProfile", "curvature_speed_limit", "regulated_speed", "slip_radius", "speed_limit_profile"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -87,7 +87,8 @@ def speed_limit_profile(path: Path, speed_law: SpeedLaw, params: PursuitParams =
     if params.limit_turn_speed:
         for seg, s0 in zip(path.segments, path.segment_starts):
             if isinstance(seg, Arc) and seg.length > 0.0:
-                u = float(speed_law.turn_limit(seg.radius)) * (1.0 - params.speed_margin)
+                rho = slip_radius(seg.radius, params.slip_margin, params.track_width)
+                u = float(speed_law.turn_limit(rho)) * (1.0 - params.speed_margin)
                 if u < speed_law.straight:
                     starts.append(s0 - u * (params.preview_time + 0.5 * params.ramp_time))
                     ends.append(s0 + seg.length)
@@ -102,6 +103,28 @@ def speed_limit_profile(path: Path, speed_law: SpeedLaw, params: PursuitParams =
         goal_decel=params.goal_decel,
         creep_speed=params.creep_speed,
     )
+
+
+def slip_radius(radius: float, slip: float, track_width: float) -> float:
+    """Radius (u) a differential-drive robot of track ``b = track_width`` (u)
+    drives when commanded a turn of ``radius`` (u) and its inner wheel loses
+    the fraction ``slip`` of its speed (the tightest turn such slip can make):
+    with ``h = b / (2 radius)`` the wheels turn at ``v (1 -+ h)``, and
+
+        ``rho = b (2 - slip (1 - h)) / (2 (2 h + slip (1 - h)))``.
+
+    ``radius`` itself when ``slip`` is 0; ``inf`` stays ``inf`` when ``slip``
+    is 0, else a straight becomes a turn of ``b (2 - slip) / (2 slip)``.
+
+    >>> round(slip_radius(10.0, 0.05, 4.0), 4)
+    8.9091
+    """
+    if slip <= 0.0:
+        return radius
+    h = 0.5 * track_width / radius if math.isfinite(radius) else 0.0
+    if h >= 1.0:  # the inner wheel stands or turns backwards: slip cannot tighten a turn on the spot
+        return radius
+    return track_width * (2.0 - slip * (1.0 - h)) / (2.0 * (2.0 * h + slip * (1.0 - h)))
 
 
 def curvature_speed_limit(curvature: float, speed_law: SpeedLaw, radius_margin: float = 0.0) -> float:
@@ -128,5 +151,10 @@ def regulated_speed(
     """
     v = profile.at(s)
     if params.limit_turn_speed:
-        v = min(v, curvature_speed_limit(curvature, speed_law, params.radius_margin))
+        if params.slip_margin > 0.0 and curvature != 0.0:
+            rho = slip_radius(1.0 / (abs(curvature) * (1.0 + params.radius_margin)), params.slip_margin,
+                              params.track_width)
+            v = min(v, float(speed_law.turn_limit(rho)))
+        else:
+            v = min(v, curvature_speed_limit(curvature, speed_law, params.radius_margin))
     return v

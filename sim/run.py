@@ -32,6 +32,7 @@ from arcpath.planner.geometry import Path, Point
 from arcpath.planner.scene import Scene
 from arcpath.planner.speed import path_time
 
+from .disturb import Disturbance, Disturber
 from .monitors import ClearanceMonitor, RolloverMonitor, StallMonitor, TrackingMonitor, invalid_state
 from .params import RobotParams, SimParams
 from .types import (
@@ -200,6 +201,7 @@ class Run:
         pursuit: PursuitParams,
         recorder: Recorder | None,
         progress: Callable[[float], None] | None,
+        disturbance: Disturbance | None = None,
     ) -> None:
         if not path.segments or path.length <= 0.0:
             raise ValueError("simulate needs a path of positive length")
@@ -226,6 +228,8 @@ class Run:
         self.reached = False
         self._contacts_done = 0
         self._last_report = -math.inf
+        # Seeded slip, pushes and pose noise (sim.disturb); the monitors judge the true state.
+        self.disturber = Disturber(disturbance) if disturbance is not None and disturbance.active else None
 
     def control(self) -> bool:
         """One controller tick: read the body, command the wheels. False when the
@@ -237,6 +241,8 @@ class Run:
             return False  # the last batch's monitors name the step and the reason
         vel = body.velocity
         v_fwd = vel.x * math.cos(heading) + vel.y * math.sin(heading)
+        if self.disturber is not None:
+            px, py, heading = self.disturber.observe(px, py, heading)
         cmd = self.controller.command(Pose(px, py, heading), v_fwd, world.time)
         self.s_progress = cmd.progress
         if cmd.done:
@@ -250,6 +256,8 @@ class Run:
         scale = self.sim.speed_scale
         self.v_command = cmd.v * scale
         vl, vr = wheel_speeds(self.v_command, cmd.omega * scale, self.robot.track_width, self.robot.wheel_max_speed)
+        if self.disturber is not None:
+            vl, vr = self.disturber.wheels(world.time, vl, vr)
         world.set_wheel_targets(vl, vr)
         self._report_progress()
         return True
@@ -265,6 +273,8 @@ class Run:
     def physics_step(self) -> None:
         """Advance the world one physics step and log the body's state."""
         world, body = self.world, self.world.body
+        if self.disturber is not None:
+            self.disturber.before_step(body, self.sim.dt)
         world.step(self.sim.dt)
         self.steps += 1
         p, vel = body.position, body.velocity
@@ -401,6 +411,7 @@ def simulate(
     pursuit: PursuitParams = PursuitParams(),
     recorder: Recorder | None = None,
     progress: Callable[[float], None] | None = None,
+    disturbance: Disturbance | None = None,
 ) -> SimResult:
     """Simulate the robot driving ``path`` through ``scene``.
 
@@ -413,13 +424,15 @@ def simulate(
         and ``log_event`` per event. The caller finishes or aborts it.
     progress : optional ``callable(fraction)``: the fraction (0..1) of the
         path's length driven, at most every ``sim.progress_interval`` s of wall time
+    disturbance : optional seeded wheel slip, lateral pushes and pose noise
+        (:class:`~sim.disturb.Disturbance`); the monitors judge the true state
 
     Returns
     -------
     SimResult
     """
     wall0 = _time.perf_counter()
-    run = Run(scene, path, robot, sim, pursuit, recorder, progress)
+    run = Run(scene, path, robot, sim, pursuit, recorder, progress, disturbance)
     if recorder is not None:
         recorder.log_static(scene, path, robot.radius, run.planned_time)
     sub = sim.substeps

@@ -160,3 +160,39 @@ def test_the_untouched_short_run_is_clean(tmp_path):
     rc, out, err = _simulate_cli(tmp_path)
     assert rc == 0 and out["sim"]["end_reason"] == END_GOAL and err == ""
     assert PursuitParams().goal_tolerance > 0  # the run above ended at the goal, not at a fault
+
+
+# --------------------------------------------------------------------------- the other monitors at their edges
+
+
+@pytest.mark.parametrize("short, flagged", [(0.3, True), (0.1, False)])
+def test_clearance_monitor_allows_exactly_its_tolerance(short, flagged):
+    """The documented bound: a centre closer than clearance - 0.2 u (TRACKING_TOL) is flagged."""
+    from arcpath.sim.monitors import ClearanceMonitor
+
+    scene = Scene("post", FLOOR, 10.0, 10.0, obstacles=(CircleObstacle("post", (0.0, 0.0), 5.0),))
+    x = np.array([15.0 - short])
+    found = ClearanceMonitor(scene, 0.2).check(np.zeros(1), x, np.zeros(1))
+    assert found.clearance[0] == pytest.approx(10.0 - short)
+    assert [e.kind for e in found.events] == (["clearance"] if flagged else [])
+
+
+def test_stall_monitor_fires_after_exactly_its_time_without_progress():
+    from arcpath.sim.monitors import StallMonitor
+
+    stall = StallMonitor(5.0, 0.05)
+    assert stall.update(0.0, 0.0) is None
+    assert stall.update(2.0, 1.0) is None  # progress: the clock restarts at t = 2
+    assert stall.update(6.99, 1.04) is None  # 0.04 u is not progress
+    assert stall.update(7.0, 1.04) == "no progress for 5 s"
+
+
+def test_the_goal_needs_the_robot_near_the_end_not_only_its_progress():
+    from arcpath.controllers.pursuit import Pose, PurePursuitController
+
+    path = Path((Line((0.0, 0.0), (2.0, 0.0)),))  # within the progress window of the start
+    tol = PursuitParams().goal_tolerance
+    beside = PurePursuitController(path, LAW).command(Pose(2.0, 3.0 * tol, 0.0), 0.0)
+    assert not beside.done and beside.progress == pytest.approx(2.0)
+    at = PurePursuitController(path, LAW).command(Pose(2.0, 0.5 * tol, 0.0), 0.0)
+    assert at.done and (at.v, at.omega) == (0.0, 0.0)

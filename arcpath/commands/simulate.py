@@ -15,7 +15,7 @@ import sys
 
 from arcpath.planner.errors import EXIT_OK, EXIT_RUN_NOT_CLEAN
 
-from .common import add_scene_args, load_scene_arg, png_path, positive_number, resolve_route
+from .common import add_scene_args, load_scene_arg, png_path, positive_number, resolve_route, whole_number
 
 __all__ = ["DEFAULT_LOGS_DIR", "add_parser", "add_recording_args", "recording_path", "run", "sim_options"]
 
@@ -56,7 +56,7 @@ def sim_options(args: argparse.Namespace):
     from arcpath.sim.params import SimParams
 
     sim_params = SimParams(stop_on_rollover=not args.no_stop_on_rollover, speed_scale=args.speed_scale)
-    pursuit = PursuitParams(limit_turn_speed=not args.no_turn_limit)
+    pursuit = PursuitParams(limit_turn_speed=not args.no_turn_limit, slip_margin=getattr(args, "slip_margin", 0.0))
     return sim_params, pursuit
 
 
@@ -80,7 +80,52 @@ def add_parser(sub) -> None:
                      help="multiply the controller's speed and turn-rate commands by FACTOR (default 1)")
     adv.add_argument("--no-turn-limit", action="store_true",
                      help="disable the controller's turn-speed limits: drive v0 through the turns")
+    adv.add_argument("--slip-margin", type=_fraction, default=0.0, metavar="F",
+                     help="drive turns slowly enough for an inner wheel slipping by the fraction F (default 0)")
+    mc = p.add_argument_group("disturbances and Monte Carlo (see docs/guarantees.md)")
+    mc.add_argument("--disturb", metavar="SPEC", type=_disturbance,
+                    help="seeded disturbances, e.g. slip=0.05,push=50@0.2,pose=0.05/0.5deg: wheel slip fraction, "
+                    "lateral impulses SIZE@RATE per s, pose noise SIGMA/HEADING_SIGMA seen by the controller")
+    mc.add_argument("--runs", type=whole_number, metavar="N",
+                    help="run a seeded Monte Carlo of N disturbed runs (no recording) and report the fraction of "
+                    "clean runs, the worst and 1st-percentile least clearance, the worst tracking error and how "
+                    "many runs rolled over or collided")
+    mc.add_argument("--seed", type=_seed, default=0, metavar="S", help="master seed of the disturbances (default 0)")
+    where = mc.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=whole_number, metavar="N",
+                       help="with --runs: local worker processes (default: the CPU count)")
+    where.add_argument("--scheduler", metavar="ADDRESS",
+                       help="with --runs: run on the Dask distributed scheduler at ADDRESS (needs the dask extra)")
     p.set_defaults(run=run)
+
+
+def _fraction(text: str) -> float:
+    try:
+        x = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text}: not a number") from None
+    if not 0.0 <= x < 0.5:
+        raise argparse.ArgumentTypeError(f"{text}: must be >= 0 and < 0.5")
+    return x
+
+
+def _seed(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text}: not a whole number") from None
+    if n < 0:
+        raise argparse.ArgumentTypeError(f"{text}: must be >= 0")
+    return n
+
+
+def _disturbance(text: str):
+    from arcpath.sim.disturb import parse_disturbance
+
+    try:
+        return parse_disturbance(text)
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
 
 
 def run(args: argparse.Namespace) -> int:
@@ -89,12 +134,18 @@ def run(args: argparse.Namespace) -> int:
 
     scene = load_scene_arg(args.scene)
     labels, points = resolve_route(scene, args.route)
+    if args.runs is not None:
+        return _monte_carlo(args, scene, labels, points)
+    if args.workers is not None or args.scheduler is not None:
+        print("arcpath simulate: --workers and --scheduler need --runs", file=sys.stderr)
+        return 2
     rrd = recording_path(args, scene.name, labels, args.objective)
     sim_params, pursuit = sim_options(args)
+    disturbance = args.disturb.with_seed(args.seed) if args.disturb is not None else None
     try:
         with ProgressBar("simulating", enabled=args.progress) as bar:
             task = run_task(scene, labels, points, args.objective, rrd_path=rrd, progress=bar,
-                            sim_params=sim_params, pursuit=pursuit)
+                            sim_params=sim_params, pursuit=pursuit, disturbance=disturbance)
             if task.sim.reached_goal:
                 bar(1.0)
     except KeyboardInterrupt as err:
@@ -120,5 +171,62 @@ def run(args: argparse.Namespace) -> int:
     reason = task.failure_reason()
     if reason is not None:
         print(f"arcpath simulate: {reason}", file=sys.stderr)
+        return EXIT_RUN_NOT_CLEAN
+    return EXIT_OK
+
+
+def _scene_file(arg: str) -> pathlib.Path:
+    """The file behind ``--scene``: the path itself, else the bundled scene of that name."""
+    path = pathlib.Path(arg)
+    if path.is_file():
+        return path
+    from arcpath.scenes import bundled_scene_path
+
+    return bundled_scene_path(arg)
+
+
+def _monte_carlo(args: argparse.Namespace, scene, labels, points) -> int:
+    """``--runs N``: plan once here (so a bad route fails at once, with its exit
+    code), then run the N seeded cases through the sweep's executor."""
+    from dataclasses import asdict
+
+    from arcpath.montecarlo import monte_carlo_cases, robustness, robustness_lines
+    from arcpath.planner.plan import Planner
+    from arcpath.sim.disturb import Disturbance
+    from arcpath.sweep import run_sweep
+
+    if args.plot or args.rrd:
+        print("arcpath simulate: --runs records nothing: drop --rrd and --plot", file=sys.stderr)
+        return 2
+    Planner(scene).plan(points, labels=labels, objective=args.objective)
+    disturbance = args.disturb if args.disturb is not None else Disturbance()
+    sim_params, pursuit = sim_options(args)
+    sim_over = {k: v for k, v in asdict(sim_params).items() if k in ("stop_on_rollover", "speed_scale")}
+    pur_over = {k: v for k, v in asdict(pursuit).items() if k in ("limit_turn_speed", "slip_margin")}
+    scene_file = _scene_file(args.scene)
+    cases = monte_carlo_cases(str(scene_file), list(args.route), disturbance, args.runs, args.seed,
+                              objective=args.objective, scene_text=scene_file.read_text(encoding="utf-8"),
+                              pursuit=pur_over, sim=sim_over)
+    from arcpath.progress import ProgressBar
+
+    try:
+        with ProgressBar("simulating", enabled=args.progress) as bar:
+            rows = run_sweep(cases, workers=args.workers, scheduler=args.scheduler,
+                             progress=lambda done, total: bar(done / total))
+    except KeyboardInterrupt:
+        print("arcpath simulate: interrupted", file=sys.stderr)
+        return 130
+    figures = robustness(rows)
+    if args.json:
+        out = {"disturbance": disturbance.spec(), "seed": args.seed, "scene": scene.name, "route": list(labels),
+               "objective": args.objective, **figures}
+        print(json.dumps(out, allow_nan=False))
+    else:
+        print(f"Monte Carlo: {scene.name}, {' -> '.join(labels)} ({args.objective}), disturbance "
+              f"{disturbance.spec()}, seed {args.seed}")
+        print("\n".join(robustness_lines(figures, scene.clearance)))
+    bad = figures["runs"] - round(figures["clean"] * figures["runs"])
+    if bad:
+        print(f"arcpath simulate: {bad} of {figures['runs']} runs not clean", file=sys.stderr)
         return EXIT_RUN_NOT_CLEAN
     return EXIT_OK

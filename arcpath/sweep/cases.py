@@ -20,6 +20,7 @@ from arcpath.planner.errors import InputFileError, SceneError, UnsupportedError
 from arcpath.planner.generate import RandomSceneParams, random_scene
 from arcpath.planner.scene import Scene
 from arcpath.planner.scene_io import load_scene, parse_scene, read_input_text
+from arcpath.sim.disturb import Disturbance
 from arcpath.sim.params import RobotParams, SimParams
 
 __all__ = ["MAX_CASES", "MAX_CASE_FILE_CHARS", "OBJECTIVES", "Case", "CaseFileError", "build_scene", "load_cases", "parse_cases"]
@@ -31,11 +32,11 @@ MAX_CASES: int = 1_000_000
 #: Largest case file accepted (characters).
 MAX_CASE_FILE_CHARS: int = 8_000_000
 
-_OVERRIDES = (("pursuit", PursuitParams), ("robot", RobotParams), ("sim", SimParams))
+_OVERRIDES = (("pursuit", PursuitParams), ("robot", RobotParams), ("sim", SimParams), ("disturb", Disturbance))
 _TOP_KEYS = ("case", "random")
-_CASE_KEYS = ("id", "scene", "random_scene", "route", "objective", "pursuit", "robot", "sim")
+_CASE_KEYS = ("id", "scene", "random_scene", "route", "objective", "pursuit", "robot", "sim", "disturb")
 _SCENE_PARAM_KEYS = ("obstacles", "seed", "size", "clearance", "min_turn_radius", "point_margin")
-_RANDOM_KEYS = ("floors", *_SCENE_PARAM_KEYS, "routes", "objectives", "pursuit", "robot", "sim")
+_RANDOM_KEYS = ("floors", *_SCENE_PARAM_KEYS, "routes", "objectives", "pursuit", "robot", "sim", "disturb")
 
 
 class CaseFileError(InputFileError):
@@ -132,6 +133,10 @@ class Case:
         The scene file's TOML text, read once where the cases are made; when
         given, the case never reads ``scene`` (it only names the text in
         messages), so it runs where the file does not exist.
+    disturb : dict
+        Overrides of :class:`~sim.disturb.Disturbance` fields (seeded wheel
+        slip, lateral pushes and pose noise; none by default), kept as
+        ``disturb_params``.
 
     A Case pickles and hashes (its overrides by value).
     """
@@ -144,9 +149,11 @@ class Case:
     sim: Mapping[str, Any] = field(default_factory=dict)
     id: str = ""
     scene_text: str | None = field(default=None, repr=False)
+    disturb: Mapping[str, Any] = field(default_factory=dict)
     pursuit_params: PursuitParams = field(init=False, repr=False, compare=False, default=PursuitParams())
     robot_params: RobotParams = field(init=False, repr=False, compare=False, default=RobotParams())
     sim_params: SimParams = field(init=False, repr=False, compare=False, default=SimParams())
+    disturb_params: Disturbance = field(init=False, repr=False, compare=False, default=Disturbance())
 
     def __post_init__(self) -> None:
         if isinstance(self.scene, os.PathLike):

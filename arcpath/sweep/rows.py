@@ -69,6 +69,7 @@ def run_case(case: Case) -> dict[str, Any]:
         row["scene"] = scene.name
         labels, points = resolve_route(scene, case.route)
         task = run_task(scene, labels, points, case.objective, rrd_path=None, sim_params=case.sim_params,
+                        disturbance=case.disturb_params,
                         robot=case.robot_params, pursuit=case.pursuit_params)
     except ArcpathError as err:
         row.update(status="error", error_type=type(err).__name__, error=str(err))

@@ -1,0 +1,110 @@
+"""Seeded Monte Carlo of one task under disturbances, and the figures a safety engineer asks for.
+
+:func:`monte_carlo_cases` makes ``runs`` sweep cases of one task, each with
+the same :class:`~arcpath.sim.disturb.Disturbance` under its own seed (drawn
+from one master seed, so the whole set is reproducible); they run through the
+sweep's executor (:func:`arcpath.sweep.run_sweep`: this process, a local
+pool or a Dask scheduler) and :func:`robustness` condenses the rows:
+
+``runs``                the number of runs
+``clean``               the fraction of runs that reached the goal cleanly
+``min_clearance``       ``worst``: the least clearance (u) of any run;
+                        ``p01``: the 1st percentile of the runs' least clearances
+``max_tracking_error``  the largest cross-track error (u) of any run
+``rollovers``           how many runs rolled over (at least once)
+``collisions``          how many runs collided (at least once)
+
+plus ``errors`` (runs that did not run: no path, a crash) and the
+disturbance and seed. The monitors judge the body's true state, never the
+noisy pose the controller sees.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import asdict
+from typing import Any
+
+import numpy as np
+
+from arcpath.sim.disturb import Disturbance
+from arcpath.sweep.cases import Case
+
+__all__ = ["monte_carlo_cases", "robustness", "robustness_lines", "run_seeds"]
+
+
+def run_seeds(seed: int, runs: int) -> list[int]:
+    """The ``runs`` per-run seeds drawn from the master ``seed`` (reproducible, distinct)."""
+    if isinstance(runs, bool) or not isinstance(runs, int) or runs < 1:
+        raise ValueError(f"runs must be an integer >= 1, got {runs!r}")
+    state = np.random.SeedSequence(seed).generate_state(runs, dtype=np.uint32)
+    return [int(s) for s in state]
+
+
+def monte_carlo_cases(
+    scene: str,
+    route: Sequence[str],
+    disturbance: Disturbance,
+    runs: int,
+    seed: int,
+    *,
+    objective: str = "length",
+    scene_text: str | None = None,
+    pursuit: Mapping[str, Any] | None = None,
+    robot: Mapping[str, Any] | None = None,
+    sim: Mapping[str, Any] | None = None,
+) -> list[Case]:
+    """``runs`` cases of one task (scene file ``scene``, ``route``, ``objective``),
+    disturbed by ``disturbance`` under the seeds :func:`run_seeds` draws from ``seed``."""
+    base = {k: v for k, v in asdict(disturbance).items() if k != "seed"}
+    return [
+        Case(scene, tuple(route), objective, dict(pursuit or {}), dict(robot or {}), dict(sim or {}),
+             id=f"run {k + 1}", scene_text=scene_text, disturb={**base, "seed": s})
+        for k, s in enumerate(run_seeds(seed, runs))
+    ]
+
+
+def robustness(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+    """The safety figures of a Monte Carlo's rows (see the module docstring).
+
+    Runs that did not run count as not clean; their clearance and tracking
+    figures are unknown and left out of ``min_clearance`` and
+    ``max_tracking_error`` (None when no run ran).
+    """
+    ran = [r for r in rows if r["status"] == "ok"]
+    clear = np.array([r["min_clearance"] for r in ran if r["min_clearance"] is not None], dtype=float)
+    errors = np.array([r["max_tracking_error"] for r in ran if r["max_tracking_error"] is not None], dtype=float)
+    n = len(rows)
+    return {
+        "runs": n,
+        "clean": (sum(1 for r in ran if r["clean"]) / n) if n else 0.0,
+        "min_clearance": {
+            "worst": float(clear.min()) if clear.size else None,
+            "p01": float(np.percentile(clear, 1.0)) if clear.size else None,
+        },
+        "max_tracking_error": float(errors.max()) if errors.size else None,
+        "rollovers": sum(1 for r in ran if r["rollovers"]),
+        "collisions": sum(1 for r in ran if r["collisions"]),
+        "errors": n - len(ran),
+    }
+
+
+def _u(value: float | None) -> str:
+    return "n/a" if value is None else f"{value:.3f} u"
+
+
+def robustness_lines(figures: Mapping[str, Any], required_clearance: float | None = None) -> list[str]:
+    """The figures as the few lines ``arcpath simulate --runs`` prints."""
+    n = figures["runs"]
+    clean = figures["clean"]
+    need = "" if required_clearance is None else f" (required {required_clearance:g} u)"
+    lines = [
+        f"  runs: {n}, clean: {round(clean * n)} ({100.0 * clean:.1f} %)",
+        f"  min clearance: worst {_u(figures['min_clearance']['worst'])}, "
+        f"1st percentile {_u(figures['min_clearance']['p01'])}{need}",
+        f"  max tracking error: {_u(figures['max_tracking_error'])}",
+        f"  runs with a rollover: {figures['rollovers']}, with a collision: {figures['collisions']}",
+    ]
+    if figures.get("errors"):
+        lines.append(f"  runs that did not run: {figures['errors']}")
+    return lines
