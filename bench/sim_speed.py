@@ -6,7 +6,7 @@ alternating runs without a recording and with one (``.rrd`` to a temporary
 directory, opened, written and finished inside the timed call), so a change
 in the machine's load hits both alike. Reports the median wall times, the
 real-time factor (simulated s per wall s, without recording), the recording
-overhead ratio (target <= 1.5x) and the ``.rrd`` size (target < 20 MB).
+overhead ratio (target <= 1.3x) and the ``.rrd`` size (target <= 5 MB).
 
 Times are wall-clock on a shared machine (the load average is printed);
 there are no pass/fail assertions.
@@ -31,9 +31,9 @@ if str(REPO) not in sys.path:  # run as a script from anywhere
 __all__ = ["OVERHEAD_TARGET", "SIZE_TARGET_MB", "main"]
 
 #: Recording overhead target: wall time with recording / without.
-OVERHEAD_TARGET = 1.5
+OVERHEAD_TARGET = 1.3
 #: Recording size target (MB, 10^6 bytes).
-SIZE_TARGET_MB = 20.0
+SIZE_TARGET_MB = 5.0
 
 
 def _s(x: float) -> str:

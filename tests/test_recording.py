@@ -19,6 +19,8 @@ from shapely.geometry import Polygon as ShapelyPolygon
 from arcpath.planner.geometry import Arc, Line, Path
 from arcpath.planner.scene import CircleObstacle, PolygonObstacle, Scene
 from arcpath.planner.speed import SpeedLaw
+from arcpath.sim.recording.blueprint import VIEW_NAMES
+from arcpath.sim.recording.writer import PLAN_Z, TRAIL_Z
 from arcpath.sim.recording import (
     STEP_KEYS,
     RecordingParams,
@@ -148,13 +150,13 @@ def test_all_entities_present(run5000):
     assert missing == []
     assert rec.blueprints == 1
     kinds = [v[0] for v in rec.views]
-    assert kinds.count("2D") == 1 and kinds.count("TextLog") == 1 and kinds.count("TimeSeries") >= 3
-    names = {v[1] for v in rec.views}
-    assert {"World", "Events", "Speed vs limit (u/s)", "Clearance (u)", "Cross-track error (u)"} <= names
+    assert kinds.count("3D") == 1 and kinds.count("TextLog") == 1 and kinds.count("TimeSeries") == 5
+    assert kinds.count("TextDocument") == 1
+    assert sorted(v[1] for v in rec.views) == sorted(VIEW_NAMES)
+    assert ("3D", "Map", "/world") in rec.views
     assert rec.application_id == "arcpath"
-    assert "Points2D:positions" in rec.components["/world/robot"]
-    assert "Points2D:radii" in rec.components["/world/robot"]
-    assert "Arrows2D:vectors" in rec.components["/world/robot/heading"]
+    assert "Points3D:positions" in rec.components["/world/robot"]
+    assert "Arrows3D:vectors" in rec.components["/world/robot/heading"]
     assert "TextLog:text" in rec.components["/events"]
 
 
@@ -165,13 +167,22 @@ def test_one_robot_position_per_step(run5000, trace5000):
     np.testing.assert_allclose(t, trace5000["t"], atol=1e-9)
     np.testing.assert_allclose(xy[:, 0], trace5000["x"], atol=1e-4)  # stored as float32
     np.testing.assert_allclose(xy[:, 1], trace5000["y"], atol=1e-4)
-    _, _lengths, radii = rec.column("world/robot", "Points2D:radii")
-    np.testing.assert_allclose(radii.to_numpy(), ROBOT_RADIUS)
-    # heading arrows start at the robot and point along the heading
-    _, _, vec = rec.column("world/robot/heading", "Arrows2D:vectors")
-    v = vec.flatten().to_numpy().reshape(-1, 2)
-    np.testing.assert_allclose(np.arctan2(v[:, 1], v[:, 0]), np.arctan2(np.sin(trace5000["heading"]),
-                               np.cos(trace5000["heading"])), atol=1e-5)
+    # the robot's positions are scene coordinates on the map plane z = 0
+    _, _, xyz = rec.column("world/robot", "Points3D:positions")
+    assert np.all(xyz.flatten().to_numpy().reshape(-1, 3)[:, 2] == 0.0)
+    # heading arrows start at the robot and point along the heading, in the plane, every
+    # heading_stride steps and at the last step
+    stride = RecordingParams().heading_stride
+    at = np.unique(np.append(np.arange(0, 5000, stride), 4999))
+    t_arrow, _, vec = rec.column("world/robot/heading", "Arrows3D:vectors")
+    np.testing.assert_allclose(t_arrow, trace5000["t"][at], atol=1e-9)
+    v3 = vec.flatten().to_numpy().reshape(-1, 3)
+    assert np.all(v3[:, 2] == 0.0)
+    v = v3[:, :2]
+    heading = trace5000["heading"][at]
+    np.testing.assert_allclose(np.arctan2(v[:, 1], v[:, 0]), np.arctan2(np.sin(heading), np.cos(heading)), atol=1e-5)
+    _, _, origins = rec.column("world/robot/heading", "Arrows3D:origins")
+    np.testing.assert_allclose(origins.flatten().to_numpy().reshape(-1, 3)[:, :2], xy[at], atol=1e-4)
 
 
 def test_speed_never_exceeds_limit_in_file(run5000):
@@ -242,8 +253,141 @@ def test_static_scene_and_plan(run5000):
         dist = [min(s.distance(ShapelyPoint(p)) for s in shapes) for p in strip]
         np.testing.assert_allclose(dist, scene.clearance, atol=0.05)
     # labelled route points
-    _, _, labels = rec.column("world/points", "Points2D:labels")
+    _, _, labels = rec.column("world/points", "Points3D:labels")
     assert labels.to_pylist() == ["A", "B"]
+
+
+def test_map_is_upright_in_scene_coordinates(run5000):
+    """The map is a z-up 3D space seen from straight above the floor's centre, +y up on screen:
+    no flip transform, so the viewer's readout is the scene's coordinates."""
+    _, rec = run5000
+    t, _, axes = rec.column("world", "ViewCoordinates:xyz")
+    assert np.isnan(t).all()  # static
+    assert axes.to_pylist()[-1] == list(rr_right_hand_z_up())
+    assert not any("Transform3D" in c for c in rec.components["/world"])
+    eye = rec.view_settings["Map"]
+    xmin, ymin, xmax, ymax = small_scene().bounds
+    cx, cy = (xmin + xmax) / 2, (ymin + ymax) / 2
+    (pos,), (target,), (up,) = eye["EyeControls3D:position"], eye["EyeControls3D:look_target"], eye["EyeControls3D:eye_up"]
+    assert target == pytest.approx([cx, cy, 0.0])
+    assert pos[:2] == pytest.approx([cx, cy]) and pos[2] > max(xmax - xmin, ymax - ymin)  # high enough for the floor
+    assert up == pytest.approx([0.0, 1.0, 0.0])
+    # the route points lie on the z = 0 plane; the plan just under it, the trail under the plan
+    _, _, points = rec.column("world/points", "Points3D:positions")
+    assert np.all(points.flatten().to_numpy().reshape(-1, 3)[:, 2] == 0.0)
+    _, _, plan = rec.column("world/plan", "LineStrips3D:strips")
+    assert np.all(plan.flatten().flatten().to_numpy().reshape(-1, 3)[:, 2] == PLAN_Z)
+    _, _, trail = rec.column("world/trail/00000", "LineStrips3D:strips")
+    assert np.all(trail.flatten().flatten().to_numpy().reshape(-1, 3)[:, 2] == TRAIL_Z) and TRAIL_Z < PLAN_Z < 0
+
+
+def rr_right_hand_z_up() -> tuple[int, int, int]:
+    """Rerun's ViewCoordinates codes for RIGHT_HAND_Z_UP (+x right, +y forward, +z up):
+    Up=1, Down=2, Right=3, Left=4, Forward=5, Back=6."""
+    return (3, 5, 1)
+
+
+def test_time_series_show_the_whole_run_on_fixed_ranges(run5000):
+    _, rec = run5000
+    scene = small_scene()
+    series = [name for kind, name, _ in rec.views if kind == "TimeSeries"]
+    assert len(series) == 5
+    for name in series:
+        view = rec.view_settings[name]
+        # the visible time range is the whole sim_time timeline, both ends unbounded (no cursor window)
+        assert view["VisibleTimeRanges:ranges"] == [{"timeline": "sim_time", "range": {"start": None, "end": None}}]
+        assert view["TimeAxis:view_range"] == [{"start": None, "end": None}]
+        ((lo, hi),) = view["ScalarAxis:range"]
+        assert lo <= 0.0 < hi, name
+        assert view["PlotLegend:visible"] == [True]
+    def top(name: str) -> float:
+        return rec.view_settings[name]["ScalarAxis:range"][0][1]
+    assert top("Speed vs limit (u/s)") > scene.speed.straight  # the speed limit's top is on the plot
+    assert top("Clearance (u)") > scene.clearance  # so is the required clearance
+    assert top("Turn radius (log10 u)") > 3.0  # log10 of the 1000 u cap on straights
+    assert rec.view_settings["Turn radius (log10 u)"]["ScalarAxis:range"][0][0] <= math.log10(10.0)  # the arcs
+
+
+def test_turn_radius_plot_is_log10_of_the_metric(run5000, trace5000):
+    _, rec = run5000
+    t, radius = rec.scalars("metrics/turn_radius")
+    t2, log_radius = rec.scalars("plots/turn_radius_log10")
+    np.testing.assert_array_equal(t, t2)
+    np.testing.assert_allclose(radius, trace5000["turn_radius"])  # the data series is kept as it was
+    np.testing.assert_allclose(log_radius, np.log10(trace5000["turn_radius"]), rtol=1e-12)
+
+
+def test_event_levels_and_markers(tmp_path, trace5000):
+    events = [
+        SimpleNamespace(t=5.0, kind="clearance", position=(10.0, 1.0), details={"clearance": 9.5}),
+        SimpleNamespace(t=8.0, kind="collision", position=(20.0, 2.0), details={"obstacle": "block/1"}),
+        SimpleNamespace(t=11.0, kind="goal", position=(70.0, 60.0), details={"distance_to_end": 0.01}),
+    ]
+    rec = read_recording(write_run(tmp_path / "ev.rrd", {k: v[:3000] for k, v in trace5000.items()}, events=events))
+    levels = {row.text.split(" ")[0]: row.level for row in rec.texts("events")}
+    assert levels == {"clearance": "WARN", "collision": "ERROR", "goal": "INFO"}
+    # the goal is a labelled route point already: markers only for the problems
+    t, lengths, labels = rec.column("world/events", "Points3D:labels")
+    assert t.tolist() == [5.0, 8.0] and lengths.tolist() == [1, 2]
+    assert labels.to_pylist() == ["clearance", "clearance", "collision"]
+
+
+def test_plan_summary_in_a_text_view(run5000):
+    _, rec = run5000
+    assert ("TextDocument", "Plan", "/plan/summary") in rec.views
+    _, _, text = rec.column("plan/summary", "TextDocument:text")
+    (summary,) = text.to_pylist()
+    assert f"planned time: {PLANNED_TIME:.4f} s" in summary
+    assert f"path length: {small_path().length:.4f} u" in summary
+
+
+#: Backgrounds of Rerun 0.41's views: dark theme (measured on a screenshot) and light theme (taken as
+#: white, the hardest case for light colours).
+DARK_BG, LIGHT_BG = (13, 13, 13), (255, 255, 255)
+
+
+def contrast(rgb_a, rgb_b) -> float:
+    """WCAG 2 contrast ratio of two sRGB colours (1 to 21)."""
+    def luminance(rgb):
+        c = np.asarray(rgb[:3], dtype=float) / 255.0
+        lin = np.where(c <= 0.03928, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+        return float(lin @ [0.2126, 0.7152, 0.0722])
+    hi, lo = sorted((luminance(rgb_a), luminance(rgb_b)), reverse=True)
+    return (hi + 0.05) / (lo + 0.05)
+
+
+def over(rgba, bg) -> tuple[float, float, float]:
+    """``rgba`` composited over the opaque ``bg``."""
+    a = rgba[3] / 255.0
+    return tuple(a * c + (1 - a) * b for c, b in zip(rgba[:3], bg))
+
+
+def test_contrast_witness():
+    assert contrast((0, 0, 0), (255, 255, 255)) == pytest.approx(21.0)
+    assert contrast((119, 119, 119), (255, 255, 255)) == pytest.approx(4.48, abs=0.01)  # the WCAG grey
+
+
+def test_every_colour_reads_on_both_themes(run5000):
+    """Every colour in the file (map and plots) stands out from both themes' backgrounds:
+    contrast >= 2 for the opaque ones, >= 1.3 for the translucent trail halo."""
+    _, rec = run5000
+    seen = {}
+    for ent, comps in rec.components.items():
+        for comp in (c for c in comps if c.endswith(":colors")):
+            _, _, packed = rec.column(ent, comp)
+            for u in packed.to_pylist():
+                seen[(ent, u)] = ((u >> 24) & 255, (u >> 16) & 255, (u >> 8) & 255, u & 255)
+    assert any(e == "/world/robot" for e, _ in seen) and any(e.startswith("/metrics/") for e, _ in seen)
+    assert len(seen) >= 15
+    weak = []
+    for (ent, _), rgba in sorted(seen.items()):
+        need = 2.0 if rgba[3] == 255 else 1.3
+        for bg in (DARK_BG, LIGHT_BG):
+            if contrast(over(rgba, bg), bg) < need:
+                weak.append((ent, rgba, bg))
+    assert weak == []
+    # the old route-point colour (near black) is what this check is for
+    assert contrast((20, 20, 20), DARK_BG) < 2.0
 
 
 def test_trail_follows_the_run(run5000, trace5000):

@@ -144,7 +144,7 @@ def test_rollover_is_in_the_recording(fast_run):
     assert len(texts) == 1 and texts[0].level == "WARN"
     data = strict_json(fast_run[1])
     assert texts[0].t == pytest.approx(data["events"][1]["t"], abs=1e-6)
-    _, _, values = rec.column("world/events", "Points2D:labels")
+    _, _, values = rec.column("world/events", "Points3D:labels")
     assert "rollover" in values.to_pylist()
 
 

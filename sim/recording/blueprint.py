@@ -1,32 +1,131 @@
-"""The default blueprint (view layout) of a run's recording."""
+"""The default blueprint (view layout) of a run's recording, built for the run.
+
+The map is a 3D view of the ``z = 0`` plane seen from above (+x right, +y up,
+``RIGHT_HAND_Z_UP``), so the viewer's hover readout and bounds are scene
+coordinates. Every time series shows the whole run (its visible time range
+is the whole ``sim_time`` timeline, not a window around the cursor) on a fixed
+y range that includes 0 and the run's limit lines. Lengths u, speeds u/s.
+"""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import rerun.blueprint as rrb
 
-__all__ = ["run_blueprint"]
+from .names import SIM_TIMELINE
+
+__all__ = ["VIEW_NAMES", "PlotRanges", "run_blueprint"]
+
+#: Names of the views :func:`run_blueprint` declares (tests and the viewer test look for them).
+VIEW_NAMES = (
+    "Map",
+    "Speed vs limit (u/s)",
+    "Clearance (u)",
+    "Cross-track error (u)",
+    "Turn radius (log10 u)",
+    "Wheels (u/s)",
+    "Plan",
+    "Events",
+)
 
 
-def run_blueprint() -> rrb.Blueprint:
-    """The world beside the time series and the event log."""
-    def series(name: str, *keys: str) -> rrb.TimeSeriesView:
-        return rrb.TimeSeriesView(name=name, origin="/metrics", contents=[f"/metrics/{k}" for k in keys])
+@dataclass(frozen=True, slots=True)
+class PlotRanges:
+    """Fixed y ranges of the time-series views and the map's camera.
 
+    Attributes
+    ----------
+    bounds : (xmin, ymin, xmax, ymax), u
+        The floor; the camera looks down at its centre from high enough to
+        show all of it.
+    speed_max : u/s, > 0
+        Top speed ``v0``; the speed and wheel plots reach 1.25 times it.
+    clearance : u, >= 0
+        Required clearance; the clearance plot shows 0 to 4 times it.
+    cross_track_max : u, > 0
+        Top of the cross-track error plot.
+    radius_log10 : (lo, hi), log10 u
+        Range of the turn-radius plot.
+    """
+
+    bounds: tuple[float, float, float, float]
+    speed_max: float
+    clearance: float
+    cross_track_max: float
+    radius_log10: tuple[float, float] = (0.0, 3.25)
+
+
+def _map_view(r: PlotRanges) -> rrb.Spatial3DView:
+    xmin, ymin, xmax, ymax = r.bounds
+    cx, cy = 0.5 * (xmin + xmax), 0.5 * (ymin + ymax)
+    # The default field of view is about 55 degrees: a height of ~1.05 the
+    # larger side shows the whole floor with a small margin.
+    height = 1.05 * max(xmax - xmin, ymax - ymin, 1.0)
+    return rrb.Spatial3DView(
+        name="Map",
+        origin="/world",
+        contents=["/world/**"],
+        line_grid=rrb.LineGrid3D(visible=False),
+        eye_controls=rrb.EyeControls3D(
+            kind=rrb.Eye3DKind.Orbital,
+            position=(cx, cy, height),
+            look_target=(cx, cy, 0.0),
+            eye_up=(0.0, 1.0, 0.0),
+        ),
+    )
+
+
+def _series(name: str, entities: list[str], lo: float, hi: float,
+            corner: rrb.Corner2D = rrb.Corner2D.RightBottom) -> rrb.TimeSeriesView:
+    whole_run = rrb.VisibleTimeRange(
+        SIM_TIMELINE,
+        start=rrb.TimeRangeBoundary.infinite(),
+        end=rrb.TimeRangeBoundary.infinite(),
+    )
+    return rrb.TimeSeriesView(
+        name=name,
+        origin="/",
+        contents=entities,
+        time_ranges=[whole_run],
+        axis_x=rrb.TimeAxis(
+            view_range=rrb.TimeRange(start=rrb.TimeRangeBoundary.infinite(), end=rrb.TimeRangeBoundary.infinite())
+        ),
+        axis_y=rrb.ScalarAxis(range=(lo, hi), zoom_lock=False),
+        plot_legend=rrb.PlotLegend(corner=corner, visible=True),
+    )
+
+
+def run_blueprint(r: PlotRanges) -> rrb.Blueprint:
+    """The map beside the whole-run time series, the plan summary and the event log."""
+    v = 1.25 * r.speed_max
+    d = r.clearance
+    clearance_top = 4.0 * d if d > 0 else 10.0
+    speed = _series("Speed vs limit (u/s)", ["/metrics/speed", "/metrics/speed_limit"], 0.0, v)
+    clearance = _series("Clearance (u)", ["/metrics/clearance", "/metrics/clearance_required"], 0.0, clearance_top)
+    cross = _series("Cross-track error (u)", ["/metrics/cross_track_error"], 0.0, r.cross_track_max,
+                    rrb.Corner2D.RightTop)
+    radius = _series("Turn radius (log10 u)", ["/plots/turn_radius_log10"], *r.radius_log10)
+    wheels = _series("Wheels (u/s)", ["/metrics/wheel_left", "/metrics/wheel_right"], min(0.0, -0.25 * v), 1.5 * v)
     return rrb.Blueprint(
         rrb.Horizontal(
-            rrb.Spatial2DView(name="World", origin="/", contents=["/world/**"]),
+            _map_view(r),
             rrb.Vertical(
-                series("Speed vs limit (u/s)", "speed", "speed_limit"),
-                series("Clearance (u)", "clearance", "clearance_required"),
-                series("Cross-track error (u)", "cross_track_error"),
-                rrb.Tabs(
-                    series("Wheels (u/s)", "wheel_left", "wheel_right"),
-                    series("Turn radius (u)", "turn_radius"),
+                speed,
+                clearance,
+                rrb.Tabs(radius, cross, wheels),
+                rrb.Horizontal(
+                    rrb.TextDocumentView(name="Plan", origin="/plan/summary"),
+                    rrb.TextLogView(name="Events", origin="/events"),
+                    column_shares=[2, 3],
                 ),
-                rrb.TextLogView(name="Events", origin="/events"),
-                row_shares=[3, 2, 2, 2, 2],
+                row_shares=[3, 2, 2, 2],
             ),
-            column_shares=[3, 2],
+            column_shares=[1, 1],
         ),
+        rrb.BlueprintPanel(state="collapsed"),
+        rrb.SelectionPanel(state="collapsed"),
+        rrb.TimePanel(state="collapsed"),
         collapse_panels=False,
     )
+

@@ -6,6 +6,7 @@ import math
 import os
 import pathlib
 from collections.abc import Mapping
+from typing import Any
 from dataclasses import dataclass, field
 from types import MappingProxyType
 
@@ -54,7 +55,10 @@ class RecordingSummary:
     static_entities : frozenset of str
         Entities with any static row.
     views : tuple of (kind, name, origin)
-        Views of the (first) blueprint, e.g. ``("2D", "World", "/")``.
+        Views of the (first) blueprint, e.g. ``("3D", "Map", "/world")``.
+    view_settings : mapping view name -> mapping component -> value
+        Each view's blueprint properties as stored, e.g.
+        ``view_settings["Clearance (u)"]["ScalarAxis:range"] == [[0.0, 40.0]]``.
     """
 
     path: pathlib.Path
@@ -67,6 +71,7 @@ class RecordingSummary:
     time_points: Mapping[str, int]
     static_entities: frozenset[str]
     views: tuple[tuple[str, str, str], ...]
+    view_settings: Mapping[str, Mapping[str, Any]]
     _batches: Mapping[str, tuple[pa.RecordBatch, ...]] = field(repr=False, compare=False)
 
     def has(self, entity: str) -> bool:
@@ -134,20 +139,29 @@ class RecordingSummary:
         starts = np.concatenate([[0], np.cumsum(lengths)[:-1]])
         return float(values[int(starts[static[-1]])].as_py())
 
-    def positions(self, entity: str = "world/robot", component: str = "Points2D:positions") -> tuple[np.ndarray, np.ndarray]:
-        """One-point-per-row temporal positions: (t in s, (R, 2) u)."""
+    def positions(self, entity: str = "world/robot", component: str = "Points3D:positions") -> tuple[np.ndarray, np.ndarray]:
+        """One-point-per-row temporal positions: (t in s, (R, 2) u).
+
+        The map is the z = 0 plane: 3D positions must have z = 0 (a ValueError
+        otherwise) and come back as (x, y).
+        """
         t, lengths, values = self.column(entity, component)
         temporal = ~np.isnan(t)
         if np.any(lengths[temporal] != 1):
             raise ValueError(f"{entity_path(entity)}: expected one position per row")
         starts = np.concatenate([[0], np.cumsum(lengths)[:-1]]).astype(int)
-        xy = values.flatten().to_numpy(zero_copy_only=False).astype(float).reshape(-1, 2)
+        xy = _plane(values.flatten().to_numpy(zero_copy_only=False), values.type.list_size, entity)
         return t[temporal], xy[starts[temporal]]
 
     def strips(self, entity: str) -> tuple[np.ndarray, list[list[np.ndarray]]]:
-        """``LineStrips2D`` rows of ``entity``: (t in s, per row a list of (N, 2) polylines)."""
-        t, lengths, values = self.column(entity, "LineStrips2D:strips")
-        flat = values.flatten().flatten().to_numpy(zero_copy_only=False).astype(float).reshape(-1, 2)
+        """``LineStrips3D`` rows of ``entity``: (t in s, per row a list of (N, 2) polylines).
+
+        The points of an entity lie at one height (z = 0, or just under it for
+        the trail); only x and y come back.
+        """
+        t, lengths, values = self.column(entity, "LineStrips3D:strips")
+        points = values.flatten()
+        flat = _plane(points.flatten().to_numpy(zero_copy_only=False), points.type.list_size, entity, z=None)
         per_strip = np.asarray(pc.list_value_length(values).to_numpy(zero_copy_only=False), dtype=int)
         strip_ends = np.cumsum(per_strip)
         out, k = [], 0
@@ -188,26 +202,59 @@ class RecordingSummary:
         return out
 
 
-def _blueprint_views(reader: RrdReader) -> tuple[tuple[str, str, str], ...]:
+def _plane(flat: np.ndarray, dim: int, entity: str, z: float | None = 0.0) -> np.ndarray:
+    """Flat coordinates of ``dim``-D points to (N, 2).
+
+    3D points must lie at height ``z`` (u), or, with ``z=None``, all at one
+    height (the trail is drawn just under the map plane); else a ValueError.
+    """
+    pts = np.asarray(flat, dtype=float).reshape(-1, dim)
+    if dim == 3 and pts.size:
+        height = pts[0, 2] if z is None else z
+        if np.any(pts[:, 2] != height):
+            raise ValueError(f"{entity_path(entity)}: points off the flat map (z != {height:g})")
+    return pts[:, :2]
+
+
+def _last(batch: pa.RecordBatch, name: str) -> Any:
+    """The last row's value of column ``name`` (a list of instances), or None."""
+    values = batch.column(batch.schema.names.index(name)).to_pylist()
+    return values[-1] if values else None
+
+
+def _blueprint_views(
+    reader: RrdReader,
+) -> tuple[tuple[tuple[str, str, str], ...], Mapping[str, Mapping[str, Any]]]:
+    """The first blueprint's views as (kind, name, origin), and each view's
+    settings by name: ``{"ScalarAxis:range": [[lo, hi]], ...}``."""
     blueprints = reader.blueprints()
     if not blueprints:
-        return ()
-    views = []
+        return (), MappingProxyType({})
+    heads: dict[str, dict[str, Any]] = {}
+    settings: dict[str, dict[str, Any]] = {}
     for chunk in reader.stream(store=blueprints[0]):
-        batch = chunk.to_record_batch()
-        names = batch.schema.names
-        if "ViewBlueprint:class_identifier" not in names:
+        ent = str(chunk.entity_path).strip("/")
+        parts = ent.split("/")
+        if len(parts) < 2 or parts[0] != "view":
             continue
+        batch = chunk.to_record_batch()
+        cols = {n: _last(batch, n) for n in batch.schema.names if ":" in n}
+        view_id = parts[1]
+        if len(parts) == 2:
+            heads.setdefault(view_id, {}).update(cols)
+        else:
+            settings.setdefault(view_id, {}).update(cols)
 
-        def first(name: str) -> str:
-            if name not in names:
-                return ""
-            value = batch.column(names.index(name)).to_pylist()[-1]
-            return str(value[0]) if value else ""
+    def first(cols: dict[str, Any], name: str) -> str:
+        value = cols.get(name)
+        return str(value[0]) if value else ""
 
-        views.append((first("ViewBlueprint:class_identifier"), first("ViewBlueprint:display_name"),
-                      first("ViewBlueprint:space_origin")))
-    return tuple(sorted(views))
+    views, by_name = [], {}
+    for view_id, cols in heads.items():
+        name = first(cols, "ViewBlueprint:display_name")
+        views.append((first(cols, "ViewBlueprint:class_identifier"), name, first(cols, "ViewBlueprint:space_origin")))
+        by_name[name] = MappingProxyType(dict(settings.get(view_id, {})))
+    return tuple(sorted(views)), MappingProxyType(by_name)
 
 
 def read_recording(path: str | os.PathLike) -> RecordingSummary:
@@ -216,6 +263,7 @@ def read_recording(path: str | os.PathLike) -> RecordingSummary:
     if not path.is_file():
         raise FileNotFoundError(f"{path}: no such recording")
     reader = RrdReader(path)
+    views, view_settings = _blueprint_views(reader)
     stores = reader.recordings()
     if not stores:
         raise ValueError(f"{path}: no recording store")
@@ -243,7 +291,8 @@ def read_recording(path: str | os.PathLike) -> RecordingSummary:
             times[ent].update(tcol.to_numpy(zero_copy_only=False).tolist())
     return RecordingSummary(
         path=path,
-        views=_blueprint_views(reader),
+        views=views,
+        view_settings=view_settings,
         application_id=stores[0].application_id,
         recording_id=stores[0].recording_id,
         blueprints=len(reader.blueprints()),

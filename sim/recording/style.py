@@ -1,32 +1,61 @@
-"""Display colours (RGBA) and series labels of a recording: no rerun calls here."""
+"""Display colours (RGBA), sizes and series labels of a recording: no rerun calls here.
+
+Every colour is chosen to read on both the viewer's dark (default) and light
+background: mid-luminance, saturated hues, no near-black or near-white.
+"""
 
 from __future__ import annotations
 
-__all__ = ["BOUNDS", "EVENT_COLORS", "EVENT_DEFAULT", "GREY", "HAZARD", "PLAN", "POINT", "ROBOT", "SERIES_STYLE", "TRAIL"]
+__all__ = [
+    "BOUNDS",
+    "EVENT_COLORS",
+    "EVENT_DEFAULT",
+    "EVENT_LEVELS",
+    "GREY",
+    "HAZARD",
+    "HEADING",
+    "PLAN",
+    "POINT",
+    "ROBOT",
+    "SERIES_STYLE",
+    "TRAIL",
+    "TURN_RADIUS_STYLE",
+]
 
-# Display colours (RGBA) and 2D draw orders (higher is drawn on top).
-GREY = (110, 110, 110, 255)
-BOUNDS = (60, 60, 60, 255)
-HAZARD = (255, 150, 40, 200)
-PLAN = (40, 110, 230, 255)
-TRAIL = (30, 160, 80, 255)
-ROBOT = (220, 40, 40, 255)
-POINT = (20, 20, 20, 255)
+GREY = (150, 150, 150, 255)
+BOUNDS = (130, 130, 140, 255)
+HAZARD = (240, 140, 40, 220)
+PLAN = (50, 120, 255, 255)
+TRAIL = (30, 200, 90, 120)  # a wide translucent halo under the plan where it was driven
+ROBOT = (235, 40, 60, 255)
+HEADING = (225, 150, 0, 255)  # amber: over the blue plan and beside the red robot
+POINT = (200, 70, 220, 255)
 EVENT_COLORS = {
     "rollover": (200, 0, 200, 255),
     "collision": (230, 0, 0, 255),
     "clearance": (255, 120, 0, 255),
-    "fault": (120, 0, 200, 255),
+    "overspeed": (255, 60, 140, 255),
+    "fault": (140, 60, 230, 255),
 }
-EVENT_DEFAULT = (230, 190, 0, 255)
+EVENT_DEFAULT = (200, 160, 0, 255)
+#: Rerun TextLog level of each event kind (a kind not listed is WARN).
+EVENT_LEVELS = {
+    "goal": "INFO",
+    "overspeed": "WARN",
+    "rollover": "WARN",
+    "clearance": "WARN",
+    "collision": "ERROR",
+    "fault": "ERROR",
+}
 SERIES_STYLE = {
-    "speed": ("speed (u/s)", (40, 110, 230, 255)),
-    "speed_limit": ("speed limit (u/s)", (220, 40, 40, 255)),
-    "turn_radius": ("turn radius (u)", (90, 90, 90, 255)),
-    "cross_track_error": ("cross-track error (u)", (150, 60, 200, 255)),
-    "clearance": ("clearance (u)", (30, 160, 80, 255)),
-    "clearance_required": ("required clearance (u)", (220, 40, 40, 255)),
-    "wheel_left": ("left wheel (u/s)", (0, 150, 150, 255)),
-    "wheel_right": ("right wheel (u/s)", (200, 120, 0, 255)),
+    "speed": ("speed (u/s)", (50, 120, 255, 255)),
+    "speed_limit": ("speed limit (u/s)", (235, 50, 50, 255)),
+    "turn_radius": ("turn radius (u)", (140, 140, 140, 255)),
+    "cross_track_error": ("cross-track error (u)", (170, 80, 230, 255)),
+    "clearance": ("clearance (u)", (30, 190, 90, 255)),
+    "clearance_required": ("required clearance (u)", (235, 50, 50, 255)),
+    "wheel_left": ("left wheel (u/s)", (0, 170, 170, 255)),
+    "wheel_right": ("right wheel (u/s)", (230, 130, 0, 255)),
 }
-
+#: Label and colour of the display-only ``plots/turn_radius_log10`` series.
+TURN_RADIUS_STYLE = ("log10 turn radius (log10 u)", (140, 140, 140, 255))

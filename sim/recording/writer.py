@@ -15,27 +15,39 @@ from arcpath.planner.geometry import Path
 from arcpath.planner.scene import Scene
 
 from ..types import STEP_KEYS
-from .blueprint import run_blueprint
+from .blueprint import PlotRanges, run_blueprint
 from .geometry import closed, hazard_strips, obstacle_strip
 from .names import SIM_TIMELINE, partial_path, sanitize_name, unique_names
 from .style import (
     BOUNDS,
     EVENT_COLORS,
     EVENT_DEFAULT,
+    EVENT_LEVELS,
     GREY,
     HAZARD,
+    HEADING,
     PLAN,
     POINT,
     ROBOT,
     SERIES_STYLE,
     TRAIL,
+    TURN_RADIUS_STYLE,
 )
 
-__all__ = ["POSE_KEYS", "RecordingParams", "RunRecorder", "validate_chunk"]
+__all__ = ["HAZARD_Z", "PLAN_Z", "POSE_KEYS", "TRAIL_Z", "RecordingParams", "RunRecorder", "validate_chunk"]
 
 #: STEP_KEYS (from sim.types) are the keys RunRecorder.log_steps requires; all
 #: but these become metrics/<key> scalar series.
 POSE_KEYS = ("t", "x", "y", "heading")
+
+#: Heights (u) of the plan, the driven trail and the hazard outlines: just
+#: under the map plane z = 0 (where the robot, its heading arrow, the route
+#: points, the obstacles and the event markers are), so those are drawn over
+#: the plan, the plan over the trail (a wide translucent halo around it where
+#: it was driven), and both over the hazard outlines the plan runs along.
+PLAN_Z = -0.25
+TRAIL_Z = -0.5
+HAZARD_Z = -0.75
 
 
 @dataclass(frozen=True, slots=True)
@@ -51,27 +63,41 @@ class RecordingParams:
     trail_stride : steps
         Keep one trail point every this many physics steps (the robot marker
         itself is logged at every step).
+    heading_stride : steps
+        Log the heading arrow every this many physics steps, and at the last
+        one (the default 4 is the 60 Hz control rate at 240 Hz physics: the
+        viewer draws the latest arrow, and the file stays small).
     trail_update_points : points
         A trail entity gets a new (longer) row every this many trail points.
     trail_segment_points : points
         Trail points per ``world/trail/<k>`` entity; bounds the size of a row.
     heading_length : robot radii
-        Length of the heading arrow.
+        Length of the heading arrow, but at least 6 % of the floor's larger
+        side, so it shows at the zoom that shows the whole floor.
+    robot_marker : UI points
+        Radius of the robot's marker on the map (a screen size, so the robot
+        stays visible at any zoom; its true radius is in the plan summary).
+    cross_track_max : u
+        Top of the cross-track error plot (the default is the simulator's
+        tracking-fault limit, ``SimParams.max_cross_track``).
     """
 
     plan_step: float = 0.5
     circle_step: float = 0.5
     trail_stride: int = 10
+    heading_stride: int = 4
     trail_update_points: int = 8
     trail_segment_points: int = 100
     heading_length: float = 2.0
+    robot_marker: float = 7.0
+    cross_track_max: float = 2.0
 
     def __post_init__(self) -> None:
-        for name in ("plan_step", "circle_step", "heading_length"):
+        for name in ("plan_step", "circle_step", "heading_length", "robot_marker", "cross_track_max"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"RecordingParams.{name} must be finite and > 0, got {value}")
-        for name in ("trail_stride", "trail_update_points", "trail_segment_points"):
+        for name in ("trail_stride", "heading_stride", "trail_update_points", "trail_segment_points"):
             value = getattr(self, name)
             if not (isinstance(value, int) and value >= 1):
                 raise ValueError(f"RecordingParams.{name} must be an integer >= 1, got {value!r}")
@@ -130,10 +156,12 @@ class RunRecorder:
         self._rec = rr.RecordingStream(application_id, send_properties=True)
         self._rec.set_log_time_enabled(False)
         self._rec.set_log_tick_enabled(False)
-        self._rec.save(self.temp_path, default_blueprint=run_blueprint())
+        self._rec.save(self.temp_path)  # the blueprint follows in log_static(): it is built for the run
         self._rec.send_recording_name(recording_name or self.final_path.stem)
         self._closed: pathlib.Path | None = None
         self._robot_radius: float | None = None
+        self._heading_length = 0.0
+        self._last_heading: tuple[float, np.ndarray, np.ndarray] | None = None  # (t, origin, vector) if not yet logged
         self._clearance: float | None = None
         self._steps = 0
         self._t_first: float | None = None
@@ -199,45 +227,58 @@ class RunRecorder:
         rec = self._rec
         log = rec.log
 
-        # The 2D view draws +y downwards; mirror the world so +y points up.
-        log("world", rr.Transform3D(scale=[1.0, -1.0, 1.0]), static=True)
         xmin, ymin, xmax, ymax = scene.bounds
+        self._heading_length = max(p.heading_length * self._robot_radius, 0.06 * max(xmax - xmin, ymax - ymin))
+        arcs = [abs(seg.radius) for seg in path.segments if getattr(seg, "radius", None)]
+        lo = math.floor(math.log10(min(arcs))) if arcs else 0.0
+        rec.send_blueprint(
+            run_blueprint(PlotRanges(
+                bounds=scene.bounds,
+                speed_max=float(scene.speed.straight),
+                clearance=float(scene.clearance),
+                cross_track_max=p.cross_track_max,
+                radius_log10=(min(0.0, lo), 3.25),
+            )),
+            make_active=True,
+            make_default=True,
+        )
+
+        # The map is the z = 0 plane of a right-handed, z-up 3D space seen from above.
+        log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         log(
             "world/bounds",
-            rr.LineStrips2D([closed([(xmin, ymin), (xmax, ymin), (xmax, ymax), (xmin, ymax)])],
-                            colors=[BOUNDS], radii=rr.Radius.ui_points(1.0), draw_order=5.0),
+            rr.LineStrips3D([_z0(closed([(xmin, ymin), (xmax, ymin), (xmax, ymax), (xmin, ymax)]))],
+                            colors=[BOUNDS], radii=rr.Radius.ui_points(1.0)),
             static=True,
         )
         names = unique_names(ob.name for ob in scene.obstacles)
         for ob, name in zip(scene.obstacles, names):
             log(
                 f"world/obstacles/{name}",
-                rr.LineStrips2D([obstacle_strip(ob, p.circle_step)], colors=[GREY],
-                                radii=rr.Radius.ui_points(1.5), labels=[ob.name], show_labels=False,
-                                draw_order=20.0),
+                rr.LineStrips3D([_z0(obstacle_strip(ob, p.circle_step))], colors=[GREY],
+                                radii=rr.Radius.ui_points(1.5), labels=[ob.name], show_labels=False),
                 static=True,
             )
         hazard = hazard_strips(scene, p.circle_step)
         if hazard:
             log(
                 "world/hazard",
-                rr.LineStrips2D(hazard, colors=[HAZARD] * len(hazard), radii=rr.Radius.ui_points(1.0),
-                                draw_order=10.0),
+                rr.LineStrips3D([_z0(h, HAZARD_Z) for h in hazard], colors=[HAZARD] * len(hazard),
+                                radii=rr.Radius.ui_points(0.75)),
                 static=True,
             )
         if scene.points:
             log(
                 "world/points",
-                rr.Points2D([pt for _, pt in scene.points], labels=[n for n, _ in scene.points],
+                rr.Points3D([(*pt, 0.0) for _, pt in scene.points], labels=[n for n, _ in scene.points],
                             colors=[POINT] * len(scene.points), radii=rr.Radius.ui_points(4.0),
-                            show_labels=True, draw_order=50.0),
+                            show_labels=True, point_shading=rr.components.PointShading.Flat),
                 static=True,
             )
         if path.segments:
             log(
                 "world/plan",
-                rr.LineStrips2D([path.sample(p.plan_step)], colors=[PLAN], radii=rr.Radius.ui_points(1.5),
-                                draw_order=30.0),
+                rr.LineStrips3D([_z0(path.sample(p.plan_step), PLAN_Z)], colors=[PLAN], radii=rr.Radius.ui_points(1.5)),
                 static=True,
             )
         log("plan/time", rr.Scalars([float(planned_time)]), static=True)
@@ -247,11 +288,13 @@ class RunRecorder:
             f"* planned time: {planned_time:.4f} s\n"
             f"* path length: {path.length:.4f} u in {len(path.segments)} segments\n"
             f"* clearance: {scene.clearance:g} u, min turn radius: {scene.min_turn_radius:g} u\n"
-            f"* robot radius: {robot_radius:g} u\n"
+            f"* top speed: {scene.speed.straight:g} u/s, robot radius: {robot_radius:g} u\n"
         )
         log("plan/summary", rr.TextDocument(summary, media_type=rr.MediaType.MARKDOWN), static=True)
         for key, (label, color) in SERIES_STYLE.items():
             log(f"metrics/{key}", rr.SeriesLines(names=[label], colors=[color], widths=[1.5]), static=True)
+        label, color = TURN_RADIUS_STYLE
+        log("plots/turn_radius_log10", rr.SeriesLines(names=[label], colors=[color], widths=[1.5]), static=True)
 
     # -- per-step trace -------------------------------------------------------
 
@@ -279,18 +322,21 @@ class RunRecorder:
         rec = self._rec
         times = [rr.TimeColumn(SIM_TIMELINE, duration=_ns(t))]
         xy = np.column_stack([cols["x"], cols["y"]])
+        xyz = _z0(xy)
+        rec.send_columns("world/robot", indexes=times, columns=rr.Points3D.columns(positions=xyz), strict=True)
+        length = self._heading_length
+        vec = np.column_stack([length * np.cos(cols["heading"]), length * np.sin(cols["heading"]), np.zeros(n)])
+        keep = np.flatnonzero((self._steps + np.arange(n)) % self.params.heading_stride == 0)
+        if keep.size:
+            self._send_heading(t[keep], xyz[keep], vec[keep])
+        self._last_heading = None if keep.size and keep[-1] == n - 1 else (float(t[-1]), xyz[-1:], vec[-1:])
+        radius = cols["turn_radius"]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            log_radius = np.where(np.isfinite(radius) & (radius > 0), np.log10(np.abs(radius)), np.nan)
         rec.send_columns(
-            "world/robot",
+            "plots/turn_radius_log10",
             indexes=times,
-            columns=rr.Points2D.columns(positions=xy, radii=np.full(n, self._robot_radius, dtype=np.float32)),
-            strict=True,
-        )
-        length = self.params.heading_length * self._robot_radius
-        vec = length * np.column_stack([np.cos(cols["heading"]), np.sin(cols["heading"])])
-        rec.send_columns(
-            "world/robot/heading",
-            indexes=times,
-            columns=rr.Arrows2D.columns(origins=xy, vectors=vec),
+            columns=rr.Scalars.columns(scalars=log_radius),
             strict=True,
         )
         for key, values in cols.items():
@@ -310,11 +356,24 @@ class RunRecorder:
         self._t_last = float(t[-1])
         self._last_pose = (float(xy[-1, 0]), float(xy[-1, 1]))
 
+    def _send_heading(self, t: np.ndarray, origins: np.ndarray, vectors: np.ndarray) -> None:
+        self._rec.send_columns(
+            "world/robot/heading",
+            indexes=[rr.TimeColumn(SIM_TIMELINE, duration=_ns(np.asarray(t, dtype=float)))],
+            columns=rr.Arrows3D.columns(origins=origins, vectors=vectors),
+            strict=True,
+        )
+
     def _log_robot_style(self) -> None:
-        self._rec.log("world/robot", rr.Points2D.from_fields(colors=[ROBOT], draw_order=60.0), static=True)
+        self._rec.log(
+            "world/robot",
+            rr.Points3D.from_fields(colors=[ROBOT], radii=rr.Radius.ui_points(self.params.robot_marker),
+                                    point_shading=rr.components.PointShading.Flat),
+            static=True,
+        )
         self._rec.log(
             "world/robot/heading",
-            rr.Arrows2D.from_fields(colors=[ROBOT], radii=rr.Radius.ui_points(1.5), draw_order=61.0),
+            rr.Arrows3D.from_fields(colors=[HEADING], radii=rr.Radius.ui_points(2.0)),
             static=True,
         )
 
@@ -347,13 +406,13 @@ class RunRecorder:
         self._rec.send_columns(
             entity,
             indexes=[rr.TimeColumn(SIM_TIMELINE, duration=_ns(np.asarray(rows_t)))],
-            columns=rr.LineStrips2D.columns(strips=rows),
+            columns=rr.LineStrips3D.columns(strips=[_z0(r, TRAIL_Z) for r in rows]),
             strict=True,
         )
         if self._trail_seg_styled != self._trail_seg:
             self._rec.log(
                 entity,
-                rr.LineStrips2D.from_fields(colors=[TRAIL], radii=rr.Radius.ui_points(1.5), draw_order=40.0),
+                rr.LineStrips3D.from_fields(colors=[TRAIL], radii=rr.Radius.ui_points(3.5)),
                 static=True,
             )
             self._trail_seg_styled = self._trail_seg
@@ -361,10 +420,13 @@ class RunRecorder:
     # -- events ---------------------------------------------------------------
 
     def log_event(self, event: Any) -> None:
-        """Log a monitor event: a WARN TextLog on ``events`` and a marker on ``world/events``.
+        """Log a monitor event: a TextLog on ``events`` and, unless it is the goal, a marker on ``world/events``.
 
         ``event`` needs ``t`` (s), ``kind`` (str), ``position`` (x, y in u) and
-        ``details`` (mapping). The marker row at ``t`` shows every event so far.
+        ``details`` (mapping). The level is :data:`style.EVENT_LEVELS` of the
+        kind (goal INFO, collision and fault ERROR, the rest WARN). The marker
+        row at ``t`` shows every problem event so far (the goal is a route
+        point, already labelled on the map).
         """
         self._require_open()
         t = float(event.t)
@@ -375,19 +437,21 @@ class RunRecorder:
         details = dict(getattr(event, "details", {}) or {})
         detail_text = ", ".join(f"{k}={_fmt(v)}" for k, v in details.items())
         text = f"{kind} at t={t:.3f} s, ({x:.3f}, {y:.3f})" + (f": {detail_text}" if detail_text else "")
-        self._events.append((t, kind, (x, y)))
-        shown = sorted((e for e in self._events if e[0] <= t), key=lambda e: e[0])
         rec = self._rec
         rec.set_time(SIM_TIMELINE, duration=_ns(t))
-        rec.log("events", rr.TextLog(text, level=rr.TextLogLevel.WARN), strict=True)
+        rec.log("events", rr.TextLog(text, level=EVENT_LEVELS.get(kind, "WARN")), strict=True)
+        if kind == "goal":
+            return
+        self._events.append((t, kind, (x, y)))
+        shown = sorted((e for e in self._events if e[0] <= t), key=lambda e: e[0])
         rec.log(
             "world/events",
-            rr.Points2D(
-                [e[2] for e in shown],
+            rr.Points3D(
+                [(*e[2], 0.0) for e in shown],
                 labels=[e[1] for e in shown],
                 colors=[EVENT_COLORS.get(e[1], EVENT_DEFAULT) for e in shown],
-                radii=rr.Radius.ui_points(6.0),
-                draw_order=70.0,
+                radii=rr.Radius.ui_points(7.0),
+                point_shading=rr.components.PointShading.Flat,
             ),
             strict=True,
         )
@@ -410,6 +474,10 @@ class RunRecorder:
 
     def _close(self, target: pathlib.Path) -> pathlib.Path:
         self._close_trail()
+        if self._last_heading is not None:  # the arrow at the last step, if the stride skipped it
+            t_end, origin, vector = self._last_heading
+            self._send_heading(np.array([t_end]), origin, vector)
+            self._last_heading = None
         if self._t_first is not None and self._t_last is not None and self._clearance is not None:
             self._rec.send_columns(
                 "metrics/clearance_required",
@@ -438,6 +506,12 @@ class RunRecorder:
         self._rec.set_time(SIM_TIMELINE, duration=_ns(self._t_last if self._t_last is not None else 0.0))
         self._rec.log("events", rr.TextLog(f"run aborted: {reason}", level=rr.TextLogLevel.ERROR))
         return self._close(partial_path(self.final_path))
+
+
+def _z0(xy: np.ndarray, z: float = 0.0) -> np.ndarray:
+    """(N, 2) points in the plane to (N, 3) points at height ``z`` (u, default the map's z = 0)."""
+    xy = np.asarray(xy, dtype=float).reshape(-1, 2)
+    return np.column_stack([xy, np.full(len(xy), z)])
 
 
 def _fmt(value: Any) -> str:
