@@ -1,7 +1,7 @@
 """The demo: plan and simulate the seed paper's five tasks, write the results.
 
-:func:`run_demo` runs :data:`SEED_TASKS` (O→A, O→B, O→C, the tour
-O→A→B→C→O, and the fastest O→A) on a scene with one shared
+:func:`run_demo` runs the seed paper's task list (``scenes/cumcm2012.tasks.toml``:
+O→A, O→B, O→C, the tour O→A→B→C→O, and the fastest O→A) on a scene with one shared
 :class:`~planner.plan.Planner`, and writes into a logs directory
 
 * one ``.rrd`` recording and one PNG figure (:func:`sim.plot.plot_run`) per task,
@@ -33,12 +33,13 @@ import pathlib
 import platform
 import tempfile
 import time as _time
+import tomllib
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 from arcpath.controllers.params import PursuitParams
-from arcpath.planner.errors import RouteError
+from arcpath.planner.errors import InputFileError, RouteError
 from arcpath.planner.plan import OBJECTIVES, Planner
 from arcpath.planner.scene import Scene
 
@@ -46,22 +47,23 @@ from arcpath.sim.params import RobotParams, SimParams
 from arcpath.session import RecordingPathError, TaskResult, json_safe, run_task
 
 __all__ = [
-    "PAPER_SCENE",
     "RESULTS_JSON",
     "RESULTS_MD",
-    "SEED_TASKS",
     "STATUS_COMPLETED",
     "STATUS_FAILED",
     "STATUS_INTERRUPTED",
     "DemoReport",
     "DemoRow",
     "DemoTask",
+    "TaskFileError",
+    "TaskList",
     "check_logs_dir",
+    "load_tasks",
     "run_demo",
 ]
 
-#: Name of the scene the paper's figures belong to (scenes/cumcm2012.toml).
-PAPER_SCENE = "cumcm2012-d"
+#: Largest task list file accepted (characters).
+_MAX_TASK_FILE_CHARS = 1_000_000
 
 #: File names of the results, inside the logs directory.
 RESULTS_MD = "results.md"
@@ -70,6 +72,10 @@ RESULTS_JSON = "results.json"
 STATUS_COMPLETED = "completed"
 STATUS_INTERRUPTED = "interrupted"
 STATUS_FAILED = "failed"
+
+
+class TaskFileError(InputFileError):
+    """A task list file that cannot be used: ``source: field: detail`` (exit code 2)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -106,14 +112,68 @@ class DemoTask:
         return "-".join((sanitize_name(scene_name), sanitize_name("".join(self.route)), sanitize_name(self.objective)))
 
 
-#: The five seed tasks; the paper's lengths (u) where the paper gives one.
-SEED_TASKS: tuple[DemoTask, ...] = (
-    DemoTask("O→A", ("O", "A"), "length", 471.0372),
-    DemoTask("O→B", ("O", "B"), "length", 854.3759),
-    DemoTask("O→C", ("O", "C"), "length"),
-    DemoTask("O→A→B→C→O", ("O", "A", "B", "C", "O"), "length"),
-    DemoTask("O→A (fastest)", ("O", "A"), "time"),
-)
+#: Keys of a task list file and of each of its ``[[task]]`` tables.
+_TASK_FILE_KEYS = ("scene", "task")
+_TASK_KEYS = ("name", "route", "objective", "paper_length")
+
+
+@dataclass(frozen=True, slots=True)
+class TaskList:
+    """The tasks of a task list file and the scene their paper figures belong to.
+
+    Attributes
+    ----------
+    scene_name : the ``name`` of the scene whose figures ``paper_length`` gives
+    tasks : in the order the demo runs them
+    """
+
+    scene_name: str
+    tasks: tuple[DemoTask, ...]
+
+
+def load_tasks(path: str | os.PathLike | None = None) -> TaskList:
+    """Read a task list (TOML: ``scene`` and ``[[task]]`` tables); default: the seed paper's.
+
+    Raises
+    ------
+    TaskFileError : one line naming the file, the field and the problem (exit code 2)
+    """
+    from arcpath.planner.scene_io import read_input_text
+    from arcpath.scenes import bundled_tasks_path
+
+    source = os.fspath(bundled_tasks_path() if path is None else path)
+    text = read_input_text(source, _MAX_TASK_FILE_CHARS, TaskFileError, "task file")
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise TaskFileError(source, "", f"invalid TOML: {err}") from None
+    unknown = sorted(set(data) - set(_TASK_FILE_KEYS))
+    if unknown:
+        raise TaskFileError(source, unknown[0], f"unknown field (expected one of {', '.join(_TASK_FILE_KEYS)})")
+    scene_name = data.get("scene", "")
+    if not isinstance(scene_name, str):
+        raise TaskFileError(source, "scene", f"expected a scene name, got {scene_name!r}")
+    tables = data.get("task", [])
+    if not isinstance(tables, list) or not tables:
+        raise TaskFileError(source, "task", "expected one or more [[task]] tables")
+    tasks = []
+    for k, table in enumerate(tables, 1):
+        where = f"task[{k}]"
+        unknown = sorted(set(table) - set(_TASK_KEYS))
+        if unknown:
+            raise TaskFileError(source, f"{where}.{unknown[0]}", f"unknown field (expected one of {', '.join(_TASK_KEYS)})")
+        route = table.get("route")
+        if not isinstance(route, list) or not all(isinstance(p, str) for p in route):
+            raise TaskFileError(source, f"{where}.route", f"expected a list of point names, got {route!r}")
+        paper = table.get("paper_length")
+        if paper is not None and (isinstance(paper, bool) or not isinstance(paper, (int, float))):
+            raise TaskFileError(source, f"{where}.paper_length", f"expected a number, got {paper!r}")
+        try:
+            tasks.append(DemoTask(str(table.get("name", "")), tuple(route), table.get("objective", "length"),
+                                  None if paper is None else float(paper)))
+        except ValueError as err:
+            raise TaskFileError(source, where, str(err)) from None
+    return TaskList(scene_name, tuple(tasks))
 
 
 @dataclass(frozen=True, slots=True)
@@ -452,7 +512,7 @@ def run_demo(
     logs_dir: str | os.PathLike,
     *,
     progress: Callable[[str, float], None] | None = None,
-    tasks: Sequence[DemoTask] | None = None,
+    tasks: TaskList | Sequence[DemoTask] | None = None,
     sim_params: SimParams = SimParams(),
     robot: RobotParams = RobotParams(),
     pursuit: PursuitParams = PursuitParams(),
@@ -461,12 +521,13 @@ def run_demo(
 
     Parameters
     ----------
-    scene : the world (the paper's figures are shown only on :data:`PAPER_SCENE`)
+    scene : the world (the paper's figures are shown only on the scene the task list names)
     logs_dir : where every file goes (checked and created before any work)
     progress : optional ``callable(label, fraction)``: ``label`` names the
         task like ``"[3/5] O→C"``, ``fraction`` (0..1) is how much of it is
         driven; called with 0 when a task starts and 1 when it is done
-    tasks : the tasks, default :data:`SEED_TASKS`
+    tasks : a :class:`TaskList`, or tasks whose paper figures belong to the seed
+        scene; default: the seed paper's (:func:`load_tasks`)
     sim_params, robot, pursuit : passed to :func:`arcpath.session.run_task`
 
     Returns
@@ -485,7 +546,10 @@ def run_demo(
     wall0 = _time.perf_counter()
     started = _now()
     logs = check_logs_dir(logs_dir)
-    tasks = SEED_TASKS if tasks is None else tuple(tasks)
+    if not isinstance(tasks, TaskList):
+        seed = load_tasks()
+        tasks = seed if tasks is None else TaskList(seed.scene_name, tuple(tasks))
+    paper_scene, tasks = tasks.scene_name, tasks.tasks
     if not tasks:
         raise ValueError("run_demo: no tasks")
     stems = [t.stem(scene.name) for t in tasks]
@@ -524,7 +588,7 @@ def run_demo(
             from arcpath.sim.plot import plot_run  # matplotlib loads only now
 
             plot_run(scene, result.plan.path, result.sim, png, title=_figure_title(scene, task, result))
-            paper = task.paper_length if scene.name == PAPER_SCENE else None
+            paper = task.paper_length if scene.name == paper_scene else None
             rows.append(DemoRow.from_task(task, result, paper_length=paper, rrd=rrd.name, png=png.name,
                                           wall_time=_time.perf_counter() - task_wall0))
             current, current_rrd = None, None

@@ -1,7 +1,9 @@
 """Scenes bundled with arcpath, as package data.
 
-``arcpath.scenes`` holds TOML scene files (and the seed paper's task list);
-:func:`bundled_scene_path` finds one by name wherever arcpath is installed.
+``arcpath.scenes`` holds TOML scene files and, beside a scene, its task list
+(``<name>.tasks.toml``: the seed paper's tasks and figures);
+:func:`bundled_scene_path` and :func:`bundled_tasks_path` find them by name
+wherever arcpath is installed.
 """
 
 from __future__ import annotations
@@ -9,7 +11,7 @@ from __future__ import annotations
 import importlib.resources
 import pathlib
 
-__all__ = ["SEED_SCENE_NAME", "bundled_scene_names", "bundled_scene_path"]
+__all__ = ["SEED_SCENE_NAME", "bundled_scene_names", "bundled_scene_path", "bundled_tasks_path"]
 
 #: The seed paper's floor (Guo, Shen & Zhu; CUMCM 2012 problem D).
 SEED_SCENE_NAME = "cumcm2012"
@@ -30,6 +32,19 @@ def bundled_scene_path(name: str = SEED_SCENE_NAME) -> pathlib.Path:
     KeyError : no bundled scene has that name
     """
     path = importlib.resources.files(__name__) / f"{name}.toml"
+    if not path.is_file():
+        raise KeyError(name)
+    return pathlib.Path(str(path))
+
+
+def bundled_tasks_path(name: str = SEED_SCENE_NAME) -> pathlib.Path:
+    """The task list shipped with the bundled scene ``name`` (``<name>.tasks.toml``).
+
+    Raises
+    ------
+    KeyError : that scene ships no task list
+    """
+    path = importlib.resources.files(__name__) / f"{name}.tasks.toml"
     if not path.is_file():
         raise KeyError(name)
     return pathlib.Path(str(path))

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import functools
 import math
+import re
 
 import pytest
 
@@ -14,10 +15,11 @@ from arcpath.planner.tolerances import LENGTH_MATCH_TOL
 from arcpath.demo import (
     RESULTS_JSON,
     RESULTS_MD,
-    SEED_TASKS,
     STATUS_COMPLETED,
     STATUS_INTERRUPTED,
     DemoTask,
+    TaskFileError,
+    load_tasks,
     check_logs_dir,
     run_demo,
 )
@@ -55,8 +57,8 @@ def results(demo):
 def test_five_rows_all_clean(demo):
     report, _, _ = demo
     assert report.status == STATUS_COMPLETED and report.clean
-    assert [r.task for r in report.rows] == [t.name for t in SEED_TASKS]
-    assert [(r.route, r.objective) for r in report.rows] == [(t.route, t.objective) for t in SEED_TASKS]
+    assert [r.task for r in report.rows] == [t.name for t in load_tasks().tasks]
+    assert [(r.route, r.objective) for r in report.rows] == [(t.route, t.objective) for t in load_tasks().tasks]
     for row in report.rows:
         assert row.clean and row.reached_goal and row.failure is None, row
         assert row.collisions == row.rollovers == row.overspeeds == row.clearance_violations == 0
@@ -98,7 +100,7 @@ def test_results_json_is_strict_and_matches_the_rows(demo, results):
     report, logs, _ = demo
     assert results["status"] == "completed" and results["interrupted"] is None
     assert results["clean"] is True and results["not_clean"] == []
-    assert results["finished_tasks"] == 5 and results["tasks"] == [t.name for t in SEED_TASKS]
+    assert results["finished_tasks"] == 5 and results["tasks"] == [t.name for t in load_tasks().tasks]
     assert results["scene"] == "cumcm2012-d" and results["started"] <= results["finished"]
     assert results["machine"]["python"] and results["machine"]["cpus"] >= 1
     assert results == report.to_json()
@@ -270,3 +272,39 @@ def test_cli_interrupt_exits_130_and_says_what_was_done(tmp_path, monkeypatch):
     results = strict_json((tmp_path / RESULTS_JSON).read_text(encoding="utf-8"))
     assert results["status"] == "interrupted" and results["rows"] == []
     assert (tmp_path / results["interrupted"]["partial_recording"]).is_file()
+
+
+# -- the task list, data beside the scene ------------------------------------------------------------
+
+
+def test_seed_task_list_is_the_papers_five_tasks_with_its_figures():
+    seed = load_tasks()
+    assert seed.scene_name == seed_scene().name == "cumcm2012-d"
+    assert [(t.name, t.route, t.objective, t.paper_length) for t in seed.tasks] == [
+        ("O→A", ("O", "A"), "length", 471.0372),
+        ("O→B", ("O", "B"), "length", 854.3759),
+        ("O→C", ("O", "C"), "length", None),
+        ("O→A→B→C→O", ("O", "A", "B", "C", "O"), "length", None),
+        ("O→A (fastest)", ("O", "A"), "time", None),
+    ]
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ('scene = "s"\n', r"task: expected one or more \[\[task\]\] tables"),
+        ('scene = "s"\ncolour = 1\n[[task]]\nname = "a"\nroute = ["O", "A"]\n', "colour: unknown field"),
+        ('[[task]]\nname = "a"\nroute = "OA"\n', r"task\[1\]\.route: expected a list of point names"),
+        ('[[task]]\nname = "a"\nroute = ["O", "A"]\nspeed = 3\n', r"task\[1\]\.speed: unknown field"),
+        ('[[task]]\nname = "a"\nroute = ["O", "A"]\npaper_length = "long"\n', r"task\[1\]\.paper_length: expected a number"),
+        ('[[task]]\nname = "a"\nroute = ["O"]\n', r"task\[1\]: DemoTask a: a route needs at least two points"),
+        ('[[task]]\nname = "a"\nroute = ["O", "A"]\nobjective = "fun"\n', r"task\[1\]: .*objective must be one of"),
+        ("[[task]\n", "invalid TOML"),
+    ],
+)
+def test_bad_task_files_are_one_line_errors_naming_the_field(tmp_path, text, message):
+    path = tmp_path / "bad.tasks.toml"
+    path.write_text(text, encoding="utf-8")
+    with pytest.raises(TaskFileError, match=rf"^{re.escape(str(path))}: {message}") as info:
+        load_tasks(path)
+    assert info.value.exit_code == 2 and "\n" not in str(info.value)
