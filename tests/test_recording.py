@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import datetime as dt
+import itertools
 import math
 import os
 import pathlib
@@ -19,8 +20,6 @@ from shapely.geometry import Polygon as ShapelyPolygon
 from arcpath.planner.geometry import Arc, Line, Path
 from arcpath.planner.scene import CircleObstacle, PolygonObstacle, Scene
 from arcpath.planner.speed import SpeedLaw
-from arcpath.sim.recording.blueprint import VIEW_NAMES
-from arcpath.sim.recording.writer import PLAN_Z, TRAIL_Z
 from arcpath.sim.recording import (
     STEP_KEYS,
     RecordingParams,
@@ -32,6 +31,8 @@ from arcpath.sim.recording import (
     sanitize_name,
     viewer_command,
 )
+from arcpath.sim.recording.blueprint import VIEW_NAMES
+from arcpath.sim.recording.writer import PLAN_Z, TRAIL_Z
 
 RERUN_EXE = pathlib.Path(sys.executable).parent / "rerun"
 DT = 1.0 / 60.0  # s per physics step in the synthetic traces
@@ -277,7 +278,8 @@ def test_map_is_upright_in_scene_coordinates(run5000):
     eye = rec.view_settings["Map"]
     xmin, ymin, xmax, ymax = small_scene().bounds
     cx, cy = (xmin + xmax) / 2, (ymin + ymax) / 2
-    (pos,), (target,), (up,) = eye["EyeControls3D:position"], eye["EyeControls3D:look_target"], eye["EyeControls3D:eye_up"]
+    (pos,), (target,) = eye["EyeControls3D:position"], eye["EyeControls3D:look_target"]
+    (up,) = eye["EyeControls3D:eye_up"]
     assert target == pytest.approx([cx, cy, 0.0])
     assert pos[:2] == pytest.approx([cx, cy]) and pos[2] > max(xmax - xmin, ymax - ymin)  # high enough for the floor
     assert up == pytest.approx([0.0, 1.0, 0.0])
@@ -408,12 +410,12 @@ def test_trail_follows_the_run(run5000, trace5000):
     expected = np.vstack([xy[kept], xy[-1:]])
     assert len(trail) == math.ceil((len(expected) - 1) / params.trail_segment_points)
     joined = []
-    for k, ent in enumerate(trail):
+    for ent in trail:
         t, rows = rec.strips(ent)
         assert np.all(np.diff(t) > 0)
         last = rows[-1][0]
         assert all(len(r) == 1 for r in rows)
-        for a, b in zip(rows[:-1], rows[1:]):  # each row extends the previous one
+        for a, b in itertools.pairwise(rows):  # each row extends the previous one
             np.testing.assert_allclose(b[0][: len(a[0])], a[0])
         if joined:
             np.testing.assert_allclose(last[0], joined[-1])  # segments join end to start
@@ -460,7 +462,7 @@ def test_context_manager_aborts_on_exception_and_reraises(tmp_path, trace5000):
         with RunRecorder(final) as rec:
             rec.log_static(small_scene(), small_path(), ROBOT_RADIUS, PLANNED_TIME)
             rec.log_steps({k: v[:10] for k, v in trace5000.items()})
-            1 / 0
+            raise ZeroDivisionError("division by zero")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["ctx.partial.rrd"]
     assert "ZeroDivisionError" in read_recording(tmp_path / "ctx.partial.rrd").texts()[0].text
     with RunRecorder(tmp_path / "ok.rrd") as rec:
@@ -548,7 +550,7 @@ def test_recording_params_checks(kwargs, message):
 
 
 def test_default_recording_path():
-    now = dt.datetime(2026, 3, 4, 5, 6, 7, tzinfo=dt.timezone.utc)
+    now = dt.datetime(2026, 3, 4, 5, 6, 7, tzinfo=dt.UTC)
     p = default_recording_path("logs", "cumcm2012", ["O", "A", "B"], "time", now=now)
     assert p == pathlib.Path("logs/cumcm2012-OAB-time-20260304T050607Z.rrd")
     tz = dt.timezone(dt.timedelta(hours=8))

@@ -59,9 +59,9 @@ class PlotRanges:
 def _map_view(r: PlotRanges) -> rrb.Spatial3DView:
     xmin, ymin, xmax, ymax = r.bounds
     cx, cy = 0.5 * (xmin + xmax), 0.5 * (ymin + ymax)
-    # The default field of view is about 55 degrees: a height of ~1.05 the
+    # The default field of view is about 55 degrees: a height of 1.12 times the
     # larger side shows the whole floor with a small margin.
-    height = 1.05 * max(xmax - xmin, ymax - ymin, 1.0)
+    height = 1.12 * max(xmax - xmin, ymax - ymin, 1.0)
     return rrb.Spatial3DView(
         name="Map",
         origin="/world",
@@ -76,8 +76,9 @@ def _map_view(r: PlotRanges) -> rrb.Spatial3DView:
     )
 
 
-def _series(name: str, entities: list[str], lo: float, hi: float,
-            corner: rrb.Corner2D = rrb.Corner2D.RightBottom) -> rrb.TimeSeriesView:
+def _series(
+    name: str, entities: list[str], lo: float, hi: float, corner: rrb.Corner2D = rrb.Corner2D.RightBottom
+) -> rrb.TimeSeriesView:
     whole_run = rrb.VisibleTimeRange(
         SIM_TIMELINE,
         start=rrb.TimeRangeBoundary.infinite(),
@@ -103,8 +104,9 @@ def run_blueprint(r: PlotRanges) -> rrb.Blueprint:
     clearance_top = 4.0 * d if d > 0 else 10.0
     speed = _series("Speed vs limit (u/s)", ["/metrics/speed", "/metrics/speed_limit"], 0.0, v)
     clearance = _series("Clearance (u)", ["/metrics/clearance", "/metrics/clearance_required"], 0.0, clearance_top)
-    cross = _series("Cross-track error (u)", ["/metrics/cross_track_error"], 0.0, r.cross_track_max,
-                    rrb.Corner2D.RightTop)
+    cross = _series(
+        "Cross-track error (u)", ["/metrics/cross_track_error"], 0.0, r.cross_track_max, rrb.Corner2D.RightTop
+    )
     radius = _series("Turn radius (log10 u)", ["/plots/turn_radius_log10"], *r.radius_log10)
     wheels = _series("Wheels (u/s)", ["/metrics/wheel_left", "/metrics/wheel_right"], min(0.0, -0.25 * v), 1.5 * v)
     return rrb.Blueprint(
@@ -128,4 +130,3 @@ def run_blueprint(r: PlotRanges) -> rrb.Blueprint:
         rrb.TimePanel(state="collapsed"),
         collapse_panels=False,
     )
-

@@ -10,10 +10,11 @@ from collections.abc import Iterable, Sequence
 from typing import Any
 
 import numpy as np
-from arcpath.planner.scene import CircleObstacle, PolygonObstacle, Scene
 from shapely.geometry import Point as _ShapelyPoint
 from shapely.geometry import Polygon as _ShapelyPolygon
 from shapely.ops import unary_union
+
+from arcpath.planner.scene import CircleObstacle, PolygonObstacle, Scene
 
 __all__ = ["circle_strip", "closed", "hazard_strips", "obstacle_strip"]
 
@@ -66,4 +67,3 @@ def hazard_strips(scene: Scene, step: float) -> list[np.ndarray]:
         strips.append(np.asarray(poly.exterior.coords, dtype=float))
         strips.extend(np.asarray(ring.coords, dtype=float) for ring in poly.interiors)
     return strips
-

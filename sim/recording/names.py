@@ -79,4 +79,3 @@ def unique_names(names: Iterable[str]) -> list[str]:
         seen.add(candidate)
         out.append(candidate)
     return out
-

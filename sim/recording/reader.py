@@ -6,9 +6,9 @@ import math
 import os
 import pathlib
 from collections.abc import Mapping
-from typing import Any
 from dataclasses import dataclass, field
 from types import MappingProxyType
+from typing import Any
 
 import numpy as np
 import pyarrow as pa
@@ -116,7 +116,8 @@ class RecordingSummary:
         order = np.argsort(np.where(np.isnan(t), -np.inf, t), kind="stable")
         if np.any(order != np.arange(order.size)):
             starts = np.concatenate([[0], np.cumsum(lengths)[:-1]])
-            take: np.ndarray | list[int] = np.concatenate([np.arange(starts[i], starts[i] + lengths[i]) for i in order]) if order.size else []
+            pieces = [np.arange(starts[i], starts[i] + lengths[i]) for i in order]
+            take: np.ndarray | list[int] = np.concatenate(pieces) if order.size else []
             values = values.take(pa.array(take, type=pa.int64()))
             t, lengths = t[order], lengths[order]
         return t, lengths, values
@@ -139,7 +140,9 @@ class RecordingSummary:
         starts = np.concatenate([[0], np.cumsum(lengths)[:-1]])
         return float(values[int(starts[static[-1]])].as_py())
 
-    def positions(self, entity: str = "world/robot", component: str = "Points3D:positions") -> tuple[np.ndarray, np.ndarray]:
+    def positions(
+        self, entity: str = "world/robot", component: str = "Points3D:positions"
+    ) -> tuple[np.ndarray, np.ndarray]:
         """One-point-per-row temporal positions: (t in s, (R, 2) u).
 
         The map is the z = 0 plane: 3D positions must have z = 0 (a ValueError
@@ -168,7 +171,7 @@ class RecordingSummary:
         for n in lengths:
             row = []
             for j in range(k, k + int(n)):
-                row.append(flat[strip_ends[j] - per_strip[j]: strip_ends[j]])
+                row.append(flat[strip_ends[j] - per_strip[j] : strip_ends[j]])
             out.append(row)
             k += int(n)
         return t, out
@@ -303,4 +306,3 @@ def read_recording(path: str | os.PathLike) -> RecordingSummary:
         static_entities=frozenset(static),
         _batches=MappingProxyType({e: tuple(b) for e, b in batches.items()}),
     )
-

@@ -20,7 +20,6 @@ class ReplayError(ArcpathError):
     exit_code = EXIT_INPUT
 
 
-
 def rerun_executable() -> str | None:
     """The ``rerun`` CLI next to this Python (a venv), else on ``PATH``."""
     beside = pathlib.Path(sys.executable).parent / ("rerun.exe" if os.name == "nt" else "rerun")

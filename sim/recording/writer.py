@@ -11,6 +11,7 @@ from typing import Any, Literal, overload
 
 import numpy as np
 import rerun as rr
+
 from arcpath.planner.geometry import Path
 from arcpath.planner.scene import Scene
 
@@ -108,7 +109,6 @@ class RecordingParams:
             )
 
 
-
 @overload
 def _ns(t: float) -> np.timedelta64: ...
 @overload
@@ -117,7 +117,6 @@ def _ns(t: np.ndarray | float) -> np.ndarray | np.timedelta64:
     """Seconds to integer nanoseconds (rounded), as timedelta64[ns]
     (a numpy scalar for a float, an array for an array)."""
     return np.round(np.asarray(t, dtype=float) * 1e9).astype(np.int64).astype("timedelta64[ns]")
-
 
 
 class RunRecorder:
@@ -232,13 +231,15 @@ class RunRecorder:
         arcs = [abs(seg.radius) for seg in path.segments if getattr(seg, "radius", None)]
         lo = math.floor(math.log10(min(arcs))) if arcs else 0.0
         rec.send_blueprint(
-            run_blueprint(PlotRanges(
-                bounds=scene.bounds,
-                speed_max=float(scene.speed.straight),
-                clearance=float(scene.clearance),
-                cross_track_max=p.cross_track_max,
-                radius_log10=(min(0.0, lo), 3.25),
-            )),
+            run_blueprint(
+                PlotRanges(
+                    bounds=scene.bounds,
+                    speed_max=float(scene.speed.straight),
+                    clearance=float(scene.clearance),
+                    cross_track_max=p.cross_track_max,
+                    radius_log10=(min(0.0, lo), 3.25),
+                )
+            ),
             make_active=True,
             make_default=True,
         )
@@ -247,32 +248,46 @@ class RunRecorder:
         log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         log(
             "world/bounds",
-            rr.LineStrips3D([_z0(closed([(xmin, ymin), (xmax, ymin), (xmax, ymax), (xmin, ymax)]))],
-                            colors=[BOUNDS], radii=rr.Radius.ui_points(1.0)),
+            rr.LineStrips3D(
+                [_z0(closed([(xmin, ymin), (xmax, ymin), (xmax, ymax), (xmin, ymax)]))],
+                colors=[BOUNDS],
+                radii=rr.Radius.ui_points(1.0),
+            ),
             static=True,
         )
         names = unique_names(ob.name for ob in scene.obstacles)
         for ob, name in zip(scene.obstacles, names):
             log(
                 f"world/obstacles/{name}",
-                rr.LineStrips3D([_z0(obstacle_strip(ob, p.circle_step))], colors=[GREY],
-                                radii=rr.Radius.ui_points(1.5), labels=[ob.name], show_labels=False),
+                rr.LineStrips3D(
+                    [_z0(obstacle_strip(ob, p.circle_step))],
+                    colors=[GREY],
+                    radii=rr.Radius.ui_points(1.5),
+                    labels=[ob.name],
+                    show_labels=False,
+                ),
                 static=True,
             )
         hazard = hazard_strips(scene, p.circle_step)
         if hazard:
             log(
                 "world/hazard",
-                rr.LineStrips3D([_z0(h, HAZARD_Z) for h in hazard], colors=[HAZARD] * len(hazard),
-                                radii=rr.Radius.ui_points(0.75)),
+                rr.LineStrips3D(
+                    [_z0(h, HAZARD_Z) for h in hazard], colors=[HAZARD] * len(hazard), radii=rr.Radius.ui_points(0.75)
+                ),
                 static=True,
             )
         if scene.points:
             log(
                 "world/points",
-                rr.Points3D([(*pt, 0.0) for _, pt in scene.points], labels=[n for n, _ in scene.points],
-                            colors=[POINT] * len(scene.points), radii=rr.Radius.ui_points(4.0),
-                            show_labels=True, point_shading=rr.components.PointShading.Flat),
+                rr.Points3D(
+                    [(*pt, 0.0) for _, pt in scene.points],
+                    labels=[n for n, _ in scene.points],
+                    colors=[POINT] * len(scene.points),
+                    radii=rr.Radius.ui_points(4.0),
+                    show_labels=True,
+                    point_shading=rr.components.PointShading.Flat,
+                ),
                 static=True,
             )
         if path.segments:
@@ -367,8 +382,11 @@ class RunRecorder:
     def _log_robot_style(self) -> None:
         self._rec.log(
             "world/robot",
-            rr.Points3D.from_fields(colors=[ROBOT], radii=rr.Radius.ui_points(self.params.robot_marker),
-                                    point_shading=rr.components.PointShading.Flat),
+            rr.Points3D.from_fields(
+                colors=[ROBOT],
+                radii=rr.Radius.ui_points(self.params.robot_marker),
+                point_shading=rr.components.PointShading.Flat,
+            ),
             static=True,
         )
         self._rec.log(
@@ -545,4 +563,3 @@ def validate_chunk(chunk: Mapping[str, Any], t_prev: float | None) -> dict[str, 
         if t_prev is not None and t[0] < t_prev:
             raise ValueError(f"log_steps: batch starts at t={t[0]} s, before the previous batch's end {t_prev} s")
     return cols
-

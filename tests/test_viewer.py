@@ -1,0 +1,96 @@
+"""What a user sees: the seed O->A recording opened in a headless Rerun viewer.
+
+Uses rerun's experimental ViewerClient (rerun-sdk 0.41) to open the file,
+then asserts on what the viewer reports: the views the blueprint declares,
+no view with an error report, no ERROR log, the sim_time range of the run,
+and, on a screenshot, that the robot is drawn upright in the map (at the
+end of O->A it stands at A, left of and below the floor's centre).
+
+Needs software (or real) Vulkan for the headless renderer; skipped with the
+reason where no Vulkan driver is installed (Debian: mesa-vulkan-drivers).
+"""
+
+from __future__ import annotations
+
+import io
+
+import numpy as np
+import pytest
+
+from arcpath.sim.recording import read_recording
+from arcpath.sim.recording.blueprint import VIEW_NAMES
+from arcpath.sim.recording.look import has_vulkan, look
+from arcpath.sim.recording.style import PLAN, ROBOT
+from arcpath.sim.recording.viewer import rerun_executable
+
+pytestmark = [
+    pytest.mark.skipif(not has_vulkan(), reason="no Vulkan driver here (software Vulkan: mesa-vulkan-drivers)"),
+    pytest.mark.skipif(rerun_executable() is None, reason="the rerun viewer executable is not installed"),
+]
+
+#: Viewer log lines that are expected on a machine with software Vulkan only.
+_EXPECTED_WARNINGS = ("Software rasterizer",)
+
+
+@pytest.fixture(scope="module")
+def seen(tmp_path_factory):
+    """Simulate O->A with a recording, open it in a headless viewer, and collect what it shows."""
+    from PIL import Image
+
+    from arcpath.commands.common import DEFAULT_SCENE, resolve_route
+    from arcpath.planner.plan import Planner
+    from arcpath.planner.scene_io import load_scene
+    from arcpath.session import simulate_plan
+
+    home = tmp_path_factory.mktemp("viewer-home")
+    with pytest.MonkeyPatch.context() as mp:
+        for var in ("HOME", "XDG_CONFIG_HOME", "XDG_DATA_HOME", "XDG_CACHE_HOME", "XDG_RUNTIME_DIR"):
+            mp.setenv(var, str(home))
+        mp.setenv("RERUN_ANALYTICS", "off")
+        scene = load_scene(DEFAULT_SCENE)
+        labels, points = resolve_route(scene, ["O", "A"])
+        plan = Planner(scene).plan(points, labels=labels)
+        task = simulate_plan(plan, rrd_path=tmp_path_factory.mktemp("rrd") / "oa.rrd")
+        assert task.clean
+        t_end = task.sim.time
+        seen = look(task.recording, [t_end])
+    shot = np.asarray(Image.open(io.BytesIO(seen.screenshots[t_end])).convert("RGB"))
+    return {"look": seen, "shot": shot, "recording": read_recording(task.recording)}
+
+
+def test_the_viewer_shows_the_blueprints_views_without_errors(seen):
+    views = seen["look"].views
+    assert sorted(v.name for v in views) == sorted(VIEW_NAMES)
+    assert {v.name: v.view_class for v in views}["Map"] == "3D"
+    assert all(v.visible for v in views)
+    assert [(v.name, v.reports) for v in views if v.reports] == []  # no visualizer errors in any view
+    logs = seen["look"].logs
+    assert [(target, message) for level, target, message in logs if level == "ERROR"] == []
+    warnings = [message for level, _, message in logs if level == "WARN"]
+    assert [w for w in warnings if not w.startswith(_EXPECTED_WARNINGS)] == []
+
+
+def test_the_viewer_has_the_runs_time_range(seen):
+    t, _ = seen["recording"].positions("world/robot")
+    assert seen["look"].time_range == (round(t[0] * 1e9), round(t[-1] * 1e9))
+
+
+def _pixels_of(shot: np.ndarray, rgba, tol: int = 12) -> np.ndarray:
+    """(row, col) of the screenshot's pixels within ``tol`` of the colour ``rgba``."""
+    near = np.all(np.abs(shot.astype(int) - np.asarray(rgba[:3])) <= tol, axis=-1)
+    return np.argwhere(near)
+
+
+def test_the_map_is_upright_with_a_visible_robot(seen):
+    shot = seen["shot"]
+    height, width, _ = shot.shape
+    map_part = shot[:, : width // 2]  # the map is the left half of the layout
+    robot = _pixels_of(map_part, ROBOT)
+    plan = _pixels_of(map_part, PLAN)
+    assert len(robot) >= 50, "robot marker not visible on the map"  # a 7-point disc is > 100 pixels
+    assert len(plan) >= 300, "planned path not visible on the map"
+    # At the end of O->A the robot is at A = (300, 300) on the 800 x 800 floor, whose centre is the
+    # view's centre: upright (+y up), that is left of and below the centre of the map.
+    row, col = robot.mean(axis=0)
+    assert col < 0.5 * map_part.shape[1]
+    assert row > 0.5 * height
