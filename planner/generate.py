@@ -10,7 +10,7 @@ import shapely
 
 from .scene import CircleObstacle, Obstacle, PolygonObstacle, Scene
 
-__all__ = ["RandomSceneParams", "random_scene"]
+__all__ = ["NarrowPassageParams", "RandomSceneParams", "narrow_passage_scene", "random_scene"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -133,5 +133,105 @@ def random_scene(params: RandomSceneParams) -> Scene:
         d,
         params.min_turn_radius,
         points=tuple(points),
+        obstacles=tuple(obstacles),
+    )
+
+
+@dataclass(frozen=True, slots=True)
+class NarrowPassageParams:
+    """A floor crossed by a wall with one narrow gap.
+
+    Attributes
+    ----------
+    seed : the random seed; the same parameters give the same scene
+    clearance, min_turn_radius : u
+    size : side of the square floor (u)
+    gap : (least, largest) width of the gap (u); default ``2 * clearance`` to
+        ``max(2 * min_turn_radius, 2 * clearance + 10)``, a little inside
+        either end, so the gap is open and, while the turning radius exceeds
+        the clearance, narrower than a turn
+    """
+
+    seed: int = 0
+    clearance: float = 5.0
+    min_turn_radius: float = 30.0
+    size: float = 200.0
+    gap: tuple[float, float] | None = None
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.clearance) and self.clearance > 0):
+            raise ValueError(f"clearance must be > 0, got {self.clearance}")
+        if not (math.isfinite(self.min_turn_radius) and self.min_turn_radius >= 0):
+            raise ValueError(f"min_turn_radius must be >= 0, got {self.min_turn_radius}")
+        if not (math.isfinite(self.size) and self.size >= 20 * self.clearance):
+            raise ValueError(f"size must be at least 20 clearances, got {self.size}")
+        lo, hi = self.widths
+        if not 0 < lo <= hi:
+            raise ValueError(f"gap must be 0 < least <= largest, got {self.gap}")
+
+    @property
+    def widths(self) -> tuple[float, float]:
+        """The (least, largest) gap width (u)."""
+        if self.gap is not None:
+            return (float(self.gap[0]), float(self.gap[1]))
+        d, r = self.clearance, self.min_turn_radius
+        return (2 * d + 0.1 * d, max(2 * r, 2 * d + 10.0) - 0.1 * d)
+
+
+def narrow_passage_scene(params: NarrowPassageParams) -> Scene:
+    """A floor split by a wall (2 to 12 u thick, tilted by up to 25 degrees)
+    with one gap, and half the time a disc just past the gap; ``S`` is below
+    the wall and ``G`` above it, each at least ``clearance + 1`` u from every
+    obstacle. Every path from ``S`` to ``G`` goes through the gap.
+
+    The scene's ``name`` records the gap: ``narrow-<seed>-gap<width>``.
+    """
+    rng = np.random.default_rng(params.seed)
+    size, d = params.size, params.clearance
+    lo, hi = params.widths
+    width = float(rng.uniform(lo, hi))
+    thick = float(rng.uniform(2.0, 12.0))
+    tilt = float(rng.uniform(-25.0, 25.0)) * math.pi / 180.0
+    mid = float(rng.uniform(0.35, 0.65)) * size
+    cx = cy = 0.5 * size
+    ux, uy = math.cos(tilt), math.sin(tilt)  # along the wall
+    nx, ny = -uy, ux  # across it, pointing up
+
+    def at(s: float, t: float) -> tuple[float, float]:
+        """The point ``s`` along the wall from its middle and ``t`` across (u)."""
+        return (round(cx + s * ux + t * nx, 6), round(cy + s * uy + t * ny, 6))
+
+    a = mid - cx - width / 2  # the gap's ends along the wall
+    b = mid - cx + width / 2
+    reach = 2.0 * size
+    obstacles: list[Obstacle] = [
+        PolygonObstacle("wall left", (at(-reach, 0.0), at(a, 0.0), at(a, thick), at(-reach, thick))),
+        PolygonObstacle("wall right", (at(b, 0.0), at(reach, 0.0), at(reach, thick), at(b, thick))),
+    ]
+    if rng.random() < 0.5:
+        rad = float(rng.uniform(3.0, 12.0))
+        side = float(rng.choice([-1.0, 1.0]))
+        s = mid - cx + side * (width / 2 + rad + float(rng.uniform(0.0, 2.0 * d)))
+        t = thick + rad + 2 * d + float(rng.uniform(0.0, 4.0 * d))
+        obstacles.append(CircleObstacle("disc", at(s, t), round(rad, 6)))
+    geoms = [shapely.Polygon(ob.vertices) if isinstance(ob, PolygonObstacle) else shapely.Point(ob.center).buffer(ob.radius, 64)
+             for ob in obstacles]
+    margin = d + 1.0
+
+    def place(below: bool) -> tuple[float, float]:
+        for _ in range(10_000):
+            p = (round(float(rng.uniform(margin, size - margin)), 3), round(float(rng.uniform(margin, size - margin)), 3))
+            t = (p[0] - cx) * nx + (p[1] - cy) * ny
+            if (t < -3 * d) if below else (t > thick + 3 * d):
+                if all(g.distance(shapely.Point(p)) >= margin for g in geoms):
+                    return p
+        raise ValueError("could not place a route point")
+
+    return Scene(
+        f"narrow-{params.seed}-gap{width:.3f}",
+        (0.0, 0.0, size, size),
+        d,
+        params.min_turn_radius,
+        points=(("S", place(True)), ("G", place(False))),
         obstacles=tuple(obstacles),
     )

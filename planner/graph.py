@@ -35,7 +35,7 @@ from .tangents import (
 )
 from .tolerances import ANGLE_TOL, CLEARANCE_TOL, GEOMETRY_TOL
 
-__all__ = ["ARC_SLACK", "LAZY_CIRCLES", "Circle", "FreeArcs", "TangentGraph", "TangentTable", "build_graph", "concat_tangents", "corner_circle", "free_arcs", "segments_clear", "tangents_between"]
+__all__ = ["ARC_SLACK", "LAZY_CIRCLES", "RING_STEP", "Circle", "FreeArcs", "TangentGraph", "TangentTable", "build_graph", "concat_tangents", "corner_circle", "free_arcs", "point_contact_circles", "ring_circles", "segments_clear", "tangents_between", "two_contact_circles"]
 
 #: Arc end angles may fall this far (rad) outside a free interval: tangent
 #: points on a corner circle sit exactly on the edge of its free range.
@@ -372,6 +372,15 @@ class TangentGraph:
     #: tangents when they first reach it, and keep them here for later queries.
     lazy: bool = False
     expanded: dict = field(default_factory=dict, repr=False, compare=False)
+    #: Route points (u) whose contact circles the graph holds (see
+    #: :func:`point_contact_circles`); only used when turns are wider than
+    #: the clearance.
+    points: tuple[Point, ...] = ()
+
+    @property
+    def rings(self) -> bool:
+        """True when corners carry rings of turning circles (``min_turn_radius`` above the clearance)."""
+        return self.scene.min_turn_radius > self.scene.clearance + GEOMETRY_TOL
 
 
 #: Above this many circles a graph is built lazily (all pairs would cost more
@@ -439,6 +448,12 @@ def _own_far(vertices, vtx: Point, distance: float) -> bool:
 #: Directions (rad) tried for the centre of a disc circle pushed off its disc.
 _DISC_OFFSET_DIRECTIONS = tuple(k * math.pi / 4 for k in range(8))
 
+#: Largest angle (rad) between neighbouring candidate centres on a corner's
+#: ring when the turning radius exceeds the clearance: the corner's normal
+#: cone (at most pi wide) gets ``ceil(width / RING_STEP) + 1`` centres, its
+#: two edges included.
+RING_STEP = math.pi / 8
+
 
 def corner_circle(vertex: Point, n_in: float, n_out: float, radius: float, clearance: float, oi: int) -> Circle:
     """The circle of ``radius`` (u) wrapping a convex corner at the clearance:
@@ -450,7 +465,128 @@ def corner_circle(vertex: Point, n_in: float, n_out: float, radius: float, clear
     return Circle(centre if back > 0 else vertex, radius, "corner", oi, vertex, 0.0)
 
 
-def build_graph(scene: Scene, radii: tuple[float, ...] | None = None, *, lazy: bool | None = None) -> TangentGraph:
+def ring_circles(vertex: Point, n_in: float, n_out: float, radius: float, clearance: float, oi: int) -> list[Circle]:
+    """Candidate turning circles of ``radius`` (u) round a convex corner when
+    ``radius`` exceeds the ``clearance`` (u).
+
+    The tightest legal turn round a corner is an arc of ``radius`` passing at
+    exactly the clearance from the vertex, so its centre lies on the ring of
+    radius ``radius - clearance`` about the vertex. The arc touches the
+    clearance at the point ``clearance`` from the vertex opposite its centre;
+    that point is on the grown obstacle's boundary while its direction lies in
+    the corner's normal cone (``n_in`` ccw to ``n_out``, rad). The candidates
+    put it at ``ceil(width / RING_STEP) + 1`` evenly spaced directions of the
+    cone, both edges included (an arc leaving along either edge's offset
+    line) and, for an odd count, the bisector (the set-back of
+    :func:`corner_circle`). Every circle is driven in both directions by the
+    tangent graph; the route refinement moves each centre along its ring.
+
+    >>> [c.center for c in ring_circles((0.0, 0.0), 0.0, math.pi / 2, 10.0, 3.0, 0)][::4]
+    [(-7.0, -0.0), (-0.0, -7.0)]
+    """
+    width = float(ccw_gap(n_in, n_out))
+    count = max(int(math.ceil(width / RING_STEP - ANGLE_TOL)), 1) + 1
+    back = radius - clearance
+    out = []
+    for k in range(count):
+        touch = n_in + width * k / (count - 1)
+        centre = (vertex[0] - back * math.cos(touch), vertex[1] - back * math.sin(touch))
+        out.append(Circle(centre, radius, "corner", oi, vertex, 0.0))
+    return out
+
+
+@dataclass(frozen=True, slots=True)
+class _Contact:
+    """Something a turning circle can touch at the clearance: a convex corner
+    (``core`` 0, its normal cone ``n_in`` ccw over ``width`` rad) or a disc
+    (``core`` its radius, ``width`` None: any direction)."""
+
+    anchor: Point
+    core: float
+    n_in: float
+    width: float | None
+    obstacle: int
+    kind: str
+
+    def touches(self, centre: Point) -> bool:
+        """True when a circle about ``centre`` touches the clearance of this
+        contact on the grown obstacle's boundary (within the normal cone)."""
+        if self.width is None:
+            return True
+        touch = math.atan2(self.anchor[1] - centre[1], self.anchor[0] - centre[0])
+        return float(ccw_gap(self.n_in - ANGLE_TOL, touch)) <= self.width + 2 * ANGLE_TOL
+
+
+def two_contact_circles(contacts: list[_Contact], radius: float, clearance: float) -> list[Circle]:
+    """Turning circles of ``radius`` (u) that touch the clearance of two
+    contacts at once: centres where their rings (radius ``radius - core -
+    clearance`` about each anchor) cross, kept where both touching points lie
+    on the grown obstacles' boundaries. These are exact: a wide turn squeezed
+    between two corners (through a gap narrower than twice the turning radius,
+    say) bends round both at exactly the clearance, which no sample of one
+    ring reaches. Each circle is anchored at the first contact of its pair.
+    """
+    rings = np.array([radius - c.core - clearance for c in contacts], dtype=float)
+    live = [k for k in range(len(contacts)) if rings[k] > GEOMETRY_TOL]
+    if len(live) < 2:
+        return []
+    from scipy.spatial import cKDTree
+
+    pts = np.array([contacts[k].anchor for k in live], dtype=float)
+    pairs = cKDTree(pts).query_pairs(2.0 * float(rings[live].max()), output_type="ndarray")
+    out = []
+    for a, b in pairs.tolist():
+        ca, cb = contacts[live[a]], contacts[live[b]]
+        qa, qb = rings[live[a]], rings[live[b]]
+        (ax, ay), (bx, by) = ca.anchor, cb.anchor
+        dist = math.hypot(bx - ax, by - ay)
+        if dist <= GEOMETRY_TOL or dist > qa + qb or dist < abs(qa - qb):
+            continue
+        along = (qa * qa - qb * qb + dist * dist) / (2 * dist)
+        h = math.sqrt(max(qa * qa - along * along, 0.0))
+        ux, uy = (bx - ax) / dist, (by - ay) / dist
+        for sgn in (1.0, -1.0) if h > GEOMETRY_TOL else (1.0,):
+            centre = (ax + along * ux - sgn * h * uy, ay + along * uy + sgn * h * ux)
+            if ca.touches(centre) and cb.touches(centre):
+                out.append(Circle(centre, radius, ca.kind, ca.obstacle, ca.anchor, ca.core))
+    return out
+
+
+def point_contact_circles(contacts: list[_Contact], points: tuple[Point, ...], radius: float, clearance: float) -> list[Circle]:
+    """Turning circles of ``radius`` (u) that pass through a route point and
+    touch the clearance of a contact: centres where the circle of ``radius``
+    about the point crosses the contact's ring. A route that must turn tightly
+    right after its start (or just before its end), within a turning radius
+    of a corner, starts on such a circle: no circle it could join on a tangent
+    is both legal and outside the point."""
+    rings = np.array([radius - c.core - clearance for c in contacts], dtype=float)
+    live = [k for k in range(len(contacts)) if rings[k] > GEOMETRY_TOL]
+    if not live or not points or radius <= GEOMETRY_TOL:
+        return []
+    from scipy.spatial import cKDTree
+
+    tree = cKDTree(np.array([contacts[k].anchor for k in live], dtype=float))
+    out = []
+    for p, near in zip(points, tree.query_ball_point(np.array(points, dtype=float), radius + float(rings[live].max()))):
+        for j in sorted(near):
+            c = contacts[live[j]]
+            q = rings[live[j]]
+            (ax, ay) = c.anchor
+            dist = math.hypot(p[0] - ax, p[1] - ay)
+            if dist <= GEOMETRY_TOL or dist > q + radius or dist < abs(q - radius):
+                continue
+            along = (q * q - radius * radius + dist * dist) / (2 * dist)
+            h = math.sqrt(max(q * q - along * along, 0.0))
+            ux, uy = (p[0] - ax) / dist, (p[1] - ay) / dist
+            for sgn in (1.0, -1.0) if h > GEOMETRY_TOL else (1.0,):
+                centre = (ax + along * ux - sgn * h * uy, ay + along * uy + sgn * h * ux)
+                if c.touches(centre):
+                    out.append(Circle(centre, radius, c.kind, c.obstacle, c.anchor, c.core))
+    return out
+
+
+def build_graph(scene: Scene, radii: tuple[float, ...] | None = None, *, lazy: bool | None = None,
+                points: tuple[Point, ...] = ()) -> TangentGraph:
     """Build the tangent graph of ``scene``: corner and disc circles, their
     free arcs and the valid tangents between them.
 
@@ -458,14 +594,26 @@ def build_graph(scene: Scene, radii: tuple[float, ...] | None = None, *, lazy: b
     is the smallest allowed, ``max(clearance, min_turn_radius)``. A radius
     above the clearance sets the centre back from the corner. ``lazy`` skips
     the all-pairs tangents (default: when there are over ``LAZY_CIRCLES``).
+
+    When ``min_turn_radius`` exceeds the clearance, each corner gets the
+    circles of :func:`ring_circles`, and every pair of corners and discs the
+    circles of :func:`two_contact_circles`; route ``points`` (u) that the
+    graph will be queried with add the circles of
+    :func:`point_contact_circles`. Otherwise ``points`` changes nothing.
     """
     d = scene.clearance
     base = max(d, scene.min_turn_radius)
     radii = tuple(sorted(set(radii))) if radii else (base,)
     if min(radii) < base - GEOMETRY_TOL:
         raise ValueError(f"corner radii must be >= {base:g}, got {min(radii):g}")
+    # Turns wider than the clearance: each corner gets a ring of candidate
+    # centres (see ring_circles). Where min_turn_radius <= clearance the
+    # corner circles are centred on their vertices (the time objective's
+    # larger radii set back along the bisector), as the seed results need.
+    ring = scene.min_turn_radius > d + GEOMETRY_TOL
     circles: list[Circle] = []
     corners_of: dict[int, list] = {}
+    contacts: list[_Contact] = []
     for oi, ob in enumerate(scene.obstacles):
         if isinstance(ob, CircleObstacle):
             rho = max(ob.radius + d, scene.min_turn_radius)
@@ -476,12 +624,21 @@ def build_graph(scene: Scene, radii: tuple[float, ...] | None = None, *, lazy: b
                 for a in _DISC_OFFSET_DIRECTIONS:
                     c = (ob.center[0] + back * math.cos(a), ob.center[1] + back * math.sin(a))
                     circles.append(Circle(c, rho, "disc", oi, ob.center, ob.radius))
+            contacts.append(_Contact(ob.center, ob.radius, 0.0, None, oi, "disc"))
         else:
             corners = _polygon_corners(ob)
             corners_of[oi] = corners
             for vtx, n_in, n_out in corners:
                 for rho in radii:
-                    circles.append(corner_circle(vtx, n_in, n_out, rho, d, oi))
+                    if ring:
+                        circles += ring_circles(vtx, n_in, n_out, rho, d, oi)
+                    else:
+                        circles.append(corner_circle(vtx, n_in, n_out, rho, d, oi))
+                contacts.append(_Contact(vtx, 0.0, n_in, float(ccw_gap(n_in, n_out)), oi, "corner"))
+    if ring:
+        for rho in radii:
+            circles += two_contact_circles(contacts, rho, d)
+            circles += point_contact_circles(contacts, tuple(points), rho, d)
     obs = _obstacle_index(scene)
     lazy = len(circles) > LAZY_CIRCLES if lazy is None else lazy
     simple = _simple_free_arcs(circles, scene, obs, corners_of)
@@ -490,7 +647,8 @@ def build_graph(scene: Scene, radii: tuple[float, ...] | None = None, *, lazy: b
         e = np.empty(0)
         ei = np.empty(0, dtype=int)
         e2 = np.empty((0, 2))
-        return TangentGraph(scene, tuple(circles), free, TangentTable(ei, ei, e, e, e2, e2, e, e, e), obs, corners_of, True)
+        return TangentGraph(scene, tuple(circles), free, TangentTable(ei, ei, e, e, e2, e2, e, e, e), obs, corners_of, True,
+                            points=tuple(points))
     usable = [k for k, f in enumerate(free) if f.whole or len(f.lo)]
     anchors = [circles[k].anchor for k in usable]
     pairs = np.array(
@@ -498,4 +656,4 @@ def build_graph(scene: Scene, radii: tuple[float, ...] | None = None, *, lazy: b
         dtype=int,
     ).reshape(-1, 2)
     tangents = tangents_between(circles, pairs, scene, obs)
-    return TangentGraph(scene, tuple(circles), free, tangents, obs, corners_of)
+    return TangentGraph(scene, tuple(circles), free, tangents, obs, corners_of, points=tuple(points))

@@ -92,11 +92,26 @@ class Planner:
         self.params = params if params is not None else RouteParams()
         self._graphs: dict[str, TangentGraph] = {}
 
-    def graph_for(self, objective: str = "length") -> TangentGraph:
-        """The static tangent graph used for ``objective`` (built on first use)."""
+    def graph_for(self, objective: str = "length", points: Sequence[Point] = ()) -> TangentGraph:
+        """The static tangent graph used for ``objective`` (built on first use).
+
+        When turns are wider than the clearance the graph holds turning
+        circles through the route points (:func:`planner.graph.point_contact_circles`):
+        those of the scene's named points always; route ``points`` (u) that are
+        not named get a graph of their own, kept until the next such query.
+        """
         if objective not in self._graphs:
             self._graphs[objective] = graph_for(self.scene, objective, self.params)
-        return self._graphs[objective]
+        graph = self._graphs[objective]
+        known = set(graph.points)
+        extra = tuple(dict.fromkeys(p for p in points if p not in known))
+        if not graph.rings or not extra:
+            return graph
+        key = f"{objective} {extra}"
+        if key not in self._graphs:
+            self._graphs = {k: g for k, g in self._graphs.items() if k in OBJECTIVES}
+            self._graphs[key] = graph_for(self.scene, objective, self.params, points=graph.points + extra)
+        return self._graphs[key]
 
     @property
     def graph(self) -> TangentGraph:
@@ -126,10 +141,10 @@ class Planner:
         if method == "aco":
             from .aco import AcoParams, aco_route
 
-            aco = aco_route(self.graph_for(objective), list(points), objective, aco_params or AcoParams(), self.params)
+            aco = aco_route(self.graph_for(objective, points), list(points), objective, aco_params or AcoParams(), self.params)
             path, extras = aco.path, {"aco": aco.to_json()}
         else:
-            path = plan_path(self.graph_for(objective), list(points), objective, self.params)
+            path = plan_path(self.graph_for(objective, points), list(points), objective, self.params)
         result = PlanResult(self.scene, labels, points, objective, path, path.length, path_time(path, self.scene.speed), extras)
         if check:
             verify(result)

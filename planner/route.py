@@ -67,13 +67,17 @@ class RouteParams:
             raise ValueError("radius steps must be >= 0")
 
 
-def graph_for(scene: Scene, objective: str, params: RouteParams | None = None) -> TangentGraph:
-    """The static tangent graph suited to ``objective``."""
+def graph_for(scene: Scene, objective: str, params: RouteParams | None = None,
+              points: tuple[Point, ...] | None = None) -> TangentGraph:
+    """The static tangent graph suited to ``objective``, holding the turning
+    circles through route ``points`` (u; default: the scene's named points)
+    that turns wider than the clearance need (:func:`planner.graph.point_contact_circles`)."""
     params = params if params is not None else RouteParams()
+    points = tuple(p for _, p in scene.points) if points is None else points
     if objective == "time":
         base = max(scene.clearance, scene.min_turn_radius)
-        return build_graph(scene, tuple(base + r for r in params.time_radius_steps))
-    return build_graph(scene)
+        return build_graph(scene, tuple(base + r for r in params.time_radius_steps), points=points)
+    return build_graph(scene, points=points)
 
 
 # ---------------------------------------------------------------- topology

@@ -18,6 +18,7 @@ __all__ = [
     "SPEED_TOL",
     "TRACKING_TOL",
     "WAYPOINT_TOL",
+    "WITNESS_GAP_RTOL",
 ]
 
 #: Two points closer than this are the same point (u). Far above float64
@@ -88,3 +89,11 @@ PLAN_MATCH_RTOL: float = 1e-9
 #: stops, moves with round-off-sized changes of the input (measured: up to
 #: 4e-8 relative under a translation by 1e6, 1e-8 under a rotation).
 OPTIMUM_MATCH_RTOL: float = 1e-6
+
+#: The planner's direct answer on a floor with a narrow passage may be this
+#: much longer (relative) than the best of the brute-force witness's paths
+#: (routes forced through a dense row of waypoints across the gap,
+#: ``tests/witness.py``). Measured by ``bench/narrow_passage.py`` on 40
+#: random floors (20 with clearance < radius, 20 with clearance = radius):
+#: the planner was never longer; see docs/guarantees.md.
+WITNESS_GAP_RTOL: float = 1e-6
