@@ -222,9 +222,9 @@ def narrow_passage_scene(params: NarrowPassageParams) -> Scene:
         for _ in range(10_000):
             p = (round(float(rng.uniform(margin, size - margin)), 3), round(float(rng.uniform(margin, size - margin)), 3))
             t = (p[0] - cx) * nx + (p[1] - cy) * ny
-            if (t < -3 * d) if below else (t > thick + 3 * d):
-                if all(g.distance(shapely.Point(p)) >= margin for g in geoms):
-                    return p
+            side_ok = (t < -3 * d) if below else (t > thick + 3 * d)
+            if side_ok and all(g.distance(shapely.Point(p)) >= margin for g in geoms):
+                return p
         raise ValueError("could not place a route point")
 
     return Scene(

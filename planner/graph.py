@@ -485,7 +485,7 @@ def ring_circles(vertex: Point, n_in: float, n_out: float, radius: float, cleara
     [(-7.0, -0.0), (-0.0, -7.0)]
     """
     width = float(ccw_gap(n_in, n_out))
-    count = max(int(math.ceil(width / RING_STEP - ANGLE_TOL)), 1) + 1
+    count = max(math.ceil(width / RING_STEP - ANGLE_TOL), 1) + 1
     back = radius - clearance
     out = []
     for k in range(count):

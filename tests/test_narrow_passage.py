@@ -16,7 +16,6 @@ import math
 import numpy as np
 import pytest
 import shapely
-
 from arcpath.planner.checker import check_path
 from arcpath.planner.errors import NoPathError
 from arcpath.planner.generate import NarrowPassageParams, narrow_passage_scene
