@@ -82,7 +82,8 @@ def main(argv: list[str] | None = None) -> int:
             worst = fig["min_clearance"]["worst"]
             p01 = fig["min_clearance"]["p01"]
             print(f"  {task:13s} clean {n_clean:3d}/{fig['runs']:<3d} ({100 * fig['clean']:5.1f} %)  "
-                  f"min clearance worst {worst:.3f} u, p01 {p01:.3f} u  max tracking {fig['max_tracking_error']:.3f} u  "
+                  f"min clearance worst {worst:.3f} u, p01 {p01:.3f} u  "
+                  f"max tracking {fig['max_tracking_error']:.3f} u  "
                   f"rollovers {fig['rollovers']}  collisions {fig['collisions']}  ends {dict(ends)}", flush=True)
             per_task[task] = {**fig, "ends": dict(ends)}
         frac = clean / total if total else 0.0

@@ -2,7 +2,8 @@
 
 A fixed list of mutations (one small edit each) to the code that decides
 whether a path or a run is safe: ``planner/checker.py``, ``sim/monitors.py``,
-``sim/world.py``, ``controllers/`` and ``sim/recording/``. For each one the
+``sim/world.py``, ``controllers/``, ``sim/disturb.py`` (and the run loop's use of it) and
+``sim/recording/``. For each one the
 script copies the package into a temporary directory, applies the edit there
 (the working tree is never touched), runs the tests that cover that module
 against the copy and records whether they failed ("killed") or passed
@@ -46,6 +47,7 @@ SUBPACKAGES = ("planner", "controllers", "sim", "scenes")
 CHECKER_TESTS = ("tests/test_checker.py", "tests/test_checker_limits.py")
 MONITOR_TESTS = ("tests/test_sim.py", "tests/test_sim_limits.py")
 CONTROLLER_TESTS = ("tests/test_controllers.py", "tests/test_sim.py", "tests/test_sim_limits.py")
+DISTURB_TESTS = ("tests/test_disturb.py",)
 RECORDING_TESTS = ("tests/test_recording.py", "tests/test_recording_metrics.py")
 
 
@@ -261,8 +263,8 @@ MUTATIONS: tuple[Mutation, ...] = (
     _m(
         "controllers: speed margin ignored",
         "controllers/speed_profile.py",
-        "                u = float(speed_law.turn_limit(seg.radius)) * (1.0 - params.speed_margin)",
-        "                u = float(speed_law.turn_limit(seg.radius))",
+        "                u = float(speed_law.turn_limit(rho)) * (1.0 - params.speed_margin)",
+        "                u = float(speed_law.turn_limit(rho))",
         CONTROLLER_TESTS,
     ),
     _m(
@@ -313,6 +315,49 @@ MUTATIONS: tuple[Mutation, ...] = (
         "    half = 0.5 * omega * track_width",
         "    half = 0.25 * omega * track_width",
         CONTROLLER_TESTS,
+    ),
+    # --- controllers: the slip-aware limit, and sim/disturb.py
+    _m(
+        "controllers: slip radius for the outer wheel",
+        "controllers/speed_profile.py",
+        "    return track_width * (2.0 - slip * (1.0 - h)) / (2.0 * (2.0 * h + slip * (1.0 - h)))",
+        "    return track_width * (2.0 - slip * (1.0 + h)) / (2.0 * (2.0 * h - slip * (1.0 + h)))",
+        DISTURB_TESTS,
+    ),
+    _m(
+        "controllers: slip margin ignored on arcs",
+        "controllers/speed_profile.py",
+        "                rho = slip_radius(seg.radius, params.slip_margin, params.track_width)",
+        "                rho = seg.radius",
+        DISTURB_TESTS,
+    ),
+    _m(
+        "disturb: both wheels slip alike",
+        "sim/disturb.py",
+        "        return left * (1.0 - self._loss[0]), right * (1.0 - self._loss[1])",
+        "        return left * (1.0 - self._loss[0]), right * (1.0 - self._loss[0])",
+        DISTURB_TESTS,
+    ),
+    _m(
+        "disturb: push along the heading",
+        "sim/disturb.py",
+        "(-side * d.push * math.sin(h), side * d.push * math.cos(h))",
+        "(side * d.push * math.cos(h), side * d.push * math.sin(h))",
+        DISTURB_TESTS,
+    ),
+    _m(
+        "disturb: heading noise dropped",
+        "sim/disturb.py",
+        "heading + d.heading_sigma * nh",
+        "heading",
+        DISTURB_TESTS,
+    ),
+    _m(
+        "run: the monitors judge the noisy pose",
+        "sim/run.py",
+        "            px, py, heading = self.disturber.observe(px, py, heading)",
+        "            px, py, heading = self.disturber.observe(px, py, heading)\n            body.position = (px, py)",
+        DISTURB_TESTS,
     ),
     # --- sim/recording/
     _m(

@@ -32,7 +32,12 @@ MAX_CASES: int = 1_000_000
 #: Largest case file accepted (characters).
 MAX_CASE_FILE_CHARS: int = 8_000_000
 
-_OVERRIDES = (("pursuit", PursuitParams), ("robot", RobotParams), ("sim", SimParams), ("disturb", Disturbance))
+_OVERRIDES = (
+    ("pursuit", PursuitParams),
+    ("robot", RobotParams),
+    ("sim", SimParams),
+    ("disturb", Disturbance),
+)
 _TOP_KEYS = ("case", "random")
 _CASE_KEYS = ("id", "scene", "random_scene", "route", "objective", "pursuit", "robot", "sim", "disturb")
 _SCENE_PARAM_KEYS = ("obstacles", "seed", "size", "clearance", "min_turn_radius", "point_margin")
