@@ -58,8 +58,17 @@ def monte_carlo_cases(
     disturbed by ``disturbance`` under the seeds :func:`run_seeds` draws from ``seed``."""
     base = {k: v for k, v in asdict(disturbance).items() if k != "seed"}
     return [
-        Case(scene, tuple(route), objective, dict(pursuit or {}), dict(robot or {}), dict(sim or {}),
-             id=f"run {k + 1}", scene_text=scene_text, disturb={**base, "seed": s})
+        Case(
+            scene,
+            tuple(route),
+            objective,
+            dict(pursuit or {}),
+            dict(robot or {}),
+            dict(sim or {}),
+            id=f"run {k + 1}",
+            scene_text=scene_text,
+            disturb={**base, "seed": s},
+        )
         for k, s in enumerate(run_seeds(seed, runs))
     ]
 

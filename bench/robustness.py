@@ -62,8 +62,9 @@ def main(argv: list[str] | None = None) -> int:
     text = scene_file.read_text(encoding="utf-8")
     controllers = {"default": {}, "slip-aware": {"slip_margin": min(disturbance.slip, 0.49)}}
     chosen = [c for c in args.controllers.split(",") if c]
-    print(f"disturbance {disturbance.spec()}, {args.runs} runs per task, master seed {args.seed}, "
-          f"{args.workers} workers")
+    print(
+        f"disturbance {disturbance.spec()}, {args.runs} runs per task, master seed {args.seed}, {args.workers} workers"
+    )
     out: dict = {"disturbance": disturbance.spec(), "runs_per_task": args.runs, "seed": args.seed, "goal": GOAL}
     for name in chosen:
         pursuit = controllers[name]
@@ -71,8 +72,16 @@ def main(argv: list[str] | None = None) -> int:
         per_task = {}
         print(f"\ncontroller: {name} {pursuit or ''}")
         for k, (task, route, objective) in enumerate(TASKS):
-            cases = monte_carlo_cases(str(scene_file), route, disturbance, args.runs, args.seed + 1000 * k,
-                                      objective=objective, scene_text=text, pursuit=pursuit)
+            cases = monte_carlo_cases(
+                str(scene_file),
+                route,
+                disturbance,
+                args.runs,
+                args.seed + 1000 * k,
+                objective=objective,
+                scene_text=text,
+                pursuit=pursuit,
+            )
             rows = run_sweep(cases, workers=args.workers)
             fig = robustness(rows)
             ends = collections.Counter(r["end_reason"] or r["status"] for r in rows)
@@ -81,10 +90,13 @@ def main(argv: list[str] | None = None) -> int:
             clean += n_clean
             worst = fig["min_clearance"]["worst"]
             p01 = fig["min_clearance"]["p01"]
-            print(f"  {task:13s} clean {n_clean:3d}/{fig['runs']:<3d} ({100 * fig['clean']:5.1f} %)  "
-                  f"min clearance worst {worst:.3f} u, p01 {p01:.3f} u  "
-                  f"max tracking {fig['max_tracking_error']:.3f} u  "
-                  f"rollovers {fig['rollovers']}  collisions {fig['collisions']}  ends {dict(ends)}", flush=True)
+            print(
+                f"  {task:13s} clean {n_clean:3d}/{fig['runs']:<3d} ({100 * fig['clean']:5.1f} %)  "
+                f"min clearance worst {worst:.3f} u, p01 {p01:.3f} u  "
+                f"max tracking {fig['max_tracking_error']:.3f} u  "
+                f"rollovers {fig['rollovers']}  collisions {fig['collisions']}  ends {dict(ends)}",
+                flush=True,
+            )
             per_task[task] = {**fig, "ends": dict(ends)}
         frac = clean / total if total else 0.0
         verdict = "meets" if frac >= GOAL else "misses"

@@ -79,8 +79,9 @@ class Disturbance:
 
     def with_seed(self, seed: int) -> Disturbance:
         """The same disturbance with another seed."""
-        return Disturbance(self.slip, self.slip_hold, self.push, self.push_rate, self.pose_sigma,
-                           self.heading_sigma, seed)
+        return Disturbance(
+            self.slip, self.slip_hold, self.push, self.push_rate, self.pose_sigma, self.heading_sigma, seed
+        )
 
     def spec(self) -> str:
         """The ``--disturb`` text of this disturbance (see :func:`parse_disturbance`)."""

@@ -178,14 +178,36 @@ def test_run_seeds_are_reproducible_and_distinct():
 
 def test_robustness_figures_of_known_rows():
     rows = [
-        {"status": "ok", "clean": True, "min_clearance": 9.9 + 0.001 * k, "max_tracking_error": 0.01 * k,
-         "rollovers": 0, "collisions": 0}
+        {
+            "status": "ok",
+            "clean": True,
+            "min_clearance": 9.9 + 0.001 * k,
+            "max_tracking_error": 0.01 * k,
+            "rollovers": 0,
+            "collisions": 0,
+        }
         for k in range(99)
     ]
-    rows.append({"status": "ok", "clean": False, "min_clearance": 7.0, "max_tracking_error": 2.5,
-                 "rollovers": 2, "collisions": 1})
-    rows.append({"status": "error", "clean": None, "min_clearance": None, "max_tracking_error": None,
-                 "rollovers": None, "collisions": None})
+    rows.append(
+        {
+            "status": "ok",
+            "clean": False,
+            "min_clearance": 7.0,
+            "max_tracking_error": 2.5,
+            "rollovers": 2,
+            "collisions": 1,
+        }
+    )
+    rows.append(
+        {
+            "status": "error",
+            "clean": None,
+            "min_clearance": None,
+            "max_tracking_error": None,
+            "rollovers": None,
+            "collisions": None,
+        }
+    )
     fig = robustness(rows)
     assert fig["runs"] == 101 and fig["clean"] == pytest.approx(99 / 101)
     assert fig["min_clearance"]["worst"] == 7.0
@@ -204,8 +226,21 @@ def test_monte_carlo_cases_carry_the_disturbance_and_their_seeds():
 
 
 def test_simulate_runs_a_seeded_monte_carlo_through_the_sweep():
-    argv = ["simulate", "--route", "O", "30,20", "--disturb", "slip=0.05,push=50@0.2,pose=0.05/0.5deg",
-            "--runs", "3", "--seed", "1", "--workers", "1", "--json"]
+    argv = [
+        "simulate",
+        "--route",
+        "O",
+        "30,20",
+        "--disturb",
+        "slip=0.05,push=50@0.2,pose=0.05/0.5deg",
+        "--runs",
+        "3",
+        "--seed",
+        "1",
+        "--workers",
+        "1",
+        "--json",
+    ]
     rc, out, err = run_arcpath(argv)
     fig = json.loads(out)
     assert set(fig) >= {"runs", "clean", "min_clearance", "max_tracking_error", "rollovers", "collisions"}
@@ -221,7 +256,37 @@ def test_simulate_runs_a_seeded_monte_carlo_through_the_sweep():
     # Each run is one of the cases: simulating them alone, seed by seed, gives the same worst clearance.
     singles = []
     for seed in run_seeds(1, 3):
-        _, one, _ = run_arcpath(["simulate", "--route", "O", "30,20", "--disturb", fig["disturbance"], "--seed",
-                                 str(seed), "--no-rrd", "--json"])
+        _, one, _ = run_arcpath(
+            [
+                "simulate",
+                "--route",
+                "O",
+                "30,20",
+                "--disturb",
+                fig["disturbance"],
+                "--seed",
+                str(seed),
+                "--no-rrd",
+                "--json",
+            ]
+        )
         singles.append(json.loads(one)["sim"]["min_clearance"])
     assert min(singles) == pytest.approx(fig["min_clearance"]["worst"], rel=1e-12)
+
+
+def test_a_case_file_may_disturb_its_cases():
+    from arcpath.sweep import CaseFileError, parse_cases
+
+    from .common import SEED_SCENE
+
+    data = {
+        "case": [
+            {"scene": str(SEED_SCENE), "route": ["O", "A"], "disturb": {"slip": 0.05, "pose_sigma": 0.05, "seed": 9}}
+        ]
+    }
+    (case,) = parse_cases(data)
+    assert case.disturb_params == Disturbance(slip=0.05, pose_sigma=0.05, seed=9)
+    assert case.params == {"disturb.pose_sigma": 0.05, "disturb.seed": 9, "disturb.slip": 0.05}
+    data["case"][0]["disturb"] = {"slip": 0.99}
+    with pytest.raises(CaseFileError, match=r"case\[1\]\.disturb.*slip must be finite and >= 0.0 and <= 0.95"):
+        parse_cases(data)
