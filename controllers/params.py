@@ -59,6 +59,22 @@ class PursuitParams:
     progress_window : u
         The progress is searched within this arc length either side of the
         previous progress (keeps it from jumping across a U-turn).
+    schedule_lead : s
+        With a speed schedule (the plan's drive profile), the speed commanded
+        at progress ``s`` is the schedule's speed this long after the
+        schedule passes ``s``: one controller period, so that wheels slewing
+        at their top rate reach it when the next command comes.
+    schedule_lag : s
+        The schedule is read at the progress the robot will have this much
+        later (``s + v * schedule_lag``): the drive's delay. In ``sim`` the
+        body moves with the velocity solved in the step before, which leaves
+        it half a physics step (1/480 s) behind wheels whose speed ramps
+        linearly; uncorrected, the robot would run that far behind its
+        schedule and brake past the end.
+    stop_speed : u/s
+        With a speed schedule the goal counts as reached only once the robot,
+        within ``goal_tolerance`` of the end, is slower than this: it has come
+        to rest where the schedule stops it.
     limit_turn_speed : bool
         False disables every turn-speed limit (the arcs' and the commanded
         curvature's): the robot drives ``v0`` through turns. For tests that
@@ -69,7 +85,7 @@ class PursuitParams:
     lookahead_min: float = 2.0
     lookahead_max: float = 5.0
     speed_margin: float = 0.01
-    radius_margin: float = 0.001
+    radius_margin: float = 0.0001
     max_decel: float = 10.0
     goal_decel: float = 10.0
     creep_speed: float = 0.2
@@ -78,6 +94,9 @@ class PursuitParams:
     ramp_time: float = 0.15
     max_curvature: float = 1.0 / 9.5
     progress_window: float = 3.0
+    schedule_lead: float = 1.0 / 60.0
+    schedule_lag: float = 1.0 / 480.0
+    stop_speed: float = 0.01
     limit_turn_speed: bool = True
 
     def __post_init__(self) -> None:
@@ -94,5 +113,8 @@ class PursuitParams:
         _check("ramp_time", self.ramp_time, 0.0, 2.0)
         _check("max_curvature", self.max_curvature, 0.0, lo_open=True)
         _check("progress_window", self.progress_window, 0.0, lo_open=True)
+        _check("schedule_lead", self.schedule_lead, 0.0, 1.0)
+        _check("schedule_lag", self.schedule_lag, 0.0, 1.0)
+        _check("stop_speed", self.stop_speed, 0.0, lo_open=True)
         if not isinstance(self.limit_turn_speed, bool):
             raise ValueError(f"PursuitParams.limit_turn_speed must be a bool, got {self.limit_turn_speed!r}")

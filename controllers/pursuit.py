@@ -24,10 +24,11 @@ import math
 from dataclasses import dataclass
 
 from arcpath.planner.geometry import Arc, Line, Path, Point, Segment
+from arcpath.planner.profile import DriveProfile
 from arcpath.planner.speed import SpeedLaw
 
 from .params import PursuitParams
-from .speed_profile import SpeedProfile, regulated_speed, speed_limit_profile
+from .speed_profile import SpeedProfile, curvature_speed_limit, regulated_speed, scheduled_speed, speed_limit_profile
 
 __all__ = [
     "Command",
@@ -37,6 +38,7 @@ __all__ = [
     "curvature_command",
     "feed_forward_curvature",
     "find_lookahead",
+    "goal_tolerance",
     "lookahead_distance",
     "path_pose",
     "project_progress",
@@ -115,6 +117,13 @@ def find_lookahead(path: Path, s_progress: float, distance: float) -> tuple[floa
     h = path.segments[-1].end_heading
     over = s_t - length
     return s_t, (ex + over * math.cos(h), ey + over * math.sin(h))
+
+
+def goal_tolerance(path: Path, params: PursuitParams) -> float:
+    """How close (u) to the end of ``path`` the goal counts as reached:
+    ``params.goal_tolerance``, at most a quarter of the path's length (a
+    path shorter than the tolerance is still driven)."""
+    return min(params.goal_tolerance, 0.25 * path.length)
 
 
 def path_pose(path: Path, s: float) -> Pose:
@@ -250,15 +259,30 @@ class PurePursuitController:
     path : the path to drive, from its start
     speed_law : the robot's speed limits
     params : tuning
+    schedule : optional; the plan's :class:`~planner.profile.DriveProfile` of
+        ``path``. With it the speed follows the schedule
+        (:func:`~controllers.speed_profile.scheduled_speed`, capped by the
+        turn limit of the commanded curvature) and the goal is reached once
+        the robot is at rest at the end; without it the speed is the
+        :class:`SpeedProfile` of limits with a fixed braking rate.
     """
 
-    def __init__(self, path: Path, speed_law: SpeedLaw, params: PursuitParams = PursuitParams()) -> None:
+    def __init__(
+        self,
+        path: Path,
+        speed_law: SpeedLaw,
+        params: PursuitParams = PursuitParams(),
+        schedule: DriveProfile | None = None,
+    ) -> None:
         if not path.segments or path.length <= 0.0:
             raise ValueError("the controller needs a path of positive length")
+        if schedule is not None and schedule.path is not path:
+            raise ValueError("the speed schedule was made for another path")
         self.path = path
         self.speed_law = speed_law
         self.params = params
         self.profile: SpeedProfile = speed_limit_profile(path, speed_law, params)
+        self.schedule = schedule
         self._s = 0.0
 
     @property
@@ -273,7 +297,9 @@ class PurePursuitController:
         proj = project_progress(path, (pose.x, pose.y), self._s, p.progress_window)
         self._s = s = proj.s
         ex, ey = path.end
-        if s >= path.length - p.goal_tolerance and math.hypot(pose.x - ex, pose.y - ey) <= p.goal_tolerance:
+        tol = goal_tolerance(path, p)
+        at_end = s >= path.length - tol and math.hypot(pose.x - ex, pose.y - ey) <= tol
+        if at_end and (self.schedule is None or abs(velocity) <= p.stop_speed):
             return Command(0.0, 0.0, 0.0, s, path.end, 0.0, proj.distance, True)
         look = lookahead_distance(velocity, p)
         _, target = find_lookahead(path, s, look)
@@ -282,5 +308,10 @@ class PurePursuitController:
         kappa = curvature_command(pose, target, path_pose(path, s), k_ff)
         k_max = max(p.max_curvature, abs(k_ff))
         kappa = min(max(kappa, -k_max), k_max)
-        v = regulated_speed(self.profile, s, kappa, self.speed_law, p)
+        if self.schedule is None:
+            v = regulated_speed(self.profile, s, kappa, self.speed_law, p)
+        else:
+            v = scheduled_speed(self.schedule, s, velocity, p)
+            if p.limit_turn_speed:
+                v = min(v, curvature_speed_limit(kappa, self.speed_law, p.radius_margin))
         return Command(v, v * kappa, kappa, s, target, v, proj.distance, False)

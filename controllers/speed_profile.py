@@ -20,11 +20,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from arcpath.planner.geometry import Arc, Path
+from arcpath.planner.profile import DriveProfile
 from arcpath.planner.speed import SpeedLaw
 
 from .params import PursuitParams
 
-__all__ = ["SpeedProfile", "curvature_speed_limit", "regulated_speed", "speed_limit_profile"]
+__all__ = ["SpeedProfile", "curvature_speed_limit", "regulated_speed", "scheduled_speed", "speed_limit_profile"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -130,3 +131,26 @@ def regulated_speed(
     if params.limit_turn_speed:
         v = min(v, curvature_speed_limit(curvature, speed_law, params.radius_margin))
     return v
+
+
+def scheduled_speed(
+    schedule: DriveProfile, s: float, velocity: float = 0.0, params: PursuitParams = PursuitParams()
+) -> float:
+    """Speed (u/s) the plan's drive profile asks for at progress ``s`` (u),
+    moving at ``velocity`` (u/s).
+
+    The progress is taken ``params.schedule_lag`` (s) ahead, ``s + velocity * lag``.
+
+    The schedule's speed ``params.schedule_lead`` (s) after the time it
+    passes ``s``: from rest this is the speed one controller period of full
+    acceleration ahead, so the robot starts; on a cruise it is the cruise
+    speed; before an arc or the goal it brakes as the schedule does. Near the
+    end it is at least ``min(creep_speed, sqrt(2 goal_decel (d - goal_tolerance / 2)))``
+    for the distance ``d`` (u) still to go, so a robot that falls short of
+    the schedule's stop still creeps into the goal, and one that arrives on
+    schedule is not pushed past the end.
+    """
+    s = s + max(velocity, 0.0) * params.schedule_lag
+    v = schedule.speed_at_time(schedule.time_at(s) + params.schedule_lead)
+    d = max(schedule.length - s - 0.5 * params.goal_tolerance, 0.0)
+    return max(v, min(params.creep_speed, math.sqrt(2.0 * params.goal_decel * d)))

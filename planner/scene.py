@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 from typing import Union
 
 from .geometry import Point
+from .robot import RobotParams
 from .speed import SpeedLaw
 
 __all__ = ["CircleObstacle", "Obstacle", "PolygonObstacle", "Scene", "signed_area"]
@@ -82,6 +83,9 @@ class Scene:
     points : tuple of (name, (x, y))
         Named route points, in file order.
     obstacles : tuple of Obstacle
+    robot : RobotParams
+        The robot the scene is planned and simulated for (its footprint,
+        wheels and acceleration); the defaults when the file has no ``[robot]``.
     """
 
     name: str
@@ -91,6 +95,7 @@ class Scene:
     speed: SpeedLaw = field(default_factory=SpeedLaw)
     points: tuple[tuple[str, Point], ...] = ()
     obstacles: tuple[Obstacle, ...] = ()
+    robot: RobotParams = field(default_factory=RobotParams)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "bounds", tuple(float(b) for b in self.bounds))

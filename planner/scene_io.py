@@ -12,6 +12,13 @@ A scene file looks like::
     turn_a = 10.0
     turn_b = 0.1                          # 1/u^2, > 0
 
+    [robot]                               # optional, each key defaults as shown
+    radius = 2.0                          # u, footprint; simulating needs clearance > radius
+    track_width = 4.0                     # u, between the wheels
+    wheel_max_speed = 7.5                 # u/s, caps the speed law (never refused)
+    wheel_max_accel = 20.0                # u/s^2
+    # also: mass, moment, drive_force, drive_torque, friction, elasticity
+
     [points]                              # route points (u)
     O = [0.0, 0.0]
 
@@ -21,6 +28,8 @@ A scene file looks like::
 
     [[obstacles]]
     circle = { center = [550, 450], radius = 70 }
+
+A floor without obstacles needs no ``[[obstacles]]`` (or ``obstacles = []``).
 
 Every problem raises :class:`~planner.errors.SceneError` whose message is one
 line naming the file, the field and the value, for example
@@ -48,6 +57,7 @@ import shapely
 
 from .errors import InputFileError, RouteError, SceneError
 from .geometry import Point
+from .robot import RobotParams
 from .scene import CircleObstacle, Obstacle, PolygonObstacle, Scene, signed_area
 from .speed import SpeedLaw
 from .tolerances import CLEARANCE_TOL, GEOMETRY_TOL, MAX_COORDINATE
@@ -58,6 +68,7 @@ __all__ = [
     "MAX_POLYGON_VERTICES",
     "MAX_SCENE_CHARS",
     "MAX_TOTAL_VERTICES",
+    "check_robot_fits",
     "check_route_point",
     "load_scene",
     "parse_scene",
@@ -79,8 +90,22 @@ MAX_OBSTACLES: int = 10_000
 #: Most named route points a scene may have.
 MAX_POINTS: int = 10_000
 
-_TOP_KEYS = ("name", "bounds", "clearance", "min_turn_radius", "speed", "points", "obstacles")
+_TOP_KEYS = ("name", "bounds", "clearance", "min_turn_radius", "speed", "robot", "points", "obstacles")
 _SPEED_KEYS = ("straight", "turn_a", "turn_b")
+#: Keys of ``[robot]`` and the range each must lie in: (low, high, low included).
+_ROBOT_RANGES: dict[str, tuple[float, float, bool]] = {
+    "radius": (0.0, MAX_COORDINATE, False),
+    "track_width": (0.0, MAX_COORDINATE, False),
+    "wheel_max_speed": (0.0, MAX_COORDINATE, False),
+    "wheel_max_accel": (0.0, MAX_COORDINATE, False),
+    "mass": (0.0, MAX_COORDINATE, False),
+    "moment": (0.0, math.inf, False),
+    "drive_force": (0.0, math.inf, False),
+    "drive_torque": (0.0, math.inf, False),
+    "friction": (0.0, math.inf, True),
+    "elasticity": (0.0, 1.0, True),
+}
+_ROBOT_KEYS = tuple(_ROBOT_RANGES)
 _OBSTACLE_KEYS = ("name", "polygon", "circle")
 _CIRCLE_KEYS = ("center", "radius")
 _BARE_KEY = re.compile(r"[A-Za-z0-9_-]+")
@@ -590,6 +615,8 @@ def scene_from_dict(data: dict, source: str) -> Scene:
                 raise SceneError(source, f"speed.{k}", f"must be > 0, got {_num(values[k])}")
         speed = SpeedLaw(**values)
 
+    robot = _robot(source, data["robot"]) if "robot" in data else RobotParams()
+
     raw_points = _table(source, "points", _required(source, data, "points"), "a table [points]")
     if len(raw_points) > MAX_POINTS:
         raise SceneError(source, "points", f"too many points: {len(raw_points)} (limit {MAX_POINTS})")
@@ -598,7 +625,7 @@ def scene_from_dict(data: dict, source: str) -> Scene:
         field = f"points.{_short_text(_toml_key(pname))}"
         points.append((_point_name(source, field, pname), _xy(source, field, value)))
 
-    obstacles = _obstacles(source, _required(source, data, "obstacles"), b)
+    obstacles = _obstacles(source, data.get("obstacles", []), b)
 
     scene = Scene(
         name=name,
@@ -608,6 +635,7 @@ def scene_from_dict(data: dict, source: str) -> Scene:
         speed=speed,
         points=tuple(points),
         obstacles=obstacles,
+        robot=robot,
     )
     if scene.points:
         index = _ClearanceIndex(scene)
@@ -617,6 +645,38 @@ def scene_from_dict(data: dict, source: str) -> Scene:
             except RouteError as err:
                 raise SceneError(source, f"points.{_short_text(_toml_key(pname))}", str(err)) from None
     return scene
+
+
+def _robot(source: str, value: Any) -> RobotParams:
+    table = _table(source, "robot", value, "a table [robot]")
+    _reject_unknown(source, "robot.", table, _ROBOT_KEYS)
+    values = {}
+    for key, (lo, hi, closed) in _ROBOT_RANGES.items():
+        if key not in table:
+            continue
+        x = _number(source, f"robot.{key}", table[key])
+        if x < lo or (x == lo and not closed):
+            raise SceneError(source, f"robot.{key}", f"must be {'>=' if closed else '>'} {_num(lo)}, got {_num(x)}")
+        if x > hi:
+            raise SceneError(source, f"robot.{key}", f"must be <= {_num(hi)}, got {_num(x)}")
+        values[key] = x
+    return RobotParams(**values)
+
+
+def check_robot_fits(scene: Scene, source: str | None = None, robot: RobotParams | None = None) -> None:
+    """Raise :class:`SceneError` unless the robot's footprint fits the scene's
+    clearance: ``clearance > robot.radius``, so a robot driving the path keeps
+    its body off the obstacles. Planning treats the robot as a point and does
+    not need this; simulating does. ``source`` names the scene in the message
+    (default: its name); ``robot`` replaces ``scene.robot``."""
+    r = (scene.robot if robot is None else robot).radius
+    if not scene.clearance > r:
+        raise SceneError(
+            source if source is not None else scene.name,
+            "clearance",
+            f"{_num(scene.clearance)} is not above robot.radius {_num(r)}: the robot's footprint would "
+            "reach the obstacles (raise clearance or lower robot.radius to simulate)",
+        )
 
 
 def parse_scene(text: str, source: str = "<string>") -> Scene:
@@ -711,8 +771,12 @@ def scene_to_toml(scene: Scene) -> str:
         f"turn_a = {f(scene.speed.turn_a)}",
         f"turn_b = {f(scene.speed.turn_b)}",
         "",
-        "[points]",
     ]
+    if scene.robot != RobotParams():
+        out += ["[robot]"]
+        out += [f"{k} = {f(getattr(scene.robot, k))}" for k in _ROBOT_KEYS]
+        out += [""]
+    out += ["[points]"]
     out += [f"{_toml_key(n)} = [{f(p[0])}, {f(p[1])}]" for n, p in scene.points]
     for ob in scene.obstacles:
         out += ["", "[[obstacles]]", f"name = {_toml_str(ob.name)}"]

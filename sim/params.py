@@ -1,4 +1,5 @@
-"""Parameters of the simulated robot and of a simulation run."""
+"""Parameters of a simulation run; the robot's own (:class:`RobotParams`) live in
+:mod:`planner.robot`, since the plan is made for it, and are re-exported here."""
 
 from __future__ import annotations
 
@@ -6,6 +7,7 @@ import math
 from dataclasses import dataclass
 
 from arcpath.planner.params import check_range
+from arcpath.planner.robot import RobotParams
 from arcpath.planner.tolerances import TRACKING_TOL
 
 __all__ = ["RobotParams", "SimParams"]
@@ -13,63 +15,6 @@ __all__ = ["RobotParams", "SimParams"]
 
 def _check(owner: str, name: str, value: float, lo: float, hi: float = math.inf, *, lo_open: bool = True) -> None:
     check_range(owner, name, value, lo, hi, lo_open=lo_open)
-
-
-@dataclass(frozen=True, slots=True)
-class RobotParams:
-    """A differential-drive robot.
-
-    Attributes
-    ----------
-    radius : u
-        Radius of the circular footprint (the collision shape).
-    track_width : u
-        Distance ``b`` between the wheels.
-    mass : mass units
-    moment : mass * u^2, or None
-        Moment of inertia about the centre; None means a uniform disc,
-        ``mass * radius^2 / 2``.
-    wheel_max_speed : u/s
-        Each wheel's ground speed is clamped to +-this.
-    wheel_max_accel : u/s^2
-        Each wheel's speed changes at most this fast (both wheels are slewed
-        along the same line in wheel space, so a turn's curvature blends
-        linearly into the next).
-    drive_force : force units (mass * u / s^2)
-        Traction: the largest force the wheels exert to make the body follow
-        them (the limit of the linear drive joint).
-    drive_torque : mass * u^2 / s^2
-        The largest torque of the angular drive joint.
-    friction, elasticity : dimensionless
-        Contact properties of the footprint.
-    """
-
-    radius: float = 2.0
-    track_width: float = 4.0
-    mass: float = 10.0
-    moment: float | None = None
-    wheel_max_speed: float = 7.5
-    wheel_max_accel: float = 20.0
-    drive_force: float = 400.0
-    drive_torque: float = 800.0
-    friction: float = 0.5
-    elasticity: float = 0.0
-
-    def __post_init__(self) -> None:
-        o = "RobotParams"
-        _check(o, "radius", self.radius, 0.0)
-        _check(o, "track_width", self.track_width, 0.0)
-        _check(o, "mass", self.mass, 0.0)
-        if self.moment is None:
-            object.__setattr__(self, "moment", 0.5 * self.mass * self.radius**2)
-        assert self.moment is not None, "a None moment was filled in just above"
-        _check(o, "moment", self.moment, 0.0)
-        _check(o, "wheel_max_speed", self.wheel_max_speed, 0.0)
-        _check(o, "wheel_max_accel", self.wheel_max_accel, 0.0)
-        _check(o, "drive_force", self.drive_force, 0.0)
-        _check(o, "drive_torque", self.drive_torque, 0.0)
-        _check(o, "friction", self.friction, 0.0, lo_open=False)
-        _check(o, "elasticity", self.elasticity, 0.0, 1.0, lo_open=False)
 
 
 @dataclass(frozen=True, slots=True)

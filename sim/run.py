@@ -27,9 +27,11 @@ import numpy as np
 
 from arcpath.controllers.drive import wheel_speeds
 from arcpath.controllers.params import PursuitParams
-from arcpath.controllers.pursuit import Pose, PurePursuitController
+from arcpath.controllers.pursuit import Pose, PurePursuitController, goal_tolerance
 from arcpath.planner.geometry import Path, Point
 from arcpath.planner.scene import Scene
+from arcpath.planner.scene_io import check_robot_fits
+from arcpath.planner.profile import drive_profile
 from arcpath.planner.speed import path_time
 
 from .monitors import ClearanceMonitor, RolloverMonitor, StallMonitor, TrackingMonitor, invalid_state
@@ -206,11 +208,15 @@ class Run:
         self.scene, self.path, self.robot, self.sim = scene, path, robot, sim
         self.recorder, self.progress_callback = recorder, progress
         self.planned_time = path_time(path, scene.speed)
-        self.t_limit = time_limit(sim, self.planned_time)
+        self.schedule = drive_profile(path, scene.speed, robot)
+        self.t_limit = time_limit(sim, self.schedule.time)
         self.max_steps = math.ceil(self.t_limit / sim.dt - 1e-9)
         self.start: Point = path.start
         self.world = World(scene, robot, (path.start[0], path.start[1], path.segments[0].start_heading))
-        self.controller = PurePursuitController(path, scene.speed, pursuit)
+        # Without turn limits (a test of the rollover monitor) the robot has no schedule to slow it.
+        schedule = self.schedule if pursuit.limit_turn_speed else None
+        self.controller = PurePursuitController(path, scene.speed, pursuit, schedule)
+        self.pursuit = pursuit
         self.rollover = RolloverMonitor(scene.speed)
         self.clearance = ClearanceMonitor(scene, sim.clearance_tol)
         self.tracking = TrackingMonitor(path, pursuit.progress_window, sim.max_cross_track)
@@ -224,6 +230,8 @@ class Run:
         self.s_progress = 0.0
         self.v_command = 0.0
         self.reached = False
+        self.goal_time: float | None = None
+        self._wheels_before = (0.0, 0.0)
         self._contacts_done = 0
         self._last_report = -math.inf
 
@@ -265,6 +273,7 @@ class Run:
     def physics_step(self) -> None:
         """Advance the world one physics step and log the body's state."""
         world, body = self.world, self.world.body
+        self._wheels_before = (world.wheel_left, world.wheel_right)
         world.step(self.sim.dt)
         self.steps += 1
         p, vel = body.position, body.velocity
@@ -281,6 +290,32 @@ class Run:
             self.s_progress,
             self.v_command,
         )
+        self._check_goal()
+
+    def _check_goal(self) -> None:
+        """The goal is reached at the first physics step that leaves the robot at
+        rest (slower than ``stop_speed``) within ``goal_tolerance`` of the end
+        (its progress there too, the tolerance at most a quarter of the path).
+
+        :attr:`goal_time` is the instant the wheels came to rest, located
+        inside that step: they brake at ``wheel_max_accel``, so from their
+        speed ``w`` before the step they stop ``w / wheel_max_accel`` later
+        (clamped to the step's ends): event location, so that a run's time
+        is not rounded up to a whole physics step."""
+        p = self.pursuit
+        tol = goal_tolerance(self.path, p)
+        if self.s_progress < self.path.length - tol:
+            return
+        world = self.world
+        body = world.body
+        ex, ey = self.path.end
+        pos, vel = body.position, body.velocity
+        if math.hypot(pos.x - ex, pos.y - ey) <= tol and math.hypot(vel.x, vel.y) <= p.stop_speed:
+            self.reached = True
+            dt = self.sim.dt
+            w = max(abs(self._wheels_before[0]), abs(self._wheels_before[1]))
+            t0 = world.time - dt
+            self.goal_time = t0 + min(max(w / self.robot.wheel_max_accel, 0.0), 2.0 * dt)
 
     def _contact_events(self, t_last: float) -> list[Event]:
         """Collision events for the contacts that began up to ``t_last`` (s) not yet reported."""
@@ -334,8 +369,10 @@ class Run:
 
 def end_of_run(run: Run) -> tuple[bool, float, str, str]:
     """How ``run`` ended: (reached, t_end s, end_reason, end_detail)."""
-    t_end = run.world.time if run.end_t is None else run.end_t
     reached = run.reached and run.end_t is None  # a monitor stopping the run beats the goal
+    t_end = run.world.time if run.end_t is None else run.end_t
+    if reached and run.goal_time is not None:
+        t_end = run.goal_time
     reason, detail = run.end_reason, run.end_detail
     if not reason:
         if reached:
@@ -385,6 +422,7 @@ def build_result(run: Run, reached: bool, t_end: float, reason: str, detail: str
         end_reason=reason,
         end_detail=detail,
         planned_time=run.planned_time,
+        drive_time=run.schedule.time,
         trace=trace,
     )
 
@@ -396,7 +434,7 @@ def _finite_or_zero(v: float) -> float:
 def simulate(
     scene: Scene,
     path: Path,
-    robot: RobotParams = RobotParams(),
+    robot: RobotParams | None = None,
     sim: SimParams = SimParams(),
     pursuit: PursuitParams = PursuitParams(),
     recorder: Recorder | None = None,
@@ -408,7 +446,8 @@ def simulate(
     ----------
     scene : obstacles, bounds, clearance and speed law
     path : the planned path; the robot starts at rest at its start, facing along it
-    robot, sim, pursuit : parameters of the robot, the run and the controller
+    robot : the robot; None means ``scene.robot``
+    sim, pursuit : parameters of the run and of the controller
     recorder : optional; receives ``log_static`` once, ``log_steps`` per batch
         and ``log_event`` per event. The caller finishes or aborts it.
     progress : optional ``callable(fraction)``: the fraction (0..1) of the
@@ -417,8 +456,14 @@ def simulate(
     Returns
     -------
     SimResult
+
+    Raises
+    ------
+    SceneError : the scene's clearance is not above the robot's radius (exit 2)
     """
     wall0 = _time.perf_counter()
+    robot = scene.robot if robot is None else robot
+    check_robot_fits(scene, robot=robot)
     run = Run(scene, path, robot, sim, pursuit, recorder, progress)
     if recorder is not None:
         recorder.log_static(scene, path, robot.radius, run.planned_time)
@@ -428,6 +473,8 @@ def simulate(
         if run.steps % sub == 0 and not run.control():
             break
         run.physics_step()
+        if run.reached:
+            break
         if run.log.full:
             stop = run.flush()
     if not stop:

@@ -160,7 +160,8 @@ class SimResult:
     Attributes
     ----------
     reached_goal : bool
-    time : s, simulated time at the end of the run
+    time : s, simulated time at the end of the run; at the goal, the instant
+        the robot came to rest, located inside the last physics step
     distance : u, distance the body travelled
     collisions, rollovers, overspeeds, clearance_violations : counts of the
         corresponding events (an episode of consecutive flagged steps counts once)
@@ -172,6 +173,8 @@ class SimResult:
     end_reason : one of :data:`END_REASONS`
     end_detail : one line explaining the end
     planned_time : s, the path's time at the speed law (instant speed changes)
+    drive_time : s, the plan's time for this robot (:mod:`planner.profile`):
+        the schedule the controller follows, what a clean run should take
     trace : per-step series
     """
 
@@ -190,6 +193,7 @@ class SimResult:
     end_reason: str
     end_detail: str
     planned_time: float
+    drive_time: float
     trace: Trace = field(repr=False)
 
     @property
@@ -215,6 +219,7 @@ class SimResult:
             "end_detail": self.end_detail,
             "time": self.time,
             "planned_time": self.planned_time,
+            "drive_time": self.drive_time,
             "distance": self.distance,
             "collisions": self.collisions,
             "rollovers": self.rollovers,

@@ -25,6 +25,7 @@ from hypothesis import strategies as st
 
 from arcpath.planner import scene_io
 from arcpath.planner.errors import EXIT_INPUT, SceneError
+from arcpath.planner.robot import RobotParams
 from arcpath.planner.scene import CircleObstacle, PolygonObstacle, Scene
 from arcpath.planner.scene_io import load_scene, parse_scene, scene_from_dict, scene_to_toml
 from arcpath.planner.tolerances import MAX_COORDINATE
@@ -42,6 +43,13 @@ min_turn_radius = 1.0
 
 [speed]
 straight = 5.0
+
+[robot]
+radius = 1.5
+track_width = 3.0
+wheel_max_speed = 6.0
+wheel_max_accel = 15.0
+mass = 8.0
 
 [points]
 O = [1.0, 1.0]
@@ -120,8 +128,16 @@ def _assert_faithful(scene: Scene, data: dict, source: str) -> None:
     for key, default in (("straight", 5.0), ("turn_a", 10.0), ("turn_b", 0.1)):
         assert getattr(scene.speed, key) == _f(speed.get(key, default))
     assert scene.points == tuple((k, (_f(v[0]), _f(v[1]))) for k, v in data["points"].items())
-    assert len(scene.obstacles) == len(data["obstacles"])
-    for i, (ob, raw) in enumerate(zip(scene.obstacles, data["obstacles"]), start=1):
+    robot = data.get("robot", {})
+    defaults = RobotParams()
+    for key in ("radius", "track_width", "wheel_max_speed", "wheel_max_accel", "mass", "drive_force",
+                "drive_torque", "friction", "elasticity"):
+        assert getattr(scene.robot, key) == _f(robot.get(key, getattr(defaults, key)))
+    mass, radius = scene.robot.mass, scene.robot.radius
+    assert scene.robot.moment == _f(robot.get("moment", 0.5 * mass * radius**2))
+    obstacles = data.get("obstacles", [])  # no [[obstacles]] table: an empty floor
+    assert len(scene.obstacles) == len(obstacles)
+    for i, (ob, raw) in enumerate(zip(scene.obstacles, obstacles), start=1):
         assert ob.name == raw.get("name", f"obstacle {i}")
         if "polygon" in raw:
             assert isinstance(ob, PolygonObstacle)
@@ -320,6 +336,29 @@ def test_mutated_seed_scenes_load_faithfully_or_fail_in_one_line(budget):
     def run(data):
         text = to_toml(data)
         _expect_outcome(lambda: parse_scene(text, "seed.toml"), "seed.toml", tomllib.loads(text))
+
+    run()
+
+
+_ROBOT_KEYS = ("radius", "track_width", "wheel_max_speed", "wheel_max_accel", "mass", "moment", "drive_force",
+               "drive_torque", "friction", "elasticity")
+
+
+def test_robot_values_load_faithfully_or_fail_in_one_line(budget):
+    """Every ``[robot]`` field, given any value (or a hostile table), as text and as a dict."""
+
+    @budget(200)
+    @given(key=st.sampled_from(_ROBOT_KEYS + ("wheels",)), value=_special_numbers | toml_values,
+           whole=st.booleans())
+    def run(key, value, whole):
+        data = _copy(SMALL_DATA)
+        if whole:
+            data["robot"] = value
+        else:
+            data["robot"][key] = value
+        _expect_outcome(lambda: scene_from_dict(data, "dict"), "dict", data)
+        text = to_toml(data)
+        _expect_outcome(lambda: parse_scene(text, "robot.toml"), "robot.toml", tomllib.loads(text))
 
     run()
 

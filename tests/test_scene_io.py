@@ -9,7 +9,9 @@ import pytest
 from arcpath.planner import scene_io
 from arcpath.planner.errors import EXIT_INPUT, RouteError, SceneError
 from arcpath.planner.scene import CircleObstacle, PolygonObstacle, Scene, signed_area
+from arcpath.planner.robot import RobotParams
 from arcpath.planner.scene_io import (
+    check_robot_fits,
     check_route_point,
     load_scene,
     parse_scene,
@@ -164,6 +166,38 @@ def test_round_trip_awkward_values():
     assert back.bounds[1] == 0.1 + 0.2
 
 
+def test_a_floor_without_obstacles_loads():
+    # TOML cannot write an empty array of tables as [[obstacles]]: no table means no obstacles.
+    scene = parse_scene(HEAD + POINTS, "empty.toml")
+    assert scene.obstacles == ()
+    assert parse_scene(HEAD + "obstacles = []\n" + POINTS, "empty.toml") == scene
+
+
+def test_robot_table_is_read_and_round_trips():
+    text = GOOD.replace("[points]", "[robot]\nradius = 0.5\ntrack_width = 3\nwheel_max_speed = 6.5\n"
+                        "wheel_max_accel = 12\nmass = 4\n[points]")
+    scene = parse_scene(text, "robot.toml")
+    r = scene.robot
+    assert (r.radius, r.track_width, r.wheel_max_speed, r.wheel_max_accel, r.mass) == (0.5, 3.0, 6.5, 12.0, 4.0)
+    assert r.moment == pytest.approx(0.5 * 4.0 * 0.5**2)
+    assert (r.drive_force, r.friction) == (RobotParams().drive_force, RobotParams().friction)  # defaults
+    assert parse_scene(scene_to_toml(scene), "robot.toml") == scene
+    assert parse_scene(GOOD, "good.toml").robot == RobotParams()
+
+
+def test_a_clearance_not_above_the_robot_radius_is_refused_for_simulation_only():
+    text = GOOD.replace("[points]", "[robot]\nradius = 1\n[points]")  # GOOD's clearance is 1
+    scene = parse_scene(text, "tight.toml")  # planning may treat the robot as a point
+    with pytest.raises(SceneError) as err:
+        check_robot_fits(scene, "tight.toml")
+    assert str(err.value) == (
+        "tight.toml: clearance: 1 is not above robot.radius 1: the robot's footprint would reach the obstacles "
+        "(raise clearance or lower robot.radius to simulate)"
+    )
+    assert err.value.exit_code == 2
+    check_robot_fits(scene, "tight.toml", RobotParams(radius=0.99))  # a smaller robot fits
+
+
 def test_round_trip_empty_scene():
     scene = Scene(name="empty", bounds=(0, 0, 1, 1), clearance=0.5, min_turn_radius=0.0)
     back = parse_scene(scene_to_toml(scene))
@@ -186,7 +220,21 @@ BAD = [
     ("missing clearance", GOOD.replace("clearance = 1\n", ""), "clearance", "missing required field"),
     ("missing min_turn_radius", GOOD.replace("min_turn_radius = 1\n", ""), "min_turn_radius", "missing"),
     ("missing points", HEAD + SQUARE, "points", "missing required field"),
-    ("missing obstacles", HEAD + POINTS, "obstacles", "missing required field"),
+    ("robot not a table", HEAD + "robot = 2\n" + POINTS + SQUARE, "robot", "got 2"),
+    ("unknown robot key", GOOD.replace("[points]", "[robot]\nwheels = 4\n[points]"), "robot.wheels", "'wheels'"),
+    ("robot radius zero", GOOD.replace("[points]", "[robot]\nradius = 0\n[points]"), "robot.radius", "got 0"),
+    ("robot radius string", GOOD.replace("[points]", "[robot]\nradius = \"big\"\n[points]"), "robot.radius", "'big'"),
+    ("robot track nan", GOOD.replace("[points]", "[robot]\ntrack_width = nan\n[points]"), "robot.track_width", "nan"),
+    ("robot wheel speed negative", GOOD.replace("[points]", "[robot]\nwheel_max_speed = -7.5\n[points]"),
+     "robot.wheel_max_speed", "got -7.5"),
+    ("robot wheel accel inf", GOOD.replace("[points]", "[robot]\nwheel_max_accel = inf\n[points]"),
+     "robot.wheel_max_accel", "inf"),
+    ("robot wheel accel bool", GOOD.replace("[points]", "[robot]\nwheel_max_accel = true\n[points]"),
+     "robot.wheel_max_accel", "booleans"),
+    ("robot elasticity above 1", GOOD.replace("[points]", "[robot]\nelasticity = 1.5\n[points]"),
+     "robot.elasticity", "got 1.5"),
+    ("robot friction negative", GOOD.replace("[points]", "[robot]\nfriction = -1\n[points]"), "robot.friction", "got -1"),
+    ("robot mass huge", GOOD.replace("[points]", "[robot]\nmass = 1e300\n[points]"), "robot.mass", "1e+300"),
     ("vertex string", poly('[[40, 40], "a", [60, 60]]'), "obstacles[1].polygon[2]", "got 'a'"),
     ("vertex three numbers", poly("[[40, 40], [60, 40, 1], [60, 60]]"), "obstacles[1].polygon[2]", "[60, 40, 1]"),
     ("vertex boolean", poly("[[40, 40], [60, true], [60, 60]]"), "obstacles[1].polygon[2]", "[60, true]"),

@@ -13,6 +13,7 @@ import shapely
 from arcpath.controllers import PursuitParams, project_progress
 from arcpath.planner.geometry import Line, Path
 from arcpath.planner.scene import CircleObstacle, PolygonObstacle, Scene
+from arcpath.planner.profile import drive_time
 from arcpath.planner.speed import SpeedLaw, path_time
 from arcpath.planner.tolerances import SPEED_TOL
 from arcpath.sim import STEP_KEYS, RobotParams, SimParams, simulate
@@ -264,6 +265,8 @@ def test_hand_made_paths_run_clean(clean_runs, name):
     assert r.planned_time == pytest.approx(path_time(path, LAW))
     assert abs(r.time - r.planned_time) <= 0.02 * r.planned_time
     assert r.time > r.planned_time  # starting from rest and stopping cost time
+    assert r.drive_time == pytest.approx(drive_time(path, LAW, RobotParams()))
+    assert abs(r.time / r.drive_time - 1.0) <= 5e-3  # the run takes what the plan's schedule says
     assert math.hypot(r.trace.x[-1] - path.end[0], r.trace.y[-1] - path.end[1]) <= PursuitParams().goal_tolerance
 
 
@@ -273,9 +276,9 @@ def test_radius_10_arcs_are_tracked_within_0_2_at_their_speed_limit(clean_runs, 
     on_arc = _arc_mask(r.trace, path, 10.0)
     assert on_arc.sum() > 100
     assert r.trace.cross_track_error[on_arc].max() <= 0.2
-    # Driven at the arc's limit (less the 1% margin), never above it.
+    # Driven at the arc's limit v(10) = 2.5 u/s (the plan's schedule), never above it.
     steady = on_arc & (r.trace.turn_radius < 10.5)
-    assert np.median(r.trace.speed[steady]) == pytest.approx(2.5 * 0.99, rel=2e-3)
+    assert np.median(r.trace.speed[steady]) == pytest.approx(2.5, rel=2e-3)
     assert (r.trace.speed[on_arc] <= r.trace.speed_limit[on_arc] + SPEED_TOL).all()
 
 
@@ -300,7 +303,8 @@ def test_trace_is_consistent(clean_runs):
     tr = r.trace
     assert len(tr) == r.steps
     assert np.diff(tr.t) == pytest.approx(np.full(len(tr) - 1, 1.0 / 240.0))
-    assert tr.t[-1] == pytest.approx(r.time)
+    # The goal's instant is located inside the last physics step (the wheels' stop).
+    assert tr.t[-1] - 1.0 / 240.0 <= r.time <= tr.t[-1] + 1e-12
     assert r.distance == pytest.approx(np.hypot(np.diff(tr.x), np.diff(tr.y)).sum(), abs=0.1)
     assert r.distance == pytest.approx(_one_arc().length, abs=0.2)
     assert (np.abs(tr.wheel_left) <= RobotParams().wheel_max_speed).all()
@@ -379,11 +383,23 @@ def test_path_cutting_the_clearance_is_flagged():
     assert not r.clean
 
 
-def test_wheels_far_too_slow_end_with_a_time_fault():
-    r = simulate(EMPTY, _one_arc(), robot=RobotParams(wheel_max_speed=0.5))
+def test_a_run_longer_than_its_time_limit_ends_with_a_time_fault():
+    r = simulate(EMPTY, _one_arc(), sim=SimParams(time_limit=20.0))
     assert r.end_reason == END_TIME_LIMIT and not r.reached_goal
-    assert r.time == pytest.approx(1.5 * r.planned_time + 20.0, abs=1.0 / 240.0)
+    assert r.time == pytest.approx(20.0, abs=1.0 / 240.0)
     assert r.events[-1].kind == "fault"
+
+
+def test_wheels_slower_than_the_speed_law_cap_the_plan_and_the_run():
+    # v0 = 5 u/s but the wheels top out at 0.5 u/s: the plan's drive time is for 0.5 u/s
+    # (the outer wheel's limit on the arc), and the run takes that time, clean.
+    slow = RobotParams(wheel_max_speed=0.5)
+    path = _one_arc()
+    expected = drive_time(path, LAW, slow)
+    r = simulate(EMPTY, path, robot=slow)
+    assert r.clean and r.end_reason == END_GOAL
+    assert r.time == pytest.approx(expected, rel=5e-3)
+    assert expected > path.length / 0.5  # slower than the wheels' top speed throughout
     assert r.trace.speed.max() <= 0.5 + 1e-9
 
 

@@ -1,0 +1,96 @@
+"""How close the physics run comes to the plan's ``drive_time``.
+
+For each task: plan (shortest, or fastest where named), compute the exact
+drive-time profile (:func:`arcpath.planner.profile.drive_profile`) and
+simulate the robot driving it (:func:`arcpath.sim.run.simulate`). Prints
+``sim time / drive_time - 1`` per task and the largest ``|...|`` of each
+group, against the goals: 0.2 % on the five seed tasks, 0.5 % on random
+floors, floors with slow arcs and short legs. For comparison it also prints
+the same ratio against the paper's ``time`` (instant speed changes).
+
+The random floors are :func:`arcpath.planner.generate.random_scene` with
+fixed seeds (reproducible); "slow arcs" lower the clearance and the turning
+radius to 9 u, where ``v(9) = 0.65 u/s``; "short legs" drive from a floor's
+``O`` to a point 0.5-5 u away.
+
+Run: ``.venv/bin/python bench/drive_time.py [--floors 4]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+if str(REPO) not in sys.path:  # run as a script from anywhere
+    sys.path.insert(0, str(REPO))
+
+__all__ = ["GOALS", "main", "tasks"]
+
+#: Goal on |sim / drive_time - 1| per group.
+GOALS = {"seed": 0.002, "random": 0.005, "slow arcs": 0.005, "short legs": 0.005}
+
+_SEED_TASKS = (
+    (("O", "A"), "length"),
+    (("O", "B"), "length"),
+    (("O", "C"), "length"),
+    (("O", "A", "B", "C", "O"), "length"),
+    (("O", "A"), "time"),
+)
+
+
+def tasks(floors: int):
+    """(group, scene, labels, points, objective) for every task of the benchmark."""
+    from arcpath.planner.generate import RandomSceneParams, random_scene
+    from arcpath.planner.scene_io import load_scene
+    from arcpath.scenes import bundled_scene_path
+
+    seed = load_scene(bundled_scene_path())
+    for labels, objective in _SEED_TASKS:
+        yield "seed", seed, labels, [seed.point(p) for p in labels], objective
+    for k in range(floors):
+        floor = random_scene(RandomSceneParams(obstacles=12, seed=k, size=300.0))
+        for labels in (("O", "A"), ("B", "C")):
+            yield "random", floor, labels, [floor.point(p) for p in labels], "length"
+        slow = random_scene(RandomSceneParams(obstacles=12, seed=100 + k, size=300.0, clearance=9.0,
+                                              min_turn_radius=9.0))
+        yield "slow arcs", slow, ("O", "A"), [slow.point("O"), slow.point("A")], "length"
+        ox, oy = floor.point("O")
+        d = (0.5, 1.0, 2.6, 5.0)[k % 4]
+        yield "short legs", floor, ("O", f"+{d}"), [(ox, oy), (ox + d * 0.6, oy + d * 0.8)], "length"
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--floors", type=int, default=4, help="random floors per group (default 4)")
+    args = ap.parse_args(argv)
+
+    from arcpath.planner.plan import Planner
+    from arcpath.planner.profile import drive_time
+    from arcpath.sim.run import simulate
+
+    worst: dict[str, float] = {}
+    print(f"{'group':10s} {'scene':16s} {'route':12s} {'obj':6s} {'time':>9s} {'drive':>9s} {'sim':>9s} "
+          f"{'sim/drive-1':>11s} {'sim/time-1':>10s}  end")
+    for group, scene, labels, points, objective in tasks(args.floors):
+        plan = Planner(scene).plan(points, labels=labels, objective=objective)
+        dt = drive_time(plan.path, scene.speed, scene.robot)
+        run = simulate(scene, plan.path)
+        err = run.time / dt - 1.0 if run.reached_goal else math.inf
+        worst[group] = max(worst.get(group, 0.0), abs(err))
+        print(f"{group:10s} {scene.name:16s} {'-'.join(labels):12s} {objective:6s} {plan.time:9.3f} {dt:9.3f} "
+              f"{run.time:9.3f} {100 * err:+10.3f}% {100 * (run.time / plan.time - 1):+9.2f}%  "
+              f"{run.end_reason}{'' if run.clean else ' (not clean)'}")
+    print()
+    for group, w in worst.items():
+        goal = GOALS[group]
+        print(f"{group:10s} max |sim/drive_time - 1| = {100 * w:.3f} %  (goal {100 * goal:.1f} %: "
+              f"{'met' if w <= goal else 'NOT met'})")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

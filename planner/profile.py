@@ -1,0 +1,217 @@
+"""The robot's time along a line–arc path: an exact forward–backward speed profile.
+
+``drive_time`` is the time the robot of :mod:`planner.robot` takes to drive a
+path from rest to rest under the scene's speed law (the time-optimal path
+parameterisation, TOPP, on a line–arc path). Along the path the speed ``v(s)``
+is bounded above by
+
+* ``min(v0, w)`` on a line (``v0`` the speed law's straight speed, ``w`` the
+  wheels' top speed), and
+* ``min(v(rho), w / (1 + b / (2 rho)))`` on an arc of radius ``rho`` (the
+  outer wheel's speed, ``b`` the track width),
+
+and its rate of change by ``a_w`` on a line and ``a_w / (1 + b / (2 rho))`` on
+an arc (``a_w`` the wheel acceleration). Every bound is constant on a
+segment, so the profile is exact in closed form: a forward pass from rest
+(``v^2`` grows linearly at ``2 a`` per u of arc length), a backward pass from
+rest at the end, and the least of the two and the cap on each segment. Each
+segment becomes at most three :class:`ProfilePiece` s of constant
+acceleration (accelerate, cruise, brake); a piece of length ``d`` from
+``v_a`` to ``v_b`` takes ``2 d / (v_a + v_b)``. No sampling.
+
+Everything here is pure: :func:`drive_profile` returns a
+:class:`DriveProfile` whose queries (speed and time at an arc length, arc
+length, speed and position at a time) are closed form too.
+
+Units: u, s, u/s, u/s^2.
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+from dataclasses import dataclass
+
+from .geometry import Arc, Path, Point
+from .robot import RobotParams
+from .speed import SpeedLaw
+
+__all__ = ["DriveProfile", "ProfilePiece", "SegmentLimit", "drive_profile", "drive_time", "segment_limits"]
+
+
+@dataclass(frozen=True, slots=True)
+class SegmentLimit:
+    """The bounds on one segment: top speed ``speed`` (u/s) and acceleration ``accel`` (u/s^2)."""
+
+    speed: float
+    accel: float
+
+
+@dataclass(frozen=True, slots=True)
+class ProfilePiece:
+    """A stretch of constant acceleration.
+
+    Attributes
+    ----------
+    s0, s1 : u, arc lengths where it begins and ends
+    t0, t1 : s, times where it begins and ends
+    v0, v1 : u/s, speeds at its ends
+    accel : u/s^2, ``(v1^2 - v0^2) / (2 (s1 - s0))``: the segment's bound, 0 or minus the bound
+    """
+
+    s0: float
+    s1: float
+    t0: float
+    t1: float
+    v0: float
+    v1: float
+    accel: float
+
+    def speed_at(self, s: float) -> float:
+        """Speed (u/s) at arc length ``s`` (u) inside the piece."""
+        v2 = self.v0 * self.v0 + 2.0 * self.accel * (s - self.s0)
+        return math.sqrt(max(v2, 0.0))
+
+    def time_at(self, s: float) -> float:
+        """Time (s) at arc length ``s`` (u) inside the piece."""
+        v = self.speed_at(s)
+        total = self.v0 + v
+        return self.t0 if total <= 0.0 else self.t0 + 2.0 * (s - self.s0) / total
+
+    def progress_at(self, t: float) -> float:
+        """Arc length (u) at time ``t`` (s) inside the piece."""
+        dt = t - self.t0
+        return min(self.s0 + self.v0 * dt + 0.5 * self.accel * dt * dt, self.s1)
+
+    def speed_at_time(self, t: float) -> float:
+        """Speed (u/s) at time ``t`` (s) inside the piece."""
+        return max(self.v0 + self.accel * (t - self.t0), 0.0)
+
+
+def segment_limits(path: Path, law: SpeedLaw, robot: RobotParams) -> list[SegmentLimit]:
+    """The speed and acceleration bounds of each segment of ``path`` (module docstring)."""
+    out = []
+    for seg in path.segments:
+        if isinstance(seg, Arc):
+            rho = seg.radius
+            out.append(SegmentLimit(min(float(law.turn_limit(rho)), robot.speed_cap(rho)), robot.accel_cap(rho)))
+        else:
+            out.append(SegmentLimit(min(law.straight, robot.speed_cap()), robot.accel_cap()))
+    return out
+
+
+def _segment_pieces(
+    s0: float, length: float, cap: float, accel: float, v_in: float, v_out: float
+) -> list[tuple[float, float, float, float, int]]:
+    """Pieces (s_a, s_b, v_a, v_b, sign) of one segment: the least of the cap,
+    the forward bound ``sqrt(v_in^2 + 2 a x)`` and the backward bound
+    ``sqrt(v_out^2 + 2 a (length - x))`` (``v_in, v_out <= cap``); ``sign``
+    is +1 accelerating, 0 cruising, -1 braking."""
+    two_a = 2.0 * accel
+    c2, e2, x2 = cap * cap, v_in * v_in, v_out * v_out
+    reach = (c2 - e2) / two_a  # where the forward bound meets the cap
+    leave = length - (c2 - x2) / two_a  # where the backward bound leaves it
+    if reach <= leave:
+        cuts = [(0.0, reach, v_in, cap, 1), (reach, leave, cap, cap, 0), (leave, length, cap, v_out, -1)]
+    else:
+        cross = min(max(0.5 * length + (x2 - e2) / (2.0 * two_a), 0.0), length)
+        v_top = math.sqrt(max(min(e2 + two_a * cross, x2 + two_a * (length - cross), c2), 0.0))
+        cuts = [(0.0, cross, v_in, v_top, 1), (cross, length, v_top, v_out, -1)]
+    out = [(s0 + a, s0 + b, va, vb, sign) for a, b, va, vb, sign in cuts]
+    return [c for c in out if c[1] > c[0]]
+
+
+@dataclass(frozen=True, slots=True)
+class DriveProfile:
+    """The time-optimal speed profile of a path, from rest to rest.
+
+    Attributes
+    ----------
+    path : the path
+    pieces : the constant-acceleration pieces, in order, covering ``[0, length]``
+    length : u
+    time : s, the ``drive_time``
+    """
+
+    path: Path
+    pieces: tuple[ProfilePiece, ...]
+    length: float
+    time: float
+
+    def _piece_at_s(self, s: float) -> ProfilePiece:
+        starts = [p.s0 for p in self.pieces]
+        i = max(bisect.bisect_right(starts, s) - 1, 0)
+        return self.pieces[min(i, len(self.pieces) - 1)]
+
+    def _piece_at_t(self, t: float) -> ProfilePiece:
+        starts = [p.t0 for p in self.pieces]
+        i = max(bisect.bisect_right(starts, t) - 1, 0)
+        return self.pieces[min(i, len(self.pieces) - 1)]
+
+    def speed_at(self, s: float) -> float:
+        """Planned speed (u/s) at arc length ``s`` (u); 0 outside the path."""
+        if not self.pieces or s <= 0.0 or s >= self.length:
+            return 0.0
+        return self._piece_at_s(s).speed_at(s)
+
+    def time_at(self, s: float) -> float:
+        """Planned time (s) at which the robot passes arc length ``s`` (u), clamped to the path."""
+        if not self.pieces or s <= 0.0:
+            return 0.0
+        if s >= self.length:
+            return self.time
+        return self._piece_at_s(s).time_at(s)
+
+    def progress_at(self, t: float) -> float:
+        """Planned arc length (u) at time ``t`` (s): 0 before the start, ``length`` after the end."""
+        if not self.pieces or t <= 0.0:
+            return 0.0
+        if t >= self.time:
+            return self.length
+        return self._piece_at_t(t).progress_at(t)
+
+    def speed_at_time(self, t: float) -> float:
+        """Planned speed (u/s) at time ``t`` (s); 0 before the start and after the end."""
+        if not self.pieces or t <= 0.0 or t >= self.time:
+            return 0.0
+        return self._piece_at_t(t).speed_at_time(t)
+
+    def point_at(self, t: float) -> Point:
+        """Planned position (u) at time ``t`` (s): the start before it, the end after it."""
+        return self.path.point_at(self.progress_at(t))
+
+
+def drive_profile(path: Path, law: SpeedLaw, robot: RobotParams) -> DriveProfile:
+    """The exact time-optimal profile of ``path`` for ``robot`` under ``law``, rest to rest."""
+    limits = segment_limits(path, law, robot)
+    segs = [(s0, seg.length, lim) for seg, s0, lim in zip(path.segments, path.segment_starts, limits) if seg.length > 0]
+    n = len(segs)
+    # Forward pass: the speed reachable from rest at each segment's start.
+    v_in = [0.0] * n
+    v = 0.0
+    for i, (_, length, lim) in enumerate(segs):
+        v_in[i] = v = min(v, lim.speed)
+        v = min(math.sqrt(v * v + 2.0 * lim.accel * length), lim.speed)
+    # Backward pass: the speed from which each segment's end can still brake to rest at the path's end.
+    v_out = [0.0] * n
+    v = 0.0
+    for i in range(n - 1, -1, -1):
+        _, length, lim = segs[i]
+        v_out[i] = v = min(v, lim.speed)
+        v = min(math.sqrt(v * v + 2.0 * lim.accel * length), lim.speed)
+    pieces: list[ProfilePiece] = []
+    t = 0.0
+    for i, (s0, length, lim) in enumerate(segs):
+        # Continuity at the joint: the speed entering a segment is the least of both passes there.
+        entry = min(v_in[i], v_out[i - 1]) if i else 0.0
+        exit_ = min(v_out[i], v_in[i + 1]) if i + 1 < n else 0.0
+        for sa, sb, va, vb, sign in _segment_pieces(s0, length, lim.speed, lim.accel, entry, exit_):
+            dt = 2.0 * (sb - sa) / (va + vb)
+            pieces.append(ProfilePiece(sa, sb, t, t + dt, va, vb, sign * lim.accel))
+            t += dt
+    return DriveProfile(path, tuple(pieces), path.length, t)
+
+
+def drive_time(path: Path, law: SpeedLaw, robot: RobotParams) -> float:
+    """Time (s) ``robot`` takes to drive ``path`` from rest to rest (:func:`drive_profile`)."""
+    return drive_profile(path, law, robot).time
