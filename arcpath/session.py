@@ -163,6 +163,31 @@ class TaskResult:
         return self.sim.clean
 
     @property
+    def reached_goal(self) -> bool:
+        """The robot came to rest at the goal."""
+        return self.sim.reached_goal
+
+    @property
+    def collisions(self) -> int:
+        """Contact episodes with an obstacle or the floor's edge."""
+        return self.sim.collisions
+
+    @property
+    def rollovers(self) -> int:
+        """Episodes of turning faster than v(rho) allows."""
+        return self.sim.rollovers
+
+    @property
+    def min_clearance(self) -> float:
+        """Least distance (u) from the robot's centre to any obstacle over the run."""
+        return self.sim.min_clearance
+
+    @property
+    def time(self) -> float:
+        """Simulated time (s) at the end of the run."""
+        return self.sim.time
+
+    @property
     def time_difference(self) -> float:
         """(simulated time - planned time) / planned time, dimensionless (nan if the plan takes 0 s)."""
         planned = self.plan.time
@@ -212,22 +237,7 @@ class TaskResult:
                 "route": list(self.plan.route),
                 "objective": self.plan.objective,
                 "planned": {"length": self.plan.length, "time": self.plan.time},
-                "sim": {
-                    "reached_goal": r.reached_goal,
-                    "clean": r.clean,
-                    "end_reason": r.end_reason,
-                    "end_detail": r.end_detail,
-                    "time": r.time,
-                    "distance": r.distance,
-                    "collisions": r.collisions,
-                    "rollovers": r.rollovers,
-                    "overspeeds": r.overspeeds,
-                    "clearance_violations": r.clearance_violations,
-                    "min_clearance": r.min_clearance,
-                    "max_tracking_error": r.max_tracking_error,
-                    "steps": r.steps,
-                    "wall_time": r.wall_time,
-                },
+                "sim": {**{k: v for k, v in r.summary().items() if k != "planned_time"}, "clean": r.clean},
                 "events": events,
                 "rrd": str(self.recording) if self.recording is not None else None,
             }
