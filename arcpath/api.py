@@ -140,7 +140,7 @@ def simulate(
     plan : from :func:`plan`
     rrd : where to write a Rerun recording of the run, or None for none
     robot, sim, pursuit : the robot body, the simulation and the controller
-        (defaults: :class:`RobotParams`, :class:`SimParams`, :class:`PursuitParams`)
+        (defaults: the scene's ``[robot]``, :class:`SimParams`, :class:`PursuitParams`)
     progress : optional ``callable(fraction)``, 0..1 of the path driven
 
     Returns
@@ -155,13 +155,13 @@ def simulate(
     """
     from arcpath.controllers.params import PursuitParams
     from arcpath.session import simulate_plan
-    from arcpath.sim.params import RobotParams, SimParams
+    from arcpath.sim.params import SimParams
 
     return simulate_plan(
         plan,
         rrd_path=rrd,
         progress=progress,
         sim_params=sim if sim is not None else SimParams(),
-        robot=robot if robot is not None else RobotParams(),
+        robot=robot,
         pursuit=pursuit if pursuit is not None else PursuitParams(),
     )

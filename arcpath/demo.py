@@ -514,7 +514,7 @@ def run_demo(
     progress: Callable[[str, float], None] | None = None,
     tasks: TaskList | Sequence[DemoTask] | None = None,
     sim_params: SimParams = SimParams(),
-    robot: RobotParams = RobotParams(),
+    robot: RobotParams | None = None,
     pursuit: PursuitParams = PursuitParams(),
 ) -> DemoReport:
     """Plan, simulate, record and draw each task; write ``results.md`` and ``results.json``.

@@ -29,9 +29,10 @@ from arcpath.planner.errors import EXIT_INPUT, ArcpathError
 from arcpath.planner.geometry import Point
 from arcpath.planner.plan import Planner, PlanResult
 from arcpath.planner.scene import Scene
+from arcpath.planner.scene_io import check_robot_fits
 
 from arcpath.sim.params import RobotParams, SimParams
-from arcpath.sim.run import simulate
+from arcpath.sim.run import simulate, time_limit
 from arcpath.sim.types import END_GOAL, SimResult
 
 __all__ = [
@@ -65,7 +66,7 @@ _RECORDING_BASE_BYTES = 1 << 20
 def recording_budget(plan: PlanResult, sim: SimParams = SimParams()) -> int:
     """The most bytes the recording of ``plan`` can take: every physics step
     up to the run's time limit, at :data:`RECORDING_BYTES_PER_STEP`."""
-    limit = sim.time_limit if sim.time_limit is not None else sim.time_limit_factor * plan.time + sim.time_limit_slack
+    limit = time_limit(sim, plan.drive_time)
     return _RECORDING_BASE_BYTES + RECORDING_BYTES_PER_STEP * math.ceil(limit / sim.dt)
 
 
@@ -189,9 +190,14 @@ class TaskResult:
 
     @property
     def time_difference(self) -> float:
-        """(simulated time - planned time) / planned time, dimensionless (nan if the plan takes 0 s)."""
-        planned = self.plan.time
-        return (self.sim.time - planned) / planned if planned > 0 else math.nan
+        """(simulated time - drive time) / drive time, dimensionless: how far the run
+        is from the plan's time for this robot (:attr:`PlanResult.drive_time`).
+        nan when the run did not reach the goal (a stopped run has no time to
+        compare) or the plan takes 0 s."""
+        planned = self.plan.drive_time
+        if not self.sim.reached_goal or not planned > 0:
+            return math.nan
+        return (self.sim.time - planned) / planned
 
     @property
     def realtime_factor(self) -> float:
@@ -236,8 +242,11 @@ class TaskResult:
                 "scene": self.plan.scene.name,
                 "route": list(self.plan.route),
                 "objective": self.plan.objective,
-                "planned": {"length": self.plan.length, "time": self.plan.time},
-                "sim": {**{k: v for k, v in r.summary().items() if k != "planned_time"}, "clean": r.clean},
+                "planned": {"length": self.plan.length, "time": self.plan.time, "drive_time": self.plan.drive_time},
+                "sim": {
+                    **{k: v for k, v in r.summary().items() if k not in ("planned_time", "drive_time")},
+                    "clean": r.clean,
+                },
                 "events": events,
                 "rrd": str(self.recording) if self.recording is not None else None,
             }
@@ -248,14 +257,14 @@ class TaskResult:
         p, r = self.plan, self.sim
         scene = p.scene
         diff = self.time_difference
-        diff_text = f" ({100.0 * diff:+.2f} %)" if math.isfinite(diff) else ""
+        diff_text = f" ({100.0 * diff:+.2f} % vs drive time)" if math.isfinite(diff) else " (— vs drive time)"
         outcome = "goal reached" if r.reached_goal else f"stopped: {r.end_reason}"
         clearance = f"{r.min_clearance:.3f} u" if math.isfinite(r.min_clearance) else "n/a (no obstacles)"
         rtf = self.realtime_factor
         rtf_text = f"{rtf:.0f}x real time" if math.isfinite(rtf) else "faster than measurable"
         lines = [
             f"scene {scene.name}: {' -> '.join(p.route)} (objective: {p.objective})",
-            f"  planned    length {p.length:10.4f} u   time {p.time:9.3f} s",
+            f"  planned    length {p.length:10.4f} u   time {p.time:9.3f} s   drive time {p.drive_time:9.3f} s",
             f"  simulated  driven {r.distance:10.4f} u   time {r.time:9.3f} s{diff_text}, {outcome}",
             (
                 f"  min clearance {clearance} (required {scene.clearance:g} u), "
@@ -360,7 +369,7 @@ def simulate_plan(
     rrd_path: str | os.PathLike | None = None,
     progress: Callable[[float], None] | None = None,
     sim_params: SimParams = SimParams(),
-    robot: RobotParams = RobotParams(),
+    robot: RobotParams | None = None,
     pursuit: PursuitParams = PursuitParams(),
     recording_params: Any = None,
 ) -> TaskResult:
@@ -384,6 +393,7 @@ def simulate_plan(
         aborted; its ``partial_recording`` attribute names the partial file
     """
     wall0 = _time.perf_counter()
+    check_robot_fits(plan.scene, robot=robot)  # before any recording is opened
     recorder = guarded = None
     if rrd_path is not None:
         rrd_path = check_recording_path(rrd_path, recording_budget(plan, sim_params))
@@ -423,7 +433,7 @@ def run_task(
     rrd_path: str | os.PathLike | None = None,
     progress: Callable[[float], None] | None = None,
     sim_params: SimParams = SimParams(),
-    robot: RobotParams = RobotParams(),
+    robot: RobotParams | None = None,
     pursuit: PursuitParams = PursuitParams(),
     planner: Planner | None = None,
     recording_params: Any = None,

@@ -53,7 +53,7 @@ def tasks(floors: int):
         yield "seed", seed, labels, [seed.point(p) for p in labels], objective
     for k in range(floors):
         floor = random_scene(RandomSceneParams(obstacles=12, seed=k, size=300.0))
-        for labels in (("O", "A"), ("B", "C")):
+        for labels in (("O", "Z"), ("B", "C")):
             yield "random", floor, labels, [floor.point(p) for p in labels], "length"
         slow = random_scene(RandomSceneParams(obstacles=12, seed=100 + k, size=300.0, clearance=9.0,
                                               min_turn_radius=9.0))

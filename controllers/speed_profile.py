@@ -140,17 +140,19 @@ def scheduled_speed(
     moving at ``velocity`` (u/s).
 
     The progress is taken ``params.schedule_lag`` (s) ahead, ``s + velocity * lag``.
-
     The schedule's speed ``params.schedule_lead`` (s) after the time it
-    passes ``s``: from rest this is the speed one controller period of full
+    passes there: from rest this is the speed one controller period of full
     acceleration ahead, so the robot starts; on a cruise it is the cruise
-    speed; before an arc or the goal it brakes as the schedule does. Near the
-    end it is at least ``min(creep_speed, sqrt(2 goal_decel (d - goal_tolerance / 2)))``
-    for the distance ``d`` (u) still to go, so a robot that falls short of
-    the schedule's stop still creeps into the goal, and one that arrives on
+    speed; before an arc or the goal it brakes as the schedule does. Once the
+    schedule has stopped (the robot short of the end) it is
+    ``min(creep_speed, sqrt(2 goal_decel (d - goal_tolerance / 2)))`` for the
+    distance ``d`` (u) still to go, so a robot that falls short of the
+    schedule's stop still creeps into the goal, and one that arrives on
     schedule is not pushed past the end.
     """
     s = s + max(velocity, 0.0) * params.schedule_lag
-    v = schedule.speed_at_time(schedule.time_at(s) + params.schedule_lead)
+    t = schedule.time_at(s) + params.schedule_lead
+    if t < schedule.time:
+        return schedule.speed_at_time(t)
     d = max(schedule.length - s - 0.5 * params.goal_tolerance, 0.0)
-    return max(v, min(params.creep_speed, math.sqrt(2.0 * params.goal_decel * d)))
+    return min(params.creep_speed, math.sqrt(2.0 * params.goal_decel * d))

@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING
 from .errors import PathCheckError, UnsupportedError
 from .geometry import Arc, Path, Point, Segment
 from .graph import TangentGraph
+from .profile import drive_time
 from .route import RouteParams, graph_for, plan_path
 from .scene import Scene
 from .speed import path_time
@@ -19,9 +20,15 @@ from .speed import path_time
 if TYPE_CHECKING:
     from .aco import AcoParams, AcoResult
 
-__all__ = ["METHODS", "OBJECTIVES", "PlanResult", "Planner", "path_time", "plan_route", "segment_table"]
+__all__ = ["DRIVE_TIME_CANDIDATES", "METHODS", "OBJECTIVES", "PlanResult", "Planner", "path_time", "plan_route", "segment_table"]
 
-OBJECTIVES = ("length", "time")
+#: What a plan minimises: its length, its paper ``time`` (instant speed
+#: changes), or its ``drive_time`` for the scene's robot (:mod:`planner.profile`).
+OBJECTIVES = ("length", "time", "drive-time")
+
+#: The searches whose geometries ``drive-time`` compares (``drive_time`` is not
+#: a sum over the graph's edges: acceleration couples neighbouring segments).
+DRIVE_TIME_CANDIDATES = ("length", "time")
 
 #: How a route is chosen: the exact search, or the ant colony (:mod:`planner.aco`).
 METHODS = ("exact", "aco")
@@ -59,10 +66,12 @@ class PlanResult:
     ----------
     route : labels of the route points
     points : their coordinates (u)
-    objective : ``"length"`` or ``"time"``
+    objective : one of :data:`OBJECTIVES`
     path : the line–arc path
     length : u
-    time : s, at the scene's speed law
+    time : s, at the scene's speed law with instant speed changes (the paper's model)
+    drive_time : s, for the scene's robot from rest to rest: wheel top speed
+        and acceleration honoured (:func:`planner.profile.drive_time`)
     aco : for ``method="aco"``, the colony's best route and convergence
         (:class:`planner.aco.AcoResult`); None for the exact method
     """
@@ -74,6 +83,7 @@ class PlanResult:
     path: Path
     length: float
     time: float
+    drive_time: float
     aco: AcoResult | None = field(default=None, repr=False)
 
     @property
@@ -89,6 +99,7 @@ class PlanResult:
             "objective": self.objective,
             "length": self.length,
             "time": self.time,
+            "drive_time": self.drive_time,
             "segments": segment_table(self.path, self.scene),
             **({"aco": self.aco.to_json()} if self.aco is not None else {}),
         }
@@ -132,11 +143,26 @@ class Planner:
         if len(points) < 2:
             raise UnsupportedError("a route needs at least two points")
         labels = tuple(labels) if labels is not None else tuple(f"{p[0]:g},{p[1]:g}" for p in points)
-        path, aco = self._search(points, objective, method, aco_params)
-        result = PlanResult(self.scene, labels, points, objective, path, path.length, path_time(path, self.scene.speed), aco)
+        path, aco = self._best(points, objective, method, aco_params)
+        scene = self.scene
+        result = PlanResult(scene, labels, points, objective, path, path.length, path_time(path, scene.speed),
+                            drive_time(path, scene.speed, scene.robot), aco)
         if check:
             verify(result)
         return result
+
+    def _best(
+        self, points: tuple[Point, ...], objective: str, method: str, aco_params: AcoParams | None
+    ) -> tuple[Path, AcoResult | None]:
+        """The searched path for ``objective``; for ``drive-time`` the candidate
+        of :data:`DRIVE_TIME_CANDIDATES` with the least drive time (ties: the first)."""
+        if objective != "drive-time":
+            return self._search(points, objective, method, aco_params)
+        if method != "exact":
+            raise UnsupportedError("objective drive-time works with the exact method only")
+        scene = self.scene
+        found = [self._search(points, obj, method, aco_params) for obj in DRIVE_TIME_CANDIDATES]
+        return min(found, key=lambda item: drive_time(item[0], scene.speed, scene.robot))
 
     def _search(
         self, points: tuple[Point, ...], objective: str, method: str, aco_params: AcoParams | None
@@ -182,7 +208,9 @@ def plan_route(
     scene : the world
     points : route points, start first
     labels : names for the points (defaults to their coordinates)
-    objective : ``"length"`` (shortest) or ``"time"`` (fastest at the speed law)
+    objective : ``"length"`` (shortest), ``"time"`` (fastest at the speed law,
+        speed changes instantaneous) or ``"drive-time"`` (of the shortest and
+        the fastest geometry, the one the scene's robot drives in less time)
     check : run the independent checker and raise :class:`PathCheckError` if it fails
     method : ``"exact"`` (the exact search) or ``"aco"`` (the ant colony picks
         the route; the JSON gains an ``"aco"`` block with its convergence)

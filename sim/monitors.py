@@ -18,6 +18,7 @@ import numpy as np
 import shapely
 
 from arcpath.planner.geometry import Arc, Line, Path
+from arcpath.planner.profile import DriveProfile
 from arcpath.planner.scene import CircleObstacle, PolygonObstacle, Scene
 from arcpath.planner.speed import SpeedLaw
 from arcpath.planner.tolerances import SPEED_TOL
@@ -332,19 +333,26 @@ class TrackingMonitor:
 
 
 class StallMonitor:
-    """Flags a robot stuck in place: its progress (u) along the path grows by
-    less than ``distance`` (u) in ``duration`` (s)."""
+    """Flags a robot that falls behind the plan's drive profile.
 
-    def __init__(self, duration: float, distance: float) -> None:
-        self.duration = duration
-        self.distance = distance
-        self._ref_t = 0.0
-        self._ref_s = 0.0
+    At time ``t`` (s) with progress ``s`` (u) the robot is
+    ``t - schedule.time_at(s)`` (s) behind its schedule (the time the profile
+    passes ``s``). More than ``allowance`` (s) behind is a stall: the robot is
+    stuck, or cannot follow its plan. A robot on schedule is never flagged,
+    however slowly the schedule moves (arcs at a fraction of a u/s).
+    """
+
+    def __init__(self, schedule: DriveProfile, allowance: float) -> None:
+        self.schedule = schedule
+        self.allowance = allowance
+
+    def lag(self, t: float, s: float) -> float:
+        """How far (s) the robot at progress ``s`` (u) at time ``t`` (s) is behind the schedule."""
+        return t - self.schedule.time_at(s)
 
     def update(self, t: float, s: float) -> str | None:
         """Progress ``s`` (u) at time ``t`` (s); a one-line finding when stalled, else None."""
-        if s > self._ref_s + self.distance:
-            self._ref_t, self._ref_s = t, s
-        elif t - self._ref_t >= self.duration:
-            return f"no progress for {self.duration:g} s"
+        behind = self.lag(t, s)
+        if behind > self.allowance:
+            return f"{behind:.3g} s behind the plan's drive profile (allowed {self.allowance:g} s)"
         return None

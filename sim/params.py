@@ -45,9 +45,9 @@ class SimParams:
         (curvature unchanged) before they reach the wheels: 1 normally; above
         1 in tests that show the rollover monitor firing.
     stall_time : s
-    stall_distance : u
-        The run ends (stalled) when the progress along the path grows by less
-        than ``stall_distance`` in ``stall_time``: the robot is stuck.
+        The run ends (stalled) when the robot falls more than this behind the
+        plan's drive profile (:class:`~sim.monitors.StallMonitor`): it is stuck
+        or cannot follow its plan.
     max_speed : u/s
         A body faster than this (or a non-finite state) ends the run.
     batch_steps : steps
@@ -70,7 +70,6 @@ class SimParams:
     stop_on_rollover: bool = True
     speed_scale: float = 1.0
     stall_time: float = 5.0
-    stall_distance: float = 0.05
     max_speed: float = 100.0
     batch_steps: int = 960
     progress_interval: float = 0.1
@@ -95,7 +94,6 @@ class SimParams:
             raise ValueError(f"SimParams.stop_on_rollover must be a bool, got {self.stop_on_rollover!r}")
         _check(o, "speed_scale", self.speed_scale, 0.0, 100.0)
         _check(o, "stall_time", self.stall_time, 0.0)
-        _check(o, "stall_distance", self.stall_distance, 0.0, lo_open=False)
         _check(o, "max_speed", self.max_speed, 0.0)
         if not (isinstance(self.batch_steps, int) and self.batch_steps >= 1):
             raise ValueError(f"SimParams.batch_steps must be an int >= 1, got {self.batch_steps!r}")

@@ -220,7 +220,7 @@ class Run:
         self.rollover = RolloverMonitor(scene.speed)
         self.clearance = ClearanceMonitor(scene, sim.clearance_tol)
         self.tracking = TrackingMonitor(path, pursuit.progress_window, sim.max_cross_track)
-        self.stall = StallMonitor(sim.stall_time, sim.stall_distance)
+        self.stall = StallMonitor(self.schedule, sim.stall_time)
         self.log = StepLog(sim.batch_steps)
         self.chunks: list[dict[str, np.ndarray]] = []
         self.events: list[Event] = []

@@ -50,7 +50,7 @@ polygon = [[45, 0], [55, 0], [55, 100], [45, 100]]
 """
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
-JSON_KEYS = {"scene", "route", "objective", "length", "time", "segments"}
+JSON_KEYS = {"scene", "route", "objective", "length", "time", "drive_time", "segments"}
 
 
 def _obstacle(body: str) -> str:

@@ -35,7 +35,7 @@ from arcpath.planner.plan import Planner
 from arcpath.sim.params import RobotParams, SimParams
 from arcpath.sim.recording import RunRecorder, read_recording
 from arcpath.session import RECORDING_BYTES_PER_STEP, recording_budget, run_task
-from arcpath.sim.types import END_INVALID, END_TIME_LIMIT
+from arcpath.sim.types import END_INVALID, END_STALLED, END_TIME_LIMIT
 from arcpath.sim.world import World
 
 from .common import REPO, SEED_SCENE, run_arcpath, seed_scene
@@ -112,12 +112,14 @@ def test_a_blow_up_in_the_cli_is_a_not_clean_run_with_one_reason(tmp_path, monke
 def test_a_robot_that_cannot_follow_ends_in_bounded_time_with_a_reason(tmp_path):
     scene = seed_scene()
     points = [scene.point("O"), (30.0, 20.0)]
+    # Traction too weak for the wheels (0.2 u/s^2 for the body, the plan's 20): it falls behind its plan.
     task = run_task(scene, ["O", "30,20"], points, rrd_path=tmp_path / "slow.rrd",
-                    robot=RobotParams(wheel_max_speed=0.2))
+                    robot=RobotParams(drive_force=2.0))
     r, sim = task.sim, SimParams()
-    limit = sim.time_limit_factor * task.plan.time + sim.time_limit_slack
-    assert r.end_reason == END_TIME_LIMIT and r.steps <= math.ceil(limit / sim.dt)
-    assert task.failure_reason().startswith("run not clean: time limit: goal not reached within the time limit")
+    limit = sim.time_limit_factor * task.plan.drive_time + sim.time_limit_slack
+    assert r.end_reason == END_STALLED and r.steps <= math.ceil(limit / sim.dt)
+    assert task.failure_reason().startswith("run not clean: stalled: ")
+    assert "behind the plan's drive profile" in task.failure_reason()
     rec = read_recording(task.recording)  # finished, with the fault in it
     assert rec.rows["/world/robot"] == r.steps
     assert any(row.text.startswith("fault at") for row in rec.texts("events"))

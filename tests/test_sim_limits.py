@@ -23,7 +23,7 @@ from arcpath.planner.geometry import Line, Path
 from arcpath.planner.scene import CircleObstacle, Scene
 from arcpath.planner.speed import SpeedLaw
 from arcpath.sim import RobotParams, SimParams, simulate
-from arcpath.sim.monitors import RolloverMonitor
+from arcpath.sim.monitors import RolloverMonitor, StallMonitor
 from arcpath.sim.types import END_GOAL, END_ROLLOVER, END_STALLED, END_TIME_LIMIT, END_TRACKING
 from arcpath.sim.world import World
 
@@ -126,6 +126,8 @@ def _simulate_cli(tmp_path) -> tuple[int, dict, str]:
 
 def test_the_time_limit_is_exit_4(tmp_path, monkeypatch):
     _wheels(monkeypatch, lambda w, left, right: (0.15 * left, 0.15 * right))  # far too slow
+    # Falling behind the plan is a stall first; with the stall check off the time limit is the backstop.
+    monkeypatch.setattr(StallMonitor, "update", lambda self, t, s: None)
     rc, out, err = _simulate_cli(tmp_path)
     assert rc == EXIT_RUN_NOT_CLEAN
     assert out["sim"]["end_reason"] == END_TIME_LIMIT
@@ -137,7 +139,8 @@ def test_a_stall_is_exit_4(tmp_path, monkeypatch):
     rc, out, err = _simulate_cli(tmp_path)
     assert rc == EXIT_RUN_NOT_CLEAN
     assert out["sim"]["end_reason"] == END_STALLED
-    assert err.count("\n") == 1 and err.startswith("arcpath simulate: run not clean: stalled: no progress for 5 s")
+    assert err.count("\n") == 1 and err.startswith("arcpath simulate: run not clean: stalled: ")
+    assert "s behind the plan's drive profile (allowed 5 s)" in err
 
 
 def test_a_lost_robot_is_exit_4(tmp_path, monkeypatch):

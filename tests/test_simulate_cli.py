@@ -66,7 +66,7 @@ def test_seed_task_exits_0_with_one_strict_json_object(seed_run):
     data = strict_json(out)
     assert TOP_KEYS <= set(data)
     assert SIM_KEYS <= set(data["sim"])
-    assert set(data["planned"]) == {"length", "time"}
+    assert set(data["planned"]) == {"length", "time", "drive_time"}
     assert data["scene"] == "cumcm2012-d" and data["route"] == ["O", "A"] and data["objective"] == "length"
     assert data["rrd"] == str(path)
     for event in data["events"]:
@@ -79,6 +79,8 @@ def test_seed_task_matches_the_plan(seed_run):
     assert planned["length"] == pytest.approx(471.0372, abs=1e-3)
     assert sim["reached_goal"] is True
     assert abs(sim["time"] - planned["time"]) <= 0.02 * planned["time"]
+    assert abs(sim["time"] / planned["drive_time"] - 1.0) <= 0.002  # the run takes what the plan says
+    assert planned["drive_time"] > planned["time"]  # from rest, braking before each arc
     assert sim["collisions"] == sim["rollovers"] == sim["clearance_violations"] == 0
     assert sim["min_clearance"] >= 9.8 and sim["max_tracking_error"] <= 0.2
     assert [e["kind"] for e in data["events"]] == ["goal"]
@@ -94,7 +96,8 @@ def test_seed_recording_holds_the_run(seed_run, seed_recording):
     steps = data["sim"]["steps"]
     t, xy = rec.positions("world/robot")
     assert t.size == rec.rows["/world/robot"] == steps
-    assert t[-1] == pytest.approx(data["sim"]["time"], abs=1e-6)
+    # The last step, and the goal's instant located inside it (the wheels' stop).
+    assert t[-1] - 1.0 / 240.0 <= data["sim"]["time"] <= t[-1] + 1e-6
     assert xy[-1] == pytest.approx(data["events"][-1]["position"], abs=1e-4)  # float32 in the file
     assert rec.static_scalar("plan/time") == pytest.approx(data["planned"]["time"], rel=1e-12)
     ts, speed = rec.scalars("metrics/speed")
@@ -202,7 +205,7 @@ def test_default_recording_goes_to_logs(tmp_path, monkeypatch):
 def test_summary_compares_plan_and_run(tmp_path):
     rc, out, _ = run_arcpath(["simulate", *SHORT, "--rrd", str(tmp_path / "s.rrd")])
     assert rc == EXIT_OK
-    assert "planned" in out and "simulated" in out and " %)" in out
+    assert "planned" in out and "simulated" in out and " % vs drive time)" in out and "drive time" in out
     assert "min clearance" in out and "max tracking error" in out and "real time" in out
     assert f"recording: {tmp_path / 's.rrd'}" in out
 

@@ -9,6 +9,7 @@ from collections.abc import Callable
 from pathlib import Path as FilePath
 
 from arcpath.scenes import bundled_scene_path
+from arcpath.planner.plan import OBJECTIVES
 from arcpath.planner.scene import Scene
 from arcpath.planner.scene_io import resolve_route
 
@@ -39,7 +40,9 @@ def add_scene_args(p: argparse.ArgumentParser, *, route_required: bool = True, m
         metavar="POINT",
         help="route points in order: names from the scene or x,y" + ("; repeat --route for several routes" if many_routes else ""),
     )
-    p.add_argument("--objective", choices=("length", "time"), default="length", help="what to minimise")
+    p.add_argument("--objective", choices=OBJECTIVES, default="length",
+                   help="what to minimise: length, the paper's time (instant speed changes) or the robot's "
+                   "drive time (wheel speed and acceleration)")
 
 
 def output_path(text: str) -> str:

@@ -87,7 +87,10 @@ def format_table(result: PlanResult) -> str:
             f"{r.get('speed', result.scene.speed.straight):>7.4f} {r['length']:>10.4f} {r['time']:>9.4f}"
         )
     lines.append("-" * len(head))
-    lines.append(f"total length {result.length:.4f} u, time {result.time:.4f} s")
+    lines.append(
+        f"total length {result.length:.4f} u, time {result.time:.4f} s, drive time {result.drive_time:.4f} s "
+        "(from rest to rest at the robot's wheel limits)"
+    )
     return "\n".join(lines)
 
 

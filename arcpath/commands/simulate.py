@@ -87,7 +87,10 @@ def run(args: argparse.Namespace) -> int:
     from arcpath.progress import ProgressBar
     from arcpath.session import run_task
 
+    from arcpath.planner.scene_io import check_robot_fits
+
     scene = load_scene_arg(args.scene)
+    check_robot_fits(scene, args.scene)  # planning would pass; the robot's body would not
     labels, points = resolve_route(scene, args.route)
     rrd = recording_path(args, scene.name, labels, args.objective)
     sim_params, pursuit = sim_options(args)

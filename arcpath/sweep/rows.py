@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import time as _time
@@ -10,12 +11,14 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from arcpath.planner.errors import ArcpathError
+from arcpath.planner.robot import RobotParams
+from arcpath.planner.scene import Scene
 from arcpath.planner.scene_io import resolve_route
 from arcpath.session import json_safe, run_task
 
 from .cases import Case, build_scene
 
-__all__ = ["ROW_FIELDS", "results_table", "run_case", "summarize"]
+__all__ = ["ROW_FIELDS", "case_robot", "results_table", "run_case", "summarize"]
 
 #: The keys of every row :func:`run_case` returns, in table order.
 ROW_FIELDS = (
@@ -27,6 +30,7 @@ ROW_FIELDS = (
     "params",
     "planned_length",
     "planned_time",
+    "drive_time",
     "sim_time",
     "reached_goal",
     "clean",
@@ -49,6 +53,18 @@ _RUN_FIGURES = ("reached_goal", "collisions", "rollovers", "overspeeds", "cleara
                 "max_tracking_error", "end_reason", "end_detail")
 
 
+def case_robot(case: Case, scene: Scene) -> RobotParams:
+    """The robot a case drives: the scene's ``[robot]`` with the case's
+    ``[case.robot]`` fields over it (a new radius or mass without a moment
+    gets the disc's moment again)."""
+    overrides = dict(case.robot)
+    if not overrides:
+        return scene.robot
+    if "moment" not in overrides and {"mass", "radius"} & overrides.keys():
+        overrides["moment"] = None
+    return dataclasses.replace(scene.robot, **overrides)
+
+
 def run_case(case: Case) -> dict[str, Any]:
     """Run one case: build its scene, plan and simulate (no recording); one JSON-ready row.
 
@@ -66,10 +82,11 @@ def run_case(case: Case) -> dict[str, Any]:
                objective=case.objective, params=case.params)
     try:
         scene = build_scene(case)
+        scene = scene.with_changes(robot=case_robot(case, scene))  # plan and drive for the case's robot
         row["scene"] = scene.name
         labels, points = resolve_route(scene, case.route)
         task = run_task(scene, labels, points, case.objective, rrd_path=None, sim_params=case.sim_params,
-                        robot=case.robot_params, pursuit=case.pursuit_params)
+                        pursuit=case.pursuit_params)
     except ArcpathError as err:
         row.update(status="error", error_type=type(err).__name__, error=str(err))
     except Exception as err:  # noqa: BLE001 - a bug in one case must not lose the sweep; reported as a crash
@@ -78,7 +95,8 @@ def run_case(case: Case) -> dict[str, Any]:
     else:
         figures = task.sim.summary()
         row.update({key: figures[key] for key in _RUN_FIGURES})
-        row.update(planned_length=task.plan.length, planned_time=task.plan.time, sim_time=task.sim.time,
+        row.update(planned_length=task.plan.length, planned_time=task.plan.time, drive_time=task.plan.drive_time,
+                   sim_time=task.sim.time,
                    clean=task.sim.clean)
     row["wall_time"] = _time.perf_counter() - wall0
     return json_safe(row)
@@ -126,6 +144,7 @@ _TABLE = (
     ("status", "status", 4),
     ("planned_length", "planned length (u)", 4),
     ("planned_time", "planned time (s)", 3),
+    ("drive_time", "drive time (s)", 3),
     ("sim_time", "sim time (s)", 3),
     ("clean", "clean", 4),
     ("collisions", "collisions", 4),

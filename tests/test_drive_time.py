@@ -1,0 +1,145 @@
+"""The physics run takes what the plan says: sim time against ``drive_time``.
+
+The five seed tasks (|sim / drive_time - 1| <= 0.2 %) are checked by
+tests/test_demo.py, which simulates them anyway; here: random floors, very
+slow arcs and short legs (<= 0.5 %), the stall check that knows the plan,
+the wheels capping the speed law, the robot's footprint against the
+clearance, and ``--objective drive-time``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from arcpath.planner.errors import EXIT_INPUT, EXIT_OK
+from arcpath.planner.generate import RandomSceneParams, random_scene
+from arcpath.planner.plan import Planner
+from arcpath.planner.profile import drive_time
+from arcpath.planner.robot import RobotParams
+from arcpath.planner.scene import Scene
+from arcpath.planner.speed import SpeedLaw
+from arcpath.sim import SimParams, simulate
+from arcpath.sim.monitors import StallMonitor
+from arcpath.sim.types import END_GOAL
+
+from .common import SEED_SCENE, build_path, run_arcpath, seed_scene, strict_json
+
+EMPTY = Scene("empty", (-500.0, -500.0, 500.0, 500.0), 2.5, 0.0)
+
+#: The goal on random floors, slow arcs and short legs.
+GOAL = 0.005
+
+
+def _agrees(scene: Scene, path) -> float:
+    r = simulate(scene, path)
+    assert r.clean and r.end_reason == END_GOAL, r.end_detail
+    assert r.drive_time == pytest.approx(drive_time(path, scene.speed, scene.robot))
+    return r.time / r.drive_time - 1.0
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_random_floors_take_their_drive_time(seed):
+    floor = random_scene(RandomSceneParams(obstacles=12, seed=seed, size=300.0))
+    plan = Planner(floor).plan([floor.point("O"), floor.point("Z")], labels=("O", "Z"))
+    assert any(getattr(s, "radius", None) for s in plan.path.segments)  # the path turns
+    assert abs(_agrees(floor, plan.path)) <= GOAL
+
+
+SLOW = {
+    # v(8.5) = 0.25 u/s, v(9) = 0.65 u/s: the paper's model is 1-4 % off on these
+    "slow arc r8.5": [("line", 2.0), ("arc", 8.5, 0.6), ("line", 2.0)],
+    "slow S r9": [("line", 3.0), ("arc", 9.0, 0.5), ("arc", 9.0, -0.5), ("line", 3.0)],
+    "r10 U-turn": [("line", 10.0), ("arc", 10.0, math.pi), ("line", 10.0)],
+}
+SHORT = {"leg 0.5 u": [("line", 0.5)], "leg 2.6 u": [("line", 2.6)], "leg 1 u with a bend": [("line", 0.5), ("arc", 12.0, 0.04)]}
+
+
+@pytest.mark.parametrize("name", list(SLOW) + list(SHORT))
+def test_slow_arcs_and_short_legs_take_their_drive_time(name):
+    path = build_path((0.0, 0.0), 0.3, {**SLOW, **SHORT}[name])
+    assert abs(_agrees(EMPTY, path)) <= GOAL
+
+
+def test_a_crawling_arc_is_not_a_stall():
+    # v(6) = 0.0083 u/s: 0.04 u in 5 s, which a "0.05 u in 5 s" rule called stuck. (At this speed a
+    # millimetre of tracking error is a tenth of a second: the run keeps to its plan within 10 %.)
+    path = build_path((0.0, 0.0), 0.0, [("line", 0.5), ("arc", 6.0, 0.04), ("line", 0.5)])
+    r = simulate(EMPTY, path)
+    assert r.clean and r.end_reason == END_GOAL
+    assert abs(r.time / r.drive_time - 1.0) <= 0.1
+    on_arc = (r.trace.progress > 0.52) & (r.trace.progress < 0.72)
+    t, s = r.trace.t[on_arc], r.trace.progress[on_arc]
+    assert t[-1] - t[0] > 20.0
+    five = np.searchsorted(t, t + 5.0)
+    ok = five < t.size
+    assert (s[five[ok]] - s[ok]).max() < 0.05  # never 0.05 u of progress in any 5 s
+
+
+def test_the_stall_check_measures_the_lag_behind_the_schedule():
+    path = build_path((0.0, 0.0), 0.0, [("line", 40.0)])
+    from arcpath.planner.profile import drive_profile
+
+    prof = drive_profile(path, EMPTY.speed, RobotParams())
+    watch = StallMonitor(prof, 5.0)
+    assert watch.lag(prof.time_at(20.0), 20.0) == pytest.approx(0.0)
+    assert watch.update(prof.time_at(20.0) + 4.9, 20.0) is None
+    found = watch.update(prof.time_at(20.0) + 5.1, 20.0)
+    assert found == "5.1 s behind the plan's drive profile (allowed 5 s)"
+
+
+def test_wheels_slower_than_the_straight_speed_cap_the_plan_and_the_run():
+    scene = seed_scene().with_changes(speed=SpeedLaw(straight=15.0))
+    plan = Planner(scene).plan([scene.point("O"), scene.point("A")], labels=("O", "A"))
+    assert plan.time == pytest.approx(plan.length / 15.0, rel=0.05)  # the paper's model: 15 u/s
+    # The wheels top out at 7.5 u/s: the drive time is for 7.5 u/s on the lines.
+    assert plan.drive_time > plan.length / 7.5
+    r = simulate(scene, plan.path, sim=SimParams())
+    assert r.clean and abs(r.time / plan.drive_time - 1.0) <= GOAL
+    assert r.trace.wheel_left.max() <= 7.5 + 1e-9 and r.trace.speed.max() <= 7.5 + 1e-6
+
+
+def test_objective_drive_time_picks_the_geometry_the_robot_drives_fastest():
+    scene = seed_scene()
+    planner = Planner(scene)
+    pts = [scene.point("O"), scene.point("A")]
+    chosen = planner.plan(pts, objective="drive-time")
+    shortest, fastest = planner.plan(pts, objective="length"), planner.plan(pts, objective="time")
+    for other in (shortest, fastest):
+        assert chosen.drive_time <= drive_time(other.path, scene.speed, scene.robot) + 1e-12
+    assert chosen.drive_time == pytest.approx(drive_time(chosen.path, scene.speed, scene.robot))
+    assert chosen.objective == "drive-time" and chosen.to_json()["drive_time"] == chosen.drive_time
+    # Slow, weak wheels make the short geometry the better one to drive.
+    crawler = scene.with_changes(robot=RobotParams(wheel_max_speed=2.0, wheel_max_accel=1.0))
+    slow = Planner(crawler).plan(pts, objective="drive-time")
+    assert slow.path.length == pytest.approx(Planner(crawler).plan(pts, objective="length").length)
+
+
+def _scene_file(tmp_path, extra: str) -> str:
+    text = SEED_SCENE.read_text(encoding="utf-8").replace("[points]", extra + "\n[points]", 1)
+    path = tmp_path / "robot.toml"
+    path.write_text(text, encoding="utf-8")
+    return str(path)
+
+
+def test_a_footprint_wider_than_the_clearance_plans_but_does_not_simulate(tmp_path):
+    scene = _scene_file(tmp_path, "[robot]\nradius = 10.5\n")  # the seed's clearance is 10
+    rc, out, err = run_arcpath(["plan", "--scene", scene, "--route", "O", "A", "--json"])
+    assert rc == EXIT_OK and strict_json(out)["length"] == pytest.approx(471.0372, abs=1e-3)
+    rc, out, err = run_arcpath(["simulate", "--scene", scene, "--route", "O", "A", "--no-rrd"])
+    assert rc == EXIT_INPUT and out == ""
+    assert err == (f"arcpath simulate: {scene}: clearance: 10 is not above robot.radius 10.5: the robot's footprint "
+                   "would reach the obstacles (raise clearance or lower robot.radius to simulate)\n")
+
+
+def test_plan_json_carries_drive_time_next_to_time(tmp_path):
+    scene = _scene_file(tmp_path, "[robot]\nwheel_max_accel = 5\n")
+    rc, out, _ = run_arcpath(["plan", "--scene", scene, "--route", "O", "A", "--json"])
+    data = strict_json(out)
+    assert data["time"] == pytest.approx(96.0176, abs=1e-3)  # the paper's model is the robot's no matter
+    # Start and stop at 5 u/s^2 (0.5 s each over a ramp) and brake for the arc: 5/2/5 + ... > 0.5 s more.
+    assert data["drive_time"] == pytest.approx(drive_time(Planner(seed_scene()).plan(
+        [seed_scene().point("O"), seed_scene().point("A")]).path, SpeedLaw(), RobotParams(wheel_max_accel=5.0)))
+    assert data["drive_time"] > data["time"] + 0.5
