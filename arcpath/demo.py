@@ -52,6 +52,7 @@ __all__ = [
     "STATUS_COMPLETED",
     "STATUS_FAILED",
     "STATUS_INTERRUPTED",
+    "SUMMARY_WIDTH",
     "DemoReport",
     "DemoRow",
     "DemoTask",
@@ -185,9 +186,12 @@ class DemoRow:
     task, route, objective : from the :class:`DemoTask`
     planned_length : u
     paper_length : u, the paper's figure, or None
-    planned_time : s, at the speed law with instant speed changes
+    planned_time : s, at the speed law with instant speed changes (the paper's model)
+    drive_time : s, the plan's time for the scene's robot, from rest to rest
+        at its wheels' speed and acceleration
     sim_time : s, simulated time to the goal (or to the stop)
-    time_difference : (sim_time - planned_time) / planned_time, dimensionless
+    time_difference : (sim_time - drive_time) / drive_time, dimensionless; nan
+        when the run did not reach the goal
     min_clearance : u, least clearance over the run
     max_tracking_error : u, largest cross-track error
     collisions, rollovers, overspeeds, clearance_violations : event counts
@@ -203,6 +207,7 @@ class DemoRow:
     planned_length: float
     paper_length: float | None
     planned_time: float
+    drive_time: float
     sim_time: float
     time_difference: float
     min_clearance: float
@@ -229,6 +234,7 @@ class DemoRow:
             planned_length=result.plan.length,
             paper_length=paper_length,
             planned_time=result.plan.time,
+            drive_time=result.plan.drive_time,
             sim_time=r.time,
             time_difference=result.time_difference,
             min_clearance=r.min_clearance,
@@ -257,7 +263,7 @@ def _num(value: float | None, digits: int) -> str:
 
 
 def _percent(value: float) -> str:
-    return f"{100.0 * value:+.2f} %" if math.isfinite(value) else "n/a"
+    return f"{100.0 * value:+.2f} %" if math.isfinite(value) else "—"
 
 
 #: Markdown table columns: header and how a row shows in it.
@@ -267,8 +273,9 @@ _COLUMNS: tuple[tuple[str, Callable[[DemoRow], str]], ...] = (
     ("planned length (u)", lambda r: _num(r.planned_length, 4)),
     ("paper length (u)", lambda r: _num(r.paper_length, 4)),
     ("planned time (s)", lambda r: _num(r.planned_time, 3)),
+    ("drive time (s)", lambda r: _num(r.drive_time, 3)),
     ("sim time (s)", lambda r: _num(r.sim_time, 3)),
-    ("sim vs plan", lambda r: _percent(r.time_difference)),
+    ("sim vs drive time", lambda r: _percent(r.time_difference)),
     ("min clearance (u)", lambda r: _num(r.min_clearance, 3)),
     ("max tracking error (u)", lambda r: _num(r.max_tracking_error, 4)),
     ("collisions", lambda r: str(r.collisions)),
@@ -276,6 +283,22 @@ _COLUMNS: tuple[tuple[str, Callable[[DemoRow], str]], ...] = (
     ("clean", lambda r: "yes" if r.clean else "**no**"),
     ("recording", lambda r: f"`{r.rrd}`"),
     ("figure", lambda r: f"`{r.png}`"),
+)
+
+
+#: Widest line (characters) of :meth:`DemoReport.summary_table`.
+SUMMARY_WIDTH = 100
+
+#: The terminal summary's columns: header, width, cell.
+_SUMMARY_COLUMNS: tuple[tuple[str, int, Callable[[DemoRow], str]], ...] = (
+    ("task", 14, lambda r: r.task),
+    ("objective", 10, lambda r: r.objective),
+    ("length (u)", 10, lambda r: _num(r.planned_length, 4)),
+    ("time (s)", 9, lambda r: _num(r.planned_time, 3)),
+    ("drive (s)", 9, lambda r: _num(r.drive_time, 3)),
+    ("sim (s)", 9, lambda r: _num(r.sim_time, 3)),
+    ("sim vs drive", 12, lambda r: _percent(r.time_difference)),
+    ("clean", 5, lambda r: "yes" if r.clean else "NO"),
 )
 
 
@@ -377,6 +400,17 @@ class DemoReport:
             lines.append("| " + " | ".join(_md_cell(show(row)) for _, show in _COLUMNS) + " |")
         return "\n".join(lines)
 
+    def summary_table(self) -> str:
+        """The results for a terminal: a plain table of the key columns, at most
+        :data:`SUMMARY_WIDTH` characters wide (the full table is ``results.md``)."""
+        cols = [(h, w, show) for h, w, show in _SUMMARY_COLUMNS]
+        lines = ["  ".join(f"{h:<{w}}" if i < 2 else f"{h:>{w}}" for i, (h, w, _) in enumerate(cols)).rstrip()]
+        for row in self.rows:
+            cells = [show(row) for _, _, show in cols]
+            lines.append("  ".join(f"{c:<{w}}" if i < 2 else f"{c:>{w}}"
+                                   for i, (c, (_, w, _)) in enumerate(zip(cells, cols))).rstrip())
+        return "\n".join(lines)
+
     def status_line(self) -> str:
         """One line: how far the run got."""
         done = f"{len(self.rows)} of {len(self.tasks)} tasks finished"
@@ -406,8 +440,10 @@ class DemoReport:
             "Notes:",
             "",
             "- *paper length*: the seed paper's figure for the task, blank where it gives none.",
-            ("- *planned time*: the path at the speed law with instant speed changes; *sim time*: the simulated "
-             "robot's time to the goal; *sim vs plan*: (sim - planned) / planned."),
+            ("- *planned time*: the path at the speed law with instant speed changes (the paper's model); "
+             "*drive time*: the plan's time for the scene's robot, from rest to rest at its wheels' speed and "
+             "acceleration; *sim time*: the simulated robot's time to the goal; *sim vs drive time*: "
+             "(sim - drive) / drive, — for a run that stopped."),
             "- *clean*: goal reached with no collision, rollover, overspeed or clearance violation.",
             f"- files are in `{self.logs_dir}`; open a recording with `arcpath replay <file>.rrd`.",
         ]

@@ -11,9 +11,9 @@ push harder than :attr:`RobotParams.drive_force`.
 
 Every obstacle is a static shape (a polygon as one convex :class:`pymunk.Poly`,
 or triangles when it is not convex; a circle as a :class:`pymunk.Circle`).
-The floor's edge is four static segments placed one footprint radius
-outside the bounds, so the robot's centre may reach the boundary itself
-(the scene's rule for the point robot) but not cross it.
+The floor's edge is four static segments placed one footprint radius (plus
+:data:`WALL_SLACK`) outside the bounds, so the robot's centre may reach the
+boundary itself (the scene's rule for the point robot) but not cross it.
 """
 
 from __future__ import annotations
@@ -36,6 +36,7 @@ __all__ = [
     "OBSTACLE_TYPE",
     "ROBOT_TYPE",
     "WALL_NAME",
+    "WALL_SLACK",
     "WALL_TYPE",
     "Contact",
     "World",
@@ -51,6 +52,10 @@ WALL_TYPE = 3
 WALL_NAME = "bounds"
 
 _WALL_RADIUS = 1.0  # u; thick walls so nothing tunnels through them
+#: How far (u) beyond the footprint radius the walls' inner faces sit: a robot
+#: that stops on the boundary (a route point on the floor's edge) comes to
+#: rest within ~1e-4 u of it, on either side; it must not count as touching.
+WALL_SLACK = 1e-3
 
 
 @dataclass(frozen=True, slots=True)
@@ -167,7 +172,7 @@ class World:
             space.add(*shapes)
 
         xmin, ymin, xmax, ymax = scene.bounds
-        off = robot.radius + _WALL_RADIUS
+        off = robot.radius + WALL_SLACK + _WALL_RADIUS
         corners = [(xmin - off, ymin - off), (xmax + off, ymin - off), (xmax + off, ymax + off), (xmin - off, ymax + off)]
         for i in range(4):
             wall = pymunk.Segment(static, corners[i], corners[(i + 1) % 4], _WALL_RADIUS)

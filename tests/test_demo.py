@@ -17,6 +17,7 @@ from arcpath.demo import (
     RESULTS_MD,
     STATUS_COMPLETED,
     STATUS_INTERRUPTED,
+    SUMMARY_WIDTH,
     DemoTask,
     TaskFileError,
     load_tasks,
@@ -81,7 +82,25 @@ def test_sim_time_within_two_percent_of_the_plan(demo):
     for row in report.rows:
         assert row.planned_time > 0
         assert abs(row.sim_time - row.planned_time) <= 0.02 * row.planned_time, row
-        assert row.time_difference == pytest.approx((row.sim_time - row.planned_time) / row.planned_time)
+        assert row.time_difference == pytest.approx((row.sim_time - row.drive_time) / row.drive_time)
+
+
+def test_the_seed_runs_take_their_drive_time_within_0_2_percent(demo):
+    report, _, _ = demo
+    for row in report.rows:
+        # From rest to rest, braking before each arc: longer than the paper's model ...
+        assert row.drive_time > row.planned_time, row
+        # ... and what the physics run takes.
+        assert abs(row.sim_time / row.drive_time - 1.0) <= 0.002, row
+
+
+def test_the_terminal_summary_fits_100_columns(demo):
+    report, _, _ = demo
+    lines = report.summary_table().splitlines()
+    assert len(lines) == 1 + 5
+    assert max(len(line) for line in lines) <= SUMMARY_WIDTH
+    assert lines[0].split()[:2] == ["task", "objective"] and "drive" in lines[0]
+    assert max(len(line) for line in report.markdown_table().splitlines()) > SUMMARY_WIDTH  # the full table
 
 
 def test_lengths_match_the_paper_and_the_planner(demo):
@@ -186,7 +205,8 @@ def test_a_run_that_is_not_clean_is_a_row_and_exit_4(tmp_path, monkeypatch):
     monkeypatch.setattr(arcpath.demo, "run_demo", quick_demo)
     rc, out, err = run_arcpath(["demo", "--logs", str(tmp_path)])
     assert rc == EXIT_RUN_NOT_CLEAN
-    assert out.startswith("| task |") and "O→A (fastest)" in out and "**no**" in out
+    assert out.startswith("task ") and "O→A (fastest)" in out and " NO" in out
+    assert max(len(line) for line in out.splitlines()) <= SUMMARY_WIDTH
     assert "arcpath demo: O→A (fastest): run not clean" in err and "rollover" in err
     (report,) = reports
     assert report.status == STATUS_COMPLETED and not report.clean

@@ -143,3 +143,13 @@ def test_plan_json_carries_drive_time_next_to_time(tmp_path):
     assert data["drive_time"] == pytest.approx(drive_time(Planner(seed_scene()).plan(
         [seed_scene().point("O"), seed_scene().point("A")]).path, SpeedLaw(), RobotParams(wheel_max_accel=5.0)))
     assert data["drive_time"] > data["time"] + 0.5
+
+
+def test_a_robot_that_stops_on_the_floor_corner_touches_no_wall():
+    # The seed tour ends at O = (0, 0), the corner of the bounds: the robot stops on the boundary.
+    scene = Scene("corner", (0.0, 0.0, 100.0, 100.0), 2.5, 0.0)
+    path = build_path((30.0, 40.0), math.atan2(-40.0, -30.0), [("line", 50.0)])
+    assert path.end == pytest.approx((0.0, 0.0))
+    r = simulate(scene, path)
+    assert r.clean and r.collisions == 0
+    assert math.hypot(*r.events_of("goal")[0].position) <= 1e-3

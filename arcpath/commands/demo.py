@@ -3,7 +3,8 @@
 A thin layer over :func:`arcpath.demo.run_demo` on the bundled scene. Writes one
 ``.rrd`` and one PNG per task, ``results.md`` and ``results.json`` into
 ``--logs`` (default ``logs/`` under the working directory), shows a progress
-bar per task on a terminal, and prints the results table (markdown) to
+bar per task on a terminal, and prints a summary of the results (a plain table
+at most 100 columns wide; the full markdown table is in ``results.md``) to
 stdout. Exit 0 when every run is clean, 4 when one is not (the tasks are
 named on stderr), 2 when the logs directory cannot be written (before any
 work), 130 on Ctrl-C (``results.json`` then says what was done).
@@ -92,8 +93,8 @@ def run(args: argparse.Namespace) -> int:
         if stopped is not None:
             print(f"arcpath demo: {stopped.status_line()}; see {stopped.results_json}", file=sys.stderr)
         raise
-    print(report.markdown_table())
-    print(f"arcpath demo: {report.status_line()}; results in {report.results_md} and {report.results_json}",
+    print(report.summary_table())
+    print(f"arcpath demo: {report.status_line()}; the full table is in {report.results_md} (and {report.results_json})",
           file=sys.stderr)
     bad = report.not_clean
     if bad:
