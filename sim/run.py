@@ -253,7 +253,8 @@ class Run:
         stalled = self.stall.update(world.time, cmd.progress)
         if stalled:
             self.end_reason = END_STALLED
-            self.end_detail = f"{stalled} (stuck at {cmd.progress:.2f} of {self.path.length:.2f} u, t={world.time:.3f} s)"
+            where = f"at {cmd.progress:.2f} of {self.path.length:.2f} u, t={world.time:.3f} s"
+            self.end_detail = f"{stalled} (stuck {where})"
             return False
         scale = self.sim.speed_scale
         self.v_command = cmd.v * scale
@@ -325,7 +326,9 @@ class Run:
             c = contacts[self._contacts_done]
             self._contacts_done += 1
             out.append(
-                Event(c.t, "collision", c.position, {"obstacle": c.obstacle, "contact_x": c.point[0], "contact_y": c.point[1]})
+                Event(
+                    c.t, "collision", c.position, {"obstacle": c.obstacle, "contact_x": c.point[0], "contact_y": c.point[1]}
+                )
             )
         return out
 

@@ -54,7 +54,11 @@ SLOW = {
     "slow S r9": [("line", 3.0), ("arc", 9.0, 0.5), ("arc", 9.0, -0.5), ("line", 3.0)],
     "r10 U-turn": [("line", 10.0), ("arc", 10.0, math.pi), ("line", 10.0)],
 }
-SHORT = {"leg 0.5 u": [("line", 0.5)], "leg 2.6 u": [("line", 2.6)], "leg 1 u with a bend": [("line", 0.5), ("arc", 12.0, 0.04)]}
+SHORT = {
+    "leg 0.5 u": [("line", 0.5)],
+    "leg 2.6 u": [("line", 2.6)],
+    "leg 1 u with a bend": [("line", 0.5), ("arc", 12.0, 0.04)],
+}
 
 
 @pytest.mark.parametrize("name", list(SLOW) + list(SHORT))
@@ -136,7 +140,7 @@ def test_a_footprint_wider_than_the_clearance_plans_but_does_not_simulate(tmp_pa
 
 def test_plan_json_carries_drive_time_next_to_time(tmp_path):
     scene = _scene_file(tmp_path, "[robot]\nwheel_max_accel = 5\n")
-    rc, out, _ = run_arcpath(["plan", "--scene", scene, "--route", "O", "A", "--json"])
+    _, out, _ = run_arcpath(["plan", "--scene", scene, "--route", "O", "A", "--json"])
     data = strict_json(out)
     assert data["time"] == pytest.approx(96.0176, abs=1e-3)  # the paper's model is the robot's no matter
     # Start and stop at 5 u/s^2 (0.5 s each over a ramp) and brake for the arc: 5/2/5 + ... > 0.5 s more.

@@ -35,7 +35,7 @@ from arcpath.planner.plan import Planner
 from arcpath.sim.params import RobotParams, SimParams
 from arcpath.sim.recording import RunRecorder, read_recording
 from arcpath.session import RECORDING_BYTES_PER_STEP, recording_budget, run_task
-from arcpath.sim.types import END_INVALID, END_STALLED, END_TIME_LIMIT
+from arcpath.sim.types import END_INVALID, END_STALLED
 from arcpath.sim.world import World
 
 from .common import REPO, SEED_SCENE, run_arcpath, seed_scene

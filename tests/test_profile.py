@@ -26,7 +26,8 @@ def _witness(path, law, robot, cells: int = 4000) -> float:
         if seg.length <= 0:
             continue
         if isinstance(seg, Arc):
-            cap = min(float(law.turn_limit(seg.radius)), robot.wheel_max_speed / arc_factor(robot.track_width, seg.radius))
+            factor = arc_factor(robot.track_width, seg.radius)
+            cap = min(float(law.turn_limit(seg.radius)), robot.wheel_max_speed / factor)
             acc = robot.wheel_max_accel / arc_factor(robot.track_width, seg.radius)
         else:
             cap, acc = min(law.straight, robot.wheel_max_speed), robot.wheel_max_accel

@@ -84,10 +84,9 @@ def add_parser(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from arcpath.planner.scene_io import check_robot_fits
     from arcpath.progress import ProgressBar
     from arcpath.session import run_task
-
-    from arcpath.planner.scene_io import check_robot_fits
 
     scene = load_scene_arg(args.scene)
     check_robot_fits(scene, args.scene)  # planning would pass; the robot's body would not
