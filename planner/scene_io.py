@@ -660,6 +660,14 @@ def _robot(source: str, value: Any) -> RobotParams:
         if x > hi:
             raise SceneError(source, f"robot.{key}", f"must be <= {_num(hi)}, got {_num(x)}")
         values[key] = x
+    if "moment" not in values:
+        default = RobotParams()
+        mass = values.get("mass", default.mass)
+        radius = values.get("radius", default.radius)
+        moment = 0.5 * mass * radius * radius
+        if not (math.isfinite(moment) and moment > 0):
+            raise SceneError(source, "robot", f"the footprint's moment of inertia 0.5 * mass * radius^2 is "
+                             f"{_num(moment)} (mass {_num(mass)}, radius {_num(radius)}): give robot.moment > 0")
     return RobotParams(**values)
 
 
