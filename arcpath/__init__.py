@@ -27,7 +27,9 @@ __version__ = "0.1.0"
 #: command that only plans never pays for pymunk, Rerun or SciPy; a name's
 #: module is imported on first use.
 _EXPORTS = {
-    "arcpath.api": ("RoutePoint", "load_scene", "plan", "resolve_points", "simulate"),
+    "arcpath.api": ("RoutePoint", "load_scene", "plan", "plan_fleet", "resolve_points", "simulate", "simulate_fleet"),
+    "arcpath.planner.fleet": ("FleetNoPlanError", "FleetParams", "FleetPlan"),
+    "arcpath.planner.fleet_io": ("FleetError",),
     "arcpath.controllers.params": ("PursuitParams",),
     "arcpath.planner.aco": ("AcoParams",),
     "arcpath.planner.errors": (
@@ -47,7 +49,9 @@ _MODULE_OF = {name: module for module, names in _EXPORTS.items() for name in nam
 __all__ = sorted(_MODULE_OF, key=lambda n: (not n[0].isupper(), n))
 
 if TYPE_CHECKING:
-    from arcpath.api import RoutePoint, load_scene, plan, resolve_points, simulate
+    from arcpath.api import RoutePoint, load_scene, plan, plan_fleet, resolve_points, simulate, simulate_fleet
+    from arcpath.planner.fleet import FleetNoPlanError, FleetParams, FleetPlan
+    from arcpath.planner.fleet_io import FleetError
     from arcpath.controllers.params import PursuitParams
     from arcpath.planner.aco import AcoParams
     from arcpath.planner.errors import (

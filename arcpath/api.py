@@ -24,12 +24,15 @@ from arcpath.planner.scene_io import load_scene as _load_scene_file
 from arcpath.scenes import bundled_scene_names, bundled_scene_path
 
 if TYPE_CHECKING:  # the simulation (pymunk) loads on the first simulate(), not for planning
+    from arcpath.fleet import FleetRun
+    from arcpath.planner.fleet import FleetParams, FleetPlan
+    from arcpath.planner.fleet_io import Fleet
     from arcpath.controllers.params import PursuitParams
     from arcpath.planner.aco import AcoParams
     from arcpath.session import TaskResult
     from arcpath.sim.params import RobotParams, SimParams
 
-__all__ = ["RoutePoint", "load_scene", "plan", "resolve_points", "simulate"]
+__all__ = ["RoutePoint", "load_scene", "plan", "plan_fleet", "resolve_points", "simulate", "simulate_fleet"]
 
 #: A route point: a point name from the scene, ``"x,y"``, or an ``(x, y)`` pair (u).
 RoutePoint = str | tuple[float, float]
@@ -165,3 +168,60 @@ def simulate(
         robot=robot if robot is not None else RobotParams(),
         pursuit=pursuit if pursuit is not None else PursuitParams(),
     )
+
+
+def plan_fleet(fleet: str | os.PathLike | Fleet, *, params: FleetParams | None = None) -> FleetPlan:
+    """Conflict-free trajectories for every robot of a fleet file (see ``docs/fleet.md``).
+
+    Parameters
+    ----------
+    fleet : a fleet file's path, or a :class:`~arcpath.planner.fleet_io.Fleet`
+        from :func:`arcpath.planner.fleet_io.load_fleet`
+    params : :class:`~arcpath.planner.fleet.FleetParams` (time grid, stops, alternatives, restarts)
+
+    Returns
+    -------
+    FleetPlan : ``.trajectories`` (path, legs, waits), ``.makespan``,
+        ``.lower_bound`` (s), ``.sum_of_times``, ``.wall_time``
+
+    Raises
+    ------
+    FleetError, SceneError : a bad fleet or scene file (exit code 2)
+    NoPathError : a robot has no path even alone (exit code 3)
+    FleetNoPlanError : no conflict-free plan; ``.robots`` names them (exit code 3)
+    """
+    from arcpath.fleet import plan_fleet_file
+
+    return plan_fleet_file(fleet, params)
+
+
+def simulate_fleet(
+    plan: FleetPlan,
+    *,
+    delays: Sequence[tuple[str, float, float]] = (),
+    rule: str = "dependencies",
+    rrd: str | os.PathLike | None = None,
+    robot: RobotParams | None = None,
+    sim: SimParams | None = None,
+    pursuit: PursuitParams | None = None,
+) -> FleetRun:
+    """Drive every robot of ``plan`` in one pymunk world, keeping the plan's order.
+
+    Parameters
+    ----------
+    plan : from :func:`plan_fleet`
+    delays : ``(name, t, d)``: hold robot ``name`` still for ``d`` s from ``t`` s
+    rule : ``"dependencies"`` (a robot enters a shared stretch only after the
+        robot planned ahead of it has left) or ``"schedule"`` (the plan's clock only)
+    rrd : where to write one Rerun recording of all robots, or None
+
+    Returns
+    -------
+    FleetRun : ``.sim`` (per-robot results, ``robot_contacts``,
+        ``min_separation`` u, ``makespan`` s), ``.recording``, ``.failure_reason()``
+    """
+    from arcpath.fleet import run_fleet
+    from arcpath.sim.fleet import Delay
+
+    return run_fleet(plan, delays=[Delay(*d) for d in delays], rule=rule, rrd=rrd, robot=robot, sim=sim,
+                     pursuit=pursuit)

@@ -19,7 +19,7 @@ from arcpath.planner.errors import EXIT_INPUT, ArcpathError
 
 __all__ = ["COMMANDS", "main"]
 
-COMMANDS = ("plan", "simulate", "replay", "demo", "scene", "bench", "sweep")
+COMMANDS = ("plan", "simulate", "replay", "demo", "scene", "bench", "sweep", "fleet")
 
 
 #: A route point such as ``-50,20`` or ``-.5,3`` starts with a dash, like an option.

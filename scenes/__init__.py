@@ -19,7 +19,7 @@ def bundled_scene_names() -> tuple[str, ...]:
     """Names (file stems) of the bundled scenes, sorted."""
     root = importlib.resources.files(__name__)
     return tuple(sorted(p.name.removesuffix(".toml") for p in root.iterdir() if p.name.endswith(".toml")
-                        and not p.name.endswith(".tasks.toml")))
+                        and not p.name.endswith((".tasks.toml", ".fleet.toml"))))
 
 
 def bundled_scene_path(name: str = SEED_SCENE_NAME) -> pathlib.Path:

@@ -1,0 +1,141 @@
+"""``arcpath fleet``: plan a fleet on one floor without conflicts and drive it in one physics world.
+
+Exit 0 when every robot arrived cleanly, 2 for bad input (the fleet file, the
+scene, a ``--delay``), 3 when no conflict-free plan was found (the message
+names the robots), 4 when the run was not clean (a collision, a robot–robot
+contact, a rollover, or a robot that did not arrive).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import pathlib
+
+from arcpath.planner.errors import EXIT_OK, EXIT_RUN_NOT_CLEAN
+
+from .common import png_path
+from .simulate import DEFAULT_LOGS_DIR
+
+__all__ = ["add_parser", "parse_delay", "rrd_name", "run"]
+
+
+def rrd_name(text: str) -> str:
+    """``type=`` for ``--rrd``: a file name ending in ``.rrd``."""
+    if not text.lower().endswith(".rrd"):
+        raise argparse.ArgumentTypeError(f"{text}: expected a file name ending in .rrd")
+    return text
+
+
+def parse_delay(text: str) -> tuple[str, float, float]:
+    """``NAME:T:D`` (robot name, start s >= 0, duration s > 0) for ``--delay``."""
+    parts = text.rsplit(":", 2)
+    if len(parts) != 3 or not parts[0]:
+        raise argparse.ArgumentTypeError(f"{text}: expected NAME:T:D (robot, start s, duration s)")
+    try:
+        t, d = float(parts[1]), float(parts[2])
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text}: T and D must be numbers (s)") from None
+    if not (math.isfinite(t) and t >= 0 and math.isfinite(d) and d > 0):
+        raise argparse.ArgumentTypeError(f"{text}: needs T >= 0 and D > 0 (s)")
+    return parts[0], t, d
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser(
+        "fleet",
+        help="plan many robots on one floor without conflicts and drive them in one world",
+        description="Plan every robot of a fleet file conflict-free (prioritised safe-interval planning over "
+        "line-arc paths) and drive them together in one pymunk world, keeping the plan's order at every shared "
+        "stretch. Exit 0: all arrived cleanly; 3: no conflict-free plan; 4: the run was not clean.",
+    )
+    p.add_argument("fleet", metavar="FILE.toml", help="fleet file (see docs/fleet.md)")
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of a summary")
+    rec = p.add_mutually_exclusive_group()
+    rec.add_argument(
+        "--rrd",
+        metavar="PATH",
+        type=rrd_name,
+        help=f"write the Rerun recording here (default: {DEFAULT_LOGS_DIR}/fleet-<file>-<UTC time>.rrd)",
+    )
+    rec.add_argument("--no-rrd", action="store_true", help="do not record the run")
+    p.add_argument("--plot", metavar="FILE.png", type=png_path, help="draw the floor, the plans and the trails")
+    p.add_argument(
+        "--delay",
+        metavar="NAME:T:D",
+        type=parse_delay,
+        action="append",
+        default=[],
+        help="hold robot NAME still for D seconds from time T (repeatable)",
+    )
+    p.add_argument(
+        "--no-dependencies",
+        action="store_true",
+        help="drive by the plan's clock instead of its order (to show what the dependency rule prevents)",
+    )
+    p.set_defaults(run=run)
+
+
+def _default_rrd(fleet_file: str) -> pathlib.Path:
+    from arcpath.sim.recording import default_recording_path
+
+    stem = pathlib.Path(fleet_file).name.removesuffix(".toml")
+    return default_recording_path(DEFAULT_LOGS_DIR, "fleet", [stem], "plan")
+
+
+def run(args: argparse.Namespace) -> int:
+    import sys
+
+    from arcpath.fleet import fleet_json, run_fleet
+    from arcpath.planner.errors import RouteError
+    from arcpath.planner.fleet import plan_fleet
+    from arcpath.planner.fleet_io import load_fleet
+    from arcpath.sim.fleet import Delay
+
+    fleet = load_fleet(args.fleet)
+    names = {r.name for r in fleet.robots}
+    for name, _, _ in args.delay:
+        if name not in names:
+            raise RouteError(f"--delay: unknown robot {name!r} (robots: {', '.join(sorted(names))})")
+    delays = [Delay(n, t, d) for n, t, d in args.delay]
+    rrd = None if args.no_rrd else (pathlib.Path(args.rrd) if args.rrd else _default_rrd(args.fleet))
+    if rrd is not None:
+        from arcpath.session import check_recording_path
+
+        check_recording_path(rrd)
+    plan = plan_fleet(fleet.scene, fleet.robots, fleet.separation)
+    result = run_fleet(plan, delays=delays, rule="schedule" if args.no_dependencies else "dependencies", rrd=rrd)
+    if args.plot:
+        from arcpath.sim.fleet_plot import plot_fleet
+
+        plot_fleet(plan, result.sim, args.plot)
+    out = fleet_json(plan, result.sim, result.recording)
+    if args.json:
+        print(json.dumps(out, allow_nan=False))
+    else:
+        print(f"fleet {args.fleet}: {len(plan.robots)} robots on {plan.scene.name}, separation {plan.separation:g} u")
+        print(
+            f"  planned makespan {plan.makespan:.2f} s, lower bound {plan.lower_bound:.2f} s "
+            f"(x{plan.makespan / plan.lower_bound:.3f}), planning {plan.wall_time:.2f} s"
+        )
+        print(
+            f"  simulated makespan {result.sim.makespan:.2f} s, min separation {result.sim.min_separation:.3f} u, "
+            f"robot contacts {result.sim.robot_contacts}"
+        )
+        for row in out["robots"]:
+            s = row["sim"]
+            print(
+                f"  {row['name']}: {' '.join(row['route'])}  planned {row['planned']['depart']:.1f}"
+                f"-{row['planned']['arrive']:.1f} s, arrived {s['reached_goal']} at {s['time'] or 0:.1f} s, "
+                f"collisions {s['collisions']}, contacts {s['robot_contacts']}, rollovers {s['rollovers']}"
+            )
+        if result.recording is not None:
+            print(f"  recording: {result.recording}")
+        if args.plot:
+            print(f"  figure: {args.plot}")
+    reason = result.failure_reason()
+    if reason is not None:
+        print(f"arcpath fleet: {reason}", file=sys.stderr)
+        return EXIT_RUN_NOT_CLEAN
+    return EXIT_OK

@@ -1,0 +1,837 @@
+"""Many robots on one floor: conflict-free line–arc trajectories in space and time.
+
+Method: **prioritised planning over safe intervals** (SIPP along each
+robot's path), with alternative line–arc topologies and priority restarts.
+
+* A robot's *trajectory* is its checked line–arc path driven in *legs*
+  between stop points (the path's joints and points along long lines); each
+  leg is driven rest to rest under a timing law (:class:`LegTiming`), and the
+  robot may wait at a stop before the next leg. Before its first leg it is
+  parked at its start, after its last at its goal, for ever.
+* Robots are planned one at a time, in priority order, against the
+  trajectories fixed before them: a Dijkstra search over (stop, safe
+  interval) states on a time grid of ``dt`` finds the earliest arrival,
+  waiting at stops where that helps. Where waiting cannot help (a head-on
+  swap in one corridor), alternative paths are planned with a band around the
+  conflicting robot's path near the conflict added as an obstacle.
+* A robot that finds no trajectory moves to the front of the order and the
+  fleet is planned again (at most ``restarts`` times); when that fails too the
+  fleet has no plan and :class:`FleetNoPlanError` names the robots.
+
+Conflict detection is **certified sampling**: two trajectories are sampled at
+the same instants ``k dt`` (positions in closed form); their distance changes
+by at most ``(v_a + v_b) |t - t_k|`` between samples (``v`` the speed bound of
+each), so samples ``>= sep + (v_a + v_b) dt / 2`` apart prove the distance
+``>= sep`` at every instant. A sampling gap cannot hide a violation; the check
+is conservative by at most ``(v_a + v_b) dt / 2``.
+
+Execution keeps the plan's order at every shared stretch
+(:func:`dependencies`): each path is cut into cells of ``cell`` u, and for
+every two cells of two robots within ``exec_separation + cell`` of each other
+the one planned to leave first must have left before the other enters.
+
+Units: u, s, u/s.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+import time as _time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import NoPathError
+from .geometry import Arc, Line, Path, Point, Segment
+from .params import check_range
+from .plan import Planner
+from .scene import PolygonObstacle, Scene
+from .speed import SpeedLaw
+
+__all__ = [
+    "Conflict",
+    "Dependency",
+    "FleetNoPlanError",
+    "FleetParams",
+    "FleetPlan",
+    "FleetRobot",
+    "LegTiming",
+    "PlannedLeg",
+    "Trajectory",
+    "dependencies",
+    "first_conflict",
+    "paper_timing",
+    "path_points",
+    "plan_fleet",
+    "stop_points",
+    "sub_path",
+]
+
+
+class FleetNoPlanError(NoPathError):
+    """No conflict-free plan was found; the message names the robots (exit code 3)."""
+
+    def __init__(self, message: str, robots: Sequence[str]) -> None:
+        super().__init__(message)
+        self.robots = tuple(robots)
+
+
+@dataclass(frozen=True, slots=True)
+class FleetRobot:
+    """One robot of a fleet.
+
+    Attributes
+    ----------
+    name : unique in the fleet
+    route : labels of its route points
+    points : their coordinates (u), start first; waypoints between
+    depart : s, earliest departure from the start
+    """
+
+    name: str
+    route: tuple[str, ...]
+    points: tuple[Point, ...]
+    depart: float = 0.0
+
+
+@dataclass(frozen=True, slots=True)
+class FleetParams:
+    """How a fleet is planned.
+
+    Attributes
+    ----------
+    dt : s
+        Time grid of the search and of the certified conflict check.
+    cell : u
+        Length of the cells the execution's dependency rule works on.
+    track_tol : u
+        How far a simulated robot may be from its plan (both robots of a pair
+        count it): the execution separation is ``separation + 2 track_tol``.
+    stop_spacing : u
+        Lines longer than this get extra stop points every ``stop_spacing``.
+    wait_step : s
+        Departure times tried at a stop are this far apart.
+    max_wait : s
+        Longest total wait searched beyond the robot's solo arrival.
+    alternatives : count
+        Alternative paths tried per robot when waiting is not enough.
+    band : u
+        Half-length of the other robot's path (each side of its point nearest
+        this robot's path) turned into an obstacle band when planning an
+        alternative (the last alternative blocks the whole path).
+    restarts : count
+        Priority restarts before the fleet is declared unplannable.
+    """
+
+    dt: float = 0.1
+    cell: float = 0.25
+    track_tol: float = 0.2
+    stop_spacing: float = 40.0
+    wait_step: float = 0.5
+    max_wait: float = 300.0
+    alternatives: int = 4
+    band: float = 60.0
+    restarts: int = 8
+
+    def __post_init__(self) -> None:
+        for name, lo in (
+            ("dt", 0.0),
+            ("cell", 0.0),
+            ("stop_spacing", 0.0),
+            ("wait_step", 0.0),
+            ("max_wait", 0.0),
+            ("band", 0.0),
+        ):
+            check_range("FleetParams", name, getattr(self, name), lo, lo_open=True)
+        check_range("FleetParams", "track_tol", self.track_tol, 0.0, lo_open=False)
+        for name in ("alternatives", "restarts"):
+            value = getattr(self, name)
+            if not (isinstance(value, int) and 0 <= value <= 1000):
+                raise ValueError(f"FleetParams.{name} must be an int in [0, 1000], got {value!r}")
+
+    def exec_separation(self, separation: float) -> float:
+        """Centre distance (u) the plan's paths keep apart: ``separation + 2 track_tol``."""
+        return separation + 2.0 * self.track_tol
+
+    def plan_separation(self, separation: float) -> float:
+        """Centre distance (u) the planned trajectories keep at every instant: the
+        execution separation plus three cells, so that two robots in cells
+        closer than ``exec_separation + cell`` are never there at the same time."""
+        return self.exec_separation(separation) + 3.0 * self.cell
+
+
+# ----------------------------------------------------------------------------
+# Paths as arrays
+# ----------------------------------------------------------------------------
+
+
+def sub_path(path: Path, s0: float, s1: float) -> Path:
+    """The part of ``path`` between arc lengths ``s0 < s1`` (u), cut exactly."""
+    out: list[Segment] = []
+    for seg, a in zip(path.segments, path.segment_starts):
+        b = a + seg.length
+        lo, hi = max(s0, a), min(s1, b)
+        if hi <= lo:
+            continue
+        if isinstance(seg, Arc):
+            start = seg.start_angle + seg.sign * (lo - a) / seg.radius
+            out.append(Arc(seg.center, seg.radius, start, seg.sign * (hi - lo) / seg.radius))
+        else:
+            out.append(Line(seg.point_at(lo - a), seg.point_at(hi - a)))
+    if not out:
+        raise ValueError(f"empty sub-path [{s0}, {s1}] of a path of length {path.length}")
+    return Path(tuple(out))
+
+
+def path_points(path: Path, s: np.ndarray) -> np.ndarray:
+    """Points (N, 2) in u at arc lengths ``s`` (u, clamped to the path), in closed form."""
+    s = np.clip(np.asarray(s, dtype=float), 0.0, path.length)
+    starts = np.asarray(path.segment_starts[:-1])
+    idx = np.clip(np.searchsorted(starts, s, side="right") - 1, 0, len(path.segments) - 1)
+    out = np.empty((s.size, 2))
+    for i, seg in enumerate(path.segments):
+        mask = idx == i
+        if not mask.any():
+            continue
+        local = np.clip(s[mask] - starts[i], 0.0, seg.length)
+        if isinstance(seg, Arc):
+            ang = seg.start_angle + seg.sign * local / seg.radius
+            out[mask, 0] = seg.center[0] + seg.radius * np.cos(ang)
+            out[mask, 1] = seg.center[1] + seg.radius * np.sin(ang)
+        else:
+            f = local / seg.length if seg.length > 0 else np.zeros_like(local)
+            out[mask, 0] = seg.start[0] + f * (seg.end[0] - seg.start[0])
+            out[mask, 1] = seg.start[1] + f * (seg.end[1] - seg.start[1])
+    return out
+
+
+def stop_points(path: Path, spacing: float) -> tuple[float, ...]:
+    """Arc lengths (u) where a robot may stop and wait: the start, every joint,
+    points at most ``spacing`` apart along long segments, and the end."""
+    out = [0.0]
+    for seg, a in zip(path.segments, path.segment_starts):
+        n = max(1, math.ceil(seg.length / spacing - 1e-9))
+        out.extend(a + seg.length * k / n for k in range(1, n + 1))
+    keep = [out[0]]
+    for s in out[1:]:
+        if s - keep[-1] > 1e-6:
+            keep.append(s)
+    keep[-1] = path.length
+    return tuple(keep)
+
+
+# ----------------------------------------------------------------------------
+# Timing along a leg
+# ----------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, slots=True)
+class LegTiming:
+    """Arc length along a leg against time: pieces of constant acceleration.
+
+    ``t``, ``s``, ``v`` : (n + 1) knots of time (s), arc length (u) and speed
+    (u/s); ``a`` : (n) accelerations (u/s^2). Starts at ``t = 0, s = 0``.
+    ``v_max`` : u/s, the largest speed on the leg.
+    """
+
+    t: np.ndarray
+    s: np.ndarray
+    v: np.ndarray
+    a: np.ndarray
+    v_max: float
+
+    @property
+    def time(self) -> float:
+        """Duration (s)."""
+        return float(self.t[-1])
+
+    @property
+    def length(self) -> float:
+        """Length (u)."""
+        return float(self.s[-1])
+
+    def progress(self, t: np.ndarray) -> np.ndarray:
+        """Arc length (u) at times ``t`` (s from the leg's start), clamped to the leg."""
+        t = np.clip(np.asarray(t, dtype=float), 0.0, self.time)
+        i = np.clip(np.searchsorted(self.t, t, side="right") - 1, 0, self.a.size - 1)
+        dt = t - self.t[i]
+        return np.minimum(self.s[i] + self.v[i] * dt + 0.5 * self.a[i] * dt * dt, self.s[i + 1])
+
+    def time_at(self, s: np.ndarray) -> np.ndarray:
+        """First time (s from the leg's start) at which arc length ``s`` (u) is reached."""
+        s = np.clip(np.asarray(s, dtype=float), 0.0, self.length)
+        i = np.clip(np.searchsorted(self.s, s, side="right") - 1, 0, self.a.size - 1)
+        ds = s - self.s[i]
+        v0, a = self.v[i], self.a[i]
+        v1 = np.sqrt(np.maximum(v0 * v0 + 2.0 * a * ds, 0.0))
+        total = v0 + v1
+        with np.errstate(divide="ignore", invalid="ignore"):
+            tau = np.where(total > 0, 2.0 * ds / np.where(total > 0, total, 1.0), 0.0)
+        return np.minimum(self.t[i] + tau, self.t[i + 1])
+
+
+def paper_timing(law: SpeedLaw) -> Callable[[Path], LegTiming]:
+    """The seed paper's timing: ``v0`` on lines, ``v(rho)`` on arcs, speed
+    changes instantaneous (the timing of :func:`planner.speed.path_time`)."""
+
+    def timing(path: Path) -> LegTiming:
+        times = path.segment_times(law.turn_limit, law.straight)
+        segs = [(seg.length, dt) for seg, dt in zip(path.segments, times) if seg.length > 0 and dt > 0]
+        t = np.concatenate([[0.0], np.cumsum([dt for _, dt in segs])])
+        s = np.concatenate([[0.0], np.cumsum([ln for ln, _ in segs])])
+        v = np.array([ln / dt for ln, dt in segs] + [0.0])
+        return LegTiming(t, s, v, np.zeros(len(segs)), float(v.max()) if len(segs) else 0.0)
+
+    return timing
+
+
+# ----------------------------------------------------------------------------
+# Trajectories
+# ----------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, slots=True)
+class PlannedLeg:
+    """One leg: arc lengths ``s0``..``s1`` (u) of the path, leaving at ``depart`` (s)."""
+
+    s0: float
+    s1: float
+    depart: float
+    timing: LegTiming = field(repr=False)
+
+    @property
+    def arrive(self) -> float:
+        """s."""
+        return self.depart + self.timing.time
+
+
+@dataclass(frozen=True, slots=True)
+class Trajectory:
+    """A robot's planned motion: its path and the legs it drives, with waits between.
+
+    Parked at ``path.start`` before the first leg and at ``path.end`` after the last.
+    """
+
+    name: str
+    path: Path = field(repr=False)
+    legs: tuple[PlannedLeg, ...]
+
+    @property
+    def depart(self) -> float:
+        """s, when the robot leaves its start."""
+        return self.legs[0].depart
+
+    @property
+    def arrive(self) -> float:
+        """s, when it reaches its goal."""
+        return self.legs[-1].arrive
+
+    @property
+    def waits(self) -> tuple[tuple[float, float, float], ...]:
+        """(s u, from s, to s) of each wait at a stop between legs."""
+        return tuple((a.s1, a.arrive, b.depart) for a, b in zip(self.legs, self.legs[1:]) if b.depart > a.arrive)
+
+    @property
+    def v_max(self) -> float:
+        """u/s, its largest speed."""
+        return max(leg.timing.v_max for leg in self.legs)
+
+    def progress(self, t: np.ndarray) -> np.ndarray:
+        """Arc length (u) along the path at times ``t`` (s)."""
+        t = np.asarray(t, dtype=float)
+        out = np.zeros(t.shape)
+        for leg in self.legs:
+            after = t >= leg.depart
+            out[after] = leg.s0 + leg.timing.progress(t[after] - leg.depart)
+        return out
+
+    def time_at(self, s: np.ndarray) -> np.ndarray:
+        """First time (s) at which the robot reaches arc length ``s`` (u); 0 at the start."""
+        s = np.asarray(s, dtype=float)
+        out = np.zeros(s.shape)
+        for leg in self.legs:
+            inside = s > leg.s0
+            out[inside] = leg.depart + leg.timing.time_at(np.minimum(s[inside], leg.s1) - leg.s0)
+        return out
+
+    def points(self, t: np.ndarray) -> np.ndarray:
+        """Positions (N, 2) in u at times ``t`` (s)."""
+        return path_points(self.path, self.progress(t))
+
+    def table(self, dt: float, steps: int | None = None) -> np.ndarray:
+        """Positions at ``k dt`` for ``k = 0 .. steps - 1`` (default: through the arrival)."""
+        n = steps if steps is not None else math.ceil(self.arrive / dt - 1e-9) + 1
+        return self.points(np.arange(n) * dt)
+
+
+# ----------------------------------------------------------------------------
+# Certified conflict detection
+# ----------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, slots=True)
+class Conflict:
+    """Two robots closer than the separation: at time ``t`` (s), distance ``distance`` (u)."""
+
+    a: str
+    b: str
+    t: float
+    distance: float
+    point_a: Point
+    point_b: Point
+
+
+def _padded(table: np.ndarray, n: int) -> np.ndarray:
+    if table.shape[0] >= n:
+        return table[:n]
+    return np.concatenate([table, np.repeat(table[-1:], n - table.shape[0], axis=0)])
+
+
+def first_conflict(a: Trajectory, b: Trajectory, separation: float, dt: float = 0.1) -> Conflict | None:
+    """The first sample at which ``a`` and ``b`` may be closer than ``separation`` (u), or None.
+
+    Certified: None proves the centres at least ``separation`` apart at every
+    instant (both parked for ever after their arrivals). A returned conflict is
+    a sample closer than ``separation + (v_a + v_b) dt / 2``: a real violation
+    or one within that margin of it.
+    """
+    n = math.ceil(max(a.arrive, b.arrive) / dt - 1e-9) + 2
+    pa, pb = a.table(dt, n), b.table(dt, n)
+    d = np.hypot(pa[:, 0] - pb[:, 0], pa[:, 1] - pb[:, 1])
+    bad = np.flatnonzero(d < separation + 0.5 * (a.v_max + b.v_max) * dt)
+    if not bad.size:
+        return None
+    k = int(bad[0])
+    return Conflict(
+        a.name, b.name, k * dt, float(d[k]), (float(pa[k, 0]), float(pa[k, 1])), (float(pb[k, 0]), float(pb[k, 1]))
+    )
+
+
+# ----------------------------------------------------------------------------
+# One robot against the fixed ones: SIPP along its path
+# ----------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, slots=True)
+class _Fixed:
+    name: str
+    table: np.ndarray  # positions at k dt through the arrival; parked after
+    v_max: float
+    lo: np.ndarray  # bounding box of the whole motion
+    hi: np.ndarray
+
+
+def _fixed(traj: Trajectory, dt: float) -> _Fixed:
+    table = traj.table(dt)
+    return _Fixed(traj.name, table, traj.v_max, table.min(axis=0), table.max(axis=0))
+
+
+@dataclass
+class _Search:
+    """The SIPP search of one robot on one candidate path."""
+
+    robot: FleetRobot
+    path: Path
+    timing: Callable[[Path], LegTiming]
+    fixed: list[_Fixed]
+    sep: float
+    params: FleetParams
+    blockers: dict[str, int] = field(default_factory=dict)
+
+    def run(self, horizon: float) -> Trajectory | None:
+        p, dt = self.params, self.params.dt
+        stops = stop_points(self.path, p.stop_spacing)
+        m = len(stops) - 1
+        pts = path_points(self.path, np.asarray(stops))
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        # only the fixed robots whose motion comes near this path's box matter
+        fixed = [f for f in self.fixed if np.all(f.lo <= hi + 2 * self.sep) and np.all(f.hi >= lo - 2 * self.sep)]
+        legs: dict[tuple[int, int], tuple[LegTiming, np.ndarray]] = {}
+        v_top = 0.0
+
+        def leg(a: int, b: int) -> tuple[LegTiming, np.ndarray]:
+            nonlocal v_top
+            if (a, b) not in legs:
+                tm = self.timing(sub_path(self.path, stops[a], stops[b]))
+                steps = math.ceil(tm.time / dt - 1e-9) + 1
+                xy = path_points(self.path, stops[a] + tm.progress(np.arange(steps) * dt))
+                legs[(a, b)] = (tm, xy)
+                v_top = max(v_top, tm.v_max)
+            return legs[(a, b)]
+
+        solo = leg(0, m)[0].time
+        n_steps = math.ceil((horizon + solo + p.max_wait) / dt) + 2
+        tables = np.stack([_padded(f.table, n_steps) for f in fixed]) if fixed else np.zeros((0, n_steps, 2))
+        margins = np.array([0.5 * (f.v_max + max(v_top, 1e-9)) * dt for f in fixed]).reshape(-1, 1)
+        thresh = self.sep + margins  # (J, 1)
+
+        def blocker(d: np.ndarray) -> None:
+            j = int(np.argmin(d.min(axis=1)))
+            self.blockers[fixed[j].name] = self.blockers.get(fixed[j].name, 0) + 1
+
+        # safe[b][k]: parked at stop b at step k is conflict-free (robots parked: margin from their speeds)
+        def safe_at(b: int) -> np.ndarray:
+            if not fixed:
+                return np.ones(n_steps, dtype=bool)
+            d = np.hypot(tables[:, :, 0] - pts[b, 0], tables[:, :, 1] - pts[b, 1])
+            return np.all(d >= self.sep + 0.5 * np.array([f.v_max for f in fixed]).reshape(-1, 1) * dt, axis=0)
+
+        safe = [safe_at(b) for b in range(m + 1)]
+        if not safe[0][0]:
+            d = np.hypot(tables[:, :1, 0] - pts[0, 0], tables[:, :1, 1] - pts[0, 1])
+            blocker(d)
+            return None
+
+        def interval_end(b: int, k: int) -> int:
+            """Last step of the safe run at stop b holding step k."""
+            rest = np.flatnonzero(~safe[b][k:])
+            return n_steps - 1 if not rest.size else k + int(rest[0]) - 1
+
+        def leg_ok(a: int, b: int, k: int) -> bool:
+            _, xy = leg(a, b)
+            n = xy.shape[0]
+            if k + n > n_steps:
+                return False
+            if not fixed:
+                return True
+            win = tables[:, k : k + n, :]
+            d = np.hypot(win[:, :, 0] - xy[:, 0], win[:, :, 1] - xy[:, 1])
+            ok = bool(np.all(d >= thresh))
+            if not ok:
+                blocker(d - thresh)
+            return ok
+
+        k_dep0 = math.ceil(self.robot.depart / dt - 1e-9)
+        step = max(1, round(p.wait_step / dt))
+        best: dict[tuple[int, int], int] = {}  # (stop, interval end) -> earliest arrival step
+        parent: dict[tuple[int, int], tuple[tuple[int, int] | None, int, int]] = {}
+        start_key = (0, interval_end(0, 0))
+        best[start_key] = 0
+        parent[start_key] = (None, 0, 0)
+        heap = [(0, start_key)]
+        done: set[tuple[int, int]] = set()
+        goal_key = None
+        while heap:
+            k_arr, key = heapq.heappop(heap)
+            if key in done:
+                continue
+            done.add(key)
+            a, end = key
+            if a == m:
+                if end == n_steps - 1:
+                    goal_key = key
+                    break
+                continue
+            k_first = max(k_arr, k_dep0) if a == 0 else k_arr
+            if k_first > end:
+                continue
+            for b in range(m, a, -1):
+                n = leg(a, b)[1].shape[0]
+                for k in range(k_first, end + 1, step):
+                    if not leg_ok(a, b, k):
+                        continue
+                    k_new = k + n - 1
+                    if not safe[b][k_new]:
+                        continue
+                    nkey = (b, interval_end(b, k_new))
+                    if k_new < best.get(nkey, n_steps + 1):
+                        best[nkey] = k_new
+                        parent[nkey] = (key, k, k_new)
+                        heapq.heappush(heap, (k_new, nkey))
+                    break
+        if goal_key is None:
+            return None
+        chain = []
+        key2: tuple[int, int] | None = goal_key
+        while key2 is not None:
+            prev, k_dep, _ = parent[key2]
+            if prev is not None:
+                chain.append((prev[0], key2[0], k_dep))
+            key2 = prev
+        chain.reverse()
+        out = []
+        for a, b, k_dep in chain:
+            tm, _ = leg(a, b)
+            out.append(PlannedLeg(stops[a], stops[b], k_dep * dt, tm))
+        return Trajectory(self.robot.name, self.path, tuple(out))
+
+
+# ----------------------------------------------------------------------------
+# The fleet
+# ----------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class FleetPlan:
+    """A conflict-free plan.
+
+    Attributes
+    ----------
+    scene : the floor
+    separation : u, the least centre distance asked for
+    robots : the robots, in file order
+    trajectories : one per robot, in file order
+    solo : s, each robot's drive time alone (its shortest path, no waits)
+    order : robot names in the priority order that succeeded
+    wall_time : s, planning time
+    """
+
+    scene: Scene = field(repr=False)
+    separation: float
+    params: FleetParams
+    robots: tuple[FleetRobot, ...]
+    trajectories: tuple[Trajectory, ...] = field(repr=False)
+    solo: tuple[float, ...]
+    order: tuple[str, ...]
+    wall_time: float
+
+    @property
+    def makespan(self) -> float:
+        """s, the last planned arrival."""
+        return max(t.arrive for t in self.trajectories)
+
+    @property
+    def sum_of_times(self) -> float:
+        """s, the sum of planned arrivals."""
+        return sum(t.arrive for t in self.trajectories)
+
+    @property
+    def lower_bound(self) -> float:
+        """s, max over robots of depart + solo drive time: no plan finishes sooner."""
+        return max(r.depart + s for r, s in zip(self.robots, self.solo))
+
+    @property
+    def sum_lower_bound(self) -> float:
+        """s, sum over robots of depart + solo drive time."""
+        return sum(r.depart + s for r, s in zip(self.robots, self.solo))
+
+
+def _band(
+    scene: Scene, other: Trajectory, at_s: float, half: float, keep: Sequence[Point], params: FleetParams, width: float
+) -> list[PolygonObstacle]:
+    """Obstacles: ``other``'s path within ``half`` u of ``at_s``, widened to ``width`` u each side,
+    minus discs around the points in ``keep`` (so they keep their clearance)."""
+    import shapely
+
+    lo, hi = max(0.0, at_s - half), min(other.path.length, at_s + half)
+    if hi - lo < 1e-6:
+        lo, hi = max(0.0, lo - 1.0), min(other.path.length, hi + 1.0)
+    s = np.linspace(lo, hi, max(2, math.ceil((hi - lo) / 2.0) + 1))
+    band = shapely.LineString(path_points(other.path, s)).buffer(width, quad_segs=2)
+    for p in keep:
+        band = band.difference(shapely.Point(p).buffer(scene.clearance + width + 1.0, quad_segs=4))
+    band = band.simplify(0.2)
+    out = []
+    for k, poly in enumerate(shapely.get_parts(band)):
+        if poly.is_empty or poly.area < 1e-3:
+            continue
+        coords = tuple((float(x), float(y)) for x, y in list(poly.exterior.coords)[:-1])
+        if len(coords) >= 3:
+            out.append(PolygonObstacle(f"fleet band {other.name} {k}", coords))
+    return out
+
+
+def _plan_one(
+    robot: FleetRobot,
+    base_path: Path,
+    planner: Planner,
+    fixed: list[_Fixed],
+    trajs: dict[str, Trajectory],
+    sep: float,
+    timing: Callable[[Path], LegTiming],
+    params: FleetParams,
+    blockers: dict[str, int],
+) -> Trajectory | None:
+    """The earliest-arriving trajectory for ``robot`` against ``fixed``, trying
+    alternative paths when the shortest one cannot be made conflict-free."""
+    scene = planner.scene
+    best: Trajectory | None = None
+    path = base_path
+    extra: list[PolygonObstacle] = []
+    solo = timing(base_path).time
+    horizon = robot.depart + solo
+    for attempt in range(params.alternatives + 1):
+        search = _Search(robot, path, timing, fixed, sep, params)
+        traj = search.run(max((f.table.shape[0] * params.dt for f in fixed), default=0.0) + horizon)
+        for name, n in search.blockers.items():
+            blockers[name] = blockers.get(name, 0) + n
+        if traj is not None and (best is None or traj.arrive < best.arrive):
+            best = traj
+        if best is not None and best.arrive <= robot.depart + 1.05 * solo + params.wait_step:
+            break
+        if attempt == params.alternatives or not search.blockers:
+            break
+        # Block the other robot's path where this one's express run (no waits) first meets it, and plan
+        # around it; the last alternative blocks the whole of the other's path.
+        express = Trajectory(robot.name, path, (PlannedLeg(0.0, path.length, robot.depart, timing(path)),))
+        hits = [c for c in (first_conflict(express, trajs[f.name], sep, params.dt) for f in fixed) if c is not None]
+        if hits:
+            hit = min(hits, key=lambda c: c.t)
+            other = trajs[hit.b]
+            at_s = float(other.progress(np.array([hit.t]))[0])
+        else:
+            other = trajs[max(search.blockers, key=lambda n: search.blockers[n])]
+            at_s = 0.5 * other.path.length
+        half = params.band if attempt + 1 < params.alternatives else math.inf
+        width = max(sep - scene.clearance, 0.5)
+        extra = extra + _band(scene, other, at_s, half, robot.points, params, width)
+        try:
+            alt = Planner(scene.with_changes(obstacles=scene.obstacles + tuple(extra)), planner.params)
+            path = alt.plan(robot.points, labels=robot.route).path
+        except NoPathError:
+            break
+    return best
+
+
+def plan_fleet(
+    scene: Scene,
+    robots: Sequence[FleetRobot],
+    separation: float,
+    *,
+    timing: Callable[[Path], LegTiming] | None = None,
+    params: FleetParams | None = None,
+    planner: Planner | None = None,
+) -> FleetPlan:
+    """Plan conflict-free trajectories for ``robots`` on ``scene``.
+
+    Parameters
+    ----------
+    scene : the floor
+    robots : the fleet (names unique)
+    separation : u, least centre-to-centre distance between any two robots
+    timing : how a leg is driven (default: :func:`paper_timing` of the scene's law)
+    params : :class:`FleetParams`
+    planner : a :class:`Planner` for ``scene`` to reuse
+
+    Raises
+    ------
+    NoPathError : a robot's route has no collision-free path on its own
+    FleetNoPlanError : no conflict-free plan was found; names the robots
+    """
+    wall0 = _time.perf_counter()
+    params = params if params is not None else FleetParams()
+    timing = timing if timing is not None else paper_timing(scene.speed)
+    planner = planner if planner is not None else Planner(scene)
+    if len({r.name for r in robots}) != len(robots):
+        raise ValueError("plan_fleet: robot names must be unique")
+    sep = params.plan_separation(separation)
+    paths = {r.name: planner.plan(r.points, labels=r.route).path for r in robots}
+    solo = {r.name: timing(paths[r.name]).time for r in robots}
+    order = sorted(robots, key=lambda r: -(r.depart + solo[r.name]))
+    last_fail: tuple[str, dict[str, int]] | None = None
+    for _ in range(params.restarts + 1):
+        trajs: dict[str, Trajectory] = {}
+        fixed: list[_Fixed] = []
+        failed = None
+        for robot in order:
+            blockers: dict[str, int] = {}
+            traj = _plan_one(robot, paths[robot.name], planner, fixed, trajs, sep, timing, params, blockers)
+            if traj is None:
+                failed = (robot.name, blockers)
+                break
+            trajs[robot.name] = traj
+            fixed.append(_fixed(traj, params.dt))
+        if failed is None:
+            return FleetPlan(
+                scene,
+                separation,
+                params,
+                tuple(robots),
+                tuple(trajs[r.name] for r in robots),
+                tuple(solo[r.name] for r in robots),
+                tuple(r.name for r in order),
+                _time.perf_counter() - wall0,
+            )
+        last_fail = failed
+        name = failed[0]
+        if order[0].name == name:
+            break  # it failed first in line: the order cannot help
+        order = [r for r in order if r.name == name] + [r for r in order if r.name != name]
+    assert last_fail is not None
+    name, blockers = last_fail
+    others = sorted(blockers, key=lambda n: -blockers[n])[:3]
+    if others:
+        raise FleetNoPlanError(
+            f"no conflict-free plan: robot {name!r} cannot reach its goal without meeting "
+            + ", ".join(repr(o) for o in others)
+            + f" (separation {separation:g})",
+            (name, *others),
+        )
+    raise FleetNoPlanError(f"no conflict-free plan for robot {name!r} (separation {separation:g})", (name,))
+
+
+# ----------------------------------------------------------------------------
+# Execution order: the action-dependency rule
+# ----------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, slots=True)
+class Dependency:
+    """Robot ``robot`` may not pass arc length ``enter`` (u) of its path until
+    robot ``after`` has reached arc length ``left`` (u) of its own."""
+
+    robot: str
+    enter: float
+    after: str
+    left: float
+
+
+def dependencies(plan: FleetPlan) -> tuple[Dependency, ...]:
+    """The plan's order at every shared stretch, as dependencies (see module docstring).
+
+    Each path is cut into cells of ``plan.params.cell`` u; two cells of two
+    robots are *shared* when their midpoints are closer than
+    ``exec_separation + cell``. For each shared pair the robot the plan has
+    leaving its cell first must have left it before the other enters its own.
+    Per pair of robots and entering cell, only the furthest ``left`` is kept.
+    """
+    from scipy.spatial import cKDTree
+
+    c = plan.params.cell
+    reach = plan.params.exec_separation(plan.separation) + c
+    cells = []
+    for traj in plan.trajectories:
+        n = max(1, math.ceil(traj.path.length / c))
+        edges = np.linspace(0.0, traj.path.length, n + 1)
+        mids = path_points(traj.path, 0.5 * (edges[:-1] + edges[1:]))
+        t_edge = traj.time_at(edges)
+        enter = t_edge[:-1].copy()
+        leave = t_edge[1:].copy()
+        enter[0] = -math.inf  # parked at the start from the beginning
+        leave[-1] = math.inf  # and at the goal for ever
+        cells.append((edges, cKDTree(mids), enter, leave))
+    out: list[Dependency] = []
+    names = [t.name for t in plan.trajectories]
+    for i in range(len(cells)):
+        for j in range(i + 1, len(cells)):
+            ei, ti, en_i, lv_i = cells[i]
+            ej, tj, en_j, lv_j = cells[j]
+            pairs = ti.query_ball_tree(tj, reach)
+            need_j: dict[int, float] = {}  # i's entering cell -> j's s it must wait for
+            need_i: dict[int, float] = {}
+            for a, bs in enumerate(pairs):
+                for b in bs:
+                    if lv_i[a] <= en_j[b]:
+                        need_i[b] = max(need_i.get(b, 0.0), ei[a + 1])
+                    elif lv_j[b] <= en_i[a]:
+                        need_j[a] = max(need_j.get(a, 0.0), ej[b + 1])
+                    else:
+                        raise ValueError(
+                            f"internal error: robots {names[i]!r} and {names[j]!r} share a stretch at the same time"
+                        )
+            out.extend(_pareto(names[i], ei, need_j, names[j]))
+            out.extend(_pareto(names[j], ej, need_i, names[i]))
+    return tuple(out)
+
+
+def _pareto(robot: str, edges: np.ndarray, need: dict[int, float], after: str) -> list[Dependency]:
+    """Dependencies of ``robot`` on ``after``, keeping only those that ask for more than an earlier one."""
+    out = []
+    top = -math.inf
+    for a in sorted(need):
+        if need[a] > top:
+            top = need[a]
+            out.append(Dependency(robot, float(edges[a]), after, float(need[a])))
+    return out

@@ -1,0 +1,506 @@
+"""A fleet driven in one pymunk world, keeping its plan's order at every shared stretch.
+
+Every robot is a dynamic body with its own pure-pursuit controller, driven
+as in :mod:`sim.world` (a kinematic control body, force-limited joints) and
+watched by its own monitors (rollover, clearance, tracking). Robot–robot
+contacts are collisions too: every robot footprint collides with every other.
+
+**Execution rule** (``rule="dependencies"``, the default): a robot may not
+pass the arc length ``enter`` of a :class:`~planner.fleet.Dependency` until the
+robot it depends on has reached ``left`` along its own path, as in an action
+dependency graph (Hönig et al., 2019). It brakes (at ``brake`` u/s^2) so as to
+stop short of the first such point, and goes on once the other robot has left.
+A delayed robot therefore delays the robots behind it, and nobody collides.
+``rule="schedule"`` replaces that with the plan's clock: a robot waits at a
+planned stop until the planned departure time, whatever the others do (the
+baseline that the dependency rule is tested against).
+
+``delays`` stop a robot: ``(name, t, d)`` holds robot ``name`` still from
+``t`` for ``d`` seconds.
+
+Units: u, s, u/s.
+"""
+
+from __future__ import annotations
+
+import math
+import time as _time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import pymunk
+
+from arcpath.controllers.drive import body_speeds, wheel_speeds
+from arcpath.controllers.params import PursuitParams
+from arcpath.controllers.pursuit import Pose, PurePursuitController
+from arcpath.planner.fleet import Dependency, FleetPlan, Trajectory, dependencies
+from arcpath.planner.scene import CircleObstacle, PolygonObstacle, Scene
+
+from .monitors import ClearanceMonitor, RolloverMonitor, TrackingMonitor
+from .params import RobotParams, SimParams
+from .types import Event
+from .world import OBSTACLE_TYPE, ROBOT_TYPE, WALL_NAME, WALL_TYPE, convex_pieces
+
+__all__ = ["RULES", "Delay", "FleetRobotResult", "FleetSimResult", "FleetWorld", "simulate_fleet"]
+
+#: How execution keeps robots apart: the plan's order (dependencies) or the plan's clock (schedule).
+RULES = ("dependencies", "schedule")
+
+_WALL_RADIUS = 1.0  # u, as in sim.world
+
+
+@dataclass(frozen=True, slots=True)
+class Delay:
+    """Robot ``robot`` is held still from ``t`` (s) for ``duration`` (s)."""
+
+    robot: str
+    t: float
+    duration: float
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.t) and self.t >= 0 and math.isfinite(self.duration) and self.duration > 0):
+            raise ValueError(f"a delay needs t >= 0 and a duration > 0 (s), got {self.t}, {self.duration}")
+
+
+@dataclass(frozen=True)
+class FleetRobotResult:
+    """One robot's run.
+
+    Attributes
+    ----------
+    name : str
+    reached_goal : bool
+    time : s, its arrival (or the end of the run)
+    collisions : contacts with obstacles or the floor's edge
+    robot_contacts : contacts with other robots
+    rollovers : rollover episodes
+    min_clearance : u, least distance of its centre to an obstacle
+    max_tracking_error : u
+    events : its events (``details["robot"]`` names it)
+    trace : ``t``, ``x``, ``y``, ``heading``, ``speed``, ``progress`` at every controller tick
+    """
+
+    name: str
+    reached_goal: bool
+    time: float
+    collisions: int
+    robot_contacts: int
+    rollovers: int
+    min_clearance: float
+    max_tracking_error: float
+    events: tuple[Event, ...] = field(repr=False)
+    trace: dict[str, np.ndarray] = field(repr=False)
+
+    @property
+    def clean(self) -> bool:
+        """Arrived with no collision, robot contact or rollover."""
+        return self.reached_goal and self.collisions == 0 and self.robot_contacts == 0 and self.rollovers == 0
+
+
+@dataclass(frozen=True)
+class FleetSimResult:
+    """A fleet's run.
+
+    Attributes
+    ----------
+    robots : per-robot results, in plan order
+    robot_contacts : robot–robot contacts that began (each pair once per contact)
+    min_separation : u, least centre-to-centre distance of any two robots over the run
+    makespan : s, the last arrival (the end of the run if someone did not arrive)
+    separation : ``t`` (s) and ``min_distance`` (u) at every controller tick
+    rule : the execution rule
+    wall_time : s
+    """
+
+    robots: tuple[FleetRobotResult, ...]
+    robot_contacts: int
+    min_separation: float
+    makespan: float
+    separation: dict[str, np.ndarray] = field(repr=False)
+    rule: str
+    wall_time: float
+
+    @property
+    def clean(self) -> bool:
+        """Every robot arrived cleanly and no two touched."""
+        return self.robot_contacts == 0 and all(r.clean for r in self.robots)
+
+
+class _Robot:
+    """One robot's body, drive, controller, monitors and bookkeeping."""
+
+    def __init__(
+        self,
+        space: pymunk.Space,
+        traj: Trajectory,
+        scene: Scene,
+        robot: RobotParams,
+        sim: SimParams,
+        pursuit: PursuitParams,
+    ) -> None:
+        self.name, self.path, self.traj, self.robot = traj.name, traj.path, traj, robot
+        x, y = traj.path.start
+        heading = traj.path.segments[0].start_heading
+        assert robot.moment is not None, "RobotParams fills in a None moment"
+        body = pymunk.Body(robot.mass, robot.moment)
+        body.position, body.angle = (x, y), heading
+        foot = pymunk.Circle(body, robot.radius)
+        foot.collision_type = ROBOT_TYPE
+        foot.friction, foot.elasticity = robot.friction, robot.elasticity
+        control = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+        control.position, control.angle = (x, y), heading
+        pivot = pymunk.PivotJoint(control, body, (0.0, 0.0), (0.0, 0.0))
+        pivot.max_bias, pivot.max_force = 0.0, robot.drive_force
+        gear = pymunk.GearJoint(control, body, 0.0, 1.0)
+        gear.max_bias, gear.max_force = 0.0, robot.drive_torque
+        space.add(body, foot, control, pivot, gear)
+        self.body, self.foot, self.control = body, foot, control
+        self.wheel_left = self.wheel_right = 0.0
+        self.target_left = self.target_right = 0.0
+        self.controller = PurePursuitController(traj.path, scene.speed, pursuit)
+        self.rollover = RolloverMonitor(scene.speed)
+        self.clearance = ClearanceMonitor(scene, sim.clearance_tol)
+        self.tracking = TrackingMonitor(traj.path, pursuit.progress_window, sim.max_cross_track)
+        self.progress = 0.0
+        self.reached = False
+        self.stopped = False  # a monitor ended this robot's run
+        self.t_end = math.nan
+        self.events: list[Event] = []
+        self.batch: list[tuple[float, ...]] = []
+        self.trace: list[tuple[float, ...]] = []
+        self.min_clearance = math.inf
+        self.max_track = 0.0
+        self.collisions = 0
+        self.robot_contacts = 0
+
+    def drive(self, dt: float) -> None:
+        """Slew the wheels toward their set-points and drive the control body (as :meth:`sim.world.World.step`)."""
+        dl, dr = self.target_left - self.wheel_left, self.target_right - self.wheel_right
+        big, lim = max(abs(dl), abs(dr)), self.robot.wheel_max_accel * dt
+        if big > lim:
+            dl, dr = dl * lim / big, dr * lim / big
+        self.wheel_left += dl
+        self.wheel_right += dr
+        v, omega = body_speeds(self.wheel_left, self.wheel_right, self.robot.track_width)
+        th = self.body.angle + (self.body.angular_velocity + 0.5 * omega) * dt
+        self.control.velocity = (v * math.cos(th), v * math.sin(th))
+        self.control.angular_velocity = omega
+
+    def event(self, t: float, kind: str, details: dict) -> Event:
+        p = self.body.position
+        e = Event(t, kind, (float(p.x), float(p.y)), {"robot": self.name, **details})
+        self.events.append(e)
+        return e
+
+
+class FleetWorld:
+    """One pymunk space: the scene's obstacles and walls, and a body per robot.
+
+    Attributes
+    ----------
+    space : pymunk.Space
+    robots : the per-robot state, in plan order
+    contacts : (t, robot a, robot b, x, y) of every robot–robot contact that began
+    """
+
+    def __init__(self, plan: FleetPlan, robot: RobotParams, sim: SimParams, pursuit: PursuitParams) -> None:
+        space = pymunk.Space()
+        space.gravity = (0.0, 0.0)
+        self.space, self.time = space, 0.0
+        self.shape_names: dict[pymunk.Shape, str] = {}
+        scene = plan.scene
+        static = space.static_body
+        for ob in scene.obstacles:
+            shapes: list[pymunk.Shape]
+            if isinstance(ob, PolygonObstacle):
+                shapes = [pymunk.Poly(static, piece) for piece in convex_pieces(ob.vertices)]
+            elif isinstance(ob, CircleObstacle):
+                shapes = [pymunk.Circle(static, ob.radius, ob.center)]
+            else:  # pragma: no cover - the scene types are closed
+                raise TypeError(f"unknown obstacle type {type(ob).__name__}")
+            for sh in shapes:
+                sh.collision_type = OBSTACLE_TYPE
+                sh.friction, sh.elasticity = robot.friction, robot.elasticity
+                self.shape_names[sh] = ob.name
+            space.add(*shapes)
+        xmin, ymin, xmax, ymax = scene.bounds
+        off = robot.radius + _WALL_RADIUS
+        corners = [
+            (xmin - off, ymin - off),
+            (xmax + off, ymin - off),
+            (xmax + off, ymax + off),
+            (xmin - off, ymax + off),
+        ]
+        for i in range(4):
+            wall = pymunk.Segment(static, corners[i], corners[(i + 1) % 4], _WALL_RADIUS)
+            wall.collision_type = WALL_TYPE
+            wall.friction, wall.elasticity = robot.friction, robot.elasticity
+            self.shape_names[wall] = WALL_NAME
+            space.add(wall)
+        self.robots = [_Robot(space, traj, scene, robot, sim, pursuit) for traj in plan.trajectories]
+        self._by_shape: dict[pymunk.Shape, _Robot] = {r.foot: r for r in self.robots}
+        self.contacts: list[tuple[float, str, str, float, float]] = []
+        self._t_step = 0.0
+        space.on_collision(ROBOT_TYPE, OBSTACLE_TYPE, begin=self._on_obstacle)
+        space.on_collision(ROBOT_TYPE, WALL_TYPE, begin=self._on_obstacle)
+        space.on_collision(ROBOT_TYPE, ROBOT_TYPE, begin=self._on_robot)
+
+    def _on_obstacle(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data) -> None:
+        a, b = arbiter.shapes
+        who, other = (a, b) if a in self._by_shape else (b, a)
+        r = self._by_shape[who]
+        r.collisions += 1
+        pts = arbiter.contact_point_set.points
+        point = (float(pts[0].point_a.x), float(pts[0].point_a.y)) if pts else (math.nan, math.nan)
+        r.event(
+            self._t_step,
+            "collision",
+            {"obstacle": self.shape_names.get(other, "?"), "contact_x": point[0], "contact_y": point[1]},
+        )
+
+    def _on_robot(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data) -> None:
+        a, b = arbiter.shapes
+        ra, rb = self._by_shape[a], self._by_shape[b]
+        pts = arbiter.contact_point_set.points
+        point = (float(pts[0].point_a.x), float(pts[0].point_a.y)) if pts else (math.nan, math.nan)
+        self.contacts.append((self._t_step, ra.name, rb.name, point[0], point[1]))
+        for r, o in ((ra, rb), (rb, ra)):
+            r.robot_contacts += 1
+            r.event(self._t_step, "collision", {"other_robot": o.name, "contact_x": point[0], "contact_y": point[1]})
+
+    def step(self, dt: float) -> None:
+        """Drive every robot and advance the physics ``dt`` (s)."""
+        for r in self.robots:
+            r.drive(dt)
+        self._t_step = self.time + dt
+        self.space.step(dt)
+        self.time = self._t_step
+
+    def positions(self) -> np.ndarray:
+        """(N, 2) robot centres (u)."""
+        return np.array([(r.body.position.x, r.body.position.y) for r in self.robots])
+
+
+class _Gates:
+    """Where each robot must stop for now: the dependency rule or the plan's clock."""
+
+    def __init__(self, plan: FleetPlan, rule: str) -> None:
+        self.rule = rule
+        names = [t.name for t in plan.trajectories]
+        self.index = {n: i for i, n in enumerate(names)}
+        self.depart = [r.depart for r in plan.robots]
+        self.pairs: list[dict[str, list[Dependency]]] = [{} for _ in names]
+        self.legs = [t.legs for t in plan.trajectories]
+        if rule == "dependencies":
+            for dep in dependencies(plan):
+                self.pairs[self.index[dep.robot]].setdefault(dep.after, []).append(dep)
+            for per in self.pairs:
+                for deps in per.values():
+                    deps.sort(key=lambda d: d.enter)
+        self.pointer = [{k: 0 for k in per} for per in self.pairs]
+
+    def gate(self, i: int, t: float, progress: Sequence[float]) -> float:
+        """Arc length (u) robot ``i`` may not reach at time ``t`` (s) (inf: none)."""
+        if t < self.depart[i]:
+            return 0.0
+        if self.rule == "schedule":
+            for leg in self.legs[i]:
+                if t < leg.depart:
+                    return leg.s0
+            return math.inf
+        out = math.inf
+        for after, deps in self.pairs[i].items():
+            k = self.pointer[i][after]
+            p = progress[self.index[after]]
+            while k < len(deps) and p >= deps[k].left:
+                k += 1
+            self.pointer[i][after] = k
+            if k < len(deps):
+                out = min(out, deps[k].enter)
+        return out
+
+
+def simulate_fleet(
+    plan: FleetPlan,
+    *,
+    robot: RobotParams | None = None,
+    sim: SimParams | None = None,
+    pursuit: PursuitParams | None = None,
+    rule: str = "dependencies",
+    delays: Sequence[Delay] = (),
+    brake: float = 4.0,
+    stop_margin: float = 0.05,
+) -> FleetSimResult:
+    """Drive every robot of ``plan`` in one world (see the module docstring).
+
+    Parameters
+    ----------
+    plan : a conflict-free plan (:func:`planner.fleet.plan_fleet`)
+    robot, sim, pursuit : the robots' body, the run and the controller (defaults as in ``simulate``)
+    rule : ``"dependencies"`` (the plan's order) or ``"schedule"`` (the plan's clock)
+    delays : robots held still for a while
+    brake : u/s^2, the deceleration used to stop short of a gate
+    stop_margin : u, how far short of a gate a robot stops
+
+    Returns
+    -------
+    FleetSimResult
+    """
+    if rule not in RULES:
+        raise ValueError(f"unknown execution rule {rule!r} (choose from {', '.join(RULES)})")
+    robot = robot if robot is not None else RobotParams()
+    sim = sim if sim is not None else SimParams()
+    pursuit = pursuit if pursuit is not None else PursuitParams()
+    names = [t.name for t in plan.trajectories]
+    for d in delays:
+        if d.robot not in names:
+            raise ValueError(f"delay for unknown robot {d.robot!r} (robots: {', '.join(names)})")
+    wall0 = _time.perf_counter()
+    world = FleetWorld(plan, robot, sim, pursuit)
+    gates = _Gates(plan, rule)
+    total_delay = sum(d.duration for d in delays)
+    t_limit = (
+        sim.time_limit
+        if sim.time_limit is not None
+        else (sim.time_limit_factor * plan.makespan + sim.time_limit_slack + total_delay)
+    )
+    max_steps = math.ceil(t_limit / sim.dt - 1e-9)
+    sub = sim.substeps
+    robots = world.robots
+    sep_t: list[float] = []
+    sep_d: list[float] = []
+    min_sep = math.inf
+    n = len(robots)
+    iu = np.triu_indices(n, 1)
+    steps = 0
+    while steps < max_steps and not all(r.reached or r.stopped for r in robots):
+        t = world.time
+        if steps % sub == 0:
+            progress = [r.path.length if r.reached else r.progress for r in robots]
+            for i, r in enumerate(robots):
+                _control(r, i, t, gates, progress, delays, brake, stop_margin, robot)
+        world.step(sim.dt)
+        steps += 1
+        t = world.time
+        pos = world.positions()
+        if n > 1:
+            d = np.hypot(pos[iu[0], 0] - pos[iu[1], 0], pos[iu[0], 1] - pos[iu[1], 1])
+            dmin = float(d.min())
+            min_sep = min(min_sep, dmin)
+        else:
+            dmin = math.inf
+        if steps % sub == 0:
+            sep_t.append(t)
+            sep_d.append(dmin)
+        for k, r in enumerate(robots):
+            b = r.body
+            r.batch.append(
+                (t, pos[k, 0], pos[k, 1], b.angle, b.velocity.x, b.velocity.y, b.angular_velocity, r.progress)
+            )
+            if steps % sub == 0:
+                r.trace.append((t, pos[k, 0], pos[k, 1], b.angle, math.hypot(b.velocity.x, b.velocity.y), r.progress))
+        if steps % sim.batch_steps == 0:
+            for r in robots:
+                _check(r, sim)
+    for r in robots:
+        _check(r, sim)
+        if not r.reached and not r.stopped:
+            r.t_end = world.time
+            r.event(
+                world.time,
+                "fault",
+                {"reason": "time limit", "detail": f"{r.name} did not arrive within {t_limit:.3f} s"},
+            )
+    results = tuple(
+        FleetRobotResult(
+            r.name,
+            r.reached,
+            r.t_end,
+            r.collisions,
+            r.robot_contacts,
+            sum(1 for e in r.events if e.kind == "rollover"),
+            r.min_clearance,
+            r.max_track,
+            tuple(sorted(r.events, key=lambda e: e.t)),
+            {
+                k: np.array([row[j] for row in r.trace])
+                for j, k in enumerate(("t", "x", "y", "heading", "speed", "progress"))
+            },
+        )
+        for r in robots
+    )
+    makespan = max(r.time for r in results)
+    return FleetSimResult(
+        results,
+        len(world.contacts),
+        min_sep,
+        makespan,
+        {"t": np.array(sep_t), "min_distance": np.array(sep_d)},
+        rule,
+        _time.perf_counter() - wall0,
+    )
+
+
+def _control(
+    r: _Robot,
+    i: int,
+    t: float,
+    gates: _Gates,
+    progress: list[float],
+    delays: Sequence[Delay],
+    brake: float,
+    stop_margin: float,
+    robot: RobotParams,
+) -> None:
+    """One controller tick of robot ``r``: pursuit, then the gate and any delay cap the speed."""
+    if r.reached or r.stopped:
+        r.target_left = r.target_right = 0.0
+        return
+    b = r.body
+    vel = b.velocity
+    v_fwd = vel.x * math.cos(b.angle) + vel.y * math.sin(b.angle)
+    cmd = r.controller.command(Pose(b.position.x, b.position.y, b.angle), v_fwd, t)
+    r.progress = cmd.progress
+    if cmd.done:
+        r.reached, r.t_end = True, t
+        r.target_left = r.target_right = 0.0
+        r.event(t, "goal", {"distance_to_end": math.hypot(b.position.x - r.path.end[0], b.position.y - r.path.end[1])})
+        return
+    v = cmd.v
+    gate = gates.gate(i, t, progress)
+    if math.isfinite(gate):
+        room = gate - stop_margin - cmd.progress
+        v = min(v, math.sqrt(2.0 * brake * room) if room > 0 else 0.0)
+    if any(d.robot == r.name and d.t <= t < d.t + d.duration for d in delays):
+        v = 0.0
+    omega = cmd.omega * (v / cmd.v) if cmd.v > 0 else 0.0
+    r.target_left, r.target_right = wheel_speeds(v, omega, robot.track_width, robot.wheel_max_speed)
+
+
+def _check(r: _Robot, sim: SimParams) -> None:
+    """Run ``r``'s monitors over its logged batch."""
+    if not r.batch:
+        return
+    a = np.array(r.batch)
+    r.batch = []
+    t, x, y, vx, vy, om, prog = a[:, 0], a[:, 1], a[:, 2], a[:, 4], a[:, 5], a[:, 6], a[:, 7]
+    speed = np.hypot(vx, vy)
+    roll = r.rollover.check(t, x, y, speed, om)
+    clr = r.clearance.check(t, x, y)
+    trk = r.tracking.check(x, y, prog)
+    for e in roll.events + clr.events:
+        r.events.append(Event(e.t, e.kind, e.position, {"robot": r.name, **e.details}))
+    if clr.clearance.size:
+        r.min_clearance = min(r.min_clearance, float(np.nanmin(clr.clearance)))
+    if trk.error.size:
+        r.max_track = max(r.max_track, float(np.nanmax(trk.error)))
+    stop = None
+    if sim.stop_on_rollover and roll.first_rollover is not None:
+        stop = ("rollover", float(t[roll.first_rollover]))
+    if trk.first_fault is not None and (stop is None or t[trk.first_fault] < stop[1]):
+        stop = ("tracking fault", float(t[trk.first_fault]))
+    if stop is not None and not r.reached:
+        r.stopped, r.t_end = True, stop[1]
+        r.target_left = r.target_right = 0.0
+        r.event(stop[1], "fault", {"reason": stop[0], "detail": f"{r.name}: {stop[0]} at t={stop[1]:.3f} s"})

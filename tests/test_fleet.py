@@ -1,0 +1,249 @@
+"""Fleet planning (planner.fleet, planner.fleet_io): certified conflicts, the loader, no-plan errors.
+
+The conflict check is compared with a brute-force witness (the exact
+trajectories sampled 50 times finer); the dependency rule's effect on a run
+lives in tests/test_fleet_sim.py.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+
+from arcpath.planner.errors import EXIT_INPUT, EXIT_NO_PATH
+from arcpath.planner.fleet import (
+    FleetNoPlanError,
+    FleetParams,
+    FleetRobot,
+    PlannedLeg,
+    Trajectory,
+    dependencies,
+    first_conflict,
+    paper_timing,
+    path_points,
+    plan_fleet,
+    stop_points,
+    sub_path,
+)
+from arcpath.planner.fleet_io import FleetError, parse_fleet
+from arcpath.planner.geometry import Line, Path
+from arcpath.planner.scene import PolygonObstacle, Scene
+from arcpath.planner.speed import SpeedLaw
+
+from .common import build_path
+
+OPEN = Scene("open", (0.0, 0.0, 300.0, 300.0), 1.0, 1.0)
+
+
+def _traj(name: str, path: Path, depart: float = 0.0) -> Trajectory:
+    timing = paper_timing(OPEN.speed)
+    return Trajectory(name, path, (PlannedLeg(0.0, path.length, depart, timing(path)),))
+
+
+def _brute_min(a: Trajectory, b: Trajectory, step: float) -> float:
+    t = np.arange(0.0, max(a.arrive, b.arrive) + 1.0, step)
+    pa, pb = a.points(t), b.points(t)
+    return float(np.hypot(pa[:, 0] - pb[:, 0], pa[:, 1] - pb[:, 1]).min())
+
+
+def test_path_points_and_sub_path_match_the_path():
+    p = build_path((5.0, 5.0), 0.3, [("line", 20.0), ("arc", 12.0, 1.2), ("line", 7.0), ("arc", 5.0, -2.0)])
+    s = np.linspace(0.0, p.length, 97)
+    got = path_points(p, s)
+    want = np.array([p.point_at(x) for x in s])
+    assert np.abs(got - want).max() < 1e-9
+    part = sub_path(p, 13.0, 40.0)
+    assert part.length == pytest.approx(27.0, abs=1e-9)
+    for x in (0.0, 5.0, 27.0):
+        assert part.point_at(x) == pytest.approx(p.point_at(13.0 + x), abs=1e-9)
+    stops = stop_points(p, 10.0)
+    assert stops[0] == 0.0 and stops[-1] == p.length and all(b - a <= 10.0 + 1e-9 for a, b in itertools.pairwise(stops))
+
+
+def test_leg_timing_progress_and_time_at_are_inverse():
+    p = build_path((0.0, 0.0), 0.0, [("line", 30.0), ("arc", 11.0, 1.0), ("line", 10.0)])
+    tm = paper_timing(SpeedLaw())(p)
+    assert tm.time == pytest.approx(30 / 5 + 11.0 / SpeedLaw().turn_limit(11.0) + 10 / 5)
+    s = np.linspace(0.0, p.length, 50)
+    assert np.abs(tm.progress(tm.time_at(s)) - s).max() < 1e-9
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_certified_check_never_misses_against_brute_force(seed):
+    rng = np.random.default_rng(seed)
+    hits = misses = 0
+    for _ in range(25):
+        a0, a1 = rng.uniform(20, 280, 2), rng.uniform(20, 280, 2)
+        b0, b1 = rng.uniform(20, 280, 2), rng.uniform(20, 280, 2)
+        a = _traj("a", Path((Line(tuple(a0), tuple(a1)),)), float(rng.uniform(0, 20)))
+        b = _traj("b", Path((Line(tuple(b0), tuple(b1)),)), float(rng.uniform(0, 20)))
+        sep = float(rng.uniform(3, 30))
+        found = first_conflict(a, b, sep, dt=0.5)
+        witness = _brute_min(a, b, 0.01)
+        if found is None:
+            misses += 1
+            assert witness >= sep - 1e-9  # certified: no violation anywhere
+        else:
+            hits += 1
+            assert found.distance < sep + 0.5 * (a.v_max + b.v_max) * 0.5 + 1e-9
+        if witness < sep:
+            assert found is not None
+    assert hits and misses  # both outcomes exercised
+
+
+def test_sample_gap_hides_a_violation_without_the_margin():
+    # Two robots cross at right angles, closest at t = 10.25 s, between samples 0.5 s apart.
+    a = _traj("a", Path((Line((98.75, 150.0), (200.0, 150.0)),)), 0.0)
+    b = _traj("b", Path((Line((150.0, 98.75), (150.0, 200.0)),)), 0.0)
+    # both reach (150, 150) at t = 10.25: a real collision between the samples 10.0 and 10.5
+    assert _brute_min(a, b, 0.001) < 0.01
+    t = np.arange(0, 30, 0.5)
+    pa, pb = a.points(t), b.points(t)
+    naive = np.hypot(pa[:, 0] - pb[:, 0], pa[:, 1] - pb[:, 1]).min()
+    assert naive > 1.5  # sampling alone would pass a 1.5 u separation...
+    assert first_conflict(a, b, 1.5, dt=0.5) is not None  # ...the certified check does not
+
+
+def test_swap_on_the_seed_floor_takes_a_detour_and_keeps_the_separation(seed):
+    o, a = seed.point("O"), seed.point("A")
+    robots = [FleetRobot("r1", ("O", "A"), (o, a)), FleetRobot("r2", ("A", "O"), (a, o))]
+    plan = plan_fleet(seed, robots, 6.0)
+    t1, t2 = plan.trajectories
+    assert first_conflict(t1, t2, 6.0, plan.params.dt) is None
+    assert _brute_min(t1, t2, 0.05) >= 6.0
+    assert t2.path.length > t1.path.length + 1.0 or t1.path.length > t2.path.length + 1.0  # one detours
+    assert plan.lower_bound == pytest.approx(96.0176, abs=1e-3)  # the seed's O->A alone
+    assert plan.lower_bound <= plan.makespan <= 1.25 * plan.lower_bound
+    deps = dependencies(plan)
+    assert {d.robot for d in deps} <= {"r1", "r2"}
+
+
+def test_crossing_robots_wait_rather_than_collide():
+    robots = [
+        FleetRobot("a", ("w", "e"), ((20.0, 150.0), (280.0, 150.0))),
+        FleetRobot("b", ("s", "n"), ((150.0, 20.0), (150.0, 280.0))),
+    ]
+    plan = plan_fleet(OPEN, robots, 6.0, params=FleetParams(alternatives=0))
+    a, b = plan.trajectories
+    assert _brute_min(a, b, 0.02) >= 6.0
+    # one of them waits (no alternatives allowed) and arrives later than alone
+    assert max(a.arrive, b.arrive) > plan.lower_bound + 1.0
+    deps = dependencies(plan)
+    assert deps and all(d.left > 0 for d in deps)
+
+
+def _corridor() -> Scene:
+    # A dead-end corridor 5 u wide (clearance 2: one lane of centres), closed at x = 0 by the floor's edge.
+    return Scene(
+        "corridor",
+        (0.0, 0.0, 200.0, 100.0),
+        2.0,
+        2.0,
+        obstacles=(
+            PolygonObstacle("below", ((0.0, 0.0), (120.0, 0.0), (120.0, 47.5), (0.0, 47.5))),
+            PolygonObstacle("above", ((0.0, 52.5), (120.0, 52.5), (120.0, 100.0), (0.0, 100.0))),
+        ),
+    )
+
+
+def test_dead_end_swap_has_no_plan_and_names_both_robots():
+    robots = [
+        FleetRobot("inner", ("i", "m"), ((10.0, 50.0), (60.0, 50.0))),
+        FleetRobot("outer", ("m", "i"), ((60.0, 50.0), (10.0, 50.0))),
+    ]
+    with pytest.raises(FleetNoPlanError) as err:
+        plan_fleet(_corridor(), robots, 6.0, params=FleetParams(max_wait=60.0, alternatives=1, restarts=2))
+    assert err.value.exit_code == EXIT_NO_PATH
+    assert set(err.value.robots) == {"inner", "outer"}
+    assert "'inner'" in str(err.value) and "'outer'" in str(err.value)
+
+
+def test_dead_end_with_one_robot_only_plans():
+    robots = [FleetRobot("inner", ("i", "m"), ((10.0, 50.0), (60.0, 50.0)))]
+    plan = plan_fleet(_corridor(), robots, 6.0)
+    assert plan.makespan == pytest.approx(50.0 / 5.0, abs=0.2)
+
+
+GOOD = (
+    'scene = "cumcm2012"\n[[robots]]\nname = "a"\nroute = ["O", "A"]\n'
+    '[[robots]]\nname = "b"\nroute = [[100, 700], "O"]\ndepart = 2.5\n'
+)
+
+
+def test_loader_reads_a_good_file():
+    fleet = parse_fleet(GOOD)
+    assert fleet.separation == 6.0  # 2 * radius 2 + 2
+    assert [r.name for r in fleet.robots] == ["a", "b"]
+    assert fleet.robots[1].points[0] == (100.0, 700.0) and fleet.robots[1].depart == 2.5
+    assert fleet.robots[1].route == ("100,700", "O")
+
+
+BAD = [
+    ("scene = 3\n", "scene", "expected a scene file"),
+    ('scene = "nowhere.toml"\n', "scene", "no scene file"),
+    ('robots = []\nscene = "cumcm2012"\n', "robots", "one or more"),
+    ('scene = "cumcm2012"\ncolour = 1\n[[robots]]\nname="a"\nroute=["O","A"]\n', "colour", "unknown key"),
+    ('scene = "cumcm2012"\nseparation = -1\n[[robots]]\nname="a"\nroute=["O","A"]\n', "separation", "> 0"),
+    ('scene = "cumcm2012"\nseparation = true\n[[robots]]\nname="a"\nroute=["O","A"]\n', "separation", "number"),
+    ('scene = "cumcm2012"\n[[robots]]\nname="a b"\nroute=["O","A"]\n', "robots[1].name", "letters"),
+    ('scene = "cumcm2012"\n[[robots]]\nname="a"\nroute=["O"]\n', "robots[1].route", "2 to"),
+    ('scene = "cumcm2012"\n[[robots]]\nname="a"\nroute=["O","Z"]\n', "robots[1].route[2]", "unknown point"),
+    ('scene = "cumcm2012"\n[[robots]]\nname="a"\nroute=["O",[400,500]]\n', "robots[1].route[2]", "inside obstacle"),
+    ('scene = "cumcm2012"\n[[robots]]\nname="a"\nroute=["O",[1,2,3]]\n', "robots[1].route[2]", "[x, y]"),
+    ('scene = "cumcm2012"\n[[robots]]\nname="a"\nroute=["O","A"]\ndepart=-1\n', "robots[1].depart", ">= 0"),
+    ('scene = "cumcm2012"\n[[robots]]\nname="a"\nroute=["O","A"]\nspeed=1\n', "robots[1].speed", "unknown key"),
+    (
+        'scene = "cumcm2012"\n[[robots]]\nname="a"\nroute=["O","A"]\n[[robots]]\nname="a"\nroute=["B","C"]\n',
+        "robots[2].name",
+        "duplicate",
+    ),
+    (
+        'scene = "cumcm2012"\n[[robots]]\nname="a"\nroute=["O","A"]\n[[robots]]\nname="b"\nroute=[[3,3],"B"]\n',
+        "robots[2].route",
+        "start 4.243 apart",
+    ),
+    (
+        'scene = "cumcm2012"\n[[robots]]\nname="a"\nroute=["O","A"]\n[[robots]]\nname="b"\nroute=["B",[302,300]]\n',
+        "robots[2].route",
+        "goal 2 apart",
+    ),
+    ('scene = "cumcm2012"\n[[robots]]\nname="a"\nroute=["O","O"]\n', "robots[1].route[2]", "repeats"),
+    ('scene = "cumcm2012"\n[[robots]\n', "", "invalid TOML"),
+    ('scene = "cumcm2012"\nrobots = [1]\n', "robots[1]", "expected a table"),
+]
+
+
+@pytest.mark.parametrize(("text", "field", "detail"), BAD)
+def test_loader_rejects_bad_files_in_one_line(text, field, detail):
+    with pytest.raises(FleetError) as err:
+        parse_fleet(text, "f.toml")
+    msg = str(err.value)
+    assert "\n" not in msg and err.value.exit_code == EXIT_INPUT
+    assert err.value.field == field and detail in msg, msg
+
+
+def test_loader_survives_fuzzed_files():
+    rng = np.random.default_rng(7)
+    alphabet = list('[]{}=",.\n 0123456789abcnamerouteschdpt-') + ['"O"', '"A"', "[[robots]]", "scene", "route"]
+    for _ in range(300):
+        text = GOOD if rng.random() < 0.5 else ""
+        cut = int(rng.integers(0, len(text) + 1)) if text else 0
+        noise = "".join(rng.choice(alphabet) for _ in range(int(rng.integers(0, 30))))
+        try:
+            parse_fleet(text[:cut] + noise + text[cut:], "f.toml")
+        except FleetError as err:
+            assert "\n" not in str(err)
+        except Exception as err:  # the scene's own loader error is fine too
+            from arcpath.planner.errors import SceneError
+
+            assert isinstance(err, SceneError), repr(err)
+
+
+def test_params_are_checked():
+    with pytest.raises(ValueError, match="FleetParams.dt"):
+        FleetParams(dt=0.0)
+    with pytest.raises(ValueError, match="FleetParams.restarts"):
+        FleetParams(restarts=-1)
+    assert FleetParams().plan_separation(6.0) == pytest.approx(6.0 + 0.4 + 0.75)

@@ -1,0 +1,166 @@
+"""A fleet in one pymunk world (sim.fleet), the dependency rule, and ``arcpath fleet``."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+import arcpath
+from arcpath.cli import main
+from arcpath.planner.fleet import FleetParams, FleetRobot, plan_fleet
+from arcpath.planner.scene import Scene
+from arcpath.sim.fleet import Delay, simulate_fleet
+
+OPEN = Scene("open", (0.0, 0.0, 300.0, 300.0), 1.0, 1.0)
+CROSS = [
+    FleetRobot("a", ("w", "e"), ((60.0, 150.0), (240.0, 150.0))),
+    FleetRobot("b", ("s", "n"), ((150.0, 60.0), (150.0, 240.0))),
+]
+
+
+@pytest.fixture(scope="module")
+def cross_plan():
+    return plan_fleet(OPEN, CROSS, 6.0, params=FleetParams(alternatives=0))
+
+
+def _first(plan):
+    """The robot the plan sends through the crossing first, and its time there (s)."""
+    times = {t.name: float(t.time_at(np.array([90.0]))[0]) for t in plan.trajectories}
+    name = min(times, key=times.__getitem__)
+    return name, times[name]
+
+
+def test_crossing_runs_clean_and_keeps_the_separation(cross_plan):
+    run = simulate_fleet(cross_plan)
+    assert run.clean and run.robot_contacts == 0
+    assert run.min_separation >= 6.0
+    assert all(r.reached_goal and r.collisions == 0 and r.rollovers == 0 for r in run.robots)
+    assert run.makespan <= 1.25 * cross_plan.lower_bound
+
+
+def test_delay_in_the_crossing_is_absorbed_by_the_dependency_rule(cross_plan):
+    name, t_cross = _first(cross_plan)
+    delay = Delay(name, t_cross - 0.5, 15.0)  # stopped right in the crossing
+    run = simulate_fleet(cross_plan, delays=[delay])
+    assert run.robot_contacts == 0 and run.clean
+    assert run.min_separation >= 6.0
+    delayed = next(r for r in run.robots if r.name == name)
+    other = next(r for r in run.robots if r.name != name)
+    assert delayed.time >= cross_plan.trajectories[0].arrive + 10.0  # it really was held
+    assert other.time > max(t.arrive for t in cross_plan.trajectories) + 5.0  # and the other waited for it
+    assert run.makespan <= 1.25 * cross_plan.lower_bound + delay.duration
+
+
+def test_without_the_rule_the_same_delay_collides(cross_plan):
+    name, t_cross = _first(cross_plan)
+    run = simulate_fleet(cross_plan, rule="schedule", delays=[Delay(name, t_cross - 0.5, 15.0)])
+    assert run.robot_contacts >= 1
+    assert run.min_separation < 6.0
+    assert any(e.kind == "collision" and "other_robot" in e.details for r in run.robots for e in r.events)
+
+
+def test_unknown_rule_and_delay_robot_are_refused(cross_plan):
+    with pytest.raises(ValueError, match="rule"):
+        simulate_fleet(cross_plan, rule="yolo")
+    with pytest.raises(ValueError, match="unknown robot 'zz'"):
+        simulate_fleet(cross_plan, delays=[Delay("zz", 1.0, 1.0)])
+
+
+SCENE = """name = "open"
+bounds = [0.0, 0.0, 300.0, 300.0]
+clearance = 1.0
+min_turn_radius = 1.0
+[points]
+w = [60.0, 150.0]
+[[obstacles]]
+circle = { center = [280.0, 280.0], radius = 5.0 }
+"""
+
+FLEET = """scene = "open.toml"
+[[robots]]
+name = "a"
+route = [[60.0, 150.0], [240.0, 150.0]]
+[[robots]]
+name = "b"
+route = [[150.0, 60.0], [150.0, 240.0]]
+"""
+
+
+def test_cli_json_and_recording(tmp_path, capsys):
+    (tmp_path / "open.toml").write_text(SCENE)
+    (tmp_path / "f.toml").write_text(FLEET)
+    rrd = tmp_path / "f.rrd"
+    code = main(["fleet", str(tmp_path / "f.toml"), "--json", "--rrd", str(rrd), "--plot", str(tmp_path / "f.png")])
+    out = json.loads(capsys.readouterr().out)
+    assert code == 0
+    for key in (
+        "scene",
+        "separation",
+        "robots",
+        "robot_contacts",
+        "min_separation",
+        "makespan",
+        "planned_makespan",
+        "lower_bound",
+        "sum_of_times",
+        "plan_wall_time",
+        "rrd",
+    ):
+        assert key in out
+    assert out["robot_contacts"] == 0 and out["min_separation"] >= 6.0
+    assert out["lower_bound"] == pytest.approx(36.0, abs=1e-6)  # 180 u at 5 u/s
+    for row in out["robots"]:
+        assert set(row["planned"]) >= {"length", "time", "drive_time", "depart", "arrive"}
+        assert set(row["sim"]) >= {"reached_goal", "time", "collisions", "rollovers", "min_clearance"}
+        assert row["sim"]["reached_goal"]
+    assert (tmp_path / "f.png").stat().st_size > 0
+    from arcpath.sim.recording import read_recording
+
+    summary = read_recording(rrd)
+    for name in ("a", "b"):
+        assert f"/world/robots/{name}" in summary.entities
+        assert summary.rows[f"/world/robots/{name}"] > 100
+        assert f"/metrics/speed/{name}" in summary.entities
+        assert f"/world/robots/{name}/plan" in summary.static_entities
+    assert "/metrics/separation" in summary.entities
+    assert any(v[0] == "2D" for v in summary.views)
+
+
+def test_cli_delay_without_rule_exits_4_and_bad_delay_exits_2(tmp_path, capsys):
+    (tmp_path / "open.toml").write_text(SCENE)
+    (tmp_path / "f.toml").write_text(FLEET)
+    f = str(tmp_path / "f.toml")
+    plan = arcpath.plan_fleet(f)
+    name, t_cross = _first(plan)
+    code = main(["fleet", f, "--no-rrd", "--no-dependencies", "--delay", f"{name}:{t_cross - 0.5}:15"])
+    err = capsys.readouterr().err
+    assert code == 4 and "robot contacts" in err
+    assert main(["fleet", f, "--no-rrd", "--delay", "zz:1:1"]) == 2
+    assert "unknown robot 'zz'" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as ex:
+        main(["fleet", f, "--no-rrd", "--delay", "a:1"])
+    assert ex.value.code == 2
+
+
+def test_cli_dead_end_swap_exits_3_naming_both(tmp_path, capsys):
+    (tmp_path / "c.toml").write_text(
+        'name = "corridor"\nbounds = [0.0, 0.0, 200.0, 100.0]\nclearance = 2.0\nmin_turn_radius = 2.0\n'
+        "[points]\ni = [10, 50]\n"
+        "[[obstacles]]\npolygon = [[0, 0], [120, 0], [120, 47.5], [0, 47.5]]\n"
+        "[[obstacles]]\npolygon = [[0, 52.5], [120, 52.5], [120, 100], [0, 100]]\n"
+    )
+    (tmp_path / "f.toml").write_text(
+        'scene = "c.toml"\n[[robots]]\nname = "inner"\nroute = [[10, 50], [60, 50]]\n'
+        '[[robots]]\nname = "outer"\nroute = [[60, 50], [10, 50]]\n'
+    )
+    code = main(["fleet", str(tmp_path / "f.toml"), "--no-rrd"])
+    err = capsys.readouterr().err
+    assert code == 3
+    assert "'inner'" in err and "'outer'" in err and err.count("\n") == 1
+
+
+def test_api_exports():
+    assert callable(arcpath.plan_fleet) and callable(arcpath.simulate_fleet)
+    assert "plan_fleet" in arcpath.__all__ and "simulate_fleet" in arcpath.__all__
