@@ -40,6 +40,7 @@ import math
 import time as _time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -128,7 +129,7 @@ class FleetParams:
     dt: float = 0.1
     cell: float = 0.25
     track_tol: float = 0.2
-    stop_spacing: float = 40.0
+    stop_spacing: float = 80.0
     wait_step: float = 0.5
     max_wait: float = 300.0
     alternatives: int = 4
@@ -414,18 +415,54 @@ def first_conflict(a: Trajectory, b: Trajectory, separation: float, dt: float = 
 # ----------------------------------------------------------------------------
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(frozen=True)
 class _Fixed:
     name: str
     table: np.ndarray  # positions at k dt through the arrival; parked after
     v_max: float
     lo: np.ndarray  # bounding box of the whole motion
     hi: np.ndarray
+    tree: Any = field(repr=False)  # scipy cKDTree of the table
 
 
 def _fixed(traj: Trajectory, dt: float) -> _Fixed:
+    from scipy.spatial import cKDTree
+
     table = traj.table(dt)
-    return _Fixed(traj.name, table, traj.v_max, table.min(axis=0), table.max(axis=0))
+    return _Fixed(traj.name, table, traj.v_max, table.min(axis=0), table.max(axis=0), cKDTree(table))
+
+
+def _bad_steps(xy: np.ndarray, f: _Fixed, thresh: float, n_steps: int) -> np.ndarray:
+    """Steps ``k`` (bool, length ``n_steps``) at which starting the motion ``xy`` (its sample
+    ``i`` at step ``k + i``) comes within ``thresh`` (u) of ``f`` at some sample, ``f`` parked
+    at its last position after its table ends."""
+    from scipy.spatial import cKDTree
+
+    bad = np.zeros(n_steps, dtype=bool)
+    last = f.table.shape[0] - 1
+    pairs = cKDTree(xy).sparse_distance_matrix(f.tree, thresh, output_type="ndarray")
+    if pairs.size:
+        i, kj = pairs["i"].astype(np.int64), pairs["j"].astype(np.int64)
+        moving = kj < last
+        k = kj[moving] - i[moving]
+        k = k[(k >= 0) & (k < n_steps)]
+        bad[k] = True
+        # the parked goal: sample i near it is bad for every start k with k + i >= last
+        near_goal = i[~moving]
+        if near_goal.size:
+            bad[max(0, last - int(near_goal.max())) :] = True
+    return bad
+
+
+def _targets(a: int, m: int) -> list[int]:
+    """Stops a leg from stop ``a`` may end at: the goal ``m``, then ``a + 1, a + 2, a + 4, ...``
+    (farthest first): express legs and short hops without every pair of stops."""
+    out = {m}
+    d = 1
+    while a + d < m:
+        out.add(a + d)
+        d *= 2
+    return sorted(out, reverse=True)
 
 
 @dataclass
@@ -445,43 +482,44 @@ class _Search:
         stops = stop_points(self.path, p.stop_spacing)
         m = len(stops) - 1
         pts = path_points(self.path, np.asarray(stops))
-        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        solo_leg = self.timing(self.path)
+        v_top = max(solo_leg.v_max, 1e-9)
+        n_steps = math.ceil((horizon + solo_leg.time + p.max_wait) / dt) + 2
+        line = path_points(self.path, np.linspace(0.0, self.path.length, max(2, math.ceil(self.path.length) + 1)))
+        lo, hi = line.min(axis=0), line.max(axis=0)
         # only the fixed robots whose motion comes near this path's box matter
         fixed = [f for f in self.fixed if np.all(f.lo <= hi + 2 * self.sep) and np.all(f.hi >= lo - 2 * self.sep)]
-        legs: dict[tuple[int, int], tuple[LegTiming, np.ndarray]] = {}
-        v_top = 0.0
+        thresh = [self.sep + 0.5 * (f.v_max + v_top) * dt for f in fixed]
+        park = [self.sep + 0.5 * f.v_max * dt for f in fixed]
+        legs: dict[tuple[int, int], tuple[LegTiming, int, np.ndarray]] = {}
 
-        def leg(a: int, b: int) -> tuple[LegTiming, np.ndarray]:
-            nonlocal v_top
+        def leg(a: int, b: int) -> tuple[LegTiming, int, np.ndarray]:
+            """Timing, samples and bad departure steps of the leg from stop a to stop b."""
             if (a, b) not in legs:
-                tm = self.timing(sub_path(self.path, stops[a], stops[b]))
-                steps = math.ceil(tm.time / dt - 1e-9) + 1
-                xy = path_points(self.path, stops[a] + tm.progress(np.arange(steps) * dt))
-                legs[(a, b)] = (tm, xy)
-                v_top = max(v_top, tm.v_max)
+                tm = solo_leg if (a, b) == (0, m) else self.timing(sub_path(self.path, stops[a], stops[b]))
+                n = math.ceil(tm.time / dt - 1e-9) + 1
+                xy = path_points(self.path, stops[a] + tm.progress(np.arange(n) * dt))
+                bad = np.zeros(n_steps, dtype=bool)
+                for f, th in zip(fixed, thresh):
+                    hit = _bad_steps(xy, f, th, n_steps)
+                    if a == 0 and b == m:
+                        self.blockers[f.name] = self.blockers.get(f.name, 0) + int(hit.sum())
+                    bad |= hit
+                bad[max(0, n_steps - n + 1) :] = True  # would run past the horizon
+                legs[(a, b)] = (tm, n, bad)
             return legs[(a, b)]
 
-        solo = leg(0, m)[0].time
-        n_steps = math.ceil((horizon + solo + p.max_wait) / dt) + 2
-        tables = np.stack([_padded(f.table, n_steps) for f in fixed]) if fixed else np.zeros((0, n_steps, 2))
-        margins = np.array([0.5 * (f.v_max + max(v_top, 1e-9)) * dt for f in fixed]).reshape(-1, 1)
-        thresh = self.sep + margins  # (J, 1)
-
-        def blocker(d: np.ndarray) -> None:
-            j = int(np.argmin(d.min(axis=1)))
-            self.blockers[fixed[j].name] = self.blockers.get(fixed[j].name, 0) + 1
-
-        # safe[b][k]: parked at stop b at step k is conflict-free (robots parked: margin from their speeds)
-        def safe_at(b: int) -> np.ndarray:
-            if not fixed:
-                return np.ones(n_steps, dtype=bool)
-            d = np.hypot(tables[:, :, 0] - pts[b, 0], tables[:, :, 1] - pts[b, 1])
-            return np.all(d >= self.sep + 0.5 * np.array([f.v_max for f in fixed]).reshape(-1, 1) * dt, axis=0)
-
-        safe = [safe_at(b) for b in range(m + 1)]
+        safe = []
+        for b in range(m + 1):
+            ok = np.ones(n_steps, dtype=bool)
+            for f, th in zip(fixed, park):
+                ok &= ~_bad_steps(pts[b : b + 1], f, th, n_steps)
+            safe.append(ok)
+        leg(0, m)
         if not safe[0][0]:
-            d = np.hypot(tables[:, :1, 0] - pts[0, 0], tables[:, :1, 1] - pts[0, 1])
-            blocker(d)
+            for f, th in zip(fixed, park):
+                if _bad_steps(pts[0:1], f, th, 1)[0]:
+                    self.blockers[f.name] = self.blockers.get(f.name, 0) + 1
             return None
 
         def interval_end(b: int, k: int) -> int:
@@ -489,27 +527,13 @@ class _Search:
             rest = np.flatnonzero(~safe[b][k:])
             return n_steps - 1 if not rest.size else k + int(rest[0]) - 1
 
-        def leg_ok(a: int, b: int, k: int) -> bool:
-            _, xy = leg(a, b)
-            n = xy.shape[0]
-            if k + n > n_steps:
-                return False
-            if not fixed:
-                return True
-            win = tables[:, k : k + n, :]
-            d = np.hypot(win[:, :, 0] - xy[:, 0], win[:, :, 1] - xy[:, 1])
-            ok = bool(np.all(d >= thresh))
-            if not ok:
-                blocker(d - thresh)
-            return ok
-
         k_dep0 = math.ceil(self.robot.depart / dt - 1e-9)
         step = max(1, round(p.wait_step / dt))
         best: dict[tuple[int, int], int] = {}  # (stop, interval end) -> earliest arrival step
-        parent: dict[tuple[int, int], tuple[tuple[int, int] | None, int, int]] = {}
+        parent: dict[tuple[int, int], tuple[tuple[int, int] | None, int]] = {}
         start_key = (0, interval_end(0, 0))
         best[start_key] = 0
-        parent[start_key] = (None, 0, 0)
+        parent[start_key] = (None, 0)
         heap = [(0, start_key)]
         done: set[tuple[int, int]] = set()
         goal_key = None
@@ -527,34 +551,31 @@ class _Search:
             k_first = max(k_arr, k_dep0) if a == 0 else k_arr
             if k_first > end:
                 continue
-            for b in range(m, a, -1):
-                n = leg(a, b)[1].shape[0]
-                for k in range(k_first, end + 1, step):
-                    if not leg_ok(a, b, k):
-                        continue
-                    k_new = k + n - 1
-                    if not safe[b][k_new]:
-                        continue
-                    nkey = (b, interval_end(b, k_new))
-                    if k_new < best.get(nkey, n_steps + 1):
-                        best[nkey] = k_new
-                        parent[nkey] = (key, k, k_new)
-                        heapq.heappush(heap, (k_new, nkey))
-                    break
+            for b in _targets(a, m):
+                _, n, bad = leg(a, b)
+                ks = np.arange(k_first, end + 1, step)
+                ks = ks[ks + n - 1 < n_steps]
+                good = ks[~bad[ks] & safe[b][ks + n - 1]]
+                if not good.size:
+                    continue
+                k = int(good[0])
+                k_new = k + n - 1
+                nkey = (b, interval_end(b, k_new))
+                if k_new < best.get(nkey, n_steps + 1):
+                    best[nkey] = k_new
+                    parent[nkey] = (key, k)
+                    heapq.heappush(heap, (k_new, nkey))
         if goal_key is None:
             return None
         chain = []
         key2: tuple[int, int] | None = goal_key
         while key2 is not None:
-            prev, k_dep, _ = parent[key2]
+            prev, k_dep = parent[key2]
             if prev is not None:
                 chain.append((prev[0], key2[0], k_dep))
             key2 = prev
         chain.reverse()
-        out = []
-        for a, b, k_dep in chain:
-            tm, _ = leg(a, b)
-            out.append(PlannedLeg(stops[a], stops[b], k_dep * dt, tm))
+        out = [PlannedLeg(stops[a], stops[b], k_dep * dt, leg(a, b)[0]) for a, b, k_dep in chain]
         return Trajectory(self.robot.name, self.path, tuple(out))
 
 

@@ -1,0 +1,168 @@
+"""Fleet figures: makespan against the lower bound, planning time, a clean run, and the scale run.
+
+``python bench/fleet.py`` plans the bundled 8-robot seed-floor fleet
+(``scenes/cumcm2012.fleet.toml``) ``--repeats`` times (median planning time),
+drives it once in one pymunk world, and again with one robot delayed by 15 s
+mid-run. ``--scale`` adds the 50-robot run on a 1000-obstacle 4000 x 4000
+random floor (``planner.generate.random_scene``, seed 1; robots' starts and
+goals drawn with seed 2). It prints one JSON object per case and a Markdown
+table; ``--out FILE.md`` writes the table too.
+
+Baselines measured in the same run: the lower bound (every robot alone on its
+shortest path, no waits: max over robots of depart + drive time for the
+makespan, the sum for sum-of-costs).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+BENCH = Path(__file__).resolve().parent
+REPO = BENCH.parent
+
+
+def _seed_fleet():
+    from arcpath.planner.fleet_io import load_fleet
+
+    return load_fleet(REPO / "scenes" / "cumcm2012.fleet.toml")
+
+
+def _scale_fleet(n_robots: int, obstacles: int, size: float, seed: int):
+    from arcpath.planner.errors import RouteError
+    from arcpath.planner.fleet import FleetRobot
+    from arcpath.planner.generate import RandomSceneParams, random_scene
+    from arcpath.planner.scene_io import check_route_point
+
+    scene = random_scene(RandomSceneParams(obstacles, seed=1, size=size))
+    rng = np.random.default_rng(seed)
+    sep = 6.0
+    starts: list[tuple[float, float]] = []
+    goals: list[tuple[float, float]] = []
+
+    def draw(taken):
+        while True:
+            p = (float(rng.uniform(20, size - 20)), float(rng.uniform(20, size - 20)))
+            try:
+                check_route_point(scene, "p", p)
+            except RouteError:
+                continue
+            if all(math.hypot(p[0] - q[0], p[1] - q[1]) >= 4 * sep for q in taken):
+                return p
+
+    robots = []
+    for k in range(n_robots):
+        s = draw(starts)
+        starts.append(s)
+        g = draw(goals)
+        goals.append(g)
+        robots.append(FleetRobot(f"r{k + 1:02d}", ("start", "goal"), (s, g)))
+    return scene, tuple(robots), sep
+
+
+def _row(name, plan, runs):
+    run = runs[0]
+    row = {
+        "case": name,
+        "robots": len(plan.robots),
+        "plan_wall_time_median": statistics.median(p.wall_time for p in runs[1]),
+        "plan_wall_times": [round(p.wall_time, 3) for p in runs[1]],
+        "planned_makespan": plan.makespan,
+        "lower_bound": plan.lower_bound,
+        "planned_makespan_ratio": plan.makespan / plan.lower_bound,
+        "planned_sum_of_times": plan.sum_of_times,
+        "sum_lower_bound": plan.sum_lower_bound,
+        "planned_sum_ratio": plan.sum_of_times / plan.sum_lower_bound,
+    }
+    for label, sim in run:
+        row[label] = {
+            "clean": sim.clean,
+            "arrived": sum(r.reached_goal for r in sim.robots),
+            "collisions": sum(r.collisions for r in sim.robots),
+            "robot_contacts": sim.robot_contacts,
+            "rollovers": sum(r.rollovers for r in sim.robots),
+            "min_separation": sim.min_separation,
+            "makespan": sim.makespan,
+            "makespan_ratio": sim.makespan / plan.lower_bound,
+            "sum_of_times": sum(r.time for r in sim.robots),
+            "sum_ratio": sum(r.time for r in sim.robots) / plan.sum_lower_bound,
+            "sim_wall_time": sim.wall_time,
+        }
+    return row
+
+
+def main(argv=None) -> int:
+    from arcpath.planner.fleet import plan_fleet
+    from arcpath.sim.fleet import Delay, simulate_fleet
+    from arcpath.sim.params import SimParams
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--scale", action="store_true", help="also the 50-robot, 1000-obstacle run (slow)")
+    ap.add_argument("--scale-only", action="store_true")
+    ap.add_argument("--robots", type=int, default=50)
+    ap.add_argument("--obstacles", type=int, default=1000)
+    ap.add_argument("--size", type=float, default=4000.0)
+    ap.add_argument("--no-sim", action="store_true", help="plan only")
+    ap.add_argument("--out", type=Path)
+    args = ap.parse_args(argv)
+    rows = []
+    if not args.scale_only:
+        fleet = _seed_fleet()
+        plans = [plan_fleet(fleet.scene, fleet.robots, fleet.separation) for _ in range(args.repeats)]
+        plan = plans[0]
+        sims = []
+        if not args.no_sim:
+            sims.append(("sim", simulate_fleet(plan)))
+            victim = max(plan.trajectories, key=lambda t: t.arrive)
+            mid = 0.5 * (victim.depart + victim.arrive)
+            sims.append(("sim_delay_15s", simulate_fleet(plan, delays=[Delay(victim.name, mid, 15.0)])))
+        row = _row("seed floor, 8 robots", plan, (sims, plans))
+        if sims:
+            row["delayed_robot"] = {"name": victim.name, "t": mid, "duration": 15.0}
+        rows.append(row)
+        print(json.dumps(row), flush=True)
+    if args.scale or args.scale_only:
+        t0 = time.perf_counter()
+        scene, robots, sep = _scale_fleet(args.robots, args.obstacles, args.size, seed=2)
+        setup = time.perf_counter() - t0
+        plan = plan_fleet(scene, robots, sep)
+        sims = []
+        if not args.no_sim:
+            sims.append(("sim", simulate_fleet(plan, sim=SimParams(dt=1 / 120, control_rate=30.0, batch_steps=480))))
+        row = _row(f"{args.obstacles} obstacles, {args.size:g} x {args.size:g}, {args.robots} robots", plan,
+                   (sims, [plan]))
+        row["scene_setup_time"] = setup
+        rows.append(row)
+        print(json.dumps(row), flush=True)
+    lines = [
+        "| case | planning (s, median) | planned makespan / lower bound | planned sum / sum bound | sim clean "
+        "| contacts | min separation (u) | sim makespan / lower bound | with 15 s delay: clean, makespan / bound |",
+        "|---|---:|---:|---:|---|---:|---:|---:|---|",
+    ]
+    for r in rows:
+        s = r.get("sim", {})
+        d = r.get("sim_delay_15s")
+        delay = f"{d['clean']}, {d['makespan']:.1f} / {r['lower_bound']:.1f} s" if d else ""
+        lines.append(
+            f"| {r['case']} | {r['plan_wall_time_median']:.2f} | {r['planned_makespan']:.1f} / {r['lower_bound']:.1f} s "
+            f"(x{r['planned_makespan_ratio']:.3f}) | x{r['planned_sum_ratio']:.3f} | {s.get('clean', '')} "
+            f"| {s.get('robot_contacts', '')} | {s.get('min_separation', float('nan')):.3f} "
+            f"| x{s.get('makespan_ratio', float('nan')):.3f} | {delay} |"
+        )
+    table = "\n".join(lines)
+    print(table)
+    if args.out:
+        args.out.write_text(table + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
