@@ -58,6 +58,7 @@ __all__ = [
     "DemoTask",
     "check_logs_dir",
     "run_demo",
+    "run_fleet_demo",
 ]
 
 #: Name of the scene the paper's figures belong to (scenes/cumcm2012.toml).
@@ -558,3 +559,31 @@ def _figure_title(scene: Scene, task: DemoTask, result: TaskResult) -> str:
         f"{scene.name}: {task.name} (objective {task.objective}): planned {result.plan.length:.4f} u, "
         f"{result.plan.time:.3f} s; simulated {r.time:.3f} s ({_percent(result.time_difference)}), {outcome}"
     )
+
+
+def run_fleet_demo(logs_dir: str | os.PathLike, *, delay: tuple[str, float, float] | None = None) -> dict[str, Any]:
+    """The fleet task: the bundled 8-robot seed-floor fleet (``scenes/cumcm2012.fleet.toml``)
+    planned and driven in one world; writes ``fleet-cumcm2012.{rrd,png,json}`` into ``logs_dir``
+    and returns the JSON object (:func:`arcpath.fleet.fleet_json`, plus ``"clean"``).
+
+    ``delay``: ``(robot, t, d)`` holds one robot still for ``d`` s from ``t`` s.
+    """
+    from arcpath.fleet import fleet_json, run_fleet
+    from arcpath.planner.fleet import plan_fleet
+    from arcpath.planner.fleet_io import load_fleet
+    from arcpath.scenes import bundled_fleet_path
+    from arcpath.sim.fleet import Delay
+    from arcpath.sim.fleet_plot import plot_fleet
+
+    logs = check_logs_dir(logs_dir)
+    stem = "fleet-cumcm2012"
+    rrd, png, out = logs / f"{stem}.rrd", logs / f"{stem}.png", logs / f"{stem}.json"
+    _remove_stale(rrd, logs / f"{stem}.partial.rrd", png, out)
+    fleet = load_fleet(bundled_fleet_path())
+    plan = plan_fleet(fleet.scene, fleet.robots, fleet.separation)
+    run = run_fleet(plan, delays=[Delay(*delay)] if delay else (), rrd=rrd)
+    plot_fleet(plan, run.sim, png)
+    data = fleet_json(plan, run.sim, run.recording)
+    data["clean"] = run.failure_reason() is None
+    _write_atomic(out, json.dumps(json_safe(data), indent=2, allow_nan=False) + "\n")
+    return data

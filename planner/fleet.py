@@ -432,15 +432,15 @@ def _fixed(traj: Trajectory, dt: float) -> _Fixed:
     return _Fixed(traj.name, table, traj.v_max, table.min(axis=0), table.max(axis=0), cKDTree(table))
 
 
-def _bad_steps(xy: np.ndarray, f: _Fixed, thresh: float, n_steps: int) -> np.ndarray:
+def _bad_steps(xy: np.ndarray, tree: Any, f: _Fixed, thresh: float, n_steps: int) -> np.ndarray:
     """Steps ``k`` (bool, length ``n_steps``) at which starting the motion ``xy`` (its sample
-    ``i`` at step ``k + i``) comes within ``thresh`` (u) of ``f`` at some sample, ``f`` parked
-    at its last position after its table ends."""
-    from scipy.spatial import cKDTree
-
+    ``i`` at step ``k + i``; ``tree`` its cKDTree) comes within ``thresh`` (u) of ``f`` at some
+    sample, ``f`` parked at its last position after its table ends."""
     bad = np.zeros(n_steps, dtype=bool)
     last = f.table.shape[0] - 1
-    pairs = cKDTree(xy).sparse_distance_matrix(f.tree, thresh, output_type="ndarray")
+    if np.any(xy.min(axis=0) > f.hi + thresh) or np.any(xy.max(axis=0) < f.lo - thresh):
+        return bad
+    pairs = tree.sparse_distance_matrix(f.tree, thresh, output_type="ndarray")
     if pairs.size:
         i, kj = pairs["i"].astype(np.int64), pairs["j"].astype(np.int64)
         moving = kj < last
@@ -478,6 +478,8 @@ class _Search:
     blockers: dict[str, int] = field(default_factory=dict)
 
     def run(self, horizon: float) -> Trajectory | None:
+        from scipy.spatial import cKDTree
+
         p, dt = self.params, self.params.dt
         stops = stop_points(self.path, p.stop_spacing)
         m = len(stops) - 1
@@ -500,8 +502,9 @@ class _Search:
                 n = math.ceil(tm.time / dt - 1e-9) + 1
                 xy = path_points(self.path, stops[a] + tm.progress(np.arange(n) * dt))
                 bad = np.zeros(n_steps, dtype=bool)
+                tree = cKDTree(xy)
                 for f, th in zip(fixed, thresh):
-                    hit = _bad_steps(xy, f, th, n_steps)
+                    hit = _bad_steps(xy, tree, f, th, n_steps)
                     if a == 0 and b == m:
                         self.blockers[f.name] = self.blockers.get(f.name, 0) + int(hit.sum())
                     bad |= hit
@@ -512,13 +515,14 @@ class _Search:
         safe = []
         for b in range(m + 1):
             ok = np.ones(n_steps, dtype=bool)
+            tree = cKDTree(pts[b : b + 1])
             for f, th in zip(fixed, park):
-                ok &= ~_bad_steps(pts[b : b + 1], f, th, n_steps)
+                ok &= ~_bad_steps(pts[b : b + 1], tree, f, th, n_steps)
             safe.append(ok)
         leg(0, m)
         if not safe[0][0]:
             for f, th in zip(fixed, park):
-                if _bad_steps(pts[0:1], f, th, 1)[0]:
+                if _bad_steps(pts[0:1], cKDTree(pts[0:1]), f, th, 1)[0]:
                     self.blockers[f.name] = self.blockers.get(f.name, 0) + 1
             return None
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 import importlib.resources
 import pathlib
 
-__all__ = ["SEED_SCENE_NAME", "bundled_scene_names", "bundled_scene_path"]
+__all__ = ["SEED_SCENE_NAME", "bundled_fleet_path", "bundled_scene_names", "bundled_scene_path"]
 
 #: The seed paper's floor (Guo, Shen & Zhu; CUMCM 2012 problem D).
 SEED_SCENE_NAME = "cumcm2012"
@@ -30,6 +30,19 @@ def bundled_scene_path(name: str = SEED_SCENE_NAME) -> pathlib.Path:
     KeyError : no bundled scene has that name
     """
     path = importlib.resources.files(__name__) / f"{name}.toml"
+    if not path.is_file():
+        raise KeyError(name)
+    return pathlib.Path(str(path))
+
+
+def bundled_fleet_path(name: str = SEED_SCENE_NAME) -> pathlib.Path:
+    """The bundled fleet file ``<name>.fleet.toml`` (``arcpath fleet``; e.g. 8 AGVs on the seed floor).
+
+    Raises
+    ------
+    KeyError : no bundled fleet has that name
+    """
+    path = importlib.resources.files(__name__) / f"{name}.fleet.toml"
     if not path.is_file():
         raise KeyError(name)
     return pathlib.Path(str(path))

@@ -36,6 +36,8 @@ def add_parser(sub) -> None:
     )
     p.add_argument("--logs", metavar="DIR", default=str(DEFAULT_LOGS_DIR),
                    help=f"directory for the recordings, figures and results (default: {DEFAULT_LOGS_DIR}/)")
+    p.add_argument("--no-fleet", action="store_true",
+                   help="skip the fleet task (8 robots on the seed floor, docs/fleet.md)")
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
                    help="show a progress bar per task on stderr (default: only on a terminal)")
     p.set_defaults(run=run)
@@ -100,4 +102,15 @@ def run(args: argparse.Namespace) -> int:
         for row in bad:
             print(f"arcpath demo: {row.task}: {row.failure}", file=sys.stderr)
         return EXIT_RUN_NOT_CLEAN
+    if not args.no_fleet:
+        from arcpath.demo import run_fleet_demo
+
+        fleet = run_fleet_demo(logs)
+        print(f"\nfleet: {len(fleet['robots'])} robots on {fleet['scene']}: makespan {fleet['makespan']:.1f} s "
+              f"(lower bound {fleet['lower_bound']:.1f} s), min separation {fleet['min_separation']:.2f} u, "
+              f"{fleet['robot_contacts']} robot contacts, clean {fleet['clean']}; planned in "
+              f"{fleet['plan_wall_time']:.2f} s")
+        if not fleet["clean"]:
+            print("arcpath demo: the fleet task was not clean (see fleet-cumcm2012.json)", file=sys.stderr)
+            return EXIT_RUN_NOT_CLEAN
     return EXIT_OK
