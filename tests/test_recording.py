@@ -292,6 +292,23 @@ def test_map_is_upright_in_scene_coordinates(run5000):
     assert np.all(trail.flatten().flatten().to_numpy().reshape(-1, 3)[:, 2] == TRAIL_Z) and TRAIL_Z < PLAN_Z < 0
 
 
+def test_the_static_scene_comes_first_in_the_file(run5000):
+    """A viewer reading the file as it streams in gets the upright map, the obstacles, the plan and the
+    styles before any step: every static chunk but the later trail segments' styles precedes the first
+    temporal one, and each trail segment's style precedes its rows."""
+    _, rec = run5000
+    order = [(e, st) for e, st in rec.chunk_order if e != "/__properties"]
+    first_step = next(i for i, (_, st) in enumerate(order) if not st)
+    late_static = {e for e, st in order[first_step:] if st}
+    assert all(e.startswith("/world/trail/") for e in late_static), late_static
+    early = {e for e, st in order[:first_step]}
+    assert {"/world", "/world/obstacles/disc", "/world/plan", "/world/robot", "/plan/summary"} <= early
+    assert {"/metrics/speed", "/plots/turn_radius_log10"} <= early  # the series styles
+    for ent in {e for e, _ in order if e.startswith("/world/trail/")}:
+        kinds = [st for e, st in order if e == ent]
+        assert kinds[0] is True and kinds.count(True) == 1, ent
+
+
 def rr_right_hand_z_up() -> tuple[int, int, int]:
     """Rerun's ViewCoordinates codes for RIGHT_HAND_Z_UP (+x right, +y forward, +z up):
     Up=1, Down=2, Right=3, Left=4, Forward=5, Back=6."""

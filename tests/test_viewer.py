@@ -65,7 +65,10 @@ def test_the_viewer_shows_the_blueprints_views_without_errors(seen):
     assert all(v.visible for v in views)
     assert [(v.name, v.reports) for v in views if v.reports] == []  # no visualizer errors in any view
     logs = seen["look"].logs
-    assert [(target, message) for level, target, message in logs if level == "ERROR"] == []
+    errors = [(target, message) for level, target, message in logs if level == "ERROR"]
+    if seen["look"].screenshot_retries:  # our own screenshot requests that timed out on a loaded machine
+        errors = [(t, m) for t, m in errors if not (t == "egui_kittest" and "screenshot" in m)]
+    assert errors == []
     warnings = [message for level, _, message in logs if level == "WARN"]
     assert [w for w in warnings if not w.startswith(_EXPECTED_WARNINGS)] == []
 

@@ -63,12 +63,17 @@ class ViewerLook:
         The viewer's log.
     screenshots : mapping time (s) -> PNG bytes
         The whole viewer (1920 x 1080) with the time cursor at that time.
+    screenshot_retries : int
+        Screenshot requests that timed out and were made again (a loaded
+        machine with software Vulkan); each leaves an ERROR in ``logs`` from
+        ``egui_kittest`` saying the screenshot timed out.
     """
 
     views: tuple[ViewReport, ...]
     time_range: tuple[int, int] | None
     logs: tuple[tuple[str, str, str], ...]
     screenshots: Mapping[float, bytes]
+    screenshot_retries: int = 0
 
 
 def _free_port() -> int:
@@ -84,6 +89,7 @@ def look(
     executable: str | None = None,
     load_timeout: float = 60.0,
     settle: float = 2.0,
+    attempts: int = 4,
 ) -> ViewerLook:
     """Open ``path`` in a headless viewer; screenshot it at each of ``times`` (s on ``sim_time``).
 
@@ -97,6 +103,9 @@ def look(
         How long to wait for the ``sim_time`` timeline to stop growing.
     settle : s
         Wait after moving the cursor before each screenshot (software Vulkan is slow).
+    attempts : int
+        Tries per screenshot: a request that times out is made again, after a
+        longer wait, up to this many times; the last timeout propagates.
 
     Raises
     ------
@@ -125,11 +134,18 @@ def look(
                 break
             last_end = ends[0] if ends else None
             time.sleep(0.5)
-        shots = {}
+        shots, retries = {}, 0
         for t in times:
             viewer.set_time(SIM_TIMELINE, duration=float(t), play_state="paused")
-            time.sleep(settle)
-            shots[float(t)] = viewer.take_screenshot()
+            for attempt in range(1, attempts + 1):
+                time.sleep(settle * attempt)
+                try:
+                    shots[float(t)] = viewer.take_screenshot()
+                    break
+                except TimeoutError:
+                    if attempt == attempts:
+                        raise
+                    retries += 1
         state = viewer.get_state()
         logs = tuple((e.level, e.target, e.message) for e in viewer.get_logs())
     finally:
@@ -149,4 +165,5 @@ def look(
         time_range=ranges[0] if ranges else None,
         logs=logs,
         screenshots=MappingProxyType(shots),
+        screenshot_retries=retries,
     )

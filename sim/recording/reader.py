@@ -56,6 +56,9 @@ class RecordingSummary:
         Entities with any static row.
     views : tuple of (kind, name, origin)
         Views of the (first) blueprint, e.g. ``("3D", "Map", "/world")``.
+    chunk_order : tuple of (entity, is_static)
+        The recording's chunks in file order (what a viewer streaming the
+        file sees first).
     view_settings : mapping view name -> mapping component -> value
         Each view's blueprint properties as stored, e.g.
         ``view_settings["Clearance (u)"]["ScalarAxis:range"] == [[0.0, 40.0]]``.
@@ -72,6 +75,7 @@ class RecordingSummary:
     static_entities: frozenset[str]
     views: tuple[tuple[str, str, str], ...]
     view_settings: Mapping[str, Mapping[str, Any]]
+    chunk_order: tuple[tuple[str, bool], ...]
     _batches: Mapping[str, tuple[pa.RecordBatch, ...]] = field(repr=False, compare=False)
 
     def has(self, entity: str) -> bool:
@@ -275,8 +279,10 @@ def read_recording(path: str | os.PathLike) -> RecordingSummary:
     rows: dict[str, int] = {}
     times: dict[str, set[int]] = {}
     static: set[str] = set()
+    order: list[tuple[str, bool]] = []
     for chunk in reader.stream(store=stores[0]):
         ent = entity_path(chunk.entity_path)
+        order.append((ent, bool(chunk.is_static)))
         batch = chunk.to_record_batch()
         batches.setdefault(ent, []).append(batch)
         comp = components.setdefault(ent, set())
@@ -296,6 +302,7 @@ def read_recording(path: str | os.PathLike) -> RecordingSummary:
         path=path,
         views=views,
         view_settings=view_settings,
+        chunk_order=tuple(order),
         application_id=stores[0].application_id,
         recording_id=stores[0].recording_id,
         blueprints=len(reader.blueprints()),

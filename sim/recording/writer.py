@@ -310,6 +310,10 @@ class RunRecorder:
             log(f"metrics/{key}", rr.SeriesLines(names=[label], colors=[color], widths=[1.5]), static=True)
         label, color = TURN_RADIUS_STYLE
         log("plots/turn_radius_log10", rr.SeriesLines(names=[label], colors=[color], widths=[1.5]), static=True)
+        self._log_robot_style()
+        # log() batches, send_columns() writes at once: flush, so the static scene comes first in
+        # the file and a viewer reading it as it streams in shows the upright map from the start.
+        rec.flush()
 
     # -- per-step trace -------------------------------------------------------
 
@@ -365,7 +369,6 @@ class RunRecorder:
             )
         if self._t_first is None:
             self._t_first = float(t[0])
-            self._log_robot_style()
         self._trail(t, xy)
         self._steps += n
         self._t_last = float(t[-1])
@@ -421,19 +424,20 @@ class RunRecorder:
         if not rows:
             return
         entity = f"world/trail/{self._trail_seg:05d}"
+        if self._trail_seg_styled != self._trail_seg:  # the style first (flushed), then the rows
+            self._rec.log(
+                entity,
+                rr.LineStrips3D.from_fields(colors=[TRAIL], radii=rr.Radius.ui_points(3.5)),
+                static=True,
+            )
+            self._rec.flush()
+            self._trail_seg_styled = self._trail_seg
         self._rec.send_columns(
             entity,
             indexes=[rr.TimeColumn(SIM_TIMELINE, duration=_ns(np.asarray(rows_t)))],
             columns=rr.LineStrips3D.columns(strips=[_z0(r, TRAIL_Z) for r in rows]),
             strict=True,
         )
-        if self._trail_seg_styled != self._trail_seg:
-            self._rec.log(
-                entity,
-                rr.LineStrips3D.from_fields(colors=[TRAIL], radii=rr.Radius.ui_points(3.5)),
-                static=True,
-            )
-            self._trail_seg_styled = self._trail_seg
 
     # -- events ---------------------------------------------------------------
 
