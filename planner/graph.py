@@ -35,7 +35,7 @@ from .tangents import (
 )
 from .tolerances import ANGLE_TOL, CLEARANCE_TOL, GEOMETRY_TOL
 
-__all__ = ["ARC_SLACK", "LAZY_CIRCLES", "Circle", "FreeArcs", "TangentGraph", "TangentTable", "build_graph", "concat_tangents", "corner_circle", "free_arcs", "segments_clear", "tangents_between"]
+__all__ = ["ARC_SLACK", "LAZY_CIRCLES", "Circle", "FreeArcs", "FreeArcsTable", "LazyCache", "TangentGraph", "TangentTable", "build_graph", "concat_tangents", "corner_circle", "free_arcs", "segments_clear", "simple_free_arcs", "tangents_between"]
 
 #: Arc end angles may fall this far (rad) outside a free interval: tangent
 #: points on a corner circle sit exactly on the edge of its free range.
@@ -357,6 +357,83 @@ def concat_tangents(parts: list[TangentTable]) -> TangentTable:
     return TangentTable(*(np.concatenate([getattr(p, f) for p in parts]) for f in TangentTable.__slots__))
 
 
+class FreeArcsTable:
+    """Free arcs of a graph's circles, worked out when first asked for.
+
+    A lazy graph asks for the free arcs of the circles a search reaches only;
+    a batch (:meth:`prepare`) is worked out in bulk, the circles with empty
+    surroundings in one vectorised pass (:func:`simple_free_arcs`). Indexing
+    and iteration give :class:`FreeArcs` as a tuple would.
+    """
+
+    def __init__(self, circles: tuple[Circle, ...], scene: Scene, obs: _Obstacles, corners_of: dict) -> None:
+        self._circles = circles
+        self._scene = scene
+        self._obs = obs
+        self._corners_of = corners_of
+        self._arcs: list[FreeArcs | None] = [None] * len(circles)
+
+    def __len__(self) -> int:
+        return len(self._arcs)
+
+    def __getitem__(self, k: int) -> FreeArcs:
+        f = self._arcs[k]
+        if f is None:
+            f = self._arcs[k] = free_arcs(self._circles[k], self._scene, self._obs, self._corners_of)
+        return f
+
+    def __iter__(self):
+        self.prepare(range(len(self._arcs)))
+        return iter(self._arcs)
+
+    def known(self, k: int) -> bool:
+        """Whether circle ``k``'s free arcs are already worked out."""
+        return self._arcs[k] is not None
+
+    def prepare(self, ks) -> None:
+        """Work out the free arcs of circles ``ks`` that are not known yet, in bulk."""
+        todo = [int(k) for k in ks if self._arcs[int(k)] is None]
+        if not todo:
+            return
+        simple = simple_free_arcs([self._circles[k] for k in todo], self._scene, self._obs, self._corners_of)
+        for k, f in zip(todo, simple):
+            self._arcs[k] = f if f is not None else free_arcs(self._circles[k], self._scene, self._obs,
+                                                              self._corners_of)
+
+
+class LazyCache:
+    """What searches over a lazy graph have worked out, kept for later queries.
+
+    ``expanded[(circle, orient)]`` is ``(tangents, first)``: the candidate
+    tangents leaving a static circle for every other static circle (geometry
+    and the free arc where they leave checked, clearance not yet), and the
+    index of their first row in ``status``, which holds per candidate 0
+    (clearance not tested yet), 1 (clear) or -1 (blocked).
+    """
+
+    def __init__(self) -> None:
+        self.expanded: dict[tuple[int, float], tuple[TangentTable, int]] = {}
+        self.status = np.zeros(0, dtype=np.int8)
+        self.n = 0
+        # The static circles as arrays, and an id per distinct anchor
+        # (circles built around the same point share one), once per graph.
+        self.anchor_ids: np.ndarray | None = None
+        self.anchor_index: dict = {}
+        self.centres = np.empty((0, 2))
+        self.radii = np.empty(0)
+
+    def add(self, block: TangentTable) -> int:
+        """Room for ``block``'s statuses (all untested); the first row's index."""
+        m = len(block.length)
+        if self.n + m > len(self.status):
+            grown = np.zeros(max(2 * len(self.status), self.n + m, 1024), dtype=np.int8)
+            grown[: self.n] = self.status[: self.n]
+            self.status = grown
+        first = self.n
+        self.n += m
+        return first
+
+
 @dataclass(frozen=True)
 class TangentGraph:
     """The static part of a scene's tangent graph: obstacle circles, their free
@@ -364,14 +441,16 @@ class TangentGraph:
 
     scene: Scene
     circles: tuple[Circle, ...]
-    free: tuple[FreeArcs, ...]
+    free: FreeArcsTable
     tangents: TangentTable
     obstacles: _Obstacles = field(repr=False)
     corners_of: dict = field(repr=False)
-    #: Large scenes skip the all-pairs tangents: searches expand a circle's
-    #: tangents when they first reach it, and keep them here for later queries.
+    #: Large scenes skip the all-pairs tangents and the free arcs: searches
+    #: work out a circle's free arcs and candidate tangents when they first
+    #: reach it, test a tangent's clearance when they first take it, and keep
+    #: all that in ``cache`` for later queries.
     lazy: bool = False
-    expanded: dict = field(default_factory=dict, repr=False, compare=False)
+    cache: LazyCache = field(default_factory=LazyCache, repr=False, compare=False)
 
 
 #: Above this many circles a graph is built lazily (all pairs would cost more
@@ -379,7 +458,7 @@ class TangentGraph:
 LAZY_CIRCLES = 200
 
 
-def _simple_free_arcs(circles: list[Circle], scene: Scene, obs: _Obstacles, corners_of: dict) -> list[FreeArcs | None]:
+def simple_free_arcs(circles: list[Circle], scene: Scene, obs: _Obstacles, corners_of: dict) -> list[FreeArcs | None]:
     """Free arcs of the circles whose surroundings are empty, in bulk; None for the rest.
 
     A corner circle of radius ``d`` centred on its vertex is free exactly over
@@ -484,14 +563,14 @@ def build_graph(scene: Scene, radii: tuple[float, ...] | None = None, *, lazy: b
                     circles.append(corner_circle(vtx, n_in, n_out, rho, d, oi))
     obs = _obstacle_index(scene)
     lazy = len(circles) > LAZY_CIRCLES if lazy is None else lazy
-    simple = _simple_free_arcs(circles, scene, obs, corners_of)
-    free = tuple(f if f is not None else free_arcs(c, scene, obs, corners_of) for c, f in zip(circles, simple))
+    free = FreeArcsTable(tuple(circles), scene, obs, corners_of)
     if lazy:
         e = np.empty(0)
         ei = np.empty(0, dtype=int)
         e2 = np.empty((0, 2))
         return TangentGraph(scene, tuple(circles), free, TangentTable(ei, ei, e, e, e2, e2, e, e, e), obs, corners_of, True)
-    usable = [k for k, f in enumerate(free) if f.whole or len(f.lo)]
+    free.prepare(range(len(circles)))
+    usable = [k for k in range(len(circles)) if free[k].whole or len(free[k].lo)]
     anchors = [circles[k].anchor for k in usable]
     pairs = np.array(
         [(a, b) for ai, a in enumerate(usable) for bi, b in enumerate(usable[ai + 1 :], ai + 1) if anchors[ai] != anchors[bi]],

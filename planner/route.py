@@ -30,7 +30,7 @@ import numpy as np
 
 from .errors import NoPathError
 from .geometry import Line, Path, Point
-from .graph import Circle, TangentGraph, build_graph
+from .graph import Circle, FreeArcs, TangentGraph, build_graph, free_arcs
 from .refine import Stop, refine_stops
 from .scene import Scene
 from .search import CostModel, SearchResult, Terminal, search
@@ -129,28 +129,137 @@ def as_stops(pairs: list[tuple[Circle, float]]) -> list[Stop]:
     return out
 
 
-def _topologies(graph: TangentGraph, layers: list[list[Circle]], cost: CostModel, k: int):
+def _feasible(terminals: list[Terminal], free: list[FreeArcs]) -> list[int]:
+    """Indices of the terminals whose angle lies on their circle's free arcs
+    (no path ends at, or leaves from, a blocked waypoint angle)."""
+    out = []
+    for i, t in enumerate(terminals):
+        f = free[t.circle]
+        if f.whole or f.interval_of(np.array([t.angle]))[0][0] >= 0:
+            out.append(i)
+    return out
+
+
+def _leg(graph: TangentGraph, extra: list[Circle], free: list[FreeArcs], sources: list[Terminal],
+         targets: list[Terminal], cost: CostModel, cutoff: float, slack: float, **kw) -> SearchResult:
+    """:func:`search` on the targets that can be reached at all, its result
+    given for every target (inf for the others)."""
+    ok = _feasible(targets, free)
+    res = search(graph, extra, sources, [targets[i] for i in ok], cost, cutoff=cutoff, slack=slack,
+                 extra_free=free, **kw)
+    if len(ok) == len(targets):
+        return res
+    full = np.full(len(targets), np.inf)
+    src = np.full(len(targets), -1, dtype=int)
+    chains: list = [None] * len(targets)
+    for k, i in enumerate(ok):
+        full[i], src[i], chains[i] = res.cost[k], res.source[k], res.chains[k]
+    return replace(res, cost=full, source=src, chains=chains, targets=list(targets))
+
+
+def _path_bounds(points: list[Point], cost: CostModel) -> list[float]:
+    """Lower bounds on the cost from each route point to the end (straight lines at full speed)."""
+    legs = [math.dist(points[m], points[m + 1]) for m in range(len(points) - 1)]
+    return [float(cost.lower_bound(sum(legs[i:]))) for i in range(len(points))]
+
+
+def _topologies(graph: TangentGraph, layers: list[list[Circle]], cost: CostModel, k: int,
+                points: list[Point], *, bounded: bool = True):
     """The ``k`` best distinct topologies on the candidate circles: (stops, cost).
 
     Forward searches carry the dynamic programme up to the last waypoint; one
     search from the goal, backwards, prices the last leg from each of its
     candidates, so every candidate gets its best complete route.
+
+    With ``bounded`` the searches stop early and are then proved enough. Each
+    runs until its targets are settled or its keys pass the cheapest settled
+    target by a slack; :attr:`SearchResult.frontier` bounds what every
+    unsettled target would cost. With ``T`` the cost of the ``k``-th distinct
+    topology found, a route through an unsettled candidate of leg ``i`` costs
+    at least ``frontier_i`` plus the straight-line bound of the rest, and if
+    that exceeds ``T`` it could not have been among the ``k`` best. A leg
+    where it does not is searched again (with the later legs, whose sources
+    it feeds) up to the cutoff the bound asks for, which also settles every
+    candidate that matters: the answer is the exhaustive one.
     """
     n_static = len(graph.circles)
-    legs = []
-    prev = None
-    for i in range(len(layers) - 2):
-        a, b = layers[i], layers[i + 1]
-        srcs = [replace(s, cost=float(prev[j])) for j, s in enumerate(circle_terminals(a))] if prev is not None else circle_terminals(a)
-        keep = [j for j, s in enumerate(srcs) if math.isfinite(s.cost)]
-        tgts = [replace(t, circle=t.circle + len(a)) for t in circle_terminals(b)]
-        res = search(graph, a + b, [srcs[j] for j in keep], tgts, cost)
-        legs.append((res, keep))
-        prev = res.cost
+    scene = graph.scene
+    frees = [[free_arcs(c, scene, graph.obstacles, graph.corners_of) for c in layer] for layer in layers]
+    rest = _path_bounds(points, cost)
+    n_legs = len(layers) - 2
     last, goal = layers[-2], layers[-1]
     back_targets = [replace(t, circle=t.circle + len(goal)) for t in circle_terminals(last, flip=True)]
-    back = search(graph, goal + last, circle_terminals(goal), back_targets, cost, stop_at_first=len(back_targets) == 1)
-    total = back.cost if prev is None else prev + back.cost
+    single = len(back_targets) == 1
+    cutoffs = [math.inf if not bounded else -1.0] * (n_legs + 1)  # -1: slack mode
+    legs: list = [None] * n_legs
+    back = None
+    redo_from, redo_back = 0, True
+    for _ in range(3):
+        prev = None if redo_from == 0 else legs[redo_from - 1][0].cost
+        for i in range(redo_from, n_legs):
+            a, b = layers[i], layers[i + 1]
+            srcs = [replace(s, cost=float(prev[j])) for j, s in enumerate(circle_terminals(a))] if prev is not None else circle_terminals(a)
+            keep = [j for j, s in enumerate(srcs) if math.isfinite(s.cost)]
+            tgts = [replace(t, circle=t.circle + len(a)) for t in circle_terminals(b)]
+            res = _leg(graph, a + b, frees[i] + frees[i + 1], [srcs[j] for j in keep], tgts, cost,
+                       *_cut(cutoffs[i], math.dist(points[i], points[i + 1]), cost, scene))
+            legs[i] = (res, keep)
+            prev = res.cost
+        prev = legs[-1][0].cost if n_legs else None
+        if redo_back:
+            back = _leg(graph, goal + last, frees[-1] + frees[-2], circle_terminals(goal), back_targets, cost,
+                        *_cut(cutoffs[-1], math.dist(points[-2], points[-1]), cost, scene),
+                        stop_at_first=single)
+        assert back is not None
+        total = back.cost if prev is None else prev + back.cost
+        out = _select(legs, back, total, k, n_static)
+        if not bounded or single:
+            return out
+        T = out[-1][1] if len(out) >= k else math.inf
+        margin = 1e-9 * max(1.0, abs(T))
+        # Lower bounds on what the rest of a route costs past each layer: the
+        # back search prices the last leg (its cheapest candidate, or its
+        # frontier), straight lines the legs between.
+        back_lb = _least(back)
+        fwd_lb = _least(legs[-1][0])
+        beyond = [rest[i + 1] - rest[-2] + back_lb for i in range(n_legs)]
+        bad = [i for i in range(n_legs) if not _beyond(legs[i][0].frontier + beyond[i], T)]
+        redo_from = bad[0] if bad else n_legs
+        redo_back = not _beyond(back.frontier + fwd_lb, T)
+        if not bad and not redo_back:
+            return out
+        for i in range(redo_from, n_legs):
+            cutoffs[i] = T - beyond[i] + margin
+        if redo_back:
+            cutoffs[-1] = T - fwd_lb + margin
+    raise AssertionError("the bounded tour search did not settle")  # cutoffs from T always verify
+
+
+def _beyond(bound: float, T: float) -> bool:
+    """Whether routes that cost at least ``bound`` cannot matter beside ``T``
+    (an exhaustive search, bound inf, never leaves one out)."""
+    return bound == math.inf or bound > T
+
+
+def _least(res: SearchResult) -> float:
+    """A lower bound on the cost of every target of a search: the cheapest
+    settled one, or the frontier past which the others lie."""
+    found = res.cost[np.isfinite(res.cost)]
+    return float(min(found.min(initial=math.inf), res.frontier))
+
+
+def _cut(cutoff: float, length: float, cost: CostModel, scene: Scene) -> tuple[float, float]:
+    """(cutoff, slack) for a leg search whose ends are ``length`` u apart: a
+    given cutoff, or (-1) a first try that stops a slack past the first
+    target it settles: 2 % of the leg plus a few turns."""
+    if cutoff >= 0:
+        return cutoff, math.inf
+    turn = max(scene.clearance, scene.min_turn_radius, 1.0)
+    return math.inf, float(cost.lower_bound(0.02 * length + 10 * turn))
+
+
+def _select(legs: list, back: SearchResult, total: np.ndarray, k: int, n_static: int):
+    """The ``k`` cheapest distinct topologies of the candidates, given the searches."""
     out: list[tuple[list[Stop], float]] = []
     seen: set[tuple] = set()
     for ti in np.argsort(total, kind="stable"):
@@ -198,8 +307,12 @@ def ring_layers(scene: Scene, points: list[Point], objective: str, params: Route
     return layers
 
 
-def plan_path(graph: TangentGraph, points: list[Point], objective: str, params: RouteParams | None = None) -> Path:
+def plan_path(graph: TangentGraph, points: list[Point], objective: str, params: RouteParams | None = None, *,
+              bounded: bool = True) -> Path:
     """Best path through ``points`` in order for ``objective`` (``"length"`` or ``"time"``).
+
+    ``bounded=False`` runs every leg search to the end instead of stopping
+    them early and proving that enough (the same answer, slower; for tests).
 
     Raises :class:`NoPathError` if some leg cannot be driven.
     """
@@ -212,7 +325,7 @@ def plan_path(graph: TangentGraph, points: list[Point], objective: str, params: 
     if len(points) == 1:
         return Path((Line(points[0], points[0]),))
     layers = ring_layers(scene, points, objective, params)
-    candidates = _topologies(graph, layers, cost, params.candidates)
+    candidates = _topologies(graph, layers, cost, params.candidates, points, bounded=bounded)
     if not candidates:
         raise NoPathError()
     best: tuple[float, Path] | None = None

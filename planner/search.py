@@ -21,12 +21,13 @@ from .geometry import Arc, Line, Segment
 from .graph import (
     ARC_SLACK,
     Circle,
+    FreeArcs,
+    FreeArcsTable,
     TangentGraph,
+    TangentTable,
     concat_tangents,
     free_arcs,
-    FreeArcs,
     segments_clear,
-    TangentTable,
     tangents_between,
 )
 from .scene import Scene
@@ -102,6 +103,8 @@ class SearchResult:
     circles: list
     sources: list
     targets: list
+    #: every target left unsettled costs at least this much (inf: none is reachable)
+    frontier: float = math.inf
 
 
 def sweep_between(from_angle, to_angle, orient):
@@ -124,19 +127,25 @@ def arc_ok(free: FreeArcs, a_from, a_to, orient):
 
 
 class _TangentStore:
-    """Directed tangents in growable arrays (capacity doubling)."""
+    """Directed tangents in growable arrays (capacity doubling), with per
+    tangent its clearance status (0 untested, 1 clear, -1 blocked) and its row
+    in the lazy graph's cache (-1 for tangents of this query only)."""
 
     def __init__(self) -> None:
         self.n = 0
         self._cols: dict[str, np.ndarray] = {}
+        self.status = np.zeros(0, dtype=np.int8)
+        self.sid = np.zeros(0, dtype=np.int64)
 
-    def append(self, block: TangentTable) -> np.ndarray:
+    def append(self, block: TangentTable, status: np.ndarray, sid: np.ndarray) -> np.ndarray:
         """Add a block; return the indices it got."""
         m = len(block.length)
         if not self._cols:
             for f in TangentTable.__slots__:
                 col = getattr(block, f)
                 self._cols[f] = np.empty((max(m, 64),) + col.shape[1:], dtype=col.dtype)
+            self.status = np.zeros(max(m, 64), dtype=np.int8)
+            self.sid = np.full(max(m, 64), -1, dtype=np.int64)
         cap = len(self._cols["length"])
         if self.n + m > cap:
             new_cap = max(2 * cap, self.n + m)
@@ -144,11 +153,22 @@ class _TangentStore:
                 grown = np.empty((new_cap,) + col.shape[1:], dtype=col.dtype)
                 grown[: self.n] = col[: self.n]
                 self._cols[f] = grown
+            for name in ("status", "sid"):
+                old = getattr(self, name)
+                grown = np.zeros(new_cap, dtype=old.dtype)
+                grown[: self.n] = old[: self.n]
+                setattr(self, name, grown)
         for f in TangentTable.__slots__:
             self._cols[f][self.n : self.n + m] = getattr(block, f)
+        self.status[self.n : self.n + m] = status
+        self.sid[self.n : self.n + m] = sid
         idx = np.arange(self.n, self.n + m)
         self.n += m
         return idx
+
+    def column(self, name: str) -> np.ndarray:
+        """One column of the tangents stored so far (a view)."""
+        return self._cols[name][: self.n]
 
     def view(self) -> TangentTable:
         if not self._cols:
@@ -159,16 +179,52 @@ class _TangentStore:
         return TangentTable(*(self._cols[f][: self.n] for f in TangentTable.__slots__))
 
 
+class _QueryFree:
+    """Free arcs of a query's circles: the static graph's (worked out on first
+    use on a lazy graph), then the route circles'."""
+
+    def __init__(self, static: FreeArcsTable, extra: list[FreeArcs]) -> None:
+        self._static = static
+        self._n = len(static)
+        self._extra = extra
+
+    def __len__(self) -> int:
+        return self._n + len(self._extra)
+
+    def __getitem__(self, k: int) -> FreeArcs:
+        return self._static[k] if k < self._n else self._extra[k - self._n]
+
+
+def _static_arrays(graph: TangentGraph) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Centres (u), radii (u) and anchor ids of the static circles, worked out
+    once per graph; circles built around the same point share an id."""
+    cache = graph.cache
+    if cache.anchor_ids is None:
+        ids: dict = {}
+        cache.anchor_ids = np.array([ids.setdefault(c.anchor, len(ids)) for c in graph.circles], dtype=np.int64)
+        cache.centres = np.array([c.center for c in graph.circles], dtype=float).reshape(-1, 2)
+        cache.radii = np.array([c.radius for c in graph.circles], dtype=float)
+        cache.anchor_index = ids
+    return cache.centres, cache.radii, cache.anchor_ids
+
+
 class QueryGraph:
     """The tangent graph of one query: the static graph plus route circles.
 
     States are directed tangents. This is the adjacency every search method
     walks (Dijkstra/A* here, the ant colony in :mod:`planner.aco`). On a lazy
-    graph a circle's tangents are worked out when a search first leaves it;
-    those between static circles are kept in the graph for later queries.
+    graph a circle's candidate tangents are worked out when a search first
+    leaves it and a tangent's clearance when a search first takes it
+    (:meth:`candidates`, :meth:`validate`); :meth:`leaving` and
+    :meth:`successors` give checked tangents only. What is worked out between
+    static circles is kept in the graph for later queries.
+
+    ``extra_free`` are the free arcs of ``extra`` when the caller has them
+    (a waypoint's ring circles serve two legs); otherwise they are worked out.
     """
 
-    def __init__(self, graph: TangentGraph, extra: list[Circle], src_circles, tgt_circles, cost: CostModel) -> None:
+    def __init__(self, graph: TangentGraph, extra: list[Circle], src_circles, tgt_circles, cost: CostModel,
+                 extra_free: list[FreeArcs] | None = None) -> None:
         scene = graph.scene
         self.graph = graph
         self.cost = cost
@@ -176,18 +232,24 @@ class QueryGraph:
         self.circles = circles = list(graph.circles) + list(extra)
         self._src = src = sorted({n_static + c for c in src_circles})
         self._tgt = tgt = sorted({n_static + c for c in tgt_circles})
-        self.free = list(graph.free) + [free_arcs(c, scene, graph.obstacles, graph.corners_of) for c in extra]
-        self.radii = np.array([c.radius for c in circles])
+        if extra_free is None:
+            extra_free = [free_arcs(c, scene, graph.obstacles, graph.corners_of) for c in extra]
+        self.free = _QueryFree(graph.free, list(extra_free))
         self._store = _TangentStore()
         self._groups: dict[int, np.ndarray] = {}
-        usable = [k for k, f in enumerate(graph.free) if f.whole or len(f.lo)]
         if graph.lazy:
-            self._static_targets = np.array(usable, dtype=int)
+            centres, radii, aid = _static_arrays(graph)
+            self.radii = np.concatenate([radii, [c.radius for c in extra]])
+            self._static_targets = np.arange(n_static)
             self._route_targets = np.array(tgt, dtype=int)
-            self._centres = np.array([c.center for c in circles], dtype=float).reshape(-1, 2)
-            self._anchors = [c.anchor for c in circles]
-            self._interval_table()
+            self._centres = np.concatenate([centres, np.array([c.center for c in extra], dtype=float).reshape(-1, 2)])
+            index = graph.cache.anchor_index
+            extra_ids = [index.get(c.anchor, len(index) + k) if c.anchor is not None else -1 - k
+                         for k, c in enumerate(extra)]
+            self._anchor_id = np.concatenate([aid, np.array(extra_ids, dtype=np.int64)])
             return
+        self.radii = np.array([c.radius for c in circles])
+        usable = [k for k in range(n_static) if graph.free[k].whole or len(graph.free[k].lo)]
         pairs = [(s, k) for s in src for k in usable] + [(k, t) for t in tgt for k in usable]
         pairs += [(s, t) for s in src for t in tgt if s != t]
         added = tangents_between(circles, np.array(pairs, dtype=int).reshape(-1, 2), scene, graph.obstacles)
@@ -201,7 +263,8 @@ class QueryGraph:
         joins[tgt] = True
         keep = leaves[t.frm] & joins[t.to]
         t = TangentTable(*(getattr(t, f)[keep] for f in TangentTable.__slots__))
-        self._store.append(t)
+        m = len(t.length)
+        self._store.append(t, np.ones(m, dtype=np.int8), np.full(m, -1, dtype=np.int64))
         key = t.frm * 2 + (t.s_from > 0)
         order = np.argsort(key, kind="stable")
         if len(order):
@@ -211,8 +274,16 @@ class QueryGraph:
 
     @property
     def tangents(self) -> TangentTable:
-        """Every tangent worked out so far."""
+        """Every tangent worked out so far (checked or not: see :meth:`validate`)."""
         return self._store.view()
+
+    @property
+    def n_tangents(self) -> int:
+        return self._store.n
+
+    def column(self, name: str) -> np.ndarray:
+        """One column of :attr:`tangents` (a view, without building the table)."""
+        return self._store.column(name)
 
     def orient_of(self, circle: int, orient: float) -> float:
         """Points have one orientation, stored as +1."""
@@ -220,31 +291,15 @@ class QueryGraph:
 
     # -- lazy expansion ---------------------------------------------------
 
-    def _interval_table(self) -> None:
-        """Each circle's free arcs as flat arrays, for testing many angles on many circles."""
-        n = len(self.circles)
-        self._whole = np.array([f.whole for f in self.free], dtype=bool)
-        self._n_int = np.array([0 if f.whole else len(f.lo) for f in self.free], dtype=int)
-        self._lo = np.array([f.lo[0] if (not f.whole and len(f.lo)) else 0.0 for f in self.free], dtype=float)
-        self._width = np.array(
-            [float(ccw_gap(f.lo[0], f.hi[0])) if (not f.whole and len(f.lo)) else 0.0 for f in self.free], dtype=float
-        )
-        assert len(self._whole) == n
-
-    def _on_free_arcs(self, circles: np.ndarray, angles: np.ndarray) -> np.ndarray:
-        ok = self._whole[circles] | (self.radii[circles] == 0)
-        one = (self._n_int[circles] == 1) & ~ok
-        pos = ccw_gap(self._lo[circles] - ARC_SLACK, angles) - ARC_SLACK
-        ok |= one & (pos <= self._width[circles] + ARC_SLACK)
-        for i in np.flatnonzero((self._n_int[circles] > 1) & ~ok):
-            ok[i] = self.free[circles[i]].interval_of(np.array([angles[i]]))[0][0] >= 0
-        return ok
-
     def _tangents_to(self, j: int, o: float, targets: np.ndarray) -> TangentTable:
-        """Valid tangents leaving circle ``j`` driven in ``o`` to any of ``targets``."""
-        targets = targets[(targets != j)]
-        if self._anchors[j] is not None:
-            targets = np.array([k for k in targets if self._anchors[k] != self._anchors[j]], dtype=int)
+        """Candidate tangents leaving circle ``j`` driven in ``o`` to any of
+        ``targets``: they exist and leave ``j`` on its free arcs. Whether they
+        keep the clearance is tested when a search takes them
+        (:meth:`validate`); whether they join a target on its free arcs, when
+        the arc that follows is priced (:func:`arc_ok`)."""
+        targets = targets[targets != j]
+        if self._anchor_id[j] >= 0:
+            targets = targets[self._anchor_id[targets] != self._anchor_id[j]]
         rk = self.radii[targets]
         k = np.concatenate([targets, targets[rk > 0]])
         s2 = np.concatenate([np.ones(len(targets)), -np.ones(int(np.sum(rk > 0)))])
@@ -252,31 +307,41 @@ class QueryGraph:
         cj = np.broadcast_to(self._centres[j], (m, 2))
         rj = np.full(m, self.radii[j])
         p1, p2, L = tangent_segments(cj, rj, np.full(m, o), self._centres[k], self.radii[k], s2)
-        ok = np.isfinite(L)
-        a1 = np.arctan2(p1[:, 1] - cj[:, 1], p1[:, 0] - cj[:, 0])
-        a2 = np.arctan2(p2[:, 1] - self._centres[k, 1], p2[:, 0] - self._centres[k, 0])
-        if self.radii[j] > 0 and ok.any():
+        sel = np.flatnonzero(np.isfinite(L))
+        p1, p2, L, k, s2 = p1[sel], p2[sel], L[sel], k[sel], s2[sel]
+        a1 = np.arctan2(p1[:, 1] - self._centres[j, 1], p1[:, 0] - self._centres[j, 0])
+        if self.radii[j] > 0 and len(a1):
             idx, _ = self.free[j].interval_of(a1)
-            ok &= idx >= 0
-        ok[ok] = self._on_free_arcs(k[ok], a2[ok])
-        sel = np.flatnonzero(ok)
-        clear = segments_clear(self.graph.obstacles, self.graph.scene, p1[sel], p2[sel])
-        sel = sel[clear]
-        n = len(sel)
-        return TangentTable(np.full(n, j), k[sel], np.full(n, o), s2[sel], p1[sel], p2[sel], L[sel], a1[sel], a2[sel])
+            on = idx >= 0
+            p1, p2, L, k, s2, a1 = p1[on], p2[on], L[on], k[on], s2[on], a1[on]
+        a2 = np.arctan2(p2[:, 1] - self._centres[k, 1], p2[:, 0] - self._centres[k, 0])
+        n = len(k)
+        return TangentTable(np.full(n, j), k, np.full(n, o), s2, p1, p2, L, a1, a2)
 
     def _expand(self, j: int, o: float) -> np.ndarray:
-        blocks = []
+        blocks, status, sid = [], [], []
+        cache = self.graph.cache
         if j < self.n_static:
             key = (j, o)
-            if key not in self.graph.expanded:
-                self.graph.expanded[key] = self._tangents_to(j, o, self._static_targets)
-            blocks.append(self.graph.expanded[key])
+            if key not in cache.expanded:
+                block = self._tangents_to(j, o, self._static_targets)
+                cache.expanded[key] = (block, cache.add(block))
+            block, first = cache.expanded[key]
+            m = len(block.length)
+            blocks.append(block)
+            status.append(cache.status[first : first + m])
+            sid.append(np.arange(first, first + m))
         else:
-            blocks.append(self._tangents_to(j, o, self._static_targets))
+            block = self._tangents_to(j, o, self._static_targets)
+            blocks.append(block)
+            status.append(np.zeros(len(block.length), dtype=np.int8))
+            sid.append(np.full(len(block.length), -1))
         if len(self._route_targets):
-            blocks.append(self._tangents_to(j, o, self._route_targets))
-        return self._store.append(concat_tangents(blocks))
+            block = self._tangents_to(j, o, self._route_targets)
+            blocks.append(block)
+            status.append(np.zeros(len(block.length), dtype=np.int8))
+            sid.append(np.full(len(block.length), -1))
+        return self._store.append(concat_tangents(blocks), np.concatenate(status), np.concatenate(sid))
 
     def _departures(self, circle: int, o: float) -> np.ndarray | None:
         key = int(circle * 2 + (o > 0))
@@ -284,46 +349,102 @@ class QueryGraph:
             self._groups[key] = self._expand(circle, o)
         return self._groups.get(key)
 
+    def validate(self, edges: np.ndarray) -> np.ndarray:
+        """Whether each tangent in ``edges`` keeps the clearance (tested on
+        first asking, in one batch, and remembered)."""
+        edges = np.asarray(edges, dtype=int)
+        store = self._store
+        unknown = edges[store.status[edges] == 0]
+        if len(unknown):
+            cache = self.graph.cache
+            sid = store.sid[unknown]
+            kept = sid >= 0
+            store.status[unknown[kept]] = cache.status[sid[kept]]
+            todo = np.unique(unknown[store.status[unknown] == 0])
+            if len(todo):
+                p1, p2 = store.column("p1")[todo], store.column("p2")[todo]
+                val = np.where(segments_clear(self.graph.obstacles, self.graph.scene, p1, p2), 1, -1).astype(np.int8)
+                store.status[todo] = val
+                sid = store.sid[todo]
+                kept = sid >= 0
+                cache.status[sid[kept]] = val[kept]
+        return store.status[edges] > 0
+
+    def status(self, e: int) -> int:
+        """0: clearance of tangent ``e`` not tested yet, 1 clear, -1 blocked."""
+        return int(self._store.status[e])
+
     # -- adjacency ---------------------------------------------------------
 
-    def leaving(self, circle: int, orient: float, angle: float | None):
-        """Tangents leaving ``circle`` (global index) driven in ``orient``, having
-        arrived at ``angle`` (None: anywhere on a point). Returns the feasible
-        tangents and the cost of the arc to each plus the tangent itself."""
+    def candidates(self, circle: int, orient: float, angle: float | None):
+        """Tangents that may leave ``circle`` (global index) driven in
+        ``orient``, having arrived at ``angle`` (None: anywhere on a point),
+        their clearance not necessarily tested: the tangents and the cost of
+        the arc to each plus the tangent itself."""
         o = self.orient_of(circle, orient)
         deps = self._departures(circle, o)
         if deps is None or len(deps) == 0:
             return np.empty(0, dtype=int), np.empty(0)
-        t = self.tangents
-        line = self.cost.line(t.length[deps])
+        length = self._store.column("length")[deps]
+        line = self.cost.line(length)
         r = self.radii[circle]
         if r == 0:
-            return deps, line
-        ok, sweep = arc_ok(self.free[circle], angle, t.a1[deps], o)
+            return deps, np.asarray(line, dtype=float)
+        ok, sweep = arc_ok(self.free[circle], angle, self._store.column("a1")[deps], o)
         step = self.cost.arc(r, sweep) + line
         return deps[ok], np.asarray(step)[ok]
+
+    def leaving(self, circle: int, orient: float, angle: float | None):
+        """:meth:`candidates` that keep the clearance."""
+        deps, step = self.candidates(circle, orient, angle)
+        ok = self.validate(deps)
+        return deps[ok], step[ok]
+
+    def successor_candidates(self, e: int):
+        """:meth:`candidates` after tangent ``e``, on the circle it joins. Route circles have none."""
+        j = int(self._store.column("to")[e])
+        if j >= self.n_static:
+            return np.empty(0, dtype=int), np.empty(0)
+        return self.candidates(j, float(self._store.column("s_to")[e]), float(self._store.column("a2")[e]))
 
     def successors(self, e: int):
         """Tangents that can follow tangent ``e`` on the circle it joins, and the
         cost of the arc between plus the next tangent. Route circles have none."""
-        t = self.tangents
-        j = int(t.to[e])
-        if j >= self.n_static:
-            return np.empty(0, dtype=int), np.empty(0)
-        return self.leaving(j, float(t.s_to[e]), float(t.a2[e]))
+        deps, step = self.successor_candidates(e)
+        ok = self.validate(deps)
+        return deps[ok], step[ok]
 
     def finish_cost(self, e: int, target: Terminal) -> float:
         """Cost of driving from the end of tangent ``e`` to ``target`` on its
         circle; inf when ``e`` does not join it or the arc is blocked."""
-        t = self.tangents
-        j = int(t.to[e])
+        st = self._store
+        j = int(st.column("to")[e])
         c = self.n_static + target.circle
-        if j != c or float(t.s_to[e]) != self.orient_of(c, target.orient):
+        s_to = float(st.column("s_to")[e])
+        if j != c or s_to != self.orient_of(c, target.orient):
             return math.inf
         if self.radii[c] == 0:
             return 0.0
-        ok, sweep = arc_ok(self.free[c], np.array([t.a2[e]]), np.array([target.angle]), t.s_to[e])
+        ok, sweep = arc_ok(self.free[c], np.array([st.column("a2")[e]]), np.array([target.angle]), s_to)
         return float(self.cost.arc(self.radii[c], sweep[0])) if ok[0] else math.inf
+
+
+def _terminal_points(q: QueryGraph, targets: list[Terminal]) -> np.ndarray:
+    """Where each target's path ends (u): the point, or the target's angle on its circle."""
+    out = []
+    for tg in targets:
+        c = q.circles[q.n_static + tg.circle]
+        if c.radius == 0:
+            out.append(c.center)
+        else:
+            out.append((c.center[0] + c.radius * math.cos(tg.angle), c.center[1] + c.radius * math.sin(tg.angle)))
+    return np.unique(np.array(out, dtype=float).reshape(-1, 2), axis=0)
+
+
+#: With more distinct target points than this, the search runs without a heuristic.
+_MAX_HEURISTIC_POINTS = 16
+#: First and largest number of a bundle's candidate tangents tested for clearance at once.
+_FIRST_BATCH, _LAST_BATCH = 8, 4096
 
 
 def search(
@@ -334,74 +455,135 @@ def search(
     cost: CostModel,
     *,
     stop_at_first: bool = False,
+    cutoff: float = math.inf,
+    slack: float = math.inf,
+    extra_free: list[FreeArcs] | None = None,
 ) -> SearchResult:
-    """Cheapest paths from any source to every target (multi-source A*/Dijkstra).
+    """Cheapest paths from any source to every target (multi-source A*).
 
     ``extra`` are the route circles (points or waypoint circles) that
-    ``sources`` and ``targets`` index. With several targets the heuristic is
-    zero and the search runs until every target is settled.
+    ``sources`` and ``targets`` index. The heuristic is the straight-line
+    bound to the nearest target's end point (consistent, so the targets
+    settle in order of cost) and the search runs until every target is
+    settled, the first with ``stop_at_first``, or the keys pass ``cutoff``
+    (or the first settled target's cost plus ``slack``): then
+    :attr:`SearchResult.frontier` bounds from below the cost of every target
+    left unsettled (inf when every target settled or none can be reached).
+
+    Each settled tangent's successors form one *bundle*, sorted by key, that
+    has one entry in the heap at a time; a candidate's clearance is tested
+    when it reaches the top (with the next few of its bundle, in a batch
+    that doubles), so the many candidates that never do cost no test.
     """
-    q = QueryGraph(graph, extra, [s.circle for s in sources], [t.circle for t in targets], cost)
+    q = QueryGraph(graph, extra, [s.circle for s in sources], [t.circle for t in targets], cost, extra_free)
     n_static = q.n_static
     targets_at: dict[int, list[int]] = {}
     for ti, tg in enumerate(targets):
         targets_at.setdefault(n_static + tg.circle, []).append(ti)
-
-    goal = None
-    if stop_at_first and len(targets) == 1 and q.radii[n_static + targets[0].circle] == 0:
-        goal = q.circles[n_static + targets[0].circle].center
+    goals = _terminal_points(q, targets) if targets else np.empty((0, 2))
+    use_h = 0 < len(goals) <= _MAX_HEURISTIC_POINTS
 
     def h(edges: np.ndarray) -> np.ndarray:
-        if goal is None:
+        if not use_h:
             return np.zeros(len(edges))
-        p2 = q.tangents.p2[edges]
-        return cost.lower_bound(np.hypot(p2[:, 0] - goal[0], p2[:, 1] - goal[1]))
+        p2 = q.column("p2")[edges]
+        d = np.full(len(edges), np.inf)
+        for gx, gy in goals:
+            d = np.minimum(d, np.hypot(p2[:, 0] - gx, p2[:, 1] - gy))
+        return np.asarray(cost.lower_bound(d), dtype=float)
 
-    best: dict[int, float] = {}
+    done = np.zeros(1024, dtype=bool)
+    best = np.full(1024, np.inf)  # cheapest cost pushed so far, per tangent
     parent: dict[int, int] = {}
     origin: dict[int, int] = {}
-    done: set[int] = set()
-    heap: list[tuple[float, float, int]] = []
+    bundles: list[tuple[np.ndarray, np.ndarray, np.ndarray, int, int]] = []
+    batch: list[int] = []
+    heap: list[tuple[float, float, int, int]] = []
+    pruned = False
+    limit = cutoff
 
-    def relax(edges: np.ndarray, costs: np.ndarray, via: int, src: int) -> None:
-        better = [i for i, (e, c) in enumerate(zip(edges.tolist(), costs.tolist())) if e not in done and c < best.get(e, math.inf)]
-        if not better:
+    def push(edges: np.ndarray, g: np.ndarray, via: int, src: int) -> None:
+        nonlocal done, best, pruned
+        if len(edges) == 0:
             return
-        sel = np.asarray(better)
-        hs = h(edges[sel])
-        for e, c, hh in zip(edges[sel].tolist(), costs[sel].tolist(), hs.tolist()):
-            best[e], parent[e], origin[e] = c, via, src
-            heapq.heappush(heap, (c + hh, c, e))
+        if len(done) < q.n_tangents:
+            size = max(2 * len(done), q.n_tangents)
+            grown = np.zeros(size, dtype=bool)
+            grown[: len(done)] = done
+            done = grown
+            more = np.full(size, np.inf)
+            more[: len(best)] = best
+            best = more
+        keep = g < best[edges]
+        if not keep.all():
+            edges, g = edges[keep], g[keep]
+            if len(edges) == 0:
+                return
+        f = g + h(edges)
+        if math.isfinite(limit):
+            keep = f <= limit
+            pruned |= not keep.all()
+            edges, g, f = edges[keep], g[keep], f[keep]
+            if len(edges) == 0:
+                return
+        order = np.argsort(f, kind="stable")
+        best[edges] = np.minimum(best[edges], g)
+        b = len(bundles)
+        bundles.append((edges[order], g[order], f[order], via, src))
+        batch.append(_FIRST_BATCH)
+        heapq.heappush(heap, (float(f[order[0]]), float(g[order[0]]), b, 0))
 
     for si, src in enumerate(sources):
-        deps, step = q.leaving(n_static + src.circle, src.orient, src.angle)
-        relax(deps, src.cost + step, -1, si)
+        deps, step = q.candidates(n_static + src.circle, src.orient, src.angle)
+        push(deps, src.cost + step, -1, si)
 
     final = np.full(len(targets), np.inf)
     final_edge = np.full(len(targets), -1, dtype=int)
     settled = 0
     is_settled = np.zeros(len(targets), dtype=bool)
+    frontier = math.inf
     while heap:
-        _, c_now, e = heapq.heappop(heap)
-        if e < 0:  # a target settles
-            ti = -e - 1
+        key, c_now, b, pos = heapq.heappop(heap)
+        if key > limit:  # every state under the limit is settled
+            frontier = limit
+            break
+        if b < 0:  # a target settles
+            ti = -b - 1
             if not is_settled[ti] and c_now <= final[ti]:
                 is_settled[ti] = True
                 settled += 1
-                if stop_at_first or settled == len(targets):
+                if settled == len(targets):
                     break
+                if stop_at_first:
+                    frontier = key
+                    break
+                if settled == 1:
+                    limit = min(limit, c_now + slack)
             continue
-        if e in done or c_now > best[e]:
+        edges, gs, fs, via, src_i = bundles[b]
+        if pos + 1 < len(edges):
+            heapq.heappush(heap, (float(fs[pos + 1]), float(gs[pos + 1]), b, pos + 1))
+        e = int(edges[pos])
+        if done[e] or c_now > best[e]:
             continue
-        done.add(e)
-        t = q.tangents
-        for ti in targets_at.get(int(t.to[e]), ()):
+        if q.status(e) == 0:
+            q.validate(edges[pos : pos + batch[b]])
+            batch[b] = min(2 * batch[b], _LAST_BATCH)
+        if q.status(e) < 0:
+            continue
+        done[e] = True
+        parent[e], origin[e] = via, src_i
+        for ti in targets_at.get(int(q.column("to")[e]), ()):
             c_fin = c_now + q.finish_cost(e, targets[ti])
-            if c_fin < final[ti]:
+            if c_fin > limit:
+                pruned |= math.isfinite(c_fin)
+            elif c_fin < final[ti]:
                 final[ti], final_edge[ti] = c_fin, e
-                heapq.heappush(heap, (c_fin, c_fin, -ti - 1))
-        deps, step = q.successors(e)
-        relax(deps, c_now + step, e, origin[e])
+                heapq.heappush(heap, (c_fin, c_fin, -ti - 1, 0))
+        deps, step = q.successor_candidates(e)
+        push(deps, c_now + step, e, src_i)
+    else:
+        frontier = limit if pruned else math.inf
 
     chains: list = []
     src_used = np.full(len(targets), -1, dtype=int)
@@ -416,7 +598,7 @@ def search(
             chain.append(e)
             e = parent[e]
         chains.append(chain[::-1])
-    return SearchResult(final, src_used, chains, q.tangents, q.circles, list(sources), list(targets))
+    return SearchResult(final, src_used, chains, q.tangents, q.circles, list(sources), list(targets), frontier)
 
 
 def assemble(result: SearchResult, ti: int, n_static: int, *, include_source_arc: bool = True,
