@@ -67,13 +67,17 @@ class RouteParams:
             raise ValueError("radius steps must be >= 0")
 
 
-def graph_for(scene: Scene, objective: str, params: RouteParams | None = None) -> TangentGraph:
-    """The static tangent graph suited to ``objective``."""
+def graph_for(scene: Scene, objective: str, params: RouteParams | None = None,
+              points: tuple[Point, ...] | None = None) -> TangentGraph:
+    """The static tangent graph suited to ``objective``, holding the turning
+    circles through route ``points`` (u; default: the scene's named points)
+    that turns wider than the clearance need (:func:`planner.graph.point_contact_circles`)."""
     params = params if params is not None else RouteParams()
+    points = tuple(p for _, p in scene.points) if points is None else points
     if objective == "time":
         base = max(scene.clearance, scene.min_turn_radius)
-        return build_graph(scene, tuple(base + r for r in params.time_radius_steps))
-    return build_graph(scene)
+        return build_graph(scene, tuple(base + r for r in params.time_radius_steps), points=points)
+    return build_graph(scene, points=points)
 
 
 # ---------------------------------------------------------------- topology
@@ -198,7 +202,9 @@ def _topologies(graph: TangentGraph, layers: list[list[Circle]], cost: CostModel
         prev = None if redo_from == 0 else legs[redo_from - 1][0].cost
         for i in range(redo_from, n_legs):
             a, b = layers[i], layers[i + 1]
-            srcs = [replace(s, cost=float(prev[j])) for j, s in enumerate(circle_terminals(a))] if prev is not None else circle_terminals(a)
+            srcs = circle_terminals(a)
+            if prev is not None:
+                srcs = [replace(s, cost=float(prev[j])) for j, s in enumerate(srcs)]
             keep = [j for j, s in enumerate(srcs) if math.isfinite(s.cost)]
             tgts = [replace(t, circle=t.circle + len(a)) for t in circle_terminals(b)]
             res = _leg(graph, a + b, frees[i] + frees[i + 1], [srcs[j] for j in keep], tgts, cost,
