@@ -5,7 +5,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: setup demo test check wheel-check bench clean
+.PHONY: setup demo test check wheel-check bench mutate clean
 
 setup: $(STAMP)
 
@@ -34,6 +34,12 @@ wheel-check: setup
 
 bench: setup
 	$(BIN)/python bench/run.py
+
+# Mutation testing (not part of `make test`): tools/mutate.py applies a fixed
+# list of small bugs, one at a time, to a copy of the code and reports the
+# ones the tests do not notice. Takes about 15 minutes.
+mutate: setup
+	$(BIN)/python tools/mutate.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache .hypothesis *.egg-info
