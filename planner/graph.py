@@ -35,7 +35,11 @@ from .tangents import (
 )
 from .tolerances import ANGLE_TOL, CLEARANCE_TOL, GEOMETRY_TOL
 
-__all__ = ["ARC_SLACK", "LAZY_CIRCLES", "Circle", "FreeArcs", "TangentGraph", "TangentTable", "build_graph", "concat_tangents", "corner_circle", "free_arcs", "segments_clear", "tangents_between"]
+__all__ = [
+    "ARC_SLACK", "LAZY_CIRCLES", "RING_STEP", "Circle", "FreeArcs", "FreeArcsTable", "LazyCache", "TangentGraph",
+    "TangentTable", "build_graph", "concat_tangents", "corner_circle", "free_arcs", "point_contact_circles",
+    "ring_circles", "segments_clear", "simple_free_arcs", "tangents_between", "two_contact_circles",
+]
 
 #: Arc end angles may fall this far (rad) outside a free interval: tangent
 #: points on a corner circle sit exactly on the edge of its free range.
@@ -357,6 +361,83 @@ def concat_tangents(parts: list[TangentTable]) -> TangentTable:
     return TangentTable(*(np.concatenate([getattr(p, f) for p in parts]) for f in TangentTable.__slots__))
 
 
+class FreeArcsTable:
+    """Free arcs of a graph's circles, worked out when first asked for.
+
+    A lazy graph asks for the free arcs of the circles a search reaches only;
+    a batch (:meth:`prepare`) is worked out in bulk, the circles with empty
+    surroundings in one vectorised pass (:func:`simple_free_arcs`). Indexing
+    and iteration give :class:`FreeArcs` as a tuple would.
+    """
+
+    def __init__(self, circles: tuple[Circle, ...], scene: Scene, obs: _Obstacles, corners_of: dict) -> None:
+        self._circles = circles
+        self._scene = scene
+        self._obs = obs
+        self._corners_of = corners_of
+        self._arcs: list[FreeArcs | None] = [None] * len(circles)
+
+    def __len__(self) -> int:
+        return len(self._arcs)
+
+    def __getitem__(self, k: int) -> FreeArcs:
+        f = self._arcs[k]
+        if f is None:
+            f = self._arcs[k] = free_arcs(self._circles[k], self._scene, self._obs, self._corners_of)
+        return f
+
+    def __iter__(self):
+        self.prepare(range(len(self._arcs)))
+        return iter(self._arcs)
+
+    def known(self, k: int) -> bool:
+        """Whether circle ``k``'s free arcs are already worked out."""
+        return self._arcs[k] is not None
+
+    def prepare(self, ks) -> None:
+        """Work out the free arcs of circles ``ks`` that are not known yet, in bulk."""
+        todo = [int(k) for k in ks if self._arcs[int(k)] is None]
+        if not todo:
+            return
+        simple = simple_free_arcs([self._circles[k] for k in todo], self._scene, self._obs, self._corners_of)
+        for k, f in zip(todo, simple):
+            self._arcs[k] = f if f is not None else free_arcs(self._circles[k], self._scene, self._obs,
+                                                              self._corners_of)
+
+
+class LazyCache:
+    """What searches over a lazy graph have worked out, kept for later queries.
+
+    ``expanded[(circle, orient)]`` is ``(tangents, first)``: the candidate
+    tangents leaving a static circle for every other static circle (geometry
+    and the free arc where they leave checked, clearance not yet), and the
+    index of their first row in ``status``, which holds per candidate 0
+    (clearance not tested yet), 1 (clear) or -1 (blocked).
+    """
+
+    def __init__(self) -> None:
+        self.expanded: dict[tuple[int, float], tuple[TangentTable, int]] = {}
+        self.status = np.zeros(0, dtype=np.int8)
+        self.n = 0
+        # The static circles as arrays, and an id per distinct anchor
+        # (circles built around the same point share one), once per graph.
+        self.anchor_ids: np.ndarray | None = None
+        self.anchor_index: dict = {}
+        self.centres = np.empty((0, 2))
+        self.radii = np.empty(0)
+
+    def add(self, block: TangentTable) -> int:
+        """Room for ``block``'s statuses (all untested); the first row's index."""
+        m = len(block.length)
+        if self.n + m > len(self.status):
+            grown = np.zeros(max(2 * len(self.status), self.n + m, 1024), dtype=np.int8)
+            grown[: self.n] = self.status[: self.n]
+            self.status = grown
+        first = self.n
+        self.n += m
+        return first
+
+
 @dataclass(frozen=True)
 class TangentGraph:
     """The static part of a scene's tangent graph: obstacle circles, their free
@@ -364,14 +445,25 @@ class TangentGraph:
 
     scene: Scene
     circles: tuple[Circle, ...]
-    free: tuple[FreeArcs, ...]
+    free: FreeArcsTable
     tangents: TangentTable
     obstacles: _Obstacles = field(repr=False)
     corners_of: dict = field(repr=False)
-    #: Large scenes skip the all-pairs tangents: searches expand a circle's
-    #: tangents when they first reach it, and keep them here for later queries.
+    #: Large scenes skip the all-pairs tangents and the free arcs: searches
+    #: work out a circle's free arcs and candidate tangents when they first
+    #: reach it, test a tangent's clearance when they first take it, and keep
+    #: all that in ``cache`` for later queries.
     lazy: bool = False
-    expanded: dict = field(default_factory=dict, repr=False, compare=False)
+    cache: LazyCache = field(default_factory=LazyCache, repr=False, compare=False)
+    #: Route points (u) whose contact circles the graph holds (see
+    #: :func:`point_contact_circles`); only used when turns are wider than
+    #: the clearance.
+    points: tuple[Point, ...] = ()
+
+    @property
+    def rings(self) -> bool:
+        """True when corners carry rings of turning circles (``min_turn_radius`` above the clearance)."""
+        return self.scene.min_turn_radius > self.scene.clearance + GEOMETRY_TOL
 
 
 #: Above this many circles a graph is built lazily (all pairs would cost more
@@ -379,7 +471,7 @@ class TangentGraph:
 LAZY_CIRCLES = 200
 
 
-def _simple_free_arcs(circles: list[Circle], scene: Scene, obs: _Obstacles, corners_of: dict) -> list[FreeArcs | None]:
+def simple_free_arcs(circles: list[Circle], scene: Scene, obs: _Obstacles, corners_of: dict) -> list[FreeArcs | None]:
     """Free arcs of the circles whose surroundings are empty, in bulk; None for the rest.
 
     A corner circle of radius ``d`` centred on its vertex is free exactly over
@@ -439,6 +531,12 @@ def _own_far(vertices, vtx: Point, distance: float) -> bool:
 #: Directions (rad) tried for the centre of a disc circle pushed off its disc.
 _DISC_OFFSET_DIRECTIONS = tuple(k * math.pi / 4 for k in range(8))
 
+#: Largest angle (rad) between neighbouring candidate centres on a corner's
+#: ring when the turning radius exceeds the clearance: the corner's normal
+#: cone (at most pi wide) gets ``ceil(width / RING_STEP) + 1`` centres, its
+#: two edges included.
+RING_STEP = math.pi / 8
+
 
 def corner_circle(vertex: Point, n_in: float, n_out: float, radius: float, clearance: float, oi: int) -> Circle:
     """The circle of ``radius`` (u) wrapping a convex corner at the clearance:
@@ -450,7 +548,128 @@ def corner_circle(vertex: Point, n_in: float, n_out: float, radius: float, clear
     return Circle(centre if back > 0 else vertex, radius, "corner", oi, vertex, 0.0)
 
 
-def build_graph(scene: Scene, radii: tuple[float, ...] | None = None, *, lazy: bool | None = None) -> TangentGraph:
+def ring_circles(vertex: Point, n_in: float, n_out: float, radius: float, clearance: float, oi: int) -> list[Circle]:
+    """Candidate turning circles of ``radius`` (u) round a convex corner when
+    ``radius`` exceeds the ``clearance`` (u).
+
+    The tightest legal turn round a corner is an arc of ``radius`` passing at
+    exactly the clearance from the vertex, so its centre lies on the ring of
+    radius ``radius - clearance`` about the vertex. The arc touches the
+    clearance at the point ``clearance`` from the vertex opposite its centre;
+    that point is on the grown obstacle's boundary while its direction lies in
+    the corner's normal cone (``n_in`` ccw to ``n_out``, rad). The candidates
+    put it at ``ceil(width / RING_STEP) + 1`` evenly spaced directions of the
+    cone, both edges included (an arc leaving along either edge's offset
+    line) and, for an odd count, the bisector (the set-back of
+    :func:`corner_circle`). Every circle is driven in both directions by the
+    tangent graph; the route refinement moves each centre along its ring.
+
+    >>> [c.center for c in ring_circles((0.0, 0.0), 0.0, math.pi / 2, 10.0, 3.0, 0)][::4]
+    [(-7.0, -0.0), (-0.0, -7.0)]
+    """
+    width = float(ccw_gap(n_in, n_out))
+    count = max(math.ceil(width / RING_STEP - ANGLE_TOL), 1) + 1
+    back = radius - clearance
+    out = []
+    for k in range(count):
+        touch = n_in + width * k / (count - 1)
+        centre = (vertex[0] - back * math.cos(touch), vertex[1] - back * math.sin(touch))
+        out.append(Circle(centre, radius, "corner", oi, vertex, 0.0))
+    return out
+
+
+@dataclass(frozen=True, slots=True)
+class _Contact:
+    """Something a turning circle can touch at the clearance: a convex corner
+    (``core`` 0, its normal cone ``n_in`` ccw over ``width`` rad) or a disc
+    (``core`` its radius, ``width`` None: any direction)."""
+
+    anchor: Point
+    core: float
+    n_in: float
+    width: float | None
+    obstacle: int
+    kind: str
+
+    def touches(self, centre: Point) -> bool:
+        """True when a circle about ``centre`` touches the clearance of this
+        contact on the grown obstacle's boundary (within the normal cone)."""
+        if self.width is None:
+            return True
+        touch = math.atan2(self.anchor[1] - centre[1], self.anchor[0] - centre[0])
+        return float(ccw_gap(self.n_in - ANGLE_TOL, touch)) <= self.width + 2 * ANGLE_TOL
+
+
+def two_contact_circles(contacts: list[_Contact], radius: float, clearance: float) -> list[Circle]:
+    """Turning circles of ``radius`` (u) that touch the clearance of two
+    contacts at once: centres where their rings (radius ``radius - core -
+    clearance`` about each anchor) cross, kept where both touching points lie
+    on the grown obstacles' boundaries. These are exact: a wide turn squeezed
+    between two corners (through a gap narrower than twice the turning radius,
+    say) bends round both at exactly the clearance, which no sample of one
+    ring reaches. Each circle is anchored at the first contact of its pair.
+    """
+    rings = np.array([radius - c.core - clearance for c in contacts], dtype=float)
+    live = [k for k in range(len(contacts)) if rings[k] > GEOMETRY_TOL]
+    if len(live) < 2:
+        return []
+    from scipy.spatial import cKDTree
+
+    pts = np.array([contacts[k].anchor for k in live], dtype=float)
+    pairs = cKDTree(pts).query_pairs(2.0 * float(rings[live].max()), output_type="ndarray")
+    out = []
+    for a, b in pairs.tolist():
+        ca, cb = contacts[live[a]], contacts[live[b]]
+        qa, qb = rings[live[a]], rings[live[b]]
+        (ax, ay), (bx, by) = ca.anchor, cb.anchor
+        dist = math.hypot(bx - ax, by - ay)
+        if dist <= GEOMETRY_TOL or dist > qa + qb or dist < abs(qa - qb):
+            continue
+        along = (qa * qa - qb * qb + dist * dist) / (2 * dist)
+        h = math.sqrt(max(qa * qa - along * along, 0.0))
+        ux, uy = (bx - ax) / dist, (by - ay) / dist
+        for sgn in (1.0, -1.0) if h > GEOMETRY_TOL else (1.0,):
+            centre = (ax + along * ux - sgn * h * uy, ay + along * uy + sgn * h * ux)
+            if ca.touches(centre) and cb.touches(centre):
+                out.append(Circle(centre, radius, ca.kind, ca.obstacle, ca.anchor, ca.core))
+    return out
+
+
+def point_contact_circles(contacts: list[_Contact], points: tuple[Point, ...], radius: float, clearance: float) -> list[Circle]:
+    """Turning circles of ``radius`` (u) that pass through a route point and
+    touch the clearance of a contact: centres where the circle of ``radius``
+    about the point crosses the contact's ring. A route that must turn tightly
+    right after its start (or just before its end), within a turning radius
+    of a corner, starts on such a circle: no circle it could join on a tangent
+    is both legal and outside the point."""
+    rings = np.array([radius - c.core - clearance for c in contacts], dtype=float)
+    live = [k for k in range(len(contacts)) if rings[k] > GEOMETRY_TOL]
+    if not live or not points or radius <= GEOMETRY_TOL:
+        return []
+    from scipy.spatial import cKDTree
+
+    tree = cKDTree(np.array([contacts[k].anchor for k in live], dtype=float))
+    out = []
+    for p, near in zip(points, tree.query_ball_point(np.array(points, dtype=float), radius + float(rings[live].max()))):
+        for j in sorted(near):
+            c = contacts[live[j]]
+            q = rings[live[j]]
+            (ax, ay) = c.anchor
+            dist = math.hypot(p[0] - ax, p[1] - ay)
+            if dist <= GEOMETRY_TOL or dist > q + radius or dist < abs(q - radius):
+                continue
+            along = (q * q - radius * radius + dist * dist) / (2 * dist)
+            h = math.sqrt(max(q * q - along * along, 0.0))
+            ux, uy = (p[0] - ax) / dist, (p[1] - ay) / dist
+            for sgn in (1.0, -1.0) if h > GEOMETRY_TOL else (1.0,):
+                centre = (ax + along * ux - sgn * h * uy, ay + along * uy + sgn * h * ux)
+                if c.touches(centre):
+                    out.append(Circle(centre, radius, c.kind, c.obstacle, c.anchor, c.core))
+    return out
+
+
+def build_graph(scene: Scene, radii: tuple[float, ...] | None = None, *, lazy: bool | None = None,
+                points: tuple[Point, ...] = ()) -> TangentGraph:
     """Build the tangent graph of ``scene``: corner and disc circles, their
     free arcs and the valid tangents between them.
 
@@ -458,14 +677,26 @@ def build_graph(scene: Scene, radii: tuple[float, ...] | None = None, *, lazy: b
     is the smallest allowed, ``max(clearance, min_turn_radius)``. A radius
     above the clearance sets the centre back from the corner. ``lazy`` skips
     the all-pairs tangents (default: when there are over ``LAZY_CIRCLES``).
+
+    When ``min_turn_radius`` exceeds the clearance, each corner gets the
+    circles of :func:`ring_circles`, and every pair of corners and discs the
+    circles of :func:`two_contact_circles`; route ``points`` (u) that the
+    graph will be queried with add the circles of
+    :func:`point_contact_circles`. Otherwise ``points`` changes nothing.
     """
     d = scene.clearance
     base = max(d, scene.min_turn_radius)
     radii = tuple(sorted(set(radii))) if radii else (base,)
     if min(radii) < base - GEOMETRY_TOL:
         raise ValueError(f"corner radii must be >= {base:g}, got {min(radii):g}")
+    # Turns wider than the clearance: each corner gets a ring of candidate
+    # centres (see ring_circles). Where min_turn_radius <= clearance the
+    # corner circles are centred on their vertices (the time objective's
+    # larger radii set back along the bisector), as the seed results need.
+    ring = scene.min_turn_radius > d + GEOMETRY_TOL
     circles: list[Circle] = []
     corners_of: dict[int, list] = {}
+    contacts: list[_Contact] = []
     for oi, ob in enumerate(scene.obstacles):
         if isinstance(ob, CircleObstacle):
             rho = max(ob.radius + d, scene.min_turn_radius)
@@ -476,26 +707,36 @@ def build_graph(scene: Scene, radii: tuple[float, ...] | None = None, *, lazy: b
                 for a in _DISC_OFFSET_DIRECTIONS:
                     c = (ob.center[0] + back * math.cos(a), ob.center[1] + back * math.sin(a))
                     circles.append(Circle(c, rho, "disc", oi, ob.center, ob.radius))
+            contacts.append(_Contact(ob.center, ob.radius, 0.0, None, oi, "disc"))
         else:
             corners = _polygon_corners(ob)
             corners_of[oi] = corners
             for vtx, n_in, n_out in corners:
                 for rho in radii:
-                    circles.append(corner_circle(vtx, n_in, n_out, rho, d, oi))
+                    if ring:
+                        circles += ring_circles(vtx, n_in, n_out, rho, d, oi)
+                    else:
+                        circles.append(corner_circle(vtx, n_in, n_out, rho, d, oi))
+                contacts.append(_Contact(vtx, 0.0, n_in, float(ccw_gap(n_in, n_out)), oi, "corner"))
+    if ring:
+        for rho in radii:
+            circles += two_contact_circles(contacts, rho, d)
+            circles += point_contact_circles(contacts, tuple(points), rho, d)
     obs = _obstacle_index(scene)
     lazy = len(circles) > LAZY_CIRCLES if lazy is None else lazy
-    simple = _simple_free_arcs(circles, scene, obs, corners_of)
-    free = tuple(f if f is not None else free_arcs(c, scene, obs, corners_of) for c, f in zip(circles, simple))
+    free = FreeArcsTable(tuple(circles), scene, obs, corners_of)
     if lazy:
         e = np.empty(0)
         ei = np.empty(0, dtype=int)
         e2 = np.empty((0, 2))
-        return TangentGraph(scene, tuple(circles), free, TangentTable(ei, ei, e, e, e2, e2, e, e, e), obs, corners_of, True)
-    usable = [k for k, f in enumerate(free) if f.whole or len(f.lo)]
+        empty = TangentTable(ei, ei, e, e, e2, e2, e, e, e)
+        return TangentGraph(scene, tuple(circles), free, empty, obs, corners_of, True, points=tuple(points))
+    free.prepare(range(len(circles)))
+    usable = [k for k in range(len(circles)) if free[k].whole or len(free[k].lo)]
     anchors = [circles[k].anchor for k in usable]
     pairs = np.array(
         [(a, b) for ai, a in enumerate(usable) for bi, b in enumerate(usable[ai + 1 :], ai + 1) if anchors[ai] != anchors[bi]],
         dtype=int,
     ).reshape(-1, 2)
     tangents = tangents_between(circles, pairs, scene, obs)
-    return TangentGraph(scene, tuple(circles), free, tangents, obs, corners_of)
+    return TangentGraph(scene, tuple(circles), free, tangents, obs, corners_of, points=tuple(points))

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import datetime as dt
+import itertools
 import math
 import os
 import pathlib
@@ -19,8 +20,6 @@ from shapely.geometry import Polygon as ShapelyPolygon
 from arcpath.planner.geometry import Arc, Line, Path
 from arcpath.planner.scene import CircleObstacle, PolygonObstacle, Scene
 from arcpath.planner.speed import SpeedLaw
-from arcpath.sim.recording.blueprint import VIEW_NAMES
-from arcpath.sim.recording.writer import PLAN_Z, TRAIL_Z
 from arcpath.sim.recording import (
     STEP_KEYS,
     RecordingParams,
@@ -32,6 +31,8 @@ from arcpath.sim.recording import (
     sanitize_name,
     viewer_command,
 )
+from arcpath.sim.recording.blueprint import VIEW_NAMES
+from arcpath.sim.recording.writer import PLAN_Z, TRAIL_Z
 
 RERUN_EXE = pathlib.Path(sys.executable).parent / "rerun"
 DT = 1.0 / 60.0  # s per physics step in the synthetic traces
@@ -277,7 +278,8 @@ def test_map_is_upright_in_scene_coordinates(run5000):
     eye = rec.view_settings["Map"]
     xmin, ymin, xmax, ymax = small_scene().bounds
     cx, cy = (xmin + xmax) / 2, (ymin + ymax) / 2
-    (pos,), (target,), (up,) = eye["EyeControls3D:position"], eye["EyeControls3D:look_target"], eye["EyeControls3D:eye_up"]
+    (pos,), (target,) = eye["EyeControls3D:position"], eye["EyeControls3D:look_target"]
+    (up,) = eye["EyeControls3D:eye_up"]
     assert target == pytest.approx([cx, cy, 0.0])
     assert pos[:2] == pytest.approx([cx, cy]) and pos[2] > max(xmax - xmin, ymax - ymin)  # high enough for the floor
     assert up == pytest.approx([0.0, 1.0, 0.0])
@@ -288,6 +290,23 @@ def test_map_is_upright_in_scene_coordinates(run5000):
     assert np.all(plan.flatten().flatten().to_numpy().reshape(-1, 3)[:, 2] == PLAN_Z)
     _, _, trail = rec.column("world/trail/00000", "LineStrips3D:strips")
     assert np.all(trail.flatten().flatten().to_numpy().reshape(-1, 3)[:, 2] == TRAIL_Z) and TRAIL_Z < PLAN_Z < 0
+
+
+def test_the_static_scene_comes_first_in_the_file(run5000):
+    """A viewer reading the file as it streams in gets the upright map, the obstacles, the plan and the
+    styles before any step: every static chunk but the later trail segments' styles precedes the first
+    temporal one, and each trail segment's style precedes its rows."""
+    _, rec = run5000
+    order = [(e, st) for e, st in rec.chunk_order if e != "/__properties"]
+    first_step = next(i for i, (_, st) in enumerate(order) if not st)
+    late_static = {e for e, st in order[first_step:] if st}
+    assert all(e.startswith("/world/trail/") for e in late_static), late_static
+    early = {e for e, st in order[:first_step]}
+    assert {"/world", "/world/obstacles/disc", "/world/plan", "/world/robot", "/plan/summary"} <= early
+    assert {"/metrics/speed", "/plots/turn_radius_log10"} <= early  # the series styles
+    for ent in {e for e, _ in order if e.startswith("/world/trail/")}:
+        kinds = [st for e, st in order if e == ent]
+        assert kinds[0] is True and kinds.count(True) == 1, ent
 
 
 def rr_right_hand_z_up() -> tuple[int, int, int]:
@@ -408,12 +427,12 @@ def test_trail_follows_the_run(run5000, trace5000):
     expected = np.vstack([xy[kept], xy[-1:]])
     assert len(trail) == math.ceil((len(expected) - 1) / params.trail_segment_points)
     joined = []
-    for k, ent in enumerate(trail):
+    for ent in trail:
         t, rows = rec.strips(ent)
         assert np.all(np.diff(t) > 0)
         last = rows[-1][0]
         assert all(len(r) == 1 for r in rows)
-        for a, b in zip(rows[:-1], rows[1:]):  # each row extends the previous one
+        for a, b in itertools.pairwise(rows):  # each row extends the previous one
             np.testing.assert_allclose(b[0][: len(a[0])], a[0])
         if joined:
             np.testing.assert_allclose(last[0], joined[-1])  # segments join end to start
@@ -460,7 +479,7 @@ def test_context_manager_aborts_on_exception_and_reraises(tmp_path, trace5000):
         with RunRecorder(final) as rec:
             rec.log_static(small_scene(), small_path(), ROBOT_RADIUS, PLANNED_TIME)
             rec.log_steps({k: v[:10] for k, v in trace5000.items()})
-            1 / 0
+            raise ZeroDivisionError("division by zero")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["ctx.partial.rrd"]
     assert "ZeroDivisionError" in read_recording(tmp_path / "ctx.partial.rrd").texts()[0].text
     with RunRecorder(tmp_path / "ok.rrd") as rec:
@@ -548,7 +567,7 @@ def test_recording_params_checks(kwargs, message):
 
 
 def test_default_recording_path():
-    now = dt.datetime(2026, 3, 4, 5, 6, 7, tzinfo=dt.timezone.utc)
+    now = dt.datetime(2026, 3, 4, 5, 6, 7, tzinfo=dt.UTC)
     p = default_recording_path("logs", "cumcm2012", ["O", "A", "B"], "time", now=now)
     assert p == pathlib.Path("logs/cumcm2012-OAB-time-20260304T050607Z.rrd")
     tz = dt.timezone(dt.timedelta(hours=8))

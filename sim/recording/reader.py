@@ -6,9 +6,9 @@ import math
 import os
 import pathlib
 from collections.abc import Mapping
-from typing import Any
 from dataclasses import dataclass, field
 from types import MappingProxyType
+from typing import Any
 
 import numpy as np
 import pyarrow as pa
@@ -56,6 +56,9 @@ class RecordingSummary:
         Entities with any static row.
     views : tuple of (kind, name, origin)
         Views of the (first) blueprint, e.g. ``("3D", "Map", "/world")``.
+    chunk_order : tuple of (entity, is_static)
+        The recording's chunks in file order (what a viewer streaming the
+        file sees first).
     view_settings : mapping view name -> mapping component -> value
         Each view's blueprint properties as stored, e.g.
         ``view_settings["Clearance (u)"]["ScalarAxis:range"] == [[0.0, 40.0]]``.
@@ -72,6 +75,7 @@ class RecordingSummary:
     static_entities: frozenset[str]
     views: tuple[tuple[str, str, str], ...]
     view_settings: Mapping[str, Mapping[str, Any]]
+    chunk_order: tuple[tuple[str, bool], ...]
     _batches: Mapping[str, tuple[pa.RecordBatch, ...]] = field(repr=False, compare=False)
 
     def has(self, entity: str) -> bool:
@@ -116,7 +120,8 @@ class RecordingSummary:
         order = np.argsort(np.where(np.isnan(t), -np.inf, t), kind="stable")
         if np.any(order != np.arange(order.size)):
             starts = np.concatenate([[0], np.cumsum(lengths)[:-1]])
-            take: np.ndarray | list[int] = np.concatenate([np.arange(starts[i], starts[i] + lengths[i]) for i in order]) if order.size else []
+            pieces = [np.arange(starts[i], starts[i] + lengths[i]) for i in order]
+            take: np.ndarray | list[int] = np.concatenate(pieces) if order.size else []
             values = values.take(pa.array(take, type=pa.int64()))
             t, lengths = t[order], lengths[order]
         return t, lengths, values
@@ -139,7 +144,9 @@ class RecordingSummary:
         starts = np.concatenate([[0], np.cumsum(lengths)[:-1]])
         return float(values[int(starts[static[-1]])].as_py())
 
-    def positions(self, entity: str = "world/robot", component: str = "Points3D:positions") -> tuple[np.ndarray, np.ndarray]:
+    def positions(
+        self, entity: str = "world/robot", component: str = "Points3D:positions"
+    ) -> tuple[np.ndarray, np.ndarray]:
         """One-point-per-row temporal positions: (t in s, (R, 2) u).
 
         The map is the z = 0 plane: 3D positions must have z = 0 (a ValueError
@@ -168,7 +175,7 @@ class RecordingSummary:
         for n in lengths:
             row = []
             for j in range(k, k + int(n)):
-                row.append(flat[strip_ends[j] - per_strip[j]: strip_ends[j]])
+                row.append(flat[strip_ends[j] - per_strip[j] : strip_ends[j]])
             out.append(row)
             k += int(n)
         return t, out
@@ -272,8 +279,10 @@ def read_recording(path: str | os.PathLike) -> RecordingSummary:
     rows: dict[str, int] = {}
     times: dict[str, set[int]] = {}
     static: set[str] = set()
+    order: list[tuple[str, bool]] = []
     for chunk in reader.stream(store=stores[0]):
         ent = entity_path(chunk.entity_path)
+        order.append((ent, bool(chunk.is_static)))
         batch = chunk.to_record_batch()
         batches.setdefault(ent, []).append(batch)
         comp = components.setdefault(ent, set())
@@ -293,6 +302,7 @@ def read_recording(path: str | os.PathLike) -> RecordingSummary:
         path=path,
         views=views,
         view_settings=view_settings,
+        chunk_order=tuple(order),
         application_id=stores[0].application_id,
         recording_id=stores[0].recording_id,
         blueprints=len(reader.blueprints()),
@@ -303,4 +313,3 @@ def read_recording(path: str | os.PathLike) -> RecordingSummary:
         static_entities=frozenset(static),
         _batches=MappingProxyType({e: tuple(b) for e, b in batches.items()}),
     )
-
