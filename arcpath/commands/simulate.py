@@ -129,10 +129,12 @@ def _disturbance(text: str):
 
 
 def run(args: argparse.Namespace) -> int:
+    from arcpath.planner.scene_io import check_robot_fits
     from arcpath.progress import ProgressBar
     from arcpath.session import run_task
 
     scene = load_scene_arg(args.scene)
+    check_robot_fits(scene, args.scene)  # planning would pass; the robot's body would not
     labels, points = resolve_route(scene, args.route)
     if args.runs is not None:
         return _monte_carlo(args, scene, labels, points)
