@@ -28,7 +28,14 @@ from arcpath.planner.profile import DriveProfile
 from arcpath.planner.speed import SpeedLaw
 
 from .params import PursuitParams
-from .speed_profile import SpeedProfile, curvature_speed_limit, regulated_speed, scheduled_speed, speed_limit_profile
+from .speed_profile import (
+    SpeedProfile,
+    curvature_speed_limit,
+    regulated_speed,
+    scheduled_speed,
+    slip_aware_law,
+    speed_limit_profile,
+)
 
 __all__ = [
     "Command",
@@ -279,9 +286,10 @@ class PurePursuitController:
         if schedule is not None and schedule.path is not path:
             raise ValueError("the speed schedule was made for another path")
         self.path = path
-        self.speed_law = speed_law
+        # With a slip margin every turn limit is taken at the radius slip may make.
+        self.speed_law = slip_aware_law(speed_law, params)
         self.params = params
-        self.profile: SpeedProfile = speed_limit_profile(path, speed_law, params)
+        self.profile: SpeedProfile = speed_limit_profile(path, self.speed_law, params)  # type: ignore[arg-type]
         self.schedule = schedule
         self._s = 0.0
 
@@ -308,9 +316,7 @@ class PurePursuitController:
         kappa = curvature_command(pose, target, path_pose(path, s), k_ff)
         k_max = max(p.max_curvature, abs(k_ff))
         kappa = min(max(kappa, -k_max), k_max)
-        if self.schedule is None or p.slip_margin > 0.0:
-            # Without a schedule, or allowing for wheel slip (which the plan's
-            # schedule does not): the controller's own, slip-aware, profile.
+        if self.schedule is None:
             v = regulated_speed(self.profile, s, kappa, self.speed_law, p)
         else:
             v = scheduled_speed(self.schedule, s, velocity, p)

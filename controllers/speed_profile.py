@@ -26,10 +26,13 @@ from arcpath.planner.speed import SpeedLaw
 from .params import PursuitParams
 
 __all__ = [
+    "SCHEDULE_RADIUS_MARGIN",
+    "SlipAwareLaw",
     "SpeedProfile",
     "curvature_speed_limit",
     "regulated_speed",
     "scheduled_speed",
+    "slip_aware_law",
     "slip_radius",
     "speed_limit_profile",
 ]
@@ -95,8 +98,7 @@ def speed_limit_profile(path: Path, speed_law: SpeedLaw, params: PursuitParams =
     if params.limit_turn_speed:
         for seg, s0 in zip(path.segments, path.segment_starts):
             if isinstance(seg, Arc) and seg.length > 0.0:
-                rho = slip_radius(seg.radius, params.slip_margin, params.track_width)
-                u = float(speed_law.turn_limit(rho)) * (1.0 - params.speed_margin)
+                u = float(speed_law.turn_limit(seg.radius)) * (1.0 - params.speed_margin)
                 if u < speed_law.straight:
                     starts.append(s0 - u * (params.preview_time + 0.5 * params.ramp_time))
                     ends.append(s0 + seg.length)
@@ -135,6 +137,50 @@ def slip_radius(radius: float, slip: float, track_width: float) -> float:
     return track_width * (2.0 - slip * (1.0 - h)) / (2.0 * (2.0 * h + slip * (1.0 - h)))
 
 
+@dataclass(frozen=True, slots=True)
+class SlipAwareLaw:
+    """The speed law as a robot whose inner wheel may slip by ``slip`` must
+    drive it: the limit of a turn of radius ``rho`` (u) is ``v(rho_slip)``
+    (u/s), ``rho_slip = slip_radius(rho, slip, track_width)``; ``straight``
+    is the law's ``v0``. Quacks like :class:`~planner.speed.SpeedLaw` for the
+    drive profile and the controller; the monitors keep the true law. With
+    ``radius_margin`` the limit is taken at ``rho / (1 + radius_margin)``
+    first: room for the controller's corrections to tighten the turn."""
+
+    law: SpeedLaw
+    slip: float
+    track_width: float
+    radius_margin: float = 0.0
+
+    @property
+    def straight(self) -> float:
+        return self.law.straight
+
+    def turn_limit(self, rho):
+        """``v(slip_radius(rho))`` (u/s) for a radius (u), float or array."""
+        r = np.asarray(rho, dtype=float)
+        shrink = 1.0 + self.radius_margin
+        tight = np.vectorize(lambda x: slip_radius(float(x) / shrink, self.slip, self.track_width), otypes=[float])(r)
+        out = self.law.turn_limit(tight)
+        return float(out) if np.ndim(rho) == 0 else out
+
+
+#: Room (a fraction of the radius) a slip-aware *schedule* leaves for the
+#: controller's corrections to tighten a turn: the controller caps its speed
+#: at the turn limit of the curvature it commands, which is tighter than the
+#: path's half the time; a schedule at the path's own radius would leave it
+#: behind (and stalled, by the stall monitor) on every long turn.
+SCHEDULE_RADIUS_MARGIN = 0.05
+
+
+def slip_aware_law(law: SpeedLaw, params: PursuitParams, *, schedule: bool = False) -> SpeedLaw | SlipAwareLaw:
+    """``law`` itself without a slip margin, else the :class:`SlipAwareLaw` of
+    ``params`` (for a drive schedule: with :data:`SCHEDULE_RADIUS_MARGIN`)."""
+    if params.slip_margin <= 0.0:
+        return law
+    return SlipAwareLaw(law, params.slip_margin, params.track_width, SCHEDULE_RADIUS_MARGIN if schedule else 0.0)
+
+
 def curvature_speed_limit(curvature: float, speed_law: SpeedLaw, radius_margin: float = 0.0) -> float:
     """Turn limit (u/s) of a commanded curvature (1/u), evaluated at the radius
     ``1 / (|curvature| * (1 + radius_margin))``; ``v0`` for a straight."""
@@ -159,12 +205,7 @@ def regulated_speed(
     """
     v = profile.at(s)
     if params.limit_turn_speed:
-        if params.slip_margin > 0.0 and curvature != 0.0:
-            rho = slip_radius(1.0 / (abs(curvature) * (1.0 + params.radius_margin)), params.slip_margin,
-                              params.track_width)
-            v = min(v, float(speed_law.turn_limit(rho)))
-        else:
-            v = min(v, curvature_speed_limit(curvature, speed_law, params.radius_margin))
+        v = min(v, curvature_speed_limit(curvature, speed_law, params.radius_margin))
     return v
 
 

@@ -28,10 +28,11 @@ import numpy as np
 from arcpath.controllers.drive import wheel_speeds
 from arcpath.controllers.params import PursuitParams
 from arcpath.controllers.pursuit import Pose, PurePursuitController, goal_tolerance
+from arcpath.controllers.speed_profile import slip_aware_law
 from arcpath.planner.geometry import Path, Point
+from arcpath.planner.profile import drive_profile
 from arcpath.planner.scene import Scene
 from arcpath.planner.scene_io import check_robot_fits
-from arcpath.planner.profile import drive_profile
 from arcpath.planner.speed import path_time
 
 from .disturb import Disturbance, Disturber
@@ -210,7 +211,9 @@ class Run:
         self.scene, self.path, self.robot, self.sim = scene, path, robot, sim
         self.recorder, self.progress_callback = recorder, progress
         self.planned_time = path_time(path, scene.speed)
-        self.schedule = drive_profile(path, scene.speed, robot)
+        # A controller allowing for wheel slip drives (and is judged against) a slip-aware schedule.
+        drive_law = slip_aware_law(scene.speed, pursuit, schedule=True)
+        self.schedule = drive_profile(path, drive_law, robot)  # type: ignore[arg-type]
         self.t_limit = time_limit(sim, self.schedule.time)
         self.max_steps = math.ceil(self.t_limit / sim.dt - 1e-9)
         self.start: Point = path.start

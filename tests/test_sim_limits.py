@@ -180,14 +180,19 @@ def test_clearance_monitor_allows_exactly_its_tolerance(short, flagged):
     assert [e.kind for e in found.events] == (["clearance"] if flagged else [])
 
 
-def test_stall_monitor_fires_after_exactly_its_time_without_progress():
+def test_stall_monitor_fires_just_past_its_allowance_behind_the_schedule():
     from arcpath.sim.monitors import StallMonitor
 
-    stall = StallMonitor(5.0, 0.05)
-    assert stall.update(0.0, 0.0) is None
-    assert stall.update(2.0, 1.0) is None  # progress: the clock restarts at t = 2
-    assert stall.update(6.99, 1.04) is None  # 0.04 u is not progress
-    assert stall.update(7.0, 1.04) == "no progress for 5 s"
+    class Schedule:  # passes s (u) at time s / 2 (s): 2 u/s
+        @staticmethod
+        def time_at(s: float) -> float:
+            return 0.5 * s
+
+    stall = StallMonitor(Schedule(), 5.0)
+    assert stall.lag(10.0, 4.0) == pytest.approx(8.0)
+    assert stall.update(7.0, 4.0) is None  # 5 s behind: allowed
+    assert stall.update(7.01, 4.0) is not None and "behind the plan's drive profile" in stall.update(7.01, 4.0)
+    assert stall.update(100.0, 190.0) is None  # on schedule however late the clock
 
 
 def test_the_goal_needs_the_robot_near_the_end_not_only_its_progress():

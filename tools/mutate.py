@@ -245,10 +245,10 @@ MUTATIONS: tuple[Mutation, ...] = (
         MONITOR_TESTS,
     ),
     _m(
-        "monitors: stall time doubled",
+        "monitors: stall allowance doubled",
         "sim/monitors.py",
-        "        elif t - self._ref_t >= self.duration:",
-        "        elif t - self._ref_t >= 2 * self.duration:",
+        "        if behind > self.allowance:",
+        "        if behind > 2 * self.allowance:",
         MONITOR_TESTS,
     ),
     # --- sim/world.py (the physics the monitors judge)
@@ -263,8 +263,8 @@ MUTATIONS: tuple[Mutation, ...] = (
     _m(
         "controllers: speed margin ignored",
         "controllers/speed_profile.py",
-        "                u = float(speed_law.turn_limit(rho)) * (1.0 - params.speed_margin)",
-        "                u = float(speed_law.turn_limit(rho))",
+        "                u = float(speed_law.turn_limit(seg.radius)) * (1.0 - params.speed_margin)",
+        "                u = float(speed_law.turn_limit(seg.radius))",
         CONTROLLER_TESTS,
     ),
     _m(
@@ -298,8 +298,8 @@ MUTATIONS: tuple[Mutation, ...] = (
     _m(
         "controllers: goal tolerance ignored",
         "controllers/pursuit.py",
-        "        if s >= path.length - p.goal_tolerance and math.hypot(pose.x - ex, pose.y - ey) <= p.goal_tolerance:",
-        "        if s >= path.length - p.goal_tolerance:",
+        "        at_end = s >= path.length - tol and math.hypot(pose.x - ex, pose.y - ey) <= tol",
+        "        at_end = s >= path.length - tol",
         CONTROLLER_TESTS,
     ),
     _m(
@@ -325,10 +325,10 @@ MUTATIONS: tuple[Mutation, ...] = (
         DISTURB_TESTS,
     ),
     _m(
-        "controllers: slip margin ignored on arcs",
+        "controllers: slip margin ignored",
         "controllers/speed_profile.py",
-        "                rho = slip_radius(seg.radius, params.slip_margin, params.track_width)",
-        "                rho = seg.radius",
+        "    if params.slip_margin <= 0.0:\n        return law",
+        "    if True:\n        return law",
         DISTURB_TESTS,
     ),
     _m(
