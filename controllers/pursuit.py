@@ -307,7 +307,8 @@ class PurePursuitController:
         ex, ey = path.end
         tol = goal_tolerance(path, p)
         at_end = s >= path.length - tol and math.hypot(pose.x - ex, pose.y - ey) <= tol
-        if at_end and (self.schedule is None or abs(velocity) <= p.stop_speed):
+        follows_schedule = self.schedule is not None and p.slip_margin <= 0.0
+        if at_end and (not follows_schedule or abs(velocity) <= p.stop_speed):
             return Command(0.0, 0.0, 0.0, s, path.end, 0.0, proj.distance, True)
         look = lookahead_distance(velocity, p)
         _, target = find_lookahead(path, s, look)
@@ -316,7 +317,9 @@ class PurePursuitController:
         kappa = curvature_command(pose, target, path_pose(path, s), k_ff)
         k_max = max(p.max_curvature, abs(k_ff))
         kappa = min(max(kappa, -k_max), k_max)
-        if self.schedule is None:
+        if not follows_schedule:
+            # Without a schedule, or allowing for wheel slip (which slows the
+            # robot below any schedule): the controller's own speed profile.
             v = regulated_speed(self.profile, s, kappa, self.speed_law, p)
         else:
             v = scheduled_speed(self.schedule, s, velocity, p)

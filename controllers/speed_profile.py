@@ -145,40 +145,51 @@ class SlipAwareLaw:
     is the law's ``v0``. Quacks like :class:`~planner.speed.SpeedLaw` for the
     drive profile and the controller; the monitors keep the true law. With
     ``radius_margin`` the limit is taken at ``rho / (1 + radius_margin)``
-    first: room for the controller's corrections to tighten the turn."""
+    first: room for the controller's corrections to tighten the turn; every
+    limit is multiplied by ``speed_factor`` (slip slows the robot too)."""
 
     law: SpeedLaw
     slip: float
     track_width: float
     radius_margin: float = 0.0
+    speed_factor: float = 1.0
 
     @property
     def straight(self) -> float:
-        return self.law.straight
+        return self.law.straight * self.speed_factor
 
     def turn_limit(self, rho):
         """``v(slip_radius(rho))`` (u/s) for a radius (u), float or array."""
         r = np.asarray(rho, dtype=float)
         shrink = 1.0 + self.radius_margin
         tight = np.vectorize(lambda x: slip_radius(float(x) / shrink, self.slip, self.track_width), otypes=[float])(r)
-        out = self.law.turn_limit(tight)
+        out = self.law.turn_limit(tight) * self.speed_factor
         return float(out) if np.ndim(rho) == 0 else out
 
 
 #: Room (a fraction of the radius) a slip-aware *schedule* leaves for the
 #: controller's corrections to tighten a turn: the controller caps its speed
 #: at the turn limit of the curvature it commands, which is tighter than the
-#: path's half the time; a schedule at the path's own radius would leave it
-#: behind (and stalled, by the stall monitor) on every long turn.
+#: path's half the time.
 SCHEDULE_RADIUS_MARGIN = 0.05
 
 
 def slip_aware_law(law: SpeedLaw, params: PursuitParams, *, schedule: bool = False) -> SpeedLaw | SlipAwareLaw:
-    """``law`` itself without a slip margin, else the :class:`SlipAwareLaw` of
-    ``params`` (for a drive schedule: with :data:`SCHEDULE_RADIUS_MARGIN`)."""
+    """``law`` itself without a slip margin, else the :class:`SlipAwareLaw` of ``params``.
+
+    For the drive *schedule* (what the stall monitor and the time limit judge
+    the run against) the law also leaves :data:`SCHEDULE_RADIUS_MARGIN` for
+    corrections and is slowed by the slip itself, ``1 - slip_margin``: a robot
+    whose wheels lose up to that fraction must be expected that much later.
+    The controller of such a robot drives its own slip-aware speed profile,
+    not the schedule, so it keeps ahead of it.
+    """
     if params.slip_margin <= 0.0:
         return law
-    return SlipAwareLaw(law, params.slip_margin, params.track_width, SCHEDULE_RADIUS_MARGIN if schedule else 0.0)
+    if schedule:
+        return SlipAwareLaw(law, params.slip_margin, params.track_width, SCHEDULE_RADIUS_MARGIN,
+                            1.0 - params.slip_margin)
+    return SlipAwareLaw(law, params.slip_margin, params.track_width)
 
 
 def curvature_speed_limit(curvature: float, speed_law: SpeedLaw, radius_margin: float = 0.0) -> float:
