@@ -449,12 +449,12 @@ def _baseline(tests: tuple[str, ...], timeout: float) -> tuple[bool, str]:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("-k", default="", help="only mutations whose id contains this text")
+    ap.add_argument("-k", default="", help="only mutations whose id contains this text (or one of a, b, ...)")
     ap.add_argument("--list", action="store_true", help="list the mutations and exit")
     ap.add_argument("--timeout", type=float, default=600.0, help="seconds per test run (default 600)")
     ap.add_argument("--no-baseline", action="store_true", help="skip checking that the tests pass unmutated")
     args = ap.parse_args(argv)
-    chosen = [m for m in MUTATIONS if args.k in m.id]
+    chosen = [m for m in MUTATIONS if any(k in m.id for k in args.k.split(","))]
     if args.list:
         for m in chosen:
             print(f"{m.id}  [{m.file}]")
