@@ -116,7 +116,11 @@ def main(argv=None) -> int:
     rows = []
     if not args.scale_only:
         fleet = _seed_fleet()
-        plans = [plan_fleet(fleet.scene, fleet.robots, fleet.separation) for _ in range(args.repeats)]
+        plans, cpu = [], []
+        for _ in range(args.repeats):
+            c0 = time.process_time()
+            plans.append(plan_fleet(fleet.scene, fleet.robots, fleet.separation))
+            cpu.append(time.process_time() - c0)
         plan = plans[0]
         sims = []
         if not args.no_sim:
@@ -125,6 +129,7 @@ def main(argv=None) -> int:
             mid = 0.5 * (victim.depart + victim.arrive)
             sims.append(("sim_delay_15s", simulate_fleet(plan, delays=[Delay(victim.name, mid, 15.0)])))
         row = _row("seed floor, 8 robots", plan, (sims, plans))
+        row["plan_cpu_time_median"] = statistics.median(cpu)
         if sims:
             row["delayed_robot"] = {"name": victim.name, "t": mid, "duration": 15.0}
         rows.append(row)
@@ -133,17 +138,22 @@ def main(argv=None) -> int:
         t0 = time.perf_counter()
         scene, robots, sep = _scale_fleet(args.robots, args.obstacles, args.size, seed=2)
         setup = time.perf_counter() - t0
+        c0 = time.process_time()
         plan = plan_fleet(scene, robots, sep)
+        cpu = time.process_time() - c0
         sims = []
         if not args.no_sim:
             sims.append(("sim", simulate_fleet(plan, sim=SimParams(dt=1 / 120, control_rate=30.0, batch_steps=480))))
-        row = _row(f"{args.obstacles} obstacles, {args.size:g} x {args.size:g}, {args.robots} robots", plan,
-                   (sims, [plan]))
+        row = _row(
+            f"{args.obstacles} obstacles, {args.size:g} x {args.size:g}, {args.robots} robots", plan, (sims, [plan])
+        )
         row["scene_setup_time"] = setup
+        row["plan_cpu_time_median"] = cpu
         rows.append(row)
         print(json.dumps(row), flush=True)
     lines = [
-        "| case | planning (s, median) | planned makespan / lower bound | planned sum / sum bound | sim clean "
+        "| case | planning wall / CPU (s, median) | planned makespan / lower bound | planned sum / sum bound "
+        "| sim clean "
         "| contacts | min separation (u) | sim makespan / lower bound | with 15 s delay: clean, makespan / bound |",
         "|---|---:|---:|---:|---|---:|---:|---:|---|",
     ]
@@ -152,7 +162,8 @@ def main(argv=None) -> int:
         d = r.get("sim_delay_15s")
         delay = f"{d['clean']}, {d['makespan']:.1f} / {r['lower_bound']:.1f} s" if d else ""
         lines.append(
-            f"| {r['case']} | {r['plan_wall_time_median']:.2f} | {r['planned_makespan']:.1f} / {r['lower_bound']:.1f} s "
+            f"| {r['case']} | {r['plan_wall_time_median']:.2f} / {r['plan_cpu_time_median']:.2f} "
+            f"| {r['planned_makespan']:.1f} / {r['lower_bound']:.1f} s "
             f"(x{r['planned_makespan_ratio']:.3f}) | x{r['planned_sum_ratio']:.3f} | {s.get('clean', '')} "
             f"| {s.get('robot_contacts', '')} | {s.get('min_separation', float('nan')):.3f} "
             f"| x{s.get('makespan_ratio', float('nan')):.3f} | {delay} |"
