@@ -141,5 +141,5 @@ def run_fleet(
     if path is not None:
         from arcpath.sim.recording.fleet import record_fleet
 
-        record_fleet(path, plan, result, robot_radius=(robot.radius if robot is not None else None))
+        record_fleet(path, plan, result, robot_radius=(robot if robot is not None else plan.scene.robot).radius)
     return FleetRun(plan, result, path)

@@ -48,6 +48,8 @@ from .errors import NoPathError
 from .geometry import Arc, Line, Path, Point, Segment
 from .params import check_range
 from .plan import Planner
+from .profile import drive_profile
+from .robot import RobotParams
 from .scene import PolygonObstacle, Scene
 from .speed import SpeedLaw
 
@@ -62,6 +64,7 @@ __all__ = [
     "PlannedLeg",
     "Trajectory",
     "dependencies",
+    "drive_timing",
     "first_conflict",
     "paper_timing",
     "path_points",
@@ -271,6 +274,24 @@ class LegTiming:
         with np.errstate(divide="ignore", invalid="ignore"):
             tau = np.where(total > 0, 2.0 * ds / np.where(total > 0, total, 1.0), 0.0)
         return np.minimum(self.t[i] + tau, self.t[i + 1])
+
+
+def drive_timing(law: SpeedLaw, robot: RobotParams) -> Callable[[Path], LegTiming]:
+    """The robot's own timing: the exact time-optimal profile of each leg, rest to rest
+    (:func:`planner.profile.drive_profile`: the speed law capped by the wheels' top speed,
+    the wheels' acceleration), so a leg takes its ``drive_time``."""
+
+    def timing(path: Path) -> LegTiming:
+        pieces = drive_profile(path, law, robot).pieces
+        if not pieces:
+            return LegTiming(np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(0), 0.0)
+        t = np.array([p.t0 for p in pieces] + [pieces[-1].t1])
+        s = np.array([p.s0 for p in pieces] + [pieces[-1].s1])
+        v = np.array([p.v0 for p in pieces] + [pieces[-1].v1])
+        a = np.array([p.accel for p in pieces])
+        return LegTiming(t - t[0], s - s[0], v, a, float(v.max()))
+
+    return timing
 
 
 def paper_timing(law: SpeedLaw) -> Callable[[Path], LegTiming]:
@@ -726,7 +747,9 @@ def plan_fleet(
     scene : the floor
     robots : the fleet (names unique)
     separation : u, least centre-to-centre distance between any two robots
-    timing : how a leg is driven (default: :func:`paper_timing` of the scene's law)
+    timing : how a leg is driven (default: :func:`drive_timing`, the scene's robot's
+        exact time-optimal profile under the scene's law; :func:`paper_timing` for the
+        paper's instantaneous speed changes)
     params : :class:`FleetParams`
     planner : a :class:`Planner` for ``scene`` to reuse
 
@@ -737,7 +760,7 @@ def plan_fleet(
     """
     wall0 = _time.perf_counter()
     params = params if params is not None else FleetParams()
-    timing = timing if timing is not None else paper_timing(scene.speed)
+    timing = timing if timing is not None else drive_timing(scene.speed, scene.robot)
     planner = planner if planner is not None else Planner(scene)
     if len({r.name for r in robots}) != len(robots):
         raise ValueError("plan_fleet: robot names must be unique")

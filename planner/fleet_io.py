@@ -3,7 +3,8 @@
 A fleet file looks like::
 
     scene = "cumcm2012.toml"       # relative to this file; or a bundled scene's name
-    separation = 6.0               # least centre-to-centre distance, u (default 2 * robot radius + 2)
+    separation = 6.0               # least centre-to-centre distance, u (default 2 * robot.radius + 2,
+                                   # the scene's [robot] table)
 
     [[robots]]
     name = "agv1"
@@ -33,7 +34,6 @@ from .scene_io import check_route_point, load_scene, read_input_text, resolve_po
 from .tolerances import MAX_COORDINATE
 
 __all__ = [
-    "DEFAULT_ROBOT_RADIUS",
     "MAX_FLEET_CHARS",
     "MAX_ROBOTS",
     "Fleet",
@@ -49,8 +49,6 @@ MAX_FLEET_CHARS = 1_000_000
 MAX_ROBOTS = 500
 #: Most points in one robot's route.
 MAX_ROUTE_POINTS = 100
-#: Footprint radius (u) the default separation is made from when the scene names no robot.
-DEFAULT_ROBOT_RADIUS = 2.0
 
 _TOP_KEYS = ("scene", "separation", "robots")
 _ROBOT_KEYS = ("name", "route", "depart")
@@ -130,7 +128,7 @@ def _scene(source: str, value: Any) -> Scene:
         raise FleetError(source, "scene", str(err)) from None
 
 
-def fleet_from_dict(data: Any, source: str, robot_radius: float = DEFAULT_ROBOT_RADIUS) -> Fleet:
+def fleet_from_dict(data: Any, source: str, robot_radius: float | None = None) -> Fleet:
     """Build and validate a :class:`Fleet` from parsed TOML ``data``; raises :class:`FleetError`."""
     if not isinstance(data, dict):
         raise FleetError(source, "", f"expected a table, got {_show(data)}")
@@ -143,7 +141,7 @@ def fleet_from_dict(data: Any, source: str, robot_radius: float = DEFAULT_ROBOT_
     if "separation" in data:
         separation = _number(source, "separation", data["separation"], 0.0, lo_open=True)
     else:
-        separation = 2.0 * robot_radius + 2.0
+        separation = 2.0 * (scene.robot.radius if robot_radius is None else robot_radius) + 2.0
     robots_data = data.get("robots")
     if not isinstance(robots_data, list) or not robots_data:
         raise FleetError(source, "robots", f"expected one or more [[robots]] tables, got {_show(robots_data)}")
@@ -198,7 +196,7 @@ def fleet_from_dict(data: Any, source: str, robot_radius: float = DEFAULT_ROBOT_
     return Fleet(source, scene, separation, tuple(robots))
 
 
-def parse_fleet(text: str, source: str = "<string>", robot_radius: float = DEFAULT_ROBOT_RADIUS) -> Fleet:
+def parse_fleet(text: str, source: str = "<string>", robot_radius: float | None = None) -> Fleet:
     """Parse and validate fleet TOML ``text``; ``source`` names it (and anchors a relative scene path)."""
     if len(text) > MAX_FLEET_CHARS:
         raise FleetError(source, "", f"too large: {len(text)} characters (limit {MAX_FLEET_CHARS})")
@@ -211,7 +209,7 @@ def parse_fleet(text: str, source: str = "<string>", robot_radius: float = DEFAU
     return fleet_from_dict(data, source, robot_radius)
 
 
-def load_fleet(path: str | os.PathLike, robot_radius: float = DEFAULT_ROBOT_RADIUS) -> Fleet:
+def load_fleet(path: str | os.PathLike, robot_radius: float | None = None) -> Fleet:
     """Read, parse and validate the fleet file at ``path``; every problem is a :class:`FleetError`
     (or the scene's :class:`SceneError`) naming the file."""
     source = os.fspath(path)

@@ -35,12 +35,14 @@ from arcpath.controllers.drive import body_speeds, wheel_speeds
 from arcpath.controllers.params import PursuitParams
 from arcpath.controllers.pursuit import Pose, PurePursuitController
 from arcpath.planner.fleet import Dependency, FleetPlan, Trajectory, dependencies
+from arcpath.planner.profile import drive_profile
 from arcpath.planner.scene import CircleObstacle, PolygonObstacle, Scene
+from arcpath.planner.scene_io import check_robot_fits
 
 from .monitors import ClearanceMonitor, RolloverMonitor, TrackingMonitor
 from .params import RobotParams, SimParams
 from .types import Event
-from .world import OBSTACLE_TYPE, ROBOT_TYPE, WALL_NAME, WALL_TYPE, convex_pieces
+from .world import OBSTACLE_TYPE, ROBOT_TYPE, WALL_NAME, WALL_SLACK, WALL_TYPE, convex_pieces
 
 __all__ = ["RULES", "Delay", "FleetRobotResult", "FleetSimResult", "FleetWorld", "simulate_fleet"]
 
@@ -158,7 +160,10 @@ class _Robot:
         self.body, self.foot, self.control = body, foot, control
         self.wheel_left = self.wheel_right = 0.0
         self.target_left = self.target_right = 0.0
-        self.controller = PurePursuitController(traj.path, scene.speed, pursuit)
+        # The speed schedule is the whole path's drive profile (the plan's legs only add stops,
+        # which the gates enforce); without turn limits (a monitor test) there is none, as in sim.run.
+        schedule = drive_profile(traj.path, scene.speed, robot) if pursuit.limit_turn_speed else None
+        self.controller = PurePursuitController(traj.path, scene.speed, pursuit, schedule)
         self.rollover = RolloverMonitor(scene.speed)
         self.clearance = ClearanceMonitor(scene, sim.clearance_tol)
         self.tracking = TrackingMonitor(traj.path, pursuit.progress_window, sim.max_cross_track)
@@ -225,7 +230,7 @@ class FleetWorld:
                 self.shape_names[sh] = ob.name
             space.add(*shapes)
         xmin, ymin, xmax, ymax = scene.bounds
-        off = robot.radius + _WALL_RADIUS
+        off = robot.radius + WALL_SLACK + _WALL_RADIUS
         corners = [
             (xmin - off, ymin - off),
             (xmax + off, ymin - off),
@@ -337,7 +342,7 @@ def simulate_fleet(
     Parameters
     ----------
     plan : a conflict-free plan (:func:`planner.fleet.plan_fleet`)
-    robot, sim, pursuit : the robots' body, the run and the controller (defaults as in ``simulate``)
+    robot, sim, pursuit : the robots' body (default: the scene's ``[robot]``), the run and the controller
     rule : ``"dependencies"`` (the plan's order) or ``"schedule"`` (the plan's clock)
     delays : robots held still for a while
     brake : u/s^2, the deceleration used to stop short of a gate
@@ -349,7 +354,8 @@ def simulate_fleet(
     """
     if rule not in RULES:
         raise ValueError(f"unknown execution rule {rule!r} (choose from {', '.join(RULES)})")
-    robot = robot if robot is not None else RobotParams()
+    robot = robot if robot is not None else plan.scene.robot
+    check_robot_fits(plan.scene, robot=robot)
     sim = sim if sim is not None else SimParams()
     pursuit = pursuit if pursuit is not None else PursuitParams()
     names = [t.name for t in plan.trajectories]

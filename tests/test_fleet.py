@@ -20,6 +20,7 @@ from arcpath.planner.fleet import (
     PlannedLeg,
     Trajectory,
     dependencies,
+    drive_timing,
     first_conflict,
     paper_timing,
     path_points,
@@ -29,6 +30,9 @@ from arcpath.planner.fleet import (
 )
 from arcpath.planner.fleet_io import FleetError, parse_fleet
 from arcpath.planner.geometry import Line, Path
+from arcpath.planner.plan import Planner
+from arcpath.planner.profile import drive_profile, drive_time
+from arcpath.planner.robot import RobotParams
 from arcpath.planner.scene import PolygonObstacle, Scene
 from arcpath.planner.speed import SpeedLaw
 
@@ -68,6 +72,18 @@ def test_leg_timing_progress_and_time_at_are_inverse():
     assert tm.time == pytest.approx(30 / 5 + 11.0 / SpeedLaw().turn_limit(11.0) + 10 / 5)
     s = np.linspace(0.0, p.length, 50)
     assert np.abs(tm.progress(tm.time_at(s)) - s).max() < 1e-9
+
+
+def test_drive_timing_is_the_robot_profile():
+    p = build_path((0.0, 0.0), 0.0, [("line", 30.0), ("arc", 11.0, 1.0), ("line", 10.0)])
+    law, robot = SpeedLaw(), RobotParams()
+    tm = drive_timing(law, robot)(p)
+    assert tm.time == pytest.approx(drive_time(p, law, robot), abs=1e-12)
+    s = np.linspace(0.0, p.length, 50)
+    assert np.abs(tm.progress(tm.time_at(s)) - s).max() < 1e-9
+    prof = drive_profile(p, law, robot)
+    t = np.linspace(0.0, tm.time, 40)
+    assert np.abs(tm.progress(t) - np.array([prof.progress_at(x) for x in t])).max() < 1e-9
 
 
 @pytest.mark.parametrize("seed", range(6))
@@ -114,7 +130,10 @@ def test_swap_on_the_seed_floor_takes_a_detour_and_keeps_the_separation(seed):
     assert first_conflict(t1, t2, 6.0, plan.params.dt) is None
     assert _brute_min(t1, t2, 0.05) >= 6.0
     assert t2.path.length > t1.path.length + 1.0 or t1.path.length > t2.path.length + 1.0  # one detours
-    assert plan.lower_bound == pytest.approx(96.0176, abs=1e-3)  # the seed's O->A alone
+    alone = Planner(seed).plan([o, a]).path  # the shortest O->A, 471.0372 u
+    assert alone.length == pytest.approx(471.0372, abs=1e-4)
+    assert plan.lower_bound == pytest.approx(drive_time(alone, seed.speed, seed.robot), abs=1e-9)
+    assert plan.lower_bound > 96.0176  # the paper's O->A time, which ignores acceleration
     assert plan.lower_bound <= plan.makespan <= 1.25 * plan.lower_bound
     deps = dependencies(plan)
     assert {d.robot for d in deps} <= {"r1", "r2"}
@@ -163,7 +182,7 @@ def test_dead_end_swap_has_no_plan_and_names_both_robots():
 def test_dead_end_with_one_robot_only_plans():
     robots = [FleetRobot("inner", ("i", "m"), ((10.0, 50.0), (60.0, 50.0)))]
     plan = plan_fleet(_corridor(), robots, 6.0)
-    assert plan.makespan == pytest.approx(50.0 / 5.0, abs=0.2)
+    assert plan.makespan == pytest.approx(50.0 / 5.0 + 5.0 / 20.0, abs=1e-6)  # cruise, plus v / a to start and stop
 
 
 GOOD = (

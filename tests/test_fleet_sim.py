@@ -13,7 +13,7 @@ from arcpath.planner.fleet import FleetParams, FleetRobot, plan_fleet
 from arcpath.planner.scene import Scene
 from arcpath.sim.fleet import Delay, simulate_fleet
 
-OPEN = Scene("open", (0.0, 0.0, 300.0, 300.0), 1.0, 1.0)
+OPEN = Scene("open", (0.0, 0.0, 300.0, 300.0), 3.0, 3.0)
 CROSS = [
     FleetRobot("a", ("w", "e"), ((60.0, 150.0), (240.0, 150.0))),
     FleetRobot("b", ("s", "n"), ((150.0, 60.0), (150.0, 240.0))),
@@ -70,8 +70,8 @@ def test_unknown_rule_and_delay_robot_are_refused(cross_plan):
 
 SCENE = """name = "open"
 bounds = [0.0, 0.0, 300.0, 300.0]
-clearance = 1.0
-min_turn_radius = 1.0
+clearance = 3.0
+min_turn_radius = 3.0
 [points]
 w = [60.0, 150.0]
 [[obstacles]]
@@ -110,7 +110,8 @@ def test_cli_json_and_recording(tmp_path, capsys):
     ):
         assert key in out
     assert out["robot_contacts"] == 0 and out["min_separation"] >= 6.0
-    assert out["lower_bound"] == pytest.approx(36.0, abs=1e-6)  # 180 u at 5 u/s
+    # 180 u at 5 u/s, plus v / (2 a) = 0.125 s each to reach it from rest and to stop (wheel accel 20 u/s^2)
+    assert out["lower_bound"] == pytest.approx(36.25, abs=1e-6)
     for row in out["robots"]:
         assert set(row["planned"]) >= {"length", "time", "drive_time", "depart", "arrive"}
         assert set(row["sim"]) >= {"reached_goal", "time", "collisions", "rollovers", "min_clearance"}
@@ -146,10 +147,10 @@ def test_cli_delay_without_rule_exits_4_and_bad_delay_exits_2(tmp_path, capsys):
 
 def test_cli_dead_end_swap_exits_3_naming_both(tmp_path, capsys):
     (tmp_path / "c.toml").write_text(
-        'name = "corridor"\nbounds = [0.0, 0.0, 200.0, 100.0]\nclearance = 2.0\nmin_turn_radius = 2.0\n'
+        'name = "corridor"\nbounds = [0.0, 0.0, 200.0, 100.0]\nclearance = 3.0\nmin_turn_radius = 3.0\n'
         "[points]\ni = [10, 50]\n"
-        "[[obstacles]]\npolygon = [[0, 0], [120, 0], [120, 47.5], [0, 47.5]]\n"
-        "[[obstacles]]\npolygon = [[0, 52.5], [120, 52.5], [120, 100], [0, 100]]\n"
+        "[[obstacles]]\npolygon = [[0, 0], [120, 0], [120, 46.5], [0, 46.5]]\n"
+        "[[obstacles]]\npolygon = [[0, 53.5], [120, 53.5], [120, 100], [0, 100]]\n"
     )
     (tmp_path / "f.toml").write_text(
         'scene = "c.toml"\n[[robots]]\nname = "inner"\nroute = [[10, 50], [60, 50]]\n'

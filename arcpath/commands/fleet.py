@@ -91,9 +91,11 @@ def run(args: argparse.Namespace) -> int:
     from arcpath.planner.errors import RouteError
     from arcpath.planner.fleet import plan_fleet
     from arcpath.planner.fleet_io import load_fleet
+    from arcpath.planner.scene_io import check_robot_fits
     from arcpath.sim.fleet import Delay
 
     fleet = load_fleet(args.fleet)
+    check_robot_fits(fleet.scene)  # planning would pass; the robots' bodies would not
     names = {r.name for r in fleet.robots}
     for name, _, _ in args.delay:
         if name not in names:
