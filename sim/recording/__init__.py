@@ -4,20 +4,30 @@ A run is written headless to an ``.rrd`` file that the Rerun viewer (``rerun
 FILE.rrd``) replays. Lengths are scene units (u), times seconds (s) on the
 ``sim_time`` duration timeline, angles radians.
 
-What a recording holds (entity paths):
+What a recording holds (entity paths). The map is the plane z = 0 of a
+right-handed, z-up 3D space (``world`` holds ``ViewCoordinates``, no
+transform), so positions are scene coordinates:
 
-* static: ``world`` (a y-flip so +y points up in the 2D view),
-  ``world/bounds``, ``world/obstacles/<name>``, ``world/hazard`` (obstacles
-  grown by the clearance, display only), ``world/points``, ``world/plan``,
-  ``plan/time`` (planned time, s, a static scalar) and ``plan/summary``;
-* per physics step on ``sim_time``: ``world/robot`` (centre, radius),
-  ``world/robot/heading``, ``metrics/<name>`` for every trace series;
+* static: ``world/bounds``, ``world/obstacles/<name>``, ``world/points``
+  (at z = 0), ``world/plan``, ``world/hazard`` (obstacles grown by the
+  clearance; the plan and the hazard outlines are drawn just under z = 0, see
+  :data:`.writer.PLAN_Z`), ``plan/time`` (planned time, s, a static scalar)
+  and ``plan/summary`` (a Markdown text);
+* per physics step on ``sim_time``: ``world/robot`` (``Points3D`` at z = 0,
+  drawn at a fixed screen size), ``metrics/<name>`` for every trace series,
+  ``plots/turn_radius_log10`` (display only); ``world/robot/heading`` every
+  :attr:`RecordingParams.heading_stride` steps and at the last;
 * ``world/trail/<k>``: the driven path as polylines, one entity per
   :attr:`RecordingParams.trail_segment_points` trail points, each growing
   every :attr:`RecordingParams.trail_update_points` points (the file grows
   linearly with the run);
-* events: ``events`` (TextLog, WARN) and ``world/events`` (markers);
-* a default blueprint: the world beside the time series and the event log.
+* events: ``events`` (TextLog: goal INFO, collision and fault ERROR, the rest
+  WARN) and ``world/events`` (markers for all but the goal);
+* a default blueprint built for the run (:mod:`.blueprint`): the map beside
+  whole-run time series, the plan summary and the event log.
+
+The static content is flushed to the file before the first step, so a viewer
+streaming the file shows the complete map first.
 
 :class:`RunRecorder` writes under a temporary name and renames the file when
 the run ends: ``finish()`` gives the final name, ``abort()`` a
@@ -27,7 +37,8 @@ file, not from memory) for tests and reports.
 Modules: :mod:`.names` (file and entity names), :mod:`.geometry` and
 :mod:`.style` (what is drawn, no rerun), :mod:`.blueprint` (the view
 layout), :mod:`.writer` (:class:`RunRecorder`), :mod:`.reader`
-(:func:`read_recording`) and :mod:`.viewer` (:func:`replay`).
+(:func:`read_recording`), :mod:`.viewer` (:func:`replay`) and :mod:`.look`
+(a headless viewer's report and screenshots).
 """
 
 from __future__ import annotations
