@@ -92,7 +92,8 @@ def _series(
         axis_x=rrb.TimeAxis(
             view_range=rrb.TimeRange(start=rrb.TimeRangeBoundary.infinite(), end=rrb.TimeRangeBoundary.infinite())
         ),
-        axis_y=rrb.ScalarAxis(range=(lo, hi), zoom_lock=False),
+        # 2 % below the low end, so a series at 0 (a perfect track, a stop) shows above the axis line
+        axis_y=rrb.ScalarAxis(range=(lo - 0.02 * (hi - lo), hi), zoom_lock=False),
         plot_legend=rrb.PlotLegend(corner=corner, visible=True),
     )
 
