@@ -3,7 +3,8 @@
 A thin layer over :func:`arcpath.demo.run_demo` on the bundled scene. Writes one
 ``.rrd`` and one PNG per task, ``results.md`` and ``results.json`` into
 ``--logs`` (default ``logs/`` under the working directory), shows a progress
-bar per task on a terminal, and prints the results table (markdown) to
+bar per task on a terminal, and prints a summary of the results (a plain table
+at most 100 columns wide; the full markdown table is in ``results.md``) to
 stdout. Exit 0 when every run is clean, 4 when one is not (the tasks are
 named on stderr), 2 when the logs directory cannot be written (before any
 work), 130 on Ctrl-C (``results.json`` then says what was done).
@@ -36,6 +37,8 @@ def add_parser(sub) -> None:
     )
     p.add_argument("--logs", metavar="DIR", default=str(DEFAULT_LOGS_DIR),
                    help=f"directory for the recordings, figures and results (default: {DEFAULT_LOGS_DIR}/)")
+    p.add_argument("--no-fleet", action="store_true",
+                   help="skip the fleet task (8 robots on the seed floor, docs/fleet.md)")
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
                    help="show a progress bar per task on stderr (default: only on a terminal)")
     p.set_defaults(run=run)
@@ -92,12 +95,23 @@ def run(args: argparse.Namespace) -> int:
         if stopped is not None:
             print(f"arcpath demo: {stopped.status_line()}; see {stopped.results_json}", file=sys.stderr)
         raise
-    print(report.markdown_table())
-    print(f"arcpath demo: {report.status_line()}; results in {report.results_md} and {report.results_json}",
+    print(report.summary_table())
+    print(f"arcpath demo: {report.status_line()}; the full table is in {report.results_md} (and {report.results_json})",
           file=sys.stderr)
     bad = report.not_clean
     if bad:
         for row in bad:
             print(f"arcpath demo: {row.task}: {row.failure}", file=sys.stderr)
         return EXIT_RUN_NOT_CLEAN
+    if not args.no_fleet:
+        from arcpath.demo import run_fleet_demo
+
+        fleet = run_fleet_demo(logs)
+        print(f"\nfleet: {len(fleet['robots'])} robots on {fleet['scene']}: makespan {fleet['makespan']:.1f} s "
+              f"(lower bound {fleet['lower_bound']:.1f} s), min separation {fleet['min_separation']:.2f} u, "
+              f"{fleet['robot_contacts']} robot contacts, clean {fleet['clean']}; planned in "
+              f"{fleet['plan_wall_time']:.2f} s")
+        if not fleet["clean"]:
+            print("arcpath demo: the fleet task was not clean (see fleet-cumcm2012.json)", file=sys.stderr)
+            return EXIT_RUN_NOT_CLEAN
     return EXIT_OK
