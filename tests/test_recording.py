@@ -18,8 +18,9 @@ from shapely.geometry import Point as ShapelyPoint
 from shapely.geometry import Polygon as ShapelyPolygon
 
 from arcpath.planner.geometry import Arc, Line, Path
+from arcpath.planner.profile import drive_time
 from arcpath.planner.scene import CircleObstacle, PolygonObstacle, Scene
-from arcpath.planner.speed import SpeedLaw
+from arcpath.planner.speed import SpeedLaw, path_time
 from arcpath.sim.recording import (
     STEP_KEYS,
     RecordingParams,
@@ -367,6 +368,13 @@ def test_plan_summary_in_a_text_view(run5000):
     (summary,) = text.to_pylist()
     assert f"planned time: {PLANNED_TIME:.4f} s" in summary
     assert f"path length: {small_path().length:.4f} u" in summary
+    # the drive time of the scene's robot (planner.profile), longer than the speed law's time: it starts
+    # and stops at rest and accelerates at a finite rate
+    scene = small_scene()
+    drive = drive_time(small_path(), scene.speed, scene.robot)
+    assert drive > path_time(small_path(), scene.speed)
+    assert f"drive time: {drive:.4f} s" in summary
+    assert rec.static_scalar("plan/drive_time") == pytest.approx(drive, rel=1e-12)
 
 
 #: Backgrounds of Rerun 0.41's views: dark theme (measured on a screenshot) and light theme (taken as

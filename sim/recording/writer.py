@@ -13,6 +13,7 @@ import numpy as np
 import rerun as rr
 
 from arcpath.planner.geometry import Path
+from arcpath.planner.profile import drive_time
 from arcpath.planner.scene import Scene
 
 from ..types import STEP_KEYS
@@ -297,10 +298,13 @@ class RunRecorder:
                 static=True,
             )
         log("plan/time", rr.Scalars([float(planned_time)]), static=True)
+        drive = drive_time(path, scene.speed, scene.robot) if path.segments else 0.0
+        log("plan/drive_time", rr.Scalars([float(drive)]), static=True)
         summary = (
             f"# Plan\n\n"
             f"* scene: `{scene.name}`\n"
-            f"* planned time: {planned_time:.4f} s\n"
+            f"* planned time: {planned_time:.4f} s (the speed law)\n"
+            f"* drive time: {drive:.4f} s (the robot, rest to rest)\n"
             f"* path length: {path.length:.4f} u in {len(path.segments)} segments\n"
             f"* clearance: {scene.clearance:g} u, min turn radius: {scene.min_turn_radius:g} u\n"
             f"* top speed: {scene.speed.straight:g} u/s, robot radius: {robot_radius:g} u\n"
