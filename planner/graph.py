@@ -452,7 +452,7 @@ _DISC_OFFSET_DIRECTIONS = tuple(k * math.pi / 4 for k in range(8))
 #: ring when the turning radius exceeds the clearance: the corner's normal
 #: cone (at most pi wide) gets ``ceil(width / RING_STEP) + 1`` centres, its
 #: two edges included.
-RING_STEP = math.pi / 8
+RING_STEP = math.pi / 4
 
 
 def corner_circle(vertex: Point, n_in: float, n_out: float, radius: float, clearance: float, oi: int) -> Circle:
@@ -530,12 +530,12 @@ def two_contact_circles(contacts: list[_Contact], radius: float, clearance: floa
     live = [k for k in range(len(contacts)) if rings[k] > GEOMETRY_TOL]
     if len(live) < 2:
         return []
-    from scipy.spatial import cKDTree
-
-    pts = np.array([contacts[k].anchor for k in live], dtype=float)
-    pairs = cKDTree(pts).query_pairs(2.0 * float(rings[live].max()), output_type="ndarray")
+    pts = shapely.points(np.array([contacts[k].anchor for k in live], dtype=float))
+    ia, ib = STRtree(pts).query(pts, predicate="dwithin", distance=2.0 * float(rings[live].max()))
     out = []
-    for a, b in pairs.tolist():
+    for a, b in sorted(zip(ia.tolist(), ib.tolist())):
+        if a >= b:
+            continue
         ca, cb = contacts[live[a]], contacts[live[b]]
         qa, qb = rings[live[a]], rings[live[b]]
         (ax, ay), (bx, by) = ca.anchor, cb.anchor
@@ -563,25 +563,25 @@ def point_contact_circles(contacts: list[_Contact], points: tuple[Point, ...], r
     live = [k for k in range(len(contacts)) if rings[k] > GEOMETRY_TOL]
     if not live or not points or radius <= GEOMETRY_TOL:
         return []
-    from scipy.spatial import cKDTree
-
-    tree = cKDTree(np.array([contacts[k].anchor for k in live], dtype=float))
+    anchors = shapely.points(np.array([contacts[k].anchor for k in live], dtype=float))
+    ip, ij = STRtree(anchors).query(shapely.points(np.array(points, dtype=float)), predicate="dwithin",
+                                    distance=radius + float(rings[live].max()))
     out = []
-    for p, near in zip(points, tree.query_ball_point(np.array(points, dtype=float), radius + float(rings[live].max()))):
-        for j in sorted(near):
-            c = contacts[live[j]]
-            q = rings[live[j]]
-            (ax, ay) = c.anchor
-            dist = math.hypot(p[0] - ax, p[1] - ay)
-            if dist <= GEOMETRY_TOL or dist > q + radius or dist < abs(q - radius):
-                continue
-            along = (q * q - radius * radius + dist * dist) / (2 * dist)
-            h = math.sqrt(max(q * q - along * along, 0.0))
-            ux, uy = (p[0] - ax) / dist, (p[1] - ay) / dist
-            for sgn in (1.0, -1.0) if h > GEOMETRY_TOL else (1.0,):
-                centre = (ax + along * ux - sgn * h * uy, ay + along * uy + sgn * h * ux)
-                if c.touches(centre):
-                    out.append(Circle(centre, radius, c.kind, c.obstacle, c.anchor, c.core))
+    for pi, j in sorted(zip(ip.tolist(), ij.tolist())):
+        p = points[pi]
+        c = contacts[live[j]]
+        q = rings[live[j]]
+        (ax, ay) = c.anchor
+        dist = math.hypot(p[0] - ax, p[1] - ay)
+        if dist <= GEOMETRY_TOL or dist > q + radius or dist < abs(q - radius):
+            continue
+        along = (q * q - radius * radius + dist * dist) / (2 * dist)
+        h = math.sqrt(max(q * q - along * along, 0.0))
+        ux, uy = (p[0] - ax) / dist, (p[1] - ay) / dist
+        for sgn in (1.0, -1.0) if h > GEOMETRY_TOL else (1.0,):
+            centre = (ax + along * ux - sgn * h * uy, ay + along * uy + sgn * h * ux)
+            if c.touches(centre):
+                out.append(Circle(centre, radius, c.kind, c.obstacle, c.anchor, c.core))
     return out
 
 
@@ -630,15 +630,14 @@ def build_graph(scene: Scene, radii: tuple[float, ...] | None = None, *, lazy: b
             corners_of[oi] = corners
             for vtx, n_in, n_out in corners:
                 for rho in radii:
-                    if ring:
+                    if ring and rho == radii[0]:
                         circles += ring_circles(vtx, n_in, n_out, rho, d, oi)
                     else:
                         circles.append(corner_circle(vtx, n_in, n_out, rho, d, oi))
                 contacts.append(_Contact(vtx, 0.0, n_in, float(ccw_gap(n_in, n_out)), oi, "corner"))
     if ring:
-        for rho in radii:
-            circles += two_contact_circles(contacts, rho, d)
-            circles += point_contact_circles(contacts, tuple(points), rho, d)
+        circles += two_contact_circles(contacts, radii[0], d)
+        circles += point_contact_circles(contacts, tuple(points), radii[0], d)
     obs = _obstacle_index(scene)
     lazy = len(circles) > LAZY_CIRCLES if lazy is None else lazy
     simple = _simple_free_arcs(circles, scene, obs, corners_of)

@@ -20,12 +20,12 @@ import numpy as np
 
 from .geometry import Arc, Line, Path, Point, Segment
 from .graph import ARC_SLACK, Circle, TangentGraph, free_arcs, segments_clear
-from .scene import Scene
+from .scene import CircleObstacle, Scene
 from .search import CostModel, arc_ok
-from .tangents import TWO_PI
-from .tolerances import GEOMETRY_TOL
+from .tangents import TWO_PI, point_segment_distance
+from .tolerances import CLEARANCE_TOL, GEOMETRY_TOL
 
-__all__ = ["Refiner", "Stop", "refine_stops", "sweep_between", "tangent_scalar"]
+__all__ = ["Refiner", "Stop", "refine_stops", "sweep_between", "sweep_between_array", "tangent_scalar"]
 
 _T = TypeVar("_T")
 
@@ -82,7 +82,10 @@ class Refiner:
     Per stop, ``kind`` says what may move: ``"waypoint"`` (centre angle phi and
     radius rho of the circle through the waypoint), ``"corner"`` (radius rho
     and the direction psi in which the centre is set back from its anchor, by
-    ``rho - core - clearance``), ``"psi"`` (the direction only) or None.
+    ``rho - core - clearance``), ``"offset"`` (for a circle wider than its
+    core plus the clearance, at its fixed radius: the direction psi and the
+    distance from its anchor, up to ``rho - core - clearance``, so a turn
+    that touches one corner can slide off it to touch the next) or None.
 
     The cost is worked out in a local frame centred on the route's start, so
     that round-off does not grow with the scene's coordinates: at 1e6 u the
@@ -122,14 +125,169 @@ class Refiner:
             elif cost.objective == "time":
                 kind, lo = "corner", max(base, c.core + d)
             elif c.radius > c.core + d + GEOMETRY_TOL:
-                kind, lo = "psi", c.radius
+                kind, lo = "offset", c.radius
             else:
                 kind, lo = None, c.radius
             self.kinds.append(kind)
             self.lows.append(lo)
             self.offsets.append(len(self.owner))
-            self.owner += [i] * {"waypoint": 2, "corner": 2, "psi": 1, None: 0}[kind]
+            self.owner += [i] * {"waypoint": 2, "corner": 2, "offset": 2, None: 0}[kind]
         self.max_gain = max_gain
+        self._features: dict[tuple[str, int], dict[str, np.ndarray]] | None = None
+
+    def _segment_features(self) -> dict[tuple[str, int], dict[str, np.ndarray]]:
+        """Per segment of the unrefined route (``("line", i)`` from stop i to
+        i + 1, ``("arc", i)`` at stop i), the obstacle features it could come
+        near, in the local frame: polygon vertices ``verts``, polygon edges
+        ``a``-``b`` and discs ``centres``/``radii``. Near: within the
+        clearance of the segment's bounding box, plus the largest radius a circle may take (and
+        for the time objective the largest radius gain): the reach of the
+        placements the solver tries; :meth:`valid` checks every obstacle."""
+        if self._features is not None:
+            return self._features
+        scene = self.scene
+        ox, oy = self.origin
+        geo = _known(self.geometry([], 0, len(self.stops) - 1))
+        grow = self.max_gain if self.cost.objective == "time" else 0.0
+        reach = scene.clearance + max((st.circle.radius for st in self.stops), default=0.0) + grow
+        boxes: dict[tuple[str, int], tuple[float, float, float, float]] = {}
+        for i, (p1, p2, _) in geo["lines"].items():
+            boxes[("line", i)] = (min(p1[0], p2[0]), min(p1[1], p2[1]), max(p1[0], p2[0]), max(p1[1], p2[1]))
+        for i in range(1, len(self.stops) - 1):
+            (cx, cy), r = geo["circles"][i]
+            boxes[("arc", i)] = (cx - r, cy - r, cx + r, cy + r)
+        obs = []
+        for ob in scene.obstacles:
+            bx0, by0, bx1, by1 = ob.bbox
+            obs.append((ob, (bx0 - ox, by0 - oy, bx1 - ox, by1 - oy)))
+        out = {}
+        for key, (x0, y0, x1, y1) in boxes.items():
+            verts, ea, eb, centres, radii = [], [], [], [], []
+            for ob, (bx0, by0, bx1, by1) in obs:
+                if bx1 < x0 - reach or bx0 > x1 + reach or by1 < y0 - reach or by0 > y1 + reach:
+                    continue
+                if isinstance(ob, CircleObstacle):
+                    centres.append((ob.center[0] - ox, ob.center[1] - oy))
+                    radii.append(ob.radius)
+                    continue
+                v = [(px - ox, py - oy) for px, py in ob.vertices]
+                verts += v
+                ea += v
+                eb += v[1:] + v[:1]
+            out[key] = {
+                "verts": np.array(verts, dtype=float).reshape(-1, 2),
+                "a": np.array(ea, dtype=float).reshape(-1, 2),
+                "b": np.array(eb, dtype=float).reshape(-1, 2),
+                "centres": np.array(centres, dtype=float).reshape(-1, 2),
+                "radii": np.array(radii, dtype=float),
+            }
+        self._features = out
+        return out
+
+    def _rows(self) -> dict[tuple[str, int], slice]:
+        """Where each segment's margins sit in :meth:`margins`' vector."""
+        rows, at = {}, 0
+        for key, f in self._segment_features().items():
+            m = 2 * len(f["verts"]) + len(f["radii"])
+            rows[key] = slice(at, at + m)
+            at += m
+        return rows
+
+    def _segment_margins(self, geo: dict, key: tuple[str, int]) -> np.ndarray:
+        f = self._segment_features()[key]
+        d = self.scene.clearance
+        kind, i = key
+        out: list[np.ndarray] = []
+        if kind == "line":
+            p1, p2, _ = geo["lines"][i]
+            p1a, p2a = np.asarray(p1, dtype=float), np.asarray(p2, dtype=float)
+            if len(f["verts"]):
+                out.append(point_segment_distance(f["verts"], p1a, p2a) - d)
+                ends = np.minimum(point_segment_distance(p1a, f["a"], f["b"]), point_segment_distance(p2a, f["a"], f["b"]))
+                out.append(np.where(_crosses(p1a, p2a, f["a"], f["b"]), -ends, ends) - d)
+            if len(f["radii"]):
+                out.append(point_segment_distance(f["centres"], p1a, p2a) - f["radii"] - d)
+            return np.concatenate(out) if out else np.zeros(0)
+        m = 2 * len(f["verts"]) + len(f["radii"])
+        if i not in geo["arcs"]:
+            return np.full(m, 1e3)
+        arr, sweep = geo["arcs"][i]
+        c, r = geo["circles"][i]
+        if sweep * r <= GEOMETRY_TOL:
+            return np.full(m, 1e3)
+        orient = self.stops[i].orient
+        ca = np.asarray(c, dtype=float)
+        ends = ca + r * np.array([[math.cos(arr), math.sin(arr)],
+                                  [math.cos(arr + orient * sweep), math.sin(arr + orient * sweep)]])
+
+        def on_arc(p: np.ndarray) -> np.ndarray:
+            ang = np.arctan2(p[:, 1] - ca[1], p[:, 0] - ca[0])
+            return sweep_between_array(arr, ang, orient) <= sweep
+
+        def to_arc(p: np.ndarray) -> np.ndarray:
+            radial = np.abs(np.hypot(*(p - ca).T) - r)
+            end = np.minimum(np.hypot(*(p - ends[0]).T), np.hypot(*(p - ends[1]).T))
+            return np.where(on_arc(p), radial, end)
+
+        if len(f["verts"]):
+            out.append(to_arc(f["verts"]) - d)
+            a, b = f["a"], f["b"]
+            ab = b - a
+            t = np.clip(np.sum((ca - a) * ab, axis=1) / np.maximum(np.sum(ab * ab, axis=1), 1e-300), 0.0, 1.0)
+            foot = a + t[:, None] * ab
+            reach = np.hypot(*(foot - ca).T)
+            near = ca + r * (foot - ca) / np.maximum(reach, 1e-300)[:, None]
+            inner = np.where(on_arc(near) & (reach >= r), reach - r, np.inf)
+            cut = (reach < r) & _edge_cuts_arc(ca, r, a, b, on_arc)
+            edge = np.minimum(np.minimum(point_segment_distance(ends[0], a, b), point_segment_distance(ends[1], a, b)), inner)
+            out.append(np.where(cut, -edge, edge) - d)
+        if len(f["radii"]):
+            out.append(to_arc(f["centres"]) - f["radii"] - d)
+        return np.concatenate(out) if out else np.zeros(0)
+
+    def margins(self, x) -> np.ndarray:
+        """How far (u) each segment under placements ``x`` keeps beyond the
+        clearance from each nearby obstacle feature: >= 0 where it keeps it.
+
+        Closed form per pair: a line against every polygon vertex and disc,
+        and its ends against every polygon edge (negative where it crosses
+        one); an arc against every vertex and disc (the nearest point of the
+        arc: radially while the feature's angle is inside the arc, else an
+        end), its ends against every edge, and against an edge's nearest
+        point where that falls inside the arc (negative where the edge
+        crosses the arc). The inequality constraints of the constrained
+        refinement; :meth:`valid` still has the last word.
+        """
+        rows = self._rows()
+        out = np.full(max((s.stop for s in rows.values()), default=0), -1e3)
+        geo = self.geometry(x, 0, len(self.stops) - 1)
+        if geo is None:
+            return out
+        for key, sl in rows.items():
+            out[sl] = self._segment_margins(geo, key)
+        return out
+
+    def margins_jacobian(self, x: np.ndarray) -> np.ndarray:
+        """Jacobian of :meth:`margins` by central differences; a parameter of
+        stop i moves only the segments from stop i - 1 to i + 1."""
+        rows = self._rows()
+        n = len(self.stops)
+        jac = np.zeros((max((s.stop for s in rows.values()), default=0), len(x)))
+        h = 1e-7
+        xp = np.array(x, dtype=float)
+        for j, i in enumerate(self.owner):
+            a, b = max(i - 2, 0), min(i + 2, n - 1)
+            keys = [k for k in rows if (k[0] == "line" and i - 1 <= k[1] <= i) or (k[0] == "arc" and i - 1 <= k[1] <= i + 1)]
+            vals = []
+            for step in (h, -h):
+                xp[j] = x[j] + step
+                geo = self.geometry(xp, a, b)
+                vals.append([None if geo is None else self._segment_margins(geo, k) for k in keys])
+            xp[j] = x[j]
+            for k, up, down in zip(keys, vals[0], vals[1]):
+                if up is not None and down is not None:
+                    jac[rows[k], j] = (up - down) / (2 * h)
+        return jac
 
     def circle(self, i: int, x) -> tuple[Point, float]:
         """Centre (u) and radius (u) of stop ``i`` under placements ``x``."""
@@ -141,9 +299,12 @@ class Refiner:
             return (w[0] + rho * math.cos(phi), w[1] + rho * math.sin(phi)), rho
         if kind is None:
             return c.center, c.radius
-        rho, psi = (x[k], x[k + 1]) if kind == "corner" else (c.radius, x[k])
-        back = max(rho - c.core - self.scene.clearance, 0.0)
         a = _known(c.anchor)
+        if kind == "offset":
+            back, psi = x[k], x[k + 1]
+            return (a[0] + back * math.cos(psi), a[1] + back * math.sin(psi)), c.radius
+        rho, psi = x[k], x[k + 1]
+        back = max(rho - c.core - self.scene.clearance, 0.0)
         return (a[0] + back * math.cos(psi), a[1] + back * math.sin(psi)), rho
 
     def x0(self) -> tuple[np.ndarray, list]:
@@ -168,8 +329,9 @@ class Refiner:
                     x += [c.radius, psi]
                     bounds += [(lo, lo + self.max_gain), (None, None)]
                 else:
-                    x += [psi]
-                    bounds += [(None, None)]
+                    ring = c.radius - c.core - d
+                    x += [min(math.dist(c.center, a), ring), psi]
+                    bounds += [(0.0, ring), (None, None)]
         return np.array(x, dtype=float), bounds
 
     def geometry(self, x, first: int, last: int) -> dict | None:
@@ -295,10 +457,89 @@ class Refiner:
         return [(arr, sweep)]
 
 
-def refine_stops(graph: TangentGraph, stops: list[Stop], cost: CostModel, max_radius_gain: float) -> tuple[float, Path]:
+def sweep_between_array(a_from: float, a_to: np.ndarray, orient: float) -> np.ndarray:
+    """:func:`sweep_between` for many end angles (rad)."""
+    return np.mod(a_to - a_from, TWO_PI) if orient > 0 else np.mod(a_from - a_to, TWO_PI)
+
+
+def _crosses(p1: np.ndarray, p2: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """True where segment p1-p2 properly crosses segments a-b."""
+
+    def side(o, u, v):
+        return (u[..., 0] - o[..., 0]) * (v[..., 1] - o[..., 1]) - (u[..., 1] - o[..., 1]) * (v[..., 0] - o[..., 0])
+
+    d1, d2 = side(a, b, p1), side(a, b, p2)
+    d3, d4 = side(p1, p2, a), side(p1, p2, b)
+    return (d1 * d2 < 0) & (d3 * d4 < 0)
+
+
+def _edge_cuts_arc(c: np.ndarray, r: float, a: np.ndarray, b: np.ndarray, on_arc) -> np.ndarray:
+    """True where segment a-b meets the circle (centre ``c``, radius ``r`` u) at a point of the arc."""
+    ab = b - a
+    fa = a - c
+    A = np.sum(ab * ab, axis=1)
+    B = 2 * np.sum(fa * ab, axis=1)
+    C = np.sum(fa * fa, axis=1) - r * r
+    disc = B * B - 4 * A * C
+    ok = (disc >= 0) & (A > 0)
+    sq = np.sqrt(np.where(ok, disc, 0.0))
+    hit = np.zeros(len(a), dtype=bool)
+    for t in ((-B - sq) / np.where(A > 0, 2 * A, 1.0), (-B + sq) / np.where(A > 0, 2 * A, 1.0)):
+        inside = ok & (t >= 0) & (t <= 1)
+        p = a + t[:, None] * ab
+        hit |= inside & on_arc(p)
+    return hit
+
+
+#: The constrained refinement keeps every segment this far (u) beyond the
+#: clearance minus CLEARANCE_TOL / 4, so the placements it returns pass the
+#: exact test (which allows CLEARANCE_TOL) despite the solver's own slack.
+_MARGIN_SLACK = 0.25 * CLEARANCE_TOL
+
+
+def _constrained(ref: Refiner, graph: TangentGraph, x0: np.ndarray, bounds: list, start_cost: float):
+    """The best valid placement the constrained solver finds from the valid
+    ``x0``: SLSQP on the cost with :meth:`Refiner.margins` as inequalities,
+    then, if its answer still fails the exact test, the farthest valid point
+    on the way there. Returns (x, cost) or None if nothing beats ``start_cost``."""
+    from scipy.optimize import minimize
+
+    lo = np.array([-np.inf if b[0] is None else b[0] for b in bounds])
+    hi = np.array([np.inf if b[1] is None else b[1] for b in bounds])
+    res = minimize(ref.value_and_grad, x0, jac=True, method="SLSQP", bounds=bounds,
+                   constraints=[{"type": "ineq", "fun": lambda x: ref.margins(x) + _MARGIN_SLACK,
+                                 "jac": ref.margins_jacobian}],
+                   options={"maxiter": 100, "ftol": 1e-12})
+    x = np.clip(np.asarray(res.x, dtype=float), lo, hi)
+    if not np.all(np.isfinite(x)):
+        return None
+    if ref.valid(graph, x):
+        cost = ref.total(x)
+        return (x, cost) if cost < start_cost else None
+    # The constraints are a model of the exact test: step back towards x0.
+    good, step = None, 1.0
+    for _ in range(12):
+        step *= 0.5
+        trial = x0 + step * (x - x0)
+        if ref.valid(graph, trial):
+            good = trial
+            break
+    if good is None:
+        return None
+    cost = ref.total(good)
+    return (good, cost) if cost < start_cost else None
+
+
+def refine_stops(graph: TangentGraph, stops: list[Stop], cost: CostModel, max_radius_gain: float,
+                 bound: float = math.inf) -> tuple[float, Path]:
     """Best valid placement of a topology: (cost, path).
 
     ``max_radius_gain`` (u) is the largest radius increase a circle may take.
+    Where the free optimum (L-BFGS-B) cuts the clearance, the placement is
+    optimised again with every segment's clearance as a constraint (SLSQP on
+    :meth:`Refiner.margins`), unless the free optimum already costs at least
+    ``bound`` (the best route found so far): the constrained one cannot be
+    cheaper.
     L-BFGS-B runs with OpenBLAS (and any other BLAS pool) held to one thread:
     its linear algebra is tiny, and on a shared machine a pool of spinning
     threads costs more than it saves, for library callers as for the CLI.
@@ -313,6 +554,13 @@ def refine_stops(graph: TangentGraph, stops: list[Stop], cost: CostModel, max_ra
         with threadpool_limits(limits=1):
             res = minimize(ref.value_and_grad, x0, jac=True, method="L-BFGS-B", bounds=bounds,
                            options={"maxiter": 300, "ftol": 1e-12, "gtol": 1e-8})
-        if res.fun < best_cost and ref.valid(graph, res.x):
-            best_x, best_cost = res.x, float(res.fun)
+            if res.fun < best_cost and ref.valid(graph, res.x):
+                best_x, best_cost = res.x, float(res.fun)
+            elif res.fun < min(best_cost, bound) - GEOMETRY_TOL:
+                # The free optimum cuts the clearance somewhere: optimise again
+                # with each segment's clearance as a constraint, so that one
+                # tight corner does not cost all the others their optimum.
+                found = _constrained(ref, graph, x0, bounds, best_cost)
+                if found is not None:
+                    best_x, best_cost = found
     return best_cost, ref.path(best_x)

@@ -221,7 +221,7 @@ def plan_path(graph: TangentGraph, points: list[Point], objective: str, params: 
         raise NoPathError()
     best: tuple[float, Path] | None = None
     for stops, _ in candidates:
-        c, p = refine_stops(graph, stops, cost, params.max_radius_gain)
+        c, p = refine_stops(graph, stops, cost, params.max_radius_gain, math.inf if best is None else best[0])
         if best is None or c < best[0]:
             best = (c, p)
     assert best is not None

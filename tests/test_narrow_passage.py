@@ -73,7 +73,7 @@ def test_ring_circles_pass_each_corner_at_exactly_the_clearance():
     d, r = scene.clearance, scene.min_turn_radius
     graph = build_graph(scene, points=(scene.point("P"),))
     corners = [c for c in graph.circles if c.kind == "corner"]
-    assert len(corners) > 4 * 5  # every corner has its ring, plus two-contact circles
+    assert len(corners) > 4 * 3  # every corner has its ring (3 centres on a right angle), plus two-contact circles
     square = shapely.Polygon(scene.obstacles[0].vertices)
     on_point = 0
     for c in corners:
