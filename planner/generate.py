@@ -214,13 +214,14 @@ def narrow_passage_scene(params: NarrowPassageParams) -> Scene:
         s = mid - cx + side * (width / 2 + rad + float(rng.uniform(0.0, 2.0 * d)))
         t = thick + rad + 2 * d + float(rng.uniform(0.0, 4.0 * d))
         obstacles.append(CircleObstacle("disc", at(s, t), round(rad, 6)))
-    geoms = [shapely.Polygon(ob.vertices) if isinstance(ob, PolygonObstacle) else shapely.Point(ob.center).buffer(ob.radius, 64)
-             for ob in obstacles]
+    geoms = [shapely.Polygon(ob.vertices) if isinstance(ob, PolygonObstacle)
+             else shapely.Point(ob.center).buffer(ob.radius, 64) for ob in obstacles]
     margin = d + 1.0
 
     def place(below: bool) -> tuple[float, float]:
         for _ in range(10_000):
-            p = (round(float(rng.uniform(margin, size - margin)), 3), round(float(rng.uniform(margin, size - margin)), 3))
+            x, y = rng.uniform(margin, size - margin, size=2)
+            p = (round(float(x), 3), round(float(y), 3))
             t = (p[0] - cx) * nx + (p[1] - cy) * ny
             side_ok = (t < -3 * d) if below else (t > thick + 3 * d)
             if side_ok and all(g.distance(shapely.Point(p)) >= margin for g in geoms):

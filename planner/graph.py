@@ -635,7 +635,8 @@ def two_contact_circles(contacts: list[_Contact], radius: float, clearance: floa
     return out
 
 
-def point_contact_circles(contacts: list[_Contact], points: tuple[Point, ...], radius: float, clearance: float) -> list[Circle]:
+def point_contact_circles(contacts: list[_Contact], points: tuple[Point, ...], radius: float,
+                          clearance: float) -> list[Circle]:
     """Turning circles of ``radius`` (u) that pass through a route point and
     touch the clearance of a contact: centres where the circle of ``radius``
     about the point crosses the contact's ring. A route that must turn tightly

@@ -12,16 +12,22 @@ from typing import TYPE_CHECKING
 from .errors import PathCheckError, UnsupportedError
 from .geometry import Arc, Path, Point, Segment
 from .graph import TangentGraph
-from .route import RouteParams, graph_for, plan_path
+from .route import RouteParams, best_route, graph_for, retime
 from .scene import Scene
 from .speed import path_time
 
 if TYPE_CHECKING:
     from .aco import AcoParams, AcoResult
 
-__all__ = ["METHODS", "OBJECTIVES", "PlanResult", "Planner", "path_time", "plan_route", "segment_table"]
+__all__ = ["METHODS", "OBJECTIVES", "TOPOLOGY_SHORTEST", "TOPOLOGY_TIME", "PlanResult", "Planner", "path_time",
+           "plan_route", "segment_table"]
 
 OBJECTIVES = ("length", "time")
+
+#: :attr:`PlanResult.topology` values: the time plan refines the time
+#: objective's own search, or the shortest route (refined for time) won.
+TOPOLOGY_TIME = "time search"
+TOPOLOGY_SHORTEST = "shortest route"
 
 #: How a route is chosen: the exact search, or the ant colony (:mod:`planner.aco`).
 METHODS = ("exact", "aco")
@@ -65,6 +71,10 @@ class PlanResult:
     time : s, at the scene's speed law
     aco : for ``method="aco"``, the colony's best route and convergence
         (:class:`planner.aco.AcoResult`); None for the exact method
+    topology : for the exact method and the time objective, which route the
+        path refines: ``TOPOLOGY_TIME`` (the time objective's own search) or
+        ``TOPOLOGY_SHORTEST`` (the shortest route, refined for time, when that
+        is faster); None otherwise. In the JSON as ``"topology"``.
     """
 
     scene: Scene = field(repr=False)
@@ -75,6 +85,7 @@ class PlanResult:
     length: float
     time: float
     aco: AcoResult | None = field(default=None, repr=False)
+    topology: str | None = None
 
     @property
     def segments(self) -> tuple[Segment, ...]:
@@ -91,6 +102,7 @@ class PlanResult:
             "time": self.time,
             "segments": segment_table(self.path, self.scene),
             **({"aco": self.aco.to_json()} if self.aco is not None else {}),
+            **({"topology": self.topology} if self.topology is not None else {}),
         }
 
 
@@ -147,24 +159,34 @@ class Planner:
         if len(points) < 2:
             raise UnsupportedError("a route needs at least two points")
         labels = tuple(labels) if labels is not None else tuple(f"{p[0]:g},{p[1]:g}" for p in points)
-        path, aco = self._search(points, objective, method, aco_params)
-        result = PlanResult(self.scene, labels, points, objective, path, path.length, path_time(path, self.scene.speed), aco)
+        path, aco, topology = self._search(points, objective, method, aco_params)
+        time = path_time(path, self.scene.speed)
+        result = PlanResult(self.scene, labels, points, objective, path, path.length, time, aco, topology)
         if check:
             verify(result)
         return result
 
     def _search(
         self, points: tuple[Point, ...], objective: str, method: str, aco_params: AcoParams | None
-    ) -> tuple[Path, AcoResult | None]:
+    ) -> tuple[Path, AcoResult | None, str | None]:
         aco = None
         if method == "aco":
             from .aco import AcoParams, aco_route
 
-            aco = aco_route(self.graph_for(objective, points), list(points), objective, aco_params or AcoParams(), self.params)
-            path = aco.path
-        else:
-            path = plan_path(self.graph_for(objective, points), list(points), objective, self.params)
-        return path, aco
+            aco = aco_route(self.graph_for(objective, points), list(points), objective, aco_params or AcoParams(),
+                            self.params)
+            return aco.path, aco, None
+        graph = self.graph_for(objective, points)
+        best = best_route(graph, list(points), objective, self.params)
+        if objective != "time":
+            return best.path, None, None
+        # The time search offers a few radii per corner; the shortest route,
+        # refined for time, can still be faster. Keep whichever is.
+        shortest = retime(graph, best_route(self.graph_for("length", points), list(points), "length", self.params),
+                          self.params)
+        if shortest.cost < best.cost:
+            return shortest.path, None, TOPOLOGY_SHORTEST
+        return best.path, None, TOPOLOGY_TIME
 
 
 def verify(result: PlanResult) -> None:

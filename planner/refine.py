@@ -203,7 +203,8 @@ class Refiner:
             p1a, p2a = np.asarray(p1, dtype=float), np.asarray(p2, dtype=float)
             if len(f["verts"]):
                 out.append(point_segment_distance(f["verts"], p1a, p2a) - d)
-                ends = np.minimum(point_segment_distance(p1a, f["a"], f["b"]), point_segment_distance(p2a, f["a"], f["b"]))
+                ends = np.minimum(point_segment_distance(p1a, f["a"], f["b"]),
+                                  point_segment_distance(p2a, f["a"], f["b"]))
                 out.append(np.where(_crosses(p1a, p2a, f["a"], f["b"]), -ends, ends) - d)
             if len(f["radii"]):
                 out.append(point_segment_distance(f["centres"], p1a, p2a) - f["radii"] - d)
@@ -239,7 +240,8 @@ class Refiner:
             near = ca + r * (foot - ca) / np.maximum(reach, 1e-300)[:, None]
             inner = np.where(on_arc(near) & (reach >= r), reach - r, np.inf)
             cut = (reach < r) & _edge_cuts_arc(ca, r, a, b, on_arc)
-            edge = np.minimum(np.minimum(point_segment_distance(ends[0], a, b), point_segment_distance(ends[1], a, b)), inner)
+            edge = np.minimum(np.minimum(point_segment_distance(ends[0], a, b),
+                                         point_segment_distance(ends[1], a, b)), inner)
             out.append(np.where(cut, -edge, edge) - d)
         if len(f["radii"]):
             out.append(to_arc(f["centres"]) - f["radii"] - d)
@@ -277,7 +279,8 @@ class Refiner:
         xp = np.array(x, dtype=float)
         for j, i in enumerate(self.owner):
             a, b = max(i - 2, 0), min(i + 2, n - 1)
-            keys = [k for k in rows if (k[0] == "line" and i - 1 <= k[1] <= i) or (k[0] == "arc" and i - 1 <= k[1] <= i + 1)]
+            keys = [k for k in rows
+                    if (k[0] == "line" and i - 1 <= k[1] <= i) or (k[0] == "arc" and i - 1 <= k[1] <= i + 1)]
             vals = []
             for step in (h, -h):
                 xp[j] = x[j] + step

@@ -34,10 +34,22 @@ from .graph import Circle, FreeArcs, TangentGraph, build_graph, free_arcs
 from .refine import Stop, refine_stops
 from .scene import Scene
 from .search import CostModel, SearchResult, Terminal, search
+from .speed import path_time
 from .tangents import TWO_PI
 from .tolerances import GEOMETRY_TOL
 
-__all__ = ["RouteParams", "as_stops", "chain_stops", "circle_terminals", "graph_for", "plan_path", "ring_layers"]
+__all__ = [
+    "RouteParams",
+    "RoutePlan",
+    "as_stops",
+    "best_route",
+    "chain_stops",
+    "circle_terminals",
+    "graph_for",
+    "plan_path",
+    "retime",
+    "ring_layers",
+]
 
 @dataclass(frozen=True, slots=True)
 class RouteParams:
@@ -313,9 +325,19 @@ def ring_layers(scene: Scene, points: list[Point], objective: str, params: Route
     return layers
 
 
-def plan_path(graph: TangentGraph, points: list[Point], objective: str, params: RouteParams | None = None, *,
-              bounded: bool = True) -> Path:
-    """Best path through ``points`` in order for ``objective`` (``"length"`` or ``"time"``).
+@dataclass(frozen=True, slots=True)
+class RoutePlan:
+    """The best route found: its cost (u or s), the refined path, and the
+    topology it refines (the route's stops, unrefined)."""
+
+    cost: float
+    path: Path
+    stops: tuple[Stop, ...]
+
+
+def best_route(graph: TangentGraph, points: list[Point], objective: str, params: RouteParams | None = None, *,
+               bounded: bool = True) -> RoutePlan:
+    """Best route through ``points`` in order for ``objective`` (``"length"`` or ``"time"``).
 
     ``bounded=False`` runs every leg search to the end instead of stopping
     them early and proving that enough (the same answer, slower; for tests).
@@ -329,15 +351,35 @@ def plan_path(graph: TangentGraph, points: list[Point], objective: str, params: 
     # A point repeated back to back is visited once: the robot is already there.
     points = [p for k, p in enumerate(points) if k == 0 or math.dist(p, points[k - 1]) > GEOMETRY_TOL]
     if len(points) == 1:
-        return Path((Line(points[0], points[0]),))
+        return RoutePlan(0.0, Path((Line(points[0], points[0]),)), ())
     layers = ring_layers(scene, points, objective, params)
     candidates = _topologies(graph, layers, cost, params.candidates, points, bounded=bounded)
     if not candidates:
         raise NoPathError()
-    best: tuple[float, Path] | None = None
+    best: RoutePlan | None = None
     for stops, _ in candidates:
-        c, p = refine_stops(graph, stops, cost, params.max_radius_gain, math.inf if best is None else best[0])
-        if best is None or c < best[0]:
-            best = (c, p)
+        c, p = refine_stops(graph, stops, cost, params.max_radius_gain, math.inf if best is None else best.cost)
+        if best is None or c < best.cost:
+            best = RoutePlan(c, p, tuple(stops))
     assert best is not None
-    return best[1]
+    return best
+
+
+def plan_path(graph: TangentGraph, points: list[Point], objective: str, params: RouteParams | None = None, *,
+              bounded: bool = True) -> Path:
+    """Best path through ``points`` in order for ``objective``: :func:`best_route`'s path."""
+    return best_route(graph, points, objective, params, bounded=bounded).path
+
+
+def retime(graph: TangentGraph, route: RoutePlan, params: RouteParams | None = None) -> RoutePlan:
+    """``route`` (a plan for another objective, e.g. the shortest route) with its
+    topology refined for the time objective: each corner's radius and set-back
+    and each waypoint circle start from ``route``'s unrefined placement. The
+    result is never slower than ``route``'s own path."""
+    params = params if params is not None else RouteParams()
+    cost = CostModel.for_scene(graph.scene, "time")
+    own = float(path_time(route.path, graph.scene.speed))
+    if len(route.stops) < 2:
+        return RoutePlan(own, route.path, route.stops)
+    c, p = refine_stops(graph, list(route.stops), cost, params.max_radius_gain, own)
+    return RoutePlan(c, p, route.stops) if c < own else RoutePlan(own, route.path, route.stops)

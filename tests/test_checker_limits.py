@@ -164,16 +164,18 @@ def _broken_planner(monkeypatch, gap: float) -> None:
     """Make the search return its path with the last segment moved ``gap`` u off the joint."""
     import arcpath.planner.plan as plan_module
 
-    original = plan_module.plan_path
+    from dataclasses import replace
 
-    def plan_path(*args, **kwargs):
-        path = original(*args, **kwargs)
-        *head, last = path.segments
+    original = plan_module.best_route
+
+    def best_route(*args, **kwargs):
+        plan = original(*args, **kwargs)
+        *head, last = plan.path.segments
         assert isinstance(last, Line)
         moved = Line((last.start[0], last.start[1] + gap), last.end)
-        return Path((*head, moved))
+        return replace(plan, path=Path((*head, moved)))
 
-    monkeypatch.setattr(plan_module, "plan_path", plan_path)
+    monkeypatch.setattr(plan_module, "best_route", best_route)
 
 
 def test_plan_route_refuses_a_path_the_checker_rejects(monkeypatch, seed):

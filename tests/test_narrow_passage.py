@@ -16,6 +16,7 @@ import math
 import numpy as np
 import pytest
 import shapely
+
 from arcpath.planner.checker import check_path
 from arcpath.planner.errors import NoPathError
 from arcpath.planner.generate import NarrowPassageParams, narrow_passage_scene

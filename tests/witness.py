@@ -23,6 +23,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+
 from arcpath.planner.checker import check_path
 from arcpath.planner.errors import NoPathError
 from arcpath.planner.geometry import Path, Point
