@@ -159,7 +159,7 @@ class Planner:
         if len(points) < 2:
             raise UnsupportedError("a route needs at least two points")
         labels = tuple(labels) if labels is not None else tuple(f"{p[0]:g},{p[1]:g}" for p in points)
-        path, aco, topology = self._search(points, objective, method, aco_params)
+        path, aco, topology = self._search(points, labels, objective, method, aco_params)
         time = path_time(path, self.scene.speed)
         result = PlanResult(self.scene, labels, points, objective, path, path.length, time, aco, topology)
         if check:
@@ -167,7 +167,8 @@ class Planner:
         return result
 
     def _search(
-        self, points: tuple[Point, ...], objective: str, method: str, aco_params: AcoParams | None
+        self, points: tuple[Point, ...], labels: tuple[str, ...], objective: str, method: str,
+        aco_params: AcoParams | None,
     ) -> tuple[Path, AcoResult | None, str | None]:
         aco = None
         if method == "aco":
@@ -177,7 +178,7 @@ class Planner:
                             self.params)
             return aco.path, aco, None
         graph = self.graph_for(objective, points)
-        best = best_route(graph, list(points), objective, self.params)
+        best = best_route(graph, list(points), objective, self.params, labels=labels)
         if objective != "time":
             return best.path, None, None
         # The time search offers a few radii per corner; the shortest route,

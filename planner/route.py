@@ -24,6 +24,7 @@ speed against length.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -336,26 +337,32 @@ class RoutePlan:
 
 
 def best_route(graph: TangentGraph, points: list[Point], objective: str, params: RouteParams | None = None, *,
-               bounded: bool = True) -> RoutePlan:
+               bounded: bool = True, labels: Sequence[str] | None = None) -> RoutePlan:
     """Best route through ``points`` in order for ``objective`` (``"length"`` or ``"time"``).
 
     ``bounded=False`` runs every leg search to the end instead of stopping
     them early and proving that enough (the same answer, slower; for tests).
+    ``labels`` name the points in a :class:`NoPathError` (default: their coordinates).
 
-    Raises :class:`NoPathError` if some leg cannot be driven.
+    Raises :class:`NoPathError` if no route is found: "no collision-free path"
+    with the leg and the reason where the grown obstacles provably cut a leg
+    (:func:`planner.diagnose.explain_no_path`), else "no path found" with the
+    leg and what was searched.
     """
     params = params if params is not None else RouteParams()
     scene = graph.scene
     cost = CostModel.for_scene(scene, objective)
     points = [(float(p[0]), float(p[1])) for p in points]
+    names = list(labels) if labels is not None else [f"{p[0]:g},{p[1]:g}" for p in points]
     # A point repeated back to back is visited once: the robot is already there.
-    points = [p for k, p in enumerate(points) if k == 0 or math.dist(p, points[k - 1]) > GEOMETRY_TOL]
+    keep = [k for k, p in enumerate(points) if k == 0 or math.dist(p, points[k - 1]) > GEOMETRY_TOL]
+    points, names = [points[k] for k in keep], [names[k] for k in keep]
     if len(points) == 1:
         return RoutePlan(0.0, Path((Line(points[0], points[0]),)), ())
     layers = ring_layers(scene, points, objective, params)
     candidates = _topologies(graph, layers, cost, params.candidates, points, bounded=bounded)
     if not candidates:
-        raise NoPathError()
+        raise _no_route(graph, points, names, objective, params)
     best: RoutePlan | None = None
     for stops, _ in candidates:
         c, p = refine_stops(graph, stops, cost, params.max_radius_gain, math.inf if best is None else best.cost)
@@ -363,6 +370,26 @@ def best_route(graph: TangentGraph, points: list[Point], objective: str, params:
             best = RoutePlan(c, p, tuple(stops))
     assert best is not None
     return best
+
+
+def _no_route(graph: TangentGraph, points: list[Point], names: list[str], objective: str,
+              params: RouteParams) -> NoPathError:
+    """The error for a route the search found nothing for, naming the leg."""
+    from .diagnose import explain_no_path
+
+    scene = graph.scene
+
+    def leg_has_path(i: int) -> bool:
+        try:
+            best_route(graph, points[i : i + 2], objective, params, labels=names[i : i + 2])
+        except NoPathError:
+            return False
+        return True
+
+    turns = "any radius" if scene.min_turn_radius <= 0 else f"radius >= {scene.min_turn_radius:g}"
+    searched = (f"turns of {turns} on {len(graph.circles)} turning circles round corners and discs"
+                + (f" and {params.waypoint_angles} per waypoint" if len(points) > 2 else ""))
+    return explain_no_path(scene, points, names, leg_has_path, searched)
 
 
 def plan_path(graph: TangentGraph, points: list[Point], objective: str, params: RouteParams | None = None, *,
