@@ -11,7 +11,7 @@ from __future__ import annotations
 import importlib.resources
 import pathlib
 
-__all__ = ["SEED_SCENE_NAME", "bundled_scene_names", "bundled_scene_path", "bundled_tasks_path"]
+__all__ = ["SEED_SCENE_NAME", "bundled_fleet_path", "bundled_scene_names", "bundled_scene_path", "bundled_tasks_path"]
 
 #: The seed paper's floor (Guo, Shen & Zhu; CUMCM 2012 problem D).
 SEED_SCENE_NAME = "cumcm2012"
@@ -21,7 +21,7 @@ def bundled_scene_names() -> tuple[str, ...]:
     """Names (file stems) of the bundled scenes, sorted."""
     root = importlib.resources.files(__name__)
     return tuple(sorted(p.name.removesuffix(".toml") for p in root.iterdir() if p.name.endswith(".toml")
-                        and not p.name.endswith(".tasks.toml")))
+                        and not p.name.endswith((".tasks.toml", ".fleet.toml"))))
 
 
 def bundled_scene_path(name: str = SEED_SCENE_NAME) -> pathlib.Path:
@@ -45,6 +45,19 @@ def bundled_tasks_path(name: str = SEED_SCENE_NAME) -> pathlib.Path:
     KeyError : that scene ships no task list
     """
     path = importlib.resources.files(__name__) / f"{name}.tasks.toml"
+    if not path.is_file():
+        raise KeyError(name)
+    return pathlib.Path(str(path))
+
+
+def bundled_fleet_path(name: str = SEED_SCENE_NAME) -> pathlib.Path:
+    """The bundled fleet file ``<name>.fleet.toml`` (``arcpath fleet``; e.g. 8 AGVs on the seed floor).
+
+    Raises
+    ------
+    KeyError : no bundled fleet has that name
+    """
+    path = importlib.resources.files(__name__) / f"{name}.fleet.toml"
     if not path.is_file():
         raise KeyError(name)
     return pathlib.Path(str(path))
