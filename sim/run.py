@@ -34,7 +34,14 @@ from arcpath.planner.scene_io import check_robot_fits
 from arcpath.planner.profile import drive_profile
 from arcpath.planner.speed import path_time
 
-from .monitors import ClearanceMonitor, RolloverMonitor, StallMonitor, TrackingMonitor, invalid_state
+from .monitors import (
+    ClearanceMonitor,
+    ObstacleIndex,
+    RolloverMonitor,
+    StallMonitor,
+    TrackingMonitor,
+    invalid_state,
+)
 from .params import RobotParams, SimParams
 from .types import (
     END_GOAL,
@@ -434,6 +441,35 @@ def _finite_or_zero(v: float) -> float:
     return v if math.isfinite(v) else 0.0
 
 
+def _at_the_goal(scene: Scene, path: Path, robot: RobotParams, recorder: Recorder | None, wall: float) -> SimResult:
+    """The run of a zero-length path: the robot is at rest at its goal at t = 0."""
+    if recorder is not None:
+        recorder.log_static(scene, path, robot.radius, 0.0)
+    goal = Event(0.0, "goal", path.end, {"distance_to_end": 0.0})
+    if recorder is not None:
+        recorder.log_event(goal)
+    clearance, _ = ObstacleIndex(scene).distances(np.array([path.end[0]]), np.array([path.end[1]]))
+    return SimResult(
+        reached_goal=True,
+        time=0.0,
+        distance=0.0,
+        collisions=0,
+        rollovers=0,
+        overspeeds=0,
+        clearance_violations=0,
+        min_clearance=float(clearance[0]),
+        max_tracking_error=0.0,
+        steps=0,
+        wall_time=wall,
+        events=(goal,),
+        end_reason=END_GOAL,
+        end_detail="goal reached at t=0.000 s: the route starts at its goal",
+        planned_time=0.0,
+        drive_time=0.0,
+        trace=Trace.empty(),
+    )
+
+
 def simulate(
     scene: Scene,
     path: Path,
@@ -448,7 +484,9 @@ def simulate(
     Parameters
     ----------
     scene : obstacles, bounds, clearance and speed law
-    path : the planned path; the robot starts at rest at its start, facing along it
+    path : the planned path; the robot starts at rest at its start, facing along it.
+        A path of length 0 (a route that starts at its goal) is a run that
+        reaches the goal at t = 0 without a step
     robot : the robot; None means ``scene.robot``
     sim, pursuit : parameters of the run and of the controller
     recorder : optional; receives ``log_static`` once, ``log_steps`` per batch
@@ -467,6 +505,8 @@ def simulate(
     wall0 = _time.perf_counter()
     robot = scene.robot if robot is None else robot
     check_robot_fits(scene, robot=robot)
+    if path.segments and path.length <= 0.0:  # a route that starts at its goal: nothing to drive
+        return _at_the_goal(scene, path, robot, recorder, _time.perf_counter() - wall0)
     run = Run(scene, path, robot, sim, pursuit, recorder, progress)
     if recorder is not None:
         recorder.log_static(scene, path, robot.radius, run.planned_time)

@@ -370,7 +370,7 @@ def test_cli_exit_1_when_a_case_crashes(tmp_path, monkeypatch):
     [
         (["--workers", "0"], "0: must be >= 1"),
         (["--workers", "2", "--scheduler", "tcp://127.0.0.1:1"], "not allowed with argument"),
-        (["--out", "/nonexistent-dir/r.md"], "directory /nonexistent-dir does not exist"),
+        (["--out", "/dev/null/r.md"], "cannot create its directory: /dev/null is not a directory"),
     ],
 )
 def test_cli_bad_options_exit_2(case_dir, argv, message):

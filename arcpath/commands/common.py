@@ -18,6 +18,7 @@ __all__ = [
     "LARGE_SCENE_OBSTACLES",
     "add_scene_args",
     "load_scene_arg",
+    "make_parent",
     "output_path",
     "png_path",
     "positive_number",
@@ -47,17 +48,26 @@ def add_scene_args(p: argparse.ArgumentParser, *, route_required: bool = True, m
 
 def output_path(text: str) -> str:
     """``type=`` for an output file option: checked before any work, so a bad
-    name is a one-line usage error (exit 2): not a directory, in an existing
-    writable directory, and writable if it exists."""
+    name is a one-line usage error (exit 2): not a directory, writable if it
+    exists, and in a directory that is writable or, when it does not exist
+    yet, can be made in the nearest existing one (:func:`make_parent` makes
+    it when the file is written; ``--rrd`` does the same)."""
     path = FilePath(text)
     if path.is_dir():
         raise argparse.ArgumentTypeError(f"{text} is a directory")
-    parent = path.parent
-    if not parent.is_dir():
-        raise argparse.ArgumentTypeError(f"{text}: directory {parent} does not exist")
-    if not os.access(parent, os.W_OK) or (path.exists() and not os.access(path, os.W_OK)):
+    existing = path.parent
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    if not existing.is_dir():
+        raise argparse.ArgumentTypeError(f"{text}: cannot create its directory: {existing} is not a directory")
+    if not os.access(existing, os.W_OK) or (path.exists() and not os.access(path, os.W_OK)):
         raise argparse.ArgumentTypeError(f"{text}: not writable")
     return text
+
+
+def make_parent(path: str | os.PathLike) -> None:
+    """Make the directory an output file goes in, if it does not exist yet."""
+    FilePath(path).parent.mkdir(parents=True, exist_ok=True)
 
 
 def png_path(text: str) -> str:

@@ -9,7 +9,7 @@ from arcpath.planner.errors import UnsupportedError
 from arcpath.api import plan, resolve_points
 from arcpath.planner.plan import METHODS, Planner, PlanResult
 
-from .common import add_scene_args, load_scene_arg, png_path
+from .common import add_scene_args, load_scene_arg, make_parent, png_path
 
 __all__ = ["add_parser", "convergence_png", "format_table", "run"]
 
@@ -109,6 +109,7 @@ def run(args: argparse.Namespace) -> int:
     if args.plot:
         from arcpath.planner.plot import plot_convergence, plot_plans
 
+        make_parent(args.plot)
         plot_plans(scene, results, args.plot)
         figures.append(f"figure written to {args.plot}")
         for k, (result, aco) in enumerate(zip(results, colonies)):

@@ -7,6 +7,8 @@ import sys
 
 from arcpath.planner.errors import UnsupportedError
 
+from .common import make_parent, output_path
+
 __all__ = ["add_parser", "run"]
 
 
@@ -19,8 +21,16 @@ def add_parser(sub) -> None:
     r.add_argument("--size", type=float, help="side of the square floor (default grows with --obstacles)")
     r.add_argument("--clearance", type=float, default=10.0, help="clearance (default 10)")
     r.add_argument("--min-turn-radius", type=float, default=10.0, help="least turning radius (default 10)")
-    r.add_argument("--out", help="file to write (default: standard output)")
+    r.add_argument("--out", type=output_path, help="file to write (default: standard output)")
     p.set_defaults(run=run)
+
+
+def _count(made: int, asked: int) -> str:
+    """How many obstacles the scene holds, and why when it is not the number asked."""
+    if made == asked:
+        return f"{made} obstacles"
+    return (f"{made} obstacles of the {asked} asked ({asked - made} drawn as a self-touching or tiny polygon "
+            "and left out)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -29,16 +39,20 @@ def run(args: argparse.Namespace) -> int:
 
     try:
         params = RandomSceneParams(args.obstacles, args.seed, args.size, args.clearance, args.min_turn_radius)
-        text = scene_to_toml(random_scene(params))
+        scene = random_scene(params)
+        text = scene_to_toml(scene)
     except ValueError as err:
         raise UnsupportedError(str(err)) from None
     if args.out:
         try:
+            make_parent(args.out)
             with open(args.out, "w", encoding="utf-8") as fh:
                 fh.write(text)
         except OSError as err:
             raise UnsupportedError(f"cannot write {args.out}: {err.strerror}") from None
-        print(f"wrote {args.out}: {args.obstacles} obstacles, seed {args.seed}", file=sys.stderr)
+        print(f"wrote {args.out}: {_count(len(scene.obstacles), args.obstacles)}, seed {args.seed}", file=sys.stderr)
     else:
         sys.stdout.write(text)
+        if len(scene.obstacles) != args.obstacles:
+            print(f"arcpath scene: {_count(len(scene.obstacles), args.obstacles)}", file=sys.stderr)
     return 0

@@ -15,7 +15,7 @@ import sys
 
 from arcpath.planner.errors import EXIT_OK, EXIT_RUN_NOT_CLEAN
 
-from .common import add_scene_args, load_scene_arg, png_path, positive_number, resolve_route
+from .common import add_scene_args, load_scene_arg, make_parent, png_path, positive_number, resolve_route
 
 __all__ = ["DEFAULT_LOGS_DIR", "add_parser", "add_recording_args", "recording_path", "run", "sim_options"]
 
@@ -112,6 +112,7 @@ def run(args: argparse.Namespace) -> int:
     if args.plot:
         from arcpath.sim.plot import plot_run
 
+        make_parent(args.plot)
         plot_run(scene, task.plan.path, task.sim, args.plot)
     if args.json:
         print(json.dumps(task.to_json(), allow_nan=False))

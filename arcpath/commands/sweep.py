@@ -28,7 +28,7 @@ import time
 
 from arcpath.planner.errors import EXIT_BUG, EXIT_OK, EXIT_RUN_NOT_CLEAN
 
-from .common import output_path, whole_number
+from .common import make_parent, output_path, whole_number
 
 __all__ = ["add_parser", "run"]
 
@@ -69,6 +69,7 @@ def _write(path: str, text: str) -> None:
     from arcpath.planner.errors import UnsupportedError
 
     try:
+        make_parent(path)
         with open(path, "w", encoding="utf-8") as fh:
             fh.write(text)
     except OSError as err:
