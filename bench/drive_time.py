@@ -10,8 +10,11 @@ the same ratio against the paper's ``time`` (instant speed changes).
 
 The random floors are :func:`arcpath.planner.generate.random_scene` with
 fixed seeds (reproducible); "slow arcs" lower the clearance and the turning
-radius to 9 u, where ``v(9) = 0.65 u/s``; "short legs" drive from a floor's
-``O`` to a point 0.5-5 u away.
+radius to 9 u, where ``v(9) = 0.65 u/s``, and add hand-made paths with arcs
+down to ``v(8.5) = 0.25 u/s``; "short legs" drive from a floor's ``O`` to a
+point 0.5-5 u away. "crawl" (an arc at ``v(6) = 0.0083 u/s``, no goal) shows
+where the agreement ends: at a hundredth of a u/s a millimetre of tracking
+error is a tenth of a second.
 
 Run: ``.venv/bin/python bench/drive_time.py [--floors 4]``
 """
@@ -63,6 +66,27 @@ def tasks(floors: int):
         yield "short legs", floor, ("O", f"+{d}"), [(ox, oy), (ox + d * 0.6, oy + d * 0.8)], "length"
 
 
+#: Hand-made paths with very slow arcs (v(8.5) = 0.25 u/s, v(9) = 0.65 u/s, v(10) = 2.5 u/s) and, for
+#: information only (no goal), a crawl at v(6) = 0.0083 u/s.
+_SLOW_PATHS = {
+    "r8.5 arc": [("line", 2.0), ("arc", 8.5, 0.6), ("line", 2.0)],
+    "r9 S-bend": [("line", 3.0), ("arc", 9.0, 0.5), ("arc", 9.0, -0.5), ("line", 3.0)],
+    "r10 U-turn": [("line", 10.0), ("arc", 10.0, 3.14159), ("line", 10.0)],
+    "r10 S-bend": [("line", 10.0), ("arc", 10.0, 1.5), ("arc", 10.0, -1.5), ("line", 10.0)],
+    "r6 crawl": [("line", 0.5), ("arc", 6.0, 0.04), ("line", 0.5)],
+}
+
+
+def slow_paths():
+    """(group, scene, name, path) for the hand-made slow-arc paths on an empty floor."""
+    from arcpath.planner.scene import Scene
+    from tests.common import build_path
+
+    empty = Scene("empty", (-500.0, -500.0, 500.0, 500.0), 2.5, 0.0)
+    for name, pieces in _SLOW_PATHS.items():
+        yield ("crawl" if "crawl" in name else "slow arcs"), empty, name, build_path((0.0, 0.0), 0.3, pieces)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--floors", type=int, default=4, help="random floors per group (default 4)")
@@ -84,11 +108,19 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{group:10s} {scene.name:16s} {'-'.join(labels):12s} {objective:6s} {plan.time:9.3f} {dt:9.3f} "
               f"{run.time:9.3f} {100 * err:+10.3f}% {100 * (run.time / plan.time - 1):+9.2f}%  "
               f"{run.end_reason}{'' if run.clean else ' (not clean)'}")
+    for group, scene, name, path in slow_paths():
+        dt = drive_time(path, scene.speed, scene.robot)
+        run = simulate(scene, path)
+        err = run.time / dt - 1.0 if run.reached_goal else math.inf
+        worst[group] = max(worst.get(group, 0.0), abs(err))
+        print(f"{group:10s} {scene.name:16s} {name:12s} {'-':6s} {run.planned_time:9.3f} {dt:9.3f} "
+              f"{run.time:9.3f} {100 * err:+10.3f}% {100 * (run.time / run.planned_time - 1):+9.2f}%  "
+              f"{run.end_reason}{'' if run.clean else ' (not clean)'}")
     print()
     for group, w in worst.items():
-        goal = GOALS[group]
-        print(f"{group:10s} max |sim/drive_time - 1| = {100 * w:.3f} %  (goal {100 * goal:.1f} %: "
-              f"{'met' if w <= goal else 'NOT met'})")
+        goal = GOALS.get(group, math.nan)
+        verdict = "no goal" if math.isnan(goal) else f"goal {100 * goal:.1f} %: {'met' if w <= goal else 'NOT met'}"
+        print(f"{group:10s} max |sim/drive_time - 1| = {100 * w:.3f} %  ({verdict})")
     return 0
 
 

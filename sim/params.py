@@ -30,7 +30,7 @@ class SimParams:
         whole number of physics steps.
     time_limit : s, or None
         The run ends with a fault when the goal is not reached by then. None
-        means ``time_limit_factor * planned_time + time_limit_slack``.
+        means ``time_limit_factor * drive_time + time_limit_slack`` (the plan's drive time).
     time_limit_factor : dimensionless
     time_limit_slack : s
     max_cross_track : u

@@ -176,7 +176,11 @@ def check_batch(
     if trk.first_fault is not None:
         i = trk.first_fault
         stops.append(
-            (i, END_TRACKING, f"cross-track error {trk.error[i]:.3f} u above {sim.max_cross_track:g} u at t={t[i]:.3f} s")
+            (
+                i,
+                END_TRACKING,
+                f"cross-track error {trk.error[i]:.3f} u above {sim.max_cross_track:g} u at t={t[i]:.3f} s",
+            )
         )
     keep, stop = n, None
     if stops:
@@ -332,11 +336,8 @@ class Run:
         while self._contacts_done < len(contacts) and contacts[self._contacts_done].t <= t_last + 1e-12:
             c = contacts[self._contacts_done]
             self._contacts_done += 1
-            out.append(
-                Event(
-                    c.t, "collision", c.position, {"obstacle": c.obstacle, "contact_x": c.point[0], "contact_y": c.point[1]}
-                )
-            )
+            details = {"obstacle": c.obstacle, "contact_x": c.point[0], "contact_y": c.point[1]}
+            out.append(Event(c.t, "collision", c.position, details))
         return out
 
     def flush(self) -> bool:
