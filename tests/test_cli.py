@@ -292,8 +292,9 @@ def test_single_point_route(capsys):
     assert line == "arcpath plan: a route needs at least two points"
 
 
-@pytest.mark.parametrize("name", ["missing-dir/out.png", "out.txt", "out"])
+@pytest.mark.parametrize("name", ["a-file/out.png", "out.txt", "out"])
 def test_unusable_plot_file(capsys, tmp_path, name):
+    (tmp_path / "a-file").write_text("not a directory")  # a missing directory is made; one under a file cannot be
     target = tmp_path / name
     line = assert_one_line_error(*run_cli(capsys, "plan", "--route", "O", "A", "--plot", str(target)))
     assert line.startswith("arcpath plan: error: argument --plot: ")
