@@ -180,6 +180,12 @@ class DriveProfile:
         """Planned position (u) at time ``t`` (s): the start before it, the end after it."""
         return self.path.point_at(self.progress_at(t))
 
+    def pose_at(self, t: float) -> tuple[float, float, float]:
+        """Planned pose at time ``t`` (s): position (u) and heading (rad)."""
+        s = self.progress_at(t)
+        x, y = self.path.point_at(s)
+        return x, y, self.path.heading_at(s)
+
 
 def drive_profile(path: Path, law: SpeedLaw, robot: RobotParams) -> DriveProfile:
     """The exact time-optimal profile of ``path`` for ``robot`` under ``law``, rest to rest."""

@@ -157,3 +157,20 @@ def test_a_robot_that_stops_on_the_floor_corner_touches_no_wall():
     r = simulate(scene, path)
     assert r.clean and r.collisions == 0
     assert math.hypot(*r.events_of("goal")[0].position) <= 1e-3
+
+
+def test_the_sweep_drives_the_scene_robot_with_the_case_overrides_on_top(tmp_path):
+    from arcpath.sweep.cases import Case
+    from arcpath.sweep.rows import run_case
+
+    scene_file = _scene_file(tmp_path, "[robot]\nwheel_max_speed = 4.0\nradius = 1.5\n")
+    plain = run_case(Case(scene=scene_file, route=("O", "30,20")))
+    tuned = run_case(Case(scene=scene_file, route=("O", "30,20"), robot={"wheel_max_accel": 5.0}))
+    scene = seed_scene()
+    path = Planner(scene).plan([scene.point("O"), (30.0, 20.0)]).path
+    assert plain["status"] == tuned["status"] == "ok" and plain["clean"] and tuned["clean"]
+    assert plain["drive_time"] == pytest.approx(drive_time(path, SpeedLaw(), RobotParams(wheel_max_speed=4.0)))
+    assert tuned["drive_time"] == pytest.approx(
+        drive_time(path, SpeedLaw(), RobotParams(wheel_max_speed=4.0, wheel_max_accel=5.0)))
+    for row in (plain, tuned):
+        assert abs(row["sim_time"] / row["drive_time"] - 1.0) <= GOAL

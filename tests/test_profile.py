@@ -121,6 +121,7 @@ def test_time_and_position_queries_invert_each_other():
         assert prof.speed_at_time(t) == pytest.approx(prof.speed_at(float(s)), abs=1e-6) or s in (0.0, path.length)
         x, y = prof.point_at(t)
         assert (x, y) == pytest.approx(path.point_at(prof.progress_at(t)))
+        assert prof.pose_at(t) == pytest.approx((x, y, path.heading_at(prof.progress_at(t))))
     assert prof.point_at(-1.0) == path.start and prof.point_at(prof.time + 1.0) == pytest.approx(path.end)
     assert prof.time_at(path.length) == prof.time and prof.progress_at(prof.time) == path.length
     # v = ds/dt: the speed is the slope of progress over time.
