@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import bisect
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from .geometry import Arc, Path, Point
 from .robot import RobotParams
@@ -137,15 +137,20 @@ class DriveProfile:
     pieces: tuple[ProfilePiece, ...]
     length: float
     time: float
+    _s_starts: tuple[float, ...] = field(init=False, repr=False, compare=False)
+    _t_starts: tuple[float, ...] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        # Where each piece begins, for the bisections (a query costs O(log n), not O(n)).
+        object.__setattr__(self, "_s_starts", tuple(p.s0 for p in self.pieces))
+        object.__setattr__(self, "_t_starts", tuple(p.t0 for p in self.pieces))
 
     def _piece_at_s(self, s: float) -> ProfilePiece:
-        starts = [p.s0 for p in self.pieces]
-        i = max(bisect.bisect_right(starts, s) - 1, 0)
+        i = max(bisect.bisect_right(self._s_starts, s) - 1, 0)
         return self.pieces[min(i, len(self.pieces) - 1)]
 
     def _piece_at_t(self, t: float) -> ProfilePiece:
-        starts = [p.t0 for p in self.pieces]
-        i = max(bisect.bisect_right(starts, t) - 1, 0)
+        i = max(bisect.bisect_right(self._t_starts, t) - 1, 0)
         return self.pieces[min(i, len(self.pieces) - 1)]
 
     def speed_at(self, s: float) -> float:
