@@ -175,7 +175,7 @@ def segments_clear(obs: _Obstacles, scene: Scene, p1: np.ndarray, p2: np.ndarray
     for piece in _END_PIECES if scene.clearance > CLEARANCE_TOL else ():
         cut = piece * piece_scale
         long = idx[length[idx] > 2 * cut]
-        if len(long) < 64:
+        if len(long) == 0:
             break
         head = _pieces_clear(obs, scene, p1[long], p1[long] + unit[long] * cut)
         tail = _pieces_clear(obs, scene, p2[long] - unit[long] * cut, p2[long])

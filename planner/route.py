@@ -30,14 +30,14 @@ import numpy as np
 
 from .errors import NoPathError
 from .geometry import Line, Path, Point
-from .graph import Circle, FreeArcs, TangentGraph, build_graph, free_arcs
+from .graph import Circle, FreeArcs, TangentGraph, TangentTable, build_graph, free_arcs
 from .refine import Stop, refine_stops
 from .scene import Scene
 from .search import CostModel, SearchResult, Terminal, search
 from .tangents import TWO_PI
 from .tolerances import GEOMETRY_TOL
 
-__all__ = ["RouteParams", "as_stops", "chain_stops", "circle_terminals", "graph_for", "plan_path", "ring_layers"]
+__all__ = ["RouteParams", "as_stops", "chain_pairs", "chain_stops", "circle_terminals", "graph_for", "plan_path", "ring_layers"]
 
 @dataclass(frozen=True, slots=True)
 class RouteParams:
@@ -113,8 +113,11 @@ def circle_terminals(circles: list[Circle], flip: bool = False) -> list[Terminal
 
 def chain_stops(res: SearchResult, ti: int, n_static: int) -> list[tuple[Circle, float]]:
     """Circles and orientations of the best path into target ``ti``, source and target included."""
-    chain = res.chains[ti]
-    t, circles = res.tangents, res.circles
+    return chain_pairs(res.chains[ti], res.tangents, res.circles)
+
+
+def chain_pairs(chain: list[int], t: TangentTable, circles: list[Circle]) -> list[tuple[Circle, float]]:
+    """Circles and orientations along a chain of tangents, the first circle left and each joined."""
     first = chain[0]
     out = [(circles[int(t.frm[first])], float(t.s_from[first]))]
     out += [(circles[int(t.to[e])], float(t.s_to[e])) for e in chain]
@@ -145,12 +148,15 @@ def _feasible(terminals: list[Terminal], free: list[FreeArcs]) -> list[int]:
 
 
 def _leg(graph: TangentGraph, extra: list[Circle], free: list[FreeArcs], sources: list[Terminal],
-         targets: list[Terminal], cost: CostModel, cutoff: float, slack: float, **kw) -> SearchResult:
-    """:func:`search` on the targets that can be reached at all, its result
-    given for every target (inf for the others)."""
-    ok = _feasible(targets, free)
+         targets: list[Terminal], cost: CostModel, cutoff: float, slack: float, *, stop_at_first: bool = False,
+         stop_when=None) -> SearchResult:
+    """:func:`search` on the targets that can be reached at all (feasible,
+    and not priced at inf), its result given for every target (inf for the
+    others); ``stop_when`` gets every target's index."""
+    ok = [i for i in _feasible(targets, free) if math.isfinite(targets[i].cost)]
+    when = None if stop_when is None else (lambda ti, chain, q: stop_when(ok[ti], chain, q))
     res = search(graph, extra, sources, [targets[i] for i in ok], cost, cutoff=cutoff, slack=slack,
-                 extra_free=free, **kw)
+                 extra_free=free, stop_at_first=stop_at_first, stop_when=when)
     if len(ok) == len(targets):
         return res
     full = np.full(len(targets), np.inf)
@@ -175,16 +181,17 @@ def _topologies(graph: TangentGraph, layers: list[list[Circle]], cost: CostModel
     search from the goal, backwards, prices the last leg from each of its
     candidates, so every candidate gets its best complete route.
 
-    With ``bounded`` the searches stop early and are then proved enough. Each
-    runs until its targets are settled or its keys pass the cheapest settled
-    target by a slack; :attr:`SearchResult.frontier` bounds what every
-    unsettled target would cost. With ``T`` the cost of the ``k``-th distinct
-    topology found, a route through an unsettled candidate of leg ``i`` costs
-    at least ``frontier_i`` plus the straight-line bound of the rest, and if
-    that exceeds ``T`` it could not have been among the ``k`` best. A leg
-    where it does not is searched again (with the later legs, whose sources
-    it feeds) up to the cutoff the bound asks for, which also settles every
-    candidate that matters: the answer is the exhaustive one.
+    With ``bounded`` the searches stop early and are then proved enough. The
+    backward search adds to each candidate what the forward searches found it
+    costs, so candidates settle in order of their whole route's cost, and it
+    stops once ``k`` distinct topologies are settled, at ``T``, the ``k``-th's
+    cost. A forward leg search runs until a slack past its first target;
+    :attr:`SearchResult.frontier` bounds what each unsettled target would cost,
+    and a route through one costs at least that plus the straight-line bound
+    of the rest: if that exceeds ``T`` it could not have been among the ``k``
+    best. A leg where it does not is searched again (with the later legs,
+    whose sources it feeds) up to the cutoff the bound asks for. The answer
+    is the exhaustive one (``bounded=False``, tested against it).
     """
     n_static = len(graph.circles)
     scene = graph.scene
@@ -194,10 +201,9 @@ def _topologies(graph: TangentGraph, layers: list[list[Circle]], cost: CostModel
     last, goal = layers[-2], layers[-1]
     back_targets = [replace(t, circle=t.circle + len(goal)) for t in circle_terminals(last, flip=True)]
     single = len(back_targets) == 1
-    cutoffs = [math.inf if not bounded else -1.0] * (n_legs + 1)  # -1: slack mode
+    cutoffs = [math.inf if not bounded else -1.0] * n_legs  # -1: slack mode
     legs: list = [None] * n_legs
-    back = None
-    redo_from, redo_back = 0, True
+    redo_from = 0
     for _ in range(3):
         prev = None if redo_from == 0 else legs[redo_from - 1][0].cost
         for i in range(redo_from, n_legs):
@@ -212,46 +218,56 @@ def _topologies(graph: TangentGraph, layers: list[list[Circle]], cost: CostModel
             legs[i] = (res, keep)
             prev = res.cost
         prev = legs[-1][0].cost if n_legs else None
-        if redo_back:
+        if not bounded or single or prev is None:
             back = _leg(graph, goal + last, frees[-1] + frees[-2], circle_terminals(goal), back_targets, cost,
-                        *_cut(cutoffs[-1], math.dist(points[-2], points[-1]), cost, scene),
-                        stop_at_first=single)
-        assert back is not None
-        total = back.cost if prev is None else prev + back.cost
-        out = _select(legs, back, total, k, n_static)
-        if not bounded or single:
-            return out
+                        math.inf, math.inf, stop_at_first=single)
+            total = back.cost if prev is None else prev + back.cost
+            return _select(legs, back, total, k, n_static)
+        priced = [replace(t, cost=float(c)) for t, c in zip(back_targets, prev)]
+        back = _leg(graph, goal + last, frees[-1] + frees[-2], circle_terminals(goal), priced, cost,
+                    math.inf, math.inf, stop_when=_distinct(k, legs, len(goal), n_static))
+        out = _select(legs, back, back.cost, k, n_static)
         T = out[-1][1] if len(out) >= k else math.inf
-        margin = 1e-9 * max(1.0, abs(T))
-        # Lower bounds on what the rest of a route costs past each layer: the
-        # back search prices the last leg (its cheapest candidate, or its
-        # frontier), straight lines the legs between.
-        back_lb = _least(back)
-        fwd_lb = _least(legs[-1][0])
-        beyond = [rest[i + 1] - rest[-2] + back_lb for i in range(n_legs)]
-        bad = [i for i in range(n_legs) if not _beyond(legs[i][0].frontier + beyond[i], T)]
-        redo_from = bad[0] if bad else n_legs
-        redo_back = not _beyond(back.frontier + fwd_lb, T)
-        if not bad and not redo_back:
+        bad = [i for i in range(n_legs) if not _beyond(legs[i][0].frontier + rest[i + 1], T)]
+        if not bad:
             return out
+        redo_from = bad[0]
+        margin = 1e-9 * max(1.0, abs(T))
         for i in range(redo_from, n_legs):
-            cutoffs[i] = T - beyond[i] + margin
-        if redo_back:
-            cutoffs[-1] = T - fwd_lb + margin
+            cutoffs[i] = T - rest[i + 1] + margin
     raise AssertionError("the bounded tour search did not settle")  # cutoffs from T always verify
+
+
+def _distinct(k: int, legs: list, n_goal: int, n_static: int):
+    """A ``stop_when`` for the backward search: true once ``k`` distinct
+    topologies are among the candidates it has settled."""
+    seen: set[tuple] = set()
+
+    def stop(ti: int, chain: list[int], q) -> bool:
+        rev = chain_pairs(chain, q.tangents, q.circles)
+        seen.add(_signature(as_stops(_forward(legs, rev, ti, n_static))))
+        return len(seen) >= k
+
+    return stop
+
+
+def _forward(legs: list, rev: list[tuple[Circle, float]], ti: int, n_static: int) -> list[tuple[Circle, float]]:
+    """The whole route's (circle, orientation) pairs: the forward legs' best
+    chains into last-layer candidate ``ti``, then ``rev``, the backward
+    search's chain from the goal to it, turned round."""
+    pairs = [(c, -o) for c, o in reversed(rev)]
+    j = ti
+    for res, keep in reversed(legs):
+        fwd = chain_stops(res, j, n_static)
+        pairs = fwd[:-1] + pairs
+        j = keep[int(res.source[j])]
+    return pairs
 
 
 def _beyond(bound: float, T: float) -> bool:
     """Whether routes that cost at least ``bound`` cannot matter beside ``T``
     (an exhaustive search, bound inf, never leaves one out)."""
     return bound == math.inf or bound > T
-
-
-def _least(res: SearchResult) -> float:
-    """A lower bound on the cost of every target of a search: the cheapest
-    settled one, or the frontier past which the others lie."""
-    found = res.cost[np.isfinite(res.cost)]
-    return float(min(found.min(initial=math.inf), res.frontier))
 
 
 def _cut(cutoff: float, length: float, cost: CostModel, scene: Scene) -> tuple[float, float]:
@@ -271,14 +287,7 @@ def _select(legs: list, back: SearchResult, total: np.ndarray, k: int, n_static:
     for ti in np.argsort(total, kind="stable"):
         if not np.isfinite(total[ti]) or len(out) >= k:
             break
-        rev = chain_stops(back, int(ti), n_static)
-        pairs = [(c, -o) for c, o in reversed(rev)]
-        j = int(ti)
-        for res, keep in reversed(legs):
-            fwd = chain_stops(res, j, n_static)
-            pairs = fwd[:-1] + pairs
-            j = keep[int(res.source[j])]
-        stops = as_stops(pairs)
+        stops = as_stops(_forward(legs, chain_stops(back, int(ti), n_static), int(ti), n_static))
         sig = _signature(stops)
         if sig not in seen:
             seen.add(sig)

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import heapq
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -237,6 +238,7 @@ class QueryGraph:
         self.free = _QueryFree(graph.free, list(extra_free))
         self._store = _TangentStore()
         self._groups: dict[int, np.ndarray] = {}
+        self._window: tuple[np.ndarray, float] | None = None
         if graph.lazy:
             centres, radii, aid = _static_arrays(graph)
             self.radii = np.concatenate([radii, [c.radius for c in extra]])
@@ -318,10 +320,38 @@ class QueryGraph:
         n = len(k)
         return TangentTable(np.full(n, j), k, np.full(n, o), s2, p1, p2, L, a1, a2)
 
-    def _expand(self, j: int, o: float) -> np.ndarray:
+    def set_window(self, goal_dist: np.ndarray, limit: float) -> None:
+        """Expand only toward circles that a path under ``limit`` can use.
+
+        ``goal_dist`` is each circle's distance (u) from the nearest target
+        point. A tangent from circle ``j`` to ``k`` reached at cost ``g``
+        costs at least ``g + lower_bound(|c_j c_k| - r_j - r_k + goal_dist_k
+        - r_k)`` by the time it reaches a target, so circles past ``limit``
+        are left out (:meth:`candidates` with ``g_low``). Call before the search
+        expands anything; the limit may only shrink afterwards.
+        """
+        self._window = (goal_dist, limit)
+
+    def _in_window(self, j: int, g_low: float) -> np.ndarray | None:
+        """The static circles a window lets circle ``j`` (left at cost ``g_low`` or more) reach, or None: all."""
+        if self._window is None or not math.isfinite(g_low):
+            return None
+        goal_dist, limit = self._window
+        c, r = self._centres[: self.n_static], self.radii[: self.n_static]
+        reach = np.hypot(c[:, 0] - self._centres[j, 0], c[:, 1] - self._centres[j, 1]) - self.radii[j] - r
+        bound = np.maximum(reach, 0.0) + np.maximum(goal_dist[: self.n_static] - r, 0.0)
+        return np.flatnonzero(g_low + np.asarray(self.cost.lower_bound(bound)) <= limit)
+
+    def _expand(self, j: int, o: float, g_low: float = -math.inf) -> np.ndarray:
         blocks, status, sid = [], [], []
         cache = self.graph.cache
-        if j < self.n_static:
+        window = self._in_window(j, g_low) if (j, o) not in cache.expanded else None
+        if window is not None:
+            block = self._tangents_to(j, o, window)
+            blocks.append(block)
+            status.append(np.zeros(len(block.length), dtype=np.int8))
+            sid.append(np.full(len(block.length), -1))
+        elif j < self.n_static:
             key = (j, o)
             if key not in cache.expanded:
                 block = self._tangents_to(j, o, self._static_targets)
@@ -343,10 +373,10 @@ class QueryGraph:
             sid.append(np.full(len(block.length), -1))
         return self._store.append(concat_tangents(blocks), np.concatenate(status), np.concatenate(sid))
 
-    def _departures(self, circle: int, o: float) -> np.ndarray | None:
+    def _departures(self, circle: int, o: float, g_low: float = -math.inf) -> np.ndarray | None:
         key = int(circle * 2 + (o > 0))
         if key not in self._groups and self.graph.lazy:
-            self._groups[key] = self._expand(circle, o)
+            self._groups[key] = self._expand(circle, o, g_low)
         return self._groups.get(key)
 
     def validate(self, edges: np.ndarray) -> np.ndarray:
@@ -376,13 +406,15 @@ class QueryGraph:
 
     # -- adjacency ---------------------------------------------------------
 
-    def candidates(self, circle: int, orient: float, angle: float | None):
+    def candidates(self, circle: int, orient: float, angle: float | None, g_low: float = -math.inf):
         """Tangents that may leave ``circle`` (global index) driven in
         ``orient``, having arrived at ``angle`` (None: anywhere on a point),
         their clearance not necessarily tested: the tangents and the cost of
-        the arc to each plus the tangent itself."""
+        the arc to each plus the tangent itself. ``g_low`` bounds from below
+        the cost at which any search state leaves this circle (for the window,
+        :meth:`set_window`)."""
         o = self.orient_of(circle, orient)
-        deps = self._departures(circle, o)
+        deps = self._departures(circle, o, g_low)
         if deps is None or len(deps) == 0:
             return np.empty(0, dtype=int), np.empty(0)
         length = self._store.column("length")[deps]
@@ -400,12 +432,12 @@ class QueryGraph:
         ok = self.validate(deps)
         return deps[ok], step[ok]
 
-    def successor_candidates(self, e: int):
+    def successor_candidates(self, e: int, g_low: float = -math.inf):
         """:meth:`candidates` after tangent ``e``, on the circle it joins. Route circles have none."""
         j = int(self._store.column("to")[e])
         if j >= self.n_static:
             return np.empty(0, dtype=int), np.empty(0)
-        return self.candidates(j, float(self._store.column("s_to")[e]), float(self._store.column("a2")[e]))
+        return self.candidates(j, float(self._store.column("s_to")[e]), float(self._store.column("a2")[e]), g_low)
 
     def successors(self, e: int):
         """Tangents that can follow tangent ``e`` on the circle it joins, and the
@@ -429,6 +461,37 @@ class QueryGraph:
         return float(self.cost.arc(self.radii[c], sweep[0])) if ok[0] else math.inf
 
 
+def _chain(parent: dict[int, int], e: int) -> list[int]:
+    """The tangents of the best path ending with tangent ``e``, first to last."""
+    chain = []
+    while e >= 0:
+        chain.append(e)
+        e = parent[e]
+    return chain[::-1]
+
+
+def _dominated(q: QueryGraph, j: int, orient: float, angle: float, cost_in: float,
+               earlier: list[tuple[float, float]]) -> bool:
+    """Whether arriving on circle ``j`` (driven in ``orient``) at ``angle``
+    (rad) for ``cost_in`` is no better than an earlier arrival driven on
+    along the circle to ``angle``: then every way on from here is at least as
+    cheap from there (the sweeps add up on one free interval), and this
+    arrival need not be checked or expanded."""
+    r = float(q.radii[j])
+    free = q.free[j]
+    for a, c in earlier:
+        if r == 0:
+            if c <= cost_in:
+                return True
+            continue
+        if c > cost_in:
+            continue
+        ok, sweep = arc_ok(free, np.array([a]), np.array([angle]), orient)
+        if ok[0] and c + q.cost.arc_scalar(r, float(sweep[0])) <= cost_in:
+            return True
+    return False
+
+
 def _terminal_points(q: QueryGraph, targets: list[Terminal]) -> np.ndarray:
     """Where each target's path ends (u): the point, or the target's angle on its circle."""
     out = []
@@ -444,7 +507,7 @@ def _terminal_points(q: QueryGraph, targets: list[Terminal]) -> np.ndarray:
 #: With more distinct target points than this, the search runs without a heuristic.
 _MAX_HEURISTIC_POINTS = 16
 #: First and largest number of a bundle's candidate tangents tested for clearance at once.
-_FIRST_BATCH, _LAST_BATCH = 8, 4096
+_FIRST_BATCH, _LAST_BATCH = 16, 1024
 
 
 def search(
@@ -458,15 +521,19 @@ def search(
     cutoff: float = math.inf,
     slack: float = math.inf,
     extra_free: list[FreeArcs] | None = None,
+    stop_when: Callable[[int, list[int], QueryGraph], bool] | None = None,
 ) -> SearchResult:
     """Cheapest paths from any source to every target (multi-source A*).
 
     ``extra`` are the route circles (points or waypoint circles) that
-    ``sources`` and ``targets`` index. The heuristic is the straight-line
+    ``sources`` and ``targets`` index; a target's ``cost`` is added to what
+    reaching it costs (so targets settle in order of the sum). The heuristic is the straight-line
     bound to the nearest target's end point (consistent, so the targets
     settle in order of cost) and the search runs until every target is
     settled, the first with ``stop_at_first``, or the keys pass ``cutoff``
-    (or the first settled target's cost plus ``slack``): then
+    (or the first settled target's cost plus ``slack``, or the cost of the
+    target settled when ``stop_when(target, chain, query_graph)`` first
+    says so): then
     :attr:`SearchResult.frontier` bounds from below the cost of every target
     left unsettled (inf when every target settled or none can be reached).
 
@@ -474,7 +541,43 @@ def search(
     has one entry in the heap at a time; a candidate's clearance is tested
     when it reaches the top (with the next few of its bundle, in a batch
     that doubles), so the many candidates that never do cost no test.
+
+    On a lazy graph a search whose keys are bounded (a finite ``cutoff``; or
+    a first-target or slack search, which starts with a guessed limit a
+    little above the straight-line bound and searches again with a wider one
+    until it has its first target) only expands toward the circles that a
+    path under the limit can use (:meth:`QueryGraph.set_window`), so a
+    circle's expansion costs what lies in the search's ellipse, not the
+    whole floor.
     """
+    fired = []
+
+    def when(ti: int, chain: list[int], q: QueryGraph) -> bool:
+        stop = stop_when is not None and stop_when(ti, chain, q)
+        fired.append(stop)
+        return stop
+
+    args = (graph, extra, sources, targets, cost, stop_at_first, cutoff, slack, extra_free,
+            when if stop_when is not None else None)
+    if not graph.lazy or math.isfinite(cutoff) or not (stop_at_first or math.isfinite(slack) or stop_when):
+        return _search(*args, None)
+    turn = max(graph.scene.clearance, graph.scene.min_turn_radius, 1.0)
+    widen = 0.01
+    while True:
+        fired.clear()
+        res = _search(*args, (widen, float(cost.lower_bound(10 * turn))))
+        if (any(fired) or stop_when is None) and np.isfinite(res.cost).any():
+            return res
+        if widen > 1.0:  # a maze: search without a limit
+            return _search(*args, None)
+        widen *= 4
+
+
+def _search(graph: TangentGraph, extra: list[Circle], sources: list[Terminal], targets: list[Terminal],
+            cost: CostModel, stop_at_first: bool, cutoff: float, slack: float, extra_free: list[FreeArcs] | None,
+            stop_when, guess: tuple[float, float] | None) -> SearchResult:
+    """One run of :func:`search`; ``guess`` = (fraction, extra cost): start
+    with the limit ``f0 * (1 + fraction) + extra`` over the cheapest initial key ``f0``."""
     q = QueryGraph(graph, extra, [s.circle for s in sources], [t.circle for t in targets], cost, extra_free)
     n_static = q.n_static
     targets_at: dict[int, list[int]] = {}
@@ -482,6 +585,8 @@ def search(
         targets_at.setdefault(n_static + tg.circle, []).append(ti)
     goals = _terminal_points(q, targets) if targets else np.empty((0, 2))
     use_h = 0 < len(goals) <= _MAX_HEURISTIC_POINTS
+    # What every target adds on top (its price): a constant the heuristic may carry.
+    h_add = min((t.cost for t in targets), default=0.0) if use_h else 0.0
 
     def h(edges: np.ndarray) -> np.ndarray:
         if not use_h:
@@ -490,7 +595,7 @@ def search(
         d = np.full(len(edges), np.inf)
         for gx, gy in goals:
             d = np.minimum(d, np.hypot(p2[:, 0] - gx, p2[:, 1] - gy))
-        return np.asarray(cost.lower_bound(d), dtype=float)
+        return np.asarray(cost.lower_bound(d), dtype=float) + h_add
 
     done = np.zeros(1024, dtype=bool)
     best = np.full(1024, np.inf)  # cheapest cost pushed so far, per tangent
@@ -533,8 +638,24 @@ def search(
         batch.append(_FIRST_BATCH)
         heapq.heappush(heap, (float(f[order[0]]), float(g[order[0]]), b, 0))
 
+    goal_dist = None
+    if graph.lazy and use_h:
+        goal_dist = np.full(len(q.circles), np.inf)
+        centres = q._centres
+        for gx, gy in goals:
+            goal_dist = np.minimum(goal_dist, np.hypot(centres[:, 0] - gx, centres[:, 1] - gy))
+    if goal_dist is not None and (guess is not None or math.isfinite(limit)):
+        if guess is not None:
+            f0 = min(src.cost + float(cost.lower_bound(max(goal_dist[n_static + src.circle]
+                                                           - q.radii[n_static + src.circle], 0.0)))
+                     for src in sources) if sources else 0.0
+            f0 += min((t.cost for t in targets), default=0.0)
+            limit = min(limit, f0 * (1 + guess[0]) + guess[1] + (slack if math.isfinite(slack) else 0.0))
+        q.set_window(goal_dist, limit - h_add)
+        pruned = True  # circles out of the window cost more than the limit
+
     for si, src in enumerate(sources):
-        deps, step = q.candidates(n_static + src.circle, src.orient, src.angle)
+        deps, step = q.candidates(n_static + src.circle, src.orient, src.angle, src.cost)
         push(deps, src.cost + step, -1, si)
 
     final = np.full(len(targets), np.inf)
@@ -542,6 +663,8 @@ def search(
     settled = 0
     is_settled = np.zeros(len(targets), dtype=bool)
     frontier = math.inf
+    # Per static circle and orientation, where settled tangents arrived and at what cost.
+    arrivals: dict[tuple[int, float], list[tuple[float, float]]] = {}
     while heap:
         key, c_now, b, pos = heapq.heappop(heap)
         if key > limit:  # every state under the limit is settled
@@ -559,6 +682,8 @@ def search(
                     break
                 if settled == 1:
                     limit = min(limit, c_now + slack)
+                if stop_when is not None and stop_when(ti, _chain(parent, int(final_edge[ti])), q):
+                    limit = min(limit, key)
             continue
         edges, gs, fs, via, src_i = bundles[b]
         if pos + 1 < len(edges):
@@ -566,6 +691,12 @@ def search(
         e = int(edges[pos])
         if done[e] or c_now > best[e]:
             continue
+        j = int(q.column("to")[e])
+        if j < n_static:
+            here = (j, float(q.column("s_to")[e]))
+            a_in = float(q.column("a2")[e])
+            if here in arrivals and _dominated(q, j, here[1], a_in, c_now, arrivals[here]):
+                continue
         if q.status(e) == 0:
             q.validate(edges[pos : pos + batch[b]])
             batch[b] = min(2 * batch[b], _LAST_BATCH)
@@ -573,14 +704,20 @@ def search(
             continue
         done[e] = True
         parent[e], origin[e] = via, src_i
-        for ti in targets_at.get(int(q.column("to")[e]), ()):
-            c_fin = c_now + q.finish_cost(e, targets[ti])
+        if j < n_static:
+            arrivals.setdefault(here, []).append((a_in, c_now))
+        for ti in targets_at.get(j, ()):
+            c_fin = c_now + q.finish_cost(e, targets[ti]) + targets[ti].cost
             if c_fin > limit:
                 pruned |= math.isfinite(c_fin)
             elif c_fin < final[ti]:
                 final[ti], final_edge[ti] = c_fin, e
                 heapq.heappush(heap, (c_fin, c_fin, -ti - 1, 0))
-        deps, step = q.successor_candidates(e)
+        g_low = -math.inf
+        if goal_dist is not None:
+            j = int(q.column("to")[e])
+            g_low = key - h_add - float(cost.lower_bound(goal_dist[j] + q.radii[j]))
+        deps, step = q.successor_candidates(e, g_low)
         push(deps, c_now + step, e, src_i)
     else:
         frontier = limit if pruned else math.inf
@@ -593,11 +730,7 @@ def search(
             chains.append(None)
             continue
         src_used[ti] = origin[e]
-        chain = []
-        while e >= 0:
-            chain.append(e)
-            e = parent[e]
-        chains.append(chain[::-1])
+        chains.append(_chain(parent, e))
     return SearchResult(final, src_used, chains, q.tangents, q.circles, list(sources), list(targets), frontier)
 
 

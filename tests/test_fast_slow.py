@@ -15,8 +15,8 @@ import pytest
 from arcpath.planner.checker import check_path
 from arcpath.planner.generate import RandomSceneParams, random_scene
 from arcpath.planner.graph import build_graph
-from arcpath.planner.speed import path_time
 from arcpath.planner.route import RouteParams, plan_path
+from arcpath.planner.speed import path_time
 
 PARAMS = RouteParams()
 
