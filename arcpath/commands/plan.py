@@ -9,7 +9,7 @@ from arcpath.planner.errors import UnsupportedError
 from arcpath.api import plan, resolve_points
 from arcpath.planner.plan import METHODS, Planner, PlanResult
 
-from .common import add_scene_args, load_scene_arg, png_path
+from .common import add_scene_args, load_scene_arg, make_parent, png_path
 
 __all__ = ["add_parser", "convergence_png", "format_table", "run"]
 
@@ -87,7 +87,10 @@ def format_table(result: PlanResult) -> str:
             f"{r.get('speed', result.scene.speed.straight):>7.4f} {r['length']:>10.4f} {r['time']:>9.4f}"
         )
     lines.append("-" * len(head))
-    lines.append(f"total length {result.length:.4f} u, time {result.time:.4f} s")
+    lines.append(
+        f"total length {result.length:.4f} u, time {result.time:.4f} s, drive time {result.drive_time:.4f} s "
+        "(from rest to rest at the robot's wheel limits)"
+    )
     return "\n".join(lines)
 
 
@@ -106,6 +109,7 @@ def run(args: argparse.Namespace) -> int:
     if args.plot:
         from arcpath.planner.plot import plot_convergence, plot_plans
 
+        make_parent(args.plot)
         plot_plans(scene, results, args.plot)
         figures.append(f"figure written to {args.plot}")
         for k, (result, aco) in enumerate(zip(results, colonies)):

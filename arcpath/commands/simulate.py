@@ -15,7 +15,7 @@ import sys
 
 from arcpath.planner.errors import EXIT_OK, EXIT_RUN_NOT_CLEAN
 
-from .common import add_scene_args, load_scene_arg, png_path, positive_number, resolve_route
+from .common import add_scene_args, load_scene_arg, make_parent, png_path, positive_number, resolve_route
 
 __all__ = ["DEFAULT_LOGS_DIR", "add_parser", "add_recording_args", "recording_path", "run", "sim_options"]
 
@@ -84,10 +84,12 @@ def add_parser(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from arcpath.planner.scene_io import check_robot_fits
     from arcpath.progress import ProgressBar
     from arcpath.session import run_task
 
     scene = load_scene_arg(args.scene)
+    check_robot_fits(scene, args.scene)  # planning would pass; the robot's body would not
     labels, points = resolve_route(scene, args.route)
     rrd = recording_path(args, scene.name, labels, args.objective)
     sim_params, pursuit = sim_options(args)
@@ -110,6 +112,7 @@ def run(args: argparse.Namespace) -> int:
     if args.plot:
         from arcpath.sim.plot import plot_run
 
+        make_parent(args.plot)
         plot_run(scene, task.plan.path, task.sim, args.plot)
     if args.json:
         print(json.dumps(task.to_json(), allow_nan=False))
