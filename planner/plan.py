@@ -13,14 +13,15 @@ from .errors import PathCheckError, UnsupportedError
 from .geometry import Arc, Path, Point, Segment
 from .graph import TangentGraph
 from .profile import drive_time
-from .route import RouteParams, graph_for, plan_path
+from .route import RouteParams, best_route, graph_for, retime
 from .scene import Scene
 from .speed import path_time
 
 if TYPE_CHECKING:
     from .aco import AcoParams, AcoResult
 
-__all__ = ["DRIVE_TIME_CANDIDATES", "METHODS", "OBJECTIVES", "PlanResult", "Planner", "path_time", "plan_route", "segment_table"]
+__all__ = ["DRIVE_TIME_CANDIDATES", "METHODS", "OBJECTIVES", "TOPOLOGY_SHORTEST", "TOPOLOGY_TIME", "PlanResult",
+           "Planner", "path_time", "plan_route", "segment_table"]
 
 #: What a plan minimises: its length, its paper ``time`` (instant speed
 #: changes), or its ``drive_time`` for the scene's robot (:mod:`planner.profile`).
@@ -29,6 +30,11 @@ OBJECTIVES = ("length", "time", "drive-time")
 #: The searches whose geometries ``drive-time`` compares (``drive_time`` is not
 #: a sum over the graph's edges: acceleration couples neighbouring segments).
 DRIVE_TIME_CANDIDATES = ("length", "time")
+
+#: :attr:`PlanResult.topology` values: the time plan refines the time
+#: objective's own search, or the shortest route (refined for time) won.
+TOPOLOGY_TIME = "time search"
+TOPOLOGY_SHORTEST = "shortest route"
 
 #: How a route is chosen: the exact search, or the ant colony (:mod:`planner.aco`).
 METHODS = ("exact", "aco")
@@ -74,6 +80,10 @@ class PlanResult:
         and acceleration honoured (:func:`planner.profile.drive_time`)
     aco : for ``method="aco"``, the colony's best route and convergence
         (:class:`planner.aco.AcoResult`); None for the exact method
+    topology : for the exact method and the time objective, which route the
+        path refines: ``TOPOLOGY_TIME`` (the time objective's own search) or
+        ``TOPOLOGY_SHORTEST`` (the shortest route, refined for time, when that
+        is faster); None otherwise. In the JSON as ``"topology"``.
     """
 
     scene: Scene = field(repr=False)
@@ -85,6 +95,7 @@ class PlanResult:
     time: float
     drive_time: float
     aco: AcoResult | None = field(default=None, repr=False)
+    topology: str | None = None
 
     @property
     def segments(self) -> tuple[Segment, ...]:
@@ -102,6 +113,7 @@ class PlanResult:
             "drive_time": self.drive_time,
             "segments": segment_table(self.path, self.scene),
             **({"aco": self.aco.to_json()} if self.aco is not None else {}),
+            **({"topology": self.topology} if self.topology is not None else {}),
         }
 
 
@@ -158,39 +170,52 @@ class Planner:
         if len(points) < 2:
             raise UnsupportedError("a route needs at least two points")
         labels = tuple(labels) if labels is not None else tuple(f"{p[0]:g},{p[1]:g}" for p in points)
-        path, aco = self._best(points, objective, method, aco_params)
+        path, aco, topology = self._best(points, labels, objective, method, aco_params)
         scene = self.scene
         result = PlanResult(scene, labels, points, objective, path, path.length, path_time(path, scene.speed),
-                            drive_time(path, scene.speed, scene.robot), aco)
+                            drive_time(path, scene.speed, scene.robot), aco, topology)
         if check:
             verify(result)
         return result
 
     def _best(
-        self, points: tuple[Point, ...], objective: str, method: str, aco_params: AcoParams | None
-    ) -> tuple[Path, AcoResult | None]:
+        self, points: tuple[Point, ...], labels: tuple[str, ...], objective: str, method: str,
+        aco_params: AcoParams | None,
+    ) -> tuple[Path, AcoResult | None, str | None]:
         """The searched path for ``objective``; for ``drive-time`` the candidate
-        of :data:`DRIVE_TIME_CANDIDATES` with the least drive time (ties: the first)."""
+        of :data:`DRIVE_TIME_CANDIDATES` with the least drive time (ties: the
+        first; its ``topology`` is not reported)."""
         if objective != "drive-time":
-            return self._search(points, objective, method, aco_params)
+            return self._search(points, labels, objective, method, aco_params)
         if method != "exact":
             raise UnsupportedError("objective drive-time works with the exact method only")
         scene = self.scene
-        found = [self._search(points, obj, method, aco_params) for obj in DRIVE_TIME_CANDIDATES]
-        return min(found, key=lambda item: drive_time(item[0], scene.speed, scene.robot))
+        found = [self._search(points, labels, obj, method, aco_params) for obj in DRIVE_TIME_CANDIDATES]
+        path, aco, _ = min(found, key=lambda item: drive_time(item[0], scene.speed, scene.robot))
+        return path, aco, None
 
     def _search(
-        self, points: tuple[Point, ...], objective: str, method: str, aco_params: AcoParams | None
-    ) -> tuple[Path, AcoResult | None]:
+        self, points: tuple[Point, ...], labels: tuple[str, ...], objective: str, method: str,
+        aco_params: AcoParams | None,
+    ) -> tuple[Path, AcoResult | None, str | None]:
         aco = None
         if method == "aco":
             from .aco import AcoParams, aco_route
 
-            aco = aco_route(self.graph_for(objective, points), list(points), objective, aco_params or AcoParams(), self.params)
-            path = aco.path
-        else:
-            path = plan_path(self.graph_for(objective, points), list(points), objective, self.params)
-        return path, aco
+            aco = aco_route(self.graph_for(objective, points), list(points), objective, aco_params or AcoParams(),
+                            self.params)
+            return aco.path, aco, None
+        graph = self.graph_for(objective, points)
+        best = best_route(graph, list(points), objective, self.params, labels=labels)
+        if objective != "time":
+            return best.path, None, None
+        # The time search offers a few radii per corner; the shortest route,
+        # refined for time, can still be faster. Keep whichever is.
+        shortest = retime(graph, best_route(self.graph_for("length", points), list(points), "length", self.params),
+                          self.params)
+        if shortest.cost < best.cost:
+            return shortest.path, None, TOPOLOGY_SHORTEST
+        return best.path, None, TOPOLOGY_TIME
 
 
 def verify(result: PlanResult) -> None:
