@@ -547,6 +547,14 @@ class _Search:
                     self.blockers[f.name] = self.blockers.get(f.name, 0) + 1
             return None
 
+        unsafe_goal = np.flatnonzero(~safe[m])
+        if unsafe_goal.size and unsafe_goal[-1] == n_steps - 1:
+            for f, th in zip(fixed, park):  # someone is at the goal at the horizon: it can never park there
+                if math.hypot(f.table[-1, 0] - pts[m, 0], f.table[-1, 1] - pts[m, 1]) <= th:
+                    self.blockers[f.name] = self.blockers.get(f.name, 0) + 1
+            return None
+        final_start = int(unsafe_goal[-1]) + 1 if unsafe_goal.size else 0
+
         def interval_end(b: int, k: int) -> int:
             """Last step of the safe run at stop b holding step k."""
             rest = np.flatnonzero(~safe[b][k:])
@@ -581,9 +589,20 @@ class _Search:
                 ks = np.arange(k_first, end + 1, step)
                 ks = ks[ks + n - 1 < n_steps]
                 good = ks[~bad[ks] & safe[b][ks + n - 1]]
+                if b == m:
+                    good = good[good + n - 1 >= final_start]  # parked at the goal for ever from then on
                 if not good.size:
                     continue
                 k = int(good[0])
+                if b == m and k == k_first:
+                    # Straight to the goal without waiting: no hop through other stops (rest to
+                    # rest, each at least as slow) arrives earlier, so the other targets can wait.
+                    nkey = (b, interval_end(b, k + n - 1))
+                    if k + n - 1 < best.get(nkey, n_steps + 1):
+                        best[nkey] = k + n - 1
+                        parent[nkey] = (key, k)
+                        heapq.heappush(heap, (k + n - 1, nkey))
+                    break
                 k_new = k + n - 1
                 nkey = (b, interval_end(b, k_new))
                 if k_new < best.get(nkey, n_steps + 1):
