@@ -11,12 +11,17 @@ Prints, in one run:
   planner is shorter) and the time each took;
 * planning time on the seed floor at clearance 5 with radius 30 against
   clearance 5 with radius 5 (no rings), a fresh ``Planner`` per run (graph
-  built each time), medians of ``--runs`` runs, and their ratio.
+  built each time), medians of ``--runs`` runs, and their ratio;
+* the gain of the constrained refinement on random 60-obstacle floors
+  (``random_scene``, clearance = radius = 10): the time objective on six
+  legs per floor with ``RouteParams(constrained=False)`` (the all-or-nothing
+  refinement before issue 12) and with it, how many legs gain and by how much.
 
 Times are wall-clock on this shared machine (the load average is printed);
 there are no pass/fail assertions.
 
-Run: ``.venv/bin/python bench/narrow_passage.py [--floors 6] [--runs 3]``
+Run: ``.venv/bin/python bench/narrow_passage.py [--floors 6] [--runs 3] [--gain-floors 8]
+[--sections floors,seed,gain]``
 """
 
 from __future__ import annotations
@@ -33,8 +38,9 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 from arcpath.planner.errors import NoPathError
-from arcpath.planner.generate import NarrowPassageParams, narrow_passage_scene
+from arcpath.planner.generate import NarrowPassageParams, RandomSceneParams, narrow_passage_scene, random_scene
 from arcpath.planner.plan import Planner
+from arcpath.planner.route import RouteParams
 from arcpath.planner.scene_io import load_scene
 from tests.witness import waypoint_witness
 
@@ -104,14 +110,52 @@ def _seed_times(runs: int) -> None:
                   f"| {medians[0]:.2f} s | {medians[1]:.2f} s | {medians[0] / medians[1]:.1f}x |")
 
 
+def _refinement_gain(floors: int) -> None:
+    print("\n## Constrained refinement against all-or-nothing, random 60-obstacle floors\n")
+    print("| clearance | radius | objective | legs | legs better | mean gain on those | largest gain "
+          "| legs worse | median time without | median time with |")
+    print("|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|")
+    legs = ("OZ", "AB", "BC", "CA", "OA", "ZB")
+    for d, r, objective in ((10.0, 10.0, "time"), (5.0, 15.0, "time"), (5.0, 15.0, "length")):
+        gains, times = [], ([], [])
+        for seed in range(floors):
+            scene = random_scene(RandomSceneParams(60, seed, clearance=d, min_turn_radius=r))
+            for leg in legs:
+                points = [scene.point(n) for n in leg]
+                found = []
+                for k, constrained in enumerate((False, True)):
+                    t0 = time.perf_counter()
+                    try:
+                        res = Planner(scene, RouteParams(constrained=constrained)).plan(points, objective=objective)
+                    except NoPathError:
+                        break
+                    times[k].append(time.perf_counter() - t0)
+                    found.append(res.time if objective == "time" else res.length)
+                if len(found) == 2:
+                    gains.append(1 - found[1] / found[0])
+        better = [g for g in gains if g > 1e-9]
+        worse = [g for g in gains if g < -1e-9]
+        mean = statistics.mean(better) if better else 0.0
+        print(f"| {d:g} | {r:g} | {objective} | {len(gains)} | {len(better)} | {100 * mean:.3f} % "
+              f"| {100 * max(gains, default=0.0):.3f} % | {len(worse)} "
+              f"| {statistics.median(times[0]):.2f} s | {statistics.median(times[1]):.2f} s |")
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--floors", type=int, default=6, help="random floors per clearance/radius setting")
     ap.add_argument("--runs", type=int, default=3, help="timed runs per seed-floor query")
+    ap.add_argument("--gain-floors", type=int, default=8, help="random 60-obstacle floors for the refinement gain")
+    ap.add_argument("--sections", default="floors,seed,gain", help="comma-separated: floors, seed, gain")
     args = ap.parse_args(argv)
+    sections = set(args.sections.split(","))
     print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores\n")
-    _floor_rows(args.floors)
-    _seed_times(args.runs)
+    if "floors" in sections:
+        _floor_rows(args.floors)
+    if "seed" in sections:
+        _seed_times(args.runs)
+    if "gain" in sections:
+        _refinement_gain(args.gain_floors)
     return 0
 
 

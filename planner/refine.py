@@ -534,7 +534,7 @@ def _constrained(ref: Refiner, graph: TangentGraph, x0: np.ndarray, bounds: list
 
 
 def refine_stops(graph: TangentGraph, stops: list[Stop], cost: CostModel, max_radius_gain: float,
-                 bound: float = math.inf) -> tuple[float, Path]:
+                 bound: float = math.inf, *, constrained: bool = True) -> tuple[float, Path]:
     """Best valid placement of a topology: (cost, path).
 
     ``max_radius_gain`` (u) is the largest radius increase a circle may take.
@@ -542,7 +542,8 @@ def refine_stops(graph: TangentGraph, stops: list[Stop], cost: CostModel, max_ra
     optimised again with every segment's clearance as a constraint (SLSQP on
     :meth:`Refiner.margins`), unless the free optimum already costs at least
     ``bound`` (the best route found so far): the constrained one cannot be
-    cheaper.
+    cheaper. ``constrained=False`` skips that step (the refinement before
+    issue 12: all or nothing).
     L-BFGS-B runs with OpenBLAS (and any other BLAS pool) held to one thread:
     its linear algebra is tiny, and on a shared machine a pool of spinning
     threads costs more than it saves, for library callers as for the CLI.
@@ -559,7 +560,7 @@ def refine_stops(graph: TangentGraph, stops: list[Stop], cost: CostModel, max_ra
                            options={"maxiter": 300, "ftol": 1e-12, "gtol": 1e-8})
             if res.fun < best_cost and ref.valid(graph, res.x):
                 best_x, best_cost = res.x, float(res.fun)
-            elif res.fun < min(best_cost, bound) - GEOMETRY_TOL:
+            elif constrained and res.fun < min(best_cost, bound) - GEOMETRY_TOL:
                 # The free optimum cuts the clearance somewhere: optimise again
                 # with each segment's clearance as a constraint, so that one
                 # tight corner does not cost all the others their optimum.

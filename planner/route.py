@@ -64,6 +64,9 @@ class RouteParams:
     time_radius_steps : extra corner radii (u above the smallest) offered for the time objective
     waypoint_time_radii : waypoint circle radii (u above the smallest) for the time objective
     max_radius_gain : largest radius increase (u) the refinement may choose
+    constrained : where the free optimum of a topology cuts the clearance,
+        optimise again with each segment's clearance as a constraint (False:
+        keep the unrefined placement, as before issue 12; for measuring the gain)
     """
 
     waypoint_angles: int = 24
@@ -71,6 +74,7 @@ class RouteParams:
     time_radius_steps: tuple[float, ...] = (0.0, 2.5)
     waypoint_time_radii: tuple[float, ...] = (2.0, 3.0)
     max_radius_gain: float = 40.0
+    constrained: bool = True
 
     def __post_init__(self) -> None:
         if self.waypoint_angles < 4:
@@ -375,7 +379,8 @@ def best_route(graph: TangentGraph, points: list[Point], objective: str, params:
         raise _no_route(graph, points, names, objective, params)
     best: RoutePlan | None = None
     for stops, _ in candidates:
-        c, p = refine_stops(graph, stops, cost, params.max_radius_gain, math.inf if best is None else best.cost)
+        c, p = refine_stops(graph, stops, cost, params.max_radius_gain, math.inf if best is None else best.cost,
+                            constrained=params.constrained)
         if best is None or c < best.cost:
             best = RoutePlan(c, p, tuple(stops))
     assert best is not None
@@ -418,5 +423,5 @@ def retime(graph: TangentGraph, route: RoutePlan, params: RouteParams | None = N
     own = float(path_time(route.path, graph.scene.speed))
     if len(route.stops) < 2:
         return RoutePlan(own, route.path, route.stops)
-    c, p = refine_stops(graph, list(route.stops), cost, params.max_radius_gain, own)
+    c, p = refine_stops(graph, list(route.stops), cost, params.max_radius_gain, own, constrained=params.constrained)
     return RoutePlan(c, p, route.stops) if c < own else RoutePlan(own, route.path, route.stops)

@@ -104,6 +104,10 @@ def test_constrained_refinement_matches_a_coordinate_search(objective):
     assert refined <= witness * (1 + OPTIMUM_MATCH_RTOL)  # ... and the refiner gains at least as much
     if objective == "length":
         assert refined < 181.0 < unrefined
+        # The all-or-nothing refinement from before issue 12 keeps the unrefined turn.
+        old = Planner(scene, RouteParams(constrained=False)).plan(points)
+        assert old.length == pytest.approx(unrefined, abs=1e-9)
+        assert planner.plan(points).length == pytest.approx(refined, abs=1e-9)
 
 
 @pytest.mark.parametrize(("clearance", "radius", "routes"), [
