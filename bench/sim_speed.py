@@ -104,8 +104,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f"| real-time factor (no recording) | {rtf:.0f}x | | | | | |")
     print(f"| recording overhead (with / without) | {ratio:.2f}x | | | | <= {OVERHEAD_TARGET:g}x "
           f"| {'yes' if ratio <= OVERHEAD_TARGET else '**no**'} |")
-    print(f"| .rrd size | {size_mb:.2f} MB | | | | < {SIZE_TARGET_MB:g} MB "
-          f"| {'yes' if size_mb < SIZE_TARGET_MB else '**no**'} |")
+    print(f"| .rrd size | {size_mb:.2f} MB | | | | <= {SIZE_TARGET_MB:g} MB "
+          f"| {'yes' if size_mb <= SIZE_TARGET_MB else '**no**'} |")
     return 0
 
 
