@@ -610,6 +610,29 @@ def test_replay_without_display_says_how(tmp_path, monkeypatch, run5000):
         replay(tmp_path / "missing.rrd", web=True)
 
 
+def test_has_vulkan_looks_for_driver_manifests(tmp_path, monkeypatch):
+    from arcpath.sim.recording import look as look_module
+
+    monkeypatch.setattr(look_module, "VULKAN_ICD_GLOBS", (str(tmp_path / "icd.d" / "*.json"),))
+    assert look_module.has_vulkan() is False
+    (tmp_path / "icd.d").mkdir()
+    (tmp_path / "icd.d" / "lvp_icd.x86_64.json").write_text("{}")
+    assert look_module.has_vulkan() is True
+
+
+def test_look_refuses_what_it_cannot_show(tmp_path, monkeypatch, run5000):
+    from arcpath.sim.recording import look as look_module
+
+    with pytest.raises(ReplayError, match="no such recording"):
+        look_module.look(tmp_path / "missing.rrd")
+    monkeypatch.setattr(look_module, "has_vulkan", lambda: False)
+    with pytest.raises(ReplayError, match="no Vulkan driver"):
+        look_module.look(run5000[0], executable=sys.executable)  # refused before anything is started
+    monkeypatch.setattr(look_module, "rerun_executable", lambda: None)
+    with pytest.raises(ReplayError, match="viewer is not installed"):
+        look_module.look(run5000[0])
+
+
 def test_viewer_command():
     assert viewer_command("a.rrd", executable="/bin/rerun") == ["/bin/rerun", "a.rrd"]
     assert viewer_command("a.rrd", web=True, executable="/bin/rerun") == ["/bin/rerun", "a.rrd", "--web-viewer"]
