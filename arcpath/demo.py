@@ -31,7 +31,6 @@ import math
 import os
 import pathlib
 import platform
-import tempfile
 import time as _time
 import tomllib
 from collections.abc import Callable, Sequence
@@ -39,6 +38,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from arcpath.controllers.params import PursuitParams
+from arcpath.files import nearest_existing, unwritable_reason
 from arcpath.planner.errors import InputFileError, RouteError
 from arcpath.planner.plan import OBJECTIVES, Planner
 from arcpath.planner.scene import Scene
@@ -471,18 +471,13 @@ def check_logs_dir(logs_dir: str | os.PathLike) -> pathlib.Path:
     path = pathlib.Path(logs_dir)
     if path.exists() and not path.is_dir():
         raise RecordingPathError(f"{path}: logs directory is not a directory")
-    existing = path
-    while not existing.exists() and existing != existing.parent:
-        existing = existing.parent
+    existing = nearest_existing(path)
     if not existing.is_dir():
         raise RecordingPathError(f"{path}: cannot create the logs directory: {existing} is not a directory")
-    try:
-        with tempfile.TemporaryFile(dir=existing, prefix=".arcpath-write-check-"):
-            pass
-    except OSError as err:
-        reason = err.strerror or type(err).__name__
+    reason = unwritable_reason(existing)
+    if reason is not None:
         what = "logs directory is not writable" if existing == path else f"cannot create it: {existing} is not writable"
-        raise RecordingPathError(f"{path}: {what} ({reason})") from None
+        raise RecordingPathError(f"{path}: {what} ({reason})")
     try:
         path.mkdir(parents=True, exist_ok=True)
     except OSError as err:

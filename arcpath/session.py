@@ -18,13 +18,13 @@ import os
 import pathlib
 import re
 import shutil
-import tempfile
 import time as _time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 from arcpath.controllers.params import PursuitParams
+from arcpath.files import nearest_existing, unwritable_reason
 from arcpath.planner.errors import EXIT_INPUT, ArcpathError
 from arcpath.planner.geometry import Point
 from arcpath.planner.plan import Planner, PlanResult
@@ -90,18 +90,12 @@ def check_recording_path(path: str | os.PathLike, needed_bytes: int = 0) -> path
         raise RecordingPathError(f"{path}: a recording's file name must end in .rrd")
     if path.is_dir():
         raise RecordingPathError(f"{path}: is a directory, expected a file name ending in .rrd")
-    parent = path.parent if str(path.parent) else pathlib.Path(".")
-    existing = parent
-    while not existing.exists() and existing != existing.parent:
-        existing = existing.parent
+    existing = nearest_existing(path.parent)
     if not existing.is_dir():
         raise RecordingPathError(f"{path}: cannot create the recording's directory: {existing} is not a directory")
-    try:
-        with tempfile.TemporaryFile(dir=existing, prefix=".arcpath-write-check-"):
-            pass
-    except OSError as err:
-        reason = err.strerror or type(err).__name__
-        raise RecordingPathError(f"{path}: directory {existing} is not writable ({reason})") from None
+    reason = unwritable_reason(existing)
+    if reason is not None:
+        raise RecordingPathError(f"{path}: directory {existing} is not writable ({reason})")
     if path.exists() and not os.access(path, os.W_OK):
         raise RecordingPathError(f"{path}: exists and is not writable")
     free = shutil.disk_usage(existing).free

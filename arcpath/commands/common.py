@@ -8,6 +8,7 @@ import os
 from collections.abc import Callable
 from pathlib import Path as FilePath
 
+from arcpath.files import nearest_existing, unwritable_reason
 from arcpath.scenes import bundled_scene_path
 from arcpath.planner.plan import OBJECTIVES
 from arcpath.planner.scene import Scene
@@ -55,12 +56,10 @@ def output_path(text: str) -> str:
     path = FilePath(text)
     if path.is_dir():
         raise argparse.ArgumentTypeError(f"{text} is a directory")
-    existing = path.parent
-    while not existing.exists() and existing != existing.parent:
-        existing = existing.parent
+    existing = nearest_existing(path.parent)
     if not existing.is_dir():
         raise argparse.ArgumentTypeError(f"{text}: cannot create its directory: {existing} is not a directory")
-    if not os.access(existing, os.W_OK) or (path.exists() and not os.access(path, os.W_OK)):
+    if unwritable_reason(existing) is not None or (path.exists() and not os.access(path, os.W_OK)):
         raise argparse.ArgumentTypeError(f"{text}: not writable")
     return text
 
