@@ -661,12 +661,18 @@ def _figure_title(scene: Scene, task: DemoTask, result: TaskResult) -> str:
     )
 
 
-def run_fleet_demo(logs_dir: str | os.PathLike, *, delay: tuple[str, float, float] | None = None) -> dict[str, Any]:
+def run_fleet_demo(
+    logs_dir: str | os.PathLike,
+    *,
+    delay: tuple[str, float, float] | None = None,
+    fleet_file: str | os.PathLike | None = None,
+) -> dict[str, Any]:
     """The fleet task: the bundled 8-robot seed-floor fleet (``scenes/cumcm2012.fleet.toml``)
     planned and driven in one world; writes ``fleet-cumcm2012.{rrd,png,json}`` into ``logs_dir``
     and returns the JSON object (:func:`arcpath.fleet.fleet_json`, plus ``"clean"``).
 
-    ``delay``: ``(robot, t, d)`` holds one robot still for ``d`` s from ``t`` s.
+    ``delay``: ``(robot, t, d)`` holds one robot still for ``d`` s from ``t`` s;
+    ``fleet_file`` replaces the bundled fleet (the files keep their names).
     """
     from arcpath.fleet import fleet_json, run_fleet
     from arcpath.planner.fleet import plan_fleet
@@ -679,7 +685,7 @@ def run_fleet_demo(logs_dir: str | os.PathLike, *, delay: tuple[str, float, floa
     stem = "fleet-cumcm2012"
     rrd, png, out = logs / f"{stem}.rrd", logs / f"{stem}.png", logs / f"{stem}.json"
     _remove_stale(rrd, logs / f"{stem}.partial.rrd", png, out)
-    fleet = load_fleet(bundled_fleet_path())
+    fleet = load_fleet(bundled_fleet_path() if fleet_file is None else fleet_file)
     plan = plan_fleet(fleet.scene, fleet.robots, fleet.separation)
     run = run_fleet(plan, delays=[Delay(*delay)] if delay else (), rrd=rrd)
     plot_fleet(plan, run.sim, png)

@@ -165,3 +165,16 @@ def test_cli_dead_end_swap_exits_3_naming_both(tmp_path, capsys):
 def test_api_exports():
     assert callable(arcpath.plan_fleet) and callable(arcpath.simulate_fleet)
     assert "plan_fleet" in arcpath.__all__ and "simulate_fleet" in arcpath.__all__
+
+
+def test_demo_fleet_task_writes_its_files(tmp_path):
+    from arcpath.demo import run_fleet_demo
+
+    (tmp_path / "open.toml").write_text(SCENE)
+    (tmp_path / "f.toml").write_text(FLEET)
+    out = run_fleet_demo(tmp_path / "logs", fleet_file=tmp_path / "f.toml")
+    assert out["clean"] and out["robot_contacts"] == 0
+    for ext in ("rrd", "png", "json"):
+        assert (tmp_path / "logs" / f"fleet-cumcm2012.{ext}").stat().st_size > 0
+    saved = json.loads((tmp_path / "logs" / "fleet-cumcm2012.json").read_text())
+    assert saved["makespan"] == pytest.approx(out["makespan"]) and saved["lower_bound"] == pytest.approx(36.25)
