@@ -680,10 +680,12 @@ def build_graph(scene: Scene, radii: tuple[float, ...] | None = None, *, lazy: b
     the all-pairs tangents (default: when there are over ``LAZY_CIRCLES``).
 
     When ``min_turn_radius`` exceeds the clearance, each corner gets the
-    circles of :func:`ring_circles`, and every pair of corners and discs the
-    circles of :func:`two_contact_circles`; route ``points`` (u) that the
-    graph will be queried with add the circles of
-    :func:`point_contact_circles`. Otherwise ``points`` changes nothing.
+    circles of :func:`ring_circles` at the smallest radius (larger radii, for
+    the time objective, keep one circle set back along the bisector), and
+    every pair of corners and discs the circles of
+    :func:`two_contact_circles`; route ``points`` (u) that the graph will be
+    queried with add the circles of :func:`point_contact_circles`. Otherwise
+    ``points`` changes nothing.
     """
     d = scene.clearance
     base = max(d, scene.min_turn_radius)

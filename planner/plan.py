@@ -258,7 +258,9 @@ def plan_route(
 
     Raises
     ------
-    NoPathError : the points are separated by obstacles
+    NoPathError : no route found; the message names the leg, and says "no
+        collision-free path" and why only where the grown obstacles prove it
+        (:mod:`planner.diagnose`), "no path found" and what was searched otherwise
     UnsupportedError : a combination not implemented
     """
     return Planner(scene).plan(points, labels=labels, objective=objective, check=check, method=method,

@@ -6,8 +6,13 @@ function of the free placements (a waypoint circle's centre angle ``phi`` and
 radius ``rho``; for the time objective each corner's turning radius and the
 direction its centre is set back from the corner) and :func:`refine_stops`
 minimises it with L-BFGS-B, keeping the result only if every segment still
-keeps the clearance exactly (:meth:`Refiner.valid`); otherwise the unrefined
-placement stands.
+keeps the clearance exactly (:meth:`Refiner.valid`). Where it does not, SLSQP
+minimises again with each segment's clearance against the nearby obstacle
+features as closed-form inequalities (:meth:`Refiner.margins`), so that one
+tight corner does not cost the others their optimum; only if that fails too
+does the unrefined placement stand. A corner circle wider than its core plus
+the clearance also moves its centre off its ring, towards its corner
+(``"offset"``), so a turn touching one corner can slide onto the next.
 """
 
 from __future__ import annotations

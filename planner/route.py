@@ -14,7 +14,9 @@ angle ``phi`` from the waypoint. Three steps find the best route:
    circles' ``phi`` and ``rho`` and, for the time objective, each corner's
    turning radius and the direction its centre is set back from the corner.
 3. **Validation.** A refined route is kept only if every segment still keeps
-   the clearance exactly; otherwise its unrefined version stands.
+   the clearance exactly; otherwise the placements are optimised again with
+   each segment's clearance as a constraint, and failing that the unrefined
+   version stands.
 
 For the time objective the static graph offers several radii at each corner
 (a larger radius is driven faster but is longer), so step 1 already weighs
