@@ -400,6 +400,20 @@ def _tau_min(tau_max: float, n: int, avg: float, p_best: float) -> float:
     return min(tau_max, tau_max * (1.0 - root) / ((avg - 1.0) * root))
 
 
+def _leg_error(graph: TangentGraph, points: list[Point], i: int) -> NoPathError:
+    """The error for leg ``i`` (points i to i + 1), which has no route in the graph."""
+    from .diagnose import separation
+
+    names = [f"{p[0]:g},{p[1]:g}" for p in points]
+    n = len(points) - 1
+    leg = f" (leg {i + 1} of {n})" if n > 1 else ""
+    why = separation(graph.scene, points[i], points[i + 1], names[i], names[i + 1])
+    if why is not None:
+        return NoPathError(f"no collision-free path from {names[i]} to {names[i + 1]}{leg}: {why}")
+    return NoPathError(f"no path found from {names[i]} to {names[i + 1]}{leg}: the tangent graph's "
+                       f"{len(graph.circles)} turning circles hold no route for it; one may still exist")
+
+
 def aco_route(
     graph: TangentGraph,
     points: list[Point],
@@ -424,8 +438,9 @@ def aco_route(
 
     Raises
     ------
-    NoPathError : the grown obstacles cut some leg, or no ant of the whole run
-        completed a tour (the message says which)
+    NoPathError : some leg has no route in the graph (the message names it,
+        and says "no collision-free path" and why only where the grown
+        obstacles prove it), or no ant of the whole run completed a tour
     """
     route_params = route_params if route_params is not None else RouteParams()
     cost_model = CostModel.for_scene(graph.scene, objective)
@@ -443,7 +458,7 @@ def aco_route(
     for i in reversed(range(len(layers) - 1)):
         leg = _leg(graph, layers[i], layers[i + 1], cost_model, points[i + 1], onward)
         if not leg.viable.any():
-            raise NoPathError()
+            raise _leg_error(graph, points, i)
         legs.insert(0, leg)
         onward = leg.viable
     assert params.beta is not None, "AcoParams.__post_init__ replaces a None beta with the default"

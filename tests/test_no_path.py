@@ -72,3 +72,13 @@ def test_the_cli_prints_it_in_one_line_with_exit_3(tmp_path, capsys):
     assert code == EXIT_NO_PATH and len(err) == 1
     assert err[0] == ("arcpath plan: no collision-free path from P to Q: "
                       "no gap between them is as wide as 2 x clearance = 20 u")
+
+
+def test_the_ant_colony_names_the_leg_too():
+    from arcpath.planner.plan import Planner
+
+    scene = Scene("wall", (0, 0, 100, 100), 10.0, 10.0, obstacles=(WALL,))
+    with pytest.raises(NoPathError) as err:
+        Planner(scene).plan([(10, 50), (20, 80), (90, 50)], method="aco")
+    assert str(err.value) == ("no collision-free path from 20,80 to 90,50 (leg 2 of 2): "
+                              "no gap between them is as wide as 2 x clearance = 20 u")
