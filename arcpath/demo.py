@@ -31,7 +31,6 @@ import math
 import os
 import pathlib
 import platform
-import tempfile
 import time as _time
 import tomllib
 from collections.abc import Callable, Sequence
@@ -39,6 +38,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from arcpath.controllers.params import PursuitParams
+from arcpath.files import nearest_existing, unwritable_reason
 from arcpath.planner.errors import InputFileError, RouteError
 from arcpath.planner.plan import OBJECTIVES, Planner
 from arcpath.planner.scene import Scene
@@ -471,18 +471,13 @@ def check_logs_dir(logs_dir: str | os.PathLike) -> pathlib.Path:
     path = pathlib.Path(logs_dir)
     if path.exists() and not path.is_dir():
         raise RecordingPathError(f"{path}: logs directory is not a directory")
-    existing = path
-    while not existing.exists() and existing != existing.parent:
-        existing = existing.parent
+    existing = nearest_existing(path)
     if not existing.is_dir():
         raise RecordingPathError(f"{path}: cannot create the logs directory: {existing} is not a directory")
-    try:
-        with tempfile.TemporaryFile(dir=existing, prefix=".arcpath-write-check-"):
-            pass
-    except OSError as err:
-        reason = err.strerror or type(err).__name__
+    reason = unwritable_reason(existing)
+    if reason is not None:
         what = "logs directory is not writable" if existing == path else f"cannot create it: {existing} is not writable"
-        raise RecordingPathError(f"{path}: {what} ({reason})") from None
+        raise RecordingPathError(f"{path}: {what} ({reason})")
     try:
         path.mkdir(parents=True, exist_ok=True)
     except OSError as err:
@@ -661,12 +656,18 @@ def _figure_title(scene: Scene, task: DemoTask, result: TaskResult) -> str:
     )
 
 
-def run_fleet_demo(logs_dir: str | os.PathLike, *, delay: tuple[str, float, float] | None = None) -> dict[str, Any]:
+def run_fleet_demo(
+    logs_dir: str | os.PathLike,
+    *,
+    delay: tuple[str, float, float] | None = None,
+    fleet_file: str | os.PathLike | None = None,
+) -> dict[str, Any]:
     """The fleet task: the bundled 8-robot seed-floor fleet (``scenes/cumcm2012.fleet.toml``)
     planned and driven in one world; writes ``fleet-cumcm2012.{rrd,png,json}`` into ``logs_dir``
     and returns the JSON object (:func:`arcpath.fleet.fleet_json`, plus ``"clean"``).
 
-    ``delay``: ``(robot, t, d)`` holds one robot still for ``d`` s from ``t`` s.
+    ``delay``: ``(robot, t, d)`` holds one robot still for ``d`` s from ``t`` s;
+    ``fleet_file`` replaces the bundled fleet (the files keep their names).
     """
     from arcpath.fleet import fleet_json, run_fleet
     from arcpath.planner.fleet import plan_fleet
@@ -679,7 +680,7 @@ def run_fleet_demo(logs_dir: str | os.PathLike, *, delay: tuple[str, float, floa
     stem = "fleet-cumcm2012"
     rrd, png, out = logs / f"{stem}.rrd", logs / f"{stem}.png", logs / f"{stem}.json"
     _remove_stale(rrd, logs / f"{stem}.partial.rrd", png, out)
-    fleet = load_fleet(bundled_fleet_path())
+    fleet = load_fleet(bundled_fleet_path() if fleet_file is None else fleet_file)
     plan = plan_fleet(fleet.scene, fleet.robots, fleet.separation)
     run = run_fleet(plan, delays=[Delay(*delay)] if delay else (), rrd=rrd)
     plot_fleet(plan, run.sim, png)

@@ -18,8 +18,9 @@ from shapely.geometry import Point as ShapelyPoint
 from shapely.geometry import Polygon as ShapelyPolygon
 
 from arcpath.planner.geometry import Arc, Line, Path
+from arcpath.planner.profile import drive_time
 from arcpath.planner.scene import CircleObstacle, PolygonObstacle, Scene
-from arcpath.planner.speed import SpeedLaw
+from arcpath.planner.speed import SpeedLaw, path_time
 from arcpath.sim.recording import (
     STEP_KEYS,
     RecordingParams,
@@ -367,6 +368,13 @@ def test_plan_summary_in_a_text_view(run5000):
     (summary,) = text.to_pylist()
     assert f"planned time: {PLANNED_TIME:.4f} s" in summary
     assert f"path length: {small_path().length:.4f} u" in summary
+    # the drive time of the scene's robot (planner.profile), longer than the speed law's time: it starts
+    # and stops at rest and accelerates at a finite rate
+    scene = small_scene()
+    drive = drive_time(small_path(), scene.speed, scene.robot)
+    assert drive > path_time(small_path(), scene.speed)
+    assert f"drive time: {drive:.4f} s" in summary
+    assert rec.static_scalar("plan/drive_time") == pytest.approx(drive, rel=1e-12)
 
 
 #: Backgrounds of Rerun 0.41's views: dark theme (measured on a screenshot) and light theme (taken as
@@ -600,6 +608,29 @@ def test_replay_without_display_says_how(tmp_path, monkeypatch, run5000):
     assert err.value.exit_code == 2
     with pytest.raises(ReplayError, match="no such recording"):
         replay(tmp_path / "missing.rrd", web=True)
+
+
+def test_has_vulkan_looks_for_driver_manifests(tmp_path, monkeypatch):
+    from arcpath.sim.recording import look as look_module
+
+    monkeypatch.setattr(look_module, "VULKAN_ICD_GLOBS", (str(tmp_path / "icd.d" / "*.json"),))
+    assert look_module.has_vulkan() is False
+    (tmp_path / "icd.d").mkdir()
+    (tmp_path / "icd.d" / "lvp_icd.x86_64.json").write_text("{}")
+    assert look_module.has_vulkan() is True
+
+
+def test_look_refuses_what_it_cannot_show(tmp_path, monkeypatch, run5000):
+    from arcpath.sim.recording import look as look_module
+
+    with pytest.raises(ReplayError, match="no such recording"):
+        look_module.look(tmp_path / "missing.rrd")
+    monkeypatch.setattr(look_module, "has_vulkan", lambda: False)
+    with pytest.raises(ReplayError, match="no Vulkan driver"):
+        look_module.look(run5000[0], executable=sys.executable)  # refused before anything is started
+    monkeypatch.setattr(look_module, "rerun_executable", lambda: None)
+    with pytest.raises(ReplayError, match="viewer is not installed"):
+        look_module.look(run5000[0])
 
 
 def test_viewer_command():
