@@ -4,7 +4,8 @@ For each N a fresh process (``python bench/scaling.py --worker N``) makes
 ``random_scene(N)`` (default floor, growing with N), then, several times over,
 builds a ``Planner``'s tangent graph, answers the cross-map query O -> Z and
 answers it again on the cached graph (on a lazy graph the second query reuses
-the tangents the first one worked out). Memory: the process's peak resident
+the tangents the first one worked out), then plans the tours O -> C -> Z and
+O -> A -> B -> C -> Z on fresh planners (the tour curves next to the direct one). Memory: the process's peak resident
 set (``VmHWM``) before and after planning, and the
 ``tracemalloc`` peak of one more build + query (Python and NumPy allocations;
 GEOS's own are not traced).
@@ -64,6 +65,13 @@ def measure(n: int, seed: int, repeats: int, size: float | None = None) -> dict:
         build.append(t1 - t0)
         first.append(t2 - t1)
         second.append(t3 - t2)
+    tours = {}
+    for key, names in (("tour1_s", "OCZ"), ("tour3_s", "OABCZ")):
+        tours[key] = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            Planner(scene).plan([scene.point(p) for p in names], check=False)
+            tours[key].append(time.perf_counter() - t0)
     rss1 = _peak_rss_mb()
     tracemalloc.start()
     Planner(scene).plan(pts, check=False)
@@ -81,6 +89,7 @@ def measure(n: int, seed: int, repeats: int, size: float | None = None) -> dict:
         "first_s": first,
         "second_s": second,
         "total_s": [a + b for a, b in zip(build, first)],
+        **tours,
         "rss_before_mb": rss0,
         "rss_after_mb": rss1,
         "tracemalloc_peak_mb": peak / 2**20,
@@ -136,8 +145,11 @@ def plot(rows: list[dict], processes: list[dict], out: Path) -> None:
     ns = [r["n"] for r in rows]
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4.4))
     for key, label, style in (("total_s", "graph build + first query", "o-"), ("build_s", "graph build", "s--"),
-                              ("first_s", "first query", "^--"), ("second_s", "second query (cached graph)", "v:")):
-        ax.loglog(ns, [median(r[key]) for r in rows], style, label=label)
+                              ("first_s", "first query", "^--"), ("second_s", "second query (cached graph)", "v:"),
+                              ("tour1_s", "tour O → C → Z, build + query", "D-"),
+                              ("tour3_s", "tour O → A → B → C → Z, build + query", "P-")):
+        if all(key in r for r in rows):
+            ax.loglog(ns, [median(r[key]) for r in rows], style, label=label)
     for p in processes:
         if p.get("median_s") is not None:
             ax.loglog([p["n"]], [p["median_s"]], "k*", ms=11)
@@ -147,7 +159,7 @@ def plot(rows: list[dict], processes: list[dict], out: Path) -> None:
     ax.plot([], [], "r_", ms=12, mew=2, label="issue goal (whole process)")
     ax.set_xlabel("obstacles N")
     ax.set_ylabel("wall time (s)")
-    ax.set_title("arcpath plan O → Z: time")
+    ax.set_title("arcpath plan: direct query and tours")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8, loc="upper left")
     bx.loglog(ns, [r["tracemalloc_peak_mb"] for r in rows], "o-", label="tracemalloc peak (build + query)")
@@ -215,17 +227,20 @@ def run(*, sizes: Sequence[int] = (10, 30, 100, 300, 1000), seed: int = 0, repea
         "density), clearance 10, turning radius 10, query O → Z (near opposite corners). Each N runs in a fresh "
         f"process; times are {_runs(repeats)}, checker off (the CLI below runs it). Graphs above "
         f"{LAZY_CIRCLES} circles are lazy: their tangents are worked out as the search reaches them, so the first query "
-        "pays for them and the second reuses them."),
+        "pays for them and the second reuses them. The tours O → C → Z and O → A → B → C → Z run on a fresh "
+        "`Planner` (graph built in the call)."),
         "",
         ("| N | floor (u) | circles | graph build | first query | build + first query | second query "
-        "| tracemalloc peak | peak RSS (before → after planning) | length O → Z (u) |"),
-        "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+        "| tour O→C→Z | tour O→A→B→C→Z | tracemalloc peak | peak RSS (before → after planning) "
+        "| length O → Z (u) |"),
+        "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for r in rows:
         lines.append(
             f"| {r['n']} | {r['floor']:.0f} | {r['circles']}{' (lazy)' if r['lazy'] else ''} "
             f"| {fmt_s(median(r['build_s']))} | {fmt_s(median(r['first_s']))} | {fmt_s(median(r['total_s']))} "
-            f"| {fmt_s(median(r['second_s']))} | {r['tracemalloc_peak_mb']:.1f} MB "
+            f"| {fmt_s(median(r['second_s']))} | {fmt_s(median(r['tour1_s']))} | {fmt_s(median(r['tour3_s']))} "
+            f"| {r['tracemalloc_peak_mb']:.1f} MB "
             f"| {r['rss_before_mb']:.0f} → {r['rss_after_mb']:.0f} MB | {r['length']:.4f} |"
         )
     lines += [
