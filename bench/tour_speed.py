@@ -152,17 +152,19 @@ def _fmt(s: float) -> str:
     return f"{s * 1000:.0f} ms" if s < 1 else f"{s:.2f} s"
 
 
-def run(runs: int, big: bool, log: Callable[[str], None] = print) -> str:
-    queries = list(GOALS) + ([BIG] if big else [])
+def run(runs: int, big: bool, log: Callable[[str], None] = print, skip: Sequence[str] = ()) -> str:
+    queries = [q for q in list(GOALS) + ([BIG] if big else []) if not any(w in q[0] for w in skip)]
     lines = []
     with tempfile.TemporaryDirectory(prefix="arcpath-tours-") as tmp_name:
         tmp = Path(tmp_name)
         refs = [_scene_file(tmp, n, size, seed) for _, n, size, seed, *_ in queries]
         log("in-process breakdown ...")
         rows = []
-        for (label, *_, route, objective, _goal), ref in zip(queries[: len(GOALS)], refs):
+        for (label, *_, route, objective, _goal), ref in zip(queries, refs):
+            if label == BIG[0]:
+                continue
             rows.append(_worker(ref, route, objective))
-            log(f"  {label}: {_fmt(rows[-1]['total_s'])}")
+            log(f"  {label}: {json.dumps(rows[-1])}")
         lines += ["### Where a tour's time goes", "",
                   "One planning call on a fresh `Planner` (graph built in the call), in a fresh process per query, "
                   "exclusive time per phase:", "",
@@ -210,13 +212,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description="arcpath tour speed benchmark")
     ap.add_argument("--runs", type=int, default=3)
     ap.add_argument("--big", action="store_true", help="add the 10,000-obstacle direct query (slow)")
+    ap.add_argument("--skip", action="append", default=[], metavar="TEXT",
+                    help="leave out the queries whose label contains TEXT (repeatable)")
     ap.add_argument("--out", type=Path, help="also write the markdown here, under a header (docs/tour_speed.md)")
     ap.add_argument("--worker", nargs=3, metavar=("SCENE", "ROUTE", "OBJECTIVE"), help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.worker:
         print(json.dumps(breakdown(*args.worker)))
         return 0
-    body = run(args.runs, args.big, log=lambda s: print(s, file=sys.stderr, flush=True))
+    body = run(args.runs, args.big, log=lambda s: print(s, file=sys.stderr, flush=True), skip=args.skip)
     print(body)
     if args.out is not None:
         args.out.write_text(header() + body, encoding="utf-8")

@@ -218,6 +218,7 @@ def _topologies(graph: TangentGraph, layers: list[list[Circle]], cost: CostModel
     cutoffs = [math.inf if not bounded else -1.0] * n_legs  # -1: slack mode
     legs: list = [None] * n_legs
     redo_from = 0
+    tight = False
     for _ in range(3):
         prev = None if redo_from == 0 else legs[redo_from - 1][0].cost
         for i in range(redo_from, n_legs):
@@ -243,6 +244,15 @@ def _topologies(graph: TangentGraph, layers: list[list[Circle]], cost: CostModel
         out = _select(legs, back, back.cost, k, n_static)
         T = out[-1][1] if len(out) >= k else math.inf
         bad = [i for i in range(n_legs) if not _beyond(legs[i][0].frontier + rest[i + 1], T)]
+        if bad and not tight and cost.objective == "length" and scene.min_turn_radius <= scene.clearance:
+            # Straight lines were not enough: the shortest paths between the
+            # later route points bound the rest far better (for length, with
+            # turns no tighter than the clearance, the graph's shortest path
+            # between two points is the shortest collision-free path there is,
+            # so no route portion between them beats it).
+            rest = _shortest_rest(graph, points, cost)
+            tight = True
+            bad = [i for i in range(n_legs) if not _beyond(legs[i][0].frontier + rest[i + 1], T)]
         if not bad:
             return out
         redo_from = bad[0]
@@ -250,6 +260,21 @@ def _topologies(graph: TangentGraph, layers: list[list[Circle]], cost: CostModel
         for i in range(redo_from, n_legs):
             cutoffs[i] = T - rest[i + 1] + margin
     raise AssertionError("the bounded tour search did not settle")  # cutoffs from T always verify
+
+
+def _shortest_rest(graph: TangentGraph, points: list[Point], cost: CostModel) -> list[float]:
+    """Lower bounds on the length from each route point to the end: the sum
+    of the shortest paths between consecutive points after it (the first leg,
+    never asked for, gets 0)."""
+    legs = [0.0]
+    for m in range(1, len(points) - 1):
+        ends = [Circle(points[m], 0.0, "point", -1, points[m]), Circle(points[m + 1], 0.0, "point", -1, points[m + 1])]
+        res = search(graph, ends, [Terminal(0)], [Terminal(1)], cost, stop_at_first=True)
+        legs.append(float(res.cost[0]))
+    out = [0.0] * len(points)
+    for i in range(len(points) - 2, -1, -1):
+        out[i] = out[i + 1] + (legs[i] if i < len(legs) else 0.0)
+    return out
 
 
 def _distinct(k: int, legs: list, n_goal: int, n_static: int):

@@ -1,0 +1,108 @@
+"""The planner now against the planner at an earlier commit, in the same run.
+
+Unpacks ``--before`` (default ``ccb6d29``, the last commit before the
+tours-at-scale work) with ``git archive`` into a temporary folder laid out as
+the installed ``arcpath`` package, then times, round by round and taking
+turns, a fresh process per query that imports arcpath, loads the scene and
+plans (``Planner(scene).plan``, checker on) with either the old or this
+checkout's code. Prints the medians, their ratio and both answers (which must
+agree).
+
+Run: ``.venv/bin/python bench/tour_vs_before.py [--rounds 3] [--before COMMIT]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+
+__all__ = ["CASES", "main"]
+
+REPO = Path(__file__).resolve().parents[1]
+
+#: (label, scene: bundled name or ``random:N:SIZE:SEED``, route, objective)
+CASES = (
+    ("seed tour, time objective", "cumcm2012", "O A B C O", "time"),
+    ("1000 obstacles on 4000², direct", "random:1000:4000:1", "O Z", "length"),
+)
+
+_CODE = """
+import sys, time
+t0 = time.perf_counter()
+from arcpath.planner.plan import Planner
+from arcpath.planner.scene_io import load_scene
+from arcpath.scenes import bundled_scene_path
+ref = sys.argv[1]
+scene = load_scene(ref if ref.endswith(".toml") else bundled_scene_path(ref))
+r = Planner(scene).plan([scene.point(p) for p in sys.argv[2].split()], objective=sys.argv[3])
+print(time.perf_counter() - t0, r.length, r.time)
+"""
+
+
+def _old_site(commit: str, into: Path) -> Path:
+    """The package ``arcpath`` as of ``commit`` (its top-level folders as subpackages)."""
+    src = into / "src"
+    src.mkdir()
+    archive = subprocess.run(["git", "archive", commit], cwd=REPO, check=True, capture_output=True).stdout
+    subprocess.run(["tar", "-x", "-C", str(src)], input=archive, check=True)
+    site = into / "site"
+    shutil.copytree(src / "arcpath", site / "arcpath")
+    for sub in ("planner", "controllers", "sim", "scenes"):
+        shutil.copytree(src / sub, site / "arcpath" / sub)
+    return site
+
+
+def _scene(ref: str, tmp: Path) -> str:
+    if not ref.startswith("random:"):
+        return ref
+    _, n, size, seed = ref.split(":")
+    path = tmp / f"random-{n}-{size}-{seed}.toml"
+    script = Path(sys.executable).with_name("arcpath")
+    cmd = [str(script)] if script.exists() else [sys.executable, "-m", "arcpath"]
+    out = subprocess.run([*cmd, "scene", "random", "--obstacles", n, "--size", size, "--seed", seed],
+                         check=True, capture_output=True, text=True)
+    path.write_text(out.stdout, encoding="utf-8")
+    return str(path)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description="this checkout's planner against an earlier commit's")
+    ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--before", default="ccb6d29")
+    args = ap.parse_args(argv)
+    with tempfile.TemporaryDirectory(prefix="arcpath-before-") as name:
+        tmp = Path(name)
+        site = _old_site(args.before, tmp)
+        scenes = [_scene(ref, tmp) for _, ref, _, _ in CASES]
+        runs: dict[tuple[int, str], list[tuple[float, str]]] = {}
+        for _ in range(args.rounds):
+            for i, ((_, _, route, objective), ref) in enumerate(zip(CASES, scenes)):
+                for who, extra, cwd in (("before", {"PYTHONPATH": str(site)}, tmp), ("now", {}, REPO)):
+                    env = dict(os.environ, OPENBLAS_NUM_THREADS="1", **extra)
+                    out = subprocess.run([sys.executable, "-c", _CODE, ref, route, objective], env=env, cwd=cwd,
+                                         check=True, capture_output=True, text=True)
+                    wall, length, time_s = out.stdout.split()
+                    answer = f"{float(length):.4f} u / {float(time_s):.4f} s"
+                    runs.setdefault((i, who), []).append((float(wall), answer))
+    load = os.getloadavg()
+    print(f"Fresh process per query (imports, scene, plan, checker), medians of {args.rounds} rounds taking turns; "
+          f"before = `{args.before}`; load average {load[0]:.1f} on 2 shared cores.\n")
+    print("| query | before | now | before / now | answer before | answer now |")
+    print("|---|---:|---:|---:|---|---|")
+    for i, (label, *_rest) in enumerate(CASES):
+        b = statistics.median(w for w, _ in runs[(i, "before")])
+        n = statistics.median(w for w, _ in runs[(i, "now")])
+        print(f"| {label} | {b:.2f} s | {n:.2f} s | {b / n:.1f}× | {runs[(i, 'before')][0][1]} "
+              f"| {runs[(i, 'now')][0][1]} |")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
