@@ -417,6 +417,8 @@ class LazyCache:
 
     def __init__(self) -> None:
         self.expanded: dict[tuple[int, float], tuple[TangentTable, int]] = {}
+        #: expansions toward a search window only, keyed by circle, orientation and window
+        self.windowed: dict[tuple, tuple[TangentTable, int]] = {}
         self.status = np.zeros(0, dtype=np.int8)
         self.n = 0
         # The static circles as arrays, and an id per distinct anchor

@@ -239,6 +239,7 @@ class QueryGraph:
         self._store = _TangentStore()
         self._groups: dict[int, np.ndarray] = {}
         self._window: tuple[np.ndarray, float] | None = None
+        self._window_key: tuple | None = None
         if graph.lazy:
             centres, radii, aid = _static_arrays(graph)
             self.radii = np.concatenate([radii, [c.radius for c in extra]])
@@ -331,6 +332,7 @@ class QueryGraph:
         expands anything; the limit may only shrink afterwards.
         """
         self._window = (goal_dist, limit)
+        self._window_key = (goal_dist.tobytes(), limit)
 
     def _in_window(self, j: int, g_low: float) -> np.ndarray | None:
         """The static circles a window lets circle ``j`` (left at cost ``g_low`` or more) reach, or None: all."""
@@ -347,10 +349,23 @@ class QueryGraph:
         cache = self.graph.cache
         window = self._in_window(j, g_low) if (j, o) not in cache.expanded else None
         if window is not None:
-            block = self._tangents_to(j, o, window)
+            # A windowed expansion is kept too, for the same query asked again.
+            wkey = (j, o, g_low, self._window_key) if j < self.n_static else None
+            if wkey is None or wkey not in cache.windowed:
+                block = self._tangents_to(j, o, window)
+                first = cache.add(block) if wkey is not None else -1
+                if wkey is not None:
+                    cache.windowed[wkey] = (block, first)
+            else:
+                block, first = cache.windowed[wkey]
+            m = len(block.length)
             blocks.append(block)
-            status.append(np.zeros(len(block.length), dtype=np.int8))
-            sid.append(np.full(len(block.length), -1))
+            if first >= 0:
+                status.append(cache.status[first : first + m])
+                sid.append(np.arange(first, first + m))
+            else:
+                status.append(np.zeros(m, dtype=np.int8))
+                sid.append(np.full(m, -1))
         elif j < self.n_static:
             key = (j, o)
             if key not in cache.expanded:
