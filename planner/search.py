@@ -32,6 +32,7 @@ from .graph import (
     tangents_between,
 )
 from .scene import Scene
+from .speed import turn_pace
 from .tangents import TWO_PI, ccw_gap, tangent_segments
 from .tolerances import GEOMETRY_TOL
 
@@ -60,18 +61,15 @@ class CostModel:
         length = radius * sweep
         if self.objective == "length" or length <= 0:
             return length
-        exponent = self.turn_a - self.turn_b * radius * radius
-        return length * (1.0 + math.exp(min(exponent, 700.0))) / self.v0
+        return length * turn_pace(radius, self.v0, self.turn_a, self.turn_b)
 
     def arc(self, radius, sweep):
         """Cost of arcs of ``radius`` u sweeping ``sweep`` rad (>= 0)."""
         length = np.asarray(radius) * np.asarray(sweep)
         if self.objective == "length":
             return length
-        radius = np.asarray(radius, dtype=float)
-        with np.errstate(over="ignore"):
-            v = self.v0 / (1.0 + np.exp(self.turn_a - self.turn_b * radius * radius))
-        return np.where(length > 0, length / np.where(v > 0, v, 1.0), 0.0)
+        pace = turn_pace(np.asarray(radius, dtype=float), self.v0, self.turn_a, self.turn_b)
+        return np.where(length > 0, length * pace, 0.0)
 
     def lower_bound(self, distance):
         """A cost no path covering ``distance`` u can beat (the A* heuristic)."""

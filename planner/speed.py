@@ -9,11 +9,31 @@ import numpy as np
 
 from .geometry import Path
 
-__all__ = ["SpeedLaw", "path_time", "turn_speed_limit"]
+__all__ = ["SpeedLaw", "path_time", "turn_pace", "turn_speed_limit"]
+
+#: exp() of more than this overflows a float; the pace is capped there (v ~ 1e-304 u/s).
+_MAX_EXPONENT = 700.0
+
+
+def turn_pace(rho, v0: float = 5.0, turn_a: float = 10.0, turn_b: float = 0.1):
+    """Time per unit length (s/u) on an arc of radius ``rho`` (u): ``1 / v(rho)``.
+
+    ``(1 + exp(turn_a - turn_b * rho**2)) / v0``, the one place the seed
+    paper's turn law is written down. It stays finite for radii so small that
+    v(rho) underflows to 0. A float gives a float (without NumPy's per-call
+    overhead, for the search's inner loop); an array gives an array.
+
+    >>> turn_pace(10.0)
+    0.4
+    """
+    if isinstance(rho, (int, float)):
+        return (1.0 + math.exp(min(turn_a - turn_b * rho * rho, _MAX_EXPONENT))) / v0
+    rho = np.asarray(rho, dtype=float)
+    return (1.0 + np.exp(np.minimum(turn_a - turn_b * rho * rho, _MAX_EXPONENT))) / v0
 
 
 def turn_speed_limit(rho, v0: float = 5.0, turn_a: float = 10.0, turn_b: float = 0.1):
-    """Fastest safe speed (u/s) on an arc of radius ``rho`` (u).
+    """Fastest safe speed (u/s) on an arc of radius ``rho`` (u): ``1 /`` :func:`turn_pace`.
 
     ``v(rho) = v0 / (1 + exp(turn_a - turn_b * rho**2))``. Accepts a float or
     an array; an infinite radius gives ``v0``.
@@ -23,9 +43,7 @@ def turn_speed_limit(rho, v0: float = 5.0, turn_a: float = 10.0, turn_b: float =
     >>> round(turn_speed_limit(13.0), 4)
     4.9946
     """
-    rho = np.asarray(rho, dtype=float)
-    with np.errstate(over="ignore"):
-        out = v0 / (1.0 + np.exp(turn_a - turn_b * rho * rho))
+    out = 1.0 / np.asarray(turn_pace(np.asarray(rho, dtype=float), v0, turn_a, turn_b))
     return float(out) if out.ndim == 0 else out
 
 
