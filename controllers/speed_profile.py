@@ -25,7 +25,17 @@ from arcpath.planner.speed import SpeedLaw
 
 from .params import PursuitParams
 
-__all__ = ["SpeedProfile", "curvature_speed_limit", "regulated_speed", "scheduled_speed", "speed_limit_profile"]
+__all__ = [
+    "SCHEDULE_RADIUS_MARGIN",
+    "SlipAwareLaw",
+    "SpeedProfile",
+    "curvature_speed_limit",
+    "regulated_speed",
+    "scheduled_speed",
+    "slip_aware_law",
+    "slip_radius",
+    "speed_limit_profile",
+]
 
 
 @dataclass(frozen=True, slots=True)
@@ -103,6 +113,83 @@ def speed_limit_profile(path: Path, speed_law: SpeedLaw, params: PursuitParams =
         goal_decel=params.goal_decel,
         creep_speed=params.creep_speed,
     )
+
+
+def slip_radius(radius: float, slip: float, track_width: float) -> float:
+    """Radius (u) a differential-drive robot of track ``b = track_width`` (u)
+    drives when commanded a turn of ``radius`` (u) and its inner wheel loses
+    the fraction ``slip`` of its speed (the tightest turn such slip can make):
+    with ``h = b / (2 radius)`` the wheels turn at ``v (1 -+ h)``, and
+
+        ``rho = b (2 - slip (1 - h)) / (2 (2 h + slip (1 - h)))``.
+
+    ``radius`` itself when ``slip`` is 0; ``inf`` stays ``inf`` when ``slip``
+    is 0, else a straight becomes a turn of ``b (2 - slip) / (2 slip)``.
+
+    >>> round(slip_radius(10.0, 0.05, 4.0), 4)
+    8.9091
+    """
+    if slip <= 0.0:
+        return radius
+    h = 0.5 * track_width / radius if math.isfinite(radius) else 0.0
+    if h >= 1.0:  # the inner wheel stands or turns backwards: slip cannot tighten a turn on the spot
+        return radius
+    return track_width * (2.0 - slip * (1.0 - h)) / (2.0 * (2.0 * h + slip * (1.0 - h)))
+
+
+@dataclass(frozen=True, slots=True)
+class SlipAwareLaw:
+    """The speed law as a robot whose inner wheel may slip by ``slip`` must
+    drive it: the limit of a turn of radius ``rho`` (u) is ``v(rho_slip)``
+    (u/s), ``rho_slip = slip_radius(rho, slip, track_width)``; ``straight``
+    is the law's ``v0``. Quacks like :class:`~planner.speed.SpeedLaw` for the
+    drive profile and the controller; the monitors keep the true law. With
+    ``radius_margin`` the limit is taken at ``rho / (1 + radius_margin)``
+    first: room for the controller's corrections to tighten the turn; every
+    limit is multiplied by ``speed_factor`` (slip slows the robot too)."""
+
+    law: SpeedLaw
+    slip: float
+    track_width: float
+    radius_margin: float = 0.0
+    speed_factor: float = 1.0
+
+    @property
+    def straight(self) -> float:
+        return self.law.straight * self.speed_factor
+
+    def turn_limit(self, rho):
+        """``v(slip_radius(rho))`` (u/s) for a radius (u), float or array."""
+        r = np.asarray(rho, dtype=float)
+        shrink = 1.0 + self.radius_margin
+        tight = np.vectorize(lambda x: slip_radius(float(x) / shrink, self.slip, self.track_width), otypes=[float])(r)
+        out = self.law.turn_limit(tight) * self.speed_factor
+        return float(out) if np.ndim(rho) == 0 else out
+
+
+#: Room (a fraction of the radius) a slip-aware *schedule* leaves for the
+#: controller's corrections to tighten a turn: the controller caps its speed
+#: at the turn limit of the curvature it commands, which is tighter than the
+#: path's half the time.
+SCHEDULE_RADIUS_MARGIN = 0.05
+
+
+def slip_aware_law(law: SpeedLaw, params: PursuitParams, *, schedule: bool = False) -> SpeedLaw | SlipAwareLaw:
+    """``law`` itself without a slip margin, else the :class:`SlipAwareLaw` of ``params``.
+
+    For the drive *schedule* (what the stall monitor and the time limit judge
+    the run against) the law also leaves :data:`SCHEDULE_RADIUS_MARGIN` for
+    corrections and is slowed by the slip itself, ``1 - slip_margin``: a robot
+    whose wheels lose up to that fraction must be expected that much later.
+    The controller of such a robot drives its own slip-aware speed profile,
+    not the schedule, so it keeps ahead of it.
+    """
+    if params.slip_margin <= 0.0:
+        return law
+    if schedule:
+        return SlipAwareLaw(law, params.slip_margin, params.track_width, SCHEDULE_RADIUS_MARGIN,
+                            1.0 - params.slip_margin)
+    return SlipAwareLaw(law, params.slip_margin, params.track_width)
 
 
 def curvature_speed_limit(curvature: float, speed_law: SpeedLaw, radius_margin: float = 0.0) -> float:

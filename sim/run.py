@@ -28,12 +28,14 @@ import numpy as np
 from arcpath.controllers.drive import wheel_speeds
 from arcpath.controllers.params import PursuitParams
 from arcpath.controllers.pursuit import Pose, PurePursuitController, goal_tolerance
+from arcpath.controllers.speed_profile import slip_aware_law
 from arcpath.planner.geometry import Path, Point
+from arcpath.planner.profile import drive_profile
 from arcpath.planner.scene import Scene
 from arcpath.planner.scene_io import check_robot_fits
-from arcpath.planner.profile import drive_profile
 from arcpath.planner.speed import path_time
 
+from .disturb import Disturbance, Disturber
 from .monitors import (
     ClearanceMonitor,
     ObstacleIndex,
@@ -213,13 +215,16 @@ class Run:
         pursuit: PursuitParams,
         recorder: Recorder | None,
         progress: Callable[[float], None] | None,
+        disturbance: Disturbance | None = None,
     ) -> None:
         if not path.segments or path.length <= 0.0:
             raise ValueError("simulate needs a path of positive length")
         self.scene, self.path, self.robot, self.sim = scene, path, robot, sim
         self.recorder, self.progress_callback = recorder, progress
         self.planned_time = path_time(path, scene.speed)
-        self.schedule = drive_profile(path, scene.speed, robot)
+        # A controller allowing for wheel slip drives (and is judged against) a slip-aware schedule.
+        drive_law = slip_aware_law(scene.speed, pursuit, schedule=True)
+        self.schedule = drive_profile(path, drive_law, robot)  # type: ignore[arg-type]
         self.t_limit = time_limit(sim, self.schedule.time)
         self.max_steps = math.ceil(self.t_limit / sim.dt - 1e-9)
         self.start: Point = path.start
@@ -245,6 +250,8 @@ class Run:
         self._wheels_before = (0.0, 0.0)
         self._contacts_done = 0
         self._last_report = -math.inf
+        # Seeded slip, pushes and pose noise (sim.disturb); the monitors judge the true state.
+        self.disturber = Disturber(disturbance) if disturbance is not None and disturbance.active else None
 
     def control(self) -> bool:
         """One controller tick: read the body, command the wheels. False when the
@@ -256,6 +263,8 @@ class Run:
             return False  # the last batch's monitors name the step and the reason
         vel = body.velocity
         v_fwd = vel.x * math.cos(heading) + vel.y * math.sin(heading)
+        if self.disturber is not None:
+            px, py, heading = self.disturber.observe(px, py, heading)
         cmd = self.controller.command(Pose(px, py, heading), v_fwd, world.time)
         self.s_progress = cmd.progress
         if cmd.done:
@@ -270,6 +279,8 @@ class Run:
         scale = self.sim.speed_scale
         self.v_command = cmd.v * scale
         vl, vr = wheel_speeds(self.v_command, cmd.omega * scale, self.robot.track_width, self.robot.wheel_max_speed)
+        if self.disturber is not None:
+            vl, vr = self.disturber.wheels(world.time, vl, vr)
         world.set_wheel_targets(vl, vr)
         self._report_progress()
         return True
@@ -285,6 +296,8 @@ class Run:
     def physics_step(self) -> None:
         """Advance the world one physics step and log the body's state."""
         world, body = self.world, self.world.body
+        if self.disturber is not None:
+            self.disturber.before_step(body, self.sim.dt)
         self._wheels_before = (world.wheel_left, world.wheel_right)
         world.step(self.sim.dt)
         self.steps += 1
@@ -479,6 +492,7 @@ def simulate(
     pursuit: PursuitParams = PursuitParams(),
     recorder: Recorder | None = None,
     progress: Callable[[float], None] | None = None,
+    disturbance: Disturbance | None = None,
 ) -> SimResult:
     """Simulate the robot driving ``path`` through ``scene``.
 
@@ -494,6 +508,8 @@ def simulate(
         and ``log_event`` per event. The caller finishes or aborts it.
     progress : optional ``callable(fraction)``: the fraction (0..1) of the
         path's length driven, at most every ``sim.progress_interval`` s of wall time
+    disturbance : optional seeded wheel slip, lateral pushes and pose noise
+        (:class:`~sim.disturb.Disturbance`); the monitors judge the true state
 
     Returns
     -------
@@ -508,7 +524,7 @@ def simulate(
     check_robot_fits(scene, robot=robot)
     if path.segments and path.length <= 0.0:  # a route that starts at its goal: nothing to drive
         return _at_the_goal(scene, path, robot, recorder, _time.perf_counter() - wall0)
-    run = Run(scene, path, robot, sim, pursuit, recorder, progress)
+    run = Run(scene, path, robot, sim, pursuit, recorder, progress, disturbance)
     if recorder is not None:
         recorder.log_static(scene, path, robot.radius, run.planned_time)
     sub = sim.substeps

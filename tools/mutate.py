@@ -2,7 +2,8 @@
 
 A fixed list of mutations (one small edit each) to the code that decides
 whether a path or a run is safe: ``planner/checker.py``, ``sim/monitors.py``,
-``sim/world.py``, ``controllers/`` and ``sim/recording/``. For each one the
+``sim/world.py``, ``controllers/``, ``sim/disturb.py`` (and the run loop's use of it) and
+``sim/recording/``. For each one the
 script copies the package into a temporary directory, applies the edit there
 (the working tree is never touched), runs the tests that cover that module
 against the copy and records whether they failed ("killed") or passed
@@ -46,6 +47,7 @@ SUBPACKAGES = ("planner", "controllers", "sim", "scenes")
 CHECKER_TESTS = ("tests/test_checker.py", "tests/test_checker_limits.py")
 MONITOR_TESTS = ("tests/test_sim.py", "tests/test_sim_limits.py")
 CONTROLLER_TESTS = ("tests/test_controllers.py", "tests/test_sim.py", "tests/test_sim_limits.py")
+DISTURB_TESTS = ("tests/test_disturb.py",)
 RECORDING_TESTS = ("tests/test_recording.py", "tests/test_recording_metrics.py")
 
 
@@ -66,111 +68,326 @@ def _m(id_: str, file: str, old: str, new: str, tests: tuple[str, ...]) -> Mutat
 
 MUTATIONS: tuple[Mutation, ...] = (
     # --- planner/checker.py: every rule and every tolerance
-    _m("checker: join tolerance x1e4", "planner/checker.py",
-       "findings = _join_findings(segs, tol.join)", "findings = _join_findings(segs, tol.join * 1e4)",
-       CHECKER_TESTS),
-    _m("checker: heading tolerance x1e4", "planner/checker.py",
-       "            if diff > tol.heading:", "            if diff > tol.heading * 1e4:", CHECKER_TESTS),
-    _m("checker: heading check skipped", "planner/checker.py",
-       "        findings += _heading_findings(segs, tol)", "        findings += []", CHECKER_TESTS),
-    _m("checker: radius tolerance x1e4", "planner/checker.py",
-       "        elif stored < r_min - tol.geometry:", "        elif stored < r_min - tol.geometry * 1e4:",
-       CHECKER_TESTS),
-    _m("checker: full-turn sweep allowed", "planner/checker.py",
-       "        if abs(s.sweep) > _TWO_PI + tol.angle:", "        if abs(s.sweep) > _TWO_PI + 1e-3:",
-       CHECKER_TESTS),
-    _m("checker: clearance tolerance x1e4", "planner/checker.py",
-       "    if d < clearance - clear_tol:", "    if d < clearance - clear_tol * 1e4:", CHECKER_TESTS),
-    _m("checker: clearance compared with <=", "planner/checker.py",
-       "    if d < clearance - clear_tol:", "    if d <= clearance - 2 * clear_tol:", CHECKER_TESTS),
-    _m("checker: entering at clearance 0 ignored", "planner/checker.py",
-       "    if clearance <= clear_tol and d <= clear_tol:", "    if False:", CHECKER_TESTS),
-    _m("checker: disc distance without its radius", "planner/checker.py",
-       "        return max(d - radius, 0.0), q\n", "        return max(d - 0.9 * radius, 0.0), q\n", CHECKER_TESTS),
-    _m("checker: arc-edge common normal dropped", "planner/checker.py",
-       "                    cands.append((abs(rho - s.r), _on_circle(s, ang)))\n        # Crossings",
-       "                    pass\n        # Crossings", CHECKER_TESTS),
-    _m("checker: arc sweep test off by a sign", "planner/checker.py",
-       "    return (a0 - angle) % _TWO_PI <= -sweep", "    return (angle - a0) % _TWO_PI <= -sweep", CHECKER_TESTS),
-    _m("checker: bounds tolerance x1e4", "planner/checker.py",
-       "        if worst > geometry_tol:", "        if worst > geometry_tol * 1e4:", CHECKER_TESTS),
-    _m("checker: arc bounds from its ends only", "planner/checker.py",
-       "    return _arc_extreme_points(s) if s.is_arc else [s.p0, s.p1]", "    return [s.p0, s.p1]",
-       CHECKER_TESTS),
-    _m("checker: waypoint tolerance x1e4", "planner/checker.py",
-       "    findings += _waypoint_findings(segs, [(float(w[0]), float(w[1])) for w in route], tol.waypoint)",
-       "    findings += _waypoint_findings(segs, [(float(w[0]), float(w[1])) for w in route], tol.waypoint * 1e4)",
-       CHECKER_TESTS),
-    _m("checker: waypoint order ignored", "planner/checker.py",
-       "        hit = _first_visit(segs, w, seg_i, s_from, tol)", "        hit = _first_visit(segs, w, 0, 0.0, tol)",
-       CHECKER_TESTS),
-    _m("checker: path ends not checked", "planner/checker.py",
-       "    findings = _end_findings(segs, route, tol)", "    findings = []", CHECKER_TESTS),
-    _m("checker: STRtree window without the clearance", "planner/checker.py",
-       "    reach = max(upper, clearance) + clear_tol + 1e-9 * (1.0 + upper)", "    reach = 0.0", CHECKER_TESTS),
+    _m(
+        "checker: join tolerance x1e4",
+        "planner/checker.py",
+        "findings = _join_findings(segs, tol.join)",
+        "findings = _join_findings(segs, tol.join * 1e4)",
+        CHECKER_TESTS,
+    ),
+    _m(
+        "checker: heading tolerance x1e4",
+        "planner/checker.py",
+        "            if diff > tol.heading:",
+        "            if diff > tol.heading * 1e4:",
+        CHECKER_TESTS,
+    ),
+    _m(
+        "checker: heading check skipped",
+        "planner/checker.py",
+        "        findings += _heading_findings(segs, tol)",
+        "        findings += []",
+        CHECKER_TESTS,
+    ),
+    _m(
+        "checker: radius tolerance x1e4",
+        "planner/checker.py",
+        "        elif stored < r_min - tol.geometry:",
+        "        elif stored < r_min - tol.geometry * 1e4:",
+        CHECKER_TESTS,
+    ),
+    _m(
+        "checker: full-turn sweep allowed",
+        "planner/checker.py",
+        "        if abs(s.sweep) > _TWO_PI + tol.angle:",
+        "        if abs(s.sweep) > _TWO_PI + 1e-3:",
+        CHECKER_TESTS,
+    ),
+    _m(
+        "checker: clearance tolerance x1e4",
+        "planner/checker.py",
+        "    if d < clearance - clear_tol:",
+        "    if d < clearance - clear_tol * 1e4:",
+        CHECKER_TESTS,
+    ),
+    _m(
+        "checker: clearance compared with <=",
+        "planner/checker.py",
+        "    if d < clearance - clear_tol:",
+        "    if d <= clearance - 2 * clear_tol:",
+        CHECKER_TESTS,
+    ),
+    _m(
+        "checker: entering at clearance 0 ignored",
+        "planner/checker.py",
+        "    if clearance <= clear_tol and d <= clear_tol:",
+        "    if False:",
+        CHECKER_TESTS,
+    ),
+    _m(
+        "checker: disc distance without its radius",
+        "planner/checker.py",
+        "        return max(d - radius, 0.0), q\n",
+        "        return max(d - 0.9 * radius, 0.0), q\n",
+        CHECKER_TESTS,
+    ),
+    _m(
+        "checker: arc-edge common normal dropped",
+        "planner/checker.py",
+        "                    cands.append((abs(rho - s.r), _on_circle(s, ang)))\n        # Crossings",
+        "                    pass\n        # Crossings",
+        CHECKER_TESTS,
+    ),
+    _m(
+        "checker: arc sweep test off by a sign",
+        "planner/checker.py",
+        "    return (a0 - angle) % _TWO_PI <= -sweep",
+        "    return (angle - a0) % _TWO_PI <= -sweep",
+        CHECKER_TESTS,
+    ),
+    _m(
+        "checker: bounds tolerance x1e4",
+        "planner/checker.py",
+        "        if worst > geometry_tol:",
+        "        if worst > geometry_tol * 1e4:",
+        CHECKER_TESTS,
+    ),
+    _m(
+        "checker: arc bounds from its ends only",
+        "planner/checker.py",
+        "    return _arc_extreme_points(s) if s.is_arc else [s.p0, s.p1]",
+        "    return [s.p0, s.p1]",
+        CHECKER_TESTS,
+    ),
+    _m(
+        "checker: waypoint tolerance x1e4",
+        "planner/checker.py",
+        "    findings += _waypoint_findings(segs, [(float(w[0]), float(w[1])) for w in route], tol.waypoint)",
+        "    findings += _waypoint_findings(segs, [(float(w[0]), float(w[1])) for w in route], tol.waypoint * 1e4)",
+        CHECKER_TESTS,
+    ),
+    _m(
+        "checker: waypoint order ignored",
+        "planner/checker.py",
+        "        hit = _first_visit(segs, w, seg_i, s_from, tol)",
+        "        hit = _first_visit(segs, w, 0, 0.0, tol)",
+        CHECKER_TESTS,
+    ),
+    _m(
+        "checker: path ends not checked",
+        "planner/checker.py",
+        "    findings = _end_findings(segs, route, tol)",
+        "    findings = []",
+        CHECKER_TESTS,
+    ),
+    _m(
+        "checker: STRtree window without the clearance",
+        "planner/checker.py",
+        "    reach = max(upper, clearance) + clear_tol + 1e-9 * (1.0 + upper)",
+        "    reach = 0.0",
+        CHECKER_TESTS,
+    ),
     # --- sim/monitors.py
-    _m("monitors: rollover threshold 40 % looser", "sim/monitors.py",
-       "    over = speed > limit + tol", "    over = speed > 1.4 * limit + tol", MONITOR_TESTS),
-    _m("monitors: rollover tolerance x1e4", "sim/monitors.py",
-       "    over = speed > limit + tol", "    over = speed > limit + 1e4 * tol", MONITOR_TESTS),
-    _m("monitors: turn radius from omega alone", "sim/monitors.py",
-       "    out[turning] = np.abs(speed[turning]) / omega[turning]", "    out[turning] = 1.0 / omega[turning]",
-       MONITOR_TESTS),
-    _m("monitors: clearance tolerance ignored", "sim/monitors.py",
-       "        low = dist < self.required - self.tol", "        low = dist < self.required - 1.0", MONITOR_TESTS),
-    _m("monitors: disc clearance without its radius", "sim/monitors.py",
-       "            d = np.maximum(d - self._circ[None, :, 2], 0.0)", "            d = np.maximum(d, 0.0)",
-       MONITOR_TESTS),
-    _m("monitors: tracking bound doubled", "sim/monitors.py",
-       "        bad = np.flatnonzero(~(err <= self.bound))", "        bad = np.flatnonzero(~(err <= 2 * self.bound))",
-       MONITOR_TESTS),
-    _m("monitors: NaN state not invalid", "sim/monitors.py",
-       "    return ~finite | (np.abs(speed) > max_speed)", "    return np.abs(speed) > max_speed", MONITOR_TESTS),
-    _m("monitors: episodes restart every step", "sim/monitors.py",
-       "    return np.flatnonzero(flags & ~before)", "    return np.flatnonzero(flags)", MONITOR_TESTS),
-    _m("monitors: stall time doubled", "sim/monitors.py",
-       "        elif t - self._ref_t >= self.duration:", "        elif t - self._ref_t >= 2 * self.duration:",
-       MONITOR_TESTS),
+    _m(
+        "monitors: rollover threshold 40 % looser",
+        "sim/monitors.py",
+        "    over = speed > limit + tol",
+        "    over = speed > 1.4 * limit + tol",
+        MONITOR_TESTS,
+    ),
+    _m(
+        "monitors: rollover tolerance x1e4",
+        "sim/monitors.py",
+        "    over = speed > limit + tol",
+        "    over = speed > limit + 1e4 * tol",
+        MONITOR_TESTS,
+    ),
+    _m(
+        "monitors: turn radius from omega alone",
+        "sim/monitors.py",
+        "    out[turning] = np.abs(speed[turning]) / omega[turning]",
+        "    out[turning] = 1.0 / omega[turning]",
+        MONITOR_TESTS,
+    ),
+    _m(
+        "monitors: clearance tolerance ignored",
+        "sim/monitors.py",
+        "        low = dist < self.required - self.tol",
+        "        low = dist < self.required - 1.0",
+        MONITOR_TESTS,
+    ),
+    _m(
+        "monitors: disc clearance without its radius",
+        "sim/monitors.py",
+        "            d = np.maximum(d - self._circ[None, :, 2], 0.0)",
+        "            d = np.maximum(d, 0.0)",
+        MONITOR_TESTS,
+    ),
+    _m(
+        "monitors: tracking bound doubled",
+        "sim/monitors.py",
+        "        bad = np.flatnonzero(~(err <= self.bound))",
+        "        bad = np.flatnonzero(~(err <= 2 * self.bound))",
+        MONITOR_TESTS,
+    ),
+    _m(
+        "monitors: NaN state not invalid",
+        "sim/monitors.py",
+        "    return ~finite | (np.abs(speed) > max_speed)",
+        "    return np.abs(speed) > max_speed",
+        MONITOR_TESTS,
+    ),
+    _m(
+        "monitors: episodes restart every step",
+        "sim/monitors.py",
+        "    return np.flatnonzero(flags & ~before)",
+        "    return np.flatnonzero(flags)",
+        MONITOR_TESTS,
+    ),
+    _m(
+        "monitors: stall allowance doubled",
+        "sim/monitors.py",
+        "        if behind > self.allowance:",
+        "        if behind > 2 * self.allowance:",
+        MONITOR_TESTS,
+    ),
     # --- sim/world.py (the physics the monitors judge)
-    _m("world: no body for disc obstacles", "sim/world.py",
-       "                shapes = [pymunk.Circle(static, ob.radius, ob.center)]", "                shapes = []",
-       MONITOR_TESTS),
+    _m(
+        "world: no body for disc obstacles",
+        "sim/world.py",
+        "                shapes = [pymunk.Circle(static, ob.radius, ob.center)]",
+        "                shapes = []",
+        MONITOR_TESTS,
+    ),
     # --- controllers/
-    _m("controllers: speed margin ignored", "controllers/speed_profile.py",
-       "                u = float(speed_law.turn_limit(seg.radius)) * (1.0 - params.speed_margin)",
-       "                u = float(speed_law.turn_limit(seg.radius))", CONTROLLER_TESTS),
-    _m("controllers: no braking before an arc", "controllers/speed_profile.py",
-       "                d = np.maximum(self.arc_start[ahead] - s, 0.0)",
-       "                d = np.maximum(self.arc_start[ahead] - s, 0.0) * 100.0", CONTROLLER_TESTS),
-    _m("controllers: commanded-curvature limit off", "controllers/speed_profile.py",
-       "        v = min(v, curvature_speed_limit(curvature, speed_law, params.radius_margin))", "        pass",
-       CONTROLLER_TESTS),
-    _m("controllers: pursuit correction with the wrong sign", "controllers/pursuit.py",
-       "    return path_curvature + pursuit_curvature(pose, target) - pursuit_curvature(reference, target)",
-       "    return path_curvature - pursuit_curvature(pose, target) + pursuit_curvature(reference, target)",
-       CONTROLLER_TESTS),
-    _m("controllers: no feed-forward", "controllers/pursuit.py",
-       "                turn += seg.sign / seg.radius * overlap", "                turn += 0.0", CONTROLLER_TESTS),
-    _m("controllers: goal tolerance ignored", "controllers/pursuit.py",
-       "        if s >= path.length - p.goal_tolerance and math.hypot(pose.x - ex, pose.y - ey) <= p.goal_tolerance:",
-       "        if s >= path.length - p.goal_tolerance:", CONTROLLER_TESTS),
-    _m("controllers: wheel saturation changes the curvature", "controllers/drive.py",
-       "        vl, vr = vl * f, vr * f", "        vl, vr = min(vl, wheel_max), min(vr, wheel_max)", CONTROLLER_TESTS),
-    _m("controllers: track width halved", "controllers/drive.py",
-       "    half = 0.5 * omega * track_width", "    half = 0.25 * omega * track_width", CONTROLLER_TESTS),
+    _m(
+        "controllers: speed margin ignored",
+        "controllers/speed_profile.py",
+        "                u = float(speed_law.turn_limit(seg.radius)) * (1.0 - params.speed_margin)",
+        "                u = float(speed_law.turn_limit(seg.radius))",
+        CONTROLLER_TESTS,
+    ),
+    _m(
+        "controllers: no braking before an arc",
+        "controllers/speed_profile.py",
+        "                d = np.maximum(self.arc_start[ahead] - s, 0.0)",
+        "                d = np.maximum(self.arc_start[ahead] - s, 0.0) * 100.0",
+        CONTROLLER_TESTS,
+    ),
+    _m(
+        "controllers: commanded-curvature limit off",
+        "controllers/speed_profile.py",
+        "        v = min(v, curvature_speed_limit(curvature, speed_law, params.radius_margin))",
+        "        pass",
+        CONTROLLER_TESTS,
+    ),
+    _m(
+        "controllers: pursuit correction with the wrong sign",
+        "controllers/pursuit.py",
+        "    return path_curvature + pursuit_curvature(pose, target) - pursuit_curvature(reference, target)",
+        "    return path_curvature - pursuit_curvature(pose, target) + pursuit_curvature(reference, target)",
+        CONTROLLER_TESTS,
+    ),
+    _m(
+        "controllers: no feed-forward",
+        "controllers/pursuit.py",
+        "                turn += seg.sign / seg.radius * overlap",
+        "                turn += 0.0",
+        CONTROLLER_TESTS,
+    ),
+    _m(
+        "controllers: goal tolerance ignored",
+        "controllers/pursuit.py",
+        "        at_end = s >= path.length - tol and math.hypot(pose.x - ex, pose.y - ey) <= tol",
+        "        at_end = s >= path.length - tol",
+        CONTROLLER_TESTS,
+    ),
+    _m(
+        "controllers: wheel saturation changes the curvature",
+        "controllers/drive.py",
+        "        vl, vr = vl * f, vr * f",
+        "        vl, vr = min(vl, wheel_max), min(vr, wheel_max)",
+        CONTROLLER_TESTS,
+    ),
+    _m(
+        "controllers: track width halved",
+        "controllers/drive.py",
+        "    half = 0.5 * omega * track_width",
+        "    half = 0.25 * omega * track_width",
+        CONTROLLER_TESTS,
+    ),
+    # --- controllers: the slip-aware limit, and sim/disturb.py
+    _m(
+        "controllers: slip radius for the outer wheel",
+        "controllers/speed_profile.py",
+        "    return track_width * (2.0 - slip * (1.0 - h)) / (2.0 * (2.0 * h + slip * (1.0 - h)))",
+        "    return track_width * (2.0 - slip * (1.0 + h)) / (2.0 * (2.0 * h - slip * (1.0 + h)))",
+        DISTURB_TESTS,
+    ),
+    _m(
+        "controllers: slip margin ignored",
+        "controllers/speed_profile.py",
+        "    if params.slip_margin <= 0.0:\n        return law",
+        "    if True:\n        return law",
+        DISTURB_TESTS,
+    ),
+    _m(
+        "disturb: both wheels slip alike",
+        "sim/disturb.py",
+        "        return left * (1.0 - self._loss[0]), right * (1.0 - self._loss[1])",
+        "        return left * (1.0 - self._loss[0]), right * (1.0 - self._loss[0])",
+        DISTURB_TESTS,
+    ),
+    _m(
+        "disturb: push along the heading",
+        "sim/disturb.py",
+        "(-side * d.push * math.sin(h), side * d.push * math.cos(h))",
+        "(side * d.push * math.cos(h), side * d.push * math.sin(h))",
+        DISTURB_TESTS,
+    ),
+    _m(
+        "disturb: heading noise dropped",
+        "sim/disturb.py",
+        "heading + d.heading_sigma * nh",
+        "heading",
+        DISTURB_TESTS,
+    ),
+    _m(
+        "run: the monitors judge the noisy pose",
+        "sim/run.py",
+        "            px, py, heading = self.disturber.observe(px, py, heading)",
+        "            px, py, heading = self.disturber.observe(px, py, heading)\n            body.position = (px, py)",
+        DISTURB_TESTS,
+    ),
     # --- sim/recording/
-    _m("recording: metrics/clearance + 5", "sim/recording/writer.py",
-       "                columns=rr.Scalars.columns(scalars=values),",
-       "                columns=rr.Scalars.columns(scalars=values + 5.0 if key == \"clearance\" else values),",
-       RECORDING_TESTS),
-    _m("recording: speed series dropped", "sim/recording/writer.py",
-       "            if key in POSE_KEYS:", "            if key in POSE_KEYS or key == \"speed\":", RECORDING_TESTS),
-    _m("recording: robot positions swapped", "sim/recording/writer.py",
-       "        xy = np.column_stack([cols[\"x\"], cols[\"y\"]])", "        xy = np.column_stack([cols[\"y\"], cols[\"x\"]])",
-       RECORDING_TESTS),
-    _m("recording: required clearance off by one", "sim/recording/writer.py",
-       "columns=rr.Scalars.columns(scalars=np.full(2, self._clearance)),",
-       "columns=rr.Scalars.columns(scalars=np.full(2, self._clearance + 1.0)),", RECORDING_TESTS),
+    _m(
+        "recording: metrics/clearance + 5",
+        "sim/recording/writer.py",
+        "                columns=rr.Scalars.columns(scalars=values),",
+        '                columns=rr.Scalars.columns(scalars=values + 5.0 if key == "clearance" else values),',
+        RECORDING_TESTS,
+    ),
+    _m(
+        "recording: speed series dropped",
+        "sim/recording/writer.py",
+        "            if key in POSE_KEYS:",
+        '            if key in POSE_KEYS or key == "speed":',
+        RECORDING_TESTS,
+    ),
+    _m(
+        "recording: robot positions swapped",
+        "sim/recording/writer.py",
+        '        xy = np.column_stack([cols["x"], cols["y"]])',
+        '        xy = np.column_stack([cols["y"], cols["x"]])',
+        RECORDING_TESTS,
+    ),
+    _m(
+        "recording: required clearance off by one",
+        "sim/recording/writer.py",
+        "columns=rr.Scalars.columns(scalars=np.full(2, self._clearance)),",
+        "columns=rr.Scalars.columns(scalars=np.full(2, self._clearance + 1.0)),",
+        RECORDING_TESTS,
+    ),
 )
 
 
@@ -232,12 +449,12 @@ def _baseline(tests: tuple[str, ...], timeout: float) -> tuple[bool, str]:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("-k", default="", help="only mutations whose id contains this text")
+    ap.add_argument("-k", default="", help="only mutations whose id contains this text (or one of a, b, ...)")
     ap.add_argument("--list", action="store_true", help="list the mutations and exit")
     ap.add_argument("--timeout", type=float, default=600.0, help="seconds per test run (default 600)")
     ap.add_argument("--no-baseline", action="store_true", help="skip checking that the tests pass unmutated")
     args = ap.parse_args(argv)
-    chosen = [m for m in MUTATIONS if args.k in m.id]
+    chosen = [m for m in MUTATIONS if any(k in m.id for k in args.k.split(","))]
     if args.list:
         for m in chosen:
             print(f"{m.id}  [{m.file}]")
@@ -253,14 +470,18 @@ def main(argv: list[str] | None = None) -> int:
     for m in chosen:
         outcome, took, last = run_mutation(m, args.timeout)
         results.append((m, outcome))
-        print(f"{outcome:8s} {took:6.1f} s  {m.id}  [{m.file}]" + ("" if outcome == "killed" else f"  - {last}"),
-              flush=True)
+        print(
+            f"{outcome:8s} {took:6.1f} s  {m.id}  [{m.file}]" + ("" if outcome == "killed" else f"  - {last}"),
+            flush=True,
+        )
     counted = [o for _, o in results if o in ("killed", "survived", "timeout")]
     survived = [m for m, o in results if o == "survived"]
     stale = [m for m, o in results if o == "stale"]
     rate = len(survived) / len(counted) if counted else 0.0
-    print(f"\n{len(counted)} mutations run: {len(counted) - len(survived)} killed, {len(survived)} survived "
-          f"(survival rate {100.0 * rate:.1f} %); {len(stale)} stale")
+    print(
+        f"\n{len(counted)} mutations run: {len(counted) - len(survived)} killed, {len(survived)} survived "
+        f"(survival rate {100.0 * rate:.1f} %); {len(stale)} stale"
+    )
     for m in survived:
         print(f"  survivor: {m.id} [{m.file}]")
     for m in stale:
