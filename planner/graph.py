@@ -564,8 +564,9 @@ def ring_circles(vertex: Point, n_in: float, n_out: float, radius: float, cleara
     :func:`corner_circle`). Every circle is driven in both directions by the
     tangent graph; the route refinement moves each centre along its ring.
 
-    >>> [c.center for c in ring_circles((0.0, 0.0), 0.0, math.pi / 2, 10.0, 3.0, 0)][::4]
-    [(-7.0, -0.0), (-0.0, -7.0)]
+    >>> circles = ring_circles((0.0, 0.0), 0.0, math.pi / 2, 10.0, 3.0, 0)
+    >>> [tuple(round(v, 4) + 0.0 for v in c.center) for c in circles]
+    [(-7.0, 0.0), (-4.9497, -4.9497), (0.0, -7.0)]
     """
     width = float(ccw_gap(n_in, n_out))
     count = max(math.ceil(width / RING_STEP - ANGLE_TOL), 1) + 1

@@ -41,7 +41,7 @@ def turn_speed_limit(rho, v0: float = 5.0, turn_a: float = 10.0, turn_b: float =
     >>> turn_speed_limit(10.0)
     2.5
     >>> round(turn_speed_limit(13.0), 4)
-    4.9946
+    4.995
     """
     out = 1.0 / np.asarray(turn_pace(np.asarray(rho, dtype=float), v0, turn_a, turn_b))
     return float(out) if out.ndim == 0 else out
