@@ -178,6 +178,11 @@ def load_tasks(path: str | os.PathLike | None = None) -> TaskList:
     return TaskList(scene_name, tuple(tasks))
 
 
+#: The row's fields that are the run's own figures, as :meth:`SimResult.summary` names them.
+_RUN_FIGURES = ("min_clearance", "max_tracking_error", "collisions", "rollovers", "overspeeds",
+                "clearance_violations", "reached_goal")
+
+
 @dataclass(frozen=True, slots=True)
 class DemoRow:
     """One finished task: what the table and ``results.json`` show.
@@ -227,7 +232,7 @@ class DemoRow:
     @classmethod
     def from_task(cls, task: DemoTask, result: TaskResult, *, paper_length: float | None, rrd: str, png: str,
                   wall_time: float) -> DemoRow:
-        r = result.sim
+        figures = result.sim.summary()
         return cls(
             task=task.name,
             route=task.route,
@@ -236,15 +241,9 @@ class DemoRow:
             paper_length=paper_length,
             planned_time=result.plan.time,
             drive_time=result.plan.drive_time,
-            sim_time=r.time,
+            sim_time=result.sim.time,
             time_difference=result.time_difference,
-            min_clearance=r.min_clearance,
-            max_tracking_error=r.max_tracking_error,
-            collisions=r.collisions,
-            rollovers=r.rollovers,
-            overspeeds=r.overspeeds,
-            clearance_violations=r.clearance_violations,
-            reached_goal=r.reached_goal,
+            **{name: figures[name] for name in _RUN_FIGURES},
             clean=result.clean,
             failure=result.failure_reason(),
             rrd=rrd,
