@@ -31,7 +31,6 @@ import math
 import os
 import pathlib
 import platform
-import tempfile
 import time as _time
 import tomllib
 from collections.abc import Callable, Sequence
@@ -39,6 +38,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from arcpath.controllers.params import PursuitParams
+from arcpath.files import nearest_existing, unwritable_reason
 from arcpath.planner.errors import InputFileError, RouteError
 from arcpath.planner.plan import OBJECTIVES, Planner
 from arcpath.planner.scene import Scene
@@ -178,6 +178,11 @@ def load_tasks(path: str | os.PathLike | None = None) -> TaskList:
     return TaskList(scene_name, tuple(tasks))
 
 
+#: The row's fields that are the run's own figures, as :meth:`SimResult.summary` names them.
+_RUN_FIGURES = ("min_clearance", "max_tracking_error", "collisions", "rollovers", "overspeeds",
+                "clearance_violations", "reached_goal")
+
+
 @dataclass(frozen=True, slots=True)
 class DemoRow:
     """One finished task: what the table and ``results.json`` show.
@@ -227,7 +232,7 @@ class DemoRow:
     @classmethod
     def from_task(cls, task: DemoTask, result: TaskResult, *, paper_length: float | None, rrd: str, png: str,
                   wall_time: float) -> DemoRow:
-        r = result.sim
+        figures = result.sim.summary()
         return cls(
             task=task.name,
             route=task.route,
@@ -236,15 +241,9 @@ class DemoRow:
             paper_length=paper_length,
             planned_time=result.plan.time,
             drive_time=result.plan.drive_time,
-            sim_time=r.time,
+            sim_time=result.sim.time,
             time_difference=result.time_difference,
-            min_clearance=r.min_clearance,
-            max_tracking_error=r.max_tracking_error,
-            collisions=r.collisions,
-            rollovers=r.rollovers,
-            overspeeds=r.overspeeds,
-            clearance_violations=r.clearance_violations,
-            reached_goal=r.reached_goal,
+            **{name: figures[name] for name in _RUN_FIGURES},
             clean=result.clean,
             failure=result.failure_reason(),
             rrd=rrd,
@@ -471,18 +470,13 @@ def check_logs_dir(logs_dir: str | os.PathLike) -> pathlib.Path:
     path = pathlib.Path(logs_dir)
     if path.exists() and not path.is_dir():
         raise RecordingPathError(f"{path}: logs directory is not a directory")
-    existing = path
-    while not existing.exists() and existing != existing.parent:
-        existing = existing.parent
+    existing = nearest_existing(path)
     if not existing.is_dir():
         raise RecordingPathError(f"{path}: cannot create the logs directory: {existing} is not a directory")
-    try:
-        with tempfile.TemporaryFile(dir=existing, prefix=".arcpath-write-check-"):
-            pass
-    except OSError as err:
-        reason = err.strerror or type(err).__name__
+    reason = unwritable_reason(existing)
+    if reason is not None:
         what = "logs directory is not writable" if existing == path else f"cannot create it: {existing} is not writable"
-        raise RecordingPathError(f"{path}: {what} ({reason})") from None
+        raise RecordingPathError(f"{path}: {what} ({reason})")
     try:
         path.mkdir(parents=True, exist_ok=True)
     except OSError as err:

@@ -28,7 +28,14 @@ from arcpath.planner.profile import DriveProfile
 from arcpath.planner.speed import SpeedLaw
 
 from .params import PursuitParams
-from .speed_profile import SpeedProfile, curvature_speed_limit, regulated_speed, scheduled_speed, speed_limit_profile
+from .speed_profile import (
+    SpeedProfile,
+    curvature_speed_limit,
+    regulated_speed,
+    scheduled_speed,
+    slip_aware_law,
+    speed_limit_profile,
+)
 
 __all__ = [
     "Command",
@@ -279,9 +286,10 @@ class PurePursuitController:
         if schedule is not None and schedule.path is not path:
             raise ValueError("the speed schedule was made for another path")
         self.path = path
-        self.speed_law = speed_law
+        # With a slip margin every turn limit is taken at the radius slip may make.
+        self.speed_law = slip_aware_law(speed_law, params)
         self.params = params
-        self.profile: SpeedProfile = speed_limit_profile(path, speed_law, params)
+        self.profile: SpeedProfile = speed_limit_profile(path, self.speed_law, params)  # type: ignore[arg-type]
         self.schedule = schedule
         self._s = 0.0
 
@@ -299,7 +307,8 @@ class PurePursuitController:
         ex, ey = path.end
         tol = goal_tolerance(path, p)
         at_end = s >= path.length - tol and math.hypot(pose.x - ex, pose.y - ey) <= tol
-        if at_end and (self.schedule is None or abs(velocity) <= p.stop_speed):
+        follows_schedule = self.schedule is not None and p.slip_margin <= 0.0
+        if at_end and (not follows_schedule or abs(velocity) <= p.stop_speed):
             return Command(0.0, 0.0, 0.0, s, path.end, 0.0, proj.distance, True)
         look = lookahead_distance(velocity, p)
         _, target = find_lookahead(path, s, look)
@@ -308,7 +317,9 @@ class PurePursuitController:
         kappa = curvature_command(pose, target, path_pose(path, s), k_ff)
         k_max = max(p.max_curvature, abs(k_ff))
         kappa = min(max(kappa, -k_max), k_max)
-        if self.schedule is None:
+        if not follows_schedule:
+            # Without a schedule, or allowing for wheel slip (which slows the
+            # robot below any schedule): the controller's own speed profile.
             v = regulated_speed(self.profile, s, kappa, self.speed_law, p)
         else:
             v = scheduled_speed(self.schedule, s, velocity, p)
