@@ -18,19 +18,20 @@ import os
 import pathlib
 import re
 import shutil
-import tempfile
 import time as _time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 from arcpath.controllers.params import PursuitParams
+from arcpath.files import nearest_existing, unwritable_reason
 from arcpath.planner.errors import EXIT_INPUT, ArcpathError
 from arcpath.planner.geometry import Point
 from arcpath.planner.plan import Planner, PlanResult
 from arcpath.planner.scene import Scene
 from arcpath.planner.scene_io import check_robot_fits
 
+from arcpath.sim.disturb import Disturbance
 from arcpath.sim.params import RobotParams, SimParams
 from arcpath.sim.run import simulate, time_limit
 from arcpath.sim.types import END_GOAL, SimResult
@@ -90,18 +91,12 @@ def check_recording_path(path: str | os.PathLike, needed_bytes: int = 0) -> path
         raise RecordingPathError(f"{path}: a recording's file name must end in .rrd")
     if path.is_dir():
         raise RecordingPathError(f"{path}: is a directory, expected a file name ending in .rrd")
-    parent = path.parent if str(path.parent) else pathlib.Path(".")
-    existing = parent
-    while not existing.exists() and existing != existing.parent:
-        existing = existing.parent
+    existing = nearest_existing(path.parent)
     if not existing.is_dir():
         raise RecordingPathError(f"{path}: cannot create the recording's directory: {existing} is not a directory")
-    try:
-        with tempfile.TemporaryFile(dir=existing, prefix=".arcpath-write-check-"):
-            pass
-    except OSError as err:
-        reason = err.strerror or type(err).__name__
-        raise RecordingPathError(f"{path}: directory {existing} is not writable ({reason})") from None
+    reason = unwritable_reason(existing)
+    if reason is not None:
+        raise RecordingPathError(f"{path}: directory {existing} is not writable ({reason})")
     if path.exists() and not os.access(path, os.W_OK):
         raise RecordingPathError(f"{path}: exists and is not writable")
     free = shutil.disk_usage(existing).free
@@ -372,6 +367,7 @@ def simulate_plan(
     robot: RobotParams | None = None,
     pursuit: PursuitParams = PursuitParams(),
     recording_params: Any = None,
+    disturbance: Disturbance | None = None,
 ) -> TaskResult:
     """Simulate a plan already made, recording it to ``rrd_path`` if given.
 
@@ -383,6 +379,7 @@ def simulate_plan(
     progress : optional ``callable(fraction)`` (0..1 of the path driven)
     sim_params, robot, pursuit : passed to :func:`sim.run.simulate`
     recording_params : optional :class:`sim.recording.RecordingParams`
+    disturbance : optional :class:`sim.disturb.Disturbance` (seeded slip, pushes, pose noise)
 
     Raises
     ------
@@ -410,7 +407,7 @@ def simulate_plan(
         guarded = _GuardedRecorder(recorder)
     try:
         result = simulate(plan.scene, plan.path, robot=robot, sim=sim_params, pursuit=pursuit,
-                          recorder=guarded, progress=progress)
+                          recorder=guarded, progress=progress, disturbance=disturbance)
         final = guarded.finish() if guarded is not None else None
     except BaseException as err:
         partial = _abort_recorder(recorder, err) if recorder is not None else None
@@ -437,6 +434,7 @@ def run_task(
     pursuit: PursuitParams = PursuitParams(),
     planner: Planner | None = None,
     recording_params: Any = None,
+    disturbance: Disturbance | None = None,
 ) -> TaskResult:
     """Plan ``points`` (u, in order, named ``labels``) on ``scene`` for
     ``objective``, then :func:`simulate_plan` it.
@@ -460,6 +458,6 @@ def run_task(
         raise ValueError("run_task: the planner was made for another scene")
     plan = planner.plan(points, labels=labels, objective=objective)
     task = simulate_plan(plan, rrd_path=rrd_path, progress=progress, sim_params=sim_params, robot=robot,
-                         pursuit=pursuit, recording_params=recording_params)
+                         pursuit=pursuit, recording_params=recording_params, disturbance=disturbance)
     return TaskResult(plan=task.plan, sim=task.sim, recording=task.recording,
                       wall_time=_time.perf_counter() - wall0)

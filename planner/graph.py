@@ -566,8 +566,9 @@ def ring_circles(vertex: Point, n_in: float, n_out: float, radius: float, cleara
     :func:`corner_circle`). Every circle is driven in both directions by the
     tangent graph; the route refinement moves each centre along its ring.
 
-    >>> [c.center for c in ring_circles((0.0, 0.0), 0.0, math.pi / 2, 10.0, 3.0, 0)][::4]
-    [(-7.0, -0.0), (-0.0, -7.0)]
+    >>> circles = ring_circles((0.0, 0.0), 0.0, math.pi / 2, 10.0, 3.0, 0)
+    >>> [tuple(round(v, 4) + 0.0 for v in c.center) for c in circles]
+    [(-7.0, 0.0), (-4.9497, -4.9497), (0.0, -7.0)]
     """
     width = float(ccw_gap(n_in, n_out))
     count = max(math.ceil(width / RING_STEP - ANGLE_TOL), 1) + 1
@@ -682,10 +683,12 @@ def build_graph(scene: Scene, radii: tuple[float, ...] | None = None, *, lazy: b
     the all-pairs tangents (default: when there are over ``LAZY_CIRCLES``).
 
     When ``min_turn_radius`` exceeds the clearance, each corner gets the
-    circles of :func:`ring_circles`, and every pair of corners and discs the
-    circles of :func:`two_contact_circles`; route ``points`` (u) that the
-    graph will be queried with add the circles of
-    :func:`point_contact_circles`. Otherwise ``points`` changes nothing.
+    circles of :func:`ring_circles` at the smallest radius (larger radii, for
+    the time objective, keep one circle set back along the bisector), and
+    every pair of corners and discs the circles of
+    :func:`two_contact_circles`; route ``points`` (u) that the graph will be
+    queried with add the circles of :func:`point_contact_circles`. Otherwise
+    ``points`` changes nothing.
     """
     d = scene.clearance
     base = max(d, scene.min_turn_radius)

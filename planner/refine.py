@@ -6,8 +6,13 @@ function of the free placements (a waypoint circle's centre angle ``phi`` and
 radius ``rho``; for the time objective each corner's turning radius and the
 direction its centre is set back from the corner) and :func:`refine_stops`
 minimises it with L-BFGS-B, keeping the result only if every segment still
-keeps the clearance exactly (:meth:`Refiner.valid`); otherwise the unrefined
-placement stands.
+keeps the clearance exactly (:meth:`Refiner.valid`). Where it does not, SLSQP
+minimises again with each segment's clearance against the nearby obstacle
+features as closed-form inequalities (:meth:`Refiner.margins`), so that one
+tight corner does not cost the others their optimum; only if that fails too
+does the unrefined placement stand. A corner circle wider than its core plus
+the clearance also moves its centre off its ring, towards its corner
+(``"offset"``), so a turn touching one corner can slide onto the next.
 """
 
 from __future__ import annotations
@@ -534,7 +539,7 @@ def _constrained(ref: Refiner, graph: TangentGraph, x0: np.ndarray, bounds: list
 
 
 def refine_stops(graph: TangentGraph, stops: list[Stop], cost: CostModel, max_radius_gain: float,
-                 bound: float = math.inf) -> tuple[float, Path]:
+                 bound: float = math.inf, *, constrained: bool = True) -> tuple[float, Path]:
     """Best valid placement of a topology: (cost, path).
 
     ``max_radius_gain`` (u) is the largest radius increase a circle may take.
@@ -542,7 +547,8 @@ def refine_stops(graph: TangentGraph, stops: list[Stop], cost: CostModel, max_ra
     optimised again with every segment's clearance as a constraint (SLSQP on
     :meth:`Refiner.margins`), unless the free optimum already costs at least
     ``bound`` (the best route found so far): the constrained one cannot be
-    cheaper.
+    cheaper. ``constrained=False`` skips that step (the refinement before
+    issue 12: all or nothing).
     L-BFGS-B runs with OpenBLAS (and any other BLAS pool) held to one thread:
     its linear algebra is tiny, and on a shared machine a pool of spinning
     threads costs more than it saves, for library callers as for the CLI.
@@ -559,7 +565,7 @@ def refine_stops(graph: TangentGraph, stops: list[Stop], cost: CostModel, max_ra
                            options={"maxiter": 300, "ftol": 1e-12, "gtol": 1e-8})
             if res.fun < best_cost and ref.valid(graph, res.x):
                 best_x, best_cost = res.x, float(res.fun)
-            elif res.fun < min(best_cost, bound) - GEOMETRY_TOL:
+            elif constrained and res.fun < min(best_cost, bound) - GEOMETRY_TOL:
                 # The free optimum cuts the clearance somewhere: optimise again
                 # with each segment's clearance as a constraint, so that one
                 # tight corner does not cost all the others their optimum.
