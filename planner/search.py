@@ -32,6 +32,7 @@ from .graph import (
     tangents_between,
 )
 from .scene import Scene
+from .speed import turn_pace
 from .tangents import TWO_PI, ccw_gap, tangent_segments
 from .tolerances import GEOMETRY_TOL
 
@@ -60,18 +61,15 @@ class CostModel:
         length = radius * sweep
         if self.objective == "length" or length <= 0:
             return length
-        exponent = self.turn_a - self.turn_b * radius * radius
-        return length * (1.0 + math.exp(min(exponent, 700.0))) / self.v0
+        return length * turn_pace(radius, self.v0, self.turn_a, self.turn_b)
 
     def arc(self, radius, sweep):
         """Cost of arcs of ``radius`` u sweeping ``sweep`` rad (>= 0)."""
         length = np.asarray(radius) * np.asarray(sweep)
         if self.objective == "length":
             return length
-        radius = np.asarray(radius, dtype=float)
-        with np.errstate(over="ignore"):
-            v = self.v0 / (1.0 + np.exp(self.turn_a - self.turn_b * radius * radius))
-        return np.where(length > 0, length / np.where(v > 0, v, 1.0), 0.0)
+        pace = turn_pace(np.asarray(radius, dtype=float), self.v0, self.turn_a, self.turn_b)
+        return np.where(length > 0, length * pace, 0.0)
 
     def lower_bound(self, distance):
         """A cost no path covering ``distance`` u can beat (the A* heuristic)."""
@@ -239,6 +237,7 @@ class QueryGraph:
         self._store = _TangentStore()
         self._groups: dict[int, np.ndarray] = {}
         self._window: tuple[np.ndarray, float] | None = None
+        self._window_key: tuple | None = None
         if graph.lazy:
             centres, radii, aid = _static_arrays(graph)
             self.radii = np.concatenate([radii, [c.radius for c in extra]])
@@ -331,6 +330,7 @@ class QueryGraph:
         expands anything; the limit may only shrink afterwards.
         """
         self._window = (goal_dist, limit)
+        self._window_key = (goal_dist.tobytes(), limit)
 
     def _in_window(self, j: int, g_low: float) -> np.ndarray | None:
         """The static circles a window lets circle ``j`` (left at cost ``g_low`` or more) reach, or None: all."""
@@ -347,10 +347,23 @@ class QueryGraph:
         cache = self.graph.cache
         window = self._in_window(j, g_low) if (j, o) not in cache.expanded else None
         if window is not None:
-            block = self._tangents_to(j, o, window)
+            # A windowed expansion is kept too, for the same query asked again.
+            wkey = (j, o, g_low, self._window_key) if j < self.n_static else None
+            if wkey is None or wkey not in cache.windowed:
+                block = self._tangents_to(j, o, window)
+                first = cache.add(block) if wkey is not None else -1
+                if wkey is not None:
+                    cache.windowed[wkey] = (block, first)
+            else:
+                block, first = cache.windowed[wkey]
+            m = len(block.length)
             blocks.append(block)
-            status.append(np.zeros(len(block.length), dtype=np.int8))
-            sid.append(np.full(len(block.length), -1))
+            if first >= 0:
+                status.append(cache.status[first : first + m])
+                sid.append(np.arange(first, first + m))
+            else:
+                status.append(np.zeros(m, dtype=np.int8))
+                sid.append(np.full(m, -1))
         elif j < self.n_static:
             key = (j, o)
             if key not in cache.expanded:
