@@ -1,8 +1,9 @@
 """Scenes bundled with arcpath, as package data.
 
 ``arcpath.scenes`` holds TOML scene files and, beside a scene, its task list
-(``<name>.tasks.toml``: the seed paper's tasks and figures);
-:func:`bundled_scene_path` and :func:`bundled_tasks_path` find them by name
+(``<name>.tasks.toml``: the seed paper's tasks and figures) and its fleet
+(``<name>.fleet.toml``: AGVs for ``arcpath fleet``). :func:`bundled_scene_path`,
+:func:`bundled_tasks_path` and :func:`bundled_fleet_path` find them by name
 wherever arcpath is installed.
 """
 
@@ -16,12 +17,22 @@ __all__ = ["SEED_SCENE_NAME", "bundled_fleet_path", "bundled_scene_names", "bund
 #: The seed paper's floor (Guo, Shen & Zhu; CUMCM 2012 problem D).
 SEED_SCENE_NAME = "cumcm2012"
 
+#: File name endings of the files that accompany a scene.
+_TASKS, _FLEET = ".tasks.toml", ".fleet.toml"
+
+
+def _bundled(file_name: str, key: str) -> pathlib.Path:
+    path = importlib.resources.files(__name__) / file_name
+    if not path.is_file():
+        raise KeyError(key)
+    return pathlib.Path(str(path))
+
 
 def bundled_scene_names() -> tuple[str, ...]:
     """Names (file stems) of the bundled scenes, sorted."""
     root = importlib.resources.files(__name__)
-    return tuple(sorted(p.name.removesuffix(".toml") for p in root.iterdir() if p.name.endswith(".toml")
-                        and not p.name.endswith((".tasks.toml", ".fleet.toml"))))
+    return tuple(sorted(p.name.removesuffix(".toml") for p in root.iterdir()
+                        if p.name.endswith(".toml") and not p.name.endswith((_TASKS, _FLEET))))
 
 
 def bundled_scene_path(name: str = SEED_SCENE_NAME) -> pathlib.Path:
@@ -31,10 +42,7 @@ def bundled_scene_path(name: str = SEED_SCENE_NAME) -> pathlib.Path:
     ------
     KeyError : no bundled scene has that name
     """
-    path = importlib.resources.files(__name__) / f"{name}.toml"
-    if not path.is_file():
-        raise KeyError(name)
-    return pathlib.Path(str(path))
+    return _bundled(f"{name}.toml", name)
 
 
 def bundled_tasks_path(name: str = SEED_SCENE_NAME) -> pathlib.Path:
@@ -44,10 +52,7 @@ def bundled_tasks_path(name: str = SEED_SCENE_NAME) -> pathlib.Path:
     ------
     KeyError : that scene ships no task list
     """
-    path = importlib.resources.files(__name__) / f"{name}.tasks.toml"
-    if not path.is_file():
-        raise KeyError(name)
-    return pathlib.Path(str(path))
+    return _bundled(f"{name}{_TASKS}", name)
 
 
 def bundled_fleet_path(name: str = SEED_SCENE_NAME) -> pathlib.Path:
@@ -57,7 +62,4 @@ def bundled_fleet_path(name: str = SEED_SCENE_NAME) -> pathlib.Path:
     ------
     KeyError : no bundled fleet has that name
     """
-    path = importlib.resources.files(__name__) / f"{name}.fleet.toml"
-    if not path.is_file():
-        raise KeyError(name)
-    return pathlib.Path(str(path))
+    return _bundled(f"{name}{_FLEET}", name)
