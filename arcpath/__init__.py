@@ -33,7 +33,12 @@ _EXPORTS = {
     "arcpath.controllers.params": ("PursuitParams",),
     "arcpath.planner.aco": ("AcoParams",),
     "arcpath.planner.errors": (
-        "ArcpathError", "InputFileError", "NoPathError", "PathCheckError", "RouteError", "SceneError",
+        "ArcpathError",
+        "InputFileError",
+        "NoPathError",
+        "PathCheckError",
+        "RouteError",
+        "SceneError",
         "UnsupportedError",
     ),
     "arcpath.planner.geometry": ("Arc", "Line", "Path"),
@@ -50,8 +55,6 @@ __all__ = sorted(_MODULE_OF, key=lambda n: (not n[0].isupper(), n))
 
 if TYPE_CHECKING:
     from arcpath.api import RoutePoint, load_scene, plan, plan_fleet, resolve_points, simulate, simulate_fleet
-    from arcpath.planner.fleet import FleetNoPlanError, FleetParams, FleetPlan
-    from arcpath.planner.fleet_io import FleetError
     from arcpath.controllers.params import PursuitParams
     from arcpath.planner.aco import AcoParams
     from arcpath.planner.errors import (
@@ -63,6 +66,8 @@ if TYPE_CHECKING:
         SceneError,
         UnsupportedError,
     )
+    from arcpath.planner.fleet import FleetNoPlanError, FleetParams, FleetPlan
+    from arcpath.planner.fleet_io import FleetError
     from arcpath.planner.geometry import Arc, Line, Path
     from arcpath.planner.plan import Planner, PlanResult
     from arcpath.planner.scene import CircleObstacle, PolygonObstacle, Scene

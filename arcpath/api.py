@@ -24,11 +24,11 @@ from arcpath.planner.scene_io import load_scene as _load_scene_file
 from arcpath.scenes import bundled_scene_names, bundled_scene_path
 
 if TYPE_CHECKING:  # the simulation (pymunk) loads on the first simulate(), not for planning
+    from arcpath.controllers.params import PursuitParams
     from arcpath.fleet import FleetRun
+    from arcpath.planner.aco import AcoParams
     from arcpath.planner.fleet import FleetParams, FleetPlan
     from arcpath.planner.fleet_io import Fleet
-    from arcpath.controllers.params import PursuitParams
-    from arcpath.planner.aco import AcoParams
     from arcpath.session import TaskResult
     from arcpath.sim.params import RobotParams, SimParams
 
@@ -223,5 +223,6 @@ def simulate_fleet(
     from arcpath.fleet import run_fleet
     from arcpath.sim.fleet import Delay
 
-    return run_fleet(plan, delays=[Delay(*d) for d in delays], rule=rule, rrd=rrd, robot=robot, sim=sim,
-                     pursuit=pursuit)
+    return run_fleet(
+        plan, delays=[Delay(*d) for d in delays], rule=rule, rrd=rrd, robot=robot, sim=sim, pursuit=pursuit
+    )

@@ -13,7 +13,8 @@ import importlib
 import os
 import re
 import sys
-from typing import Any, NoReturn, Sequence
+from collections.abc import Sequence
+from typing import Any, NoReturn
 
 from arcpath.planner.errors import EXIT_INPUT, ArcpathError
 

@@ -42,9 +42,8 @@ from arcpath.files import nearest_existing, unwritable_reason
 from arcpath.planner.errors import InputFileError, RouteError
 from arcpath.planner.plan import OBJECTIVES, Planner
 from arcpath.planner.scene import Scene
-
-from arcpath.sim.params import RobotParams, SimParams
 from arcpath.session import RecordingPathError, TaskResult, json_safe, run_task
+from arcpath.sim.params import RobotParams, SimParams
 
 __all__ = [
     "RESULTS_JSON",
@@ -163,7 +162,9 @@ def load_tasks(path: str | os.PathLike | None = None) -> TaskList:
         where = f"task[{k}]"
         unknown = sorted(set(table) - set(_TASK_KEYS))
         if unknown:
-            raise TaskFileError(source, f"{where}.{unknown[0]}", f"unknown field (expected one of {', '.join(_TASK_KEYS)})")
+            raise TaskFileError(
+                source, f"{where}.{unknown[0]}", f"unknown field (expected one of {', '.join(_TASK_KEYS)})"
+            )
         route = table.get("route")
         if not isinstance(route, list) or not all(isinstance(p, str) for p in route):
             raise TaskFileError(source, f"{where}.route", f"expected a list of point names, got {route!r}")
@@ -171,16 +172,29 @@ def load_tasks(path: str | os.PathLike | None = None) -> TaskList:
         if paper is not None and (isinstance(paper, bool) or not isinstance(paper, (int, float))):
             raise TaskFileError(source, f"{where}.paper_length", f"expected a number, got {paper!r}")
         try:
-            tasks.append(DemoTask(str(table.get("name", "")), tuple(route), table.get("objective", "length"),
-                                  None if paper is None else float(paper)))
+            tasks.append(
+                DemoTask(
+                    str(table.get("name", "")),
+                    tuple(route),
+                    table.get("objective", "length"),
+                    None if paper is None else float(paper),
+                )
+            )
         except ValueError as err:
             raise TaskFileError(source, where, str(err)) from None
     return TaskList(scene_name, tuple(tasks))
 
 
 #: The row's fields that are the run's own figures, as :meth:`SimResult.summary` names them.
-_RUN_FIGURES = ("min_clearance", "max_tracking_error", "collisions", "rollovers", "overspeeds",
-                "clearance_violations", "reached_goal")
+_RUN_FIGURES = (
+    "min_clearance",
+    "max_tracking_error",
+    "collisions",
+    "rollovers",
+    "overspeeds",
+    "clearance_violations",
+    "reached_goal",
+)
 
 
 @dataclass(frozen=True, slots=True)
@@ -230,8 +244,9 @@ class DemoRow:
     wall_time: float
 
     @classmethod
-    def from_task(cls, task: DemoTask, result: TaskResult, *, paper_length: float | None, rrd: str, png: str,
-                  wall_time: float) -> DemoRow:
+    def from_task(
+        cls, task: DemoTask, result: TaskResult, *, paper_length: float | None, rrd: str, png: str, wall_time: float
+    ) -> DemoRow:
         figures = result.sim.summary()
         return cls(
             task=task.name,
@@ -368,8 +383,12 @@ class DemoReport:
         """``results.json``'s object (strict JSON: no inf/nan)."""
         stopped = None
         if not self.completed:
-            stopped = {"task": self.stopped_task, "partial_recording": self.partial_recording,
-                       "finished_recording": self.stopped_recording, "error": self.error}
+            stopped = {
+                "task": self.stopped_task,
+                "partial_recording": self.partial_recording,
+                "finished_recording": self.stopped_recording,
+                "error": self.error,
+            }
         return json_safe(
             {
                 "status": self.status,
@@ -393,8 +412,11 @@ class DemoReport:
         """The results table in markdown, one row per finished task."""
         lines = [
             "| " + " | ".join(h for h, _ in _COLUMNS) + " |",
-            "|" + "|".join("---" if h in ("task", "objective", "clean", "recording", "figure") else "---:"
-                           for h, _ in _COLUMNS) + "|",
+            "|"
+            + "|".join(
+                "---" if h in ("task", "objective", "clean", "recording", "figure") else "---:" for h, _ in _COLUMNS
+            )
+            + "|",
         ]
         for row in self.rows:
             lines.append("| " + " | ".join(_md_cell(show(row)) for _, show in _COLUMNS) + " |")
@@ -407,8 +429,11 @@ class DemoReport:
         lines = ["  ".join(f"{h:<{w}}" if i < 2 else f"{h:>{w}}" for i, (h, w, _) in enumerate(cols)).rstrip()]
         for row in self.rows:
             cells = [show(row) for _, _, show in cols]
-            lines.append("  ".join(f"{c:<{w}}" if i < 2 else f"{c:>{w}}"
-                                   for i, (c, (_, w, _)) in enumerate(zip(cells, cols))).rstrip())
+            lines.append(
+                "  ".join(
+                    f"{c:<{w}}" if i < 2 else f"{c:>{w}}" for i, (c, (_, w, _)) in enumerate(zip(cells, cols))
+                ).rstrip()
+            )
         return "\n".join(lines)
 
     def status_line(self) -> str:
@@ -440,10 +465,12 @@ class DemoReport:
             "Notes:",
             "",
             "- *paper length*: the seed paper's figure for the task, blank where it gives none.",
-            ("- *planned time*: the path at the speed law with instant speed changes (the paper's model); "
-             "*drive time*: the plan's time for the scene's robot, from rest to rest at its wheels' speed and "
-             "acceleration; *sim time*: the simulated robot's time to the goal; *sim vs drive time*: "
-             "(sim - drive) / drive, — for a run that stopped."),
+            (
+                "- *planned time*: the path at the speed law with instant speed changes (the paper's model); "
+                "*drive time*: the plan's time for the scene's robot, from rest to rest at its wheels' speed and "
+                "acceleration; *sim time*: the simulated robot's time to the goal; *sim vs drive time*: "
+                "(sim - drive) / drive, — for a run that stopped."
+            ),
             "- *clean*: goal reached with no collision, rollover, overspeed or clearance violation.",
             f"- files are in `{self.logs_dir}`; open a recording with `arcpath replay <file>.rrd`.",
         ]
@@ -501,7 +528,9 @@ def _write_atomic(path: pathlib.Path, text: str) -> None:
 
 
 def _write_results(report: DemoReport) -> None:
-    _write_atomic(report.results_json, json.dumps(report.to_json(), allow_nan=False, indent=2, ensure_ascii=False) + "\n")
+    _write_atomic(
+        report.results_json, json.dumps(report.to_json(), allow_nan=False, indent=2, ensure_ascii=False) + "\n"
+    )
     _write_atomic(report.results_md, report.markdown())
 
 
@@ -599,9 +628,18 @@ def run_demo(
     current_rrd: pathlib.Path | None = None  # the running task's finished recording
 
     def report(status: str, **extra: Any) -> DemoReport:
-        return DemoReport(scene=scene.name, logs_dir=logs, tasks=tuple(t.name for t in tasks), rows=tuple(rows),
-                          status=status, started=started, finished=_now(),
-                          wall_time=_time.perf_counter() - wall0, machine=machine, **extra)
+        return DemoReport(
+            scene=scene.name,
+            logs_dir=logs,
+            tasks=tuple(t.name for t in tasks),
+            rows=tuple(rows),
+            status=status,
+            started=started,
+            finished=_now(),
+            wall_time=_time.perf_counter() - wall0,
+            machine=machine,
+            **extra,
+        )
 
     try:
         for i, (task, stem, pts) in enumerate(zip(tasks, stems, points)):
@@ -613,15 +651,33 @@ def run_demo(
             if progress is not None:
                 progress(label, 0.0)
             on_progress = (lambda f, _label=label: progress(_label, f)) if progress is not None else None
-            result = run_task(scene, task.route, pts, task.objective, rrd_path=rrd, progress=on_progress,
-                              sim_params=sim_params, robot=robot, pursuit=pursuit, planner=planner)
+            result = run_task(
+                scene,
+                task.route,
+                pts,
+                task.objective,
+                rrd_path=rrd,
+                progress=on_progress,
+                sim_params=sim_params,
+                robot=robot,
+                pursuit=pursuit,
+                planner=planner,
+            )
             current_rrd = result.recording
             from arcpath.sim.plot import plot_run  # matplotlib loads only now
 
             plot_run(scene, result.plan.path, result.sim, png, title=_figure_title(scene, task, result))
             paper = task.paper_length if scene.name == paper_scene else None
-            rows.append(DemoRow.from_task(task, result, paper_length=paper, rrd=rrd.name, png=png.name,
-                                          wall_time=_time.perf_counter() - task_wall0))
+            rows.append(
+                DemoRow.from_task(
+                    task,
+                    result,
+                    paper_length=paper,
+                    rrd=rrd.name,
+                    png=png.name,
+                    wall_time=_time.perf_counter() - task_wall0,
+                )
+            )
             current, current_rrd = None, None
             if progress is not None:
                 progress(label, 1.0)

@@ -17,8 +17,15 @@ class ProgressBar:
     ``interval`` seconds (wall time).
     """
 
-    def __init__(self, label: str, *, enabled: bool | None = None, stream: TextIO | None = None,
-                 width: int = 30, interval: float = 0.1) -> None:
+    def __init__(
+        self,
+        label: str,
+        *,
+        enabled: bool | None = None,
+        stream: TextIO | None = None,
+        width: int = 30,
+        interval: float = 0.1,
+    ) -> None:
         self.stream = stream if stream is not None else sys.stderr
         self.enabled = bool(self.stream.isatty()) if enabled is None else enabled
         self.label = label
@@ -36,7 +43,7 @@ class ProgressBar:
             return
         self._last = now
         f = min(max(fraction, 0.0), 1.0)
-        filled = int(round(f * self.width))
+        filled = round(f * self.width)
         bar = "#" * filled + "-" * (self.width - filled)
         elapsed = now - self._start
         self.stream.write(f"\r{self.label} [{bar}] {100 * f:5.1f}% {elapsed:6.1f}s {note}".rstrip() + " ")
@@ -49,7 +56,7 @@ class ProgressBar:
             self.stream.flush()
             self._shown = False
 
-    def __enter__(self) -> "ProgressBar":
+    def __enter__(self) -> ProgressBar:
         return self
 
     def __exit__(self, *exc) -> None:

@@ -30,7 +30,6 @@ from arcpath.planner.geometry import Point
 from arcpath.planner.plan import Planner, PlanResult
 from arcpath.planner.scene import Scene
 from arcpath.planner.scene_io import check_robot_fits
-
 from arcpath.sim.disturb import Disturbance
 from arcpath.sim.params import RobotParams, SimParams
 from arcpath.sim.run import simulate, time_limit
@@ -293,7 +292,7 @@ def _abort_recorder(recorder: Any, err: BaseException) -> pathlib.Path | None:
         if recorder.closed_path is not None:
             return recorder.closed_path
         return recorder.abort(reason)
-    except Exception:  # noqa: BLE001 - the stream itself failed: keep whatever reached the disk, named partial
+    except Exception:
         temp = pathlib.Path(recorder.temp_path)
         if not temp.exists():
             return None
@@ -406,8 +405,16 @@ def simulate_plan(
             raise RecordingPathError(f"{rrd_path}: cannot write the recording ({reason})") from None
         guarded = _GuardedRecorder(recorder)
     try:
-        result = simulate(plan.scene, plan.path, robot=robot, sim=sim_params, pursuit=pursuit,
-                          recorder=guarded, progress=progress, disturbance=disturbance)
+        result = simulate(
+            plan.scene,
+            plan.path,
+            robot=robot,
+            sim=sim_params,
+            pursuit=pursuit,
+            recorder=guarded,
+            progress=progress,
+            disturbance=disturbance,
+        )
         final = guarded.finish() if guarded is not None else None
     except BaseException as err:
         partial = _abort_recorder(recorder, err) if recorder is not None else None
@@ -457,7 +464,14 @@ def run_task(
     elif planner.scene is not scene:
         raise ValueError("run_task: the planner was made for another scene")
     plan = planner.plan(points, labels=labels, objective=objective)
-    task = simulate_plan(plan, rrd_path=rrd_path, progress=progress, sim_params=sim_params, robot=robot,
-                         pursuit=pursuit, recording_params=recording_params, disturbance=disturbance)
-    return TaskResult(plan=task.plan, sim=task.sim, recording=task.recording,
-                      wall_time=_time.perf_counter() - wall0)
+    task = simulate_plan(
+        plan,
+        rrd_path=rrd_path,
+        progress=progress,
+        sim_params=sim_params,
+        robot=robot,
+        pursuit=pursuit,
+        recording_params=recording_params,
+        disturbance=disturbance,
+    )
+    return TaskResult(plan=task.plan, sim=task.sim, recording=task.recording, wall_time=_time.perf_counter() - wall0)

@@ -120,7 +120,9 @@ def run_config(queries: list[Query], params_of, colony_seeds: list[int]) -> Scor
         for s in colony_seeds:
             sc.runs += 1
             try:
-                res, dt = _timed(lambda q=q, s=s: q.planner.plan(q.points, method="aco", aco_params=params_of(s), check=False))
+                res, dt = _timed(
+                    lambda q=q, s=s: q.planner.plan(q.points, method="aco", aco_params=params_of(s), check=False)
+                )
             except NoPathError:
                 sc.failures += 1
                 continue
@@ -152,8 +154,10 @@ def main(argv: list[str] | None = None) -> int:
 
     seed_scene = load_scene(SEED_SCENE)
     sp = Planner(seed_scene)
-    legs = {name: prepare(Query(name, sp, [seed_scene.point(c) for c in name.replace("→", "")]))
-            for name in ("O→A", "O→B", "O→C", "O→A→B→C→O")}
+    legs = {
+        name: prepare(Query(name, sp, [seed_scene.point(c) for c in name.replace("→", "")]))
+        for name in ("O→A", "O→B", "O→C", "O→A→B→C→O")
+    }
     floors = []
     k = 0
     while len(floors) < args.scenes and k < 10 * args.scenes + 10:
@@ -175,15 +179,17 @@ def main(argv: list[str] | None = None) -> int:
         "# The ant colony planner against the exact planner",
         "",
         "Written by `bench/aco_vs_exact.py`. The exact planner's path is the reference for every query;",
-        "each ACO run (`Planner.plan(..., method=\"aco\")`, a MAX–MIN Ant System on the same tangent graph,",
+        'each ACO run (`Planner.plan(..., method="aco")`, a MAX–MIN Ant System on the same tangent graph,',
         f"see `planner/aco.py`) is scored by whether it found the optimum (within {LENGTH_MATCH_TOL:g} u), its gap in percent,",
         "and its planning time (graph already built, checker excluded, best of 1 run; the exact time is the",
         "best of 3). Every ACO path was then run through the independent checker: a failure would show as",
         "BAD PATHS in the last column. Objective: length. Evaporation ρ = 0.8 (the fraction of pheromone that",
         "evaporates per generation, as in the paper's code), α = 1, p_best = 0.05 unless stated.",
         "",
-        (f"Machine: {platform.machine()}, Python {platform.python_version()}, "
-         f"load average {os.getloadavg()[0]:.1f} (shared; times are indicative)."),
+        (
+            f"Machine: {platform.machine()}, Python {platform.python_version()}, "
+            f"load average {os.getloadavg()[0]:.1f} (shared; times are indicative)."
+        ),
         "",
         "## Default colony (the paper's 50 ants × 100 generations)",
         "",
@@ -200,13 +206,21 @@ def main(argv: list[str] | None = None) -> int:
             lines.append(sc.row(f"seed {name} ({args.seeds} seeds)", _describe(AcoParams(heuristic=heuristic))))
             print(lines[-1], flush=True)
         sc = run_config(floors, lambda s, h=heuristic: AcoParams(seed=s, heuristic=h), floor_seeds)
-        lines.append(sc.row(f"{len(floors)} random 30-obstacle floors, O→Z × {len(floor_seeds)} seeds",
-                            _describe(AcoParams(heuristic=heuristic))))
+        lines.append(
+            sc.row(
+                f"{len(floors)} random 30-obstacle floors, O→Z × {len(floor_seeds)} seeds",
+                _describe(AcoParams(heuristic=heuristic)),
+            )
+        )
         print(lines[-1], flush=True)
         if large:
             sc = run_config(large, lambda s, h=heuristic: AcoParams(seed=s, heuristic=h), floor_seeds[:2])
-            lines.append(sc.row(f"{len(large)} random 100-obstacle floors (lazy graph), O→Z × {min(2, len(floor_seeds))} seeds",
-                                _describe(AcoParams(heuristic=heuristic))))
+            lines.append(
+                sc.row(
+                    f"{len(large)} random 100-obstacle floors (lazy graph), O→Z × {min(2, len(floor_seeds))} seeds",
+                    _describe(AcoParams(heuristic=heuristic)),
+                )
+            )
             print(lines[-1], flush=True)
     lines += [
         "",
@@ -241,9 +255,11 @@ def main(argv: list[str] | None = None) -> int:
         AcoParams(heuristic="goal", ants=10, generations=20),
     ]
     for v in variants:
+
         def params_of(s, v=v):
-            return AcoParams(ants=v.ants, generations=v.generations, alpha=v.alpha, beta=v.beta,
-                             heuristic=v.heuristic, seed=s)
+            return AcoParams(
+                ants=v.ants, generations=v.generations, alpha=v.alpha, beta=v.beta, heuristic=v.heuristic, seed=s
+            )
 
         sc = run_config(floors, params_of, floor_seeds)
         lines.append(sc.row("random floors", _describe(v)))

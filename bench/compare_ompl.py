@@ -58,8 +58,13 @@ def _job(scene, result, planner: str, budget: float, seed: int) -> dict:
     }
 
 
-def run(*, budgets: Sequence[float] = (1.0, 5.0), seeds: int = 5, goals: Sequence[str] = ("A", "B"),
-        log: Callable[[str], None] = print) -> Section:
+def run(
+    *,
+    budgets: Sequence[float] = (1.0, 5.0),
+    seeds: int = 5,
+    goals: Sequence[str] = ("A", "B"),
+    log: Callable[[str], None] = print,
+) -> Section:
     """The OMPL section (see the module docstring)."""
     from plan_speed import time_call
 
@@ -75,8 +80,13 @@ def run(*, budgets: Sequence[float] = (1.0, 5.0), seeds: int = 5, goals: Sequenc
             "**OMPL could not be installed or imported on this machine, so there are no OMPL numbers.**\n\n"
             f"Error: `{env.error}`\n"
         )
-        return Section(title, body, ("OMPL: not available on this machine (see section 1)",),
-                       {"error": env.error}, time.perf_counter() - t_start)
+        return Section(
+            title,
+            body,
+            ("OMPL: not available on this machine (see section 1)",),
+            {"error": env.error},
+            time.perf_counter() - t_start,
+        )
 
     scene = load_scene(DEFAULT_SCENE)
     rows, versions, notes = [], {}, []
@@ -90,46 +100,69 @@ def run(*, budgets: Sequence[float] = (1.0, 5.0), seeds: int = 5, goals: Sequenc
                 runs = []
                 for seed in range(1, seeds + 1):
                     try:
-                        runs.append(run_worker(env, "ompl_worker.py", _job(scene, result, planner, budget, seed),
-                                               timeout_s=budget + 120))
+                        runs.append(
+                            run_worker(
+                                env,
+                                "ompl_worker.py",
+                                _job(scene, result, planner, budget, seed),
+                                timeout_s=budget + 120,
+                            )
+                        )
                     except WorkerError as err:
                         notes.append(f"O → {goal}, {planner}, {budget:g} s, seed {seed}: {err}")
                 versions = runs[-1]["versions"] if runs else versions
                 exact = [r for r in runs if r["exact"]]
                 lengths = [r["length"] for r in exact]
                 gaps = [100.0 * (x - L) / L for x in lengths]
-                rows.append({
-                    "query": f"O → {goal}", "planner": planner, "budget_s": budget, "runs": len(runs),
-                    "exact": len(exact), "approx": sum(1 for r in runs if r["solved"] and not r["exact"]),
-                    "median_length": median(lengths) if lengths else None,
-                    "best_length": min(lengths) if lengths else None,
-                    "median_gap": median(gaps) if gaps else None, "best_gap": min(gaps) if gaps else None,
-                    "min_clearance": min((r["min_clearance"] for r in exact), default=None),
-                    "checks_per_s": median([r["valid_checks"] / r["solve_s"] for r in runs]) if runs else None,
-                    "spacing": runs[0]["check_spacing_u"] if runs else None,
-                    "arcpath_length": L, "arcpath_s": cold.median_s,
-                    "heading0": result.path.heading_at(0.0), "heading1": result.path.heading_at(L),
-                })
+                rows.append(
+                    {
+                        "query": f"O → {goal}",
+                        "planner": planner,
+                        "budget_s": budget,
+                        "runs": len(runs),
+                        "exact": len(exact),
+                        "approx": sum(1 for r in runs if r["solved"] and not r["exact"]),
+                        "median_length": median(lengths) if lengths else None,
+                        "best_length": min(lengths) if lengths else None,
+                        "median_gap": median(gaps) if gaps else None,
+                        "best_gap": min(gaps) if gaps else None,
+                        "min_clearance": min((r["min_clearance"] for r in exact), default=None),
+                        "checks_per_s": median([r["valid_checks"] / r["solve_s"] for r in runs]) if runs else None,
+                        "spacing": runs[0]["check_spacing_u"] if runs else None,
+                        "arcpath_length": L,
+                        "arcpath_s": cold.median_s,
+                        "heading0": result.path.heading_at(0.0),
+                        "heading1": result.path.heading_at(L),
+                    }
+                )
                 r = rows[-1]
-                log(f"  O->{goal} {planner} {budget:g}s: exact {r['exact']}/{r['runs']}, "
-                    f"median gap {r['median_gap'] if r['median_gap'] is None else round(r['median_gap'], 2)} %")
+                log(
+                    f"  O->{goal} {planner} {budget:g}s: exact {r['exact']}/{r['runs']}, "
+                    f"median gap {r['median_gap'] if r['median_gap'] is None else round(r['median_gap'], 2)} %"
+                )
 
     lines = [
-        (f"Scene `{scene.name}` (seed scene), clearance {scene.clearance:g}, turning radius "
-        f"{scene.min_turn_radius:g}. OMPL {versions.get('ompl', '?')}: `ompl.base.DubinsStateSpace"
-        f"({scene.min_turn_radius:g})`, `PathLengthOptimizationObjective`, `ompl.geometric.BITstar` / `RRTstar`, "
-        f"time budgets {', '.join(f'{b:g} s' for b in budgets)}, {_seeds(seeds)} (`ompl.util.RNG.setSeed`, "
-        "one process per run)."),
+        (
+            f"Scene `{scene.name}` (seed scene), clearance {scene.clearance:g}, turning radius "
+            f"{scene.min_turn_radius:g}. OMPL {versions.get('ompl', '?')}: `ompl.base.DubinsStateSpace"
+            f"({scene.min_turn_radius:g})`, `PathLengthOptimizationObjective`, `ompl.geometric.BITstar` / `RRTstar`, "
+            f"time budgets {', '.join(f'{b:g} s' for b in budgets)}, {_seeds(seeds)} (`ompl.util.RNG.setSeed`, "
+            "one process per run)."
+        ),
         "",
-        ("**OMPL is given the start and goal headings of arcpath's optimal path** (`Path.heading_at(0)` and "
-        "`Path.heading_at(L)`), so both solve the same fixed-heading problem; arcpath solves the harder "
-        "free-heading one, and its path is optimal for both. Gap = OMPL length / arcpath length − 1 over the "
-        "runs that reached the goal exactly (approximate solutions stop short of it and get no gap). "
-        "arcpath's time is a fresh `Planner(scene).plan()` (tangent-graph build + query, checker off), "
-        "median of 7, in this process."),
+        (
+            "**OMPL is given the start and goal headings of arcpath's optimal path** (`Path.heading_at(0)` and "
+            "`Path.heading_at(L)`), so both solve the same fixed-heading problem; arcpath solves the harder "
+            "free-heading one, and its path is optimal for both. Gap = OMPL length / arcpath length − 1 over the "
+            "runs that reached the goal exactly (approximate solutions stop short of it and get no gap). "
+            "arcpath's time is a fresh `Planner(scene).plan()` (tangent-graph build + query, checker off), "
+            "median of 7, in this process."
+        ),
         "",
-        ("| query | headings (rad) | planner | budget | exact / runs | OMPL length: median (best) | gap: median (best) "
-        "| least clearance | OMPL checks/s | arcpath length | arcpath time |"),
+        (
+            "| query | headings (rad) | planner | budget | exact / runs | OMPL length: median (best) | gap: median (best) "
+            "| least clearance | OMPL checks/s | arcpath length | arcpath time |"
+        ),
         "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for r in rows:
@@ -144,12 +177,14 @@ def run(*, budgets: Sequence[float] = (1.0, 5.0), seeds: int = 5, goals: Sequenc
     spacing = next((r["spacing"] for r in rows if r["spacing"]), None)
     lines += [
         "",
-        ("Least clearance: the smallest obstacle distance (u) along any exact OMPL path, sampled every ~0.1 u; "
-        f"OMPL checks motions at discrete states {fmt_len(spacing, 2)} u apart (resolution {RESOLUTION:g} of the "
-        "space's extent), so it can cut a corner between two checked states: a value under the clearance (starred) "
-        "is by how much. OMPL checks/s: "
-        "state validity checks per second of `solve`; each is a call into the Python checker, which bounds "
-        "how much OMPL samples in its budget."),
+        (
+            "Least clearance: the smallest obstacle distance (u) along any exact OMPL path, sampled every ~0.1 u; "
+            f"OMPL checks motions at discrete states {fmt_len(spacing, 2)} u apart (resolution {RESOLUTION:g} of the "
+            "space's extent), so it can cut a corner between two checked states: a value under the clearance (starred) "
+            "is by how much. OMPL checks/s: "
+            "state validity checks per second of `solve`; each is a call into the Python checker, which bounds "
+            "how much OMPL samples in its budget."
+        ),
     ]
     if notes:
         lines += ["", "Runs that failed:", *[f"- {n}" for n in notes]]
@@ -165,8 +200,17 @@ def run(*, budgets: Sequence[float] = (1.0, 5.0), seeds: int = 5, goals: Sequenc
             parts.append(f"{best['best_gap']:+.2f} % on O → {goal} ({best['planner']})")
         else:
             parts.append(f"(no exact solution) on O → {goal}")
-    headline.append(f"Exact vs sampling (seed scene, OMPL given arcpath's optimal headings): OMPL's best path in "
-                    f"{top:g} s, over {seeds} seed{'s' if seeds > 1 else ''} each of BIT* and RRT*, is longer than arcpath's exact one by "
-                    + " and ".join(parts) + "; arcpath takes " + ", ".join(o for o in ours if o))
-    return Section(title, "\n".join(lines) + "\n", tuple(headline), {"rows": rows, "versions": versions},
-                   time.perf_counter() - t_start)
+    headline.append(
+        f"Exact vs sampling (seed scene, OMPL given arcpath's optimal headings): OMPL's best path in "
+        f"{top:g} s, over {seeds} seed{'s' if seeds > 1 else ''} each of BIT* and RRT*, is longer than arcpath's exact one by "
+        + " and ".join(parts)
+        + "; arcpath takes "
+        + ", ".join(o for o in ours if o)
+    )
+    return Section(
+        title,
+        "\n".join(lines) + "\n",
+        tuple(headline),
+        {"rows": rows, "versions": versions},
+        time.perf_counter() - t_start,
+    )

@@ -49,8 +49,7 @@ PEERS = (
     # pyvisgraph imports tqdm without declaring it.
     Peer("pyvisgraph", "visgraph", ("pyvisgraph", "tqdm"), "import pyvisgraph", "visgraph_worker.py"),
     # The numba extra is the library's fast path; it pins numpy < 2.
-    Peer("extremitypathfinder", "epf", ("extremitypathfinder[numba]",), "import extremitypathfinder",
-         "epf_worker.py"),
+    Peer("extremitypathfinder", "epf", ("extremitypathfinder[numba]",), "import extremitypathfinder", "epf_worker.py"),
 )
 
 
@@ -92,8 +91,13 @@ def _job(scene, repeats: int) -> dict:
     }
 
 
-def run(*, sizes: Sequence[int] = (10, 100, 300, 1000), seed: int = 1, timeout_s: float = 120.0,
-        log: Callable[[str], None] = print) -> Section:
+def run(
+    *,
+    sizes: Sequence[int] = (10, 100, 300, 1000),
+    seed: int = 1,
+    timeout_s: float = 120.0,
+    log: Callable[[str], None] = print,
+) -> Section:
     """The point-robot section (see the module docstring)."""
     from plan_speed import time_call
 
@@ -117,9 +121,15 @@ def run(*, sizes: Sequence[int] = (10, 100, 300, 1000), seed: int = 1, timeout_s
 
         ours = time_call("arcpath", fresh, repeats)
         lengths = arcpath_lengths(scene, planner=last[0])  # O -> Z again on the last graph, checked
-        row = {"n": n, "polygons": len(scene.obstacles), "vertices": sum(len(ob.vertices) for ob in scene.obstacles),
-               "floor": scene.bounds[2] - scene.bounds[0], "arcpath_s": ours.median_s, "lengths": lengths,
-               "peers": {}}
+        row = {
+            "n": n,
+            "polygons": len(scene.obstacles),
+            "vertices": sum(len(ob.vertices) for ob in scene.obstacles),
+            "floor": scene.bounds[2] - scene.bounds[0],
+            "arcpath_s": ours.median_s,
+            "lengths": lengths,
+            "peers": {},
+        }
         log(f"  {n} obstacles ({row['polygons']} polygons): arcpath {fmt_s(ours.median_s)}")
         for peer, env in zip(PEERS, envs):
             cell: dict = {}
@@ -130,9 +140,11 @@ def run(*, sizes: Sequence[int] = (10, 100, 300, 1000), seed: int = 1, timeout_s
             elif (guess := _estimate(rows, peer.label, row["vertices"])) is not None and guess > 1.5 * timeout_s:
                 too_slow[peer.label] = n
                 cell["skipped"] = f"not run: est. {guess:.0f} s"
-                estimates.append(f"{peer.label} at {n} obstacles: not run, as its times on the two smaller scenes "
-                                 f"extrapolate (power law in the vertex count) to {guess:.0f} s, over "
-                                 f"1.5 × the {timeout_s:g} s limit")
+                estimates.append(
+                    f"{peer.label} at {n} obstacles: not run, as its times on the two smaller scenes "
+                    f"extrapolate (power law in the vertex count) to {guess:.0f} s, over "
+                    f"1.5 × the {timeout_s:g} s limit"
+                )
             else:
                 try:
                     res = run_worker(env, peer.worker, _job(scene, repeats), timeout_s=repeats * timeout_s + 20)
@@ -151,20 +163,28 @@ def run(*, sizes: Sequence[int] = (10, 100, 300, 1000), seed: int = 1, timeout_s
                     if max(diffs) > AGREE_TOL:
                         disagreements.append(f"{n} obstacles, {peer.label}: arcpath {lengths} vs {res['lengths']}")
             row["peers"][peer.label] = cell
-            log(f"    {peer.label}: " + (fmt_s(cell["time_s"]) + f", max |dL| {cell['max_diff']:.2e}"
-                                         if "time_s" in cell else cell.get("skipped", cell.get("error", ""))))
+            log(
+                f"    {peer.label}: "
+                + (
+                    fmt_s(cell["time_s"]) + f", max |dL| {cell['max_diff']:.2e}"
+                    if "time_s" in cell
+                    else cell.get("skipped", cell.get("error", ""))
+                )
+            )
         rows.append(row)
 
     head = "| obstacles (polygons, vertices) | floor (u) | arcpath | "
     head += " | ".join(f"{p.label} | ratio | max \\|ΔL\\|" for p in PEERS) + " |"
     lines = [
-        (f"Scenes: `random_scene(obstacles=N, seed={seed}, clearance=0, min_turn_radius=0)` with the circles "
-        "dropped (the peers take polygons only); the floor grows with N. Queries "
-        f"{', '.join(f'{a} → {b}' for a, b in QUERIES)}: the first is timed, all three lengths are compared. "
-        "Time: building the graph from scratch plus the first query, median of 3 runs (one at 300 obstacles "
-        "and more), in-process, imports excluded. Ratio = peer time / arcpath time (above 1: arcpath is faster). "
-        f"max |ΔL|: the largest length difference (u) over the queries; they must agree to {AGREE_TOL:g}. "
-        f"A peer that takes over {timeout_s:g} s is stopped and not run on larger scenes."),
+        (
+            f"Scenes: `random_scene(obstacles=N, seed={seed}, clearance=0, min_turn_radius=0)` with the circles "
+            "dropped (the peers take polygons only); the floor grows with N. Queries "
+            f"{', '.join(f'{a} → {b}' for a, b in QUERIES)}: the first is timed, all three lengths are compared. "
+            "Time: building the graph from scratch plus the first query, median of 3 runs (one at 300 obstacles "
+            "and more), in-process, imports excluded. Ratio = peer time / arcpath time (above 1: arcpath is faster). "
+            f"max |ΔL|: the largest length difference (u) over the queries; they must agree to {AGREE_TOL:g}. "
+            f"A peer that takes over {timeout_s:g} s is stopped and not run on larger scenes."
+        ),
         "",
         head,
         "|" + "---|" * (3 + 3 * len(PEERS)),
@@ -181,8 +201,11 @@ def run(*, sizes: Sequence[int] = (10, 100, 300, 1000), seed: int = 1, timeout_s
         lines.append("| " + " | ".join(cells) + " |")
     lines.append("")
     if versions:
-        lines.append("Peer versions: " + "; ".join(
-            f"{label}: " + ", ".join(f"{k} {v}" for k, v in vs.items()) for label, vs in versions.items()) + ".")
+        lines.append(
+            "Peer versions: "
+            + "; ".join(f"{label}: " + ", ".join(f"{k} {v}" for k, v in vs.items()) for label, vs in versions.items())
+            + "."
+        )
     for peer, env in zip(PEERS, envs):
         if not env.ok:
             lines.append(f"\n**{peer.label} could not be installed or imported:** `{env.error}`")
@@ -191,12 +214,19 @@ def run(*, sizes: Sequence[int] = (10, 100, 300, 1000), seed: int = 1, timeout_s
     if disagreements:
         lines += ["", "**LENGTHS DISAGREE — a bug in arcpath or in a peer:**", *[f"- {d}" for d in disagreements]]
     elif compared:
-        lines += ["", (f"All compared lengths agree: max |ΔL| = {max(compared):.1e} u over "
-                      f"{len(compared) * len(QUERIES)} query results.")]
+        lines += [
+            "",
+            (
+                f"All compared lengths agree: max |ΔL| = {max(compared):.1e} u over "
+                f"{len(compared) * len(QUERIES)} query results."
+            ),
+        ]
     headline = []
     if disagreements:
-        headline.append(f"**Point robots: {len(disagreements)} length DISAGREEMENT(s) with the visibility-graph "
-                        "libraries (section 2)**")
+        headline.append(
+            f"**Point robots: {len(disagreements)} length DISAGREEMENT(s) with the visibility-graph "
+            "libraries (section 2)**"
+        )
     elif compared:
         parts = []
         for p in PEERS:
@@ -204,12 +234,22 @@ def run(*, sizes: Sequence[int] = (10, 100, 300, 1000), seed: int = 1, timeout_s
             skipped = [r for r in rows if "skipped" in r["peers"][p.label]]
             if done:
                 last = done[-1]
-                parts.append(f"{p.label} {fmt_ratio(last['peers'][p.label]['ratio'])} at {last['n']} obstacles"
-                             + (f" (at {skipped[0]['n']}: {skipped[0]['peers'][p.label]['skipped']}, limit "
-                                f"{timeout_s:g} s)" if skipped else ""))
-        headline.append(f"Point robots (clearance 0): shortest lengths agree with pyvisgraph and extremitypathfinder "
-                        f"to {max(compared):.1e} u; peer time / arcpath time (graph build + query): "
-                        + ", ".join(parts))
-    return Section(title, "\n".join(lines) + "\n", tuple(headline),
-                   {"rows": rows, "versions": versions, "disagreements": disagreements},
-                   time.perf_counter() - t_start)
+                parts.append(
+                    f"{p.label} {fmt_ratio(last['peers'][p.label]['ratio'])} at {last['n']} obstacles"
+                    + (
+                        f" (at {skipped[0]['n']}: {skipped[0]['peers'][p.label]['skipped']}, limit {timeout_s:g} s)"
+                        if skipped
+                        else ""
+                    )
+                )
+        headline.append(
+            f"Point robots (clearance 0): shortest lengths agree with pyvisgraph and extremitypathfinder "
+            f"to {max(compared):.1e} u; peer time / arcpath time (graph build + query): " + ", ".join(parts)
+        )
+    return Section(
+        title,
+        "\n".join(lines) + "\n",
+        tuple(headline),
+        {"rows": rows, "versions": versions, "disagreements": disagreements},
+        time.perf_counter() - t_start,
+    )

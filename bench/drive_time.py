@@ -58,8 +58,9 @@ def tasks(floors: int):
         floor = random_scene(RandomSceneParams(obstacles=12, seed=k, size=300.0))
         for labels in (("O", "Z"), ("B", "C")):
             yield "random", floor, labels, [floor.point(p) for p in labels], "length"
-        slow = random_scene(RandomSceneParams(obstacles=12, seed=100 + k, size=300.0, clearance=9.0,
-                                              min_turn_radius=9.0))
+        slow = random_scene(
+            RandomSceneParams(obstacles=12, seed=100 + k, size=300.0, clearance=9.0, min_turn_radius=9.0)
+        )
         yield "slow arcs", slow, ("O", "A"), [slow.point("O"), slow.point("A")], "length"
         ox, oy = floor.point("O")
         d = (0.5, 1.0, 2.6, 5.0)[k % 4]
@@ -97,25 +98,31 @@ def main(argv: Sequence[str] | None = None) -> int:
     from arcpath.sim.run import simulate
 
     worst: dict[str, float] = {}
-    print(f"{'group':10s} {'scene':16s} {'route':12s} {'obj':6s} {'time':>9s} {'drive':>9s} {'sim':>9s} "
-          f"{'sim/drive-1':>11s} {'sim/time-1':>10s}  end")
+    print(
+        f"{'group':10s} {'scene':16s} {'route':12s} {'obj':6s} {'time':>9s} {'drive':>9s} {'sim':>9s} "
+        f"{'sim/drive-1':>11s} {'sim/time-1':>10s}  end"
+    )
     for group, scene, labels, points, objective in tasks(args.floors):
         plan = Planner(scene).plan(points, labels=labels, objective=objective)
         dt = drive_time(plan.path, scene.speed, scene.robot)
         run = simulate(scene, plan.path)
         err = run.time / dt - 1.0 if run.reached_goal else math.inf
         worst[group] = max(worst.get(group, 0.0), abs(err))
-        print(f"{group:10s} {scene.name:16s} {'-'.join(labels):12s} {objective:6s} {plan.time:9.3f} {dt:9.3f} "
-              f"{run.time:9.3f} {100 * err:+10.3f}% {100 * (run.time / plan.time - 1):+9.2f}%  "
-              f"{run.end_reason}{'' if run.clean else ' (not clean)'}")
+        print(
+            f"{group:10s} {scene.name:16s} {'-'.join(labels):12s} {objective:6s} {plan.time:9.3f} {dt:9.3f} "
+            f"{run.time:9.3f} {100 * err:+10.3f}% {100 * (run.time / plan.time - 1):+9.2f}%  "
+            f"{run.end_reason}{'' if run.clean else ' (not clean)'}"
+        )
     for group, scene, name, path in slow_paths():
         dt = drive_time(path, scene.speed, scene.robot)
         run = simulate(scene, path)
         err = run.time / dt - 1.0 if run.reached_goal else math.inf
         worst[group] = max(worst.get(group, 0.0), abs(err))
-        print(f"{group:10s} {scene.name:16s} {name:12s} {'-':6s} {run.planned_time:9.3f} {dt:9.3f} "
-              f"{run.time:9.3f} {100 * err:+10.3f}% {100 * (run.time / run.planned_time - 1):+9.2f}%  "
-              f"{run.end_reason}{'' if run.clean else ' (not clean)'}")
+        print(
+            f"{group:10s} {scene.name:16s} {name:12s} {'-':6s} {run.planned_time:9.3f} {dt:9.3f} "
+            f"{run.time:9.3f} {100 * err:+10.3f}% {100 * (run.time / run.planned_time - 1):+9.2f}%  "
+            f"{run.end_reason}{'' if run.clean else ' (not clean)'}"
+        )
     print()
     for group, w in worst.items():
         goal = GOALS.get(group, math.nan)

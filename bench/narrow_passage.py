@@ -74,12 +74,16 @@ def _floor_rows(floors: int) -> None:
             if math.isfinite(gap):
                 gaps.append(gap)
             times.append(t1 - t0)
-            print(f"| {d:g} | {r:g} | {scene.name} | {length:.4f} | {witness.length:.4f} | {100 * gap:+.4f} % "
-                  f"| {1000 * (t1 - t0):.0f} ms | {t2 - t1:.1f} s |")
+            print(
+                f"| {d:g} | {r:g} | {scene.name} | {length:.4f} | {witness.length:.4f} | {100 * gap:+.4f} % "
+                f"| {1000 * (t1 - t0):.0f} ms | {t2 - t1:.1f} s |"
+            )
         median_gap = statistics.median(gaps) if gaps else math.nan
         summary.append((d, r, floors, missed, max(gaps, default=math.nan), median_gap, statistics.median(times)))
-    print("\n| clearance | radius | floors | planner found none where the witness did | worst gap | median gap "
-          "| median planner time |")
+    print(
+        "\n| clearance | radius | floors | planner found none where the witness did | worst gap | median gap "
+        "| median planner time |"
+    )
     print("|---:|---:|---:|---:|---:|---:|---:|")
     for d, r, n, missed, worst, med, t in summary:
         print(f"| {d:g} | {r:g} | {n} | {missed} | {100 * worst:+.4f} % | {100 * med:+.4f} % | {1000 * t:.0f} ms |")
@@ -106,14 +110,18 @@ def _seed_times(runs: int) -> None:
                         result = res
                 medians.append(statistics.median(times))
             assert result is not None
-            print(f"| {' '.join(route)} | {objective} | {result.length:.4f} u, {result.time:.3f} s "
-                  f"| {medians[0]:.2f} s | {medians[1]:.2f} s | {medians[0] / medians[1]:.1f}x |")
+            print(
+                f"| {' '.join(route)} | {objective} | {result.length:.4f} u, {result.time:.3f} s "
+                f"| {medians[0]:.2f} s | {medians[1]:.2f} s | {medians[0] / medians[1]:.1f}x |"
+            )
 
 
 def _refinement_gain(floors: int) -> None:
     print("\n## Constrained refinement against all-or-nothing, random 60-obstacle floors\n")
-    print("| clearance | radius | objective | legs | legs better | mean gain on those | largest gain "
-          "| legs worse | median time without | median time with |")
+    print(
+        "| clearance | radius | objective | legs | legs better | mean gain on those | largest gain "
+        "| legs worse | median time without | median time with |"
+    )
     print("|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|")
     legs = ("OZ", "AB", "BC", "CA", "OA", "ZB")
     for d, r, objective in ((10.0, 10.0, "time"), (5.0, 15.0, "time"), (5.0, 15.0, "length")):
@@ -136,9 +144,11 @@ def _refinement_gain(floors: int) -> None:
         better = [g for g in gains if g > 1e-9]
         worse = [g for g in gains if g < -1e-9]
         mean = statistics.mean(better) if better else 0.0
-        print(f"| {d:g} | {r:g} | {objective} | {len(gains)} | {len(better)} | {100 * mean:.3f} % "
-              f"| {100 * max(gains, default=0.0):.3f} % | {len(worse)} "
-              f"| {statistics.median(times[0]):.2f} s | {statistics.median(times[1]):.2f} s |")
+        print(
+            f"| {d:g} | {r:g} | {objective} | {len(gains)} | {len(better)} | {100 * mean:.3f} % "
+            f"| {100 * max(gains, default=0.0):.3f} % | {len(worse)} "
+            f"| {statistics.median(times[0]):.2f} s | {statistics.median(times[1]):.2f} s |"
+        )
 
 
 def main(argv: list[str] | None = None) -> int:

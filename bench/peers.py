@@ -77,15 +77,29 @@ def ensure_env(name: str, requirements: tuple[str, ...], probe: str, *, log=prin
     t0 = time.perf_counter()
     log(f"  creating {root.relative_to(BENCH.parent)}: pip install {' '.join(requirements)}")
     try:
-        res = subprocess.run([sys.executable, "-m", "venv", "--clear", str(root)], check=False, capture_output=True, text=True,
-                             timeout=INSTALL_TIMEOUT_S)
+        res = subprocess.run(
+            [sys.executable, "-m", "venv", "--clear", str(root)],
+            check=False,
+            capture_output=True,
+            text=True,
+            timeout=INSTALL_TIMEOUT_S,
+        )
         if res.returncode != 0:
             return PeerEnv(name, requirements, None, f"python -m venv failed: {_last_lines(res.stderr)}")
-        res = subprocess.run([str(python), "-m", "pip", "install", "--quiet", "--disable-pip-version-check",
-                              *requirements], check=False, capture_output=True, text=True, timeout=INSTALL_TIMEOUT_S)
+        res = subprocess.run(
+            [str(python), "-m", "pip", "install", "--quiet", "--disable-pip-version-check", *requirements],
+            check=False,
+            capture_output=True,
+            text=True,
+            timeout=INSTALL_TIMEOUT_S,
+        )
         if res.returncode != 0:
-            return PeerEnv(name, requirements, None,
-                           f"pip install {' '.join(requirements)} failed: {_last_lines(res.stderr + res.stdout)}")
+            return PeerEnv(
+                name,
+                requirements,
+                None,
+                f"pip install {' '.join(requirements)} failed: {_last_lines(res.stderr + res.stdout)}",
+            )
     except subprocess.TimeoutExpired:
         return PeerEnv(name, requirements, None, f"install took over {INSTALL_TIMEOUT_S:g} s")
     err = probe_error()
@@ -104,8 +118,14 @@ def run_worker(env: PeerEnv, script: str, job: dict, *, timeout_s: float) -> dic
     if env.python is None:
         raise WorkerError(f"{env.name} is not installed: {env.error}")
     try:
-        res = subprocess.run([str(env.python), str(WORKERS / script)], input=json.dumps(job), check=False, capture_output=True,
-                             text=True, timeout=timeout_s)
+        res = subprocess.run(
+            [str(env.python), str(WORKERS / script)],
+            input=json.dumps(job),
+            check=False,
+            capture_output=True,
+            text=True,
+            timeout=timeout_s,
+        )
     except subprocess.TimeoutExpired:
         raise WorkerTimeout(f"{script} stopped after {timeout_s:g} s") from None
     lines = [ln for ln in res.stdout.splitlines() if ln.startswith("{")]

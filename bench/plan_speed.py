@@ -105,7 +105,9 @@ def _ms(x: float) -> str:
 
 def _row(t: Timing, target: str, ok: bool | None) -> str:
     verdict = "" if ok is None else ("yes" if ok else "**no**")
-    return f"| {t.label} | {len(t.times_s)} | {_ms(t.median_s)} | {_ms(t.min_s)} | {_ms(t.max_s)} | {target} | {verdict} |"
+    return (
+        f"| {t.label} | {len(t.times_s)} | {_ms(t.median_s)} | {_ms(t.min_s)} | {_ms(t.max_s)} | {target} | {verdict} |"
+    )
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -136,7 +138,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                 f"`arcpath plan --route {' '.join(args.route)} --json`",
                 [*_arcpath_command(), "plan", "--route", *args.route, "--json"],
             ),
-            ("`arcpath plan --route O A B C O --json` (seed tour)", [*_arcpath_command(), "plan", "--route", "O", "A", "B", "C", "O", "--json"]),
+            (
+                "`arcpath plan --route O A B C O --json` (seed tour)",
+                [*_arcpath_command(), "plan", "--route", "O", "A", "B", "C", "O", "--json"],
+            ),
             (
                 "`arcpath plan --route O A --objective time --json` (fastest O→A)",
                 [*_arcpath_command(), "plan", "--route", "O", "A", "--objective", "time", "--json"],
@@ -153,11 +158,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     scene = load_scene(DEFAULT_SCENE)
     labels, points = resolve_route(scene, args.route)
     length = Planner(scene).plan(points, labels=labels).length  # also imports everything once
-    cold = time_call("`Planner(scene).plan()` cold (graph built)", lambda: Planner(scene).plan(points, labels=labels),
-                     args.call_runs)
+    cold = time_call(
+        "`Planner(scene).plan()` cold (graph built)", lambda: Planner(scene).plan(points, labels=labels), args.call_runs
+    )
     planner = Planner(scene)
     planner.plan(points, labels=labels)
-    warm = time_call("`planner.plan()` warm (graph reused)", lambda: planner.plan(points, labels=labels), args.call_runs)
+    warm = time_call(
+        "`planner.plan()` warm (graph reused)", lambda: planner.plan(points, labels=labels), args.call_runs
+    )
     graph = time_call("`build_graph(scene)` alone", lambda: build_graph(scene), args.call_runs)
 
     cpus = cpu_count_text()

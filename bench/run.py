@@ -121,8 +121,14 @@ def _external(script: str, title: str, args: Sequence[str], missing: str, *, wri
         argv = [*args, "--out", str(report)] if writes else list(args)
         _log(f"  running bench/{script} {' '.join(argv)}")
         try:
-            res = subprocess.run([sys.executable, str(path), *argv], check=False, cwd=REPO, capture_output=True,
-                                 text=True, timeout=EXTERNAL_TIMEOUT_S)
+            res = subprocess.run(
+                [sys.executable, str(path), *argv],
+                check=False,
+                cwd=REPO,
+                capture_output=True,
+                text=True,
+                timeout=EXTERNAL_TIMEOUT_S,
+            )
         except subprocess.TimeoutExpired:
             body = f"**`bench/{script}` did not finish in {EXTERNAL_TIMEOUT_S:g} s; no numbers.**\n"
             return Section(title, body, (), {"error": "timeout"}, time.perf_counter() - t0)
@@ -165,8 +171,20 @@ def run_bench(args: argparse.Namespace) -> int:
     started = dt.datetime.now(dt.UTC)
     load_start = load_average()
     quick = bool(args.quick)
-    out = None if args.out == "-" else Path(args.out) if args.out else (None if quick else REPO / "docs" / "benchmarks.md")
-    plot = None if args.plot == "-" else Path(args.plot) if args.plot else (None if quick else REPO / "docs" / "scaling.png")
+    out = (
+        None
+        if args.out == "-"
+        else Path(args.out)
+        if args.out
+        else (None if quick else REPO / "docs" / "benchmarks.md")
+    )
+    plot = (
+        None
+        if args.plot == "-"
+        else Path(args.plot)
+        if args.plot
+        else (None if quick else REPO / "docs" / "scaling.png")
+    )
     for target in (out, plot):
         if target is not None and not target.parent.is_dir():
             raise SystemExit(f"bench/run.py: directory {target.parent} does not exist")
@@ -175,32 +193,49 @@ def run_bench(args: argparse.Namespace) -> int:
 
     if "ompl" in wanted:
         _log("1. OMPL")
-        sections["ompl"] = compare_ompl.run(budgets=[0.2] if quick else args.ompl_budgets,
-                                            seeds=1 if quick else args.ompl_seeds, log=_log)
+        sections["ompl"] = compare_ompl.run(
+            budgets=[0.2] if quick else args.ompl_budgets, seeds=1 if quick else args.ompl_seeds, log=_log
+        )
     if "visgraph" in wanted:
         _log("2. visibility-graph peers")
-        sections["visgraph"] = compare_visgraph.run(sizes=(10,) if quick else (10, 100, 300, 1000),
-                                                    timeout_s=args.peer_timeout, log=_log)
+        sections["visgraph"] = compare_visgraph.run(
+            sizes=(10,) if quick else (10, 100, 300, 1000), timeout_s=args.peer_timeout, log=_log
+        )
     if "aco" in wanted:
         _log("3. ACO against exact")
         quick_aco = ["--seeds", "2", "--scenes", "2", "--scene-seeds", "1", "--large-scenes", "1"]
-        sections["aco"] = _external("aco_vs_exact.py", "3. Ant colony against exact", quick_aco if quick else [],
-                                    "see docs/aco_vs_exact.md.", writes="docs/aco_vs_exact.md")
+        sections["aco"] = _external(
+            "aco_vs_exact.py",
+            "3. Ant colony against exact",
+            quick_aco if quick else [],
+            "see docs/aco_vs_exact.md.",
+            writes="docs/aco_vs_exact.md",
+        )
     if "scaling" in wanted:
         _log("4. scaling")
-        sections["scaling"] = scaling.run(sizes=(10, 30) if quick else (10, 30, 100, 300, 1000),
-                                          repeats=1 if quick else 3, process_runs=1 if quick else 3,
-                                          plot_path=plot, plot_link=_link(plot, out), log=_log)
+        sections["scaling"] = scaling.run(
+            sizes=(10, 30) if quick else (10, 30, 100, 300, 1000),
+            repeats=1 if quick else 3,
+            process_runs=1 if quick else 3,
+            plot_path=plot,
+            plot_link=_link(plot, out),
+            log=_log,
+        )
     if "sim" in wanted:
         _log("5. simulation speed")
-        sim = _external("sim_speed.py", "5. Simulation speed", ["--runs", "1" if quick else "5"],
-                        "no simulation speed figures in this run.")
-        sections["sim"] = Section(sim.title, sim.body, _sim_headline(sim.data.get("stdout", "")), sim.data,
-                                  sim.seconds)
+        sim = _external(
+            "sim_speed.py",
+            "5. Simulation speed",
+            ["--runs", "1" if quick else "5"],
+            "no simulation speed figures in this run.",
+        )
+        sections["sim"] = Section(sim.title, sim.body, _sim_headline(sim.data.get("stdout", "")), sim.data, sim.seconds)
 
     total = time.perf_counter() - t_start
     commit = _git("rev-parse", "--short", "HEAD") or "unknown"
-    dirty = " (with uncommitted changes to tracked files)" if _git("status", "--porcelain", "--untracked-files=no") else ""
+    dirty = (
+        " (with uncommitted changes to tracked files)" if _git("status", "--porcelain", "--untracked-files=no") else ""
+    )
     peer_versions = {}
     if "ompl" in sections:
         peer_versions["OMPL"] = sections["ompl"].data.get("versions", {})
@@ -212,9 +247,11 @@ def run_bench(args: argparse.Namespace) -> int:
         "# arcpath benchmarks",
         "",
         "<!-- Generated by `python bench/run.py` (or `arcpath bench`); do not edit by hand, rerun it. -->",
-        (f"Generated by `python bench/run.py{' --quick' if quick else ''}` on "
-        f"{started.strftime('%Y-%m-%d %H:%M UTC')}, commit `{commit}`{dirty}; the run took {total / 60:.1f} min. "
-        "Times are wall-clock medians on a shared machine; ratios compare runs made in this same run."),
+        (
+            f"Generated by `python bench/run.py{' --quick' if quick else ''}` on "
+            f"{started.strftime('%Y-%m-%d %H:%M UTC')}, commit `{commit}`{dirty}; the run took {total / 60:.1f} min. "
+            "Times are wall-clock medians on a shared machine; ratios compare runs made in this same run."
+        ),
         "",
         "## Headline",
         "",

@@ -117,8 +117,14 @@ def _peak_rss_mb() -> float:
 def _worker(n: int, seed: int, repeats: int, timeout_s: float) -> dict:
     import subprocess
 
-    res = subprocess.run([sys.executable, str(Path(__file__)), "--worker", str(n), "--seed", str(seed),
-                          "--repeats", str(repeats)], check=False, capture_output=True, text=True, timeout=timeout_s, cwd=REPO)
+    res = subprocess.run(
+        [sys.executable, str(Path(__file__)), "--worker", str(n), "--seed", str(seed), "--repeats", str(repeats)],
+        check=False,
+        capture_output=True,
+        text=True,
+        timeout=timeout_s,
+        cwd=REPO,
+    )
     if res.returncode != 0:
         raise RuntimeError(f"scaling worker N={n} failed: {res.stderr.strip().splitlines()[-1:]}")
     return json.loads(res.stdout.strip().splitlines()[-1])
@@ -144,17 +150,28 @@ def plot(rows: list[dict], processes: list[dict], out: Path) -> None:
 
     ns = [r["n"] for r in rows]
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4.4))
-    for key, label, style in (("total_s", "graph build + first query", "o-"), ("build_s", "graph build", "s--"),
-                              ("first_s", "first query", "^--"), ("second_s", "second query (cached graph)", "v:"),
-                              ("tour1_s", "tour O → C → Z, build + query", "D-"),
-                              ("tour3_s", "tour O → A → B → C → Z, build + query", "P-")):
+    for key, label, style in (
+        ("total_s", "graph build + first query", "o-"),
+        ("build_s", "graph build", "s--"),
+        ("first_s", "first query", "^--"),
+        ("second_s", "second query (cached graph)", "v:"),
+        ("tour1_s", "tour O → C → Z, build + query", "D-"),
+        ("tour3_s", "tour O → A → B → C → Z, build + query", "P-"),
+    ):
         if all(key in r for r in rows):
             ax.loglog(ns, [median(r[key]) for r in rows], style, label=label)
     for p in processes:
         if p.get("median_s") is not None:
             ax.loglog([p["n"]], [p["median_s"]], "k*", ms=11)
-            ax.annotate(f"whole process,\n{p['floor']:.0f}² floor", (p["n"], p["median_s"]), fontsize=8,
-                        xytext=(-8, -4), textcoords="offset points", ha="right", va="top")
+            ax.annotate(
+                f"whole process,\n{p['floor']:.0f}² floor",
+                (p["n"], p["median_s"]),
+                fontsize=8,
+                xytext=(-8, -4),
+                textcoords="offset points",
+                ha="right",
+                va="top",
+            )
             ax.loglog([p["n"]], [p["goal_s"]], "r_", ms=16, mew=2)
     ax.plot([], [], "r_", ms=12, mew=2, label="issue goal (whole process)")
     ax.set_xlabel("obstacles N")
@@ -163,8 +180,12 @@ def plot(rows: list[dict], processes: list[dict], out: Path) -> None:
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8, loc="upper left")
     bx.loglog(ns, [r["tracemalloc_peak_mb"] for r in rows], "o-", label="tracemalloc peak (build + query)")
-    bx.loglog(ns, [max(r["rss_after_mb"] - r["rss_before_mb"], 1e-3) for r in rows], "s--",
-              label="peak RSS growth while planning")
+    bx.loglog(
+        ns,
+        [max(r["rss_after_mb"] - r["rss_before_mb"], 1e-3) for r in rows],
+        "s--",
+        label="peak RSS growth while planning",
+    )
     bx.loglog(ns, [r["rss_after_mb"] for r in rows], "^:", label="peak RSS of the process")
     bx.set_xlabel("obstacles N")
     bx.set_ylabel("memory (MB)")
@@ -192,8 +213,10 @@ def _processes(runs: int, log: Callable[[str], None]) -> list[dict]:
             path.write_text(scene_to_toml(random_scene(RandomSceneParams(n, 0, size))), encoding="utf-8")
             commands.append((f"{n}", [*cmd, "plan", "--scene", str(path), "--route", "O", "Z", "--json"]))
             out.append({"n": n, "floor": size, "goal_s": goal})
-        log(f"  whole processes: {runs} rounds (+1 warm-up) of python -c pass and arcpath plan on "
-            + ", ".join(f"{n} obstacles/{size:.0f}²" for n, size, _ in PROCESS_GOALS))
+        log(
+            f"  whole processes: {runs} rounds (+1 warm-up) of python -c pass and arcpath plan on "
+            + ", ".join(f"{n} obstacles/{size:.0f}²" for n, size, _ in PROCESS_GOALS)
+        )
         try:
             timings = time_processes(commands, runs)
         except SystemExit as err:  # a failed process
@@ -206,8 +229,16 @@ def _processes(runs: int, log: Callable[[str], None]) -> list[dict]:
     return out
 
 
-def run(*, sizes: Sequence[int] = (10, 30, 100, 300, 1000), seed: int = 0, repeats: int = 3, process_runs: int = 3,
-        plot_path: Path | None = None, plot_link: str | None = None, log: Callable[[str], None] = print) -> Section:
+def run(
+    *,
+    sizes: Sequence[int] = (10, 30, 100, 300, 1000),
+    seed: int = 0,
+    repeats: int = 3,
+    process_runs: int = 3,
+    plot_path: Path | None = None,
+    plot_link: str | None = None,
+    log: Callable[[str], None] = print,
+) -> Section:
     """The scaling section (see the module docstring)."""
     from arcpath.planner.graph import LAZY_CIRCLES
 
@@ -217,22 +248,28 @@ def run(*, sizes: Sequence[int] = (10, 30, 100, 300, 1000), seed: int = 0, repea
     for n in sizes:
         rows.append(_worker(n, seed, repeats, timeout_s=600))
         r = rows[-1]
-        log(f"  N={n}: build+query {fmt_s(median(r['total_s']))}, second query {fmt_s(median(r['second_s']))}, "
-            f"tracemalloc peak {r['tracemalloc_peak_mb']:.1f} MB")
+        log(
+            f"  N={n}: build+query {fmt_s(median(r['total_s']))}, second query {fmt_s(median(r['second_s']))}, "
+            f"tracemalloc peak {r['tracemalloc_peak_mb']:.1f} MB"
+        )
     processes = _processes(process_runs, log)
     big = [r for r in rows if r["n"] >= 100]
     slope = _slope([r["n"] for r in big], [median(r["total_s"]) for r in big]) if len(big) >= 2 else math.nan
     lines = [
-        (f"`random_scene(N, seed={seed})` on its default floor (side max(200, 80·√N) u: the seed scene's obstacle "
-        "density), clearance 10, turning radius 10, query O → Z (near opposite corners). Each N runs in a fresh "
-        f"process; times are {_runs(repeats)}, checker off (the CLI below runs it). Graphs above "
-        f"{LAZY_CIRCLES} circles are lazy: their tangents are worked out as the search reaches them, so the first query "
-        "pays for them and the second reuses them. The tours O → C → Z and O → A → B → C → Z run on a fresh "
-        "`Planner` (graph built in the call)."),
+        (
+            f"`random_scene(N, seed={seed})` on its default floor (side max(200, 80·√N) u: the seed scene's obstacle "
+            "density), clearance 10, turning radius 10, query O → Z (near opposite corners). Each N runs in a fresh "
+            f"process; times are {_runs(repeats)}, checker off (the CLI below runs it). Graphs above "
+            f"{LAZY_CIRCLES} circles are lazy: their tangents are worked out as the search reaches them, so the first query "
+            "pays for them and the second reuses them. The tours O → C → Z and O → A → B → C → Z run on a fresh "
+            "`Planner` (graph built in the call)."
+        ),
         "",
-        ("| N | floor (u) | circles | graph build | first query | build + first query | second query "
-        "| tour O→C→Z | tour O→A→B→C→Z | tracemalloc peak | peak RSS (before → after planning) "
-        "| length O → Z (u) |"),
+        (
+            "| N | floor (u) | circles | graph build | first query | build + first query | second query "
+            "| tour O→C→Z | tour O→A→B→C→Z | tracemalloc peak | peak RSS (before → after planning) "
+            "| length O → Z (u) |"
+        ),
         "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for r in rows:
@@ -248,15 +285,19 @@ def run(*, sizes: Sequence[int] = (10, 30, 100, 300, 1000), seed: int = 0, repea
     ]
     if math.isfinite(slope):
         lines += [
-            (f"Build + first query grows about as N^{slope:.2f} (least-squares slope of log time on log N over "
-            f"N ≥ 100, where every graph is lazy; smaller ones, of up to {LAZY_CIRCLES} circles, are built "
-            "all-pairs)."),
+            (
+                f"Build + first query grows about as N^{slope:.2f} (least-squares slope of log time on log N over "
+                f"N ≥ 100, where every graph is lazy; smaller ones, of up to {LAZY_CIRCLES} circles, are built "
+                "all-pairs)."
+            ),
             "",
         ]
     lines += [
-        ("Whole process `arcpath plan --scene FILE --route O Z --json` (interpreter start, imports, scene "
-        "parsing, planning, the independent check and the JSON), "
-        f"{_runs(process_runs)} after a warm-up, next to `python -c pass`:"),
+        (
+            "Whole process `arcpath plan --scene FILE --route O Z --json` (interpreter start, imports, scene "
+            "parsing, planning, the independent check and the JSON), "
+            f"{_runs(process_runs)} after a warm-up, next to `python -c pass`:"
+        ),
         "",
         "| scene | median | min | max | `python -c pass` | goal | met |",
         "|---|---:|---:|---:|---:|---:|---|",
@@ -269,20 +310,30 @@ def run(*, sizes: Sequence[int] = (10, 30, 100, 300, 1000), seed: int = 0, repea
             headline.append(f"Scaling: `arcpath plan` on {label} FAILED ({p['error']})")
             continue
         met = p["median_s"] < p["goal_s"]
-        lines.append(f"| {label} | {fmt_s(p['median_s'])} | {fmt_s(p['min_s'])} | {fmt_s(p['max_s'])} "
-                     f"| {fmt_s(p['baseline_s'])} | < {p['goal_s']:g} s | {'yes' if met else '**no**'} |")
-        headline.append(f"Scaling: whole `arcpath plan` process on {label}: {fmt_s(p['median_s'])} "
-                        f"(goal < {p['goal_s']:g} s: {'met' if met else '**not met**'})")
+        lines.append(
+            f"| {label} | {fmt_s(p['median_s'])} | {fmt_s(p['min_s'])} | {fmt_s(p['max_s'])} "
+            f"| {fmt_s(p['baseline_s'])} | < {p['goal_s']:g} s | {'yes' if met else '**no**'} |"
+        )
+        headline.append(
+            f"Scaling: whole `arcpath plan` process on {label}: {fmt_s(p['median_s'])} "
+            f"(goal < {p['goal_s']:g} s: {'met' if met else '**not met**'})"
+        )
     last = rows[-1]
-    headline.append(f"Scaling: graph build + O → Z query on {last['n']} obstacles ({last['floor']:.0f}² floor): "
-                    f"{fmt_s(median(last['total_s']))}, a second query {fmt_s(median(last['second_s']))}"
-                    + (f"; time grows about as N^{slope:.2f}" if math.isfinite(slope) else ""))
+    headline.append(
+        f"Scaling: graph build + O → Z query on {last['n']} obstacles ({last['floor']:.0f}² floor): "
+        f"{fmt_s(median(last['total_s']))}, a second query {fmt_s(median(last['second_s']))}"
+        + (f"; time grows about as N^{slope:.2f}" if math.isfinite(slope) else "")
+    )
     if plot_path is not None:
         plot(rows, processes, plot_path)
         lines += ["", f"![arcpath scaling, log–log]({plot_link or plot_path.name})"]
-    return Section(title, "\n".join(lines) + "\n", tuple(headline), {"rows": rows, "processes": processes,
-                                                                     "slope": slope},
-                   time.perf_counter() - t_start)
+    return Section(
+        title,
+        "\n".join(lines) + "\n",
+        tuple(headline),
+        {"rows": rows, "processes": processes, "slope": slope},
+        time.perf_counter() - t_start,
+    )
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -54,8 +54,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     from arcpath.commands.common import DEFAULT_SCENE, resolve_route
     from arcpath.planner.plan import Planner
     from arcpath.planner.scene_io import load_scene
-    from arcpath.sim.params import SimParams
     from arcpath.session import simulate_plan
+    from arcpath.sim.params import SimParams
 
     scene = load_scene(DEFAULT_SCENE)
     labels, points = resolve_route(scene, args.route)
@@ -90,22 +90,32 @@ def main(argv: Sequence[str] | None = None) -> int:
     cpus = cpu_count_text()
     load = load_average()
     print(f"## arcpath simulation speed ({scene.name}, {' -> '.join(labels)}, {args.objective})\n")
-    print(f"- {r.steps} physics steps at {1 / params.dt:g} Hz (control {params.control_rate:g} Hz), "
-          f"{r.time:.3f} s simulated (planned {plan.time:.3f} s), {args.runs} runs of each kind")
+    print(
+        f"- {r.steps} physics steps at {1 / params.dt:g} Hz (control {params.control_rate:g} Hz), "
+        f"{r.time:.3f} s simulated (planned {plan.time:.3f} s), {args.runs} runs of each kind"
+    )
     print(f"- CPUs: {cpus}; load average (1, 5, 15 min): {load}")
     print(f"- Python {platform.python_version()}, {platform.platform()}\n")
     print("| measure | value | median of | min | max | target | met |")
     print("|---|---:|---:|---:|---:|---|---|")
     print(f"| wall time, no recording | {_s(t_plain)} | {len(plain)} | {_s(min(plain))} | {_s(max(plain))} | | |")
-    print(f"| wall time, recording (open + write + finish) | {_s(t_rec)} | {len(recorded)} | {_s(min(recorded))} "
-          f"| {_s(max(recorded))} | | |")
-    print(f"| of which inside `simulate()` | {_s(statistics.median(sim_wall))} | {len(sim_wall)} "
-          f"| {_s(min(sim_wall))} | {_s(max(sim_wall))} | | |")
+    print(
+        f"| wall time, recording (open + write + finish) | {_s(t_rec)} | {len(recorded)} | {_s(min(recorded))} "
+        f"| {_s(max(recorded))} | | |"
+    )
+    print(
+        f"| of which inside `simulate()` | {_s(statistics.median(sim_wall))} | {len(sim_wall)} "
+        f"| {_s(min(sim_wall))} | {_s(max(sim_wall))} | | |"
+    )
     print(f"| real-time factor (no recording) | {rtf:.0f}x | | | | | |")
-    print(f"| recording overhead (with / without) | {ratio:.2f}x | | | | <= {OVERHEAD_TARGET:g}x "
-          f"| {'yes' if ratio <= OVERHEAD_TARGET else '**no**'} |")
-    print(f"| .rrd size | {size_mb:.2f} MB | | | | <= {SIZE_TARGET_MB:g} MB "
-          f"| {'yes' if size_mb <= SIZE_TARGET_MB else '**no**'} |")
+    print(
+        f"| recording overhead (with / without) | {ratio:.2f}x | | | | <= {OVERHEAD_TARGET:g}x "
+        f"| {'yes' if ratio <= OVERHEAD_TARGET else '**no**'} |"
+    )
+    print(
+        f"| .rrd size | {size_mb:.2f} MB | | | | <= {SIZE_TARGET_MB:g} MB "
+        f"| {'yes' if size_mb <= SIZE_TARGET_MB else '**no**'} |"
+    )
     return 0
 
 

@@ -63,8 +63,12 @@ def _scene_file(tmp: Path, n: int, size: float, seed: int) -> str:
         return SEED_SCENE_NAME
     path = tmp / f"random-{n}-{size:.0f}-{seed}.toml"
     if not path.exists():
-        out = subprocess.run([*_arcpath(), "scene", "random", "--obstacles", str(n), "--size", f"{size:g}",
-                              "--seed", str(seed)], check=True, capture_output=True, text=True)
+        out = subprocess.run(
+            [*_arcpath(), "scene", "random", "--obstacles", str(n), "--size", f"{size:g}", "--seed", str(seed)],
+            check=True,
+            capture_output=True,
+            text=True,
+        )
         path.write_text(out.stdout, encoding="utf-8")
     return str(path)
 
@@ -117,8 +121,10 @@ def breakdown(scene_ref: str, route: str, objective: str) -> dict:
     scene = load_scene(scene_ref if scene_ref.endswith(".toml") else bundled_scene_path(scene_ref))
     points = [scene.point(p) for p in route.split()]
     ph = _Phases()
-    saved = {name: getattr(route_mod, name) for name in ("build_graph", "ring_layers", "free_arcs", "_leg",
-                                                           "refine_stops", "retime")}
+    saved = {
+        name: getattr(route_mod, name)
+        for name in ("build_graph", "ring_layers", "free_arcs", "_leg", "refine_stops", "retime")
+    }
     saved_verify = plan_mod.verify
 
     def leg_kind(args, kw):
@@ -143,8 +149,13 @@ def breakdown(scene_ref: str, route: str, objective: str) -> dict:
 
 
 def _worker(scene_ref: str, route: str, objective: str) -> dict:
-    res = subprocess.run([sys.executable, str(Path(__file__)), "--worker", scene_ref, route, objective],
-                         check=True, capture_output=True, text=True, cwd=REPO)
+    res = subprocess.run(
+        [sys.executable, str(Path(__file__)), "--worker", scene_ref, route, objective],
+        check=True,
+        capture_output=True,
+        text=True,
+        cwd=REPO,
+    )
     return json.loads(res.stdout.strip().splitlines()[-1])
 
 
@@ -165,14 +176,21 @@ def run(runs: int, big: bool, log: Callable[[str], None] = print, skip: Sequence
                 continue
             rows.append(_worker(ref, route, objective))
             log(f"  {label}: {json.dumps(rows[-1])}")
-        lines += ["### Where a tour's time goes", "",
-                  "One planning call on a fresh `Planner` (graph built in the call), in a fresh process per query, "
-                  "exclusive time per phase:", "",
-                  "| query | " + " | ".join(PHASES) + " | total | length (u) | time (s) |",
-                  "|---|" + "---:|" * (len(PHASES) + 3)]
+        lines += [
+            "### Where a tour's time goes",
+            "",
+            "One planning call on a fresh `Planner` (graph built in the call), in a fresh process per query, "
+            "exclusive time per phase:",
+            "",
+            "| query | " + " | ".join(PHASES) + " | total | length (u) | time (s) |",
+            "|---|" + "---:|" * (len(PHASES) + 3),
+        ]
         for (label, *_), r in zip(queries, rows):
-            lines.append(f"| {label} | " + " | ".join(_fmt(r["phases"][p]) for p in PHASES)
-                         + f" | {_fmt(r['total_s'])} | {r['length']:.4f} | {r['time']:.4f} |")
+            lines.append(
+                f"| {label} | "
+                + " | ".join(_fmt(r["phases"][p]) for p in PHASES)
+                + f" | {_fmt(r['total_s'])} | {r['length']:.4f} | {r['time']:.4f} |"
+            )
         commands = [("`python -c pass`", [sys.executable, "-c", "pass"], 1)]
         for (label, _n, _s, _seed, route, objective, _g), ref in zip(queries, refs):
             argv = [*_arcpath(), "plan", "--scene", ref, "--route", *route.split(), "--json"]
@@ -190,19 +208,27 @@ def run(runs: int, big: bool, log: Callable[[str], None] = print, skip: Sequence
                     times[i].append(t)
             log(f"  round {k} done")
     base = statistics.median(w for w, _ in times[0])
-    lines += ["", "### Whole processes", "",
-              f"`arcpath plan --scene FILE --route ... --json`, medians of {runs} rounds after a warm-up round "
-              "(the 10,000-obstacle query: one run), the commands taking turns round by round; peak RSS is the "
-              "process's own (`ru_maxrss`). Ratio: to `python -c pass` in the same rounds.", "",
-              "| query | median | ratio to `python -c pass` | peak RSS | goal | met |", "|---|---:|---:|---:|---:|---|"]
+    lines += [
+        "",
+        "### Whole processes",
+        "",
+        f"`arcpath plan --scene FILE --route ... --json`, medians of {runs} rounds after a warm-up round "
+        "(the 10,000-obstacle query: one run), the commands taking turns round by round; peak RSS is the "
+        "process's own (`ru_maxrss`). Ratio: to `python -c pass` in the same rounds.",
+        "",
+        "| query | median | ratio to `python -c pass` | peak RSS | goal | met |",
+        "|---|---:|---:|---:|---:|---|",
+    ]
     goals = {q[0]: q[6] for q in queries}
     for (label, _argv, _n), ts in zip(commands, times):
         med = statistics.median(w for w, _ in ts)
         rss = max(r for _, r in ts)
         goal = goals.get(label)
         met = "" if goal is None else ("yes" if med < goal else "**no**")
-        lines.append(f"| {label} | {_fmt(med)} | {med / base:.1f}× | {rss:.0f} MB | "
-                     f"{'' if goal is None else f'< {goal:g} s'} | {met} |")
+        lines.append(
+            f"| {label} | {_fmt(med)} | {med / base:.1f}× | {rss:.0f} MB | "
+            f"{'' if goal is None else f'< {goal:g} s'} | {met} |"
+        )
     load = os.getloadavg()
     lines += ["", f"Load average at the end: {load[0]:.2f}, {load[1]:.2f}, {load[2]:.2f} (2 shared cores)."]
     return "\n".join(lines) + "\n"
@@ -212,8 +238,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description="arcpath tour speed benchmark")
     ap.add_argument("--runs", type=int, default=3)
     ap.add_argument("--big", action="store_true", help="add the 10,000-obstacle direct query (slow)")
-    ap.add_argument("--skip", action="append", default=[], metavar="TEXT",
-                    help="leave out the queries whose label contains TEXT (repeatable)")
+    ap.add_argument(
+        "--skip",
+        action="append",
+        default=[],
+        metavar="TEXT",
+        help="leave out the queries whose label contains TEXT (repeatable)",
+    )
     ap.add_argument("--out", type=Path, help="also write the markdown here, under a header (docs/tour_speed.md)")
     ap.add_argument("--worker", nargs=3, metavar=("SCENE", "ROUTE", "OBJECTIVE"), help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
@@ -231,10 +262,12 @@ def header() -> str:
     """The generated file's title and provenance."""
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, cwd=REPO)
     stamp = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
-    return ("# Tours and the time objective at scale\n\n"
-            "<!-- Generated by `python bench/tour_speed.py --out docs/tour_speed.md`; do not edit by hand. -->\n"
-            f"Generated on {stamp}, commit `{commit.stdout.strip() or '?'}`. Wall-clock medians on a shared "
-            "2-core machine; ratios compare runs made in this same run.\n\n")
+    return (
+        "# Tours and the time objective at scale\n\n"
+        "<!-- Generated by `python bench/tour_speed.py --out docs/tour_speed.md`; do not edit by hand. -->\n"
+        f"Generated on {stamp}, commit `{commit.stdout.strip() or '?'}`. Wall-clock medians on a shared "
+        "2-core machine; ratios compare runs made in this same run.\n\n"
+    )
 
 
 if __name__ == "__main__":

@@ -66,8 +66,12 @@ def _scene(ref: str, tmp: Path) -> str:
     path = tmp / f"random-{n}-{size}-{seed}.toml"
     script = Path(sys.executable).with_name("arcpath")
     cmd = [str(script)] if script.exists() else [sys.executable, "-m", "arcpath"]
-    out = subprocess.run([*cmd, "scene", "random", "--obstacles", n, "--size", size, "--seed", seed],
-                         check=True, capture_output=True, text=True)
+    out = subprocess.run(
+        [*cmd, "scene", "random", "--obstacles", n, "--size", size, "--seed", seed],
+        check=True,
+        capture_output=True,
+        text=True,
+    )
     path.write_text(out.stdout, encoding="utf-8")
     return str(path)
 
@@ -86,21 +90,31 @@ def main(argv: Sequence[str] | None = None) -> int:
             for i, ((_, _, route, objective), ref) in enumerate(zip(CASES, scenes)):
                 for who, extra, cwd in (("before", {"PYTHONPATH": str(site)}, tmp), ("now", {}, REPO)):
                     env = dict(os.environ, OPENBLAS_NUM_THREADS="1", **extra)
-                    out = subprocess.run([sys.executable, "-c", _CODE, ref, route, objective], env=env, cwd=cwd,
-                                         check=True, capture_output=True, text=True)
+                    out = subprocess.run(
+                        [sys.executable, "-c", _CODE, ref, route, objective],
+                        env=env,
+                        cwd=cwd,
+                        check=True,
+                        capture_output=True,
+                        text=True,
+                    )
                     wall, length, time_s = out.stdout.split()
                     answer = f"{float(length):.4f} u / {float(time_s):.4f} s"
                     runs.setdefault((i, who), []).append((float(wall), answer))
     load = os.getloadavg()
-    print(f"Fresh process per query (imports, scene, plan, checker), medians of {args.rounds} rounds taking turns; "
-          f"before = `{args.before}`; load average {load[0]:.1f} on 2 shared cores.\n")
+    print(
+        f"Fresh process per query (imports, scene, plan, checker), medians of {args.rounds} rounds taking turns; "
+        f"before = `{args.before}`; load average {load[0]:.1f} on 2 shared cores.\n"
+    )
     print("| query | before | now | before / now | answer before | answer now |")
     print("|---|---:|---:|---:|---|---|")
     for i, (label, *_rest) in enumerate(CASES):
         b = statistics.median(w for w, _ in runs[(i, "before")])
         n = statistics.median(w for w, _ in runs[(i, "now")])
-        print(f"| {label} | {b:.2f} s | {n:.2f} s | {b / n:.1f}× | {runs[(i, 'before')][0][1]} "
-              f"| {runs[(i, 'now')][0][1]} |")
+        print(
+            f"| {label} | {b:.2f} s | {n:.2f} s | {b / n:.1f}× | {runs[(i, 'before')][0][1]} "
+            f"| {runs[(i, 'now')][0][1]} |"
+        )
     return 0
 
 

@@ -187,8 +187,9 @@ def slip_aware_law(law: SpeedLaw, params: PursuitParams, *, schedule: bool = Fal
     if params.slip_margin <= 0.0:
         return law
     if schedule:
-        return SlipAwareLaw(law, params.slip_margin, params.track_width, SCHEDULE_RADIUS_MARGIN,
-                            1.0 - params.slip_margin)
+        return SlipAwareLaw(
+            law, params.slip_margin, params.track_width, SCHEDULE_RADIUS_MARGIN, 1.0 - params.slip_margin
+        )
     return SlipAwareLaw(law, params.slip_margin, params.track_width)
 
 

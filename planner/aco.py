@@ -242,8 +242,14 @@ class _Leg:
     targets: list
 
 
-def _leg(graph: TangentGraph, here: list[Circle], there: list[Circle], cost: CostModel, goal: Point,
-         onward: np.ndarray | None) -> _Leg:
+def _leg(
+    graph: TangentGraph,
+    here: list[Circle],
+    there: list[Circle],
+    cost: CostModel,
+    goal: Point,
+    onward: np.ndarray | None,
+) -> _Leg:
     """The move tables of the leg from the circles ``here`` to the circles
     ``there`` (route terminals as the exact planner sets them up). ``onward``
     marks the terminals of ``there`` from which the rest of the route can go on."""
@@ -255,7 +261,9 @@ def _leg(graph: TangentGraph, here: list[Circle], there: list[Circle], cost: Cos
     tgt_circles = {ns + t.circle for t in tgts}
     src_moves = [q.leaving(ns + s.circle, s.orient, s.angle) for s in srcs]
     t = q.tangents
-    src_sweeps = [_sweeps(q, ns + s.circle, s.orient, np.full(len(d), s.angle), t.a1[d]) for s, (d, _) in zip(srcs, src_moves)]
+    src_sweeps = [
+        _sweeps(q, ns + s.circle, s.orient, np.full(len(d), s.angle), t.a1[d]) for s, (d, _) in zip(srcs, src_moves)
+    ]
     moves: dict[int, tuple[np.ndarray, np.ndarray]] = {}
     ends: dict[int, tuple[int, float, float]] = {}  # tangent -> (terminal, finish cost, sweep)
     todo = [int(e) for d, _ in src_moves for e in d]
@@ -338,8 +346,16 @@ class _Walk:
     dead: int
 
 
-def _walk(leg: _Leg, tau_a: np.ndarray, eta_b: np.ndarray, start: np.ndarray, active: np.ndarray,
-          swept: np.ndarray, max_steps: int, rng: np.random.Generator) -> _Walk:
+def _walk(
+    leg: _Leg,
+    tau_a: np.ndarray,
+    eta_b: np.ndarray,
+    start: np.ndarray,
+    active: np.ndarray,
+    swept: np.ndarray,
+    max_steps: int,
+    rng: np.random.Generator,
+) -> _Walk:
     """Let the ``active`` ants walk ``leg`` in lock-step from the rows ``start``,
     each step a roulette on ``tau_a[f] * eta_b[row, k]`` among the allowed
     moves; ``swept`` is what each ant already drove round its start circle
@@ -410,8 +426,10 @@ def _leg_error(graph: TangentGraph, points: list[Point], i: int) -> NoPathError:
     why = separation(graph.scene, points[i], points[i + 1], names[i], names[i + 1])
     if why is not None:
         return NoPathError(f"no collision-free path from {names[i]} to {names[i + 1]}{leg}: {why}")
-    return NoPathError(f"no path found from {names[i]} to {names[i + 1]}{leg}: the tangent graph's "
-                       f"{len(graph.circles)} turning circles hold no route for it; one may still exist")
+    return NoPathError(
+        f"no path found from {names[i]} to {names[i + 1]}{leg}: the tangent graph's "
+        f"{len(graph.circles)} turning circles hold no route for it; one may still exist"
+    )
 
 
 def aco_route(
@@ -465,8 +483,11 @@ def aco_route(
     beta = float(params.beta)
     with np.errstate(divide="ignore"):
         etas = [
-            np.where(leg.nxt >= 0, np.maximum(leg.cost + (leg.rest if params.heuristic == "goal" else 0.0),
-                                              _MIN_STEP_COST) ** -beta, 0.0)
+            np.where(
+                leg.nxt >= 0,
+                np.maximum(leg.cost + (leg.rest if params.heuristic == "goal" else 0.0), _MIN_STEP_COST) ** -beta,
+                0.0,
+            )
             for leg in legs
         ]
     caps = [params.max_steps or len(leg.q.circles) for leg in legs]
@@ -532,19 +553,36 @@ def aco_route(
     src = 0
     for leg, ch in zip(legs, best_chains):
         ti = int(leg.term[ch[-1]])
-        res = SearchResult(np.array([0.0]), np.array([0]), [ch.tolist()], leg.q.tangents, leg.q.circles,
-                           [leg.sources[src]], [leg.targets[ti]])
+        res = SearchResult(
+            np.array([0.0]),
+            np.array([0]),
+            [ch.tolist()],
+            leg.q.tangents,
+            leg.q.circles,
+            [leg.sources[src]],
+            [leg.targets[ti]],
+        )
         stops = chain_stops(res, 0, leg.q.n_static)
         pairs = pairs[:-1] + stops if pairs else stops
         src = ti
     cost, path = refine_stops(graph, as_stops(pairs), cost_model, route_params.max_radius_gain)
     return AcoResult(
-        path, float(cost), best_cost, tuple(tuple(int(e) for e in ch) for ch in best_chains), tuple(best_hist),
-        tuple(mean_hist), tuple(done_hist), dead, best_gen, params, objective,
+        path,
+        float(cost),
+        best_cost,
+        tuple(tuple(int(e) for e in ch) for ch in best_chains),
+        tuple(best_hist),
+        tuple(mean_hist),
+        tuple(done_hist),
+        dead,
+        best_gen,
+        params,
+        objective,
     )
 
 
-def aco_path(graph: TangentGraph, start: Point, goal: Point, params: AcoParams = AcoParams(),
-             objective: str = "length") -> AcoResult:
+def aco_path(
+    graph: TangentGraph, start: Point, goal: Point, params: AcoParams = AcoParams(), objective: str = "length"
+) -> AcoResult:
     """:func:`aco_route` from ``start`` to ``goal`` (u)."""
     return aco_route(graph, [start, goal], objective, params)

@@ -373,8 +373,11 @@ def _circle_crossings(s: _Seg, a: Point, b: Point) -> list[float]:
     if disc < 0.0:
         return []
     root = math.sqrt(disc)
-    return [math.atan2(fy + t * dy, fx + t * dx) for t in ((-qb - root) / (2.0 * qa), (-qb + root) / (2.0 * qa))
-            if 0.0 <= t <= 1.0]
+    return [
+        math.atan2(fy + t * dy, fx + t * dx)
+        for t in ((-qb - root) / (2.0 * qa), (-qb + root) / (2.0 * qa))
+        if 0.0 <= t <= 1.0
+    ]
 
 
 def _arc_point_inside(s: _Seg, region) -> Point | None:
@@ -479,9 +482,7 @@ def _earliest_on_arc(s: _Seg, w: Point, s_from: float, tol: float) -> float | No
 
 
 def _point_path_distance(w: Point, segs: Sequence[_Seg]) -> float:
-    return min(
-        (_point_arc(w, s)[0] if s.is_arc else _point_segment(w, s.p0, s.p1)[0]) for s in segs
-    )
+    return min((_point_arc(w, s)[0] if s.is_arc else _point_segment(w, s.p0, s.p1)[0]) for s in segs)
 
 
 # --------------------------------------------------------------------------
@@ -505,13 +506,20 @@ def _nonfinite_findings(raw: Sequence, route: Sequence[Point]) -> list[Finding]:
         bad = [v for v in _raw_fields(seg) if not math.isfinite(float(v))]
         if bad:
             findings.append(
-                Finding("nonfinite", i, None, float(bad[0]), math.inf,
-                        f"segment {i} ({type(seg).__name__.lower()}) has a non-finite field: {bad[0]}")
+                Finding(
+                    "nonfinite",
+                    i,
+                    None,
+                    float(bad[0]),
+                    math.inf,
+                    f"segment {i} ({type(seg).__name__.lower()}) has a non-finite field: {bad[0]}",
+                )
             )
     for k, w in enumerate(route):
         if not all(math.isfinite(float(v)) for v in w):
-            findings.append(Finding("nonfinite", None, None, math.nan, math.inf,
-                                    f"route point {k} {tuple(w)} is not finite"))
+            findings.append(
+                Finding("nonfinite", None, None, math.nan, math.inf, f"route point {k} {tuple(w)} is not finite")
+            )
     return findings
 
 
@@ -523,9 +531,15 @@ def _join_findings(segs: Sequence[_Seg], join_tol: float) -> list[Finding]:
         gap = math.hypot(b[0] - a[0], b[1] - a[1])
         if gap > join_tol:
             findings.append(
-                Finding("join", i, a, gap, join_tol,
-                        f"segment {i - 1} ({segs[i - 1].name}) ends at {_fmt_pt(a)} but segment {i} "
-                        f"({segs[i].name}) starts at {_fmt_pt(b)}: gap {_fmt(gap)}")
+                Finding(
+                    "join",
+                    i,
+                    a,
+                    gap,
+                    join_tol,
+                    f"segment {i - 1} ({segs[i - 1].name}) ends at {_fmt_pt(a)} but segment {i} "
+                    f"({segs[i].name}) starts at {_fmt_pt(b)}: gap {_fmt(gap)}",
+                )
             )
     return findings
 
@@ -554,9 +568,15 @@ def _heading_findings(segs: Sequence[_Seg], tol: CheckTolerances) -> list[Findin
             diff = abs((h0 - h_prev + math.pi) % _TWO_PI - math.pi)
             if diff > tol.heading:
                 findings.append(
-                    Finding("heading", i, s.p0, diff, tol.heading,
-                            f"heading jumps by {_fmt(math.degrees(diff))} deg between segment {j} "
-                            f"({segs[j].name}) and segment {i} ({s.name}) at {_fmt_pt(s.p0)}")
+                    Finding(
+                        "heading",
+                        i,
+                        s.p0,
+                        diff,
+                        tol.heading,
+                        f"heading jumps by {_fmt(math.degrees(diff))} deg between segment {j} "
+                        f"({segs[j].name}) and segment {i} ({s.name}) at {_fmt_pt(s.p0)}",
+                    )
                 )
         prev = (i, h1)
     return findings
@@ -573,15 +593,38 @@ def _arc_findings(raw: Sequence, segs: Sequence[_Seg], r_min: float, tol: CheckT
         assert isinstance(arc, Arc), "_to_seg sets is_arc only for Arc segments"
         stored = float(arc.radius)
         if stored <= 0.0:
-            findings.append(Finding("radius", i, s.p0, stored, max(r_min, 0.0),
-                                    f"segment {i} (arc) has radius {_fmt(stored)}, must be > 0"))
+            findings.append(
+                Finding(
+                    "radius",
+                    i,
+                    s.p0,
+                    stored,
+                    max(r_min, 0.0),
+                    f"segment {i} (arc) has radius {_fmt(stored)}, must be > 0",
+                )
+            )
         elif stored < r_min - tol.geometry:
-            findings.append(Finding("radius", i, s.p0, stored, r_min,
-                                    f"segment {i} (arc) has radius {_fmt(stored)}, "
-                                    f"minimum turn radius is {_fmt(r_min)}"))
+            findings.append(
+                Finding(
+                    "radius",
+                    i,
+                    s.p0,
+                    stored,
+                    r_min,
+                    f"segment {i} (arc) has radius {_fmt(stored)}, minimum turn radius is {_fmt(r_min)}",
+                )
+            )
         if abs(s.sweep) > _TWO_PI + tol.angle:
-            findings.append(Finding("arc_endpoint", i, s.p0, abs(s.sweep), _TWO_PI,
-                                    f"segment {i} (arc) sweeps {_fmt(s.sweep)} rad, more than a full turn"))
+            findings.append(
+                Finding(
+                    "arc_endpoint",
+                    i,
+                    s.p0,
+                    abs(s.sweep),
+                    _TWO_PI,
+                    f"segment {i} (arc) sweeps {_fmt(s.sweep)} rad, more than a full turn",
+                )
+            )
     return findings
 
 
@@ -602,27 +645,40 @@ def _candidate_obstacles(tree: STRtree, obs: Sequence[_Obs], s: _Seg, clearance:
     return sorted(int(k) for k in tree.query(window))
 
 
-def _clearance_finding(i: int, s: _Seg, o: _Obs, d: float, where: Point, clearance: float,
-                       clear_tol: float) -> Finding | None:
+def _clearance_finding(
+    i: int, s: _Seg, o: _Obs, d: float, where: Point, clearance: float, clear_tol: float
+) -> Finding | None:
     """The ``clearance`` finding for segment ``i`` at exact distance ``d`` (u) from ``o``, or None."""
     if d < clearance - clear_tol:
-        return Finding("clearance", i, where, d, clearance,
-                       f"segment {i} ({s.name}) comes {_fmt(d)} from {o.name!r} at "
-                       f"{_fmt_pt(where)}, clearance is {_fmt(clearance)}")
+        return Finding(
+            "clearance",
+            i,
+            where,
+            d,
+            clearance,
+            f"segment {i} ({s.name}) comes {_fmt(d)} from {o.name!r} at "
+            f"{_fmt_pt(where)}, clearance is {_fmt(clearance)}",
+        )
     if clearance <= clear_tol and d <= clear_tol:
         # The distance is 0 whether a segment touches an obstacle or crosses
         # it, so at a clearance within the tolerance of 0 the test above
         # cannot fail: test for entering the obstacle.
         inside = _enters(s, o, clear_tol - clearance)
         if inside is not None:
-            return Finding("clearance", i, inside, 0.0, clearance,
-                           f"segment {i} ({s.name}) enters {o.name!r} at {_fmt_pt(inside)}, "
-                           f"clearance is {_fmt(clearance)}")
+            return Finding(
+                "clearance",
+                i,
+                inside,
+                0.0,
+                clearance,
+                f"segment {i} ({s.name}) enters {o.name!r} at {_fmt_pt(inside)}, clearance is {_fmt(clearance)}",
+            )
     return None
 
 
-def _clearance_findings(segs: Sequence[_Seg], scene: Scene, clearance: float,
-                        clear_tol: float) -> tuple[list[Finding], float, str | None]:
+def _clearance_findings(
+    segs: Sequence[_Seg], scene: Scene, clearance: float, clear_tol: float
+) -> tuple[list[Finding], float, str | None]:
     """``clearance`` findings, the least distance (u) to any obstacle and that obstacle's name."""
     findings: list[Finding] = []
     obs = [_to_obs(ob) for ob in scene.obstacles]
@@ -642,8 +698,9 @@ def _clearance_findings(segs: Sequence[_Seg], scene: Scene, clearance: float,
     return findings, min_clear, min_name
 
 
-def _bounds_findings(segs: Sequence[_Seg], bounds: tuple[float, float, float, float],
-                     geometry_tol: float) -> list[Finding]:
+def _bounds_findings(
+    segs: Sequence[_Seg], bounds: tuple[float, float, float, float], geometry_tol: float
+) -> list[Finding]:
     """A ``bounds`` finding per segment leaving ``bounds`` by more than ``geometry_tol`` (u)."""
     findings: list[Finding] = []
     xmin, ymin, xmax, ymax = bounds
@@ -656,9 +713,15 @@ def _bounds_findings(segs: Sequence[_Seg], bounds: tuple[float, float, float, fl
                 worst, worst_at = out, p
         if worst > geometry_tol:
             findings.append(
-                Finding("bounds", i, worst_at, worst, geometry_tol,
-                        f"segment {i} ({s.name}) leaves the bounds by {_fmt(worst)} at {_fmt_pt(worst_at)}; "
-                        f"bounds are {_fmt_pt((xmin, ymin))}-{_fmt_pt((xmax, ymax))}")
+                Finding(
+                    "bounds",
+                    i,
+                    worst_at,
+                    worst,
+                    geometry_tol,
+                    f"segment {i} ({s.name}) leaves the bounds by {_fmt(worst)} at {_fmt_pt(worst_at)}; "
+                    f"bounds are {_fmt_pt((xmin, ymin))}-{_fmt_pt((xmax, ymax))}",
+                )
             )
     return findings
 
@@ -670,9 +733,16 @@ def _end_findings(segs: Sequence[_Seg], route: Sequence[Point], tol: float) -> l
     for k, w, p, which in ends:
         d = math.hypot(w[0] - p[0], w[1] - p[1])
         if d > tol:
-            findings.append(Finding("waypoint", None, w, d, tol,
-                                    f"route point {k} {_fmt_pt(w)} is not the path {which} "
-                                    f"{_fmt_pt(p)}: off by {_fmt(d)}"))
+            findings.append(
+                Finding(
+                    "waypoint",
+                    None,
+                    w,
+                    d,
+                    tol,
+                    f"route point {k} {_fmt_pt(w)} is not the path {which} {_fmt_pt(p)}: off by {_fmt(d)}",
+                )
+            )
     return findings
 
 
@@ -702,8 +772,9 @@ def _waypoint_findings(segs: Sequence[_Seg], route: Sequence[Point], tol: float)
             continue
         d = _point_path_distance(w, segs)
         why = "only out of order" if d <= tol else f"nearest approach {_fmt(d)}"
-        findings.append(Finding("waypoint", None, w, d, tol,
-                                f"route point {k} {_fmt_pt(w)} is not visited in order: {why}"))
+        findings.append(
+            Finding("waypoint", None, w, d, tol, f"route point {k} {_fmt_pt(w)} is not visited in order: {why}")
+        )
     return findings
 
 

@@ -74,8 +74,9 @@ def separation(scene: Scene, a: Point, b: Point, name_a: str, name_b: str) -> st
     return f"no gap between them is as wide as {width}"
 
 
-def explain_no_path(scene: Scene, points: Sequence[Point], labels: Sequence[str],
-                    leg_has_path: Callable[[int], bool], searched: str) -> NoPathError:
+def explain_no_path(
+    scene: Scene, points: Sequence[Point], labels: Sequence[str], leg_has_path: Callable[[int], bool], searched: str
+) -> NoPathError:
     """The error for a route through ``points`` (u; named ``labels``) that the
     search found no path for.
 

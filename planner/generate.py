@@ -214,8 +214,12 @@ def narrow_passage_scene(params: NarrowPassageParams) -> Scene:
         s = mid - cx + side * (width / 2 + rad + float(rng.uniform(0.0, 2.0 * d)))
         t = thick + rad + 2 * d + float(rng.uniform(0.0, 4.0 * d))
         obstacles.append(CircleObstacle("disc", at(s, t), round(rad, 6)))
-    geoms = [shapely.Polygon(ob.vertices) if isinstance(ob, PolygonObstacle)
-             else shapely.Point(ob.center).buffer(ob.radius, 64) for ob in obstacles]
+    geoms = [
+        shapely.Polygon(ob.vertices)
+        if isinstance(ob, PolygonObstacle)
+        else shapely.Point(ob.center).buffer(ob.radius, 64)
+        for ob in obstacles
+    ]
     margin = d + 1.0
 
     def place(below: bool) -> tuple[float, float]:

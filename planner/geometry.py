@@ -18,8 +18,8 @@ from __future__ import annotations
 
 import bisect
 import math
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
-from typing import Callable, Iterable, Union
 
 import numpy as np
 
@@ -156,7 +156,7 @@ class Arc:
         return self.sign / self.radius
 
 
-Segment = Union[Line, Arc]
+Segment = Line | Arc
 
 
 @dataclass(frozen=True, slots=True)
@@ -174,7 +174,7 @@ class Path:
         object.__setattr__(self, "_cumulative", tuple(acc))
 
     @classmethod
-    def concat(cls, paths: Iterable["Path"]) -> "Path":
+    def concat(cls, paths: Iterable[Path]) -> Path:
         """Join paths end to end (their joints are not checked here)."""
         segs: list[Segment] = []
         for p in paths:

@@ -36,9 +36,25 @@ from .tangents import (
 from .tolerances import ANGLE_TOL, CLEARANCE_TOL, GEOMETRY_TOL
 
 __all__ = [
-    "ARC_SLACK", "LAZY_CIRCLES", "RING_STEP", "Circle", "FreeArcs", "FreeArcsTable", "LazyCache", "TangentGraph",
-    "TangentTable", "build_graph", "concat_tangents", "corner_circle", "free_arcs", "point_contact_circles",
-    "ring_circles", "segments_clear", "simple_free_arcs", "tangents_between", "two_contact_circles",
+    "ARC_SLACK",
+    "LAZY_CIRCLES",
+    "RING_STEP",
+    "Circle",
+    "FreeArcs",
+    "FreeArcsTable",
+    "LazyCache",
+    "TangentGraph",
+    "TangentTable",
+    "build_graph",
+    "concat_tangents",
+    "corner_circle",
+    "free_arcs",
+    "point_contact_circles",
+    "ring_circles",
+    "segments_clear",
+    "simple_free_arcs",
+    "tangents_between",
+    "two_contact_circles",
 ]
 
 #: Arc end angles may fall this far (rad) outside a free interval: tangent
@@ -287,7 +303,12 @@ def _points_clear(c, r, angles, scene: Scene, obs: _Obstacles, near) -> np.ndarr
     px = c[0] + r * np.cos(angles)
     py = c[1] + r * np.sin(angles)
     xmin, ymin, xmax, ymax = scene.bounds
-    ok = (px >= xmin - GEOMETRY_TOL) & (px <= xmax + GEOMETRY_TOL) & (py >= ymin - GEOMETRY_TOL) & (py <= ymax + GEOMETRY_TOL)
+    ok = (
+        (px >= xmin - GEOMETRY_TOL)
+        & (px <= xmax + GEOMETRY_TOL)
+        & (py >= ymin - GEOMETRY_TOL)
+        & (py <= ymax + GEOMETRY_TOL)
+    )
     pts = shapely.points(px, py)
     d = scene.clearance
     for oi in near:
@@ -401,8 +422,9 @@ class FreeArcsTable:
             return
         simple = simple_free_arcs([self._circles[k] for k in todo], self._scene, self._obs, self._corners_of)
         for k, f in zip(todo, simple):
-            self._arcs[k] = f if f is not None else free_arcs(self._circles[k], self._scene, self._obs,
-                                                              self._corners_of)
+            self._arcs[k] = (
+                f if f is not None else free_arcs(self._circles[k], self._scene, self._obs, self._corners_of)
+            )
 
 
 class LazyCache:
@@ -490,7 +512,12 @@ def simple_free_arcs(circles: list[Circle], scene: Scene, obs: _Obstacles, corne
     radii = np.array([c.radius for c in circles], dtype=float)
     reach = np.where(radii > 0, radii, 0.0) + d  # how far a circle point's clearance disc reaches
     xmin, ymin, xmax, ymax = scene.bounds
-    inside = (centres[:, 0] - radii >= xmin) & (centres[:, 0] + radii <= xmax) & (centres[:, 1] - radii >= ymin) & (centres[:, 1] + radii <= ymax)
+    inside = (
+        (centres[:, 0] - radii >= xmin)
+        & (centres[:, 0] + radii <= xmax)
+        & (centres[:, 1] - radii >= ymin)
+        & (centres[:, 1] + radii <= ymax)
+    )
     near = np.zeros(len(circles), dtype=bool)
     pts = shapely.points(centres)
     ci, oi = obs.tree.query(pts, predicate="dwithin", distance=float(reach.max()) + float(obs.radius.max(initial=0.0)))
@@ -638,8 +665,9 @@ def two_contact_circles(contacts: list[_Contact], radius: float, clearance: floa
     return out
 
 
-def point_contact_circles(contacts: list[_Contact], points: tuple[Point, ...], radius: float,
-                          clearance: float) -> list[Circle]:
+def point_contact_circles(
+    contacts: list[_Contact], points: tuple[Point, ...], radius: float, clearance: float
+) -> list[Circle]:
     """Turning circles of ``radius`` (u) that pass through a route point and
     touch the clearance of a contact: centres where the circle of ``radius``
     about the point crosses the contact's ring. A route that must turn tightly
@@ -651,8 +679,9 @@ def point_contact_circles(contacts: list[_Contact], points: tuple[Point, ...], r
     if not live or not points or radius <= GEOMETRY_TOL:
         return []
     anchors = shapely.points(np.array([contacts[k].anchor for k in live], dtype=float))
-    ip, ij = STRtree(anchors).query(shapely.points(np.array(points, dtype=float)), predicate="dwithin",
-                                    distance=radius + float(rings[live].max()))
+    ip, ij = STRtree(anchors).query(
+        shapely.points(np.array(points, dtype=float)), predicate="dwithin", distance=radius + float(rings[live].max())
+    )
     out = []
     for pi, j in sorted(zip(ip.tolist(), ij.tolist())):
         p = points[pi]
@@ -672,8 +701,9 @@ def point_contact_circles(contacts: list[_Contact], points: tuple[Point, ...], r
     return out
 
 
-def build_graph(scene: Scene, radii: tuple[float, ...] | None = None, *, lazy: bool | None = None,
-                points: tuple[Point, ...] = ()) -> TangentGraph:
+def build_graph(
+    scene: Scene, radii: tuple[float, ...] | None = None, *, lazy: bool | None = None, points: tuple[Point, ...] = ()
+) -> TangentGraph:
     """Build the tangent graph of ``scene``: corner and disc circles, their
     free arcs and the valid tangents between them.
 
@@ -740,7 +770,12 @@ def build_graph(scene: Scene, radii: tuple[float, ...] | None = None, *, lazy: b
     usable = [k for k in range(len(circles)) if free[k].whole or len(free[k].lo)]
     anchors = [circles[k].anchor for k in usable]
     pairs = np.array(
-        [(a, b) for ai, a in enumerate(usable) for bi, b in enumerate(usable[ai + 1 :], ai + 1) if anchors[ai] != anchors[bi]],
+        [
+            (a, b)
+            for ai, a in enumerate(usable)
+            for bi, b in enumerate(usable[ai + 1 :], ai + 1)
+            if anchors[ai] != anchors[bi]
+        ],
         dtype=int,
     ).reshape(-1, 2)
     tangents = tangents_between(circles, pairs, scene, obs)

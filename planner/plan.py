@@ -20,8 +20,18 @@ from .speed import path_time
 if TYPE_CHECKING:
     from .aco import AcoParams, AcoResult
 
-__all__ = ["DRIVE_TIME_CANDIDATES", "METHODS", "OBJECTIVES", "TOPOLOGY_SHORTEST", "TOPOLOGY_TIME", "PlanResult",
-           "Planner", "path_time", "plan_route", "segment_table"]
+__all__ = [
+    "DRIVE_TIME_CANDIDATES",
+    "METHODS",
+    "OBJECTIVES",
+    "TOPOLOGY_SHORTEST",
+    "TOPOLOGY_TIME",
+    "PlanResult",
+    "Planner",
+    "path_time",
+    "plan_route",
+    "segment_table",
+]
 
 #: What a plan minimises: its length, its paper ``time`` (instant speed
 #: changes), or its ``drive_time`` for the scene's robot (:mod:`planner.profile`).
@@ -172,14 +182,28 @@ class Planner:
         labels = tuple(labels) if labels is not None else tuple(f"{p[0]:g},{p[1]:g}" for p in points)
         path, aco, topology = self._best(points, labels, objective, method, aco_params)
         scene = self.scene
-        result = PlanResult(scene, labels, points, objective, path, path.length, path_time(path, scene.speed),
-                            drive_time(path, scene.speed, scene.robot), aco, topology)
+        result = PlanResult(
+            scene,
+            labels,
+            points,
+            objective,
+            path,
+            path.length,
+            path_time(path, scene.speed),
+            drive_time(path, scene.speed, scene.robot),
+            aco,
+            topology,
+        )
         if check:
             verify(result)
         return result
 
     def _best(
-        self, points: tuple[Point, ...], labels: tuple[str, ...], objective: str, method: str,
+        self,
+        points: tuple[Point, ...],
+        labels: tuple[str, ...],
+        objective: str,
+        method: str,
         aco_params: AcoParams | None,
     ) -> tuple[Path, AcoResult | None, str | None]:
         """The searched path for ``objective``; for ``drive-time`` the candidate
@@ -195,15 +219,20 @@ class Planner:
         return path, aco, None
 
     def _search(
-        self, points: tuple[Point, ...], labels: tuple[str, ...], objective: str, method: str,
+        self,
+        points: tuple[Point, ...],
+        labels: tuple[str, ...],
+        objective: str,
+        method: str,
         aco_params: AcoParams | None,
     ) -> tuple[Path, AcoResult | None, str | None]:
         aco = None
         if method == "aco":
             from .aco import AcoParams, aco_route
 
-            aco = aco_route(self.graph_for(objective, points), list(points), objective, aco_params or AcoParams(),
-                            self.params)
+            aco = aco_route(
+                self.graph_for(objective, points), list(points), objective, aco_params or AcoParams(), self.params
+            )
             return aco.path, aco, None
         graph = self.graph_for(objective, points)
         best = best_route(graph, list(points), objective, self.params, labels=labels)
@@ -211,8 +240,9 @@ class Planner:
             return best.path, None, None
         # The time search offers a few radii per corner; the shortest route,
         # refined for time, can still be faster. Keep whichever is.
-        shortest = retime(graph, best_route(self.graph_for("length", points), list(points), "length", self.params),
-                          self.params)
+        shortest = retime(
+            graph, best_route(self.graph_for("length", points), list(points), "length", self.params), self.params
+        )
         if shortest.cost < best.cost:
             return shortest.path, None, TOPOLOGY_SHORTEST
         return best.path, None, TOPOLOGY_TIME
@@ -263,5 +293,6 @@ def plan_route(
         (:mod:`planner.diagnose`), "no path found" and what was searched otherwise
     UnsupportedError : a combination not implemented
     """
-    return Planner(scene).plan(points, labels=labels, objective=objective, check=check, method=method,
-                               aco_params=aco_params)
+    return Planner(scene).plan(
+        points, labels=labels, objective=objective, check=check, method=method, aco_params=aco_params
+    )

@@ -73,8 +73,15 @@ def plot_plans(scene: Scene, results: Sequence, out_png: str, *, title: str | No
     fig.savefig(out_png, dpi=110)
 
 
-def plot_convergence(best: Sequence, mean: Sequence, out_png: str, *, title: str | None = None,
-                     reference: float | None = None, unit: str = "u") -> None:
+def plot_convergence(
+    best: Sequence,
+    mean: Sequence,
+    out_png: str,
+    *,
+    title: str | None = None,
+    reference: float | None = None,
+    unit: str = "u",
+) -> None:
     """An ant colony's convergence, like the seed paper's Figure 6: the best-so-far
     and the mean tour cost per generation (None/NaN where no ant finished), and
     optionally a ``reference`` cost (e.g. the exact optimum) as a dashed line."""

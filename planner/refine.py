@@ -109,9 +109,14 @@ class Refiner:
         def local_or_none(p: Point | None) -> Point | None:
             return None if p is None else local(p)
 
-        stops = [replace(st, circle=replace(st.circle, center=local(st.circle.center),
-                                            anchor=local_or_none(st.circle.anchor)),
-                         waypoint=local_or_none(st.waypoint)) for st in stops]
+        stops = [
+            replace(
+                st,
+                circle=replace(st.circle, center=local(st.circle.center), anchor=local_or_none(st.circle.anchor)),
+                waypoint=local_or_none(st.waypoint),
+            )
+            for st in stops
+        ]
         self.stops = stops
         self.scene = scene
         self.cost = cost
@@ -208,8 +213,9 @@ class Refiner:
             p1a, p2a = np.asarray(p1, dtype=float), np.asarray(p2, dtype=float)
             if len(f["verts"]):
                 out.append(point_segment_distance(f["verts"], p1a, p2a) - d)
-                ends = np.minimum(point_segment_distance(p1a, f["a"], f["b"]),
-                                  point_segment_distance(p2a, f["a"], f["b"]))
+                ends = np.minimum(
+                    point_segment_distance(p1a, f["a"], f["b"]), point_segment_distance(p2a, f["a"], f["b"])
+                )
                 out.append(np.where(_crosses(p1a, p2a, f["a"], f["b"]), -ends, ends) - d)
             if len(f["radii"]):
                 out.append(point_segment_distance(f["centres"], p1a, p2a) - f["radii"] - d)
@@ -223,8 +229,9 @@ class Refiner:
             return np.full(m, 1e3)
         orient = self.stops[i].orient
         ca = np.asarray(c, dtype=float)
-        ends = ca + r * np.array([[math.cos(arr), math.sin(arr)],
-                                  [math.cos(arr + orient * sweep), math.sin(arr + orient * sweep)]])
+        ends = ca + r * np.array(
+            [[math.cos(arr), math.sin(arr)], [math.cos(arr + orient * sweep), math.sin(arr + orient * sweep)]]
+        )
 
         def on_arc(p: np.ndarray) -> np.ndarray:
             ang = np.arctan2(p[:, 1] - ca[1], p[:, 0] - ca[0])
@@ -245,8 +252,9 @@ class Refiner:
             near = ca + r * (foot - ca) / np.maximum(reach, 1e-300)[:, None]
             inner = np.where(on_arc(near) & (reach >= r), reach - r, np.inf)
             cut = (reach < r) & _edge_cuts_arc(ca, r, a, b, on_arc)
-            edge = np.minimum(np.minimum(point_segment_distance(ends[0], a, b),
-                                         point_segment_distance(ends[1], a, b)), inner)
+            edge = np.minimum(
+                np.minimum(point_segment_distance(ends[0], a, b), point_segment_distance(ends[1], a, b)), inner
+            )
             out.append(np.where(cut, -edge, edge) - d)
         if len(f["radii"]):
             out.append(to_arc(f["centres"]) - f["radii"] - d)
@@ -284,8 +292,9 @@ class Refiner:
         xp = np.array(x, dtype=float)
         for j, i in enumerate(self.owner):
             a, b = max(i - 2, 0), min(i + 2, n - 1)
-            keys = [k for k in rows
-                    if (k[0] == "line" and i - 1 <= k[1] <= i) or (k[0] == "arc" and i - 1 <= k[1] <= i + 1)]
+            keys = [
+                k for k in rows if (k[0] == "line" and i - 1 <= k[1] <= i) or (k[0] == "arc" and i - 1 <= k[1] <= i + 1)
+            ]
             vals = []
             for step in (h, -h):
                 xp[j] = x[j] + step
@@ -349,8 +358,10 @@ class Refiner:
         stop i to i+1), "arcs": {i: (arrival angle, sweep)}}``, or None where a
         tangent does not exist.
         """
-        circles = {i: (self.stops[i].circle.center, self.stops[i].circle.radius) if len(x) == 0 else self.circle(i, x)
-                   for i in range(first, last + 1)}
+        circles = {
+            i: (self.stops[i].circle.center, self.stops[i].circle.radius) if len(x) == 0 else self.circle(i, x)
+            for i in range(first, last + 1)
+        }
         lines = {}
         for i in range(first, last):
             (c1, r1), (c2, r2) = circles[i], circles[i + 1]
@@ -514,10 +525,15 @@ def _constrained(ref: Refiner, graph: TangentGraph, x0: np.ndarray, bounds: list
 
     lo = np.array([-np.inf if b[0] is None else b[0] for b in bounds])
     hi = np.array([np.inf if b[1] is None else b[1] for b in bounds])
-    res = minimize(ref.value_and_grad, x0, jac=True, method="SLSQP", bounds=bounds,
-                   constraints=[{"type": "ineq", "fun": lambda x: ref.margins(x) + _MARGIN_SLACK,
-                                 "jac": ref.margins_jacobian}],
-                   options={"maxiter": 100, "ftol": 1e-12})
+    res = minimize(
+        ref.value_and_grad,
+        x0,
+        jac=True,
+        method="SLSQP",
+        bounds=bounds,
+        constraints=[{"type": "ineq", "fun": lambda x: ref.margins(x) + _MARGIN_SLACK, "jac": ref.margins_jacobian}],
+        options={"maxiter": 100, "ftol": 1e-12},
+    )
     x = np.clip(np.asarray(res.x, dtype=float), lo, hi)
     if not np.all(np.isfinite(x)):
         return None
@@ -538,8 +554,15 @@ def _constrained(ref: Refiner, graph: TangentGraph, x0: np.ndarray, bounds: list
     return (good, cost) if cost < start_cost else None
 
 
-def refine_stops(graph: TangentGraph, stops: list[Stop], cost: CostModel, max_radius_gain: float,
-                 bound: float = math.inf, *, constrained: bool = True) -> tuple[float, Path]:
+def refine_stops(
+    graph: TangentGraph,
+    stops: list[Stop],
+    cost: CostModel,
+    max_radius_gain: float,
+    bound: float = math.inf,
+    *,
+    constrained: bool = True,
+) -> tuple[float, Path]:
     """Best valid placement of a topology: (cost, path).
 
     ``max_radius_gain`` (u) is the largest radius increase a circle may take.
@@ -561,8 +584,14 @@ def refine_stops(graph: TangentGraph, stops: list[Stop], cost: CostModel, max_ra
         from threadpoolctl import threadpool_limits
 
         with threadpool_limits(limits=1):
-            res = minimize(ref.value_and_grad, x0, jac=True, method="L-BFGS-B", bounds=bounds,
-                           options={"maxiter": 300, "ftol": 1e-12, "gtol": 1e-8})
+            res = minimize(
+                ref.value_and_grad,
+                x0,
+                jac=True,
+                method="L-BFGS-B",
+                bounds=bounds,
+                options={"maxiter": 300, "ftol": 1e-12, "gtol": 1e-8},
+            )
             if res.fun < best_cost and ref.valid(graph, res.x):
                 best_x, best_cost = res.x, float(res.fun)
             elif constrained and res.fun < min(best_cost, bound) - GEOMETRY_TOL:

@@ -55,6 +55,7 @@ __all__ = [
     "ring_layers",
 ]
 
+
 @dataclass(frozen=True, slots=True)
 class RouteParams:
     """How hard the route search tries.
@@ -87,8 +88,9 @@ class RouteParams:
             raise ValueError("radius steps must be >= 0")
 
 
-def graph_for(scene: Scene, objective: str, params: RouteParams | None = None,
-              points: tuple[Point, ...] | None = None) -> TangentGraph:
+def graph_for(
+    scene: Scene, objective: str, params: RouteParams | None = None, points: tuple[Point, ...] | None = None
+) -> TangentGraph:
     """The static tangent graph suited to ``objective``, holding the turning
     circles through route ``points`` (u; default: the scene's named points)
     that turns wider than the clearance need (:func:`planner.graph.point_contact_circles`)."""
@@ -167,16 +169,36 @@ def _feasible(terminals: list[Terminal], free: list[FreeArcs]) -> list[int]:
     return out
 
 
-def _leg(graph: TangentGraph, extra: list[Circle], free: list[FreeArcs], sources: list[Terminal],
-         targets: list[Terminal], cost: CostModel, cutoff: float, slack: float, *, stop_at_first: bool = False,
-         stop_when=None) -> SearchResult:
+def _leg(
+    graph: TangentGraph,
+    extra: list[Circle],
+    free: list[FreeArcs],
+    sources: list[Terminal],
+    targets: list[Terminal],
+    cost: CostModel,
+    cutoff: float,
+    slack: float,
+    *,
+    stop_at_first: bool = False,
+    stop_when=None,
+) -> SearchResult:
     """:func:`search` on the targets that can be reached at all (feasible,
     and not priced at inf), its result given for every target (inf for the
     others); ``stop_when`` gets every target's index."""
     ok = [i for i in _feasible(targets, free) if math.isfinite(targets[i].cost)]
     when = None if stop_when is None else (lambda ti, chain, q: stop_when(ok[ti], chain, q))
-    res = search(graph, extra, sources, [targets[i] for i in ok], cost, cutoff=cutoff, slack=slack,
-                 extra_free=free, stop_at_first=stop_at_first, stop_when=when)
+    res = search(
+        graph,
+        extra,
+        sources,
+        [targets[i] for i in ok],
+        cost,
+        cutoff=cutoff,
+        slack=slack,
+        extra_free=free,
+        stop_at_first=stop_at_first,
+        stop_when=when,
+    )
     if len(ok) == len(targets):
         return res
     full = np.full(len(targets), np.inf)
@@ -193,8 +215,15 @@ def _path_bounds(points: list[Point], cost: CostModel) -> list[float]:
     return [float(cost.lower_bound(sum(legs[i:]))) for i in range(len(points))]
 
 
-def _topologies(graph: TangentGraph, layers: list[list[Circle]], cost: CostModel, k: int,
-                points: list[Point], *, bounded: bool = True):
+def _topologies(
+    graph: TangentGraph,
+    layers: list[list[Circle]],
+    cost: CostModel,
+    k: int,
+    points: list[Point],
+    *,
+    bounded: bool = True,
+):
     """The ``k`` best distinct topologies on the candidate circles: (stops, cost).
 
     Forward searches carry the dynamic programme up to the last waypoint; one
@@ -234,19 +263,44 @@ def _topologies(graph: TangentGraph, layers: list[list[Circle]], cost: CostModel
                 srcs = [replace(s, cost=float(prev[j])) for j, s in enumerate(srcs)]
             keep = [j for j, s in enumerate(srcs) if math.isfinite(s.cost)]
             tgts = [replace(t, circle=t.circle + len(a)) for t in circle_terminals(b)]
-            res = _leg(graph, a + b, frees[i] + frees[i + 1], [srcs[j] for j in keep], tgts, cost,
-                       *_cut(cutoffs[i], math.dist(points[i], points[i + 1]), cost, scene))
+            res = _leg(
+                graph,
+                a + b,
+                frees[i] + frees[i + 1],
+                [srcs[j] for j in keep],
+                tgts,
+                cost,
+                *_cut(cutoffs[i], math.dist(points[i], points[i + 1]), cost, scene),
+            )
             legs[i] = (res, keep)
             prev = res.cost
         prev = legs[-1][0].cost if n_legs else None
         if not bounded or single or prev is None:
-            back = _leg(graph, goal + last, frees[-1] + frees[-2], circle_terminals(goal), back_targets, cost,
-                        math.inf, math.inf, stop_at_first=single)
+            back = _leg(
+                graph,
+                goal + last,
+                frees[-1] + frees[-2],
+                circle_terminals(goal),
+                back_targets,
+                cost,
+                math.inf,
+                math.inf,
+                stop_at_first=single,
+            )
             total = back.cost if prev is None else prev + back.cost
             return _select(legs, back, total, k, n_static)
         priced = [replace(t, cost=float(c)) for t, c in zip(back_targets, prev)]
-        back = _leg(graph, goal + last, frees[-1] + frees[-2], circle_terminals(goal), priced, cost,
-                    math.inf, math.inf, stop_when=_distinct(k, legs, len(goal), n_static))
+        back = _leg(
+            graph,
+            goal + last,
+            frees[-1] + frees[-2],
+            circle_terminals(goal),
+            priced,
+            cost,
+            math.inf,
+            math.inf,
+            stop_when=_distinct(k, legs, len(goal), n_static),
+        )
         out = _select(legs, back, back.cost, k, n_static)
         T = out[-1][1] if len(out) >= k else math.inf
         bad = [i for i in range(n_legs) if not _beyond(legs[i][0].frontier + rest[i + 1], T)]
@@ -377,8 +431,15 @@ class RoutePlan:
     stops: tuple[Stop, ...]
 
 
-def best_route(graph: TangentGraph, points: list[Point], objective: str, params: RouteParams | None = None, *,
-               bounded: bool = True, labels: Sequence[str] | None = None) -> RoutePlan:
+def best_route(
+    graph: TangentGraph,
+    points: list[Point],
+    objective: str,
+    params: RouteParams | None = None,
+    *,
+    bounded: bool = True,
+    labels: Sequence[str] | None = None,
+) -> RoutePlan:
     """Best route through ``points`` in order for ``objective`` (``"length"`` or ``"time"``).
 
     ``bounded=False`` runs every leg search to the end instead of stopping
@@ -406,16 +467,23 @@ def best_route(graph: TangentGraph, points: list[Point], objective: str, params:
         raise _no_route(graph, points, names, objective, params)
     best: RoutePlan | None = None
     for stops, _ in candidates:
-        c, p = refine_stops(graph, stops, cost, params.max_radius_gain, math.inf if best is None else best.cost,
-                            constrained=params.constrained)
+        c, p = refine_stops(
+            graph,
+            stops,
+            cost,
+            params.max_radius_gain,
+            math.inf if best is None else best.cost,
+            constrained=params.constrained,
+        )
         if best is None or c < best.cost:
             best = RoutePlan(c, p, tuple(stops))
     assert best is not None
     return best
 
 
-def _no_route(graph: TangentGraph, points: list[Point], names: list[str], objective: str,
-              params: RouteParams) -> NoPathError:
+def _no_route(
+    graph: TangentGraph, points: list[Point], names: list[str], objective: str, params: RouteParams
+) -> NoPathError:
     """The error for a route the search found nothing for, naming the leg."""
     from .diagnose import explain_no_path
 
@@ -429,13 +497,15 @@ def _no_route(graph: TangentGraph, points: list[Point], names: list[str], object
         return True
 
     turns = "any radius" if scene.min_turn_radius <= 0 else f"radius >= {scene.min_turn_radius:g}"
-    searched = (f"turns of {turns} on {len(graph.circles)} turning circles round corners and discs"
-                + (f" and {params.waypoint_angles} per waypoint" if len(points) > 2 else ""))
+    searched = f"turns of {turns} on {len(graph.circles)} turning circles round corners and discs" + (
+        f" and {params.waypoint_angles} per waypoint" if len(points) > 2 else ""
+    )
     return explain_no_path(scene, points, names, leg_has_path, searched)
 
 
-def plan_path(graph: TangentGraph, points: list[Point], objective: str, params: RouteParams | None = None, *,
-              bounded: bool = True) -> Path:
+def plan_path(
+    graph: TangentGraph, points: list[Point], objective: str, params: RouteParams | None = None, *, bounded: bool = True
+) -> Path:
     """Best path through ``points`` in order for ``objective``: :func:`best_route`'s path."""
     return best_route(graph, points, objective, params, bounded=bounded).path
 

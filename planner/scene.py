@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Union
 
 from .geometry import Point
 from .robot import RobotParams
@@ -63,7 +62,7 @@ class CircleObstacle:
         return (cx - r, cy - r, cx + r, cy + r)
 
 
-Obstacle = Union[PolygonObstacle, CircleObstacle]
+Obstacle = PolygonObstacle | CircleObstacle
 
 
 @dataclass(frozen=True, slots=True)
@@ -120,7 +119,7 @@ class Scene:
                 return ob
         raise KeyError(f"unknown obstacle {name!r}")
 
-    def with_changes(self, **changes) -> "Scene":
+    def with_changes(self, **changes) -> Scene:
         """A copy with some fields replaced (``dataclasses.replace``)."""
         from dataclasses import replace
 

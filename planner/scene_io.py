@@ -315,9 +315,7 @@ def _crossing_message(verts: tuple[Point, ...], reason: str) -> str:
     tol = GEOMETRY_TOL * scale
     n = len(verts)
     edges = [
-        f"{i + 1}-{(i + 1) % n + 1}"
-        for i in range(n)
-        if _edge_distance(where, verts[i], verts[(i + 1) % n]) <= tol
+        f"{i + 1}-{(i + 1) % n + 1}" for i in range(n) if _edge_distance(where, verts[i], verts[(i + 1) % n]) <= tol
     ]
     if len(edges) > 4:
         edges = edges[:4] + ["..."]
@@ -333,16 +331,18 @@ def _polygon(source: str, field: str, value: Any, name: str, budget: int) -> Pol
         raise SceneError(source, field, f"too many vertices: {n} (limit {MAX_POLYGON_VERTICES})")
     if n > budget:
         raise SceneError(
-            source, field, f"too many vertices in the scene: this polygon's {n} exceed the limit of "
-            f"{MAX_TOTAL_VERTICES} in all"
+            source,
+            field,
+            f"too many vertices in the scene: this polygon's {n} exceed the limit of {MAX_TOTAL_VERTICES} in all",
         )
     if n < 3:
         raise SceneError(source, field, f"needs at least 3 vertices, got {n}: {_show(value)}")
     verts = tuple(_xy(source, f"{field}[{i + 1}]", v) for i, v in enumerate(value))
     for i, v in enumerate(verts):
         if max(abs(v[0]), abs(v[1])) > MAX_COORDINATE:  # outside any bounds; keeps GEOS from overflowing
-            raise SceneError(source, f"{field}[{i + 1}]", f"coordinates must be within +-{MAX_COORDINATE:g}, "
-                             f"got {_xy_text(v)}")
+            raise SceneError(
+                source, f"{field}[{i + 1}]", f"coordinates must be within +-{MAX_COORDINATE:g}, got {_xy_text(v)}"
+            )
     shape = field.rsplit(".", 1)[-1]
     for i in range(n):
         j = (i + 1) % n
@@ -591,8 +591,12 @@ def scene_from_dict(data: dict, source: str) -> Scene:
     if b[1] >= b[3]:
         raise SceneError(source, "bounds", f"ymin {_num(b[1])} must be < ymax {_num(b[3])}")
     if max(abs(v) for v in b) > MAX_COORDINATE:
-        raise SceneError(source, "bounds", f"coordinates must be within +-{MAX_COORDINATE:g} (float round-off beyond "
-                         f"that exceeds the planner's tolerances), got {_show(data['bounds'])}")
+        raise SceneError(
+            source,
+            "bounds",
+            f"coordinates must be within +-{MAX_COORDINATE:g} (float round-off beyond "
+            f"that exceeds the planner's tolerances), got {_show(data['bounds'])}",
+        )
 
     clearance = _number(source, "clearance", _required(source, data, "clearance"))
     if clearance < 0:
@@ -666,8 +670,12 @@ def _robot(source: str, value: Any) -> RobotParams:
         radius = values.get("radius", default.radius)
         moment = 0.5 * mass * radius * radius
         if not (math.isfinite(moment) and moment > 0):
-            raise SceneError(source, "robot", f"the footprint's moment of inertia 0.5 * mass * radius^2 is "
-                             f"{_num(moment)} (mass {_num(mass)}, radius {_num(radius)}): give robot.moment > 0")
+            raise SceneError(
+                source,
+                "robot",
+                f"the footprint's moment of inertia 0.5 * mass * radius^2 is "
+                f"{_num(moment)} (mass {_num(mass)}, radius {_num(radius)}): give robot.moment > 0",
+            )
     return RobotParams(**values)
 
 
@@ -792,7 +800,5 @@ def scene_to_toml(scene: Scene) -> str:
             verts = ", ".join(f"[{f(x)}, {f(y)}]" for x, y in ob.vertices)
             out.append(f"polygon = [{verts}]")
         else:
-            out.append(
-                f"circle = {{ center = [{f(ob.center[0])}, {f(ob.center[1])}], radius = {f(ob.radius)} }}"
-            )
+            out.append(f"circle = {{ center = [{f(ob.center[0])}, {f(ob.center[1])}], radius = {f(ob.radius)} }}")
     return "\n".join(out) + "\n"

@@ -222,8 +222,15 @@ class QueryGraph:
     (a waypoint's ring circles serve two legs); otherwise they are worked out.
     """
 
-    def __init__(self, graph: TangentGraph, extra: list[Circle], src_circles, tgt_circles, cost: CostModel,
-                 extra_free: list[FreeArcs] | None = None) -> None:
+    def __init__(
+        self,
+        graph: TangentGraph,
+        extra: list[Circle],
+        src_circles,
+        tgt_circles,
+        cost: CostModel,
+        extra_free: list[FreeArcs] | None = None,
+    ) -> None:
         scene = graph.scene
         self.graph = graph
         self.cost = cost
@@ -245,8 +252,9 @@ class QueryGraph:
             self._route_targets = np.array(tgt, dtype=int)
             self._centres = np.concatenate([centres, np.array([c.center for c in extra], dtype=float).reshape(-1, 2)])
             index = graph.cache.anchor_index
-            extra_ids = [index.get(c.anchor, len(index) + k) if c.anchor is not None else -1 - k
-                         for k, c in enumerate(extra)]
+            extra_ids = [
+                index.get(c.anchor, len(index) + k) if c.anchor is not None else -1 - k for k, c in enumerate(extra)
+            ]
             self._anchor_id = np.concatenate([aid, np.array(extra_ids, dtype=np.int64)])
             return
         self.radii = np.array([c.radius for c in circles])
@@ -483,8 +491,9 @@ def _chain(parent: dict[int, int], e: int) -> list[int]:
     return chain[::-1]
 
 
-def _dominated(q: QueryGraph, j: int, orient: float, angle: float, cost_in: float,
-               earlier: list[tuple[float, float]]) -> bool:
+def _dominated(
+    q: QueryGraph, j: int, orient: float, angle: float, cost_in: float, earlier: list[tuple[float, float]]
+) -> bool:
     """Whether arriving on circle ``j`` (driven in ``orient``) at ``angle``
     (rad) for ``cost_in`` is no better than an earlier arrival driven on
     along the circle to ``angle``: then every way on from here is at least as
@@ -570,8 +579,18 @@ def search(
         fired.append(stop)
         return stop
 
-    args = (graph, extra, sources, targets, cost, stop_at_first, cutoff, slack, extra_free,
-            when if stop_when is not None else None)
+    args = (
+        graph,
+        extra,
+        sources,
+        targets,
+        cost,
+        stop_at_first,
+        cutoff,
+        slack,
+        extra_free,
+        when if stop_when is not None else None,
+    )
     if not graph.lazy or math.isfinite(cutoff) or not (stop_at_first or math.isfinite(slack) or stop_when):
         return _search(*args, None)
     turn = max(graph.scene.clearance, graph.scene.min_turn_radius, 1.0)
@@ -586,9 +605,19 @@ def search(
         widen *= 4
 
 
-def _search(graph: TangentGraph, extra: list[Circle], sources: list[Terminal], targets: list[Terminal],
-            cost: CostModel, stop_at_first: bool, cutoff: float, slack: float, extra_free: list[FreeArcs] | None,
-            stop_when, guess: tuple[float, float] | None) -> SearchResult:
+def _search(
+    graph: TangentGraph,
+    extra: list[Circle],
+    sources: list[Terminal],
+    targets: list[Terminal],
+    cost: CostModel,
+    stop_at_first: bool,
+    cutoff: float,
+    slack: float,
+    extra_free: list[FreeArcs] | None,
+    stop_when,
+    guess: tuple[float, float] | None,
+) -> SearchResult:
     """One run of :func:`search`; ``guess`` = (fraction, extra cost): start
     with the limit ``f0 * (1 + fraction) + extra`` over the cheapest initial key ``f0``."""
     q = QueryGraph(graph, extra, [s.circle for s in sources], [t.circle for t in targets], cost, extra_free)
@@ -659,9 +688,17 @@ def _search(graph: TangentGraph, extra: list[Circle], sources: list[Terminal], t
             goal_dist = np.minimum(goal_dist, np.hypot(centres[:, 0] - gx, centres[:, 1] - gy))
     if goal_dist is not None and (guess is not None or math.isfinite(limit)):
         if guess is not None:
-            f0 = min(src.cost + float(cost.lower_bound(max(goal_dist[n_static + src.circle]
-                                                           - q.radii[n_static + src.circle], 0.0)))
-                     for src in sources) if sources else 0.0
+            f0 = (
+                min(
+                    src.cost
+                    + float(
+                        cost.lower_bound(max(goal_dist[n_static + src.circle] - q.radii[n_static + src.circle], 0.0))
+                    )
+                    for src in sources
+                )
+                if sources
+                else 0.0
+            )
             f0 += min((t.cost for t in targets), default=0.0)
             limit = min(limit, f0 * (1 + guess[0]) + guess[1] + (slack if math.isfinite(slack) else 0.0))
         q.set_window(goal_dist, limit - h_add)
@@ -747,8 +784,9 @@ def _search(graph: TangentGraph, extra: list[Circle], sources: list[Terminal], t
     return SearchResult(final, src_used, chains, q.tangents, q.circles, list(sources), list(targets), frontier)
 
 
-def assemble(result: SearchResult, ti: int, n_static: int, *, include_source_arc: bool = True,
-             include_target_arc: bool = True) -> list[Segment]:
+def assemble(
+    result: SearchResult, ti: int, n_static: int, *, include_source_arc: bool = True, include_target_arc: bool = True
+) -> list[Segment]:
     """The segments of the best path into target ``ti``, source arc and target arc included."""
     chain = result.chains[ti]
     t, circles = result.tangents, result.circles

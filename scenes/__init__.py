@@ -31,8 +31,13 @@ def _bundled(file_name: str, key: str) -> pathlib.Path:
 def bundled_scene_names() -> tuple[str, ...]:
     """Names (file stems) of the bundled scenes, sorted."""
     root = importlib.resources.files(__name__)
-    return tuple(sorted(p.name.removesuffix(".toml") for p in root.iterdir()
-                        if p.name.endswith(".toml") and not p.name.endswith((_TASKS, _FLEET))))
+    return tuple(
+        sorted(
+            p.name.removesuffix(".toml")
+            for p in root.iterdir()
+            if p.name.endswith(".toml") and not p.name.endswith((_TASKS, _FLEET))
+        )
+    )
 
 
 def bundled_scene_path(name: str = SEED_SCENE_NAME) -> pathlib.Path:

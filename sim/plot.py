@@ -54,13 +54,34 @@ def draw_events(ax, result: SimResult, *, time_axis: bool = False, ymax: float |
             for t in ts:
                 ax.axvline(t, color=colour, lw=0.8, alpha=0.5, zorder=1)
             y = ymax if ymax is not None else ax.get_ylim()[1]
-            ax.plot(ts, [y] * n, marker, color=colour, ms=8, mec="black", mew=0.5, ls="none", label=text,
-                    zorder=7, clip_on=False)
+            ax.plot(
+                ts,
+                [y] * n,
+                marker,
+                color=colour,
+                ms=8,
+                mec="black",
+                mew=0.5,
+                ls="none",
+                label=text,
+                zorder=7,
+                clip_on=False,
+            )
         else:
             xs = [e.position[0] for e in events]
             ys = [e.position[1] for e in events]
-            ax.plot(xs, ys, marker, color=colour, ms=11 if kind == "goal" else 9, mec="black", mew=0.6,
-                    ls="none", label=text, zorder=8)
+            ax.plot(
+                xs,
+                ys,
+                marker,
+                color=colour,
+                ms=11 if kind == "goal" else 9,
+                mec="black",
+                mew=0.6,
+                ls="none",
+                label=text,
+                zorder=8,
+            )
 
 
 def draw_speed(ax, result: SimResult, *, straight_speed: float | None = None) -> None:
@@ -69,13 +90,29 @@ def draw_speed(ax, result: SimResult, *, straight_speed: float | None = None) ->
     tr = result.trace
     if straight_speed is not None:
         ax.axhline(straight_speed, color="grey", lw=0.8, ls=":", label=f"v0 = {straight_speed:g} u/s", zorder=2)
-    ax.plot(tr.t, tr.speed_limit, color="tab:red", lw=2.6, alpha=0.45, label="limit v(ρ) at the actual turn radius",
-            zorder=3)
+    ax.plot(
+        tr.t,
+        tr.speed_limit,
+        color="tab:red",
+        lw=2.6,
+        alpha=0.45,
+        label="limit v(ρ) at the actual turn radius",
+        zorder=3,
+    )
     ax.plot(tr.t, tr.speed, color="tab:blue", lw=1.1, label="actual speed", zorder=4)
     over = tr.speed > tr.speed_limit + SPEED_TOL
     if over.any():
-        ax.fill_between(tr.t, tr.speed_limit, tr.speed, where=over, color="magenta", alpha=0.5, lw=0,
-                        label="above the limit", zorder=5)
+        ax.fill_between(
+            tr.t,
+            tr.speed_limit,
+            tr.speed,
+            where=over,
+            color="magenta",
+            alpha=0.5,
+            lw=0,
+            label="above the limit",
+            zorder=5,
+        )
     ax.set_xlabel("time (s)")
     ax.set_ylabel("speed (u/s)")
     ax.grid(True, alpha=0.3)

@@ -173,7 +173,12 @@ class World:
 
         xmin, ymin, xmax, ymax = scene.bounds
         off = robot.radius + WALL_SLACK + _WALL_RADIUS
-        corners = [(xmin - off, ymin - off), (xmax + off, ymin - off), (xmax + off, ymax + off), (xmin - off, ymax + off)]
+        corners = [
+            (xmin - off, ymin - off),
+            (xmax + off, ymin - off),
+            (xmax + off, ymax + off),
+            (xmin - off, ymax + off),
+        ]
         for i in range(4):
             wall = pymunk.Segment(static, corners[i], corners[(i + 1) % 4], _WALL_RADIUS)
             wall.collision_type = WALL_TYPE

@@ -54,7 +54,12 @@ def visibility_length(scene: Scene, start, goal, quad_segs: int = 16) -> float:
     blocked = np.zeros(len(lines), dtype=bool)
     blocked[hit_line] = True
     xmin, ymin, xmax, ymax = scene.bounds
-    inside = (pts[:, 0] >= xmin - 1e-9) & (pts[:, 0] <= xmax + 1e-9) & (pts[:, 1] >= ymin - 1e-9) & (pts[:, 1] <= ymax + 1e-9)
+    inside = (
+        (pts[:, 0] >= xmin - 1e-9)
+        & (pts[:, 0] <= xmax + 1e-9)
+        & (pts[:, 1] >= ymin - 1e-9)
+        & (pts[:, 1] <= ymax + 1e-9)
+    )
     ok = ~blocked & inside[i] & inside[j]
     adj: list[list[tuple[int, float]]] = [[] for _ in range(n)]
     for a, b in zip(i[ok], j[ok]):

@@ -28,8 +28,9 @@ def _star(rng: np.random.Generator, cx: float, cy: float, r: float) -> list[tupl
     return [(float(cx + q * math.cos(a)), float(cy + q * math.sin(a))) for a, q in zip(angles, radii)]
 
 
-def random_scene(seed: int, n_obstacles: int, *, clearance: float = 10.0, size: float = SIZE,
-                 allow_overlap: bool = True) -> Scene:
+def random_scene(
+    seed: int, n_obstacles: int, *, clearance: float = 10.0, size: float = SIZE, allow_overlap: bool = True
+) -> Scene:
     """A reproducible random scene of convex polygons, star-shaped (non-convex)
     polygons in either orientation, and circles, kept off the bounds."""
     rng = np.random.default_rng(seed)
@@ -64,8 +65,12 @@ def random_scene(seed: int, n_obstacles: int, *, clearance: float = 10.0, size: 
 def free_point(scene: Scene, rng: np.random.Generator, margin: float = 0.0):
     """A random point at least clearance + margin from every obstacle, or None."""
     xmin, ymin, xmax, ymax = scene.bounds
-    geoms = [shapely.Point(o.center).buffer(o.radius, quad_segs=64) if isinstance(o, CircleObstacle)
-             else shapely.Polygon(o.vertices) for o in scene.obstacles]
+    geoms = [
+        shapely.Point(o.center).buffer(o.radius, quad_segs=64)
+        if isinstance(o, CircleObstacle)
+        else shapely.Polygon(o.vertices)
+        for o in scene.obstacles
+    ]
     for _ in range(200):
         p = (float(rng.uniform(xmin, xmax)), float(rng.uniform(ymin, ymax)))
         if all(g.distance(shapely.Point(p)) >= scene.clearance + margin for g in geoms):
@@ -73,8 +78,13 @@ def free_point(scene: Scene, rng: np.random.Generator, margin: float = 0.0):
     return None
 
 
-def with_gapped_wall(scene: Scene, rng: np.random.Generator, x: float = SIZE / 2, width: float = 10.0,
-                     gaps: tuple[float, float] = (1.5, 2.5)) -> tuple[Scene, float]:
+def with_gapped_wall(
+    scene: Scene,
+    rng: np.random.Generator,
+    x: float = SIZE / 2,
+    width: float = 10.0,
+    gaps: tuple[float, float] = (1.5, 2.5),
+) -> tuple[Scene, float]:
     """``scene`` with a wall across the whole floor at ``x`` (u) holding one gap,
     and the gap's width (u): between ``gaps`` times the clearance, never
     within 0.1 of twice it, so it is open or closed by a clear margin. The

@@ -29,7 +29,9 @@ PAPER_OB = 854.3759
 
 
 def test_default_colony_finds_the_exact_OB_optimum_for_most_seeds(seed, planner):
-    lengths = [planner.plan(route_points(seed, "OB"), method="aco", aco_params=AcoParams(seed=s)).length for s in range(1, 6)]
+    lengths = [
+        planner.plan(route_points(seed, "OB"), method="aco", aco_params=AcoParams(seed=s)).length for s in range(1, 6)
+    ]
     hits = [abs(x - SHORTEST_OB) <= LENGTH_MATCH_TOL for x in lengths]
     assert sum(hits) >= 4, lengths
     # Every run beats the paper's own ant colony result.
@@ -71,7 +73,9 @@ def test_convergence_history_is_consistent(seed, planner):
     assert np.all(np.diff(best[np.isfinite(best)]) <= 0)  # best so far never gets worse
     assert best[-1] == pytest.approx(r.tour_cost)
     assert r.cost == pytest.approx(r.path.length)
-    assert np.isfinite(best[r.generation_of_best]) and (r.generation_of_best == 0 or best[r.generation_of_best - 1] > best[-1])
+    assert np.isfinite(best[r.generation_of_best]) and (
+        r.generation_of_best == 0 or best[r.generation_of_best - 1] > best[-1]
+    )
     for b, m, n in zip(best, r.mean_per_generation, r.completed_per_generation):
         if n:
             assert m >= b - 1e-9
@@ -115,7 +119,9 @@ def test_one_ant_one_generation_is_still_a_valid_path_or_a_clear_refusal(seed, p
     found = 0
     for s in range(10):
         try:
-            res = planner.plan(route_points(seed, "OB"), method="aco", aco_params=AcoParams(ants=1, generations=1, seed=s))
+            res = planner.plan(
+                route_points(seed, "OB"), method="aco", aco_params=AcoParams(ants=1, generations=1, seed=s)
+            )
         except NoPathError as err:
             assert "completed no tour in 1 generations of 1 ants" in str(err)
             continue
@@ -179,7 +185,9 @@ def test_multi_point_tour_with_a_small_colony_is_valid(seed, planner):
 
 def test_time_objective(seed, planner):
     exact = planner.plan(route_points(seed, "OA"), objective="time")
-    res = planner.plan(route_points(seed, "OA"), objective="time", method="aco", aco_params=AcoParams(ants=20, generations=20))
+    res = planner.plan(
+        route_points(seed, "OA"), objective="time", method="aco", aco_params=AcoParams(ants=20, generations=20)
+    )
     assert check_path(res.path, seed, res.points).ok
     assert res.time >= exact.time - 1e-6
     assert res.aco.cost == pytest.approx(res.time, rel=1e-9)
@@ -201,8 +209,9 @@ def test_aco_is_never_shorter_than_exact(seed, n, heuristic, ants):
             pl.plan([a, b], method="aco", aco_params=AcoParams(ants=ants, generations=3))
         return
     try:
-        res = pl.plan([a, b], method="aco", aco_params=AcoParams(ants=ants, generations=4, seed=seed % 1000,
-                                                                 heuristic=heuristic))
+        res = pl.plan(
+            [a, b], method="aco", aco_params=AcoParams(ants=ants, generations=4, seed=seed % 1000, heuristic=heuristic)
+        )
     except NoPathError as err:  # every ant of a tiny colony hit a dead end
         assert "completed no tour" in str(err)
         return
@@ -212,8 +221,27 @@ def test_aco_is_never_shorter_than_exact(seed, n, heuristic, ants):
 
 def test_cli_aco_prints_json_and_writes_both_figures(tmp_path, capsys):
     out = tmp_path / "ob.png"
-    rc = main(["plan", "--scene", str(SEED_SCENE), "--route", "O", "B", "--method", "aco", "--ants", "10",
-               "--generations", "6", "--seed", "3", "--json", "--plot", str(out)])
+    rc = main(
+        [
+            "plan",
+            "--scene",
+            str(SEED_SCENE),
+            "--route",
+            "O",
+            "B",
+            "--method",
+            "aco",
+            "--ants",
+            "10",
+            "--generations",
+            "6",
+            "--seed",
+            "3",
+            "--json",
+            "--plot",
+            str(out),
+        ]
+    )
     assert rc == EXIT_OK
     data = json.loads(capsys.readouterr().out)
     assert data["aco"]["generations"] == 6 and data["aco"]["ants"] == 10 and data["aco"]["seed"] == 3

@@ -27,12 +27,39 @@ PACKAGES = {
 
 #: What each layer may not import (prefixes of module names).
 FORBIDDEN = {
-    "arcpath.planner": ("arcpath.controllers", "arcpath.sim", "arcpath.session", "arcpath.demo", "arcpath.sweep",
-                        "arcpath.api", "arcpath.cli", "arcpath.commands", "pymunk", "rerun", "matplotlib.pyplot"),
-    "arcpath.controllers": ("arcpath.sim", "arcpath.session", "arcpath.demo", "arcpath.sweep", "arcpath.api",
-                            "arcpath.cli", "arcpath.commands", "pymunk", "rerun", "matplotlib"),
-    "arcpath.sim": ("arcpath.session", "arcpath.demo", "arcpath.sweep", "arcpath.api", "arcpath.cli",
-                    "arcpath.commands"),
+    "arcpath.planner": (
+        "arcpath.controllers",
+        "arcpath.sim",
+        "arcpath.session",
+        "arcpath.demo",
+        "arcpath.sweep",
+        "arcpath.api",
+        "arcpath.cli",
+        "arcpath.commands",
+        "pymunk",
+        "rerun",
+        "matplotlib.pyplot",
+    ),
+    "arcpath.controllers": (
+        "arcpath.sim",
+        "arcpath.session",
+        "arcpath.demo",
+        "arcpath.sweep",
+        "arcpath.api",
+        "arcpath.cli",
+        "arcpath.commands",
+        "pymunk",
+        "rerun",
+        "matplotlib",
+    ),
+    "arcpath.sim": (
+        "arcpath.session",
+        "arcpath.demo",
+        "arcpath.sweep",
+        "arcpath.api",
+        "arcpath.cli",
+        "arcpath.commands",
+    ),
     "arcpath.scenes": ("arcpath.planner", "arcpath.controllers", "arcpath.sim", "numpy", "pymunk", "rerun"),
 }
 
@@ -105,8 +132,11 @@ def private_imports(modules: list[tuple[str, pathlib.Path]]) -> list[str]:
     for module, path in modules:
         for line, target, names in _imports(module, path):
             if target in ours and target != module:
-                bad.extend(f"{_where(path)}:{line}: takes {n} from {target}"
-                           for n in names if n.startswith("_") and not n.startswith("__"))
+                bad.extend(
+                    f"{_where(path)}:{line}: takes {n} from {target}"
+                    for n in names
+                    if n.startswith("_") and not n.startswith("__")
+                )
     return bad
 
 

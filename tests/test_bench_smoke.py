@@ -13,16 +13,28 @@ sys.path.insert(0, str(REPO / "bench"))
 
 
 def test_run_help_lists_the_sections():
-    res = subprocess.run([sys.executable, str(REPO / "bench" / "run.py"), "--help"], check=False,
-                         capture_output=True, text=True, cwd=REPO, timeout=60)
+    res = subprocess.run(
+        [sys.executable, str(REPO / "bench" / "run.py"), "--help"],
+        check=False,
+        capture_output=True,
+        text=True,
+        cwd=REPO,
+        timeout=60,
+    )
     assert res.returncode == 0, res.stderr
     for name in ("ompl", "visgraph", "aco", "scaling", "sim", "--quick"):
         assert name in res.stdout
 
 
 def test_arcpath_bench_rejects_an_unknown_section():
-    res = subprocess.run([sys.executable, "-m", "arcpath", "bench", "--sections", "nope"], check=False,
-                         capture_output=True, text=True, cwd=REPO, timeout=60)
+    res = subprocess.run(
+        [sys.executable, "-m", "arcpath", "bench", "--sections", "nope"],
+        check=False,
+        capture_output=True,
+        text=True,
+        cwd=REPO,
+        timeout=60,
+    )
     assert res.returncode == 2
     assert "invalid choice" in res.stderr
 
@@ -43,10 +55,18 @@ def test_arcpath_point_robot_length_is_the_visibility_graph_length():
 
     from arcpath.planner.scene import PolygonObstacle, Scene
 
-    squares = tuple(PolygonObstacle(f"s{i}", ((x, 40.0), (x + 20.0, 40.0), (x + 20.0, 60.0), (x, 60.0)))
-                    for i, x in enumerate((20.0, 50.0, 80.0)))
-    scene = Scene("three", (0.0, 0.0, 120.0, 100.0), 0.0, 0.0, points=(("O", (10.0, 50.0)), ("Z", (110.0, 50.0))),
-                  obstacles=squares)
+    squares = tuple(
+        PolygonObstacle(f"s{i}", ((x, 40.0), (x + 20.0, 40.0), (x + 20.0, 60.0), (x, 60.0)))
+        for i, x in enumerate((20.0, 50.0, 80.0))
+    )
+    scene = Scene(
+        "three",
+        (0.0, 0.0, 120.0, 100.0),
+        0.0,
+        0.0,
+        points=(("O", (10.0, 50.0)), ("Z", (110.0, 50.0))),
+        obstacles=squares,
+    )
     # Blocked straight line; around the squares' tops: O -> (20, 60) -> (100, 60) -> Z.
     expected = 2 * (10.0**2 + 10.0**2) ** 0.5 + 80.0
     (length,) = arcpath_lengths(scene, [("O", "Z")])

@@ -98,12 +98,14 @@ def seed_o_to_a() -> Path:
     # the cw tangent (sin t, -cos t) at T must point away from O.
     phi, off = _cw_tangent_angle(o, c, r)
     t_in = next(
-        t for t in (phi + off, phi - off)
+        t
+        for t in (phi + off, phi - off)
         if (c[0] + r * math.cos(t) - o[0]) * math.sin(t) - (c[1] + r * math.sin(t) - o[1]) * math.cos(t) > 0
     )
     phi, off = _cw_tangent_angle(a, c, r)
     t_out = next(
-        t for t in (phi + off, phi - off)
+        t
+        for t in (phi + off, phi - off)
         if (a[0] - c[0] - r * math.cos(t)) * math.sin(t) - (a[1] - c[1] - r * math.sin(t)) * math.cos(t) > 0
     )
     sweep = -((t_in - t_out) % (2 * math.pi))

@@ -168,9 +168,9 @@ def test_inner_waypoint_missed_beside_an_arc(factor, rejected):
 
 def _broken_planner(monkeypatch, gap: float) -> None:
     """Make the search return its path with the last segment moved ``gap`` u off the joint."""
-    import arcpath.planner.plan as plan_module
-
     from dataclasses import replace
+
+    import arcpath.planner.plan as plan_module
 
     original = plan_module.best_route
 

@@ -55,7 +55,7 @@ JSON_KEYS = {"scene", "route", "objective", "length", "time", "drive_time", "seg
 
 def _obstacle(body: str) -> str:
     """BASE with one more obstacle (the second, so fields read obstacles[2])."""
-    return BASE + f"\n[[obstacles]]\nname = \"extra\"\n{body}\n"
+    return BASE + f'\n[[obstacles]]\nname = "extra"\n{body}\n'
 
 
 def run_cli(capsys, *argv: str) -> tuple[int, str, str]:
@@ -140,10 +140,7 @@ BAD_SCENES = {
     ),
     "fewer than 3 distinct vertices": (
         _obstacle("polygon = [[10, 70], [20, 80], [10, 70], [20, 80]]"),
-        (
-            "obstacles[2].polygon: needs at least 3 distinct vertices, got 2: "
-            "[[10, 70], [20, 80], [10, 70], [20, 80]]"
-        ),
+        ("obstacles[2].polygon: needs at least 3 distinct vertices, got 2: [[10, 70], [20, 80], [10, 70], [20, 80]]"),
     ),
     "zero-area polygon": (
         _obstacle("polygon = [[10, 70], [20, 80], [30, 90]]"),
@@ -277,7 +274,10 @@ def test_bad_route_coordinates(capsys, tmp_path, token, message):
         (["plan", "--route", "O", "A", "--frobnicate"], "arcpath: error: unrecognized arguments: --frobnicate"),
         (["plan"], "arcpath plan: error: the following arguments are required: --route"),
         (["plan", "--route"], "arcpath plan: error: argument --route: expected at least one argument"),
-        (["plan", "--route", "O", "A", "--objective", "fast"], "arcpath plan: error: argument --objective: invalid choice"),
+        (
+            ["plan", "--route", "O", "A", "--objective", "fast"],
+            "arcpath plan: error: argument --objective: invalid choice",
+        ),
         (["frobnicate"], "arcpath: error: argument command: invalid choice: 'frobnicate'"),
         ([], "arcpath: error: the following arguments are required: command"),
     ],
@@ -448,7 +448,9 @@ def test_process_plan_imports_no_plotting_or_scipy():
         "    rc = main(['plan', '--route', 'O', 'B', '--json'])\n"
         "print(rc, sorted(m for m in ('matplotlib', 'scipy', 'pymunk', 'rerun') if m in sys.modules))\n"
     )
-    res = subprocess.run([sys.executable, "-c", code], check=False, cwd=REPO, capture_output=True, text=True, timeout=60)
+    res = subprocess.run(
+        [sys.executable, "-c", code], check=False, cwd=REPO, capture_output=True, text=True, timeout=60
+    )
     assert res.stderr == ""
     assert res.stdout.strip() == "0 []"
 
@@ -462,7 +464,7 @@ def test_default_scene_is_the_seed_scene():
 def test_negative_coordinates_are_route_points_not_options(capsys, tmp_path):
     scene = (
         'name = "neg"\nbounds = [-100.0, -100.0, 100.0, 100.0]\nclearance = 5.0\nmin_turn_radius = 5.0\nobstacles = []\n'
-        '[points]\nO = [0.0, 0.0]\n'
+        "[points]\nO = [0.0, 0.0]\n"
     )
     code, out, err = run_cli(capsys, "plan", "--scene", write(tmp_path, scene), "--route", "-50,-20", "O", "--json")
     assert code == EXIT_OK, err
@@ -479,8 +481,9 @@ def test_a_closed_pipe_ends_quietly():
 
 def test_several_routes_share_one_figure_and_one_json_object(capsys, tmp_path):
     png = tmp_path / "three.png"
-    code, out, err = run_cli(capsys, "plan", "--route", "O", "A", "--route", "O", "B", "--route", "O", "C",
-                             "--plot", str(png), "--json")
+    code, out, err = run_cli(
+        capsys, "plan", "--route", "O", "A", "--route", "O", "B", "--route", "O", "C", "--plot", str(png), "--json"
+    )
     assert code == EXIT_OK, err
     data = json.loads(out)
     assert [p["route"] for p in data["plans"]] == [["O", "A"], ["O", "B"], ["O", "C"]]

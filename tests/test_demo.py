@@ -10,8 +10,6 @@ import re
 
 import pytest
 
-from arcpath.planner.errors import EXIT_INPUT, EXIT_RUN_NOT_CLEAN
-from arcpath.planner.tolerances import LENGTH_MATCH_TOL
 from arcpath.demo import (
     RESULTS_JSON,
     RESULTS_MD,
@@ -20,13 +18,15 @@ from arcpath.demo import (
     SUMMARY_WIDTH,
     DemoTask,
     TaskFileError,
-    load_tasks,
     check_logs_dir,
+    load_tasks,
     run_demo,
 )
+from arcpath.planner.errors import EXIT_INPUT, EXIT_RUN_NOT_CLEAN
+from arcpath.planner.tolerances import LENGTH_MATCH_TOL
+from arcpath.session import RecordingPathError
 from arcpath.sim.params import SimParams
 from arcpath.sim.recording import read_recording
-from arcpath.session import RecordingPathError
 
 from .common import run_arcpath, seed_scene, strict_json
 
@@ -262,7 +262,8 @@ def test_interrupt_keeps_what_was_done(tmp_path):
     partial = report.partial_recording
     assert partial is not None and partial.endswith(".partial.rrd")
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
-        [first.rrd, first.png, partial, RESULTS_MD, RESULTS_JSON])
+        [first.rrd, first.png, partial, RESULTS_MD, RESULTS_JSON]
+    )
     results = strict_json((tmp_path / RESULTS_JSON).read_text(encoding="utf-8"))
     assert results["status"] == "interrupted" and results["finished_tasks"] == 1
     assert results["interrupted"]["task"] == "O→B" and results["interrupted"]["partial_recording"] == partial
@@ -277,8 +278,8 @@ def test_interrupt_keeps_what_was_done(tmp_path):
 
 
 def test_cli_interrupt_exits_130_and_says_what_was_done(tmp_path, monkeypatch):
-    import arcpath.progress
     import arcpath.demo
+    import arcpath.progress
 
     def interrupt(self, fraction, note=""):
         if fraction > 0.0:
@@ -316,7 +317,10 @@ def test_seed_task_list_is_the_papers_five_tasks_with_its_figures():
         ('scene = "s"\ncolour = 1\n[[task]]\nname = "a"\nroute = ["O", "A"]\n', "colour: unknown field"),
         ('[[task]]\nname = "a"\nroute = "OA"\n', r"task\[1\]\.route: expected a list of point names"),
         ('[[task]]\nname = "a"\nroute = ["O", "A"]\nspeed = 3\n', r"task\[1\]\.speed: unknown field"),
-        ('[[task]]\nname = "a"\nroute = ["O", "A"]\npaper_length = "long"\n', r"task\[1\]\.paper_length: expected a number"),
+        (
+            '[[task]]\nname = "a"\nroute = ["O", "A"]\npaper_length = "long"\n',
+            r"task\[1\]\.paper_length: expected a number",
+        ),
         ('[[task]]\nname = "a"\nroute = ["O"]\n', r"task\[1\]: DemoTask a: a route needs at least two points"),
         ('[[task]]\nname = "a"\nroute = ["O", "A"]\nobjective = "fun"\n', r"task\[1\]: .*objective must be one of"),
         ("[[task]\n", "invalid TOML"),

@@ -11,8 +11,12 @@ import pytest
 from .common import REPO
 
 #: Folder in the repository → its import name.
-_PACKAGES = {"planner": "arcpath.planner", "controllers": "arcpath.controllers", "sim": "arcpath.sim",
-             "arcpath": "arcpath"}
+_PACKAGES = {
+    "planner": "arcpath.planner",
+    "controllers": "arcpath.controllers",
+    "sim": "arcpath.sim",
+    "arcpath": "arcpath",
+}
 
 
 def _modules_with_examples() -> list[str]:

@@ -134,8 +134,10 @@ def test_a_footprint_wider_than_the_clearance_plans_but_does_not_simulate(tmp_pa
     assert rc == EXIT_OK and strict_json(out)["length"] == pytest.approx(471.0372, abs=1e-3)
     rc, out, err = run_arcpath(["simulate", "--scene", scene, "--route", "O", "A", "--no-rrd"])
     assert rc == EXIT_INPUT and out == ""
-    assert err == (f"arcpath simulate: {scene}: clearance: 10 is not above robot.radius 10.5: the robot's footprint "
-                   "would reach the obstacles (raise clearance or lower robot.radius to simulate)\n")
+    assert err == (
+        f"arcpath simulate: {scene}: clearance: 10 is not above robot.radius 10.5: the robot's footprint "
+        "would reach the obstacles (raise clearance or lower robot.radius to simulate)\n"
+    )
 
 
 def test_plan_json_carries_drive_time_next_to_time(tmp_path):
@@ -144,8 +146,13 @@ def test_plan_json_carries_drive_time_next_to_time(tmp_path):
     data = strict_json(out)
     assert data["time"] == pytest.approx(96.0176, abs=1e-3)  # the paper's model is the robot's no matter
     # Start and stop at 5 u/s^2 (0.5 s each over a ramp) and brake for the arc: 5/2/5 + ... > 0.5 s more.
-    assert data["drive_time"] == pytest.approx(drive_time(Planner(seed_scene()).plan(
-        [seed_scene().point("O"), seed_scene().point("A")]).path, SpeedLaw(), RobotParams(wheel_max_accel=5.0)))
+    assert data["drive_time"] == pytest.approx(
+        drive_time(
+            Planner(seed_scene()).plan([seed_scene().point("O"), seed_scene().point("A")]).path,
+            SpeedLaw(),
+            RobotParams(wheel_max_accel=5.0),
+        )
+    )
     assert data["drive_time"] > data["time"] + 0.5
 
 
@@ -171,6 +178,7 @@ def test_the_sweep_drives_the_scene_robot_with_the_case_overrides_on_top(tmp_pat
     assert plain["status"] == tuned["status"] == "ok" and plain["clean"] and tuned["clean"]
     assert plain["drive_time"] == pytest.approx(drive_time(path, SpeedLaw(), RobotParams(wheel_max_speed=4.0)))
     assert tuned["drive_time"] == pytest.approx(
-        drive_time(path, SpeedLaw(), RobotParams(wheel_max_speed=4.0, wheel_max_accel=5.0)))
+        drive_time(path, SpeedLaw(), RobotParams(wheel_max_speed=4.0, wheel_max_accel=5.0))
+    )
     for row in (plain, tuned):
         assert abs(row["sim_time"] / row["drive_time"] - 1.0) <= GOAL

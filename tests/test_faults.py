@@ -32,9 +32,9 @@ import pytest
 
 from arcpath.planner.errors import EXIT_INPUT, EXIT_RUN_NOT_CLEAN
 from arcpath.planner.plan import Planner
+from arcpath.session import RECORDING_BYTES_PER_STEP, recording_budget, run_task
 from arcpath.sim.params import RobotParams, SimParams
 from arcpath.sim.recording import RunRecorder, read_recording
-from arcpath.session import RECORDING_BYTES_PER_STEP, recording_budget, run_task
 from arcpath.sim.types import END_INVALID, END_STALLED
 from arcpath.sim.world import World
 
@@ -113,8 +113,7 @@ def test_a_robot_that_cannot_follow_ends_in_bounded_time_with_a_reason(tmp_path)
     scene = seed_scene()
     points = [scene.point("O"), (30.0, 20.0)]
     # Traction too weak for the wheels (0.2 u/s^2 for the body, the plan's 20): it falls behind its plan.
-    task = run_task(scene, ["O", "30,20"], points, rrd_path=tmp_path / "slow.rrd",
-                    robot=RobotParams(drive_force=2.0))
+    task = run_task(scene, ["O", "30,20"], points, rrd_path=tmp_path / "slow.rrd", robot=RobotParams(drive_force=2.0))
     r, sim = task.sim, SimParams()
     limit = sim.time_limit_factor * task.plan.drive_time + sim.time_limit_slack
     assert r.end_reason == END_STALLED and r.steps <= math.ceil(limit / sim.dt)
@@ -159,8 +158,13 @@ STOP_BOUND_S = 2.0
 
 @pytest.mark.skipif(os.name != "posix", reason="needs POSIX signals")
 def test_sigint_during_simulate_exits_130_within_a_second_leaving_a_readable_partial(tmp_path):
-    proc = subprocess.Popen(_command("simulate", "--route", "O", "A", "B", "C", "O"), cwd=tmp_path,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        _command("simulate", "--route", "O", "A", "B", "C", "O"),
+        cwd=tmp_path,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     logs = tmp_path / "logs"
     _wait_for(lambda: logs.is_dir() and any(logs.glob("*.rrd.partial-*")), proc, 60)  # recording started
     time.sleep(1.0)
@@ -171,7 +175,9 @@ def test_sigint_during_simulate_exits_130_within_a_second_leaving_a_readable_par
     assert len(files) == 1  # the temporary file renamed, nothing else
     partial = files[0]
     assert partial.name.startswith("cumcm2012-d-OABCO-length-") and partial.name.endswith(".partial.rrd")
-    assert err.strip().splitlines()[-1] == f"arcpath simulate: interrupted; partial recording kept at logs/{partial.name}"
+    assert (
+        err.strip().splitlines()[-1] == f"arcpath simulate: interrupted; partial recording kept at logs/{partial.name}"
+    )
     rec = read_recording(partial)  # closed properly: readable to the end
     assert rec.rows["/world/robot"] > 0
     assert any(row.level == "ERROR" and "interrupted" in row.text for row in rec.texts("events"))
@@ -181,8 +187,9 @@ def test_sigint_during_simulate_exits_130_within_a_second_leaving_a_readable_par
 def test_sigint_during_demo_keeps_finished_recordings_and_closes_the_partial_one(tmp_path):
     if not (REPO / "arcpath" / "commands" / "demo.py").exists():
         pytest.skip("arcpath demo is not there yet")
-    proc = subprocess.Popen(_command("demo", "--logs", "out"), cwd=tmp_path,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        _command("demo", "--logs", "out"), cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True
+    )
     logs = tmp_path / "out"
 
     def second_task_recording():
@@ -224,8 +231,9 @@ def _free_space(monkeypatch, free: int):
     import arcpath.session
 
     usage = shutil.disk_usage(".")
-    monkeypatch.setattr(arcpath.session.shutil, "disk_usage",
-                        lambda path: type(usage)(usage.total, usage.total - free, free))
+    monkeypatch.setattr(
+        arcpath.session.shutil, "disk_usage", lambda path: type(usage)(usage.total, usage.total - free, free)
+    )
 
 
 def test_a_full_disk_is_refused_before_planning(tmp_path, monkeypatch):
@@ -267,8 +275,10 @@ def test_a_write_failure_during_the_run_is_one_line_and_keeps_what_was_written(t
     rc, out, err = run_arcpath(["simulate", *SHORT, "--rrd", str(tmp_path / "x.rrd")])
     partial = tmp_path / "x.partial.rrd"
     assert rc == EXIT_INPUT and out == "" and "Traceback" not in err
-    assert err == (f"arcpath simulate: {tmp_path / 'x.rrd'}: writing the recording failed (No space left on device); "
-                   f"what was written is kept in {partial}\n")
+    assert err == (
+        f"arcpath simulate: {tmp_path / 'x.rrd'}: writing the recording failed (No space left on device); "
+        f"what was written is kept in {partial}\n"
+    )
     assert sorted(p.name for p in tmp_path.iterdir()) == ["x.partial.rrd"]
     assert read_recording(partial).rows["/world/robot"] == calls[0]  # the first batch, closed properly
 
@@ -306,8 +316,15 @@ def test_a_disk_filling_up_mid_run_ends_in_one_clear_line_end_to_end(tmp_path):
         signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
         resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
 
-    proc = subprocess.run(_command("simulate", "--scene", str(SEED_SCENE), *SHORT, "--rrd", "x.rrd"), cwd=tmp_path,
-                          check=False, capture_output=True, text=True, timeout=120, preexec_fn=small_files)
+    proc = subprocess.run(
+        _command("simulate", "--scene", str(SEED_SCENE), *SHORT, "--rrd", "x.rrd"),
+        cwd=tmp_path,
+        check=False,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        preexec_fn=small_files,
+    )
     assert proc.returncode == EXIT_INPUT and proc.stdout == ""
     assert "Traceback" not in proc.stderr
     ours = [ln for ln in proc.stderr.splitlines() if ln.startswith("arcpath simulate: ")]

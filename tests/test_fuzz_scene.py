@@ -130,8 +130,17 @@ def _assert_faithful(scene: Scene, data: dict, source: str) -> None:
     assert scene.points == tuple((k, (_f(v[0]), _f(v[1]))) for k, v in data["points"].items())
     robot = data.get("robot", {})
     defaults = RobotParams()
-    for key in ("radius", "track_width", "wheel_max_speed", "wheel_max_accel", "mass", "drive_force",
-                "drive_torque", "friction", "elasticity"):
+    for key in (
+        "radius",
+        "track_width",
+        "wheel_max_speed",
+        "wheel_max_accel",
+        "mass",
+        "drive_force",
+        "drive_torque",
+        "friction",
+        "elasticity",
+    ):
         assert getattr(scene.robot, key) == _f(robot.get(key, getattr(defaults, key)))
     mass, radius = scene.robot.mass, scene.robot.radius
     assert scene.robot.moment == _f(robot.get("moment", 0.5 * mass * radius**2))
@@ -198,8 +207,28 @@ def test_the_writer_round_trips_the_seed_scene():
 # --------------------------------------------------------------------------- mutation strategies
 
 _special_numbers = st.sampled_from(
-    [0, -0.0, -1, 1, 1e-320, 5e-324, 1e308, -1e308, 1.7976931348623157e308, math.inf, -math.inf, math.nan,
-     2**63 - 1, -(2**63), 2**64, 10**400, 1e7, 1e9, 1e15, -1e15]
+    [
+        0,
+        -0.0,
+        -1,
+        1,
+        1e-320,
+        5e-324,
+        1e308,
+        -1e308,
+        1.7976931348623157e308,
+        math.inf,
+        -math.inf,
+        math.nan,
+        2**63 - 1,
+        -(2**63),
+        2**64,
+        10**400,
+        1e7,
+        1e9,
+        1e15,
+        -1e15,
+    ]
 )
 _scalars = st.one_of(
     st.booleans(),
@@ -250,10 +279,15 @@ def _number_twists(x):
 
 def _vertex_list(v) -> bool:
     """A list of at least 3 ``[x, y]`` number pairs (what the polygon twists work on)."""
-    return isinstance(v, list) and len(v) >= 3 and all(
-        isinstance(p, list) and len(p) == 2
-        and all(isinstance(c, (int, float)) and not isinstance(c, bool) and abs(c) < 1e300 for c in p)
-        for p in v
+    return (
+        isinstance(v, list)
+        and len(v) >= 3
+        and all(
+            isinstance(p, list)
+            and len(p) == 2
+            and all(isinstance(c, (int, float)) and not isinstance(c, bool) and abs(c) < 1e300 for c in p)
+            for p in v
+        )
     )
 
 
@@ -291,8 +325,11 @@ def _polygon_twist(draw, verts):
     n = len(v)
     i = draw(st.integers(0, n - 1))
     j = draw(st.integers(0, n - 1))
-    kind = draw(st.sampled_from(
-        ["duplicate", "repeat elsewhere", "collinear", "swap", "reverse", "close", "drop", "nudge", "rotate"]))
+    kind = draw(
+        st.sampled_from(
+            ["duplicate", "repeat elsewhere", "collinear", "swap", "reverse", "close", "drop", "nudge", "rotate"]
+        )
+    )
     if kind == "duplicate":  # a consecutive duplicate vertex
         v.insert(i, list(v[i]))
     elif kind == "repeat elsewhere":  # the outline touches itself at a vertex
@@ -340,16 +377,25 @@ def test_mutated_seed_scenes_load_faithfully_or_fail_in_one_line(budget):
     run()
 
 
-_ROBOT_KEYS = ("radius", "track_width", "wheel_max_speed", "wheel_max_accel", "mass", "moment", "drive_force",
-               "drive_torque", "friction", "elasticity")
+_ROBOT_KEYS = (
+    "radius",
+    "track_width",
+    "wheel_max_speed",
+    "wheel_max_accel",
+    "mass",
+    "moment",
+    "drive_force",
+    "drive_torque",
+    "friction",
+    "elasticity",
+)
 
 
 def test_robot_values_load_faithfully_or_fail_in_one_line(budget):
     """Every ``[robot]`` field, given any value (or a hostile table), as text and as a dict."""
 
     @budget(200)
-    @given(key=st.sampled_from(_ROBOT_KEYS + ("wheels",)), value=_special_numbers | toml_values,
-           whole=st.booleans())
+    @given(key=st.sampled_from(_ROBOT_KEYS + ("wheels",)), value=_special_numbers | toml_values, whole=st.booleans())
     def run(key, value, whole):
         data = _copy(SMALL_DATA)
         if whole:
@@ -384,10 +430,28 @@ def mangled_bytes(draw):
         if op == "flip" and pos < len(raw):
             raw[pos] = draw(st.integers(0, 255))
         elif op == "insert":
-            raw[pos:pos] = draw(st.binary(min_size=1, max_size=8) | st.sampled_from(
-                [b"[", b"]", b"{", b'"', b"=", b"\n", b"\x00", b"\xff", b"nan", b"inf", b"1e999", b",", b"[[obstacles]]\n"]))
+            raw[pos:pos] = draw(
+                st.binary(min_size=1, max_size=8)
+                | st.sampled_from(
+                    [
+                        b"[",
+                        b"]",
+                        b"{",
+                        b'"',
+                        b"=",
+                        b"\n",
+                        b"\x00",
+                        b"\xff",
+                        b"nan",
+                        b"inf",
+                        b"1e999",
+                        b",",
+                        b"[[obstacles]]\n",
+                    ]
+                )
+            )
         elif op == "delete":
-            del raw[pos:pos + draw(st.integers(1, 20))]
+            del raw[pos : pos + draw(st.integers(1, 20))]
         elif op == "truncate":
             del raw[pos:]
         elif op == "line":
@@ -480,38 +544,58 @@ def test_scenes_at_the_documented_limits_load(request):
         top = [[x0 + 90.0 * i / (n // 2 - 1), 50.0 + (i % 2)] for i in range(n // 2)]
         bottom = [[x0 + 90.0 * i / (n // 2 - 1), 0.0] for i in reversed(range(n // 2))]
         obstacles.append({"polygon": top + bottom})
-    data = {"bounds": [-10.0, -10.0, 100.0 * k, 100.0], "clearance": 1.0, "min_turn_radius": 1.0,
-            "points": {"O": [-5.0, 90.0]}, "obstacles": obstacles}
+    data = {
+        "bounds": [-10.0, -10.0, 100.0 * k, 100.0],
+        "clearance": 1.0,
+        "min_turn_radius": 1.0,
+        "points": {"O": [-5.0, 90.0]},
+        "obstacles": obstacles,
+    }
     scene = scene_from_dict(data, "limits")
     assert sum(len(o.vertices) for o in scene.obstacles) == scene_io.MAX_TOTAL_VERTICES
     # (One vertex more is refused: tests/test_scene_io.py::test_total_vertex_limit.)
     if request.config.getoption("--fuzz-long"):
         m = scene_io.MAX_OBSTACLES
         side = math.ceil(math.sqrt(m))
-        many = {"bounds": [0.0, 0.0, 10.0 * side, 10.0 * side], "clearance": 1.0, "min_turn_radius": 1.0,
-                "points": {f"p{i}": [10.0 * (i % side) + 8.0, 10.0 * (i // side) + 8.0] for i in range(scene_io.MAX_POINTS)},
-                "obstacles": [{"circle": {"center": [10.0 * (i % side) + 3.0, 10.0 * (i // side) + 3.0], "radius": 2.0}}
-                              for i in range(m)]}
+        many = {
+            "bounds": [0.0, 0.0, 10.0 * side, 10.0 * side],
+            "clearance": 1.0,
+            "min_turn_radius": 1.0,
+            "points": {
+                f"p{i}": [10.0 * (i % side) + 8.0, 10.0 * (i // side) + 8.0] for i in range(scene_io.MAX_POINTS)
+            },
+            "obstacles": [
+                {"circle": {"center": [10.0 * (i % side) + 3.0, 10.0 * (i // side) + 3.0], "radius": 2.0}}
+                for i in range(m)
+            ],
+        }
         assert len(scene_from_dict(many, "many").obstacles) == m
 
 
 # --------------------------------------------------------------------------- numbers the planner cannot honour
 
 
-@pytest.mark.parametrize("field, value", [
-    ("bounds", [0.0, 0.0, 2e7, 100.0]),
-    ("bounds", [-1e300, 0.0, 100.0, 100.0]),
-    ("clearance", 1e300),
-    ("min_turn_radius", 1e8),
-])
+@pytest.mark.parametrize(
+    "field, value",
+    [
+        ("bounds", [0.0, 0.0, 2e7, 100.0]),
+        ("bounds", [-1e300, 0.0, 100.0, 100.0]),
+        ("clearance", 1e300),
+        ("min_turn_radius", 1e8),
+    ],
+)
 def test_magnitudes_beyond_the_coordinate_limit_are_refused(field, value):
     data = _copy(SMALL_DATA)
     data[field] = value
     with pytest.raises(SceneError) as info:
         scene_from_dict(data, "big.toml")
     assert info.value.field == field and "1e+07" in str(info.value)
-    empty = {**data, "points": {}, "obstacles": [], field: {"bounds": [-MAX_COORDINATE, 0.0, MAX_COORDINATE, 1.0]}
-             .get(field, MAX_COORDINATE)}
+    empty = {
+        **data,
+        "points": {},
+        "obstacles": [],
+        field: {"bounds": [-MAX_COORDINATE, 0.0, MAX_COORDINATE, 1.0]}.get(field, MAX_COORDINATE),
+    }
     assert scene_from_dict(empty, "big.toml")  # at the limit: fine
 
 
@@ -536,8 +620,11 @@ def test_nothing_in_a_scene_file_is_executed_or_used_as_a_path(tmp_path, monkeyp
     """Names that look like code or paths stay names: no file appears, nothing runs."""
     monkeypatch.chdir(tmp_path)
     hostile = [
-        "$(touch pwned-shell)", "`touch pwned-tick`", "{__import__('os').system('touch pwned-py')}",
-        "%(x)s ${HOME} ../../pwned-path", "/tmp/../pwned-abs",
+        "$(touch pwned-shell)",
+        "`touch pwned-tick`",
+        "{__import__('os').system('touch pwned-py')}",
+        "%(x)s ${HOME} ../../pwned-path",
+        "/tmp/../pwned-abs",
     ]
     data = _copy(SMALL_DATA)
     data["name"] = hostile[0]
@@ -569,14 +656,20 @@ def test_the_outcome_check_rejects_silent_fixes_long_messages_and_other_exceptio
     data["obstacles"][0]["polygon"].insert(1, [50.0, 40.0])  # a collinear vertex: kept by the loader
     scene = parse_scene(to_toml(data), "s.toml")
     _assert_faithful(scene, data, "s.toml")
-    fixed = scene.with_changes(obstacles=(PolygonObstacle("box", ((40, 40), (60, 40), (60, 60), (40, 60))),)
-                               + scene.obstacles[1:])
+    fixed = scene.with_changes(
+        obstacles=(PolygonObstacle("box", ((40, 40), (60, 40), (60, 60), (40, 60))),) + scene.obstacles[1:]
+    )
     with pytest.raises(AssertionError):  # the collinear vertex silently dropped
         _assert_faithful(fixed, data, "s.toml")
     with pytest.raises(AssertionError):  # a polygon's vertices rotated
-        _assert_faithful(scene.with_changes(obstacles=(PolygonObstacle("box", scene.obstacles[0].vertices[1:]
-                                                                       + scene.obstacles[0].vertices[:1]),)
-                                            + scene.obstacles[1:]), data, "s.toml")
+        _assert_faithful(
+            scene.with_changes(
+                obstacles=(PolygonObstacle("box", scene.obstacles[0].vertices[1:] + scene.obstacles[0].vertices[:1]),)
+                + scene.obstacles[1:]
+            ),
+            data,
+            "s.toml",
+        )
 
     def two_lines():
         raise SceneError("s.toml", "x", "first\nsecond")
@@ -597,13 +690,21 @@ def test_scenes_beyond_the_measured_planning_size_load_with_a_warning(tmp_path):
 
     n = LARGE_SCENE_OBSTACLES + 1
     side = math.ceil(math.sqrt(n))
-    data = {"name": "crowd", "bounds": [0.0, 0.0, 10.0 * side, 10.0 * side], "clearance": 1.0, "min_turn_radius": 1.0,
-            "points": {"O": [8.0, 8.0]},
-            "obstacles": [{"circle": {"center": [10.0 * (i % side) + 3.0, 10.0 * (i // side) + 3.0], "radius": 1.0}}
-                          for i in range(n)]}
+    data = {
+        "name": "crowd",
+        "bounds": [0.0, 0.0, 10.0 * side, 10.0 * side],
+        "clearance": 1.0,
+        "min_turn_radius": 1.0,
+        "points": {"O": [8.0, 8.0]},
+        "obstacles": [
+            {"circle": {"center": [10.0 * (i % side) + 3.0, 10.0 * (i // side) + 3.0], "radius": 1.0}} for i in range(n)
+        ],
+    }
     path = tmp_path / "crowd.toml"
     path.write_text(to_toml(data))
     rc, out, err = run_arcpath(["plan", "--scene", str(path), "--route", "O", "O", "--json"])
     assert rc == 0 and json.loads(out)["length"] == 0.0
-    assert err == (f"arcpath: warning: {path} has {n} obstacles, more than the {LARGE_SCENE_OBSTACLES} whose planning "
-                   "time is measured; planning may take minutes\n")
+    assert err == (
+        f"arcpath: warning: {path} has {n} obstacles, more than the {LARGE_SCENE_OBSTACLES} whose planning "
+        "time is measured; planning may take minutes\n"
+    )

@@ -13,8 +13,13 @@ from arcpath.planner.scene import PolygonObstacle, Scene
 def _ring_scene(clearance: float) -> tuple[Scene, np.ndarray]:
     # A convex 80-gon of radius 1000 (edges ~78 u, irrational directions) and its edges as segments.
     k = 80
-    verts = tuple((round(1500 + 1000 * math.cos(2 * math.pi * i / k + 0.1), 3),
-                   round(1500 + 1000 * math.sin(2 * math.pi * i / k + 0.1), 3)) for i in range(k))
+    verts = tuple(
+        (
+            round(1500 + 1000 * math.cos(2 * math.pi * i / k + 0.1), 3),
+            round(1500 + 1000 * math.sin(2 * math.pi * i / k + 0.1), 3),
+        )
+        for i in range(k)
+    )
     scene = Scene("ring", (0.0, 0.0, 3000.0, 3000.0), clearance, 0.0, obstacles=(PolygonObstacle("ring", verts),))
     return scene, np.array(verts, dtype=float)
 

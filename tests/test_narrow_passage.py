@@ -65,8 +65,9 @@ def test_gap_narrower_than_two_clearances_stays_closed():
 def _corner_scene(radius: float = 30.0, clearance: float = 5.0) -> Scene:
     square = PolygonObstacle("square", ((50, 50), (90, 50), (90, 90), (50, 90)))
     disc = CircleObstacle("disc", (130.0, 70.0), 8.0)
-    return Scene("corners", (0, 0, 200, 200), clearance, radius, points=(("P", (95.0, 100.0)),),
-                 obstacles=(square, disc))
+    return Scene(
+        "corners", (0, 0, 200, 200), clearance, radius, points=(("P", (95.0, 100.0)),), obstacles=(square, disc)
+    )
 
 
 def test_ring_circles_pass_each_corner_at_exactly_the_clearance():
@@ -97,9 +98,13 @@ def test_two_contact_circles_touch_both_clearances():
     circles pass both at exactly d."""
     scene = _corner_scene()
     graph = build_graph(scene)
-    both = [c for c in graph.circles if c.kind == "corner"
-            and abs(math.dist(c.center, (90, 50)) - 25) <= GEOMETRY_TOL
-            and abs(math.dist(c.center, (90, 90)) - 25) <= GEOMETRY_TOL]
+    both = [
+        c
+        for c in graph.circles
+        if c.kind == "corner"
+        and abs(math.dist(c.center, (90, 50)) - 25) <= GEOMETRY_TOL
+        and abs(math.dist(c.center, (90, 90)) - 25) <= GEOMETRY_TOL
+    ]
     # The circle wraps the square's right side; the other crossing, right of
     # the square, would touch both corners from inside the square.
     assert len(both) == 1
@@ -119,11 +124,14 @@ def _floors(clearance: float, radius: float, seeds):
         yield narrow_passage_scene(NarrowPassageParams(seed, clearance, radius))
 
 
-@pytest.mark.parametrize(("clearance", "radius", "seeds"), [
-    (3.0, 10.0, (2, 8)),
-    (5.0, 30.0, (0, 2)),
-    (5.0, 5.0, (2,)),
-])
+@pytest.mark.parametrize(
+    ("clearance", "radius", "seeds"),
+    [
+        (3.0, 10.0, (2, 8)),
+        (5.0, 30.0, (0, 2)),
+        (5.0, 5.0, (2,)),
+    ],
+)
 def test_planner_never_beaten_by_the_waypoint_witness(clearance, radius, seeds):
     """Random narrow-passage floors: wherever the witness (routes forced through
     a dense row of waypoints across the gap, each checked) finds a path, the

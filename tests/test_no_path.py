@@ -12,8 +12,10 @@ from arcpath.planner.plan import plan_route
 from arcpath.planner.scene import PolygonObstacle, Scene
 
 WALL = PolygonObstacle("wall", ((40, -1), (60, -1), (60, 101), (40, 101)))
-CUP = (PolygonObstacle("lid", ((0, 20), (30, 20), (30, 22), (0, 22))),
-       PolygonObstacle("side", ((28, 0), (30, 0), (30, 22), (28, 22))))
+CUP = (
+    PolygonObstacle("lid", ((0, 20), (30, 20), (30, 22), (0, 22))),
+    PolygonObstacle("side", ((28, 0), (30, 0), (30, 22), (28, 22))),
+)
 
 
 def _message(scene, points, labels=None) -> str:
@@ -35,8 +37,9 @@ def test_a_boxed_in_start_is_named():
     scene = Scene("cup", (0, 0, 200, 200), 3.0, 3.0, obstacles=CUP)
     msg = _message(scene, [(10, 10), (150, 150)], ["S", "G"])
     assert msg == "no collision-free path from S to G: S is boxed in: no way out is as wide as 2 x clearance = 6 u"
-    assert _message(scene, [(150, 150), (10, 10)], ["G", "S"]).endswith("S is boxed in: no way out is as wide as "
-                                                                        "2 x clearance = 6 u")
+    assert _message(scene, [(150, 150), (10, 10)], ["G", "S"]).endswith(
+        "S is boxed in: no way out is as wide as 2 x clearance = 6 u"
+    )
 
 
 def test_a_gap_a_hair_under_twice_the_clearance_is_proven_closed():
@@ -64,14 +67,17 @@ def test_the_cli_prints_it_in_one_line_with_exit_3(tmp_path, capsys):
     from arcpath.cli import main
 
     scene = tmp_path / "wall.toml"
-    scene.write_text('name = "wall"\nbounds = [0.0, 0.0, 100.0, 100.0]\nclearance = 10.0\nmin_turn_radius = 10.0\n'
-                     '[points]\nP = [10.0, 50.0]\nQ = [90.0, 50.0]\n'
-                     '[[obstacles]]\nname = "wall"\npolygon = [[40, 0], [60, 0], [60, 100], [40, 100]]\n')
+    scene.write_text(
+        'name = "wall"\nbounds = [0.0, 0.0, 100.0, 100.0]\nclearance = 10.0\nmin_turn_radius = 10.0\n'
+        "[points]\nP = [10.0, 50.0]\nQ = [90.0, 50.0]\n"
+        '[[obstacles]]\nname = "wall"\npolygon = [[40, 0], [60, 0], [60, 100], [40, 100]]\n'
+    )
     code = main(["plan", "--scene", str(scene), "--route", "P", "Q"])
     err = capsys.readouterr().err.strip().splitlines()
     assert code == EXIT_NO_PATH and len(err) == 1
-    assert err[0] == ("arcpath plan: no collision-free path from P to Q: "
-                      "no gap between them is as wide as 2 x clearance = 20 u")
+    assert err[0] == (
+        "arcpath plan: no collision-free path from P to Q: no gap between them is as wide as 2 x clearance = 20 u"
+    )
 
 
 def test_the_ant_colony_names_the_leg_too():
@@ -80,5 +86,7 @@ def test_the_ant_colony_names_the_leg_too():
     scene = Scene("wall", (0, 0, 100, 100), 10.0, 10.0, obstacles=(WALL,))
     with pytest.raises(NoPathError) as err:
         Planner(scene).plan([(10, 50), (20, 80), (90, 50)], method="aco")
-    assert str(err.value) == ("no collision-free path from 20,80 to 90,50 (leg 2 of 2): "
-                              "no gap between them is as wide as 2 x clearance = 20 u")
+    assert str(err.value) == (
+        "no collision-free path from 20,80 to 90,50 (leg 2 of 2): "
+        "no gap between them is as wide as 2 x clearance = 20 u"
+    )

@@ -107,14 +107,20 @@ def synthetic_trace(path: Path, n: int, *, margin: float = 0.9) -> dict[str, np.
     return out
 
 
-def write_run(final: pathlib.Path, trace: dict[str, np.ndarray], *, events=(), batch: int = 1000,
-              params: RecordingParams | None = None) -> pathlib.Path:
+def write_run(
+    final: pathlib.Path,
+    trace: dict[str, np.ndarray],
+    *,
+    events=(),
+    batch: int = 1000,
+    params: RecordingParams | None = None,
+) -> pathlib.Path:
     rec = RunRecorder(final, recording_name="unit", params=params)
     rec.log_static(small_scene(), small_path(), ROBOT_RADIUS, PLANNED_TIME)
     n = trace["t"].size
     pending = sorted(events, key=lambda e: e.t)
     for start in range(0, n, batch):
-        part = {k: v[start:start + batch] for k, v in trace.items()}
+        part = {k: v[start : start + batch] for k, v in trace.items()}
         rec.log_steps(part)
         while pending and pending[0].t <= part["t"][-1]:
             rec.log_event(pending.pop(0))
@@ -142,11 +148,29 @@ def run5000(tmp_path_factory, trace5000):
 def test_all_entities_present(run5000):
     _, rec = run5000
     expected = [
-        "world", "world/bounds", "world/obstacles/block_1", "world/obstacles/disc", "world/obstacles/__",
-        "world/hazard", "world/points", "world/plan", "plan/time", "plan/summary",
-        "world/robot", "world/robot/heading", "world/trail/00000", "events", "world/events",
-        "metrics/speed", "metrics/turn_radius", "metrics/speed_limit", "metrics/cross_track_error",
-        "metrics/clearance", "metrics/wheel_left", "metrics/wheel_right", "metrics/clearance_required",
+        "world",
+        "world/bounds",
+        "world/obstacles/block_1",
+        "world/obstacles/disc",
+        "world/obstacles/__",
+        "world/hazard",
+        "world/points",
+        "world/plan",
+        "plan/time",
+        "plan/summary",
+        "world/robot",
+        "world/robot/heading",
+        "world/trail/00000",
+        "events",
+        "world/events",
+        "metrics/speed",
+        "metrics/turn_radius",
+        "metrics/speed_limit",
+        "metrics/cross_track_error",
+        "metrics/clearance",
+        "metrics/wheel_left",
+        "metrics/wheel_right",
+        "metrics/clearance_required",
     ]
     missing = [e for e in expected if not rec.has(e)]
     assert missing == []
@@ -258,8 +282,12 @@ def test_static_scene_and_plan(run5000):
     np.testing.assert_allclose(poly[0], poly[-1])
     # hazard outlines lie at the clearance from the obstacles
     (_, strips) = rec.strips("world/hazard")
-    shapes = [ShapelyPolygon(ob.vertices) if isinstance(ob, PolygonObstacle) else ShapelyPoint(ob.center).buffer(
-        ob.radius, quad_segs=256) for ob in scene.obstacles]
+    shapes = [
+        ShapelyPolygon(ob.vertices)
+        if isinstance(ob, PolygonObstacle)
+        else ShapelyPoint(ob.center).buffer(ob.radius, quad_segs=256)
+        for ob in scene.obstacles
+    ]
     for strip in strips[-1]:
         dist = [min(s.distance(ShapelyPoint(p)) for s in shapes) for p in strip]
         np.testing.assert_allclose(dist, scene.clearance, atol=0.05)
@@ -329,8 +357,10 @@ def test_time_series_show_the_whole_run_on_fixed_ranges(run5000):
         ((lo, hi),) = view["ScalarAxis:range"]
         assert lo <= 0.0 < hi, name
         assert view["PlotLegend:visible"] == [True]
+
     def top(name: str) -> float:
         return rec.view_settings[name]["ScalarAxis:range"][0][1]
+
     assert top("Speed vs limit (u/s)") > scene.speed.straight  # the speed limit's top is on the plot
     assert top("Clearance (u)") > scene.clearance  # so is the required clearance
     assert top("Turn radius (log10 u)") > 3.0  # log10 of the 1000 u cap on straights
@@ -384,10 +414,12 @@ DARK_BG, LIGHT_BG = (13, 13, 13), (255, 255, 255)
 
 def contrast(rgb_a, rgb_b) -> float:
     """WCAG 2 contrast ratio of two sRGB colours (1 to 21)."""
+
     def luminance(rgb):
         c = np.asarray(rgb[:3], dtype=float) / 255.0
         lin = np.where(c <= 0.03928, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
         return float(lin @ [0.2126, 0.7152, 0.0722])
+
     hi, lo = sorted((luminance(rgb_a), luminance(rgb_b)), reverse=True)
     return (hi + 0.05) / (lo + 0.05)
 
@@ -501,13 +533,15 @@ def test_context_manager_aborts_on_exception_and_reraises(tmp_path, trace5000):
 def test_rerun_cli_verifies_the_file(run5000, tmp_path):
     path, _ = run5000
     env = dict(os.environ)
-    res = subprocess.run([str(RERUN_EXE), "rrd", "verify", str(path)], env=env, capture_output=True, text=True,
-                         timeout=60)
+    res = subprocess.run(
+        [str(RERUN_EXE), "rrd", "verify", str(path)], env=env, capture_output=True, text=True, timeout=60
+    )
     assert res.returncode == 0, res.stderr
     broken = tmp_path / "broken.rrd"
     broken.write_bytes(path.read_bytes()[: path.stat().st_size // 2])
-    res = subprocess.run([str(RERUN_EXE), "rrd", "verify", str(broken)], env=env, capture_output=True, text=True,
-                         timeout=60)
+    res = subprocess.run(
+        [str(RERUN_EXE), "rrd", "verify", str(broken)], env=env, capture_output=True, text=True, timeout=60
+    )
     assert res.returncode != 0
 
 
@@ -516,10 +550,17 @@ def test_23000_steps_stay_under_20_mb(tmp_path):
     n = 23_000
     t = np.arange(n) * DT
     trace = {
-        "t": t, "x": 50 + 30 * np.cos(0.05 * t), "y": 50 + 30 * np.sin(0.05 * t), "heading": 0.05 * t + math.pi / 2,
-        "speed": np.full(n, 1.5), "turn_radius": np.full(n, 30.0), "speed_limit": np.full(n, 5.0),
-        "cross_track_error": 0.01 * np.sin(t), "clearance": 15 + np.sin(0.01 * t),
-        "wheel_left": np.full(n, 1.4), "wheel_right": np.full(n, 1.6),
+        "t": t,
+        "x": 50 + 30 * np.cos(0.05 * t),
+        "y": 50 + 30 * np.sin(0.05 * t),
+        "heading": 0.05 * t + math.pi / 2,
+        "speed": np.full(n, 1.5),
+        "turn_radius": np.full(n, 30.0),
+        "speed_limit": np.full(n, 5.0),
+        "cross_track_error": 0.01 * np.sin(t),
+        "clearance": 15 + np.sin(0.01 * t),
+        "wheel_left": np.full(n, 1.4),
+        "wheel_right": np.full(n, 1.6),
     }
     path = write_run(tmp_path / "big.rrd", trace)
     size = path.stat().st_size
@@ -579,8 +620,13 @@ def test_default_recording_path():
     p = default_recording_path("logs", "cumcm2012", ["O", "A", "B"], "time", now=now)
     assert p == pathlib.Path("logs/cumcm2012-OAB-time-20260304T050607Z.rrd")
     tz = dt.timezone(dt.timedelta(hours=8))
-    p = default_recording_path(pathlib.Path("/x/logs"), "../../etc/passwd", ["a/b", "c d"], "len\\gth",
-                               now=dt.datetime(2026, 3, 4, 13, 6, 7, tzinfo=tz))
+    p = default_recording_path(
+        pathlib.Path("/x/logs"),
+        "../../etc/passwd",
+        ["a/b", "c d"],
+        "len\\gth",
+        now=dt.datetime(2026, 3, 4, 13, 6, 7, tzinfo=tz),
+    )
     assert p.parent == pathlib.Path("/x/logs")
     assert p.name == ".._.._etc_passwd-a_bc_d-len_gth-20260304T050607Z.rrd"
     assert "/" not in p.name and "\\" not in p.name

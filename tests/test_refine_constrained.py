@@ -110,10 +110,13 @@ def test_constrained_refinement_matches_a_coordinate_search(objective):
         assert planner.plan(points).length == pytest.approx(refined, abs=1e-9)
 
 
-@pytest.mark.parametrize(("clearance", "radius", "routes"), [
-    (10.0, 10.0, ("OB", "OA")),
-    (5.0, 30.0, ("CO", "BC")),
-])
+@pytest.mark.parametrize(
+    ("clearance", "radius", "routes"),
+    [
+        (10.0, 10.0, ("OB", "OA")),
+        (5.0, 30.0, ("CO", "BC")),
+    ],
+)
 def test_time_plan_is_never_slower_than_the_length_plan(clearance, radius, routes):
     """The time objective also refines the shortest route for time and keeps
     whichever is faster, and says which won. (On the seed floor at clearance

@@ -53,8 +53,13 @@ def budget(request):
     long = request.config.getoption("--fuzz-long")
 
     def make(examples: int):
-        return settings(max_examples=40 * examples if long else examples, deadline=None, derandomize=not long,
-                        database=None, suppress_health_check=list(HealthCheck))
+        return settings(
+            max_examples=40 * examples if long else examples,
+            deadline=None,
+            derandomize=not long,
+            database=None,
+            suppress_health_check=list(HealthCheck),
+        )
 
     return make
 
@@ -116,8 +121,13 @@ def assert_sandwiched(scene, a, b, res):
 def gap_scene(gap, clearance=10.0, turn=10.0):
     """Two blocks from the floor's edges leave a slot ``gap`` (u) high at y = 50."""
     lo, hi = 50.0 - gap / 2, 50.0 + gap / 2
-    return Scene("gap", (0.0, 0.0, 100.0, 100.0), clearance, turn,
-                 obstacles=(box("low", 40.0, 0.0, 60.0, lo), box("high", 40.0, hi, 60.0, 100.0)))
+    return Scene(
+        "gap",
+        (0.0, 0.0, 100.0, 100.0),
+        clearance,
+        turn,
+        obstacles=(box("low", 40.0, 0.0, 60.0, lo), box("high", 40.0, hi, 60.0, 100.0)),
+    )
 
 
 ROUTES = {
@@ -158,14 +168,18 @@ def test_the_slot_cases_agree_with_the_reference():
 # --------------------------------------------------------------------------- touching and overlapping obstacles
 
 
-@pytest.mark.parametrize("obstacles, overlap", [
-    ((box("a", 40, 0, 60, 50), box("b", 40, 50, 60, 100)), False),  # sharing an edge
-    ((box("a", 40, 0, 60, 50), box("b", 60, 50, 80, 100)), False),  # touching at one corner
-    ((box("a", 40, 0, 60, 55), box("b", 50, 45, 70, 100)), True),
-    ((CircleObstacle("a", (50, 25), 25), CircleObstacle("b", (50, 75), 25)), False),  # discs touching
-    ((CircleObstacle("a", (50, 25), 26), CircleObstacle("b", (50, 75), 26)), True),
-    ((box("a", 40, 0, 60, 40), CircleObstacle("b", (50, 70), 30)), False),  # a disc touching a box
-], ids=["edge", "corner", "overlap", "discs", "overlapping discs", "disc and box"])
+@pytest.mark.parametrize(
+    "obstacles, overlap",
+    [
+        ((box("a", 40, 0, 60, 50), box("b", 40, 50, 60, 100)), False),  # sharing an edge
+        ((box("a", 40, 0, 60, 50), box("b", 60, 50, 80, 100)), False),  # touching at one corner
+        ((box("a", 40, 0, 60, 55), box("b", 50, 45, 70, 100)), True),
+        ((CircleObstacle("a", (50, 25), 25), CircleObstacle("b", (50, 75), 25)), False),  # discs touching
+        ((CircleObstacle("a", (50, 25), 26), CircleObstacle("b", (50, 75), 26)), True),
+        ((box("a", 40, 0, 60, 40), CircleObstacle("b", (50, 70), 30)), False),  # a disc touching a box
+    ],
+    ids=["edge", "corner", "overlap", "discs", "overlapping discs", "disc and box"],
+)
 def test_touching_and_overlapping_walls_have_no_path(obstacles, overlap):
     scene = Scene("wall", (0.0, 0.0, 100.0, 100.0), 10.0, 10.0, obstacles=obstacles)
     a, b = (10.0, 90.0), (90.0, 10.0)
@@ -187,8 +201,13 @@ def test_touching_and_overlapping_walls_have_no_path(obstacles, overlap):
 
 
 def test_touching_obstacles_in_the_open_are_wrapped_as_one():
-    scene = Scene("pair", FLOOR, 10.0, 10.0,
-                  obstacles=(box("a", 60, 60, 100, 100), box("b", 100, 80, 140, 120), CircleObstacle("c", (80, 130), 10)))
+    scene = Scene(
+        "pair",
+        FLOOR,
+        10.0,
+        10.0,
+        obstacles=(box("a", 60, 60, 100, 100), box("b", 100, 80, 140, 120), CircleObstacle("c", (80, 130), 10)),
+    )
     for a, b in [((20.0, 100.0), (180.0, 100.0)), ((100.0, 20.0), (100.0, 180.0)), ((30.0, 30.0), (170.0, 170.0))]:
         res = _plan_or_none(scene, [a, b])
         assert res is not None
@@ -200,11 +219,15 @@ def test_touching_obstacles_in_the_open_are_wrapped_as_one():
 AT = Scene("at", FLOOR, 10.0, 10.0, obstacles=(box("box", 40, 20, 60, 80), CircleObstacle("disc", (130, 50), 20)))
 
 
-@pytest.mark.parametrize("a, b", [
-    ((30.0, 50.0), (70.0, 50.0)),  # both ends exactly d from the box's sides
-    ((66.0, 88.0), (130.0, 80.0)),  # d from a corner (6-8-10), d from the disc
-    ((30.0, 50.0), (130.0, 80.0)),
-], ids=["box sides", "corner and disc", "side and disc"])
+@pytest.mark.parametrize(
+    "a, b",
+    [
+        ((30.0, 50.0), (70.0, 50.0)),  # both ends exactly d from the box's sides
+        ((66.0, 88.0), (130.0, 80.0)),  # d from a corner (6-8-10), d from the disc
+        ((30.0, 50.0), (130.0, 80.0)),
+    ],
+    ids=["box sides", "corner and disc", "side and disc"],
+)
 def test_points_exactly_at_the_clearance(a, b):
     for p in (a, b):
         check_route_point(AT, "p", p)  # accepted
@@ -258,8 +281,13 @@ def test_a_clearance_within_the_tolerance_of_zero_never_crosses_an_obstacle(clea
 
 
 def test_the_checker_sees_an_arc_dipping_into_an_obstacle_at_clearance_zero():
-    scene = Scene("thin", (0.0, 0.0, 100.0, 100.0), 0.0, 5.0,
-                  obstacles=(box("box", 40, 40, 60, 60), CircleObstacle("disc", (20, 80), 5)))
+    scene = Scene(
+        "thin",
+        (0.0, 0.0, 100.0, 100.0),
+        0.0,
+        5.0,
+        obstacles=(box("box", 40, 40, 60, 60), CircleObstacle("disc", (20, 80), 5)),
+    )
     tangent = build_path((30.0, 70.0), 0.0, [("arc", 10.0, -math.pi / 2)])  # centre (30, 60): touches x = 40
     assert check_path(tangent, scene).ok
     dipping = build_path((30.0, 71.0), 0.0, [("arc", 11.0, -math.pi / 2 - 0.2)])  # ends at (40.8, 57.8)
@@ -358,15 +386,20 @@ def _moved(scene: Scene, f) -> Scene:
         else:
             obstacles.append(CircleObstacle(ob.name, f(ob.center), ob.radius))
     (ax, ay), (bx, by) = f(scene.bounds[:2]), f(scene.bounds[2:])
-    return scene.with_changes(bounds=(min(ax, bx), min(ay, by), max(ax, bx), max(ay, by)),
-                              points=tuple((n, f(p)) for n, p in scene.points), obstacles=tuple(obstacles))
+    return scene.with_changes(
+        bounds=(min(ax, bx), min(ay, by), max(ax, bx), max(ay, by)),
+        points=tuple((n, f(p)) for n, p in scene.points),
+        obstacles=tuple(obstacles),
+    )
 
 
 _SHIFT = MAX_COORDINATE - 800.0  # the seed floor's far corner lands on the coordinate limit
 TRANSFORMS = {
     "translate 1e6": (lambda p: (p[0] + 1e6, p[1] + 1e6), lambda p: (p[0] - 1e6, p[1] - 1e6)),
-    "translate to the limit": (lambda p: (p[0] + _SHIFT, p[1] - MAX_COORDINATE),
-                               lambda p: (p[0] - _SHIFT, p[1] + MAX_COORDINATE)),
+    "translate to the limit": (
+        lambda p: (p[0] + _SHIFT, p[1] - MAX_COORDINATE),
+        lambda p: (p[0] - _SHIFT, p[1] + MAX_COORDINATE),
+    ),
     "rotate 90": (lambda p: (-p[1], p[0]), lambda p: (p[1], -p[0])),
     "mirror": (lambda p: (-p[0], p[1]), lambda p: (-p[0], p[1])),
 }

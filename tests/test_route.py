@@ -172,8 +172,11 @@ def free_point_ok(scene: Scene, p) -> bool:
     if not (xmin <= p[0] <= xmax and ymin <= p[1] <= ymax):
         return False
     for o in scene.obstacles:
-        geom = shapely.Point(o.center).buffer(o.radius, quad_segs=64) if isinstance(o, CircleObstacle) \
+        geom = (
+            shapely.Point(o.center).buffer(o.radius, quad_segs=64)
+            if isinstance(o, CircleObstacle)
             else shapely.Polygon(o.vertices)
+        )
         if geom.distance(shapely.Point(p)) < scene.clearance + 1.0:
             return False
     return True

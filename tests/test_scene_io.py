@@ -8,8 +8,8 @@ import pytest
 
 from arcpath.planner import scene_io
 from arcpath.planner.errors import EXIT_INPUT, RouteError, SceneError
-from arcpath.planner.scene import CircleObstacle, PolygonObstacle, Scene, signed_area
 from arcpath.planner.robot import RobotParams
+from arcpath.planner.scene import CircleObstacle, PolygonObstacle, Scene, signed_area
 from arcpath.planner.scene_io import (
     check_robot_fits,
     check_route_point,
@@ -174,8 +174,10 @@ def test_a_floor_without_obstacles_loads():
 
 
 def test_robot_table_is_read_and_round_trips():
-    text = GOOD.replace("[points]", "[robot]\nradius = 0.5\ntrack_width = 3\nwheel_max_speed = 6.5\n"
-                        "wheel_max_accel = 12\nmass = 4\n[points]")
+    text = GOOD.replace(
+        "[points]",
+        "[robot]\nradius = 0.5\ntrack_width = 3\nwheel_max_speed = 6.5\nwheel_max_accel = 12\nmass = 4\n[points]",
+    )
     scene = parse_scene(text, "robot.toml")
     r = scene.robot
     assert (r.radius, r.track_width, r.wheel_max_speed, r.wheel_max_accel, r.mass) == (0.5, 3.0, 6.5, 12.0, 4.0)
@@ -223,18 +225,38 @@ BAD = [
     ("robot not a table", HEAD + "robot = 2\n" + POINTS + SQUARE, "robot", "got 2"),
     ("unknown robot key", GOOD.replace("[points]", "[robot]\nwheels = 4\n[points]"), "robot.wheels", "'wheels'"),
     ("robot radius zero", GOOD.replace("[points]", "[robot]\nradius = 0\n[points]"), "robot.radius", "got 0"),
-    ("robot radius string", GOOD.replace("[points]", "[robot]\nradius = \"big\"\n[points]"), "robot.radius", "'big'"),
+    ("robot radius string", GOOD.replace("[points]", '[robot]\nradius = "big"\n[points]'), "robot.radius", "'big'"),
     ("robot track nan", GOOD.replace("[points]", "[robot]\ntrack_width = nan\n[points]"), "robot.track_width", "nan"),
-    ("robot wheel speed negative", GOOD.replace("[points]", "[robot]\nwheel_max_speed = -7.5\n[points]"),
-     "robot.wheel_max_speed", "got -7.5"),
-    ("robot wheel accel inf", GOOD.replace("[points]", "[robot]\nwheel_max_accel = inf\n[points]"),
-     "robot.wheel_max_accel", "inf"),
-    ("robot wheel accel bool", GOOD.replace("[points]", "[robot]\nwheel_max_accel = true\n[points]"),
-     "robot.wheel_max_accel", "booleans"),
-    ("robot elasticity above 1", GOOD.replace("[points]", "[robot]\nelasticity = 1.5\n[points]"),
-     "robot.elasticity", "got 1.5"),
-    ("robot friction negative", GOOD.replace("[points]", "[robot]\nfriction = -1\n[points]"), "robot.friction",
-     "got -1"),
+    (
+        "robot wheel speed negative",
+        GOOD.replace("[points]", "[robot]\nwheel_max_speed = -7.5\n[points]"),
+        "robot.wheel_max_speed",
+        "got -7.5",
+    ),
+    (
+        "robot wheel accel inf",
+        GOOD.replace("[points]", "[robot]\nwheel_max_accel = inf\n[points]"),
+        "robot.wheel_max_accel",
+        "inf",
+    ),
+    (
+        "robot wheel accel bool",
+        GOOD.replace("[points]", "[robot]\nwheel_max_accel = true\n[points]"),
+        "robot.wheel_max_accel",
+        "booleans",
+    ),
+    (
+        "robot elasticity above 1",
+        GOOD.replace("[points]", "[robot]\nelasticity = 1.5\n[points]"),
+        "robot.elasticity",
+        "got 1.5",
+    ),
+    (
+        "robot friction negative",
+        GOOD.replace("[points]", "[robot]\nfriction = -1\n[points]"),
+        "robot.friction",
+        "got -1",
+    ),
     ("robot mass huge", GOOD.replace("[points]", "[robot]\nmass = 1e300\n[points]"), "robot.mass", "1e+300"),
     ("vertex string", poly('[[40, 40], "a", [60, 60]]'), "obstacles[1].polygon[2]", "got 'a'"),
     ("vertex three numbers", poly("[[40, 40], [60, 40, 1], [60, 60]]"), "obstacles[1].polygon[2]", "[60, 40, 1]"),
@@ -248,59 +270,116 @@ BAD = [
     ("two distinct vertices", poly("[[40, 40], [60, 40], [40, 40], [60, 40]]"), "obstacles[1].polygon", "got 2"),
     ("zero area", poly("[[10, 10], [20, 20], [30, 30]]"), "obstacles[1].polygon", "zero area"),
     ("crossing edges", poly("[[40, 40], [60, 60], [60, 40], [40, 60]]"), "obstacles[1].polygon", "(50, 50)"),
-    ("vertex on an edge", poly("[[40, 40], [60, 40], [60, 60], [50, 40], [40, 60]]"), "obstacles[1].polygon",
-     "(50, 40)"),
-    ("duplicate consecutive vertex", poly("[[40, 40], [60, 40], [60, 40], [60, 60]]"), "obstacles[1].polygon[3]",
-     "(60, 40)"),
-    ("repeated closing vertex", poly("[[40, 40], [60, 40], [60, 60], [40, 40]]"), "obstacles[1].polygon[4]",
-     "(40, 40)"),
+    (
+        "vertex on an edge",
+        poly("[[40, 40], [60, 40], [60, 60], [50, 40], [40, 60]]"),
+        "obstacles[1].polygon",
+        "(50, 40)",
+    ),
+    (
+        "duplicate consecutive vertex",
+        poly("[[40, 40], [60, 40], [60, 40], [60, 60]]"),
+        "obstacles[1].polygon[3]",
+        "(60, 40)",
+    ),
+    (
+        "repeated closing vertex",
+        poly("[[40, 40], [60, 40], [60, 60], [40, 40]]"),
+        "obstacles[1].polygon[4]",
+        "(40, 40)",
+    ),
     ("nan clearance", GOOD.replace("clearance = 1", "clearance = nan"), "clearance", "nan"),
     ("inf bounds", GOOD.replace("[0, 0, 100, 100]", "[0, 0, inf, 100]"), "bounds", "inf"),
     ("nan vertex", poly("[[40, 40], [60, nan], [60, 60]]"), "obstacles[1].polygon[2]", "nan"),
     ("inf radius", HEAD + POINTS + DISC.replace("radius = 5", "radius = inf"), "obstacles[1].circle.radius", "inf"),
     ("nan speed", GOOD.replace("[points]", "[speed]\nturn_a = -nan\n[points]"), "speed.turn_a", "nan"),
     ("radius zero", HEAD + POINTS + DISC.replace("radius = 5", "radius = 0"), "obstacles[1].circle.radius", "got 0"),
-    ("radius negative", HEAD + POINTS + DISC.replace("radius = 5", "radius = -5"), "obstacles[1].circle.radius",
-     "got -5"),
+    (
+        "radius negative",
+        HEAD + POINTS + DISC.replace("radius = 5", "radius = -5"),
+        "obstacles[1].circle.radius",
+        "got -5",
+    ),
     ("circle center", HEAD + POINTS + DISC.replace("[20, 80]", "[20]"), "obstacles[1].circle.center", "[20]"),
-    ("circle missing radius", HEAD + POINTS + DISC.replace(", radius = 5", ""), "obstacles[1].circle.radius",
-     "missing"),
-    ("circle unknown key", HEAD + POINTS + DISC.replace("radius = 5", "radius = 5, r = 1"), "obstacles[1].circle.r",
-     "'r'"),
+    (
+        "circle missing radius",
+        HEAD + POINTS + DISC.replace(", radius = 5", ""),
+        "obstacles[1].circle.radius",
+        "missing",
+    ),
+    (
+        "circle unknown key",
+        HEAD + POINTS + DISC.replace("radius = 5", "radius = 5, r = 1"),
+        "obstacles[1].circle.r",
+        "'r'",
+    ),
     ("clearance negative", GOOD.replace("clearance = 1", "clearance = -1"), "clearance", "got -1"),
-    ("min_turn_radius negative", GOOD.replace("min_turn_radius = 1", "min_turn_radius = -2.5"), "min_turn_radius",
-     "got -2.5"),
+    (
+        "min_turn_radius negative",
+        GOOD.replace("min_turn_radius = 1", "min_turn_radius = -2.5"),
+        "min_turn_radius",
+        "got -2.5",
+    ),
     ("xmin >= xmax", GOOD.replace("[0, 0, 100, 100]", "[100, 0, 100, 200]"), "bounds", "xmin 100"),
     ("ymin >= ymax", GOOD.replace("[0, 0, 100, 100]", "[0, 300, 100, 100]"), "bounds", "ymin 300"),
     ("polygon outside bounds", poly("[[90, 40], [110, 40], [110, 60], [90, 60]]"), "obstacles[1].polygon", "110"),
     ("circle outside bounds", HEAD + POINTS + DISC.replace("[20, 80]", "[3, 80]"), "obstacles[1].circle", "-2"),
     ("unknown top-level key", "bonds = 3\n" + GOOD, "bonds", "'bonds'"),
-    ("unknown obstacle key", poly("[[40, 40], [60, 40], [60, 60]]", 'colour = "red"\n'), "obstacles[1].colour",
-     "'colour'"),
+    (
+        "unknown obstacle key",
+        poly("[[40, 40], [60, 40], [60, 60]]", 'colour = "red"\n'),
+        "obstacles[1].colour",
+        "'colour'",
+    ),
     ("unknown speed key", GOOD.replace("[points]", "[speed]\nturbo = 9\n[points]"), "speed.turbo", "'turbo'"),
-    ("both polygon and circle", poly("[[40, 40], [60, 40], [60, 60]]", "circle = { center = [5, 5], radius = 1 }\n"),
-     "obstacles[1]", "both"),
+    (
+        "both polygon and circle",
+        poly("[[40, 40], [60, 40], [60, 60]]", "circle = { center = [5, 5], radius = 1 }\n"),
+        "obstacles[1]",
+        "both",
+    ),
     ("neither polygon nor circle", HEAD + POINTS + '[[obstacles]]\nname = "ghost"\n', "obstacles[1]", "'ghost'"),
     ("obstacle not a table", HEAD + "obstacles = [3]\n" + POINTS, "obstacles[1]", "got 3"),
     ("obstacles not an array", HEAD + "obstacles = 3\n" + POINTS, "obstacles", "got 3"),
     ("points not a table", HEAD + "points = [1, 2]\n" + SQUARE, "points", "[1, 2]"),
     ("speed not a table", HEAD + "speed = 5\n" + POINTS + SQUARE, "speed", "got 5"),
     ("speed straight zero", GOOD.replace("[points]", "[speed]\nstraight = 0\n[points]"), "speed.straight", "got 0"),
-    ("obstacle name not a string", poly("[[40, 40], [60, 40], [60, 60]]", "name = 7\n"), "obstacles[1].name",
-     "got 7"),
+    ("obstacle name not a string", poly("[[40, 40], [60, 40], [60, 60]]", "name = 7\n"), "obstacles[1].name", "got 7"),
     ("scene name empty", 'name = ""\n' + GOOD, "name", "''"),
-    ("duplicate obstacle names", GOOD.replace(SQUARE, SQUARE.replace("[[obstacles]]", '[[obstacles]]\nname = "w"'))
-     .replace(DISC, DISC.replace("[[obstacles]]", '[[obstacles]]\nname = "w"')), "obstacles[2].name", "'w'"),
-    ("name clashes with default", GOOD.replace(DISC, DISC.replace("[[obstacles]]", '[[obstacles]]\nname = "obstacle 1"')),
-     "obstacles[2].name", "'obstacle 1'"),
+    (
+        "duplicate obstacle names",
+        GOOD.replace(SQUARE, SQUARE.replace("[[obstacles]]", '[[obstacles]]\nname = "w"')).replace(
+            DISC, DISC.replace("[[obstacles]]", '[[obstacles]]\nname = "w"')
+        ),
+        "obstacles[2].name",
+        "'w'",
+    ),
+    (
+        "name clashes with default",
+        GOOD.replace(DISC, DISC.replace("[[obstacles]]", '[[obstacles]]\nname = "obstacle 1"')),
+        "obstacles[2].name",
+        "'obstacle 1'",
+    ),
     ("duplicate point names", GOOD.replace("Q = [95, 95]", "P = [95, 95]"), "line 6", "P = [95, 95]"),
     ("point name with comma", GOOD.replace("Q = [95, 95]", '"1,2" = [95, 95]'), 'points."1,2"', "'1,2'"),
-    ("point inside obstacle", GOOD.replace("P = [5, 5]", "P = [50, 45]"), "points.P",
-     "route point 'P' (50, 45) is inside obstacle 'obstacle 1'"),
-    ("point too close", GOOD.replace("P = [5, 5]", "P = [39.5, 50]"), "points.P",
-     "(39.5, 50) is 0.5 from obstacle 'obstacle 1', closer than the clearance 1"),
-    ("point too close to circle", GOOD.replace("P = [5, 5]", "P = [20, 85.25]"), "points.P",
-     "is 0.25 from obstacle 'obstacle 2'"),
+    (
+        "point inside obstacle",
+        GOOD.replace("P = [5, 5]", "P = [50, 45]"),
+        "points.P",
+        "route point 'P' (50, 45) is inside obstacle 'obstacle 1'",
+    ),
+    (
+        "point too close",
+        GOOD.replace("P = [5, 5]", "P = [39.5, 50]"),
+        "points.P",
+        "(39.5, 50) is 0.5 from obstacle 'obstacle 1', closer than the clearance 1",
+    ),
+    (
+        "point too close to circle",
+        GOOD.replace("P = [5, 5]", "P = [20, 85.25]"),
+        "points.P",
+        "is 0.25 from obstacle 'obstacle 2'",
+    ),
     ("point outside bounds", GOOD.replace("P = [5, 5]", "P = [-1, 5]"), "points.P", "(-1, 5) is outside the bounds"),
     ("polygon too many vertices", poly(BIG_POLY), "obstacles[1].polygon", "10001"),
 ]
@@ -322,11 +401,13 @@ def test_bad_input_message(text, field, value):
 def test_bad_input_fields_exact():
     cases = {
         poly('[[40, 40], "a", [60, 60]]'): "scenes/bad.toml: obstacles[1].polygon[2]: expected [x, y] numbers, got 'a'",
-        HEAD + POINTS + DISC.replace("radius = 5", "radius = -5"):
-            "scenes/bad.toml: obstacles[1].circle.radius: must be > 0, got -5",
-        GOOD.replace("P = [5, 5]", "P = [39.5, 50]"):
-            "scenes/bad.toml: points.P: route point 'P' (39.5, 50) is 0.5 from obstacle 'obstacle 1', "
-            "closer than the clearance 1",
+        HEAD
+        + POINTS
+        + DISC.replace("radius = 5", "radius = -5"): "scenes/bad.toml: obstacles[1].circle.radius: must be > 0, got -5",
+        GOOD.replace(
+            "P = [5, 5]", "P = [39.5, 50]"
+        ): "scenes/bad.toml: points.P: route point 'P' (39.5, 50) is 0.5 from obstacle 'obstacle 1', "
+        "closer than the clearance 1",
     }
     for text, expected in cases.items():
         with pytest.raises(SceneError) as info:
@@ -354,7 +435,7 @@ def test_directory_and_non_utf8(tmp_path):
     with pytest.raises(SceneError, match="is a directory"):
         load_scene(tmp_path)
     path = tmp_path / "latin1.toml"
-    path.write_bytes(GOOD.encode() + b'# caf\xe9\n')
+    path.write_bytes(GOOD.encode() + b"# caf\xe9\n")
     with pytest.raises(SceneError) as info:
         load_scene(path)
     assert str(info.value).startswith(f"{path}: not UTF-8 text (bad byte at offset {len(GOOD) + 5})")

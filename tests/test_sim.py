@@ -12,8 +12,8 @@ import shapely
 
 from arcpath.controllers import PursuitParams, project_progress
 from arcpath.planner.geometry import Line, Path
-from arcpath.planner.scene import CircleObstacle, PolygonObstacle, Scene
 from arcpath.planner.profile import drive_time
+from arcpath.planner.scene import CircleObstacle, PolygonObstacle, Scene
 from arcpath.planner.speed import SpeedLaw, path_time
 from arcpath.planner.tolerances import SPEED_TOL
 from arcpath.sim import STEP_KEYS, RobotParams, SimParams, simulate
@@ -35,7 +35,9 @@ EMPTY = Scene("empty", FLOOR, 10.0, 10.0)
 
 def _s_curve():
     return build_path(
-        (0.0, 0.0), 0.0, [("line", 50.0)] + [("arc", 12.0, (-1) ** i * math.pi / 2) for i in range(10)] + [("line", 50.0)]
+        (0.0, 0.0),
+        0.0,
+        [("line", 50.0)] + [("arc", 12.0, (-1) ** i * math.pi / 2) for i in range(10)] + [("line", 50.0)],
     )
 
 
@@ -58,8 +60,15 @@ def _square_wrap():
     return build_path(
         (20.0, 90.0),
         0.0,
-        [("line", 100.0), ("arc", 10.0, math.pi / 2), ("line", 20.0), ("arc", 10.0, math.pi / 2), ("line", 20.0),
-         ("arc", 10.0, math.pi / 2), ("line", 60.0)],
+        [
+            ("line", 100.0),
+            ("arc", 10.0, math.pi / 2),
+            ("line", 20.0),
+            ("arc", 10.0, math.pi / 2),
+            ("line", 20.0),
+            ("arc", 10.0, math.pi / 2),
+            ("line", 60.0),
+        ],
     )
 
 
@@ -343,7 +352,11 @@ def test_rollover_fires_at_the_first_arc(sim, pursuit):
 
 
 def test_rollover_without_stopping_counts_every_arc():
-    path = build_path((0.0, 0.0), 0.0, [("line", 60.0), ("arc", 10.0, math.pi / 2), ("line", 40.0), ("arc", 10.0, -math.pi / 2), ("line", 60.0)])
+    path = build_path(
+        (0.0, 0.0),
+        0.0,
+        [("line", 60.0), ("arc", 10.0, math.pi / 2), ("line", 40.0), ("arc", 10.0, -math.pi / 2), ("line", 60.0)],
+    )
     r = simulate(EMPTY, path, sim=SimParams(stop_on_rollover=False), pursuit=PursuitParams(limit_turn_speed=False))
     assert r.reached_goal
     assert r.rollovers == 2
@@ -478,7 +491,7 @@ def test_progress_callback_reports_fractions():
 
 # -- the seed scene -------------------------------------------------------------------------------
 
-import arcpath.planner.plan as _plan  # noqa: E402  (a failed import must fail the suite, not skip it)
+import arcpath.planner.plan as _plan
 
 
 @pytest.mark.parametrize("goal", ["A", "B", "C"])

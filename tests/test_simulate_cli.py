@@ -17,9 +17,9 @@ import pytest
 from arcpath.controllers.params import PursuitParams
 from arcpath.planner.errors import EXIT_INPUT, EXIT_OK, EXIT_RUN_NOT_CLEAN
 from arcpath.planner.tolerances import SPEED_TOL
+from arcpath.session import RecordingPathError, check_recording_path, json_safe, run_task
 from arcpath.sim.params import SimParams
 from arcpath.sim.recording import read_recording
-from arcpath.session import RecordingPathError, check_recording_path, json_safe, run_task
 
 from .common import run_arcpath, seed_scene, strict_json
 
@@ -27,8 +27,16 @@ RERUN_EXE = pathlib.Path(sys.executable).parent / "rerun"
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 TOP_KEYS = {"scene", "route", "objective", "planned", "sim", "events", "rrd"}
 SIM_KEYS = {
-    "reached_goal", "time", "distance", "collisions", "rollovers", "clearance_violations", "min_clearance",
-    "max_tracking_error", "steps", "wall_time",
+    "reached_goal",
+    "time",
+    "distance",
+    "collisions",
+    "rollovers",
+    "clearance_violations",
+    "min_clearance",
+    "max_tracking_error",
+    "steps",
+    "wall_time",
 }
 #: A short task (36 u, ~7 s simulated): for the tests that need any run at all.
 SHORT = ["--route", "O", "30,20"]
@@ -89,9 +97,22 @@ def test_seed_task_matches_the_plan(seed_run):
 def test_seed_recording_holds_the_run(seed_run, seed_recording):
     data = strict_json(seed_run[1])
     rec = seed_recording
-    for entity in ("world/robot", "world/robot/heading", "world/plan", "world/obstacles/square_5", "world/points",
-                   "world/hazard", "world/bounds", "world/trail/00000", "metrics/speed", "metrics/speed_limit",
-                   "metrics/clearance", "metrics/cross_track_error", "plan/time", "events"):
+    for entity in (
+        "world/robot",
+        "world/robot/heading",
+        "world/plan",
+        "world/obstacles/square_5",
+        "world/points",
+        "world/hazard",
+        "world/bounds",
+        "world/trail/00000",
+        "metrics/speed",
+        "metrics/speed_limit",
+        "metrics/clearance",
+        "metrics/cross_track_error",
+        "plan/time",
+        "events",
+    ):
         assert rec.has(entity), entity
     steps = data["sim"]["steps"]
     t, xy = rec.positions("world/robot")
@@ -118,8 +139,14 @@ def test_speed_check_fails_on_a_recording_that_overspeeds(fast_run):
 
 @pytest.mark.skipif(not RERUN_EXE.is_file(), reason="no rerun CLI in this environment")
 def test_rerun_cli_verifies_a_simulate_recording(seed_run):
-    res = subprocess.run([str(RERUN_EXE), "rrd", "verify", str(seed_run[3])], check=False, env=dict(os.environ),
-                         capture_output=True, text=True, timeout=60)
+    res = subprocess.run(
+        [str(RERUN_EXE), "rrd", "verify", str(seed_run[3])],
+        check=False,
+        env=dict(os.environ),
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert res.returncode == 0, res.stderr
 
 
@@ -154,8 +181,14 @@ def test_rollover_is_in_the_recording(fast_run):
 def test_library_run_without_turn_limits_rolls_over(tmp_path):
     scene = seed_scene()
     out = tmp_path / "noturn.rrd"
-    task = run_task(scene, ["O", "A"], [scene.point("O"), scene.point("A")], "length", rrd_path=out,
-                    pursuit=PursuitParams(limit_turn_speed=False))
+    task = run_task(
+        scene,
+        ["O", "A"],
+        [scene.point("O"), scene.point("A")],
+        "length",
+        rrd_path=out,
+        pursuit=PursuitParams(limit_turn_speed=False),
+    )
     assert not task.clean and task.sim.rollovers == 1 and task.sim.end_reason == "rollover"
     assert task.recording == out and out.is_file()
     assert "rollover" in task.failure_reason()
@@ -165,8 +198,9 @@ def test_library_run_without_turn_limits_rolls_over(tmp_path):
 
 
 def test_keep_driving_after_a_rollover(tmp_path):
-    rc, out, err = run_arcpath(["simulate", "--route", "O", "A", "--json", "--no-rrd", "--no-turn-limit",
-                         "--no-stop-on-rollover"])
+    rc, out, err = run_arcpath(
+        ["simulate", "--route", "O", "A", "--json", "--no-rrd", "--no-turn-limit", "--no-stop-on-rollover"]
+    )
     assert rc == EXIT_RUN_NOT_CLEAN
     data = strict_json(out)
     assert data["sim"]["reached_goal"] is True and data["sim"]["rollovers"] == 1
@@ -255,11 +289,25 @@ def test_check_recording_path(tmp_path):
 
 
 def test_json_safe_makes_strict_json():
-    value = {"a": math.inf, "b": [1.0, -math.inf, math.nan], "c": (np.float64(2.5), np.int64(3)),
-             "d": np.array([math.inf, 1.0]), "e": pathlib.Path("x.rrd"), "f": None, "g": True}
+    value = {
+        "a": math.inf,
+        "b": [1.0, -math.inf, math.nan],
+        "c": (np.float64(2.5), np.int64(3)),
+        "d": np.array([math.inf, 1.0]),
+        "e": pathlib.Path("x.rrd"),
+        "f": None,
+        "g": True,
+    }
     safe = json_safe(value)
-    assert safe == {"a": None, "b": [1.0, None, None], "c": [2.5, 3], "d": [None, 1.0], "e": "x.rrd",
-                    "f": None, "g": True}
+    assert safe == {
+        "a": None,
+        "b": [1.0, None, None],
+        "c": [2.5, 3],
+        "d": [None, 1.0],
+        "e": "x.rrd",
+        "f": None,
+        "g": True,
+    }
     json.dumps(safe, allow_nan=False)
     with pytest.raises(ValueError):
         json.dumps(value["b"], allow_nan=False)  # what json_safe protects against
@@ -284,8 +332,14 @@ def test_interrupt_aborts_the_recording_under_a_partial_name(tmp_path):
     scene = seed_scene()
     final = tmp_path / "run.rrd"
     with pytest.raises(KeyboardInterrupt) as err:
-        run_task(scene, ["O", "A"], [scene.point("O"), scene.point("A")], rrd_path=final,
-                 progress=_InterruptOnSecondCall(), sim_params=SimParams(progress_interval=0.0))
+        run_task(
+            scene,
+            ["O", "A"],
+            [scene.point("O"), scene.point("A")],
+            rrd_path=final,
+            progress=_InterruptOnSecondCall(),
+            sim_params=SimParams(progress_interval=0.0),
+        )
     partial = tmp_path / "run.partial.rrd"
     assert err.value.partial_recording == partial
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run.partial.rrd"]

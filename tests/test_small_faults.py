@@ -50,8 +50,17 @@ def test_rrd_and_plot_treat_a_missing_folder_alike(tmp_path):
     blocker = tmp_path / "a-file"
     blocker.write_text("x")
     for flag, name in (("--rrd", "x.rrd"), ("--plot", "x.png")):
-        rc, out, err = run_arcpath(["simulate", "--route", "O", "O", "--no-rrd" if flag == "--plot" else "--json",
-                                    flag, str(blocker / "sub" / name)])
+        rc, out, err = run_arcpath(
+            [
+                "simulate",
+                "--route",
+                "O",
+                "O",
+                "--no-rrd" if flag == "--plot" else "--json",
+                flag,
+                str(blocker / "sub" / name),
+            ]
+        )
         assert rc == EXIT_INPUT and out == "", (flag, err)
         assert err.count("\n") == 1 and f"{blocker} is not a directory" in err, (flag, err)
     rc, _, err = run_arcpath(["plan", "--route", "O", "A", "--plot", str(tmp_path / "p" / "q" / "plan.png")])

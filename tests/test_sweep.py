@@ -12,6 +12,7 @@ import pytest
 from arcpath.planner.errors import EXIT_BUG, EXIT_INPUT, EXIT_OK, EXIT_RUN_NOT_CLEAN
 from arcpath.planner.generate import RandomSceneParams, random_scene
 from arcpath.planner.scene_io import scene_to_toml
+from arcpath.sim.types import END_GOAL, END_TIME_LIMIT
 from arcpath.sweep import (
     ROW_FIELDS,
     Case,
@@ -23,7 +24,6 @@ from arcpath.sweep import (
     run_sweep,
     summarize,
 )
-from arcpath.sim.types import END_GOAL, END_TIME_LIMIT
 
 from .common import run_arcpath
 
@@ -59,8 +59,15 @@ CASES_JSON = {
         {"scene": "floor.toml", "route": ["O", "Z"], "objective": "time", "pursuit": {"lookahead_gain": 0.5}},
         {"id": "bad point", "random_scene": {"obstacles": 2, "seed": 7, "size": 60.0}, "route": ["O", "Q"]},
     ],
-    "random": {"floors": 2, "obstacles": 2, "size": 60.0, "seed": 1, "routes": [["O", "A"], ["A", "B"]],
-               "objectives": ["length"], "robot": {"wheel_max_accel": 25.0}},
+    "random": {
+        "floors": 2,
+        "obstacles": 2,
+        "size": 60.0,
+        "seed": 1,
+        "routes": [["O", "A"], ["A", "B"]],
+        "objectives": ["length"],
+        "robot": {"wheel_max_accel": 25.0},
+    },
 }
 
 
@@ -101,7 +108,11 @@ def test_load_cases_expands_singles_then_generators(cases, case_dir):
     assert cases[1].scene == RandomSceneParams(seed=7, **TINY)
     generated = cases[2:]
     assert [(c.scene.seed, c.route) for c in generated] == [
-        (1, ("O", "A")), (1, ("A", "B")), (2, ("O", "A")), (2, ("A", "B"))]
+        (1, ("O", "A")),
+        (1, ("A", "B")),
+        (2, ("O", "A")),
+        (2, ("A", "B")),
+    ]
     assert all(c.robot_params.wheel_max_accel == 25.0 and c.objective == "length" for c in generated)
     assert generated[0].params == {"robot.wheel_max_accel": 25.0}
 
@@ -148,44 +159,90 @@ def test_case_checks_route_and_objective():
 @pytest.mark.parametrize(
     ("name", "text", "where"),
     [
-        ("a.toml", "[[case]]\nroute = [\"O\"", "a.toml: invalid TOML"),
-        ("a.json", "{\"case\": [", "a.json: invalid JSON"),
-        ("a.json", "{\"random\": {\"floors\": NaN}}", "a.json: invalid JSON: NaN is not a number"),
+        ("a.toml", '[[case]]\nroute = ["O"', "a.toml: invalid TOML"),
+        ("a.json", '{"case": [', "a.json: invalid JSON"),
+        ("a.json", '{"random": {"floors": NaN}}', "a.json: invalid JSON: NaN is not a number"),
         ("a.yaml", "case: []", "a.yaml: expected a case file ending in .toml or .json"),
         ("a.toml", "", "a.toml: no cases"),
         ("a.toml", "cases = []", "a.toml: cases: unknown key (known: case, random)"),
-        ("a.toml", "[[case]]\nroute = [\"O\", \"A\"]", "a.toml: case[1]: give exactly one of scene"),
-        ("a.toml", "[[case]]\nscene = \"missing.toml\"\nroute = [\"O\", \"A\"]",
-         "case[1].scene: {dir}/missing.toml: file not found"),
-        ("a.toml", "[[case]]\nscene = \"floor.toml\"\nroute = \"O A\"",
-         "a.toml: case[1].route: expected a list of point names"),
-        ("a.toml", "[[case]]\nscene = \"floor.toml\"\nroute = [\"O\", \"A\"]\nspeed = 3",
-         "a.toml: case[1].speed: unknown key"),
-        ("a.toml", "[[case]]\nscene = \"floor.toml\"\nroute = [\"O\", \"A\"]\n[case.pursuit]\nlookahead_gain = \"x\"",
-         "a.toml: case[1].pursuit.lookahead_gain: expected a number"),
-        ("a.toml", "[[case]]\nscene = \"floor.toml\"\nroute = [\"O\", \"A\"]\nobjective = \"fast\"",
-         "a.toml: case[1].objective: expected one of length, time"),
-        ("a.toml", ("[[case]]\nid = \"x\"\nscene = \"floor.toml\"\nroute = [\"O\", \"A\"]\n"
-                    "[[case]]\nid = \"x\"\nscene = \"floor.toml\"\nroute = [\"O\", \"B\"]"),
-         "a.toml: case[2].id: duplicate id \"x\" (also case 1)"),
-        ("a.toml", "[[case]]\nrandom_scene = { obstacles = -1 }\nroute = [\"O\", \"A\"]",
-         "a.toml: case[1].random_scene: obstacles must be in 0..100000"),
-        ("a.toml", "[random]\nfloors = 0\nobstacles = 2\nroutes = [[\"O\", \"A\"]]",
-         "a.toml: random.floors: expected an integer >= 1, got 0"),
-        ("a.toml", "[random]\nfloors = 2\nroutes = [[\"O\", \"A\"]]", "a.toml: random.obstacles: missing"),
-        ("a.toml", "[random]\nfloors = 2\nobstacles = 2.5\nroutes = [[\"O\", \"A\"]]",
-         "a.toml: random.obstacles: expected an integer, got 2.5"),
-        ("a.toml", "[random]\nfloors = 2\nobstacles = 2\nroutes = [[\"O\", \"A\"], [\"O\"]]",
-         "a.toml: random.routes[2]: needs at least two points"),
-        ("a.toml", "[random]\nfloors = 2\nobstacles = 2\nroutes = [[\"O\", \"A\"]]\nobjectives = [\"length\", 1]",
-         "a.toml: random.objectives[2]: expected one of length, time"),
-        ("a.toml", "[random]\nfloors = 2\nobstacles = 2\nroutes = [[\"O\", \"A\"]]\n[random.sim]\nspeed_scale = 0",
-         "a.toml: random.sim: SimParams.speed_scale must be finite"),
-        ("a.toml", ("[[random]]\nfloors = 2\nobstacles = 2\nroutes = [[\"O\", \"A\"]]\n"
-                    "[[random]]\nfloors = 1\nobstacles = 2\nroutes = []"),
-         "a.toml: random[2].routes: expected a non-empty list"),
-        ("a.toml", "[random]\nfloors = 1000000\nobstacles = 2\nroutes = [[\"O\", \"A\"], [\"A\", \"B\"]]",
-         "a.toml: random.floors: too many cases: 2000000"),
+        ("a.toml", '[[case]]\nroute = ["O", "A"]', "a.toml: case[1]: give exactly one of scene"),
+        (
+            "a.toml",
+            '[[case]]\nscene = "missing.toml"\nroute = ["O", "A"]',
+            "case[1].scene: {dir}/missing.toml: file not found",
+        ),
+        (
+            "a.toml",
+            '[[case]]\nscene = "floor.toml"\nroute = "O A"',
+            "a.toml: case[1].route: expected a list of point names",
+        ),
+        (
+            "a.toml",
+            '[[case]]\nscene = "floor.toml"\nroute = ["O", "A"]\nspeed = 3',
+            "a.toml: case[1].speed: unknown key",
+        ),
+        (
+            "a.toml",
+            '[[case]]\nscene = "floor.toml"\nroute = ["O", "A"]\n[case.pursuit]\nlookahead_gain = "x"',
+            "a.toml: case[1].pursuit.lookahead_gain: expected a number",
+        ),
+        (
+            "a.toml",
+            '[[case]]\nscene = "floor.toml"\nroute = ["O", "A"]\nobjective = "fast"',
+            "a.toml: case[1].objective: expected one of length, time",
+        ),
+        (
+            "a.toml",
+            (
+                '[[case]]\nid = "x"\nscene = "floor.toml"\nroute = ["O", "A"]\n'
+                '[[case]]\nid = "x"\nscene = "floor.toml"\nroute = ["O", "B"]'
+            ),
+            'a.toml: case[2].id: duplicate id "x" (also case 1)',
+        ),
+        (
+            "a.toml",
+            '[[case]]\nrandom_scene = { obstacles = -1 }\nroute = ["O", "A"]',
+            "a.toml: case[1].random_scene: obstacles must be in 0..100000",
+        ),
+        (
+            "a.toml",
+            '[random]\nfloors = 0\nobstacles = 2\nroutes = [["O", "A"]]',
+            "a.toml: random.floors: expected an integer >= 1, got 0",
+        ),
+        ("a.toml", '[random]\nfloors = 2\nroutes = [["O", "A"]]', "a.toml: random.obstacles: missing"),
+        (
+            "a.toml",
+            '[random]\nfloors = 2\nobstacles = 2.5\nroutes = [["O", "A"]]',
+            "a.toml: random.obstacles: expected an integer, got 2.5",
+        ),
+        (
+            "a.toml",
+            '[random]\nfloors = 2\nobstacles = 2\nroutes = [["O", "A"], ["O"]]',
+            "a.toml: random.routes[2]: needs at least two points",
+        ),
+        (
+            "a.toml",
+            '[random]\nfloors = 2\nobstacles = 2\nroutes = [["O", "A"]]\nobjectives = ["length", 1]',
+            "a.toml: random.objectives[2]: expected one of length, time",
+        ),
+        (
+            "a.toml",
+            '[random]\nfloors = 2\nobstacles = 2\nroutes = [["O", "A"]]\n[random.sim]\nspeed_scale = 0',
+            "a.toml: random.sim: SimParams.speed_scale must be finite",
+        ),
+        (
+            "a.toml",
+            (
+                '[[random]]\nfloors = 2\nobstacles = 2\nroutes = [["O", "A"]]\n'
+                "[[random]]\nfloors = 1\nobstacles = 2\nroutes = []"
+            ),
+            "a.toml: random[2].routes: expected a non-empty list",
+        ),
+        (
+            "a.toml",
+            '[random]\nfloors = 1000000\nobstacles = 2\nroutes = [["O", "A"], ["A", "B"]]',
+            "a.toml: random.floors: too many cases: 2000000",
+        ),
     ],
 )
 def test_bad_case_files_give_one_line_naming_the_field(case_dir, tmp_path, name, text, where):
@@ -289,8 +346,9 @@ def test_run_case_is_a_pure_function_of_the_case(cases, serial_rows):
 
 
 def test_case_with_a_path_only_reads_the_file(case_dir, serial_rows):
-    case = Case(scene=case_dir / "floor.toml", route=("O", "Z"), objective="time", pursuit={"lookahead_gain": 0.5},
-                id="1")
+    case = Case(
+        scene=case_dir / "floor.toml", route=("O", "Z"), objective="time", pursuit={"lookahead_gain": 0.5}, id="1"
+    )
     assert case.scene_text is None
     assert _timeless([run_case(case)]) == _timeless(serial_rows[:1])
 
@@ -322,21 +380,21 @@ def test_summary_and_table(serial_rows):
 
 def test_cli_writes_table_and_json_and_exits_4_on_a_failed_case(case_dir, tmp_path, serial_rows):
     out, js = tmp_path / "results.md", tmp_path / "results.json"
-    rc, stdout, stderr = run_arcpath(["sweep", str(case_dir / "cases.toml"), "--workers", "1", "--out", str(out),
-                               "--json", str(js), "--no-progress"])
+    rc, stdout, stderr = run_arcpath(
+        ["sweep", str(case_dir / "cases.toml"), "--workers", "1", "--out", str(out), "--json", str(js), "--no-progress"]
+    )
     assert rc == EXIT_RUN_NOT_CLEAN
     assert "6 cases: 5 clean, 0 not clean, 1 error" in stdout and "wall time" in stdout
     assert "| case |" not in stdout  # the table went to the file
     assert out.read_text() == results_table(json.loads(js.read_text()))
     assert _timeless(json.loads(js.read_text())) == _timeless(serial_rows)
-    assert stderr.strip().splitlines() == [
-        next(line for line in stderr.splitlines() if "case bad point" in line)]
+    assert stderr.strip().splitlines() == [next(line for line in stderr.splitlines() if "case bad point" in line)]
     assert "error: RouteError: unknown point 'Q'" in stderr
 
 
 def test_cli_exit_0_when_every_case_is_clean(case_dir, tmp_path):
     path = tmp_path / "clean.toml"
-    path.write_text("[random]\nfloors = 1\nobstacles = 2\nsize = 60.0\nseed = 2\nroutes = [[\"O\", \"A\"]]\n")
+    path.write_text('[random]\nfloors = 1\nobstacles = 2\nsize = 60.0\nseed = 2\nroutes = [["O", "A"]]\n')
     rc, stdout, stderr = run_arcpath(["sweep", str(path), "--workers", "1"])
     assert rc == EXIT_OK and stderr == ""
     assert stdout.startswith("| case |") and "1 case: 1 clean, 0 not clean, 0 errors" in stdout
@@ -344,8 +402,10 @@ def test_cli_exit_0_when_every_case_is_clean(case_dir, tmp_path):
 
 def test_cli_exit_4_when_a_case_is_not_clean(tmp_path):
     path = tmp_path / "late.toml"
-    path.write_text("[random]\nfloors = 1\nobstacles = 2\nsize = 60.0\nseed = 2\nroutes = [[\"O\", \"A\"]]\n"
-                    "[random.sim]\ntime_limit = 0.5\n")
+    path.write_text(
+        '[random]\nfloors = 1\nobstacles = 2\nsize = 60.0\nseed = 2\nroutes = [["O", "A"]]\n'
+        "[random.sim]\ntime_limit = 0.5\n"
+    )
     rc, stdout, stderr = run_arcpath(["sweep", str(path), "--workers", "1"])
     assert rc == EXIT_RUN_NOT_CLEAN
     assert "0 clean, 1 not clean" in stdout and "not clean: time limit" in stderr
@@ -359,7 +419,7 @@ def test_cli_exit_1_when_a_case_crashes(tmp_path, monkeypatch):
 
     monkeypatch.setattr(arcpath.sweep.rows, "run_task", broken)
     path = tmp_path / "c.toml"
-    path.write_text("[random]\nfloors = 1\nobstacles = 2\nsize = 60.0\nroutes = [[\"O\", \"A\"]]\n")
+    path.write_text('[random]\nfloors = 1\nobstacles = 2\nsize = 60.0\nroutes = [["O", "A"]]\n')
     rc, stdout, stderr = run_arcpath(["sweep", str(path), "--workers", "1"])
     assert rc == EXIT_BUG and "1 crashed" in stdout
     assert "crash: ZeroDivisionError" in stderr and "Traceback (most recent call last)" in stderr
@@ -380,10 +440,10 @@ def test_cli_bad_options_exit_2(case_dir, argv, message):
 
 def test_cli_bad_case_file_exits_2_with_one_line(tmp_path):
     path = tmp_path / "bad.toml"
-    path.write_text("[random]\nfloors = \"many\"\n")
+    path.write_text('[random]\nfloors = "many"\n')
     rc, stdout, stderr = run_arcpath(["sweep", str(path)])
     assert rc == EXIT_INPUT and stdout == ""
-    assert stderr == f"arcpath sweep: {path}: random.floors: expected an integer >= 1, got \"many\"\n"
+    assert stderr == f'arcpath sweep: {path}: random.floors: expected an integer >= 1, got "many"\n'
 
 
 def test_scheduler_without_dask_names_the_extra(case_dir, cases, monkeypatch):
@@ -401,20 +461,26 @@ def test_scheduler_without_dask_names_the_extra(case_dir, cases, monkeypatch):
 
 def test_dask_cluster_gives_the_local_rows(cases, case_dir, serial_rows, tmp_path):
     distributed = pytest.importorskip("dask.distributed")
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                  dashboard_address=None) as cluster:
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+    ) as cluster:
         calls = []
-        rows = run_sweep(cases, scheduler=cluster.scheduler_address,
-                         progress=lambda done, total: calls.append(done))
+        rows = run_sweep(cases, scheduler=cluster.scheduler_address, progress=lambda done, total: calls.append(done))
         assert _timeless(rows) == _timeless(serial_rows)
         assert calls == list(range(1, len(cases) + 1))
         # a case naming only a file travels with the file's text
-        path_case = Case(scene=str(case_dir / "floor.toml"), route=("O", "Z"), objective="time",
-                         pursuit={"lookahead_gain": 0.5}, id="1")
+        path_case = Case(
+            scene=str(case_dir / "floor.toml"),
+            route=("O", "Z"),
+            objective="time",
+            pursuit={"lookahead_gain": 0.5},
+            id="1",
+        )
         assert _timeless(run_sweep([path_case], scheduler=cluster.scheduler_address)) == _timeless(serial_rows[:1])
         js = tmp_path / "r.json"
-        rc, stdout, _ = run_arcpath(["sweep", str(case_dir / "cases.toml"), "--scheduler", cluster.scheduler_address,
-                              "--json", str(js)])
+        rc, stdout, _ = run_arcpath(
+            ["sweep", str(case_dir / "cases.toml"), "--scheduler", cluster.scheduler_address, "--json", str(js)]
+        )
         assert rc == EXIT_RUN_NOT_CLEAN and f"on {cluster.scheduler_address}" in stdout
         assert _timeless(json.loads(js.read_text())) == _timeless(serial_rows)
 

@@ -27,8 +27,9 @@ OURS = {"arcpath"}
 
 def _run(*cmd: str | os.PathLike, cwd: pathlib.Path, timeout: float = 300) -> subprocess.CompletedProcess[str]:
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
-    res = subprocess.run([str(c) for c in cmd], cwd=cwd, env=env, capture_output=True, text=True,
-                         timeout=timeout, check=False)
+    res = subprocess.run(
+        [str(c) for c in cmd], cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout, check=False
+    )
     if res.returncode != 0:
         pytest.fail(f"{' '.join(map(str, cmd))} exited {res.returncode}:\n{res.stderr[-3000:]}")
     return res
@@ -58,8 +59,9 @@ def installed(tmp_path_factory) -> dict:
     venv = root / "venv"
     _run(sys.executable, "-m", "venv", "--without-pip", venv, cwd=root)
     python = venv / "bin" / "python"
-    site = pathlib.Path(_run(python, "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])",
-                             cwd=root).stdout.strip())
+    site = pathlib.Path(
+        _run(python, "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])", cwd=root).stdout.strip()
+    )
     _link_dependencies(root / "deps")
     (site / "_arcpath_test_deps.pth").write_text(f"{root / 'deps'}\n", encoding="utf-8")
     before = set(p.name for p in site.iterdir())

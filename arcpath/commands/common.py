@@ -9,10 +9,10 @@ from collections.abc import Callable
 from pathlib import Path as FilePath
 
 from arcpath.files import nearest_existing, unwritable_reason
-from arcpath.scenes import bundled_scene_path
 from arcpath.planner.plan import OBJECTIVES
 from arcpath.planner.scene import Scene
 from arcpath.planner.scene_io import resolve_route
+from arcpath.scenes import bundled_scene_path
 
 __all__ = [
     "DEFAULT_SCENE",
@@ -32,19 +32,27 @@ DEFAULT_SCENE = bundled_scene_path()
 
 
 def add_scene_args(p: argparse.ArgumentParser, *, route_required: bool = True, many_routes: bool = False) -> None:
-    p.add_argument("--scene", default=str(DEFAULT_SCENE),
-                   help="scene file (TOML) or a bundled scene's name; default: the bundled seed scene")
+    p.add_argument(
+        "--scene",
+        default=str(DEFAULT_SCENE),
+        help="scene file (TOML) or a bundled scene's name; default: the bundled seed scene",
+    )
     p.add_argument(
         "--route",
         nargs="+",
         required=route_required,
         action="append" if many_routes else "store",
         metavar="POINT",
-        help="route points in order: names from the scene or x,y" + ("; repeat --route for several routes" if many_routes else ""),
+        help="route points in order: names from the scene or x,y"
+        + ("; repeat --route for several routes" if many_routes else ""),
     )
-    p.add_argument("--objective", choices=OBJECTIVES, default="length",
-                   help="what to minimise: length, the paper's time (instant speed changes) or the robot's "
-                   "drive time (wheel speed and acceleration)")
+    p.add_argument(
+        "--objective",
+        choices=OBJECTIVES,
+        default="length",
+        help="what to minimise: length, the paper's time (instant speed changes) or the robot's "
+        "drive time (wheel speed and acceleration)",
+    )
 
 
 def output_path(text: str) -> str:
@@ -90,8 +98,11 @@ def load_scene_arg(path: str) -> Scene:
 
     scene = load_scene(path)
     if len(scene.obstacles) > LARGE_SCENE_OBSTACLES:
-        print(f"arcpath: warning: {path} has {len(scene.obstacles)} obstacles, more than the {LARGE_SCENE_OBSTACLES} "
-              "whose planning time is measured; planning may take minutes", file=sys.stderr)
+        print(
+            f"arcpath: warning: {path} has {len(scene.obstacles)} obstacles, more than the {LARGE_SCENE_OBSTACLES} "
+            "whose planning time is measured; planning may take minutes",
+            file=sys.stderr,
+        )
     return scene
 
 

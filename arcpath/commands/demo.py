@@ -35,12 +35,21 @@ def add_parser(sub) -> None:
         "O->A) on the bundled scene; write one .rrd and one PNG per task, results.md and results.json, and print "
         "the results table. Exit 0: every run clean; 4: a run is not clean; 2: the logs directory is not writable.",
     )
-    p.add_argument("--logs", metavar="DIR", default=str(DEFAULT_LOGS_DIR),
-                   help=f"directory for the recordings, figures and results (default: {DEFAULT_LOGS_DIR}/)")
-    p.add_argument("--no-fleet", action="store_true",
-                   help="skip the fleet task (8 robots on the seed floor, docs/fleet.md)")
-    p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
-                   help="show a progress bar per task on stderr (default: only on a terminal)")
+    p.add_argument(
+        "--logs",
+        metavar="DIR",
+        default=str(DEFAULT_LOGS_DIR),
+        help=f"directory for the recordings, figures and results (default: {DEFAULT_LOGS_DIR}/)",
+    )
+    p.add_argument(
+        "--no-fleet", action="store_true", help="skip the fleet task (8 robots on the seed floor, docs/fleet.md)"
+    )
+    p.add_argument(
+        "--progress",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="show a progress bar per task on stderr (default: only on a terminal)",
+    )
     p.set_defaults(run=run)
 
 
@@ -87,8 +96,7 @@ def run(args: argparse.Namespace) -> int:
         if stopped is None:
             print("arcpath demo: interrupted", file=sys.stderr)
         else:
-            print(f"arcpath demo: {stopped.status_line()}; what was done is in {stopped.results_json}",
-                  file=sys.stderr)
+            print(f"arcpath demo: {stopped.status_line()}; what was done is in {stopped.results_json}", file=sys.stderr)
         return 130
     except BaseException as err:
         stopped = getattr(err, "demo_report", None)
@@ -96,8 +104,10 @@ def run(args: argparse.Namespace) -> int:
             print(f"arcpath demo: {stopped.status_line()}; see {stopped.results_json}", file=sys.stderr)
         raise
     print(report.summary_table())
-    print(f"arcpath demo: {report.status_line()}; the full table is in {report.results_md} (and {report.results_json})",
-          file=sys.stderr)
+    print(
+        f"arcpath demo: {report.status_line()}; the full table is in {report.results_md} (and {report.results_json})",
+        file=sys.stderr,
+    )
     bad = report.not_clean
     if bad:
         for row in bad:
@@ -107,10 +117,12 @@ def run(args: argparse.Namespace) -> int:
         from arcpath.demo import run_fleet_demo
 
         fleet = run_fleet_demo(logs)
-        print(f"\nfleet: {len(fleet['robots'])} robots on {fleet['scene']}: makespan {fleet['makespan']:.1f} s "
-              f"(lower bound {fleet['lower_bound']:.1f} s), min separation {fleet['min_separation']:.2f} u, "
-              f"{fleet['robot_contacts']} robot contacts, clean {fleet['clean']}; planned in "
-              f"{fleet['plan_wall_time']:.2f} s")
+        print(
+            f"\nfleet: {len(fleet['robots'])} robots on {fleet['scene']}: makespan {fleet['makespan']:.1f} s "
+            f"(lower bound {fleet['lower_bound']:.1f} s), min separation {fleet['min_separation']:.2f} u, "
+            f"{fleet['robot_contacts']} robot contacts, clean {fleet['clean']}; planned in "
+            f"{fleet['plan_wall_time']:.2f} s"
+        )
         if not fleet["clean"]:
             print("arcpath demo: the fleet task was not clean (see fleet-cumcm2012.json)", file=sys.stderr)
             return EXIT_RUN_NOT_CLEAN

@@ -5,8 +5,8 @@ from __future__ import annotations
 import argparse
 import json
 
-from arcpath.planner.errors import UnsupportedError
 from arcpath.api import plan, resolve_points
+from arcpath.planner.errors import UnsupportedError
 from arcpath.planner.plan import METHODS, Planner, PlanResult
 
 from .common import add_scene_args, load_scene_arg, make_parent, png_path
@@ -34,10 +34,19 @@ def add_parser(sub) -> None:
     aco.add_argument("--seed", type=int, help="random seed (default 1)")
     aco.add_argument("--ants", type=int, help="ants per generation (default 50)")
     aco.add_argument("--generations", type=int, help="generations (default 100)")
-    aco.add_argument("--evaporation", type=float, metavar="RHO", help="fraction of pheromone evaporating per generation, in (0, 1] (default 0.8)")
+    aco.add_argument(
+        "--evaporation",
+        type=float,
+        metavar="RHO",
+        help="fraction of pheromone evaporating per generation, in (0, 1] (default 0.8)",
+    )
     aco.add_argument("--alpha", type=float, help="pheromone exponent (default 1)")
     aco.add_argument("--beta", type=float, help="heuristic exponent (default 1 for step, 5 for goal)")
-    aco.add_argument("--heuristic", choices=("step", "goal"), help="eta = 1/step cost, or 1/(step + straight line to the goal) (default step)")
+    aco.add_argument(
+        "--heuristic",
+        choices=("step", "goal"),
+        help="eta = 1/step cost, or 1/(step + straight line to the goal) (default step)",
+    )
     p.set_defaults(run=run)
 
 

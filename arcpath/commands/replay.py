@@ -23,8 +23,11 @@ def add_parser(sub) -> None:
         description="Open a recording written by `arcpath simulate` in the Rerun viewer.",
     )
     p.add_argument("file", metavar="FILE.rrd", help="the recording")
-    p.add_argument("--web-viewer", action="store_true",
-                   help="serve the web viewer instead of the native one (runs until interrupted)")
+    p.add_argument(
+        "--web-viewer",
+        action="store_true",
+        help="serve the web viewer instead of the native one (runs until interrupted)",
+    )
     p.set_defaults(run=run)
 
 

@@ -29,8 +29,9 @@ def _count(made: int, asked: int) -> str:
     """How many obstacles the scene holds, and why when it is not the number asked."""
     if made == asked:
         return f"{made} obstacles"
-    return (f"{made} obstacles of the {asked} asked ({asked - made} drawn as a self-touching or tiny polygon "
-            "and left out)")
+    return (
+        f"{made} obstacles of the {asked} asked ({asked - made} drawn as a self-touching or tiny polygon and left out)"
+    )
 
 
 def run(args: argparse.Namespace) -> int:

@@ -40,11 +40,19 @@ def _rrd_name(text: str) -> str:
 def add_recording_args(p: argparse.ArgumentParser) -> None:
     """``--rrd PATH`` / ``--no-rrd`` and ``--progress`` / ``--no-progress``."""
     rec = p.add_mutually_exclusive_group()
-    rec.add_argument("--rrd", metavar="PATH", type=_rrd_name,
-                     help=f"write the Rerun recording here (default: {DEFAULT_LOGS_DIR}/<scene>-<route>-<objective>-<UTC time>.rrd)")
+    rec.add_argument(
+        "--rrd",
+        metavar="PATH",
+        type=_rrd_name,
+        help=f"write the Rerun recording here (default: {DEFAULT_LOGS_DIR}/<scene>-<route>-<objective>-<UTC time>.rrd)",
+    )
     rec.add_argument("--no-rrd", action="store_true", help="do not record the run")
-    p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
-                   help="show a progress bar on stderr (default: only on a terminal)")
+    p.add_argument(
+        "--progress",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="show a progress bar on stderr (default: only on a terminal)",
+    )
 
 
 def recording_path(args: argparse.Namespace, scene_name: str, labels, objective: str) -> pathlib.Path | None:
@@ -79,31 +87,63 @@ def add_parser(sub) -> None:
     add_scene_args(p)
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a summary")
     add_recording_args(p)
-    p.add_argument("--plot", metavar="FILE.png", type=png_path,
-                   help="draw the trajectory, the events and the speed against its limit to a PNG")
-    p.add_argument("--no-stop-on-rollover", action="store_true",
-                   help="keep driving after a rollover (every episode is still counted)")
+    p.add_argument(
+        "--plot",
+        metavar="FILE.png",
+        type=png_path,
+        help="draw the trajectory, the events and the speed against its limit to a PNG",
+    )
+    p.add_argument(
+        "--no-stop-on-rollover",
+        action="store_true",
+        help="keep driving after a rollover (every episode is still counted)",
+    )
     adv = p.add_argument_group("advanced (to see the monitors fire)")
-    adv.add_argument("--speed-scale", type=positive_number(100.0), default=1.0, metavar="FACTOR",
-                     help="multiply the controller's speed and turn-rate commands by FACTOR (default 1)")
-    adv.add_argument("--no-turn-limit", action="store_true",
-                     help="disable the controller's turn-speed limits: drive v0 through the turns")
-    adv.add_argument("--slip-margin", type=_fraction, default=0.0, metavar="F",
-                     help="drive turns slowly enough for an inner wheel slipping by the fraction F (default 0)")
+    adv.add_argument(
+        "--speed-scale",
+        type=positive_number(100.0),
+        default=1.0,
+        metavar="FACTOR",
+        help="multiply the controller's speed and turn-rate commands by FACTOR (default 1)",
+    )
+    adv.add_argument(
+        "--no-turn-limit",
+        action="store_true",
+        help="disable the controller's turn-speed limits: drive v0 through the turns",
+    )
+    adv.add_argument(
+        "--slip-margin",
+        type=_fraction,
+        default=0.0,
+        metavar="F",
+        help="drive turns slowly enough for an inner wheel slipping by the fraction F (default 0)",
+    )
     mc = p.add_argument_group("disturbances and Monte Carlo (see docs/guarantees.md)")
-    mc.add_argument("--disturb", metavar="SPEC", type=_disturbance,
-                    help="seeded disturbances, e.g. slip=0.05,push=50@0.2,pose=0.05/0.5deg: wheel slip fraction, "
-                    "lateral impulses SIZE@RATE per s, pose noise SIGMA/HEADING_SIGMA seen by the controller")
-    mc.add_argument("--runs", type=whole_number, metavar="N",
-                    help="run a seeded Monte Carlo of N disturbed runs (no recording) and report the fraction of "
-                    "clean runs, the worst and 1st-percentile least clearance, the worst tracking error and how "
-                    "many runs rolled over or collided")
+    mc.add_argument(
+        "--disturb",
+        metavar="SPEC",
+        type=_disturbance,
+        help="seeded disturbances, e.g. slip=0.05,push=50@0.2,pose=0.05/0.5deg: wheel slip fraction, "
+        "lateral impulses SIZE@RATE per s, pose noise SIGMA/HEADING_SIGMA seen by the controller",
+    )
+    mc.add_argument(
+        "--runs",
+        type=whole_number,
+        metavar="N",
+        help="run a seeded Monte Carlo of N disturbed runs (no recording) and report the fraction of "
+        "clean runs, the worst and 1st-percentile least clearance, the worst tracking error and how "
+        "many runs rolled over or collided",
+    )
     mc.add_argument("--seed", type=_seed, default=0, metavar="S", help="master seed of the disturbances (default 0)")
     where = mc.add_mutually_exclusive_group()
-    where.add_argument("--workers", type=whole_number, metavar="N",
-                       help="with --runs: local worker processes (default: the CPU count)")
-    where.add_argument("--scheduler", metavar="ADDRESS",
-                       help="with --runs: run on the Dask distributed scheduler at ADDRESS (needs the dask extra)")
+    where.add_argument(
+        "--workers", type=whole_number, metavar="N", help="with --runs: local worker processes (default: the CPU count)"
+    )
+    where.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="with --runs: run on the Dask distributed scheduler at ADDRESS (needs the dask extra)",
+    )
     p.set_defaults(run=run)
 
 
@@ -154,8 +194,17 @@ def run(args: argparse.Namespace) -> int:
     disturbance = args.disturb.with_seed(args.seed) if args.disturb is not None else None
     try:
         with ProgressBar("simulating", enabled=args.progress) as bar:
-            task = run_task(scene, labels, points, args.objective, rrd_path=rrd, progress=bar,
-                            sim_params=sim_params, pursuit=pursuit, disturbance=disturbance)
+            task = run_task(
+                scene,
+                labels,
+                points,
+                args.objective,
+                rrd_path=rrd,
+                progress=bar,
+                sim_params=sim_params,
+                pursuit=pursuit,
+                disturbance=disturbance,
+            )
             if task.sim.reached_goal:
                 bar(1.0)
     except KeyboardInterrupt as err:
@@ -215,26 +264,43 @@ def _monte_carlo(args: argparse.Namespace, scene, labels, points) -> int:
     sim_over = {k: v for k, v in asdict(sim_params).items() if k in ("stop_on_rollover", "speed_scale")}
     pur_over = {k: v for k, v in asdict(pursuit).items() if k in ("limit_turn_speed", "slip_margin")}
     scene_file = _scene_file(args.scene)
-    cases = monte_carlo_cases(str(scene_file), list(args.route), disturbance, args.runs, args.seed,
-                              objective=args.objective, scene_text=scene_file.read_text(encoding="utf-8"),
-                              pursuit=pur_over, sim=sim_over)
+    cases = monte_carlo_cases(
+        str(scene_file),
+        list(args.route),
+        disturbance,
+        args.runs,
+        args.seed,
+        objective=args.objective,
+        scene_text=scene_file.read_text(encoding="utf-8"),
+        pursuit=pur_over,
+        sim=sim_over,
+    )
     from arcpath.progress import ProgressBar
 
     try:
         with ProgressBar("simulating", enabled=args.progress) as bar:
-            rows = run_sweep(cases, workers=args.workers, scheduler=args.scheduler,
-                             progress=lambda done, total: bar(done / total))
+            rows = run_sweep(
+                cases, workers=args.workers, scheduler=args.scheduler, progress=lambda done, total: bar(done / total)
+            )
     except KeyboardInterrupt:
         print("arcpath simulate: interrupted", file=sys.stderr)
         return 130
     figures = robustness(rows)
     if args.json:
-        out = {"disturbance": disturbance.spec(), "seed": args.seed, "scene": scene.name, "route": list(labels),
-               "objective": args.objective, **figures}
+        out = {
+            "disturbance": disturbance.spec(),
+            "seed": args.seed,
+            "scene": scene.name,
+            "route": list(labels),
+            "objective": args.objective,
+            **figures,
+        }
         print(json.dumps(out, allow_nan=False))
     else:
-        print(f"Monte Carlo: {scene.name}, {' -> '.join(labels)} ({args.objective}), disturbance "
-              f"{disturbance.spec()}, seed {args.seed}")
+        print(
+            f"Monte Carlo: {scene.name}, {' -> '.join(labels)} ({args.objective}), disturbance "
+            f"{disturbance.spec()}, seed {args.seed}"
+        )
         print("\n".join(robustness_lines(figures, scene.clearance)))
     bad = figures["runs"] - round(figures["clean"] * figures["runs"])
     if bad:

@@ -46,18 +46,34 @@ def add_parser(sub) -> None:
     )
     p.add_argument("cases", metavar="CASES_FILE", help="the case file (.toml or .json)")
     where = p.add_mutually_exclusive_group()
-    where.add_argument("--workers", type=whole_number, metavar="N",
-                       help=f"processes of the local pool (default: the CPU count, {os.cpu_count()}); "
-                       "1 runs the cases in this process")
-    where.add_argument("--scheduler", metavar="ADDRESS",
-                       help="run on the Dask distributed scheduler at ADDRESS (e.g. tcp://10.0.0.5:8786) "
-                       "instead; needs the dask extra: pip install -e '.[dask]'")
-    p.add_argument("--out", metavar="FILE.md", type=output_path,
-                   help="write the results table (Markdown) here instead of standard output")
-    p.add_argument("--json", metavar="FILE.json", type=output_path,
-                   help="write the rows as JSON (a list, in case order) here")
-    p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
-                   help="show a progress bar on stderr (default: only on a terminal)")
+    where.add_argument(
+        "--workers",
+        type=whole_number,
+        metavar="N",
+        help=f"processes of the local pool (default: the CPU count, {os.cpu_count()}); "
+        "1 runs the cases in this process",
+    )
+    where.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="run on the Dask distributed scheduler at ADDRESS (e.g. tcp://10.0.0.5:8786) "
+        "instead; needs the dask extra: pip install -e '.[dask]'",
+    )
+    p.add_argument(
+        "--out",
+        metavar="FILE.md",
+        type=output_path,
+        help="write the results table (Markdown) here instead of standard output",
+    )
+    p.add_argument(
+        "--json", metavar="FILE.json", type=output_path, help="write the rows as JSON (a list, in case order) here"
+    )
+    p.add_argument(
+        "--progress",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="show a progress bar on stderr (default: only on a terminal)",
+    )
     p.set_defaults(run=run)
 
 
@@ -92,8 +108,12 @@ def run(args: argparse.Namespace) -> int:
     cases = load_cases(args.cases)
     start = time.perf_counter()
     with ProgressBar("sweep", enabled=args.progress) as bar:
-        rows = run_sweep(cases, workers=args.workers, scheduler=args.scheduler,
-                         progress=lambda done, total: bar(done / total, f"{done}/{total} cases"))
+        rows = run_sweep(
+            cases,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            progress=lambda done, total: bar(done / total, f"{done}/{total} cases"),
+        )
     elapsed = time.perf_counter() - start
 
     table = results_table(rows)
@@ -105,12 +125,20 @@ def run(args: argparse.Namespace) -> int:
         sys.stdout.write(table + "\n")
 
     s = summarize(rows)
-    where = f"on {args.scheduler}" if args.scheduler else (
-        "in this process" if (args.workers or os.cpu_count() or 1) == 1 or len(rows) == 1
-        else f"on {min(args.workers or os.cpu_count() or 1, len(rows))} local workers")
+    where = (
+        f"on {args.scheduler}"
+        if args.scheduler
+        else (
+            "in this process"
+            if (args.workers or os.cpu_count() or 1) == 1 or len(rows) == 1
+            else f"on {min(args.workers or os.cpu_count() or 1, len(rows))} local workers"
+        )
+    )
     crashed = f", {s['crashes']} crashed" if s["crashes"] else ""
-    print(f"sweep {args.cases}: {_plural(s['cases'], 'case')}: {s['clean']} clean, {s['not_clean']} not clean, "
-          f"{_plural(s['errors'], 'error')}{crashed}")
+    print(
+        f"sweep {args.cases}: {_plural(s['cases'], 'case')}: {s['clean']} clean, {s['not_clean']} not clean, "
+        f"{_plural(s['errors'], 'error')}{crashed}"
+    )
     print(f"  wall time {elapsed:.2f} s {where} ({s['case_wall_time']:.2f} s of case time)")
     for name, path in (("table", args.out), ("rows (JSON)", args.json)):
         if path:
@@ -119,9 +147,14 @@ def run(args: argparse.Namespace) -> int:
     failed = [r for r in rows if r["status"] != "ok" or not r["clean"]]
     for r in failed[:_MAX_LISTED]:
         if r["status"] == "ok":
-            why = f"not clean: {r['end_reason']}: {r['end_detail']}" if not r["reached_goal"] else (
-                f"not clean: {r['collisions']} collisions, {r['rollovers']} rollovers, "
-                f"{r['overspeeds']} overspeeds, {r['clearance_violations']} clearance violations")
+            why = (
+                f"not clean: {r['end_reason']}: {r['end_detail']}"
+                if not r["reached_goal"]
+                else (
+                    f"not clean: {r['collisions']} collisions, {r['rollovers']} rollovers, "
+                    f"{r['overspeeds']} overspeeds, {r['clearance_violations']} clearance violations"
+                )
+            )
         else:
             why = f"{r['status']}: {r['error_type']}: {r['error']}"
         print(f"arcpath sweep: case {r['case']} ({r['scene']}: {' -> '.join(r['route'])}): {why}", file=sys.stderr)

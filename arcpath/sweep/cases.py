@@ -23,7 +23,16 @@ from arcpath.planner.scene_io import load_scene, parse_scene, read_input_text
 from arcpath.sim.disturb import Disturbance
 from arcpath.sim.params import RobotParams, SimParams
 
-__all__ = ["MAX_CASES", "MAX_CASE_FILE_CHARS", "OBJECTIVES", "Case", "CaseFileError", "build_scene", "load_cases", "parse_cases"]
+__all__ = [
+    "MAX_CASES",
+    "MAX_CASE_FILE_CHARS",
+    "OBJECTIVES",
+    "Case",
+    "CaseFileError",
+    "build_scene",
+    "load_cases",
+    "parse_cases",
+]
 
 #: The objectives a case may ask for.
 OBJECTIVES = ("length", "time")
@@ -47,7 +56,6 @@ _RANDOM_KEYS = ("floors", *_SCENE_PARAM_KEYS, "routes", "objectives", "pursuit",
 class CaseFileError(InputFileError):
     """A case file is unusable; the message names the file and the field, e.g.
     ``sweep.toml: case[2].pursuit.lookahead_gain: expected a number, got "fast"``."""
-
 
 
 class _FieldError(ValueError):
@@ -168,11 +176,11 @@ class Case:
         if self.scene_text is not None and not isinstance(self.scene_text, str):
             raise _FieldError("scene_text", f"expected the scene's TOML text, got {_show(self.scene_text)}")
         if isinstance(self.route, str) or not isinstance(self.route, Sequence):
-            raise _FieldError("route", f"expected a list of point names or \"x,y\", got {_show(self.route)}")
+            raise _FieldError("route", f'expected a list of point names or "x,y", got {_show(self.route)}')
         route = tuple(self.route)
         for k, token in enumerate(route, 1):
             if not isinstance(token, str) or not token:
-                raise _FieldError(f"route[{k}]", f"expected a point name or \"x,y\", got {_show(token)}")
+                raise _FieldError(f"route[{k}]", f'expected a point name or "x,y", got {_show(token)}')
         if len(route) < 2:
             raise _FieldError("route", f"needs at least two points, got {len(route)}")
         object.__setattr__(self, "route", route)
@@ -187,8 +195,16 @@ class Case:
             object.__setattr__(self, f"{name}_params", params)
 
     def __hash__(self) -> int:
-        return hash((self.scene, self.route, self.objective, self.id, self.scene_text,
-                     *(tuple(sorted(getattr(self, name).items())) for name, _ in _OVERRIDES)))
+        return hash(
+            (
+                self.scene,
+                self.route,
+                self.objective,
+                self.id,
+                self.scene_text,
+                *(tuple(sorted(getattr(self, name).items())) for name, _ in _OVERRIDES),
+            )
+        )
 
     @property
     def scene_label(self) -> str:
@@ -316,8 +332,16 @@ def _single_case(source: str, base: pathlib.Path, k: int, table: dict, cache: di
         _reject_unknown(source, prefix + "random_scene.", spec, _SCENE_PARAM_KEYS)
         scene, text = _scene_params(source, prefix + "random_scene", spec), None
     case_id = table.get("id", str(k))
-    return _make_case(source, prefix, scene=scene, scene_text=text, route=_required(source, prefix, table, "route"),
-                      objective=table.get("objective", "length"), id=case_id, **_overrides(source, prefix, table))
+    return _make_case(
+        source,
+        prefix,
+        scene=scene,
+        scene_text=text,
+        route=_required(source, prefix, table, "route"),
+        objective=table.get("objective", "length"),
+        id=case_id,
+        **_overrides(source, prefix, table),
+    )
 
 
 def _generated_cases(source: str, k: int, count: int, table: dict, first_id: int) -> list[Case]:
@@ -332,8 +356,9 @@ def _generated_cases(source: str, k: int, count: int, table: dict, first_id: int
         raise CaseFileError(source, prefix + "routes", f"expected a non-empty list of routes, got {_show(routes)}")
     objectives = table.get("objectives", ["length"])
     if not isinstance(objectives, list) or not objectives:
-        raise CaseFileError(source, prefix + "objectives",
-                            f"expected a non-empty list of objectives, got {_show(objectives)}")
+        raise CaseFileError(
+            source, prefix + "objectives", f"expected a non-empty list of objectives, got {_show(objectives)}"
+        )
     overrides = _overrides(source, prefix, table)
     total = floors * len(routes) * len(objectives)
     if first_id - 1 + total > MAX_CASES:
@@ -345,7 +370,7 @@ def _generated_cases(source: str, k: int, count: int, table: dict, first_id: int
                 Case(scene=params, route=route, objective=objective, **overrides)
             except _FieldError as err:
                 if err.field.startswith("route"):  # "route" or "route[k]"
-                    name = f"routes[{r}]" + err.field[len("route"):]
+                    name = f"routes[{r}]" + err.field[len("route") :]
                 elif err.field == "objective":
                     name = f"objectives[{o}]"
                 else:

@@ -21,6 +21,7 @@ WORKER_WAIT = 60.0
 #: How long (s) connecting to a Dask scheduler may take.
 CONNECT_TIMEOUT = 20.0
 
+
 class MissingExtraError(ArcpathError):
     """An optional dependency is not installed (the message names the extra)."""
 
@@ -91,9 +92,7 @@ def _run_dask(cases: list[Case], address: str, report: Callable[[int, dict], Non
         try:
             client.wait_for_workers(1, timeout=WORKER_WAIT)
         except (TimeoutError, OSError):
-            raise SchedulerError(
-                f"the Dask scheduler at {address} has no workers (waited {WORKER_WAIT:g} s)"
-            ) from None
+            raise SchedulerError(f"the Dask scheduler at {address} has no workers (waited {WORKER_WAIT:g} s)") from None
         futures = client.map(run_case, cases, pure=False)
         index = {future.key: i for i, future in enumerate(futures)}
         try:

@@ -49,8 +49,17 @@ ROW_FIELDS = (
 )
 
 #: The row fields that are the run's own figures, as :meth:`SimResult.summary` names them.
-_RUN_FIGURES = ("reached_goal", "collisions", "rollovers", "overspeeds", "clearance_violations", "min_clearance",
-                "max_tracking_error", "end_reason", "end_detail")
+_RUN_FIGURES = (
+    "reached_goal",
+    "collisions",
+    "rollovers",
+    "overspeeds",
+    "clearance_violations",
+    "min_clearance",
+    "max_tracking_error",
+    "end_reason",
+    "end_detail",
+)
 
 
 def case_robot(case: Case, scene: Scene) -> RobotParams:
@@ -78,27 +87,48 @@ def run_case(case: Case) -> dict[str, Any]:
     """
     wall0 = _time.perf_counter()
     row: dict[str, Any] = dict.fromkeys(ROW_FIELDS)
-    row.update(case=case.id, status="ok", scene=case.scene_label, route=list(case.route),
-               objective=case.objective, params=case.params)
+    row.update(
+        case=case.id,
+        status="ok",
+        scene=case.scene_label,
+        route=list(case.route),
+        objective=case.objective,
+        params=case.params,
+    )
     try:
         scene = build_scene(case)
         scene = scene.with_changes(robot=case_robot(case, scene))  # plan and drive for the case's robot
         row["scene"] = scene.name
         labels, points = resolve_route(scene, case.route)
-        task = run_task(scene, labels, points, case.objective, rrd_path=None, sim_params=case.sim_params,
-                        disturbance=case.disturb_params,
-                        pursuit=case.pursuit_params)
+        task = run_task(
+            scene,
+            labels,
+            points,
+            case.objective,
+            rrd_path=None,
+            sim_params=case.sim_params,
+            disturbance=case.disturb_params,
+            pursuit=case.pursuit_params,
+        )
     except ArcpathError as err:
         row.update(status="error", error_type=type(err).__name__, error=str(err))
-    except Exception as err:  # noqa: BLE001 - a bug in one case must not lose the sweep; reported as a crash
-        row.update(status="crash", error_type=type(err).__name__, error=" ".join(str(err).split()),
-                   traceback=traceback.format_exc())
+    except Exception as err:
+        row.update(
+            status="crash",
+            error_type=type(err).__name__,
+            error=" ".join(str(err).split()),
+            traceback=traceback.format_exc(),
+        )
     else:
         figures = task.sim.summary()
         row.update({key: figures[key] for key in _RUN_FIGURES})
-        row.update(planned_length=task.plan.length, planned_time=task.plan.time, drive_time=task.plan.drive_time,
-                   sim_time=task.sim.time,
-                   clean=task.sim.clean)
+        row.update(
+            planned_length=task.plan.length,
+            planned_time=task.plan.time,
+            drive_time=task.plan.drive_time,
+            sim_time=task.sim.time,
+            clean=task.sim.clean,
+        )
     row["wall_time"] = _time.perf_counter() - wall0
     return json_safe(row)
 
