@@ -36,20 +36,18 @@ from arcpath.controllers.params import PursuitParams
 from arcpath.controllers.pursuit import Pose, PurePursuitController
 from arcpath.planner.fleet import Dependency, FleetPlan, Trajectory, dependencies
 from arcpath.planner.profile import drive_profile
-from arcpath.planner.scene import CircleObstacle, PolygonObstacle, Scene
+from arcpath.planner.scene import Scene
 from arcpath.planner.scene_io import check_robot_fits
 
 from .monitors import ClearanceMonitor, RolloverMonitor, TrackingMonitor
 from .params import RobotParams, SimParams
 from .types import Event
-from .world import OBSTACLE_TYPE, ROBOT_TYPE, WALL_NAME, WALL_SLACK, WALL_TYPE, convex_pieces
+from .world import OBSTACLE_TYPE, ROBOT_TYPE, WALL_TYPE, add_floor
 
 __all__ = ["RULES", "Delay", "FleetRobotResult", "FleetSimResult", "FleetWorld", "simulate_fleet"]
 
 #: How execution keeps robots apart: the plan's order (dependencies) or the plan's clock (schedule).
 RULES = ("dependencies", "schedule")
-
-_WALL_RADIUS = 1.0  # u, as in sim.world
 
 
 @dataclass(frozen=True, slots=True)
@@ -215,34 +213,7 @@ class FleetWorld:
         self.space, self.time = space, 0.0
         self.shape_names: dict[pymunk.Shape, str] = {}
         scene = plan.scene
-        static = space.static_body
-        for ob in scene.obstacles:
-            shapes: list[pymunk.Shape]
-            if isinstance(ob, PolygonObstacle):
-                shapes = [pymunk.Poly(static, piece) for piece in convex_pieces(ob.vertices)]
-            elif isinstance(ob, CircleObstacle):
-                shapes = [pymunk.Circle(static, ob.radius, ob.center)]
-            else:  # pragma: no cover - the scene types are closed
-                raise TypeError(f"unknown obstacle type {type(ob).__name__}")
-            for sh in shapes:
-                sh.collision_type = OBSTACLE_TYPE
-                sh.friction, sh.elasticity = robot.friction, robot.elasticity
-                self.shape_names[sh] = ob.name
-            space.add(*shapes)
-        xmin, ymin, xmax, ymax = scene.bounds
-        off = robot.radius + WALL_SLACK + _WALL_RADIUS
-        corners = [
-            (xmin - off, ymin - off),
-            (xmax + off, ymin - off),
-            (xmax + off, ymax + off),
-            (xmin - off, ymax + off),
-        ]
-        for i in range(4):
-            wall = pymunk.Segment(static, corners[i], corners[(i + 1) % 4], _WALL_RADIUS)
-            wall.collision_type = WALL_TYPE
-            wall.friction, wall.elasticity = robot.friction, robot.elasticity
-            self.shape_names[wall] = WALL_NAME
-            space.add(wall)
+        self.shape_names.update(add_floor(space, scene, robot))
         self.robots = [_Robot(space, traj, scene, robot, sim, pursuit) for traj in plan.trajectories]
         self._by_shape: dict[pymunk.Shape, _Robot] = {r.foot: r for r in self.robots}
         self.contacts: list[tuple[float, str, str, float, float]] = []

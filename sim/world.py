@@ -40,6 +40,7 @@ __all__ = [
     "WALL_TYPE",
     "Contact",
     "World",
+    "add_floor",
     "convex_pieces",
 ]
 
@@ -56,6 +57,41 @@ _WALL_RADIUS = 1.0  # u; thick walls so nothing tunnels through them
 #: that stops on the boundary (a route point on the floor's edge) comes to
 #: rest within ~1e-4 u of it, on either side; it must not count as touching.
 WALL_SLACK = 1e-3
+
+
+def add_floor(space: pymunk.Space, scene: Scene, robot: RobotParams) -> dict[pymunk.Shape, str]:
+    """Add the scene's obstacles and the floor's four walls to ``space`` as static shapes.
+
+    Polygons are split into convex pieces; the walls stand just outside the
+    bounds, ``robot.radius`` (u) plus a hair away, so a robot whose centre
+    stays inside the bounds never touches them. Returns each shape's name
+    (the obstacle's, or :data:`WALL_NAME`), for naming contacts.
+    """
+    names: dict[pymunk.Shape, str] = {}
+    static = space.static_body
+    for ob in scene.obstacles:
+        shapes: list[pymunk.Shape]
+        if isinstance(ob, PolygonObstacle):
+            shapes = [pymunk.Poly(static, piece) for piece in convex_pieces(ob.vertices)]
+        elif isinstance(ob, CircleObstacle):
+            shapes = [pymunk.Circle(static, ob.radius, ob.center)]
+        else:  # pragma: no cover - the scene types are closed
+            raise TypeError(f"unknown obstacle type {type(ob).__name__}")
+        for sh in shapes:
+            sh.collision_type = OBSTACLE_TYPE
+            names[sh] = ob.name
+        space.add(*shapes)
+    xmin, ymin, xmax, ymax = scene.bounds
+    off = robot.radius + WALL_SLACK + _WALL_RADIUS
+    corners = [(xmin - off, ymin - off), (xmax + off, ymin - off), (xmax + off, ymax + off), (xmin - off, ymax + off)]
+    for i in range(4):
+        wall = pymunk.Segment(static, corners[i], corners[(i + 1) % 4], _WALL_RADIUS)
+        wall.collision_type = WALL_TYPE
+        names[wall] = WALL_NAME
+        space.add(wall)
+    for sh in names:
+        sh.friction, sh.elasticity = robot.friction, robot.elasticity
+    return names
 
 
 @dataclass(frozen=True, slots=True)
@@ -155,37 +191,7 @@ class World:
         space.add(body, foot, control, pivot, gear)
         self.body, self.footprint, self.control = body, foot, control
 
-        static = space.static_body
-        for ob in scene.obstacles:
-            shapes: list[pymunk.Shape]
-            if isinstance(ob, PolygonObstacle):
-                shapes = [pymunk.Poly(static, piece) for piece in convex_pieces(ob.vertices)]
-            elif isinstance(ob, CircleObstacle):
-                shapes = [pymunk.Circle(static, ob.radius, ob.center)]
-            else:  # pragma: no cover - the scene types are closed
-                raise TypeError(f"unknown obstacle type {type(ob).__name__}")
-            for sh in shapes:
-                sh.collision_type = OBSTACLE_TYPE
-                sh.friction = robot.friction
-                sh.elasticity = robot.elasticity
-                self.shape_names[sh] = ob.name
-            space.add(*shapes)
-
-        xmin, ymin, xmax, ymax = scene.bounds
-        off = robot.radius + WALL_SLACK + _WALL_RADIUS
-        corners = [
-            (xmin - off, ymin - off),
-            (xmax + off, ymin - off),
-            (xmax + off, ymax + off),
-            (xmin - off, ymax + off),
-        ]
-        for i in range(4):
-            wall = pymunk.Segment(static, corners[i], corners[(i + 1) % 4], _WALL_RADIUS)
-            wall.collision_type = WALL_TYPE
-            wall.friction = robot.friction
-            wall.elasticity = robot.elasticity
-            self.shape_names[wall] = WALL_NAME
-            space.add(wall)
+        self.shape_names.update(add_floor(space, scene, robot))
 
         space.on_collision(ROBOT_TYPE, OBSTACLE_TYPE, begin=self._on_contact)
         space.on_collision(ROBOT_TYPE, WALL_TYPE, begin=self._on_contact)
