@@ -17,6 +17,7 @@ from arcpath.scenes import bundled_scene_path
 __all__ = [
     "DEFAULT_SCENE",
     "LARGE_SCENE_OBSTACLES",
+    "add_rrd_args",
     "add_scene_args",
     "load_scene_arg",
     "make_parent",
@@ -24,6 +25,7 @@ __all__ = [
     "png_path",
     "positive_number",
     "resolve_route",
+    "rrd_name",
     "whole_number",
 ]
 
@@ -122,12 +124,28 @@ def positive_number(hi: float = math.inf) -> Callable[[str], float]:
     return parse
 
 
-def whole_number(text: str) -> int:
-    """An argparse ``type`` for a whole number >= 1."""
+def whole_number(text: str, minimum: int = 1) -> int:
+    """An argparse ``type`` for a whole number >= ``minimum`` (default 1)."""
     try:
         n = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text}: not a whole number") from None
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"{text}: must be >= 1")
+    if n < minimum:
+        raise argparse.ArgumentTypeError(f"{text}: must be >= {minimum}")
     return n
+
+
+def rrd_name(text: str) -> str:
+    """``type=`` for ``--rrd``: a file name ending in ``.rrd``."""
+    if not text.lower().endswith(".rrd"):
+        raise argparse.ArgumentTypeError(f"{text}: expected a file name ending in .rrd")
+    return text
+
+
+def add_rrd_args(p: argparse.ArgumentParser, default: str) -> None:
+    """``--rrd PATH`` or ``--no-rrd``; ``default`` says where the recording goes without either."""
+    rec = p.add_mutually_exclusive_group()
+    rec.add_argument(
+        "--rrd", metavar="PATH", type=rrd_name, help=f"write the Rerun recording here (default: {default})"
+    )
+    rec.add_argument("--no-rrd", action="store_true", help="do not record the run")

@@ -15,17 +15,10 @@ import pathlib
 
 from arcpath.planner.errors import EXIT_OK, EXIT_RUN_NOT_CLEAN
 
-from .common import png_path
+from .common import add_rrd_args, png_path
 from .simulate import DEFAULT_LOGS_DIR
 
-__all__ = ["add_parser", "parse_delay", "rrd_name", "run"]
-
-
-def rrd_name(text: str) -> str:
-    """``type=`` for ``--rrd``: a file name ending in ``.rrd``."""
-    if not text.lower().endswith(".rrd"):
-        raise argparse.ArgumentTypeError(f"{text}: expected a file name ending in .rrd")
-    return text
+__all__ = ["add_parser", "parse_delay", "run"]
 
 
 def parse_delay(text: str) -> tuple[str, float, float]:
@@ -52,14 +45,7 @@ def add_parser(sub) -> None:
     )
     p.add_argument("fleet", metavar="FILE.toml", help="fleet file (see docs/fleet.md)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a summary")
-    rec = p.add_mutually_exclusive_group()
-    rec.add_argument(
-        "--rrd",
-        metavar="PATH",
-        type=rrd_name,
-        help=f"write the Rerun recording here (default: {DEFAULT_LOGS_DIR}/fleet-<file>-<UTC time>.rrd)",
-    )
-    rec.add_argument("--no-rrd", action="store_true", help="do not record the run")
+    add_rrd_args(p, f"{DEFAULT_LOGS_DIR}/fleet-<file>-<UTC time>.rrd")
     p.add_argument("--plot", metavar="FILE.png", type=png_path, help="draw the floor, the plans and the trails")
     p.add_argument(
         "--delay",

@@ -9,6 +9,7 @@ bad input (an unwritable recording is caught before any work), 130 on Ctrl-C.
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import pathlib
 import sys
@@ -16,6 +17,7 @@ import sys
 from arcpath.planner.errors import EXIT_OK, EXIT_RUN_NOT_CLEAN
 
 from .common import (
+    add_rrd_args,
     add_scene_args,
     load_scene_arg,
     make_parent,
@@ -31,22 +33,9 @@ __all__ = ["DEFAULT_LOGS_DIR", "add_parser", "add_recording_args", "recording_pa
 DEFAULT_LOGS_DIR = pathlib.Path("logs")
 
 
-def _rrd_name(text: str) -> str:
-    if not text.lower().endswith(".rrd"):
-        raise argparse.ArgumentTypeError(f"{text}: expected a file name ending in .rrd")
-    return text
-
-
 def add_recording_args(p: argparse.ArgumentParser) -> None:
     """``--rrd PATH`` / ``--no-rrd`` and ``--progress`` / ``--no-progress``."""
-    rec = p.add_mutually_exclusive_group()
-    rec.add_argument(
-        "--rrd",
-        metavar="PATH",
-        type=_rrd_name,
-        help=f"write the Rerun recording here (default: {DEFAULT_LOGS_DIR}/<scene>-<route>-<objective>-<UTC time>.rrd)",
-    )
-    rec.add_argument("--no-rrd", action="store_true", help="do not record the run")
+    add_rrd_args(p, f"{DEFAULT_LOGS_DIR}/<scene>-<route>-<objective>-<UTC time>.rrd")
     p.add_argument(
         "--progress",
         action=argparse.BooleanOptionalAction,
@@ -134,7 +123,13 @@ def add_parser(sub) -> None:
         "clean runs, the worst and 1st-percentile least clearance, the worst tracking error and how "
         "many runs rolled over or collided",
     )
-    mc.add_argument("--seed", type=_seed, default=0, metavar="S", help="master seed of the disturbances (default 0)")
+    mc.add_argument(
+        "--seed",
+        type=functools.partial(whole_number, minimum=0),
+        default=0,
+        metavar="S",
+        help="master seed of the disturbances (default 0)",
+    )
     where = mc.add_mutually_exclusive_group()
     where.add_argument(
         "--workers", type=whole_number, metavar="N", help="with --runs: local worker processes (default: the CPU count)"
@@ -155,16 +150,6 @@ def _fraction(text: str) -> float:
     if not 0.0 <= x < 0.5:
         raise argparse.ArgumentTypeError(f"{text}: must be >= 0 and < 0.5")
     return x
-
-
-def _seed(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text}: not a whole number") from None
-    if n < 0:
-        raise argparse.ArgumentTypeError(f"{text}: must be >= 0")
-    return n
 
 
 def _disturbance(text: str):
