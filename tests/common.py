@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 from arcpath.planner.scene import Scene
@@ -61,6 +62,26 @@ def build_path(start: tuple[float, float], heading: float, pieces) -> _Path:
 
 
 # --- the CLI in-process --------------------------------------------------------
+
+__all__ += ["square_wrap_path"]
+
+
+def square_wrap_path() -> _Path:
+    """From (20, 90) heading +x, round three corners of the square (100..120)^2 at exactly 10 clearance."""
+    return build_path(
+        (20.0, 90.0),
+        0.0,
+        [
+            ("line", 100.0),
+            ("arc", 10.0, math.pi / 2),
+            ("line", 20.0),
+            ("arc", 10.0, math.pi / 2),
+            ("line", 20.0),
+            ("arc", 10.0, math.pi / 2),
+            ("line", 60.0),
+        ],
+    )
+
 
 __all__ += ["run_arcpath"]
 

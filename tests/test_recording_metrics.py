@@ -9,8 +9,6 @@ scales, drops or swaps any series fails here.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 
@@ -18,7 +16,7 @@ from arcpath.planner.scene import CircleObstacle, PolygonObstacle, Scene
 from arcpath.sim import STEP_KEYS, SimParams, simulate
 from arcpath.sim.recording import RunRecorder, read_recording
 
-from .common import build_path
+from .common import square_wrap_path
 
 #: Series the recorder writes per step: every step key but the pose.
 METRICS = tuple(k for k in STEP_KEYS if k not in ("t", "x", "y", "heading"))
@@ -47,19 +45,7 @@ def recorded(tmp_path_factory):
         ),
     )
     # Around three corners of the square at exactly 10 clearance, passing the disc at 12.
-    path = build_path(
-        (20.0, 90.0),
-        0.0,
-        [
-            ("line", 100.0),
-            ("arc", 10.0, math.pi / 2),
-            ("line", 20.0),
-            ("arc", 10.0, math.pi / 2),
-            ("line", 20.0),
-            ("arc", 10.0, math.pi / 2),
-            ("line", 60.0),
-        ],
-    )
+    path = square_wrap_path()
     out = tmp_path_factory.mktemp("rec") / "metrics.rrd"
     sim = SimParams(batch_steps=700)
     rec = RunRecorder(out)

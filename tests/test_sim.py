@@ -26,7 +26,7 @@ from arcpath.sim.monitors import (
 )
 from arcpath.sim.types import END_GOAL, END_ROLLOVER, END_STALLED, END_TIME_LIMIT, END_TRACKING, Event
 from arcpath.sim.world import WALL_NAME, World, convex_pieces
-from tests.common import build_path, seed_scene
+from tests.common import build_path, seed_scene, square_wrap_path
 
 LAW = SpeedLaw()
 FLOOR = (-1000.0, -1000.0, 1000.0, 1000.0)
@@ -52,23 +52,6 @@ def _square_scene():
         10.0,
         10.0,
         obstacles=(PolygonObstacle("square", ((100, 100), (120, 100), (120, 120), (100, 120))),),
-    )
-
-
-def _square_wrap():
-    """Around three corners of the square at exactly 10 clearance."""
-    return build_path(
-        (20.0, 90.0),
-        0.0,
-        [
-            ("line", 100.0),
-            ("arc", 10.0, math.pi / 2),
-            ("line", 20.0),
-            ("arc", 10.0, math.pi / 2),
-            ("line", 20.0),
-            ("arc", 10.0, math.pi / 2),
-            ("line", 60.0),
-        ],
     )
 
 
@@ -255,7 +238,7 @@ CLEAN_CASES = {
     "single arc": lambda: (EMPTY, _one_arc()),
     "u-turn": lambda: (EMPTY, build_path((0.0, 0.0), 0.0, [("line", 100.0), ("arc", 10.0, math.pi), ("line", 100.0)])),
     "s-curve r12": lambda: (EMPTY, _s_curve()),
-    "square wrap": lambda: (_square_scene(), _square_wrap()),
+    "square wrap": lambda: (_square_scene(), square_wrap_path()),
 }
 
 
