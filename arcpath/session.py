@@ -41,6 +41,7 @@ __all__ = [
     "TaskResult",
     "check_recording_path",
     "json_safe",
+    "plural",
     "recording_budget",
     "run_task",
     "simulate_plan",
@@ -131,7 +132,8 @@ def json_safe(value: Any) -> Any:
     raise TypeError(f"json_safe: cannot convert {type(value).__name__}")
 
 
-def _plural(n: int, word: str) -> str:
+def plural(n: int, word: str) -> str:
+    """``"1 rollover"``, ``"3 rollovers"``."""
     return f"{n} {word}" if n == 1 else f"{n} {word}s"
 
 
@@ -204,7 +206,7 @@ class TaskResult:
         if r.clean:
             return None
         counts = [
-            _plural(n, word)
+            plural(n, word)
             for n, word in (
                 (r.collisions, "collision"),
                 (r.rollovers, "rollover"),
@@ -265,8 +267,8 @@ class TaskResult:
                 f"max tracking error {r.max_tracking_error:.4f} u"
             ),
             (
-                f"  events: {_plural(r.collisions, 'collision')}, {_plural(r.rollovers, 'rollover')}, "
-                f"{_plural(r.overspeeds, 'overspeed')}, {_plural(r.clearance_violations, 'clearance violation')}"
+                f"  events: {plural(r.collisions, 'collision')}, {plural(r.rollovers, 'rollover')}, "
+                f"{plural(r.overspeeds, 'overspeed')}, {plural(r.clearance_violations, 'clearance violation')}"
             ),
             (
                 f"  wall time {r.wall_time:.2f} s for {r.steps} physics steps ({rtf_text}); "

@@ -15,8 +15,8 @@ import pathlib
 
 from arcpath.planner.errors import EXIT_OK, EXIT_RUN_NOT_CLEAN
 
-from .common import add_rrd_args, png_path
-from .simulate import DEFAULT_LOGS_DIR
+from .common import add_rrd_args, make_parent, png_path
+from .simulate import DEFAULT_LOGS_DIR, recording_path
 
 __all__ = ["add_parser", "parse_delay", "run"]
 
@@ -63,13 +63,6 @@ def add_parser(sub) -> None:
     p.set_defaults(run=run)
 
 
-def _default_rrd(fleet_file: str) -> pathlib.Path:
-    from arcpath.sim.recording import default_recording_path
-
-    stem = pathlib.Path(fleet_file).name.removesuffix(".toml")
-    return default_recording_path(DEFAULT_LOGS_DIR, "fleet", [stem], "plan")
-
-
 def run(args: argparse.Namespace) -> int:
     import sys
 
@@ -87,7 +80,7 @@ def run(args: argparse.Namespace) -> int:
         if name not in names:
             raise RouteError(f"--delay: unknown robot {name!r} (robots: {', '.join(sorted(names))})")
     delays = [Delay(n, t, d) for n, t, d in args.delay]
-    rrd = None if args.no_rrd else (pathlib.Path(args.rrd) if args.rrd else _default_rrd(args.fleet))
+    rrd = recording_path(args, "fleet", [pathlib.Path(args.fleet).name.removesuffix(".toml")], "plan")
     if rrd is not None:
         from arcpath.session import check_recording_path
 
@@ -97,6 +90,7 @@ def run(args: argparse.Namespace) -> int:
     if args.plot:
         from arcpath.sim.fleet_plot import plot_fleet
 
+        make_parent(args.plot)
         plot_fleet(plan, result.sim, args.plot)
     out = fleet_json(plan, result.sim, result.recording)
     if args.json:

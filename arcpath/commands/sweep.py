@@ -1,6 +1,6 @@
 """``arcpath sweep CASES_FILE``: run many cases as simulations, write one results table.
 
-A thin layer over :mod:`sim.sweep` (the case file format is described there).
+A thin layer over :mod:`arcpath.sweep` (the case file format is described there).
 Locally the cases run on a process pool (``--workers N``, default the CPU
 count); ``--scheduler ADDRESS`` runs them on an existing Dask distributed
 cluster instead (needs the ``dask`` extra: ``pip install -e '.[dask]'``).
@@ -77,10 +77,6 @@ def add_parser(sub) -> None:
     p.set_defaults(run=run)
 
 
-def _plural(n: int, word: str) -> str:
-    return f"{n} {word}" if n == 1 else f"{n} {word}s"
-
-
 def _write(path: str, text: str) -> None:
     from arcpath.planner.errors import UnsupportedError
 
@@ -96,6 +92,7 @@ def run(args: argparse.Namespace) -> int:
     import importlib
 
     from arcpath.progress import ProgressBar
+    from arcpath.session import plural
     from arcpath.sweep import MissingExtraError, load_cases, results_table, run_sweep, summarize
 
     if args.scheduler is not None:
@@ -136,8 +133,8 @@ def run(args: argparse.Namespace) -> int:
     )
     crashed = f", {s['crashes']} crashed" if s["crashes"] else ""
     print(
-        f"sweep {args.cases}: {_plural(s['cases'], 'case')}: {s['clean']} clean, {s['not_clean']} not clean, "
-        f"{_plural(s['errors'], 'error')}{crashed}"
+        f"sweep {args.cases}: {plural(s['cases'], 'case')}: {s['clean']} clean, {s['not_clean']} not clean, "
+        f"{plural(s['errors'], 'error')}{crashed}"
     )
     print(f"  wall time {elapsed:.2f} s {where} ({s['case_wall_time']:.2f} s of case time)")
     for name, path in (("table", args.out), ("rows (JSON)", args.json)):
