@@ -405,12 +405,6 @@ class Conflict:
     point_b: Point
 
 
-def _padded(table: np.ndarray, n: int) -> np.ndarray:
-    if table.shape[0] >= n:
-        return table[:n]
-    return np.concatenate([table, np.repeat(table[-1:], n - table.shape[0], axis=0)])
-
-
 def first_conflict(a: Trajectory, b: Trajectory, separation: float, dt: float = 0.1) -> Conflict | None:
     """The first sample at which ``a`` and ``b`` may be closer than ``separation`` (u), or None.
 

@@ -26,7 +26,7 @@ import tomllib
 from dataclasses import dataclass
 from typing import Any
 
-from .errors import InputFileError, RouteError, SceneError
+from .errors import InputFileError, RouteError
 from .fleet import FleetRobot
 from .geometry import Point
 from .scene import Scene
@@ -120,12 +120,7 @@ def _scene(source: str, value: Any) -> Scene:
             f"no scene file {value!r} (relative to the fleet file) and no bundled scene "
             f"of that name (bundled: {', '.join(bundled_scene_names())})",
         )
-    try:
-        return load_scene(path)
-    except SceneError:
-        raise
-    except InputFileError as err:  # pragma: no cover - load_scene raises SceneError only
-        raise FleetError(source, "scene", str(err)) from None
+    return load_scene(path)  # its SceneError names the scene file, the field and the value
 
 
 def fleet_from_dict(data: Any, source: str, robot_radius: float | None = None) -> Fleet:

@@ -23,6 +23,7 @@ Units: u, s, rad, mass u/s.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -79,9 +80,7 @@ class Disturbance:
 
     def with_seed(self, seed: int) -> Disturbance:
         """The same disturbance with another seed."""
-        return Disturbance(
-            self.slip, self.slip_hold, self.push, self.push_rate, self.pose_sigma, self.heading_sigma, seed
-        )
+        return dataclasses.replace(self, seed=seed)
 
     def spec(self) -> str:
         """The ``--disturb`` text of this disturbance (see :func:`parse_disturbance`)."""

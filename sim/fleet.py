@@ -139,7 +139,7 @@ class _Robot:
         sim: SimParams,
         pursuit: PursuitParams,
     ) -> None:
-        self.name, self.path, self.traj, self.robot = traj.name, traj.path, traj, robot
+        self.name, self.path, self.robot = traj.name, traj.path, robot
         x, y = traj.path.start
         heading = traj.path.segments[0].start_heading
         assert robot.moment is not None, "RobotParams fills in a None moment"

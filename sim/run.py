@@ -18,6 +18,7 @@ ended; :func:`build_result` assembles the :class:`~sim.types.SimResult`.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time as _time
 from collections.abc import Callable
@@ -222,6 +223,8 @@ class Run:
         self.scene, self.path, self.robot, self.sim = scene, path, robot, sim
         self.recorder, self.progress_callback = recorder, progress
         self.planned_time = path_time(path, scene.speed)
+        # The controller's slip allowance is for this robot's track, whatever the params say.
+        pursuit = dataclasses.replace(pursuit, track_width=robot.track_width)
         # A controller allowing for wheel slip drives (and is judged against) a slip-aware schedule.
         drive_law = slip_aware_law(scene.speed, pursuit, schedule=True)
         self.schedule = drive_profile(path, drive_law, robot)  # type: ignore[arg-type]

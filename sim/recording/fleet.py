@@ -30,7 +30,7 @@ from arcpath.planner.fleet import FleetPlan
 
 from ..fleet import FleetSimResult
 from .geometry import closed, hazard_strips, obstacle_strip
-from .names import SIM_TIMELINE, partial_path, sanitize_name, unique_names
+from .names import SIM_TIMELINE, duration_ns, partial_path, sanitize_name, unique_names
 from .style import BOUNDS, EVENT_COLORS, EVENT_DEFAULT, GREY, HAZARD, POINT
 
 __all__ = ["fleet_blueprint", "record_fleet", "robot_color"]
@@ -63,10 +63,6 @@ def fleet_blueprint() -> rrb.Blueprint:
         ),
         collapse_panels=False,
     )
-
-
-def _ns(t: np.ndarray) -> np.ndarray:
-    return np.round(np.asarray(t, dtype=float) * 1e9).astype(np.int64).astype("timedelta64[ns]")
 
 
 def record_fleet(
@@ -164,7 +160,7 @@ def _write(
         tr = r.trace
         if tr["t"].size == 0:
             continue
-        times = [rr.TimeColumn(SIM_TIMELINE, duration=_ns(tr["t"]))]
+        times = [rr.TimeColumn(SIM_TIMELINE, duration=duration_ns(tr["t"]))]
         xy = np.column_stack([tr["x"], tr["y"]])
         n = xy.shape[0]
         log(
@@ -195,7 +191,7 @@ def _write(
     sep = result.separation
     if sep["t"].size:
         finite = np.isfinite(sep["min_distance"])
-        times = [rr.TimeColumn(SIM_TIMELINE, duration=_ns(sep["t"][finite]))]
+        times = [rr.TimeColumn(SIM_TIMELINE, duration=duration_ns(sep["t"][finite]))]
         log(
             "metrics/separation",
             rr.SeriesLines(names=["least separation (u)"], colors=[(40, 110, 230, 255)]),

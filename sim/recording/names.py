@@ -11,8 +11,11 @@ import os
 import pathlib
 import re
 from collections.abc import Iterable, Sequence
+from typing import overload
 
-__all__ = ["SIM_TIMELINE", "default_recording_path", "partial_path", "sanitize_name", "unique_names"]
+import numpy as np
+
+__all__ = ["SIM_TIMELINE", "default_recording_path", "duration_ns", "partial_path", "sanitize_name", "unique_names"]
 
 #: Name of the duration timeline every per-step row is logged on.
 SIM_TIMELINE = "sim_time"
@@ -79,3 +82,13 @@ def unique_names(names: Iterable[str]) -> list[str]:
         seen.add(candidate)
         out.append(candidate)
     return out
+
+
+@overload
+def duration_ns(t: float) -> np.timedelta64: ...
+@overload
+def duration_ns(t: np.ndarray) -> np.ndarray: ...
+def duration_ns(t: np.ndarray | float) -> np.ndarray | np.timedelta64:
+    """Seconds to integer nanoseconds (rounded), as timedelta64[ns]
+    (a numpy scalar for a float, an array for an array)."""
+    return np.round(np.asarray(t, dtype=float) * 1e9).astype(np.int64).astype("timedelta64[ns]")

@@ -7,7 +7,7 @@ import os
 import pathlib
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, Literal, overload
+from typing import Any, Literal
 
 import numpy as np
 import rerun as rr
@@ -19,7 +19,7 @@ from arcpath.planner.scene import Scene
 from ..types import STEP_KEYS
 from .blueprint import PlotRanges, run_blueprint
 from .geometry import closed, hazard_strips, obstacle_strip
-from .names import SIM_TIMELINE, partial_path, sanitize_name, unique_names
+from .names import SIM_TIMELINE, duration_ns, partial_path, sanitize_name, unique_names
 from .style import (
     BOUNDS,
     EVENT_COLORS,
@@ -110,16 +110,6 @@ class RecordingParams:
             )
 
 
-@overload
-def _ns(t: float) -> np.timedelta64: ...
-@overload
-def _ns(t: np.ndarray) -> np.ndarray: ...
-def _ns(t: np.ndarray | float) -> np.ndarray | np.timedelta64:
-    """Seconds to integer nanoseconds (rounded), as timedelta64[ns]
-    (a numpy scalar for a float, an array for an array)."""
-    return np.round(np.asarray(t, dtype=float) * 1e9).astype(np.int64).astype("timedelta64[ns]")
-
-
 class RunRecorder:
     """Write one simulated run to an ``.rrd`` file, headless.
 
@@ -188,11 +178,6 @@ class RunRecorder:
         return False
 
     # -- properties -----------------------------------------------------------
-
-    @property
-    def steps_logged(self) -> int:
-        """Physics steps logged so far."""
-        return self._steps
 
     @property
     def closed_path(self) -> pathlib.Path | None:
@@ -343,7 +328,7 @@ class RunRecorder:
         if n == 0:
             return
         rec = self._rec
-        times = [rr.TimeColumn(SIM_TIMELINE, duration=_ns(t))]
+        times = [rr.TimeColumn(SIM_TIMELINE, duration=duration_ns(t))]
         xy = np.column_stack([cols["x"], cols["y"]])
         xyz = _z0(xy)
         rec.send_columns("world/robot", indexes=times, columns=rr.Points3D.columns(positions=xyz), strict=True)
@@ -381,7 +366,7 @@ class RunRecorder:
     def _send_heading(self, t: np.ndarray, origins: np.ndarray, vectors: np.ndarray) -> None:
         self._rec.send_columns(
             "world/robot/heading",
-            indexes=[rr.TimeColumn(SIM_TIMELINE, duration=_ns(np.asarray(t, dtype=float)))],
+            indexes=[rr.TimeColumn(SIM_TIMELINE, duration=duration_ns(np.asarray(t, dtype=float)))],
             columns=rr.Arrows3D.columns(origins=origins, vectors=vectors),
             strict=True,
         )
@@ -438,7 +423,7 @@ class RunRecorder:
             self._trail_seg_styled = self._trail_seg
         self._rec.send_columns(
             entity,
-            indexes=[rr.TimeColumn(SIM_TIMELINE, duration=_ns(np.asarray(rows_t)))],
+            indexes=[rr.TimeColumn(SIM_TIMELINE, duration=duration_ns(np.asarray(rows_t)))],
             columns=rr.LineStrips3D.columns(strips=[_z0(r, TRAIL_Z) for r in rows]),
             strict=True,
         )
@@ -464,7 +449,7 @@ class RunRecorder:
         detail_text = ", ".join(f"{k}={_fmt(v)}" for k, v in details.items())
         text = f"{kind} at t={t:.3f} s, ({x:.3f}, {y:.3f})" + (f": {detail_text}" if detail_text else "")
         rec = self._rec
-        rec.set_time(SIM_TIMELINE, duration=_ns(t))
+        rec.set_time(SIM_TIMELINE, duration=duration_ns(t))
         rec.log("events", rr.TextLog(text, level=EVENT_LEVELS.get(kind, "WARN")), strict=True)
         if kind == "goal":
             return
@@ -507,7 +492,7 @@ class RunRecorder:
         if self._t_first is not None and self._t_last is not None and self._clearance is not None:
             self._rec.send_columns(
                 "metrics/clearance_required",
-                indexes=[rr.TimeColumn(SIM_TIMELINE, duration=_ns(np.array([self._t_first, self._t_last])))],
+                indexes=[rr.TimeColumn(SIM_TIMELINE, duration=duration_ns(np.array([self._t_first, self._t_last])))],
                 columns=rr.Scalars.columns(scalars=np.full(2, self._clearance)),
                 strict=True,
             )
@@ -529,7 +514,7 @@ class RunRecorder:
         """Log ``reason`` (ERROR), close and rename to ``<stem>.partial.rrd``; returns that path."""
         if self._closed is not None:
             raise RuntimeError(f"recording already closed ({self._closed})")
-        self._rec.set_time(SIM_TIMELINE, duration=_ns(self._t_last if self._t_last is not None else 0.0))
+        self._rec.set_time(SIM_TIMELINE, duration=duration_ns(self._t_last if self._t_last is not None else 0.0))
         self._rec.log("events", rr.TextLog(f"run aborted: {reason}", level=rr.TextLogLevel.ERROR))
         return self._close(partial_path(self.final_path))
 
