@@ -5,7 +5,8 @@ which direction. :class:`Refiner` writes the route's cost in closed form as a
 function of the free placements (a waypoint circle's centre angle ``phi`` and
 radius ``rho``; for the time objective each corner's turning radius and the
 direction its centre is set back from the corner) and :func:`refine_stops`
-minimises it with L-BFGS-B, keeping the result only if every segment still
+minimises it with L-BFGS-B on its analytic gradient
+(:meth:`Refiner.value_and_grad`), keeping the result only if every segment still
 keeps the clearance exactly (:meth:`Refiner.valid`). Where it does not, SLSQP
 minimises again with each segment's clearance against the nearby obstacle
 features as closed-form inequalities (:meth:`Refiner.margins`), so that one
@@ -27,12 +28,18 @@ from .geometry import Arc, Line, Path, Point, Segment
 from .graph import ARC_SLACK, Circle, TangentGraph, free_arcs, segments_clear
 from .scene import CircleObstacle, Scene
 from .search import CostModel, arc_ok
+from .speed import turn_pace, turn_pace_slope
 from .tangents import TWO_PI, point_segment_distance
 from .tolerances import CLEARANCE_TOL, GEOMETRY_TOL
 
 __all__ = ["Refiner", "Stop", "refine_stops", "sweep_between", "sweep_between_array", "tangent_scalar"]
 
 _T = TypeVar("_T")
+
+#: :meth:`Refiner.value_and_grad` differentiates a tangent of length 0 (u)
+#: (two circles touching) as if it were this long: the length's derivative is
+#: infinite there.
+_MIN_TANGENT = 1e-9
 
 
 @dataclass(frozen=True, slots=True)
@@ -94,9 +101,10 @@ class Refiner:
 
     The cost is worked out in a local frame centred on the route's start, so
     that round-off does not grow with the scene's coordinates: at 1e6 u the
-    spacing of doubles (1e-10 u) would otherwise swamp the finite-difference
-    gradient's steps (1e-7) and the optimum would move with a translation of
-    the scene. :meth:`path` and :meth:`valid` return to scene coordinates.
+    spacing of doubles (1e-10 u) would otherwise swamp the constraint
+    Jacobian's finite-difference steps (1e-7) and the cost's own digits, and
+    the optimum would move with a translation of the scene. :meth:`path` and
+    :meth:`valid` return to scene coordinates.
     """
 
     def __init__(self, stops: list[Stop], scene: Scene, cost: CostModel, max_gain: float) -> None:
@@ -404,21 +412,105 @@ class Refiner:
         return self._window_cost(x, 0, len(self.stops) - 1)
 
     def value_and_grad(self, x: np.ndarray) -> tuple[float, np.ndarray]:
-        """Cost and its gradient by central differences, each over the few
-        terms that the parameter's stop touches."""
+        """Cost (u or s) and its analytic gradient in the placements ``x``.
+
+        The cost is :meth:`total`'s, from one :meth:`geometry` of the whole
+        route. Its gradient is the chain rule through the closed form, per
+        stop through its circle's centre and radius (:meth:`circle_jacobian`):
+        a tangent from circle 1 to circle 2 (centre offset ``d``, ``D = |d|``,
+        ``k = s2 r2 - s1 r1``) has length ``L = sqrt(D^2 - k^2)`` and
+        direction ``atan2(dy, dx) - asin(k / D)``, and an arc's sweep is
+        ``orient`` times the turn of the tangent direction from its arrival
+        to its departure, so ``dL = (d . dd - k dk) / L`` and the direction
+        moves by ``(d x dd) / D^2 - dk / L + k (d . dd) / (L D^2)``. An arc
+        costs ``r sweep`` (length) or ``r sweep pace(r)`` (time, ``pace`` of
+        :func:`planner.speed.turn_pace`, ``pace' = -2 b r exp(a - b r^2) / v0``).
+        Where a tangent does not exist the cost is 1e12 and the gradient 0.
+        At a kink (a corner's set-back reaching 0) the gradient is the one
+        of the side inside the bounds; a tangent of length 0 is differentiated
+        at :data:`_MIN_TANGENT` u.
+        """
         n = len(self.stops)
         g = np.zeros(len(x))
-        h = 1e-7
-        xp = x.copy()
-        for j, i in enumerate(self.owner):
-            a, b = max(i - 2, 0), min(i + 2, n - 1)
-            xp[j] = x[j] + h
-            up = self._window_cost(xp, a, b)
-            xp[j] = x[j] - h
-            down = self._window_cost(xp, a, b)
-            xp[j] = x[j]
-            g[j] = (up - down) / (2 * h)
-        return self.total(x), g
+        geo = self.geometry(x, 0, n - 1)
+        if geo is None:
+            return 1e12, g
+        cost_model = self.cost
+        timed = cost_model.objective == "time"
+        w_line = 1.0 / cost_model.v0 if timed else 1.0
+        circles, lines, arcs = geo["circles"], geo["lines"], geo["arcs"]
+        # d cost / d (cx, cy, r) per stop, and d cost / d (tangent direction) per line
+        gc = [[0.0, 0.0, 0.0] for _ in range(n)]
+        w_dir = [0.0] * (n - 1)
+        cost = 0.0
+        for _, _, L in lines.values():
+            cost += cost_model.line(L)
+        for i, (_, sweep) in arcs.items():
+            r = circles[i][1]
+            cost += cost_model.arc_scalar(r, sweep)
+            if sweep == 0 and self.stops[i].waypoint is None:
+                # A corner's arc of no sweep: a near-full turn is dropped
+                # (:meth:`geometry`), so the cost is flat on that side.
+                continue
+            if timed:
+                law = (cost_model.v0, cost_model.turn_a, cost_model.turn_b)
+                pace, dpace = turn_pace(r, *law), turn_pace_slope(r, *law)
+                c_sweep = r * pace
+                c_r = sweep * (pace + r * dpace)
+            else:
+                c_sweep, c_r = r, sweep
+            gc[i][2] += c_r
+            o = self.stops[i].orient
+            w_dir[i] += o * c_sweep  # departs along line i
+            w_dir[i - 1] -= o * c_sweep  # arrives along line i - 1
+        for i, (_, _, L) in lines.items():
+            (c1, r1), (c2, r2) = circles[i], circles[i + 1]
+            s1, s2 = self.stops[i].orient, self.stops[i + 1].orient
+            dx, dy = c2[0] - c1[0], c2[1] - c1[1]
+            k = s2 * r2 - s1 * r1
+            dd = dx * dx + dy * dy
+            Lg = max(L, _MIN_TANGENT)
+            wl, wd = w_line, w_dir[i]
+            # d cost / d c2 (= - d cost / d c1) and d cost / d k
+            gx = wl * dx / Lg + wd * (-dy / dd + k * dx / (Lg * dd))
+            gy = wl * dy / Lg + wd * (dx / dd + k * dy / (Lg * dd))
+            gk = -wl * k / Lg - wd / Lg
+            gc[i + 1][0] += gx
+            gc[i + 1][1] += gy
+            gc[i][0] -= gx
+            gc[i][1] -= gy
+            gc[i + 1][2] += s2 * gk
+            gc[i][2] -= s1 * gk
+        for i in range(n):
+            k0 = self.offsets[i]
+            for j, (dcx, dcy, dr) in enumerate(self.circle_jacobian(i, x)):
+                g[k0 + j] = gc[i][0] * dcx + gc[i][1] * dcy + gc[i][2] * dr
+        return float(cost), g
+
+    def circle_jacobian(self, i: int, x) -> list[tuple[float, float, float]]:
+        """Per placement of stop ``i`` (in ``x``'s order), the derivatives of
+        its circle's centre (u per unit of the placement) and radius:
+        ``(d cx, d cy, d r)``; empty for a stop that does not move."""
+        st, kind, k = self.stops[i], self.kinds[i], self.offsets[i]
+        if kind is None:
+            return []
+        if kind == "waypoint":
+            phi, rho = x[k], x[k + 1]
+            cp, sp = math.cos(phi), math.sin(phi)
+            return [(-rho * sp, rho * cp, 0.0), (cp, sp, 1.0)]
+        if kind == "offset":
+            back, psi = x[k], x[k + 1]
+            cp, sp = math.cos(psi), math.sin(psi)
+            return [(cp, sp, 0.0), (-back * sp, back * cp, 0.0)]
+        rho, psi = x[k], x[k + 1]
+        c = st.circle
+        back = rho - c.core - self.scene.clearance
+        cp, sp = math.cos(psi), math.sin(psi)
+        # The set-back's side inside the bounds: at rho = core + clearance
+        # (where round-off may leave ``back`` a hair below 0) it grows with rho.
+        grows = 1.0 if back >= 0 or rho >= self.lows[i] else 0.0
+        back = max(back, 0.0)
+        return [(grows * cp, grows * sp, 1.0), (-back * sp, back * cp, 0.0)]
 
     def _scene_xy(self, p) -> Point:
         """A local point back in scene coordinates (u)."""

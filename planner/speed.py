@@ -9,7 +9,7 @@ import numpy as np
 
 from .geometry import Path
 
-__all__ = ["SpeedLaw", "path_time", "turn_pace", "turn_speed_limit"]
+__all__ = ["SpeedLaw", "path_time", "turn_pace", "turn_pace_slope", "turn_speed_limit"]
 
 #: exp() of more than this overflows a float; the pace is capped there (v ~ 1e-304 u/s).
 _MAX_EXPONENT = 700.0
@@ -30,6 +30,18 @@ def turn_pace(rho, v0: float = 5.0, turn_a: float = 10.0, turn_b: float = 0.1):
         return (1.0 + math.exp(min(turn_a - turn_b * rho * rho, _MAX_EXPONENT))) / v0
     rho = np.asarray(rho, dtype=float)
     return (1.0 + np.exp(np.minimum(turn_a - turn_b * rho * rho, _MAX_EXPONENT))) / v0
+
+
+def turn_pace_slope(rho: float, v0: float = 5.0, turn_a: float = 10.0, turn_b: float = 0.1) -> float:
+    """Derivative of :func:`turn_pace` in the radius (s/u per u) at ``rho`` (u):
+    ``-2 turn_b rho exp(turn_a - turn_b rho**2) / v0``, and 0 where the pace
+    is capped (the exponent beyond 700).
+
+    >>> round(turn_pace_slope(10.0), 6)
+    -0.4
+    """
+    e = turn_a - turn_b * rho * rho
+    return 0.0 if e >= _MAX_EXPONENT else -2.0 * turn_b * rho * math.exp(e) / v0
 
 
 def turn_speed_limit(rho, v0: float = 5.0, turn_a: float = 10.0, turn_b: float = 0.1):
