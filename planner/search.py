@@ -36,7 +36,17 @@ from .speed import turn_pace
 from .tangents import TWO_PI, ccw_gap, tangent_segments
 from .tolerances import GEOMETRY_TOL
 
-__all__ = ["CostModel", "QueryGraph", "SearchResult", "Terminal", "arc_ok", "assemble", "search", "sweep_between"]
+__all__ = [
+    "Arrivals",
+    "CostModel",
+    "QueryGraph",
+    "SearchResult",
+    "Terminal",
+    "arc_ok",
+    "assemble",
+    "search",
+    "sweep_between",
+]
 
 
 @dataclass(frozen=True, slots=True)
@@ -491,27 +501,60 @@ def _chain(parent: dict[int, int], e: int) -> list[int]:
     return chain[::-1]
 
 
-def _dominated(
-    q: QueryGraph, j: int, orient: float, angle: float, cost_in: float, earlier: list[tuple[float, float]]
-) -> bool:
-    """Whether arriving on circle ``j`` (driven in ``orient``) at ``angle``
-    (rad) for ``cost_in`` is no better than an earlier arrival driven on
-    along the circle to ``angle``: then every way on from here is at least as
-    cheap from there (the sweeps add up on one free interval), and this
-    arrival need not be checked or expanded."""
-    r = float(q.radii[j])
-    free = q.free[j]
-    for a, c in earlier:
+class Arrivals:
+    """Where settled tangents arrived on one static circle driven in one
+    orientation, and at what cost: the angles (rad), costs, and, on a circle
+    with free arcs, each angle's free interval and position in it (worked out
+    once, on arrival, for every later :meth:`dominates`)."""
+
+    __slots__ = ("angle", "cost", "interval", "pos")
+
+    def __init__(self) -> None:
+        self.angle: list[float] = []
+        self.cost: list[float] = []
+        self.interval: list[int] = []
+        self.pos: list[float] = []
+
+    def add(self, free: FreeArcs, angle: float, cost: float) -> None:
+        self.angle.append(angle)
+        self.cost.append(cost)
+        if not free.whole:
+            i, p = free.interval_of(np.array([angle]))
+            self.interval.append(int(i[0]))
+            self.pos.append(float(p[0]))
+
+    def dominates(
+        self, radius: float, free: FreeArcs, cost: CostModel, orient: float, angle: float, cost_in: float
+    ) -> bool:
+        """Whether arriving on the circle (``radius`` u, free arcs ``free``,
+        driven in ``orient``, costs by ``cost``) at ``angle``
+        (rad) for ``cost_in`` is no better than an earlier arrival driven on
+        along the circle to ``angle``: then every way on from here is at least
+        as cheap from there (the sweeps add up on one free interval), and this
+        arrival need not be checked or expanded. The same test, earlier
+        arrival by earlier arrival, as :func:`arc_ok` and
+        :meth:`CostModel.arc_scalar` make it, for all of them at once."""
+        c = np.array(self.cost)
+        cheaper = c <= cost_in
+        if not cheaper.any():
+            return False
+        r = float(radius)
         if r == 0:
-            if c <= cost_in:
-                return True
-            continue
-        if c > cost_in:
-            continue
-        ok, sweep = arc_ok(free, np.array([a]), np.array([angle]), orient)
-        if ok[0] and c + q.cost.arc_scalar(r, float(sweep[0])) <= cost_in:
             return True
-    return False
+        if free.whole:
+            sweep = sweep_between(np.array(self.angle), angle, orient)
+            sweep = np.where(sweep > TWO_PI - ARC_SLACK, 0.0, sweep)
+            ok = cheaper
+        else:
+            i_to, p_to = free.interval_of(np.array([angle]))
+            i_from = np.array(self.interval)
+            diff = (p_to[0] - np.array(self.pos)) * orient
+            ok = cheaper & (i_from >= 0) & (i_from == i_to[0]) & (diff >= -ARC_SLACK)
+            sweep = np.maximum(diff, 0.0)
+        length = r * sweep
+        if cost.objective != "length":
+            length = np.where(length > 0, length * turn_pace(r, cost.v0, cost.turn_a, cost.turn_b), length)
+        return bool(np.any(ok & (c + length <= cost_in)))
 
 
 def _terminal_points(q: QueryGraph, targets: list[Terminal]) -> np.ndarray:
@@ -714,7 +757,30 @@ def _search(
     is_settled = np.zeros(len(targets), dtype=bool)
     frontier = math.inf
     # Per static circle and orientation, where settled tangents arrived and at what cost.
-    arrivals: dict[tuple[int, float], list[tuple[float, float]]] = {}
+    arrivals: dict[tuple[int, float], Arrivals] = {}
+
+    def push_next(b: int, pos: int) -> None:
+        # The bundle's next entry, passing over those known to be blocked,
+        # settled or beaten (they would be popped only to be dropped); the
+        # bundle's last entry stands in when all the rest are, so the search
+        # ends on the same key as it would have.
+        edges, gs, fs = bundles[b][:3]
+        n = len(edges)
+        p = pos + 1
+        if p >= n:
+            return
+        status = q._store.status
+        while p < n:
+            chunk = edges[p : p + 64]
+            live = (status[chunk] >= 0) & ~done[chunk] & (gs[p : p + 64] <= best[chunk])
+            hit = np.flatnonzero(live)
+            if len(hit):
+                p += int(hit[0])
+                break
+            p += len(chunk)
+        p = min(p, n - 1)
+        heapq.heappush(heap, (float(fs[p]), float(gs[p]), b, p))
+
     while heap:
         key, c_now, b, pos = heapq.heappop(heap)
         if key > limit:  # every state under the limit is settled
@@ -735,27 +801,32 @@ def _search(
                 if stop_when is not None and stop_when(ti, _chain(parent, int(final_edge[ti])), q):
                     limit = min(limit, key)
             continue
-        edges, gs, fs, via, src_i = bundles[b]
-        if pos + 1 < len(edges):
-            heapq.heappush(heap, (float(fs[pos + 1]), float(gs[pos + 1]), b, pos + 1))
+        edges, _, _, via, src_i = bundles[b]
         e = int(edges[pos])
         if done[e] or c_now > best[e]:
+            push_next(b, pos)
             continue
         j = int(q.column("to")[e])
         if j < n_static:
             here = (j, float(q.column("s_to")[e]))
             a_in = float(q.column("a2")[e])
-            if here in arrivals and _dominated(q, j, here[1], a_in, c_now, arrivals[here]):
+            seen = arrivals.get(here)
+            if seen is not None and seen.dominates(q.radii[j], q.free[j], cost, here[1], a_in, c_now):
+                push_next(b, pos)
                 continue
         if q.status(e) == 0:
             q.validate(edges[pos : pos + batch[b]])
             batch[b] = min(2 * batch[b], _LAST_BATCH)
+        push_next(b, pos)
         if q.status(e) < 0:
             continue
         done[e] = True
         parent[e], origin[e] = via, src_i
         if j < n_static:
-            arrivals.setdefault(here, []).append((a_in, c_now))
+            seen = arrivals.get(here)
+            if seen is None:
+                seen = arrivals[here] = Arrivals()
+            seen.add(q.free[j], a_in, c_now)
         for ti in targets_at.get(j, ()):
             c_fin = c_now + q.finish_cost(e, targets[ti]) + targets[ti].cost
             if c_fin > limit:
