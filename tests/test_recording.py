@@ -605,6 +605,8 @@ def test_log_steps_rejects_bad_batches(tmp_path, trace5000):
         ({"trail_segment_points": 2.5}, "trail_segment_points"),
         ({"trail_update_points": 10, "trail_segment_points": 5}, "trail_update_points"),
         ({"heading_length": -1.0}, "heading_length"),
+        ({"block_seconds": 0.0}, "block_seconds"),
+        ({"block_seconds": math.inf}, "block_seconds"),
     ],
 )
 def test_recording_params_checks(kwargs, message):
@@ -704,3 +706,56 @@ def test_trail_ends_at_the_last_step_whatever_the_batching(tmp_path, n, batch):
     kept = np.arange(0, n, params.trail_stride)
     expected = xy[kept] if kept[-1] == n - 1 else np.vstack([xy[kept], xy[-1:]])
     np.testing.assert_allclose(np.asarray(pts), expected, atol=1e-4)
+
+
+def _temporal_chunks(rec, entity: str) -> int:
+    return sum(1 for e, static in rec.chunk_order if e == entity and not static)
+
+
+def test_steps_are_written_in_blocks_of_simulated_time(tmp_path):
+    """Batches of 100 steps (1.67 s at 60 Hz) are buffered until a block spans 10 s: the block
+    starting at step b ends with the first batch whose last step is 600 steps (10 s) after b, so
+    5000 steps make blocks of 700 steps, 7 full ones and the last 100, one chunk per entity each."""
+    trace = synthetic_trace(small_path(), 5000)
+    rec = read_recording(write_run(tmp_path / "r.rrd", trace, batch=100, params=RecordingParams(block_seconds=10.0)))
+    for entity in ("/world/robot", "/metrics/speed", "/metrics/clearance", "/plots/turn_radius_log10"):
+        assert _temporal_chunks(rec, entity) == 8, entity
+        assert rec.rows[entity] == 5000
+    t, speed = rec.scalars("metrics/speed")
+    np.testing.assert_allclose(t, trace["t"], rtol=0.0, atol=1e-9)
+    np.testing.assert_array_equal(speed, trace["speed"])
+    # a block of at least the whole run: one chunk per entity, the same values
+    whole = read_recording(write_run(tmp_path / "w.rrd", trace, batch=100, params=RecordingParams(block_seconds=1e6)))
+    assert _temporal_chunks(whole, "/metrics/speed") == 1
+    np.testing.assert_array_equal(whole.scalars("metrics/speed")[1], trace["speed"])
+    np.testing.assert_allclose(whole.strips("world/trail/00000")[1][-1][0], rec.strips("world/trail/00000")[1][-1][0])
+
+
+def test_abort_writes_the_buffered_steps(tmp_path, trace5000):
+    """Steps still buffered (less than a block) when the run is aborted are in the partial file."""
+    rec = RunRecorder(tmp_path / "run.rrd", params=RecordingParams(block_seconds=1e6))
+    rec.log_static(small_scene(), small_path(), ROBOT_RADIUS, PLANNED_TIME)
+    rec.log_steps({k: v[:700] for k, v in trace5000.items()})
+    rec.log_steps({k: v[700:1234] for k, v in trace5000.items()})
+    back = read_recording(rec.abort("interrupted (Ctrl-C)"))
+    assert back.rows["/world/robot"] == 1234 and back.rows["/metrics/speed"] == 1234
+    np.testing.assert_array_equal(back.scalars("metrics/speed")[1], trace5000["speed"][:1234])
+    _, xy = back.positions("world/robot")
+    np.testing.assert_allclose(xy, np.column_stack([trace5000["x"], trace5000["y"]])[:1234], atol=1e-4)
+    assert back.texts("events")[-1].t == pytest.approx(trace5000["t"][1233])
+
+
+def test_a_series_that_comes_and_goes_is_written_where_it_was_given(tmp_path, trace5000):
+    """An extra series in some batches only: a change of series ends the block, so each
+    batch's values land at its own steps."""
+    rec = RunRecorder(tmp_path / "x.rrd", params=RecordingParams(block_seconds=1e6))
+    rec.log_static(small_scene(), small_path(), ROBOT_RADIUS, PLANNED_TIME)
+    first = {k: v[:300] for k, v in trace5000.items()}
+    rec.log_steps({**first, "slip": np.full(300, 0.25)})
+    rec.log_steps({k: v[300:600] for k, v in trace5000.items()})
+    rec.log_steps({**{k: v[600:900] for k, v in trace5000.items()}, "slip": np.full(300, 0.5)})
+    back = read_recording(rec.finish())
+    t, slip = back.scalars("metrics/slip")
+    np.testing.assert_allclose(t, np.concatenate([trace5000["t"][:300], trace5000["t"][600:900]]), atol=1e-9)
+    assert slip.tolist() == [0.25] * 300 + [0.5] * 300
+    assert back.rows["/metrics/speed"] == 900

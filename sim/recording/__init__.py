@@ -27,7 +27,10 @@ transform), so positions are scene coordinates:
   whole-run time series, the plan summary and the event log.
 
 The static content is flushed to the file before the first step, so a viewer
-streaming the file shows the complete map first.
+streaming the file shows the complete map first. The steps are buffered and
+written in blocks of :attr:`RecordingParams.block_seconds` of simulated time
+(one chunk per entity and block, far cheaper than one per simulator batch);
+``finish()`` and ``abort()`` write what is still buffered.
 
 :class:`RunRecorder` writes under a temporary name and renames the file when
 the run ends: ``finish()`` gives the final name, ``abort()`` a

@@ -10,6 +10,7 @@ from dataclasses import dataclass
 from typing import Any, Literal
 
 import numpy as np
+import pyarrow as pa
 import rerun as rr
 
 from arcpath.planner.geometry import Path
@@ -37,6 +38,9 @@ from .style import (
 )
 
 __all__ = ["HAZARD_Z", "PLAN_Z", "POSE_KEYS", "TRAIL_Z", "RecordingParams", "RunRecorder", "validate_chunk"]
+
+#: Arrow type of a ``LineStrip3D`` batch (a list of 3D points per strip), as rerun builds it.
+_LINE_STRIP_TYPE = rr.components.LineStrip3DBatch([]).as_arrow_array().type
 
 #: STEP_KEYS (from sim.types) are the keys RunRecorder.log_steps requires; all
 #: but these become metrics/<key> scalar series.
@@ -73,6 +77,11 @@ class RecordingParams:
         A trail entity gets a new (longer) row every this many trail points.
     trail_segment_points : points
         Trail points per ``world/trail/<k>`` entity; bounds the size of a row.
+    block_seconds : s
+        The recorder buffers the steps it is given and writes them every
+        this many simulated seconds (one chunk per entity), and the rest when
+        the recording is finished or aborted: a few large chunks cost far
+        less to write than one per simulator batch.
     heading_length : robot radii
         Length of the heading arrow, but at least 6 % of the floor's larger
         side, so it shows at the zoom that shows the whole floor.
@@ -93,9 +102,10 @@ class RecordingParams:
     heading_length: float = 2.0
     robot_marker: float = 7.0
     cross_track_max: float = 2.0
+    block_seconds: float = 10.0
 
     def __post_init__(self) -> None:
-        for name in ("plan_step", "circle_step", "heading_length", "robot_marker", "cross_track_max"):
+        for name in ("plan_step", "circle_step", "heading_length", "robot_marker", "cross_track_max", "block_seconds"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"RecordingParams.{name} must be finite and > 0, got {value}")
@@ -157,11 +167,17 @@ class RunRecorder:
         self._t_first: float | None = None
         self._t_last: float | None = None
         self._last_pose: tuple[float, float] | None = None
-        # trail state: the points of the open trail entity and its index
-        self._trail_seg = 0
-        self._trail_pts: list[tuple[float, float]] = []
-        self._trail_logged = 0  # points of the open entity already written in a row
+        # steps given to log_steps() and not yet written, and the time of the first of them
+        self._pending: list[dict[str, np.ndarray]] = []
+        self._block_t0: float | None = None
+        # trail state (see _trail): points so far, the open segment's points from global index _trail_base
+        self._trail_n = 0
+        self._trail_base = 0
+        self._trail_open = np.empty((0, 2))
+        self._trail_t_last = 0.0  # time of the last trail point (s)
+        self._trail_rowed = 0  # global index of the last point a row ends at
         self._trail_seg_styled = -1  # last trail entity given its static style
+        self._trail_style = rr.LineStrips3D.columns(colors=[TRAIL], radii=rr.Radius.ui_points(3.5))
         self._events: list[tuple[float, str, tuple[float, float]]] = []
 
     # -- context manager ------------------------------------------------------
@@ -309,6 +325,10 @@ class RunRecorder:
     def log_steps(self, chunk: Mapping[str, np.ndarray]) -> None:
         """Log a batch of physics steps (one row per step, on ``sim_time``).
 
+        The steps are buffered and written in blocks of at least
+        ``block_seconds`` of simulated time (one chunk per entity and block),
+        and whatever is buffered is written by :meth:`finish` and :meth:`abort`.
+
         Parameters
         ----------
         chunk : mapping of 1-D arrays, all the same length
@@ -324,16 +344,36 @@ class RunRecorder:
             raise RuntimeError("log_static() must be called before log_steps()")
         cols = validate_chunk(chunk, self._t_last)
         t = cols["t"]
-        n = t.size
-        if n == 0:
+        if t.size == 0:
             return
+        if self._pending and cols.keys() != self._pending[0].keys():  # other series: a block of their own
+            self._write_block()
+        self._pending.append(cols)
+        if self._t_first is None:
+            self._t_first = float(t[0])
+        if self._block_t0 is None:
+            self._block_t0 = float(t[0])
+        self._t_last = float(t[-1])
+        self._last_pose = (float(cols["x"][-1]), float(cols["y"][-1]))
+        if self._t_last - self._block_t0 >= self.params.block_seconds:
+            self._write_block()
+
+    def _write_block(self) -> None:
+        """Write the buffered steps: one ``send_columns`` per entity."""
+        if not self._pending:
+            return
+        pending, self._pending, self._block_t0 = self._pending, [], None
+        cols = pending[0] if len(pending) == 1 else {k: np.concatenate([c[k] for c in pending]) for k in pending[0]}
+        t = cols["t"]
+        n = t.size
         rec = self._rec
         times = [rr.TimeColumn(SIM_TIMELINE, duration=duration_ns(t))]
         xy = np.column_stack([cols["x"], cols["y"]])
         xyz = _z0(xy)
         rec.send_columns("world/robot", indexes=times, columns=rr.Points3D.columns(positions=xyz), strict=True)
         length = self._heading_length
-        vec = np.column_stack([length * np.cos(cols["heading"]), length * np.sin(cols["heading"]), np.zeros(n)])
+        heading = cols["heading"]
+        vec = np.column_stack([length * np.cos(heading), length * np.sin(heading), np.zeros(n)])
         keep = np.flatnonzero((self._steps + np.arange(n)) % self.params.heading_stride == 0)
         if keep.size:
             self._send_heading(t[keep], xyz[keep], vec[keep])
@@ -356,12 +396,8 @@ class RunRecorder:
                 columns=rr.Scalars.columns(scalars=values),
                 strict=True,
             )
-        if self._t_first is None:
-            self._t_first = float(t[0])
         self._trail(t, xy)
         self._steps += n
-        self._t_last = float(t[-1])
-        self._last_pose = (float(xy[-1, 0]), float(xy[-1, 1]))
 
     def _send_heading(self, t: np.ndarray, origins: np.ndarray, vectors: np.ndarray) -> None:
         self._rec.send_columns(
@@ -388,45 +424,51 @@ class RunRecorder:
         )
 
     def _trail(self, t: np.ndarray, xy: np.ndarray) -> None:
-        """Append trail points (every ``trail_stride`` global steps) and log grown rows."""
-        p = self.params
-        first = (-self._steps) % p.trail_stride  # index in this batch of the next strided step
-        idx = np.arange(first, t.size, p.trail_stride)
-        rows_t: list[float] = []
-        rows: list[np.ndarray] = []
-        for i in idx:
-            self._trail_pts.append((float(xy[i, 0]), float(xy[i, 1])))
-            full = len(self._trail_pts) >= p.trail_segment_points + 1
-            if full or (len(self._trail_pts) - self._trail_logged) >= p.trail_update_points:
-                rows_t.append(float(t[i]))
-                rows.append(np.asarray(self._trail_pts))
-                self._trail_logged = len(self._trail_pts)
-            if full:
-                self._send_trail_rows(rows_t, rows)
-                rows_t, rows = [], []
-                self._trail_seg += 1
-                self._trail_pts = [self._trail_pts[-1]]
-                self._trail_logged = 1
-        self._send_trail_rows(rows_t, rows)
+        """Add the trail points of a block (every ``trail_stride``-th step of the run) and write their rows.
 
-    def _send_trail_rows(self, rows_t: list[float], rows: list[np.ndarray]) -> None:
-        if not rows:
+        The trail's points P[0], P[1], ... are cut into segments: ``world/trail/<k>``
+        holds P[kS .. (k+1)S] (S = ``trail_segment_points``, so a segment starts
+        where the previous one ends) and gets a row, the segment so far, at
+        every point P[g] with g a multiple of ``trail_update_points`` or of S.
+        """
+        p = self.params
+        first = (-self._steps) % p.trail_stride  # index in this block of the next strided step
+        idx = np.arange(first, t.size, p.trail_stride)
+        if idx.size == 0:
             return
-        entity = f"world/trail/{self._trail_seg:05d}"
-        if self._trail_seg_styled != self._trail_seg:  # the style first (flushed), then the rows
-            self._rec.log(
+        g = self._trail_n + np.arange(idx.size)  # global point indices
+        self._trail_open = np.vstack([self._trail_open, xy[idx]])
+        self._trail_n += idx.size
+        self._trail_t_last = float(t[idx[-1]])
+        rows = (g > 0) & ((g % p.trail_update_points == 0) | (g % p.trail_segment_points == 0))
+        self._send_trail_rows(g[rows], t[idx[rows]])
+
+    def _send_trail_rows(self, ends: np.ndarray, times: np.ndarray) -> None:
+        """Rows ending at the global trail points ``ends`` (at ``times``, s), grouped by segment;
+        then drop the points no later row needs."""
+        s = self.params.trail_segment_points
+        base = self._trail_base
+        seg = (ends - 1) // s
+        for k in np.unique(seg).tolist():
+            mine = seg == k
+            entity = f"world/trail/{k:05d}"
+            if k > self._trail_seg_styled:  # its style first (a static chunk, written in order), then its rows
+                self._rec.send_columns(entity, indexes=[], columns=self._trail_style, strict=True)
+                self._trail_seg_styled = k
+            self._rec.send_columns(
                 entity,
-                rr.LineStrips3D.from_fields(colors=[TRAIL], radii=rr.Radius.ui_points(3.5)),
-                static=True,
+                indexes=[rr.TimeColumn(SIM_TIMELINE, duration=duration_ns(times[mine]))],
+                columns=rr.LineStrips3D.columns(
+                    strips=_prefix_strips(self._trail_open[k * s - base :], ends[mine] - k * s)
+                ),
+                strict=True,
             )
-            self._rec.flush()
-            self._trail_seg_styled = self._trail_seg
-        self._rec.send_columns(
-            entity,
-            indexes=[rr.TimeColumn(SIM_TIMELINE, duration=duration_ns(np.asarray(rows_t)))],
-            columns=rr.LineStrips3D.columns(strips=[_z0(r, TRAIL_Z) for r in rows]),
-            strict=True,
-        )
+        if ends.size:
+            self._trail_rowed = int(ends[-1])
+        # the open segment (the one the next point joins) starts at P[((n - 1) // S) * S]
+        keep_from = max(self._trail_n - 1, 0) // s * s
+        self._trail_open = self._trail_open[keep_from - base :]
+        self._trail_base = keep_from
 
     # -- events ---------------------------------------------------------------
 
@@ -470,20 +512,20 @@ class RunRecorder:
     # -- closing --------------------------------------------------------------
 
     def _close_trail(self) -> None:
-        """Write the open trail entity's last row, ending at the last logged step."""
-        if self._last_pose is None or self._t_last is None:
+        """Write the open trail segment's last row, ending at the last written step."""
+        if self._last_pose is None or self._t_last is None or self._trail_n == 0:
             return
-        if not self._trail_pts or self._trail_pts[-1] != self._last_pose:
-            if len(self._trail_pts) >= self.params.trail_segment_points + 1:  # open entity is full
-                self._trail_seg += 1
-                self._trail_pts = [self._trail_pts[-1]]
-                self._trail_logged = 1
-            self._trail_pts.append(self._last_pose)
-        if len(self._trail_pts) > self._trail_logged and len(self._trail_pts) >= 2:
-            self._send_trail_rows([self._t_last], [np.asarray(self._trail_pts)])
-            self._trail_logged = len(self._trail_pts)
+        last = self._trail_open[-1]
+        if last[0] != self._last_pose[0] or last[1] != self._last_pose[1]:  # the last step is not a trail point
+            self._trail_open = np.vstack([self._trail_open, [self._last_pose]])
+            self._trail_n += 1
+            self._trail_t_last = self._t_last
+        end = self._trail_n - 1
+        if end > self._trail_rowed:
+            self._send_trail_rows(np.array([end]), np.array([self._trail_t_last]))
 
     def _close(self, target: pathlib.Path) -> pathlib.Path:
+        self._write_block()
         self._close_trail()
         if self._last_heading is not None:  # the arrow at the last step, if the stride skipped it
             t_end, origin, vector = self._last_heading
@@ -523,6 +565,19 @@ def _z0(xy: np.ndarray, z: float = 0.0) -> np.ndarray:
     """(N, 2) points in the plane to (N, 3) points at height ``z`` (u, default the map's z = 0)."""
     xy = np.asarray(xy, dtype=float).reshape(-1, 2)
     return np.column_stack([xy, np.full(len(xy), z)])
+
+
+def _prefix_strips(points: np.ndarray, ends: np.ndarray) -> pa.Array:
+    """The polylines ``points[: e + 1]`` (at ``TRAIL_Z``) for each ``e`` of ``ends``, as one
+    ``LineStrip3D`` arrow array (built at once: rerun's own conversion goes strip by strip)."""
+    lengths = ends.astype(np.int64) + 1
+    offsets = np.concatenate([[0], np.cumsum(lengths)])
+    idx = np.arange(offsets[-1]) - np.repeat(offsets[:-1], lengths)  # 0..e for each strip, end to end
+    flat = np.empty((idx.size, 3), dtype=np.float32)
+    flat[:, :2] = points[idx]
+    flat[:, 2] = TRAIL_Z
+    inner = pa.FixedSizeListArray.from_arrays(pa.array(flat.ravel()), type=_LINE_STRIP_TYPE.value_type)
+    return pa.ListArray.from_arrays(pa.array(offsets.astype(np.int32)), inner, type=_LINE_STRIP_TYPE)
 
 
 def _fmt(value: Any) -> str:
