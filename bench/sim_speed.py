@@ -9,7 +9,9 @@ real-time factor (simulated s per wall s, without recording), the recording
 overhead ratio (target <= 1.3x) and the ``.rrd`` size (target <= 5 MB).
 
 Times are wall-clock on a shared machine (the load average is printed);
-there are no pass/fail assertions.
+there are no pass/fail assertions. The process's CPU time (all its threads,
+rerun's writer threads included) is printed beside them: on a loaded machine
+its ratio moves less than the wall-clock one.
 
 Run: ``.venv/bin/python bench/sim_speed.py [--runs 5] [--route O A] [--objective length]``
 """
@@ -21,6 +23,7 @@ import platform
 import statistics
 import sys
 import tempfile
+import time
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -66,16 +69,22 @@ def main(argv: Sequence[str] | None = None) -> int:
     recorded: list[float] = []
     sim_wall: list[float] = []
     sizes: list[int] = []
+    cpu_plain: list[float] = []
+    cpu_recorded: list[float] = []
     task = None
     with tempfile.TemporaryDirectory(prefix="arcpath-bench-") as tmp:
         simulate_plan(plan, sim_params=params)  # warm-up: imports, caches
         simulate_plan(plan, sim_params=params, rrd_path=Path(tmp) / "warm.rrd")
         for k in range(args.runs):
+            cpu0 = time.process_time()
             task = simulate_plan(plan, sim_params=params)
+            cpu_plain.append(time.process_time() - cpu0)
             if not task.clean:
                 raise SystemExit(f"the run is not clean: {task.failure_reason()}")
             plain.append(task.wall_time)
+            cpu0 = time.process_time()
             rec = simulate_plan(plan, sim_params=params, rrd_path=Path(tmp) / f"run{k}.rrd")
+            cpu_recorded.append(time.process_time() - cpu0)
             recorded.append(rec.wall_time)
             sim_wall.append(rec.sim.wall_time)
             sizes.append(rec.recording.stat().st_size)
@@ -107,11 +116,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         f"| of which inside `simulate()` | {_s(statistics.median(sim_wall))} | {len(sim_wall)} "
         f"| {_s(min(sim_wall))} | {_s(max(sim_wall))} | | |"
     )
+    for label, cpu in (("CPU time, no recording", cpu_plain), ("CPU time, recording", cpu_recorded)):
+        mid, lo, hi = _s(statistics.median(cpu)), _s(min(cpu)), _s(max(cpu))
+        print(f"| {label} (process, all threads) | {mid} | {len(cpu)} | {lo} | {hi} | | |")
     print(f"| real-time factor (no recording) | {rtf:.0f}x | | | | | |")
     print(
         f"| recording overhead (with / without) | {ratio:.2f}x | | | | <= {OVERHEAD_TARGET:g}x "
         f"| {'yes' if ratio <= OVERHEAD_TARGET else '**no**'} |"
     )
+    cpu_ratio = statistics.median(cpu_recorded) / statistics.median(cpu_plain)
+    print(f"| recording overhead in CPU time (with / without) | {cpu_ratio:.2f}x | | | | | |")
     print(
         f"| .rrd size | {size_mb:.2f} MB | | | | <= {SIZE_TARGET_MB:g} MB "
         f"| {'yes' if size_mb <= SIZE_TARGET_MB else '**no**'} |"

@@ -42,6 +42,9 @@ __all__ = ["HAZARD_Z", "PLAN_Z", "POSE_KEYS", "TRAIL_Z", "RecordingParams", "Run
 #: Arrow type of a ``LineStrip3D`` batch (a list of 3D points per strip), as rerun builds it.
 _LINE_STRIP_TYPE = rr.components.LineStrip3DBatch([]).as_arrow_array().type
 
+#: Descriptor of the ``Scalars`` archetype's one component (see :func:`_scalars`).
+_SCALARS = rr.Scalars.descriptor_scalars()
+
 #: STEP_KEYS (from sim.types) are the keys RunRecorder.log_steps requires; all
 #: but these become metrics/<key> scalar series.
 POSE_KEYS = ("t", "x", "y", "heading")
@@ -381,21 +384,13 @@ class RunRecorder:
         radius = cols["turn_radius"]
         with np.errstate(divide="ignore", invalid="ignore"):
             log_radius = np.where(np.isfinite(radius) & (radius > 0), np.log10(np.abs(radius)), np.nan)
-        rec.send_columns(
-            "plots/turn_radius_log10",
-            indexes=times,
-            columns=rr.Scalars.columns(scalars=log_radius),
-            strict=True,
-        )
+        rows = np.arange(n + 1, dtype=np.int32)  # one scalar per row
+        rec.send_columns("plots/turn_radius_log10", indexes=times, columns=_scalars(log_radius, rows), strict=True)
         for key, values in cols.items():
-            if key in POSE_KEYS:
-                continue
-            rec.send_columns(
-                f"metrics/{sanitize_name(key)}",
-                indexes=times,
-                columns=rr.Scalars.columns(scalars=values),
-                strict=True,
-            )
+            if key not in POSE_KEYS:
+                rec.send_columns(
+                    f"metrics/{sanitize_name(key)}", indexes=times, columns=_scalars(values, rows), strict=True
+                )
         self._trail(t, xy)
         self._steps += n
 
@@ -565,6 +560,14 @@ def _z0(xy: np.ndarray, z: float = 0.0) -> np.ndarray:
     """(N, 2) points in the plane to (N, 3) points at height ``z`` (u, default the map's z = 0)."""
     xy = np.asarray(xy, dtype=float).reshape(-1, 2)
     return np.column_stack([xy, np.full(len(xy), z)])
+
+
+def _scalars(values: np.ndarray, offsets: np.ndarray) -> list[rr.ComponentColumn]:
+    """The ``Scalars`` column of ``values`` (float64), rows cut at ``offsets`` (int32, from 0 to
+    ``len(values)``), built straight from the array: what ``rr.Scalars.columns`` makes, at a third
+    of its cost."""
+    batch = rr.components.ScalarBatch(pa.array(np.asarray(values, dtype=np.float64)))
+    return [rr.ComponentColumn(_SCALARS, batch, offsets=offsets)]
 
 
 def _prefix_strips(points: np.ndarray, ends: np.ndarray) -> pa.Array:
