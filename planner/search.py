@@ -724,6 +724,7 @@ def _search(
         heapq.heappush(heap, (float(f[order[0]]), float(g[order[0]]), b, 0))
 
     goal_dist = None
+    windowed = False
     if graph.lazy and use_h:
         goal_dist = np.full(len(q.circles), np.inf)
         centres = q._centres
@@ -745,6 +746,7 @@ def _search(
             f0 += min((t.cost for t in targets), default=0.0)
             limit = min(limit, f0 * (1 + guess[0]) + guess[1] + (slack if math.isfinite(slack) else 0.0))
         q.set_window(goal_dist, limit - h_add)
+        windowed = True
         pruned = True  # circles out of the window cost more than the limit
 
     for si, src in enumerate(sources):
@@ -796,10 +798,13 @@ def _search(
                 if stop_at_first:
                     frontier = key
                     break
+                was = limit
                 if settled == 1:
                     limit = min(limit, c_now + slack)
                 if stop_when is not None and stop_when(ti, _chain(parent, int(final_edge[ti])), q):
                     limit = min(limit, key)
+                if windowed and limit < was:
+                    q.set_window(goal_dist, limit - h_add)  # later expansions: the narrower window
             continue
         edges, _, _, via, src_i = bundles[b]
         e = int(edges[pos])

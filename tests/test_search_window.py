@@ -1,0 +1,63 @@
+"""A leg search on the lazy graph, stopped a slack past its first target,
+against the same search run to the end on the all-pairs graph: every target
+it settles costs what the exhaustive search says, and every target it leaves
+costs at least its frontier (the bound the tour's proof relies on). This is
+what the lazy graph's search windows, and their narrowing once the limit
+drops, must never change."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from arcpath.planner.generate import RandomSceneParams, random_scene
+from arcpath.planner.graph import build_graph
+from arcpath.planner.route import RouteParams, circle_terminals, ring_layers
+from arcpath.planner.search import CostModel, search
+
+
+@pytest.mark.parametrize(
+    ("seed", "objective", "priced"),
+    [
+        (2, "length", False),
+        (7, "length", False),
+        (9, "length", False),
+        (11, "length", True),
+        (3, "length", True),
+        (4, "time", False),
+        (6, "time", True),
+    ],
+)
+def test_slack_search_on_the_lazy_graph_matches_the_exhaustive_one(seed, objective, priced):
+    """``priced``: the leg A B of O A B Z, from A's ring candidates, each at what reaching it costs."""
+    scene = random_scene(RandomSceneParams(40, seed, 700.0))
+    base = max(scene.clearance, scene.min_turn_radius)
+    radii = tuple(base + r for r in RouteParams().time_radius_steps) if objective == "time" else None
+    lazy, eager = build_graph(scene, radii, lazy=True), build_graph(scene, radii, lazy=False)
+    points = [scene.point(p) for p in ("OABZ" if priced else "OCZ")]
+    layers = ring_layers(scene, points, objective, RouteParams())
+    cost = CostModel.for_scene(scene, objective)
+    a, b = layers[:2]
+    sources = circle_terminals(a)
+    if priced:
+        into = [replace(t, circle=t.circle + len(a)) for t in circle_terminals(b)]
+        price = search(eager, a + b, sources, into, cost).cost
+        a, b = layers[1:3]
+        sources = [replace(s, cost=float(c)) for s, c in zip(circle_terminals(a), price) if math.isfinite(c)]
+    targets = [replace(t, circle=t.circle + len(a)) for t in circle_terminals(b)]
+    full = search(eager, a + b, sources, targets, cost)
+    assert np.isfinite(full.cost).sum() > 10
+    left = 0
+    for slack in (5.0, 30.0, 60.0, 100.0):
+        part = search(lazy, a + b, sources, targets, cost, slack=float(cost.lower_bound(slack)))
+        done = np.isfinite(part.cost)
+        assert done.any()
+        np.testing.assert_allclose(part.cost[done], full.cost[done], rtol=1e-9, atol=1e-9)
+        # What it left costs no less than the frontier says.
+        assert np.all(full.cost[~done] >= part.frontier - 1e-9)
+        left += int((~done & np.isfinite(full.cost)).sum())
+        assert math.isfinite(part.frontier) or done.sum() == np.isfinite(full.cost).sum()
+    assert left > 0  # the slacks did stop short of some targets
