@@ -37,17 +37,23 @@ from .tolerances import ANGLE_TOL, CLEARANCE_TOL, GEOMETRY_TOL
 
 __all__ = [
     "ARC_SLACK",
+    "BLOCKER_REACH",
     "LAZY_CIRCLES",
     "RING_STEP",
+    "Blockers",
     "Circle",
     "FreeArcs",
     "FreeArcsTable",
     "LazyCache",
     "TangentGraph",
     "TangentTable",
+    "blocked_directions",
+    "blocker_samples",
     "build_graph",
+    "certainly_blocked",
     "concat_tangents",
     "corner_circle",
+    "directions_covered",
     "free_arcs",
     "point_contact_circles",
     "ring_circles",
@@ -230,6 +236,223 @@ def _pieces_clear(obs: _Obstacles, scene: Scene, p1: np.ndarray, p2: np.ndarray)
             bad = shapely.relate_pattern(lines[si], obs.geoms[oi], "T********")
         ok[si[bad]] = False
     return ok
+
+
+@dataclass(frozen=True, slots=True)
+class Blockers:
+    """Discs that lie inside the grown obstacles: a segment that passes closer
+    than ``radius[i]`` (u) to ``xy[i]`` (u) does not keep the clearance.
+
+    Built by :func:`blocker_samples`; :func:`certainly_blocked` tests many
+    candidate segments against them at once.
+    """
+
+    xy: np.ndarray  # (m, 2) sample points, u
+    radius: np.ndarray  # (m,) u
+    tree: STRtree  # over the sample points
+
+
+#: How far (in clearances, at least 1 u each) from a circle's centre a lazy
+#: graph looks for blockers (:attr:`TangentGraph.prune_reach`). Most
+#: candidate tangents on a crowded floor are blocked within a few obstacles
+#: of where they leave.
+BLOCKER_REACH = 64.0
+
+#: Most sample points :func:`blocker_samples` puts on one polygon edge.
+_MAX_EDGE_SAMPLES = 64
+
+
+def blocker_samples(scene: Scene) -> Blockers:
+    """Points on the obstacles, each the centre of a disc inside the grown obstacle.
+
+    A disc obstacle gives its centre, radius ``R + d - 2 CLEARANCE_TOL``; a
+    polygon gives points along its edges (its vertices included), spaced at
+    most the disc radius ``d - 2 CLEARANCE_TOL`` apart, so that a segment
+    crossing the polygon passes within half a spacing of one of them. A
+    segment closer than that radius to a sample is closer than
+    ``d - CLEARANCE_TOL`` to the obstacle, which :func:`segments_clear`
+    rejects; the margin of one more ``CLEARANCE_TOL`` covers round-off. At a
+    clearance within ``2 CLEARANCE_TOL`` of 0 polygons give no samples.
+    """
+    rho = scene.clearance - 2.0 * CLEARANCE_TOL
+    xy: list[np.ndarray] = []
+    radius: list[np.ndarray] = []
+    for ob in scene.obstacles:
+        if isinstance(ob, CircleObstacle):
+            if ob.radius + rho > 0:
+                xy.append(np.array([ob.center], dtype=float))
+                radius.append(np.array([ob.radius + rho]))
+            continue
+        if rho <= 0:
+            continue
+        v = np.asarray(ob.vertices, dtype=float)
+        a, b = v, np.roll(v, -1, axis=0)
+        count = np.clip(np.ceil(np.hypot(*(b - a).T) / rho), 1, _MAX_EDGE_SAMPLES).astype(int)
+        edge = np.repeat(np.arange(len(v)), count)
+        t = (np.arange(int(count.sum())) - np.repeat(np.cumsum(count) - count, count)) / np.repeat(count, count)
+        pts = a[edge] + t[:, None] * (b - a)[edge]
+        xy.append(pts)
+        radius.append(np.full(len(pts), rho))
+    points = np.concatenate(xy) if xy else np.empty((0, 2))
+    return Blockers(points, np.concatenate(radius) if radius else np.empty(0), STRtree(shapely.points(points)))
+
+
+def certainly_blocked(
+    blockers: Blockers,
+    scene: Scene,
+    centre: np.ndarray,
+    radius: float,
+    p1: np.ndarray,
+    p2: np.ndarray,
+    reach: float,
+) -> np.ndarray:
+    """True where segment ``p1[i]``-``p2[i]`` (u), leaving the circle about
+    ``centre`` of ``radius`` (u) tangentially, certainly misses the clearance.
+
+    A sound, incomplete, bulk form of :func:`segments_clear`: an end out of
+    the floor, or a pass closer than a blocker's radius (:class:`Blockers`)
+    to one of the blockers within ``reach`` (u) of ``centre``.
+    False says nothing. Each blocker is only tested against the segments whose
+    direction lies in its angular shadow, found by sorting the directions, and
+    the blockers are taken nearest first, in rings, each against the segments
+    no nearer ring has blocked; so the cost grows with the segments and the
+    blockers near the circle.
+    """
+    n = len(p1)
+    xmin, ymin, xmax, ymax = scene.bounds
+    out = np.zeros(n, dtype=bool)
+    for p in (p1, p2):
+        out |= (p[:, 0] < xmin - GEOMETRY_TOL) | (p[:, 0] > xmax + GEOMETRY_TOL)
+        out |= (p[:, 1] < ymin - GEOMETRY_TOL) | (p[:, 1] > ymax + GEOMETRY_TOL)
+    if n == 0 or len(blockers.radius) == 0:
+        return out
+    scale = max(scene.clearance, 1.0)
+    near = blockers.tree.query(shapely.Point(float(centre[0]), float(centre[1])), predicate="dwithin", distance=reach)
+    if len(near) == 0:
+        return out
+    s, rho = blockers.xy[near], blockers.radius[near]
+    w = s - centre
+    dist = np.hypot(w[:, 0], w[:, 1])
+    # A segment leaving the circle tangentially at p1 in direction phi passes
+    # within rho of s ahead of p1 only if |dist * sin(theta - phi)| < rho + radius
+    # (the line is at distance radius from the centre) and cos(theta - phi) >= 0.
+    with np.errstate(divide="ignore", invalid="ignore"):
+        half = np.where(dist > radius + rho, np.arcsin(np.minimum((radius + rho) / dist, 1.0)), math.pi)
+    half = half + ANGLE_TOL
+    theta = np.arctan2(w[:, 1], w[:, 0])
+    whole = half >= math.pi
+    lo = np.where(whole, -math.pi, np.mod(theta - half + math.pi, TWO_PI) - math.pi)
+    hi = np.where(whole, math.pi, lo + 2 * half)
+    dx, dy = p2[:, 0] - p1[:, 0], p2[:, 1] - p1[:, 1]
+    len2 = np.where(dx * dx + dy * dy > 0, dx * dx + dy * dy, 1.0)
+    phi = np.arctan2(dy, dx)
+    inner = 0.0
+    for outer in [r * scale for r in _BLOCKER_RINGS if r * scale < reach] + [math.inf]:
+        ring = np.flatnonzero((dist >= inner) & (dist < outer))
+        inner = outer
+        alive = np.flatnonzero(~out)
+        if len(ring) == 0 or len(alive) == 0:
+            continue
+        order = alive[np.argsort(phi[alive], kind="stable")]
+        sphi = phi[order]
+        # Shadows that wrap past pi are split in two.
+        wrap = ring[hi[ring] > math.pi]
+        owner = np.concatenate([ring, wrap])
+        lo_r = np.concatenate([lo[ring], np.full(len(wrap), -math.pi)])
+        hi_r = np.concatenate([np.minimum(hi[ring], math.pi), hi[wrap] - TWO_PI])
+        start = np.searchsorted(sphi, lo_r, side="left")
+        count = np.maximum(np.searchsorted(sphi, hi_r, side="right") - start, 0)
+        total = int(count.sum())
+        if total == 0:
+            continue
+        first = np.cumsum(count) - count
+        bi = np.repeat(owner, count)
+        ci = order[np.repeat(start - first, count) + np.arange(total)]
+        # Closest point of each segment to its blocker, in closed form.
+        px, py = s[bi, 0] - p1[ci, 0], s[bi, 1] - p1[ci, 1]
+        ex, ey = dx[ci], dy[ci]
+        t = np.clip((px * ex + py * ey) / len2[ci], 0.0, 1.0)
+        px -= t * ex
+        py -= t * ey
+        r2 = rho[bi]
+        out[ci[px * px + py * py < r2 * r2]] = True
+    return out
+
+
+def blocked_directions(
+    blockers: Blockers, centre: np.ndarray, radius: float, orient: float, reach: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Directions (rad) in which every tangent longer than ``reach`` (u) is blocked.
+
+    A segment leaving the circle about ``centre`` of ``radius`` (u), driven in
+    ``orient`` (+1 ccw), tangentially in direction ``phi`` starts at
+    ``centre - orient * radius * (-sin phi, cos phi)``; a blocker at distance
+    ``dist`` and polar angle ``theta`` lies ``dist sin(theta - phi) + orient *
+    radius`` to its left, ``dist cos(theta - phi)`` along it. Where that offset
+    is under the blocker's radius and the blocker is ahead, the segment passes
+    too close before it has gone ``dist``. The union of these closed intervals
+    (shrunk by ``ANGLE_TOL`` against round-off), over the blockers within
+    ``reach`` of the centre, is returned merged and sorted: starts and ends in
+    [-pi, pi] (an interval across pi comes in two pieces).
+    """
+    near = blockers.tree.query(shapely.Point(float(centre[0]), float(centre[1])), predicate="dwithin", distance=reach)
+    empty = (np.empty(0), np.empty(0))
+    if len(near) == 0:
+        return empty
+    w = blockers.xy[near] - centre
+    rho = blockers.radius[near]
+    dist = np.hypot(w[:, 0], w[:, 1])
+    live = dist > 0
+    w, rho, dist = w[live], rho[live], dist[live]
+    lo = np.clip((-rho - orient * radius) / dist, -1.0, 1.0)
+    hi = np.clip((rho - orient * radius) / dist, -1.0, 1.0)
+    theta = np.arctan2(w[:, 1], w[:, 0])
+    start = theta - np.arcsin(hi) + ANGLE_TOL
+    width = (theta - np.arcsin(lo) - ANGLE_TOL) - start
+    ok = width > 0
+    start, width = np.mod(start[ok] + math.pi, TWO_PI) - math.pi, width[ok]
+    end = start + width
+    wrap = end > math.pi
+    a = np.concatenate([start, np.full(int(wrap.sum()), -math.pi)])
+    b = np.concatenate([np.minimum(end, math.pi), end[wrap] - TWO_PI])
+    if len(a) == 0:
+        return empty
+    order = np.argsort(a, kind="stable")
+    a, b = a[order], b[order]
+    reach_so_far = np.maximum.accumulate(b)
+    new_run = np.ones(len(a), dtype=bool)
+    new_run[1:] = a[1:] > reach_so_far[:-1]
+    run = np.cumsum(new_run) - 1
+    starts = a[new_run]
+    ends = np.full(len(starts), -np.inf)
+    np.maximum.at(ends, run, b)
+    return starts, ends
+
+
+def directions_covered(starts: np.ndarray, ends: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """True where the direction interval ``lo[i]`` ccw to ``hi[i]`` (rad, at
+    most pi wide) lies inside one of the merged intervals of
+    :func:`blocked_directions`."""
+    width = np.asarray(hi) - np.asarray(lo)
+    lo = np.mod(lo + math.pi, TWO_PI) - math.pi
+    hi = lo + width
+    if len(starts) == 0:
+        return np.zeros(len(lo), dtype=bool)
+
+    def inside(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        k = np.searchsorted(starts, a, side="right") - 1
+        return (k >= 0) & (ends[np.maximum(k, 0)] >= b)
+
+    wrap = hi > math.pi
+    out = inside(lo, np.minimum(hi, math.pi))
+    if wrap.any():
+        out[wrap] &= inside(np.full(int(wrap.sum()), -math.pi), hi[wrap] - TWO_PI)
+    return out
+
+
+#: Outer radii (in clearances) of the first rings of blockers that
+#: :func:`certainly_blocked` takes in turn; the last ring ends at its reach.
+_BLOCKER_RINGS = (4.0, 16.0)
 
 
 def free_arcs(circle: Circle, scene: Scene, obs: _Obstacles, corners_of: dict[int, list]) -> FreeArcs:
@@ -449,6 +672,8 @@ class LazyCache:
         self.anchor_index: dict = {}
         self.centres = np.empty((0, 2))
         self.radii = np.empty(0)
+        #: the scene's blockers (:func:`blocker_samples`), made on first use
+        self.blockers: Blockers | None = None
 
     def add(self, block: TangentTable) -> int:
         """Room for ``block``'s statuses (all untested); the first row's index."""
@@ -483,6 +708,18 @@ class TangentGraph:
     #: :func:`point_contact_circles`); only used when turns are wider than
     #: the clearance.
     points: tuple[Point, ...] = ()
+    #: Lazy searches drop, in bulk, the candidate tangents that
+    #: :func:`certainly_blocked` proves blocked before they reach the heap (the
+    #: search's answer is the same either way; False: the slow path, for tests).
+    prune: bool = True
+    #: How far (in clearances, at least 1 u each) pruning looks for blockers.
+    prune_reach: float = BLOCKER_REACH
+
+    def blockers(self) -> Blockers:
+        """The scene's :class:`Blockers`, made on first use and kept in :attr:`cache`."""
+        if self.cache.blockers is None:
+            self.cache.blockers = blocker_samples(self.scene)
+        return self.cache.blockers
 
     @property
     def rings(self) -> bool:
@@ -702,7 +939,13 @@ def point_contact_circles(
 
 
 def build_graph(
-    scene: Scene, radii: tuple[float, ...] | None = None, *, lazy: bool | None = None, points: tuple[Point, ...] = ()
+    scene: Scene,
+    radii: tuple[float, ...] | None = None,
+    *,
+    lazy: bool | None = None,
+    points: tuple[Point, ...] = (),
+    prune: bool = True,
+    prune_reach: float = BLOCKER_REACH,
 ) -> TangentGraph:
     """Build the tangent graph of ``scene``: corner and disc circles, their
     free arcs and the valid tangents between them.
@@ -718,7 +961,8 @@ def build_graph(
     every pair of corners and discs the circles of
     :func:`two_contact_circles`; route ``points`` (u) that the graph will be
     queried with add the circles of :func:`point_contact_circles`. Otherwise
-    ``points`` changes nothing.
+    ``points`` changes nothing. ``prune`` and ``prune_reach`` (lazy graphs): see
+    :attr:`TangentGraph.prune`.
     """
     d = scene.clearance
     base = max(d, scene.min_turn_radius)
@@ -765,7 +1009,18 @@ def build_graph(
         ei = np.empty(0, dtype=int)
         e2 = np.empty((0, 2))
         empty = TangentTable(ei, ei, e, e, e2, e2, e, e, e)
-        return TangentGraph(scene, tuple(circles), free, empty, obs, corners_of, True, points=tuple(points))
+        return TangentGraph(
+            scene,
+            tuple(circles),
+            free,
+            empty,
+            obs,
+            corners_of,
+            True,
+            points=tuple(points),
+            prune=prune,
+            prune_reach=prune_reach,
+        )
     free.prepare(range(len(circles)))
     usable = [k for k in range(len(circles)) if free[k].whole or len(free[k].lo)]
     anchors = [circles[k].anchor for k in usable]

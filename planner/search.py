@@ -26,7 +26,10 @@ from .graph import (
     FreeArcsTable,
     TangentGraph,
     TangentTable,
+    blocked_directions,
+    certainly_blocked,
     concat_tangents,
+    directions_covered,
     free_arcs,
     segments_clear,
     tangents_between,
@@ -34,7 +37,7 @@ from .graph import (
 from .scene import Scene
 from .speed import turn_pace
 from .tangents import TWO_PI, ccw_gap, tangent_segments
-from .tolerances import GEOMETRY_TOL
+from .tolerances import ANGLE_TOL, GEOMETRY_TOL
 
 __all__ = ["CostModel", "QueryGraph", "SearchResult", "Terminal", "arc_ok", "assemble", "search", "sweep_between"]
 
@@ -302,13 +305,17 @@ class QueryGraph:
 
     def _tangents_to(self, j: int, o: float, targets: np.ndarray) -> TangentTable:
         """Candidate tangents leaving circle ``j`` driven in ``o`` to any of
-        ``targets``: they exist and leave ``j`` on its free arcs. Whether they
+        ``targets``: they exist, leave ``j`` on its free arcs and are not
+        proved blocked in bulk (:func:`certainly_blocked`, when the graph
+        prunes). Whether they
         keep the clearance is tested when a search takes them
         (:meth:`validate`); whether they join a target on its free arcs, when
         the arc that follows is priced (:func:`arc_ok`)."""
         targets = targets[targets != j]
         if self._anchor_id[j] >= 0:
             targets = targets[self._anchor_id[targets] != self._anchor_id[j]]
+        if self.graph.prune and len(targets):
+            targets = self._visible_far(j, o, targets)
         rk = self.radii[targets]
         k = np.concatenate([targets, targets[rk > 0]])
         s2 = np.concatenate([np.ones(len(targets)), -np.ones(int(np.sum(rk > 0)))])
@@ -323,9 +330,43 @@ class QueryGraph:
             idx, _ = self.free[j].interval_of(a1)
             on = idx >= 0
             p1, p2, L, k, s2, a1 = p1[on], p2[on], L[on], k[on], s2[on], a1[on]
+        if self.graph.prune and len(k):
+            g = self.graph
+            reach = g.prune_reach * max(g.scene.clearance, 1.0)
+            off = ~certainly_blocked(g.blockers(), g.scene, self._centres[j], self.radii[j], p1, p2, reach)
+            p1, p2, L, k, s2, a1 = p1[off], p2[off], L[off], k[off], s2[off], a1[off]
         a2 = np.arctan2(p2[:, 1] - self._centres[k, 1], p2[:, 0] - self._centres[k, 0])
         n = len(k)
         return TangentTable(np.full(n, j), k, np.full(n, o), s2, p1, p2, L, a1, a2)
+
+    def tangents_from(self, circle: int, orient: float) -> TangentTable:
+        """Every candidate tangent a search may take leaving ``circle`` (global
+        index) driven in ``orient`` for a static circle, clearance untested:
+        what a lazy graph's expansion works out, without the search window
+        (for tests and diagnostics)."""
+        return self._tangents_to(circle, self.orient_of(circle, orient), np.arange(self.n_static))
+
+    def _visible_far(self, j: int, o: float, targets: np.ndarray) -> np.ndarray:
+        """``targets`` less the far ones that every tangent from circle ``j``
+        driven in ``o`` reaches only through directions blocked nearby
+        (:func:`blocked_directions` within the graph's ``prune_reach``)."""
+        reach = self.graph.prune_reach * max(self.graph.scene.clearance, 1.0)
+        cj, rj = self._centres[j], float(self.radii[j])
+        v = self._centres[targets] - cj
+        dist = np.hypot(v[:, 0], v[:, 1])
+        rk = self.radii[targets]
+        far = dist - rj - rk >= reach
+        if not far.any():
+            return targets
+        starts, ends = blocked_directions(self.graph.blockers(), cj, rj, o, reach)
+        if len(starts) == 0:
+            return targets
+        fi = np.flatnonzero(far)
+        theta = np.arctan2(v[fi, 1], v[fi, 0])
+        beta = np.arcsin(np.minimum((rj + rk[fi]) / dist[fi], 1.0)) + ANGLE_TOL
+        drop = np.zeros(len(targets), dtype=bool)
+        drop[fi] = directions_covered(starts, ends, theta - beta, theta + beta)
+        return targets[~drop]
 
     def set_window(self, goal_dist: np.ndarray, limit: float) -> None:
         """Expand only toward circles that a path under ``limit`` can use.
