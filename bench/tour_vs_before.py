@@ -30,6 +30,7 @@ REPO = Path(__file__).resolve().parents[1]
 #: (label, scene: bundled name or ``random:N:SIZE:SEED``, route, objective)
 CASES = (
     ("seed tour, time objective", "cumcm2012", "O A B C O", "time"),
+    ("seed fastest O→A", "cumcm2012", "O A", "time"),
     ("1000 obstacles on 4000², direct", "random:1000:4000:1", "O Z", "length"),
 )
 

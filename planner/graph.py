@@ -449,6 +449,9 @@ class LazyCache:
         self.anchor_index: dict = {}
         self.centres = np.empty((0, 2))
         self.radii = np.empty(0)
+        #: eager graphs: per query circle, its valid tangents to the static
+        #: circles and from them (see :func:`planner.search.query_tangents`)
+        self.query_tangents: dict[Circle, tuple[TangentTable, TangentTable]] = {}
 
     def add(self, block: TangentTable) -> int:
         """Room for ``block``'s statuses (all untested); the first row's index."""

@@ -14,7 +14,7 @@ from __future__ import annotations
 import heapq
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -37,6 +37,7 @@ from .tangents import TWO_PI, ccw_gap, tangent_segments
 from .tolerances import GEOMETRY_TOL
 
 __all__ = [
+    "QUERY_CACHE_CIRCLES",
     "Arrivals",
     "CostModel",
     "QueryGraph",
@@ -44,6 +45,7 @@ __all__ = [
     "Terminal",
     "arc_ok",
     "assemble",
+    "query_tangents",
     "search",
     "sweep_between",
 ]
@@ -217,6 +219,63 @@ def _static_arrays(graph: TangentGraph) -> tuple[np.ndarray, np.ndarray, np.ndar
     return cache.centres, cache.radii, cache.anchor_ids
 
 
+#: The most query circles whose tangents to the static circles an eager
+#: graph keeps (:func:`query_tangents`); past it the cache starts afresh.
+QUERY_CACHE_CIRCLES = 4096
+
+
+def _rows(t: TangentTable, sel: np.ndarray) -> TangentTable:
+    return TangentTable(*(getattr(t, f)[sel] for f in TangentTable.__slots__))
+
+
+def query_tangents(
+    graph: TangentGraph, circles: list[Circle], src: list[int], tgt: list[int], usable: list[int]
+) -> TangentTable:
+    """The valid tangents an eager query adds: from each source circle to each
+    ``usable`` static circle, from each of those to each target, then from
+    each source to each target (``src`` and ``tgt`` disjoint indices into
+    ``circles``, the graph's circles then the query's).
+
+    The same rows, in the same order, as :func:`planner.graph.tangents_between`
+    on those pairs keeps in those directions. A query circle's tangents to the
+    static circles are worked out once per graph for both directions (a
+    tangent driven backwards, orientations flipped, is the tangent back:
+    :func:`planner.tangents.tangent_segments` gives it to the bit) and kept in
+    ``graph.cache.query_tangents``, so a waypoint's ring circles, the
+    target of one leg and the sources of the next, and a route's ends, which
+    the backward search starts from again, are not worked out twice.
+    """
+    n_static = len(graph.circles)
+    store = graph.cache.query_tangents
+    missing = [c for c in dict.fromkeys(circles[i] for i in src + tgt) if c not in store]
+    if len(store) + len(missing) > QUERY_CACHE_CIRCLES:
+        store.clear()
+        missing = list(dict.fromkeys(circles[i] for i in src + tgt))
+    if missing:
+        pairs = np.array([(n_static + m, k) for m in range(len(missing)) for k in usable], dtype=int).reshape(-1, 2)
+        both = tangents_between(list(graph.circles) + missing, pairs, graph.scene, graph.obstacles)
+        for m, c in enumerate(missing):
+            me = n_static + m
+            out = np.flatnonzero(both.frm == me)  # c -> static, in pair order
+            inn = np.flatnonzero(both.to == me)
+            # static -> c in the order tangents_between gives pairs (k, c):
+            # by static circle, then orientations (+,+), (+,-), (-,+), (-,-).
+            combo = 2 * (both.s_from[inn] < 0) + (both.s_to[inn] < 0)
+            inn = inn[np.lexsort((combo, both.frm[inn]))]
+            store[c] = (_rows(both, out), _rows(both, inn))
+    parts = []
+    for s in src:
+        rows = store[circles[s]][0]
+        parts.append(replace(rows, frm=np.full(len(rows.frm), s)))
+    for t in tgt:
+        rows = store[circles[t]][1]
+        parts.append(replace(rows, to=np.full(len(rows.to), t)))
+    pairs = np.array([(s, t) for s in src for t in tgt], dtype=int).reshape(-1, 2)
+    across = tangents_between(circles, pairs, graph.scene, graph.obstacles)
+    parts.append(_rows(across, np.isin(across.frm, src)))
+    return concat_tangents(parts)
+
+
 class QueryGraph:
     """The tangent graph of one query: the static graph plus route circles.
 
@@ -269,9 +328,12 @@ class QueryGraph:
             return
         self.radii = np.array([c.radius for c in circles])
         usable = [k for k in range(n_static) if graph.free[k].whole or len(graph.free[k].lo)]
-        pairs = [(s, k) for s in src for k in usable] + [(k, t) for t in tgt for k in usable]
-        pairs += [(s, t) for s in src for t in tgt if s != t]
-        added = tangents_between(circles, np.array(pairs, dtype=int).reshape(-1, 2), scene, graph.obstacles)
+        if set(src) & set(tgt):
+            pairs = [(s, k) for s in src for k in usable] + [(k, t) for t in tgt for k in usable]
+            pairs += [(s, t) for s in src for t in tgt if s != t]
+            added = tangents_between(circles, np.array(pairs, dtype=int).reshape(-1, 2), scene, graph.obstacles)
+        else:
+            added = query_tangents(graph, circles, src, tgt, usable)
         t = concat_tangents([graph.tangents, added])
         # Keep tangents that leave a static or source circle and join a static or target circle.
         leaves = np.zeros(len(circles), dtype=bool)

@@ -1,0 +1,121 @@
+"""An eager query's tangents, shared between queries (issue 14), against the
+direct computation.
+
+:func:`planner.search.query_tangents` works out a query circle's tangents to
+the static circles once per graph, for both directions, and reuses them when
+the circle comes back (a waypoint's ring circles: the targets of one leg, the
+sources of the next). The witness is what the query did before: one
+:func:`planner.graph.tangents_between` call on every (source, static),
+(static, target) and (source, target) pair, kept in those directions. They
+must agree row for row, to the bit, in the same order.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from arcpath.planner import search
+from arcpath.planner.graph import TangentTable, tangents_between
+from arcpath.planner.route import RouteParams, graph_for, ring_layers
+from arcpath.planner.scene import Scene
+from arcpath.planner.search import query_tangents
+
+from .common import seed_scene
+
+
+def _witness(graph, circles, src, tgt, usable) -> TangentTable:
+    pairs = [(s, k) for s in src for k in usable] + [(k, t) for t in tgt for k in usable]
+    pairs += [(s, t) for s in src for t in tgt]
+    t = tangents_between(circles, np.array(pairs, dtype=int).reshape(-1, 2), graph.scene, graph.obstacles)
+    n = len(graph.circles)
+    keep = ((t.frm < n) | np.isin(t.frm, src)) & ((t.to < n) | np.isin(t.to, tgt))
+    return TangentTable(*(getattr(t, f)[keep] for f in TangentTable.__slots__))
+
+
+def _same(a: TangentTable, b: TangentTable) -> bool:
+    return all(np.array_equal(getattr(a, f), getattr(b, f)) for f in TangentTable.__slots__)
+
+
+def _legs(scene: Scene, objective: str, route: str):
+    """The graph and, per leg of ``route``, (circles, sources, targets) as the tour search asks."""
+    pts = [scene.point(p) for p in route.split()]
+    graph = graph_for(scene, objective)
+    layers = ring_layers(scene, pts, objective, RouteParams())
+    n = len(graph.circles)
+    legs = []
+    for a, b in itertools.pairwise(layers):
+        circles = list(graph.circles) + a + b
+        legs.append((circles, list(range(n, n + len(a))), list(range(n + len(a), n + len(a) + len(b)))))
+    # the backward search: from the goal to the last waypoint's ring
+    a, b = layers[-1], layers[-2]
+    legs.append((list(graph.circles) + a + b, list(range(n, n + len(a))), list(range(n + len(a), n + len(a) + len(b)))))
+    return graph, legs
+
+
+def _ring_scene() -> Scene:
+    """The seed scene with turns wider than the clearance (ring circles at the corners)."""
+    s = seed_scene()
+    return replace(s, min_turn_radius=2.5 * s.clearance)
+
+
+@pytest.mark.parametrize(
+    "scene, objective, route",
+    [
+        (seed_scene(), "time", "O A B C O"),
+        (seed_scene(), "length", "O A B C O"),
+        (_ring_scene(), "length", "O B A"),
+    ],
+    ids=["seed time", "seed length", "rings"],
+)
+def test_shared_tangents_equal_the_direct_ones(scene: Scene, objective: str, route: str) -> None:
+    graph, legs = _legs(scene, objective, route)
+    usable = [k for k in range(len(graph.circles)) if graph.free[k].whole or len(graph.free[k].lo)]
+    rng = np.random.default_rng(14)
+    reused = 0
+    for circles, src, tgt in legs + legs[::-1]:  # second pass: every circle from the cache
+        known = sum(c in graph.cache.query_tangents for c in set(circles[i] for i in src + tgt))
+        reused += known
+        # some legs keep only some sources (the others unreachable), as the search does
+        if len(src) > 1 and rng.random() < 0.5:
+            src = sorted(rng.choice(src, size=len(src) // 2, replace=False).tolist())
+        got = query_tangents(graph, circles, src, tgt, usable)
+        want = _witness(graph, circles, src, tgt, usable)
+        assert len(want.length) > 0
+        assert _same(got, want)
+    assert reused > len(legs)  # ring circles came back and were taken from the cache
+
+
+def test_a_circle_seen_as_target_serves_as_source(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The reversal is what is shared: a ring met first as targets gives the
+    next leg its sources without new tangents worked out."""
+    graph, legs = _legs(seed_scene(), "time", "O A B")
+    usable = [k for k in range(len(graph.circles)) if graph.free[k].whole or len(graph.free[k].lo)]
+    circles, src, tgt = legs[0]
+    query_tangents(graph, circles, src, tgt, usable)
+    circles2, src2, _ = legs[1]
+    calls = []
+    real = search.tangents_between
+
+    def counting(circles, pairs, scene, obs):
+        calls.append(len(pairs))
+        return real(circles, pairs, scene, obs)
+
+    monkeypatch.setattr(search, "tangents_between", counting)
+    got = query_tangents(graph, circles2, src2, [], usable)
+    assert calls == [0]  # only the (empty) source-to-target block
+    assert _same(got, _witness(graph, circles2, src2, [], usable))
+
+
+def test_witness_tells_a_wrong_order(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The comparison can fail: rows in another order (the static-to-target
+    block left in the order the reversal gives it) do not pass."""
+    graph, legs = _legs(seed_scene(), "time", "O A B")
+    usable = [k for k in range(len(graph.circles)) if graph.free[k].whole or len(graph.free[k].lo)]
+    circles, src, tgt = legs[0]
+    monkeypatch.setattr(search.np, "lexsort", lambda keys: np.arange(len(keys[0])))
+    got = query_tangents(graph, circles, src, tgt, usable)
+    assert not _same(got, _witness(graph, circles, src, tgt, usable))
