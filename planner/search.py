@@ -14,7 +14,7 @@ from __future__ import annotations
 import heapq
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -26,7 +26,10 @@ from .graph import (
     FreeArcsTable,
     TangentGraph,
     TangentTable,
+    blocked_directions,
+    certainly_blocked,
     concat_tangents,
+    directions_covered,
     free_arcs,
     segments_clear,
     tangents_between,
@@ -34,9 +37,10 @@ from .graph import (
 from .scene import Scene
 from .speed import turn_pace
 from .tangents import TWO_PI, ccw_gap, tangent_segments
-from .tolerances import GEOMETRY_TOL
+from .tolerances import ANGLE_TOL, GEOMETRY_TOL
 
 __all__ = [
+    "QUERY_CACHE_CIRCLES",
     "Arrivals",
     "CostModel",
     "QueryGraph",
@@ -44,6 +48,7 @@ __all__ = [
     "Terminal",
     "arc_ok",
     "assemble",
+    "query_tangents",
     "search",
     "sweep_between",
 ]
@@ -217,6 +222,63 @@ def _static_arrays(graph: TangentGraph) -> tuple[np.ndarray, np.ndarray, np.ndar
     return cache.centres, cache.radii, cache.anchor_ids
 
 
+#: The most query circles whose tangents to the static circles an eager
+#: graph keeps (:func:`query_tangents`); past it the cache starts afresh.
+QUERY_CACHE_CIRCLES = 4096
+
+
+def _rows(t: TangentTable, sel: np.ndarray) -> TangentTable:
+    return TangentTable(*(getattr(t, f)[sel] for f in TangentTable.__slots__))
+
+
+def query_tangents(
+    graph: TangentGraph, circles: list[Circle], src: list[int], tgt: list[int], usable: list[int]
+) -> TangentTable:
+    """The valid tangents an eager query adds: from each source circle to each
+    ``usable`` static circle, from each of those to each target, then from
+    each source to each target (``src`` and ``tgt`` disjoint indices into
+    ``circles``, the graph's circles then the query's).
+
+    The same rows, in the same order, as :func:`planner.graph.tangents_between`
+    on those pairs keeps in those directions. A query circle's tangents to the
+    static circles are worked out once per graph for both directions (a
+    tangent driven backwards, orientations flipped, is the tangent back:
+    :func:`planner.tangents.tangent_segments` gives it to the bit) and kept in
+    ``graph.cache.query_tangents``, so a waypoint's ring circles, the
+    target of one leg and the sources of the next, and a route's ends, which
+    the backward search starts from again, are not worked out twice.
+    """
+    n_static = len(graph.circles)
+    store = graph.cache.query_tangents
+    missing = [c for c in dict.fromkeys(circles[i] for i in src + tgt) if c not in store]
+    if len(store) + len(missing) > QUERY_CACHE_CIRCLES:
+        store.clear()
+        missing = list(dict.fromkeys(circles[i] for i in src + tgt))
+    if missing:
+        pairs = np.array([(n_static + m, k) for m in range(len(missing)) for k in usable], dtype=int).reshape(-1, 2)
+        both = tangents_between(list(graph.circles) + missing, pairs, graph.scene, graph.obstacles)
+        for m, c in enumerate(missing):
+            me = n_static + m
+            out = np.flatnonzero(both.frm == me)  # c -> static, in pair order
+            inn = np.flatnonzero(both.to == me)
+            # static -> c in the order tangents_between gives pairs (k, c):
+            # by static circle, then orientations (+,+), (+,-), (-,+), (-,-).
+            combo = 2 * (both.s_from[inn] < 0) + (both.s_to[inn] < 0)
+            inn = inn[np.lexsort((combo, both.frm[inn]))]
+            store[c] = (_rows(both, out), _rows(both, inn))
+    parts = []
+    for s in src:
+        rows = store[circles[s]][0]
+        parts.append(replace(rows, frm=np.full(len(rows.frm), s)))
+    for t in tgt:
+        rows = store[circles[t]][1]
+        parts.append(replace(rows, to=np.full(len(rows.to), t)))
+    pairs = np.array([(s, t) for s in src for t in tgt], dtype=int).reshape(-1, 2)
+    across = tangents_between(circles, pairs, graph.scene, graph.obstacles)
+    parts.append(_rows(across, np.isin(across.frm, src)))
+    return concat_tangents(parts)
+
+
 class QueryGraph:
     """The tangent graph of one query: the static graph plus route circles.
 
@@ -269,9 +331,12 @@ class QueryGraph:
             return
         self.radii = np.array([c.radius for c in circles])
         usable = [k for k in range(n_static) if graph.free[k].whole or len(graph.free[k].lo)]
-        pairs = [(s, k) for s in src for k in usable] + [(k, t) for t in tgt for k in usable]
-        pairs += [(s, t) for s in src for t in tgt if s != t]
-        added = tangents_between(circles, np.array(pairs, dtype=int).reshape(-1, 2), scene, graph.obstacles)
+        if set(src) & set(tgt):
+            pairs = [(s, k) for s in src for k in usable] + [(k, t) for t in tgt for k in usable]
+            pairs += [(s, t) for s in src for t in tgt if s != t]
+            added = tangents_between(circles, np.array(pairs, dtype=int).reshape(-1, 2), scene, graph.obstacles)
+        else:
+            added = query_tangents(graph, circles, src, tgt, usable)
         t = concat_tangents([graph.tangents, added])
         # Keep tangents that leave a static or source circle and join a static or target circle.
         leaves = np.zeros(len(circles), dtype=bool)
@@ -312,13 +377,17 @@ class QueryGraph:
 
     def _tangents_to(self, j: int, o: float, targets: np.ndarray) -> TangentTable:
         """Candidate tangents leaving circle ``j`` driven in ``o`` to any of
-        ``targets``: they exist and leave ``j`` on its free arcs. Whether they
+        ``targets``: they exist, leave ``j`` on its free arcs and are not
+        proved blocked in bulk (:func:`certainly_blocked`, when the graph
+        prunes). Whether they
         keep the clearance is tested when a search takes them
         (:meth:`validate`); whether they join a target on its free arcs, when
         the arc that follows is priced (:func:`arc_ok`)."""
         targets = targets[targets != j]
         if self._anchor_id[j] >= 0:
             targets = targets[self._anchor_id[targets] != self._anchor_id[j]]
+        if self.graph.prune and len(targets):
+            targets = self._visible_far(j, o, targets)
         rk = self.radii[targets]
         k = np.concatenate([targets, targets[rk > 0]])
         s2 = np.concatenate([np.ones(len(targets)), -np.ones(int(np.sum(rk > 0)))])
@@ -333,9 +402,43 @@ class QueryGraph:
             idx, _ = self.free[j].interval_of(a1)
             on = idx >= 0
             p1, p2, L, k, s2, a1 = p1[on], p2[on], L[on], k[on], s2[on], a1[on]
+        if self.graph.prune and len(k):
+            g = self.graph
+            reach = g.prune_reach * max(g.scene.clearance, 1.0)
+            off = ~certainly_blocked(g.blockers(), g.scene, self._centres[j], self.radii[j], p1, p2, reach)
+            p1, p2, L, k, s2, a1 = p1[off], p2[off], L[off], k[off], s2[off], a1[off]
         a2 = np.arctan2(p2[:, 1] - self._centres[k, 1], p2[:, 0] - self._centres[k, 0])
         n = len(k)
         return TangentTable(np.full(n, j), k, np.full(n, o), s2, p1, p2, L, a1, a2)
+
+    def tangents_from(self, circle: int, orient: float) -> TangentTable:
+        """Every candidate tangent a search may take leaving ``circle`` (global
+        index) driven in ``orient`` for a static circle, clearance untested:
+        what a lazy graph's expansion works out, without the search window
+        (for tests and diagnostics)."""
+        return self._tangents_to(circle, self.orient_of(circle, orient), np.arange(self.n_static))
+
+    def _visible_far(self, j: int, o: float, targets: np.ndarray) -> np.ndarray:
+        """``targets`` less the far ones that every tangent from circle ``j``
+        driven in ``o`` reaches only through directions blocked nearby
+        (:func:`blocked_directions` within the graph's ``prune_reach``)."""
+        reach = self.graph.prune_reach * max(self.graph.scene.clearance, 1.0)
+        cj, rj = self._centres[j], float(self.radii[j])
+        v = self._centres[targets] - cj
+        dist = np.hypot(v[:, 0], v[:, 1])
+        rk = self.radii[targets]
+        far = dist - rj - rk >= reach
+        if not far.any():
+            return targets
+        starts, ends = blocked_directions(self.graph.blockers(), cj, rj, o, reach)
+        if len(starts) == 0:
+            return targets
+        fi = np.flatnonzero(far)
+        theta = np.arctan2(v[fi, 1], v[fi, 0])
+        beta = np.arcsin(np.minimum((rj + rk[fi]) / dist[fi], 1.0)) + ANGLE_TOL
+        drop = np.zeros(len(targets), dtype=bool)
+        drop[fi] = directions_covered(starts, ends, theta - beta, theta + beta)
+        return targets[~drop]
 
     def set_window(self, goal_dist: np.ndarray, limit: float) -> None:
         """Expand only toward circles that a path under ``limit`` can use.
@@ -724,6 +827,7 @@ def _search(
         heapq.heappush(heap, (float(f[order[0]]), float(g[order[0]]), b, 0))
 
     goal_dist = None
+    windowed = False
     if graph.lazy and use_h:
         goal_dist = np.full(len(q.circles), np.inf)
         centres = q._centres
@@ -745,6 +849,7 @@ def _search(
             f0 += min((t.cost for t in targets), default=0.0)
             limit = min(limit, f0 * (1 + guess[0]) + guess[1] + (slack if math.isfinite(slack) else 0.0))
         q.set_window(goal_dist, limit - h_add)
+        windowed = True
         pruned = True  # circles out of the window cost more than the limit
 
     for si, src in enumerate(sources):
@@ -796,10 +901,13 @@ def _search(
                 if stop_at_first:
                     frontier = key
                     break
+                was = limit
                 if settled == 1:
                     limit = min(limit, c_now + slack)
                 if stop_when is not None and stop_when(ti, _chain(parent, int(final_edge[ti])), q):
                     limit = min(limit, key)
+                if windowed and limit < was:
+                    q.set_window(goal_dist, limit - h_add)  # later expansions: the narrower window
             continue
         edges, _, _, via, src_i = bundles[b]
         e = int(edges[pos])
