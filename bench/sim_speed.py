@@ -10,8 +10,8 @@ overhead ratio (target <= 1.3x) and the ``.rrd`` size (target <= 5 MB).
 
 Times are wall-clock on a shared machine (the load average is printed);
 there are no pass/fail assertions. The process's CPU time (all its threads,
-rerun's writer threads included) is printed beside them: on a loaded machine
-its ratio moves less than the wall-clock one.
+rerun's writer threads included) is printed beside them, and the ratio of the
+fastest runs of each kind (the least disturbed by other jobs).
 
 Run: ``.venv/bin/python bench/sim_speed.py [--runs 5] [--route O A] [--objective length]``
 """
@@ -126,6 +126,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     cpu_ratio = statistics.median(cpu_recorded) / statistics.median(cpu_plain)
     print(f"| recording overhead in CPU time (with / without) | {cpu_ratio:.2f}x | | | | | |")
+    fastest = min(recorded) / min(plain)
+    print(f"| recording overhead of the fastest runs (min with / min without) | {fastest:.2f}x | | | | | |")
     print(
         f"| .rrd size | {size_mb:.2f} MB | | | | <= {SIZE_TARGET_MB:g} MB "
         f"| {'yes' if size_mb <= SIZE_TARGET_MB else '**no**'} |"
