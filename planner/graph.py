@@ -24,7 +24,7 @@ import shapely
 from shapely import STRtree
 
 from .geometry import Point
-from .scene import CircleObstacle, PolygonObstacle, Scene
+from .scene import CircleObstacle, PolygonObstacle, Scene, polygon_shapes
 from .tangents import (
     TWO_PI,
     ccw_gap,
@@ -45,6 +45,7 @@ __all__ = [
     "FreeArcs",
     "FreeArcsTable",
     "LazyCache",
+    "NearBlockers",
     "TangentGraph",
     "TangentTable",
     "blocked_directions",
@@ -55,6 +56,7 @@ __all__ = [
     "corner_circle",
     "directions_covered",
     "free_arcs",
+    "near_blockers",
     "point_contact_circles",
     "ring_circles",
     "segments_clear",
@@ -145,30 +147,23 @@ class _Obstacles:
 
 
 def _obstacle_index(scene: Scene) -> _Obstacles:
-    geoms, is_circle, radius, centres, boxes = [], [], [], [], []
     d = scene.clearance
-    for ob in scene.obstacles:
-        if isinstance(ob, CircleObstacle):
-            geoms.append(shapely.Point(ob.center))
-            is_circle.append(True)
-            radius.append(ob.radius)
-            centres.append(ob.center)
-        else:
-            geoms.append(shapely.Polygon(ob.vertices))
-            is_circle.append(False)
-            radius.append(0.0)
-            centres.append((math.nan, math.nan))
-        x0, y0, x1, y1 = ob.bbox
-        boxes.append(shapely.box(x0 - d, y0 - d, x1 + d, y1 + d))
-    arr = np.array(geoms, dtype=object)
-    return _Obstacles(
-        arr,
-        np.array(is_circle, dtype=bool),
-        np.array(radius, dtype=float),
-        np.array(centres, dtype=float).reshape(-1, 2),
-        STRtree(arr),
-        STRtree(np.array(boxes, dtype=object)),
-    )
+    obstacles = scene.obstacles
+    is_circle = np.array([isinstance(ob, CircleObstacle) for ob in obstacles], dtype=bool)
+    geoms = np.empty(len(obstacles), dtype=object)
+    radius = np.zeros(len(obstacles))
+    centres = np.full((len(obstacles), 2), math.nan)
+    circ = np.flatnonzero(is_circle)
+    if len(circ):
+        centres[circ] = [obstacles[k].center for k in circ]  # type: ignore[union-attr]
+        radius[circ] = [obstacles[k].radius for k in circ]  # type: ignore[union-attr]
+        geoms[circ] = shapely.points(centres[circ])
+    poly = np.flatnonzero(~is_circle)
+    if len(poly):
+        geoms[poly] = polygon_shapes([obstacles[k].vertices for k in poly])  # type: ignore[union-attr]
+    bbox = np.array([ob.bbox for ob in obstacles], dtype=float).reshape(-1, 4)
+    boxes = shapely.box(bbox[:, 0] - d, bbox[:, 1] - d, bbox[:, 2] + d, bbox[:, 3] + d)
+    return _Obstacles(geoms, is_circle, radius, centres, STRtree(geoms), STRtree(np.asarray(boxes, dtype=object)))
 
 
 #: Long segments are first tested by their ends, this long (in clearances)
@@ -275,48 +270,61 @@ def blocker_samples(scene: Scene) -> Blockers:
     clearance within ``2 CLEARANCE_TOL`` of 0 polygons give no samples.
     """
     rho = scene.clearance - 2.0 * CLEARANCE_TOL
-    xy: list[np.ndarray] = []
-    radius: list[np.ndarray] = []
-    for ob in scene.obstacles:
-        if isinstance(ob, CircleObstacle):
-            if ob.radius + rho > 0:
-                xy.append(np.array([ob.center], dtype=float))
-                radius.append(np.array([ob.radius + rho]))
-            continue
-        if rho <= 0:
-            continue
-        v = np.asarray(ob.vertices, dtype=float)
-        a, b = v, np.roll(v, -1, axis=0)
+    discs = [ob for ob in scene.obstacles if isinstance(ob, CircleObstacle) and ob.radius + rho > 0]
+    xy = [np.array([ob.center for ob in discs], dtype=float).reshape(-1, 2)]
+    radius = [np.array([ob.radius + rho for ob in discs], dtype=float)]
+    polys = [ob for ob in scene.obstacles if isinstance(ob, PolygonObstacle)] if rho > 0 else []
+    if polys:
+        # Every edge of every polygon at once: a from its vertex, b the next one.
+        counts = np.array([len(ob.vertices) for ob in polys], dtype=np.int64)
+        a = np.array([v for ob in polys for v in ob.vertices], dtype=float)
+        first = np.repeat(np.cumsum(counts) - counts, counts)
+        nxt = np.arange(len(a)) + 1
+        nxt[np.cumsum(counts) - 1] = first[np.cumsum(counts) - 1]
+        b = a[nxt]
         count = np.clip(np.ceil(np.hypot(*(b - a).T) / rho), 1, _MAX_EDGE_SAMPLES).astype(int)
-        edge = np.repeat(np.arange(len(v)), count)
+        edge = np.repeat(np.arange(len(a)), count)
         t = (np.arange(int(count.sum())) - np.repeat(np.cumsum(count) - count, count)) / np.repeat(count, count)
-        pts = a[edge] + t[:, None] * (b - a)[edge]
-        xy.append(pts)
-        radius.append(np.full(len(pts), rho))
-    points = np.concatenate(xy) if xy else np.empty((0, 2))
-    return Blockers(points, np.concatenate(radius) if radius else np.empty(0), STRtree(shapely.points(points)))
+        xy.append(a[edge] + t[:, None] * (b - a)[edge])
+        radius.append(np.full(len(edge), rho))
+    points = np.concatenate(xy)
+    return Blockers(points, np.concatenate(radius), STRtree(shapely.points(points)))
 
 
-def certainly_blocked(
-    blockers: Blockers,
-    scene: Scene,
-    centre: np.ndarray,
-    radius: float,
-    p1: np.ndarray,
-    p2: np.ndarray,
-    reach: float,
-) -> np.ndarray:
-    """True where segment ``p1[i]``-``p2[i]`` (u), leaving the circle about
-    ``centre`` of ``radius`` (u) tangentially, certainly misses the clearance.
+@dataclass(frozen=True, slots=True)
+class NearBlockers:
+    """The :class:`Blockers` within some reach of a circle's centre: their
+    points ``xy`` (m, 2) and radii (u), distances ``dist`` (u) and polar
+    angles ``theta`` (rad) about the centre."""
+
+    xy: np.ndarray
+    radius: np.ndarray
+    dist: np.ndarray
+    theta: np.ndarray
+
+
+def near_blockers(blockers: Blockers, centre: np.ndarray, reach: float) -> NearBlockers:
+    """The blockers within ``reach`` (u) of ``centre`` (u), for
+    :func:`certainly_blocked` and :func:`blocked_directions` (one query serves
+    both orientations of a circle)."""
+    idx = blockers.tree.query(shapely.Point(float(centre[0]), float(centre[1])), predicate="dwithin", distance=reach)
+    xy = blockers.xy[idx]
+    w = xy - centre
+    return NearBlockers(xy, blockers.radius[idx], np.hypot(w[:, 0], w[:, 1]), np.arctan2(w[:, 1], w[:, 0]))
+
+
+def certainly_blocked(near: NearBlockers, scene: Scene, radius: float, p1: np.ndarray, p2: np.ndarray) -> np.ndarray:
+    """True where segment ``p1[i]``-``p2[i]`` (u), leaving the circle of
+    ``radius`` (u) about the centre of ``near`` tangentially, certainly misses
+    the clearance.
 
     A sound, incomplete, bulk form of :func:`segments_clear`: an end out of
     the floor, or a pass closer than a blocker's radius (:class:`Blockers`)
-    to one of the blockers within ``reach`` (u) of ``centre``.
-    False says nothing. Each blocker is only tested against the segments whose
-    direction lies in its angular shadow, found by sorting the directions, and
-    the blockers are taken nearest first, in rings, each against the segments
-    no nearer ring has blocked; so the cost grows with the segments and the
-    blockers near the circle.
+    to one of the ``near`` blockers. False says nothing. Each blocker is only
+    tested against the segments whose direction lies in its angular shadow,
+    found by sorting the directions, and the blockers are taken nearest first,
+    in rings, each against the segments no nearer ring has blocked; so the
+    cost grows with the segments and the blockers near the circle.
     """
     n = len(p1)
     xmin, ymin, xmax, ymax = scene.bounds
@@ -324,22 +332,16 @@ def certainly_blocked(
     for p in (p1, p2):
         out |= (p[:, 0] < xmin - GEOMETRY_TOL) | (p[:, 0] > xmax + GEOMETRY_TOL)
         out |= (p[:, 1] < ymin - GEOMETRY_TOL) | (p[:, 1] > ymax + GEOMETRY_TOL)
-    if n == 0 or len(blockers.radius) == 0:
+    if n == 0 or len(near.radius) == 0:
         return out
     scale = max(scene.clearance, 1.0)
-    near = blockers.tree.query(shapely.Point(float(centre[0]), float(centre[1])), predicate="dwithin", distance=reach)
-    if len(near) == 0:
-        return out
-    s, rho = blockers.xy[near], blockers.radius[near]
-    w = s - centre
-    dist = np.hypot(w[:, 0], w[:, 1])
+    s, rho, dist, theta = near.xy, near.radius, near.dist, near.theta
     # A segment leaving the circle tangentially at p1 in direction phi passes
     # within rho of s ahead of p1 only if |dist * sin(theta - phi)| < rho + radius
     # (the line is at distance radius from the centre) and cos(theta - phi) >= 0.
     with np.errstate(divide="ignore", invalid="ignore"):
         half = np.where(dist > radius + rho, np.arcsin(np.minimum((radius + rho) / dist, 1.0)), math.pi)
     half = half + ANGLE_TOL
-    theta = np.arctan2(w[:, 1], w[:, 0])
     whole = half >= math.pi
     lo = np.where(whole, -math.pi, np.mod(theta - half + math.pi, TWO_PI) - math.pi)
     hi = np.where(whole, math.pi, lo + 2 * half)
@@ -347,7 +349,7 @@ def certainly_blocked(
     len2 = np.where(dx * dx + dy * dy > 0, dx * dx + dy * dy, 1.0)
     phi = np.arctan2(dy, dx)
     inner = 0.0
-    for outer in [r * scale for r in _BLOCKER_RINGS if r * scale < reach] + [math.inf]:
+    for outer in [r * scale for r in _BLOCKER_RINGS] + [math.inf]:
         ring = np.flatnonzero((dist >= inner) & (dist < outer))
         inner = outer
         alive = np.flatnonzero(~out)
@@ -379,34 +381,28 @@ def certainly_blocked(
     return out
 
 
-def blocked_directions(
-    blockers: Blockers, centre: np.ndarray, radius: float, orient: float, reach: float
-) -> tuple[np.ndarray, np.ndarray]:
-    """Directions (rad) in which every tangent longer than ``reach`` (u) is blocked.
+def blocked_directions(near: NearBlockers, radius: float, orient: float) -> tuple[np.ndarray, np.ndarray]:
+    """Directions (rad) in which every tangent longer than the ``near``
+    blockers' reach (u) is blocked.
 
-    A segment leaving the circle about ``centre`` of ``radius`` (u), driven in
+    A segment leaving the circle of ``radius`` (u) about the centre, driven in
     ``orient`` (+1 ccw), tangentially in direction ``phi`` starts at
     ``centre - orient * radius * (-sin phi, cos phi)``; a blocker at distance
     ``dist`` and polar angle ``theta`` lies ``dist sin(theta - phi) + orient *
     radius`` to its left, ``dist cos(theta - phi)`` along it. Where that offset
     is under the blocker's radius and the blocker is ahead, the segment passes
     too close before it has gone ``dist``. The union of these closed intervals
-    (shrunk by ``ANGLE_TOL`` against round-off), over the blockers within
-    ``reach`` of the centre, is returned merged and sorted: starts and ends in
-    [-pi, pi] (an interval across pi comes in two pieces).
+    (shrunk by ``ANGLE_TOL`` against round-off), over the ``near`` blockers, is
+    returned merged and sorted: starts and ends in [-pi, pi] (an interval
+    across pi comes in two pieces).
     """
-    near = blockers.tree.query(shapely.Point(float(centre[0]), float(centre[1])), predicate="dwithin", distance=reach)
     empty = (np.empty(0), np.empty(0))
-    if len(near) == 0:
+    live = near.dist > 0
+    if not live.any():
         return empty
-    w = blockers.xy[near] - centre
-    rho = blockers.radius[near]
-    dist = np.hypot(w[:, 0], w[:, 1])
-    live = dist > 0
-    w, rho, dist = w[live], rho[live], dist[live]
+    rho, dist, theta = near.radius[live], near.dist[live], near.theta[live]
     lo = np.clip((-rho - orient * radius) / dist, -1.0, 1.0)
     hi = np.clip((rho - orient * radius) / dist, -1.0, 1.0)
-    theta = np.arctan2(w[:, 1], w[:, 0])
     start = theta - np.arcsin(hi) + ANGLE_TOL
     width = (theta - np.arcsin(lo) - ANGLE_TOL) - start
     ok = width > 0

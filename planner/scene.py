@@ -7,13 +7,17 @@ clockwise whatever orientation the file used.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
+
+import numpy as np
+import shapely
 
 from .geometry import Point
 from .robot import RobotParams
 from .speed import SpeedLaw
 
-__all__ = ["CircleObstacle", "Obstacle", "PolygonObstacle", "Scene", "signed_area"]
+__all__ = ["CircleObstacle", "Obstacle", "PolygonObstacle", "Scene", "polygon_shapes", "signed_area"]
 
 
 def signed_area(vertices: tuple[Point, ...]) -> float:
@@ -25,6 +29,18 @@ def signed_area(vertices: tuple[Point, ...]) -> float:
         x2, y2 = vertices[(i + 1) % n]
         a += x1 * y2 - x2 * y1
     return 0.5 * a
+
+
+def polygon_shapes(outlines: Sequence[Sequence[Point]]) -> np.ndarray:
+    """Shapely polygons of many outlines (vertices in u, not repeated at the
+    end), made in one vectorised call; the same geometries as
+    ``shapely.Polygon(outline)`` one by one, in a fraction of the time."""
+    if not outlines:
+        return np.empty(0, dtype=object)
+    counts = np.array([len(v) for v in outlines], dtype=np.int64)
+    coords = np.array([xy for v in outlines for xy in v], dtype=float).reshape(-1, 2)
+    rings = shapely.linearrings(coords, indices=np.repeat(np.arange(len(outlines)), counts))
+    return np.asarray(shapely.polygons(rings), dtype=object)
 
 
 @dataclass(frozen=True, slots=True)

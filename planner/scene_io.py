@@ -58,7 +58,7 @@ import shapely
 from .errors import InputFileError, RouteError, SceneError
 from .geometry import Point
 from .robot import RobotParams
-from .scene import CircleObstacle, Obstacle, PolygonObstacle, Scene, signed_area
+from .scene import CircleObstacle, Obstacle, PolygonObstacle, Scene, polygon_shapes, signed_area
 from .speed import SpeedLaw
 from .tolerances import CLEARANCE_TOL, GEOMETRY_TOL, MAX_COORDINATE
 
@@ -323,7 +323,9 @@ def _crossing_message(verts: tuple[Point, ...], reason: str) -> str:
     return f"outline crosses or touches itself at {_xy_text(where)}{on}"
 
 
-def _polygon(source: str, field: str, value: Any, name: str, budget: int) -> PolygonObstacle:
+def _polygon(source: str, field: str, value: Any, budget: int) -> tuple[Point, ...]:
+    """The vertices (u) of a polygon's outline, each checked; whether they
+    make a polygon is :func:`_shape_error`'s question."""
     if not isinstance(value, list):
         raise SceneError(source, field, f"expected a list of [x, y] vertices, got {_show(value)}")
     n = len(value)
@@ -358,6 +360,12 @@ def _polygon(source: str, field: str, value: Any, name: str, budget: int) -> Pol
     distinct = len(set(verts))
     if distinct < 3:
         raise SceneError(source, field, f"needs at least 3 distinct vertices, got {distinct}: {_show(value)}")
+    return verts
+
+
+def _shape_error(verts: tuple[Point, ...], value: Any) -> str | None:
+    """Why an outline with well-formed vertices is not a polygon (zero area,
+    crossing itself), or None."""
     geom = shapely.Polygon(verts)
     hull = shapely.multipoints(np.asarray(verts, dtype=float)).convex_hull  # vectorised: 10k vertices in ms
     xs = [v[0] for v in verts]
@@ -365,12 +373,37 @@ def _polygon(source: str, field: str, value: Any, name: str, budget: int) -> Pol
     diameter = math.hypot(max(xs) - min(xs), max(ys) - min(ys))
     # Zero area: all vertices on one line (within GEOMETRY_TOL of it).
     if hull.area <= GEOMETRY_TOL * diameter:
-        raise SceneError(source, field, f"has zero area (all vertices on one line): {_show(value)}")
+        return f"has zero area (all vertices on one line): {_show(value)}"
     if not geom.is_valid:
-        raise SceneError(source, field, _crossing_message(verts, shapely.is_valid_reason(geom)))
+        return _crossing_message(verts, shapely.is_valid_reason(geom))
     if abs(signed_area(verts)) <= GEOMETRY_TOL * diameter:
-        raise SceneError(source, field, f"has zero area: {_show(value)}")
-    return PolygonObstacle(name, verts)
+        return f"has zero area: {_show(value)}"
+    return None
+
+
+def _check_shapes(source: str, outlines: list[tuple[str, tuple[Point, ...], Any]]) -> None:
+    """Raise the :func:`_shape_error` of the first bad outline (field, vertices, raw value), if any.
+
+    All outlines are screened at once (shapely's vectorised validity, hull
+    and area, with twice the zero-area tolerance); only those the screen
+    flags go through :func:`_shape_error` one by one, which decides."""
+    if not outlines:
+        return
+    verts = [v for _, v, _ in outlines]
+    counts = np.array([len(v) for v in verts], dtype=np.int64)
+    coords = np.array([xy for v in verts for xy in v], dtype=float)
+    owner = np.repeat(np.arange(len(verts)), counts)
+    geoms = polygon_shapes(verts)
+    hulls = shapely.convex_hull(shapely.multipoints(coords, indices=owner))
+    starts = np.cumsum(counts) - counts
+    span = np.maximum.reduceat(coords, starts) - np.minimum.reduceat(coords, starts)
+    tol = 2.0 * GEOMETRY_TOL * np.hypot(span[:, 0], span[:, 1])
+    flagged = (shapely.area(hulls) <= tol) | ~shapely.is_valid(geoms) | (shapely.area(geoms) <= tol)
+    for k in np.flatnonzero(flagged):
+        field, v, value = outlines[k]
+        message = _shape_error(v, value)
+        if message is not None:
+            raise SceneError(source, field, message)
 
 
 def _circle(source: str, field: str, value: Any, name: str) -> CircleObstacle:
@@ -398,6 +431,23 @@ def _obstacles(source: str, value: Any, bounds: tuple[float, ...]) -> tuple[Obst
         raise SceneError(source, "obstacles", f"expected an array of tables ([[obstacles]]), got {_show(value)}")
     if len(value) > MAX_OBSTACLES:
         raise SceneError(source, "obstacles", f"too many obstacles: {len(value)} (limit {MAX_OBSTACLES})")
+    # Polygons' shapes are checked in bulk (_check_shapes): at the end, or
+    # before any later error is raised, so the first error in file order wins.
+    outlines: list[tuple[str, tuple[Point, ...], Any]] = []
+    try:
+        out = _obstacle_list(source, value, bounds, outlines)
+    except SceneError:
+        _check_shapes(source, outlines)
+        raise
+    _check_shapes(source, outlines)
+    return out
+
+
+def _obstacle_list(
+    source: str, value: list, bounds: tuple[float, ...], outlines: list[tuple[str, tuple[Point, ...], Any]]
+) -> tuple[Obstacle, ...]:
+    """The obstacles of ``value``, each checked but for its polygon's shape:
+    the outlines (field, vertices, raw value) go to ``outlines``."""
     out: list[Obstacle] = []
     seen: dict[str, str] = {}
     budget = MAX_TOTAL_VERTICES
@@ -420,9 +470,10 @@ def _obstacles(source: str, value: Any, bounds: tuple[float, ...]) -> tuple[Obst
             raise SceneError(source, where, f"obstacle {name!r} needs exactly one of polygon or circle, got {got}")
         shape_field = f"{where}.{shapes[0]}"
         if shapes[0] == "polygon":
-            poly = _polygon(source, shape_field, table["polygon"], name, budget)
-            budget -= len(poly.vertices)
-            ob: Obstacle = poly
+            verts = _polygon(source, shape_field, table["polygon"], budget)
+            outlines.append((shape_field, verts, table["polygon"]))
+            budget -= len(verts)
+            ob: Obstacle = PolygonObstacle(name, verts)
         else:
             ob = _circle(source, shape_field, table["circle"], name)
         if not _inside_bounds(ob.bbox, bounds):
@@ -455,7 +506,7 @@ class _ClearanceIndex:
         polys = [ob for ob in scene.obstacles if isinstance(ob, PolygonObstacle)]
         circles = [ob for ob in scene.obstacles if isinstance(ob, CircleObstacle)]
         self._poly_idx = np.asarray(poly_idx, dtype=int)
-        self._polys = np.array([shapely.Polygon(ob.vertices) for ob in polys], dtype=object)
+        self._polys = polygon_shapes([ob.vertices for ob in polys])
         self._tree = shapely.STRtree(self._polys) if poly_idx else None
         self._circ_idx = np.asarray(circ_idx, dtype=int)
         self._centers = np.array([ob.center for ob in circles], dtype=float).reshape(-1, 2)

@@ -24,6 +24,7 @@ from .graph import (
     Circle,
     FreeArcs,
     FreeArcsTable,
+    NearBlockers,
     TangentGraph,
     TangentTable,
     blocked_directions,
@@ -31,6 +32,7 @@ from .graph import (
     concat_tangents,
     directions_covered,
     free_arcs,
+    near_blockers,
     segments_clear,
     tangents_between,
 )
@@ -258,6 +260,8 @@ class QueryGraph:
         self._groups: dict[int, np.ndarray] = {}
         self._window: tuple[np.ndarray, float] | None = None
         self._window_key: tuple | None = None
+        self._near_blockers: dict[int, NearBlockers] = {}
+        self._reach = graph.prune_reach * max(scene.clearance, 1.0)
         if graph.lazy:
             centres, radii, aid = _static_arrays(graph)
             self.radii = np.concatenate([radii, [c.radius for c in extra]])
@@ -341,13 +345,18 @@ class QueryGraph:
             on = idx >= 0
             p1, p2, L, k, s2, a1 = p1[on], p2[on], L[on], k[on], s2[on], a1[on]
         if self.graph.prune and len(k):
-            g = self.graph
-            reach = g.prune_reach * max(g.scene.clearance, 1.0)
-            off = ~certainly_blocked(g.blockers(), g.scene, self._centres[j], self.radii[j], p1, p2, reach)
+            off = ~certainly_blocked(self._near(j), self.graph.scene, self.radii[j], p1, p2)
             p1, p2, L, k, s2, a1 = p1[off], p2[off], L[off], k[off], s2[off], a1[off]
         a2 = np.arctan2(p2[:, 1] - self._centres[k, 1], p2[:, 0] - self._centres[k, 0])
         n = len(k)
         return TangentTable(np.full(n, j), k, np.full(n, o), s2, p1, p2, L, a1, a2)
+
+    def _near(self, j: int) -> NearBlockers:
+        """The blockers near circle ``j`` (:func:`near_blockers`), once per query and circle."""
+        near = self._near_blockers.get(j)
+        if near is None:
+            near = self._near_blockers[j] = near_blockers(self.graph.blockers(), self._centres[j], self._reach)
+        return near
 
     def tangents_from(self, circle: int, orient: float) -> TangentTable:
         """Every candidate tangent a search may take leaving ``circle`` (global
@@ -360,7 +369,7 @@ class QueryGraph:
         """``targets`` less the far ones that every tangent from circle ``j``
         driven in ``o`` reaches only through directions blocked nearby
         (:func:`blocked_directions` within the graph's ``prune_reach``)."""
-        reach = self.graph.prune_reach * max(self.graph.scene.clearance, 1.0)
+        reach = self._reach
         cj, rj = self._centres[j], float(self.radii[j])
         v = self._centres[targets] - cj
         dist = np.hypot(v[:, 0], v[:, 1])
@@ -368,7 +377,7 @@ class QueryGraph:
         far = dist - rj - rk >= reach
         if not far.any():
             return targets
-        starts, ends = blocked_directions(self.graph.blockers(), cj, rj, o, reach)
+        starts, ends = blocked_directions(self._near(j), rj, o)
         if len(starts) == 0:
             return targets
         fi = np.flatnonzero(far)

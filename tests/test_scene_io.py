@@ -422,6 +422,44 @@ def test_crossing_message_names_the_edges():
     assert "at (50, 50), on edges 1-2, 3-4" in str(info.value)
 
 
+CROSSED = "[[obstacles]]\npolygon = [[40, 40], [60, 60], [60, 40], [40, 60]]\n"
+FLAT = "[[obstacles]]\npolygon = [[10, 10], [20, 20], [30, 30]]\n"
+OUTSIDE = "[[obstacles]]\ncircle = { center = [99, 50], radius = 5 }\n"
+THIN = "[[obstacles]]\npolygon = [[10, 10], [30, 10], [20, 10.0000000001]]\n"  # valid, area 1e-9
+NAMED = '[[obstacles]]\nname = "x"\ncircle = { center = [20, 20], radius = 2 }\n'
+
+
+@pytest.mark.parametrize(
+    ("obstacles", "field", "words"),
+    [
+        (CROSSED + OUTSIDE, "obstacles[1].polygon", "crosses or touches itself"),
+        (OUTSIDE + CROSSED, "obstacles[1].circle", "not inside the bounds"),
+        (SQUARE + FLAT + CROSSED, "obstacles[2].polygon", "zero area"),
+        (SQUARE + THIN + OUTSIDE, "obstacles[2].polygon", "zero area"),
+        (SQUARE + CROSSED + NAMED + NAMED, "obstacles[2].polygon", "crosses"),
+        (SQUARE + NAMED + NAMED + CROSSED, "obstacles[3].name", "duplicate obstacle name"),
+        (DISC + CROSSED.replace("[40, 60]]", '"a"]'), "obstacles[2].polygon[4]", "expected [x, y]"),
+    ],
+)
+def test_first_bad_obstacle_in_file_order_is_reported(obstacles, field, words):
+    """Polygons' shapes are checked in one bulk pass; the first error in the file still wins."""
+    with pytest.raises(SceneError) as info:
+        parse_scene(HEAD + POINTS + obstacles, SRC)
+    assert info.value.field == field
+    assert words in str(info.value)
+
+
+def test_many_good_polygons_pass_the_bulk_shape_check():
+    squares = "".join(
+        f"[[obstacles]]\npolygon = [[{x}, {y}], [{x + 2}, {y}], [{x + 2}, {y + 2}], [{x}, {y + 2}]]\n"
+        for x in range(20, 80, 5)
+        for y in range(20, 80, 5)
+    )
+    scene = parse_scene(HEAD + POINTS + squares, SRC)
+    assert len(scene.obstacles) == 144
+    assert all(signed_area(ob.vertices) == pytest.approx(4.0) for ob in scene.obstacles)
+
+
 def test_missing_file(tmp_path):
     path = tmp_path / "scenes" / "x.toml"
     with pytest.raises(SceneError) as info:
