@@ -670,6 +670,9 @@ class LazyCache:
         self.radii = np.empty(0)
         #: the scene's blockers (:func:`blocker_samples`), made on first use
         self.blockers: Blockers | None = None
+        #: eager graphs: per query circle, its valid tangents to the static
+        #: circles and from them (see :func:`planner.search.query_tangents`)
+        self.query_tangents: dict[Circle, tuple[TangentTable, TangentTable]] = {}
 
     def add(self, block: TangentTable) -> int:
         """Room for ``block``'s statuses (all untested); the first row's index."""
