@@ -42,6 +42,7 @@ __all__ = [
     "RING_STEP",
     "Blockers",
     "Circle",
+    "CircleGrid",
     "FreeArcs",
     "FreeArcsTable",
     "LazyCache",
@@ -52,10 +53,12 @@ __all__ = [
     "blocker_samples",
     "build_graph",
     "certainly_blocked",
+    "circle_grid",
     "concat_tangents",
     "corner_circle",
     "directions_covered",
     "free_arcs",
+    "grid_members",
     "near_blockers",
     "point_contact_circles",
     "ring_circles",
@@ -289,6 +292,52 @@ def blocker_samples(scene: Scene) -> Blockers:
         radius.append(np.full(len(edge), rho))
     points = np.concatenate(xy)
     return Blockers(points, np.concatenate(radius), STRtree(shapely.points(points)))
+
+
+@dataclass(frozen=True, slots=True)
+class CircleGrid:
+    """Circles bucketed by their centres in square cells of side ``size`` (u).
+
+    For each non-empty cell: its centre (u), the largest radius (u) of its
+    circles, and its circles ``order[start:start + count]`` (ascending).
+    Every centre lies within ``half`` (u, half the cell's diagonal) of its
+    cell's centre. A search tests cells first and only the circles of the
+    cells that pass (:func:`grid_members`).
+    """
+
+    size: float
+    half: float
+    centre: np.ndarray  # (m, 2)
+    rmax: np.ndarray  # (m,)
+    start: np.ndarray  # (m,)
+    count: np.ndarray  # (m,)
+    order: np.ndarray  # circle indices grouped by cell
+
+
+def circle_grid(centres: np.ndarray, radii: np.ndarray, size: float) -> CircleGrid:
+    """Bucket circles (centres and radii in u) in cells of side ``size`` (u)."""
+    if len(centres) == 0:
+        e = np.empty(0, dtype=np.int64)
+        return CircleGrid(size, size * math.sqrt(0.5), np.empty((0, 2)), np.empty(0), e, e, e)
+    ij = np.floor(centres / size).astype(np.int64)
+    ij -= ij.min(axis=0)
+    key = ij[:, 0] * (int(ij[:, 1].max()) + 1) + ij[:, 1]
+    order = np.argsort(key, kind="stable")
+    _, start, count = np.unique(key[order], return_index=True, return_counts=True)
+    centre = (np.floor(centres[order[start]] / size) + 0.5) * size
+    rmax = np.maximum.reduceat(radii[order], start)
+    return CircleGrid(size, size * math.sqrt(0.5), centre, rmax, start, count, order)
+
+
+def grid_members(grid: CircleGrid, cells: np.ndarray) -> np.ndarray:
+    """The circles of ``cells`` (indices into the grid's cells), ascending."""
+    count = grid.count[cells]
+    total = int(count.sum())
+    if total == 0:
+        return np.empty(0, dtype=np.int64)
+    first = np.cumsum(count) - count
+    rows = np.repeat(grid.start[cells] - first, count) + np.arange(total)
+    return np.sort(grid.order[rows])
 
 
 @dataclass(frozen=True, slots=True)
@@ -670,6 +719,8 @@ class LazyCache:
         self.radii = np.empty(0)
         #: the scene's blockers (:func:`blocker_samples`), made on first use
         self.blockers: Blockers | None = None
+        #: the static circles in cells (:func:`circle_grid`), made on first use
+        self.grid: CircleGrid | None = None
         #: eager graphs: per query circle, its valid tangents to the static
         #: circles and from them (see :func:`planner.search.query_tangents`)
         self.query_tangents: dict[Circle, tuple[TangentTable, TangentTable]] = {}
@@ -719,6 +770,16 @@ class TangentGraph:
         if self.cache.blockers is None:
             self.cache.blockers = blocker_samples(self.scene)
         return self.cache.blockers
+
+    def grid(self) -> CircleGrid:
+        """The static circles in cells a quarter of the pruning reach wide
+        (:func:`circle_grid`), made on first use and kept in :attr:`cache`."""
+        if self.cache.grid is None:
+            centres = np.array([c.center for c in self.circles], dtype=float).reshape(-1, 2)
+            radii = np.array([c.radius for c in self.circles], dtype=float)
+            size = 0.25 * self.prune_reach * max(self.scene.clearance, 1.0)
+            self.cache.grid = circle_grid(centres, radii, size)
+        return self.cache.grid
 
     @property
     def rings(self) -> bool:

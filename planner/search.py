@@ -32,6 +32,7 @@ from .graph import (
     concat_tangents,
     directions_covered,
     free_arcs,
+    grid_members,
     near_blockers,
     segments_clear,
     tangents_between,
@@ -320,6 +321,9 @@ class QueryGraph:
         self._window: tuple[np.ndarray, float] | None = None
         self._window_key: tuple | None = None
         self._near_blockers: dict[int, NearBlockers] = {}
+        self._blocked_dirs: dict[tuple[int, float], tuple[np.ndarray, np.ndarray]] = {}
+        #: per grid cell, the least goal distance less radius of its circles (for the window)
+        self._cell_goal: np.ndarray | None = None
         self._reach = graph.prune_reach * max(scene.clearance, 1.0)
         if graph.lazy:
             centres, radii, aid = _static_arrays(graph)
@@ -413,6 +417,14 @@ class QueryGraph:
         n = len(k)
         return TangentTable(np.full(n, j), k, np.full(n, o), s2, p1, p2, L, a1, a2)
 
+    def _blocked(self, j: int, o: float) -> tuple[np.ndarray, np.ndarray]:
+        """:func:`blocked_directions` of circle ``j`` driven in ``o``, once per query."""
+        key = (j, o)
+        got = self._blocked_dirs.get(key)
+        if got is None:
+            got = self._blocked_dirs[key] = blocked_directions(self._near(j), float(self.radii[j]), o)
+        return got
+
     def _near(self, j: int) -> NearBlockers:
         """The blockers near circle ``j`` (:func:`near_blockers`), once per query and circle."""
         near = self._near_blockers.get(j)
@@ -425,7 +437,8 @@ class QueryGraph:
         index) driven in ``orient`` for a static circle, clearance untested:
         what a lazy graph's expansion works out, without the search window
         (for tests and diagnostics)."""
-        return self._tangents_to(circle, self.orient_of(circle, orient), np.arange(self.n_static))
+        o = self.orient_of(circle, orient)
+        return self._tangents_to(circle, o, self._static_for(circle, o))
 
     def _visible_far(self, j: int, o: float, targets: np.ndarray) -> np.ndarray:
         """``targets`` less the far ones that every tangent from circle ``j``
@@ -439,7 +452,7 @@ class QueryGraph:
         far = dist - rj - rk >= reach
         if not far.any():
             return targets
-        starts, ends = blocked_directions(self._near(j), rj, o)
+        starts, ends = self._blocked(j, o)
         if len(starts) == 0:
             return targets
         fi = np.flatnonzero(far)
@@ -461,21 +474,60 @@ class QueryGraph:
         """
         self._window = (goal_dist, limit)
         self._window_key = (goal_dist.tobytes(), limit)
+        self._cell_goal = None
 
-    def _in_window(self, j: int, g_low: float) -> np.ndarray | None:
+    def _in_window(self, j: int, o: float, g_low: float) -> np.ndarray | None:
         """The static circles a window lets circle ``j`` (left at cost ``g_low`` or more) reach, or None: all."""
         if self._window is None or not math.isfinite(g_low):
             return None
         goal_dist, limit = self._window
-        c, r = self._centres[: self.n_static], self.radii[: self.n_static]
+        among = self._coarse(j, o, g_low) if self.graph.prune else self._static_targets
+        c, r = self._centres[among], self.radii[among]
         reach = np.hypot(c[:, 0] - self._centres[j, 0], c[:, 1] - self._centres[j, 1]) - self.radii[j] - r
-        bound = np.maximum(reach, 0.0) + np.maximum(goal_dist[: self.n_static] - r, 0.0)
-        return np.flatnonzero(g_low + np.asarray(self.cost.lower_bound(bound)) <= limit)
+        bound = np.maximum(reach, 0.0) + np.maximum(goal_dist[among] - r, 0.0)
+        return among[g_low + np.asarray(self.cost.lower_bound(bound)) <= limit]
+
+    def _static_for(self, j: int, o: float) -> np.ndarray:
+        """The static circles an expansion of ``j`` in ``o`` without a window tries (ascending)."""
+        return self._coarse(j, o, -math.inf) if self.graph.prune else self._static_targets
+
+    def _coarse(self, j: int, o: float, g_low: float) -> np.ndarray:
+        """The static circles (ascending) of the grid cells (:meth:`TangentGraph.grid`)
+        that pass, as a whole, the window (when ``g_low`` is finite) and the
+        far-direction test of :meth:`_visible_far`: every circle left out
+        would fail them one by one."""
+        grid = self.graph.grid()
+        cj, rj = self._centres[j], float(self.radii[j])
+        v = grid.centre - cj
+        dist = np.hypot(v[:, 0], v[:, 1])
+        # No circle of a cell is nearer (edge to edge) than this; a hair less against round-off.
+        gap = np.maximum(dist - grid.half - grid.rmax - rj - GEOMETRY_TOL, 0.0)
+        keep = np.ones(len(dist), dtype=bool)
+        if self._window is not None and math.isfinite(g_low):
+            goal_dist, limit = self._window
+            if self._cell_goal is None:
+                r = self.radii[: self.n_static]
+                self._cell_goal = np.minimum.reduceat((goal_dist[: self.n_static] - r)[grid.order], grid.start)
+            bound = gap + np.maximum(self._cell_goal - GEOMETRY_TOL, 0.0)
+            keep = g_low + np.asarray(self.cost.lower_bound(bound)) <= limit
+        far = np.flatnonzero(keep & (gap >= self._reach))
+        if len(far):
+            starts, ends = self._blocked(j, o)
+            if len(starts):
+                theta = np.arctan2(v[far, 1], v[far, 0])
+                d = dist[far]
+                half = (
+                    np.arcsin(np.minimum(grid.half / d, 1.0))
+                    + np.arcsin(np.minimum((rj + grid.rmax[far]) / np.maximum(d - grid.half, GEOMETRY_TOL), 1.0))
+                    + ANGLE_TOL
+                )
+                keep[far[directions_covered(starts, ends, theta - half, theta + half)]] = False
+        return grid_members(grid, np.flatnonzero(keep))
 
     def _expand(self, j: int, o: float, g_low: float = -math.inf) -> np.ndarray:
         blocks, status, sid = [], [], []
         cache = self.graph.cache
-        window = self._in_window(j, g_low) if (j, o) not in cache.expanded else None
+        window = self._in_window(j, o, g_low) if (j, o) not in cache.expanded else None
         if window is not None:
             # A windowed expansion is kept too, for the same query asked again.
             wkey = (j, o, g_low, self._window_key) if j < self.n_static else None
@@ -497,7 +549,7 @@ class QueryGraph:
         elif j < self.n_static:
             key = (j, o)
             if key not in cache.expanded:
-                block = self._tangents_to(j, o, self._static_targets)
+                block = self._tangents_to(j, o, self._static_for(j, o))
                 cache.expanded[key] = (block, cache.add(block))
             block, first = cache.expanded[key]
             m = len(block.length)
@@ -505,7 +557,7 @@ class QueryGraph:
             status.append(cache.status[first : first + m])
             sid.append(np.arange(first, first + m))
         else:
-            block = self._tangents_to(j, o, self._static_targets)
+            block = self._tangents_to(j, o, self._static_for(j, o))
             blocks.append(block)
             status.append(np.zeros(len(block.length), dtype=np.int8))
             sid.append(np.full(len(block.length), -1))

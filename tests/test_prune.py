@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from arcpath.planner.generate import RandomSceneParams, random_scene
-from arcpath.planner.graph import build_graph, segments_clear
+from arcpath.planner.graph import build_graph, grid_members, segments_clear
 from arcpath.planner.route import RouteParams, plan_path
 from arcpath.planner.search import CostModel, QueryGraph
 from arcpath.planner.speed import path_time
@@ -77,3 +77,41 @@ def test_pruned_and_unpruned_plans_are_the_same(seed, route, objective, clearanc
     assert fast.length == pytest.approx(slow.length, rel=1e-12, abs=1e-9)
     assert path_time(fast, scene.speed) == pytest.approx(path_time(slow, scene.speed), rel=1e-12, abs=1e-9)
     assert len(fast.segments) == len(slow.segments)
+
+
+def test_grid_cells_hold_every_circle_once():
+    scene = random_scene(FLOORS[0])
+    graph = build_graph(scene, lazy=True)
+    grid = graph.grid()
+    everything = grid_members(grid, np.arange(len(grid.count)))
+    assert everything.tolist() == list(range(len(graph.circles)))
+    centres = np.array([c.center for c in graph.circles])
+    cell_of = np.repeat(np.arange(len(grid.count)), grid.count)
+    off = centres[grid.order] - grid.centre[cell_of]
+    assert np.all(np.abs(off) <= grid.size / 2 + 1e-9)  # each circle in its own cell
+
+
+@pytest.mark.parametrize("floor", FLOORS[:2], ids=lambda f: f"seed{f.seed}")
+def test_windows_by_cells_are_the_windows_by_circles(floor):
+    """The cell-level window and direction tests leave out only circles the
+    per-circle window would leave out or the far-direction test would drop."""
+    scene = random_scene(floor)
+    fast = QueryGraph(build_graph(scene, lazy=True), [], [], [], CostModel("length"))
+    slow = QueryGraph(build_graph(scene, lazy=True, prune=False), [], [], [], CostModel("length"))
+    rng = np.random.default_rng(floor.seed)
+    goal = np.array(scene.point("Z"))
+    goal_dist = np.hypot(*(fast._centres - goal).T)
+    checked = 0
+    for j in rng.choice(fast.n_static, 25, replace=False):
+        for limit in (0.5, 1.0, 1.5):
+            budget = float(goal_dist[j] * limit + 50.0)
+            for q in (fast, slow):
+                q.set_window(goal_dist, budget)
+            for o in (1.0, -1.0):
+                by_cells = set(fast._in_window(int(j), o, 0.0).tolist())
+                by_circles = set(slow._in_window(int(j), o, 0.0).tolist())
+                assert by_cells <= by_circles
+                visible = set(fast._visible_far(int(j), o, np.array(sorted(by_circles), dtype=int)).tolist())
+                assert visible <= by_cells, "a circle both tests keep was left out by its cell"
+                checked += len(visible)
+    assert checked > 100
