@@ -5,10 +5,10 @@ tours-at-scale work) with ``git archive`` into a temporary folder laid out as
 the installed ``arcpath`` package, then times, round by round and taking
 turns, a fresh process per query that imports arcpath, loads the scene and
 plans (``Planner(scene).plan``, checker on) with either the old or this
-checkout's code. Prints the medians, their ratio and both answers (which must
-agree).
+checkout's code. Prints the medians of wall and CPU time (``time.process_time``, steadier on
+a shared machine), their ratios and both answers (which must agree).
 
-Run: ``.venv/bin/python bench/tour_vs_before.py [--rounds 3] [--before COMMIT]``
+Run: ``.venv/bin/python bench/tour_vs_before.py [--rounds 3] [--before COMMIT] [--case TEXT ...]``
 """
 
 from __future__ import annotations
@@ -32,6 +32,9 @@ CASES = (
     ("seed tour, time objective", "cumcm2012", "O A B C O", "time"),
     ("seed fastest O→A", "cumcm2012", "O A", "time"),
     ("1000 obstacles on 4000², direct", "random:1000:4000:1", "O Z", "length"),
+    ("1000 obstacles on 4000², one waypoint O C Z", "random:1000:4000:1", "O C Z", "length"),
+    ("1000 obstacles on 4000², three waypoints O A B C Z", "random:1000:4000:1", "O A B C Z", "length"),
+    ("1000 obstacles on 4000² (seed 2), three waypoints O A B C Z", "random:1000:4000:2", "O A B C Z", "length"),
 )
 
 _CODE = """
@@ -43,7 +46,7 @@ from arcpath.scenes import bundled_scene_path
 ref = sys.argv[1]
 scene = load_scene(ref if ref.endswith(".toml") else bundled_scene_path(ref))
 r = Planner(scene).plan([scene.point(p) for p in sys.argv[2].split()], objective=sys.argv[3])
-print(time.perf_counter() - t0, r.length, r.time)
+print(time.perf_counter() - t0, time.process_time(), r.length, r.time)
 """
 
 
@@ -81,14 +84,22 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description="this checkout's planner against an earlier commit's")
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--before", default="ccb6d29")
+    ap.add_argument(
+        "--case",
+        action="append",
+        default=[],
+        metavar="TEXT",
+        help="only the cases whose label contains TEXT (repeatable)",
+    )
     args = ap.parse_args(argv)
+    cases = [c for c in CASES if not args.case or any(w in c[0] for w in args.case)]
     with tempfile.TemporaryDirectory(prefix="arcpath-before-") as name:
         tmp = Path(name)
         site = _old_site(args.before, tmp)
-        scenes = [_scene(ref, tmp) for _, ref, _, _ in CASES]
-        runs: dict[tuple[int, str], list[tuple[float, str]]] = {}
+        scenes = [_scene(ref, tmp) for _, ref, _, _ in cases]
+        runs: dict[tuple[int, str], list[tuple[float, float, str]]] = {}
         for _ in range(args.rounds):
-            for i, ((_, _, route, objective), ref) in enumerate(zip(CASES, scenes)):
+            for i, ((_, _, route, objective), ref) in enumerate(zip(cases, scenes)):
                 for who, extra, cwd in (("before", {"PYTHONPATH": str(site)}, tmp), ("now", {}, REPO)):
                     env = dict(os.environ, OPENBLAS_NUM_THREADS="1", **extra)
                     out = subprocess.run(
@@ -99,22 +110,24 @@ def main(argv: Sequence[str] | None = None) -> int:
                         capture_output=True,
                         text=True,
                     )
-                    wall, length, time_s = out.stdout.split()
+                    wall, cpu, length, time_s = out.stdout.split()
                     answer = f"{float(length):.4f} u / {float(time_s):.4f} s"
-                    runs.setdefault((i, who), []).append((float(wall), answer))
+                    runs.setdefault((i, who), []).append((float(wall), float(cpu), answer))
     load = os.getloadavg()
     print(
         f"Fresh process per query (imports, scene, plan, checker), medians of {args.rounds} rounds taking turns; "
         f"before = `{args.before}`; load average {load[0]:.1f} on 2 shared cores.\n"
     )
-    print("| query | before | now | before / now | answer before | answer now |")
-    print("|---|---:|---:|---:|---|---|")
-    for i, (label, *_rest) in enumerate(CASES):
-        b = statistics.median(w for w, _ in runs[(i, "before")])
-        n = statistics.median(w for w, _ in runs[(i, "now")])
+    print(
+        "| query | before | now | before / now | CPU before | CPU now | CPU before / now | answer before | answer now |"
+    )
+    print("|---|---:|---:|---:|---:|---:|---:|---|---|")
+    for i, (label, *_rest) in enumerate(cases):
+        b, n = (statistics.median(w for w, _, _ in runs[(i, who)]) for who in ("before", "now"))
+        bc, nc = (statistics.median(c for _, c, _ in runs[(i, who)]) for who in ("before", "now"))
         print(
-            f"| {label} | {b:.2f} s | {n:.2f} s | {b / n:.1f}× | {runs[(i, 'before')][0][1]} "
-            f"| {runs[(i, 'now')][0][1]} |"
+            f"| {label} | {b:.2f} s | {n:.2f} s | {b / n:.1f}× | {bc:.2f} s | {nc:.2f} s | {bc / nc:.1f}× "
+            f"| {runs[(i, 'before')][0][2]} | {runs[(i, 'now')][0][2]} |"
         )
     return 0
 
