@@ -463,15 +463,28 @@ class QueryGraph:
         bound = np.maximum(reach, 0.0) + np.maximum(goal_dist[: self.n_static] - r, 0.0)
         return np.flatnonzero(g_low + np.asarray(self.cost.lower_bound(bound)) <= limit)
 
+    def _with_route(self, j: int, o: float, targets: np.ndarray) -> tuple[TangentTable, TangentTable | None]:
+        """:meth:`_tangents_to` for static ``targets`` and, in the same call
+        (one bulk proof for both, not two), for the route's targets: the two
+        blocks, the second None when the query has no route targets. Each
+        candidate is worked out on its own, so the blocks are what two calls
+        would give."""
+        if not len(self._route_targets):
+            return self._tangents_to(j, o, targets), None
+        both = self._tangents_to(j, o, np.concatenate([targets, self._route_targets]))
+        route = both.to >= self.n_static
+        return _rows(both, ~route), _rows(both, route)
+
     def _expand(self, j: int, o: float, g_low: float = -math.inf) -> np.ndarray:
         blocks, status, sid = [], [], []
         cache = self.graph.cache
+        routed: TangentTable | None = None  # the route targets' block, when worked out with the static one
         window = self._in_window(j, g_low) if (j, o) not in cache.expanded else None
         if window is not None:
             # A windowed expansion is kept too, for the same query asked again.
             wkey = (j, o, g_low, self._window_key) if j < self.n_static else None
             if wkey is None or wkey not in cache.windowed:
-                block = self._tangents_to(j, o, window)
+                block, routed = self._with_route(j, o, window)
                 first = cache.add(block) if wkey is not None else -1
                 if wkey is not None:
                     cache.windowed[wkey] = (block, first)
@@ -488,7 +501,7 @@ class QueryGraph:
         elif j < self.n_static:
             key = (j, o)
             if key not in cache.expanded:
-                block = self._tangents_to(j, o, self._static_targets)
+                block, routed = self._with_route(j, o, self._static_targets)
                 cache.expanded[key] = (block, cache.add(block))
             block, first = cache.expanded[key]
             m = len(block.length)
@@ -496,12 +509,12 @@ class QueryGraph:
             status.append(cache.status[first : first + m])
             sid.append(np.arange(first, first + m))
         else:
-            block = self._tangents_to(j, o, self._static_targets)
+            block, routed = self._with_route(j, o, self._static_targets)
             blocks.append(block)
             status.append(np.zeros(len(block.length), dtype=np.int8))
             sid.append(np.full(len(block.length), -1))
         if len(self._route_targets):
-            block = self._tangents_to(j, o, self._route_targets)
+            block = routed if routed is not None else self._tangents_to(j, o, self._route_targets)
             blocks.append(block)
             status.append(np.zeros(len(block.length), dtype=np.int8))
             sid.append(np.full(len(block.length), -1))
@@ -602,6 +615,11 @@ def _chain(parent: dict[int, int], e: int) -> list[int]:
         chain.append(e)
         e = parent[e]
     return chain[::-1]
+
+
+def _rows(t: TangentTable, mask: np.ndarray) -> TangentTable:
+    """The tangents of ``t`` where ``mask`` holds, in order."""
+    return TangentTable(*(getattr(t, f)[mask] for f in TangentTable.__slots__))
 
 
 class Arrivals:

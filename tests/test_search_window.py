@@ -14,9 +14,9 @@ import numpy as np
 import pytest
 
 from arcpath.planner.generate import RandomSceneParams, random_scene
-from arcpath.planner.graph import build_graph
+from arcpath.planner.graph import TangentTable, build_graph
 from arcpath.planner.route import RouteParams, circle_terminals, ring_layers
-from arcpath.planner.search import CostModel, search
+from arcpath.planner.search import CostModel, QueryGraph, search
 
 
 @pytest.mark.parametrize(
@@ -61,3 +61,29 @@ def test_slack_search_on_the_lazy_graph_matches_the_exhaustive_one(seed, objecti
         left += int((~done & np.isfinite(full.cost)).sum())
         assert math.isfinite(part.frontier) or done.sum() == np.isfinite(full.cost).sum()
     assert left > 0  # the slacks did stop short of some targets
+
+
+def test_one_expansion_for_static_and_route_targets_is_two_expansions():
+    """A lazy expansion works out the static and the route targets' tangents
+    in one call: each block equals its own call's, row for row."""
+    scene = random_scene(RandomSceneParams(60, 5, 800.0))
+    graph = build_graph(scene, lazy=True)
+    points = [scene.point(p) for p in "OCZ"]
+    a, b = ring_layers(scene, points, "length", RouteParams())[:2]
+    q = QueryGraph(graph, a + b, [0], list(range(len(a), len(a) + len(b))), CostModel("length"))
+    assert len(q._route_targets) == len(b)
+    rng = np.random.default_rng(5)
+    rows = [0, 0]
+    for j in rng.choice(q.n_static, 40, replace=False):
+        for o in (1.0, -1.0):
+            window = np.sort(rng.choice(q.n_static, 120, replace=False))
+            static, route = q._with_route(int(j), o, window)
+            for got, want in (
+                (static, q._tangents_to(int(j), o, window)),
+                (route, q._tangents_to(int(j), o, q._route_targets)),
+            ):
+                for f in TangentTable.__slots__:
+                    np.testing.assert_array_equal(getattr(got, f), getattr(want, f))
+            rows[0] += len(static.length)
+            rows[1] += len(route.length)
+    assert rows[0] > 100 and rows[1] > 0
