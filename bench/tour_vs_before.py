@@ -23,7 +23,7 @@ import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
-__all__ = ["CASES", "main"]
+__all__ = ["CASES", "main", "old_site"]
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -47,7 +47,7 @@ print(time.perf_counter() - t0, r.length, r.time)
 """
 
 
-def _old_site(commit: str, into: Path) -> Path:
+def old_site(commit: str, into: Path) -> Path:
     """The package ``arcpath`` as of ``commit`` (its top-level folders as subpackages)."""
     src = into / "src"
     src.mkdir()
@@ -84,7 +84,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = ap.parse_args(argv)
     with tempfile.TemporaryDirectory(prefix="arcpath-before-") as name:
         tmp = Path(name)
-        site = _old_site(args.before, tmp)
+        site = old_site(args.before, tmp)
         scenes = [_scene(ref, tmp) for _, ref, _, _ in CASES]
         runs: dict[tuple[int, str], list[tuple[float, str]]] = {}
         for _ in range(args.rounds):
