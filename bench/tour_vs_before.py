@@ -8,7 +8,10 @@ plans (``Planner(scene).plan``, checker on) with either the old or this
 checkout's code. Prints the medians of wall and CPU time (``time.process_time``, steadier on
 a shared machine), their ratios and both answers (which must agree).
 
-Run: ``.venv/bin/python bench/tour_vs_before.py [--rounds 3] [--before COMMIT] [--case TEXT ...]``
+Peak resident set per process (``ru_maxrss``) is printed too; ``--big`` adds the
+10,000-obstacle direct query (:data:`BIG`).
+
+Run: ``.venv/bin/python bench/tour_vs_before.py [--rounds 3] [--before COMMIT] [--case TEXT ...] [--big]``
 """
 
 from __future__ import annotations
@@ -23,7 +26,7 @@ import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
-__all__ = ["CASES", "main", "old_site"]
+__all__ = ["BIG", "CASES", "main", "old_site"]
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -37,8 +40,11 @@ CASES = (
     ("1000 obstacles on 4000² (seed 2), three waypoints O A B C Z", "random:1000:4000:2", "O A B C Z", "length"),
 )
 
+#: The issue's 10,000-obstacle direct query, added by ``--big`` (a minute or more per process before).
+BIG = ("10,000 obstacles on 12,000², direct", "random:10000:12000:1", "O Z", "length")
+
 _CODE = """
-import sys, time
+import resource, sys, time
 t0 = time.perf_counter()
 from arcpath.planner.plan import Planner
 from arcpath.planner.scene_io import load_scene
@@ -46,7 +52,7 @@ from arcpath.scenes import bundled_scene_path
 ref = sys.argv[1]
 scene = load_scene(ref if ref.endswith(".toml") else bundled_scene_path(ref))
 r = Planner(scene).plan([scene.point(p) for p in sys.argv[2].split()], objective=sys.argv[3])
-print(time.perf_counter() - t0, time.process_time(), r.length, r.time)
+print(time.perf_counter() - t0, time.process_time(), r.length, r.time, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
 """
 
 
@@ -91,13 +97,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         metavar="TEXT",
         help="only the cases whose label contains TEXT (repeatable)",
     )
+    ap.add_argument("--big", action="store_true", help="add the 10,000-obstacle direct query (BIG)")
     args = ap.parse_args(argv)
     cases = [c for c in CASES if not args.case or any(w in c[0] for w in args.case)]
+    cases += [BIG] if args.big else []
     with tempfile.TemporaryDirectory(prefix="arcpath-before-") as name:
         tmp = Path(name)
         site = old_site(args.before, tmp)
         scenes = [_scene(ref, tmp) for _, ref, _, _ in cases]
-        runs: dict[tuple[int, str], list[tuple[float, float, str]]] = {}
+        runs: dict[tuple[int, str], list[tuple[float, float, str, float]]] = {}
         for _ in range(args.rounds):
             for i, ((_, _, route, objective), ref) in enumerate(zip(cases, scenes)):
                 for who, extra, cwd in (("before", {"PYTHONPATH": str(site)}, tmp), ("now", {}, REPO)):
@@ -110,24 +118,26 @@ def main(argv: Sequence[str] | None = None) -> int:
                         capture_output=True,
                         text=True,
                     )
-                    wall, cpu, length, time_s = out.stdout.split()
+                    wall, cpu, length, time_s, rss_kb = out.stdout.split()
                     answer = f"{float(length):.4f} u / {float(time_s):.4f} s"
-                    runs.setdefault((i, who), []).append((float(wall), float(cpu), answer))
+                    runs.setdefault((i, who), []).append((float(wall), float(cpu), answer, float(rss_kb) / 1024))
     load = os.getloadavg()
     print(
         f"Fresh process per query (imports, scene, plan, checker), medians of {args.rounds} rounds taking turns; "
         f"before = `{args.before}`; load average {load[0]:.1f} on 2 shared cores.\n"
     )
     print(
-        "| query | before | now | before / now | CPU before | CPU now | CPU before / now | answer before | answer now |"
+        "| query | before | now | before / now | CPU before | CPU now | CPU before / now "
+        "| peak RSS before | peak RSS now | answer before | answer now |"
     )
-    print("|---|---:|---:|---:|---:|---:|---:|---|---|")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---|---|")
     for i, (label, *_rest) in enumerate(cases):
-        b, n = (statistics.median(w for w, _, _ in runs[(i, who)]) for who in ("before", "now"))
-        bc, nc = (statistics.median(c for _, c, _ in runs[(i, who)]) for who in ("before", "now"))
+        b, n = (statistics.median(r[0] for r in runs[(i, who)]) for who in ("before", "now"))
+        bc, nc = (statistics.median(r[1] for r in runs[(i, who)]) for who in ("before", "now"))
+        bm, nm = (statistics.median(r[3] for r in runs[(i, who)]) for who in ("before", "now"))
         print(
             f"| {label} | {b:.2f} s | {n:.2f} s | {b / n:.1f}× | {bc:.2f} s | {nc:.2f} s | {bc / nc:.1f}× "
-            f"| {runs[(i, 'before')][0][2]} | {runs[(i, 'now')][0][2]} |"
+            f"| {bm:.0f} MB | {nm:.0f} MB | {runs[(i, 'before')][0][2]} | {runs[(i, 'now')][0][2]} |"
         )
     return 0
 
