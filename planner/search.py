@@ -226,7 +226,10 @@ def _static_arrays(graph: TangentGraph) -> tuple[np.ndarray, np.ndarray, np.ndar
 
 #: The most query circles whose tangents to the static circles an eager
 #: graph keeps (:func:`query_tangents`); past it the cache starts afresh.
-QUERY_CACHE_CIRCLES = 4096
+#: The seed tour's rings keep 40 rows (72 bytes each) per circle; at most
+#: 1600 per circle (200 static circles, the eager limit, both directions,
+#: both orientations), about 120 MB for a full cache.
+QUERY_CACHE_CIRCLES = 1024
 
 
 def _rows(t: TangentTable, sel: np.ndarray) -> TangentTable:

@@ -119,3 +119,19 @@ def test_witness_tells_a_wrong_order(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(search.np, "lexsort", lambda keys: np.arange(len(keys[0])))
     got = query_tangents(graph, circles, src, tgt, usable)
     assert not _same(got, _witness(graph, circles, src, tgt, usable))
+
+
+def test_a_full_cache_starts_afresh(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Past QUERY_CACHE_CIRCLES circles the cache is emptied (keeping only
+    the query's own circles), and the answers stay the same."""
+    monkeypatch.setattr(search, "QUERY_CACHE_CIRCLES", 60)
+    graph, legs = _legs(seed_scene(), "time", "O A B C")
+    usable = [k for k in range(len(graph.circles)) if graph.free[k].whole or len(graph.free[k].lo)]
+    start = legs[0][0][legs[0][1][0]]  # the route's start, a circle of the first leg only
+    for m, (circles, src, tgt) in enumerate(legs):
+        got = query_tangents(graph, circles, src, tgt, usable)
+        assert _same(got, _witness(graph, circles, src, tgt, usable))
+        store = graph.cache.query_tangents
+        assert len(store) <= max(60, len({circles[i] for i in src + tgt}))
+        if m == 1:  # 49 + 48 circles > 60: emptied, the start gone
+            assert start not in store and len(store) == 96
