@@ -9,7 +9,8 @@ minimises it with L-BFGS-B on its analytic gradient
 (:meth:`Refiner.value_and_grad`), keeping the result only if every segment still
 keeps the clearance exactly (:meth:`Refiner.valid`). Where it does not, SLSQP
 minimises again with each segment's clearance against the nearby obstacle
-features as closed-form inequalities (:meth:`Refiner.margins`), so that one
+features as closed-form inequalities (:meth:`Refiner.margins`, with their
+closed-form Jacobian :meth:`Refiner.margins_jacobian`), so that one
 tight corner does not cost the others their optimum; only if that fails too
 does the unrefined placement stand. A corner circle wider than its core plus
 the clearance also moves its centre off its ring, towards its corner
@@ -101,10 +102,9 @@ class Refiner:
 
     The cost is worked out in a local frame centred on the route's start, so
     that round-off does not grow with the scene's coordinates: at 1e6 u the
-    spacing of doubles (1e-10 u) would otherwise swamp the constraint
-    Jacobian's finite-difference steps (1e-7) and the cost's own digits, and
-    the optimum would move with a translation of the scene. :meth:`path` and
-    :meth:`valid` return to scene coordinates.
+    spacing of doubles (1e-10 u) would otherwise swamp the cost's own digits
+    and the optimum would move with a translation of the scene. :meth:`path`
+    and :meth:`valid` return to scene coordinates.
     """
 
     def __init__(self, stops: list[Stop], scene: Scene, cost: CostModel, max_gain: float) -> None:
@@ -291,28 +291,150 @@ class Refiner:
         return out
 
     def margins_jacobian(self, x: np.ndarray) -> np.ndarray:
-        """Jacobian of :meth:`margins` by central differences; a parameter of
-        stop i moves only the segments from stop i - 1 to i + 1."""
+        """Jacobian of :meth:`margins` in the placements ``x`` (u per unit of
+        each placement), in closed form.
+
+        Per stop, its centre and radius move with its placements
+        (:meth:`circle_jacobian`); per tangent, its direction as in
+        :meth:`value_and_grad`, and its ends ``p = c - s r n`` with it (``n``
+        the tangent's left normal, ``dn = -u d(direction)``); an arc's ends
+        ``c + r (cos a, sin a)`` at its arrival and departure angles, which
+        turn with the tangents in and out. A distance to a segment moves with
+        the segment's ends in proportion to where its nearest point lies, a
+        distance from a point along the unit vector from its nearest point.
+        Each margin is differentiated on the branch :meth:`margins` takes at
+        ``x`` (which feature is nearest, inside the arc or not, crossing or
+        not); a margin held constant (an arc of no length) has no gradient.
+        """
         rows = self._rows()
-        n = len(self.stops)
-        jac = np.zeros((max((s.stop for s in rows.values()), default=0), len(x)))
-        h = 1e-7
-        xp = np.array(x, dtype=float)
-        for j, i in enumerate(self.owner):
-            a, b = max(i - 2, 0), min(i + 2, n - 1)
-            keys = [
-                k for k in rows if (k[0] == "line" and i - 1 <= k[1] <= i) or (k[0] == "arc" and i - 1 <= k[1] <= i + 1)
-            ]
-            vals = []
-            for step in (h, -h):
-                xp[j] = x[j] + step
-                geo = self.geometry(xp, a, b)
-                vals.append([None if geo is None else self._segment_margins(geo, k) for k in keys])
-            xp[j] = x[j]
-            for k, up, down in zip(keys, vals[0], vals[1]):
-                if up is not None and down is not None:
-                    jac[rows[k], j] = (up - down) / (2 * h)
+        n, m_all = len(self.stops), max((s.stop for s in rows.values()), default=0)
+        jac = np.zeros((m_all, len(x)))
+        geo = self.geometry(x, 0, n - 1)
+        if geo is None:
+            return jac
+        P = len(x)
+        # d centre (2, P) and d radius (P,) per stop
+        dc = [np.zeros((2, P)) for _ in range(n)]
+        dr = [np.zeros(P) for _ in range(n)]
+        for i in range(n):
+            for j, (dcx, dcy, drr) in enumerate(self.circle_jacobian(i, x)):
+                dc[i][:, self.offsets[i] + j] = (dcx, dcy)
+                dr[i][self.offsets[i] + j] = drr
+        circles = geo["circles"]
+        dtheta, dp1, dp2 = {}, {}, {}
+        for i, (_, _, L) in geo["lines"].items():
+            (c1, r1), (c2, r2) = circles[i], circles[i + 1]
+            s1, s2 = self.stops[i].orient, self.stops[i + 1].orient
+            dx, dy = c2[0] - c1[0], c2[1] - c1[1]
+            k = s2 * r2 - s1 * r1
+            dd = dx * dx + dy * dy
+            Lg = max(L, _MIN_TANGENT)
+            ax = -dy / dd + k * dx / (Lg * dd)
+            ay = dx / dd + k * dy / (Lg * dd)
+            dth = ax * (dc[i + 1][0] - dc[i][0]) + ay * (dc[i + 1][1] - dc[i][1]) - (s2 * dr[i + 1] - s1 * dr[i]) / Lg
+            u = complex(dx, dy) / complex(L, k)
+            uv, nv = np.array([u.real, u.imag]), np.array([-u.imag, u.real])
+            dtheta[i] = dth
+            dp1[i] = dc[i] - s1 * np.outer(nv, dr[i]) + s1 * r1 * np.outer(uv, dth)
+            dp2[i] = dc[i + 1] - s2 * np.outer(nv, dr[i + 1]) + s2 * r2 * np.outer(uv, dth)
+        for key, sl in rows.items():
+            kind, i = key
+            f = self._segment_features()[key]
+            if kind == "line":
+                jac[sl] = self._line_jacobian(geo, i, f, dp1[i], dp2[i])
+                continue
+            if i not in geo["arcs"]:
+                continue
+            if geo["arcs"][i][1] * circles[i][1] <= GEOMETRY_TOL:
+                continue
+            arc = self._arc_jacobian(geo, i, f, dc[i], dr[i], dtheta[i - 1], dtheta[i])
+            if len(arc):
+                jac[sl] = arc
         return jac
+
+    def _arc_jacobian(
+        self, geo: dict, i: int, f: dict, dci: np.ndarray, dri: np.ndarray, dth_in: np.ndarray, dth_out: np.ndarray
+    ) -> np.ndarray:
+        """Rows of :meth:`margins_jacobian` for the arc at stop ``i``: its
+        centre and radius moving by ``dci`` (2, P), ``dri`` (P,), the
+        tangents in and out turning by ``dth_in``, ``dth_out`` (P,)."""
+        arr, sweep = geo["arcs"][i]
+        c, r = geo["circles"][i]
+        o = self.stops[i].orient
+        ca = np.asarray(c, dtype=float)
+        angles = (arr, arr + o * sweep)
+        ends = [ca + r * np.array([math.cos(t), math.sin(t)]) for t in angles]
+        d_ends = [
+            dci + np.outer([math.cos(t), math.sin(t)], dri) + r * np.outer([-math.sin(t), math.cos(t)], dt)
+            for t, dt in zip(angles, (dth_in, dth_out))
+        ]
+
+        def on_arc(p: np.ndarray) -> np.ndarray:
+            ang = np.arctan2(p[:, 1] - ca[1], p[:, 0] - ca[0])
+            return sweep_between_array(arr, ang, o) <= sweep
+
+        def to_arc(p: np.ndarray) -> np.ndarray:
+            """d (distance from points p to the arc): radially, or to the nearer end."""
+            rel = p - ca
+            rho = np.hypot(*rel.T)
+            sign = np.sign(rho - r)
+            radial = (sign / np.maximum(rho, 1e-300))[:, None] * -rel @ dci - sign[:, None] * dri
+            to0, to1 = np.hypot(*(p - ends[0]).T), np.hypot(*(p - ends[1]).T)
+            first = to0 <= to1
+            e = np.where(first[:, None], ends[0], ends[1])
+            w = (e - p) / np.maximum(np.where(first, to0, to1), 1e-300)[:, None]
+            end = np.where(first[:, None], w @ d_ends[0], w @ d_ends[1])
+            return np.where(on_arc(p)[:, None], radial, end)
+
+        out = []
+        if len(f["verts"]):
+            out.append(to_arc(f["verts"]))
+            a, b = f["a"], f["b"]
+            ab = b - a
+            t = np.clip(np.sum((ca - a) * ab, axis=1) / np.maximum(np.sum(ab * ab, axis=1), 1e-300), 0.0, 1.0)
+            foot = a + t[:, None] * ab
+            reach = np.hypot(*(foot - ca).T)
+            near = ca + r * (foot - ca) / np.maximum(reach, 1e-300)[:, None]
+            inner = np.where(on_arc(near) & (reach >= r), reach - r, np.inf)
+            cut = (reach < r) & _edge_cuts_arc(ca, r, a, b, on_arc)
+            d_inner = ((ca - foot) / np.maximum(reach, 1e-300)[:, None]) @ dci - dri
+            cand = [point_segment_distance(e, a, b) for e in ends] + [inner]
+            grads = [_point_to_segments_gradient(e, a, b) @ de for e, de in zip(ends, d_ends)] + [d_inner]
+            pick = np.argmin(np.stack(cand), axis=0)
+            g = np.choose(pick[:, None], [np.asarray(gr) for gr in grads])
+            out.append(np.where(cut[:, None], -g, g))
+        if len(f["radii"]):
+            out.append(to_arc(f["centres"]))
+        return np.concatenate(out) if out else np.zeros((0, len(dri)))
+
+    def _line_jacobian(self, geo: dict, i: int, f: dict, dq1: np.ndarray, dq2: np.ndarray) -> np.ndarray:
+        """Rows of :meth:`margins_jacobian` for line ``i``, its ends moving by ``dq1``, ``dq2`` (2, P)."""
+        p1, p2, _ = geo["lines"][i]
+        p1a, p2a = np.asarray(p1, dtype=float), np.asarray(p2, dtype=float)
+        out = []
+
+        def to_points(p: np.ndarray) -> np.ndarray:
+            """d (distance from fixed points p to the segment p1-p2)."""
+            ab = p2a - p1a
+            denom = float(ab @ ab)
+            t = np.clip((p - p1a) @ ab / denom, 0.0, 1.0) if denom > 0 else np.zeros(len(p))
+            e = p1a + t[:, None] * ab - p
+            w = e / np.maximum(np.hypot(*e.T), 1e-300)[:, None]
+            return (w * (1 - t)[:, None]) @ dq1 + (w * t[:, None]) @ dq2
+
+        if len(f["verts"]):
+            out.append(to_points(f["verts"]))
+            a, b = f["a"], f["b"]
+            first = point_segment_distance(p1a, a, b) <= point_segment_distance(p2a, a, b)
+            g = np.where(
+                first[:, None],
+                _point_to_segments_gradient(p1a, a, b) @ dq1,
+                _point_to_segments_gradient(p2a, a, b) @ dq2,
+            )
+            out.append(np.where(_crosses(p1a, p2a, a, b)[:, None], -g, g))
+        if len(f["radii"]):
+            out.append(to_points(f["centres"]))
+        return np.concatenate(out) if out else np.zeros((0, dq1.shape[1]))
 
     def circle(self, i: int, x) -> tuple[Point, float]:
         """Centre (u) and radius (u) of stop ``i`` under placements ``x``."""
@@ -571,6 +693,16 @@ class Refiner:
 def sweep_between_array(a_from: float, a_to: np.ndarray, orient: float) -> np.ndarray:
     """:func:`sweep_between` for many end angles (rad)."""
     return np.mod(a_to - a_from, TWO_PI) if orient > 0 else np.mod(a_from - a_to, TWO_PI)
+
+
+def _point_to_segments_gradient(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Unit vectors (m, 2) along which the distance from point ``p`` to each
+    segment ``a``-``b`` grows (from the segment's nearest point to ``p``)."""
+    ab = b - a
+    denom = np.sum(ab * ab, axis=1)
+    t = np.where(denom > 0, np.sum((p - a) * ab, axis=1) / np.where(denom > 0, denom, 1.0), 0.0)
+    e = p - (a + np.clip(t, 0.0, 1.0)[:, None] * ab)
+    return e / np.maximum(np.hypot(*e.T), 1e-300)[:, None]
 
 
 def _crosses(p1: np.ndarray, p2: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -20,7 +20,7 @@ from arcpath.planner import refine
 from arcpath.planner.graph import Circle
 from arcpath.planner.refine import Refiner, Stop
 from arcpath.planner.route import best_route, graph_for
-from arcpath.planner.scene import Scene
+from arcpath.planner.scene import PolygonObstacle, Scene
 from arcpath.planner.search import CostModel
 from arcpath.planner.speed import turn_pace, turn_pace_slope
 from arcpath.planner.tangents import TWO_PI
@@ -241,3 +241,70 @@ def test_turn_pace_slope_is_the_derivative() -> None:
         assert turn_pace_slope(rho) == pytest.approx(fd, rel=1e-7, abs=1e-12)
     # where the pace is capped (exp overflow) it is flat
     assert turn_pace_slope(1.0, turn_a=800.0) == 0.0
+
+
+# --- the constraint Jacobian of the constrained (SLSQP) refinement ----------------
+
+
+def _constrained_cases():
+    """(scene, points, objective): turns squeezed between corners, where the
+    constrained refinement's margins matter (walls with a 12 u gap; the seed
+    floor at clearance 5, turning radius 30)."""
+    gap = 12.0
+    left = PolygonObstacle("wall left", ((0, 100), (100 - gap / 2, 100), (100 - gap / 2, 104), (0, 104)))
+    right = PolygonObstacle("wall right", ((100 + gap / 2, 100), (200, 100), (200, 104), (100 + gap / 2, 104)))
+    walls = Scene("walls", (0, 0, 200, 200), 5.0, 30.0, obstacles=(left, right))
+    seed = seed_scene().with_changes(clearance=5.0, min_turn_radius=30.0)
+    out = [(walls, [(100.0, 20.0), (160.0, 180.0)], obj) for obj in ("length", "time")]
+    out += [(seed, [seed.point(k) for k in route], obj) for route in ("CO", "OABCO") for obj in ("length", "time")]
+    return out
+
+
+def _jacobian_mismatch(ref: Refiner, x: np.ndarray, h: float = 1e-6) -> tuple[float, float]:
+    """(largest gap between :meth:`Refiner.margins_jacobian` and central
+    differences of :meth:`Refiner.margins`, relative to max(1, |witness|),
+    over the entries where the margin is smooth; the share of entries that
+    are not). An entry is not smooth where the forward and backward
+    differences disagree (a margin switching branch within the step)."""
+    jac = ref.margins_jacobian(x)
+    base = ref.margins(x)
+    fwd, bwd = np.zeros_like(jac), np.zeros_like(jac)
+    for j in range(len(x)):
+        e = np.zeros(len(x))
+        e[j] = h
+        fwd[:, j] = (ref.margins(x + e) - base) / h
+        bwd[:, j] = (base - ref.margins(x - e)) / h
+    witness = (fwd + bwd) / 2
+    scale = np.maximum(1.0, np.abs(witness))
+    smooth = np.abs(fwd - bwd) < 1e-3 * scale
+    gap = np.abs(jac - witness) / scale
+    return float(np.max(gap[smooth], initial=0.0)), float(1 - smooth.mean())
+
+
+@pytest.mark.parametrize("case", range(6))
+def test_margins_jacobian_matches_witness(case: int) -> None:
+    scene, points, objective = _constrained_cases()[case]
+    graph = graph_for(scene, objective, points=tuple(points))
+    plan = best_route(graph, points, objective)
+    ref = Refiner(list(plan.stops), scene, CostModel.for_scene(scene, objective), 40.0)
+    x0, bounds = ref.x0()
+    rng = np.random.default_rng(case)
+    lo = [-np.inf if b[0] is None else b[0] for b in bounds]
+    hi = [np.inf if b[1] is None else b[1] for b in bounds]
+    for scale in (0.05, 0.5, 2.0):
+        x = np.clip(x0 + rng.normal(size=len(x0)) * scale, lo, hi)
+        gap, kinked = _jacobian_mismatch(ref, x)
+        assert gap < 1e-5 and kinked < 0.02
+
+
+def test_margins_jacobian_witness_catches_a_dropped_term(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The comparison can fail: with the ends of a segment not moving the
+    distances to polygon edges (that gradient dropped) it does."""
+    scene, points, objective = _constrained_cases()[0]
+    graph = graph_for(scene, objective, points=tuple(points))
+    plan = best_route(graph, points, objective)
+    ref = Refiner(list(plan.stops), scene, CostModel.for_scene(scene, objective), 40.0)
+    x = ref.x0()[0] + 0.3
+    assert _jacobian_mismatch(ref, x)[0] < 1e-5
+    monkeypatch.setattr(refine, "_point_to_segments_gradient", lambda p, a, b: np.zeros((len(a), 2)))
+    assert _jacobian_mismatch(ref, x)[0] > 1e-2
