@@ -71,3 +71,22 @@ def test_arcpath_point_robot_length_is_the_visibility_graph_length():
     expected = 2 * (10.0**2 + 10.0**2) ** 0.5 + 80.0
     (length,) = arcpath_lengths(scene, [("O", "Z")])
     assert length == pytest.approx(expected, abs=1e-9)
+
+
+def test_direct_breakdown_times_every_phase_and_restores_the_planner():
+    from direct_breakdown import PHASES, measure
+
+    from arcpath.planner import search
+    from arcpath.planner.plan import plan_route
+    from arcpath.scenes import bundled_scene_path
+
+    from .common import seed_scene
+
+    before = search.QueryGraph.validate
+    r = measure(str(bundled_scene_path("cumcm2012")), "O A")
+    assert search.QueryGraph.validate is before  # the wrappers are taken off again
+    assert set(r["phases"]) == set(PHASES)
+    assert all(t >= 0 for t in r["phases"].values())
+    assert sum(r["phases"].values()) <= r["wall_s"] + 1e-6
+    scene = seed_scene()
+    assert r["length"] == pytest.approx(plan_route(scene, [scene.point("O"), scene.point("A")]).length, rel=1e-12)
