@@ -709,6 +709,8 @@ class LazyCache:
         self.expanded: dict[tuple[int, float], tuple[TangentTable, int]] = {}
         #: expansions toward a search window only, keyed by circle, orientation and window
         self.windowed: dict[tuple, tuple[TangentTable, int]] = {}
+        #: the same by circle and orientation: (the window's circles, tangents, first) per window
+        self.windows: dict[tuple, list[tuple[np.ndarray, TangentTable, int]]] = {}
         self.status = np.zeros(0, dtype=np.int8)
         self.n = 0
         # The static circles as arrays, and an id per distinct anchor

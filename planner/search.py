@@ -231,6 +231,7 @@ QUERY_CACHE_CIRCLES = 4096
 
 
 def _rows(t: TangentTable, sel: np.ndarray) -> TangentTable:
+    """The tangents of ``t`` at ``sel`` (indices or a mask), in order."""
     return TangentTable(*(getattr(t, f)[sel] for f in TangentTable.__slots__))
 
 
@@ -536,19 +537,40 @@ class QueryGraph:
         route = both.to >= self.n_static
         return _rows(both, ~route), _rows(both, route)
 
+    def _wider(self, j: int, o: float, window: np.ndarray) -> tuple[TangentTable, int] | None:
+        """A kept windowed expansion of static circle ``j`` driven in ``o``, by
+        any search, whose window held every circle of ``window``: ``(tangents,
+        first)``, or None. Each candidate tangent is worked out on its own
+        (:meth:`_tangents_to`: the window only picks the circles tried), so its
+        rows toward ``window`` are what expanding toward ``window`` gives."""
+        for held, block, first in self.graph.cache.windows.get((j, o), ()):
+            if len(held) >= len(window) and np.isin(window, held, assume_unique=True).all():
+                return block, first
+        return None
+
     def _expand(self, j: int, o: float, g_low: float = -math.inf) -> np.ndarray:
         blocks, status, sid = [], [], []
         cache = self.graph.cache
         routed: TangentTable | None = None  # the route targets' block, when worked out with the static one
         window = self._in_window(j, o, g_low) if (j, o) not in cache.expanded else None
         if window is not None:
-            # A windowed expansion is kept too, for the same query asked again.
+            # A windowed expansion is kept too, for the same query asked again,
+            # and for later searches whose windows it holds.
             wkey = (j, o, g_low, self._window_key) if j < self.n_static else None
-            if wkey is None or wkey not in cache.windowed:
+            wider = self._wider(j, o, window) if wkey is not None and wkey not in cache.windowed else None
+            if wider is not None:
+                full, at = wider
+                rows = np.flatnonzero(np.isin(full.to, window))
+                block, first = _rows(full, rows), -2
+                status.append(cache.status[at + rows])
+                sid.append(at + rows)
+            elif wkey is None or wkey not in cache.windowed:
                 block, routed = self._with_route(j, o, window)
                 first = cache.add(block) if wkey is not None else -1
                 if wkey is not None:
                     cache.windowed[wkey] = (block, first)
+                    held = window.astype(np.int32)
+                    cache.windows.setdefault((j, o), []).append((held, block, first))
             else:
                 block, first = cache.windowed[wkey]
             m = len(block.length)
@@ -556,7 +578,7 @@ class QueryGraph:
             if first >= 0:
                 status.append(cache.status[first : first + m])
                 sid.append(np.arange(first, first + m))
-            else:
+            elif first == -1:
                 status.append(np.zeros(m, dtype=np.int8))
                 sid.append(np.full(m, -1))
         elif j < self.n_static:
@@ -676,11 +698,6 @@ def _chain(parent: dict[int, int], e: int) -> list[int]:
         chain.append(e)
         e = parent[e]
     return chain[::-1]
-
-
-def _rows(t: TangentTable, mask: np.ndarray) -> TangentTable:
-    """The tangents of ``t`` where ``mask`` holds, in order."""
-    return TangentTable(*(getattr(t, f)[mask] for f in TangentTable.__slots__))
 
 
 class Arrivals:
@@ -985,7 +1002,7 @@ def _search(
                     limit = min(limit, c_now + slack)
                 if stop_when is not None and stop_when(ti, _chain(parent, int(final_edge[ti])), q):
                     limit = min(limit, key)
-                if windowed and limit < was:
+                if windowed and limit < was and goal_dist is not None:
                     q.set_window(goal_dist, limit - h_add)  # later expansions: the narrower window
             continue
         edges, _, _, via, src_i = bundles[b]

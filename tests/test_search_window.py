@@ -14,9 +14,9 @@ import numpy as np
 import pytest
 
 from arcpath.planner.generate import RandomSceneParams, random_scene
-from arcpath.planner.graph import TangentTable, build_graph
+from arcpath.planner.graph import Circle, TangentTable, build_graph
 from arcpath.planner.route import RouteParams, circle_terminals, ring_layers
-from arcpath.planner.search import CostModel, QueryGraph, search
+from arcpath.planner.search import CostModel, QueryGraph, Terminal, search
 
 
 @pytest.mark.parametrize(
@@ -87,3 +87,50 @@ def test_one_expansion_for_static_and_route_targets_is_two_expansions():
             rows[0] += len(static.length)
             rows[1] += len(route.length)
     assert rows[0] > 100 and rows[1] > 0
+
+
+def test_a_kept_wider_expansion_serves_a_later_search_as_a_fresh_graph_would(monkeypatch):
+    """Searches on one lazy graph reuse each other's windowed expansions when
+    a kept window holds the new one: every search's answer, target by target,
+    and the candidate tangents it worked out are what the same search gives on
+    a graph of its own."""
+    scene = random_scene(RandomSceneParams(60, 8, 800.0))
+    points = [scene.point(p) for p in "OCZ"]
+    a, b, z = ring_layers(scene, points, "length", RouteParams())
+    cost = CostModel("length")
+    ring = [replace(t, circle=t.circle + len(a)) for t in circle_terminals(b)]
+    point_c = a + [Circle(points[1], 0.0, "point", -1, points[1])]
+    # Toward Z, then narrow toward C, then wide (neither may take the others'
+    # tangents), then narrow again (which may take the wide one's).
+    searches = [
+        dict(extra=a + z, targets=[Terminal(1)], stop_at_first=True),
+        dict(extra=a + b, targets=ring, slack=5.0),
+        dict(extra=a + b, targets=ring, slack=150.0),
+        dict(extra=point_c, targets=[Terminal(1)], stop_at_first=True),
+        dict(extra=z + b, targets=[replace(t, circle=t.circle + len(z)) for t in circle_terminals(b, flip=True)]),
+    ]
+    served = []
+    wider = QueryGraph._wider
+
+    def counting(self, j, o, window):
+        got = wider(self, j, o, window)
+        served.append(got is not None)
+        return got
+
+    monkeypatch.setattr(QueryGraph, "_wider", counting)
+    shared = build_graph(scene, lazy=True)
+    for kw in searches:
+        kw = dict(kw)
+        extra, targets = kw.pop("extra"), kw.pop("targets")
+        got = search(shared, extra, [Terminal(0)], targets, cost, **kw)
+        want = search(build_graph(scene, lazy=True), extra, [Terminal(0)], targets, cost, **kw)
+        np.testing.assert_array_equal(got.cost, want.cost)
+        assert got.frontier == want.frontier
+        # The same candidate tangents worked out, in the same order.
+        for f in TangentTable.__slots__:
+            np.testing.assert_array_equal(getattr(got.tangents, f), getattr(want.tangents, f))
+        for c, w in zip(got.chains, want.chains):
+            assert (c is None and w is None) or [(int(got.tangents.to[e]), float(got.tangents.s_to[e])) for e in c] == [
+                (int(want.tangents.to[e]), float(want.tangents.s_to[e])) for e in w
+            ]
+    assert sum(served) > 5  # the later searches did take kept expansions
