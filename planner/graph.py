@@ -61,6 +61,8 @@ __all__ = [
     "grid_members",
     "near_blockers",
     "point_contact_circles",
+    "polygon_crossed",
+    "polygon_distances",
     "ring_circles",
     "segments_clear",
     "simple_free_arcs",
@@ -147,6 +149,16 @@ class _Obstacles:
     centres: np.ndarray  # (n, 2) circle centres (NaN for polygons)
     tree: STRtree  # over ``geoms``
     boxes: STRtree  # over each obstacle's bounding box grown by the clearance
+    #: polygon edges, all polygons' in a row: edge ``i`` runs from
+    #: ``edge_a[i]`` to ``edge_b[i]`` (u); obstacle ``k``'s are
+    #: ``edge_first[k] : edge_first[k] + edge_count[k]`` (none for circles)
+    edge_a: np.ndarray
+    edge_b: np.ndarray
+    edge_first: np.ndarray
+    edge_count: np.ndarray
+    #: each obstacle within ``bound_r[k]`` (u) of ``bound_c[k]`` (u): a disc itself, a polygon's vertices
+    bound_c: np.ndarray
+    bound_r: np.ndarray
 
 
 def _obstacle_index(scene: Scene) -> _Obstacles:
@@ -166,7 +178,33 @@ def _obstacle_index(scene: Scene) -> _Obstacles:
         geoms[poly] = polygon_shapes([obstacles[k].vertices for k in poly])  # type: ignore[union-attr]
     bbox = np.array([ob.bbox for ob in obstacles], dtype=float).reshape(-1, 4)
     boxes = shapely.box(bbox[:, 0] - d, bbox[:, 1] - d, bbox[:, 2] + d, bbox[:, 3] + d)
-    return _Obstacles(geoms, is_circle, radius, centres, STRtree(geoms), STRtree(np.asarray(boxes, dtype=object)))
+    count = np.array([len(ob.vertices) if isinstance(ob, PolygonObstacle) else 0 for ob in obstacles], dtype=np.int64)
+    edge_a = np.array([v for ob in obstacles if isinstance(ob, PolygonObstacle) for v in ob.vertices], dtype=float)
+    edge_a = edge_a.reshape(-1, 2)
+    first = np.cumsum(count) - count
+    nxt = np.arange(len(edge_a)) + 1
+    ends = (first + count - 1)[count > 0]
+    nxt[ends] = first[count > 0]
+    bound_c, bound_r = centres.copy(), radius.copy()
+    if len(poly):
+        bound_c[poly] = 0.5 * (bbox[poly, :2] + bbox[poly, 2:])
+        owner = np.repeat(np.arange(len(obstacles)), count)
+        far = np.hypot(*(edge_a - bound_c[owner]).T)
+        bound_r[poly] = np.maximum.reduceat(far, first[poly])
+    return _Obstacles(
+        geoms,
+        is_circle,
+        radius,
+        centres,
+        STRtree(geoms),
+        STRtree(np.asarray(boxes, dtype=object)),
+        edge_a,
+        edge_a[nxt],
+        first,
+        count,
+        bound_c,
+        bound_r,
+    )
 
 
 #: Long segments are first tested by their ends, this long (in clearances)
@@ -192,7 +230,9 @@ def segments_clear(obs: _Obstacles, scene: Scene, p1: np.ndarray, p2: np.ndarray
     # At clearance 0 the test is exact (interior contact), and a piece's cut
     # end, rounded, can fall a hair inside an obstacle whose edge the segment
     # runs along: such segments would be wrongly culled. Test them whole.
-    for piece in _END_PIECES if scene.clearance > CLEARANCE_TOL else ():
+    # Few obstacles are paired with every segment anyway: pieces would only add tests.
+    pieces = scene.clearance > CLEARANCE_TOL and len(obs.geoms) > _DENSE_OBSTACLES
+    for piece in _END_PIECES if pieces else ():
         cut = piece * piece_scale
         long = idx[length[idx] > 2 * cut]
         if len(long) == 0:
@@ -205,35 +245,156 @@ def segments_clear(obs: _Obstacles, scene: Scene, p1: np.ndarray, p2: np.ndarray
     return ok
 
 
+#: Most (segment, polygon edge) pairs :func:`_pieces_clear` measures in one
+#: NumPy pass (a batch of more segments is cut into chunks): bounds the
+#: temporary arrays to some tens of MB.
+_BULK_EDGE_PAIRS = 1 << 18
+
+#: Up to this many obstacles :func:`_pieces_clear` pairs every segment with
+#: every obstacle (NumPy); past it, through the bounding-box tree.
+_DENSE_OBSTACLES = 32
+
+
 def _pieces_clear(obs: _Obstacles, scene: Scene, p1: np.ndarray, p2: np.ndarray) -> np.ndarray:
-    """Exact clearance test of segments against the obstacles (bounds not checked)."""
+    """Exact clearance test of segments against the obstacles (bounds not checked).
+
+    A segment fails when it comes closer than ``d - CLEARANCE_TOL`` to an
+    obstacle. Discs are measured in closed form; polygons within ``d`` of
+    their bounding circle (:attr:`_Obstacles.bound_r`) are tested for a proper
+    edge crossing (:func:`polygon_crossed`), then measured in NumPy, edge by
+    edge (:func:`polygon_distances`), and the pairs that come out within
+    GEOMETRY_TOL of the threshold, where round-off could tell, by shapely.
+    Few obstacles are paired with every segment; more, through the tree of
+    their grown bounding boxes.
+    At a clearance within CLEARANCE_TOL of 0 polygons are tested for a
+    segment entering their interior (shapely), since touching is allowed.
+    """
     d = scene.clearance
     ok = np.ones(len(p1), dtype=bool)
     if len(p1) == 0:
         return ok
-    lines = shapely.linestrings(np.stack([p1, p2], axis=1))
-    seg_idx, ob_idx = obs.boxes.query(lines, predicate="intersects")
-    if len(seg_idx) == 0:
+    step = max(1, _BULK_EDGE_PAIRS // max(len(obs.edge_a), len(obs.geoms), 1))
+    if len(p1) > step:
+        for k in range(0, len(p1), step):
+            ok[k : k + step] = _pieces_clear(obs, scene, p1[k : k + step], p2[k : k + step])
         return ok
-    circ = obs.is_circle[ob_idx]
-    if circ.any():  # closed-form distance from the centre to the segment
-        si, oi = seg_idx[circ], ob_idx[circ]
-        dist = point_segment_distance(obs.centres[oi], p1[si], p2[si]) - obs.radius[oi]
-        ok[si[dist < d - CLEARANCE_TOL]] = False
-    poly = ~circ
-    if poly.any():
+    # Distances from the bounding circles, in closed form: exact for discs;
+    # a polygon beyond d from its bounding circle is beyond d.
+    if len(obs.geoms) <= _DENSE_OBSTACLES:
+        gap = _bound_gaps(obs.bound_c[None, :, :], obs.bound_r[None, :], p1[:, None, :], p2[:, None, :])
+        circ = np.broadcast_to(obs.is_circle, gap.shape)
+        ok[np.flatnonzero((circ & (gap < d - CLEARANCE_TOL)).any(axis=1))] = False
+        si, oi = np.nonzero(~circ & (gap < d + GEOMETRY_TOL))
+    else:
+        # Bounding boxes only: a segment whose box misses an obstacle's grown box is farther than d from it.
+        seg_idx, ob_idx = obs.boxes.query(shapely.linestrings(np.stack([p1, p2], axis=1)))
+        gap = _bound_gaps(obs.bound_c[ob_idx], obs.bound_r[ob_idx], p1[seg_idx], p2[seg_idx])
+        circ = obs.is_circle[ob_idx]
+        ok[seg_idx[circ & (gap < d - CLEARANCE_TOL)]] = False
+        poly = ~circ & (gap < d + GEOMETRY_TOL)
         si, oi = seg_idx[poly], ob_idx[poly]
+    if len(si):
         live = ok[si]
         si, oi = si[live], oi[live]
         if d > CLEARANCE_TOL:
-            bad = shapely.distance(lines[si], obs.geoms[oi]) < d - CLEARANCE_TOL
+            limit = d - CLEARANCE_TOL
+            # Most blocked segments cross an edge: cheaper than measuring them.
+            ok[si[polygon_crossed(obs, p1[si], p2[si], oi)]] = False
+            live = ok[si]
+            si, oi = si[live], oi[live]
+            dist = polygon_distances(obs, p1[si], p2[si], oi)
+            bad = dist < limit - GEOMETRY_TOL
+            close = np.flatnonzero(~bad & (dist <= limit + GEOMETRY_TOL))
+            if len(close):
+                lines_close = shapely.linestrings(np.stack([p1[si[close]], p2[si[close]]], axis=1))
+                bad[close] = shapely.distance(lines_close, obs.geoms[oi[close]]) < limit
         else:
             # Clearance (within the tolerance of) 0: the distance of a segment
             # that crosses an obstacle is 0 too. Touching is allowed, entering
             # the interior is not.
-            bad = shapely.relate_pattern(lines[si], obs.geoms[oi], "T********")
+            lines_si = shapely.linestrings(np.stack([p1[si], p2[si]], axis=1))
+            bad = shapely.relate_pattern(lines_si, obs.geoms[oi], "T********")
         ok[si[bad]] = False
     return ok
+
+
+def _bound_gaps(c: np.ndarray, r: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Distance (u) from segments ``a``-``b`` to the circles (centre ``c``, radius ``r``), broadcasting:
+    :func:`planner.tangents.point_segment_distance` less ``r``, the same operations in the same order."""
+    ax, ay = a[..., 0], a[..., 1]
+    ux, uy = b[..., 0] - ax, b[..., 1] - ay
+    cx, cy = c[..., 0], c[..., 1]
+    den = ux * ux + uy * uy
+    t = np.clip((((cx - ax) * ux) + ((cy - ay) * uy)) / np.where(den > 0, den, 1.0), 0.0, 1.0)
+    return np.hypot(cx - (ax + t * ux), cy - (ay + t * uy)) - r
+
+
+def _edge_pairs(obs: _Obstacles, ob: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Each pair's polygon edges in a row: (pair of each, edge of each, first row of each pair)."""
+    count = obs.edge_count[ob]
+    start = np.cumsum(count) - count
+    pair = np.repeat(np.arange(len(ob)), count)
+    edge = np.repeat(obs.edge_first[ob] - start, count) + np.arange(int(count.sum()))
+    return pair, edge, start
+
+
+def polygon_crossed(obs: _Obstacles, a: np.ndarray, b: np.ndarray, ob: np.ndarray) -> np.ndarray:
+    """True where segment ``a[i]``-``b[i]`` properly crosses an edge of polygon
+    obstacle ``ob[i]`` (each end strictly on its own side of the other): then
+    it enters the polygon, at distance 0. To round-off (a wrong answer means
+    the segment passes within round-off of an edge's end)."""
+    if len(a) == 0:
+        return np.zeros(0, dtype=bool)
+    pair, edge, start = _edge_pairs(obs, ob)
+    ax, ay, bx, by = a[pair, 0], a[pair, 1], b[pair, 0], b[pair, 1]
+    ex, ey, fx, fy = obs.edge_a[edge, 0], obs.edge_a[edge, 1], obs.edge_b[edge, 0], obs.edge_b[edge, 1]
+    ux, uy, vx, vy = bx - ax, by - ay, fx - ex, fy - ey
+    s1 = vx * (ay - ey) - vy * (ax - ex)
+    s2 = vx * (by - ey) - vy * (bx - ex)
+    s3 = ux * (ey - ay) - uy * (ex - ax)
+    s4 = ux * (fy - ay) - uy * (fx - ax)
+    return np.logical_or.reduceat((s1 * s2 < 0) & (s3 * s4 < 0), start)
+
+
+def polygon_distances(obs: _Obstacles, a: np.ndarray, b: np.ndarray, ob: np.ndarray) -> np.ndarray:
+    """Distance (u) from segment ``a[i]``-``b[i]`` to polygon obstacle ``ob[i]``
+    (its area: 0 for a segment that crosses or lies in it), in closed form:
+    the least distance to its edges, each that of two segments (0 where they
+    cross properly, else the least of the four end-to-segment distances),
+    and 0 where ``a[i]`` lies inside (ray crossings). To round-off; the exact
+    test leaves results near its threshold to shapely (:func:`_pieces_clear`)."""
+    m = len(a)
+    if m == 0:
+        return np.empty(0)
+    pair, edge, start = _edge_pairs(obs, ob)
+    ax, ay, bx, by = a[pair, 0], a[pair, 1], b[pair, 0], b[pair, 1]
+    ex, ey, fx, fy = obs.edge_a[edge, 0], obs.edge_a[edge, 1], obs.edge_b[edge, 0], obs.edge_b[edge, 1]
+    ux, uy = bx - ax, by - ay  # the segment
+    vx, vy = fx - ex, fy - ey  # the edge
+
+    def to_segment(px, py, qx, qy, dx, dy):
+        # distance from p to the segment from q along (dx, dy)
+        den = dx * dx + dy * dy
+        t = np.clip(((px - qx) * dx + (py - qy) * dy) / np.where(den > 0, den, 1.0), 0.0, 1.0)
+        return np.hypot(px - qx - t * dx, py - qy - t * dy)
+
+    dist = np.minimum(
+        np.minimum(to_segment(ax, ay, ex, ey, vx, vy), to_segment(bx, by, ex, ey, vx, vy)),
+        np.minimum(to_segment(ex, ey, ax, ay, ux, uy), to_segment(fx, fy, ax, ay, ux, uy)),
+    )
+    s1 = vx * (ay - ey) - vy * (ax - ex)
+    s2 = vx * (by - ey) - vy * (bx - ex)
+    s3 = ux * (ey - ay) - uy * (ex - ax)
+    s4 = ux * (fy - ay) - uy * (fx - ax)
+    dist[(s1 * s2 < 0) & (s3 * s4 < 0)] = 0.0
+    # A horizontal ray from a crosses the edges an odd number of times when a is inside.
+    up = (ey > ay) != (fy > ay)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        x_at = ex + (ay - ey) * vx / np.where(up, vy, 1.0)
+    crossings = np.add.reduceat((up & (ax < x_at)).astype(np.int64), start)
+    out = np.minimum.reduceat(dist, start)
+    out[crossings % 2 == 1] = 0.0
+    return out
 
 
 @dataclass(frozen=True, slots=True)
