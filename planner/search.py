@@ -286,6 +286,10 @@ def query_tangents(
     return concat_tangents(parts)
 
 
+#: How many circles' near blockers a query keeps (:meth:`QueryGraph._near`).
+_NEAR_KEPT = 256
+
+
 class QueryGraph:
     """The tangent graph of one query: the static graph plus route circles.
 
@@ -430,10 +434,15 @@ class QueryGraph:
         return got
 
     def _near(self, j: int) -> NearBlockers:
-        """The blockers near circle ``j`` (:func:`near_blockers`), once per query and circle."""
-        near = self._near_blockers.get(j)
+        """The blockers near circle ``j`` (:func:`near_blockers`), kept for the
+        last ``_NEAR_KEPT`` circles asked about (a circle's two orientations
+        are mostly expanded close together; each set holds hundreds of points)."""
+        near = self._near_blockers.pop(j, None)
         if near is None:
-            near = self._near_blockers[j] = near_blockers(self.graph.blockers(), self._centres[j], self._reach)
+            near = near_blockers(self.graph.blockers(), self._centres[j], self._reach)
+            if len(self._near_blockers) >= _NEAR_KEPT:
+                del self._near_blockers[next(iter(self._near_blockers))]
+        self._near_blockers[j] = near  # most recent last
         return near
 
     def tangents_from(self, circle: int, orient: float) -> TangentTable:
