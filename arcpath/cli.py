@@ -18,7 +18,7 @@ from typing import Any, NoReturn
 
 from arcpath.planner.errors import EXIT_INPUT, ArcpathError
 
-__all__ = ["COMMANDS", "main"]
+__all__ = ["COMMANDS", "EXIT_INTERRUPTED", "exit_at_once", "main"]
 
 COMMANDS = ("plan", "simulate", "replay", "demo", "scene", "bench", "sweep", "fleet")
 
@@ -53,7 +53,42 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+#: Exit code of a run stopped by Ctrl-C (128 + SIGINT, as shells report it).
+EXIT_INTERRUPTED = 130
+
+
+def exit_at_once(code: int) -> NoReturn:
+    """End the process now with ``code``: flush stdout and stderr, then
+    ``os._exit``, skipping the interpreter's teardown.
+
+    After Ctrl-C the command has already closed what it wrote (the partial
+    recording is finalised and renamed, the message printed); what is left is
+    the teardown of the loaded native libraries, which alone takes 0.4-2 s
+    with rerun loaded (rerun's Rust side; measured from the last Python line
+    to the process's exit) and would break the promise to stop within a second.
+    """
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):
+            pass
+    os._exit(code)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line ``argv`` (None: this process's own) and return its exit code.
+
+    Run as the process's command line (``argv`` None: the ``arcpath`` script,
+    ``python -m arcpath``), an interrupted command ends the process at once
+    (:func:`exit_at_once`) instead of returning.
+    """
+    rc = _run(argv)
+    if rc == EXIT_INTERRUPTED and argv is None:
+        exit_at_once(rc)
+    return rc
+
+
+def _run(argv: Sequence[str] | None) -> int:
     parser = build_parser()
     args = parser.parse_args(sys.argv[1:] if argv is None else argv)
     try:
@@ -63,7 +98,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return err.exit_code
     except KeyboardInterrupt:
         print(f"arcpath {args.command}: interrupted", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
     except BrokenPipeError:
         # The reader (``| head``) went away: stop quietly, as other tools do.
         devnull = os.open(os.devnull, os.O_WRONLY)

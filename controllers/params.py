@@ -84,9 +84,64 @@ class PursuitParams:
         is driven no faster than ``v(rho_slip)``, ``rho_slip`` the radius the
         robot drives when its inner wheel loses this fraction of its speed
         (:func:`controllers.speed_profile.slip_radius`). 0 (the default)
-        trusts the wheels.
+        trusts the wheels (until it measures slip: ``slip_allowance``).
+    slip_allowance : fraction in [0, 0.5)
+        Wheel slip the turn-speed limits allow for once the controller has
+        *measured* slip: from the first control tick at which the wheels'
+        ground speeds (from the measured forward speed and yaw rate) differ
+        from the speeds it commanded by more than ``slip_detect``
+        (differentially), it drives as with ``slip_margin = slip_allowance``
+        for the rest of the run (with ``slip_margin`` > 0 it allows for that
+        from the start and does not watch). A robot
+        whose wheels do what they are told is never slowed. 0 turns the
+        detection off (the controller then trusts the wheels throughout).
+    slip_detect : fraction, > 0
+        Least difference between the two wheels' ratios of measured to
+        commanded ground speed that counts as slip. Compared only after two
+        control ticks whose wheel commands changed by at most half of what
+        the wheels can slew in a tick (``wheel_accel``), with both
+        commanded wheel speeds at least ``creep_speed``, so acceleration and
+        braking are not mistaken for slip.
+    pose_filter : bool
+        Steer by an estimate of the pose instead of the pose seen (needs the
+        measured yaw rate): a scalar Kalman filter per channel (the two
+        coordinates; the heading) that carries the estimate between ticks
+        with the measured forward speed and yaw rate (trapezoidal) and
+        weighs each pose seen by the noise it shows: the noise variance is
+        the running mean (over ``noise_window`` ticks) of the squared
+        innovations less the estimate's own variance. Poses that agree with
+        the measured motion to within the process noise are taken as they
+        are (gain 1: an undisturbed run is the same run as without the
+        filter); noise of sigma = 0.05 u / 0.5 deg is cut to about 0.016 u /
+        0.12 deg. False steers by the pose seen.
+    pose_process_noise : u per tick, > 0
+        How far the motion carried forward may miss the true position in
+        one control tick (the drive's wheels ramp within a tick; measured
+        up to 0.005 u): the filter's process noise on each coordinate.
+    heading_process_noise : rad per tick, > 0
+        The same for the heading (measured up to 0.0004 rad).
+    noise_window : ticks, >= 1
+        Memory of the running mean of squared innovations.
+    edge_margin : u, >= 0
+        A path that ends within this of the floor's edge (a route point on
+        the boundary, such as the seed floor's corner O) is driven to a goal
+        moved this far inside the floor instead, along the path's last
+        ``edge_ramp`` (u): the robot stops inside the goal tolerance without
+        its centre's noise-driven wobble crossing the edge. Needs the floor's
+        bounds (:class:`~controllers.pursuit.PurePursuitController`'s
+        ``bounds``); 0 drives to the end itself. At most ``goal_tolerance / 2``
+        so the moved goal stays inside the tolerance. Of the move, the part
+        along the path's last heading (stopping short) is capped at
+        ``0.4 * goal_tolerance``, so that a robot that falls short of its
+        schedule and creeps in still stops within the tolerance.
+    edge_ramp : u, > 0
+        Arc length over which the goal's move is blended in (long enough for
+        the pursuit to follow it at speed: its lateral response takes a few
+        lookahead lengths).
     track_width : u
-        The robot's wheel track ``b``, for the slip margin.
+        The robot's wheel track ``b``, for the slip margin and the slip detection.
+    wheel_accel : u/s^2
+        The robot's wheel slew rate, for the slip detection's steadiness test.
     """
 
     lookahead_gain: float = 0.6
@@ -107,7 +162,16 @@ class PursuitParams:
     stop_speed: float = 0.01
     limit_turn_speed: bool = True
     slip_margin: float = 0.0
+    slip_allowance: float = 0.05
+    slip_detect: float = 0.005
+    pose_filter: bool = True
+    pose_process_noise: float = 0.01
+    heading_process_noise: float = 0.001
+    noise_window: float = 20.0
+    edge_margin: float = 0.05
+    edge_ramp: float = 10.0
     track_width: float = 4.0
+    wheel_accel: float = 20.0
 
     def __post_init__(self) -> None:
         _check("lookahead_gain", self.lookahead_gain, 0.0)
@@ -127,6 +191,15 @@ class PursuitParams:
         _check("schedule_lag", self.schedule_lag, 0.0, 1.0)
         _check("stop_speed", self.stop_speed, 0.0, lo_open=True)
         _check("slip_margin", self.slip_margin, 0.0, 0.5)
+        _check("slip_allowance", self.slip_allowance, 0.0, 0.5)
+        _check("slip_detect", self.slip_detect, 0.0, 1.0, lo_open=True)
+        _check("pose_process_noise", self.pose_process_noise, 0.0, lo_open=True)
+        _check("heading_process_noise", self.heading_process_noise, 0.0, lo_open=True)
+        _check("noise_window", self.noise_window, 1.0)
+        _check("edge_margin", self.edge_margin, 0.0, 0.5 * self.goal_tolerance)
+        _check("edge_ramp", self.edge_ramp, 0.0, lo_open=True)
         _check("track_width", self.track_width, 0.0, lo_open=True)
-        if not isinstance(self.limit_turn_speed, bool):
-            raise ValueError(f"PursuitParams.limit_turn_speed must be a bool, got {self.limit_turn_speed!r}")
+        _check("wheel_accel", self.wheel_accel, 0.0, lo_open=True)
+        for flag in ("limit_turn_speed", "pose_filter"):
+            if not isinstance(getattr(self, flag), bool):
+                raise ValueError(f"PursuitParams.{flag} must be a bool, got {getattr(self, flag)!r}")

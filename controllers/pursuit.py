@@ -21,7 +21,7 @@ Units: u, u/s, rad, rad/s, 1/u.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from arcpath.planner.geometry import Arc, Line, Path, Point, Segment
 from arcpath.planner.profile import DriveProfile
@@ -43,10 +43,12 @@ __all__ = [
     "Projection",
     "PurePursuitController",
     "curvature_command",
+    "edge_goal_shift",
     "feed_forward_curvature",
     "find_lookahead",
     "goal_tolerance",
     "lookahead_distance",
+    "measured_slip",
     "path_pose",
     "project_progress",
     "project_segment",
@@ -258,6 +260,52 @@ def feed_forward_curvature(path: Path, s_center: float, width: float) -> float:
     return turn / width
 
 
+def measured_slip(
+    commanded: tuple[float, float], velocity: float, yaw_rate: float, track_width: float, least: float
+) -> float | None:
+    """Differential wheel slip (fraction) measured against a wheel command.
+
+    The wheels' ground speeds are ``velocity -+ yaw_rate * track_width / 2``
+    (u/s, from the measured forward speed and yaw rate); each divided by its
+    commanded speed (``commanded`` = (left, right), u/s) is the fraction of the
+    command the ground took. Returns the difference of the two fractions
+    (what bends the robot's turn away from the commanded one; slip common to
+    both wheels, or a command scaled down as a whole, only slows it), or None
+    when a commanded wheel speed is below ``least`` (u/s) and the ratio means
+    nothing.
+
+    >>> measured_slip((2.0, 3.0), 2.4, 0.3, 4.0, 0.2)  # the left wheel took 1.8 of 2.0
+    0.1
+    """
+    left, right = commanded
+    if min(abs(left), abs(right)) < least:
+        return None
+    half = 0.5 * yaw_rate * track_width
+    return round(abs((velocity - half) / left - (velocity + half) / right), 15)
+
+
+def edge_goal_shift(end: Point, bounds: tuple[float, float, float, float] | None, margin: float) -> Point:
+    """How far (u) to move a path's ``end`` so it lies at least ``margin`` (u)
+    inside the floor ``bounds`` (xmin, ymin, xmax, ymax): (0, 0) when it already
+    does, or without bounds. The end clamped into the bounds shrunk by
+    ``margin``, minus the end (a corner moves along its bisector).
+
+    >>> edge_goal_shift((0.0, 0.0), (0.0, 0.0, 800.0, 800.0), 0.05)
+    (0.05, 0.05)
+    >>> edge_goal_shift((400.0, 800.0), (0.0, 0.0, 800.0, 800.0), 0.05)
+    (0.0, -0.05)
+    >>> edge_goal_shift((400.0, 400.0), (0.0, 0.0, 800.0, 800.0), 0.05)
+    (0.0, 0.0)
+    """
+    if bounds is None or margin <= 0.0:
+        return (0.0, 0.0)
+    xmin, ymin, xmax, ymax = bounds
+    x, y = end
+    cx = min(max(x, xmin + margin), xmax - margin) if xmax - xmin > 2.0 * margin else x
+    cy = min(max(y, ymin + margin), ymax - margin) if ymax - ymin > 2.0 * margin else y
+    return (round(cx - x, 12), round(cy - y, 12))
+
+
 class PurePursuitController:
     """Tracks one path: holds the path, its speed profile and the progress (u).
 
@@ -272,6 +320,18 @@ class PurePursuitController:
         turn limit of the commanded curvature) and the goal is reached once
         the robot is at rest at the end; without it the speed is the
         :class:`SpeedProfile` of limits with a fixed braking rate.
+    bounds : optional; the floor (xmin, ymin, xmax, ymax), u. A path ending
+        on its edge is driven to a goal ``params.edge_margin`` inside it
+        (:func:`edge_goal_shift`), blended in over the last ``params.edge_ramp``.
+
+    Slip detection: given the measured yaw rate (:meth:`command`'s
+    ``yaw_rate``), the controller compares the wheels' ground speeds with its
+    previous command (:func:`measured_slip`, only after two steady ticks: see
+    :class:`PursuitParams` ``slip_detect``). From the first tick that shows
+    slip it takes every turn limit at the radius ``params.slip_allowance`` of
+    slip may make (:class:`~controllers.speed_profile.SlipAwareLaw`) and
+    drives its own speed profile instead of the schedule (which slip makes it
+    fall behind of anyway): :attr:`slip_detected`, :attr:`slip_detected_at`.
     """
 
     def __init__(
@@ -280,6 +340,7 @@ class PurePursuitController:
         speed_law: SpeedLaw,
         params: PursuitParams = PursuitParams(),
         schedule: DriveProfile | None = None,
+        bounds: tuple[float, float, float, float] | None = None,
     ) -> None:
         if not path.segments or path.length <= 0.0:
             raise ValueError("the controller needs a path of positive length")
@@ -292,14 +353,128 @@ class PurePursuitController:
         self.profile: SpeedProfile = speed_limit_profile(path, self.speed_law, params)  # type: ignore[arg-type]
         self.schedule = schedule
         self._s = 0.0
+        self._law = speed_law
+        self.goal_shift = edge_goal_shift(path.end, bounds, params.edge_margin)
+        # The shift split along the path's final heading: the robot stops
+        # ``goal_short`` (u) before the end, steered ``goal_aside`` (u, x and y) off it.
+        h_end = path.segments[-1].end_heading
+        along = self.goal_shift[0] * math.cos(h_end) + self.goal_shift[1] * math.sin(h_end)
+        self.goal_short = min(max(-along, 0.0), 0.4 * params.goal_tolerance)
+        self.goal_aside = (self.goal_shift[0] - along * math.cos(h_end), self.goal_shift[1] - along * math.sin(h_end))
+        # The pose estimate (pose_filter), the time (s) and measured motion (u/s, rad/s) of its last update.
+        self._est: Pose | None = None
+        self._est_at = (0.0, 0.0, 0.0)
+        # Per channel (position, heading): the estimate's variance and the running mean of squared innovations.
+        self._var = [0.0, 0.0]
+        self._innov2 = [0.0, 0.0]
+        self.slip_detected = params.slip_margin > 0.0
+        self.slip_detected_at: float | None = None
+        # The last tick's wheel command (u/s) and its time (s); where the
+        # wheels are (u/s) if they do what they are told (at rest at first).
+        self._wheels: tuple[float, float] | None = None
+        self._t_last = 0.0
+        self._pred = (0.0, 0.0)
+
+    def _watch_slip(self, velocity: float, yaw_rate: float | None, t: float) -> None:
+        """Compare the measured motion with the last command once the wheels
+        must have reached it; switch to the slip allowance the first time the
+        two differ by more than ``slip_detect``."""
+        p = self.params
+        if self._wheels is None:
+            return
+        # The wheels slew toward the last command at wheel_accel, both by the
+        # same factor (sim.world.World.step): where they are now without slip.
+        lim = p.wheel_accel * max(t - self._t_last, 0.0)
+        gap = (self._wheels[0] - self._pred[0], self._wheels[1] - self._pred[1])
+        big = max(abs(gap[0]), abs(gap[1]))
+        steady = big <= 0.5 * lim  # reached half a tick ago or earlier
+        if steady:
+            self._pred = self._wheels
+        else:
+            f = lim / big
+            self._pred = (self._pred[0] + f * gap[0], self._pred[1] + f * gap[1])
+        if self.slip_detected or p.slip_allowance <= 0.0 or yaw_rate is None or not steady:
+            return
+        slip = measured_slip(self._wheels, velocity, yaw_rate, p.track_width, p.creep_speed)
+        if slip is not None and slip > p.slip_detect:
+            self.slip_detected = True
+            self.slip_detected_at = t
+            self.speed_law = slip_aware_law(self._law, replace(p, slip_margin=p.slip_allowance))
+            self.profile = speed_limit_profile(self.path, self.speed_law, p)  # type: ignore[arg-type]
+
+    def _estimate(self, seen: Pose, velocity: float, yaw_rate: float | None, t: float) -> Pose:
+        """The pose to steer by (``params.pose_filter``): the estimate carried
+        forward by the measured motion, moved toward the pose ``seen`` by
+        each channel's Kalman gain; ``seen`` itself without a yaw rate or
+        with the filter off."""
+        p = self.params
+        if yaw_rate is None or not p.pose_filter:
+            return seen
+        est = self._est
+        t0, v0, w0 = self._est_at
+        self._est_at = (t, velocity, yaw_rate)
+        if est is None:
+            self._est = seen
+            return seen
+        dt = max(t - t0, 0.0)
+        turn = 0.5 * (w0 + yaw_rate) * dt
+        step = 0.5 * (v0 + velocity) * dt
+        mid = est.heading + 0.5 * turn
+        x, y, h = est.x + step * math.cos(mid), est.y + step * math.sin(mid), est.heading + turn
+        dx, dy, dh = seen.x - x, seen.y - y, math.remainder(seen.heading - h, _TWO_PI)
+        k_pos = self._gain(0, 0.5 * (dx * dx + dy * dy), p.pose_process_noise)
+        k_head = self._gain(1, dh * dh, p.heading_process_noise)
+        self._est = Pose(x + k_pos * dx, y + k_pos * dy, h + k_head * dh)
+        return self._est
+
+    def _gain(self, channel: int, innovation2: float, process_noise: float) -> float:
+        """Kalman gain of one channel for an innovation of ``innovation2`` (squared);
+        updates that channel's variance and running mean of squared innovations."""
+        prior = self._var[channel] + process_noise * process_noise
+        beta = 1.0 / self.params.noise_window
+        self._innov2[channel] += beta * (innovation2 - self._innov2[channel])
+        noise = max(self._innov2[channel] - prior, 0.0)
+        gain = prior / (prior + noise)
+        self._var[channel] = (1.0 - gain) * prior
+        return gain
+
+    def _blend(self, s: float) -> float:
+        """Share (0..1) of the goal's move blended in at arc length ``s`` (u):
+        0 before the last ``edge_ramp``, rising linearly to 1 at the end."""
+        ramp = self.params.edge_ramp
+        return min(max((s - (self.path.length - ramp)) / ramp, 0.0), 1.0)
+
+    def _shifted(self, where, s: float):
+        """A point (x, y) or :class:`Pose` at arc length ``s`` (u) moved aside
+        by the share of :attr:`goal_aside` blended in there."""
+        w = self._blend(s)
+        dx, dy = w * self.goal_aside[0], w * self.goal_aside[1]
+        if isinstance(where, Pose):
+            return Pose(where.x + dx, where.y + dy, where.heading)
+        return (where[0] + dx, where[1] + dy)
+
+    @property
+    def pose_estimate(self) -> Pose | None:
+        """The filter's pose estimate after the last command (None before the
+        first one, or when it steers by the pose seen)."""
+        return self._est
 
     @property
     def progress(self) -> float:
         """Arc length (u) of the last projection."""
         return self._s
 
-    def command(self, pose: Pose, velocity: float, t: float = 0.0) -> Command:
-        """Command for the robot at ``pose`` moving forward at ``velocity`` (u/s) at time ``t`` (s)."""
+    def command(self, pose: Pose, velocity: float, t: float = 0.0, yaw_rate: float | None = None) -> Command:
+        """Command for the robot at ``pose`` moving forward at ``velocity`` (u/s)
+        and turning at ``yaw_rate`` (rad/s; None when not measured: no slip
+        detection) at time ``t`` (s)."""
+        self._watch_slip(velocity, yaw_rate, t)
+        cmd = self._command(self._estimate(pose, velocity, yaw_rate, t), velocity)
+        half = 0.5 * cmd.omega * self.params.track_width
+        self._wheels, self._t_last = (cmd.v - half, cmd.v + half), t
+        return cmd
+
+    def _command(self, pose: Pose, velocity: float) -> Command:
         p = self.params
         path = self.path
         proj = project_progress(path, (pose.x, pose.y), self._s, p.progress_window)
@@ -307,22 +482,27 @@ class PurePursuitController:
         ex, ey = path.end
         tol = goal_tolerance(path, p)
         at_end = s >= path.length - tol and math.hypot(pose.x - ex, pose.y - ey) <= tol
-        follows_schedule = self.schedule is not None and p.slip_margin <= 0.0
+        follows_schedule = self.schedule is not None and not self.slip_detected
         if at_end and (not follows_schedule or abs(velocity) <= p.stop_speed):
             return Command(0.0, 0.0, 0.0, s, path.end, 0.0, proj.distance, True)
         look = lookahead_distance(velocity, p)
-        _, target = find_lookahead(path, s, look)
+        s_target, target = find_lookahead(path, s, look)
+        reference = path_pose(path, s)
+        s_speed = s
+        if self.goal_shift != (0.0, 0.0):
+            target, reference = self._shifted(target, s_target), self._shifted(reference, s)
+            s_speed = s + self._blend(s) * self.goal_short
         v_pos = max(velocity, 0.0)
         k_ff = feed_forward_curvature(path, s + v_pos * p.preview_time, v_pos * p.ramp_time)
-        kappa = curvature_command(pose, target, path_pose(path, s), k_ff)
+        kappa = curvature_command(pose, target, reference, k_ff)
         k_max = max(p.max_curvature, abs(k_ff))
         kappa = min(max(kappa, -k_max), k_max)
         if not follows_schedule:
             # Without a schedule, or allowing for wheel slip (which slows the
             # robot below any schedule): the controller's own speed profile.
-            v = regulated_speed(self.profile, s, kappa, self.speed_law, p)
+            v = regulated_speed(self.profile, s_speed, kappa, self.speed_law, p)
         else:
-            v = scheduled_speed(self.schedule, s, velocity, p)
+            v = scheduled_speed(self.schedule, s_speed, velocity, p)
             if p.limit_turn_speed:
                 v = min(v, curvature_speed_limit(kappa, self.speed_law, p.radius_margin))
         return Command(v, v * kappa, kappa, s, target, v, proj.distance, False)

@@ -61,7 +61,17 @@ from .types import (
 )
 from .world import World
 
-__all__ = ["BatchFindings", "Run", "StepLog", "build_result", "check_batch", "end_of_run", "simulate", "time_limit"]
+__all__ = [
+    "BatchFindings",
+    "Run",
+    "StepLog",
+    "build_result",
+    "check_batch",
+    "end_of_run",
+    "expected_slip",
+    "simulate",
+    "time_limit",
+]
 
 #: Raw per-step columns recorded by the loop.
 RAW_KEYS = ("t", "x", "y", "heading", "vx", "vy", "omega", "wheel_left", "wheel_right", "progress", "command_speed")
@@ -83,6 +93,25 @@ _TRACE_KEYS = (
     "progress",
     "command_speed",
 )
+
+
+def expected_slip(pursuit: PursuitParams, disturbance: Disturbance | None) -> float:
+    """Wheel slip (fraction) the run's schedule allows for.
+
+    A controller with a ``slip_margin`` drives every turn at the slip-aware
+    limit from the start; one with a ``slip_allowance`` does so once it has
+    measured slip, which a run whose wheels slip (``disturbance.slip`` > 0)
+    shows it within a few control ticks. Such a run is judged (stall monitor,
+    time limit) against the drive profile of a robot that allows for
+    ``max(allowance, disturbance.slip)``, slowed by as much
+    (:func:`~controllers.speed_profile.slip_aware_law`): the schedule the
+    controller then keeps ahead of. 0 otherwise: the plan's own schedule.
+    """
+    if pursuit.slip_margin > 0.0:
+        return pursuit.slip_margin
+    if disturbance is None or not disturbance.slip or not pursuit.limit_turn_speed:
+        return 0.0
+    return max(pursuit.slip_allowance, disturbance.slip)
 
 
 def time_limit(sim: SimParams, planned: float) -> float:
@@ -223,18 +252,26 @@ class Run:
         self.scene, self.path, self.robot, self.sim = scene, path, robot, sim
         self.recorder, self.progress_callback = recorder, progress
         self.planned_time = path_time(path, scene.speed)
-        # The controller's slip allowance is for this robot's track, whatever the params say.
-        pursuit = dataclasses.replace(pursuit, track_width=robot.track_width)
-        # A controller allowing for wheel slip drives (and is judged against) a slip-aware schedule.
-        drive_law = slip_aware_law(scene.speed, pursuit, schedule=True)
-        self.schedule = drive_profile(path, drive_law, robot)  # type: ignore[arg-type]
+        # The controller's slip allowance and detection are for this robot's
+        # track and wheels, whatever the params say.
+        pursuit = dataclasses.replace(pursuit, track_width=robot.track_width, wheel_accel=robot.wheel_max_accel)
+        # The plan's schedule, which the controller follows while it trusts its wheels.
+        plan_schedule = drive_profile(path, scene.speed, robot)
+        # The schedule the stall monitor and the time limit judge the run against:
+        # the plan's, or a slip-aware one where the robot allows for slip (expected_slip).
+        margin = expected_slip(pursuit, disturbance)
+        if margin > 0.0:
+            drive_law = slip_aware_law(scene.speed, dataclasses.replace(pursuit, slip_margin=margin), schedule=True)
+            self.schedule = drive_profile(path, drive_law, robot)  # type: ignore[arg-type]
+        else:
+            self.schedule = plan_schedule
         self.t_limit = time_limit(sim, self.schedule.time)
         self.max_steps = math.ceil(self.t_limit / sim.dt - 1e-9)
         self.start: Point = path.start
         self.world = World(scene, robot, (path.start[0], path.start[1], path.segments[0].start_heading))
         # Without turn limits (a test of the rollover monitor) the robot has no schedule to slow it.
-        schedule = self.schedule if pursuit.limit_turn_speed else None
-        self.controller = PurePursuitController(path, scene.speed, pursuit, schedule)
+        schedule = plan_schedule if pursuit.limit_turn_speed else None
+        self.controller = PurePursuitController(path, scene.speed, pursuit, schedule, bounds=scene.bounds)
         self.pursuit = pursuit
         self.rollover = RolloverMonitor(scene.speed)
         self.clearance = ClearanceMonitor(scene, sim.clearance_tol)
@@ -268,7 +305,7 @@ class Run:
         v_fwd = vel.x * math.cos(heading) + vel.y * math.sin(heading)
         if self.disturber is not None:
             px, py, heading = self.disturber.observe(px, py, heading)
-        cmd = self.controller.command(Pose(px, py, heading), v_fwd, world.time)
+        cmd = self.controller.command(Pose(px, py, heading), v_fwd, world.time, body.angular_velocity)
         self.s_progress = cmd.progress
         if cmd.done:
             self.reached = True

@@ -489,3 +489,55 @@ def test_several_routes_share_one_figure_and_one_json_object(capsys, tmp_path):
     assert [p["route"] for p in data["plans"]] == [["O", "A"], ["O", "B"], ["O", "C"]]
     assert [round(p["length"], 4) for p in data["plans"]] == [471.0372, 853.7001, 1088.1952]
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_an_interrupted_command_line_exits_at_once_after_flushing(monkeypatch):
+    """Run as the process's command line, Ctrl-C ends the process with
+    os._exit(130) after flushing stdout and stderr (the interpreter's teardown
+    with rerun loaded waits 0.3-2 s, tests/test_faults.py); called with an
+    argv (a library call, these tests) it returns 130 like any exit code."""
+    import arcpath.cli as cli
+
+    events = []
+
+    class Stream:
+        def __init__(self, name):
+            self.name = name
+
+        def write(self, text):
+            events.append(("write", self.name))
+
+        def flush(self):
+            events.append(("flush", self.name))
+
+    class Exited(Exception):
+        pass
+
+    def fake_exit(code):
+        events.append(("exit", code))
+        raise Exited
+
+    def interrupted(args):
+        print("partial kept", file=sys.stderr)
+        raise KeyboardInterrupt
+
+    parser = cli.build_parser()
+    original = parser.parse_args
+
+    def parse(argv):
+        ns = original(argv)
+        ns.run = interrupted
+        return ns
+
+    monkeypatch.setattr(cli, "build_parser", lambda: type("P", (), {"parse_args": staticmethod(parse)})())
+    monkeypatch.setattr(cli.os, "_exit", fake_exit)
+    monkeypatch.setattr(sys, "argv", ["arcpath", "plan", "--route", "O", "A"])
+    monkeypatch.setattr(sys, "stdout", Stream("out"))
+    monkeypatch.setattr(sys, "stderr", Stream("err"))
+    with pytest.raises(Exited):
+        cli.main()
+    assert events[-3:] == [("flush", "out"), ("flush", "err"), ("exit", cli.EXIT_INTERRUPTED)]
+    assert cli.EXIT_INTERRUPTED == 130
+    events.clear()
+    assert cli.main(["plan", "--route", "O", "A"]) == 130  # a library call returns
+    assert ("exit", 130) not in events

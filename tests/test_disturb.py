@@ -153,13 +153,14 @@ def test_slip_radius_is_what_the_kinematics_give(radius, slip):
     assert slip_radius(radius, 0.0, b) == radius
 
 
-def test_five_percent_slip_rolls_the_default_controller_over_and_not_the_slip_aware_one():
+def test_five_percent_slip_rolls_a_trusting_controller_over_and_not_the_slip_aware_one():
     """On a radius-10 arc v(rho) falls 2.5 u/s per u of radius: 5 % slip of
-    the inner wheel turns it at 8.91, where the limit is 0.56 u/s."""
+    the inner wheel turns it at 8.91, where the limit is 0.56 u/s. (The
+    default controller detects the slip and is clean: tests/test_slip_detect.py.)"""
     law = SpeedLaw()
     assert float(law.turn_limit(slip_radius(10.0, 0.05, 4.0))) == pytest.approx(0.5638, abs=1e-4)
     d = Disturbance(slip=0.05, seed=4)
-    plain = simulate(EMPTY, _one_arc(), disturbance=d)
+    plain = simulate(EMPTY, _one_arc(), pursuit=PursuitParams(slip_allowance=0.0), disturbance=d)
     aware = simulate(EMPTY, _one_arc(), pursuit=PursuitParams(slip_margin=0.05), disturbance=d)
     assert plain.end_reason == END_ROLLOVER
     assert aware.end_reason == END_GOAL and aware.clean

@@ -318,7 +318,12 @@ def _first_arc_start(path: Path) -> float:
 
 @pytest.mark.parametrize(
     "sim, pursuit",
-    [(SimParams(), PursuitParams(limit_turn_speed=False)), (SimParams(speed_scale=1.5), PursuitParams())],
+    [
+        (SimParams(), PursuitParams(limit_turn_speed=False)),
+        # a controller that trusts its wheels (the default one takes wheels
+        # that do not do what they are told for slip, and slows down)
+        (SimParams(speed_scale=1.5), PursuitParams(slip_allowance=0.0)),
+    ],
     ids=["limiter off", "speed x1.5"],
 )
 def test_rollover_fires_at_the_first_arc(sim, pursuit):

@@ -57,9 +57,11 @@ def seed_recording(seed_run):
 
 @pytest.fixture(scope="module")
 def fast_run(tmp_path_factory):
-    """The controller's commands scaled by 1.5: an overspeed, then a rollover that stops the run."""
+    """The commands of a controller that trusts its wheels scaled by 1.5: an
+    overspeed, then a rollover that stops the run."""
     path = tmp_path_factory.mktemp("fast") / "fast.rrd"
-    rc, out, err = run_arcpath(["simulate", "--route", "O", "A", "--json", "--speed-scale", "1.5", "--rrd", str(path)])
+    argv = ["simulate", "--route", "O", "A", "--json", "--speed-scale", "1.5", "--slip-allowance", "0"]
+    rc, out, err = run_arcpath([*argv, "--rrd", str(path)])
     return rc, out, err, path
 
 

@@ -61,7 +61,11 @@ def sim_options(args: argparse.Namespace):
     from arcpath.sim.params import SimParams
 
     sim_params = SimParams(stop_on_rollover=not args.no_stop_on_rollover, speed_scale=args.speed_scale)
-    pursuit = PursuitParams(limit_turn_speed=not args.no_turn_limit, slip_margin=getattr(args, "slip_margin", 0.0))
+    pursuit = PursuitParams(
+        limit_turn_speed=not args.no_turn_limit,
+        slip_margin=getattr(args, "slip_margin", 0.0),
+        slip_allowance=getattr(args, "slip_allowance", PursuitParams().slip_allowance),
+    )
     return sim_params, pursuit
 
 
@@ -106,6 +110,14 @@ def add_parser(sub) -> None:
         default=0.0,
         metavar="F",
         help="drive turns slowly enough for an inner wheel slipping by the fraction F (default 0)",
+    )
+    adv.add_argument(
+        "--slip-allowance",
+        type=_fraction,
+        default=0.05,
+        metavar="F",
+        help="once the controller measures wheel slip, drive turns slowly enough for slip F (default 0.05; "
+        "0 trusts the wheels, e.g. to see --speed-scale roll the robot over)",
     )
     mc = p.add_argument_group("disturbances and Monte Carlo (see docs/guarantees.md)")
     mc.add_argument(
@@ -247,7 +259,7 @@ def _monte_carlo(args: argparse.Namespace, scene, labels, points) -> int:
     disturbance = args.disturb if args.disturb is not None else Disturbance()
     sim_params, pursuit = sim_options(args)
     sim_over = {k: v for k, v in asdict(sim_params).items() if k in ("stop_on_rollover", "speed_scale")}
-    pur_over = {k: v for k, v in asdict(pursuit).items() if k in ("limit_turn_speed", "slip_margin")}
+    pur_over = {k: v for k, v in asdict(pursuit).items() if k in ("limit_turn_speed", "slip_margin", "slip_allowance")}
     scene_file = _scene_file(args.scene)
     cases = monte_carlo_cases(
         str(scene_file),
