@@ -41,6 +41,7 @@ from arcpath.planner.scene_io import check_robot_fits
 
 from .monitors import ClearanceMonitor, RolloverMonitor, TrackingMonitor
 from .params import RobotParams, SimParams
+from .run import check_batch
 from .types import Event
 from .world import OBSTACLE_TYPE, ROBOT_TYPE, WALL_TYPE, add_floor
 
@@ -125,6 +126,10 @@ class FleetSimResult:
     def clean(self) -> bool:
         """Every robot arrived cleanly and no two touched."""
         return self.robot_contacts == 0 and all(r.clean for r in self.robots)
+
+
+#: The columns of a fleet robot's logged batch, in order (the raw columns :func:`sim.run.check_batch` reads).
+_BATCH_KEYS = ("t", "x", "y", "heading", "vx", "vy", "omega", "progress")
 
 
 class _Robot:
@@ -456,28 +461,28 @@ def _control(
 
 
 def _check(r: _Robot, sim: SimParams) -> None:
-    """Run ``r``'s monitors over its logged batch."""
+    """Run ``r``'s monitors over its logged batch: :func:`sim.run.check_batch`,
+    the single robot's, so a fleet robot stops for the same findings (a
+    rollover, a tracking fault, a non-finite or exploding state) at the same
+    step, and keeps its events up to that step. A robot already stopped is
+    not judged again (its run has ended, as a single robot's does)."""
+    if r.stopped:
+        r.batch = []
     if not r.batch:
         return
     a = np.array(r.batch)
     r.batch = []
-    t, x, y, vx, vy, om, prog = a[:, 0], a[:, 1], a[:, 2], a[:, 4], a[:, 5], a[:, 6], a[:, 7]
-    speed = np.hypot(vx, vy)
-    roll = r.rollover.check(t, x, y, speed, om)
-    clr = r.clearance.check(t, x, y)
-    trk = r.tracking.check(x, y, prog)
-    for e in roll.events + clr.events:
+    raw = {key: a[:, j] for j, key in enumerate(_BATCH_KEYS)}
+    found = check_batch(raw, r.rollover, r.clearance, r.tracking, sim)
+    for e in found.events:
         r.events.append(Event(e.t, e.kind, e.position, {"robot": r.name, **e.details}))
-    if clr.clearance.size:
-        r.min_clearance = min(r.min_clearance, float(np.nanmin(clr.clearance)))
-    if trk.error.size:
-        r.max_track = max(r.max_track, float(np.nanmax(trk.error)))
-    stop = None
-    if sim.stop_on_rollover and roll.first_rollover is not None:
-        stop = ("rollover", float(t[roll.first_rollover]))
-    if trk.first_fault is not None and (stop is None or t[trk.first_fault] < stop[1]):
-        stop = ("tracking fault", float(t[trk.first_fault]))
-    if stop is not None and not r.reached:
-        r.stopped, r.t_end = True, stop[1]
+    rows = found.rows
+    if np.isfinite(rows["clearance"]).any():
+        r.min_clearance = min(r.min_clearance, float(np.nanmin(rows["clearance"])))
+    if np.isfinite(rows["cross_track_error"]).any():
+        r.max_track = max(r.max_track, float(np.nanmax(rows["cross_track_error"])))
+    if found.stop is not None and not r.reached:
+        reason, detail, t_stop = found.stop
+        r.stopped, r.t_end = True, t_stop
         r.target_left = r.target_right = 0.0
-        r.event(stop[1], "fault", {"reason": stop[0], "detail": f"{r.name}: {stop[0]} at t={stop[1]:.3f} s"})
+        r.event(t_stop, "fault", {"reason": reason, "detail": f"{r.name}: {detail}"})

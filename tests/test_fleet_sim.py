@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 
 import numpy as np
 import pytest
@@ -178,3 +179,37 @@ def test_demo_fleet_task_writes_its_files(tmp_path):
         assert (tmp_path / "logs" / f"fleet-cumcm2012.{ext}").stat().st_size > 0
     saved = json.loads((tmp_path / "logs" / "fleet-cumcm2012.json").read_text())
     assert saved["makespan"] == pytest.approx(out["makespan"]) and saved["lower_bound"] == pytest.approx(36.25)
+
+
+@pytest.mark.parametrize("kind", ["exploding", "nan velocity"])
+def test_a_fleet_robot_whose_state_blows_up_is_stopped_at_that_step(cross_plan, monkeypatch, kind):
+    """The fleet's monitors are sim.run.check_batch: a robot whose state blows
+    up (an exploding speed, NaN) ends as an invalid state at the step it
+    happened, once, not as whatever a later finding calls it (without the
+    check a NaN state went on as a tracking fault, an exploding one as
+    several)."""
+    from arcpath.sim.fleet import FleetWorld
+    from arcpath.sim.params import SimParams
+    from arcpath.sim.types import END_INVALID
+
+    at_step = 601  # not a control tick (every 4 steps), not a batch boundary
+    original = FleetWorld.step
+    victim = cross_plan.trajectories[0].name
+
+    def step(self, dt):
+        original(self, dt)
+        self._steps = getattr(self, "_steps", 0) + 1
+        if self._steps == at_step:
+            body = next(r for r in self.robots if r.name == victim).body
+            body.velocity = (math.nan, math.nan) if kind == "nan velocity" else (300.0, 0.0)
+
+    monkeypatch.setattr(FleetWorld, "step", step)
+    run = simulate_fleet(cross_plan)
+    hit = next(r for r in run.robots if r.name == victim)
+    other = next(r for r in run.robots if r.name != victim)
+    fault = [e for e in hit.events if e.kind == "fault"]
+    assert len(fault) == 1 and fault[0].details["reason"] == END_INVALID, hit.events
+    assert fault[0].t == pytest.approx(at_step * SimParams().dt, abs=1e-9) and hit.time == fault[0].t
+    assert not hit.reached_goal
+    # the other robot is judged on its own state (it may wait at the crossing for the stopped one)
+    assert not any(e.kind == "fault" and e.details["reason"] == END_INVALID for e in other.events)

@@ -48,6 +48,7 @@ CHECKER_TESTS = ("tests/test_checker.py", "tests/test_checker_limits.py")
 MONITOR_TESTS = ("tests/test_sim.py", "tests/test_sim_limits.py")
 CONTROLLER_TESTS = ("tests/test_controllers.py", "tests/test_sim.py", "tests/test_sim_limits.py")
 DISTURB_TESTS = ("tests/test_disturb.py",)
+SLIP_TESTS = ("tests/test_slip_detect.py", "tests/test_pose_filter.py")
 RECORDING_TESTS = ("tests/test_recording.py", "tests/test_recording_metrics.py")
 
 
@@ -358,6 +359,64 @@ MUTATIONS: tuple[Mutation, ...] = (
         "            px, py, heading = self.disturber.observe(px, py, heading)",
         "            px, py, heading = self.disturber.observe(px, py, heading)\n            body.position = (px, py)",
         DISTURB_TESTS,
+    ),
+    # --- controllers: slip detection, the pose filter, the goal moved off the edge (issue 16)
+    _m(
+        "controllers: slip detection does not wait for the wheels",
+        "controllers/pursuit.py",
+        "        steady = big <= 0.5 * lim  # reached half a tick ago or earlier",
+        "        steady = True",
+        SLIP_TESTS,
+    ),
+    _m(
+        "controllers: slip detection threshold 10x",
+        "controllers/pursuit.py",
+        "        if slip is not None and slip > p.slip_detect:",
+        "        if slip is not None and slip > 10.0 * p.slip_detect:",
+        SLIP_TESTS,
+    ),
+    _m(
+        "controllers: detected slip not allowed for",
+        "controllers/pursuit.py",
+        "            self.speed_law = slip_aware_law(self._law, replace(p, slip_margin=p.slip_allowance))",
+        "            self.speed_law = slip_aware_law(self._law, p)",
+        SLIP_TESTS,
+    ),
+    _m(
+        "controllers: pose filter gain always 1",
+        "controllers/pursuit.py",
+        "        gain = prior / (prior + noise)",
+        "        gain = 1.0",
+        SLIP_TESTS,
+    ),
+    _m(
+        "controllers: goal not moved off the floor's edge",
+        "controllers/pursuit.py",
+        "        self.goal_shift = edge_goal_shift(path.end, bounds, params.edge_margin)",
+        "        self.goal_shift = (0.0, 0.0)",
+        SLIP_TESTS,
+    ),
+    _m(
+        "run: a slipping run judged against the plan's schedule",
+        "sim/run.py",
+        "    return max(pursuit.slip_allowance, disturbance.slip)",
+        "    return 0.0",
+        SLIP_TESTS,
+    ),
+    # --- sim/fleet.py: the fleet's monitors are the single robot's
+    _m(
+        "fleet: no exploding-speed check",
+        "sim/fleet.py",
+        "    found = check_batch(raw, r.rollover, r.clearance, r.tracking, sim)",
+        "    found = check_batch(raw, r.rollover, r.clearance, r.tracking, SimParams(max_speed=1e300))",
+        ("tests/test_fleet_sim.py",),
+    ),
+    _m(
+        "fleet: a stopped robot judged again",
+        "sim/fleet.py",
+        "    if r.stopped:\n        r.batch = []\n",
+        "",
+        ("tests/test_fleet_sim.py",),
     ),
     # --- sim/recording/
     _m(
