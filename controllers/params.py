@@ -127,7 +127,10 @@ class PursuitParams:
         the boundary, such as the seed floor's corner O) is driven to a goal
         moved this far inside the floor instead, along the path's last
         ``edge_ramp`` (u): the robot stops inside the goal tolerance without
-        its centre's noise-driven wobble crossing the edge. Needs the floor's
+        its centre's noise-driven wobble crossing the edge. Only once the
+        controller has seen slip or pose noise
+        (:attr:`~controllers.pursuit.PurePursuitController.disturbed`): an
+        undisturbed robot stops on the end to a hair without touching. Needs the floor's
         bounds (:class:`~controllers.pursuit.PurePursuitController`'s
         ``bounds``); 0 drives to the end itself. At most ``goal_tolerance / 2``
         so the moved goal stays inside the tolerance. Of the move, the part

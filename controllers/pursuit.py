@@ -322,7 +322,8 @@ class PurePursuitController:
         :class:`SpeedProfile` of limits with a fixed braking rate.
     bounds : optional; the floor (xmin, ymin, xmax, ymax), u. A path ending
         on its edge is driven to a goal ``params.edge_margin`` inside it
-        (:func:`edge_goal_shift`), blended in over the last ``params.edge_ramp``.
+        (:func:`edge_goal_shift`), blended in over the last ``params.edge_ramp``,
+        once the robot is :attr:`disturbed`.
 
     Slip detection: given the measured yaw rate (:meth:`command`'s
     ``yaw_rate``), the controller compares the wheels' ground speeds with its
@@ -367,6 +368,7 @@ class PurePursuitController:
         # Per channel (position, heading): the estimate's variance and the running mean of squared innovations.
         self._var = [0.0, 0.0]
         self._innov2 = [0.0, 0.0]
+        self._noisy = False
         self.slip_detected = params.slip_margin > 0.0
         self.slip_detected_at: float | None = None
         # The last tick's wheel command (u/s) and its time (s); where the
@@ -434,6 +436,7 @@ class PurePursuitController:
         beta = 1.0 / self.params.noise_window
         self._innov2[channel] += beta * (innovation2 - self._innov2[channel])
         noise = max(self._innov2[channel] - prior, 0.0)
+        self._noisy = self._noisy or noise > 0.0
         gain = prior / (prior + noise)
         self._var[channel] = (1.0 - gain) * prior
         return gain
@@ -452,6 +455,14 @@ class PurePursuitController:
         if isinstance(where, Pose):
             return Pose(where.x + dx, where.y + dy, where.heading)
         return (where[0] + dx, where[1] + dy)
+
+    @property
+    def disturbed(self) -> bool:
+        """True from the first tick that showed slip or pose noise (the pose
+        filter's noise estimate above 0): then a goal on the floor's edge is
+        moved inside it. A robot that tracks to a hair (an undisturbed run)
+        drives to the end itself."""
+        return self.slip_detected or self._noisy
 
     @property
     def pose_estimate(self) -> Pose | None:
@@ -489,7 +500,7 @@ class PurePursuitController:
         s_target, target = find_lookahead(path, s, look)
         reference = path_pose(path, s)
         s_speed = s
-        if self.goal_shift != (0.0, 0.0):
+        if self.goal_shift != (0.0, 0.0) and self.disturbed:
             target, reference = self._shifted(target, s_target), self._shifted(reference, s)
             s_speed = s + self._blend(s) * self.goal_short
         v_pos = max(velocity, 0.0)

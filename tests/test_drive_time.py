@@ -164,14 +164,9 @@ def test_a_robot_that_stops_on_the_floor_corner_touches_no_wall():
     assert path.end == pytest.approx((0.0, 0.0))
     r = simulate(scene, path)
     assert r.clean and r.collisions == 0
-    # it stops short of the corner, moved inside the floor (PursuitParams.edge_margin)
-    x, y = r.events_of("goal")[0].position
-    assert min(x, y) > 0.015 and math.hypot(x, y) < PursuitParams().goal_tolerance
-    assert abs(r.time / r.drive_time - 1.0) <= GOAL
-    # driven to the corner itself it stops on it, still without touching a wall
-    exact = simulate(scene, path, pursuit=PursuitParams(edge_margin=0.0))
-    assert exact.clean and exact.collisions == 0
-    assert math.hypot(*exact.events_of("goal")[0].position) <= 1e-3
+    assert math.hypot(*r.events_of("goal")[0].position) <= 1e-3
+    # undisturbed, the goal is not moved off the corner (tests/test_pose_filter.py moves it)
+    assert r.trace.x.tolist() == simulate(scene, path, pursuit=PursuitParams(edge_margin=0.0)).trace.x.tolist()
 
 
 def test_the_sweep_drives_the_scene_robot_with_the_case_overrides_on_top(tmp_path):

@@ -71,7 +71,9 @@ def _controller(params: PursuitParams = PursuitParams()) -> PurePursuitControlle
 def test_the_estimate_has_the_steady_state_kalman_error():
     p = PursuitParams()
     sigma, sigma_h = 0.05, math.radians(0.5)
-    errs = _watch(_controller(), sigma, sigma_h, 6000)[600:]  # past the noise estimate's warm-up
+    ctrl = _controller(PursuitParams(slip_allowance=0.0))  # the toy robot ignores the speed commanded
+    errs = _watch(ctrl, sigma, sigma_h, 6000)[600:]  # past the noise estimate's warm-up
+    assert ctrl.disturbed and not ctrl.slip_detected  # noise seen: a goal on the floor's edge would be moved
     pos_rms = math.sqrt(np.mean(errs[:, :2] ** 2))
     head_rms = math.sqrt(np.mean(errs[:, 2] ** 2))
     assert pos_rms == pytest.approx(_steady_rms(p.pose_process_noise, sigma), rel=0.1)
@@ -80,9 +82,10 @@ def test_the_estimate_has_the_steady_state_kalman_error():
 
 
 def test_poses_that_agree_with_the_motion_are_taken_as_they_are():
-    ctrl = _controller()
+    ctrl = _controller(PursuitParams(slip_allowance=0.0))
     errs = _watch(ctrl, 0.0, 0.0, 200)
     assert np.abs(errs).max() < 1e-12
+    assert not ctrl.disturbed
 
 
 def test_without_a_yaw_rate_or_with_the_filter_off_the_pose_seen_is_steered_by():
