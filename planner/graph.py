@@ -24,7 +24,7 @@ import shapely
 from shapely import STRtree
 
 from .geometry import Point
-from .scene import CircleObstacle, PolygonObstacle, Scene
+from .scene import CircleObstacle, PolygonObstacle, Scene, polygon_shapes
 from .tangents import (
     TWO_PI,
     ccw_gap,
@@ -37,18 +37,29 @@ from .tolerances import ANGLE_TOL, CLEARANCE_TOL, GEOMETRY_TOL
 
 __all__ = [
     "ARC_SLACK",
+    "BLOCKER_REACH",
     "LAZY_CIRCLES",
     "RING_STEP",
+    "Blockers",
     "Circle",
+    "CircleGrid",
     "FreeArcs",
     "FreeArcsTable",
     "LazyCache",
+    "NearBlockers",
     "TangentGraph",
     "TangentTable",
+    "blocked_directions",
+    "blocker_samples",
     "build_graph",
+    "certainly_blocked",
+    "circle_grid",
     "concat_tangents",
     "corner_circle",
+    "directions_covered",
     "free_arcs",
+    "grid_members",
+    "near_blockers",
     "point_contact_circles",
     "ring_circles",
     "segments_clear",
@@ -139,30 +150,23 @@ class _Obstacles:
 
 
 def _obstacle_index(scene: Scene) -> _Obstacles:
-    geoms, is_circle, radius, centres, boxes = [], [], [], [], []
     d = scene.clearance
-    for ob in scene.obstacles:
-        if isinstance(ob, CircleObstacle):
-            geoms.append(shapely.Point(ob.center))
-            is_circle.append(True)
-            radius.append(ob.radius)
-            centres.append(ob.center)
-        else:
-            geoms.append(shapely.Polygon(ob.vertices))
-            is_circle.append(False)
-            radius.append(0.0)
-            centres.append((math.nan, math.nan))
-        x0, y0, x1, y1 = ob.bbox
-        boxes.append(shapely.box(x0 - d, y0 - d, x1 + d, y1 + d))
-    arr = np.array(geoms, dtype=object)
-    return _Obstacles(
-        arr,
-        np.array(is_circle, dtype=bool),
-        np.array(radius, dtype=float),
-        np.array(centres, dtype=float).reshape(-1, 2),
-        STRtree(arr),
-        STRtree(np.array(boxes, dtype=object)),
-    )
+    obstacles = scene.obstacles
+    is_circle = np.array([isinstance(ob, CircleObstacle) for ob in obstacles], dtype=bool)
+    geoms = np.empty(len(obstacles), dtype=object)
+    radius = np.zeros(len(obstacles))
+    centres = np.full((len(obstacles), 2), math.nan)
+    circ = np.flatnonzero(is_circle)
+    if len(circ):
+        centres[circ] = [obstacles[k].center for k in circ]  # type: ignore[union-attr]
+        radius[circ] = [obstacles[k].radius for k in circ]  # type: ignore[union-attr]
+        geoms[circ] = shapely.points(centres[circ])
+    poly = np.flatnonzero(~is_circle)
+    if len(poly):
+        geoms[poly] = polygon_shapes([obstacles[k].vertices for k in poly])  # type: ignore[union-attr]
+    bbox = np.array([ob.bbox for ob in obstacles], dtype=float).reshape(-1, 4)
+    boxes = shapely.box(bbox[:, 0] - d, bbox[:, 1] - d, bbox[:, 2] + d, bbox[:, 3] + d)
+    return _Obstacles(geoms, is_circle, radius, centres, STRtree(geoms), STRtree(np.asarray(boxes, dtype=object)))
 
 
 #: Long segments are first tested by their ends, this long (in clearances)
@@ -230,6 +234,270 @@ def _pieces_clear(obs: _Obstacles, scene: Scene, p1: np.ndarray, p2: np.ndarray)
             bad = shapely.relate_pattern(lines[si], obs.geoms[oi], "T********")
         ok[si[bad]] = False
     return ok
+
+
+@dataclass(frozen=True, slots=True)
+class Blockers:
+    """Discs that lie inside the grown obstacles: a segment that passes closer
+    than ``radius[i]`` (u) to ``xy[i]`` (u) does not keep the clearance.
+
+    Built by :func:`blocker_samples`; :func:`certainly_blocked` tests many
+    candidate segments against them at once.
+    """
+
+    xy: np.ndarray  # (m, 2) sample points, u
+    radius: np.ndarray  # (m,) u
+    tree: STRtree  # over the sample points
+
+
+#: How far (in clearances, at least 1 u each) from a circle's centre a lazy
+#: graph looks for blockers (:attr:`TangentGraph.prune_reach`). Most
+#: candidate tangents on a crowded floor are blocked within a few obstacles
+#: of where they leave.
+BLOCKER_REACH = 64.0
+
+#: Most sample points :func:`blocker_samples` puts on one polygon edge.
+_MAX_EDGE_SAMPLES = 64
+
+
+def blocker_samples(scene: Scene) -> Blockers:
+    """Points on the obstacles, each the centre of a disc inside the grown obstacle.
+
+    A disc obstacle gives its centre, radius ``R + d - 2 CLEARANCE_TOL``; a
+    polygon gives points along its edges (its vertices included), spaced at
+    most the disc radius ``d - 2 CLEARANCE_TOL`` apart, so that a segment
+    crossing the polygon passes within half a spacing of one of them. A
+    segment closer than that radius to a sample is closer than
+    ``d - CLEARANCE_TOL`` to the obstacle, which :func:`segments_clear`
+    rejects; the margin of one more ``CLEARANCE_TOL`` covers round-off. At a
+    clearance within ``2 CLEARANCE_TOL`` of 0 polygons give no samples.
+    """
+    rho = scene.clearance - 2.0 * CLEARANCE_TOL
+    discs = [ob for ob in scene.obstacles if isinstance(ob, CircleObstacle) and ob.radius + rho > 0]
+    xy = [np.array([ob.center for ob in discs], dtype=float).reshape(-1, 2)]
+    radius = [np.array([ob.radius + rho for ob in discs], dtype=float)]
+    polys = [ob for ob in scene.obstacles if isinstance(ob, PolygonObstacle)] if rho > 0 else []
+    if polys:
+        # Every edge of every polygon at once: a from its vertex, b the next one.
+        counts = np.array([len(ob.vertices) for ob in polys], dtype=np.int64)
+        a = np.array([v for ob in polys for v in ob.vertices], dtype=float)
+        first = np.repeat(np.cumsum(counts) - counts, counts)
+        nxt = np.arange(len(a)) + 1
+        nxt[np.cumsum(counts) - 1] = first[np.cumsum(counts) - 1]
+        b = a[nxt]
+        count = np.clip(np.ceil(np.hypot(*(b - a).T) / rho), 1, _MAX_EDGE_SAMPLES).astype(int)
+        edge = np.repeat(np.arange(len(a)), count)
+        t = (np.arange(int(count.sum())) - np.repeat(np.cumsum(count) - count, count)) / np.repeat(count, count)
+        xy.append(a[edge] + t[:, None] * (b - a)[edge])
+        radius.append(np.full(len(edge), rho))
+    points = np.concatenate(xy)
+    return Blockers(points, np.concatenate(radius), STRtree(shapely.points(points)))
+
+
+@dataclass(frozen=True, slots=True)
+class CircleGrid:
+    """Circles bucketed by their centres in square cells of side ``size`` (u).
+
+    For each non-empty cell: its centre (u), the largest radius (u) of its
+    circles, and its circles ``order[start:start + count]`` (ascending).
+    Every centre lies within ``half`` (u, half the cell's diagonal) of its
+    cell's centre. A search tests cells first and only the circles of the
+    cells that pass (:func:`grid_members`).
+    """
+
+    size: float
+    half: float
+    centre: np.ndarray  # (m, 2)
+    rmax: np.ndarray  # (m,)
+    start: np.ndarray  # (m,)
+    count: np.ndarray  # (m,)
+    order: np.ndarray  # circle indices grouped by cell
+
+
+def circle_grid(centres: np.ndarray, radii: np.ndarray, size: float) -> CircleGrid:
+    """Bucket circles (centres and radii in u) in cells of side ``size`` (u)."""
+    if len(centres) == 0:
+        e = np.empty(0, dtype=np.int64)
+        return CircleGrid(size, size * math.sqrt(0.5), np.empty((0, 2)), np.empty(0), e, e, e)
+    ij = np.floor(centres / size).astype(np.int64)
+    ij -= ij.min(axis=0)
+    key = ij[:, 0] * (int(ij[:, 1].max()) + 1) + ij[:, 1]
+    order = np.argsort(key, kind="stable")
+    _, start, count = np.unique(key[order], return_index=True, return_counts=True)
+    centre = (np.floor(centres[order[start]] / size) + 0.5) * size
+    rmax = np.maximum.reduceat(radii[order], start)
+    return CircleGrid(size, size * math.sqrt(0.5), centre, rmax, start, count, order)
+
+
+def grid_members(grid: CircleGrid, cells: np.ndarray) -> np.ndarray:
+    """The circles of ``cells`` (indices into the grid's cells), ascending."""
+    count = grid.count[cells]
+    total = int(count.sum())
+    if total == 0:
+        return np.empty(0, dtype=np.int64)
+    first = np.cumsum(count) - count
+    rows = np.repeat(grid.start[cells] - first, count) + np.arange(total)
+    return np.sort(grid.order[rows])
+
+
+@dataclass(frozen=True, slots=True)
+class NearBlockers:
+    """The :class:`Blockers` within some reach of a circle's centre: their
+    points ``xy`` (m, 2) and radii (u), distances ``dist`` (u) and polar
+    angles ``theta`` (rad) about the centre."""
+
+    xy: np.ndarray
+    radius: np.ndarray
+    dist: np.ndarray
+    theta: np.ndarray
+
+
+def near_blockers(blockers: Blockers, centre: np.ndarray, reach: float) -> NearBlockers:
+    """The blockers within ``reach`` (u) of ``centre`` (u), for
+    :func:`certainly_blocked` and :func:`blocked_directions` (one query serves
+    both orientations of a circle)."""
+    idx = blockers.tree.query(shapely.Point(float(centre[0]), float(centre[1])), predicate="dwithin", distance=reach)
+    xy = blockers.xy[idx]
+    w = xy - centre
+    return NearBlockers(xy, blockers.radius[idx], np.hypot(w[:, 0], w[:, 1]), np.arctan2(w[:, 1], w[:, 0]))
+
+
+def certainly_blocked(near: NearBlockers, scene: Scene, radius: float, p1: np.ndarray, p2: np.ndarray) -> np.ndarray:
+    """True where segment ``p1[i]``-``p2[i]`` (u), leaving the circle of
+    ``radius`` (u) about the centre of ``near`` tangentially, certainly misses
+    the clearance.
+
+    A sound, incomplete, bulk form of :func:`segments_clear`: an end out of
+    the floor, or a pass closer than a blocker's radius (:class:`Blockers`)
+    to one of the ``near`` blockers. False says nothing. Each blocker is only
+    tested against the segments whose direction lies in its angular shadow,
+    found by sorting the directions, and the blockers are taken nearest first,
+    in rings, each against the segments no nearer ring has blocked; so the
+    cost grows with the segments and the blockers near the circle.
+    """
+    n = len(p1)
+    xmin, ymin, xmax, ymax = scene.bounds
+    out = np.zeros(n, dtype=bool)
+    for p in (p1, p2):
+        out |= (p[:, 0] < xmin - GEOMETRY_TOL) | (p[:, 0] > xmax + GEOMETRY_TOL)
+        out |= (p[:, 1] < ymin - GEOMETRY_TOL) | (p[:, 1] > ymax + GEOMETRY_TOL)
+    if n == 0 or len(near.radius) == 0:
+        return out
+    scale = max(scene.clearance, 1.0)
+    s, rho, dist, theta = near.xy, near.radius, near.dist, near.theta
+    # A segment leaving the circle tangentially at p1 in direction phi passes
+    # within rho of s ahead of p1 only if |dist * sin(theta - phi)| < rho + radius
+    # (the line is at distance radius from the centre) and cos(theta - phi) >= 0.
+    with np.errstate(divide="ignore", invalid="ignore"):
+        half = np.where(dist > radius + rho, np.arcsin(np.minimum((radius + rho) / dist, 1.0)), math.pi)
+    half = half + ANGLE_TOL
+    whole = half >= math.pi
+    lo = np.where(whole, -math.pi, np.mod(theta - half + math.pi, TWO_PI) - math.pi)
+    hi = np.where(whole, math.pi, lo + 2 * half)
+    dx, dy = p2[:, 0] - p1[:, 0], p2[:, 1] - p1[:, 1]
+    len2 = np.where(dx * dx + dy * dy > 0, dx * dx + dy * dy, 1.0)
+    phi = np.arctan2(dy, dx)
+    inner = 0.0
+    for outer in [r * scale for r in _BLOCKER_RINGS] + [math.inf]:
+        ring = np.flatnonzero((dist >= inner) & (dist < outer))
+        inner = outer
+        alive = np.flatnonzero(~out)
+        if len(ring) == 0 or len(alive) == 0:
+            continue
+        order = alive[np.argsort(phi[alive], kind="stable")]
+        sphi = phi[order]
+        # Shadows that wrap past pi are split in two.
+        wrap = ring[hi[ring] > math.pi]
+        owner = np.concatenate([ring, wrap])
+        lo_r = np.concatenate([lo[ring], np.full(len(wrap), -math.pi)])
+        hi_r = np.concatenate([np.minimum(hi[ring], math.pi), hi[wrap] - TWO_PI])
+        start = np.searchsorted(sphi, lo_r, side="left")
+        count = np.maximum(np.searchsorted(sphi, hi_r, side="right") - start, 0)
+        total = int(count.sum())
+        if total == 0:
+            continue
+        first = np.cumsum(count) - count
+        bi = np.repeat(owner, count)
+        ci = order[np.repeat(start - first, count) + np.arange(total)]
+        # Closest point of each segment to its blocker, in closed form.
+        px, py = s[bi, 0] - p1[ci, 0], s[bi, 1] - p1[ci, 1]
+        ex, ey = dx[ci], dy[ci]
+        t = np.clip((px * ex + py * ey) / len2[ci], 0.0, 1.0)
+        px -= t * ex
+        py -= t * ey
+        r2 = rho[bi]
+        out[ci[px * px + py * py < r2 * r2]] = True
+    return out
+
+
+def blocked_directions(near: NearBlockers, radius: float, orient: float) -> tuple[np.ndarray, np.ndarray]:
+    """Directions (rad) in which every tangent longer than the ``near``
+    blockers' reach (u) is blocked.
+
+    A segment leaving the circle of ``radius`` (u) about the centre, driven in
+    ``orient`` (+1 ccw), tangentially in direction ``phi`` starts at
+    ``centre - orient * radius * (-sin phi, cos phi)``; a blocker at distance
+    ``dist`` and polar angle ``theta`` lies ``dist sin(theta - phi) + orient *
+    radius`` to its left, ``dist cos(theta - phi)`` along it. Where that offset
+    is under the blocker's radius and the blocker is ahead, the segment passes
+    too close before it has gone ``dist``. The union of these closed intervals
+    (shrunk by ``ANGLE_TOL`` against round-off), over the ``near`` blockers, is
+    returned merged and sorted: starts and ends in [-pi, pi] (an interval
+    across pi comes in two pieces).
+    """
+    empty = (np.empty(0), np.empty(0))
+    live = near.dist > 0
+    if not live.any():
+        return empty
+    rho, dist, theta = near.radius[live], near.dist[live], near.theta[live]
+    lo = np.clip((-rho - orient * radius) / dist, -1.0, 1.0)
+    hi = np.clip((rho - orient * radius) / dist, -1.0, 1.0)
+    start = theta - np.arcsin(hi) + ANGLE_TOL
+    width = (theta - np.arcsin(lo) - ANGLE_TOL) - start
+    ok = width > 0
+    start, width = np.mod(start[ok] + math.pi, TWO_PI) - math.pi, width[ok]
+    end = start + width
+    wrap = end > math.pi
+    a = np.concatenate([start, np.full(int(wrap.sum()), -math.pi)])
+    b = np.concatenate([np.minimum(end, math.pi), end[wrap] - TWO_PI])
+    if len(a) == 0:
+        return empty
+    order = np.argsort(a, kind="stable")
+    a, b = a[order], b[order]
+    reach_so_far = np.maximum.accumulate(b)
+    new_run = np.ones(len(a), dtype=bool)
+    new_run[1:] = a[1:] > reach_so_far[:-1]
+    run = np.cumsum(new_run) - 1
+    starts = a[new_run]
+    ends = np.full(len(starts), -np.inf)
+    np.maximum.at(ends, run, b)
+    return starts, ends
+
+
+def directions_covered(starts: np.ndarray, ends: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """True where the direction interval ``lo[i]`` ccw to ``hi[i]`` (rad, at
+    most pi wide) lies inside one of the merged intervals of
+    :func:`blocked_directions`."""
+    width = np.asarray(hi) - np.asarray(lo)
+    lo = np.mod(lo + math.pi, TWO_PI) - math.pi
+    hi = lo + width
+    if len(starts) == 0:
+        return np.zeros(len(lo), dtype=bool)
+
+    def inside(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        k = np.searchsorted(starts, a, side="right") - 1
+        return (k >= 0) & (ends[np.maximum(k, 0)] >= b)
+
+    wrap = hi > math.pi
+    out = inside(lo, np.minimum(hi, math.pi))
+    if wrap.any():
+        out[wrap] &= inside(np.full(int(wrap.sum()), -math.pi), hi[wrap] - TWO_PI)
+    return out
+
+
+#: Outer radii (in clearances) of the first rings of blockers that
+#: :func:`certainly_blocked` takes in turn; the last ring ends at its reach.
+_BLOCKER_RINGS = (4.0, 16.0)
 
 
 def free_arcs(circle: Circle, scene: Scene, obs: _Obstacles, corners_of: dict[int, list]) -> FreeArcs:
@@ -441,6 +709,8 @@ class LazyCache:
         self.expanded: dict[tuple[int, float], tuple[TangentTable, int]] = {}
         #: expansions toward a search window only, keyed by circle, orientation and window
         self.windowed: dict[tuple, tuple[TangentTable, int]] = {}
+        #: the same by circle and orientation: (the window's circles, tangents, first) per window
+        self.windows: dict[tuple, list[tuple[np.ndarray, TangentTable, int]]] = {}
         self.status = np.zeros(0, dtype=np.int8)
         self.n = 0
         # The static circles as arrays, and an id per distinct anchor
@@ -449,6 +719,13 @@ class LazyCache:
         self.anchor_index: dict = {}
         self.centres = np.empty((0, 2))
         self.radii = np.empty(0)
+        #: the scene's blockers (:func:`blocker_samples`), made on first use
+        self.blockers: Blockers | None = None
+        #: the static circles in cells (:func:`circle_grid`), made on first use
+        self.grid: CircleGrid | None = None
+        #: eager graphs: per query circle, its valid tangents to the static
+        #: circles and from them (see :func:`planner.search.query_tangents`)
+        self.query_tangents: dict[Circle, tuple[TangentTable, TangentTable]] = {}
 
     def add(self, block: TangentTable) -> int:
         """Room for ``block``'s statuses (all untested); the first row's index."""
@@ -483,6 +760,28 @@ class TangentGraph:
     #: :func:`point_contact_circles`); only used when turns are wider than
     #: the clearance.
     points: tuple[Point, ...] = ()
+    #: Lazy searches drop, in bulk, the candidate tangents that
+    #: :func:`certainly_blocked` proves blocked before they reach the heap (the
+    #: search's answer is the same either way; False: the slow path, for tests).
+    prune: bool = True
+    #: How far (in clearances, at least 1 u each) pruning looks for blockers.
+    prune_reach: float = BLOCKER_REACH
+
+    def blockers(self) -> Blockers:
+        """The scene's :class:`Blockers`, made on first use and kept in :attr:`cache`."""
+        if self.cache.blockers is None:
+            self.cache.blockers = blocker_samples(self.scene)
+        return self.cache.blockers
+
+    def grid(self) -> CircleGrid:
+        """The static circles in cells a quarter of the pruning reach wide
+        (:func:`circle_grid`), made on first use and kept in :attr:`cache`."""
+        if self.cache.grid is None:
+            centres = np.array([c.center for c in self.circles], dtype=float).reshape(-1, 2)
+            radii = np.array([c.radius for c in self.circles], dtype=float)
+            size = 0.25 * self.prune_reach * max(self.scene.clearance, 1.0)
+            self.cache.grid = circle_grid(centres, radii, size)
+        return self.cache.grid
 
     @property
     def rings(self) -> bool:
@@ -702,7 +1001,13 @@ def point_contact_circles(
 
 
 def build_graph(
-    scene: Scene, radii: tuple[float, ...] | None = None, *, lazy: bool | None = None, points: tuple[Point, ...] = ()
+    scene: Scene,
+    radii: tuple[float, ...] | None = None,
+    *,
+    lazy: bool | None = None,
+    points: tuple[Point, ...] = (),
+    prune: bool = True,
+    prune_reach: float = BLOCKER_REACH,
 ) -> TangentGraph:
     """Build the tangent graph of ``scene``: corner and disc circles, their
     free arcs and the valid tangents between them.
@@ -718,7 +1023,8 @@ def build_graph(
     every pair of corners and discs the circles of
     :func:`two_contact_circles`; route ``points`` (u) that the graph will be
     queried with add the circles of :func:`point_contact_circles`. Otherwise
-    ``points`` changes nothing.
+    ``points`` changes nothing. ``prune`` and ``prune_reach`` (lazy graphs): see
+    :attr:`TangentGraph.prune`.
     """
     d = scene.clearance
     base = max(d, scene.min_turn_radius)
@@ -765,7 +1071,18 @@ def build_graph(
         ei = np.empty(0, dtype=int)
         e2 = np.empty((0, 2))
         empty = TangentTable(ei, ei, e, e, e2, e2, e, e, e)
-        return TangentGraph(scene, tuple(circles), free, empty, obs, corners_of, True, points=tuple(points))
+        return TangentGraph(
+            scene,
+            tuple(circles),
+            free,
+            empty,
+            obs,
+            corners_of,
+            True,
+            points=tuple(points),
+            prune=prune,
+            prune_reach=prune_reach,
+        )
     free.prepare(range(len(circles)))
     usable = [k for k in range(len(circles)) if free[k].whole or len(free[k].lo)]
     anchors = [circles[k].anchor for k in usable]

@@ -5,10 +5,12 @@ which direction. :class:`Refiner` writes the route's cost in closed form as a
 function of the free placements (a waypoint circle's centre angle ``phi`` and
 radius ``rho``; for the time objective each corner's turning radius and the
 direction its centre is set back from the corner) and :func:`refine_stops`
-minimises it with L-BFGS-B, keeping the result only if every segment still
+minimises it with L-BFGS-B on its analytic gradient
+(:meth:`Refiner.value_and_grad`), keeping the result only if every segment still
 keeps the clearance exactly (:meth:`Refiner.valid`). Where it does not, SLSQP
 minimises again with each segment's clearance against the nearby obstacle
-features as closed-form inequalities (:meth:`Refiner.margins`), so that one
+features as closed-form inequalities (:meth:`Refiner.margins`, with their
+closed-form Jacobian :meth:`Refiner.margins_jacobian`), so that one
 tight corner does not cost the others their optimum; only if that fails too
 does the unrefined placement stand. A corner circle wider than its core plus
 the clearance also moves its centre off its ring, towards its corner
@@ -27,12 +29,18 @@ from .geometry import Arc, Line, Path, Point, Segment
 from .graph import ARC_SLACK, Circle, TangentGraph, free_arcs, segments_clear
 from .scene import CircleObstacle, Scene
 from .search import CostModel, arc_ok
+from .speed import turn_pace, turn_pace_slope
 from .tangents import TWO_PI, point_segment_distance
 from .tolerances import CLEARANCE_TOL, GEOMETRY_TOL
 
 __all__ = ["Refiner", "Stop", "refine_stops", "sweep_between", "sweep_between_array", "tangent_scalar"]
 
 _T = TypeVar("_T")
+
+#: :meth:`Refiner.value_and_grad` differentiates a tangent of length 0 (u)
+#: (two circles touching) as if it were this long: the length's derivative is
+#: infinite there.
+_MIN_TANGENT = 1e-9
 
 
 @dataclass(frozen=True, slots=True)
@@ -94,9 +102,9 @@ class Refiner:
 
     The cost is worked out in a local frame centred on the route's start, so
     that round-off does not grow with the scene's coordinates: at 1e6 u the
-    spacing of doubles (1e-10 u) would otherwise swamp the finite-difference
-    gradient's steps (1e-7) and the optimum would move with a translation of
-    the scene. :meth:`path` and :meth:`valid` return to scene coordinates.
+    spacing of doubles (1e-10 u) would otherwise swamp the cost's own digits
+    and the optimum would move with a translation of the scene. :meth:`path`
+    and :meth:`valid` return to scene coordinates.
     """
 
     def __init__(self, stops: list[Stop], scene: Scene, cost: CostModel, max_gain: float) -> None:
@@ -283,28 +291,150 @@ class Refiner:
         return out
 
     def margins_jacobian(self, x: np.ndarray) -> np.ndarray:
-        """Jacobian of :meth:`margins` by central differences; a parameter of
-        stop i moves only the segments from stop i - 1 to i + 1."""
+        """Jacobian of :meth:`margins` in the placements ``x`` (u per unit of
+        each placement), in closed form.
+
+        Per stop, its centre and radius move with its placements
+        (:meth:`circle_jacobian`); per tangent, its direction as in
+        :meth:`value_and_grad`, and its ends ``p = c - s r n`` with it (``n``
+        the tangent's left normal, ``dn = -u d(direction)``); an arc's ends
+        ``c + r (cos a, sin a)`` at its arrival and departure angles, which
+        turn with the tangents in and out. A distance to a segment moves with
+        the segment's ends in proportion to where its nearest point lies, a
+        distance from a point along the unit vector from its nearest point.
+        Each margin is differentiated on the branch :meth:`margins` takes at
+        ``x`` (which feature is nearest, inside the arc or not, crossing or
+        not); a margin held constant (an arc of no length) has no gradient.
+        """
         rows = self._rows()
-        n = len(self.stops)
-        jac = np.zeros((max((s.stop for s in rows.values()), default=0), len(x)))
-        h = 1e-7
-        xp = np.array(x, dtype=float)
-        for j, i in enumerate(self.owner):
-            a, b = max(i - 2, 0), min(i + 2, n - 1)
-            keys = [
-                k for k in rows if (k[0] == "line" and i - 1 <= k[1] <= i) or (k[0] == "arc" and i - 1 <= k[1] <= i + 1)
-            ]
-            vals = []
-            for step in (h, -h):
-                xp[j] = x[j] + step
-                geo = self.geometry(xp, a, b)
-                vals.append([None if geo is None else self._segment_margins(geo, k) for k in keys])
-            xp[j] = x[j]
-            for k, up, down in zip(keys, vals[0], vals[1]):
-                if up is not None and down is not None:
-                    jac[rows[k], j] = (up - down) / (2 * h)
+        n, m_all = len(self.stops), max((s.stop for s in rows.values()), default=0)
+        jac = np.zeros((m_all, len(x)))
+        geo = self.geometry(x, 0, n - 1)
+        if geo is None:
+            return jac
+        P = len(x)
+        # d centre (2, P) and d radius (P,) per stop
+        dc = [np.zeros((2, P)) for _ in range(n)]
+        dr = [np.zeros(P) for _ in range(n)]
+        for i in range(n):
+            for j, (dcx, dcy, drr) in enumerate(self.circle_jacobian(i, x)):
+                dc[i][:, self.offsets[i] + j] = (dcx, dcy)
+                dr[i][self.offsets[i] + j] = drr
+        circles = geo["circles"]
+        dtheta, dp1, dp2 = {}, {}, {}
+        for i, (_, _, L) in geo["lines"].items():
+            (c1, r1), (c2, r2) = circles[i], circles[i + 1]
+            s1, s2 = self.stops[i].orient, self.stops[i + 1].orient
+            dx, dy = c2[0] - c1[0], c2[1] - c1[1]
+            k = s2 * r2 - s1 * r1
+            dd = dx * dx + dy * dy
+            Lg = max(L, _MIN_TANGENT)
+            ax = -dy / dd + k * dx / (Lg * dd)
+            ay = dx / dd + k * dy / (Lg * dd)
+            dth = ax * (dc[i + 1][0] - dc[i][0]) + ay * (dc[i + 1][1] - dc[i][1]) - (s2 * dr[i + 1] - s1 * dr[i]) / Lg
+            u = complex(dx, dy) / complex(L, k)
+            uv, nv = np.array([u.real, u.imag]), np.array([-u.imag, u.real])
+            dtheta[i] = dth
+            dp1[i] = dc[i] - s1 * np.outer(nv, dr[i]) + s1 * r1 * np.outer(uv, dth)
+            dp2[i] = dc[i + 1] - s2 * np.outer(nv, dr[i + 1]) + s2 * r2 * np.outer(uv, dth)
+        for key, sl in rows.items():
+            kind, i = key
+            f = self._segment_features()[key]
+            if kind == "line":
+                jac[sl] = self._line_jacobian(geo, i, f, dp1[i], dp2[i])
+                continue
+            if i not in geo["arcs"]:
+                continue
+            if geo["arcs"][i][1] * circles[i][1] <= GEOMETRY_TOL:
+                continue
+            arc = self._arc_jacobian(geo, i, f, dc[i], dr[i], dtheta[i - 1], dtheta[i])
+            if len(arc):
+                jac[sl] = arc
         return jac
+
+    def _arc_jacobian(
+        self, geo: dict, i: int, f: dict, dci: np.ndarray, dri: np.ndarray, dth_in: np.ndarray, dth_out: np.ndarray
+    ) -> np.ndarray:
+        """Rows of :meth:`margins_jacobian` for the arc at stop ``i``: its
+        centre and radius moving by ``dci`` (2, P), ``dri`` (P,), the
+        tangents in and out turning by ``dth_in``, ``dth_out`` (P,)."""
+        arr, sweep = geo["arcs"][i]
+        c, r = geo["circles"][i]
+        o = self.stops[i].orient
+        ca = np.asarray(c, dtype=float)
+        angles = (arr, arr + o * sweep)
+        ends = [ca + r * np.array([math.cos(t), math.sin(t)]) for t in angles]
+        d_ends = [
+            dci + np.outer([math.cos(t), math.sin(t)], dri) + r * np.outer([-math.sin(t), math.cos(t)], dt)
+            for t, dt in zip(angles, (dth_in, dth_out))
+        ]
+
+        def on_arc(p: np.ndarray) -> np.ndarray:
+            ang = np.arctan2(p[:, 1] - ca[1], p[:, 0] - ca[0])
+            return sweep_between_array(arr, ang, o) <= sweep
+
+        def to_arc(p: np.ndarray) -> np.ndarray:
+            """d (distance from points p to the arc): radially, or to the nearer end."""
+            rel = p - ca
+            rho = np.hypot(*rel.T)
+            sign = np.sign(rho - r)
+            radial = (sign / np.maximum(rho, 1e-300))[:, None] * -rel @ dci - sign[:, None] * dri
+            to0, to1 = np.hypot(*(p - ends[0]).T), np.hypot(*(p - ends[1]).T)
+            first = to0 <= to1
+            e = np.where(first[:, None], ends[0], ends[1])
+            w = (e - p) / np.maximum(np.where(first, to0, to1), 1e-300)[:, None]
+            end = np.where(first[:, None], w @ d_ends[0], w @ d_ends[1])
+            return np.where(on_arc(p)[:, None], radial, end)
+
+        out = []
+        if len(f["verts"]):
+            out.append(to_arc(f["verts"]))
+            a, b = f["a"], f["b"]
+            ab = b - a
+            t = np.clip(np.sum((ca - a) * ab, axis=1) / np.maximum(np.sum(ab * ab, axis=1), 1e-300), 0.0, 1.0)
+            foot = a + t[:, None] * ab
+            reach = np.hypot(*(foot - ca).T)
+            near = ca + r * (foot - ca) / np.maximum(reach, 1e-300)[:, None]
+            inner = np.where(on_arc(near) & (reach >= r), reach - r, np.inf)
+            cut = (reach < r) & _edge_cuts_arc(ca, r, a, b, on_arc)
+            d_inner = ((ca - foot) / np.maximum(reach, 1e-300)[:, None]) @ dci - dri
+            cand = [point_segment_distance(e, a, b) for e in ends] + [inner]
+            grads = [_point_to_segments_gradient(e, a, b) @ de for e, de in zip(ends, d_ends)] + [d_inner]
+            pick = np.argmin(np.stack(cand), axis=0)
+            g = np.choose(pick[:, None], [np.asarray(gr) for gr in grads])
+            out.append(np.where(cut[:, None], -g, g))
+        if len(f["radii"]):
+            out.append(to_arc(f["centres"]))
+        return np.concatenate(out) if out else np.zeros((0, len(dri)))
+
+    def _line_jacobian(self, geo: dict, i: int, f: dict, dq1: np.ndarray, dq2: np.ndarray) -> np.ndarray:
+        """Rows of :meth:`margins_jacobian` for line ``i``, its ends moving by ``dq1``, ``dq2`` (2, P)."""
+        p1, p2, _ = geo["lines"][i]
+        p1a, p2a = np.asarray(p1, dtype=float), np.asarray(p2, dtype=float)
+        out = []
+
+        def to_points(p: np.ndarray) -> np.ndarray:
+            """d (distance from fixed points p to the segment p1-p2)."""
+            ab = p2a - p1a
+            denom = float(ab @ ab)
+            t = np.clip((p - p1a) @ ab / denom, 0.0, 1.0) if denom > 0 else np.zeros(len(p))
+            e = p1a + t[:, None] * ab - p
+            w = e / np.maximum(np.hypot(*e.T), 1e-300)[:, None]
+            return (w * (1 - t)[:, None]) @ dq1 + (w * t[:, None]) @ dq2
+
+        if len(f["verts"]):
+            out.append(to_points(f["verts"]))
+            a, b = f["a"], f["b"]
+            first = point_segment_distance(p1a, a, b) <= point_segment_distance(p2a, a, b)
+            g = np.where(
+                first[:, None],
+                _point_to_segments_gradient(p1a, a, b) @ dq1,
+                _point_to_segments_gradient(p2a, a, b) @ dq2,
+            )
+            out.append(np.where(_crosses(p1a, p2a, a, b)[:, None], -g, g))
+        if len(f["radii"]):
+            out.append(to_points(f["centres"]))
+        return np.concatenate(out) if out else np.zeros((0, dq1.shape[1]))
 
     def circle(self, i: int, x) -> tuple[Point, float]:
         """Centre (u) and radius (u) of stop ``i`` under placements ``x``."""
@@ -404,21 +534,105 @@ class Refiner:
         return self._window_cost(x, 0, len(self.stops) - 1)
 
     def value_and_grad(self, x: np.ndarray) -> tuple[float, np.ndarray]:
-        """Cost and its gradient by central differences, each over the few
-        terms that the parameter's stop touches."""
+        """Cost (u or s) and its analytic gradient in the placements ``x``.
+
+        The cost is :meth:`total`'s, from one :meth:`geometry` of the whole
+        route. Its gradient is the chain rule through the closed form, per
+        stop through its circle's centre and radius (:meth:`circle_jacobian`):
+        a tangent from circle 1 to circle 2 (centre offset ``d``, ``D = |d|``,
+        ``k = s2 r2 - s1 r1``) has length ``L = sqrt(D^2 - k^2)`` and
+        direction ``atan2(dy, dx) - asin(k / D)``, and an arc's sweep is
+        ``orient`` times the turn of the tangent direction from its arrival
+        to its departure, so ``dL = (d . dd - k dk) / L`` and the direction
+        moves by ``(d x dd) / D^2 - dk / L + k (d . dd) / (L D^2)``. An arc
+        costs ``r sweep`` (length) or ``r sweep pace(r)`` (time, ``pace`` of
+        :func:`planner.speed.turn_pace`, ``pace' = -2 b r exp(a - b r^2) / v0``).
+        Where a tangent does not exist the cost is 1e12 and the gradient 0.
+        At a kink (a corner's set-back reaching 0) the gradient is the one
+        of the side inside the bounds; a tangent of length 0 is differentiated
+        at :data:`_MIN_TANGENT` u.
+        """
         n = len(self.stops)
         g = np.zeros(len(x))
-        h = 1e-7
-        xp = x.copy()
-        for j, i in enumerate(self.owner):
-            a, b = max(i - 2, 0), min(i + 2, n - 1)
-            xp[j] = x[j] + h
-            up = self._window_cost(xp, a, b)
-            xp[j] = x[j] - h
-            down = self._window_cost(xp, a, b)
-            xp[j] = x[j]
-            g[j] = (up - down) / (2 * h)
-        return self.total(x), g
+        geo = self.geometry(x, 0, n - 1)
+        if geo is None:
+            return 1e12, g
+        cost_model = self.cost
+        timed = cost_model.objective == "time"
+        w_line = 1.0 / cost_model.v0 if timed else 1.0
+        circles, lines, arcs = geo["circles"], geo["lines"], geo["arcs"]
+        # d cost / d (cx, cy, r) per stop, and d cost / d (tangent direction) per line
+        gc = [[0.0, 0.0, 0.0] for _ in range(n)]
+        w_dir = [0.0] * (n - 1)
+        cost = 0.0
+        for _, _, L in lines.values():
+            cost += cost_model.line(L)
+        for i, (_, sweep) in arcs.items():
+            r = circles[i][1]
+            cost += cost_model.arc_scalar(r, sweep)
+            if sweep == 0 and self.stops[i].waypoint is None:
+                # A corner's arc of no sweep: a near-full turn is dropped
+                # (:meth:`geometry`), so the cost is flat on that side.
+                continue
+            if timed:
+                law = (cost_model.v0, cost_model.turn_a, cost_model.turn_b)
+                pace, dpace = turn_pace(r, *law), turn_pace_slope(r, *law)
+                c_sweep = r * pace
+                c_r = sweep * (pace + r * dpace)
+            else:
+                c_sweep, c_r = r, sweep
+            gc[i][2] += c_r
+            o = self.stops[i].orient
+            w_dir[i] += o * c_sweep  # departs along line i
+            w_dir[i - 1] -= o * c_sweep  # arrives along line i - 1
+        for i, (_, _, L) in lines.items():
+            (c1, r1), (c2, r2) = circles[i], circles[i + 1]
+            s1, s2 = self.stops[i].orient, self.stops[i + 1].orient
+            dx, dy = c2[0] - c1[0], c2[1] - c1[1]
+            k = s2 * r2 - s1 * r1
+            dd = dx * dx + dy * dy
+            Lg = max(L, _MIN_TANGENT)
+            wl, wd = w_line, w_dir[i]
+            # d cost / d c2 (= - d cost / d c1) and d cost / d k
+            gx = wl * dx / Lg + wd * (-dy / dd + k * dx / (Lg * dd))
+            gy = wl * dy / Lg + wd * (dx / dd + k * dy / (Lg * dd))
+            gk = -wl * k / Lg - wd / Lg
+            gc[i + 1][0] += gx
+            gc[i + 1][1] += gy
+            gc[i][0] -= gx
+            gc[i][1] -= gy
+            gc[i + 1][2] += s2 * gk
+            gc[i][2] -= s1 * gk
+        for i in range(n):
+            k0 = self.offsets[i]
+            for j, (dcx, dcy, dr) in enumerate(self.circle_jacobian(i, x)):
+                g[k0 + j] = gc[i][0] * dcx + gc[i][1] * dcy + gc[i][2] * dr
+        return float(cost), g
+
+    def circle_jacobian(self, i: int, x) -> list[tuple[float, float, float]]:
+        """Per placement of stop ``i`` (in ``x``'s order), the derivatives of
+        its circle's centre (u per unit of the placement) and radius:
+        ``(d cx, d cy, d r)``; empty for a stop that does not move."""
+        st, kind, k = self.stops[i], self.kinds[i], self.offsets[i]
+        if kind is None:
+            return []
+        if kind == "waypoint":
+            phi, rho = x[k], x[k + 1]
+            cp, sp = math.cos(phi), math.sin(phi)
+            return [(-rho * sp, rho * cp, 0.0), (cp, sp, 1.0)]
+        if kind == "offset":
+            back, psi = x[k], x[k + 1]
+            cp, sp = math.cos(psi), math.sin(psi)
+            return [(cp, sp, 0.0), (-back * sp, back * cp, 0.0)]
+        rho, psi = x[k], x[k + 1]
+        c = st.circle
+        back = rho - c.core - self.scene.clearance
+        cp, sp = math.cos(psi), math.sin(psi)
+        # The set-back's side inside the bounds: at rho = core + clearance
+        # (where round-off may leave ``back`` a hair below 0) it grows with rho.
+        grows = 1.0 if back >= 0 or rho >= self.lows[i] else 0.0
+        back = max(back, 0.0)
+        return [(grows * cp, grows * sp, 1.0), (-back * sp, back * cp, 0.0)]
 
     def _scene_xy(self, p) -> Point:
         """A local point back in scene coordinates (u)."""
@@ -479,6 +693,16 @@ class Refiner:
 def sweep_between_array(a_from: float, a_to: np.ndarray, orient: float) -> np.ndarray:
     """:func:`sweep_between` for many end angles (rad)."""
     return np.mod(a_to - a_from, TWO_PI) if orient > 0 else np.mod(a_from - a_to, TWO_PI)
+
+
+def _point_to_segments_gradient(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Unit vectors (m, 2) along which the distance from point ``p`` to each
+    segment ``a``-``b`` grows (from the segment's nearest point to ``p``)."""
+    ab = b - a
+    denom = np.sum(ab * ab, axis=1)
+    t = np.where(denom > 0, np.sum((p - a) * ab, axis=1) / np.where(denom > 0, denom, 1.0), 0.0)
+    e = p - (a + np.clip(t, 0.0, 1.0)[:, None] * ab)
+    return e / np.maximum(np.hypot(*e.T), 1e-300)[:, None]
 
 
 def _crosses(p1: np.ndarray, p2: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:

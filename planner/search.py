@@ -14,7 +14,7 @@ from __future__ import annotations
 import heapq
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -24,19 +24,37 @@ from .graph import (
     Circle,
     FreeArcs,
     FreeArcsTable,
+    NearBlockers,
     TangentGraph,
     TangentTable,
+    blocked_directions,
+    certainly_blocked,
     concat_tangents,
+    directions_covered,
     free_arcs,
+    grid_members,
+    near_blockers,
     segments_clear,
     tangents_between,
 )
 from .scene import Scene
 from .speed import turn_pace
 from .tangents import TWO_PI, ccw_gap, tangent_segments
-from .tolerances import GEOMETRY_TOL
+from .tolerances import ANGLE_TOL, GEOMETRY_TOL
 
-__all__ = ["CostModel", "QueryGraph", "SearchResult", "Terminal", "arc_ok", "assemble", "search", "sweep_between"]
+__all__ = [
+    "QUERY_CACHE_CIRCLES",
+    "Arrivals",
+    "CostModel",
+    "QueryGraph",
+    "SearchResult",
+    "Terminal",
+    "arc_ok",
+    "assemble",
+    "query_tangents",
+    "search",
+    "sweep_between",
+]
 
 
 @dataclass(frozen=True, slots=True)
@@ -207,6 +225,67 @@ def _static_arrays(graph: TangentGraph) -> tuple[np.ndarray, np.ndarray, np.ndar
     return cache.centres, cache.radii, cache.anchor_ids
 
 
+#: The most query circles whose tangents to the static circles an eager
+#: graph keeps (:func:`query_tangents`); past it the cache starts afresh.
+#: The seed tour's rings keep 40 rows (72 bytes each) per circle; at most
+#: 1600 per circle (200 static circles, the eager limit, both directions,
+#: both orientations), about 120 MB for a full cache.
+QUERY_CACHE_CIRCLES = 1024
+
+
+def _rows(t: TangentTable, sel: np.ndarray) -> TangentTable:
+    """The tangents of ``t`` at ``sel`` (indices or a mask), in order."""
+    return TangentTable(*(getattr(t, f)[sel] for f in TangentTable.__slots__))
+
+
+def query_tangents(
+    graph: TangentGraph, circles: list[Circle], src: list[int], tgt: list[int], usable: list[int]
+) -> TangentTable:
+    """The valid tangents an eager query adds: from each source circle to each
+    ``usable`` static circle, from each of those to each target, then from
+    each source to each target (``src`` and ``tgt`` disjoint indices into
+    ``circles``, the graph's circles then the query's).
+
+    The same rows, in the same order, as :func:`planner.graph.tangents_between`
+    on those pairs keeps in those directions. A query circle's tangents to the
+    static circles are worked out once per graph for both directions (a
+    tangent driven backwards, orientations flipped, is the tangent back:
+    :func:`planner.tangents.tangent_segments` gives it to the bit) and kept in
+    ``graph.cache.query_tangents``, so a waypoint's ring circles, the
+    target of one leg and the sources of the next, and a route's ends, which
+    the backward search starts from again, are not worked out twice.
+    """
+    n_static = len(graph.circles)
+    store = graph.cache.query_tangents
+    missing = [c for c in dict.fromkeys(circles[i] for i in src + tgt) if c not in store]
+    if len(store) + len(missing) > QUERY_CACHE_CIRCLES:
+        store.clear()
+        missing = list(dict.fromkeys(circles[i] for i in src + tgt))
+    if missing:
+        pairs = np.array([(n_static + m, k) for m in range(len(missing)) for k in usable], dtype=int).reshape(-1, 2)
+        both = tangents_between(list(graph.circles) + missing, pairs, graph.scene, graph.obstacles)
+        for m, c in enumerate(missing):
+            me = n_static + m
+            out = np.flatnonzero(both.frm == me)  # c -> static, in pair order
+            inn = np.flatnonzero(both.to == me)
+            # static -> c in the order tangents_between gives pairs (k, c):
+            # by static circle, then orientations (+,+), (+,-), (-,+), (-,-).
+            combo = 2 * (both.s_from[inn] < 0) + (both.s_to[inn] < 0)
+            inn = inn[np.lexsort((combo, both.frm[inn]))]
+            store[c] = (_rows(both, out), _rows(both, inn))
+    parts = []
+    for s in src:
+        rows = store[circles[s]][0]
+        parts.append(replace(rows, frm=np.full(len(rows.frm), s)))
+    for t in tgt:
+        rows = store[circles[t]][1]
+        parts.append(replace(rows, to=np.full(len(rows.to), t)))
+    pairs = np.array([(s, t) for s in src for t in tgt], dtype=int).reshape(-1, 2)
+    across = tangents_between(circles, pairs, graph.scene, graph.obstacles)
+    parts.append(_rows(across, np.isin(across.frm, src)))
+    return concat_tangents(parts)
+
+
 class QueryGraph:
     """The tangent graph of one query: the static graph plus route circles.
 
@@ -245,6 +324,11 @@ class QueryGraph:
         self._groups: dict[int, np.ndarray] = {}
         self._window: tuple[np.ndarray, float] | None = None
         self._window_key: tuple | None = None
+        self._near_blockers: dict[int, NearBlockers] = {}
+        self._blocked_dirs: dict[tuple[int, float], tuple[np.ndarray, np.ndarray]] = {}
+        #: per grid cell, the least goal distance less radius of its circles (for the window)
+        self._cell_goal: np.ndarray | None = None
+        self._reach = graph.prune_reach * max(scene.clearance, 1.0)
         if graph.lazy:
             centres, radii, aid = _static_arrays(graph)
             self.radii = np.concatenate([radii, [c.radius for c in extra]])
@@ -259,9 +343,12 @@ class QueryGraph:
             return
         self.radii = np.array([c.radius for c in circles])
         usable = [k for k in range(n_static) if graph.free[k].whole or len(graph.free[k].lo)]
-        pairs = [(s, k) for s in src for k in usable] + [(k, t) for t in tgt for k in usable]
-        pairs += [(s, t) for s in src for t in tgt if s != t]
-        added = tangents_between(circles, np.array(pairs, dtype=int).reshape(-1, 2), scene, graph.obstacles)
+        if set(src) & set(tgt):
+            pairs = [(s, k) for s in src for k in usable] + [(k, t) for t in tgt for k in usable]
+            pairs += [(s, t) for s in src for t in tgt if s != t]
+            added = tangents_between(circles, np.array(pairs, dtype=int).reshape(-1, 2), scene, graph.obstacles)
+        else:
+            added = query_tangents(graph, circles, src, tgt, usable)
         t = concat_tangents([graph.tangents, added])
         # Keep tangents that leave a static or source circle and join a static or target circle.
         leaves = np.zeros(len(circles), dtype=bool)
@@ -302,13 +389,17 @@ class QueryGraph:
 
     def _tangents_to(self, j: int, o: float, targets: np.ndarray) -> TangentTable:
         """Candidate tangents leaving circle ``j`` driven in ``o`` to any of
-        ``targets``: they exist and leave ``j`` on its free arcs. Whether they
+        ``targets``: they exist, leave ``j`` on its free arcs and are not
+        proved blocked in bulk (:func:`certainly_blocked`, when the graph
+        prunes). Whether they
         keep the clearance is tested when a search takes them
         (:meth:`validate`); whether they join a target on its free arcs, when
         the arc that follows is priced (:func:`arc_ok`)."""
         targets = targets[targets != j]
         if self._anchor_id[j] >= 0:
             targets = targets[self._anchor_id[targets] != self._anchor_id[j]]
+        if self.graph.prune and len(targets):
+            targets = self._visible_far(j, o, targets)
         rk = self.radii[targets]
         k = np.concatenate([targets, targets[rk > 0]])
         s2 = np.concatenate([np.ones(len(targets)), -np.ones(int(np.sum(rk > 0)))])
@@ -323,9 +414,57 @@ class QueryGraph:
             idx, _ = self.free[j].interval_of(a1)
             on = idx >= 0
             p1, p2, L, k, s2, a1 = p1[on], p2[on], L[on], k[on], s2[on], a1[on]
+        if self.graph.prune and len(k):
+            off = ~certainly_blocked(self._near(j), self.graph.scene, self.radii[j], p1, p2)
+            p1, p2, L, k, s2, a1 = p1[off], p2[off], L[off], k[off], s2[off], a1[off]
         a2 = np.arctan2(p2[:, 1] - self._centres[k, 1], p2[:, 0] - self._centres[k, 0])
         n = len(k)
         return TangentTable(np.full(n, j), k, np.full(n, o), s2, p1, p2, L, a1, a2)
+
+    def _blocked(self, j: int, o: float) -> tuple[np.ndarray, np.ndarray]:
+        """:func:`blocked_directions` of circle ``j`` driven in ``o``, once per query."""
+        key = (j, o)
+        got = self._blocked_dirs.get(key)
+        if got is None:
+            got = self._blocked_dirs[key] = blocked_directions(self._near(j), float(self.radii[j]), o)
+        return got
+
+    def _near(self, j: int) -> NearBlockers:
+        """The blockers near circle ``j`` (:func:`near_blockers`), once per query and circle."""
+        near = self._near_blockers.get(j)
+        if near is None:
+            near = self._near_blockers[j] = near_blockers(self.graph.blockers(), self._centres[j], self._reach)
+        return near
+
+    def tangents_from(self, circle: int, orient: float) -> TangentTable:
+        """Every candidate tangent a search may take leaving ``circle`` (global
+        index) driven in ``orient`` for a static circle, clearance untested:
+        what a lazy graph's expansion works out, without the search window
+        (for tests and diagnostics)."""
+        o = self.orient_of(circle, orient)
+        return self._tangents_to(circle, o, self._static_for(circle, o))
+
+    def _visible_far(self, j: int, o: float, targets: np.ndarray) -> np.ndarray:
+        """``targets`` less the far ones that every tangent from circle ``j``
+        driven in ``o`` reaches only through directions blocked nearby
+        (:func:`blocked_directions` within the graph's ``prune_reach``)."""
+        reach = self._reach
+        cj, rj = self._centres[j], float(self.radii[j])
+        v = self._centres[targets] - cj
+        dist = np.hypot(v[:, 0], v[:, 1])
+        rk = self.radii[targets]
+        far = dist - rj - rk >= reach
+        if not far.any():
+            return targets
+        starts, ends = self._blocked(j, o)
+        if len(starts) == 0:
+            return targets
+        fi = np.flatnonzero(far)
+        theta = np.arctan2(v[fi, 1], v[fi, 0])
+        beta = np.arcsin(np.minimum((rj + rk[fi]) / dist[fi], 1.0)) + ANGLE_TOL
+        drop = np.zeros(len(targets), dtype=bool)
+        drop[fi] = directions_covered(starts, ends, theta - beta, theta + beta)
+        return targets[~drop]
 
     def set_window(self, goal_dist: np.ndarray, limit: float) -> None:
         """Expand only toward circles that a path under ``limit`` can use.
@@ -339,29 +478,102 @@ class QueryGraph:
         """
         self._window = (goal_dist, limit)
         self._window_key = (goal_dist.tobytes(), limit)
+        self._cell_goal = None
 
-    def _in_window(self, j: int, g_low: float) -> np.ndarray | None:
+    def _in_window(self, j: int, o: float, g_low: float) -> np.ndarray | None:
         """The static circles a window lets circle ``j`` (left at cost ``g_low`` or more) reach, or None: all."""
         if self._window is None or not math.isfinite(g_low):
             return None
         goal_dist, limit = self._window
-        c, r = self._centres[: self.n_static], self.radii[: self.n_static]
+        among = self._coarse(j, o, g_low) if self.graph.prune else self._static_targets
+        c, r = self._centres[among], self.radii[among]
         reach = np.hypot(c[:, 0] - self._centres[j, 0], c[:, 1] - self._centres[j, 1]) - self.radii[j] - r
-        bound = np.maximum(reach, 0.0) + np.maximum(goal_dist[: self.n_static] - r, 0.0)
-        return np.flatnonzero(g_low + np.asarray(self.cost.lower_bound(bound)) <= limit)
+        bound = np.maximum(reach, 0.0) + np.maximum(goal_dist[among] - r, 0.0)
+        return among[g_low + np.asarray(self.cost.lower_bound(bound)) <= limit]
+
+    def _static_for(self, j: int, o: float) -> np.ndarray:
+        """The static circles an expansion of ``j`` in ``o`` without a window tries (ascending)."""
+        return self._coarse(j, o, -math.inf) if self.graph.prune else self._static_targets
+
+    def _coarse(self, j: int, o: float, g_low: float) -> np.ndarray:
+        """The static circles (ascending) of the grid cells (:meth:`TangentGraph.grid`)
+        that pass, as a whole, the window (when ``g_low`` is finite) and the
+        far-direction test of :meth:`_visible_far`: every circle left out
+        would fail them one by one."""
+        grid = self.graph.grid()
+        cj, rj = self._centres[j], float(self.radii[j])
+        v = grid.centre - cj
+        dist = np.hypot(v[:, 0], v[:, 1])
+        # No circle of a cell is nearer (edge to edge) than this; a hair less against round-off.
+        gap = np.maximum(dist - grid.half - grid.rmax - rj - GEOMETRY_TOL, 0.0)
+        keep = np.ones(len(dist), dtype=bool)
+        if self._window is not None and math.isfinite(g_low):
+            goal_dist, limit = self._window
+            if self._cell_goal is None:
+                r = self.radii[: self.n_static]
+                self._cell_goal = np.minimum.reduceat((goal_dist[: self.n_static] - r)[grid.order], grid.start)
+            bound = gap + np.maximum(self._cell_goal - GEOMETRY_TOL, 0.0)
+            keep = g_low + np.asarray(self.cost.lower_bound(bound)) <= limit
+        far = np.flatnonzero(keep & (gap >= self._reach))
+        if len(far):
+            starts, ends = self._blocked(j, o)
+            if len(starts):
+                theta = np.arctan2(v[far, 1], v[far, 0])
+                d = dist[far]
+                half = (
+                    np.arcsin(np.minimum(grid.half / d, 1.0))
+                    + np.arcsin(np.minimum((rj + grid.rmax[far]) / np.maximum(d - grid.half, GEOMETRY_TOL), 1.0))
+                    + ANGLE_TOL
+                )
+                keep[far[directions_covered(starts, ends, theta - half, theta + half)]] = False
+        return grid_members(grid, np.flatnonzero(keep))
+
+    def _with_route(self, j: int, o: float, targets: np.ndarray) -> tuple[TangentTable, TangentTable | None]:
+        """:meth:`_tangents_to` for static ``targets`` and, in the same call
+        (one bulk proof for both, not two), for the route's targets: the two
+        blocks, the second None when the query has no route targets. Each
+        candidate is worked out on its own, so the blocks are what two calls
+        would give."""
+        if not len(self._route_targets):
+            return self._tangents_to(j, o, targets), None
+        both = self._tangents_to(j, o, np.concatenate([targets, self._route_targets]))
+        route = both.to >= self.n_static
+        return _rows(both, ~route), _rows(both, route)
+
+    def _wider(self, j: int, o: float, window: np.ndarray) -> tuple[TangentTable, int] | None:
+        """A kept windowed expansion of static circle ``j`` driven in ``o``, by
+        any search, whose window held every circle of ``window``: ``(tangents,
+        first)``, or None. Each candidate tangent is worked out on its own
+        (:meth:`_tangents_to`: the window only picks the circles tried), so its
+        rows toward ``window`` are what expanding toward ``window`` gives."""
+        for held, block, first in self.graph.cache.windows.get((j, o), ()):
+            if len(held) >= len(window) and np.isin(window, held, assume_unique=True).all():
+                return block, first
+        return None
 
     def _expand(self, j: int, o: float, g_low: float = -math.inf) -> np.ndarray:
         blocks, status, sid = [], [], []
         cache = self.graph.cache
-        window = self._in_window(j, g_low) if (j, o) not in cache.expanded else None
+        routed: TangentTable | None = None  # the route targets' block, when worked out with the static one
+        window = self._in_window(j, o, g_low) if (j, o) not in cache.expanded else None
         if window is not None:
-            # A windowed expansion is kept too, for the same query asked again.
+            # A windowed expansion is kept too, for the same query asked again,
+            # and for later searches whose windows it holds.
             wkey = (j, o, g_low, self._window_key) if j < self.n_static else None
-            if wkey is None or wkey not in cache.windowed:
-                block = self._tangents_to(j, o, window)
+            wider = self._wider(j, o, window) if wkey is not None and wkey not in cache.windowed else None
+            if wider is not None:
+                full, at = wider
+                rows = np.flatnonzero(np.isin(full.to, window))
+                block, first = _rows(full, rows), -2
+                status.append(cache.status[at + rows])
+                sid.append(at + rows)
+            elif wkey is None or wkey not in cache.windowed:
+                block, routed = self._with_route(j, o, window)
                 first = cache.add(block) if wkey is not None else -1
                 if wkey is not None:
                     cache.windowed[wkey] = (block, first)
+                    held = window.astype(np.int32)
+                    cache.windows.setdefault((j, o), []).append((held, block, first))
             else:
                 block, first = cache.windowed[wkey]
             m = len(block.length)
@@ -369,13 +581,13 @@ class QueryGraph:
             if first >= 0:
                 status.append(cache.status[first : first + m])
                 sid.append(np.arange(first, first + m))
-            else:
+            elif first == -1:
                 status.append(np.zeros(m, dtype=np.int8))
                 sid.append(np.full(m, -1))
         elif j < self.n_static:
             key = (j, o)
             if key not in cache.expanded:
-                block = self._tangents_to(j, o, self._static_targets)
+                block, routed = self._with_route(j, o, self._static_for(j, o))
                 cache.expanded[key] = (block, cache.add(block))
             block, first = cache.expanded[key]
             m = len(block.length)
@@ -383,12 +595,12 @@ class QueryGraph:
             status.append(cache.status[first : first + m])
             sid.append(np.arange(first, first + m))
         else:
-            block = self._tangents_to(j, o, self._static_targets)
+            block, routed = self._with_route(j, o, self._static_for(j, o))
             blocks.append(block)
             status.append(np.zeros(len(block.length), dtype=np.int8))
             sid.append(np.full(len(block.length), -1))
         if len(self._route_targets):
-            block = self._tangents_to(j, o, self._route_targets)
+            block = routed if routed is not None else self._tangents_to(j, o, self._route_targets)
             blocks.append(block)
             status.append(np.zeros(len(block.length), dtype=np.int8))
             sid.append(np.full(len(block.length), -1))
@@ -491,27 +703,60 @@ def _chain(parent: dict[int, int], e: int) -> list[int]:
     return chain[::-1]
 
 
-def _dominated(
-    q: QueryGraph, j: int, orient: float, angle: float, cost_in: float, earlier: list[tuple[float, float]]
-) -> bool:
-    """Whether arriving on circle ``j`` (driven in ``orient``) at ``angle``
-    (rad) for ``cost_in`` is no better than an earlier arrival driven on
-    along the circle to ``angle``: then every way on from here is at least as
-    cheap from there (the sweeps add up on one free interval), and this
-    arrival need not be checked or expanded."""
-    r = float(q.radii[j])
-    free = q.free[j]
-    for a, c in earlier:
+class Arrivals:
+    """Where settled tangents arrived on one static circle driven in one
+    orientation, and at what cost: the angles (rad), costs, and, on a circle
+    with free arcs, each angle's free interval and position in it (worked out
+    once, on arrival, for every later :meth:`dominates`)."""
+
+    __slots__ = ("angle", "cost", "interval", "pos")
+
+    def __init__(self) -> None:
+        self.angle: list[float] = []
+        self.cost: list[float] = []
+        self.interval: list[int] = []
+        self.pos: list[float] = []
+
+    def add(self, free: FreeArcs, angle: float, cost: float) -> None:
+        self.angle.append(angle)
+        self.cost.append(cost)
+        if not free.whole:
+            i, p = free.interval_of(np.array([angle]))
+            self.interval.append(int(i[0]))
+            self.pos.append(float(p[0]))
+
+    def dominates(
+        self, radius: float, free: FreeArcs, cost: CostModel, orient: float, angle: float, cost_in: float
+    ) -> bool:
+        """Whether arriving on the circle (``radius`` u, free arcs ``free``,
+        driven in ``orient``, costs by ``cost``) at ``angle``
+        (rad) for ``cost_in`` is no better than an earlier arrival driven on
+        along the circle to ``angle``: then every way on from here is at least
+        as cheap from there (the sweeps add up on one free interval), and this
+        arrival need not be checked or expanded. The same test, earlier
+        arrival by earlier arrival, as :func:`arc_ok` and
+        :meth:`CostModel.arc_scalar` make it, for all of them at once."""
+        c = np.array(self.cost)
+        cheaper = c <= cost_in
+        if not cheaper.any():
+            return False
+        r = float(radius)
         if r == 0:
-            if c <= cost_in:
-                return True
-            continue
-        if c > cost_in:
-            continue
-        ok, sweep = arc_ok(free, np.array([a]), np.array([angle]), orient)
-        if ok[0] and c + q.cost.arc_scalar(r, float(sweep[0])) <= cost_in:
             return True
-    return False
+        if free.whole:
+            sweep = sweep_between(np.array(self.angle), angle, orient)
+            sweep = np.where(sweep > TWO_PI - ARC_SLACK, 0.0, sweep)
+            ok = cheaper
+        else:
+            i_to, p_to = free.interval_of(np.array([angle]))
+            i_from = np.array(self.interval)
+            diff = (p_to[0] - np.array(self.pos)) * orient
+            ok = cheaper & (i_from >= 0) & (i_from == i_to[0]) & (diff >= -ARC_SLACK)
+            sweep = np.maximum(diff, 0.0)
+        length = r * sweep
+        if cost.objective != "length":
+            length = np.where(length > 0, length * turn_pace(r, cost.v0, cost.turn_a, cost.turn_b), length)
+        return bool(np.any(ok & (c + length <= cost_in)))
 
 
 def _terminal_points(q: QueryGraph, targets: list[Terminal]) -> np.ndarray:
@@ -681,6 +926,7 @@ def _search(
         heapq.heappush(heap, (float(f[order[0]]), float(g[order[0]]), b, 0))
 
     goal_dist = None
+    windowed = False
     if graph.lazy and use_h:
         goal_dist = np.full(len(q.circles), np.inf)
         centres = q._centres
@@ -702,6 +948,7 @@ def _search(
             f0 += min((t.cost for t in targets), default=0.0)
             limit = min(limit, f0 * (1 + guess[0]) + guess[1] + (slack if math.isfinite(slack) else 0.0))
         q.set_window(goal_dist, limit - h_add)
+        windowed = True
         pruned = True  # circles out of the window cost more than the limit
 
     for si, src in enumerate(sources):
@@ -714,7 +961,30 @@ def _search(
     is_settled = np.zeros(len(targets), dtype=bool)
     frontier = math.inf
     # Per static circle and orientation, where settled tangents arrived and at what cost.
-    arrivals: dict[tuple[int, float], list[tuple[float, float]]] = {}
+    arrivals: dict[tuple[int, float], Arrivals] = {}
+
+    def push_next(b: int, pos: int) -> None:
+        # The bundle's next entry, passing over those known to be blocked,
+        # settled or beaten (they would be popped only to be dropped); the
+        # bundle's last entry stands in when all the rest are, so the search
+        # ends on the same key as it would have.
+        edges, gs, fs = bundles[b][:3]
+        n = len(edges)
+        p = pos + 1
+        if p >= n:
+            return
+        status = q._store.status
+        while p < n:
+            chunk = edges[p : p + 64]
+            live = (status[chunk] >= 0) & ~done[chunk] & (gs[p : p + 64] <= best[chunk])
+            hit = np.flatnonzero(live)
+            if len(hit):
+                p += int(hit[0])
+                break
+            p += len(chunk)
+        p = min(p, n - 1)
+        heapq.heappush(heap, (float(fs[p]), float(gs[p]), b, p))
+
     while heap:
         key, c_now, b, pos = heapq.heappop(heap)
         if key > limit:  # every state under the limit is settled
@@ -730,32 +1000,40 @@ def _search(
                 if stop_at_first:
                     frontier = key
                     break
+                was = limit
                 if settled == 1:
                     limit = min(limit, c_now + slack)
                 if stop_when is not None and stop_when(ti, _chain(parent, int(final_edge[ti])), q):
                     limit = min(limit, key)
+                if windowed and limit < was and goal_dist is not None:
+                    q.set_window(goal_dist, limit - h_add)  # later expansions: the narrower window
             continue
-        edges, gs, fs, via, src_i = bundles[b]
-        if pos + 1 < len(edges):
-            heapq.heappush(heap, (float(fs[pos + 1]), float(gs[pos + 1]), b, pos + 1))
+        edges, _, _, via, src_i = bundles[b]
         e = int(edges[pos])
         if done[e] or c_now > best[e]:
+            push_next(b, pos)
             continue
         j = int(q.column("to")[e])
         if j < n_static:
             here = (j, float(q.column("s_to")[e]))
             a_in = float(q.column("a2")[e])
-            if here in arrivals and _dominated(q, j, here[1], a_in, c_now, arrivals[here]):
+            seen = arrivals.get(here)
+            if seen is not None and seen.dominates(q.radii[j], q.free[j], cost, here[1], a_in, c_now):
+                push_next(b, pos)
                 continue
         if q.status(e) == 0:
             q.validate(edges[pos : pos + batch[b]])
             batch[b] = min(2 * batch[b], _LAST_BATCH)
+        push_next(b, pos)
         if q.status(e) < 0:
             continue
         done[e] = True
         parent[e], origin[e] = via, src_i
         if j < n_static:
-            arrivals.setdefault(here, []).append((a_in, c_now))
+            seen = arrivals.get(here)
+            if seen is None:
+                seen = arrivals[here] = Arrivals()
+            seen.add(q.free[j], a_in, c_now)
         for ti in targets_at.get(j, ()):
             c_fin = c_now + q.finish_cost(e, targets[ti]) + targets[ti].cost
             if c_fin > limit:
