@@ -14,6 +14,7 @@ import math
 import numpy as np
 import pytest
 
+from arcpath.controllers import PursuitParams
 from arcpath.planner.errors import EXIT_INPUT, EXIT_OK
 from arcpath.planner.generate import RandomSceneParams, random_scene
 from arcpath.planner.plan import Planner
@@ -164,6 +165,8 @@ def test_a_robot_that_stops_on_the_floor_corner_touches_no_wall():
     r = simulate(scene, path)
     assert r.clean and r.collisions == 0
     assert math.hypot(*r.events_of("goal")[0].position) <= 1e-3
+    # undisturbed, the goal is not moved off the corner (tests/test_pose_filter.py moves it)
+    assert r.trace.x.tolist() == simulate(scene, path, pursuit=PursuitParams(edge_margin=0.0)).trace.x.tolist()
 
 
 def test_the_sweep_drives_the_scene_robot_with_the_case_overrides_on_top(tmp_path):
