@@ -4,8 +4,8 @@ Two parts, in one run so the figures compare:
 
 * **Where a tour's time goes** (in this process, one planner call per query on
   a fresh ``Planner``): graph build, ring candidates (the waypoints' turning
-  circles and their free arcs), forward leg searches, the backward pricing
-  search, refinement (L-BFGS-B and its exact clearance check) and validation
+  circles and their free arcs), forward leg searches (with the point-to-point
+  searches that bound a tour's rest), the backward pricing search, refinement (L-BFGS-B and its exact clearance check) and validation
   (the independent checker), found by timing those functions (exclusive
   time: a call inside another is counted once, in the inner one).
 * **Whole processes**, ``arcpath plan --scene FILE --route ... --json``, next
@@ -123,7 +123,7 @@ def breakdown(scene_ref: str, route: str, objective: str) -> dict:
     ph = _Phases()
     saved = {
         name: getattr(route_mod, name)
-        for name in ("build_graph", "ring_layers", "free_arcs", "_leg", "refine_stops", "retime")
+        for name in ("build_graph", "ring_layers", "free_arcs", "_leg", "_shortest_rest", "refine_stops", "retime")
     }
     saved_verify = plan_mod.verify
 
@@ -135,6 +135,8 @@ def breakdown(scene_ref: str, route: str, objective: str) -> dict:
         route_mod.ring_layers = ph.wrap("ring candidates", saved["ring_layers"])
         route_mod.free_arcs = ph.wrap("ring candidates", saved["free_arcs"])
         route_mod._leg = ph.wrap("", saved["_leg"], leg_kind)
+        # The point-to-point searches that bound a tour's rest are leg searches too.
+        route_mod._shortest_rest = ph.wrap("leg searches", saved["_shortest_rest"])
         route_mod.refine_stops = ph.wrap("refinement", saved["refine_stops"])
         route_mod.retime = ph.wrap("refinement", saved["retime"])
         plan_mod.verify = ph.wrap("validation", saved_verify)
