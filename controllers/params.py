@@ -106,7 +106,8 @@ class PursuitParams:
         Steer by an estimate of the pose instead of the pose seen (needs the
         measured yaw rate): a scalar Kalman filter per channel (the two
         coordinates; the heading) that carries the estimate between ticks
-        with the measured forward speed and yaw rate (trapezoidal) and
+        with the measured forward and sideways speed and the yaw rate
+        (trapezoidal) and
         weighs each pose seen by the noise it shows: the noise variance is
         the running mean (over ``noise_window`` ticks) of the squared
         innovations less the estimate's own variance. Poses that agree with

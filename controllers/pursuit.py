@@ -362,9 +362,10 @@ class PurePursuitController:
         along = self.goal_shift[0] * math.cos(h_end) + self.goal_shift[1] * math.sin(h_end)
         self.goal_short = min(max(-along, 0.0), 0.4 * params.goal_tolerance)
         self.goal_aside = (self.goal_shift[0] - along * math.cos(h_end), self.goal_shift[1] - along * math.sin(h_end))
-        # The pose estimate (pose_filter), the time (s) and measured motion (u/s, rad/s) of its last update.
+        # The pose estimate (pose_filter), the time (s) and measured motion of its last update
+        # (forward speed u/s, yaw rate rad/s, lateral speed u/s).
         self._est: Pose | None = None
-        self._est_at = (0.0, 0.0, 0.0)
+        self._est_at = (0.0, 0.0, 0.0, 0.0)
         # Per channel (position, heading): the estimate's variance and the running mean of squared innovations.
         self._var = [0.0, 0.0]
         self._innov2 = [0.0, 0.0]
@@ -404,29 +405,34 @@ class PurePursuitController:
             self.speed_law = slip_aware_law(self._law, replace(p, slip_margin=p.slip_allowance))
             self.profile = speed_limit_profile(self.path, self.speed_law, p)  # type: ignore[arg-type]
 
-    def _estimate(self, seen: Pose, velocity: float, yaw_rate: float | None, t: float) -> Pose:
+    def _estimate(self, seen: Pose, velocity: float, yaw_rate: float | None, t: float, lateral: float) -> Pose:
         """The pose to steer by (``params.pose_filter``): the estimate carried
-        forward by the measured motion, moved toward the pose ``seen`` by
-        each channel's Kalman gain; ``seen`` itself without a yaw rate or
-        with the filter off."""
+        forward by the measured motion (forward and ``lateral`` speed, u/s;
+        yaw rate), moved toward the pose ``seen`` by each channel's Kalman
+        gain; ``seen`` itself without a yaw rate or with the filter off."""
         p = self.params
         if yaw_rate is None or not p.pose_filter:
             return seen
         est = self._est
-        t0, v0, w0 = self._est_at
-        self._est_at = (t, velocity, yaw_rate)
+        t0, v0, w0, u0 = self._est_at
+        self._est_at = (t, velocity, yaw_rate, lateral)
         if est is None:
             self._est = seen
             return seen
         dt = max(t - t0, 0.0)
         turn = 0.5 * (w0 + yaw_rate) * dt
         step = 0.5 * (v0 + velocity) * dt
+        side = 0.5 * (u0 + lateral) * dt
         mid = est.heading + 0.5 * turn
-        x, y, h = est.x + step * math.cos(mid), est.y + step * math.sin(mid), est.heading + turn
+        c, s_ = math.cos(mid), math.sin(mid)
+        x, y, h = est.x + step * c - side * s_, est.y + step * s_ + side * c, est.heading + turn
         dx, dy, dh = seen.x - x, seen.y - y, math.remainder(seen.heading - h, _TWO_PI)
         k_pos = self._gain(0, 0.5 * (dx * dx + dy * dy), p.pose_process_noise)
         k_head = self._gain(1, dh * dh, p.heading_process_noise)
-        self._est = Pose(x + k_pos * dx, y + k_pos * dy, h + k_head * dh)
+        # a gain of 1 takes the pose seen as it is (x + 1.0 * (seen - x) may round differently)
+        ex, ey = (seen.x, seen.y) if k_pos == 1.0 else (x + k_pos * dx, y + k_pos * dy)
+        eh = seen.heading if k_head == 1.0 else h + k_head * dh
+        self._est = Pose(ex, ey, eh)
         return self._est
 
     def _gain(self, channel: int, innovation2: float, process_noise: float) -> float:
@@ -475,12 +481,21 @@ class PurePursuitController:
         """Arc length (u) of the last projection."""
         return self._s
 
-    def command(self, pose: Pose, velocity: float, t: float = 0.0, yaw_rate: float | None = None) -> Command:
+    def command(
+        self,
+        pose: Pose,
+        velocity: float,
+        t: float = 0.0,
+        yaw_rate: float | None = None,
+        lateral_velocity: float = 0.0,
+    ) -> Command:
         """Command for the robot at ``pose`` moving forward at ``velocity`` (u/s)
         and turning at ``yaw_rate`` (rad/s; None when not measured: no slip
-        detection) at time ``t`` (s)."""
+        detection, no pose filter) at time ``t`` (s); ``lateral_velocity``
+        (u/s, to the left of the heading: a push) carries the pose filter's
+        estimate sideways."""
         self._watch_slip(velocity, yaw_rate, t)
-        cmd = self._command(self._estimate(pose, velocity, yaw_rate, t), velocity)
+        cmd = self._command(self._estimate(pose, velocity, yaw_rate, t, lateral_velocity), velocity)
         half = 0.5 * cmd.omega * self.params.track_width
         self._wheels, self._t_last = (cmd.v - half, cmd.v + half), t
         return cmd

@@ -303,9 +303,10 @@ class Run:
             return False  # the last batch's monitors name the step and the reason
         vel = body.velocity
         v_fwd = vel.x * math.cos(heading) + vel.y * math.sin(heading)
+        v_lat = -vel.x * math.sin(heading) + vel.y * math.cos(heading)
         if self.disturber is not None:
             px, py, heading = self.disturber.observe(px, py, heading)
-        cmd = self.controller.command(Pose(px, py, heading), v_fwd, world.time, body.angular_velocity)
+        cmd = self.controller.command(Pose(px, py, heading), v_fwd, world.time, body.angular_velocity, v_lat)
         self.s_progress = cmd.progress
         if cmd.done:
             self.reached = True

@@ -162,3 +162,26 @@ def test_the_goal_move_keeps_a_noisy_robot_off_the_floor_corner():
     assert all(r.clean for r in moved)
     assert min(min(r.trace.x.min(), r.trace.y.min()) for r in moved) > 0.0
     assert min(min(r.trace.x.min(), r.trace.y.min()) for r in exact) < 0.0
+
+
+def test_the_estimate_is_carried_sideways_by_the_lateral_speed():
+    """A robot pushed sideways at 1 u/s (heading along +x): with the lateral
+    speed the estimate is unbiased; without it, it lags the robot by about
+    (1 - K) / K ticks of that motion (K the gain, 0.18 here: 0.07 u)."""
+
+    def mean_lateral_error(tell: bool) -> float:
+        ctrl = _controller(PursuitParams(slip_allowance=0.0))
+        rng = np.random.default_rng(5)
+        errs = []
+        for k in range(3000):
+            t = k / 60.0
+            nx, ny, nh = rng.standard_normal(3)
+            seen = Pose(2.0 * t + 0.05 * nx, 1.0 * t + 0.05 * ny, math.radians(0.5) * nh)
+            ctrl.command(seen, 2.0, t, 0.0, 1.0 if tell else 0.0)
+            est = ctrl.pose_estimate
+            assert est is not None
+            errs.append(est.y - 1.0 * t)
+        return float(np.mean(errs[600:]))
+
+    assert abs(mean_lateral_error(True)) < 0.005
+    assert mean_lateral_error(False) < -0.04
