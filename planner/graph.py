@@ -109,6 +109,9 @@ class FreeArcs:
         angles = np.asarray(angles, dtype=float)
         if self.whole:
             return np.zeros(angles.shape, dtype=int), np.mod(angles, TWO_PI)
+        if angles.size == 1:  # one angle (most calls): without NumPy's per-call overhead
+            i, p = self.interval_at(float(angles.reshape(-1)[0]))
+            return np.full(angles.shape, i, dtype=int), np.full(angles.shape, p)
         idx = np.full(angles.shape, -1, dtype=int)
         pos = np.zeros(angles.shape)
         for i, (lo, hi) in enumerate(zip(self.lo, self.hi)):
@@ -118,6 +121,17 @@ class FreeArcs:
             idx[inside] = i
             pos[inside] = p[inside]
         return idx, pos
+
+    def interval_at(self, angle: float) -> tuple[int, float]:
+        """:meth:`interval_of` for one angle (rad): the same operations on
+        floats (Python's ``%`` and ``np.mod`` round alike)."""
+        if self.whole:
+            return 0, angle % TWO_PI
+        for i, (lo, hi) in enumerate(zip(self.lo.tolist(), self.hi.tolist())):
+            p = (angle - (lo - ARC_SLACK)) % TWO_PI - ARC_SLACK
+            if p <= (hi - lo) % TWO_PI + ARC_SLACK:
+                return i, p
+        return -1, 0.0
 
 
 def _polygon_corners(poly: PolygonObstacle) -> list[tuple[Point, float, float]]:

@@ -131,12 +131,16 @@ def sweep_between(from_angle, to_angle, orient):
 
 def arc_ok(free: FreeArcs, a_from, a_to, orient):
     """Feasible arcs from ``a_from`` to ``a_to`` (arrays) on a circle with free arcs ``free``, and their sweeps."""
+    one = np.ndim(a_from) == 0
     a_from = np.broadcast_to(np.asarray(a_from, dtype=float), np.shape(a_to)) if np.ndim(a_to) else np.asarray(a_from)
     if free.whole:
         sweep = sweep_between(a_from, a_to, orient)
         sweep = np.where(sweep > TWO_PI - ARC_SLACK, 0.0, sweep)
         return np.ones(np.shape(sweep), dtype=bool), sweep
-    i_from, p_from = free.interval_of(np.atleast_1d(a_from))
+    if one:  # one start angle: its interval once
+        i_from, p_from = free.interval_at(float(a_from.reshape(-1)[0]) if a_from.size else 0.0)
+    else:
+        i_from, p_from = free.interval_of(np.atleast_1d(a_from))
     i_to, p_to = free.interval_of(np.atleast_1d(a_to))
     diff = (p_to - p_from) * orient
     ok = (i_from >= 0) & (i_from == i_to) & (diff >= -ARC_SLACK)
