@@ -137,6 +137,8 @@ def arc_ok(free: FreeArcs, a_from, a_to, orient):
         sweep = sweep_between(a_from, a_to, orient)
         sweep = np.where(sweep > TWO_PI - ARC_SLACK, 0.0, sweep)
         return np.ones(np.shape(sweep), dtype=bool), sweep
+    i_from: int | np.ndarray
+    p_from: float | np.ndarray
     if one:  # one start angle: its interval once
         i_from, p_from = free.interval_at(float(a_from.reshape(-1)[0]) if a_from.size else 0.0)
     else:
