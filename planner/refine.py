@@ -554,6 +554,9 @@ class Refiner:
         """
         n = len(self.stops)
         g = np.zeros(len(x))
+        # Python floats, not NumPy scalars: the same IEEE operations, without
+        # NumPy's per-operation overhead (this is the optimiser's inner loop).
+        x = np.asarray(x, dtype=float).tolist()
         geo = self.geometry(x, 0, n - 1)
         if geo is None:
             return 1e12, g
@@ -567,16 +570,21 @@ class Refiner:
         cost = 0.0
         for _, _, L in lines.values():
             cost += cost_model.line(L)
+        law = (cost_model.v0, cost_model.turn_a, cost_model.turn_b)
         for i, (_, sweep) in arcs.items():
             r = circles[i][1]
-            cost += cost_model.arc_scalar(r, sweep)
+            if timed:  # CostModel.arc_scalar, its pace kept for the gradient
+                pace = turn_pace(r, *law)
+                length = r * sweep
+                cost += length if length <= 0 else length * pace
+            else:
+                cost += cost_model.arc_scalar(r, sweep)
             if sweep == 0 and self.stops[i].waypoint is None:
                 # A corner's arc of no sweep: a near-full turn is dropped
                 # (:meth:`geometry`), so the cost is flat on that side.
                 continue
             if timed:
-                law = (cost_model.v0, cost_model.turn_a, cost_model.turn_b)
-                pace, dpace = turn_pace(r, *law), turn_pace_slope(r, *law)
+                dpace = turn_pace_slope(r, *law)
                 c_sweep = r * pace
                 c_r = sweep * (pace + r * dpace)
             else:

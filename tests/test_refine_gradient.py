@@ -308,3 +308,27 @@ def test_margins_jacobian_witness_catches_a_dropped_term(monkeypatch: pytest.Mon
     assert _jacobian_mismatch(ref, x)[0] < 1e-5
     monkeypatch.setattr(refine, "_point_to_segments_gradient", lambda p, a, b: np.zeros((len(a), 2)))
     assert _jacobian_mismatch(ref, x)[0] > 1e-2
+
+
+@pytest.mark.parametrize("objective", ["time", "length"])
+def test_value_is_total_bit_for_bit(objective: str) -> None:
+    """value_and_grad works on Python floats (the optimiser's inner loop),
+    :meth:`Refiner.total` on the array's NumPy scalars: the same operations,
+    so the same cost to the last bit, on random topologies and the seed tour's."""
+    rng = np.random.default_rng(41)
+    cost = CostModel(objective)
+    refs = [Refiner(_random_stops(rng, objective), _scene(), cost, 40.0) for _ in range(60)]
+    scene = seed_scene()
+    pts = dict(scene.points)
+    plan = best_route(graph_for(scene, objective), [pts[k] for k in "OABCO"], objective)
+    refs.append(Refiner(list(plan.stops), scene, CostModel.for_scene(scene, objective), 40.0))
+    checked = 0
+    for ref in refs:
+        x0, _ = ref.x0()
+        for scale in (0.0, 1e-3, 0.3):
+            x = x0 + rng.normal(size=len(x0)) * scale
+            value, _ = ref.value_and_grad(x)
+            if value < 1e12:
+                assert value == ref.total(x), (value, ref.total(x))
+                checked += 1
+    assert checked > 150
