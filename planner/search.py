@@ -50,6 +50,7 @@ __all__ = [
     "SearchResult",
     "Terminal",
     "arc_ok",
+    "arc_ok_at",
     "assemble",
     "query_tangents",
     "search",
@@ -147,6 +148,17 @@ def arc_ok(free: FreeArcs, a_from, a_to, orient):
     diff = (p_to - p_from) * orient
     ok = (i_from >= 0) & (i_from == i_to) & (diff >= -ARC_SLACK)
     return ok, np.maximum(diff, 0.0)
+
+
+def arc_ok_at(free: FreeArcs, a_from: float, a_to: float, orient: float) -> tuple[bool, float]:
+    """:func:`arc_ok` for one arc (angles in rad): the same operations on floats."""
+    if free.whole:
+        sweep = (a_to - a_from) % TWO_PI if orient > 0 else (a_from - a_to) % TWO_PI
+        return True, (0.0 if sweep > TWO_PI - ARC_SLACK else sweep)
+    i_from, p_from = free.interval_at(a_from)
+    i_to, p_to = free.interval_at(a_to)
+    diff = (p_to - p_from) * orient
+    return (i_from >= 0 and i_from == i_to and diff >= -ARC_SLACK), max(diff, 0.0)
 
 
 class _TangentStore:
@@ -705,8 +717,8 @@ class QueryGraph:
             return math.inf
         if self.radii[c] == 0:
             return 0.0
-        ok, sweep = arc_ok(self.free[c], np.array([st.column("a2")[e]]), np.array([target.angle]), s_to)
-        return float(self.cost.arc(self.radii[c], sweep[0])) if ok[0] else math.inf
+        ok, sweep = arc_ok_at(self.free[c], float(st.column("a2")[e]), float(target.angle), s_to)
+        return float(self.cost.arc(self.radii[c], sweep)) if ok else math.inf
 
 
 def _chain(parent: dict[int, int], e: int) -> list[int]:
@@ -736,9 +748,9 @@ class Arrivals:
         self.angle.append(angle)
         self.cost.append(cost)
         if not free.whole:
-            i, p = free.interval_of(np.array([angle]))
-            self.interval.append(int(i[0]))
-            self.pos.append(float(p[0]))
+            i, p = free.interval_at(float(angle))
+            self.interval.append(i)
+            self.pos.append(p)
 
     def dominates(
         self, radius: float, free: FreeArcs, cost: CostModel, orient: float, angle: float, cost_in: float
@@ -750,28 +762,40 @@ class Arrivals:
         as cheap from there (the sweeps add up on one free interval), and this
         arrival need not be checked or expanded. The same test, earlier
         arrival by earlier arrival, as :func:`arc_ok` and
-        :meth:`CostModel.arc_scalar` make it, for all of them at once."""
-        c = np.array(self.cost)
-        cheaper = c <= cost_in
-        if not cheaper.any():
+        :meth:`CostModel.arc` make it, in the same floating-point operations
+        (on floats: the arrivals per circle are few)."""
+        if not any(c <= cost_in for c in self.cost):
             return False
         r = float(radius)
         if r == 0:
             return True
+        pace = turn_pace(r, cost.v0, cost.turn_a, cost.turn_b) if cost.objective != "length" else 0.0
         if free.whole:
-            sweep = sweep_between(np.array(self.angle), angle, orient)
-            sweep = np.where(sweep > TWO_PI - ARC_SLACK, 0.0, sweep)
-            ok = cheaper
-        else:
-            i_to, p_to = free.interval_of(np.array([angle]))
-            i_from = np.array(self.interval)
-            diff = (p_to[0] - np.array(self.pos)) * orient
-            ok = cheaper & (i_from >= 0) & (i_from == i_to[0]) & (diff >= -ARC_SLACK)
-            sweep = np.maximum(diff, 0.0)
-        length = r * sweep
-        if cost.objective != "length":
-            length = np.where(length > 0, length * turn_pace(r, cost.v0, cost.turn_a, cost.turn_b), length)
-        return bool(np.any(ok & (c + length <= cost_in)))
+            for a, c in zip(self.angle, self.cost):
+                if c > cost_in:
+                    continue
+                sweep = (angle - a) % TWO_PI if orient > 0 else (a - angle) % TWO_PI
+                if sweep > TWO_PI - ARC_SLACK:
+                    sweep = 0.0
+                length = r * sweep
+                if pace and length > 0:
+                    length = length * pace
+                if c + length <= cost_in:
+                    return True
+            return False
+        i_to, p_to = free.interval_at(float(angle))
+        for c, i_from, pos in zip(self.cost, self.interval, self.pos):
+            if c > cost_in:
+                continue
+            diff = (p_to - pos) * orient
+            if i_from < 0 or i_from != i_to or diff < -ARC_SLACK:
+                continue
+            length = r * max(diff, 0.0)
+            if pace and length > 0:
+                length = length * pace
+            if c + length <= cost_in:
+                return True
+        return False
 
 
 def _terminal_points(q: QueryGraph, targets: list[Terminal]) -> np.ndarray:

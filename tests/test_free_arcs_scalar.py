@@ -10,7 +10,7 @@ import math
 import numpy as np
 
 from arcpath.planner.graph import ARC_SLACK, FreeArcs
-from arcpath.planner.search import arc_ok
+from arcpath.planner.search import arc_ok, arc_ok_at
 from arcpath.planner.tangents import TWO_PI
 
 
@@ -86,3 +86,19 @@ def test_arc_ok_with_one_start_angle_matches_the_array_form():
             hits += int(ok1.sum())
     assert hits > 1000  # feasible arcs are common, not only blocked ones
     assert math.isfinite(hits)
+
+
+def test_arc_ok_at_matches_arc_ok_bit_for_bit():
+    rng = np.random.default_rng(4)
+    feasible = 0
+    for free, angles in list(_cases(5)) + [(FreeArcs(True, np.empty(0), np.empty(0)), rng.uniform(-7, 7, 40))]:
+        for a_from in rng.choice(angles, 6):
+            for orient in (1.0, -1.0):
+                # and a hair behind the start: a full loop, taken as none
+                ends = np.concatenate([angles, a_from - orient * np.array([0.5e-8, 2e-8, 0.0])])
+                ok, sweep = arc_ok(free, np.full(len(ends), a_from), ends, orient)
+                for k, a_to in enumerate(ends):
+                    got = arc_ok_at(free, float(a_from), float(a_to), orient)
+                    assert got == (bool(ok[k]), float(sweep[k])), (free, a_from, a_to, orient)
+                    feasible += int(ok[k])
+    assert feasible > 10000
