@@ -360,14 +360,22 @@ def polygon_crossed(obs: _Obstacles, a: np.ndarray, b: np.ndarray, ob: np.ndarra
     if len(a) == 0:
         return np.zeros(0, dtype=bool)
     pair, edge, start = _edge_pairs(obs, ob)
-    ax, ay, bx, by = a[pair, 0], a[pair, 1], b[pair, 0], b[pair, 1]
-    ex, ey, fx, fy = obs.edge_a[edge, 0], obs.edge_a[edge, 1], obs.edge_b[edge, 0], obs.edge_b[edge, 1]
-    ux, uy, vx, vy = bx - ax, by - ay, fx - ex, fy - ey
-    s1 = vx * (ay - ey) - vy * (ax - ex)
-    s2 = vx * (by - ey) - vy * (bx - ex)
-    s3 = ux * (ey - ay) - uy * (ex - ax)
-    s4 = ux * (fy - ay) - uy * (fx - ax)
-    return np.logical_or.reduceat((s1 * s2 < 0) & (s3 * s4 < 0), start)
+    u = b - a
+    ax, ay, ux, uy = a[pair, 0], a[pair, 1], u[pair, 0], u[pair, 1]
+    # The side of the segment's line each vertex lies on, once per vertex: an
+    # edge's ends are its own vertex and the next one (the polygon's rows wrap).
+    side = ux * (obs.edge_a[edge, 1] - ay) - uy * (obs.edge_a[edge, 0] - ax)
+    nxt = np.arange(1, len(side) + 1)
+    nxt[start + obs.edge_count[ob] - 1] = start
+    rows = np.flatnonzero(side * side[nxt] < 0)  # edges whose ends straddle the line
+    p, e = pair[rows], edge[rows]
+    ex, ey, fx, fy = obs.edge_a[e, 0], obs.edge_a[e, 1], obs.edge_b[e, 0], obs.edge_b[e, 1]
+    vx, vy = fx - ex, fy - ey
+    s1 = vx * (a[p, 1] - ey) - vy * (a[p, 0] - ex)
+    s2 = vx * (b[p, 1] - ey) - vy * (b[p, 0] - ex)
+    out = np.zeros(len(a), dtype=bool)
+    out[p[s1 * s2 < 0]] = True
+    return out
 
 
 def polygon_distances(obs: _Obstacles, a: np.ndarray, b: np.ndarray, ob: np.ndarray) -> np.ndarray:
