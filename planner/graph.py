@@ -909,6 +909,10 @@ class LazyCache:
         #: eager graphs: per query circle, its valid tangents to the static
         #: circles and from them (see :func:`planner.search.query_tangents`)
         self.query_tangents: dict[Circle, tuple[TangentTable, TangentTable]] = {}
+        #: eager graphs: the valid tangents between a query's source and
+        #: target circles, by the query's (sources, targets, their circles)
+        #: (the last few queries; a route's redone leg asks again)
+        self.query_across: dict[tuple, TangentTable] = {}
 
     def add(self, block: TangentTable) -> int:
         """Room for ``block``'s statuses (all untested); the first row's index."""

@@ -43,6 +43,7 @@ from .tangents import TWO_PI, ccw_gap, tangent_segments
 from .tolerances import ANGLE_TOL, GEOMETRY_TOL
 
 __all__ = [
+    "QUERY_ACROSS_KEPT",
     "QUERY_CACHE_CIRCLES",
     "Arrivals",
     "CostModel",
@@ -251,6 +252,11 @@ def _static_arrays(graph: TangentGraph) -> tuple[np.ndarray, np.ndarray, np.ndar
 QUERY_CACHE_CIRCLES = 1024
 
 
+#: How many queries' source-to-target tangents an eager graph keeps
+#: (:func:`query_tangents`): a tour's legs, one of them asked again.
+QUERY_ACROSS_KEPT = 8
+
+
 def _rows(t: TangentTable, sel: np.ndarray) -> TangentTable:
     """The tangents of ``t`` at ``sel`` (indices or a mask), in order."""
     return TangentTable(*(getattr(t, f)[sel] for f in TangentTable.__slots__))
@@ -271,7 +277,10 @@ def query_tangents(
     :func:`planner.tangents.tangent_segments` gives it to the bit) and kept in
     ``graph.cache.query_tangents``, so a waypoint's ring circles, the
     target of one leg and the sources of the next, and a route's ends, which
-    the backward search starts from again, are not worked out twice.
+    the backward search starts from again, are not worked out twice. The
+    tangents between the sources and the targets of the last
+    :data:`QUERY_ACROSS_KEPT` queries are kept too (``graph.cache.query_across``,
+    by the sources, the targets and their circles), for a tour's leg searched again.
     """
     n_static = len(graph.circles)
     store = graph.cache.query_tangents
@@ -298,9 +307,15 @@ def query_tangents(
     for t in tgt:
         rows = store[circles[t]][1]
         parts.append(replace(rows, to=np.full(len(rows.to), t)))
-    pairs = np.array([(s, t) for s in src for t in tgt], dtype=int).reshape(-1, 2)
-    across = tangents_between(circles, pairs, graph.scene, graph.obstacles)
-    parts.append(_rows(across, np.isin(across.frm, src)))
+    key = (tuple(src), tuple(tgt), tuple(circles[i] for i in src + tgt))
+    kept = graph.cache.query_across
+    if key not in kept:
+        pairs = np.array([(s, t) for s in src for t in tgt], dtype=int).reshape(-1, 2)
+        across = tangents_between(circles, pairs, graph.scene, graph.obstacles)
+        if len(kept) >= QUERY_ACROSS_KEPT:
+            del kept[next(iter(kept))]  # the oldest
+        kept[key] = _rows(across, np.isin(across.frm, src))
+    parts.append(kept[key])
     return concat_tangents(parts)
 
 

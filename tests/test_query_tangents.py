@@ -135,3 +135,38 @@ def test_a_full_cache_starts_afresh(monkeypatch: pytest.MonkeyPatch) -> None:
         assert len(store) <= max(60, len({circles[i] for i in src + tgt}))
         if m == 1:  # 49 + 48 circles > 60: emptied, the start gone
             assert start not in store and len(store) == 96
+
+
+def test_a_leg_asked_again_reuses_its_source_to_target_tangents(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A tour's leg searched again (the bounded tour search's redo) takes its
+    source-to-target tangents from the cache; a query with other circles at
+    the same indices (the next leg's rings) does not, and both equal the
+    witness; at most QUERY_ACROSS_KEPT queries are kept."""
+    # The seed floor with its last obstacle only: waypoints see each other (on the
+    # seed floor itself every waypoint-to-waypoint tangent is blocked).
+    sparse = replace(seed_scene(), obstacles=seed_scene().obstacles[-1:])
+    graph, legs = _legs(sparse, "time", "O A B C O")
+    usable = [k for k in range(len(graph.circles)) if graph.free[k].whole or len(graph.free[k].lo)]
+    calls = []
+    real = search.tangents_between
+
+    def counting(circles, pairs, scene, obs):
+        calls.append(len(pairs))
+        return real(circles, pairs, scene, obs)
+
+    monkeypatch.setattr(search, "tangents_between", counting)
+    # O -> A's ring and, backwards, O -> C's ring: the same indices, other circles
+    (c1, s1, t1), (c2, s2, t2) = legs[0], legs[-1]
+    assert (s1, t1) == (s2, t2) and c1 != c2
+    for circles, src, tgt in ((c1, s1, t1), (c2, s2, t2)):
+        first = query_tangents(graph, circles, src, tgt, usable)
+        assert (np.isin(first.frm, src) & np.isin(first.to, tgt)).sum() > 0  # some source-to-target ones are clear
+        calls.clear()
+        again = query_tangents(graph, circles, src, tgt, usable)
+        assert calls == []  # nothing worked out again
+        want = _witness(graph, circles, src, tgt, usable)
+        assert _same(first, want) and _same(again, want)
+    monkeypatch.setattr(search, "QUERY_ACROSS_KEPT", 2)
+    for circles, src, tgt in legs:
+        assert _same(query_tangents(graph, circles, src, tgt, usable), _witness(graph, circles, src, tgt, usable))
+        assert len(graph.cache.query_across) <= 2
