@@ -13,12 +13,12 @@ import importlib
 import os
 import re
 import sys
-from collections.abc import Sequence
+from collections.abc import MutableMapping, Sequence
 from typing import Any, NoReturn
 
 from arcpath.planner.errors import EXIT_INPUT, ArcpathError
 
-__all__ = ["COMMANDS", "EXIT_INTERRUPTED", "exit_at_once", "main"]
+__all__ = ["COMMANDS", "EXIT_INTERRUPTED", "exit_at_once", "main", "single_threaded_blas"]
 
 COMMANDS = ("plan", "simulate", "replay", "demo", "scene", "bench", "sweep", "fleet")
 
@@ -75,6 +75,22 @@ def exit_at_once(code: int) -> NoReturn:
     os._exit(code)
 
 
+def single_threaded_blas(environ: MutableMapping[str, str]) -> None:
+    """Ask OpenBLAS (NumPy's and SciPy's) for one thread, unless ``environ``
+    already says how many (``OPENBLAS_NUM_THREADS``); read when the library
+    loads, so call it before NumPy is imported.
+
+    arcpath's linear algebra is tiny (2-vectors, a few dozen placements), and
+    the pool's threads cost the command line 0.15-0.2 s of CPU time at
+    start-up alone, spinning while NumPy and SciPy load (measured on the seed
+    tour: 0.58 s -> 0.38 s CPU to import both on 2 cores); the refinement
+    already runs L-BFGS-B on one thread (:func:`planner.refine.refine_stops`).
+    Only the process's own command line sets it (:func:`main` with ``argv``
+    None), not library callers.
+    """
+    environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line ``argv`` (None: this process's own) and return its exit code.
 
@@ -82,6 +98,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     ``python -m arcpath``), an interrupted command ends the process at once
     (:func:`exit_at_once`) instead of returning.
     """
+    if argv is None:
+        single_threaded_blas(os.environ)
     rc = _run(argv)
     if rc == EXIT_INTERRUPTED and argv is None:
         exit_at_once(rc)
