@@ -259,9 +259,10 @@ def segments_clear(obs: _Obstacles, scene: Scene, p1: np.ndarray, p2: np.ndarray
     return ok
 
 
-#: Most (segment, polygon edge) pairs :func:`_pieces_clear` measures in one
-#: NumPy pass (a batch of more segments is cut into chunks): bounds the
-#: temporary arrays to some tens of MB.
+#: On a floor of few obstacles (:data:`_DENSE_OBSTACLES`), the most
+#: (segment, polygon edge) pairs :func:`_pieces_clear` measures in one NumPy
+#: pass (a batch of more segments is cut into chunks): bounds the temporary
+#: arrays to some tens of MB.
 _BULK_EDGE_PAIRS = 1 << 18
 
 #: Up to this many obstacles :func:`_pieces_clear` pairs every segment with
@@ -278,8 +279,8 @@ def _pieces_clear(obs: _Obstacles, scene: Scene, p1: np.ndarray, p2: np.ndarray)
     edge crossing (:func:`polygon_crossed`), then measured in NumPy, edge by
     edge (:func:`polygon_distances`), and the pairs that come out within
     GEOMETRY_TOL of the threshold, where round-off could tell, by shapely.
-    Few obstacles are paired with every segment; more, through the tree of
-    their grown bounding boxes.
+    That is on a floor of few obstacles (:data:`_DENSE_OBSTACLES`), each
+    paired with every segment; on a larger one, :func:`_tree_clear`.
     At a clearance within CLEARANCE_TOL of 0 polygons are tested for a
     segment entering their interior (shapely), since touching is allowed.
     """
@@ -287,6 +288,9 @@ def _pieces_clear(obs: _Obstacles, scene: Scene, p1: np.ndarray, p2: np.ndarray)
     ok = np.ones(len(p1), dtype=bool)
     if len(p1) == 0:
         return ok
+    if len(obs.geoms) > _DENSE_OBSTACLES:
+        return _tree_clear(obs, scene, p1, p2)
+    # Few obstacles: every segment meets every one of them, in chunks.
     step = max(1, _BULK_EDGE_PAIRS // max(len(obs.edge_a), len(obs.geoms), 1))
     if len(p1) > step:
         for k in range(0, len(p1), step):
@@ -294,19 +298,10 @@ def _pieces_clear(obs: _Obstacles, scene: Scene, p1: np.ndarray, p2: np.ndarray)
         return ok
     # Distances from the bounding circles, in closed form: exact for discs;
     # a polygon beyond d from its bounding circle is beyond d.
-    if len(obs.geoms) <= _DENSE_OBSTACLES:
-        gap = _bound_gaps(obs.bound_c[None, :, :], obs.bound_r[None, :], p1[:, None, :], p2[:, None, :])
-        circ = np.broadcast_to(obs.is_circle, gap.shape)
-        ok[np.flatnonzero((circ & (gap < d - CLEARANCE_TOL)).any(axis=1))] = False
-        si, oi = np.nonzero(~circ & (gap < d + GEOMETRY_TOL))
-    else:
-        # Bounding boxes only: a segment whose box misses an obstacle's grown box is farther than d from it.
-        seg_idx, ob_idx = obs.boxes.query(shapely.linestrings(np.stack([p1, p2], axis=1)))
-        gap = _bound_gaps(obs.bound_c[ob_idx], obs.bound_r[ob_idx], p1[seg_idx], p2[seg_idx])
-        circ = obs.is_circle[ob_idx]
-        ok[seg_idx[circ & (gap < d - CLEARANCE_TOL)]] = False
-        poly = ~circ & (gap < d + GEOMETRY_TOL)
-        si, oi = seg_idx[poly], ob_idx[poly]
+    gap = _bound_gaps(obs.bound_c[None, :, :], obs.bound_r[None, :], p1[:, None, :], p2[:, None, :])
+    circ = np.broadcast_to(obs.is_circle, gap.shape)
+    ok[np.flatnonzero((circ & (gap < d - CLEARANCE_TOL)).any(axis=1))] = False
+    si, oi = np.nonzero(~circ & (gap < d + GEOMETRY_TOL))
     if len(si):
         live = ok[si]
         si, oi = si[live], oi[live]
@@ -328,6 +323,34 @@ def _pieces_clear(obs: _Obstacles, scene: Scene, p1: np.ndarray, p2: np.ndarray)
             # the interior is not.
             lines_si = shapely.linestrings(np.stack([p1[si], p2[si]], axis=1))
             bad = shapely.relate_pattern(lines_si, obs.geoms[oi], "T********")
+        ok[si[bad]] = False
+    return ok
+
+
+def _tree_clear(obs: _Obstacles, scene: Scene, p1: np.ndarray, p2: np.ndarray) -> np.ndarray:
+    """:func:`_pieces_clear` on a floor of many obstacles: the obstacles whose
+    grown bounding boxes each segment meets (the tree), discs in closed form,
+    polygons by shapely's distance (or, at clearance 0, interior contact)."""
+    d = scene.clearance
+    ok = np.ones(len(p1), dtype=bool)
+    lines = shapely.linestrings(np.stack([p1, p2], axis=1))
+    seg_idx, ob_idx = obs.boxes.query(lines, predicate="intersects")
+    if len(seg_idx) == 0:
+        return ok
+    circ = obs.is_circle[ob_idx]
+    if circ.any():  # closed-form distance from the centre to the segment
+        si, oi = seg_idx[circ], ob_idx[circ]
+        dist = point_segment_distance(obs.centres[oi], p1[si], p2[si]) - obs.radius[oi]
+        ok[si[dist < d - CLEARANCE_TOL]] = False
+    poly = ~circ
+    if poly.any():
+        si, oi = seg_idx[poly], ob_idx[poly]
+        live = ok[si]
+        si, oi = si[live], oi[live]
+        if d > CLEARANCE_TOL:
+            bad = shapely.distance(lines[si], obs.geoms[oi]) < d - CLEARANCE_TOL
+        else:
+            bad = shapely.relate_pattern(lines[si], obs.geoms[oi], "T********")
         ok[si[bad]] = False
     return ok
 
