@@ -32,36 +32,15 @@ import subprocess
 import sys
 import tempfile
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
+
+from report import PhaseTimer
 
 __all__ = ["PHASES", "main", "measure"]
 
 #: What :func:`measure` reports, in order.
 PHASES = ("scene load", "graph build", "free arcs", "expansion", "clearance tests", "search, rest", "checker")
-
-
-class _Phases:
-    """Exclusive wall time per phase of wrapped functions."""
-
-    def __init__(self) -> None:
-        self.times: dict[str, float] = dict.fromkeys(PHASES, 0.0)
-        self._stack: list[list] = []
-
-    def wrap(self, phase: str, fn: Callable) -> Callable:
-        def inner(*args, **kw):
-            frame = [phase, time.perf_counter(), 0.0]
-            self._stack.append(frame)
-            try:
-                return fn(*args, **kw)
-            finally:
-                self._stack.pop()
-                spent = time.perf_counter() - frame[1]
-                self.times[phase] += spent - frame[2]
-                if self._stack:
-                    self._stack[-1][2] += spent
-
-        return inner
 
 
 def measure(scene_path: str, route: str) -> dict:
@@ -72,7 +51,7 @@ def measure(scene_path: str, route: str) -> dict:
     from arcpath.planner import scene_io
     from arcpath.planner import search as search_mod
 
-    ph = _Phases()
+    ph = PhaseTimer(PHASES)
     patches = [
         (scene_io, "load_scene", "scene load"),
         (route_mod, "build_graph", "graph build"),

@@ -6,10 +6,21 @@ import math
 import os
 import platform
 import statistics
-from collections.abc import Sequence
+import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
-__all__ = ["Section", "cpu_count_text", "cpu_model", "fmt_len", "fmt_ratio", "fmt_s", "load_average", "median"]
+__all__ = [
+    "PhaseTimer",
+    "Section",
+    "cpu_count_text",
+    "cpu_model",
+    "fmt_len",
+    "fmt_ratio",
+    "fmt_s",
+    "load_average",
+    "median",
+]
 
 
 @dataclass(frozen=True)
@@ -80,3 +91,30 @@ def cpu_count_text() -> str:
 def load_average() -> str:
     """The 1, 5 and 15 min load averages, e.g. ``"0.52, 0.61, 0.70"`` (``"n/a"`` where unknown)."""
     return ", ".join(f"{x:.2f}" for x in os.getloadavg()) if hasattr(os, "getloadavg") else "n/a"
+
+
+class PhaseTimer:
+    """Exclusive wall time (s) per phase of the functions wrapped with :meth:`wrap`:
+    a wrapped call inside another is counted once, in the inner one."""
+
+    def __init__(self, phases: Sequence[str]) -> None:
+        self.times: dict[str, float] = dict.fromkeys(phases, 0.0)
+        self._stack: list[list] = []
+
+    def wrap(self, phase: str, fn: Callable, classify: Callable | None = None) -> Callable:
+        """``fn`` timed as ``phase`` (or as ``classify(args, kwargs)``)."""
+
+        def timed(*args, **kw):
+            name = classify(args, kw) if classify else phase
+            frame = [name, time.perf_counter(), 0.0]  # phase, start, time spent in inner calls
+            self._stack.append(frame)
+            try:
+                return fn(*args, **kw)
+            finally:
+                self._stack.pop()
+                spent = time.perf_counter() - frame[1]
+                self.times[name] += spent - frame[2]
+                if self._stack:
+                    self._stack[-1][2] += spent
+
+        return timed

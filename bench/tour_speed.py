@@ -32,6 +32,8 @@ import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
+from report import PhaseTimer
+
 __all__ = ["GOALS", "breakdown", "main", "time_process"]
 
 REPO = Path(__file__).resolve().parents[1]
@@ -86,30 +88,6 @@ def time_process(argv: Sequence[str]) -> tuple[float, float]:
     return wall, usage.ru_maxrss / 1024
 
 
-class _Phases:
-    """Exclusive wall time per phase of the functions wrapped with :meth:`wrap`."""
-
-    def __init__(self) -> None:
-        self.times = dict.fromkeys(PHASES, 0.0)
-        self._stack: list[list] = []
-
-    def wrap(self, phase: str, fn: Callable, classify: Callable | None = None) -> Callable:
-        def timed(*args, **kw):
-            name = classify(args, kw) if classify else phase
-            frame = [name, time.perf_counter(), 0.0]  # phase, start, time spent in inner calls
-            self._stack.append(frame)
-            try:
-                return fn(*args, **kw)
-            finally:
-                self._stack.pop()
-                spent = time.perf_counter() - frame[1]
-                self.times[name] += spent - frame[2]
-                if self._stack:
-                    self._stack[-1][2] += spent
-
-        return timed
-
-
 def breakdown(scene_ref: str, route: str, objective: str) -> dict:
     """One planning call on a fresh ``Planner``, its time split into :data:`PHASES`."""
     from arcpath.planner import plan as plan_mod
@@ -120,7 +98,7 @@ def breakdown(scene_ref: str, route: str, objective: str) -> dict:
 
     scene = load_scene(scene_ref if scene_ref.endswith(".toml") else bundled_scene_path(scene_ref))
     points = [scene.point(p) for p in route.split()]
-    ph = _Phases()
+    ph = PhaseTimer(PHASES)
     saved = {
         name: getattr(route_mod, name)
         for name in ("build_graph", "ring_layers", "free_arcs", "_leg", "_shortest_rest", "refine_stops", "retime")

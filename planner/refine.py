@@ -253,13 +253,7 @@ class Refiner:
         if len(f["verts"]):
             out.append(to_arc(f["verts"]) - d)
             a, b = f["a"], f["b"]
-            ab = b - a
-            t = np.clip(np.sum((ca - a) * ab, axis=1) / np.maximum(np.sum(ab * ab, axis=1), 1e-300), 0.0, 1.0)
-            foot = a + t[:, None] * ab
-            reach = np.hypot(*(foot - ca).T)
-            near = ca + r * (foot - ca) / np.maximum(reach, 1e-300)[:, None]
-            inner = np.where(on_arc(near) & (reach >= r), reach - r, np.inf)
-            cut = (reach < r) & _edge_cuts_arc(ca, r, a, b, on_arc)
+            _, _, inner, cut = _edges_to_arc(ca, r, a, b, on_arc)
             edge = np.minimum(
                 np.minimum(point_segment_distance(ends[0], a, b), point_segment_distance(ends[1], a, b)), inner
             )
@@ -390,13 +384,7 @@ class Refiner:
         if len(f["verts"]):
             out.append(to_arc(f["verts"]))
             a, b = f["a"], f["b"]
-            ab = b - a
-            t = np.clip(np.sum((ca - a) * ab, axis=1) / np.maximum(np.sum(ab * ab, axis=1), 1e-300), 0.0, 1.0)
-            foot = a + t[:, None] * ab
-            reach = np.hypot(*(foot - ca).T)
-            near = ca + r * (foot - ca) / np.maximum(reach, 1e-300)[:, None]
-            inner = np.where(on_arc(near) & (reach >= r), reach - r, np.inf)
-            cut = (reach < r) & _edge_cuts_arc(ca, r, a, b, on_arc)
+            foot, reach, inner, cut = _edges_to_arc(ca, r, a, b, on_arc)
             d_inner = ((ca - foot) / np.maximum(reach, 1e-300)[:, None]) @ dci - dri
             cand = [point_segment_distance(e, a, b) for e in ends] + [inner]
             grads = [_point_to_segments_gradient(e, a, b) @ de for e, de in zip(ends, d_ends)] + [d_inner]
@@ -722,6 +710,24 @@ def _crosses(p1: np.ndarray, p2: np.ndarray, a: np.ndarray, b: np.ndarray) -> np
     d1, d2 = side(a, b, p1), side(a, b, p2)
     d3, d4 = side(p1, p2, a), side(p1, p2, b)
     return (d1 * d2 < 0) & (d3 * d4 < 0)
+
+
+def _edges_to_arc(
+    ca: np.ndarray, r: float, a: np.ndarray, b: np.ndarray, on_arc
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Segments a-b (rows) against the arc on the circle (centre ``ca``, radius
+    ``r`` u): each segment's point nearest the centre ``foot``, its distance
+    from the centre ``reach`` (u), the distance ``inner`` (u) from the arc to a
+    segment that passes outside the circle with its nearest point over the arc
+    (inf otherwise), and ``cut``: True where the segment crosses the arc."""
+    ab = b - a
+    t = np.clip(np.sum((ca - a) * ab, axis=1) / np.maximum(np.sum(ab * ab, axis=1), 1e-300), 0.0, 1.0)
+    foot = a + t[:, None] * ab
+    reach = np.hypot(*(foot - ca).T)
+    near = ca + r * (foot - ca) / np.maximum(reach, 1e-300)[:, None]
+    inner = np.where(on_arc(near) & (reach >= r), reach - r, np.inf)
+    cut = (reach < r) & _edge_cuts_arc(ca, r, a, b, on_arc)
+    return foot, reach, inner, cut
 
 
 def _edge_cuts_arc(c: np.ndarray, r: float, a: np.ndarray, b: np.ndarray, on_arc) -> np.ndarray:
