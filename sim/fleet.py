@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pymunk
 
-from arcpath.controllers.drive import body_speeds, wheel_speeds
+from arcpath.controllers.drive import wheel_speeds
 from arcpath.controllers.params import PursuitParams
 from arcpath.controllers.pursuit import Pose, PurePursuitController
 from arcpath.planner.fleet import Dependency, FleetPlan, Trajectory, dependencies
@@ -43,7 +43,7 @@ from .monitors import ClearanceMonitor, RolloverMonitor, TrackingMonitor
 from .params import RobotParams, SimParams
 from .run import check_batch
 from .types import Event
-from .world import OBSTACLE_TYPE, ROBOT_TYPE, WALL_TYPE, add_floor
+from .world import OBSTACLE_TYPE, ROBOT_TYPE, WALL_TYPE, add_floor, drive_wheels
 
 __all__ = ["RULES", "Delay", "FleetRobotResult", "FleetSimResult", "FleetWorld", "simulate_fleet"]
 
@@ -184,16 +184,14 @@ class _Robot:
 
     def drive(self, dt: float) -> None:
         """Slew the wheels toward their set-points and drive the control body (as :meth:`sim.world.World.step`)."""
-        dl, dr = self.target_left - self.wheel_left, self.target_right - self.wheel_right
-        big, lim = max(abs(dl), abs(dr)), self.robot.wheel_max_accel * dt
-        if big > lim:
-            dl, dr = dl * lim / big, dr * lim / big
-        self.wheel_left += dl
-        self.wheel_right += dr
-        v, omega = body_speeds(self.wheel_left, self.wheel_right, self.robot.track_width)
-        th = self.body.angle + (self.body.angular_velocity + 0.5 * omega) * dt
-        self.control.velocity = (v * math.cos(th), v * math.sin(th))
-        self.control.angular_velocity = omega
+        self.wheel_left, self.wheel_right = drive_wheels(
+            self.body,
+            self.control,
+            self.robot,
+            (self.wheel_left, self.wheel_right),
+            (self.target_left, self.target_right),
+            dt,
+        )
 
     def event(self, t: float, kind: str, details: dict) -> Event:
         p = self.body.position

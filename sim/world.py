@@ -42,6 +42,7 @@ __all__ = [
     "World",
     "add_floor",
     "convex_pieces",
+    "drive_wheels",
 ]
 
 #: pymunk collision types.
@@ -92,6 +93,40 @@ def add_floor(space: pymunk.Space, scene: Scene, robot: RobotParams) -> dict[pym
     for sh in names:
         sh.friction, sh.elasticity = robot.friction, robot.elasticity
     return names
+
+
+def drive_wheels(
+    body: pymunk.Body,
+    control: pymunk.Body,
+    robot: RobotParams,
+    wheels: tuple[float, float],
+    targets: tuple[float, float],
+    dt: float,
+) -> tuple[float, float]:
+    """Slew the wheel speeds ``wheels`` (left, right; u/s) toward ``targets`` by
+    at most ``robot.wheel_max_accel * dt`` (both scaled alike, so the turn
+    keeps its shape), drive the kinematic ``control`` body that pulls ``body``
+    at the wheels' speed and turn rate for the next ``dt`` (s), and return the
+    new wheel speeds."""
+    dl = targets[0] - wheels[0]
+    dr = targets[1] - wheels[1]
+    big = max(abs(dl), abs(dr))
+    lim = robot.wheel_max_accel * dt
+    if big > lim:
+        f = lim / big
+        dl *= f
+        dr *= f
+    left, right = wheels[0] + dl, wheels[1] + dr
+    v, omega = body_speeds(left, right, robot.track_width)
+    # pymunk moves a body with the velocity solved in the previous step, so
+    # the velocity solved now moves it during the next step, while its
+    # angle turns from (angle + current turn rate * dt) by omega * dt:
+    # drive along the heading at the middle of that step (exact on a
+    # circle up to O((omega dt)^2) in length).
+    th = body.angle + (body.angular_velocity + 0.5 * omega) * dt
+    control.velocity = (v * math.cos(th), v * math.sin(th))
+    control.angular_velocity = omega
+    return left, right
 
 
 @dataclass(frozen=True, slots=True)
@@ -213,25 +248,14 @@ class World:
     def step(self, dt: float) -> None:
         """Advance ``dt`` (s): slew the wheels toward their set-points, drive the
         control body at the wheels' velocity and turn rate, step the physics."""
-        dl = self._target_left - self.wheel_left
-        dr = self._target_right - self.wheel_right
-        big = max(abs(dl), abs(dr))
-        lim = self.robot.wheel_max_accel * dt
-        if big > lim:
-            f = lim / big
-            dl *= f
-            dr *= f
-        self.wheel_left += dl
-        self.wheel_right += dr
-        v, omega = body_speeds(self.wheel_left, self.wheel_right, self.robot.track_width)
-        # pymunk moves a body with the velocity solved in the previous step, so
-        # the velocity solved now moves it during the next step, while its
-        # angle turns from (angle + current turn rate * dt) by omega * dt:
-        # drive along the heading at the middle of that step (exact on a
-        # circle up to O((omega dt)^2) in length).
-        th = self.body.angle + (self.body.angular_velocity + 0.5 * omega) * dt
-        self.control.velocity = (v * math.cos(th), v * math.sin(th))
-        self.control.angular_velocity = omega
+        self.wheel_left, self.wheel_right = drive_wheels(
+            self.body,
+            self.control,
+            self.robot,
+            (self.wheel_left, self.wheel_right),
+            (self._target_left, self._target_right),
+            dt,
+        )
         self._t_step = self.time + dt
         self.space.step(dt)
         self.time = self._t_step
