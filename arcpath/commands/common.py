@@ -26,6 +26,7 @@ __all__ = [
     "positive_number",
     "resolve_route",
     "rrd_name",
+    "run_exit",
     "whole_number",
 ]
 
@@ -149,3 +150,16 @@ def add_rrd_args(p: argparse.ArgumentParser, default: str) -> None:
         "--rrd", metavar="PATH", type=rrd_name, help=f"write the Rerun recording here (default: {default})"
     )
     rec.add_argument("--no-rrd", action="store_true", help="do not record the run")
+
+
+def run_exit(command: str, reason: str | None) -> int:
+    """The exit code of a run: 0 when clean (``reason`` None), else ``reason`` as
+    one line ``arcpath COMMAND: REASON`` on stderr and exit 4."""
+    import sys
+
+    from arcpath.planner.errors import EXIT_OK, EXIT_RUN_NOT_CLEAN
+
+    if reason is None:
+        return EXIT_OK
+    print(f"arcpath {command}: {reason}", file=sys.stderr)
+    return EXIT_RUN_NOT_CLEAN

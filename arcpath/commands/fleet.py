@@ -13,9 +13,7 @@ import json
 import math
 import pathlib
 
-from arcpath.planner.errors import EXIT_OK, EXIT_RUN_NOT_CLEAN
-
-from .common import add_rrd_args, make_parent, png_path
+from .common import add_rrd_args, make_parent, png_path, run_exit
 from .simulate import DEFAULT_LOGS_DIR, recording_path
 
 __all__ = ["add_parser", "parse_delay", "run"]
@@ -64,7 +62,6 @@ def add_parser(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    import sys
 
     from arcpath.fleet import fleet_json, run_fleet
     from arcpath.planner.errors import RouteError
@@ -116,8 +113,4 @@ def run(args: argparse.Namespace) -> int:
             print(f"  recording: {result.recording}")
         if args.plot:
             print(f"  figure: {args.plot}")
-    reason = result.failure_reason()
-    if reason is not None:
-        print(f"arcpath fleet: {reason}", file=sys.stderr)
-        return EXIT_RUN_NOT_CLEAN
-    return EXIT_OK
+    return run_exit("fleet", result.failure_reason())

@@ -14,8 +14,6 @@ import json
 import pathlib
 import sys
 
-from arcpath.planner.errors import EXIT_OK, EXIT_RUN_NOT_CLEAN
-
 from .common import (
     add_rrd_args,
     add_scene_args,
@@ -24,6 +22,7 @@ from .common import (
     png_path,
     positive_number,
     resolve_route,
+    run_exit,
     whole_number,
 )
 
@@ -225,11 +224,7 @@ def run(args: argparse.Namespace) -> int:
         print("\n".join(task.summary_lines()))
         if args.plot:
             print(f"  figure: {args.plot}")
-    reason = task.failure_reason()
-    if reason is not None:
-        print(f"arcpath simulate: {reason}", file=sys.stderr)
-        return EXIT_RUN_NOT_CLEAN
-    return EXIT_OK
+    return run_exit("simulate", task.failure_reason())
 
 
 def _scene_file(arg: str) -> pathlib.Path:
@@ -300,7 +295,4 @@ def _monte_carlo(args: argparse.Namespace, scene, labels, points) -> int:
         )
         print("\n".join(robustness_lines(figures, scene.clearance)))
     bad = figures["runs"] - round(figures["clean"] * figures["runs"])
-    if bad:
-        print(f"arcpath simulate: {bad} of {figures['runs']} runs not clean", file=sys.stderr)
-        return EXIT_RUN_NOT_CLEAN
-    return EXIT_OK
+    return run_exit("simulate", f"{bad} of {figures['runs']} runs not clean" if bad else None)
