@@ -83,8 +83,8 @@ def single_threaded_blas(environ: MutableMapping[str, str]) -> None:
     arcpath's linear algebra is tiny (2-vectors, a few dozen placements), and
     the pool's threads cost the command line 0.15-0.2 s of CPU time at
     start-up alone, spinning while NumPy and SciPy load (measured on the seed
-    tour: 0.58 s -> 0.38 s CPU to import both on 2 cores); the refinement
-    already runs L-BFGS-B on one thread (:func:`planner.refine.refine_stops`).
+    tour: 0.58 s -> 0.38 s CPU to import both on 2 cores); the refinement's
+    SLSQP already runs on one thread (:func:`planner.refine.refine_stops`).
     Only the process's own command line sets it (:func:`main` with ``argv``
     None), not library callers.
     """

@@ -239,11 +239,13 @@ class Planner:
         if objective != "time":
             return best.path, None, None
         # The time search offers a few radii per corner; the shortest route,
-        # refined for time, can still be faster. Keep whichever is.
+        # refined for time, can still be faster. Keep whichever is, by the
+        # time the result reports (the refiner's closed-form sum can differ
+        # from it in the last bits).
         shortest = retime(
             graph, best_route(self.graph_for("length", points), list(points), "length", self.params), self.params
         )
-        if shortest.cost < best.cost:
+        if path_time(shortest.path, self.scene.speed) < path_time(best.path, self.scene.speed):
             return shortest.path, None, TOPOLOGY_SHORTEST
         return best.path, None, TOPOLOGY_TIME
 

@@ -5,8 +5,8 @@ which direction. :class:`Refiner` writes the route's cost in closed form as a
 function of the free placements (a waypoint circle's centre angle ``phi`` and
 radius ``rho``; for the time objective each corner's turning radius and the
 direction its centre is set back from the corner) and :func:`refine_stops`
-minimises it with L-BFGS-B on its analytic gradient
-(:meth:`Refiner.value_and_grad`), keeping the result only if every segment still
+minimises it with a projected L-BFGS (:func:`planner.minimize.minimize_bounded`)
+on its analytic gradient (:meth:`Refiner.value_and_grad`), keeping the result only if every segment still
 keeps the clearance exactly (:meth:`Refiner.valid`). Where it does not, SLSQP
 minimises again with each segment's clearance against the nearby obstacle
 features as closed-form inequalities (:meth:`Refiner.margins`, with their
@@ -27,13 +27,22 @@ import numpy as np
 
 from .geometry import Arc, Line, Path, Point, Segment
 from .graph import ARC_SLACK, Circle, TangentGraph, free_arcs, segments_clear
+from .minimize import QuasiNewtonParams, minimize_bounded
 from .scene import CircleObstacle, Scene
 from .search import CostModel, arc_ok
 from .speed import turn_pace, turn_pace_slope
 from .tangents import TWO_PI, point_segment_distance
 from .tolerances import CLEARANCE_TOL, GEOMETRY_TOL
 
-__all__ = ["Refiner", "Stop", "refine_stops", "sweep_between", "sweep_between_array", "tangent_scalar"]
+__all__ = [
+    "FREE_SEARCH",
+    "Refiner",
+    "Stop",
+    "refine_stops",
+    "sweep_between",
+    "sweep_between_array",
+    "tangent_scalar",
+]
 
 _T = TypeVar("_T")
 
@@ -754,24 +763,48 @@ def _edge_cuts_arc(c: np.ndarray, r: float, a: np.ndarray, b: np.ndarray, on_arc
 _MARGIN_SLACK = 0.25 * CLEARANCE_TOL
 
 
+#: The free refinement's stopping rules: a relative cost drop per iteration
+#: of 1e-12, a projected gradient of 1e-8, or 300 iterations. A turn's radius
+#: and its set-back angle differ in curvature by up to 1e7 (the seed tour's
+#: time objective), so the model starts from the Hessian's diagonal, estimated
+#: again every 50 iterations: 3-4 times fewer iterations than plain L-BFGS
+#: on the seed tour's time refinements, which then reach their optimum
+#: instead of stopping at the 300-iteration cap.
+FREE_SEARCH = QuasiNewtonParams(max_iter=300, ftol=1e-12, gtol=1e-8, refresh=50)
+
+
+def _box(bounds: list) -> tuple[np.ndarray, np.ndarray]:
+    """(lower, upper) arrays of :meth:`Refiner.x0`'s bounds, None as -inf / inf."""
+    lo = np.array([-np.inf if b[0] is None else b[0] for b in bounds], dtype=float)
+    hi = np.array([np.inf if b[1] is None else b[1] for b in bounds], dtype=float)
+    return lo, hi
+
+
 def _constrained(ref: Refiner, graph: TangentGraph, x0: np.ndarray, bounds: list, start_cost: float):
     """The best valid placement the constrained solver finds from the valid
     ``x0``: SLSQP on the cost with :meth:`Refiner.margins` as inequalities,
     then, if its answer still fails the exact test, the farthest valid point
     on the way there. Returns (x, cost) or None if nothing beats ``start_cost``."""
+    # SLSQP (and SciPy's import, about 0.3 s) only here, on the rare
+    # constrained refinements; held to one BLAS thread: its linear algebra is
+    # tiny, and on a shared machine a pool of spinning threads costs more
+    # than it saves, for library callers as for the CLI.
     from scipy.optimize import minimize
+    from threadpoolctl import threadpool_limits
 
-    lo = np.array([-np.inf if b[0] is None else b[0] for b in bounds])
-    hi = np.array([np.inf if b[1] is None else b[1] for b in bounds])
-    res = minimize(
-        ref.value_and_grad,
-        x0,
-        jac=True,
-        method="SLSQP",
-        bounds=bounds,
-        constraints=[{"type": "ineq", "fun": lambda x: ref.margins(x) + _MARGIN_SLACK, "jac": ref.margins_jacobian}],
-        options={"maxiter": 100, "ftol": 1e-12},
-    )
+    lo, hi = _box(bounds)
+    with threadpool_limits(limits=1):
+        res = minimize(
+            ref.value_and_grad,
+            x0,
+            jac=True,
+            method="SLSQP",
+            bounds=bounds,
+            constraints=[
+                {"type": "ineq", "fun": lambda x: ref.margins(x) + _MARGIN_SLACK, "jac": ref.margins_jacobian}
+            ],
+            options={"maxiter": 100, "ftol": 1e-12},
+        )
     x = np.clip(np.asarray(res.x, dtype=float), lo, hi)
     if not np.all(np.isfinite(x)):
         return None
@@ -804,39 +837,27 @@ def refine_stops(
     """Best valid placement of a topology: (cost, path).
 
     ``max_radius_gain`` (u) is the largest radius increase a circle may take.
-    Where the free optimum (L-BFGS-B) cuts the clearance, the placement is
+    Where the free optimum (:func:`planner.minimize.minimize_bounded`, a
+    projected L-BFGS on :meth:`Refiner.value_and_grad`) cuts the clearance, the placement is
     optimised again with every segment's clearance as a constraint (SLSQP on
     :meth:`Refiner.margins`), unless the free optimum already costs at least
     ``bound`` (the best route found so far): the constrained one cannot be
     cheaper. ``constrained=False`` skips that step (the refinement before
     issue 12: all or nothing).
-    L-BFGS-B runs with OpenBLAS (and any other BLAS pool) held to one thread:
-    its linear algebra is tiny, and on a shared machine a pool of spinning
-    threads costs more than it saves, for library callers as for the CLI.
     """
     ref = Refiner(stops, graph.scene, cost, max_radius_gain)
     x0, bounds = ref.x0()
     best_x, best_cost = x0, ref.total(x0)
     if len(x0):
-        from scipy.optimize import minimize
-        from threadpoolctl import threadpool_limits
-
-        with threadpool_limits(limits=1):
-            res = minimize(
-                ref.value_and_grad,
-                x0,
-                jac=True,
-                method="L-BFGS-B",
-                bounds=bounds,
-                options={"maxiter": 300, "ftol": 1e-12, "gtol": 1e-8},
-            )
-            if res.fun < best_cost and ref.valid(graph, res.x):
-                best_x, best_cost = res.x, float(res.fun)
-            elif constrained and res.fun < min(best_cost, bound) - GEOMETRY_TOL:
-                # The free optimum cuts the clearance somewhere: optimise again
-                # with each segment's clearance as a constraint, so that one
-                # tight corner does not cost all the others their optimum.
-                found = _constrained(ref, graph, x0, bounds, best_cost)
-                if found is not None:
-                    best_x, best_cost = found
+        lo, hi = _box(bounds)
+        res = minimize_bounded(ref.value_and_grad, x0, lo, hi, FREE_SEARCH)
+        if res.fun < best_cost and ref.valid(graph, res.x):
+            best_x, best_cost = res.x, res.fun
+        elif constrained and res.fun < min(best_cost, bound) - GEOMETRY_TOL:
+            # The free optimum cuts the clearance somewhere: optimise again
+            # with each segment's clearance as a constraint, so that one
+            # tight corner does not cost all the others their optimum.
+            found = _constrained(ref, graph, x0, bounds, best_cost)
+            if found is not None:
+                best_x, best_cost = found
     return best_cost, ref.path(best_x)

@@ -10,7 +10,7 @@ angle ``phi`` from the waypoint. Three steps find the best route:
    route through every candidate of the last waypoint.
 2. **Placement, locally** (:mod:`planner.refine`). For the best few distinct topologies (which
    circles are wrapped, in which direction) the continuous placements are
-   optimised jointly with L-BFGS-B on a closed-form cost: the waypoint
+   optimised jointly with a projected L-BFGS (:mod:`planner.minimize`) on a closed-form cost: the waypoint
    circles' ``phi`` and ``rho`` and, for the time objective, each corner's
    turning radius and the direction its centre is set back from the corner.
 3. **Validation.** A refined route is kept only if every segment still keeps

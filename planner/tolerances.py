@@ -83,9 +83,10 @@ MAX_COORDINATE: float = 1e7
 #: slide by a few JOIN_TOL along a flat optimum without changing the length.
 PLAN_MATCH_RTOL: float = 1e-9
 
-#: The same for the time objective, whose radii and set-backs come out of
-#: L-BFGS-B (analytic gradients), stopped when the cost improves by less than
-#: 1e-12 relative per iteration or after 300 iterations: the optimiser's path,
+#: The same for the time objective, whose radii and set-backs come out of a
+#: projected L-BFGS (analytic gradients, :mod:`planner.minimize`), stopped when
+#: the cost improves by less than 1e-12 relative per iteration or after 300
+#: iterations: the optimiser's path,
 #: and where it stops, moves with round-off-sized changes of the input
 #: (measured with finite-difference gradients: up to 4e-8 relative under a
 #: translation by 1e6, 1e-8 under a rotation).
