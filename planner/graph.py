@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
 import shapely
@@ -44,6 +45,7 @@ __all__ = [
     "Circle",
     "CircleGrid",
     "FreeArcs",
+    "FreeArcsByIndex",
     "FreeArcsTable",
     "LazyCache",
     "NearBlockers",
@@ -60,6 +62,7 @@ __all__ = [
     "free_arcs",
     "grid_members",
     "near_blockers",
+    "on_free_arcs",
     "point_contact_circles",
     "polygon_crossed",
     "polygon_distances",
@@ -817,8 +820,43 @@ def _orient(radius: np.ndarray, s: np.ndarray) -> np.ndarray:
     return np.where(radius == 0, 1.0, s)
 
 
-def tangents_between(circles: list[Circle], pairs: np.ndarray, scene: Scene, obs: _Obstacles) -> TangentTable:
-    """All valid directed tangents for unordered circle pairs, both directions."""
+class FreeArcsByIndex(Protocol):
+    """Free arcs by circle index: a list, a :class:`FreeArcsTable`, a query's circles'."""
+
+    def __getitem__(self, k: int, /) -> FreeArcs: ...
+
+
+def on_free_arcs(free: FreeArcsByIndex, circle: np.ndarray, angle: np.ndarray) -> np.ndarray:
+    """True where polar angle ``angle[i]`` (rad) lies on a free arc of circle
+    ``circle[i]`` (an index into ``free``; whole circles and points: always),
+    as :meth:`FreeArcs.interval_of` tells it."""
+    ok = np.ones(len(angle), dtype=bool)
+    if len(angle) == 0:
+        return ok
+    order = np.argsort(circle, kind="stable")
+    cuts = np.flatnonzero(np.diff(circle[order])) + 1
+    for rows in np.split(order, cuts):
+        f = free[int(circle[rows[0]])]
+        if not f.whole:
+            ok[rows] = f.interval_of(angle[rows])[0] >= 0
+    return ok
+
+
+def tangents_between(
+    circles: list[Circle],
+    pairs: np.ndarray,
+    scene: Scene,
+    obs: _Obstacles,
+    free: FreeArcsByIndex | None = None,
+) -> TangentTable:
+    """All valid directed tangents for unordered circle pairs, both directions.
+
+    With ``free`` (the free arcs of ``circles``, by index) the tangents with
+    an end off its circle's free arcs (:func:`on_free_arcs`) are left out
+    before the clearance test: no search can drive one (the arc into or out
+    of such an end is never feasible, :func:`planner.search.arc_ok`), and most
+    are blocked anyway. The others are the same rows, in the same order.
+    """
     if len(pairs) == 0:
         e = np.empty(0)
         ei = np.empty(0, dtype=int)
@@ -836,6 +874,15 @@ def tangents_between(circles: list[Circle], pairs: np.ndarray, scene: Scene, obs
     i, j, s1, s2 = i[keep], j[keep], s1[keep], s2[keep]
     p1, p2, L = tangent_segments(centers[i], radii[i], s1, centers[j], radii[j], s2)
     ok = np.isfinite(L)
+    if free is not None:
+        ends = np.flatnonzero(ok)
+        ok[ends] = on_free_arcs(
+            free, i[ends], np.arctan2(p1[ends, 1] - centers[i[ends], 1], p1[ends, 0] - centers[i[ends], 0])
+        )
+        ends = np.flatnonzero(ok)
+        ok[ends] = on_free_arcs(
+            free, j[ends], np.arctan2(p2[ends, 1] - centers[j[ends], 1], p2[ends, 0] - centers[j[ends], 0])
+        )
     i, j, s1, s2, p1, p2, L = i[ok], j[ok], s1[ok], s2[ok], p1[ok], p2[ok], L[ok]
     clear = segments_clear(obs, scene, p1, p2)
     i, j, s1, s2, p1, p2, L = i[clear], j[clear], s1[clear], s2[clear], p1[clear], p2[clear], L[clear]
@@ -971,8 +1018,10 @@ class TangentGraph:
     #: the clearance.
     points: tuple[Point, ...] = ()
     #: Lazy searches drop, in bulk, the candidate tangents that
-    #: :func:`certainly_blocked` proves blocked before they reach the heap (the
-    #: search's answer is the same either way; False: the slow path, for tests).
+    #: :func:`certainly_blocked` proves blocked before they reach the heap;
+    #: eager queries drop their circles' tangents with an end off the free
+    #: arcs before the clearance test (:func:`planner.search.query_tangents`).
+    #: The search's answer is the same either way; False: the slow path, for tests.
     prune: bool = True
     #: How far (in clearances, at least 1 u each) pruning looks for blockers.
     prune_reach: float = BLOCKER_REACH
@@ -1233,8 +1282,8 @@ def build_graph(
     every pair of corners and discs the circles of
     :func:`two_contact_circles`; route ``points`` (u) that the graph will be
     queried with add the circles of :func:`point_contact_circles`. Otherwise
-    ``points`` changes nothing. ``prune`` and ``prune_reach`` (lazy graphs): see
-    :attr:`TangentGraph.prune`.
+    ``points`` changes nothing. ``prune`` and ``prune_reach`` (the latter
+    lazy graphs only): see :attr:`TangentGraph.prune`.
     """
     d = scene.clearance
     base = max(d, scene.min_turn_radius)
@@ -1306,4 +1355,4 @@ def build_graph(
         dtype=int,
     ).reshape(-1, 2)
     tangents = tangents_between(circles, pairs, scene, obs)
-    return TangentGraph(scene, tuple(circles), free, tangents, obs, corners_of, points=tuple(points))
+    return TangentGraph(scene, tuple(circles), free, tangents, obs, corners_of, points=tuple(points), prune=prune)

@@ -23,6 +23,7 @@ from .graph import (
     ARC_SLACK,
     Circle,
     FreeArcs,
+    FreeArcsByIndex,
     FreeArcsTable,
     NearBlockers,
     TangentGraph,
@@ -263,7 +264,12 @@ def _rows(t: TangentTable, sel: np.ndarray) -> TangentTable:
 
 
 def query_tangents(
-    graph: TangentGraph, circles: list[Circle], src: list[int], tgt: list[int], usable: list[int]
+    graph: TangentGraph,
+    circles: list[Circle],
+    src: list[int],
+    tgt: list[int],
+    usable: list[int],
+    free: FreeArcsByIndex | None = None,
 ) -> TangentTable:
     """The valid tangents an eager query adds: from each source circle to each
     ``usable`` static circle, from each of those to each target, then from
@@ -281,16 +287,28 @@ def query_tangents(
     tangents between the sources and the targets of the last
     :data:`QUERY_ACROSS_KEPT` queries are kept too (``graph.cache.query_across``,
     by the sources, the targets and their circles), for a tour's leg searched again.
+
+    When the graph prunes (:attr:`planner.graph.TangentGraph.prune`) the
+    tangents with an end off its circle's free arcs are left out before
+    their clearance is tested (``tangents_between`` with ``free``, the free
+    arcs of ``circles`` by index, required then): no search drives them.
     """
     n_static = len(graph.circles)
     store = graph.cache.query_tangents
+    if graph.prune and free is None:
+        raise ValueError("query_tangents: a pruning graph needs the query circles' free arcs")
+    ends_free = free if graph.prune else None
     missing = [c for c in dict.fromkeys(circles[i] for i in src + tgt) if c not in store]
     if len(store) + len(missing) > QUERY_CACHE_CIRCLES:
         store.clear()
         missing = list(dict.fromkeys(circles[i] for i in src + tgt))
     if missing:
         pairs = np.array([(n_static + m, k) for m in range(len(missing)) for k in usable], dtype=int).reshape(-1, 2)
-        both = tangents_between(list(graph.circles) + missing, pairs, graph.scene, graph.obstacles)
+        missing_free = None
+        if ends_free is not None:
+            at = {circles[i]: i for i in src + tgt}
+            missing_free = list(graph.free) + [ends_free[at[c]] for c in missing]
+        both = tangents_between(list(graph.circles) + missing, pairs, graph.scene, graph.obstacles, missing_free)
         for m, c in enumerate(missing):
             me = n_static + m
             out = np.flatnonzero(both.frm == me)  # c -> static, in pair order
@@ -311,7 +329,7 @@ def query_tangents(
     kept = graph.cache.query_across
     if key not in kept:
         pairs = np.array([(s, t) for s in src for t in tgt], dtype=int).reshape(-1, 2)
-        across = tangents_between(circles, pairs, graph.scene, graph.obstacles)
+        across = tangents_between(circles, pairs, graph.scene, graph.obstacles, ends_free)
         if len(kept) >= QUERY_ACROSS_KEPT:
             del kept[next(iter(kept))]  # the oldest
         kept[key] = _rows(across, np.isin(across.frm, src))
@@ -385,7 +403,7 @@ class QueryGraph:
             pairs += [(s, t) for s in src for t in tgt if s != t]
             added = tangents_between(circles, np.array(pairs, dtype=int).reshape(-1, 2), scene, graph.obstacles)
         else:
-            added = query_tangents(graph, circles, src, tgt, usable)
+            added = query_tangents(graph, circles, src, tgt, usable, self.free)
         t = concat_tangents([graph.tangents, added])
         # Keep tangents that leave a static or source circle and join a static or target circle.
         leaves = np.zeros(len(circles), dtype=bool)
