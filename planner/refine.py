@@ -326,14 +326,9 @@ class Refiner:
         circles = geo["circles"]
         dtheta, dp1, dp2 = {}, {}, {}
         for i, (_, _, L) in geo["lines"].items():
-            (c1, r1), (c2, r2) = circles[i], circles[i + 1]
+            r1, r2 = circles[i][1], circles[i + 1][1]
             s1, s2 = self.stops[i].orient, self.stops[i + 1].orient
-            dx, dy = c2[0] - c1[0], c2[1] - c1[1]
-            k = s2 * r2 - s1 * r1
-            dd = dx * dx + dy * dy
-            Lg = max(L, _MIN_TANGENT)
-            ax = -dy / dd + k * dx / (Lg * dd)
-            ay = dx / dd + k * dy / (Lg * dd)
+            dx, dy, k, Lg, ax, ay = _tangent_partials(circles[i], s1, circles[i + 1], s2, L)
             dth = ax * (dc[i + 1][0] - dc[i][0]) + ay * (dc[i + 1][1] - dc[i][1]) - (s2 * dr[i + 1] - s1 * dr[i]) / Lg
             u = complex(dx, dy) / complex(L, k)
             uv, nv = np.array([u.real, u.imag]), np.array([-u.imag, u.real])
@@ -591,16 +586,12 @@ class Refiner:
             w_dir[i] += o * c_sweep  # departs along line i
             w_dir[i - 1] -= o * c_sweep  # arrives along line i - 1
         for i, (_, _, L) in lines.items():
-            (c1, r1), (c2, r2) = circles[i], circles[i + 1]
             s1, s2 = self.stops[i].orient, self.stops[i + 1].orient
-            dx, dy = c2[0] - c1[0], c2[1] - c1[1]
-            k = s2 * r2 - s1 * r1
-            dd = dx * dx + dy * dy
-            Lg = max(L, _MIN_TANGENT)
+            dx, dy, k, Lg, ax, ay = _tangent_partials(circles[i], s1, circles[i + 1], s2, L)
             wl, wd = w_line, w_dir[i]
             # d cost / d c2 (= - d cost / d c1) and d cost / d k
-            gx = wl * dx / Lg + wd * (-dy / dd + k * dx / (Lg * dd))
-            gy = wl * dy / Lg + wd * (dx / dd + k * dy / (Lg * dd))
+            gx = wl * dx / Lg + wd * ax
+            gy = wl * dy / Lg + wd * ay
             gk = -wl * k / Lg - wd / Lg
             gc[i + 1][0] += gx
             gc[i + 1][1] += gy
@@ -693,6 +684,23 @@ class Refiner:
             into, out = geo["parts"][i]
             return [(arr, into), (arr + self.stops[i].orient * into, out)]
         return [(arr, sweep)]
+
+
+def _tangent_partials(
+    circle1: tuple[Point, float], s1: float, circle2: tuple[Point, float], s2: float, length: float
+) -> tuple[float, float, float, float, float, float]:
+    """Pieces of a tangent's derivatives, from circle 1 (centre, radius u;
+    orientation ``s1``) to circle 2, of length ``length`` (u), on Python
+    floats: the centre offset ``(dx, dy)``, ``k = s2 r2 - s1 r1``, the length
+    held at least :data:`_MIN_TANGENT` ``Lg``, and ``(ax, ay)``, the turn of
+    the tangent's direction per unit move of centre 2 (rad/u; ``-1 / Lg``
+    per unit of ``k``): see :meth:`Refiner.value_and_grad`."""
+    (c1, r1), (c2, r2) = circle1, circle2
+    dx, dy = c2[0] - c1[0], c2[1] - c1[1]
+    k = s2 * r2 - s1 * r1
+    dd = dx * dx + dy * dy
+    lg = max(length, _MIN_TANGENT)
+    return dx, dy, k, lg, -dy / dd + k * dx / (lg * dd), dx / dd + k * dy / (lg * dd)
 
 
 def sweep_between_array(a_from: float, a_to: np.ndarray, orient: float) -> np.ndarray:
