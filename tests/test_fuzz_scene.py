@@ -705,6 +705,6 @@ def test_scenes_beyond_the_measured_planning_size_load_with_a_warning(tmp_path):
     rc, out, err = run_arcpath(["plan", "--scene", str(path), "--route", "O", "O", "--json"])
     assert rc == 0 and json.loads(out)["length"] == 0.0
     assert err == (
-        f"arcpath: warning: {path} has {n} obstacles, more than the {LARGE_SCENE_OBSTACLES} whose planning "
-        "time is measured; planning may take minutes\n"
+        f"arcpath: warning: {path} has {n} obstacles, more than {LARGE_SCENE_OBSTACLES}; planning may take "
+        "tens of seconds (measured: 10-30 s at 10,000)\n"
     )

@@ -88,9 +88,11 @@ def png_path(text: str) -> str:
     return output_path(text)
 
 
-#: The largest scenes whose planning time is measured (bench/scaling.py: about
-#: a second for 1000 obstacles); larger ones load (up to the loader's limits)
-#: with a warning on stderr that planning may take minutes.
+#: Scenes up to this many obstacles plan in about a second or a few
+#: (bench/scaling.py, bench/tour_speed.py); larger ones, up to the loader's
+#: 10,000, load with a warning on stderr that planning may take tens of
+#: seconds (bench/tour_speed.py --big: 10-30 s for direct queries, tours and
+#: the time objective on 10,000 obstacles).
 LARGE_SCENE_OBSTACLES = 1000
 
 
@@ -102,8 +104,8 @@ def load_scene_arg(path: str) -> Scene:
     scene = load_scene(path)
     if len(scene.obstacles) > LARGE_SCENE_OBSTACLES:
         print(
-            f"arcpath: warning: {path} has {len(scene.obstacles)} obstacles, more than the {LARGE_SCENE_OBSTACLES} "
-            "whose planning time is measured; planning may take minutes",
+            f"arcpath: warning: {path} has {len(scene.obstacles)} obstacles, more than {LARGE_SCENE_OBSTACLES}; "
+            "planning may take tens of seconds (measured: 10-30 s at 10,000)",
             file=sys.stderr,
         )
     return scene
