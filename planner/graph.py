@@ -828,8 +828,9 @@ class FreeArcsByIndex(Protocol):
 
 def on_free_arcs(free: FreeArcsByIndex, circle: np.ndarray, angle: np.ndarray) -> np.ndarray:
     """True where polar angle ``angle[i]`` (rad) lies on a free arc of circle
-    ``circle[i]`` (an index into ``free``; whole circles and points: always),
-    as :meth:`FreeArcs.interval_of` tells it."""
+    ``circle[i]`` (an index into ``free``; whole circles: always), as
+    :meth:`FreeArcs.interval_of` tells it. For circles of radius > 0 (the
+    free arcs of a point, radius 0, may be empty: a search never asks them)."""
     ok = np.ones(len(angle), dtype=bool)
     if len(angle) == 0:
         return ok
@@ -852,8 +853,8 @@ def tangents_between(
     """All valid directed tangents for unordered circle pairs, both directions.
 
     With ``free`` (the free arcs of ``circles``, by index) the tangents with
-    an end off its circle's free arcs (:func:`on_free_arcs`) are left out
-    before the clearance test: no search can drive one (the arc into or out
+    an end off its circle's free arcs (:func:`on_free_arcs`; circles of
+    radius > 0) are left out before the clearance test: no search can drive one (the arc into or out
     of such an end is never feasible, :func:`planner.search.arc_ok`), and most
     are blocked anyway. The others are the same rows, in the same order.
     """
@@ -874,12 +875,12 @@ def tangents_between(
     i, j, s1, s2 = i[keep], j[keep], s1[keep], s2[keep]
     p1, p2, L = tangent_segments(centers[i], radii[i], s1, centers[j], radii[j], s2)
     ok = np.isfinite(L)
-    if free is not None:
-        ends = np.flatnonzero(ok)
+    if free is not None:  # the ends on circles (points have no arcs to drive)
+        ends = np.flatnonzero(ok & (radii[i] > 0))
         ok[ends] = on_free_arcs(
             free, i[ends], np.arctan2(p1[ends, 1] - centers[i[ends], 1], p1[ends, 0] - centers[i[ends], 0])
         )
-        ends = np.flatnonzero(ok)
+        ends = np.flatnonzero(ok & (radii[j] > 0))
         ok[ends] = on_free_arcs(
             free, j[ends], np.arctan2(p2[ends, 1] - centers[j[ends], 1], p2[ends, 0] - centers[j[ends], 0])
         )

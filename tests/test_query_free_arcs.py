@@ -51,13 +51,17 @@ def test_seed_tour_is_the_same_without_the_dropped_tangents(objective: str) -> N
 
 
 #: Small crowded floors (eager graphs), waypoints among the obstacles; turns
-#: as tight as the clearance, and wider (ring circles at the corners).
+#: as tight as the clearance, wider (ring circles at the corners), and a
+#: point robot.
 FLOORS = [
     (RandomSceneParams(14, 1, 500.0, clearance=8.0, min_turn_radius=8.0), "OABZ", "length"),
     (RandomSceneParams(14, 2, 500.0, clearance=8.0, min_turn_radius=8.0), "OABZ", "time"),
     (RandomSceneParams(10, 3, 450.0, clearance=6.0, min_turn_radius=15.0), "OACZ", "length"),
     (RandomSceneParams(16, 4, 500.0, clearance=10.0, min_turn_radius=10.0), "OCBAZ", "time"),
     (RandomSceneParams(18, 5, 450.0, clearance=4.0, min_turn_radius=4.0), "OBZ", "time"),
+    # clearance 0, free turns: every circle a point (radius 0), whose free arcs no search asks
+    (RandomSceneParams(12, 7, 400.0, clearance=0.0, min_turn_radius=0.0), "OABZ", "length"),
+    (RandomSceneParams(12, 8, 400.0, clearance=0.0, min_turn_radius=0.0), "OCZ", "time"),
 ]
 
 
