@@ -101,7 +101,17 @@ def breakdown(scene_ref: str, route: str, objective: str) -> dict:
     ph = PhaseTimer(PHASES)
     saved = {
         name: getattr(route_mod, name)
-        for name in ("build_graph", "ring_layers", "free_arcs", "_leg", "_shortest_rest", "refine_stops", "retime")
+        for name in (
+            "build_graph",
+            "ring_layers",
+            "free_arcs",
+            "_leg",
+            "_go_on",
+            "_repriced",
+            "_shortest_rest",
+            "refine_stops",
+            "retime",
+        )
     }
     saved_verify = plan_mod.verify
 
@@ -113,6 +123,9 @@ def breakdown(scene_ref: str, route: str, objective: str) -> dict:
         route_mod.ring_layers = ph.wrap("ring candidates", saved["ring_layers"])
         route_mod.free_arcs = ph.wrap("ring candidates", saved["free_arcs"])
         route_mod._leg = ph.wrap("", saved["_leg"], leg_kind)
+        # A leg search gone on to a wider cutoff, a backward search priced anew.
+        route_mod._go_on = ph.wrap("leg searches", saved["_go_on"])
+        route_mod._repriced = ph.wrap("backward pricing", saved["_repriced"])
         # The point-to-point searches that bound a tour's rest are leg searches too.
         route_mod._shortest_rest = ph.wrap("leg searches", saved["_shortest_rest"])
         route_mod.refine_stops = ph.wrap("refinement", saved["refine_stops"])

@@ -199,14 +199,52 @@ def _leg(
         stop_at_first=stop_at_first,
         stop_when=when,
     )
+    return _for_every_target(res, ok, targets)
+
+
+def _go_on(res: SearchResult, cutoff: float) -> SearchResult:
+    """Leg search ``res``, stopped at its limit, gone on to ``cutoff``
+    (:attr:`SearchResult.resume`): what a new search with that cutoff gives."""
+    assert res.resume is not None, "only a resumable search goes on"
+    return res.resume(cutoff)
+
+
+def _for_every_target(res: SearchResult, ok: list[int], targets: list[Terminal]) -> SearchResult:
+    """``res``, a search on the targets ``ok`` of ``targets``, given for every target (inf for the others)."""
     if len(ok) == len(targets):
         return res
     full = np.full(len(targets), np.inf)
+    paid = None if res.paid is None else np.full(len(targets), np.inf)
     src = np.full(len(targets), -1, dtype=int)
     chains: list = [None] * len(targets)
     for k, i in enumerate(ok):
         full[i], src[i], chains[i] = res.cost[k], res.source[k], res.chains[k]
-    return replace(res, cost=full, source=src, chains=chains, targets=list(targets))
+        if paid is not None and res.paid is not None:
+            paid[i] = res.paid[k]
+    go_on = res.resume
+    resume = None if go_on is None else (lambda cutoff: _for_every_target(go_on(cutoff), ok, targets))
+    return replace(res, cost=full, source=src, chains=chains, targets=list(targets), resume=resume, paid=paid)
+
+
+def _repriced(back: SearchResult, priced: list[Terminal]) -> SearchResult | None:
+    """What the backward search would give with its targets priced ``priced``
+    instead, when ``back`` (that search with other prices, given for every
+    target) ran to the end: each target's best path does not depend on its
+    price, so each costs its path alone plus its new price, to the bit, and
+    the search with a ``stop_when`` would have settled the same cheapest ones
+    first. None when ``back`` stopped short (its frontier finite) or a target
+    priced now was not before (its path was never looked for)."""
+    if back.paid is None or back.frontier != math.inf:
+        return None
+    was = [math.isfinite(t.cost) for t in back.targets]
+    now = [math.isfinite(t.cost) for t in priced]
+    if any(n and not w for w, n in zip(was, now)):
+        return None
+    cost = np.array([p + t.cost if n else math.inf for p, t, n in zip(back.paid, priced, now)], dtype=float)
+    paid = np.where(now, back.paid, np.inf)
+    src = np.where(now, back.source, -1)
+    chains = [c if n else None for c, n in zip(back.chains, now)]
+    return replace(back, cost=cost, paid=paid, source=src, chains=chains, targets=list(priced), resume=None)
 
 
 def _path_bounds(points: list[Point], cost: CostModel) -> list[float]:
@@ -254,9 +292,15 @@ def _topologies(
     legs: list = [None] * n_legs
     redo_from = 0
     tight = False
+    last_back: SearchResult | None = None
     for _ in range(3):
         prev = None if redo_from == 0 else legs[redo_from - 1][0].cost
         for i in range(redo_from, n_legs):
+            if i == redo_from and legs[i] is not None and legs[i][0].resume is not None:
+                # its sources are as before: go on with the same search
+                legs[i] = (_go_on(legs[i][0], cutoffs[i]), legs[i][1])
+                prev = legs[i][0].cost
+                continue
             a, b = layers[i], layers[i + 1]
             srcs = circle_terminals(a)
             if prev is not None:
@@ -290,16 +334,21 @@ def _topologies(
             total = back.cost if prev is None else prev + back.cost
             return _select(legs, back, total, k, n_static)
         priced = [replace(t, cost=float(c)) for t, c in zip(back_targets, prev)]
-        back = _leg(
-            graph,
-            goal + last,
-            frees[-1] + frees[-2],
-            circle_terminals(goal),
-            priced,
-            cost,
-            math.inf,
-            math.inf,
-            stop_when=_distinct(k, legs, len(goal), n_static),
+        again = None if last_back is None else _repriced(last_back, priced)
+        back = last_back = (
+            again
+            if again is not None
+            else _leg(
+                graph,
+                goal + last,
+                frees[-1] + frees[-2],
+                circle_terminals(goal),
+                priced,
+                cost,
+                math.inf,
+                math.inf,
+                stop_when=_distinct(k, legs, len(goal), n_static),
+            )
         )
         out = _select(legs, back, back.cost, k, n_static)
         T = out[-1][1] if len(out) >= k else math.inf

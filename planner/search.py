@@ -14,7 +14,7 @@ from __future__ import annotations
 import heapq
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -125,6 +125,13 @@ class SearchResult:
     targets: list
     #: every target left unsettled costs at least this much (inf: none is reachable)
     frontier: float = math.inf
+    #: for a slack search on an eager graph stopped by its limit: ``resume(cutoff)``
+    #: goes on with the same search up to ``cutoff`` (not below :attr:`frontier`)
+    #: and gives what a new search with that cutoff (and no slack) would; None otherwise
+    resume: Callable[[float], SearchResult] | None = field(default=None, repr=False, compare=False)
+    #: per target, the cost of its path alone (``cost`` is this plus the
+    #: target's price, :attr:`Terminal.cost`, to the bit); None: not kept
+    paid: np.ndarray | None = field(default=None, repr=False, compare=False)
 
 
 def sweep_between(from_angle, to_angle, orient):
@@ -984,7 +991,7 @@ def _search(
             if len(edges) == 0:
                 return
         f = g + h(edges)
-        if math.isfinite(limit):
+        if math.isfinite(limit) and not resumable:
             keep = f <= limit
             pruned |= not keep.all()
             edges, g, f = edges[keep], g[keep], f[keep]
@@ -1023,15 +1030,20 @@ def _search(
         windowed = True
         pruned = True  # circles out of the window cost more than the limit
 
+    # A slack search on an eager graph keeps what passes its limit (bundles
+    # whole, in the heap; targets' prices aside) to go on from later.
+    resumable = (
+        guess is None and not windowed and cutoff == math.inf and math.isfinite(slack) and not stop_at_first
+    ) and stop_when is None
     for si, src in enumerate(sources):
         deps, step = q.candidates(n_static + src.circle, src.orient, src.angle, src.cost)
         push(deps, src.cost + step, -1, si)
 
     final = np.full(len(targets), np.inf)
+    paid = np.full(len(targets), np.inf)  # final less the target's price
     final_edge = np.full(len(targets), -1, dtype=int)
     settled = 0
     is_settled = np.zeros(len(targets), dtype=bool)
-    frontier = math.inf
     # Per static circle and orientation, where settled tangents arrived and at what cost.
     arrivals: dict[tuple[int, float], Arrivals] = {}
 
@@ -1057,81 +1069,146 @@ def _search(
         p = min(p, n - 1)
         heapq.heappush(heap, (float(fs[p]), float(gs[p]), b, p))
 
-    while heap:
-        key, c_now, b, pos = heapq.heappop(heap)
-        if key > limit:  # every state under the limit is settled
-            frontier = limit
-            break
-        if b < 0:  # a target settles
-            ti = -b - 1
-            if not is_settled[ti] and c_now <= final[ti]:
-                is_settled[ti] = True
-                settled += 1
-                if settled == len(targets):
-                    break
-                if stop_at_first:
-                    frontier = key
-                    break
-                was = limit
-                if settled == 1:
-                    limit = min(limit, c_now + slack)
-                if stop_when is not None and stop_when(ti, _chain(parent, int(final_edge[ti])), q):
-                    limit = min(limit, key)
-                if windowed and limit < was and goal_dist is not None:
-                    q.set_window(goal_dist, limit - h_add)  # later expansions: the narrower window
-            continue
-        edges, _, _, via, src_i = bundles[b]
-        e = int(edges[pos])
-        if done[e] or c_now > best[e]:
-            push_next(b, pos)
-            continue
-        j = int(q.column("to")[e])
-        if j < n_static:
-            here = (j, float(q.column("s_to")[e]))
-            a_in = float(q.column("a2")[e])
-            seen = arrivals.get(here)
-            if seen is not None and seen.dominates(q.radii[j], q.free[j], cost, here[1], a_in, c_now):
+    # What a resumable search set aside at its limit: the entry popped past it,
+    # and the targets' finishes past it (ti, cost, tangent), in order.
+    held: list[tuple[float, float, int, int]] = []
+    deferred: list[tuple[int, float, float, int]] = []
+
+    def run() -> float:
+        """The search, up to the limit: the frontier."""
+        nonlocal limit, pruned, settled
+        frontier = math.inf
+        while heap:
+            key, c_now, b, pos = heapq.heappop(heap)
+            if key > limit:  # every state under the limit is settled
+                if resumable:
+                    held.append((key, c_now, b, pos))
+                frontier = limit
+                break
+            if b < 0:  # a target settles
+                ti = -b - 1
+                if not is_settled[ti] and c_now <= final[ti]:
+                    is_settled[ti] = True
+                    settled += 1
+                    if settled == len(targets):
+                        break
+                    if stop_at_first:
+                        frontier = key
+                        break
+                    was = limit
+                    if settled == 1:
+                        limit = min(limit, c_now + slack)
+                    if stop_when is not None and stop_when(ti, _chain(parent, int(final_edge[ti])), q):
+                        limit = min(limit, key)
+                    if windowed and limit < was and goal_dist is not None:
+                        q.set_window(goal_dist, limit - h_add)  # later expansions: the narrower window
+                continue
+            edges, _, _, via, src_i = bundles[b]
+            e = int(edges[pos])
+            if done[e] or c_now > best[e]:
                 push_next(b, pos)
                 continue
-        if q.status(e) == 0:
-            q.validate(edges[pos : pos + batch[b]])
-            batch[b] = min(2 * batch[b], _LAST_BATCH)
-        push_next(b, pos)
-        if q.status(e) < 0:
-            continue
-        done[e] = True
-        parent[e], origin[e] = via, src_i
-        if j < n_static:
-            seen = arrivals.get(here)
-            if seen is None:
-                seen = arrivals[here] = Arrivals()
-            seen.add(q.free[j], a_in, c_now)
-        for ti in targets_at.get(j, ()):
-            c_fin = c_now + q.finish_cost(e, targets[ti]) + targets[ti].cost
-            if c_fin > limit:
-                pruned |= math.isfinite(c_fin)
-            elif c_fin < final[ti]:
-                final[ti], final_edge[ti] = c_fin, e
-                heapq.heappush(heap, (c_fin, c_fin, -ti - 1, 0))
-        g_low = -math.inf
-        if goal_dist is not None:
             j = int(q.column("to")[e])
-            g_low = key - h_add - float(cost.lower_bound(goal_dist[j] + q.radii[j]))
-        deps, step = q.successor_candidates(e, g_low)
-        push(deps, c_now + step, e, src_i)
-    else:
-        frontier = limit if pruned else math.inf
+            if j < n_static:
+                here = (j, float(q.column("s_to")[e]))
+                a_in = float(q.column("a2")[e])
+                seen = arrivals.get(here)
+                if seen is not None and seen.dominates(q.radii[j], q.free[j], cost, here[1], a_in, c_now):
+                    push_next(b, pos)
+                    continue
+            if q.status(e) == 0:
+                q.validate(edges[pos : pos + batch[b]])
+                batch[b] = min(2 * batch[b], _LAST_BATCH)
+            push_next(b, pos)
+            if q.status(e) < 0:
+                continue
+            done[e] = True
+            parent[e], origin[e] = via, src_i
+            if j < n_static:
+                seen = arrivals.get(here)
+                if seen is None:
+                    seen = arrivals[here] = Arrivals()
+                seen.add(q.free[j], a_in, c_now)
+            for ti in targets_at.get(j, ()):
+                c_paid = c_now + q.finish_cost(e, targets[ti])
+                c_fin = c_paid + targets[ti].cost
+                if c_fin > limit:
+                    pruned |= math.isfinite(c_fin)
+                    if resumable and math.isfinite(c_fin):
+                        deferred.append((ti, c_fin, c_paid, e))
+                elif c_fin < final[ti]:
+                    final[ti], paid[ti], final_edge[ti] = c_fin, c_paid, e
+                    heapq.heappush(heap, (c_fin, c_fin, -ti - 1, 0))
+            g_low = -math.inf
+            if goal_dist is not None:
+                j = int(q.column("to")[e])
+                g_low = key - h_add - float(cost.lower_bound(goal_dist[j] + q.radii[j]))
+            deps, step = q.successor_candidates(e, g_low)
+            push(deps, c_now + step, e, src_i)
+        else:
+            frontier = limit if pruned else math.inf
+        return frontier
 
-    chains: list = []
-    src_used = np.full(len(targets), -1, dtype=int)
-    for ti in range(len(targets)):
-        e = int(final_edge[ti])
-        if e < 0:
-            chains.append(None)
-            continue
-        src_used[ti] = origin[e]
-        chains.append(_chain(parent, e))
-    return SearchResult(final, src_used, chains, q.tangents, q.circles, list(sources), list(targets), frontier)
+    def result(frontier: float) -> SearchResult:
+        chains: list = []
+        src_used = np.full(len(targets), -1, dtype=int)
+        for ti in range(len(targets)):
+            e = int(final_edge[ti])
+            if e < 0:
+                chains.append(None)
+                continue
+            src_used[ti] = origin[e]
+            chains.append(_chain(parent, e))
+        out = SearchResult(
+            final.copy(),
+            src_used,
+            chains,
+            q.tangents,
+            q.circles,
+            list(sources),
+            list(targets),
+            frontier,
+            paid=paid.copy(),
+        )
+        if resumable and math.isfinite(frontier):
+            token = len(resumes) + 1
+            resumes.append(token)
+            return replace(out, resume=lambda new_cutoff: resume(new_cutoff, token, frontier))
+        return out
+
+    resumes: list[int] = []
+
+    def resume(new_cutoff: float, token: int, was: float) -> SearchResult:
+        """Go on to ``new_cutoff``, as a search with that cutoff and no slack would have."""
+        nonlocal limit, slack, pruned
+        if token != len(resumes):
+            raise ValueError("resume: this search has gone on from a later result")
+        if not new_cutoff >= was:
+            raise ValueError(f"resume: cutoff {new_cutoff} below the limit reached, {was}")
+        limit, slack = new_cutoff, math.inf
+        heap.extend(held)
+        held.clear()
+        heapq.heapify(heap)
+        # Targets reached past the new limit before the old one was set: a
+        # search with this cutoff would not have kept them (their entries
+        # stay in the heap, past the limit). They came before every deferred one.
+        early = [
+            (ti, float(final[ti]), float(paid[ti]), int(final_edge[ti]))
+            for ti in np.flatnonzero(~is_settled & (final > limit) & np.isfinite(final)).tolist()
+        ]
+        for ti, _, _, _ in early:
+            final[ti], paid[ti], final_edge[ti] = math.inf, math.inf, -1
+        deferred[:0] = early
+        later = [item for item in deferred if item[1] > limit]
+        for ti, c_fin, c_paid, e in deferred:
+            if c_fin <= limit and c_fin < final[ti]:
+                final[ti], paid[ti], final_edge[ti] = c_fin, c_paid, e
+                heapq.heappush(heap, (c_fin, c_fin, -ti - 1, 0))
+        deferred[:] = later
+        pruned = bool(later)
+        return result(run())
+
+    return result(run())
 
 
 def assemble(
