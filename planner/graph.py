@@ -1021,7 +1021,8 @@ class TangentGraph:
     #: Lazy searches drop, in bulk, the candidate tangents that
     #: :func:`certainly_blocked` proves blocked before they reach the heap;
     #: eager queries drop their circles' tangents with an end off the free
-    #: arcs before the clearance test (:func:`planner.search.query_tangents`).
+    #: arcs before the clearance test (:func:`planner.search.query_tangents`),
+    #: as the all-pairs tangents of an eager graph are built.
     #: The search's answer is the same either way; False: the slow path, for tests.
     prune: bool = True
     #: How far (in clearances, at least 1 u each) pruning looks for blockers.
@@ -1355,5 +1356,6 @@ def build_graph(
         ],
         dtype=int,
     ).reshape(-1, 2)
-    tangents = tangents_between(circles, pairs, scene, obs)
+    # Pruning: no tangent with an end off its circle's free arcs (no search drives one).
+    tangents = tangents_between(circles, pairs, scene, obs, free if prune else None)
     return TangentGraph(scene, tuple(circles), free, tangents, obs, corners_of, points=tuple(points), prune=prune)

@@ -1,5 +1,6 @@
 """An eager query drops the tangents with an end off its circle's free arcs
-before their clearance test (issue 14), and no answer changes.
+before their clearance test, and so does an eager graph's all-pairs build
+(issue 14); no answer changes.
 
 No search drives such a tangent: leaving a circle there, or going on from
 where it joins one, needs an arc that :func:`planner.search.arc_ok` rejects.
@@ -17,6 +18,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from arcpath.planner import graph as graph_module
 from arcpath.planner.generate import RandomSceneParams, random_scene
 from arcpath.planner.graph import build_graph, free_arcs, on_free_arcs, segments_clear, tangents_between
 from arcpath.planner.route import RouteParams, best_route, circle_terminals, ring_layers
@@ -129,3 +131,36 @@ def test_some_dropped_tangents_keep_the_clearance() -> None:
     candidates = tangents_between(circles, pairs, blank, build_graph(blank, lazy=False).obstacles)
     off = ~(on_free_arcs(free, candidates.frm, candidates.a1) & on_free_arcs(free, candidates.to, candidates.a2))
     assert off.mean() > 0.5
+
+
+@pytest.mark.parametrize(
+    "scene",
+    [seed_scene(), random_scene(RandomSceneParams(10, 3, 450.0, clearance=6.0, min_turn_radius=15.0))],
+    ids=["seed", "rings"],
+)
+def test_the_static_tangents_are_the_unpruned_ones_on_the_free_arcs(monkeypatch, scene: Scene) -> None:
+    """Row by row (each end's free arc by :meth:`FreeArcs.interval_at`, circles
+    of radius > 0), in the same order, to the bit; with far fewer clearance tests."""
+    tested = []
+    real = graph_module.segments_clear
+
+    def counting(obs, scene, p1, p2):
+        tested.append(len(p1))
+        return real(obs, scene, p1, p2)
+
+    monkeypatch.setattr(graph_module, "segments_clear", counting)
+    fast = build_graph(scene, lazy=False)
+    n_fast = sum(tested)
+    slow = build_graph(scene, lazy=False, prune=False)
+    assert n_fast < 0.6 * (sum(tested) - n_fast)
+    t, radii = slow.tangents, [c.radius for c in slow.circles]
+    keep = np.array(
+        [
+            all(radii[c] == 0 or slow.free[c].interval_at(a)[0] >= 0 for c, a in ((f, a1), (g, a2)))
+            for f, g, a1, a2 in zip(t.frm.tolist(), t.to.tolist(), t.a1.tolist(), t.a2.tolist())
+        ],
+        dtype=bool,
+    )
+    assert keep.sum() > 0
+    for name in ("frm", "to", "s_from", "s_to", "p1", "p2", "length", "a1", "a2"):
+        assert np.array_equal(getattr(fast.tangents, name), getattr(t, name)[keep])
