@@ -1062,7 +1062,8 @@ def simple_free_arcs(circles: list[Circle], scene: Scene, obs: _Obstacles, corne
     the vertex's normal cone when nothing else (another obstacle, a
     non-adjacent edge of its own polygon, the floor's edge) lies within
     ``2 d`` of the vertex; a disc circle is wholly free when nothing else lies
-    within ``d`` of it.
+    within ``d`` of it; so is a waypoint's turning circle (of any radius) when
+    nothing lies within ``d`` of it, a hair more against round-off.
     """
     d = scene.clearance
     out: list[FreeArcs | None] = [None] * len(circles)
@@ -1079,6 +1080,7 @@ def simple_free_arcs(circles: list[Circle], scene: Scene, obs: _Obstacles, corne
         & (centres[:, 1] + radii <= ymax)
     )
     near = np.zeros(len(circles), dtype=bool)
+    close = np.zeros(len(circles), dtype=bool)  # near, or within GEOMETRY_TOL of it
     pts = shapely.points(centres)
     ci, oi = obs.tree.query(pts, predicate="dwithin", distance=float(reach.max()) + float(obs.radius.max(initial=0.0)))
     own = np.array([circles[i].obstacle for i in ci], dtype=int) == oi
@@ -1090,10 +1092,13 @@ def simple_free_arcs(circles: list[Circle], scene: Scene, obs: _Obstacles, corne
         if circ.any():
             dist[circ] = np.hypot(*(centres[a[circ]] - obs.centres[b[circ]]).T) - obs.radius[b[circ]]
         near[a[dist < reach[a] - CLEARANCE_TOL]] = True
+        close[a[dist < reach[a] - CLEARANCE_TOL + GEOMETRY_TOL]] = True
     for k, c in enumerate(circles):
         if near[k] or not inside[k]:
             continue
         if c.kind == "disc" and c.center == c.anchor:
+            out[k] = FreeArcs(True, np.empty(0), np.empty(0))
+        elif c.kind == "waypoint" and c.radius > 0 and not close[k]:
             out[k] = FreeArcs(True, np.empty(0), np.empty(0))
         elif c.kind == "corner" and c.center == c.anchor and abs(c.radius - d) <= GEOMETRY_TOL:
             poly = scene.obstacles[c.obstacle]
