@@ -387,6 +387,10 @@ class QueryGraph:
         self._window: tuple[np.ndarray, float] | None = None
         self._window_key: tuple | None = None
         self._near_blockers: dict[int, NearBlockers] = {}
+        #: per (circle, orientation) key, what leaving it costs whatever the
+        #: arrival: the departures, their line costs and where they leave
+        #: (their angles, or their free intervals and positions in them)
+        self._leave: dict[int, tuple] = {}
         self._blocked_dirs: dict[tuple[int, float], tuple[np.ndarray, np.ndarray]] = {}
         #: per grid cell, the least goal distance less radius of its circles (for the window)
         self._cell_goal: np.ndarray | None = None
@@ -717,14 +721,38 @@ class QueryGraph:
         deps = self._departures(circle, o, g_low)
         if deps is None or len(deps) == 0:
             return np.empty(0, dtype=int), np.empty(0)
-        length = self._store.column("length")[deps]
-        line = self.cost.line(length)
-        r = self.radii[circle]
-        if r == 0:
-            return deps, np.asarray(line, dtype=float)
-        ok, sweep = arc_ok(self.free[circle], angle, self._store.column("a1")[deps], o)
-        step = self.cost.arc(r, sweep) + line
-        return deps[ok], np.asarray(step)[ok]
+        # :func:`arc_ok` and :meth:`CostModel.arc` on the departures, the same
+        # floating-point operations, with what does not depend on the arrival
+        # worked out once per circle and orientation.
+        key = int(circle * 2 + (o > 0))
+        got = self._leave.get(key)
+        if got is None or got[0] is not deps:
+            line = np.asarray(self.cost.line(self._store.column("length")[deps]), dtype=float)
+            r = self.radii[circle]
+            free = self.free[circle] if r != 0 else None
+            a1 = self._store.column("a1")[deps]
+            at = None if free is None or free.whole else free.interval_of(np.atleast_1d(a1))
+            pace = None
+            if self.cost.objective != "length":
+                pace = turn_pace(np.asarray(r, dtype=float), self.cost.v0, self.cost.turn_a, self.cost.turn_b)
+            got = self._leave[key] = (deps, line, r, free, a1, at, pace)
+        _, line, r, free, a1, at, pace = got
+        if free is None:
+            return deps, line
+        assert angle is not None, "a circle is left from where it was arrived at"
+        if at is None:  # wholly free
+            sweep = np.mod(a1 - angle, TWO_PI) if o > 0 else np.mod(angle - a1, TWO_PI)
+            sweep = np.where(sweep > TWO_PI - ARC_SLACK, 0.0, sweep)
+            ok = None
+        else:
+            i_from, p_from = free.interval_at(float(angle))
+            diff = (at[1] - p_from) * o
+            ok = (i_from >= 0) & (i_from == at[0]) & (diff >= -ARC_SLACK)
+            sweep = np.maximum(diff, 0.0)
+        length = r * sweep
+        arc = length if pace is None else np.where(length > 0, length * pace, 0.0)
+        step = arc + line
+        return (deps, step) if ok is None else (deps[ok], step[ok])
 
     def leaving(self, circle: int, orient: float, angle: float | None):
         """:meth:`candidates` that keep the clearance."""
@@ -1058,6 +1086,10 @@ def _search(
         if p >= n:
             return
         status = q._store.status
+        e = edges[p]
+        if status[e] >= 0 and not done[e] and gs[p] <= best[e]:  # the next one is live (most often)
+            heapq.heappush(heap, (float(fs[p]), float(gs[p]), b, p))
+            return
         while p < n:
             chunk = edges[p : p + 64]
             live = (status[chunk] >= 0) & ~done[chunk] & (gs[p : p + 64] <= best[chunk])
