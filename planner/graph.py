@@ -828,8 +828,9 @@ class FreeArcsByIndex(Protocol):
 
 def on_free_arcs(free: FreeArcsByIndex, circle: np.ndarray, angle: np.ndarray) -> np.ndarray:
     """True where polar angle ``angle[i]`` (rad) lies on a free arc of circle
-    ``circle[i]`` (an index into ``free``; whole circles and points: always),
-    as :meth:`FreeArcs.interval_of` tells it."""
+    ``circle[i]`` (an index into ``free``; whole circles: always), as
+    :meth:`FreeArcs.interval_of` tells it. For circles of radius > 0 (the
+    free arcs of a point, radius 0, may be empty: a search never asks them)."""
     ok = np.ones(len(angle), dtype=bool)
     if len(angle) == 0:
         return ok
@@ -852,8 +853,8 @@ def tangents_between(
     """All valid directed tangents for unordered circle pairs, both directions.
 
     With ``free`` (the free arcs of ``circles``, by index) the tangents with
-    an end off its circle's free arcs (:func:`on_free_arcs`) are left out
-    before the clearance test: no search can drive one (the arc into or out
+    an end off its circle's free arcs (:func:`on_free_arcs`; circles of
+    radius > 0) are left out before the clearance test: no search can drive one (the arc into or out
     of such an end is never feasible, :func:`planner.search.arc_ok`), and most
     are blocked anyway. The others are the same rows, in the same order.
     """
@@ -874,12 +875,12 @@ def tangents_between(
     i, j, s1, s2 = i[keep], j[keep], s1[keep], s2[keep]
     p1, p2, L = tangent_segments(centers[i], radii[i], s1, centers[j], radii[j], s2)
     ok = np.isfinite(L)
-    if free is not None:
-        ends = np.flatnonzero(ok)
+    if free is not None:  # the ends on circles (points have no arcs to drive)
+        ends = np.flatnonzero(ok & (radii[i] > 0))
         ok[ends] = on_free_arcs(
             free, i[ends], np.arctan2(p1[ends, 1] - centers[i[ends], 1], p1[ends, 0] - centers[i[ends], 0])
         )
-        ends = np.flatnonzero(ok)
+        ends = np.flatnonzero(ok & (radii[j] > 0))
         ok[ends] = on_free_arcs(
             free, j[ends], np.arctan2(p2[ends, 1] - centers[j[ends], 1], p2[ends, 0] - centers[j[ends], 0])
         )
@@ -1020,7 +1021,8 @@ class TangentGraph:
     #: Lazy searches drop, in bulk, the candidate tangents that
     #: :func:`certainly_blocked` proves blocked before they reach the heap;
     #: eager queries drop their circles' tangents with an end off the free
-    #: arcs before the clearance test (:func:`planner.search.query_tangents`).
+    #: arcs before the clearance test (:func:`planner.search.query_tangents`),
+    #: as the all-pairs tangents of an eager graph are built.
     #: The search's answer is the same either way; False: the slow path, for tests.
     prune: bool = True
     #: How far (in clearances, at least 1 u each) pruning looks for blockers.
@@ -1060,7 +1062,8 @@ def simple_free_arcs(circles: list[Circle], scene: Scene, obs: _Obstacles, corne
     the vertex's normal cone when nothing else (another obstacle, a
     non-adjacent edge of its own polygon, the floor's edge) lies within
     ``2 d`` of the vertex; a disc circle is wholly free when nothing else lies
-    within ``d`` of it.
+    within ``d`` of it; so is a waypoint's turning circle (of any radius) when
+    nothing lies within ``d`` of it, a hair more against round-off.
     """
     d = scene.clearance
     out: list[FreeArcs | None] = [None] * len(circles)
@@ -1077,6 +1080,7 @@ def simple_free_arcs(circles: list[Circle], scene: Scene, obs: _Obstacles, corne
         & (centres[:, 1] + radii <= ymax)
     )
     near = np.zeros(len(circles), dtype=bool)
+    close = np.zeros(len(circles), dtype=bool)  # near, or within GEOMETRY_TOL of it
     pts = shapely.points(centres)
     ci, oi = obs.tree.query(pts, predicate="dwithin", distance=float(reach.max()) + float(obs.radius.max(initial=0.0)))
     own = np.array([circles[i].obstacle for i in ci], dtype=int) == oi
@@ -1088,10 +1092,13 @@ def simple_free_arcs(circles: list[Circle], scene: Scene, obs: _Obstacles, corne
         if circ.any():
             dist[circ] = np.hypot(*(centres[a[circ]] - obs.centres[b[circ]]).T) - obs.radius[b[circ]]
         near[a[dist < reach[a] - CLEARANCE_TOL]] = True
+        close[a[dist < reach[a] - CLEARANCE_TOL + GEOMETRY_TOL]] = True
     for k, c in enumerate(circles):
         if near[k] or not inside[k]:
             continue
         if c.kind == "disc" and c.center == c.anchor:
+            out[k] = FreeArcs(True, np.empty(0), np.empty(0))
+        elif c.kind == "waypoint" and c.radius > 0 and not close[k]:
             out[k] = FreeArcs(True, np.empty(0), np.empty(0))
         elif c.kind == "corner" and c.center == c.anchor and abs(c.radius - d) <= GEOMETRY_TOL:
             poly = scene.obstacles[c.obstacle]
@@ -1354,5 +1361,6 @@ def build_graph(
         ],
         dtype=int,
     ).reshape(-1, 2)
-    tangents = tangents_between(circles, pairs, scene, obs)
+    # Pruning: no tangent with an end off its circle's free arcs (no search drives one).
+    tangents = tangents_between(circles, pairs, scene, obs, free if prune else None)
     return TangentGraph(scene, tuple(circles), free, tangents, obs, corners_of, points=tuple(points), prune=prune)
