@@ -5,7 +5,7 @@ Two parts, in one run so the figures compare:
 * **Where a tour's time goes** (in this process, one planner call per query on
   a fresh ``Planner``): graph build, ring candidates (the waypoints' turning
   circles and their free arcs), forward leg searches (with the point-to-point
-  searches that bound a tour's rest), the backward pricing search, refinement (L-BFGS-B and its exact clearance check) and validation
+  searches that bound a tour's rest), the backward pricing search, refinement (the projected L-BFGS and its exact clearance check) and validation
   (the independent checker), found by timing those functions (exclusive
   time: a call inside another is counted once, in the inner one).
 * **Whole processes**, ``arcpath plan --scene FILE --route ... --json``, next
@@ -15,8 +15,8 @@ Two parts, in one run so the figures compare:
   --obstacles N --size S --seed K`` as a user would make them.
 
 Run: ``.venv/bin/python bench/tour_speed.py [--runs 3] [--big] [--out docs/tour_speed.md]`` (``--big``
-adds the 10,000-obstacle direct query on 12,000 x 12,000, run once; it takes
-a while). Prints markdown; there are no pass/fail assertions.
+adds the 10,000-obstacle queries on 12,000 x 12,000, each run once: the
+direct query, tours and the time objective; they take a few minutes). Prints markdown; there are no pass/fail assertions.
 """
 
 from __future__ import annotations
@@ -46,7 +46,16 @@ GOALS = (
     ("1000 obstacles, three-waypoint tour (seed 2)", 1000, 4000.0, 2, "O A B C Z", "length", 12.0),
     ("seed tour, --objective time", 0, 0.0, 0, "O A B C O", "time", 1.0),
 )
-BIG = ("10,000 obstacles on 12,000 × 12,000, direct", 10000, 12000.0, 1, "O Z", "length", 20.0)
+#: With ``--big``, each run once: the issue's 10,000-obstacle direct query,
+#: and, with no goal (None), what the CLI's large-scene warning quotes:
+#: tours and the time objective on the same floor.
+BIG = (
+    ("10,000 obstacles on 12,000 × 12,000, direct", 10000, 12000.0, 1, "O Z", "length", 20.0),
+    ("10,000 obstacles, one waypoint", 10000, 12000.0, 1, "O C Z", "length", None),
+    ("10,000 obstacles, three-waypoint tour", 10000, 12000.0, 1, "O A B C Z", "length", None),
+    ("10,000 obstacles, direct, --objective time", 10000, 12000.0, 1, "O Z", "time", None),
+)
+BIG_LABELS = frozenset(q[0] for q in BIG)
 
 #: What :func:`breakdown` reports, in order.
 PHASES = ("graph build", "ring candidates", "leg searches", "backward pricing", "refinement", "validation")
@@ -157,7 +166,7 @@ def _fmt(s: float) -> str:
 
 
 def run(runs: int, big: bool, log: Callable[[str], None] = print, skip: Sequence[str] = ()) -> str:
-    queries = [q for q in list(GOALS) + ([BIG] if big else []) if not any(w in q[0] for w in skip)]
+    queries = [q for q in list(GOALS) + (list(BIG) if big else []) if not any(w in q[0] for w in skip)]
     lines = []
     with tempfile.TemporaryDirectory(prefix="arcpath-tours-") as tmp_name:
         tmp = Path(tmp_name)
@@ -165,7 +174,7 @@ def run(runs: int, big: bool, log: Callable[[str], None] = print, skip: Sequence
         log("in-process breakdown ...")
         rows = []
         for (label, *_, route, objective, _goal), ref in zip(queries, refs):
-            if label == BIG[0]:
+            if label in BIG_LABELS:
                 continue
             rows.append(_worker(ref, route, objective))
             log(f"  {label}: {json.dumps(rows[-1])}")
@@ -189,13 +198,13 @@ def run(runs: int, big: bool, log: Callable[[str], None] = print, skip: Sequence
             argv = [*_arcpath(), "plan", "--scene", ref, "--route", *route.split(), "--json"]
             if objective != "length":
                 argv += ["--objective", objective]
-            commands.append((label, argv, 1 if label == BIG[0] else runs))
+            commands.append((label, argv, 1 if label in BIG_LABELS else runs))
         times: list[list[tuple[float, float]]] = [[] for _ in commands]
         log(f"whole processes: {runs} rounds (+1 warm-up) ...")
         for k in range(runs + 1):  # round 0 warms up and is not recorded
-            for i, (label, argv, n_runs) in enumerate(commands):
-                if n_runs == 1 and label == BIG[0] and k != 1:
-                    continue  # the big query runs once
+            for i, (label, argv, _runs) in enumerate(commands):
+                if label in BIG_LABELS and k != 1:
+                    continue  # the big queries run once
                 t = time_process(argv)
                 if k > 0:
                     times[i].append(t)
@@ -206,7 +215,7 @@ def run(runs: int, big: bool, log: Callable[[str], None] = print, skip: Sequence
         "### Whole processes",
         "",
         f"`arcpath plan --scene FILE --route ... --json`, medians of {runs} rounds after a warm-up round "
-        "(the 10,000-obstacle query: one run), the commands taking turns round by round; peak RSS is the "
+        "(the 10,000-obstacle queries: one run each), the commands taking turns round by round; peak RSS is the "
         "process's own (`ru_maxrss`). Ratio: to `python -c pass` in the same rounds.",
         "",
         "| query | median | ratio to `python -c pass` | peak RSS | goal | met |",
@@ -230,7 +239,7 @@ def run(runs: int, big: bool, log: Callable[[str], None] = print, skip: Sequence
 def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description="arcpath tour speed benchmark")
     ap.add_argument("--runs", type=int, default=3)
-    ap.add_argument("--big", action="store_true", help="add the 10,000-obstacle direct query (slow)")
+    ap.add_argument("--big", action="store_true", help="add the 10,000-obstacle queries (a few minutes)")
     ap.add_argument(
         "--skip",
         action="append",
