@@ -56,9 +56,11 @@ __all__ = [
     "build_graph",
     "certainly_blocked",
     "circle_grid",
+    "clearance_hulls",
     "concat_tangents",
     "corner_circle",
     "directions_covered",
+    "discs_blocked",
     "free_arcs",
     "grid_members",
     "near_blockers",
@@ -826,6 +828,80 @@ class FreeArcsByIndex(Protocol):
     def __getitem__(self, k: int, /) -> FreeArcs: ...
 
 
+#: Sides of the regular polygon that stands in for a disc obstacle grown by
+#: the clearance (:func:`clearance_hulls`).
+_HULL_SIDES = 16
+#: How far inside the clearance (u) the hulls of :func:`clearance_hulls` stay,
+#: and the margin (u) of the tests of :func:`discs_blocked`: far above
+#: round-off, far below what would change an answer.
+_HULL_MARGIN = 1e-5
+
+
+def clearance_hulls(scene: Scene) -> np.ndarray:
+    """Convex polygons (u), one per convex obstacle, every point of each
+    closer than ``clearance - CLEARANCE_TOL`` (by :data:`_HULL_MARGIN`) to its
+    obstacle: a segment that meets one does not keep the clearance. A convex
+    polygon grown by that much, its corners cut (each edge moved out along
+    its normal); a disc, a regular polygon inscribed in the grown disc.
+    Shape (obstacles, vertices, 2), short ones padded with their last vertex;
+    non-convex polygons are left out, and every obstacle at a clearance
+    within the margins of 0 (shape (0, 0, 2))."""
+    delta = scene.clearance - CLEARANCE_TOL - _HULL_MARGIN
+    hulls = []
+    for ob in scene.obstacles if delta > _HULL_MARGIN else ():
+        if isinstance(ob, CircleObstacle):
+            t = TWO_PI * np.arange(_HULL_SIDES) / _HULL_SIDES
+            r = ob.radius + delta
+            hulls.append(np.stack([ob.center[0] + r * np.cos(t), ob.center[1] + r * np.sin(t)], axis=1))
+            continue
+        v = np.array(ob.vertices, dtype=float)
+        e = np.roll(v, -1, axis=0) - v
+        turn = e[:, 0] * np.roll(e, -1, axis=0)[:, 1] - e[:, 1] * np.roll(e, -1, axis=0)[:, 0]
+        if (turn < 0).any():  # not convex (CCW vertices)
+            continue
+        normal = np.stack([e[:, 1], -e[:, 0]], axis=1) / np.hypot(e[:, 0], e[:, 1])[:, None]
+        hulls.append(np.concatenate([v + delta * normal, np.roll(v, -1, axis=0) + delta * normal]))
+    if not hulls:
+        return np.empty((0, 0, 2))
+    m = max(len(h) for h in hulls)
+    return np.array([np.concatenate([h, np.repeat(h[-1:], m - len(h), axis=0)]) for h in hulls])
+
+
+def discs_blocked(hulls: np.ndarray, c1: np.ndarray, r1: np.ndarray, c2: np.ndarray, r2: np.ndarray) -> np.ndarray:
+    """True where every segment from a point of disc ``c1[i], r1[i]`` to one
+    of disc ``c2[i], r2[i]`` (u) meets one of the ``hulls``
+    (:func:`clearance_hulls`), so misses the clearance; False says nothing.
+
+    Such segments lie in the strip of half-width ``max(r1, r2)`` about the
+    line through the centres. Of each hull take the vertices X and Y farthest
+    either side of that line: where both lie beyond the strip and the discs
+    lie strictly either side of the line XY, each segment crosses that line
+    inside the strip, which is inside the chord XY, which is inside the hull
+    (convex). Every comparison keeps a margin of :data:`_HULL_MARGIN`."""
+    n = len(c1)
+    if n == 0 or len(hulls) == 0:
+        return np.zeros(n, dtype=bool)
+    u = c2 - c1
+    dist = np.hypot(u[:, 0], u[:, 1])
+    nx, ny = -u[:, 1] / np.where(dist > 0, dist, 1.0), u[:, 0] / np.where(dist > 0, dist, 1.0)
+    hx, hy = hulls[None, :, :, 0], hulls[None, :, :, 1]
+    side = (hx - c1[:, None, None, 0]) * nx[:, None, None] + (hy - c1[:, None, None, 1]) * ny[:, None, None]
+    ix, iy = side.argmax(axis=2), side.argmin(axis=2)
+    rows = np.arange(n)[:, None]
+    obst = np.arange(len(hulls))[None, :]
+    half = np.maximum(r1, r2)[:, None] + _HULL_MARGIN
+    across = (side[rows, obst, ix] > half) & (side[rows, obst, iy] < -half)
+    x, y = hulls[obst, ix], hulls[obst, iy]
+    wx, wy = y[..., 0] - x[..., 0], y[..., 1] - x[..., 1]
+    wl = np.hypot(wx, wy)
+    wl = np.where(wl > 0, wl, np.inf)
+    s1 = (wx * (c1[:, None, 1] - x[..., 1]) - wy * (c1[:, None, 0] - x[..., 0])) / wl
+    s2 = (wx * (c2[:, None, 1] - x[..., 1]) - wy * (c2[:, None, 0] - x[..., 0])) / wl
+    m1, m2 = r1[:, None] + _HULL_MARGIN, r2[:, None] + _HULL_MARGIN
+    split = ((s1 > m1) & (s2 < -m2)) | ((s1 < -m1) & (s2 > m2))
+    return (dist > 0) & (across & split).any(axis=1)
+
+
 def on_free_arcs(free: FreeArcsByIndex, circle: np.ndarray, angle: np.ndarray) -> np.ndarray:
     """True where polar angle ``angle[i]`` (rad) lies on a free arc of circle
     ``circle[i]`` (an index into ``free``; whole circles: always), as
@@ -984,6 +1060,8 @@ class LazyCache:
         #: target circles, by the query's (sources, targets, their circles)
         #: (the last few queries; a route's redone leg asks again)
         self.query_across: dict[tuple, TangentTable] = {}
+        #: the scene's :func:`clearance_hulls`, made on first use
+        self.hulls: np.ndarray | None = None
 
     def add(self, block: TangentTable) -> int:
         """Room for ``block``'s statuses (all untested); the first row's index."""
@@ -1021,8 +1099,10 @@ class TangentGraph:
     #: Lazy searches drop, in bulk, the candidate tangents that
     #: :func:`certainly_blocked` proves blocked before they reach the heap;
     #: eager queries drop their circles' tangents with an end off the free
-    #: arcs before the clearance test (:func:`planner.search.query_tangents`),
-    #: as the all-pairs tangents of an eager graph are built.
+    #: arcs before the clearance test, and the circle pairs
+    #: :func:`discs_blocked` proves blocked before their tangents are worked
+    #: out (:func:`planner.search.query_tangents`); the all-pairs tangents of
+    #: an eager graph are built with the former only.
     #: The search's answer is the same either way; False: the slow path, for tests.
     prune: bool = True
     #: How far (in clearances, at least 1 u each) pruning looks for blockers.
@@ -1033,6 +1113,12 @@ class TangentGraph:
         if self.cache.blockers is None:
             self.cache.blockers = blocker_samples(self.scene)
         return self.cache.blockers
+
+    def hulls(self) -> np.ndarray:
+        """The scene's :func:`clearance_hulls`, made on first use and kept in :attr:`cache`."""
+        if self.cache.hulls is None:
+            self.cache.hulls = clearance_hulls(self.scene)
+        return self.cache.hulls
 
     def grid(self) -> CircleGrid:
         """The static circles in cells a quarter of the pruning reach wide

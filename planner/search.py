@@ -32,6 +32,7 @@ from .graph import (
     certainly_blocked,
     concat_tangents,
     directions_covered,
+    discs_blocked,
     free_arcs,
     grid_members,
     near_blockers,
@@ -298,7 +299,10 @@ def query_tangents(
     When the graph prunes (:attr:`planner.graph.TangentGraph.prune`) the
     tangents with an end off its circle's free arcs are left out before
     their clearance is tested (``tangents_between`` with ``free``, the free
-    arcs of ``circles`` by index, required then): no search drives them.
+    arcs of ``circles`` by index, required then): no search drives them; and
+    so are, before their tangents are worked out, the circle pairs that
+    :func:`_pairs_blocked` proves blocked (a waypoint's ring and another's
+    on the seed floor: every one of their tangents).
     """
     n_static = len(graph.circles)
     store = graph.cache.query_tangents
@@ -311,6 +315,8 @@ def query_tangents(
         missing = list(dict.fromkeys(circles[i] for i in src + tgt))
     if missing:
         pairs = np.array([(n_static + m, k) for m in range(len(missing)) for k in usable], dtype=int).reshape(-1, 2)
+        if ends_free is not None:
+            pairs = pairs[~_pairs_blocked(graph, list(graph.circles) + missing, pairs)]
         missing_free = None
         if ends_free is not None:
             at = {circles[i]: i for i in src + tgt}
@@ -336,12 +342,42 @@ def query_tangents(
     kept = graph.cache.query_across
     if key not in kept:
         pairs = np.array([(s, t) for s in src for t in tgt], dtype=int).reshape(-1, 2)
+        if ends_free is not None:
+            pairs = pairs[~_pairs_blocked(graph, circles, pairs)]
         across = tangents_between(circles, pairs, graph.scene, graph.obstacles, ends_free)
         if len(kept) >= QUERY_ACROSS_KEPT:
             del kept[next(iter(kept))]  # the oldest
         kept[key] = _rows(across, np.isin(across.frm, src))
     parts.append(kept[key])
     return concat_tangents(parts)
+
+
+def _pairs_blocked(graph: TangentGraph, circles: list[Circle], pairs: np.ndarray) -> np.ndarray:
+    """True for the circle pairs (indices into ``circles``) between which
+    every tangent misses the clearance, proved in bulk: the circles of one
+    route point (a waypoint's ring) in one disc about it, each such disc
+    against each circle or disc of the other side (:func:`discs_blocked`)."""
+    out = np.zeros(len(pairs), dtype=bool)
+    hulls = graph.hulls()
+    if len(pairs) == 0 or len(hulls) == 0:
+        return out
+    centres = np.array([c.center for c in circles], dtype=float)
+    radii = np.array([c.radius for c in circles], dtype=float)
+    # A route circle stands in its group's disc: about its anchor, holding the group.
+    group = np.arange(len(circles))
+    at: dict = {}
+    for i in np.unique(pairs).tolist():
+        c = circles[i]
+        if c.kind in ("waypoint", "point") and c.anchor is not None and c.obstacle < 0:
+            group[i] = at.setdefault(c.anchor, i)
+    disc_c, disc_r = centres.copy(), radii.copy()
+    for w, g in at.items():
+        members = [i for i in np.unique(pairs).tolist() if group[i] == g]
+        disc_c[g] = w
+        disc_r[g] = max(math.dist(centres[i], w) + radii[i] for i in members)
+    gp, inverse = np.unique(group[pairs], axis=0, return_inverse=True)
+    proved = discs_blocked(hulls, disc_c[gp[:, 0]], disc_r[gp[:, 0]], disc_c[gp[:, 1]], disc_r[gp[:, 1]])
+    return proved[inverse.reshape(-1)]
 
 
 #: How many circles' near blockers a query keeps (:meth:`QueryGraph._near`).
