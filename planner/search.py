@@ -331,13 +331,8 @@ def query_tangents(
             combo = 2 * (both.s_from[inn] < 0) + (both.s_to[inn] < 0)
             inn = inn[np.lexsort((combo, both.frm[inn]))]
             store[c] = (_rows(both, out), _rows(both, inn))
-    parts = []
-    for s in src:
-        rows = store[circles[s]][0]
-        parts.append(replace(rows, frm=np.full(len(rows.frm), s)))
-    for t in tgt:
-        rows = store[circles[t]][1]
-        parts.append(replace(rows, to=np.full(len(rows.to), t)))
+    outs = [store[circles[s]][0] for s in src]
+    ins = [store[circles[t]][1] for t in tgt]
     key = (tuple(src), tuple(tgt), tuple(circles[i] for i in src + tgt))
     kept = graph.cache.query_across
     if key not in kept:
@@ -348,8 +343,13 @@ def query_tangents(
         if len(kept) >= QUERY_ACROSS_KEPT:
             del kept[next(iter(kept))]  # the oldest
         kept[key] = _rows(across, np.isin(across.frm, src))
-    parts.append(kept[key])
-    return concat_tangents(parts)
+    # The blocks one after the other, each source's rows leaving it, each target's joining it.
+    t = concat_tangents(outs + ins + [kept[key]])
+    n_out = [len(b.frm) for b in outs]
+    n_in = [len(b.to) for b in ins]
+    t.frm[: sum(n_out)] = np.repeat(np.array(src, dtype=t.frm.dtype), n_out)
+    t.to[sum(n_out) : sum(n_out) + sum(n_in)] = np.repeat(np.array(tgt, dtype=t.to.dtype), n_in)
+    return t
 
 
 def _pairs_blocked(graph: TangentGraph, circles: list[Circle], pairs: np.ndarray) -> np.ndarray:
@@ -427,6 +427,8 @@ class QueryGraph:
         #: arrival: the departures, their line costs and where they leave
         #: (their angles, or their free intervals and positions in them)
         self._leave: dict[int, tuple] = {}
+        #: per route circle, its turn pace (s/u) for :meth:`finish_cost`
+        self._pace: dict[int, float] = {}
         self._blocked_dirs: dict[tuple[int, float], tuple[np.ndarray, np.ndarray]] = {}
         #: per grid cell, the least goal distance less radius of its circles (for the window)
         self._cell_goal: np.ndarray | None = None
@@ -822,7 +824,17 @@ class QueryGraph:
         if self.radii[c] == 0:
             return 0.0
         ok, sweep = arc_ok_at(self.free[c], float(st.column("a2")[e]), float(target.angle), s_to)
-        return float(self.cost.arc(self.radii[c], sweep)) if ok else math.inf
+        if not ok:
+            return math.inf
+        # CostModel.arc on one arc, the same floating-point operations (its pace by NumPy, once per circle)
+        length = float(self.radii[c]) * sweep
+        if self.cost.objective == "length" or not length > 0:
+            return length if self.cost.objective == "length" else 0.0
+        pace = self._pace.get(c)
+        if pace is None:
+            cm = self.cost
+            pace = self._pace[c] = float(turn_pace(np.asarray(self.radii[c], dtype=float), cm.v0, cm.turn_a, cm.turn_b))
+        return length * pace
 
 
 def _chain(parent: dict[int, int], e: int) -> list[int]:

@@ -89,3 +89,34 @@ def test_leaving_a_circle_costs_what_arc_ok_says(scene, route: str, lazy: bool, 
                 compared += len(want[0])
                 partial += int(q.radii[j] > 0 and not q.free[j].whole)
     assert compared > 1000 and partial > 0
+
+
+@pytest.mark.parametrize("objective", ["length", "time"])
+def test_finishing_on_a_target_costs_what_cost_arc_says(objective: str) -> None:
+    """QueryGraph.finish_cost against arc_ok_at and CostModel.arc, on every
+    tangent into the seed tour's first ring and every target there, to the bit."""
+    from arcpath.planner.route import circle_terminals
+    from arcpath.planner.search import arc_ok_at
+
+    scene = seed_scene()
+    points = [scene.point(p) for p in "OAB"]
+    layers = ring_layers(scene, points, objective, RouteParams())
+    extra = layers[0] + layers[1]
+    cost = CostModel.for_scene(scene, objective)
+    q = QueryGraph(build_graph(scene, lazy=False), extra, [0], range(1, len(extra)), cost)
+    targets = [t.__class__(t.circle + 1, t.orient, t.angle) for t in circle_terminals(layers[1])]
+    into = np.flatnonzero(q.column("to") >= q.n_static + 1)
+    finite = 0
+    for e in into.tolist():
+        for t in targets:
+            got = q.finish_cost(e, t)
+            c = q.n_static + t.circle
+            s_to = float(q.column("s_to")[e])
+            if int(q.column("to")[e]) != c or s_to != q.orient_of(c, t.orient):
+                want = math.inf
+            else:
+                ok, sweep = arc_ok_at(q.free[c], float(q.column("a2")[e]), float(t.angle), s_to)
+                want = float(cost.arc(q.radii[c], sweep)) if ok else math.inf
+            assert got == want or (math.isinf(got) and math.isinf(want)), (e, t)
+            finite += math.isfinite(want) and want > 0
+    assert finite > 50
