@@ -32,6 +32,7 @@ from .graph import (
     certainly_blocked,
     concat_tangents,
     directions_covered,
+    discs_blocked,
     free_arcs,
     grid_members,
     near_blockers,
@@ -298,7 +299,10 @@ def query_tangents(
     When the graph prunes (:attr:`planner.graph.TangentGraph.prune`) the
     tangents with an end off its circle's free arcs are left out before
     their clearance is tested (``tangents_between`` with ``free``, the free
-    arcs of ``circles`` by index, required then): no search drives them.
+    arcs of ``circles`` by index, required then): no search drives them; and
+    so are, before their tangents are worked out, the circle pairs that
+    :func:`_pairs_blocked` proves blocked (a waypoint's ring and another's
+    on the seed floor: every one of their tangents).
     """
     n_static = len(graph.circles)
     store = graph.cache.query_tangents
@@ -311,6 +315,8 @@ def query_tangents(
         missing = list(dict.fromkeys(circles[i] for i in src + tgt))
     if missing:
         pairs = np.array([(n_static + m, k) for m in range(len(missing)) for k in usable], dtype=int).reshape(-1, 2)
+        if ends_free is not None:
+            pairs = pairs[~_pairs_blocked(graph, list(graph.circles) + missing, pairs)]
         missing_free = None
         if ends_free is not None:
             at = {circles[i]: i for i in src + tgt}
@@ -325,23 +331,53 @@ def query_tangents(
             combo = 2 * (both.s_from[inn] < 0) + (both.s_to[inn] < 0)
             inn = inn[np.lexsort((combo, both.frm[inn]))]
             store[c] = (_rows(both, out), _rows(both, inn))
-    parts = []
-    for s in src:
-        rows = store[circles[s]][0]
-        parts.append(replace(rows, frm=np.full(len(rows.frm), s)))
-    for t in tgt:
-        rows = store[circles[t]][1]
-        parts.append(replace(rows, to=np.full(len(rows.to), t)))
+    outs = [store[circles[s]][0] for s in src]
+    ins = [store[circles[t]][1] for t in tgt]
     key = (tuple(src), tuple(tgt), tuple(circles[i] for i in src + tgt))
     kept = graph.cache.query_across
     if key not in kept:
         pairs = np.array([(s, t) for s in src for t in tgt], dtype=int).reshape(-1, 2)
+        if ends_free is not None:
+            pairs = pairs[~_pairs_blocked(graph, circles, pairs)]
         across = tangents_between(circles, pairs, graph.scene, graph.obstacles, ends_free)
         if len(kept) >= QUERY_ACROSS_KEPT:
             del kept[next(iter(kept))]  # the oldest
         kept[key] = _rows(across, np.isin(across.frm, src))
-    parts.append(kept[key])
-    return concat_tangents(parts)
+    # The blocks one after the other, each source's rows leaving it, each target's joining it.
+    t = concat_tangents(outs + ins + [kept[key]])
+    n_out = [len(b.frm) for b in outs]
+    n_in = [len(b.to) for b in ins]
+    t.frm[: sum(n_out)] = np.repeat(np.array(src, dtype=t.frm.dtype), n_out)
+    t.to[sum(n_out) : sum(n_out) + sum(n_in)] = np.repeat(np.array(tgt, dtype=t.to.dtype), n_in)
+    return t
+
+
+def _pairs_blocked(graph: TangentGraph, circles: list[Circle], pairs: np.ndarray) -> np.ndarray:
+    """True for the circle pairs (indices into ``circles``) between which
+    every tangent misses the clearance, proved in bulk: the circles of one
+    route point (a waypoint's ring) in one disc about it, each such disc
+    against each circle or disc of the other side (:func:`discs_blocked`)."""
+    out = np.zeros(len(pairs), dtype=bool)
+    hulls = graph.hulls()
+    if len(pairs) == 0 or len(hulls) == 0:
+        return out
+    centres = np.array([c.center for c in circles], dtype=float)
+    radii = np.array([c.radius for c in circles], dtype=float)
+    # A route circle stands in its group's disc: about its anchor, holding the group.
+    group = np.arange(len(circles))
+    at: dict = {}
+    for i in np.unique(pairs).tolist():
+        c = circles[i]
+        if c.kind in ("waypoint", "point") and c.anchor is not None and c.obstacle < 0:
+            group[i] = at.setdefault(c.anchor, i)
+    disc_c, disc_r = centres.copy(), radii.copy()
+    for w, g in at.items():
+        members = [i for i in np.unique(pairs).tolist() if group[i] == g]
+        disc_c[g] = w
+        disc_r[g] = max(math.dist(centres[i], w) + radii[i] for i in members)
+    gp, inverse = np.unique(group[pairs], axis=0, return_inverse=True)
+    proved = discs_blocked(hulls, disc_c[gp[:, 0]], disc_r[gp[:, 0]], disc_c[gp[:, 1]], disc_r[gp[:, 1]])
+    return proved[inverse.reshape(-1)]
 
 
 #: How many circles' near blockers a query keeps (:meth:`QueryGraph._near`).
@@ -391,6 +427,8 @@ class QueryGraph:
         #: arrival: the departures, their line costs and where they leave
         #: (their angles, or their free intervals and positions in them)
         self._leave: dict[int, tuple] = {}
+        #: per route circle, its turn pace (s/u) for :meth:`finish_cost`
+        self._pace: dict[int, float] = {}
         self._blocked_dirs: dict[tuple[int, float], tuple[np.ndarray, np.ndarray]] = {}
         #: per grid cell, the least goal distance less radius of its circles (for the window)
         self._cell_goal: np.ndarray | None = None
@@ -786,7 +824,17 @@ class QueryGraph:
         if self.radii[c] == 0:
             return 0.0
         ok, sweep = arc_ok_at(self.free[c], float(st.column("a2")[e]), float(target.angle), s_to)
-        return float(self.cost.arc(self.radii[c], sweep)) if ok else math.inf
+        if not ok:
+            return math.inf
+        # CostModel.arc on one arc, the same floating-point operations (its pace by NumPy, once per circle)
+        length = float(self.radii[c]) * sweep
+        if self.cost.objective == "length" or not length > 0:
+            return length if self.cost.objective == "length" else 0.0
+        pace = self._pace.get(c)
+        if pace is None:
+            cm = self.cost
+            pace = self._pace[c] = float(turn_pace(np.asarray(self.radii[c], dtype=float), cm.v0, cm.turn_a, cm.turn_b))
+        return length * pace
 
 
 def _chain(parent: dict[int, int], e: int) -> list[int]:
