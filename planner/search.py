@@ -1288,7 +1288,12 @@ def _search(
         pruned = bool(later)
         return result(run())
 
-    return result(run())
+    out = result(run())
+    if out.resume is None:
+        # run, result and resume refer to each other (and so hold the whole
+        # search): let them go now, not at the next garbage collection.
+        del run, result, resume
+    return out
 
 
 def assemble(

@@ -208,3 +208,31 @@ def test_the_seed_time_tour_prices_its_backward_search_anew(monkeypatch) -> None
     plan = best_route(_graph(scene, "time", points), points, "time", PARAMS)
     assert kinds.count(True) == 1  # one backward search
     assert plan.cost == pytest.approx(546.4343, abs=5e-5)
+
+
+def _query_graphs() -> int:
+    import gc
+
+    from arcpath.planner.search import QueryGraph
+
+    return sum(isinstance(o, QueryGraph) for o in gc.get_objects())
+
+
+def test_a_search_that_cannot_go_on_lets_its_state_go_at_once() -> None:
+    """Without the garbage collector: a finished search leaves no query graph
+    (and so none of its tangents, heap and bundles) behind; one that can go
+    on keeps its own until its result is dropped and collected."""
+    import gc
+
+    graph, circles, free, srcs, tgts, cost = _legs(seed_scene(), "OABC", "time")[-1]
+    search(graph, circles, srcs, tgts, cost, extra_free=free)  # warm caches
+    gc.collect()
+    gc.disable()
+    try:
+        before = _query_graphs()
+        done = search(graph, circles, srcs, tgts, cost, extra_free=free)
+        assert done.resume is None and _query_graphs() == before
+        going = search(graph, circles, srcs, tgts, cost, slack=0.0, extra_free=free)
+        assert going.resume is not None and _query_graphs() == before + 1
+    finally:
+        gc.enable()
