@@ -361,22 +361,25 @@ def _pairs_blocked(graph: TangentGraph, circles: list[Circle], pairs: np.ndarray
     hulls = graph.hulls()
     if len(pairs) == 0 or len(hulls) == 0:
         return out
-    centres = np.array([c.center for c in circles], dtype=float)
-    radii = np.array([c.radius for c in circles], dtype=float)
+    used = np.unique(pairs)
+    centres = np.array([circles[i].center for i in used.tolist()], dtype=float).reshape(-1, 2)
+    radii = np.array([circles[i].radius for i in used.tolist()], dtype=float)
     # A route circle stands in its group's disc: about its anchor, holding the group.
-    group = np.arange(len(circles))
+    group = np.arange(len(used))
     at: dict = {}
-    for i in np.unique(pairs).tolist():
+    for k, i in enumerate(used.tolist()):
         c = circles[i]
         if c.kind in ("waypoint", "point") and c.anchor is not None and c.obstacle < 0:
-            group[i] = at.setdefault(c.anchor, i)
+            group[k] = at.setdefault(c.anchor, k)
     disc_c, disc_r = centres.copy(), radii.copy()
     for w, g in at.items():
-        members = [i for i in np.unique(pairs).tolist() if group[i] == g]
+        members = np.flatnonzero(group == g)
         disc_c[g] = w
-        disc_r[g] = max(math.dist(centres[i], w) + radii[i] for i in members)
-    gp, inverse = np.unique(group[pairs], axis=0, return_inverse=True)
-    proved = discs_blocked(hulls, disc_c[gp[:, 0]], disc_r[gp[:, 0]], disc_c[gp[:, 1]], disc_r[gp[:, 1]])
+        disc_r[g] = max(math.dist(centres[k], w) + radii[k] for k in members.tolist())
+    ends = group[np.searchsorted(used, pairs)]
+    keys, inverse = np.unique(ends[:, 0] * len(used) + ends[:, 1], return_inverse=True)
+    g1, g2 = keys // len(used), keys % len(used)
+    proved = discs_blocked(hulls, disc_c[g1], disc_r[g1], disc_c[g2], disc_r[g2])
     return proved[inverse.reshape(-1)]
 
 
