@@ -173,7 +173,7 @@ def plot(rows: list[dict], processes: list[dict], out: Path) -> None:
                 va="top",
             )
             ax.loglog([p["n"]], [p["goal_s"]], "r_", ms=16, mew=2)
-    ax.plot([], [], "r_", ms=12, mew=2, label="issue goal (whole process)")
+    ax.plot([], [], "r_", ms=12, mew=2, label="goal of the whole-process direct query (★)")
     ax.set_xlabel("obstacles N")
     ax.set_ylabel("wall time (s)")
     ax.set_title("arcpath plan: direct query and tours")
