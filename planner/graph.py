@@ -34,7 +34,7 @@ from .tangents import (
     point_segment_distance,
     tangent_segments,
 )
-from .tolerances import ANGLE_TOL, CLEARANCE_TOL, GEOMETRY_TOL
+from .tolerances import ANGLE_TOL, CLEARANCE_TOL, GEOMETRY_TOL, HULL_MARGIN
 
 __all__ = [
     "ARC_SLACK",
@@ -831,24 +831,20 @@ class FreeArcsByIndex(Protocol):
 #: Sides of the regular polygon that stands in for a disc obstacle grown by
 #: the clearance (:func:`clearance_hulls`).
 _HULL_SIDES = 16
-#: How far inside the clearance (u) the hulls of :func:`clearance_hulls` stay,
-#: and the margin (u) of the tests of :func:`discs_blocked`: far above
-#: round-off, far below what would change an answer.
-_HULL_MARGIN = 1e-5
 
 
 def clearance_hulls(scene: Scene) -> np.ndarray:
     """Convex polygons (u), one per convex obstacle, every point of each
-    closer than ``clearance - CLEARANCE_TOL`` (by :data:`_HULL_MARGIN`) to its
+    closer than ``clearance - CLEARANCE_TOL`` (by :data:`HULL_MARGIN`) to its
     obstacle: a segment that meets one does not keep the clearance. A convex
     polygon grown by that much, its corners cut (each edge moved out along
     its normal); a disc, a regular polygon inscribed in the grown disc.
     Shape (obstacles, vertices, 2), short ones padded with their last vertex;
     non-convex polygons are left out, and every obstacle at a clearance
     within the margins of 0 (shape (0, 0, 2))."""
-    delta = scene.clearance - CLEARANCE_TOL - _HULL_MARGIN
+    delta = scene.clearance - CLEARANCE_TOL - HULL_MARGIN
     hulls = []
-    for ob in scene.obstacles if delta > _HULL_MARGIN else ():
+    for ob in scene.obstacles if delta > HULL_MARGIN else ():
         if isinstance(ob, CircleObstacle):
             t = TWO_PI * np.arange(_HULL_SIDES) / _HULL_SIDES
             r = ob.radius + delta
@@ -877,7 +873,7 @@ def discs_blocked(hulls: np.ndarray, c1: np.ndarray, r1: np.ndarray, c2: np.ndar
     either side of that line: where both lie beyond the strip and the discs
     lie strictly either side of the line XY, each segment crosses that line
     inside the strip, which is inside the chord XY, which is inside the hull
-    (convex). Every comparison keeps a margin of :data:`_HULL_MARGIN`."""
+    (convex). Every comparison keeps a margin of :data:`HULL_MARGIN`."""
     n = len(c1)
     if n == 0 or len(hulls) == 0:
         return np.zeros(n, dtype=bool)
@@ -889,7 +885,7 @@ def discs_blocked(hulls: np.ndarray, c1: np.ndarray, r1: np.ndarray, c2: np.ndar
     ix, iy = side.argmax(axis=2), side.argmin(axis=2)
     rows = np.arange(n)[:, None]
     obst = np.arange(len(hulls))[None, :]
-    half = np.maximum(r1, r2)[:, None] + _HULL_MARGIN
+    half = np.maximum(r1, r2)[:, None] + HULL_MARGIN
     across = (side[rows, obst, ix] > half) & (side[rows, obst, iy] < -half)
     x, y = hulls[obst, ix], hulls[obst, iy]
     wx, wy = y[..., 0] - x[..., 0], y[..., 1] - x[..., 1]
@@ -897,7 +893,7 @@ def discs_blocked(hulls: np.ndarray, c1: np.ndarray, r1: np.ndarray, c2: np.ndar
     wl = np.where(wl > 0, wl, np.inf)
     s1 = (wx * (c1[:, None, 1] - x[..., 1]) - wy * (c1[:, None, 0] - x[..., 0])) / wl
     s2 = (wx * (c2[:, None, 1] - x[..., 1]) - wy * (c2[:, None, 0] - x[..., 0])) / wl
-    m1, m2 = r1[:, None] + _HULL_MARGIN, r2[:, None] + _HULL_MARGIN
+    m1, m2 = r1[:, None] + HULL_MARGIN, r2[:, None] + HULL_MARGIN
     split = ((s1 > m1) & (s2 < -m2)) | ((s1 < -m1) & (s2 > m2))
     return (dist > 0) & (across & split).any(axis=1)
 

@@ -10,6 +10,7 @@ __all__ = [
     "CLEARANCE_TOL",
     "GEOMETRY_TOL",
     "HEADING_TOL",
+    "HULL_MARGIN",
     "JOIN_TOL",
     "LENGTH_MATCH_TOL",
     "MAX_COORDINATE",
@@ -40,6 +41,14 @@ ANGLE_TOL: float = 1e-9
 #: crosses it are both 0, the planner and the checker test for entering the
 #: obstacle instead: touching is allowed, crossing is not.
 CLEARANCE_TOL: float = 1e-6
+
+#: How far inside the clearance (u), beyond CLEARANCE_TOL, the convex hulls
+#: that prove whole blocks of circle pairs blocked stay
+#: (:func:`planner.graph.clearance_hulls`), and the margin (u) of that proof's
+#: comparisons (:func:`planner.graph.discs_blocked`): far above round-off, far
+#: below what would change an answer. A pair it cannot prove blocked still
+#: gets the exact test.
+HULL_MARGIN: float = 1e-5
 
 #: Consecutive segments of a path must meet within this distance (u).
 JOIN_TOL: float = 1e-6
