@@ -62,6 +62,7 @@ __all__ = [
     "directions_covered",
     "discs_blocked",
     "free_arcs",
+    "free_arcs_bulk",
     "grid_members",
     "near_blockers",
     "on_free_arcs",
@@ -1014,11 +1015,9 @@ class FreeArcsTable:
         todo = [int(k) for k in ks if self._arcs[int(k)] is None]
         if not todo:
             return
-        simple = simple_free_arcs([self._circles[k] for k in todo], self._scene, self._obs, self._corners_of)
-        for k, f in zip(todo, simple):
-            self._arcs[k] = (
-                f if f is not None else free_arcs(self._circles[k], self._scene, self._obs, self._corners_of)
-            )
+        found = free_arcs_bulk([self._circles[k] for k in todo], self._scene, self._obs, self._corners_of)
+        for k, f in zip(todo, found):
+            self._arcs[k] = f
 
 
 class LazyCache:
@@ -1135,6 +1134,13 @@ class TangentGraph:
 #: Above this many circles a graph is built lazily (all pairs would cost more
 #: than the handful of circles a query actually reaches).
 LAZY_CIRCLES = 200
+
+
+def free_arcs_bulk(circles: list[Circle], scene: Scene, obs: _Obstacles, corners_of: dict) -> list[FreeArcs]:
+    """:func:`free_arcs` of every circle: those with empty surroundings in one
+    vectorised pass (:func:`simple_free_arcs`), the others one by one."""
+    simple = simple_free_arcs(circles, scene, obs, corners_of)
+    return [f if f is not None else free_arcs(c, scene, obs, corners_of) for c, f in zip(circles, simple)]
 
 
 def simple_free_arcs(circles: list[Circle], scene: Scene, obs: _Obstacles, corners_of: dict) -> list[FreeArcs | None]:

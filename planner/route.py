@@ -33,7 +33,7 @@ import numpy as np
 
 from .errors import NoPathError
 from .geometry import Line, Path, Point
-from .graph import Circle, FreeArcs, TangentGraph, TangentTable, build_graph, free_arcs, simple_free_arcs
+from .graph import Circle, FreeArcs, TangentGraph, TangentTable, build_graph, free_arcs_bulk
 from .refine import Stop, refine_stops
 from .scene import Scene
 from .search import CostModel, SearchResult, Terminal, search
@@ -247,16 +247,6 @@ def _repriced(back: SearchResult, priced: list[Terminal]) -> SearchResult | None
     return replace(back, cost=cost, paid=paid, source=src, chains=chains, targets=list(priced), resume=None)
 
 
-def _ring_free(graph: TangentGraph, circles: list[Circle]) -> list[FreeArcs]:
-    """:func:`free_arcs` of route circles, those with empty surroundings in
-    bulk (:func:`planner.graph.simple_free_arcs`)."""
-    scene = graph.scene
-    simple = simple_free_arcs(circles, scene, graph.obstacles, graph.corners_of)
-    return [
-        f if f is not None else free_arcs(c, scene, graph.obstacles, graph.corners_of) for c, f in zip(circles, simple)
-    ]
-
-
 def _path_bounds(points: list[Point], cost: CostModel) -> list[float]:
     """Lower bounds on the cost from each route point to the end (straight lines at full speed)."""
     legs = [math.dist(points[m], points[m + 1]) for m in range(len(points) - 1)]
@@ -292,7 +282,7 @@ def _topologies(
     """
     n_static = len(graph.circles)
     scene = graph.scene
-    frees = [_ring_free(graph, layer) for layer in layers]
+    frees = [free_arcs_bulk(layer, scene, graph.obstacles, graph.corners_of) for layer in layers]
     rest = _path_bounds(points, cost)
     n_legs = len(layers) - 2
     last, goal = layers[-2], layers[-1]
