@@ -47,6 +47,24 @@ def _same(a: TangentTable, b: TangentTable) -> bool:
     return all(np.array_equal(getattr(a, f), getattr(b, f)) for f in TangentTable.__slots__)
 
 
+def _usable(graph) -> list[int]:
+    """The static circles with some free arc, as the search passes them."""
+    return [k for k in range(len(graph.circles)) if graph.free[k].whole or len(graph.free[k].lo)]
+
+
+def _count_tangent_pairs(monkeypatch: pytest.MonkeyPatch) -> list[int]:
+    """From now on, the number of pairs of each ``tangents_between`` call the search makes."""
+    calls: list[int] = []
+    real = search.tangents_between
+
+    def counting(circles, pairs, scene, obs, free=None):
+        calls.append(len(pairs))
+        return real(circles, pairs, scene, obs, free)
+
+    monkeypatch.setattr(search, "tangents_between", counting)
+    return calls
+
+
 def _legs(scene: Scene, objective: str, route: str, graph=None):
     """The graph and, per leg of ``route``, (circles, sources, targets, free
     arcs of the circles) as the tour search asks."""
@@ -93,7 +111,7 @@ def _unpruned(scene: Scene, objective: str, route: str):
 )
 def test_shared_tangents_equal_the_direct_ones(scene: Scene, objective: str, route: str, prune: bool) -> None:
     graph, legs = _legs(scene, objective, route, None if prune else _unpruned(scene, objective, route))
-    usable = [k for k in range(len(graph.circles)) if graph.free[k].whole or len(graph.free[k].lo)]
+    usable = _usable(graph)
     rng = np.random.default_rng(14)
     reused = 0
     for circles, src, tgt, free in legs + legs[::-1]:  # second pass: every circle from the cache
@@ -113,18 +131,11 @@ def test_a_circle_seen_as_target_serves_as_source(monkeypatch: pytest.MonkeyPatc
     """The reversal is what is shared: a ring met first as targets gives the
     next leg its sources without new tangents worked out."""
     graph, legs = _legs(seed_scene(), "time", "O A B")
-    usable = [k for k in range(len(graph.circles)) if graph.free[k].whole or len(graph.free[k].lo)]
+    usable = _usable(graph)
     circles, src, tgt, free = legs[0]
     query_tangents(graph, circles, src, tgt, usable, free)
     circles2, src2, _, free2 = legs[1]
-    calls = []
-    real = search.tangents_between
-
-    def counting(circles, pairs, scene, obs, free=None):
-        calls.append(len(pairs))
-        return real(circles, pairs, scene, obs, free)
-
-    monkeypatch.setattr(search, "tangents_between", counting)
+    calls = _count_tangent_pairs(monkeypatch)
     got = query_tangents(graph, circles2, src2, [], usable, free2)
     assert calls == [0]  # only the (empty) source-to-target block
     assert _same(got, _witness(graph, circles2, src2, [], usable, free2))
@@ -134,7 +145,7 @@ def test_witness_tells_a_wrong_order(monkeypatch: pytest.MonkeyPatch) -> None:
     """The comparison can fail: rows in another order (the static-to-target
     block left in the order the reversal gives it) do not pass."""
     graph, legs = _legs(seed_scene(), "time", "O A B")
-    usable = [k for k in range(len(graph.circles)) if graph.free[k].whole or len(graph.free[k].lo)]
+    usable = _usable(graph)
     circles, src, tgt, free = legs[0]
     monkeypatch.setattr(search.np, "lexsort", lambda keys: np.arange(len(keys[0])))
     got = query_tangents(graph, circles, src, tgt, usable, free)
@@ -146,7 +157,7 @@ def test_a_full_cache_starts_afresh(monkeypatch: pytest.MonkeyPatch) -> None:
     the query's own circles), and the answers stay the same."""
     monkeypatch.setattr(search, "QUERY_CACHE_CIRCLES", 60)
     graph, legs = _legs(seed_scene(), "time", "O A B C")
-    usable = [k for k in range(len(graph.circles)) if graph.free[k].whole or len(graph.free[k].lo)]
+    usable = _usable(graph)
     start = legs[0][0][legs[0][1][0]]  # the route's start, a circle of the first leg only
     for m, (circles, src, tgt, free) in enumerate(legs):
         got = query_tangents(graph, circles, src, tgt, usable, free)
@@ -166,15 +177,8 @@ def test_a_leg_asked_again_reuses_its_source_to_target_tangents(monkeypatch: pyt
     # seed floor itself every waypoint-to-waypoint tangent is blocked).
     sparse = replace(seed_scene(), obstacles=seed_scene().obstacles[-1:])
     graph, legs = _legs(sparse, "time", "O A B C O")
-    usable = [k for k in range(len(graph.circles)) if graph.free[k].whole or len(graph.free[k].lo)]
-    calls = []
-    real = search.tangents_between
-
-    def counting(circles, pairs, scene, obs, free=None):
-        calls.append(len(pairs))
-        return real(circles, pairs, scene, obs, free)
-
-    monkeypatch.setattr(search, "tangents_between", counting)
+    usable = _usable(graph)
+    calls = _count_tangent_pairs(monkeypatch)
     # O -> A's ring and, backwards, O -> C's ring: the same indices, other circles
     (c1, s1, t1, f1), (c2, s2, t2, f2) = legs[0], legs[-1]
     assert (s1, t1) == (s2, t2) and c1 != c2
