@@ -43,7 +43,7 @@ from .monitors import ClearanceMonitor, RolloverMonitor, TrackingMonitor
 from .params import RobotParams, SimParams
 from .run import check_batch
 from .types import Event
-from .world import OBSTACLE_TYPE, ROBOT_TYPE, WALL_TYPE, add_floor, drive_wheels
+from .world import OBSTACLE_TYPE, ROBOT_TYPE, WALL_TYPE, add_floor, add_robot, drive_wheels
 
 __all__ = ["RULES", "Delay", "FleetRobotResult", "FleetSimResult", "FleetWorld", "simulate_fleet"]
 
@@ -146,21 +146,7 @@ class _Robot:
     ) -> None:
         self.name, self.path, self.robot = traj.name, traj.path, robot
         x, y = traj.path.start
-        heading = traj.path.segments[0].start_heading
-        assert robot.moment is not None, "RobotParams fills in a None moment"
-        body = pymunk.Body(robot.mass, robot.moment)
-        body.position, body.angle = (x, y), heading
-        foot = pymunk.Circle(body, robot.radius)
-        foot.collision_type = ROBOT_TYPE
-        foot.friction, foot.elasticity = robot.friction, robot.elasticity
-        control = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
-        control.position, control.angle = (x, y), heading
-        pivot = pymunk.PivotJoint(control, body, (0.0, 0.0), (0.0, 0.0))
-        pivot.max_bias, pivot.max_force = 0.0, robot.drive_force
-        gear = pymunk.GearJoint(control, body, 0.0, 1.0)
-        gear.max_bias, gear.max_force = 0.0, robot.drive_torque
-        space.add(body, foot, control, pivot, gear)
-        self.body, self.foot, self.control = body, foot, control
+        self.body, self.foot, self.control = add_robot(space, robot, (x, y, traj.path.segments[0].start_heading))
         self.wheel_left = self.wheel_right = 0.0
         self.target_left = self.target_right = 0.0
         # The speed schedule is the whole path's drive profile (the plan's legs only add stops,

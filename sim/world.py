@@ -41,6 +41,7 @@ __all__ = [
     "Contact",
     "World",
     "add_floor",
+    "add_robot",
     "convex_pieces",
     "drive_wheels",
 ]
@@ -93,6 +94,36 @@ def add_floor(space: pymunk.Space, scene: Scene, robot: RobotParams) -> dict[pym
     for sh in names:
         sh.friction, sh.elasticity = robot.friction, robot.elasticity
     return names
+
+
+def add_robot(
+    space: pymunk.Space, robot: RobotParams, start: tuple[float, float, float]
+) -> tuple[pymunk.Body, pymunk.Circle, pymunk.Body]:
+    """Add a robot at ``start`` (x u, y u, heading rad) to ``space``: its body,
+    its round footprint (collision type :data:`ROBOT_TYPE`) and the kinematic
+    control body that drags it through a force-limited pivot (velocity) and
+    gear (turn rate), both with ``max_bias = 0`` so they never correct
+    position. Returns (body, footprint, control)."""
+    x, y, heading = start
+    assert robot.moment is not None, "RobotParams.__post_init__ fills in a None moment"
+    body = pymunk.Body(robot.mass, robot.moment)
+    body.position = (x, y)
+    body.angle = heading
+    foot = pymunk.Circle(body, robot.radius)
+    foot.collision_type = ROBOT_TYPE
+    foot.friction = robot.friction
+    foot.elasticity = robot.elasticity
+    control = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+    control.position = (x, y)
+    control.angle = heading
+    pivot = pymunk.PivotJoint(control, body, (0.0, 0.0), (0.0, 0.0))
+    pivot.max_bias = 0.0
+    pivot.max_force = robot.drive_force
+    gear = pymunk.GearJoint(control, body, 0.0, 1.0)
+    gear.max_bias = 0.0
+    gear.max_force = robot.drive_torque
+    space.add(body, foot, control, pivot, gear)
+    return body, foot, control
 
 
 def drive_wheels(
@@ -205,26 +236,7 @@ class World:
         space.gravity = (0.0, 0.0)
         self.space = space
 
-        x, y, heading = start
-        assert robot.moment is not None, "RobotParams.__post_init__ fills in a None moment"
-        body = pymunk.Body(robot.mass, robot.moment)
-        body.position = (x, y)
-        body.angle = heading
-        foot = pymunk.Circle(body, robot.radius)
-        foot.collision_type = ROBOT_TYPE
-        foot.friction = robot.friction
-        foot.elasticity = robot.elasticity
-        control = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
-        control.position = (x, y)
-        control.angle = heading
-        pivot = pymunk.PivotJoint(control, body, (0.0, 0.0), (0.0, 0.0))
-        pivot.max_bias = 0.0
-        pivot.max_force = robot.drive_force
-        gear = pymunk.GearJoint(control, body, 0.0, 1.0)
-        gear.max_bias = 0.0
-        gear.max_force = robot.drive_torque
-        space.add(body, foot, control, pivot, gear)
-        self.body, self.footprint, self.control = body, foot, control
+        self.body, self.footprint, self.control = add_robot(space, robot, start)
 
         self.shape_names.update(add_floor(space, scene, robot))
 
