@@ -293,6 +293,13 @@ def _topologies(
     redo_from = 0
     tight = False
     last_back: SearchResult | None = None
+
+    def backward(targets: list[Terminal], **stop) -> SearchResult:
+        """The last leg searched backwards, from the goal to ``targets``, unbounded."""
+        return _leg(
+            graph, goal + last, frees[-1] + frees[-2], circle_terminals(goal), targets, cost, math.inf, math.inf, **stop
+        )
+
     for _ in range(3):
         prev = None if redo_from == 0 else legs[redo_from - 1][0].cost
         for i in range(redo_from, n_legs):
@@ -320,35 +327,13 @@ def _topologies(
             prev = res.cost
         prev = legs[-1][0].cost if n_legs else None
         if not bounded or single or prev is None:
-            back = _leg(
-                graph,
-                goal + last,
-                frees[-1] + frees[-2],
-                circle_terminals(goal),
-                back_targets,
-                cost,
-                math.inf,
-                math.inf,
-                stop_at_first=single,
-            )
+            back = backward(back_targets, stop_at_first=single)
             total = back.cost if prev is None else prev + back.cost
             return _select(legs, back, total, k, n_static)
         priced = [replace(t, cost=float(c)) for t, c in zip(back_targets, prev)]
         again = None if last_back is None else _repriced(last_back, priced)
         back = last_back = (
-            again
-            if again is not None
-            else _leg(
-                graph,
-                goal + last,
-                frees[-1] + frees[-2],
-                circle_terminals(goal),
-                priced,
-                cost,
-                math.inf,
-                math.inf,
-                stop_when=_distinct(k, legs, len(goal), n_static),
-            )
+            again if again is not None else backward(priced, stop_when=_distinct(k, legs, len(goal), n_static))
         )
         out = _select(legs, back, back.cost, k, n_static)
         T = out[-1][1] if len(out) >= k else math.inf
