@@ -176,3 +176,22 @@ def test_curvature_diagonal_matches_the_closed_form_and_steps_inwards():
 def test_params_are_range_checked(field, value):
     with pytest.raises(ValueError, match=f"QuasiNewtonParams.{field}"):
         QuasiNewtonParams(**{field: value})
+
+
+def test_planning_the_seed_tour_for_time_does_not_import_scipy_optimize():
+    """The reason the minimiser exists: ``scipy.optimize`` costs a planning
+    process about 0.3 s to import, and only the constrained refinement needs it."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\n"
+        "from arcpath.planner.plan import Planner\n"
+        "from arcpath.planner.scene_io import load_scene\n"
+        "from arcpath.scenes import bundled_scene_path\n"
+        "scene = load_scene(bundled_scene_path('cumcm2012'))\n"
+        "r = Planner(scene).plan([scene.point(n) for n in 'OABCO'], objective='time')\n"
+        "print(round(r.time, 4), 'scipy.optimize' in sys.modules)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
+    assert out == ["546.4343", "False"]
