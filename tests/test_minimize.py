@@ -99,8 +99,12 @@ def test_a_bounded_rosenbrock_valley_agrees_with_scipy(upper):
 def test_the_seed_time_refinements_beat_scipy_at_the_same_cap(monkeypatch):
     """The refinements of the seed tour O A B C O under the time objective,
     with the refiner's own settings, against SciPy's L-BFGS-B with the same
-    stopping rules (which stops at its 300-iteration cap) and against the
-    optimum both reach when run to 5000 iterations."""
+    stopping rules and iteration cap, and against the optimum both reach when
+    run to 5000 iterations. Where SciPy stops (its cap, or its own ftol rule
+    some iterations before it) depends on the machine's floating point and
+    BLAS, so only the outcome is asserted: ours converges, to within 1e-9 of
+    the long run's optimum, and ends at or below SciPy's value (to 1e-12 of
+    the optimum, a round-off's worth)."""
     problems = []
     real = refine.minimize_bounded
 
@@ -123,8 +127,9 @@ def test_the_seed_time_refinements_beat_scipy_at_the_same_cap(monkeypatch):
         }
         scipy_capped = minimize(fg, x0, jac=True, method="L-BFGS-B", bounds=bounds, options=opts)
         best = minimize_bounded(fg, x0, lo, hi, QuasiNewtonParams(max_iter=5000, ftol=0.0, gtol=1e-10, refresh=50))
-        assert ours.converged and scipy_capped.nit == opts["maxiter"]
-        assert ours.fun <= scipy_capped.fun
+        assert ours.converged
+        assert scipy_capped.nit <= opts["maxiter"]
+        assert ours.fun <= scipy_capped.fun + 1e-12 * abs(best.fun)
         assert ours.fun - best.fun < 1e-9 * best.fun
 
 
