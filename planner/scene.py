@@ -101,6 +101,9 @@ class Scene:
     robot : RobotParams
         The robot the scene is planned and simulated for (its footprint,
         wheels and acceleration); the defaults when the file has no ``[robot]``.
+    meters_per_unit : m/u
+        Real length of one scene unit (1.0 for a map in metres); what the
+        exports to real-world formats (VDA 5050) scale by. Planning ignores it.
     """
 
     name: str
@@ -111,6 +114,7 @@ class Scene:
     points: tuple[tuple[str, Point], ...] = ()
     obstacles: tuple[Obstacle, ...] = ()
     robot: RobotParams = field(default_factory=RobotParams)
+    meters_per_unit: float = 1.0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "bounds", tuple(float(b) for b in self.bounds))
@@ -120,6 +124,8 @@ class Scene:
             raise ValueError(f"clearance must be finite and >= 0, got {self.clearance}")
         if not (math.isfinite(self.min_turn_radius) and self.min_turn_radius >= 0):
             raise ValueError(f"min_turn_radius must be finite and >= 0, got {self.min_turn_radius}")
+        if not (math.isfinite(self.meters_per_unit) and self.meters_per_unit > 0):
+            raise ValueError(f"meters_per_unit must be finite and > 0, got {self.meters_per_unit}")
 
     def point(self, name: str) -> Point:
         """Coordinates (u) of the named point; ``KeyError`` lists the known names."""

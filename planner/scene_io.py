@@ -6,6 +6,7 @@ A scene file looks like::
     bounds = [0.0, 0.0, 800.0, 800.0]     # xmin, ymin, xmax, ymax (u)
     clearance = 10.0                      # u, >= 0
     min_turn_radius = 10.0                # u, >= 0
+    meters_per_unit = 1.0                 # optional, m/u, > 0 (for exports)
 
     [speed]                               # optional, each key defaults as shown
     straight = 5.0                        # u/s, > 0
@@ -90,7 +91,17 @@ MAX_OBSTACLES: int = 10_000
 #: Most named route points a scene may have.
 MAX_POINTS: int = 10_000
 
-_TOP_KEYS = ("name", "bounds", "clearance", "min_turn_radius", "speed", "robot", "points", "obstacles")
+_TOP_KEYS = (
+    "name",
+    "bounds",
+    "clearance",
+    "min_turn_radius",
+    "meters_per_unit",
+    "speed",
+    "robot",
+    "points",
+    "obstacles",
+)
 _SPEED_KEYS = ("straight", "turn_a", "turn_b")
 #: Keys of ``[robot]`` and the range each must lie in: (low, high, low included).
 _ROBOT_RANGES: dict[str, tuple[float, float, bool]] = {
@@ -660,6 +671,12 @@ def scene_from_dict(data: dict, source: str) -> Scene:
     if turn > MAX_COORDINATE:
         raise SceneError(source, "min_turn_radius", f"must be <= {MAX_COORDINATE:g}, got {_num(turn)}")
 
+    mpu = 1.0
+    if "meters_per_unit" in data:
+        mpu = _number(source, "meters_per_unit", data["meters_per_unit"])
+        if mpu <= 0:
+            raise SceneError(source, "meters_per_unit", f"must be > 0, got {_num(mpu)}")
+
     speed = SpeedLaw()
     if "speed" in data:
         table = _table(source, "speed", data["speed"], "a table [speed]")
@@ -691,6 +708,7 @@ def scene_from_dict(data: dict, source: str) -> Scene:
         points=tuple(points),
         obstacles=obstacles,
         robot=robot,
+        meters_per_unit=mpu,
     )
     if scene.points:
         index = _ClearanceIndex(scene)
@@ -829,6 +847,8 @@ def scene_to_toml(scene: Scene) -> str:
         f"clearance = {f(scene.clearance)}",
         f"min_turn_radius = {f(scene.min_turn_radius)}",
     ]
+    if scene.meters_per_unit != 1.0:
+        out.append(f"meters_per_unit = {f(scene.meters_per_unit)}")
     if not scene.obstacles:
         out.append("obstacles = []")
     out += [

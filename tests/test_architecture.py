@@ -24,6 +24,8 @@ PACKAGES = {
     "scenes": "arcpath.scenes",
     "arcpath": "arcpath",
 }
+#: Subfolders of the app with a layer of their own (their modules are read from the folders above).
+LAYER_FOLDERS = {"arcpath/interop": "arcpath.interop"}
 
 #: What each layer may not import (prefixes of module names).
 FORBIDDEN = {
@@ -36,6 +38,7 @@ FORBIDDEN = {
         "arcpath.api",
         "arcpath.cli",
         "arcpath.commands",
+        "arcpath.interop",
         "pymunk",
         "rerun",
         "matplotlib.pyplot",
@@ -48,17 +51,35 @@ FORBIDDEN = {
         "arcpath.api",
         "arcpath.cli",
         "arcpath.commands",
+        "arcpath.interop",
         "pymunk",
         "rerun",
         "matplotlib",
     ),
     "arcpath.sim": (
+        "arcpath.interop",
         "arcpath.session",
         "arcpath.demo",
         "arcpath.sweep",
         "arcpath.api",
         "arcpath.cli",
         "arcpath.commands",
+    ),
+    # Map and order formats: the planner only.
+    "arcpath.interop": (
+        "arcpath.controllers",
+        "arcpath.sim",
+        "arcpath.session",
+        "arcpath.demo",
+        "arcpath.sweep",
+        "arcpath.api",
+        "arcpath.cli",
+        "arcpath.commands",
+        "arcpath.fleet",
+        "arcpath.montecarlo",
+        "pymunk",
+        "rerun",
+        "matplotlib.pyplot",
     ),
     "arcpath.scenes": ("arcpath.planner", "arcpath.controllers", "arcpath.sim", "numpy", "pymunk", "rerun"),
 }
@@ -159,6 +180,7 @@ def test_no_module_takes_another_modules_private_names():
         ("planner", "def f():\n    import pymunk\n", layer_violations),
         ("controllers", "from ..sim import params\n", layer_violations),
         ("sim", "from arcpath.session import run_task\n", layer_violations),
+        ("arcpath/interop", "from arcpath.sim.run import simulate\n", layer_violations),
         ("controllers", "import rerun as rr\n", rerun_outside_recording),
         ("sim", "from arcpath.planner.graph import _private_helper\n", private_imports),
     ],
@@ -166,7 +188,7 @@ def test_no_module_takes_another_modules_private_names():
 def test_each_rule_catches_a_planted_violation(tmp_path, folder, source, rule):
     planted = tmp_path / "_planted_for_test.py"
     planted.write_text(source, encoding="utf-8")
-    modules = [*_modules(), (f"{PACKAGES[folder]}._planted_for_test", planted)]
+    modules = [*_modules(), (f"{({**PACKAGES, **LAYER_FOLDERS})[folder]}._planted_for_test", planted)]
     assert [f for f in rule(modules) if "_planted_for_test" in f] != []
 
 

@@ -200,6 +200,17 @@ def test_a_clearance_not_above_the_robot_radius_is_refused_for_simulation_only()
     check_robot_fits(scene, "tight.toml", RobotParams(radius=0.99))  # a smaller robot fits
 
 
+def test_meters_per_unit_is_read_defaults_to_one_and_round_trips():
+    assert parse_scene(GOOD, "good.toml").meters_per_unit == 1.0
+    scene = parse_scene("meters_per_unit = 0.05\n" + GOOD, "mpu.toml")
+    assert scene.meters_per_unit == 0.05
+    assert parse_scene(scene_to_toml(scene), "mpu.toml") == scene
+    assert "meters_per_unit" not in scene_to_toml(parse_scene(GOOD, "good.toml"))
+    for bad, words in (("0", "must be > 0, got 0"), ("-1", "must be > 0"), ('"m"', "expected a number")):
+        with pytest.raises(SceneError, match=f"meters_per_unit: {words}"):
+            parse_scene(f"meters_per_unit = {bad}\n" + GOOD, "mpu.toml")
+
+
 def test_round_trip_empty_scene():
     scene = Scene(name="empty", bounds=(0, 0, 1, 1), clearance=0.5, min_turn_radius=0.0)
     back = parse_scene(scene_to_toml(scene))
