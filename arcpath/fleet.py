@@ -22,7 +22,7 @@ if TYPE_CHECKING:
     from arcpath.sim.fleet import Delay, FleetSimResult
     from arcpath.sim.params import RobotParams, SimParams
 
-__all__ = ["FleetRun", "fleet_json", "plan_fleet_file", "run_fleet"]
+__all__ = ["FleetRun", "fleet_json", "plan_fleet_file", "run_fleet", "separation_line"]
 
 
 def plan_fleet_file(source: str | os.PathLike | Fleet, params: FleetParams | None = None) -> FleetPlan:
@@ -60,7 +60,21 @@ class FleetRun:
                 parts.append(f"{r.rollovers} rollovers")
             if parts:
                 bad.append(f"{r.name}: {', '.join(parts)}")
+        if self.sim.separation_broken:
+            bad.append(f"separation broken: {separation_line(self.sim)}")
         return "run not clean: " + "; ".join(bad) if bad else None
+
+
+def separation_line(sim: FleetSimResult) -> str:
+    """The least separation of a run in words: which pair, how close, when, and the required one
+    (``"no other robot"`` for a fleet of one)."""
+    if sim.closest_pair is None:
+        return "no other robot"
+    a, b = sim.closest_pair
+    return (
+        f"{sim.min_separation:.3f} u ({a} and {b} at t={sim.t_min_separation:.2f} s; "
+        f"required {sim.required_separation:g} u)"
+    )
 
 
 def _num(x: float) -> float | None:
@@ -102,6 +116,9 @@ def fleet_json(plan: FleetPlan, sim: FleetSimResult | None, rrd: pathlib.Path | 
         "robots": robots,
         "robot_contacts": sim.robot_contacts if sim is not None else None,
         "min_separation": _num(sim.min_separation) if sim is not None else None,
+        "closest_pair": list(sim.closest_pair) if sim is not None and sim.closest_pair is not None else None,
+        "t_min_separation": _num(sim.t_min_separation) if sim is not None else None,
+        "separation_broken": sim.separation_broken if sim is not None else None,
         "makespan": _num(sim.makespan) if sim is not None else None,
         "planned_makespan": plan.makespan,
         "lower_bound": plan.lower_bound,

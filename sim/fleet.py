@@ -16,7 +16,16 @@ planned stop until the planned departure time, whatever the others do (the
 baseline that the dependency rule is tested against).
 
 ``delays`` stop a robot: ``(name, t, d)`` holds robot ``name`` still from
-``t`` for ``d`` seconds.
+``t`` for ``d`` seconds. When every robot is at rest and held (by a delay, a
+planned departure or stop, or a gate that only a held robot can open) or
+parked at its goal, nothing can change before the next of those clock times,
+so the run skips there without stepping the physics: a delay's cost in
+physics steps does not grow with its length (``--delay a:5:1e7`` costs what a
+short one does).
+
+A run is clean only if it also kept the plan's separation: two robots whose
+centres came closer than ``plan.separation`` make the run not clean, even
+without a contact (:attr:`FleetSimResult.separation_broken`).
 
 Units: u, s, u/s.
 """
@@ -45,10 +54,16 @@ from .run import check_batch
 from .types import Event
 from .world import OBSTACLE_TYPE, ROBOT_TYPE, WALL_TYPE, add_floor, add_robot, drive_wheels
 
-__all__ = ["RULES", "Delay", "FleetRobotResult", "FleetSimResult", "FleetWorld", "simulate_fleet"]
+__all__ = ["REST_SPEED", "RULES", "Delay", "FleetRobotResult", "FleetSimResult", "FleetWorld", "simulate_fleet"]
 
 #: How execution keeps robots apart: the plan's order (dependencies) or the plan's clock (schedule).
 RULES = ("dependencies", "schedule")
+
+#: A held robot counts as at rest when its body's speed (u/s) and turn rate
+#: (rad/s) are both at most this (the joints hold it at the control body's
+#: zero velocity; what is left is solver round-off), so the run may skip
+#: ahead without stepping the physics (see the module docstring).
+REST_SPEED = 1e-9
 
 
 @dataclass(frozen=True, slots=True)
@@ -108,10 +123,15 @@ class FleetSimResult:
     robots : per-robot results, in plan order
     robot_contacts : robot–robot contacts that began (each pair once per contact)
     min_separation : u, least centre-to-centre distance of any two robots over the run
+        (inf with one robot)
     makespan : s, the last arrival (the end of the run if someone did not arrive)
     separation : ``t`` (s) and ``min_distance`` (u) at every controller tick
     rule : the execution rule
     wall_time : s
+    required_separation : u, the plan's separation (the least centre distance a clean run keeps)
+    closest_pair : the two robots (plan order) that came closest, or None with one robot
+    t_min_separation : s, when they were closest (the first such time; nan with one robot)
+    physics_steps : physics steps taken (the steps skipped while every robot was held are not counted)
     """
 
     robots: tuple[FleetRobotResult, ...]
@@ -121,11 +141,20 @@ class FleetSimResult:
     separation: dict[str, np.ndarray] = field(repr=False)
     rule: str
     wall_time: float
+    required_separation: float = 0.0
+    closest_pair: tuple[str, str] | None = None
+    t_min_separation: float = math.nan
+    physics_steps: int = 0
+
+    @property
+    def separation_broken(self) -> bool:
+        """Two robots came closer than the required separation (a contact or not)."""
+        return self.min_separation < self.required_separation
 
     @property
     def clean(self) -> bool:
-        """Every robot arrived cleanly and no two touched."""
-        return self.robot_contacts == 0 and all(r.clean for r in self.robots)
+        """Every robot arrived cleanly, no two touched and no two came closer than the separation."""
+        return self.robot_contacts == 0 and not self.separation_broken and all(r.clean for r in self.robots)
 
 
 #: The columns of a fleet robot's logged batch, in order (the raw columns :func:`sim.run.check_batch` reads).
@@ -165,6 +194,7 @@ class _Robot:
         self.trace: list[tuple[float, ...]] = []
         self.min_clearance = math.inf
         self.max_track = 0.0
+        self.held = False  # this tick's speed is 0 by a delay, a departure or stop time, or a gate
         self.collisions = 0
         self.robot_contacts = 0
 
@@ -242,6 +272,24 @@ class FleetWorld:
         self.space.step(dt)
         self.time = self._t_step
 
+    def skip(self, duration: float) -> None:
+        """Advance the clock ``duration`` (s) without stepping the physics (every body at rest)."""
+        self.time += duration
+
+    def at_rest(self) -> bool:
+        """Every robot at rest (:data:`REST_SPEED`), its wheels stopped and commanded to stay so, and touching nothing."""
+        for r in self.robots:
+            b = r.body
+            if (r.wheel_left, r.wheel_right, r.target_left, r.target_right) != (0.0, 0.0, 0.0, 0.0):
+                return False
+            if math.hypot(b.velocity.x, b.velocity.y) > REST_SPEED or abs(b.angular_velocity) > REST_SPEED:
+                return False
+            touching: list[pymunk.Arbiter] = []
+            b.each_arbiter(touching.append)
+            if touching:
+                return False
+        return True
+
     def positions(self) -> np.ndarray:
         """(N, 2) robot centres (u)."""
         return np.array([(r.body.position.x, r.body.position.y) for r in self.robots])
@@ -264,6 +312,8 @@ class _Gates:
                 for deps in per.values():
                     deps.sort(key=lambda d: d.enter)
         self.pointer = [{k: 0 for k in per} for per in self.pairs]
+        #: every clock time at which a gate opens (a departure or a planned stop's end)
+        self.clock_times = sorted({*self.depart, *(leg.depart for legs in self.legs for leg in legs)})
 
     def gate(self, i: int, t: float, progress: Sequence[float]) -> float:
         """Arc length (u) robot ``i`` may not reach at time ``t`` (s) (inf: none)."""
@@ -296,6 +346,7 @@ def simulate_fleet(
     delays: Sequence[Delay] = (),
     brake: float = 4.0,
     stop_margin: float = 0.05,
+    skip_rest: bool = True,
 ) -> FleetSimResult:
     """Drive every robot of ``plan`` in one world (see the module docstring).
 
@@ -307,6 +358,8 @@ def simulate_fleet(
     delays : robots held still for a while
     brake : u/s^2, the deceleration used to stop short of a gate
     stop_margin : u, how far short of a gate a robot stops
+    skip_rest : skip ahead while every robot is held or parked (the default; False steps
+        every physics step, the witness the tests compare the skip with)
 
     Returns
     -------
@@ -336,24 +389,38 @@ def simulate_fleet(
     robots = world.robots
     sep_t: list[float] = []
     sep_d: list[float] = []
-    min_sep = math.inf
+    min_sep, closest, t_closest = math.inf, None, math.nan
     n = len(robots)
     iu = np.triu_indices(n, 1)
-    steps = 0
+    # every clock time at which a held robot may be released or a delay begins (s)
+    switches = sorted({*gates.clock_times, *(d.t for d in delays), *(d.t + d.duration for d in delays)})
+    steps = physics_steps = unchecked = 0
     while steps < max_steps and not all(r.reached or r.stopped for r in robots):
         t = world.time
+        skipped = 0
         if steps % sub == 0:
             progress = [r.path.length if r.reached else r.progress for r in robots]
             for i, r in enumerate(robots):
                 _control(r, i, t, gates, progress, delays, brake, stop_margin, robot)
-        world.step(sim.dt)
-        steps += 1
+            if skip_rest and all(r.reached or r.stopped or r.held for r in robots) and world.at_rest():
+                skipped = _skippable(t, switches, sim.dt, sub, max_steps - steps)
+        if skipped:
+            # nothing moves and no gate can open before the next switch: jump to the tick before it
+            world.skip(skipped * sim.dt)
+            steps += skipped
+        else:
+            world.step(sim.dt)
+            steps += 1
+            physics_steps += 1
         t = world.time
         pos = world.positions()
         if n > 1:
             d = np.hypot(pos[iu[0], 0] - pos[iu[1], 0], pos[iu[0], 1] - pos[iu[1], 1])
-            dmin = float(d.min())
-            min_sep = min(min_sep, dmin)
+            k_min = int(d.argmin())
+            dmin = float(d[k_min])
+            if dmin < min_sep:
+                min_sep, t_closest = dmin, t
+                closest = (robots[int(iu[0][k_min])].name, robots[int(iu[1][k_min])].name)
         else:
             dmin = math.inf
         if steps % sub == 0:
@@ -366,7 +433,9 @@ def simulate_fleet(
             )
             if steps % sub == 0:
                 r.trace.append((t, pos[k, 0], pos[k, 1], b.angle, math.hypot(b.velocity.x, b.velocity.y), r.progress))
-        if steps % sim.batch_steps == 0:
+        unchecked += 1
+        if unchecked >= sim.batch_steps:
+            unchecked = 0
             for r in robots:
                 _check(r, sim)
     for r in robots:
@@ -405,7 +474,23 @@ def simulate_fleet(
         {"t": np.array(sep_t), "min_distance": np.array(sep_d)},
         rule,
         _time.perf_counter() - wall0,
+        plan.separation,
+        closest,
+        t_closest,
+        physics_steps,
     )
+
+
+def _skippable(t: float, switches: Sequence[float], dt: float, sub: int, left: int) -> int:
+    """How many physics steps (a multiple of ``sub``) a run at rest at time
+    ``t`` (s), on a controller tick, may skip: up to the last tick before the
+    first of ``switches`` (s) after ``t``, and at most ``left`` steps (to the
+    time limit). 0 when that is less than one tick. The tick that reaches the
+    switch is stepped as usual, so it decides the release as a run without
+    the skip would."""
+    nxt = next((c for c in switches if c > t), math.inf)
+    ticks = left // sub if math.isinf(nxt) else math.ceil((nxt - t) / (sub * dt)) - 1
+    return max(min(ticks * sub, left - left % sub), 0)
 
 
 def _control(
@@ -420,6 +505,7 @@ def _control(
     robot: RobotParams,
 ) -> None:
     """One controller tick of robot ``r``: pursuit, then the gate and any delay cap the speed."""
+    r.held = False
     if r.reached or r.stopped:
         r.target_left = r.target_right = 0.0
         return
@@ -438,8 +524,10 @@ def _control(
     if math.isfinite(gate):
         room = gate - stop_margin - cmd.progress
         v = min(v, math.sqrt(2.0 * brake * room) if room > 0 else 0.0)
+    # held: stopped by a gate or a delay (not by the controller's own command, which may change)
+    r.held = v == 0.0 and cmd.v > 0
     if any(d.robot == r.name and d.t <= t < d.t + d.duration for d in delays):
-        v = 0.0
+        v, r.held = 0.0, True
     omega = cmd.omega * (v / cmd.v) if cmd.v > 0 else 0.0
     r.target_left, r.target_right = wheel_speeds(v, omega, robot.track_width, robot.wheel_max_speed)
 

@@ -13,6 +13,7 @@ from arcpath.cli import main
 from arcpath.planner.fleet import FleetParams, FleetRobot, plan_fleet
 from arcpath.planner.scene import Scene
 from arcpath.sim.fleet import Delay, simulate_fleet
+from arcpath.sim.params import SimParams
 
 OPEN = Scene("open", (0.0, 0.0, 300.0, 300.0), 3.0, 3.0)
 CROSS = [
@@ -213,3 +214,95 @@ def test_a_fleet_robot_whose_state_blows_up_is_stopped_at_that_step(cross_plan, 
     assert not hit.reached_goal
     # the other robot is judged on its own state (it may wait at the crossing for the stopped one)
     assert not any(e.kind == "fault" and e.details["reason"] == END_INVALID for e in other.events)
+
+
+def _hold_before_the_crossing(plan, s_hold=84.0):
+    """A delay that stops the first robot through the crossing 6 u short of the
+    other's line (its centre at x = 60 + s_hold, the other's path at x = 150):
+    under the plan's clock the other passes it closer than the separation (6 u)
+    but farther than the bodies' contact distance (2 radii, 4 u)."""
+    name, _ = _first(plan)
+    traj = next(t for t in plan.trajectories if t.name == name)
+    return Delay(name, float(traj.time_at(np.array([s_hold]))[0]), 15.0)
+
+
+def test_a_run_closer_than_the_separation_without_contact_is_not_clean(cross_plan):
+    """Without the separation in ``clean`` this run was clean (exit 0): no contact,
+    every robot arrived, yet the two passed 5.33 u apart against a required 6 u."""
+    delay = _hold_before_the_crossing(cross_plan)
+    run = simulate_fleet(cross_plan, rule="schedule", delays=[delay])
+    assert run.robot_contacts == 0 and all(r.reached_goal and r.clean for r in run.robots)
+    assert 4.0 < run.min_separation < 6.0 and run.required_separation == 6.0
+    assert run.separation_broken and not run.clean
+    assert run.closest_pair == ("a", "b")
+    # the closest moment is the least of the logged separation trace, while the held robot waits
+    k = int(np.argmin(run.separation["min_distance"]))
+    assert run.t_min_separation == pytest.approx(run.separation["t"][k], abs=SimParams().substeps * SimParams().dt)
+    assert delay.t < run.t_min_separation < delay.t + delay.duration
+    # the same crossing kept apart by the dependency rule keeps the separation and stays clean
+    kept = simulate_fleet(cross_plan, delays=[delay])
+    assert not kept.separation_broken and kept.clean and kept.min_separation >= 6.0
+
+
+def test_cli_exits_4_naming_the_pair_that_broke_the_separation(tmp_path, capsys):
+    (tmp_path / "open.toml").write_text(SCENE)
+    (tmp_path / "f.toml").write_text(FLEET)
+    f = str(tmp_path / "f.toml")
+    delay = _hold_before_the_crossing(arcpath.plan_fleet(f))
+    code = main(["fleet", f, "--no-rrd", "--no-dependencies", "--delay", f"{delay.robot}:{delay.t!r}:15"])
+    cap = capsys.readouterr()
+    assert code == 4
+    assert cap.err.count("\n") == 1 and "separation broken" in cap.err and "a and b" in cap.err
+    assert "required 6 u" in cap.err and "robot contacts" not in cap.err
+    assert "min separation 5.3" in cap.out
+
+
+def test_a_long_delay_costs_the_physics_steps_of_a_short_one(cross_plan, monkeypatch):
+    """While every robot is held or parked the run skips to the next clock time
+    without stepping the physics: a 1e7 s delay takes as many physics steps as a
+    15 s one (before, every step of the hold was stepped: 2.4e9 steps for 1e7 s),
+    and the result is the one stepping every step gives (the witness)."""
+    from arcpath.sim.fleet import FleetWorld
+
+    counted = {"n": 0}
+    original = FleetWorld.step
+
+    def step(self, dt):
+        counted["n"] += 1
+        original(self, dt)
+
+    monkeypatch.setattr(FleetWorld, "step", step)
+    name, t_cross = _first(cross_plan)
+
+    def run(duration, **kw):
+        counted["n"] = 0
+        out = simulate_fleet(cross_plan, delays=[Delay(name, t_cross - 0.5, duration)], **kw)
+        assert out.physics_steps == counted["n"]
+        return out
+
+    short, stepped, long = run(15.0), run(15.0, skip_rest=False), run(1e7)
+    dt = SimParams().dt
+    # the witness steps through the hold: 15 s / dt more steps than the skipping run, less the braking
+    assert stepped.physics_steps - short.physics_steps > 0.9 * 15.0 / dt
+    assert long.physics_steps == short.physics_steps
+    for a, b in zip(short.robots, stepped.robots):
+        assert a.reached_goal and b.reached_goal and a.time == pytest.approx(b.time, abs=1e-6)
+        assert a.trace["x"][-1] == pytest.approx(b.trace["x"][-1], abs=1e-6)
+    assert short.min_separation == pytest.approx(stepped.min_separation, abs=1e-9)
+    # the long delay: the delayed robot arrives 1e7 s late, the other waits for it, nobody touches
+    assert long.clean and long.min_separation >= 6.0
+    times = {r.name: r.time for r in long.robots}
+    short_times = {r.name: r.time for r in short.robots}
+    for n in times:
+        assert times[n] == pytest.approx(short_times[n] + 1e7 - 15.0, abs=1e-3)
+
+
+def test_a_fleet_of_one_says_no_other_robot(tmp_path, capsys):
+    (tmp_path / "open.toml").write_text(SCENE)
+    (tmp_path / "f.toml").write_text(FLEET.split('[[robots]]\nname = "b"')[0])
+    assert main(["fleet", str(tmp_path / "f.toml"), "--no-rrd"]) == 0
+    out = capsys.readouterr().out
+    assert "min separation no other robot" in out and "inf" not in out and "1 robot on" in out
+    assert main(["fleet", str(tmp_path / "f.toml"), "--no-rrd", "--json"]) == 0
+    js = json.loads(capsys.readouterr().out)
+    assert js["min_separation"] is None and js["closest_pair"] is None and js["separation_broken"] is False

@@ -3,7 +3,8 @@
 Exit 0 when every robot arrived cleanly, 2 for bad input (the fleet file, the
 scene, a ``--delay``), 3 when no conflict-free plan was found (the message
 names the robots), 4 when the run was not clean (a collision, a robot–robot
-contact, a rollover, or a robot that did not arrive).
+contact, two robots closer than the separation, a rollover, or a robot that
+did not arrive).
 """
 
 from __future__ import annotations
@@ -39,7 +40,8 @@ def add_parser(sub) -> None:
         help="plan many robots on one floor without conflicts and drive them in one world",
         description="Plan every robot of a fleet file conflict-free (prioritised safe-interval planning over "
         "line-arc paths) and drive them together in one pymunk world, keeping the plan's order at every shared "
-        "stretch. Exit 0: all arrived cleanly; 3: no conflict-free plan; 4: the run was not clean.",
+        "stretch. Exit 0: all arrived cleanly; 3: no conflict-free plan; 4: the run was not clean (a contact, "
+        "two robots closer than the separation, a rollover, or a robot that did not arrive).",
     )
     p.add_argument("fleet", metavar="FILE.toml", help="fleet file (see docs/fleet.md)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a summary")
@@ -63,7 +65,7 @@ def add_parser(sub) -> None:
 
 def run(args: argparse.Namespace) -> int:
 
-    from arcpath.fleet import fleet_json, run_fleet
+    from arcpath.fleet import fleet_json, run_fleet, separation_line
     from arcpath.planner.errors import RouteError
     from arcpath.planner.fleet import plan_fleet
     from arcpath.planner.fleet_io import load_fleet
@@ -93,15 +95,16 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(out, allow_nan=False))
     else:
-        print(f"fleet {args.fleet}: {len(plan.robots)} robots on {plan.scene.name}, separation {plan.separation:g} u")
+        n = len(plan.robots)
+        print(
+            f"fleet {args.fleet}: {n} robot{'s' if n != 1 else ''} on {plan.scene.name}, separation {plan.separation:g} u"
+        )
         print(
             f"  planned makespan {plan.makespan:.2f} s, lower bound {plan.lower_bound:.2f} s "
             f"(x{plan.makespan / plan.lower_bound:.3f}), planning {plan.wall_time:.2f} s"
         )
-        print(
-            f"  simulated makespan {result.sim.makespan:.2f} s, min separation {result.sim.min_separation:.3f} u, "
-            f"robot contacts {result.sim.robot_contacts}"
-        )
+        print(f"  simulated makespan {result.sim.makespan:.2f} s, robot contacts {result.sim.robot_contacts}")
+        print(f"  min separation {separation_line(result.sim)}")
         for row in out["robots"]:
             s = row["sim"]
             print(
