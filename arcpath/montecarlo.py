@@ -14,14 +14,15 @@ pool or a Dask scheduler) and :func:`robustness` condenses the rows:
 ``rollovers``           how many runs rolled over (at least once)
 ``collisions``          how many runs collided (at least once)
 
-plus ``errors`` (runs that did not run: no path, a crash) and the
-disturbance and seed. The monitors judge the body's true state, never the
+plus ``errors`` (runs that did not run: no path, a crash), ``error_reasons``
+(why they did not run, with counts) and the disturbance and seed. The monitors judge the body's true state, never the
 noisy pose the controller sees.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections import Counter
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import asdict
 from typing import Any
 
@@ -95,7 +96,15 @@ def robustness(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
         "rollovers": sum(1 for r in ran if r["rollovers"]),
         "collisions": sum(1 for r in ran if r["collisions"]),
         "errors": n - len(ran),
+        "error_reasons": _reasons(r for r in rows if r["status"] != "ok"),
     }
+
+
+def _reasons(failed: Iterable[Mapping[str, Any]]) -> list[list[Any]]:
+    """Why runs did not run: ``[reason, count]`` pairs, most frequent first
+    (``reason`` is ``"ErrorType: message"``; a row without either says so)."""
+    counts = Counter(f"{r.get('error_type') or 'error'}: {r.get('error') or 'no reason recorded'}" for r in failed)
+    return [[reason, k] for reason, k in counts.most_common()]
 
 
 def _u(value: float | None) -> str:
@@ -115,5 +124,6 @@ def robustness_lines(figures: Mapping[str, Any], required_clearance: float | Non
         f"  runs with a rollover: {figures['rollovers']}, with a collision: {figures['collisions']}",
     ]
     if figures.get("errors"):
-        lines.append(f"  runs that did not run: {figures['errors']}")
+        why = "; ".join(f"{k} x {reason}" for reason, k in figures.get("error_reasons") or [])
+        lines.append(f"  runs that did not run: {figures['errors']} ({why or 'no reason recorded'})")
     return lines

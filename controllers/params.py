@@ -7,7 +7,12 @@ from dataclasses import dataclass
 
 from arcpath.planner.params import check_range
 
-__all__ = ["PursuitParams"]
+__all__ = ["MAX_SLIP_MARGIN", "PursuitParams"]
+
+#: Most wheel slip (fraction) the turn-speed limits can allow for
+#: (``slip_margin`` and ``slip_allowance``): a run whose wheels may slip more
+#: is refused up front (:func:`sim.run.expected_slip`), not driven.
+MAX_SLIP_MARGIN = 0.5
 
 
 def _check(name: str, value: float, lo: float, hi: float = math.inf, *, lo_open: bool = False) -> None:
@@ -79,13 +84,13 @@ class PursuitParams:
         False disables every turn-speed limit (the arcs' and the commanded
         curvature's): the robot drives ``v0`` through turns. For tests that
         show the rollover monitor firing.
-    slip_margin : fraction in [0, 0.5)
+    slip_margin : fraction in [0, MAX_SLIP_MARGIN]
         Wheel slip the turn-speed limits allow for: a turn of radius ``rho``
         is driven no faster than ``v(rho_slip)``, ``rho_slip`` the radius the
         robot drives when its inner wheel loses this fraction of its speed
         (:func:`controllers.speed_profile.slip_radius`). 0 (the default)
         trusts the wheels (until it measures slip: ``slip_allowance``).
-    slip_allowance : fraction in [0, 0.5)
+    slip_allowance : fraction in [0, MAX_SLIP_MARGIN]
         Wheel slip the turn-speed limits allow for once the controller has
         *measured* slip: from the first control tick at which the wheels'
         ground speeds (from the measured forward speed and yaw rate) differ
@@ -194,8 +199,8 @@ class PursuitParams:
         _check("schedule_lead", self.schedule_lead, 0.0, 1.0)
         _check("schedule_lag", self.schedule_lag, 0.0, 1.0)
         _check("stop_speed", self.stop_speed, 0.0, lo_open=True)
-        _check("slip_margin", self.slip_margin, 0.0, 0.5)
-        _check("slip_allowance", self.slip_allowance, 0.0, 0.5)
+        _check("slip_margin", self.slip_margin, 0.0, MAX_SLIP_MARGIN)
+        _check("slip_allowance", self.slip_allowance, 0.0, MAX_SLIP_MARGIN)
         _check("slip_detect", self.slip_detect, 0.0, 1.0, lo_open=True)
         _check("pose_process_noise", self.pose_process_noise, 0.0, lo_open=True)
         _check("heading_process_noise", self.heading_process_noise, 0.0, lo_open=True)

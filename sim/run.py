@@ -27,9 +27,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from arcpath.controllers.drive import wheel_speeds
-from arcpath.controllers.params import PursuitParams
+from arcpath.controllers.params import MAX_SLIP_MARGIN, PursuitParams
 from arcpath.controllers.pursuit import Pose, PurePursuitController, goal_tolerance
 from arcpath.controllers.speed_profile import slip_aware_law
+from arcpath.planner.errors import UnsupportedError
 from arcpath.planner.geometry import Path, Point
 from arcpath.planner.profile import drive_profile
 from arcpath.planner.scene import Scene
@@ -106,11 +107,23 @@ def expected_slip(pursuit: PursuitParams, disturbance: Disturbance | None) -> fl
     ``max(allowance, disturbance.slip)``, slowed by as much
     (:func:`~controllers.speed_profile.slip_aware_law`): the schedule the
     controller then keeps ahead of. 0 otherwise: the plan's own schedule.
+
+    Raises
+    ------
+    UnsupportedError : the wheels may slip more than the turn-speed limits can
+        allow for (:data:`~controllers.params.MAX_SLIP_MARGIN`; exit code 2),
+        one line naming the limit; before any work, not as a crash in the run
     """
     if pursuit.slip_margin > 0.0:
         return pursuit.slip_margin
     if disturbance is None or not disturbance.slip or not pursuit.limit_turn_speed:
         return 0.0
+    if disturbance.slip > MAX_SLIP_MARGIN:
+        raise UnsupportedError(
+            f"wheel slip {disturbance.slip:g} is above {MAX_SLIP_MARGIN:g}, the most the controller's turn-speed "
+            "limits can allow for (PursuitParams.slip_margin); lower slip= or drive without the limits "
+            "(--no-turn-limit)"
+        )
     return max(pursuit.slip_allowance, disturbance.slip)
 
 

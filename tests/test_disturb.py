@@ -78,6 +78,46 @@ def test_a_bad_spec_is_exit_2_from_the_cli():
     assert rc == 2 and out == "" and "slip must be finite and >= 0.0 and <= 0.95" in err
 
 
+@pytest.mark.parametrize("runs", [[], ["--runs", "2", "--workers", "1"]])
+def test_more_slip_than_the_turn_limits_allow_for_is_exit_2_naming_the_limit(runs):
+    """slip=0.6 parsed (the disturbance allows up to 0.95) and then crashed with a
+    traceback (PursuitParams.slip_margin <= 0.5), or with --runs every run 'did not
+    run' without a reason; now refused up front, in one line naming the limit."""
+    from arcpath.controllers.params import MAX_SLIP_MARGIN
+
+    args = ["simulate", "--route", "O", "A", "--no-rrd", "--disturb", "slip=0.6", *runs]
+    rc, out, err = run_arcpath(args)
+    assert rc == 2 and out == "" and err.count("\n") == 1 and "Traceback" not in err
+    assert f"above {MAX_SLIP_MARGIN:g}" in err and "slip 0.6" in err
+    # the limit itself is allowed for; a hair above is not; without the turn limits there is nothing to allow for
+    from arcpath.planner.errors import UnsupportedError
+    from arcpath.sim.run import expected_slip
+
+    assert expected_slip(PursuitParams(), Disturbance(slip=MAX_SLIP_MARGIN)) == MAX_SLIP_MARGIN
+    with pytest.raises(UnsupportedError):
+        expected_slip(PursuitParams(), Disturbance(slip=MAX_SLIP_MARGIN + 1e-9))
+    assert expected_slip(PursuitParams(limit_turn_speed=False), Disturbance(slip=0.9)) == 0.0
+
+
+def test_runs_that_did_not_run_say_why():
+    """A Monte Carlo row that did not run carries its reason into the figures and the printed line."""
+    from arcpath.montecarlo import robustness_lines
+    from arcpath.scenes import bundled_scene_path
+    from arcpath.sweep import run_case
+
+    seed = bundled_scene_path()
+    cases = monte_carlo_cases(str(seed), ["O", "30,20"], Disturbance(slip=0.7), 2, 1, scene_text=seed.read_text())
+    rows = [run_case(c) for c in cases]
+    assert [r["status"] for r in rows] == ["error", "error"]
+    fig = robustness(rows)
+    assert fig["errors"] == 2 and len(fig["error_reasons"]) == 1 and fig["error_reasons"][0][1] == 2
+    line = next(x for x in robustness_lines(fig) if "did not run" in x)
+    assert "2 x UnsupportedError: wheel slip 0.7 is above 0.5" in line
+    # a row without a recorded reason says so rather than nothing
+    bare = robustness([{"status": "crash"}])
+    assert bare["error_reasons"] == [["error: no reason recorded", 1]]
+
+
 # --------------------------------------------------------------------------- each effect
 
 

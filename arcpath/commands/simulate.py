@@ -180,6 +180,10 @@ def run(args: argparse.Namespace) -> int:
     scene = load_scene_arg(args.scene)
     check_robot_fits(scene, args.scene)  # planning would pass; the robot's body would not
     labels, points = resolve_route(scene, args.route)
+    if args.disturb is not None:
+        from arcpath.sim.run import expected_slip
+
+        expected_slip(sim_options(args)[1], args.disturb)  # more slip than the limits allow for: exit 2 now
     if args.runs is not None:
         return _monte_carlo(args, scene, labels, points)
     if args.workers is not None or args.scheduler is not None:
