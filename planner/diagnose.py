@@ -7,7 +7,10 @@ the obstacles and the floor's edge split the floor into free regions. Two
 points in different regions have no path between them whatever the turning
 radius: that is a proof, and the message says "no collision-free path" and
 why (one point is boxed in, or no gap between them is as wide as twice the
-clearance). Points in the same region may still have no path the
+clearance). The robot's centre may reach the floor's edge, so a gap between
+an obstacle and the edge needs only the clearance: where gaps beside the
+edge would join the points, the message names both widths. Points in the
+same region may still have no path the
 planner can drive with its turning radius, but the search only tries finitely
 many turning circles, so the message says "no path found" and what was
 searched.
@@ -23,7 +26,7 @@ from shapely.ops import unary_union
 from .errors import NoPathError
 from .geometry import Point
 from .scene import CircleObstacle, Scene
-from .tolerances import CLEARANCE_TOL
+from .tolerances import CLEARANCE_TOL, GEOMETRY_TOL
 
 __all__ = ["BOXED_IN_SHARE", "explain_no_path", "free_region_of", "separation"]
 
@@ -32,9 +35,10 @@ __all__ = ["BOXED_IN_SHARE", "explain_no_path", "free_region_of", "separation"]
 BOXED_IN_SHARE = 0.25
 
 
-def _free_regions(scene: Scene) -> list:
-    """The floor minus the obstacles grown by ``clearance - CLEARANCE_TOL``, as
-    shapely polygons (one per connected free region)."""
+def _free_regions(scene: Scene, beyond: float = 0.0) -> list:
+    """The floor (grown by ``beyond``, u) minus the obstacles grown by
+    ``clearance - CLEARANCE_TOL``, as shapely polygons (one per connected free
+    region)."""
     grow = max(scene.clearance - CLEARANCE_TOL, 0.0)
     shapes = []
     for ob in scene.obstacles:
@@ -43,7 +47,8 @@ def _free_regions(scene: Scene) -> list:
         else:
             poly = shapely.Polygon(ob.vertices)
             shapes.append(poly.buffer(grow, quad_segs=16) if grow > 0 else poly)
-    floor = shapely.box(*scene.bounds)
+    x0, y0, x1, y1 = scene.bounds
+    floor = shapely.box(x0 - beyond, y0 - beyond, x1 + beyond, y1 + beyond)
     free = floor.difference(unary_union(shapes)) if shapes else floor
     return list(getattr(free, "geoms", [free]))
 
@@ -67,11 +72,38 @@ def separation(scene: Scene, a: Point, b: Point, name_a: str, name_b: str) -> st
     if ka < 0 or kb < 0:
         name = name_a if ka < 0 else name_b
         return f"{name} has no free space around it"
+    both = (
+        f"wide enough: beside the floor's edge none is as wide as the clearance = {scene.clearance:g} u, "
+        f"elsewhere none as wide as {width}"
+    )
+    by_edge = _joined_beside_the_edge(scene, a, b)
     total = sum(r.area for r in regions)
     small, name = (regions[ka], name_a) if regions[ka].area <= regions[kb].area else (regions[kb], name_b)
     if small.area < BOXED_IN_SHARE * total:
+        if by_edge:
+            return f"{name} is boxed in: no way out is {both}"
         return f"{name} is boxed in: no way out is as wide as {width}"
+    if by_edge:
+        return f"no gap between them is {both}"
     return f"no gap between them is as wide as {width}"
+
+
+def _joined_beside_the_edge(scene: Scene, a: Point, b: Point) -> bool:
+    """Whether ``a`` and ``b`` (u), in different free regions, would be joined
+    if every gap between an obstacle and the floor's edge were open, however
+    narrow (but not where an obstacle touches or crosses the edge): then every
+    way between them runs through such a gap, and each of those is narrower
+    than the clearance, which is all such a gap needs (the robot's centre may
+    reach the edge). The floor grown by the obstacles' growth less
+    GEOMETRY_TOL opens exactly those: a gap of width ``g`` (u) beside the edge
+    leaves a free strip ``g - GEOMETRY_TOL`` wide outside the grown obstacle,
+    open for ``g > GEOMETRY_TOL``, while gaps between obstacles stay as they are."""
+    beyond = max(scene.clearance - CLEARANCE_TOL - GEOMETRY_TOL, 0.0)
+    if beyond <= 0.0:
+        return False
+    regions = _free_regions(scene, beyond)
+    ka, kb = free_region_of(regions, a), free_region_of(regions, b)
+    return ka == kb and ka >= 0
 
 
 def explain_no_path(

@@ -90,3 +90,56 @@ def test_the_ant_colony_names_the_leg_too():
         "no collision-free path from 20,80 to 90,50 (leg 2 of 2): "
         "no gap between them is as wide as 2 x clearance = 20 u"
     )
+
+
+def _edge_gap_scene(gap: float, quarter_turns: int) -> tuple[Scene, list[tuple[float, float]]]:
+    """A 200 x 200 floor (clearance 10, radius 10) crossed by a wall from one edge
+    to ``gap`` u short of the opposite edge, turned by ``quarter_turns`` x 90
+    degrees about the floor's centre, with S and G on either side of the wall."""
+
+    def turn(p):
+        x, y = p[0] - 100.0, p[1] - 100.0
+        for _ in range(quarter_turns % 4):
+            x, y = -y, x
+        return (x + 100.0, y + 100.0)
+
+    top = 200.0 - gap
+    wall = PolygonObstacle("wall", tuple(turn(p) for p in ((95.0, 0.0), (105.0, 0.0), (105.0, top), (95.0, top))))
+    scene = Scene("edge gap", (0.0, 0.0, 200.0, 200.0), 10.0, 10.0, obstacles=(wall,))
+    return scene, [turn((40.0, 100.0)), turn((160.0, 100.0))]
+
+
+@pytest.mark.parametrize("quarter_turns", range(4))
+def test_a_gap_beside_the_floors_edge_needs_only_the_clearance(quarter_turns):
+    """The robot's centre may reach the floor's edge, so a gap between a wall and
+    the edge needs the clearance d, not 2 d: 9.999 u at d = 10 is closed and the
+    message says why (it said 'no gap as wide as 2 x clearance = 20 u'); 10.001 u
+    is open and plans, over the wall, inside the floor. At every edge."""
+    closed, points = _edge_gap_scene(9.999, quarter_turns)
+    msg = _message(closed, points, ["S", "G"])
+    assert msg == (
+        "no collision-free path from S to G: no gap between them is wide enough: beside the floor's edge "
+        "none is as wide as the clearance = 10 u, elsewhere none as wide as 2 x clearance = 20 u"
+    )
+    open_, points = _edge_gap_scene(10.001, quarter_turns)
+    path = plan_route(open_, points)
+    xs = [p for seg in path.segments for p in (seg.start, seg.end)]
+    assert all(-1e-6 <= c <= 200.0 + 1e-6 for p in xs for c in p)
+    assert path.length > 120.0  # around the wall's end, not through it
+
+
+def test_which_gaps_the_message_names():
+    """A wall that touches the edge leaves no gap there: the message is the one
+    for gaps between obstacles. Any positive gap beside the edge narrower than d
+    names both widths; from d on the points are joined."""
+    for gap, expected in (
+        (0.0, "no gap between them is as wide as 2 x clearance = 20 u"),
+        (3.0, "no gap between them is wide enough: beside the floor's edge"),
+        (9.999, "no gap between them is wide enough: beside the floor's edge"),
+    ):
+        scene, (s, g) = _edge_gap_scene(gap, 0)
+        why = separation(scene, s, g, "S", "G")
+        assert why is not None and why.startswith(expected), (gap, why)
+    for gap in (10.0, 10.001, 15.0):
+        scene, (s, g) = _edge_gap_scene(gap, 0)
+        assert separation(scene, s, g, "S", "G") is None, gap
