@@ -9,6 +9,7 @@ import numpy as np
 import shapely
 
 from .scene import CircleObstacle, Obstacle, PolygonObstacle, Scene
+from .scene_io import MAX_OBSTACLES
 
 __all__ = ["NarrowPassageParams", "RandomSceneParams", "narrow_passage_scene", "random_scene"]
 
@@ -19,7 +20,8 @@ class RandomSceneParams:
 
     Attributes
     ----------
-    obstacles : how many
+    obstacles : how many, 0 to the scene loader's limit
+        (:data:`~planner.scene_io.MAX_OBSTACLES`), so every scene written loads
     seed : the random seed; the same parameters give the same scene
     size : side of the square floor (u); default grows with the count so the
         obstacle density stays that of the seed scene
@@ -35,8 +37,10 @@ class RandomSceneParams:
     point_margin: float = 5.0
 
     def __post_init__(self) -> None:
-        if not 0 <= self.obstacles <= 100_000:
-            raise ValueError(f"obstacles must be in 0..100000, got {self.obstacles}")
+        if not 0 <= self.obstacles <= MAX_OBSTACLES:
+            raise ValueError(
+                f"obstacles must be in 0..{MAX_OBSTACLES} (the most a scene file may hold), got {self.obstacles}"
+            )
         if self.size is not None and not (math.isfinite(self.size) and self.size > 0):
             raise ValueError(f"size must be a positive number, got {self.size}")
         if self.clearance < 0 or self.min_turn_radius < 0 or self.point_margin < 0:
@@ -69,7 +73,10 @@ def random_scene(params: RandomSceneParams) -> Scene:
     anywhere free.
 
     Obstacles sit in the cells of a grid with some cells left empty, so
-    corridors at least ``2 * clearance`` wide run between them.
+    corridors at least ``2 * clearance`` wide run between them. The scene
+    holds exactly ``params.obstacles`` of them: a polygon drawn self-touching
+    or tiny becomes the disc the cell would have held (same centre, radius
+    ``0.8 r``), drawing nothing more from the seed.
     """
     rng = np.random.default_rng(params.seed)
     size = params.floor
@@ -89,20 +96,22 @@ def random_scene(params: RandomSceneParams) -> Scene:
         cy = (i + 0.5) * cell + float(rng.uniform(-slack, slack))
         kind = int(rng.integers(0, 3))
         name = f"obstacle {k + 1}"
-        if kind == 0:
-            disc = CircleObstacle(name, (round(cx, 3), round(cy, 3)), round(r * 0.8, 3))
-            geom = shapely.Point(disc.center).buffer(disc.radius, quad_segs=32)
-            ob: Obstacle = disc
-        else:
+        ob: Obstacle | None = None
+        if kind != 0:
             verts = _convex(rng, (cx, cy), r) if kind == 1 else _star(rng, (cx, cy), r)
             if rng.random() < 0.5:
                 verts = verts[::-1]
             geom = shapely.Polygon(verts)
-            if not geom.is_valid or geom.area < 1.0:
-                continue
-            ob = PolygonObstacle(name, tuple(verts))
+            if geom.is_valid and geom.area >= 1.0:
+                ob = PolygonObstacle(name, tuple(verts))
+        if ob is None:  # a disc, drawn so or in place of a self-touching or tiny polygon
+            disc = CircleObstacle(name, (round(cx, 3), round(cy, 3)), round(r * 0.8, 3))
+            geom = shapely.Point(disc.center).buffer(disc.radius, quad_segs=32)
+            ob = disc
         obstacles.append(ob)
         geoms.append(geom)
+    if len(obstacles) != n:  # every cell drawn holds one obstacle; a bug otherwise
+        raise ValueError(f"placed {len(obstacles)} of the {n} obstacles asked")
     tree = shapely.STRtree(geoms) if geoms else None
     keep = d + params.point_margin
 

@@ -4,7 +4,6 @@ missing output folders, a stopped run's "sim vs plan"."""
 from __future__ import annotations
 
 import json
-import re
 
 from arcpath.planner.errors import EXIT_INPUT, EXIT_OK
 from arcpath.planner.robot import RobotParams
@@ -27,19 +26,28 @@ def test_a_route_that_starts_at_its_goal_is_a_clean_run_of_zero_seconds(tmp_path
     assert rc == EXIT_OK and "(— vs drive time), goal reached" in out
 
 
-def test_scene_random_says_how_many_obstacles_it_wrote(tmp_path):
+def test_scene_random_writes_exactly_the_number_asked(tmp_path):
+    """It wrote 199 of 200 (a polygon drawn self-touching was left out) and 49,470 of
+    50,000 (which plan then refused: limit 10000). Now every count is exact and a
+    count the loader would refuse is refused by the generator, in one line."""
+    from arcpath.planner.generate import RandomSceneParams, random_scene
+    from arcpath.planner.scene_io import MAX_OBSTACLES
+
     for asked in (200, 12):
         out = tmp_path / f"r{asked}.toml"
         rc, _, err = run_arcpath(["scene", "random", "--obstacles", str(asked), "--out", str(out)])
-        assert rc == EXIT_OK
-        made = len(load_scene(out).obstacles)
-        said = int(re.search(r": (\d+) obstacles", err).group(1))
-        assert said == made, err
-        if made != asked:
-            assert f"{made} obstacles of the {asked} asked ({asked - made} drawn as" in err
-        else:
-            assert err == f"wrote {out}: {asked} obstacles, seed 0\n"
-    assert len(load_scene(tmp_path / "r200.toml").obstacles) < 200  # the case the message is for exists
+        assert rc == EXIT_OK and err == f"wrote {out}: {asked} obstacles, seed 0\n"
+        assert len(load_scene(out).obstacles) == asked
+    # across counts, seeds and densities (0.6 % to 4 % of the polygons come out self-touching or tiny)
+    for asked in (0, 1, 7, 18, 40, 60, 333):
+        for seed in range(6):
+            for size in (None, 40.0 * asked**0.5 + 100.0):
+                scene = random_scene(RandomSceneParams(asked, seed, size, clearance=3.0))
+                assert len(scene.obstacles) == asked, (asked, seed, size)
+                assert len({o.name for o in scene.obstacles}) == asked
+    rc, out, err = run_arcpath(["scene", "random", "--obstacles", str(MAX_OBSTACLES + 1), "--out", str(tmp_path / "x")])
+    assert rc == EXIT_INPUT and out == "" and err.count("\n") == 1
+    assert f"0..{MAX_OBSTACLES}" in err and not (tmp_path / "x").exists()
 
 
 def test_rrd_and_plot_treat_a_missing_folder_alike(tmp_path):

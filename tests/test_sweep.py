@@ -202,7 +202,7 @@ def test_case_checks_route_and_objective():
         (
             "a.toml",
             '[[case]]\nrandom_scene = { obstacles = -1 }\nroute = ["O", "A"]',
-            "a.toml: case[1].random_scene: obstacles must be in 0..100000",
+            "a.toml: case[1].random_scene: obstacles must be in 0..10000 (the most a scene file may hold)",
         ),
         (
             "a.toml",

@@ -6,6 +6,7 @@ import argparse
 import sys
 
 from arcpath.planner.errors import UnsupportedError
+from arcpath.planner.scene_io import MAX_OBSTACLES
 
 from .common import make_parent, output_path
 
@@ -16,22 +17,15 @@ def add_parser(sub) -> None:
     p = sub.add_parser("scene", help="make scene files", description="Make scene files.")
     kinds = p.add_subparsers(dest="scene_command", required=True)
     r = kinds.add_parser("random", help="a reproducible random floor", description="Write a random scene (TOML).")
-    r.add_argument("--obstacles", type=int, required=True, help="how many obstacles")
+    r.add_argument(
+        "--obstacles", type=int, required=True, help=f"how many obstacles (0 to {MAX_OBSTACLES}, the loader's limit)"
+    )
     r.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     r.add_argument("--size", type=float, help="side of the square floor (default grows with --obstacles)")
     r.add_argument("--clearance", type=float, default=10.0, help="clearance (default 10)")
     r.add_argument("--min-turn-radius", type=float, default=10.0, help="least turning radius (default 10)")
     r.add_argument("--out", type=output_path, help="file to write (default: standard output)")
     p.set_defaults(run=run)
-
-
-def _count(made: int, asked: int) -> str:
-    """How many obstacles the scene holds, and why when it is not the number asked."""
-    if made == asked:
-        return f"{made} obstacles"
-    return (
-        f"{made} obstacles of the {asked} asked ({asked - made} drawn as a self-touching or tiny polygon and left out)"
-    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -51,9 +45,7 @@ def run(args: argparse.Namespace) -> int:
                 fh.write(text)
         except OSError as err:
             raise UnsupportedError(f"cannot write {args.out}: {err.strerror}") from None
-        print(f"wrote {args.out}: {_count(len(scene.obstacles), args.obstacles)}, seed {args.seed}", file=sys.stderr)
+        print(f"wrote {args.out}: {len(scene.obstacles)} obstacles, seed {args.seed}", file=sys.stderr)
     else:
         sys.stdout.write(text)
-        if len(scene.obstacles) != args.obstacles:
-            print(f"arcpath scene: {_count(len(scene.obstacles), args.obstacles)}", file=sys.stderr)
     return 0
