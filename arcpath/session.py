@@ -444,9 +444,11 @@ def run_task(
     planner: Planner | None = None,
     recording_params: Any = None,
     disturbance: Disturbance | None = None,
+    on_plan: Callable[[PlanResult], None] | None = None,
 ) -> TaskResult:
     """Plan ``points`` (u, in order, named ``labels``) on ``scene`` for
-    ``objective``, then :func:`simulate_plan` it.
+    ``objective``, then :func:`simulate_plan` it. ``on_plan(plan)`` is called
+    in between (the CLI announces a long run there).
 
     ``rrd_path`` is checked before planning, so an unwritable recording (or a
     full disk) fails before any work; once planned, the room the recording may
@@ -466,6 +468,8 @@ def run_task(
     elif planner.scene is not scene:
         raise ValueError("run_task: the planner was made for another scene")
     plan = planner.plan(points, labels=labels, objective=objective)
+    if on_plan is not None:
+        on_plan(plan)
     task = simulate_plan(
         plan,
         rrd_path=rrd_path,

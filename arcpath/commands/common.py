@@ -12,14 +12,18 @@ from arcpath.files import nearest_existing, unwritable_reason
 from arcpath.planner.plan import OBJECTIVES
 from arcpath.planner.scene import Scene
 from arcpath.planner.scene_io import resolve_route
+from arcpath.progress import format_duration
 from arcpath.scenes import bundled_scene_path
 
 __all__ = [
     "DEFAULT_SCENE",
     "LARGE_SCENE_OBSTACLES",
+    "LONG_RUN_SECONDS",
+    "SIM_STEPS_PER_SECOND",
     "add_rrd_args",
     "add_scene_args",
     "load_scene_arg",
+    "long_run_warning",
     "make_parent",
     "output_path",
     "png_path",
@@ -94,6 +98,38 @@ def png_path(text: str) -> str:
 #: seconds (bench/tour_speed.py --big: 10-30 s for direct queries, tours and
 #: the time objective on 10,000 obstacles).
 LARGE_SCENE_OBSTACLES = 1000
+
+
+#: A run longer than this (s of robot time: the plan's drive time) is
+#: announced before it starts, with how long it will take: 3600 s is 864,000
+#: physics steps at 240 Hz, about 35 s at SIM_STEPS_PER_SECOND.
+LONG_RUN_SECONDS = 3600.0
+
+#: Physics steps per wall second of a single robot's run without recording,
+#: for the long-run estimate: bench/sim_speed.py measures O->A (23,127 steps)
+#: in 0.57 s (about 40,000 steps/s) and bench/run.py 117x real time (28,000
+#: steps/s); rounded down, since a loaded machine and a recording are slower.
+SIM_STEPS_PER_SECOND = 25_000
+
+
+def long_run_warning(
+    command: str, drive_time: float, dt: float, *, runs: int = 1, recording: bool = False
+) -> str | None:
+    """The one-line warning for a run of ``drive_time`` s of robot time (``runs``
+    of them) at physics step ``dt`` (s), or None when it is no longer than
+    :data:`LONG_RUN_SECONDS`: its step count and the wall time that takes at
+    :data:`SIM_STEPS_PER_SECOND`."""
+    if not drive_time > LONG_RUN_SECONDS:
+        return None
+    steps = math.ceil(drive_time / dt) * runs
+    wall = steps / SIM_STEPS_PER_SECOND
+    many = f" x {runs} runs" if runs > 1 else ""
+    slower = ", longer with the recording" if recording else ""
+    return (
+        f"arcpath {command}: warning: a long run: drive time {drive_time:,.0f} s{many} (more than "
+        f"{LONG_RUN_SECONDS:,.0f} s) is {steps:,} physics steps, about {format_duration(wall)} at "
+        f"{SIM_STEPS_PER_SECOND:,} steps/s{slower}; --progress shows the time left"
+    )
 
 
 def load_scene_arg(path: str) -> Scene:

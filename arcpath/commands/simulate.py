@@ -18,6 +18,7 @@ from .common import (
     add_rrd_args,
     add_scene_args,
     load_scene_arg,
+    long_run_warning,
     make_parent,
     png_path,
     positive_number,
@@ -192,6 +193,12 @@ def run(args: argparse.Namespace) -> int:
     rrd = recording_path(args, scene.name, labels, args.objective)
     sim_params, pursuit = sim_options(args)
     disturbance = args.disturb.with_seed(args.seed) if args.disturb is not None else None
+
+    def announce(plan) -> None:
+        warning = long_run_warning("simulate", plan.drive_time, sim_params.dt, recording=rrd is not None)
+        if warning is not None:
+            print(warning, file=sys.stderr)
+
     try:
         with ProgressBar("simulating", enabled=args.progress) as bar:
             task = run_task(
@@ -204,6 +211,7 @@ def run(args: argparse.Namespace) -> int:
                 sim_params=sim_params,
                 pursuit=pursuit,
                 disturbance=disturbance,
+                on_plan=announce,
             )
             if task.sim.reached_goal:
                 bar(1.0)
@@ -254,9 +262,12 @@ def _monte_carlo(args: argparse.Namespace, scene, labels, points) -> int:
     if args.plot or args.rrd:
         print("arcpath simulate: --runs records nothing: drop --rrd and --plot", file=sys.stderr)
         return 2
-    Planner(scene).plan(points, labels=labels, objective=args.objective)
+    plan = Planner(scene).plan(points, labels=labels, objective=args.objective)
     disturbance = args.disturb if args.disturb is not None else Disturbance()
     sim_params, pursuit = sim_options(args)
+    warning = long_run_warning("simulate", plan.drive_time, sim_params.dt, runs=args.runs)
+    if warning is not None:
+        print(warning, file=sys.stderr)
     sim_over = {k: v for k, v in asdict(sim_params).items() if k in ("stop_on_rollover", "speed_scale")}
     pur_over = {k: v for k, v in asdict(pursuit).items() if k in ("limit_turn_speed", "slip_margin", "slip_allowance")}
     scene_file = _scene_file(args.scene)
