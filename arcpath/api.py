@@ -218,7 +218,8 @@ def simulate_fleet(
     Returns
     -------
     FleetRun : ``.sim`` (per-robot results, ``robot_contacts``,
-        ``min_separation`` u, ``makespan`` s), ``.recording``, ``.failure_reason()``
+        ``min_separation`` u with ``closest_pair`` and ``t_min_separation`` s,
+        ``separation_broken``, ``makespan`` s), ``.recording``, ``.failure_reason()``
     """
     from arcpath.fleet import run_fleet
     from arcpath.sim.fleet import Delay
