@@ -1,8 +1,10 @@
-"""``arcpath scene random``: write a reproducible random scene file."""
+"""``arcpath scene random``: write a reproducible random scene file;
+``arcpath scene import``: make a scene of a floor map (ROS map_server, MovingAI, DXF)."""
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 from arcpath.planner.errors import UnsupportedError
@@ -22,6 +24,29 @@ def add_parser(sub) -> None:
     r.add_argument("--clearance", type=float, default=10.0, help="clearance (default 10)")
     r.add_argument("--min-turn-radius", type=float, default=10.0, help="least turning radius (default 10)")
     r.add_argument("--out", type=output_path, help="file to write (default: standard output)")
+    m = kinds.add_parser(
+        "import",
+        help="a scene of a floor map",
+        description="Make a scene (TOML) of a floor map: a ROS map_server YAML (with its PGM or PNG image), "
+        "a MovingAI .map or a DXF drawing. Every blocked cell (occupied, and unknown unless --unknown free) "
+        "lies inside the scene's obstacles.",
+    )
+    m.add_argument("map", metavar="MAP", help="the map file: .yaml (ROS), .map (MovingAI) or .dxf")
+    m.add_argument("--out", type=output_path, required=True, metavar="SCENE.toml", help="scene file to write")
+    m.add_argument("--clearance", type=float, help="clearance (default 0.4 cell for grids, 10 for a DXF)")
+    m.add_argument("--min-turn-radius", type=float, help="least turning radius (default as --clearance)")
+    m.add_argument("--point", action="append", default=[], metavar="NAME=X,Y", help="a named route point (repeatable)")
+    m.add_argument("--cell", type=float, help="scene units per cell of a MovingAI map (default 1)")
+    m.add_argument(
+        "--unknown",
+        choices=("obstacle", "free"),
+        default="obstacle",
+        help="a ROS map's unknown cells (default obstacle)",
+    )
+    m.add_argument(
+        "--layer", action="append", default=[], metavar="NAME", help="DXF layer to read (repeatable; default all)"
+    )
+    m.add_argument("--wall-thickness", type=float, help="width of a DXF's lines as walls")
     p.set_defaults(run=run)
 
 
@@ -34,7 +59,51 @@ def _count(made: int, asked: int) -> str:
     )
 
 
+def _point(text: str) -> tuple[str, tuple[float, float]]:
+    name, sep, xy = text.partition("=")
+    parts = xy.split(",")
+    try:
+        if not (sep and name and len(parts) == 2):
+            raise ValueError
+        x, y = float(parts[0]), float(parts[1])
+    except ValueError:
+        raise UnsupportedError(f"--point {text!r}: expected NAME=X,Y, e.g. A=1.5,2") from None
+    return name, (x, y)
+
+
+def run_import(args: argparse.Namespace) -> int:
+    from arcpath.interop.scene_import import ImportParams, import_map
+    from arcpath.planner.scene_io import scene_to_toml
+
+    try:
+        params = ImportParams(
+            clearance=args.clearance,
+            min_turn_radius=args.min_turn_radius,
+            points=tuple(_point(t) for t in args.point),
+            cell=args.cell,
+            unknown=args.unknown,
+            layers=tuple(args.layer),
+            wall_thickness=args.wall_thickness,
+        )
+    except ValueError as err:
+        raise UnsupportedError(str(err)) from None
+    result = import_map(args.map, params)
+    text = scene_to_toml(result.scene)
+    tmp = f"{args.out}.part"
+    try:
+        make_parent(args.out)
+        with open(tmp, "w", encoding="utf-8") as fh:
+            fh.write(text)
+        os.replace(tmp, args.out)
+    except OSError as err:
+        raise UnsupportedError(f"cannot write {args.out}: {err.strerror}") from None
+    print(f"wrote {args.out}: {result.summary()}", file=sys.stderr)
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
+    if args.scene_command == "import":
+        return run_import(args)
     from arcpath.planner.generate import RandomSceneParams, random_scene
     from arcpath.planner.scene_io import scene_to_toml
 
