@@ -138,6 +138,23 @@ def hand_written_warehouse(scene: Scene) -> Scene:
     return scene.with_changes(obstacles=obs)
 
 
+def row_rectangles(grid) -> tuple[PolygonObstacle, ...]:
+    """The crude import: every run of blocked cells in a row its own rectangle (they touch)."""
+    rows, _ = grid.blocked.shape
+    x0, y0 = grid.origin
+    s = grid.cell
+    out = []
+    for r, row in enumerate(grid.blocked):
+        padded = np.concatenate([[False], row, [False]]).astype(np.int8)
+        starts = np.flatnonzero(np.diff(padded) == 1)
+        ends = np.flatnonzero(np.diff(padded) == -1)
+        y = y0 + (rows - 1 - r) * s
+        for a, b in zip(starts, ends):
+            xa, xb = x0 + a * s, x0 + b * s
+            out.append(PolygonObstacle(f"run {len(out) + 1}", ((xa, y), (xb, y), (xb, y + s), (xa, y + s))))
+    return tuple(out)
+
+
 def plot(panels: list[tuple[str, MapImport, object, tuple[float, float, float, float] | None]], out: str) -> None:
     """One panel per imported map with its plan: (title, import, plan, view box or None)."""
     import matplotlib
@@ -214,6 +231,27 @@ def main(argv: list[str] | None = None) -> int:
             f"| imported (border in 2 pieces cut through the floor) | {len(res.scene.obstacles)} | {li:.4f} | {ti:.2f} | {ti / th:.2f} |"
         )
         print(f"| hand-written (border as 4 overlapping walls) | {len(hand.obstacles)} | {lh:.4f} | {th:.2f} | 1.00 |")
+        print(
+            "\nThe traced floors against the crude import (every run of blocked cells in a row a rectangle, touching)\n"
+        )
+        print("| map | route | traced: obstacles, plan (s) | crude: obstacles, plan (s) | lengths equal |")
+        print("|---|---|---:|---:|---|")
+        from arcpath.interop.movingai import read_movingai
+        from arcpath.interop.ros_map import read_ros_map
+
+        for label, path, grid, route in (
+            ("warehouse", WAREHOUSE, read_movingai(WAREHOUSE), ["A", "B"]),
+            ("TurtleBot3 world", TB3, read_ros_map(TB3).grid(), ["A", "B"]),
+        ):
+            scene = imported[path].scene
+            crude = scene.with_changes(obstacles=row_rectangles(grid))
+            pt, tt = timed_plan(scene, route)
+            pc, tc = timed_plan(crude, route)
+            same = abs(pt.length - pc.length) <= 1e-9 * pt.length
+            print(
+                f"| {label} | {' → '.join(route)} | {len(scene.obstacles)}, {tt:.2f} | "
+                f"{len(crude.obstacles)}, {tc:.2f} | {'yes' if same else f'no: {pt.length:.6f} vs {pc.length:.6f}'} |"
+            )
     if args.plot:
         panels = [
             ("TurtleBot3 world (ROS map)", imported[TB3], plans[TB3], (-3.2, -2.9, 3.0, 2.9)),

@@ -460,3 +460,47 @@ def test_cli_bad_input_one_line_exit_2_nothing_written(tmp_path, capsys) -> None
         assert stdout == "" and err.count("\n") == 1 and "Traceback" not in err, (label, err)
         assert expect in err, (label, err)
         assert not out.exists() and not (tmp_path / "out" / f"{label}.toml.part").exists(), label
+
+
+def row_rectangles(grid: Grid) -> tuple[PolygonObstacle, ...]:
+    """The crude import: every run of blocked cells in a row as its own rectangle (they touch)."""
+    rows, _ = grid.blocked.shape
+    x0, y0 = grid.origin
+    s = grid.cell
+    out = []
+    for r, row in enumerate(grid.blocked):
+        padded = np.concatenate([[False], row, [False]]).astype(np.int8)
+        starts = np.flatnonzero(np.diff(padded) == 1)
+        ends = np.flatnonzero(np.diff(padded) == -1)
+        y = y0 + (rows - 1 - r) * s
+        for a, b in zip(starts, ends):
+            xa, xb = x0 + a * s, x0 + b * s
+            out.append(PolygonObstacle(f"run {len(out) + 1}", ((xa, y), (xb, y), (xb, y + s), (xa, y + s))))
+    return tuple(out)
+
+
+def test_touching_rectangles_same_free_space_same_path() -> None:
+    """The traced floor and the crude one of touching rectangles (the same free
+    space) give the same shortest path on the TurtleBot3 world."""
+    import arcpath
+
+    res = import_map(TB3, ImportParams(clearance=0.1, points=(("A", (-1.8, -0.5)), ("B", (1.8, 0.5)))))
+    crude = res.scene.with_changes(obstacles=row_rectangles(read_ros_map(TB3).grid()))
+    assert len(crude.obstacles) > 500
+    traced = arcpath.plan(res.scene, ["A", "B"])
+    rows = arcpath.plan(crude, ["A", "B"])
+    assert traced.length == pytest.approx(rows.length, rel=1e-9)
+
+
+def test_png_image_reads_as_the_pgm(tmp_path) -> None:
+    from PIL import Image
+
+    rng = np.random.default_rng(11)
+    px = rng.choice([0, 205, 254, 120], size=(12, 17))
+    pgm = write_map(tmp_path, px)
+    Image.fromarray(px.astype(np.uint8)).save(tmp_path / "m.png")
+    (tmp_path / "png.yaml").write_text((tmp_path / "m.yaml").read_text().replace("m.pgm", "m.png"))
+    a = read_ros_map(pgm)
+    b = read_ros_map(tmp_path / "png.yaml")
+    assert np.array_equal(a.values, b.values)
+    assert set(np.unique(a.values).tolist()) == {-1, 0, 100}
