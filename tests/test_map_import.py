@@ -504,3 +504,19 @@ def test_png_image_reads_as_the_pgm(tmp_path) -> None:
     b = read_ros_map(tmp_path / "png.yaml")
     assert np.array_equal(a.values, b.values)
     assert set(np.unique(a.values).tolist()) == {-1, 0, 100}
+
+
+def test_bench_synthetic_warehouse_small() -> None:
+    """bench/map_import.py's synthetic warehouse (at 400 x 400 cells) imports as a ROS map, covered."""
+    import sys
+    import tempfile
+
+    sys.path.insert(0, str(REPO / "bench"))
+    from map_import import synthetic_blocked, write_ros_map
+
+    blocked = synthetic_blocked(400)
+    check_traced(Grid(blocked, (0.0, 0.0), 0.05))
+    with tempfile.TemporaryDirectory() as d:
+        res = import_map(write_ros_map(blocked, d))
+    assert res.cells == int(blocked.sum()) and res.holes >= 0
+    assert res.scene.bounds == pytest.approx((0.0, 0.0, 20.0, 20.0))
