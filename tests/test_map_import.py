@@ -337,6 +337,7 @@ def write_dxf(path) -> None:
     hatch = msp.add_hatch(dxfattribs={"layer": "racks"})
     hatch.paths.add_polyline_path([(6500, 4500), (8500, 4500), (8500, 5000), (6500, 5000)], is_closed=True)
     msp.add_circle((2000, 4000), 300, dxfattribs={"layer": "notes"})
+    msp.add_arc((2000, 6000), 800, 180, 360, dxfattribs={"layer": "walls"})  # a curved bay in the top wall
     doc.saveas(path)
 
 
@@ -364,9 +365,14 @@ def test_dxf_floor(tmp_path) -> None:
     ).buffer(100, cap_style="square", join_style="mitre")
     union = shapely.union_all(polys)
     assert union.covers(walls.buffer(-1e-6))
+    # The arc's wall covers the true arc (sampled finely), thickness and all.
+    t = np.linspace(math.pi, 2 * math.pi, 721)
+    arc = shapely.LineString(np.c_[2000 + 800 * np.cos(t), 6000 + 800 * np.sin(t)])
+    assert union.covers(arc.buffer(100 - 1e-3, cap_style="flat"))
     assert union.covers(shapely.box(1000, 1000, 3000, 1500)) and union.covers(shapely.box(6500, 4500, 8500, 5000))
     assert not union.intersects(shapely.box(200, 200, 4800, 900))
-    assert scene.bounds == pytest.approx((-100.0, -100.0, 10100.0, 6100.0))
+    # The drawing's extent: the walls' outer faces (the arc's square ends reach past the top wall).
+    assert scene.bounds[:3] == pytest.approx((-100.0, -100.0, 10100.0)) and 6100 < scene.bounds[3] < 6120
     import arcpath
 
     plan = arcpath.plan(scene, ["A", "B"])

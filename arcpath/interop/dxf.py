@@ -6,13 +6,15 @@ On the layers asked for (all layers when none are named):
 - a ``CIRCLE`` is a circle obstacle (exact);
 - a ``HATCH`` is the area inside its outer boundary paths (its islands are
   filled: conservative);
-- a ``LINE`` and each segment of an open polyline is a wall: a rectangle
-  ``wall_thickness`` wide centred on it, with square ends (half the
-  thickness past each end) so walls meeting at a corner close it.
+- a ``LINE``, an ``ARC`` and an open polyline (or open ``ELLIPSE`` or
+  ``SPLINE``) is a wall ``wall_thickness`` wide centred on it, with square
+  ends (half the thickness past each end) so walls meeting at a corner
+  close it; a closed ``ELLIPSE`` or ``SPLINE`` is a polygon obstacle.
 
-Arcs in polylines and hatch edges are flattened to chords within a small
-tolerance and the result grown by that tolerance, so the obstacle covers
-the true curve. Obstacles that touch or overlap are merged into one, and a
+Curves (arcs, bulges in polylines, hatch edges, ellipses, splines) are
+flattened to chords within a small tolerance and the result grown by that
+tolerance plus ezdxf's Bezier error bound, so the obstacle covers the true
+curve. Obstacles that touch or overlap are merged into one, and a
 merged area with holes (a room's walls) is cut into hole-free pieces
 (:func:`~arcpath.interop.trace.split_holes`). ``$INSUNITS`` gives the
 scene's ``meters_per_unit`` (1 when unitless).
@@ -39,6 +41,10 @@ __all__ = ["DxfFloor", "read_dxf"]
 UNITS = {0: 1.0, 1: 0.0254, 2: 0.3048, 4: 0.001, 5: 0.01, 6: 1.0, 7: 1000.0, 14: 0.1, 8: 2.54e-8, 9: 2.54e-5}
 #: Chord tolerance for curves, as a share of the drawing's size.
 _FLATTEN_SHARE = 1e-4
+#: ezdxf paths hold arcs as cubic Beziers, off the circle by up to 2.7e-4 of the
+#: radius (a quarter circle, whose radius is at most the drawing's size): the
+#: growth that covers a curve is the chord tolerance plus this share of the size.
+_BEZIER_SHARE = 3e-4
 
 
 @dataclass(frozen=True, slots=True)
@@ -85,6 +91,7 @@ def read_dxf(path: str | os.PathLike, layers: Sequence[str] = (), wall_thickness
     not have, lines without a ``wall_thickness`` > 0, or nothing to import.
     """
     import ezdxf
+    from ezdxf import bbox as dxfbbox
     from ezdxf import path as dxfpath
 
     source = os.fspath(path)
@@ -104,15 +111,13 @@ def read_dxf(path: str | os.PathLike, layers: Sequence[str] = (), wall_thickness
             )
     msp = doc.modelspace()
     entities = list(_entities(msp, wanted))
-    try:
-        extent = ezdxf.bbox.extents(entities)
-        size = max(extent.size.x, extent.size.y) if extent.has_data else 1.0
-    except Exception:
-        size = 1.0
+    extent = dxfbbox.extents(entities)
+    size = max(extent.size.x, extent.size.y) if extent.has_data else 1.0
     tol = max(size, 1e-9) * _FLATTEN_SHARE
+    grow = tol + max(size, 1e-9) * _BEZIER_SHARE  # covers the true curve
     shapes: list[shapely.Geometry] = []
     circles: list[CircleObstacle] = []
-    walls: list[shapely.LineString] = []
+    walls: list[tuple[shapely.LineString, float]] = []  # centre line, extra width for a flattened curve
     counts: dict[str, int] = {}
     for e in entities:
         kind = e.dxftype()
@@ -126,9 +131,9 @@ def read_dxf(path: str | os.PathLike, layers: Sequence[str] = (), wall_thickness
             pts, curved = _flat(p, tol)
             if e.closed and len(pts) >= 3:
                 poly = shapely.Polygon(pts).buffer(0)
-                shapes.append(poly.buffer(tol, join_style="mitre") if curved else poly)
+                shapes.append(poly.buffer(grow, join_style="mitre") if curved else poly)
             elif len(pts) >= 2:
-                walls.append(shapely.LineString(pts + ([pts[0]] if e.closed else [])))
+                walls.append((shapely.LineString(pts + ([pts[0]] if e.closed else [])), grow if curved else 0.0))
             else:
                 continue
         elif kind == "HATCH":
@@ -137,26 +142,39 @@ def read_dxf(path: str | os.PathLike, layers: Sequence[str] = (), wall_thickness
                 pts, curved = _flat(p, tol)
                 if len(pts) >= 3:
                     poly = shapely.Polygon(pts).buffer(0)
-                    parts.append(poly.buffer(tol, join_style="mitre") if curved else poly)
+                    parts.append(poly.buffer(grow, join_style="mitre") if curved else poly)
             if not parts:
                 continue
             merged = shapely.union_all(parts)
             shapes.append(shapely.union_all([shapely.Polygon(g.exterior) for g in _polygons(merged)]))
         elif kind == "LINE":
             a, b = e.dxf.start, e.dxf.end
-            walls.append(shapely.LineString([(a.x, a.y), (b.x, b.y)]))
+            walls.append((shapely.LineString([(a.x, a.y), (b.x, b.y)]), 0.0))
+        elif kind in ("ARC", "ELLIPSE", "SPLINE"):
+            p = dxfpath.make_path(e)
+            pts, _ = _flat(p, tol)
+            start, end = p.start, p.end
+            closed = kind != "ARC" and abs(start.x - end.x) + abs(start.y - end.y) <= tol * 1e-6
+            if closed and len(pts) >= 3:
+                shapes.append(shapely.Polygon(pts).buffer(0).buffer(grow, join_style="mitre"))
+            elif len(pts) >= 2:
+                walls.append((shapely.LineString(pts), grow))
+            else:
+                continue
         else:
             continue
         counts[kind] = counts.get(kind, 0) + 1
     if walls:
         if not wall_thickness > 0:
-            raise MapError(source, "wall-thickness", f"the drawing has {len(walls)} lines: give --wall-thickness > 0")
-        for w in walls:
+            raise MapError(
+                source, "wall-thickness", f"the drawing has {len(walls)} lines or arcs: give --wall-thickness > 0"
+            )
+        for w, extra in walls:
             if w.length > 0:
-                shapes.append(w.buffer(wall_thickness / 2, cap_style="square", join_style="mitre"))
+                shapes.append(w.buffer(wall_thickness / 2 + extra, cap_style="square", join_style="mitre"))
     if not shapes and not circles:
         where = f" on layer(s) {', '.join(sorted(wanted))}" if wanted else ""
-        raise MapError(source, "", f"nothing to import{where}: no closed polylines, circles, hatches or lines")
+        raise MapError(source, "", f"nothing to import{where}: no polylines, circles, arcs, hatches or lines")
     # Circles that touch anything become polygons (their circumscribed 64-gon) and merge.
     loose: list[CircleObstacle] = []
     discs = [shapely.Point(c.center).buffer(c.radius / math.cos(math.pi / 64), quad_segs=16) for c in circles]
