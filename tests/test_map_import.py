@@ -263,6 +263,31 @@ def test_ros_coordinates_top_row_is_largest_y(tmp_path) -> None:
     assert [shapely.Polygon(ob.vertices).bounds for ob in free.scene.obstacles] == [(-1.0, 3.0, -0.5, 3.5)]
 
 
+@pytest.mark.parametrize("yaw", [0.3, -2.0, math.pi / 2])
+def test_ros_yaw_turns_the_map_about_its_origin(tmp_path, yaw: float) -> None:
+    rng = np.random.default_rng(5)
+    px = rng.choice([0, 205, 254], size=(9, 12), p=[0.2, 0.1, 0.7])
+    path = write_map(tmp_path, px, origin=f"[-1.0, 2.0, {yaw!r}]")
+    plain = read_ros_map(path).grid()
+    res = import_map(path)
+    polys = [shapely.Polygon(ob.vertices) for ob in res.scene.obstacles]
+    assert all(p.is_valid for p in polys)
+    union = shapely.union_all(polys)
+    # Every blocked cell's probes, turned about the origin (-1, 2) by the witness's own rotation.
+    pts = shapely.get_coordinates(blocked_probes(plain)) - (-1.0, 2.0)
+    rot = np.array([[math.cos(yaw), -math.sin(yaw)], [math.sin(yaw), math.cos(yaw)]])
+    turned = pts @ rot.T + (-1.0, 2.0)
+    assert shapely.covers(union, shapely.points(turned)).all()
+    # The bounds hold the turned map; what of them is not map is an obstacle (unknown).
+    corners = np.array([[0, 0], [6, 0], [6, 4.5], [0, 4.5]]) @ rot.T + (-1.0, 2.0)
+    assert res.scene.bounds == pytest.approx((*corners.min(axis=0), *corners.max(axis=0)))
+    box = shapely.box(*res.scene.bounds)
+    outside = box.difference(shapely.Polygon(corners))
+    assert union.covers(outside.buffer(-1e-6)) or outside.area < 1e-9
+    free = import_map(path, ImportParams(unknown="free"))
+    assert free.cells < res.cells  # the unknown cells are free now
+
+
 def test_pgm_reader_matches_pillow(tmp_path) -> None:
     from PIL import Image
 
@@ -441,8 +466,6 @@ def bad_inputs(tmp_path) -> dict[str, tuple[list[str], str]]:
         cases[f"{key} out of range"] = ([str(tmp_path / f"{key}.yaml")], f"{key}: must be in [0, 1]")
     (tmp_path / "order.yaml").write_text("image: m.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nfree_thresh: 0.7\n")
     cases["free above occupied"] = ([str(tmp_path / "order.yaml")], "must be below occupied_thresh")
-    (tmp_path / "yaw.yaml").write_text("image: m.pgm\nresolution: 0.05\norigin: [0, 0, 0.5]\n")
-    cases["yaw"] = ([str(tmp_path / "yaw.yaml")], "yaw 0.5 rad is not supported")
     (tmp_path / "floor.txt").write_text("hello\n")
     cases["unknown format"] = ([str(tmp_path / "floor.txt")], "unknown map format")
     write_dxf(tmp_path / "floor.dxf")

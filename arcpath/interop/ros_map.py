@@ -18,8 +18,9 @@ occupancy is ``1 - shade`` (``shade`` when negated), and then
   (compared with the thresholds like ``occ``), unknown otherwise.
 
 Occupied cells are blocked, free cells are not, and unknown cells are
-blocked unless ``unknown_blocked=False``. A non-zero yaw is refused: the
-scene's axes are the map's.
+blocked unless ``unknown_blocked=False``. The grid is in the map image's
+own frame (origin at ``origin``'s x, y); a non-zero yaw turns it about that
+point, which :func:`~arcpath.interop.scene_import.import_map` applies.
 """
 
 from __future__ import annotations
@@ -185,7 +186,7 @@ def _read_image(path: str, source: str) -> tuple[np.ndarray, int, np.ndarray | N
 def read_ros_map(path: str | os.PathLike) -> RosMap:
     """Read a map_server YAML file and its image; :class:`MapError` (one
     line naming the file and the key) for anything map_server would not load
-    or a yaw this import does not apply."""
+    (the yaw is kept in :attr:`RosMap.origin`)."""
     source = os.fspath(path)
     data = _load_yaml(source)
     unknown = sorted(set(data) - set(_KEYS))
@@ -206,8 +207,6 @@ def read_ros_map(path: str | os.PathLike) -> RosMap:
     if not isinstance(origin, list) or len(origin) != 3:
         raise MapError(source, "origin", f"expected [x, y, yaw], got {origin!r}")
     ox, oy, yaw = (_number(source, "origin", v) for v in origin)
-    if yaw != 0.0:
-        raise MapError(source, "origin", f"yaw {yaw:g} rad is not supported: rotate the map image to a yaw of 0")
     negate = data.get("negate", 0)
     if negate not in (0, 1) or (not isinstance(negate, (bool, int))):
         raise MapError(source, "negate", f"expected 0 or 1, got {negate!r}")

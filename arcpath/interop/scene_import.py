@@ -190,6 +190,32 @@ def _grid_scene(name: str, grid: Grid, traced: Traced, params: ImportParams, mpu
     )
 
 
+def _turned(traced: Traced, grid: Grid, yaw: float, unknown_blocked: bool) -> tuple[list[tuple[Point, ...]], tuple]:
+    """The outlines turned by ``yaw`` (rad, counter-clockwise) about the grid's
+    origin, and the bounds: the turned map's bounding box. Where the box is
+    not map (four corner triangles) nothing is known, so those are obstacles
+    too unless ``unknown_blocked`` is False."""
+    import shapely
+
+    ox, oy = grid.origin
+    c, s = math.cos(yaw), math.sin(yaw)
+
+    def turn(p: Point) -> Point:
+        dx, dy = p[0] - ox, p[1] - oy
+        return (ox + c * dx - s * dy, oy + s * dx + c * dy)
+
+    outlines = [tuple(turn(p) for p in o) for o in traced.outlines]
+    x0, y0, x1, y1 = grid.bounds
+    rect = shapely.Polygon([turn(p) for p in ((x0, y0), (x1, y0), (x1, y1), (x0, y1))])
+    bounds = rect.bounds
+    if unknown_blocked:
+        outside = shapely.box(*bounds).difference(rect)
+        for g in getattr(outside, "geoms", [outside]):
+            if isinstance(g, shapely.Polygon) and g.area > 1e-9 * rect.area:
+                outlines.append(tuple((float(x), float(y)) for x, y in g.exterior.coords[:-1]))
+    return outlines, bounds
+
+
 def _check_size(source: str, obstacles: int, vertices: int) -> None:
     if obstacles > MAX_OBSTACLES:
         raise MapError(source, "", f"traces to {obstacles} obstacles, more than a scene holds ({MAX_OBSTACLES})")
@@ -238,13 +264,20 @@ def import_map(path: str | os.PathLike, params: ImportParams = ImportParams()) -
         cells = filled = holes = 0
         added = cell_area = 0.0
     else:
+        yaw = 0.0
         if kind == "ros":
-            grid = read_ros_map(source).grid(unknown_blocked=params.unknown == "obstacle")
+            ros = read_ros_map(source)
+            yaw = ros.origin[2]
+            grid = ros.grid(unknown_blocked=params.unknown == "obstacle")
         else:
             grid = read_movingai(source, 1.0 if params.cell is None else params.cell)
         traced = trace_grid(grid, params.trace)
         _check_size(source, len(traced.outlines), traced.vertices)
         scene = _grid_scene(name, grid, traced, params, 1.0)
+        if yaw != 0.0:
+            outlines, bounds = _turned(traced, grid, yaw, params.unknown == "obstacle")
+            obs = tuple(PolygonObstacle(f"obstacle {k + 1}", v) for k, v in enumerate(outlines))
+            scene = scene.with_changes(obstacles=obs, bounds=bounds)
         cells, filled, holes = traced.cells, traced.filled, traced.holes
         added, cell_area = traced.area_added, traced.cell_area
     scene = scaled_seed(scene)
