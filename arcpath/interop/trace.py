@@ -44,7 +44,7 @@ from arcpath.planner.scene_io import MAX_POLYGON_VERTICES
 __all__ = ["Grid", "TraceParams", "Traced", "fill_pinches", "split_holes", "trace_grid", "trace_rings"]
 
 #: Most corners a chord may skip (bounds the work per kept corner).
-_SPAN = 96
+_SPAN = 128
 
 
 @dataclass(frozen=True, slots=True)
@@ -235,9 +235,15 @@ def trace_rings(up: np.ndarray) -> tuple[list[np.ndarray], np.ndarray]:
 
 
 def _ring_area(ring: np.ndarray) -> float:
+    """Shoelace area of a ring (not closed); positive counter-clockwise."""
     x = ring[:, 0].astype(float)
     y = ring[:, 1].astype(float)
-    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+    return 0.5 * float(np.dot(x[:-1], y[1:]) - np.dot(x[1:], y[:-1]) + x[-1] * y[0] - x[0] * y[-1])
+
+
+def _next(a: np.ndarray) -> np.ndarray:
+    """``a`` shifted so row k holds row k + 1 (cyclically): ``np.roll(a, -1, 0)``, cheaper on small arrays."""
+    return np.concatenate([a[1:], a[:1]])
 
 
 def _crossings(edges_lo: np.ndarray, edges_hi: np.ndarray, cut: float) -> int:
@@ -355,8 +361,8 @@ def _ccw(coords: np.ndarray) -> np.ndarray:
     if _ring_area(c) < 0:
         c = c[::-1]
     while len(c) > 3:
-        prev = np.roll(c, 1, axis=0)
-        nxt = np.roll(c, -1, axis=0)
+        prev = np.concatenate([c[-1:], c[:-1]])
+        nxt = _next(c)
         cross = (c[:, 0] - prev[:, 0]) * (nxt[:, 1] - c[:, 1]) - (c[:, 1] - prev[:, 1]) * (nxt[:, 0] - c[:, 0])
         keep = cross != 0
         if keep.all():
@@ -372,7 +378,7 @@ def _simplify_ring(ring: np.ndarray, params: TraceParams) -> np.ndarray:
         return ring
     x, y = ring[:, 0], ring[:, 1]
     # An edge on a cut (a half-integer line) must stay: chords may not skip it.
-    nx, ny = np.roll(x, -1), np.roll(y, -1)
+    nx, ny = _next(x), _next(y)
     on_cut = ((x == nx) & (x != np.floor(x))) | ((y == ny) & (y != np.floor(y)))
     fixed = np.flatnonzero(on_cut)
     start = int(fixed[0]) if fixed.size else int(np.lexsort((y, x))[0])
@@ -383,39 +389,54 @@ def _simplify_ring(ring: np.ndarray, params: TraceParams) -> np.ndarray:
     cut_corner = (v[:, 0] != np.floor(v[:, 0])) | (v[:, 1] != np.floor(v[:, 1]))
     area = abs(_ring_area(ring))
     budget = params.max_area_added * area
+    if budget < 0.5:  # the least a chord adds between whole-cell corners is half a cell
+        return ring
     dev = params.max_deviation
     vx, vy = v[:, 0], v[:, 1]
+    xs, ys = vx.tolist(), vy.tolist()
     pref = np.concatenate([[0.0], np.cumsum(vx[:-1] * vy[1:] - vx[1:] * vy[:-1])])
     fixed_pref = np.concatenate([[0], np.cumsum(fixed_edge)])
+    cut_l, fp = cut_corner.tolist(), fixed_pref.tolist()
     out = [0]
     used = 0.0
     i = 0
     while i < n:
-        jmax = min(n, i + _SPAN)
-        if jmax < i + 2 or cut_corner[i]:
+        # The shortest chord, i -> i+2, first, in plain floats: most corners fail it.
+        if i + 2 > n or cut_l[i] or cut_l[i + 2] or fp[i + 2] != fp[i]:
             out.append(i + 1)
             i += 1
             continue
-        js = np.arange(i + 2, jmax + 1)
-        ks = np.arange(i + 1, jmax)
-        dx = (vx[js] - vx[i])[:, None]
-        dy = (vy[js] - vy[i])[:, None]
-        cross = dx * (vy[ks] - vy[i])[None, :] - dy * (vx[ks] - vx[i])[None, :]
-        length = np.hypot(dx, dy)
-        mask = ks[None, :] < js[:, None]
-        inside = np.where(mask, cross >= 0, True).all(axis=1)
-        near = np.where(mask, cross <= dev * length, True).all(axis=1)
-        added = -0.5 * (pref[js] - pref[i] + vx[js] * vy[i] - vx[i] * vy[js])
-        ok = (
-            inside
-            & near
-            & (fixed_pref[js] == fixed_pref[i])
-            & (used + added <= budget)
-            & (length[:, 0] > 0)
-            & ~cut_corner[js]
-        )
-        bad = np.flatnonzero(~ok)
-        take = int(bad[0]) if bad.size else len(js)
+        c1 = (xs[i + 2] - xs[i]) * (ys[i + 1] - ys[i]) - (ys[i + 2] - ys[i]) * (xs[i + 1] - xs[i])
+        if c1 < 0:
+            out.append(i + 1)
+            i += 1
+            continue
+        width = 8
+        while True:
+            jmax = min(n, i + width)
+            js = np.arange(i + 2, jmax + 1)
+            ks = np.arange(i + 1, jmax)
+            dx = (vx[js] - vx[i])[:, None]
+            dy = (vy[js] - vy[i])[:, None]
+            cross = dx * (vy[ks] - vy[i])[None, :] - dy * (vx[ks] - vx[i])[None, :]
+            length = np.hypot(dx, dy)
+            mask = ks[None, :] < js[:, None]
+            inside = np.where(mask, cross >= 0, True).all(axis=1)
+            near = np.where(mask, cross <= dev * length, True).all(axis=1)
+            added = -0.5 * (pref[js] - pref[i] + vx[js] * vy[i] - vx[i] * vy[js])
+            ok = (
+                inside
+                & near
+                & (fixed_pref[js] == fixed_pref[i])
+                & (used + added <= budget)
+                & (length[:, 0] > 0)
+                & ~cut_corner[js]
+            )
+            bad = np.flatnonzero(~ok)
+            take = int(bad[0]) if bad.size else len(js)
+            if take < len(js) or jmax >= min(n, i + _SPAN):
+                break
+            width *= 2  # every chord in the window holds: look further
         if take == 0:
             out.append(i + 1)
             i += 1
@@ -460,7 +481,7 @@ def trace_grid(grid: Grid, params: TraceParams = TraceParams()) -> Traced:
     region_of: list[int] = []
     for lab, ring in outer.items():
         if lab not in holes and len(ring) <= params.max_vertices:
-            pieces.append(_ccw(ring))
+            pieces.append(ring.astype(float))  # traced: counter-clockwise, corners only
             region_of.append(lab)
             continue
         poly = shapely.Polygon(ring, [h for h in holes.get(lab, [])])
