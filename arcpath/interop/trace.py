@@ -449,10 +449,6 @@ def _simplify_ring(ring: np.ndarray, params: TraceParams) -> np.ndarray:
     return _ccw(v[keep])
 
 
-def _shape(ring: np.ndarray) -> shapely.Polygon:
-    return shapely.Polygon(ring)
-
-
 def trace_grid(grid: Grid, params: TraceParams = TraceParams()) -> Traced:
     """Conservative traced obstacles of ``grid`` (see the module).
 
@@ -465,7 +461,7 @@ def trace_grid(grid: Grid, params: TraceParams = TraceParams()) -> Traced:
     cells = int(np.count_nonzero(blocked))
     up = fill_pinches(blocked[::-1])
     filled = int(np.count_nonzero(up)) - cells
-    labels, _nregions = ndimage.label(up)
+    labels, _ = ndimage.label(up)
     rings, lefts = trace_rings(up)
     outer: dict[int, np.ndarray] = {}
     holes: dict[int, list[np.ndarray]] = {}
