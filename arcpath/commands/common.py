@@ -19,15 +19,19 @@ __all__ = [
     "LARGE_SCENE_OBSTACLES",
     "add_rrd_args",
     "add_scene_args",
+    "add_vda5050_args",
     "load_scene_arg",
     "make_parent",
+    "output_dir",
     "output_path",
     "png_path",
     "positive_number",
     "resolve_route",
     "rrd_name",
     "run_exit",
+    "vda5050_header",
     "whole_number",
+    "write_messages",
 ]
 
 #: The bundled seed scene.
@@ -165,3 +169,78 @@ def run_exit(command: str, reason: str | None) -> int:
         return EXIT_OK
     print(f"arcpath {command}: {reason}", file=sys.stderr)
     return EXIT_RUN_NOT_CLEAN
+
+
+def output_dir(text: str) -> str:
+    """``type=`` for an output directory option: checked before any work (one
+    line, exit 2): a directory that is writable, or one that can be made in the
+    nearest existing directory (made when the files are written)."""
+    path = FilePath(text)
+    if path.exists() and not path.is_dir():
+        raise argparse.ArgumentTypeError(f"{text} is not a directory")
+    existing = nearest_existing(path)
+    if not existing.is_dir():
+        raise argparse.ArgumentTypeError(f"{text}: cannot create it: {existing} is not a directory")
+    if unwritable_reason(existing) is not None:
+        raise argparse.ArgumentTypeError(f"{text}: not writable")
+    return text
+
+
+def _timestamp(text: str) -> str:
+    from arcpath.interop.vda5050 import parse_timestamp
+
+    try:
+        parse_timestamp(text)
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
+    return text
+
+
+def add_vda5050_args(p: argparse.ArgumentParser, *, serial: bool = True) -> argparse._ArgumentGroup:
+    """The header flags of the VDA 5050 messages (``docs/vda5050.md``)."""
+    g = p.add_argument_group("VDA 5050 (docs/vda5050.md)")
+    g.add_argument("--manufacturer", default="arcpath", help="the messages' manufacturer (default arcpath)")
+    if serial:
+        g.add_argument("--serial-number", default="agv1", help="the vehicle's serialNumber (default agv1)")
+    g.add_argument("--map-id", help="nodePosition.mapId (default: the scene's name)")
+    g.add_argument(
+        "--order-id",
+        help="orderId (default: map, route and a digest of the nodes and edges: the same plan, the same id)",
+    )
+    g.add_argument(
+        "--timestamp",
+        type=_timestamp,
+        metavar="ISO8601",
+        help="the order's timestamp, e.g. 2026-01-02T03:04:05.00Z (default: now); pin it for a reproducible file",
+    )
+    return g
+
+
+def vda5050_header(args: argparse.Namespace):
+    """The :class:`~arcpath.interop.vda5050.Header` the flags ask for."""
+    from arcpath.interop.vda5050 import Header
+
+    return Header(
+        manufacturer=args.manufacturer,
+        serial_number=getattr(args, "serial_number", None) or "agv1",
+        order_id=args.order_id,
+        timestamp=args.timestamp,
+        map_id=args.map_id,
+    )
+
+
+def write_messages(files: dict[str, object], jsonl: bool = False) -> None:
+    """Write each message (or, with ``jsonl``, each list of messages) to its file,
+    making missing directories; a failure is one line, exit 2."""
+    from arcpath.interop.vda5050 import write_json, write_jsonl
+    from arcpath.planner.errors import InputFileError
+
+    for name, message in files.items():
+        try:
+            make_parent(name)
+            if jsonl:
+                write_jsonl(name, message)  # type: ignore[arg-type]
+            else:
+                write_json(name, message)
+        except OSError as err:
+            raise InputFileError(name, "", f"cannot write it ({err.strerror or type(err).__name__})") from None

@@ -13,7 +13,16 @@ import json
 import math
 import pathlib
 
-from .common import add_rrd_args, make_parent, png_path, run_exit
+from .common import (
+    add_rrd_args,
+    add_vda5050_args,
+    make_parent,
+    output_dir,
+    png_path,
+    run_exit,
+    vda5050_header,
+    write_messages,
+)
 from .simulate import DEFAULT_LOGS_DIR, recording_path
 
 __all__ = ["add_parser", "parse_delay", "run"]
@@ -54,6 +63,14 @@ def add_parser(sub) -> None:
         help="hold robot NAME still for D seconds from time T (repeatable)",
     )
     p.add_argument(
+        "--vda5050",
+        metavar="DIR",
+        type=output_dir,
+        help="write each robot's VDA 5050 2.1.0 order (DIR/<robot>.json) and the order between them "
+        "(DIR/schedule.json); docs/vda5050.md",
+    )
+    add_vda5050_args(p, serial=False)
+    p.add_argument(
         "--no-dependencies",
         action="store_true",
         help="drive by the plan's clock instead of its order (to show what the dependency rule prevents)",
@@ -83,6 +100,14 @@ def run(args: argparse.Namespace) -> int:
 
         check_recording_path(rrd)
     plan = plan_fleet(fleet.scene, fleet.robots, fleet.separation)
+    if args.vda5050:
+        from arcpath.interop.vda5050 import fleet_orders
+
+        orders, schedule = fleet_orders(plan, vda5050_header(args))
+        out_dir = pathlib.Path(args.vda5050)
+        files: dict[str, object] = {str(out_dir / f"{name}.json"): order for name, order in orders.items()}
+        files[str(out_dir / "schedule.json")] = schedule
+        write_messages(files)
     result = run_fleet(plan, delays=delays, rule="schedule" if args.no_dependencies else "dependencies", rrd=rrd)
     if args.plot:
         from arcpath.sim.fleet_plot import plot_fleet
@@ -113,4 +138,6 @@ def run(args: argparse.Namespace) -> int:
             print(f"  recording: {result.recording}")
         if args.plot:
             print(f"  figure: {args.plot}")
+        if args.vda5050:
+            print(f"  VDA 5050 orders and schedule.json: {args.vda5050}")
     return run_exit("fleet", result.failure_reason())

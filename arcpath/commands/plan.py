@@ -9,7 +9,16 @@ from arcpath.api import plan, resolve_points
 from arcpath.planner.errors import UnsupportedError
 from arcpath.planner.plan import METHODS, Planner, PlanResult
 
-from .common import add_scene_args, load_scene_arg, make_parent, png_path
+from .common import (
+    add_scene_args,
+    add_vda5050_args,
+    load_scene_arg,
+    make_parent,
+    output_path,
+    png_path,
+    vda5050_header,
+    write_messages,
+)
 
 __all__ = ["add_parser", "convergence_png", "format_table", "run"]
 
@@ -30,6 +39,13 @@ def add_parser(sub) -> None:
         default="exact",
         help="exact: the exact search; aco: an ant colony (MAX-MIN Ant System) picks the route",
     )
+    p.add_argument(
+        "--vda5050",
+        metavar="ORDER.json",
+        type=output_path,
+        help="write the route as a VDA 5050 2.1.0 order message (one route; docs/vda5050.md)",
+    )
+    add_vda5050_args(p)
     aco = p.add_argument_group("ant colony (--method aco)")
     aco.add_argument("--seed", type=int, help="random seed (default 1)")
     aco.add_argument("--ants", type=int, help="ants per generation (default 50)")
@@ -106,6 +122,8 @@ def format_table(result: PlanResult) -> str:
 def run(args: argparse.Namespace) -> int:
     scene = load_scene_arg(args.scene)
     aco_params = _aco_params(args)
+    if args.vda5050 and len(args.route) > 1:
+        raise UnsupportedError(f"--vda5050 writes one order: give one --route, not {len(args.route)}")
     for tokens in args.route:  # every route's points checked before any planning
         resolve_points(scene, tokens)
     planner = Planner(scene)
@@ -129,6 +147,11 @@ def run(args: argparse.Namespace) -> int:
             title = f"{scene.name}: {' -> '.join(result.route)}, ant colony ({aco['ants']} ants, seed {aco['seed']})"
             plot_convergence(aco["best_per_generation"], aco["mean_per_generation"], png, title=title, unit=unit)
             figures.append(f"convergence figure written to {png}")
+    if args.vda5050:
+        from arcpath.interop.vda5050 import plan_order
+
+        write_messages({args.vda5050: plan_order(results[0], vda5050_header(args))})
+        figures.append(f"VDA 5050 order written to {args.vda5050}")
     if args.json:
         if len(results) == 1:
             print(json.dumps(results[0].to_json()))

@@ -17,13 +17,17 @@ import sys
 from .common import (
     add_rrd_args,
     add_scene_args,
+    add_vda5050_args,
     load_scene_arg,
     make_parent,
+    output_path,
     png_path,
     positive_number,
     resolve_route,
     run_exit,
+    vda5050_header,
     whole_number,
+    write_messages,
 )
 
 __all__ = ["DEFAULT_LOGS_DIR", "add_parser", "add_recording_args", "recording_path", "run", "sim_options"]
@@ -85,6 +89,26 @@ def add_parser(sub) -> None:
         type=png_path,
         help="draw the trajectory, the events and the speed against its limit to a PNG",
     )
+    p.add_argument(
+        "--vda5050",
+        metavar="ORDER.json",
+        type=output_path,
+        help="write the planned route as a VDA 5050 2.1.0 order message (docs/vda5050.md)",
+    )
+    p.add_argument(
+        "--vda5050-state",
+        metavar="FILE.jsonl",
+        type=output_path,
+        help="write the run's VDA 5050 2.1.0 state messages, one JSON object a line",
+    )
+    p.add_argument(
+        "--vda5050-rate",
+        type=positive_number(1000.0),
+        default=1.0,
+        metavar="HZ",
+        help="state messages per second of simulated time (default 1)",
+    )
+    add_vda5050_args(p)
     p.add_argument(
         "--no-stop-on-rollover",
         action="store_true",
@@ -181,6 +205,12 @@ def run(args: argparse.Namespace) -> int:
     check_robot_fits(scene, args.scene)  # planning would pass; the robot's body would not
     labels, points = resolve_route(scene, args.route)
     if args.runs is not None:
+        if args.vda5050 or args.vda5050_state:
+            print(
+                "arcpath simulate: --runs writes no VDA 5050 messages: drop --vda5050 and --vda5050-state",
+                file=sys.stderr,
+            )
+            return 2
         return _monte_carlo(args, scene, labels, points)
     if args.workers is not None or args.scheduler is not None:
         print("arcpath simulate: --workers and --scheduler need --runs", file=sys.stderr)
@@ -218,6 +248,8 @@ def run(args: argparse.Namespace) -> int:
 
         make_parent(args.plot)
         plot_run(scene, task.plan.path, task.sim, args.plot)
+    if args.vda5050 or args.vda5050_state:
+        _write_vda5050(args, task)
     if args.json:
         print(json.dumps(task.to_json(), allow_nan=False))
     else:
@@ -225,6 +257,27 @@ def run(args: argparse.Namespace) -> int:
         if args.plot:
             print(f"  figure: {args.plot}")
     return run_exit("simulate", task.failure_reason())
+
+
+def _write_vda5050(args: argparse.Namespace, task) -> None:
+    """The plan's order (``--vda5050``) and the run's states (``--vda5050-state``),
+    fed to the interop module as plain samples of the run's trace."""
+    from arcpath.interop.vda5050 import VehicleSamples, plan_order, state_messages
+
+    order = plan_order(task.plan, vda5050_header(args))
+    if args.vda5050:
+        write_messages({args.vda5050: order})
+    if args.vda5050_state:
+        tr = task.sim.trace
+        samples = VehicleSamples(tr.t, tr.x, tr.y, tr.heading, tr.speed, tr.omega, tr.progress)
+        states = state_messages(
+            order,
+            samples,
+            args.vda5050_rate,
+            meters_per_unit=task.plan.scene.meters_per_unit,
+            arrived_at=task.sim.time if task.sim.reached_goal else None,
+        )
+        write_messages({args.vda5050_state: states}, jsonl=True)
 
 
 def _scene_file(arg: str) -> pathlib.Path:

@@ -737,16 +737,17 @@ def state_messages(
     rate: float,
     *,
     meters_per_unit: float = 1.0,
-    pass_tolerance: float = 0.0,
+    arrived_at: float | None = None,
     moving_speed: float = 1e-3,
     header_id: int | None = None,
 ) -> list[dict[str, Any]]:
     """State messages of a vehicle driving ``order``, ``rate`` (Hz) a second
     from the first sample to the last (and one at the last).
 
-    A node counts as passed once ``progress`` is within ``pass_tolerance``
-    (u) of its arc length along the order (the sum of the edges' lengths
-    before it); the state then names it ``lastNodeId``/``lastNodeSequenceId``
+    A node counts as passed once ``progress`` reaches its arc length along
+    the order (the sum of the edges' lengths before it), the last node once
+    the vehicle has arrived (at ``arrived_at``, s; None: when ``progress``
+    reaches it); the state then names it ``lastNodeId``/``lastNodeSequenceId``
     and lists the nodes and edges after it. ``driving`` is true when the
     speed is above ``moving_speed`` (m/s) or the turn rate above
     ``moving_speed`` rad/s. The timestamps count from the order's. The
@@ -768,7 +769,9 @@ def state_messages(
     first_id = int(order["headerId"]) + 1 if header_id is None else header_id
     for k, tk in enumerate(times):
         i = min(max(int(np.searchsorted(t, tk, side="right")) - 1, 0), t.size - 1)
-        passed = int(np.searchsorted(along, samples.progress[i] + pass_tolerance, side="right")) - 1
+        passed = int(np.searchsorted(along, samples.progress[i], side="right")) - 1
+        if arrived_at is not None and tk >= arrived_at:
+            passed = len(nodes) - 1
         last = max(min(passed, len(nodes) - 1), 0)
         speed, omega = float(samples.speed[i]), float(samples.omega[i])
         out.append(
