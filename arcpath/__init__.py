@@ -77,7 +77,13 @@ if TYPE_CHECKING:
     from arcpath.sim.types import SimResult
 
 
+#: Modules reachable as attributes (``arcpath.vda5050.read_order``), loaded on first use.
+_SUBMODULES = {"vda5050": "arcpath.interop.vda5050"}
+
+
 def __getattr__(name: str) -> Any:
+    if name in _SUBMODULES:
+        return importlib.import_module(_SUBMODULES[name])
     module = _MODULE_OF.get(name)
     if module is None:
         raise AttributeError(f"module 'arcpath' has no attribute {name!r}")
@@ -85,4 +91,4 @@ def __getattr__(name: str) -> Any:
 
 
 def __dir__() -> list[str]:
-    return sorted([*globals(), *__all__])
+    return sorted([*globals(), *__all__, *_SUBMODULES])
