@@ -502,7 +502,8 @@ def test_state_messages_validate_and_follow_the_run(seed):
 
 @pytest.fixture(scope="module")
 def fleet(seed):
-    """A swap (O <-> A) and three crossings of the seed floor: 97 dependencies."""
+    """A swap (O <-> A), three crossings and a robot that follows another along a shared line
+    (r6 behind r3) on the seed floor: 2121 dependencies."""
     o, a = seed.point("O"), seed.point("A")
     robots = [
         FleetRobot("r1", ("O", "A"), (o, a)),
@@ -510,6 +511,7 @@ def fleet(seed):
         FleetRobot("r3", ("w", "e"), ((20.0, 400.0), (780.0, 400.0))),
         FleetRobot("r4", ("s", "n"), ((240.0, 20.0), (560.0, 780.0))),
         FleetRobot("r5", ("nw", "se"), ((20.0, 780.0), (780.0, 20.0))),
+        FleetRobot("r6", ("w2", "e2"), ((20.0, 430.0), (780.0, 370.0)), 5.0),
     ]
     return plan_fleet(seed, robots, 6.0)
 
@@ -527,7 +529,12 @@ def _replay(plan, schedule, orders, delays, dt=0.1, horizon=3000.0):
         holds.setdefault(d["robot"], []).append(d)
     clock = dict.fromkeys(trajs, 0.0)
     progress = dict.fromkeys(trajs, 0.0)
+    index = {n: k for k, n in enumerate(trajs)}
     exact = dependencies(plan)
+    who = np.array([index[d.robot] for d in exact], dtype=int)
+    enter = np.array([d.enter for d in exact])
+    after = np.array([index[d.after] for d in exact], dtype=int)
+    left = np.array([d.left for d in exact])
     worst = 0.0
     t = 0.0
     while t < horizon and any(progress[n] < trajs[n].path.length - 1e-9 for n in trajs):
@@ -547,9 +554,10 @@ def _replay(plan, schedule, orders, delays, dt=0.1, horizon=3000.0):
                 continue
             clock[name] += dt
             progress[name] = nxt
-        for dep in exact:
-            if progress[dep.robot] > dep.enter + 1e-7:
-                worst = max(worst, dep.left - progress[dep.after])
+        p = np.array([progress[n] for n in trajs])
+        broken = p[who] > enter + 1e-7
+        if broken.any():
+            worst = max(worst, float(np.max(left[broken] - p[after[broken]])))
         t += dt
     finished = all(progress[n] >= trajs[n].path.length - 1e-9 for n in trajs)
     return finished, worst
@@ -558,7 +566,7 @@ def _replay(plan, schedule, orders, delays, dt=0.1, horizon=3000.0):
 def test_fleet_orders_validate_and_the_schedule_keeps_the_plans_order(fleet):
     orders, schedule = V.fleet_orders(fleet, V.Header(timestamp=STAMP))
     validator = _validator("order")
-    assert set(orders) == {"r1", "r2", "r3", "r4", "r5"}
+    assert set(orders) == {"r1", "r2", "r3", "r4", "r5", "r6"}
     for name, o in orders.items():
         assert _errors(validator, o) == [] and o["serialNumber"] == name
         flags = [n["released"] for n in o["nodes"]]

@@ -304,11 +304,14 @@ class OrderRoute:
         return Path(tuple(e.segment for e in self.edges))
 
     def node_at(self, s: float) -> int:
-        """Index of the node at arc length ``s`` (u; the nearest)."""
+        """Index of the node at arc length ``s`` (u); ``ValueError`` when none is within GEOMETRY_TOL."""
         starts = [n.s for n in self.nodes]
         i = bisect.bisect_left(starts, s)
         cands = [k for k in (i - 1, i) if 0 <= k < len(starts)]
-        return min(cands, key=lambda k: abs(starts[k] - s))
+        k = min(cands, key=lambda k: abs(starts[k] - s))
+        if abs(starts[k] - s) > GEOMETRY_TOL:
+            raise ValueError(f"no node at arc length {s} (nearest at {starts[k]})")
+        return k
 
 
 def _first_visit(path: Path, point: Point, s_from: float, tol: float) -> float | None:
@@ -621,7 +624,7 @@ def fleet_orders(plan: FleetPlan, header: Header = Header()) -> tuple[dict[str, 
             header.map_id,
         )
         orders[name] = order_message(route, plan.scene, robot_header)
-    entries = []
+    entries: list[dict[str, Any]] = []
     for h in holds:
         r, a = routes[h.robot], routes[h.after]
         w = r.node_at(h.enter)
@@ -634,6 +637,8 @@ def fleet_orders(plan: FleetPlan, header: Header = Header()) -> tuple[dict[str, 
                 "after": {"robot": h.after, "hasPassed": {"nodeId": a.nodes[p].node_id, "sequenceId": 2 * p}},
             }
         )
+    rank = {t.name: k for k, t in enumerate(plan.trajectories)}
+    entries.sort(key=lambda d: (rank[d["robot"]], d["waitsAt"]["sequenceId"], rank[d["after"]["robot"]]))
     schedule = {
         "format": "arcpath fleet schedule for VDA 5050 2.1.0 orders",
         "rule": "robot may enter mayEnter (master control releases its nodes past waitsAt) only once "
