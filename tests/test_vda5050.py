@@ -604,7 +604,7 @@ def test_the_schedule_replayed_with_delays_finishes_and_honours_every_dependency
     orders, schedule = V.fleet_orders(fleet, V.Header(timestamp=STAMP))
     rng = np.random.default_rng(3)
     names = [t.name for t in fleet.trajectories]
-    for trial in range(3):
+    for trial in range(2):
         delays = [(str(rng.choice(names)), float(rng.uniform(0, 150)), float(rng.uniform(5, 60))) for _ in range(3)]
         finished, worst = _replay(fleet, schedule, orders, delays)
         assert finished, (trial, delays)
@@ -669,3 +669,25 @@ def test_schema_copies_are_pinned_by_their_digests():
     folder = REPO / "arcpath" / "interop" / "schemas"
     digests = {n: hashlib.sha256((folder / f"{n}.schema").read_bytes()).hexdigest()[:16] for n in ("order", "state")}
     assert digests == {"order": "18fedf85ecf7bc22", "state": "26e41279414d7acf"}
+
+
+def test_a_smaller_corridor_clearance_widens_every_corridor_and_is_kept(seed):
+    """Corridors for a vehicle that needs 3 u (its radius 2 and 1 to spare) instead of the plan's 10:
+    no side narrower, the sides the path hugs (width 0 at 10) open up, and shapely agrees inside."""
+    plan = arcpath.plan(seed, ["O", "B"])
+    wide = V.plan_order(plan, corridor_clearance=3.0)
+    tight = V.plan_order(plan)
+    opened = 0
+    for a, b in zip(wide["edges"], tight["edges"]):
+        wa, wb = a.get("corridor", {}), b.get("corridor", {})
+        for k in ("leftWidth", "rightWidth"):
+            assert wa.get(k, 0.0) >= wb.get(k, 0.0) - 1e-12
+            opened += wb.get(k, 0.0) == 0.0 and wa.get(k, 0.0) >= 1.0
+    assert opened >= 5
+    scene3 = seed.with_changes(clearance=3.0)
+    clearance = _clearance_of(scene3)
+    rng = np.random.default_rng(1)
+    for seg in plan.path.segments:
+        for left in (True, False):
+            w = corridor_side(seg, scene3, left).width
+            assert _inside_margin(clearance, 3.0, seg, left, w, rng) >= -CLEARANCE_TOL

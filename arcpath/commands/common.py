@@ -186,6 +186,16 @@ def output_dir(text: str) -> str:
     return text
 
 
+def _non_negative(text: str) -> float:
+    try:
+        x = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text}: not a number") from None
+    if not (math.isfinite(x) and x >= 0):
+        raise argparse.ArgumentTypeError(f"{text}: must be >= 0")
+    return x
+
+
 def _timestamp(text: str) -> str:
     from arcpath.interop.vda5050 import parse_timestamp
 
@@ -206,6 +216,12 @@ def add_vda5050_args(p: argparse.ArgumentParser, *, serial: bool = True) -> argp
     g.add_argument(
         "--order-id",
         help="orderId (default: map, route and a digest of the nodes and edges: the same plan, the same id)",
+    )
+    g.add_argument(
+        "--corridor-clearance",
+        type=_non_negative,
+        metavar="C",
+        help="clearance (u) the edges' corridors keep (default: the scene's; the side a path hugs then has none)",
     )
     g.add_argument(
         "--timestamp",

@@ -103,7 +103,7 @@ def run(args: argparse.Namespace) -> int:
     if args.vda5050:
         from arcpath.interop.vda5050 import fleet_orders
 
-        orders, schedule = fleet_orders(plan, vda5050_header(args))
+        orders, schedule = fleet_orders(plan, vda5050_header(args), corridor_clearance=args.corridor_clearance)
         out_dir = pathlib.Path(args.vda5050)
         files: dict[str, object] = {str(out_dir / f"{name}.json"): order for name, order in orders.items()}
         files[str(out_dir / "schedule.json")] = schedule

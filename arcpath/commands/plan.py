@@ -150,7 +150,9 @@ def run(args: argparse.Namespace) -> int:
     if args.vda5050:
         from arcpath.interop.vda5050 import plan_order
 
-        write_messages({args.vda5050: plan_order(results[0], vda5050_header(args))})
+        write_messages(
+            {args.vda5050: plan_order(results[0], vda5050_header(args), corridor_clearance=args.corridor_clearance)}
+        )
         figures.append(f"VDA 5050 order written to {args.vda5050}")
     if args.json:
         if len(results) == 1:

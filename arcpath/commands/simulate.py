@@ -264,7 +264,7 @@ def _write_vda5050(args: argparse.Namespace, task) -> None:
     fed to the interop module as plain samples of the run's trace."""
     from arcpath.interop.vda5050 import VehicleSamples, plan_order, state_messages
 
-    order = plan_order(task.plan, vda5050_header(args))
+    order = plan_order(task.plan, vda5050_header(args), corridor_clearance=args.corridor_clearance)
     if args.vda5050:
         write_messages({args.vda5050: order})
     if args.vda5050_state:

@@ -284,4 +284,4 @@ def corridor_side(seg: Segment, scene: Scene, left: bool) -> CorridorSide:
             w = _polygon_contact(side, ob.vertices, c)
         if w < width:
             width, limit = w, ob.name
-    return CorridorSide(max(width, 0.0), limit)
+    return CorridorSide(width if width > GEOMETRY_TOL else 0.0, limit)  # round-off of a touching side is 0

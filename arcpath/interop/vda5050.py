@@ -381,6 +381,7 @@ def order_route(
     route: Sequence[str] = (),
     released_until: float | None = None,
     prefix: str = "",
+    corridor_clearance: float | None = None,
 ) -> OrderRoute:
     """The nodes and edges of ``path`` on ``scene``.
 
@@ -396,7 +397,13 @@ def order_route(
     released_until : nodes and edges beyond this arc length (u) are horizon
         (``released`` false); None: all base
     prefix : for the joints' and edges' ids
+    corridor_clearance : u, the clearance the corridors keep (default the
+        scene's, which a shortest path touches where it wraps a corner, so
+        that side's width is 0 there; a vehicle that needs less leaves room)
     """
+    if corridor_clearance is not None and not (math.isfinite(corridor_clearance) and corridor_clearance >= 0):
+        raise ValueError(f"corridor_clearance must be finite and >= 0, got {corridor_clearance}")
+    floor = scene if corridor_clearance is None else scene.with_changes(clearance=corridor_clearance)
     cuts: list[tuple[float, str, str, int]] = []  # s, id, description, priority (0 mark, 1 joint)
     for s, node_id, desc in marks:
         cuts.append((min(max(float(s), 0.0), path.length), node_id, desc, 0))
@@ -436,8 +443,8 @@ def order_route(
         nodes.append(OrderNode(node_id, s, pos, wrap_angle(theta), desc, released))
     edges = []
     for k, (seg, speed) in enumerate(pieces):
-        left = corridor_side(seg, scene, True)
-        right = corridor_side(seg, scene, False)
+        left = corridor_side(seg, floor, True)
+        right = corridor_side(seg, floor, False)
         edges.append(
             OrderEdge(
                 f"{prefix}e{k}",
@@ -520,11 +527,14 @@ def _route_marks(path: Path, labels: Sequence[str], points: Sequence[Point]) -> 
     return [(s, label, f"route point {k} ({label})") for k, (s, label) in enumerate(zip(stops, labels))]
 
 
-def plan_order(plan: PlanResult, header: Header = Header()) -> dict[str, Any]:
+def plan_order(
+    plan: PlanResult, header: Header = Header(), *, corridor_clearance: float | None = None
+) -> dict[str, Any]:
     """The order message of a plan: nodes at its route points and joints, one
-    edge per line or arc (module docstring). All nodes and edges are base."""
+    edge per line or arc (module docstring). All nodes and edges are base.
+    ``corridor_clearance`` (u): see :func:`order_route`."""
     marks = _route_marks(plan.path, plan.route, plan.points)
-    route = order_route(plan.path, plan.scene, marks, route=plan.route)
+    route = order_route(plan.path, plan.scene, marks, route=plan.route, corridor_clearance=corridor_clearance)
     return order_message(route, plan.scene, header)
 
 
@@ -581,7 +591,9 @@ def fleet_holds(plan: FleetPlan) -> list[_Hold]:
     return holds
 
 
-def fleet_orders(plan: FleetPlan, header: Header = Header()) -> tuple[dict[str, dict[str, Any]], dict[str, Any]]:
+def fleet_orders(
+    plan: FleetPlan, header: Header = Header(), *, corridor_clearance: float | None = None
+) -> tuple[dict[str, dict[str, Any]], dict[str, Any]]:
     """One order per robot (``serialNumber`` its name) and the schedule.
 
     Each robot's nodes are its route points, its joints, the points where it
