@@ -45,11 +45,24 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+import shapely
+
 from arcpath.planner.geometry import Arc, Line, Segment
-from arcpath.planner.scene import CircleObstacle, Scene
+from arcpath.planner.scene import CircleObstacle, Scene, polygon_shapes
 from arcpath.planner.tolerances import GEOMETRY_TOL
 
-__all__ = ["BOUNDS", "RADIUS", "CorridorSide", "Side", "corridor_side", "first_contact", "segment_side"]
+__all__ = [
+    "BOUNDS",
+    "RADIUS",
+    "CorridorSide",
+    "ObstacleIndex",
+    "Side",
+    "corridor_side",
+    "first_contact",
+    "obstacle_index",
+    "segment_side",
+]
 
 #: :attr:`CorridorSide.limit` when the floor's edge stops the corridor.
 BOUNDS = "bounds"
@@ -225,23 +238,45 @@ def _polygon_contact(side: Side, vertices: tuple[tuple[float, float], ...], clea
     return best
 
 
-def _bbox_gap(a: tuple[float, float, float, float], b: tuple[float, float, float, float]) -> float:
-    dx = max(a[0] - b[2], b[0] - a[2], 0.0)
-    dy = max(a[1] - b[3], b[1] - a[3], 0.0)
-    return math.hypot(dx, dy)
+@dataclass(frozen=True)
+class ObstacleIndex:
+    """A scene's obstacles as shapely geometries, for lower bounds on their distance
+    to a segment: ``shapes`` (polygons, and discs' centres as points), ``radii``
+    (u; 0 for polygons)."""
+
+    shapes: np.ndarray
+    radii: np.ndarray
 
 
-def _segment_bbox(seg: Segment) -> tuple[float, float, float, float]:
+def obstacle_index(scene: Scene) -> ObstacleIndex:
+    """The :class:`ObstacleIndex` of ``scene`` (build it once for many segments)."""
+    shapes = np.empty(len(scene.obstacles), dtype=object)
+    radii = np.zeros(len(scene.obstacles))
+    polys = [k for k, ob in enumerate(scene.obstacles) if not isinstance(ob, CircleObstacle)]
+    if polys:
+        shapes[polys] = polygon_shapes([scene.obstacles[k].vertices for k in polys])  # type: ignore[union-attr]
+    for k, ob in enumerate(scene.obstacles):
+        if isinstance(ob, CircleObstacle):
+            shapes[k] = shapely.Point(ob.center)
+            radii[k] = ob.radius
+    return ObstacleIndex(shapes, radii)
+
+
+def _lower_gaps(seg: Segment, index: ObstacleIndex) -> np.ndarray:
+    """A lower bound (u) on each obstacle's distance to ``seg``: the exact distance to a
+    line; to an arc, the distance to an inscribed polyline less its largest gap to the arc."""
+    if not index.shapes.size:
+        return np.empty(0)
     if isinstance(seg, Line):
-        return (
-            min(seg.start[0], seg.end[0]),
-            min(seg.start[1], seg.end[1]),
-            max(seg.start[0], seg.end[0]),
-            max(seg.start[1], seg.end[1]),
-        )
-    cx, cy = seg.center
-    r = seg.radius
-    return (cx - r, cy - r, cx + r, cy + r)
+        geom = shapely.LineString([seg.start, seg.end]) if seg.length > 0 else shapely.Point(seg.start)
+        slack = 0.0
+    else:
+        n = max(2, math.ceil(abs(seg.sweep) / 0.05))
+        angles = seg.start_angle + np.linspace(0.0, seg.sweep, n + 1)
+        pts = np.stack([seg.center[0] + seg.radius * np.cos(angles), seg.center[1] + seg.radius * np.sin(angles)], 1)
+        geom = shapely.LineString(pts)
+        slack = seg.radius * (1.0 - math.cos(abs(seg.sweep) / n / 2.0)) + GEOMETRY_TOL
+    return shapely.distance(geom, index.shapes) - index.radii - slack
 
 
 def _outside_bounds(scene: Scene) -> list[tuple[tuple[float, float], ...]]:
@@ -256,14 +291,15 @@ def _outside_bounds(scene: Scene) -> list[tuple[tuple[float, float], ...]]:
     ]
 
 
-def corridor_side(seg: Segment, scene: Scene, left: bool) -> CorridorSide:
+def corridor_side(seg: Segment, scene: Scene, left: bool, index: ObstacleIndex | None = None) -> CorridorSide:
     """The widest corridor (u) on the left or right of ``seg`` that keeps
     ``scene.clearance`` from every obstacle and stays inside ``scene.bounds``
-    (module docstring), and what limits it.
+    (module docstring), and what limits it. ``index``: :func:`obstacle_index`
+    of ``scene``, made here when not given.
 
-    Obstacles are visited nearest first (by bounding boxes) and the search
-    stops once the next one cannot be nearer than the width found: a point at
-    distance ``g`` from the segment needs a width of at least ``g - c``.
+    Obstacles are visited nearest first and the search stops once the next
+    one cannot limit the width found: a point at distance ``g`` from the
+    segment needs a width of at least ``g - c``.
     """
     side = segment_side(seg, left)
     width, limit = side.cap, RADIUS
@@ -272,12 +308,11 @@ def corridor_side(seg: Segment, scene: Scene, left: bool) -> CorridorSide:
         if w < width:
             width, limit = w, BOUNDS
     c = scene.clearance
-    box = _segment_bbox(seg)
-    order = sorted(range(len(scene.obstacles)), key=lambda k: _bbox_gap(box, scene.obstacles[k].bbox))
-    for k in order:
-        ob = scene.obstacles[k]
-        if _bbox_gap(box, ob.bbox) - c >= width:
+    gaps = _lower_gaps(seg, index if index is not None else obstacle_index(scene))
+    for k in np.argsort(gaps, kind="stable"):
+        if gaps[k] - c >= width:
             break
+        ob = scene.obstacles[int(k)]
         if isinstance(ob, CircleObstacle):
             w = first_contact(side, ob.center[0], ob.center[1], c + ob.radius)
         else:

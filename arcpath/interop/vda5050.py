@@ -66,7 +66,7 @@ from arcpath.planner.profile import segment_limits
 from arcpath.planner.scene import Scene
 from arcpath.planner.tolerances import GEOMETRY_TOL, WAYPOINT_TOL
 
-from .corridor import CorridorSide, corridor_side
+from .corridor import CorridorSide, corridor_side, obstacle_index
 
 if TYPE_CHECKING:
     from arcpath.planner.fleet import FleetPlan
@@ -442,9 +442,10 @@ def order_route(
         released = released_until is None or s <= released_until + GEOMETRY_TOL
         nodes.append(OrderNode(node_id, s, pos, wrap_angle(theta), desc, released))
     edges = []
+    index = obstacle_index(floor)
     for k, (seg, speed) in enumerate(pieces):
-        left = corridor_side(seg, floor, True)
-        right = corridor_side(seg, floor, False)
+        left = corridor_side(seg, floor, True, index)
+        right = corridor_side(seg, floor, False, index)
         edges.append(
             OrderEdge(
                 f"{prefix}e{k}",
