@@ -691,3 +691,16 @@ def test_a_smaller_corridor_clearance_widens_every_corridor_and_is_kept(seed):
         for left in (True, False):
             w = corridor_side(seg, scene3, left).width
             assert _inside_margin(clearance, 3.0, seg, left, w, rng) >= -CLEARANCE_TOL
+
+
+def test_nodes_closer_than_geometry_tol_are_one_at_the_joint_named_by_the_first_mark():
+    path = Path((Line((10.0, 10.0), (50.0, 10.0)), Line((50.0, 10.0), (90.0, 10.0))))
+    scene = Scene("hall", (0.0, 0.0, 100.0, 100.0), 5.0, 0.0)
+    marks = [(0.0, "S", ""), (40.0 + 5e-8, "M", "route point"), (40.0 - 5e-8, "hold", "a wait"), (80.0, "G", "")]
+    route = V.order_route(path, scene, marks)
+    assert [n.node_id for n in route.nodes] == ["S", "M", "G"]
+    assert route.nodes[1].s == 40.0 and route.nodes[1].description == "route point; a wait"
+    assert [e.segment for e in route.edges] == list(path.segments)  # the plan's own segments, not re-cut
+    assert route.node_at(40.0 + 9e-8) == 1
+    with pytest.raises(ValueError, match="no node"):
+        route.node_at(41.0)

@@ -391,8 +391,9 @@ def order_route(
     scene : for the clearance, the obstacles, the bounds and the speed caps
     marks : ``(s, node_id, description)``: named nodes at arc lengths ``s``
         (u), e.g. the route points; a node is also made at every joint (named
-        ``prefix + "j<k>"``). Marks within GEOMETRY_TOL of another node share it
-        (the first mark's name wins over a joint's).
+        ``prefix + "j<k>"``). Nodes within GEOMETRY_TOL of one another are one
+        node, named by the earliest of its marks in ``marks`` (else the joint),
+        at the joint when there is one.
     route : the route's labels, kept for the order id
     released_until : nodes and edges beyond this arc length (u) are horizon
         (``released`` false); None: all base
@@ -404,25 +405,30 @@ def order_route(
     if corridor_clearance is not None and not (math.isfinite(corridor_clearance) and corridor_clearance >= 0):
         raise ValueError(f"corridor_clearance must be finite and >= 0, got {corridor_clearance}")
     floor = scene if corridor_clearance is None else scene.with_changes(clearance=corridor_clearance)
-    cuts: list[tuple[float, str, str, int]] = []  # s, id, description, priority (0 mark, 1 joint)
-    for s, node_id, desc in marks:
-        cuts.append((min(max(float(s), 0.0), path.length), node_id, desc, 0))
+    # (s, id, description, rank): marks rank by their order in ``marks`` (earlier wins a shared
+    # node's name), joints after every mark; a node shared with a joint sits at the joint exactly.
+    cuts: list[tuple[float, str, str, int]] = []
+    for rank, (s, node_id, desc) in enumerate(marks):
+        cuts.append((min(max(float(s), 0.0), path.length), node_id, desc, rank))
     named = {node_id for _, node_id, _ in marks}
     for k, s in enumerate(path.segment_starts):
         node_id = f"{prefix}j{k}" if f"{prefix}j{k}" not in named else f"{prefix}joint{k}"
         desc = "end of the path" if k == len(path.segments) else ("start of segment 0" if k == 0 else f"joint {k}")
-        cuts.append((s, node_id, desc, 1))
+        cuts.append((s, node_id, desc, len(marks) + k))
     cuts.sort(key=lambda c: (c[0], c[3]))
-    merged: list[tuple[float, str, str, int]] = []
+    groups: list[list[tuple[float, str, str, int]]] = []
     for c in cuts:
-        if merged and c[0] - merged[-1][0] <= GEOMETRY_TOL:
-            keep = merged[-1]
-            if c[3] < keep[3]:  # a named mark replaces a joint at the same place
-                merged[-1] = (keep[0] if keep[3] == 0 else c[0], c[1], c[2], 0)
-            elif c[3] == 0 and keep[3] == 0 and c[1] != keep[1]:
-                merged[-1] = (keep[0], keep[1], f"{keep[2]}; {c[2]}", 0)
-            continue
-        merged.append(c)
+        if groups and c[0] - groups[-1][0][0] <= GEOMETRY_TOL:
+            groups[-1].append(c)
+        else:
+            groups.append([c])
+    merged: list[tuple[float, str, str, int]] = []
+    for group in groups:
+        first = min(group, key=lambda c: c[3])
+        joints = [c[0] for c in group if c[3] >= len(marks)]
+        descs = list(dict.fromkeys(c[2] for c in sorted(group, key=lambda c: c[3]) if c[3] < len(marks)))
+        desc = "; ".join(descs) if descs else first[2]
+        merged.append((joints[0] if joints else first[0], first[1], desc, first[3]))
     if len(merged) == 1:
         merged.append((path.length, f"{prefix}end", "end of the path", 1))
     scale = scene.meters_per_unit
