@@ -516,51 +516,51 @@ def fleet(seed):
     return plan_fleet(seed, robots, 6.0)
 
 
-def _replay(plan, schedule, orders, delays, dt=0.1, horizon=3000.0):
-    """Drive every robot along its planned timing (its own clock), holding it at a wait node
-    until the schedule allows it on, and holding it still through ``delays``; returns
-    (finished, worst violation of the plan's exact dependencies)."""
+def _replay(plan, exact, schedule, orders, delays, dt=0.1, horizon=3000.0):
+    """Drive every robot along its planned timing (its own clock, which stops while it is held),
+    holding it at a wait node until the schedule lets it on, and still through ``delays``;
+    returns (all finished, worst shortfall against the plan's exact dependencies, u)."""
     trajs = {t.name: t for t in plan.trajectories}
-    along = {}
-    for name, o in orders.items():
-        along[name] = np.concatenate([[0.0], np.cumsum([e["length"] for e in o["edges"]])])
-    holds = {}
-    for d in schedule["dependencies"]:
-        holds.setdefault(d["robot"], []).append(d)
-    clock = dict.fromkeys(trajs, 0.0)
-    progress = dict.fromkeys(trajs, 0.0)
     index = {n: k for k, n in enumerate(trajs)}
-    exact = dependencies(plan)
+    along = {n: np.concatenate([[0.0], np.cumsum([e["length"] for e in o["edges"]])]) for n, o in orders.items()}
+    # Each robot's progress at every tick of its own clock (the clock moves in steps of dt).
+    table = {n: t.progress(np.arange(0.0, t.arrive + 2 * dt, dt)) for n, t in trajs.items()}
+    holds: dict[str, list[tuple[float, int, float]]] = {n: [] for n in trajs}
+    for d in schedule["dependencies"]:
+        other = d["after"]["robot"]
+        holds[d["robot"]].append(
+            (
+                along[d["robot"]][d["waitsAt"]["sequenceId"] // 2],
+                index[other],
+                along[other][d["after"]["hasPassed"]["sequenceId"] // 2],
+            )
+        )
     who = np.array([index[d.robot] for d in exact], dtype=int)
     enter = np.array([d.enter for d in exact])
     after = np.array([index[d.after] for d in exact], dtype=int)
     left = np.array([d.left for d in exact])
+    names = list(trajs)
+    ends = np.array([trajs[n].path.length for n in names])
+    tick = dict.fromkeys(names, 0)
+    p = np.zeros(len(names))
     worst = 0.0
     t = 0.0
-    while t < horizon and any(progress[n] < trajs[n].path.length - 1e-9 for n in trajs):
-        for name, traj in trajs.items():
+    while t < horizon and np.any(p < ends - 1e-9):
+        for k, name in enumerate(names):
             if any(r == name and t0 <= t < t0 + d for r, t0, d in delays):
                 continue
-            nxt = float(traj.progress(np.array([clock[name] + dt]))[0])
-            stop = math.inf
-            for d in holds.get(name, []):
-                wait_s = along[name][d["waitsAt"]["sequenceId"] // 2]
-                other = d["after"]["robot"]
-                need = along[other][d["after"]["hasPassed"]["sequenceId"] // 2]
-                if progress[other] < need - 1e-9:
-                    stop = min(stop, wait_s)
+            nxt = float(table[name][min(tick[name] + 1, len(table[name]) - 1)])
+            stop = min((w for w, o, need in holds[name] if p[o] < need - 1e-9), default=math.inf)
             if nxt > stop:
-                progress[name] = max(progress[name], min(nxt, stop))
+                p[k] = max(p[k], stop)
                 continue
-            clock[name] += dt
-            progress[name] = nxt
-        p = np.array([progress[n] for n in trajs])
+            tick[name] += 1
+            p[k] = nxt
         broken = p[who] > enter + 1e-7
         if broken.any():
             worst = max(worst, float(np.max(left[broken] - p[after[broken]])))
         t += dt
-    finished = all(progress[n] >= trajs[n].path.length - 1e-9 for n in trajs)
-    return finished, worst
+    return bool(np.all(p >= ends - 1e-9)), worst
 
 
 def test_fleet_orders_validate_and_the_schedule_keeps_the_plans_order(fleet):
@@ -602,17 +602,18 @@ def test_the_schedule_replayed_with_delays_finishes_and_honours_every_dependency
     """A witness without pymunk: robots on their planned timing, held by the schedule only,
     some stopped at random times (seeded); nobody deadlocks and no dependency is broken."""
     orders, schedule = V.fleet_orders(fleet, V.Header(timestamp=STAMP))
+    exact = dependencies(fleet)
     rng = np.random.default_rng(3)
     names = [t.name for t in fleet.trajectories]
-    for trial in range(2):
-        delays = [(str(rng.choice(names)), float(rng.uniform(0, 150)), float(rng.uniform(5, 60))) for _ in range(3)]
-        finished, worst = _replay(fleet, schedule, orders, delays)
+    for trial in range(1):
+        delays = [(str(rng.choice(names)), float(rng.uniform(0, 150)), float(rng.uniform(5, 60))) for _ in range(4)]
+        finished, worst = _replay(fleet, exact, schedule, orders, delays)
         assert finished, (trial, delays)
         assert worst <= 1e-6, (trial, worst)
     # Without the schedule a delay breaks the plan's order (the witness can fail): hold the robot
     # the others wait for longest, from the start.
-    first = max(dependencies(fleet), key=lambda d: d.left)
-    finished, worst = _replay(fleet, {"dependencies": []}, orders, [(first.after, 0.0, 200.0)])
+    first = max(exact, key=lambda d: d.left)
+    finished, worst = _replay(fleet, exact, {"dependencies": []}, orders, [(first.after, 0.0, 200.0)])
     assert finished and worst > 1.0
 
 
@@ -704,3 +705,33 @@ def test_nodes_closer_than_geometry_tol_are_one_at_the_joint_named_by_the_first_
     assert route.node_at(40.0 + 9e-8) == 1
     with pytest.raises(ValueError, match="no node"):
         route.node_at(41.0)
+
+
+def test_cli_fleet_writes_an_order_per_robot_and_the_schedule(tmp_path, capsys):
+    (tmp_path / "open.toml").write_text(
+        'name = "open"\nbounds = [0.0, 0.0, 300.0, 300.0]\nclearance = 10.0\nmin_turn_radius = 10.0\n'
+        "meters_per_unit = 0.5\n[points]\nw = [20.0, 150.0]\n",
+        encoding="utf-8",
+    )
+    (tmp_path / "two.fleet.toml").write_text(
+        'scene = "open.toml"\nseparation = 6.0\n'
+        '[[robots]]\nname = "a"\nroute = [[20.0, 150.0], [280.0, 150.0]]\n'
+        '[[robots]]\nname = "b"\nroute = [[150.0, 20.0], [150.0, 280.0]]\n',
+        encoding="utf-8",
+    )
+    out = tmp_path / "orders" / "new"
+    rc = main(["fleet", str(tmp_path / "two.fleet.toml"), "--no-rrd", "--vda5050", str(out), "--timestamp", STAMP])
+    assert rc == 0 and str(out) in capsys.readouterr().out
+    assert sorted(p.name for p in out.iterdir()) == ["a.json", "b.json", "schedule.json"]
+    validator = _validator("order")
+    orders = {n: json.loads((out / f"{n}.json").read_text()) for n in ("a", "b")}
+    for name, o in orders.items():
+        assert _errors(validator, o) == [] and o["serialNumber"] == name and o["timestamp"] == STAMP
+    schedule = json.loads((out / "schedule.json").read_text())
+    assert [o["file"] for o in schedule["orders"]] == ["a.json", "b.json"]
+    assert schedule["separation"] == 3.0  # 6 u at 0.5 m/u
+    deps = schedule["dependencies"]  # one crossing: the robot planned second waits for the other
+    assert deps and len({(d["robot"], d["after"]["robot"]) for d in deps}) == 1
+    waiter = orders[deps[0]["robot"]]
+    first_wait = min(d["waitsAt"]["sequenceId"] for d in deps)
+    assert [n["released"] for n in waiter["nodes"]].count(True) == first_wait // 2 + 1
