@@ -22,10 +22,12 @@ demo: setup
 test: setup
 	$(BIN)/python -m pytest
 
+# mypy runs on the package as installed (tools/typecheck.py builds that layout out of
+# links), so that the types crossing arcpath.planner, arcpath.sim, ... are checked too.
 check: setup
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
-	$(BIN)/mypy
+	$(BIN)/python tools/typecheck.py
 
 # Build the wheel a user installs, install it into a fresh venv and use it from
 # another folder (tests/test_wheel.py, which `make test` runs too).

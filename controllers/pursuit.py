@@ -351,7 +351,7 @@ class PurePursuitController:
         # With a slip margin every turn limit is taken at the radius slip may make.
         self.speed_law = slip_aware_law(speed_law, params)
         self.params = params
-        self.profile: SpeedProfile = speed_limit_profile(path, self.speed_law, params)  # type: ignore[arg-type]
+        self.profile: SpeedProfile = speed_limit_profile(path, self.speed_law, params)
         self.schedule = schedule
         self._s = 0.0
         self._law = speed_law
@@ -403,7 +403,7 @@ class PurePursuitController:
             self.slip_detected = True
             self.slip_detected_at = t
             self.speed_law = slip_aware_law(self._law, replace(p, slip_margin=p.slip_allowance))
-            self.profile = speed_limit_profile(self.path, self.speed_law, p)  # type: ignore[arg-type]
+            self.profile = speed_limit_profile(self.path, self.speed_law, p)
 
     def _estimate(self, seen: Pose, velocity: float, yaw_rate: float | None, t: float, lateral: float) -> Pose:
         """The pose to steer by (``params.pose_filter``): the estimate carried
@@ -508,8 +508,8 @@ class PurePursuitController:
         ex, ey = path.end
         tol = goal_tolerance(path, p)
         at_end = s >= path.length - tol and math.hypot(pose.x - ex, pose.y - ey) <= tol
-        follows_schedule = self.schedule is not None and not self.slip_detected
-        if at_end and (not follows_schedule or abs(velocity) <= p.stop_speed):
+        schedule = None if self.slip_detected else self.schedule  # the schedule it follows, if any
+        if at_end and (schedule is None or abs(velocity) <= p.stop_speed):
             return Command(0.0, 0.0, 0.0, s, path.end, 0.0, proj.distance, True)
         look = lookahead_distance(velocity, p)
         s_target, target = find_lookahead(path, s, look)
@@ -523,12 +523,12 @@ class PurePursuitController:
         kappa = curvature_command(pose, target, reference, k_ff)
         k_max = max(p.max_curvature, abs(k_ff))
         kappa = min(max(kappa, -k_max), k_max)
-        if not follows_schedule:
+        if schedule is None:
             # Without a schedule, or allowing for wheel slip (which slows the
             # robot below any schedule): the controller's own speed profile.
             v = regulated_speed(self.profile, s_speed, kappa, self.speed_law, p)
         else:
-            v = scheduled_speed(self.schedule, s_speed, velocity, p)
+            v = scheduled_speed(schedule, s_speed, velocity, p)
             if p.limit_turn_speed:
                 v = min(v, curvature_speed_limit(kappa, self.speed_law, p.radius_margin))
         return Command(v, v * kappa, kappa, s, target, v, proj.distance, False)

@@ -21,7 +21,7 @@ import numpy as np
 
 from arcpath.planner.geometry import Arc, Path
 from arcpath.planner.profile import DriveProfile
-from arcpath.planner.speed import SpeedLaw
+from arcpath.planner.speed import SpeedLaw, SpeedLimits
 
 from .params import PursuitParams
 
@@ -86,7 +86,7 @@ class SpeedProfile:
         return min(self.path_limit(s), self.goal_limit(s))
 
 
-def speed_limit_profile(path: Path, speed_law: SpeedLaw, params: PursuitParams = PursuitParams()) -> SpeedProfile:
+def speed_limit_profile(path: Path, speed_law: SpeedLimits, params: PursuitParams = PursuitParams()) -> SpeedProfile:
     """The :class:`SpeedProfile` of ``path`` under ``speed_law``.
 
     Each arc's limit ``u = v(radius) * (1 - params.speed_margin)`` starts
@@ -193,7 +193,7 @@ def slip_aware_law(law: SpeedLaw, params: PursuitParams, *, schedule: bool = Fal
     return SlipAwareLaw(law, params.slip_margin, params.track_width)
 
 
-def curvature_speed_limit(curvature: float, speed_law: SpeedLaw, radius_margin: float = 0.0) -> float:
+def curvature_speed_limit(curvature: float, speed_law: SpeedLimits, radius_margin: float = 0.0) -> float:
     """Turn limit (u/s) of a commanded curvature (1/u), evaluated at the radius
     ``1 / (|curvature| * (1 + radius_margin))``; ``v0`` for a straight."""
     k = abs(curvature) * (1.0 + radius_margin)
@@ -206,7 +206,7 @@ def regulated_speed(
     profile: SpeedProfile,
     s: float,
     curvature: float,
-    speed_law: SpeedLaw,
+    speed_law: SpeedLimits,
     params: PursuitParams = PursuitParams(),
 ) -> float:
     """Speed (u/s) to command at progress ``s`` (u) while turning at ``curvature`` (1/u).

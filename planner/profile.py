@@ -34,7 +34,7 @@ from dataclasses import dataclass, field
 
 from .geometry import Arc, Path, Point
 from .robot import RobotParams
-from .speed import SpeedLaw
+from .speed import SpeedLaw, SpeedLimits
 
 __all__ = ["DriveProfile", "ProfilePiece", "SegmentLimit", "drive_profile", "drive_time", "segment_limits"]
 
@@ -88,7 +88,7 @@ class ProfilePiece:
         return max(self.v0 + self.accel * (t - self.t0), 0.0)
 
 
-def segment_limits(path: Path, law: SpeedLaw, robot: RobotParams) -> list[SegmentLimit]:
+def segment_limits(path: Path, law: SpeedLimits, robot: RobotParams) -> list[SegmentLimit]:
     """The speed and acceleration bounds of each segment of ``path`` (module docstring)."""
     out = []
     for seg in path.segments:
@@ -192,7 +192,7 @@ class DriveProfile:
         return x, y, self.path.heading_at(s)
 
 
-def drive_profile(path: Path, law: SpeedLaw, robot: RobotParams) -> DriveProfile:
+def drive_profile(path: Path, law: SpeedLimits, robot: RobotParams) -> DriveProfile:
     """The exact time-optimal profile of ``path`` for ``robot`` under ``law``, rest to rest."""
     limits = segment_limits(path, law, robot)
     segs = [(s0, seg.length, lim) for seg, s0, lim in zip(path.segments, path.segment_starts, limits) if seg.length > 0]

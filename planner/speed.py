@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any, Protocol
 
 import numpy as np
 
 from .geometry import Path
 
-__all__ = ["SpeedLaw", "path_time", "turn_pace", "turn_pace_slope", "turn_speed_limit"]
+__all__ = ["SpeedLaw", "SpeedLimits", "path_time", "turn_pace", "turn_pace_slope", "turn_speed_limit"]
 
 #: exp() of more than this overflows a float; the pace is capped there (v ~ 1e-304 u/s).
 _MAX_EXPONENT = 700.0
@@ -57,6 +58,18 @@ def turn_speed_limit(rho, v0: float = 5.0, turn_a: float = 10.0, turn_b: float =
     """
     out = 1.0 / np.asarray(turn_pace(np.asarray(rho, dtype=float), v0, turn_a, turn_b))
     return float(out) if out.ndim == 0 else out
+
+
+class SpeedLimits(Protocol):
+    """What the drive profile and the controllers read of a speed law: the top
+    speed on a line (u/s) and the limit on an arc of radius ``rho`` (u; float or
+    array, the result alike). :class:`SpeedLaw` is one; so is the slip-aware law
+    of :mod:`controllers.speed_profile`."""
+
+    @property
+    def straight(self) -> float: ...
+
+    def turn_limit(self, rho: Any) -> Any: ...
 
 
 @dataclass(frozen=True, slots=True)

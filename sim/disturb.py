@@ -160,7 +160,7 @@ def parse_disturbance(text: str, seed: int = 0) -> Disturbance:
             fields["heading_sigma"] = _angle(heading, "heading sigma") if slash else 0.0
         else:
             raise ValueError(f"unknown disturbance {key!r} (known: slip, push, pose, hold)")
-    return Disturbance(seed=seed, **fields)  # type: ignore[arg-type]
+    return Disturbance(seed=seed, **fields)
 
 
 class Disturber:

@@ -262,7 +262,7 @@ class Run:
         margin = expected_slip(pursuit, disturbance)
         if margin > 0.0:
             drive_law = slip_aware_law(scene.speed, dataclasses.replace(pursuit, slip_margin=margin), schedule=True)
-            self.schedule = drive_profile(path, drive_law, robot)  # type: ignore[arg-type]
+            self.schedule = drive_profile(path, drive_law, robot)
         else:
             self.schedule = plan_schedule
         self.t_limit = time_limit(sim, self.schedule.time)

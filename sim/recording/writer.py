@@ -13,7 +13,7 @@ import numpy as np
 import pyarrow as pa
 import rerun as rr
 
-from arcpath.planner.geometry import Path
+from arcpath.planner.geometry import Arc, Path
 from arcpath.planner.profile import drive_time
 from arcpath.planner.scene import Scene
 
@@ -233,7 +233,7 @@ class RunRecorder:
 
         xmin, ymin, xmax, ymax = scene.bounds
         self._heading_length = max(p.heading_length * self._robot_radius, 0.06 * max(xmax - xmin, ymax - ymin))
-        arcs = [abs(seg.radius) for seg in path.segments if getattr(seg, "radius", None)]
+        arcs = [abs(seg.radius) for seg in path.segments if isinstance(seg, Arc) and seg.radius]
         lo = math.floor(math.log10(min(arcs))) if arcs else 0.0
         rec.send_blueprint(
             run_blueprint(
