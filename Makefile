@@ -20,7 +20,7 @@ demo: setup
 	$(BIN)/arcpath demo
 
 test: setup
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest --strict-skips
 
 # mypy runs on the package as installed (tools/typecheck.py builds that layout out of
 # links), so that the types crossing arcpath.planner, arcpath.sim, ... are checked too.

@@ -22,6 +22,44 @@ def pytest_unconfigure(config: pytest.Config) -> None:
 
 def pytest_addoption(parser: pytest.Parser) -> None:
     parser.addoption("--fuzz-long", action="store_true", help="run the fuzz and property tests with large budgets")
+    parser.addoption(
+        "--strict-skips",
+        action="store_true",
+        help="fail every skip not allowed in tests/skips.py (make test and CI run with it)",
+    )
+
+
+def _unexpected_skip(config: pytest.Config, report: pytest.CollectReport | pytest.TestReport) -> None:
+    """Turn ``report`` into a failure if it is a skip that tests/skips.py does not allow (--strict-skips)."""
+    if not (report.skipped and config.getoption("--strict-skips")) or hasattr(report, "wasxfail"):
+        return
+    from .skips import allowed_skip
+
+    longrepr = report.longrepr
+    if isinstance(longrepr, tuple) and len(longrepr) == 3:
+        where, line, reason = str(longrepr[0]), longrepr[1], str(longrepr[2])
+    else:
+        where, line, reason = report.nodeid.split("::")[0], None, str(longrepr)
+    path = report.nodeid.split("::")[0]
+    if allowed_skip(path, reason) is None:
+        report.outcome = "failed"
+        at = f" ({where}:{line})" if line is not None else ""
+        report.longrepr = (
+            f"unexpected skip{at}: {reason.removeprefix('Skipped: ')}\n"
+            "(--strict-skips: allow a skip only in tests/skips.py, with the reason it cannot run everywhere)"
+        )
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo):
+    outcome = yield
+    _unexpected_skip(item.config, outcome.get_result())
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_make_collect_report(collector: pytest.Collector):
+    outcome = yield
+    _unexpected_skip(collector.config, outcome.get_result())
 
 
 @pytest.fixture(scope="module")
