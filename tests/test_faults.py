@@ -128,37 +128,73 @@ def test_a_robot_that_cannot_follow_ends_in_bounded_time_with_a_reason(tmp_path)
 # --------------------------------------------------------------------------- Ctrl-C, end to end
 
 
-def _wait_for(predicate, proc, timeout: float) -> None:
-    end = time.monotonic() + timeout
-    while not predicate():
-        if proc.poll() is not None:
-            raise AssertionError(f"exited early ({proc.returncode}): {proc.communicate()[1][-500:]}")
-        if time.monotonic() > end:
-            proc.kill()
-            raise AssertionError("timed out waiting")
-        time.sleep(0.02)
-
-
 def _cpu_seconds(pid: int) -> float:
     """CPU time (s, user + system, all threads) process ``pid`` has used so far (/proc, Linux)."""
     fields = pathlib.Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
+def load_factor() -> float:
+    """How many runnable tasks share each core, at least 1: the 1-minute load average over the
+    cores (the instantaneous count of runnable tasks jumps too much to scale a wait by)."""
+    return max(1.0, os.getloadavg()[0] / (os.cpu_count() or 1))
+
+
+class _Watch:
+    """Bounds a wait on a child process without a fixed wall-clock limit.
+
+    The child may use at most ``cpu_s`` seconds of CPU (user + system, from ``/proc``) from
+    now: that is what a busy loop, or work it should not be doing, runs into, however
+    loaded the machine. A child that hangs without using CPU is caught by a wall-time
+    allowance that grows with the load measured while waiting: ``idle_s`` times
+    :func:`load_factor` (its largest value so far), so two test runs sharing the cores
+    stretch it instead of failing.
+    """
+
+    def __init__(self, proc, cpu_s: float, idle_s: float) -> None:
+        self.proc, self.cpu_s, self.idle_s = proc, cpu_s, idle_s
+        self.cpu0 = _cpu_seconds(proc.pid)
+        self.t0 = time.monotonic()
+        self.factor = load_factor()
+
+    def check(self, what: str) -> None:
+        """Kill the child and fail if it went over its CPU budget or its load-scaled wall allowance."""
+        try:
+            used = _cpu_seconds(self.proc.pid) - self.cpu0
+        except (FileNotFoundError, ProcessLookupError):
+            return  # it has just exited: the caller sees that next
+        self.factor = max(self.factor, load_factor())
+        waited = time.monotonic() - self.t0
+        if used > self.cpu_s or waited > self.idle_s * self.factor:
+            self.proc.kill()
+            raise AssertionError(
+                f"{what}: used {used:.2f} s of CPU (allowed {self.cpu_s:g} s) in {waited:.1f} s "
+                f"(allowed {self.idle_s * self.factor:.1f} s at load factor {self.factor:.2f})"
+            )
+
+
+def _wait_for(predicate, proc, cpu_s: float) -> None:
+    """Wait until ``predicate()``, the child using at most ``cpu_s`` s of CPU (see :class:`_Watch`)."""
+    watch = _Watch(proc, cpu_s, idle_s=cpu_s)
+    while not predicate():
+        if proc.poll() is not None:
+            raise AssertionError(f"exited early ({proc.returncode}): {proc.communicate()[1][-500:]}")
+        watch.check("still waiting")
+        time.sleep(0.02)
+
+
 def _interrupt(proc) -> tuple[int, float, float, str]:
     """SIGINT ``proc``; its exit code, the wall seconds it took to exit, the
     CPU seconds it used after the signal, its stderr."""
     cpu_before = _cpu_seconds(proc.pid)
+    watch = _Watch(proc, cpu_s=4 * STOP_CPU_S, idle_s=HANG_S)
     sent = time.monotonic()
     proc.send_signal(signal.SIGINT)
-    end = sent + HANG_S
     while True:  # os.wait4 (not proc.wait) for the child's resource usage
         pid, status, usage = os.wait4(proc.pid, os.WNOHANG)
         if pid:
             break
-        if time.monotonic() > end:
-            proc.kill()
-            raise AssertionError(f"still running {HANG_S:g} s after SIGINT")
+        watch.check("still running after SIGINT")
         time.sleep(0.005)
     took = time.monotonic() - sent
     proc.returncode = os.waitstatus_to_exitcode(status)
@@ -170,10 +206,28 @@ def _interrupt(proc) -> tuple[int, float, float, str]:
 #: does only the work of closing what it wrote, well under STOP_CPU_S of CPU
 #: (measured 0.03 s), and skips the interpreter's teardown (tests/test_cli.py:
 #: it waits, without using much CPU, 0.3-2 s with rerun loaded; 0.3 s of CPU
-#: and 1.4-2.3 s of wall time before arcpath.cli.exit_at_once). The wall time
-#: is bounded only against a hang (HANG_S): a loaded machine may stretch it.
+#: and 1.4-2.3 s of wall time before arcpath.cli.exit_at_once). While waiting
+#: for it to exit, the child is killed once it has used 4 STOP_CPU_S of CPU
+#: (it is working, not stopping); the wall time is bounded only against a hang
+#: that uses no CPU, by HANG_S times the measured load (:class:`_Watch`), so a
+#: loaded machine stretches it rather than failing the test.
 STOP_CPU_S = 0.25
 HANG_S = 10.0
+#: CPU seconds the child may use before its recording shows up (simulate: measured ~3 s;
+#: demo, through its first task: ~10 s).
+START_CPU_S = 60.0
+
+
+@pytest.mark.skipif(sys.platform != "linux", reason="needs POSIX signals and /proc")
+def test_a_child_that_keeps_working_after_sigint_is_caught_by_its_cpu_time():
+    # The watch itself: a child that ignores SIGINT and spins is killed once it has used
+    # 4 STOP_CPU_S of CPU, whatever the wall time that took on this machine.
+    spin = "import signal; signal.signal(signal.SIGINT, signal.SIG_IGN); print(flush=True)\nwhile True: pass"
+    proc = subprocess.Popen([sys.executable, "-c", spin], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert proc.stdout is not None and proc.stdout.readline() == "\n"  # SIGINT is ignored from here on
+    with pytest.raises(AssertionError, match=r"still running after SIGINT: used 1\.\d\d s of CPU \(allowed 1 s\)"):
+        _interrupt(proc)
+    assert proc.wait() == -signal.SIGKILL
 
 
 @pytest.mark.skipif(sys.platform != "linux", reason="needs POSIX signals and /proc")
@@ -186,7 +240,7 @@ def test_sigint_during_simulate_exits_130_at_once_leaving_a_readable_partial(tmp
         text=True,
     )
     logs = tmp_path / "logs"
-    _wait_for(lambda: logs.is_dir() and any(logs.glob("*.rrd.partial-*")), proc, 60)  # recording started
+    _wait_for(lambda: logs.is_dir() and any(logs.glob("*.rrd.partial-*")), proc, START_CPU_S)  # recording started
     time.sleep(1.0)
     rc, took, cpu, err = _interrupt(proc)
     assert rc == 130
@@ -216,7 +270,7 @@ def test_sigint_during_demo_keeps_finished_recordings_and_closes_the_partial_one
         done = [p for p in logs.glob("*.rrd") if not p.name.endswith(".partial.rrd")] if logs.is_dir() else []
         return bool(done) and any(logs.glob("*.rrd.partial-*"))
 
-    _wait_for(second_task_recording, proc, 120)
+    _wait_for(second_task_recording, proc, 2 * START_CPU_S)
     time.sleep(1.0)
     rc, took, cpu, err = _interrupt(proc)
     assert rc == 130
