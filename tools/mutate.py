@@ -2,20 +2,29 @@
 
 A fixed list of mutations (one small edit each) to the code that decides
 whether a path or a run is safe: ``planner/checker.py``, ``sim/monitors.py``,
-``sim/world.py``, ``controllers/``, ``sim/disturb.py`` (and the run loop's use of it) and
-``sim/recording/``. For each one the
+``sim/world.py``, ``controllers/``, ``sim/disturb.py`` (and the run loop's use of it),
+``sim/recording/``, what ``clean`` means (``sim/types.py``), the fleet planner
+(``planner/fleet.py``: reservations, bounds, dependencies) and its execution
+(``sim/fleet.py``), the drive profile (``planner/profile.py``), the Monte Carlo
+(``arcpath/montecarlo.py``) and the scene loader (``planner/scene_io.py``).
+For each one the
 script copies the package into a temporary directory, applies the edit there
 (the working tree is never touched), runs the tests that cover that module
 against the copy and records whether they failed ("killed") or passed
 ("survived"). It prints one line per mutation and the survival rate, and
-exits 1 when a mutation survives or no longer applies (its text is gone from
-the source: the list must be kept up to date), else 0.
+exits 1 when a mutation survives, else 0.
+
+A *stale* mutation (its text no longer occurs exactly once in the source) is
+an error: the script lists every stale one of those selected and exits 2
+before running anything; ``tests/test_mutations.py`` checks the same in
+``make test``, so a change that moves the code must update the list.
 
 Run with ``make mutate`` (not part of ``make test``)::
 
-    python tools/mutate.py            # every mutation
-    python tools/mutate.py -k checker # those whose id contains "checker"
-    python tools/mutate.py --list     # the list only
+    python tools/mutate.py                      # every mutation
+    python tools/mutate.py -k checker           # those whose id contains "checker"
+    python tools/mutate.py -k fleet-plan:,fleet-sim:  # either text
+    python tools/mutate.py --list               # the list only
 
 How the copy is imported: the editable install of ``arcpath`` maps the
 import name to this checkout through a finder that Python consults after
@@ -37,7 +46,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-__all__ = ["MUTATIONS", "Mutation", "main", "run_mutation"]
+__all__ = ["MUTATIONS", "Mutation", "main", "run_mutation", "stale_reason"]
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -50,6 +59,11 @@ CONTROLLER_TESTS = ("tests/test_controllers.py", "tests/test_sim.py", "tests/tes
 DISTURB_TESTS = ("tests/test_disturb.py",)
 SLIP_TESTS = ("tests/test_slip_detect.py", "tests/test_pose_filter.py")
 RECORDING_TESTS = ("tests/test_recording.py", "tests/test_recording_metrics.py")
+FLEET_PLAN_TESTS = ("tests/test_fleet.py", "tests/test_reservations.py")
+FLEET_SIM_TESTS = ("tests/test_fleet_trace.py", "tests/test_fleet_sim.py")
+PROFILE_TESTS = ("tests/test_profile.py",)
+MONTE_CARLO_TESTS = ("tests/test_disturb.py",)
+SCENE_IO_TESTS = ("tests/test_scene_io.py",)
 
 
 @dataclass(frozen=True, slots=True)
@@ -256,8 +270,8 @@ MUTATIONS: tuple[Mutation, ...] = (
     _m(
         "world: no body for disc obstacles",
         "sim/world.py",
-        "                shapes = [pymunk.Circle(static, ob.radius, ob.center)]",
-        "                shapes = []",
+        "            shapes = [pymunk.Circle(static, ob.radius, ob.center)]",
+        "            shapes = []",
         MONITOR_TESTS,
     ),
     # --- controllers/
@@ -418,19 +432,340 @@ MUTATIONS: tuple[Mutation, ...] = (
         "",
         ("tests/test_fleet_sim.py",),
     ),
+    # --- sim/types.py: what "clean" means
+    _m(
+        "sim: clean ignores overspeeds",
+        "sim/types.py",
+        "            and self.overspeeds == 0\n",
+        "",
+        ("tests/test_fleet_trace.py", *MONITOR_TESTS),
+    ),
+    # --- planner/fleet.py: the fleet's reservations, bounds and dependencies (issue 23)
+    _m(
+        "fleet-plan: reservation one step late",
+        "planner/fleet.py",
+        "        k = kj[moving] - i[moving]\n",
+        "        k = kj[moving] - i[moving] + 1\n",
+        FLEET_PLAN_TESTS,
+    ),
+    _m(
+        "fleet-plan: parked-at-goal branch disabled",
+        "planner/fleet.py",
+        "        if near_goal.size:",
+        "        if False:",
+        FLEET_PLAN_TESTS,
+    ),
+    _m(
+        "fleet-plan: sum_lower_bound without departures",
+        "planner/fleet.py",
+        "        return sum(r.depart + s for r, s in zip(self.robots, self.solo))",
+        "        return sum(s for r, s in zip(self.robots, self.solo))",
+        FLEET_PLAN_TESTS,
+    ),
+    _m(
+        "fleet-plan: lower_bound without departures",
+        "planner/fleet.py",
+        "        return max(r.depart + s for r, s in zip(self.robots, self.solo))",
+        "        return max(s for r, s in zip(self.robots, self.solo))",
+        FLEET_PLAN_TESTS,
+    ),
+    _m(
+        "fleet-plan: moving reservations without the sampling margin",
+        "planner/fleet.py",
+        "        thresh = [self.sep + 0.5 * (f.v_max + v_top) * dt for f in fixed]",
+        "        thresh = [self.sep for f in fixed]",
+        FLEET_PLAN_TESTS,
+    ),
+    _m(
+        "fleet-plan: waiting reservations without the sampling margin",
+        "planner/fleet.py",
+        "        park = [self.sep + 0.5 * f.v_max * dt for f in fixed]",
+        "        park = [self.sep for f in fixed]",
+        FLEET_PLAN_TESTS,
+    ),
+    _m(
+        "fleet-plan: first_conflict without the sampling margin",
+        "planner/fleet.py",
+        "    bad = np.flatnonzero(d < separation + 0.5 * (a.v_max + b.v_max) * dt)",
+        "    bad = np.flatnonzero(d < separation)",
+        FLEET_PLAN_TESTS,
+    ),
+    _m(
+        "fleet-plan: plan separation without the cells",
+        "planner/fleet.py",
+        "        return self.exec_separation(separation) + 3.0 * self.cell",
+        "        return self.exec_separation(separation)",
+        FLEET_PLAN_TESTS,
+    ),
+    _m(
+        "fleet-plan: earliest departure ignored",
+        "planner/fleet.py",
+        "        k_dep0 = math.ceil(self.robot.depart / dt - 1e-9)",
+        "        k_dep0 = 0",
+        FLEET_PLAN_TESTS,
+    ),
+    _m(
+        "fleet-plan: arrival before the goal is free for good",
+        "planner/fleet.py",
+        "                    good = good[good + n - 1 >= final_start]",
+        "                    good = good",
+        FLEET_PLAN_TESTS,
+    ),
+    _m(
+        "fleet-plan: shared cells without the cell's reach",
+        "planner/fleet.py",
+        "    reach = plan.params.exec_separation(plan.separation) + c\n",
+        "    reach = plan.params.exec_separation(plan.separation) - c\n",
+        FLEET_PLAN_TESTS + FLEET_SIM_TESTS,
+    ),
+    _m(
+        "fleet-plan: a dependency keeps the nearest cell, not the furthest",
+        "planner/fleet.py",
+        "                        need_i[b] = max(need_i.get(b, 0.0), ei[a + 1])",
+        "                        need_i[b] = min(need_i.get(b, math.inf), ei[a + 1])",
+        FLEET_PLAN_TESTS + FLEET_SIM_TESTS,
+    ),
+    # --- sim/fleet.py: what the fleet run reports and the execution rule (issue 23)
+    _m(
+        "fleet-sim: min_separation over the first pair only",
+        "sim/fleet.py",
+        "            dmin = float(d.min())",
+        "            dmin = float(d[0])",
+        FLEET_SIM_TESTS,
+    ),
+    _m(
+        "fleet-sim: min_clearance as the maximum",
+        "sim/fleet.py",
+        'r.min_clearance = min(r.min_clearance, float(np.nanmin(rows["clearance"])))',
+        'r.min_clearance = min(r.min_clearance, float(np.nanmax(rows["clearance"])))',
+        FLEET_SIM_TESTS,
+    ),
+    _m(
+        "fleet-sim: max_tracking_error as the minimum",
+        "sim/fleet.py",
+        'r.max_track = max(r.max_track, float(np.nanmax(rows["cross_track_error"])))',
+        'r.max_track = max(r.max_track, float(np.nanmin(rows["cross_track_error"])))',
+        FLEET_SIM_TESTS,
+    ),
+    _m(
+        "fleet-sim: one dependency dropped",
+        "sim/fleet.py",
+        "            for dep in dependencies(plan):",
+        "            for dep in dependencies(plan)[1:]:",
+        FLEET_SIM_TESTS,
+    ),
+    _m(
+        "fleet-sim: delays ignored",
+        "sim/fleet.py",
+        "    if any(d.robot == r.name and d.t <= t < d.t + d.duration for d in delays):",
+        "    if False:",
+        FLEET_SIM_TESTS,
+    ),
+    _m(
+        "fleet-sim: no braking for a gate",
+        "sim/fleet.py",
+        "        v = min(v, math.sqrt(2.0 * brake * room) if room > 0 else 0.0)",
+        "        v = min(v, 2.0 * math.sqrt(2.0 * brake * room) if room > 0 else 0.0)",
+        FLEET_SIM_TESTS,
+    ),
+    _m(
+        "fleet-sim: departure times ignored",
+        "sim/fleet.py",
+        "        if t < self.depart[i]:\n            return 0.0",
+        "        if False:\n            return 0.0",
+        FLEET_SIM_TESTS,
+    ),
+    _m(
+        "fleet-sim: robot contacts not counted",
+        "sim/fleet.py",
+        "            r.robot_contacts += 1",
+        "            r.robot_contacts += 0",
+        FLEET_SIM_TESTS,
+    ),
+    # --- planner/profile.py: the exact drive profile
+    _m(
+        "profile: arcs not capped by the wheels",
+        "planner/profile.py",
+        "            out.append(SegmentLimit(min(float(law.turn_limit(rho)), robot.speed_cap(rho)), robot.accel_cap(rho)))",
+        "            out.append(SegmentLimit(float(law.turn_limit(rho)), robot.accel_cap(rho)))",
+        PROFILE_TESTS,
+    ),
+    _m(
+        "profile: lines not capped by the wheels",
+        "planner/profile.py",
+        "            out.append(SegmentLimit(min(law.straight, robot.speed_cap()), robot.accel_cap()))",
+        "            out.append(SegmentLimit(law.straight, robot.accel_cap()))",
+        PROFILE_TESTS,
+    ),
+    _m(
+        "profile: no braking pass",
+        "planner/profile.py",
+        "        v_out[i] = v = min(v, lim.speed)",
+        "        v_out[i] = v = lim.speed",
+        PROFILE_TESTS,
+    ),
+    _m(
+        "profile: joint speed from the forward pass only",
+        "planner/profile.py",
+        "        entry = min(v_in[i], v_out[i - 1]) if i else 0.0",
+        "        entry = v_in[i] if i else 0.0",
+        PROFILE_TESTS,
+    ),
+    _m(
+        "profile: a piece's time halved",
+        "planner/profile.py",
+        "            dt = 2.0 * (sb - sa) / (va + vb)",
+        "            dt = (sb - sa) / (va + vb)",
+        PROFILE_TESTS,
+    ),
+    _m(
+        "profile: triangle peak at the middle",
+        "planner/profile.py",
+        "        cross = min(max(0.5 * length + (x2 - e2) / (2.0 * two_a), 0.0), length)",
+        "        cross = min(max(0.5 * length, 0.0), length)",
+        PROFILE_TESTS,
+    ),
+    _m(
+        "profile: schedule lead ignored",
+        "controllers/speed_profile.py",
+        "    t = schedule.time_at(s) + params.schedule_lead",
+        "    t = schedule.time_at(s)",
+        CONTROLLER_TESTS,
+    ),
+    # --- arcpath/montecarlo.py: the seeds and the safety figures
+    _m(
+        "montecarlo: every run under the master seed",
+        "arcpath/montecarlo.py",
+        '            disturb={**base, "seed": s},',
+        '            disturb={**base, "seed": seed},',
+        MONTE_CARLO_TESTS,
+    ),
+    _m(
+        "montecarlo: run seeds not from the master seed",
+        "arcpath/montecarlo.py",
+        "    state = np.random.SeedSequence(seed).generate_state(runs, dtype=np.uint32)",
+        "    state = np.random.SeedSequence(0).generate_state(runs, dtype=np.uint32)",
+        MONTE_CARLO_TESTS,
+    ),
+    _m(
+        "montecarlo: worst clearance is the best",
+        "arcpath/montecarlo.py",
+        '            "worst": float(clear.min()) if clear.size else None,',
+        '            "worst": float(clear.max()) if clear.size else None,',
+        MONTE_CARLO_TESTS,
+    ),
+    _m(
+        "montecarlo: p01 is the median",
+        "arcpath/montecarlo.py",
+        "np.percentile(clear, 1.0)",
+        "np.percentile(clear, 50.0)",
+        MONTE_CARLO_TESTS,
+    ),
+    _m(
+        "montecarlo: runs that did not run left out of the clean fraction",
+        "arcpath/montecarlo.py",
+        '"clean": (sum(1 for r in ran if r["clean"]) / n) if n else 0.0,',
+        '"clean": (sum(1 for r in ran if r["clean"]) / max(len(ran), 1)) if n else 0.0,',
+        MONTE_CARLO_TESTS,
+    ),
+    _m(
+        "montecarlo: rollover episodes counted, not runs",
+        "arcpath/montecarlo.py",
+        '"rollovers": sum(1 for r in ran if r["rollovers"]),',
+        '"rollovers": sum(r["rollovers"] for r in ran),',
+        MONTE_CARLO_TESTS,
+    ),
+    _m(
+        "montecarlo: errors not counted",
+        "arcpath/montecarlo.py",
+        '"errors": n - len(ran),',
+        '"errors": 0,',
+        MONTE_CARLO_TESTS,
+    ),
+    # --- planner/scene_io.py: the scene loader's checks
+    _m(
+        "scene_io: empty x range accepted",
+        "planner/scene_io.py",
+        "    if b[0] >= b[2]:",
+        "    if b[0] > b[2]:",
+        SCENE_IO_TESTS,
+    ),
+    _m(
+        "scene_io: coordinate limit on bounds dropped",
+        "planner/scene_io.py",
+        "    if max(abs(v) for v in b) > MAX_COORDINATE:",
+        "    if False:",
+        SCENE_IO_TESTS,
+    ),
+    _m(
+        "scene_io: negative clearance accepted",
+        "planner/scene_io.py",
+        "    if clearance < 0:\n",
+        "    if clearance < -1.0:\n",
+        SCENE_IO_TESTS,
+    ),
+    _m(
+        "scene_io: negative turn radius accepted",
+        "planner/scene_io.py",
+        "    if turn < 0:\n",
+        "    if turn < -1.0:\n",
+        SCENE_IO_TESTS,
+    ),
+    _m(
+        "scene_io: zero meters_per_unit accepted",
+        "planner/scene_io.py",
+        "        if mpu <= 0:",
+        "        if mpu < 0:",
+        SCENE_IO_TESTS,
+    ),
+    _m(
+        "scene_io: zero circle radius accepted",
+        "planner/scene_io.py",
+        '    if radius <= 0:\n        raise SceneError(source, f"{field}.radius"',
+        '    if radius < 0:\n        raise SceneError(source, f"{field}.radius"',
+        SCENE_IO_TESTS,
+    ),
+    _m(
+        "scene_io: duplicate obstacle names accepted",
+        "planner/scene_io.py",
+        "        if name in seen:\n",
+        "        if False:\n",
+        SCENE_IO_TESTS,
+    ),
+    _m(
+        "scene_io: route point bounds check on x only",
+        "planner/scene_io.py",
+        "        if not (xmin <= x <= xmax and ymin <= y <= ymax):",
+        "        if not (xmin <= x <= xmax):",
+        SCENE_IO_TESTS,
+    ),
+    _m(
+        "scene_io: route point clearance tolerance x1e4",
+        "planner/scene_io.py",
+        "        limit = scene.clearance - CLEARANCE_TOL",
+        "        limit = scene.clearance - 1e4 * CLEARANCE_TOL",
+        SCENE_IO_TESTS,
+    ),
+    _m(
+        "scene_io: a robot as wide as the clearance fits",
+        "planner/scene_io.py",
+        "    if not scene.clearance > r:",
+        "    if not scene.clearance >= r:",
+        SCENE_IO_TESTS,
+    ),
     # --- sim/recording/
     _m(
         "recording: metrics/clearance + 5",
         "sim/recording/writer.py",
-        "                columns=rr.Scalars.columns(scalars=values),",
-        '                columns=rr.Scalars.columns(scalars=values + 5.0 if key == "clearance" else values),',
+        "columns=_scalars(values, rows)",
+        'columns=_scalars(values + 5.0 if key == "clearance" else values, rows)',
         RECORDING_TESTS,
     ),
     _m(
         "recording: speed series dropped",
         "sim/recording/writer.py",
-        "            if key in POSE_KEYS:",
-        '            if key in POSE_KEYS or key == "speed":',
+        "            if key not in POSE_KEYS:",
+        '            if key not in POSE_KEYS and key != "speed":',
         RECORDING_TESTS,
     ),
     _m(
@@ -467,13 +802,23 @@ def _env(repo: Path) -> dict[str, str]:
     return dict(os.environ, PYTHONPATH=str(repo), PYTHONDONTWRITEBYTECODE="1")
 
 
+def stale_reason(m: Mutation) -> str | None:
+    """Why ``m`` no longer applies (its file is gone, or its text does not occur exactly
+    once), or None when it does."""
+    path = REPO / m.file
+    if not path.is_file():
+        return f"{m.file} does not exist"
+    count = path.read_text().count(m.old)
+    return None if count == 1 else f"the text to mutate occurs {count} times in {m.file}"
+
+
 def run_mutation(m: Mutation, timeout: float) -> tuple[str, float, str]:
     """Apply ``m`` to a fresh copy and run its tests: ("killed" | "survived" |
     "stale" | "timeout", seconds, the last line pytest printed)."""
     source = (REPO / m.file).read_text()
-    count = source.count(m.old)
-    if count != 1:
-        return "stale", 0.0, f"the text to mutate occurs {count} times in {m.file}"
+    why = stale_reason(m)
+    if why is not None:
+        return "stale", 0.0, why
     with tempfile.TemporaryDirectory(prefix="arcpath-mutant-") as tmp:
         repo = _copy_tree(Path(tmp))
         target = repo / m.file
@@ -514,10 +859,19 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-baseline", action="store_true", help="skip checking that the tests pass unmutated")
     args = ap.parse_args(argv)
     chosen = [m for m in MUTATIONS if any(k in m.id for k in args.k.split(","))]
+    if not chosen:
+        print(f"no mutation id contains {args.k!r}", file=sys.stderr)
+        return 2
     if args.list:
         for m in chosen:
             print(f"{m.id}  [{m.file}]")
         return 0
+    stale = [(m, why) for m in chosen if (why := stale_reason(m)) is not None]
+    if stale:
+        for m, why in stale:
+            print(f"error: stale mutation {m.id!r}: {why}", file=sys.stderr)
+        print(f"{len(stale)} stale mutation(s): update tools/mutate.py to the source; nothing was run", file=sys.stderr)
+        return 2
     if not args.no_baseline:
         suites = sorted({t for m in chosen for t in m.tests})
         ok, last = _baseline(tuple(suites), args.timeout)
