@@ -191,3 +191,90 @@ def test_the_lower_bounds_hold_for_robots_that_wait():
     assert plan.lower_bound <= plan.makespan + 1e-9
     alone = [plan_fleet(OPEN, [r], SEPARATION).makespan for r in _cross(1.0)]
     assert plan.sum_lower_bound == pytest.approx(sum(alone), abs=1e-9)
+
+
+def test_a_robot_waiting_beside_a_passing_one_keeps_the_threshold():
+    # b's start is just outside the plan separation from a's route, but inside it plus the sampling
+    # margin of a passing robot: b may not wait there while a passes. Departing at 14.5-16 s it
+    # would have to (it crosses a's route right after a), so the plan sends b first or ahead.
+    need = FleetParams().plan_separation(SEPARATION)
+    off = need + 0.15  # < need + 0.5 * dt * 5 u/s
+    for depart in (14.5, 15.0, 16.0):
+        robots = [
+            FleetRobot("a", ("w", "e"), ((60.0, 150.0), (240.0, 150.0))),
+            FleetRobot("b", ("n", "s"), ((150.0, 150.0 + off), (150.0, 60.0)), depart),
+        ]
+        plan = plan_fleet(OPEN, robots, SEPARATION, params=FleetParams(alternatives=0))
+        _assert_reservations_hold(plan, f"b departs at {depart:g} s")
+
+
+def test_a_robot_whose_goal_is_on_a_later_path_arrives_after_it_is_passed():
+    # b's goal is 4 u beside a's route; alone it would be there at 17.5 s, before a passes at about
+    # 28 s, and then parked in a's way for ever: it must wait and arrive after a has gone by.
+    robots = [
+        FleetRobot("a", ("w", "e"), ((60.0, 150.0), (240.0, 150.0))),
+        FleetRobot("b", ("n", "g"), ((200.0, 240.0), (200.0, 154.0))),
+    ]
+    plan = plan_fleet(OPEN, robots, SEPARATION, params=FleetParams(alternatives=0))
+    a, b = plan.trajectories
+    assert b.waits
+    assert float(a.progress(np.array([b.arrive]))[0]) > 200.0 - 60.0  # a is past b's goal (x = 200) by then
+    _assert_reservations_hold(plan, "b parked beside a's route")
+
+
+def _covered(deps, robot: str, after: str, s_enter: np.ndarray, s_left: np.ndarray) -> np.ndarray:
+    """Whether each requirement "``robot`` may not pass ``s_enter`` before ``after`` has reached
+    ``s_left``" is implied by one of ``deps`` (one with ``enter <= s_enter`` and ``left >= s_left``)."""
+    mine = sorted((d.enter, d.left) for d in deps if d.robot == robot and d.after == after)
+    if not mine:
+        return np.zeros(s_enter.shape, dtype=bool)
+    enters = np.array([e for e, _ in mine])
+    best_left = np.maximum.accumulate(np.array([lf for _, lf in mine]))
+    k = np.searchsorted(enters, s_enter + 1e-9, side="right") - 1
+    return (k >= 0) & (best_left[np.maximum(k, 0)] >= s_left - 1e-9)
+
+
+def _assert_dependencies_cover_every_shared_cell(plan: FleetPlan) -> int:
+    """Brute force over every pair of cells of every two robots (the rule of
+    :func:`planner.fleet.dependencies`, recomputed): cells whose midpoints are closer than
+    ``exec_separation + cell`` are used in the plan's order, and a dependency says so."""
+    from arcpath.planner.fleet import dependencies, path_points
+
+    deps = dependencies(plan)
+    c = plan.params.cell
+    reach = plan.params.exec_separation(plan.separation) + c
+    cells = []
+    for t in plan.trajectories:
+        edges = np.linspace(0.0, t.path.length, max(1, math.ceil(t.path.length / c)) + 1)
+        mids = path_points(t.path, 0.5 * (edges[:-1] + edges[1:]))
+        times = t.time_at(edges)
+        enter, leave = times[:-1].copy(), times[1:].copy()
+        enter[0], leave[-1] = -math.inf, math.inf  # parked at the start before, at the goal after
+        cells.append((t.name, edges, mids, enter, leave))
+    shared = 0
+    for i in range(len(cells)):
+        for j in range(i + 1, len(cells)):
+            (na, ea, ma, ena, lva), (nb, eb, mb, enb, lvb) = cells[i], cells[j]
+            d = np.hypot(ma[:, None, 0] - mb[None, :, 0], ma[:, None, 1] - mb[None, :, 1])
+            a, b = np.nonzero(d < reach)
+            shared += a.size
+            first_a = lva[a] <= enb[b]
+            first_b = lvb[b] <= ena[a]
+            assert np.all(first_a | first_b), f"{na} and {nb} share a stretch at the same time"
+            ok_b = _covered(deps, nb, na, eb[b[first_a]], ea[a[first_a] + 1])
+            ok_a = _covered(deps, na, nb, ea[a[first_b & ~first_a]], eb[b[first_b & ~first_a] + 1])
+            assert ok_b.all() and ok_a.all(), f"{na}/{nb}: {(~ok_b).sum() + (~ok_a).sum()} shared cells unordered"
+    return shared
+
+
+def test_the_dependencies_order_every_pair_of_cells_within_reach():
+    shared = 0
+    for depart in (0.0, 1.0, 2.5):
+        shared += _assert_dependencies_cover_every_shared_cell(
+            plan_fleet(OPEN, _cross(depart), SEPARATION, params=FleetParams(alternatives=0))
+        )
+    for seed in (0, 2, 4):
+        shared += _assert_dependencies_cover_every_shared_cell(
+            plan_fleet(OPEN, _star(seed, 3), SEPARATION, params=FleetParams(alternatives=0))
+        )
+    assert shared > 1000  # the crossings do share cells
