@@ -40,7 +40,7 @@ SCENE = Scene(
     ),
 )
 ROBOTS = [
-    FleetRobot("far", ("p", "q"), ((30.0, 270.0), (110.0, 270.0))),
+    FleetRobot("far", ("p", "q"), ((30.0, 270.0), (110.0, 270.0)), 5.0),  # leaves at 5 s
     FleetRobot("b", ("w", "e"), ((60.0, 150.0), (240.0, 150.0))),
     FleetRobot("c", ("s", "n"), ((155.0, 60.0), (155.0, 240.0))),
 ]
@@ -120,6 +120,28 @@ def test_each_robots_min_clearance_is_the_least_along_its_trace(run):
     assert by["b"].min_clearance == pytest.approx(4.0, abs=0.1)  # the disc beside its route
     assert by["c"].min_clearance == pytest.approx(3.0, abs=0.1)  # the box, at the clearance
     assert by["far"].min_clearance > 100.0
+
+
+def test_a_robot_leaves_at_its_departure_time(plan, run):
+    far = next(r for r in run.robots if r.name == "far")
+    t, x = far.trace["t"], far.trace["x"]
+    assert np.all(np.abs(x[t < 5.0] - 30.0) < 1e-3)  # held at its start until 5 s
+    assert x[t >= 6.0][0] > 31.0  # and driving a second later
+    solo = next(tr for tr in plan.trajectories if tr.name == "far")
+    assert far.time >= solo.arrive - 0.1
+
+
+def test_each_robots_max_tracking_error_is_the_largest_along_its_trace(plan, run):
+    from arcpath.planner.fleet import path_points
+
+    for r, traj in zip(run.robots, plan.trajectories):
+        assert r.name == traj.name
+        assert len(traj.path.segments) == 1  # a straight route: its distance is exact
+        line = shapely.LineString(path_points(traj.path, np.array([0.0, traj.path.length])))
+        err = shapely.distance(line, shapely.points(np.column_stack([r.trace["x"], r.trace["y"]])))
+        # at least the ticks' largest (the monitor sees every physics step), and not much more
+        assert err.max() - 1e-9 <= r.max_tracking_error <= 2.0 * err.max() + 1e-3, (r.name, err.max())
+    assert max(r.max_tracking_error for r in run.robots) > 1e-6  # not a vacuous zero
 
 
 def test_every_dependency_is_honoured_in_the_trace(plan, run):

@@ -562,10 +562,10 @@ MUTATIONS: tuple[Mutation, ...] = (
         FLEET_SIM_TESTS,
     ),
     _m(
-        "fleet-sim: no braking for a gate",
+        "fleet-sim: a gate stopped at 1 u past it",
         "sim/fleet.py",
-        "        v = min(v, math.sqrt(2.0 * brake * room) if room > 0 else 0.0)",
-        "        v = min(v, 2.0 * math.sqrt(2.0 * brake * room) if room > 0 else 0.0)",
+        "        room = gate - stop_margin - cmd.progress",
+        "        room = gate + 1.0 - cmd.progress",
         FLEET_SIM_TESTS,
     ),
     _m(
