@@ -61,7 +61,7 @@ SLIP_TESTS = ("tests/test_slip_detect.py", "tests/test_pose_filter.py")
 RECORDING_TESTS = ("tests/test_recording.py", "tests/test_recording_metrics.py")
 FLEET_PLAN_TESTS = ("tests/test_fleet.py", "tests/test_reservations.py")
 FLEET_SIM_TESTS = ("tests/test_fleet_trace.py", "tests/test_fleet_sim.py")
-PROFILE_TESTS = ("tests/test_profile.py",)
+PROFILE_TESTS = ("tests/test_profile.py", "tests/test_profile_joints.py")
 MONTE_CARLO_TESTS = ("tests/test_disturb.py",)
 SCENE_IO_TESTS = ("tests/test_scene_io.py",)
 
@@ -605,10 +605,10 @@ MUTATIONS: tuple[Mutation, ...] = (
         PROFILE_TESTS,
     ),
     _m(
-        "profile: joint speed from the forward pass only",
+        "profile: forward pass without the acceleration bound",
         "planner/profile.py",
-        "        entry = min(v_in[i], v_out[i - 1]) if i else 0.0",
-        "        entry = v_in[i] if i else 0.0",
+        "        v_in[i] = v = min(v, lim.speed)\n        v = min(math.sqrt(v * v + 2.0 * lim.accel * length), lim.speed)",
+        "        v_in[i] = v = min(v, lim.speed)\n        v = lim.speed",
         PROFILE_TESTS,
     ),
     _m(
