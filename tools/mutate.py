@@ -63,7 +63,7 @@ FLEET_PLAN_TESTS = ("tests/test_fleet.py", "tests/test_reservations.py")
 FLEET_SIM_TESTS = ("tests/test_fleet_trace.py", "tests/test_fleet_sim.py")
 PROFILE_TESTS = ("tests/test_profile.py", "tests/test_profile_joints.py")
 MONTE_CARLO_TESTS = ("tests/test_disturb.py",)
-SCENE_IO_TESTS = ("tests/test_scene_io.py",)
+SCENE_IO_TESTS = ("tests/test_scene_io.py", "tests/test_scene_limits.py")
 
 
 @dataclass(frozen=True, slots=True)
