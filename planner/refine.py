@@ -20,6 +20,7 @@ the clearance also moves its centre off its ring, towards its corner
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from typing import TypeVar
 
@@ -30,12 +31,13 @@ from .graph import ARC_SLACK, Circle, TangentGraph, free_arcs, segments_clear
 from .minimize import QuasiNewtonParams, minimize_bounded
 from .scene import CircleObstacle, Scene
 from .search import CostModel, arc_ok
-from .speed import turn_pace, turn_pace_slope
+from .speed import log_turn_pace, saturation_radius, turn_exponent, turn_pace, turn_pace_slope
 from .tangents import TWO_PI, point_segment_distance
 from .tolerances import CLEARANCE_TOL, GEOMETRY_TOL
 
 __all__ = [
     "FREE_SEARCH",
+    "LOG_DOMAIN_EXPONENT",
     "Refiner",
     "Stop",
     "refine_stops",
@@ -45,6 +47,18 @@ __all__ = [
 ]
 
 _T = TypeVar("_T")
+
+#: The time refinement works on the log of the cost (:meth:`Refiner.log_value_and_grad`)
+#: when the speed law's exponent ``turn_a - turn_b rho^2`` exceeds this at
+#: the smallest radius a turn may take (the pace then spans more than e^30,
+#: 13 orders of magnitude, over the radii the refinement tries). The seed
+#: law's is 0 at radius 10: its refinement is the linear one.
+LOG_DOMAIN_EXPONENT = 30.0
+
+#: :meth:`Refiner.log_value_and_grad` caps the log of a partial divided by
+#: the cost here (an arc of no sweep adds nothing to the cost but may have
+#: an astronomical pace).
+_LOG_PARTIAL_CAP = 100.0
 
 #: :meth:`Refiner.value_and_grad` differentiates a tangent of length 0 (u)
 #: (two circles touching) as if it were this long: the length's derivative is
@@ -159,6 +173,22 @@ class Refiner:
             self.lows.append(lo)
             self.offsets.append(len(self.owner))
             self.owner += [i] * {"waypoint": 2, "corner": 2, "offset": 2, None: 0}[kind]
+        # A steep speed law (a large turn_a) is slow on every arc below its
+        # saturation radius: the time refinement may widen a turn up to there,
+        # and works on the log of the cost, which cannot overflow
+        # (:meth:`log_value_and_grad`). The seed law saturates at 20 u, inside
+        # the default gain: nothing changes for it.
+        self.log_domain = False
+        if cost.objective == "time":
+            moving = [lo for kind, lo in zip(self.kinds, self.lows) if kind in ("corner", "waypoint")]
+            if moving:
+                max_gain = max(max_gain, saturation_radius(cost.turn_a, cost.turn_b) - min(moving))
+            radii = [
+                min(lo, st.circle.radius) if kind else st.circle.radius
+                for st, kind, lo in zip(stops, self.kinds, self.lows)
+            ]
+            exps = [turn_exponent(r, cost.turn_a, cost.turn_b) for r in radii if r > 0]
+            self.log_domain = bool(exps) and max(exps) > LOG_DOMAIN_EXPONENT
         self.max_gain = max_gain
         self._features: dict[tuple[str, int], dict[str, np.ndarray]] | None = None
 
@@ -585,6 +615,15 @@ class Refiner:
             o = self.stops[i].orient
             w_dir[i] += o * c_sweep  # departs along line i
             w_dir[i - 1] -= o * c_sweep  # arrives along line i - 1
+        self._chain_rule(x, geo, gc, w_dir, w_line, g)
+        return float(cost), g
+
+    def _chain_rule(self, x, geo: dict, gc: list, w_dir: list, w_line: float, g: np.ndarray) -> None:
+        """The gradient ``g`` in the placements from the cost's partials: per
+        stop ``gc`` (d cost / d (cx, cy, r)), per line ``w_dir`` (d cost / d
+        its direction) and ``w_line`` (d cost / d a line's length)."""
+        n = len(self.stops)
+        circles, lines = geo["circles"], geo["lines"]
         for i, (_, _, L) in lines.items():
             s1, s2 = self.stops[i].orient, self.stops[i + 1].orient
             dx, dy, k, Lg, ax, ay = _tangent_partials(circles[i], s1, circles[i + 1], s2, L)
@@ -603,7 +642,70 @@ class Refiner:
             k0 = self.offsets[i]
             for j, (dcx, dcy, dr) in enumerate(self.circle_jacobian(i, x)):
                 g[k0 + j] = gc[i][0] * dcx + gc[i][1] * dcy + gc[i][2] * dr
-        return float(cost), g
+
+    def log_total(self, x) -> float:
+        """``log`` of :meth:`total` (log s), worked out without overflow (time objective)."""
+        return self.log_value_and_grad(x, gradient=False)[0]
+
+    def log_value_and_grad(self, x, gradient: bool = True) -> tuple[float, np.ndarray]:
+        """``log`` of the time cost (log s) and its gradient in the placements ``x``.
+
+        The same cost as :meth:`value_and_grad`, in a form that cannot
+        overflow however steep the speed law: each segment's time is kept as
+        its log (an arc's ``log(r sweep) + log pace(r)``,
+        :func:`planner.speed.log_turn_pace`), the total is their log-sum-exp
+        ``F``, and the gradient is :meth:`value_and_grad`'s with every
+        partial divided by the total first (``exp(log partial - F)``, each at
+        most about 1 / the segment's length), i.e. ``d F = d cost / cost``.
+        Minimising ``F`` is minimising the cost; its scale does not grow with
+        the law's exponent (at ``turn_a = 700`` a radius-10 arc's pace is
+        about e^690 s/u, which ``turn_pace`` caps and whose slope L-BFGS
+        cannot step along). Where a tangent does not exist: ``log 1e12``, gradient 0.
+        """
+        n = len(self.stops)
+        g = np.zeros(len(x))
+        x = np.asarray(x, dtype=float).tolist()
+        geo = self.geometry(x, 0, n - 1)
+        if geo is None:
+            return math.log(1e12), g
+        cm = self.cost
+        v0, a, b = cm.v0, cm.turn_a, cm.turn_b
+        log_v0 = math.log(v0)
+        circles, lines, arcs = geo["circles"], geo["lines"], geo["arcs"]
+        logs = [math.log(L) - log_v0 for _, _, L in lines.values() if L > 0]
+        arc_logs: dict[int, tuple[float, float]] = {}  # stop: (log pace, exponent)
+        for i, (_, sweep) in arcs.items():
+            r = circles[i][1]
+            lp = log_turn_pace(r, v0, a, b)
+            arc_logs[i] = (lp, turn_exponent(r, a, b))
+            if r * sweep > 0:
+                logs.append(math.log(r * sweep) + lp)
+        if not logs:
+            return -math.inf, g
+        top = max(logs)
+        total = top + math.log(sum(math.exp(v - top) for v in logs))
+        if not gradient:
+            return total, g
+        gc = [[0.0, 0.0, 0.0] for _ in range(n)]
+        w_dir = [0.0] * (n - 1)
+        for i, (_, sweep) in arcs.items():
+            if sweep == 0 and self.stops[i].waypoint is None:
+                continue
+            r = circles[i][1]
+            lp, e = arc_logs[i]
+            # pace / cost, and pace' / cost = -2 b r exp(e) / v0 / cost, through their
+            # logs (e may be far beyond 709); capped where an arc of no sweep,
+            # not in the total, would make them astronomical
+            pace = math.exp(min(lp - total, _LOG_PARTIAL_CAP))
+            dpace = -2.0 * b * r * math.exp(min(e - log_v0 - total, _LOG_PARTIAL_CAP))
+            c_sweep = r * pace
+            c_r = sweep * (pace + r * dpace)
+            gc[i][2] += c_r
+            o = self.stops[i].orient
+            w_dir[i] += o * c_sweep
+            w_dir[i - 1] -= o * c_sweep
+        self._chain_rule(x, geo, gc, w_dir, math.exp(-log_v0 - total), g)
+        return total, g
 
     def circle_jacobian(self, i: int, x) -> list[tuple[float, float, float]]:
         """Per placement of stop ``i`` (in ``x``'s order), the derivatives of
@@ -788,7 +890,15 @@ def _box(bounds: list) -> tuple[np.ndarray, np.ndarray]:
     return lo, hi
 
 
-def _constrained(ref: Refiner, graph: TangentGraph, x0: np.ndarray, bounds: list, start_cost: float):
+def _constrained(
+    ref: Refiner,
+    graph: TangentGraph,
+    x0: np.ndarray,
+    bounds: list,
+    start_cost: float,
+    fun: Callable[[np.ndarray], tuple[float, np.ndarray]] | None = None,
+    total: Callable[[np.ndarray], float] | None = None,
+):
     """The best valid placement the constrained solver finds from the valid
     ``x0``: SLSQP on the cost with :meth:`Refiner.margins` as inequalities,
     then, if its answer still fails the exact test, the farthest valid point
@@ -801,9 +911,11 @@ def _constrained(ref: Refiner, graph: TangentGraph, x0: np.ndarray, bounds: list
     from threadpoolctl import threadpool_limits
 
     lo, hi = _box(bounds)
+    fun = ref.value_and_grad if fun is None else fun
+    total = ref.total if total is None else total
     with threadpool_limits(limits=1):
         res = minimize(
-            ref.value_and_grad,
+            fun,
             x0,
             jac=True,
             method="SLSQP",
@@ -817,7 +929,7 @@ def _constrained(ref: Refiner, graph: TangentGraph, x0: np.ndarray, bounds: list
     if not np.all(np.isfinite(x)):
         return None
     if ref.valid(graph, x):
-        cost = ref.total(x)
+        cost = total(x)
         return (x, cost) if cost < start_cost else None
     # The constraints are a model of the exact test: step back towards x0.
     good, step = None, 1.0
@@ -829,7 +941,7 @@ def _constrained(ref: Refiner, graph: TangentGraph, x0: np.ndarray, bounds: list
             break
     if good is None:
         return None
-    cost = ref.total(good)
+    cost = total(good)
     return (good, cost) if cost < start_cost else None
 
 
@@ -856,6 +968,8 @@ def refine_stops(
     ref = Refiner(stops, graph.scene, cost, max_radius_gain)
     x0, bounds = ref.x0()
     best_x, best_cost = x0, ref.total(x0)
+    if len(x0) and ref.log_domain:
+        return _refine_log(ref, graph, x0, bounds, bound, constrained)
     if len(x0):
         lo, hi = _box(bounds)
         res = minimize_bounded(ref.value_and_grad, x0, lo, hi, FREE_SEARCH)
@@ -869,3 +983,28 @@ def refine_stops(
             if found is not None:
                 best_x, best_cost = found
     return best_cost, ref.path(best_x)
+
+
+def _refine_log(
+    ref: Refiner, graph: TangentGraph, x0: np.ndarray, bounds: list, bound: float, constrained: bool
+) -> tuple[float, Path]:
+    """:func:`refine_stops` on the log of the time cost (a steep speed law,
+    :attr:`Refiner.log_domain`): the same steps, compared in log seconds; the
+    cost returned is the time itself (which may be ``inf`` where even the
+    best placement is slower than a float can say)."""
+    lo, hi = _box(bounds)
+    best_x, best_log = x0, ref.log_total(x0)
+    res = minimize_bounded(ref.log_value_and_grad, x0, lo, hi, FREE_SEARCH)
+    log_bound = math.log(bound) if 0.0 < bound < math.inf else (math.inf if bound > 0 else -math.inf)
+    if res.fun < best_log and ref.valid(graph, res.x):
+        best_x, best_log = res.x, res.fun
+    elif constrained and res.fun < min(best_log, log_bound) - GEOMETRY_TOL:
+        found = _constrained(ref, graph, x0, bounds, best_log, ref.log_value_and_grad, ref.log_total)
+        if found is not None:
+            best_x, best_log = found
+    return _exp_or_inf(best_log), ref.path(best_x)
+
+
+def _exp_or_inf(log_value: float) -> float:
+    """``exp(log_value)``, ``inf`` beyond the largest float (no OverflowError)."""
+    return math.exp(log_value) if log_value < 709.0 else math.inf

@@ -9,7 +9,16 @@ import numpy as np
 
 from .geometry import Path
 
-__all__ = ["SpeedLaw", "path_time", "turn_pace", "turn_pace_slope", "turn_speed_limit"]
+__all__ = [
+    "SpeedLaw",
+    "log_turn_pace",
+    "path_time",
+    "saturation_radius",
+    "turn_exponent",
+    "turn_pace",
+    "turn_pace_slope",
+    "turn_speed_limit",
+]
 
 #: exp() of more than this overflows a float; the pace is capped there (v ~ 1e-304 u/s).
 _MAX_EXPONENT = 700.0
@@ -42,6 +51,41 @@ def turn_pace_slope(rho: float, v0: float = 5.0, turn_a: float = 10.0, turn_b: f
     """
     e = turn_a - turn_b * rho * rho
     return 0.0 if e >= _MAX_EXPONENT else -2.0 * turn_b * rho * math.exp(e) / v0
+
+
+def turn_exponent(rho: float, turn_a: float = 10.0, turn_b: float = 0.1) -> float:
+    """The exponent ``turn_a - turn_b * rho**2`` of the turn law at radius ``rho`` (u), dimensionless."""
+    return turn_a - turn_b * rho * rho
+
+
+def log_turn_pace(rho: float, v0: float = 5.0, turn_a: float = 10.0, turn_b: float = 0.1) -> float:
+    """``log`` of :func:`turn_pace` (log of s/u) at radius ``rho`` (u), uncapped and
+    without overflow: ``logaddexp(0, turn_a - turn_b rho^2) - log(v0)``, finite for
+    every finite input (``turn_pace`` itself caps the exponent at 700).
+
+    >>> round(log_turn_pace(10.0), 12) == round(math.log(0.4), 12)
+    True
+    >>> round(log_turn_pace(10.0, turn_a=1010.0), 6)  # e^1000 / 5: beyond any float
+    998.390562
+    """
+    e = turn_exponent(rho, turn_a, turn_b)
+    return max(e, 0.0) + math.log1p(math.exp(-abs(e))) - math.log(v0)
+
+
+def saturation_radius(law_or_a, turn_b: float | None = None, slack: float = 30.0) -> float:
+    """Radius (u) from which the turn law is within ``e^-slack`` of the straight speed:
+    ``sqrt((turn_a + slack) / turn_b)`` (the exponent at ``-slack``). Accepts a
+    :class:`SpeedLaw` or ``(turn_a, turn_b)``. No arc wider than this can be
+    meaningfully faster, so it bounds how far a time refinement widens a turn.
+
+    >>> round(saturation_radius(SpeedLaw()), 4)
+    20.0
+    """
+    if turn_b is None:
+        turn_a, turn_b = law_or_a.turn_a, law_or_a.turn_b
+    else:
+        turn_a = law_or_a
+    return math.sqrt(max(turn_a + slack, 0.0) / turn_b)
 
 
 def turn_speed_limit(rho, v0: float = 5.0, turn_a: float = 10.0, turn_b: float = 0.1):
