@@ -45,12 +45,15 @@ class PursuitParams:
         to make up for the command's hold between controller ticks.
     ramp_time : s
         The feed-forward curvature is the path's mean curvature over
-        ``v * ramp_time`` (u) of arc length: a step in curvature (a line
-        meeting an arc, an S-bend) becomes a ramp the rate-limited wheels can
-        follow, centred on the joint. It should be at least the wheels' slew
-        time for the largest step, ``|dkappa| * v * b / (2 * wheel_accel)``
-        (0.08 s for an S-bend of radius 12 at full speed with b = 4 u and
-        20 u/s^2).
+        ``v * ramp_time`` (u) of arc length, and at least over the plan's
+        joint window there (:attr:`planner.profile.DriveProfile.joints`:
+        the stretch the robot's wheels and angular drive need for the step
+        at the schedule's speed): a step in curvature (a line meeting an
+        arc, an S-bend) becomes a ramp the rate-limited wheels can follow,
+        centred on the joint. Three controller ticks: a shorter ramp could
+        not be commanded, a longer one leaves the robot farther inside the
+        turn (``|dkappa| (v ramp_time)^2 / 24``), and on the steep part of
+        the speed law every correction back costs speed.
     max_curvature : 1/u
         The curvature command is clamped to +-this (and to at least the
         feed-forward's magnitude). It bounds how much a correction can slow
@@ -158,7 +161,7 @@ class PursuitParams:
     creep_speed: float = 0.2
     goal_tolerance: float = 0.1
     preview_time: float = 0.02
-    ramp_time: float = 0.15
+    ramp_time: float = 0.05
     max_curvature: float = 1.0 / 9.5
     progress_window: float = 3.0
     schedule_lead: float = 1.0 / 60.0

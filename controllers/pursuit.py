@@ -519,7 +519,12 @@ class PurePursuitController:
             target, reference = self._shifted(target, s_target), self._shifted(reference, s)
             s_speed = s + self._blend(s) * self.goal_short
         v_pos = max(velocity, 0.0)
-        k_ff = feed_forward_curvature(path, s + v_pos * p.preview_time, v_pos * p.ramp_time)
+        centre, width = s + v_pos * p.preview_time, v_pos * p.ramp_time
+        if self.schedule is not None:
+            # Where the curvature steps, ramp it over the schedule's joint window at least:
+            # the stretch the robot's wheels and angular drive need for the step at its speed there.
+            width = max(width, self.schedule.ramp_length(centre))
+        k_ff = feed_forward_curvature(path, centre, width)
         kappa = curvature_command(pose, target, reference, k_ff)
         k_max = max(p.max_curvature, abs(k_ff))
         kappa = min(max(kappa, -k_max), k_max)

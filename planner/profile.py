@@ -7,36 +7,88 @@ is bounded above by
 
 * ``min(v0, w)`` on a line (``v0`` the speed law's straight speed, ``w`` the
   wheels' top speed), and
-* ``min(v(rho), w / (1 + b / (2 rho)))`` on an arc of radius ``rho`` (the
-  outer wheel's speed, ``b`` the track width),
+* ``min(v(rho), w / (1 + b / (2 rho)), sqrt(c F rho / m))`` on an arc of
+  radius ``rho`` (the outer wheel's speed, ``b`` the track width; the
+  centripetal acceleration at most the share ``c`` =
+  :data:`CENTRIPETAL_SHARE` of ``A``, what the drive force ``F`` gives the
+  mass ``m`` as planned, below),
 
-and its rate of change by ``a_w`` on a line and ``a_w / (1 + b / (2 rho))`` on
-an arc (``a_w`` the wheel acceleration). Every bound is constant on a
-segment, so the profile is exact in closed form: a forward pass from rest
+and its rate of change by ``min(a_w, A)`` on a line and on an arc by
+``a_w / (1 + b / (2 rho))`` (the outer wheel), ``sqrt(A^2 - (v_cap^2 /
+rho)^2)`` (what the drive force leaves beside the centripetal force at the
+arc's top speed ``v_cap``) and ``s rho T / I`` (the angular drive: ``omega = v
+/ rho``), whichever is least (``a_w`` the wheel acceleration; ``A = s F / m``
+with the share ``s`` = :data:`DRIVE_SHARE` of the drives planned with).
+
+Where the curvature steps by ``dk`` (a line meeting an arc, an S-bend) the
+wheels cannot change their speed difference ``v b k`` at once: the robot
+ramps the curvature linearly over a *joint window* of arc length
+``lam = v^2 |dk| / alpha`` centred on the joint, at constant speed, turning
+no faster than ``alpha`` = :attr:`RobotParams.ramp_accel` /
+:data:`RAMP_MARGIN` (rad/s^2: the wheels' ``2 a_w / b`` and the angular
+drive's ``T / I``). The ramp puts the robot ``|dk| lam^2 / 24`` inside the
+turn, so the window's speed is also held to keep that within
+:data:`~planner.tolerances.JOINT_DEVIATION`, and the window within its two
+segments (:func:`joint_windows`). The controller ramps its feed-forward
+curvature over the same windows (:attr:`DriveProfile.joints`).
+
+Every bound is constant on a stretch (a segment less its windows, or a
+window), so the profile is exact in closed form: a forward pass from rest
 (``v^2`` grows linearly at ``2 a`` per u of arc length), a backward pass from
-rest at the end, and the least of the two and the cap on each segment. Each
-segment becomes at most three :class:`ProfilePiece` s of constant
-acceleration (accelerate, cruise, brake); a piece of length ``d`` from
-``v_a`` to ``v_b`` takes ``2 d / (v_a + v_b)``. No sampling.
+rest at the end, and the least of the two and the cap on each stretch. Each
+stretch becomes at most three :class:`ProfilePiece` s of constant
+acceleration (accelerate, cruise, brake; a window one cruise); a piece of
+length ``d`` from ``v_a`` to ``v_b`` takes ``2 d / (v_a + v_b)``. No sampling.
 
 Everything here is pure: :func:`drive_profile` returns a
 :class:`DriveProfile` whose queries (speed and time at an arc length, arc
 length, speed and position at a time) are closed form too.
 
-Units: u, s, u/s, u/s^2.
+Units: u, s, u/s, u/s^2, rad/s^2.
 """
 
 from __future__ import annotations
 
 import bisect
+import itertools
 import math
 from dataclasses import dataclass, field
 
 from .geometry import Arc, Path, Point
 from .robot import RobotParams
 from .speed import SpeedLaw
+from .tolerances import JOINT_DEVIATION
 
-__all__ = ["DriveProfile", "ProfilePiece", "SegmentLimit", "drive_profile", "drive_time", "segment_limits"]
+__all__ = [
+    "CENTRIPETAL_SHARE",
+    "DRIVE_SHARE",
+    "RAMP_MARGIN",
+    "DriveProfile",
+    "JointWindow",
+    "ProfilePiece",
+    "SegmentLimit",
+    "drive_profile",
+    "drive_time",
+    "joint_windows",
+    "segment_limits",
+]
+
+#: Share of the drives' accelerations (``F / m``, and the torque's ``T / I``)
+#: the profile plans with: the drive joints match the wheels' motion exactly
+#: only while they are not at their limit; at it, the body lags the wheels and
+#: turns tighter than they do, which on the steep part of the speed law is a
+#: rollover.
+DRIVE_SHARE = 0.8
+
+#: Share of the drive force's planned acceleration (:data:`DRIVE_SHARE` ``F / m``) an arc's centripetal
+#: acceleration may take at the arc's top speed; the rest is for braking and
+#: accelerating on the arc.
+CENTRIPETAL_SHARE = 0.8
+
+#: A joint window's curvature ramp turns the robot this much more slowly than
+#: it could (:attr:`RobotParams.ramp_accel`): room for the controller's
+#: corrections during the ramp.
+RAMP_MARGIN = 1.25
 
 
 @dataclass(frozen=True, slots=True)
@@ -88,15 +140,77 @@ class ProfilePiece:
         return max(self.v0 + self.accel * (t - self.t0), 0.0)
 
 
+@dataclass(frozen=True, slots=True)
+class JointWindow:
+    """Where the robot ramps its curvature across a joint of the path.
+
+    Attributes
+    ----------
+    s : u, arc length of the joint (the window is centred on it)
+    length : u, the window's arc length ``lam``, over which the curvature ramps linearly
+    speed : u/s, the window's top speed (the robot keeps its speed inside it)
+    step : 1/u, the signed change of curvature at the joint
+    """
+
+    s: float
+    length: float
+    speed: float
+    step: float
+
+
+def _curvature(seg) -> float:
+    return seg.sign / seg.radius if isinstance(seg, Arc) else 0.0
+
+
 def segment_limits(path: Path, law: SpeedLaw, robot: RobotParams) -> list[SegmentLimit]:
     """The speed and acceleration bounds of each segment of ``path`` (module docstring)."""
     out = []
+    a_body = DRIVE_SHARE * robot.body_accel
     for seg in path.segments:
         if isinstance(seg, Arc):
             rho = seg.radius
-            out.append(SegmentLimit(min(float(law.turn_limit(rho)), robot.speed_cap(rho)), robot.accel_cap(rho)))
+            cap = min(float(law.turn_limit(rho)), robot.speed_cap(rho), math.sqrt(CENTRIPETAL_SHARE * a_body * rho))
+            a_n = cap * cap / rho
+            a_turn = DRIVE_SHARE * robot.turn_accel * rho
+            accel = min(robot.accel_cap(rho), math.sqrt(max(a_body * a_body - a_n * a_n, 0.0)), a_turn)
+            out.append(SegmentLimit(cap, accel))
         else:
-            out.append(SegmentLimit(min(law.straight, robot.speed_cap()), robot.accel_cap()))
+            out.append(SegmentLimit(min(law.straight, robot.speed_cap()), min(robot.accel_cap(), a_body)))
+    return out
+
+
+def joint_windows(
+    path: Path, law: SpeedLaw, robot: RobotParams, limits: list[SegmentLimit] | None = None
+) -> list[JointWindow]:
+    """The joint windows of ``path`` (module docstring), one per joint of two
+    segments of positive length whose curvatures differ.
+
+    At a step ``dk`` (1/u) with ``alpha = robot.ramp_accel / RAMP_MARGIN``
+    (rad/s^2) the window's speed ``v`` is the least of the two segments'
+    caps, ``sqrt(alpha sqrt(24 JOINT_DEVIATION / |dk|) / |dk|)`` (the ramp
+    keeps within :data:`~planner.tolerances.JOINT_DEVIATION` of the path)
+    and ``sqrt(alpha L / |dk|)`` for the shorter segment's length ``L`` (the
+    window fits: half of it in each segment, at most half of each), and its
+    length ``v^2 |dk| / alpha``.
+    """
+    limits = segment_limits(path, law, robot) if limits is None else limits
+    alpha = robot.ramp_accel / RAMP_MARGIN
+    segs = [
+        (s0, seg.length, lim, _curvature(seg))
+        for seg, s0, lim in zip(path.segments, path.segment_starts, limits)
+        if seg.length > 0
+    ]
+    out = []
+    for (s0, length, lim, k1), (_, length2, lim2, k2) in itertools.pairwise(segs):
+        dk = k2 - k1
+        if abs(dk) <= 1e-12:
+            continue
+        step = abs(dk)
+        cap = min(lim.speed, lim2.speed)
+        v2 = min(
+            cap * cap, alpha * math.sqrt(24.0 * JOINT_DEVIATION / step) / step, alpha * min(length, length2) / step
+        )
+        out.append(JointWindow(s0 + length, v2 * step / alpha, math.sqrt(v2), dk))
     return out
 
 
@@ -106,7 +220,11 @@ def _segment_pieces(
     """Pieces (s_a, s_b, v_a, v_b, sign) of one segment: the least of the cap,
     the forward bound ``sqrt(v_in^2 + 2 a x)`` and the backward bound
     ``sqrt(v_out^2 + 2 a (length - x))`` (``v_in, v_out <= cap``); ``sign``
-    is +1 accelerating, 0 cruising, -1 braking."""
+    is +1 accelerating, 0 cruising, -1 braking. A stretch of no acceleration
+    (a joint window) is one cruise at ``min(v_in, v_out)``."""
+    if accel <= 0.0:
+        v = min(v_in, v_out, cap)
+        return [(s0, s0 + length, v, v, 0)] if length > 0 else []
     two_a = 2.0 * accel
     c2, e2, x2 = cap * cap, v_in * v_in, v_out * v_out
     reach = (c2 - e2) / two_a  # where the forward bound meets the cap
@@ -131,12 +249,14 @@ class DriveProfile:
     pieces : the constant-acceleration pieces, in order, covering ``[0, length]``
     length : u
     time : s, the ``drive_time``
+    joints : the :class:`JointWindow` s, in order: where the curvature ramps
     """
 
     path: Path
     pieces: tuple[ProfilePiece, ...]
     length: float
     time: float
+    joints: tuple[JointWindow, ...] = ()
     _s_starts: tuple[float, ...] = field(init=False, repr=False, compare=False)
     _t_starts: tuple[float, ...] = field(init=False, repr=False, compare=False)
 
@@ -185,6 +305,16 @@ class DriveProfile:
         """Planned position (u) at time ``t`` (s): the start before it, the end after it."""
         return self.path.point_at(self.progress_at(t))
 
+    def ramp_length(self, s: float) -> float:
+        """Length (u) of the joint window whose curvature ramp a feed-forward
+        window centred at arc length ``s`` (u) must span: the window's, when
+        ``s`` is within its length of its joint, else 0."""
+        best = 0.0
+        for j in self.joints:  # a handful per path; the controller asks once a tick
+            if abs(s - j.s) <= j.length:
+                best = max(best, j.length)
+        return best
+
     def pose_at(self, t: float) -> tuple[float, float, float]:
         """Planned pose at time ``t`` (s): position (u) and heading (rad)."""
         s = self.progress_at(t)
@@ -195,15 +325,32 @@ class DriveProfile:
 def drive_profile(path: Path, law: SpeedLaw, robot: RobotParams) -> DriveProfile:
     """The exact time-optimal profile of ``path`` for ``robot`` under ``law``, rest to rest."""
     limits = segment_limits(path, law, robot)
-    segs = [(s0, seg.length, lim) for seg, s0, lim in zip(path.segments, path.segment_starts, limits) if seg.length > 0]
+    joints = joint_windows(path, law, robot, limits)
+    at_end = {round(j.s, 12): j for j in joints}
+    # Stretches (start, length, limit): each segment less the halves of its windows, and the
+    # windows; each stretch starts exactly where the one before ends.
+    segs: list[tuple[float, float, SegmentLimit]] = []
+    at = 0.0
+    for seg, s0, lim in zip(path.segments, path.segment_starts, limits):
+        if seg.length <= 0:
+            continue
+        j = at_end.get(round(s0 + seg.length, 12))
+        cut = j.s - 0.5 * j.length if j is not None and j.length > 0 else s0 + seg.length
+        if cut > at:
+            segs.append((at, cut - at, lim))
+            at = cut
+        if j is not None and j.length > 0:
+            end = j.s + 0.5 * j.length
+            segs.append((at, end - at, SegmentLimit(j.speed, 0.0)))
+            at = end
     n = len(segs)
-    # Forward pass: the speed reachable from rest at each segment's start.
+    # Forward pass: the speed reachable from rest at each stretch's start.
     v_in = [0.0] * n
     v = 0.0
     for i, (_, length, lim) in enumerate(segs):
         v_in[i] = v = min(v, lim.speed)
         v = min(math.sqrt(v * v + 2.0 * lim.accel * length), lim.speed)
-    # Backward pass: the speed from which each segment's end can still brake to rest at the path's end.
+    # Backward pass: the speed from which each stretch's end can still brake to rest at the path's end.
     v_out = [0.0] * n
     v = 0.0
     for i in range(n - 1, -1, -1):
@@ -213,14 +360,14 @@ def drive_profile(path: Path, law: SpeedLaw, robot: RobotParams) -> DriveProfile
     pieces: list[ProfilePiece] = []
     t = 0.0
     for i, (s0, length, lim) in enumerate(segs):
-        # Continuity at the joint: the speed entering a segment is the least of both passes there.
+        # Continuity at the joint: the speed entering a stretch is the least of both passes there.
         entry = min(v_in[i], v_out[i - 1]) if i else 0.0
         exit_ = min(v_out[i], v_in[i + 1]) if i + 1 < n else 0.0
         for sa, sb, va, vb, sign in _segment_pieces(s0, length, lim.speed, lim.accel, entry, exit_):
             dt = 2.0 * (sb - sa) / (va + vb)
             pieces.append(ProfilePiece(sa, sb, t, t + dt, va, vb, sign * lim.accel))
             t += dt
-    return DriveProfile(path, tuple(pieces), path.length, t)
+    return DriveProfile(path, tuple(pieces), path.length, t, tuple(joints))
 
 
 def drive_time(path: Path, law: SpeedLaw, robot: RobotParams) -> float:

@@ -12,7 +12,13 @@ speed, ``a_w`` the wheel acceleration, ``rho`` an arc's radius):
   ``|dv/dt| <= a_w``;
 * on an arc the outer wheel runs at ``v * (1 + b / (2 rho))``: ``v <= w / (1 + b / (2 rho))``
   and ``|dv/dt| <= a_w / (1 + b / (2 rho))`` (both wheels change speed in
-  proportion, so the curvature holds).
+  proportion, so the curvature holds);
+* the body follows the wheels through force-limited drives: its acceleration
+  (tangential and centripetal together) is at most ``drive_force / mass``
+  and its angular acceleration at most ``drive_torque / moment``;
+* where the curvature steps (a line meeting an arc) the wheels must change
+  their speed difference by ``v b dkappa``, which takes time: the robot
+  ramps the curvature at constant speed (:func:`planner.profile.joint_windows`).
 
 The scene's speed law is *capped* by these bounds (not refused): a
 ``speed.straight`` above the wheels' top speed plans, and drives, at the
@@ -106,3 +112,21 @@ class RobotParams:
     def accel_cap(self, radius: float = math.inf) -> float:
         """Largest body acceleration (u/s^2) the wheels allow on an arc of ``radius`` (u; inf for a line)."""
         return self.wheel_max_accel / arc_factor(self.track_width, radius)
+
+    @property
+    def body_accel(self) -> float:
+        """Largest acceleration (u/s^2) the linear drive gives the body: ``drive_force / mass``."""
+        return self.drive_force / self.mass
+
+    @property
+    def turn_accel(self) -> float:
+        """Largest angular acceleration (rad/s^2) the angular drive gives the body: ``drive_torque / moment``."""
+        assert self.moment is not None, "RobotParams.__post_init__ fills in a None moment"
+        return self.drive_torque / self.moment
+
+    @property
+    def ramp_accel(self) -> float:
+        """Largest angular acceleration (rad/s^2) at constant speed: the wheels
+        changing their difference at ``wheel_max_accel`` each, ``2 a_w / b``,
+        and the angular drive, :attr:`turn_accel`, whichever is less."""
+        return min(2.0 * self.wheel_max_accel / self.track_width, self.turn_accel)

@@ -11,6 +11,7 @@ __all__ = [
     "GEOMETRY_TOL",
     "HEADING_TOL",
     "HULL_MARGIN",
+    "JOINT_DEVIATION",
     "JOIN_TOL",
     "LENGTH_MATCH_TOL",
     "MAX_COORDINATE",
@@ -49,6 +50,14 @@ CLEARANCE_TOL: float = 1e-6
 #: below what would change an answer. A pair it cannot prove blocked still
 #: gets the exact test.
 HULL_MARGIN: float = 1e-5
+
+#: How far (u) the robot may leave the path where its curvature steps (a line
+#: meeting an arc, an S-bend): the wheels ramp the curvature over a stretch
+#: ``lam`` of arc length, which puts the robot ``dkappa lam^2 / 24`` inside the
+#: turn; the drive profile (:func:`planner.profile.joint_windows`) slows the
+#: robot at such a joint until the ramp it needs keeps within this. A tenth
+#: of the tracking allowance :data:`TRACKING_TOL`.
+JOINT_DEVIATION: float = 0.0005
 
 #: Consecutive segments of a path must meet within this distance (u).
 JOIN_TOL: float = 1e-6

@@ -254,7 +254,10 @@ class Run:
         self.planned_time = path_time(path, scene.speed)
         # The controller's slip allowance and detection are for this robot's
         # track and wheels, whatever the params say.
-        pursuit = dataclasses.replace(pursuit, track_width=robot.track_width, wheel_accel=robot.wheel_max_accel)
+        # The wheel rate the slip detection allows for is the rate the body follows the
+        # wheels at: the drives' (force / mass, and the torque's at the wheels) where they are slower.
+        follow = min(robot.wheel_max_accel, robot.body_accel, 0.5 * robot.track_width * robot.turn_accel)
+        pursuit = dataclasses.replace(pursuit, track_width=robot.track_width, wheel_accel=follow)
         # The plan's schedule, which the controller follows while it trusts its wheels.
         plan_schedule = drive_profile(path, scene.speed, robot)
         # The schedule the stall monitor and the time limit judge the run against:
@@ -367,7 +370,8 @@ class Run:
         inside that step: they brake at ``wheel_max_accel``, so from their
         speed ``w`` before the step they stop ``w / wheel_max_accel`` later
         (clamped to the step's ends): event location, so that a run's time
-        is not rounded up to a whole physics step."""
+        is not rounded up to a whole physics step; no faster than the drive
+        force lets them, and never past the step's end."""
         p = self.pursuit
         tol = goal_tolerance(self.path, p)
         if self.s_progress < self.path.length - tol:
@@ -381,7 +385,8 @@ class Run:
             dt = self.sim.dt
             w = max(abs(self._wheels_before[0]), abs(self._wheels_before[1]))
             t0 = world.time - dt
-            self.goal_time = t0 + min(max(w / self.robot.wheel_max_accel, 0.0), 2.0 * dt)
+            brake = min(self.robot.wheel_max_accel, self.robot.body_accel)  # sim.world's traction control
+            self.goal_time = t0 + min(max(w / brake, 0.0), dt)
 
     def _contact_events(self, t_last: float) -> list[Event]:
         """Collision events for the contacts that began up to ``t_last`` (s) not yet reported."""

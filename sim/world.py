@@ -147,6 +147,23 @@ def drive_wheels(
         f = lim / big
         dl *= f
         dr *= f
+    # Traction control: the wheels change the body's speed no faster than the
+    # drive force can (beside the centripetal force of the turn it is in), and
+    # its turn rate no faster than the drive torque can, so the body keeps up
+    # with them instead of slipping behind. Never binding for the default
+    # robot (40 u/s^2 and 40 rad/s^2 against wheels of 20 u/s^2 on a 4 u track).
+    v0, w0 = body_speeds(wheels[0], wheels[1], robot.track_width)
+    a_n = abs(v0 * w0)
+    a_t = math.sqrt(max(robot.body_accel**2 - a_n * a_n, 0.0)) * dt
+    dv, dw = 0.5 * (dl + dr), (dr - dl) / robot.track_width
+    g = 1.0
+    if abs(dv) > a_t:
+        g = a_t / abs(dv)
+    if abs(dw) * g > robot.turn_accel * dt:
+        g = robot.turn_accel * dt / abs(dw)
+    if g < 1.0:
+        dl *= g
+        dr *= g
     left, right = wheels[0] + dl, wheels[1] + dr
     v, omega = body_speeds(left, right, robot.track_width)
     # pymunk moves a body with the velocity solved in the previous step, so

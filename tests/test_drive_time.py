@@ -116,10 +116,12 @@ def test_objective_drive_time_picks_the_geometry_the_robot_drives_fastest():
         assert chosen.drive_time <= drive_time(other.path, scene.speed, scene.robot) + 1e-12
     assert chosen.drive_time == pytest.approx(drive_time(chosen.path, scene.speed, scene.robot))
     assert chosen.objective == "drive-time" and chosen.to_json()["drive_time"] == chosen.drive_time
-    # Slow, weak wheels make the short geometry the better one to drive.
+    # Slow, weak wheels: the choice is made for them (their joint windows, their caps), and it holds.
     crawler = scene.with_changes(robot=RobotParams(wheel_max_speed=2.0, wheel_max_accel=1.0))
     slow = Planner(crawler).plan(pts, objective="drive-time")
-    assert slow.path.length == pytest.approx(Planner(crawler).plan(pts, objective="length").length)
+    for objective in ("length", "time"):
+        other = Planner(crawler).plan(pts, objective=objective)
+        assert slow.drive_time <= drive_time(other.path, crawler.speed, crawler.robot) + 1e-12
 
 
 def _scene_file(tmp_path, extra: str) -> str:

@@ -11,6 +11,7 @@ from arcpath.planner.geometry import Arc
 from arcpath.planner.profile import drive_profile, drive_time, segment_limits
 from arcpath.planner.robot import RobotParams, arc_factor
 from arcpath.planner.speed import SpeedLaw, path_time
+from arcpath.planner.tolerances import JOINT_DEVIATION
 
 from .common import build_path
 
@@ -20,21 +21,52 @@ ROBOT = RobotParams()
 
 def _witness(path, law, robot, cells: int = 4000) -> float:
     """Brute force: the forward-backward pass on a fine grid of every segment
-    (v^2 may grow by at most 2 a ds per cell), time summed cell by cell."""
-    caps, accels, ds = [], [], []
+    (v^2 may grow by at most 2 a ds per cell), time summed cell by cell.
+
+    The bounds from the robot's parameters directly: the wheels (outer wheel
+    v (1 + b / 2 rho)), 0.8 of the drive force's F / m (0.8 of it at most
+    centripetal at an arc's top speed, the rest tangential) and of the
+    torque's T / I (rho T / I tangential on an arc); around each joint whose
+    curvature steps by dk, a window of no acceleration, v^2 dk / alpha long
+    (alpha = min(2 a_w / b, T / I) / 1.25), at a speed whose ramp stays within
+    0.0005 u of the path (dk lam^2 / 24) and fits the shorter segment."""
+    share, a_f = 0.8, 0.8 * robot.drive_force / robot.mass
+    turn = robot.drive_torque / robot.moment
+    alpha = min(2 * robot.wheel_max_accel / robot.track_width, turn) / 1.25
+    segs = []  # (length, cap, accel, curvature)
     for seg in path.segments:
         if seg.length <= 0:
             continue
         if isinstance(seg, Arc):
             factor = arc_factor(robot.track_width, seg.radius)
             cap = min(float(law.turn_limit(seg.radius)), robot.wheel_max_speed / factor)
-            acc = robot.wheel_max_accel / arc_factor(robot.track_width, seg.radius)
+            cap = min(cap, math.sqrt(share * a_f * seg.radius))
+            acc = min(
+                robot.wheel_max_accel / factor,
+                math.sqrt(a_f**2 - (cap * cap / seg.radius) ** 2),
+                share * turn * seg.radius,
+            )
+            segs.append((seg.length, cap, acc, seg.sign / seg.radius))
         else:
-            cap, acc = min(law.straight, robot.wheel_max_speed), robot.wheel_max_accel
+            segs.append((seg.length, min(law.straight, robot.wheel_max_speed), min(robot.wheel_max_accel, a_f), 0.0))
+    caps, accels, ds = [], [], []
+    edges = np.concatenate([[0.0], np.cumsum([g[0] for g in segs])])
+    for length, cap, acc, _ in segs:
         caps += [cap] * cells
         accels += [acc] * cells
-        ds += [seg.length / cells] * cells
+        ds += [length / cells] * cells
     caps, accels, ds = np.array(caps), np.array(accels), np.array(ds)
+    mids = np.cumsum(ds) - 0.5 * ds
+    for k in range(len(segs) - 1):
+        dk = abs(segs[k + 1][3] - segs[k][3])
+        if dk <= 1e-12:
+            continue
+        v2 = min(segs[k][1], segs[k + 1][1]) ** 2
+        v2 = min(v2, alpha * math.sqrt(24 * 0.0005 / dk) / dk, alpha * min(segs[k][0], segs[k + 1][0]) / dk)
+        lam = v2 * dk / alpha
+        inside = np.abs(mids - edges[k + 1]) < 0.5 * lam
+        caps[inside] = np.minimum(caps[inside], math.sqrt(v2))
+        accels[inside] = 0.0
     n = caps.size
     v2 = np.empty(n + 1)  # speed^2 at the cell boundaries
     bound = np.minimum(np.concatenate([[caps[0]], caps]), np.concatenate([caps, [caps[-1]]])) ** 2
@@ -107,6 +139,19 @@ def test_random_paths_match_the_witness_and_keep_every_bound():
             assert q.s0 == p.s1 and q.t0 == p.t1 and q.v0 == pytest.approx(p.v1, abs=1e-9)  # continuous
         for p in prof.pieces:
             i, _ = path.locate(0.5 * (p.s0 + p.s1))
+            window = [
+                j for j in prof.joints if j.s - 0.5 * j.length - 1e-9 <= p.s0 and p.s1 <= j.s + 0.5 * j.length + 1e-9
+            ]
+            if (
+                window and p.s1 - p.s0 > 1e-9
+            ):  # a joint window: one cruise inside it, no faster than its speed or its segments'
+                j = window[0]
+                assert p.accel == 0.0 and p.v0 == p.v1 <= j.speed * (1 + 1e-12)
+                assert p.s1 <= j.s + 0.5 * j.length + 1e-9
+                k, _ = path.locate(j.s - 1e-9)
+                assert j.speed <= min(limits[k].speed, limits[k + 1].speed) * (1 + 1e-12)
+                assert abs(j.step) * j.length**2 / 24 <= JOINT_DEVIATION * (1 + 1e-9)  # the ramp keeps to the path
+                continue
             assert p.s1 <= starts[i + 1] + 1e-9 and p.s0 >= starts[i] - 1e-9  # inside one segment
             assert max(p.v0, p.v1) <= limits[i].speed * (1 + 1e-12)
             assert abs(p.accel) <= limits[i].accel * (1 + 1e-9)
@@ -150,3 +195,25 @@ def test_a_broken_pass_fails_the_witness(monkeypatch):
     broken = profile.drive_time(path, LAW, ROBOT)
     assert broken != pytest.approx(_witness(path, LAW, ROBOT), rel=2e-4)
     assert broken < good
+
+
+ROBOTS = {
+    "slow wheels": RobotParams(wheel_max_accel=1.0),
+    "wide track": RobotParams(track_width=40.0),
+    "heavy": RobotParams(mass=400.0),
+    "weak drive": RobotParams(drive_force=5.0),
+    "weak torque": RobotParams(drive_torque=10.0),
+    "wide body": RobotParams(radius=9.0),
+    "all at once": RobotParams(wheel_max_accel=1.0, track_width=40.0, mass=400.0, radius=9.0),
+}
+
+
+@pytest.mark.parametrize("robot", list(ROBOTS))
+@pytest.mark.parametrize("name", ["seed-like", "S-bend", "slow arcs"])
+def test_force_torque_and_joint_windows_match_the_witness(robot, name):
+    path = build_path((3.0, -2.0), 0.4, PATHS[name])
+    bot = ROBOTS[robot]
+    exact = drive_profile(path, LAW, bot)
+    assert exact.time == pytest.approx(_witness(path, LAW, bot, cells=3000), rel=5e-4)
+    # every such robot is slower than the default one, by its windows and its drives
+    assert exact.time > drive_time(path, LAW, ROBOT) and len(exact.joints) == len(PATHS[name]) - 1
