@@ -32,7 +32,7 @@ from arcpath.planner.scene import Scene
 from arcpath.planner.scene_io import check_robot_fits
 from arcpath.sim.disturb import Disturbance
 from arcpath.sim.params import RobotParams, SimParams
-from arcpath.sim.run import simulate, time_limit
+from arcpath.sim.run import check_followable, simulate, time_limit
 from arcpath.sim.types import END_GOAL, SimResult
 
 __all__ = [
@@ -392,6 +392,7 @@ def simulate_plan(
     """
     wall0 = _time.perf_counter()
     check_robot_fits(plan.scene, robot=robot)  # before any recording is opened
+    check_followable(plan.path, plan.scene, robot, sim_params)  # a kink, a run that would not end: exit 2
     recorder = guarded = None
     if rrd_path is not None:
         rrd_path = check_recording_path(rrd_path, recording_budget(plan, sim_params))

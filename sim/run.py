@@ -19,6 +19,7 @@ ended; :func:`build_result` assembles the :class:`~sim.types.SimResult`.
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 import time as _time
 from collections.abc import Callable
@@ -30,6 +31,7 @@ from arcpath.controllers.drive import wheel_speeds
 from arcpath.controllers.params import PursuitParams
 from arcpath.controllers.pursuit import Pose, PurePursuitController, goal_tolerance
 from arcpath.controllers.speed_profile import slip_aware_law
+from arcpath.planner.errors import UnsupportedError
 from arcpath.planner.geometry import Path, Point
 from arcpath.planner.profile import drive_profile
 from arcpath.planner.scene import Scene
@@ -62,13 +64,17 @@ from .types import (
 from .world import World
 
 __all__ = [
+    "KINK_ANGLE",
+    "MAX_STEPS",
     "BatchFindings",
     "Run",
     "StepLog",
     "build_result",
     "check_batch",
+    "check_followable",
     "end_of_run",
     "expected_slip",
+    "follow_problem",
     "simulate",
     "time_limit",
 ]
@@ -112,6 +118,56 @@ def expected_slip(pursuit: PursuitParams, disturbance: Disturbance | None) -> fl
     if disturbance is None or not disturbance.slip or not pursuit.limit_turn_speed:
         return 0.0
     return max(pursuit.slip_allowance, disturbance.slip)
+
+
+#: A heading change (rad) at a joint above this is a kink the robot cannot
+#: drive through (far above the planner's G1 tolerance, 1e-6 rad).
+KINK_ANGLE = 1e-3
+
+#: Most physics steps a run may need (its time limit over ``dt``): about 48 days of
+#: robot time at 240 Hz. A plan slower than that (an arc at 1e-300 u/s under a
+#: steep speed law) is refused, not simulated for ever.
+MAX_STEPS = 1_000_000_000
+
+
+def follow_problem(path: Path, scene: Scene, robot: RobotParams, sim: SimParams = SimParams()) -> str | None:
+    """Why the controller cannot follow ``path`` at all with ``robot`` (one
+    line), or None when it can.
+
+    * a heading kink at a joint (a plan with ``min_turn_radius = 0`` turns on
+      the spot at a waypoint or a corner): pure pursuit drives through a
+      kink at speed, and the drive profile has no stop for it;
+    * a drive time that is not finite, or a run that would take more than
+      :data:`MAX_STEPS` physics steps (an arc so slow under the speed law
+      that it would be driven for ever).
+    """
+    segs = [seg for seg in path.segments if seg.length > 0]
+    for a, b in itertools.pairwise(segs):
+        turn = math.remainder(b.start_heading - a.end_heading, 2.0 * math.pi)
+        if abs(turn) > KINK_ANGLE:
+            x, y = b.start
+            return (
+                f"the path turns on the spot by {math.degrees(abs(turn)):.1f} deg at ({x:g}, {y:g}): the "
+                "controller cannot follow a kink (plan with min_turn_radius > 0 to simulate)"
+            )
+    prof = drive_profile(path, scene.speed, robot)
+    steps = time_limit(sim, prof.time) / sim.dt
+    if not math.isfinite(prof.time) or steps > MAX_STEPS:
+        slow = min(prof.pieces, key=lambda p: max(p.v0, p.v1), default=None)
+        where = "" if slow is None else f", {max(slow.v0, slow.v1):.3g} u/s at {slow.s0:.2f} u"
+        return (
+            f"the plan's drive time is {prof.time:.3g} s{where}: more than {MAX_STEPS:.0e} physics steps "
+            f"of {sim.dt:g} s, a run that would not end"
+        )
+    return None
+
+
+def check_followable(path: Path, scene: Scene, robot: RobotParams | None = None, sim: SimParams = SimParams()) -> None:
+    """Raise :class:`~planner.errors.UnsupportedError` (exit 2) with
+    :func:`follow_problem`'s reason where the controller cannot follow ``path``."""
+    problem = follow_problem(path, scene, scene.robot if robot is None else robot, sim)
+    if problem is not None:
+        raise UnsupportedError(f"cannot simulate: {problem}")
 
 
 def time_limit(sim: SimParams, planned: float) -> float:
@@ -564,12 +620,15 @@ def simulate(
     Raises
     ------
     SceneError : the scene's clearance is not above the robot's radius (exit 2)
+    UnsupportedError : the controller cannot follow the path at all
+        (:func:`follow_problem`: a kink, a run that would not end; exit 2)
     """
     wall0 = _time.perf_counter()
     robot = scene.robot if robot is None else robot
     check_robot_fits(scene, robot=robot)
     if path.segments and path.length <= 0.0:  # a route that starts at its goal: nothing to drive
         return _at_the_goal(scene, path, robot, recorder, _time.perf_counter() - wall0)
+    check_followable(path, scene, robot, sim)
     run = Run(scene, path, robot, sim, pursuit, recorder, progress, disturbance)
     if recorder is not None:
         recorder.log_static(scene, path, robot.radius, run.planned_time)

@@ -187,3 +187,77 @@ def test_the_sweep_drives_the_scene_robot_with_the_case_overrides_on_top(tmp_pat
     )
     for row in (plain, tuned):
         assert abs(row["sim_time"] / row["drive_time"] - 1.0) <= GOAL
+
+
+#: Robots of the sweep (issue 22, item 8): the extremes of wheel_max_accel 1-50, track_width 1-40 and
+#: of the drives (F / m from 400 down to 0.25 u/s^2, a footprint of radius 9 whose moment is 20 times
+#: the default), alone and together.
+SWEEP = {
+    "a_w 1": RobotParams(wheel_max_accel=1.0),
+    "a_w 50": RobotParams(wheel_max_accel=50.0),
+    "b 1": RobotParams(track_width=1.0),
+    "b 40": RobotParams(track_width=40.0),
+    "mass 1": RobotParams(mass=1.0),
+    "mass 1600": RobotParams(mass=1600.0),
+    "force 5": RobotParams(drive_force=5.0),
+    "radius 9": RobotParams(radius=9.0),
+    "torque 10": RobotParams(drive_torque=10.0),
+    "a_w 1, b 40, mass 400, radius 9": RobotParams(wheel_max_accel=1.0, track_width=40.0, mass=400.0, radius=9.0),
+    "a_w 50, b 1, mass 400": RobotParams(wheel_max_accel=50.0, track_width=1.0, mass=400.0),
+}
+
+#: A line into a radius-10 arc, an S-bend out of it and a line: every kind of curvature step.
+SWEEP_PATH = [("line", 10.0), ("arc", 10.0, 1.5), ("arc", 10.0, -1.5), ("line", 10.0)]
+
+
+@pytest.mark.parametrize("name", list(SWEEP))
+def test_every_robot_of_the_sweep_takes_its_drive_time(name):
+    robot = SWEEP[name]
+    scene = EMPTY.with_changes(clearance=10.0, robot=robot)
+    path = build_path((0.0, 0.0), 0.3, SWEEP_PATH)
+    r = simulate(scene, path)
+    assert r.clean and r.end_reason == END_GOAL, r.end_detail
+    assert r.drive_time == pytest.approx(drive_time(path, scene.speed, robot))
+    assert abs(r.time / r.drive_time - 1.0) <= GOAL, (name, r.time, r.drive_time)
+
+
+def test_a_robot_slow_to_accelerate_drives_a_plan_round_a_box_in_its_drive_time():
+    # the issue's floor: with wheel_max_accel = 2 the run stalled at 213.8 of 401.8 u
+    from arcpath.planner.scene import PolygonObstacle
+
+    box = Scene(
+        "box",
+        (0.0, 0.0, 300.0, 300.0),
+        10.0,
+        10.0,
+        points=(("O", (20.0, 20.0)), ("Z", (280.0, 260.0))),
+        obstacles=(PolygonObstacle("box", ((100.0, 80.0), (200.0, 80.0), (200.0, 180.0), (100.0, 180.0))),),
+        robot=RobotParams(wheel_max_accel=2.0),
+    )
+    plan = Planner(box).plan([box.point("O"), box.point("Z")], labels=("O", "Z"))
+    assert abs(_agrees(box, plan.path)) <= GOAL
+
+
+def test_simulate_refuses_what_the_controller_cannot_follow_at_all(tmp_path):
+    from arcpath.planner.errors import UnsupportedError
+
+    # a kink: min_turn_radius 0 turns on the spot at the waypoint (the run was a tracking fault at 47.5 s)
+    kink = tmp_path / "kink.toml"
+    kink.write_text(
+        "bounds=[0,0,300,300]\nclearance=10.0\nmin_turn_radius=0.0\npoints={O=[20,20],Z=[280,260]}\n"
+        'obstacles=[{name="box",polygon=[[100,80],[200,80],[200,180],[100,180]]}]\n',
+        encoding="utf-8",
+    )
+    rc, out, err = run_arcpath(["simulate", "--scene", str(kink), "--route", "O", "250,40", "Z", "--no-rrd"])
+    assert rc == EXIT_INPUT and out == ""
+    assert err == (
+        "arcpath simulate: cannot simulate: the path turns on the spot by 77.3 deg at (250, 40): the controller "
+        "cannot follow a kink (plan with min_turn_radius > 0 to simulate)\n"
+    )
+    # an arc at 5e-304 u/s (turn_a = 1000 on the shortest path): a run that would not end
+    slow = seed_scene().with_changes(speed=SpeedLaw(turn_a=1000.0))
+    plan = Planner(slow).plan([slow.point("O"), slow.point("A")])
+    with pytest.raises(UnsupportedError, match=r"drive time is 1\.\d+e\+30\d s, .* a run that would not end"):
+        simulate(slow, plan.path)
+    # the same floor at the time objective is driven round a wide arc: it simulates
+    assert Planner(slow).plan([slow.point("O"), slow.point("A")], objective="time").time < 100.0
