@@ -16,7 +16,14 @@ point 0.5-5 u away. "crawl" (an arc at ``v(6) = 0.0083 u/s``, no goal) shows
 where the agreement ends: at a hundredth of a u/s a millimetre of tracking
 error is a tenth of a second.
 
-Run: ``.venv/bin/python bench/drive_time.py [--floors 4]``
+"robots" (``--robots``) sweeps the robot (issue 22, item 8): wheel_max_accel
+1-50, track_width 1-40, the drives' F / m from 400 down to 0.25 u/s^2 (mass
+and drive_force), a radius-9 footprint (20 times the moment), a weak
+torque, and combinations, each on the plan round a box on a 300 x 300 floor
+and on a line / arc / S-bend / line path; and the seed O->A with
+``turn_b = 0.05`` (radius-10 arcs at v ~ 0.03 u/s). Goal 0.5 %.
+
+Run: ``.venv/bin/python bench/drive_time.py [--floors 4] [--robots] [--only-robots]``
 """
 
 from __future__ import annotations
@@ -34,7 +41,20 @@ if str(REPO) not in sys.path:  # run as a script from anywhere
 __all__ = ["GOALS", "main", "tasks"]
 
 #: Goal on |sim / drive_time - 1| per group.
-GOALS = {"seed": 0.002, "random": 0.005, "slow arcs": 0.005, "short legs": 0.005}
+GOALS = {"seed": 0.002, "random": 0.005, "slow arcs": 0.005, "short legs": 0.005, "robots": 0.005}
+
+#: The robot sweep: keyword arguments of RobotParams.
+ROBOTS: tuple[dict[str, float], ...] = (
+    *({"wheel_max_accel": a} for a in (1.0, 2.0, 3.0, 5.0, 10.0, 20.0, 50.0)),
+    *({"track_width": b} for b in (1.0, 10.0, 20.0, 30.0, 40.0)),
+    *({"mass": m} for m in (1.0, 100.0, 400.0, 1600.0)),
+    *({"drive_force": f} for f in (5.0, 20.0)),
+    {"radius": 9.0},
+    {"drive_torque": 10.0},
+    {"wheel_max_accel": 1.0, "track_width": 40.0},
+    {"wheel_max_accel": 50.0, "track_width": 1.0, "mass": 400.0},
+    {"wheel_max_accel": 1.0, "track_width": 40.0, "mass": 400.0, "radius": 9.0},
+)
 
 _SEED_TASKS = (
     (("O", "A"), "length"),
@@ -88,10 +108,46 @@ def slow_paths():
         yield ("crawl" if "crawl" in name else "slow arcs"), empty, name, build_path((0.0, 0.0), 0.3, pieces)
 
 
+def robot_runs():
+    """(label, scene, path) for the robot sweep: each robot on the box floor's plan and on the S path,
+    then the seed O->A with turn_b = 0.05."""
+    from arcpath.planner.plan import Planner
+    from arcpath.planner.robot import RobotParams
+    from arcpath.planner.scene import PolygonObstacle, Scene
+    from arcpath.planner.scene_io import load_scene
+    from arcpath.planner.speed import SpeedLaw
+    from arcpath.scenes import bundled_scene_path
+    from tests.common import build_path
+
+    box = Scene(
+        "box",
+        (0.0, 0.0, 300.0, 300.0),
+        10.0,
+        10.0,
+        points=(("O", (20.0, 20.0)), ("Z", (280.0, 260.0))),
+        obstacles=(PolygonObstacle("box", ((100.0, 80.0), (200.0, 80.0), (200.0, 180.0), (100.0, 180.0))),),
+    )
+    box_path = Planner(box).plan([box.point("O"), box.point("Z")]).path
+    empty = Scene("empty", (-500.0, -500.0, 500.0, 500.0), 10.0, 0.0)
+    s_path = build_path((0.0, 0.0), 0.3, [("line", 10.0), ("arc", 10.0, 1.5), ("arc", 10.0, -1.5), ("line", 10.0)])
+    for kw in ROBOTS:
+        label = ",".join(f"{k}={v:g}" for k, v in kw.items())
+        robot = RobotParams(**kw)
+        yield label, box.with_changes(robot=robot), "box O-Z", box_path
+        yield label, empty.with_changes(robot=robot), "S-bend", s_path
+    seed = load_scene(bundled_scene_path())
+    slow = seed.with_changes(speed=SpeedLaw(turn_b=0.05))
+    yield "seed, turn_b=0.05", slow, "O-A", Planner(slow).plan([slow.point("O"), slow.point("A")]).path
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--floors", type=int, default=4, help="random floors per group (default 4)")
+    ap.add_argument("--robots", action="store_true", help="also sweep the robot (about 2 min)")
+    ap.add_argument("--only-robots", action="store_true", help="only the robot sweep")
     args = ap.parse_args(argv)
+    if args.only_robots:
+        args.robots, args.floors = True, 0
 
     from arcpath.planner.plan import Planner
     from arcpath.planner.profile import drive_time
@@ -102,7 +158,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         f"{'group':10s} {'scene':16s} {'route':12s} {'obj':6s} {'time':>9s} {'drive':>9s} {'sim':>9s} "
         f"{'sim/drive-1':>11s} {'sim/time-1':>10s}  end"
     )
-    for group, scene, labels, points, objective in tasks(args.floors):
+    for group, scene, labels, points, objective in [] if args.only_robots else tasks(args.floors):
         plan = Planner(scene).plan(points, labels=labels, objective=objective)
         dt = drive_time(plan.path, scene.speed, scene.robot)
         run = simulate(scene, plan.path)
@@ -113,7 +169,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             f"{run.time:9.3f} {100 * err:+10.3f}% {100 * (run.time / plan.time - 1):+9.2f}%  "
             f"{run.end_reason}{'' if run.clean else ' (not clean)'}"
         )
-    for group, scene, name, path in slow_paths():
+    for group, scene, name, path in [] if args.only_robots else slow_paths():
         dt = drive_time(path, scene.speed, scene.robot)
         run = simulate(scene, path)
         err = run.time / dt - 1.0 if run.reached_goal else math.inf
@@ -123,6 +179,18 @@ def main(argv: Sequence[str] | None = None) -> int:
             f"{run.time:9.3f} {100 * err:+10.3f}% {100 * (run.time / run.planned_time - 1):+9.2f}%  "
             f"{run.end_reason}{'' if run.clean else ' (not clean)'}"
         )
+    if args.robots:
+        print(f"\n{'robot':52s} {'path':9s} {'drive':>9s} {'sim':>9s} {'sim/drive-1':>11s}  end")
+        for label, scene, name, path in robot_runs():
+            dt = drive_time(path, scene.speed, scene.robot)
+            run = simulate(scene, path)
+            err = run.time / dt - 1.0 if run.reached_goal else math.inf
+            worst["robots"] = max(worst.get("robots", 0.0), abs(err))
+            print(
+                f"{label:52s} {name:9s} {dt:9.3f} {run.time:9.3f} {100 * err:+10.3f}%  "
+                f"{run.end_reason}{'' if run.clean else ' (not clean)'}",
+                flush=True,
+            )
     print()
     for group, w in worst.items():
         goal = GOALS.get(group, math.nan)

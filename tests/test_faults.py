@@ -34,7 +34,7 @@ import pytest
 from arcpath.planner.errors import EXIT_INPUT, EXIT_RUN_NOT_CLEAN
 from arcpath.planner.plan import Planner
 from arcpath.session import RECORDING_BYTES_PER_STEP, recording_budget, run_task
-from arcpath.sim.params import RobotParams, SimParams
+from arcpath.sim.params import SimParams
 from arcpath.sim.recording import RunRecorder, read_recording
 from arcpath.sim.types import END_INVALID, END_STALLED
 from arcpath.sim.world import World
@@ -113,9 +113,11 @@ def test_a_blow_up_in_the_cli_is_a_not_clean_run_with_one_reason(tmp_path, monke
 def test_a_robot_that_cannot_follow_ends_in_bounded_time_with_a_reason(tmp_path):
     scene = seed_scene()
     points = [scene.point("O"), (30.0, 20.0)]
-    # Traction too weak for the wheels (0.2 u/s^2 for the body, the plan's 20): it falls behind its plan.
-    task = run_task(scene, ["O", "30,20"], points, rrd_path=tmp_path / "slow.rrd", robot=RobotParams(drive_force=2.0))
-    r, sim = task.sim, SimParams()
+    # Wheels that give a fifth of every command (speed_scale 0.2): it falls behind its plan. (Weak
+    # traction no longer does: the drive time plans with the drive force, issue 22.)
+    sim = SimParams(speed_scale=0.2)
+    task = run_task(scene, ["O", "30,20"], points, rrd_path=tmp_path / "slow.rrd", sim_params=sim)
+    r = task.sim
     limit = sim.time_limit_factor * task.plan.drive_time + sim.time_limit_slack
     assert r.end_reason == END_STALLED and r.steps <= math.ceil(limit / sim.dt)
     assert task.failure_reason().startswith("run not clean: stalled: ")

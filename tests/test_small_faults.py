@@ -7,9 +7,9 @@ import json
 import re
 
 from arcpath.planner.errors import EXIT_INPUT, EXIT_OK
-from arcpath.planner.robot import RobotParams
 from arcpath.planner.scene_io import load_scene
 from arcpath.session import run_task
+from arcpath.sim.params import SimParams
 
 from .common import run_arcpath, seed_scene, strict_json
 
@@ -69,7 +69,8 @@ def test_rrd_and_plot_treat_a_missing_folder_alike(tmp_path):
 
 def test_a_stopped_run_has_no_sim_vs_plan_figure():
     scene = seed_scene()
-    task = run_task(scene, ["O", "30,20"], [scene.point("O"), (30.0, 20.0)], robot=RobotParams(drive_force=2.0))
+    # wheels that give a fifth of every command: it stalls, behind its plan
+    task = run_task(scene, ["O", "30,20"], [scene.point("O"), (30.0, 20.0)], sim_params=SimParams(speed_scale=0.2))
     assert not task.sim.reached_goal
     assert task.time_difference != task.time_difference  # nan: nothing to compare
     simulated = next(line for line in task.summary_lines() if line.lstrip().startswith("simulated"))
