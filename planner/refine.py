@@ -38,6 +38,8 @@ from .tolerances import CLEARANCE_TOL, GEOMETRY_TOL
 __all__ = [
     "FREE_SEARCH",
     "LOG_DOMAIN_EXPONENT",
+    "WIDE_STARTS",
+    "WIDE_START_EXPONENT",
     "Refiner",
     "Stop",
     "refine_stops",
@@ -969,7 +971,9 @@ def refine_stops(
     x0, bounds = ref.x0()
     best_x, best_cost = x0, ref.total(x0)
     if len(x0) and ref.log_domain:
-        return _refine_log(ref, graph, x0, bounds, bound, constrained)
+        best_x, log_cost = _refine_log(ref, graph, x0, bounds, bound, constrained)
+        best_x, log_cost = _wide_starts(ref, graph, x0, bounds, best_x, log_cost)
+        return _exp_or_inf(log_cost), ref.path(best_x)
     if len(x0):
         lo, hi = _box(bounds)
         res = minimize_bounded(ref.value_and_grad, x0, lo, hi, FREE_SEARCH)
@@ -982,16 +986,65 @@ def refine_stops(
             found = _constrained(ref, graph, x0, bounds, best_cost)
             if found is not None:
                 best_x, best_cost = found
+        best_x, best_cost = _wide_starts(ref, graph, x0, bounds, best_x, best_cost)
     return best_cost, ref.path(best_x)
+
+
+#: A time refinement also starts from wider turns where the speed law is this
+#: slow at the least radius (its exponent ``turn_a - turn_b rho^2`` above
+#: this: a pace e^5 ~ 150 times the straight one): a gentle law (a small
+#: ``turn_b``) makes the time of a turn fall with its radius only far from
+#: the least one, beyond a local minimum there. The seed law's exponent is 0.
+WIDE_START_EXPONENT = 5.0
+
+#: How many wider starts: radii spread geometrically from the least one to
+#: the saturation radius (:func:`planner.speed.saturation_radius`).
+WIDE_STARTS = 4
+
+
+def _wide_starts(
+    ref: Refiner, graph: TangentGraph, x0: np.ndarray, bounds: list, best_x: np.ndarray, best: float
+) -> tuple[np.ndarray, float]:
+    """``(best_x, best)`` or a better valid placement found by the free
+    refinement from wider turns (:data:`WIDE_START_EXPONENT`): every corner's
+    and waypoint's radius set to each of :data:`WIDE_STARTS` radii in turn,
+    their set-back directions as in ``x0``. ``best`` is in the refinement's
+    own units (log seconds in the log domain)."""
+    cm = ref.cost
+    if cm.objective != "time":
+        return best_x, best
+    idx = [
+        ref.offsets[i] + (1 if kind == "waypoint" else 0)
+        for i, kind in enumerate(ref.kinds)
+        if kind in ("corner", "waypoint")
+    ]
+    if not idx:
+        return best_x, best
+    lo, hi = _box(bounds)
+    r_lo = float(min(lo[k] for k in idx))
+    if turn_exponent(r_lo, cm.turn_a, cm.turn_b) <= WIDE_START_EXPONENT:
+        return best_x, best
+    r_hi = min(float(max(hi[k] for k in idx)), saturation_radius(cm.turn_a, cm.turn_b))
+    fun = ref.log_value_and_grad if ref.log_domain else ref.value_and_grad
+    for j in range(1, WIDE_STARTS + 1):
+        r = r_lo * (r_hi / r_lo) ** (j / WIDE_STARTS)
+        start = x0.copy()
+        for k in idx:
+            start[k] = min(max(r, lo[k]), hi[k])
+        if ref.geometry(start.tolist(), 0, len(ref.stops) - 1) is None:
+            continue
+        res = minimize_bounded(fun, start, lo, hi, FREE_SEARCH)
+        if res.fun < best and ref.valid(graph, res.x):
+            best_x, best = res.x, res.fun
+    return best_x, best
 
 
 def _refine_log(
     ref: Refiner, graph: TangentGraph, x0: np.ndarray, bounds: list, bound: float, constrained: bool
-) -> tuple[float, Path]:
+) -> tuple[np.ndarray, float]:
     """:func:`refine_stops` on the log of the time cost (a steep speed law,
-    :attr:`Refiner.log_domain`): the same steps, compared in log seconds; the
-    cost returned is the time itself (which may be ``inf`` where even the
-    best placement is slower than a float can say)."""
+    :attr:`Refiner.log_domain`): the same steps, compared in log seconds.
+    Returns the placement and its log time (log s)."""
     lo, hi = _box(bounds)
     best_x, best_log = x0, ref.log_total(x0)
     res = minimize_bounded(ref.log_value_and_grad, x0, lo, hi, FREE_SEARCH)
@@ -1002,7 +1055,7 @@ def _refine_log(
         found = _constrained(ref, graph, x0, bounds, best_log, ref.log_value_and_grad, ref.log_total)
         if found is not None:
             best_x, best_log = found
-    return _exp_or_inf(best_log), ref.path(best_x)
+    return best_x, best_log
 
 
 def _exp_or_inf(log_value: float) -> float:

@@ -95,6 +95,8 @@ CASES = [(a, 0.1) for a in (10.0, 40.0, 70.0, 80.0, 200.0, 700.0, 1000.0)] + [
     (1000.0, 10.0),
     (10.0, 10.0),
     (300.0, 0.02),
+    (10.0, 0.001),  # gentle: the arc's time falls with its radius only beyond a local minimum at r = 10
+    (1000.0, 0.005),  # no turn on this floor is faster than e^800 s: finite (the pace's cap), no warning
 ]
 
 
