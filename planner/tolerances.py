@@ -55,8 +55,11 @@ HULL_MARGIN: float = 1e-5
 #: meeting an arc, an S-bend): the wheels ramp the curvature over a stretch
 #: ``lam`` of arc length, which puts the robot ``dkappa lam^2 / 24`` inside the
 #: turn; the drive profile (:func:`planner.profile.joint_windows`) slows the
-#: robot at such a joint until the ramp it needs keeps within this. A tenth
-#: of the tracking allowance :data:`TRACKING_TOL`.
+#: robot at such a joint until the ramp it needs keeps within this. Far below
+#: the tracking allowance :data:`TRACKING_TOL`: on the steep part of the speed
+#: law (radius 10, d ln v / d rho = 1 per u) every correction back onto the
+#: path caps the speed at the turn limit of a tighter turn, so a 0.02 u offset
+#: cost a wide-track robot 14 % of an S-bend; 0.0005 u costs it 0.15 %.
 JOINT_DEVIATION: float = 0.0005
 
 #: Consecutive segments of a path must meet within this distance (u).
