@@ -44,6 +44,7 @@ __all__ = [
     "add_robot",
     "convex_pieces",
     "drive_wheels",
+    "traction_binds",
 ]
 
 #: pymunk collision types.
@@ -133,12 +134,14 @@ def drive_wheels(
     wheels: tuple[float, float],
     targets: tuple[float, float],
     dt: float,
+    traction: bool | None = None,
 ) -> tuple[float, float]:
     """Slew the wheel speeds ``wheels`` (left, right; u/s) toward ``targets`` by
     at most ``robot.wheel_max_accel * dt`` (both scaled alike, so the turn
-    keeps its shape), drive the kinematic ``control`` body that pulls ``body``
-    at the wheels' speed and turn rate for the next ``dt`` (s), and return the
-    new wheel speeds."""
+    keeps its shape), and no faster than the drives can move the body
+    (traction control, where ``traction`` or :func:`traction_binds`), drive
+    the kinematic ``control`` body that pulls ``body`` at the wheels' speed
+    and turn rate for the next ``dt`` (s), and return the new wheel speeds."""
     dl = targets[0] - wheels[0]
     dr = targets[1] - wheels[1]
     big = max(abs(dl), abs(dr))
@@ -150,20 +153,24 @@ def drive_wheels(
     # Traction control: the wheels change the body's speed no faster than the
     # drive force can (beside the centripetal force of the turn it is in), and
     # its turn rate no faster than the drive torque can, so the body keeps up
-    # with them instead of slipping behind. Never binding for the default
-    # robot (40 u/s^2 and 40 rad/s^2 against wheels of 20 u/s^2 on a 4 u track).
-    v0, w0 = body_speeds(wheels[0], wheels[1], robot.track_width)
-    a_n = abs(v0 * w0)
-    a_t = math.sqrt(max(robot.body_accel**2 - a_n * a_n, 0.0)) * dt
-    dv, dw = 0.5 * (dl + dr), (dr - dl) / robot.track_width
-    g = 1.0
-    if abs(dv) > a_t:
-        g = a_t / abs(dv)
-    if abs(dw) * g > robot.turn_accel * dt:
-        g = robot.turn_accel * dt / abs(dw)
-    if g < 1.0:
-        dl *= g
-        dr *= g
+    # with them instead of slipping behind. Skipped where it cannot bind
+    # (traction_binds), as for the default robot: 40 u/s^2 and 40 rad/s^2
+    # against wheels of 20 u/s^2 and at most 7 u/s^2 of turn on a 4 u track.
+    if traction is None:
+        traction = traction_binds(robot)
+    if traction:
+        b = robot.track_width
+        dv, dw = abs(0.5 * (dl + dr)), abs(dr - dl) / b
+        a_n = abs(0.5 * (wheels[0] + wheels[1]) * (wheels[1] - wheels[0]) / b) * dt  # |v omega| dt
+        a_body, a_turn = robot.body_accel * dt, robot.turn_accel * dt
+        g = 1.0
+        if dv > 0.0 and dv * dv + a_n * a_n > a_body * a_body:
+            g = math.sqrt(max(a_body * a_body - a_n * a_n, 0.0)) / dv
+        if dw * g > a_turn:
+            g = a_turn / dw
+        if g < 1.0:
+            dl *= g
+            dr *= g
     left, right = wheels[0] + dl, wheels[1] + dr
     v, omega = body_speeds(left, right, robot.track_width)
     # pymunk moves a body with the velocity solved in the previous step, so
@@ -175,6 +182,17 @@ def drive_wheels(
     control.velocity = (v * math.cos(th), v * math.sin(th))
     control.angular_velocity = omega
     return left, right
+
+
+def traction_binds(robot: RobotParams) -> bool:
+    """Whether :func:`drive_wheels`' traction control can ever bind for ``robot``:
+    the wheels' slew ``a_w`` beside the largest centripetal acceleration they
+    can drive, ``w^2 / (2 b)`` (``|v omega| = |r^2 - l^2| / (2 b)``), beyond
+    ``F / m``, or their turn slew ``2 a_w / b`` beyond ``T / I``. False for the
+    default robot."""
+    a_w, b = robot.wheel_max_accel, robot.track_width
+    a_n = robot.wheel_max_speed**2 / (2.0 * b)
+    return a_w * a_w + a_n * a_n > robot.body_accel**2 or 2.0 * a_w / b > robot.turn_accel
 
 
 @dataclass(frozen=True, slots=True)
@@ -248,6 +266,7 @@ class World:
         self._target_left = 0.0
         self._target_right = 0.0
         self._t_step = 0.0
+        self._traction = traction_binds(robot)
 
         space = pymunk.Space()
         space.gravity = (0.0, 0.0)
@@ -284,6 +303,7 @@ class World:
             (self.wheel_left, self.wheel_right),
             (self._target_left, self._target_right),
             dt,
+            self._traction,
         )
         self._t_step = self.time + dt
         self.space.step(dt)

@@ -404,8 +404,13 @@ def test_wheels_slower_than_the_speed_law_cap_the_plan_and_the_run():
     assert r.trace.speed.max() <= 0.5 + 1e-9
 
 
-def test_untrackable_corner_ends_with_a_tracking_fault():
+def test_untrackable_corner_ends_with_a_tracking_fault(monkeypatch):
     kink = Path((Line((0.0, 0.0), (50.0, 0.0)), Line((50.0, 0.0), (50.0, 50.0))))
+    from arcpath.planner.errors import UnsupportedError
+
+    with pytest.raises(UnsupportedError, match="turns on the spot by 90.0 deg at \\(50, 0\\)"):
+        simulate(EMPTY, kink)  # refused up front (issue 22); past that check the tracking monitor ends it
+    monkeypatch.setattr("arcpath.sim.run.check_followable", lambda *args: None)
     r = simulate(EMPTY, kink)
     assert r.end_reason == END_TRACKING
     assert r.max_tracking_error > SimParams().max_cross_track
