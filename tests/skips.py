@@ -49,6 +49,11 @@ ALLOWED_SKIPS: tuple[AllowedSkip, ...] = (
         "two of the four transforms by default; all with --fuzz-long",
         "a budget: the long fuzz run (--fuzz-long) covers the other two",
     ),
+    AllowedSkip(
+        "tests/test_fuzz_scene.py",
+        "several seconds of TOML parsing: runs with --fuzz-long",
+        "a budget: a million-vertex file takes seconds to parse; the long fuzz run (--fuzz-long) covers it",
+    ),
 )
 
 
