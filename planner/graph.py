@@ -70,10 +70,12 @@ __all__ = [
     "polygon_crossed",
     "polygon_distances",
     "ring_circles",
+    "scene_contacts",
     "segments_clear",
     "simple_free_arcs",
     "tangents_between",
     "two_contact_circles",
+    "waypoint_contact_circles",
 ]
 
 #: Arc end angles may fall this far (rad) outside a free interval: tangent
@@ -1210,8 +1212,28 @@ def _own_far(vertices, vtx: Point, distance: float) -> bool:
     return bool(np.min(dist) >= distance)
 
 
-#: Directions (rad) tried for the centre of a disc circle pushed off its disc.
+#: Directions (rad) tried for the centre of a disc circle pushed off its
+#: disc, from the direction of :func:`_disc_frame`.
 _DISC_OFFSET_DIRECTIONS = tuple(k * math.pi / 4 for k in range(8))
+
+
+def _disc_frame(scene: Scene, oi: int) -> float:
+    """The direction (rad) from disc obstacle ``oi``'s centre to the nearest
+    corner or disc centre of another obstacle (0 on a floor of one disc): the
+    disc's candidate set-backs start there, so they turn with the floor."""
+    ob = scene.obstacles[oi]
+    assert isinstance(ob, CircleObstacle), "a disc frame belongs to a disc"
+    best, angle = math.inf, 0.0
+    for k, other in enumerate(scene.obstacles):
+        if k == oi:
+            continue
+        pts = (other.center,) if isinstance(other, CircleObstacle) else other.vertices
+        for p in pts:
+            dist = math.hypot(p[0] - ob.center[0], p[1] - ob.center[1])
+            if GEOMETRY_TOL < dist < best:
+                best, angle = dist, math.atan2(p[1] - ob.center[1], p[0] - ob.center[0])
+    return angle
+
 
 #: Largest angle (rad) between neighbouring candidate centres on a corner's
 #: ring when the turning radius exceeds the clearance: the corner's normal
@@ -1263,9 +1285,24 @@ def ring_circles(vertex: Point, n_in: float, n_out: float, radius: float, cleara
 
 @dataclass(frozen=True, slots=True)
 class _Contact:
-    """Something a turning circle can touch at the clearance: a convex corner
-    (``core`` 0, its normal cone ``n_in`` ccw over ``width`` rad) or a disc
-    (``core`` its radius, ``width`` None: any direction)."""
+    """A clearance boundary a turning circle can touch, and on which side.
+
+    Point contacts (``kind`` ``"corner"`` or ``"disc"``): ``anchor`` is the
+    vertex or the disc's centre and ``core`` what it wraps there (0 or the
+    disc's radius R). An *inner* contact lies inside the circle (the turn
+    wraps it: centre ``radius - core - clearance`` from the anchor); an
+    ``outer`` one outside (the turn swings past it: centre ``radius + core +
+    clearance`` away). A corner counts only where the touching point is on
+    the grown obstacle's boundary: its direction from the anchor within the
+    normal cone ``n_in`` ccw over ``width`` rad (None: any direction).
+
+    Line contacts (``kind`` ``"edge"``, a polygon edge grown by the
+    clearance, or ``"bound"``, the floor's edge): the line through
+    ``anchor`` along the unit vector ``along``, the free side towards the
+    unit ``normal``; the circle's centre lies ``radius + offset`` from the
+    line on that side (``offset`` the clearance for an edge, 0 for the floor's
+    edge), its foot within ``length`` of the anchor (inf: anywhere).
+    """
 
     anchor: Point
     core: float
@@ -1273,48 +1310,179 @@ class _Contact:
     width: float | None
     obstacle: int
     kind: str
+    outer: bool = False
+    along: Point = (1.0, 0.0)
+    normal: Point = (0.0, 1.0)
+    length: float = math.inf
+    offset: float = 0.0
+
+    @property
+    def is_line(self) -> bool:
+        return self.kind in ("edge", "bound")
+
+    def reach(self, radius: float, clearance: float) -> float:
+        """Distance (u) of the centre of a circle of ``radius`` touching this
+        contact from its anchor (a point) or its line (a line)."""
+        if self.is_line:
+            return radius + self.offset
+        return radius + self.core + clearance if self.outer else radius - self.core - clearance
 
     def touches(self, centre: Point) -> bool:
-        """True when a circle about ``centre`` touches the clearance of this
-        contact on the grown obstacle's boundary (within the normal cone)."""
+        """True when a circle about ``centre`` touches this contact on the
+        grown obstacle's boundary (within the normal cone, or the edge)."""
+        ax, ay = self.anchor
+        if self.is_line:
+            t = (centre[0] - ax) * self.along[0] + (centre[1] - ay) * self.along[1]
+            return -GEOMETRY_TOL <= t <= self.length + GEOMETRY_TOL
         if self.width is None:
             return True
-        touch = math.atan2(self.anchor[1] - centre[1], self.anchor[0] - centre[0])
+        sgn = -1.0 if self.outer else 1.0
+        touch = math.atan2(sgn * (ay - centre[1]), sgn * (ax - centre[0]))
         return float(ccw_gap(self.n_in - ANGLE_TOL, touch)) <= self.width + 2 * ANGLE_TOL
 
+    def circle(self, centre: Point, radius: float, clearance: float) -> Circle:
+        """The turning circle about ``centre`` that touches this contact: an
+        inner contact anchors it (the refinement may move the centre within
+        the ring, :mod:`planner.refine`); any other leaves it anchored at its
+        own centre, with the core that holds it there (``"touch"``)."""
+        if not self.is_line and not self.outer:
+            return Circle(centre, radius, self.kind, self.obstacle, self.anchor, self.core)
+        return Circle(centre, radius, "touch", self.obstacle, centre, radius - clearance)
 
-def two_contact_circles(contacts: list[_Contact], radius: float, clearance: float) -> list[Circle]:
-    """Turning circles of ``radius`` (u) that touch the clearance of two
-    contacts at once: centres where their rings (radius ``radius - core -
-    clearance`` about each anchor) cross, kept where both touching points lie
-    on the grown obstacles' boundaries. These are exact: a wide turn squeezed
-    between two corners (through a gap narrower than twice the turning radius,
-    say) bends round both at exactly the clearance, which no sample of one
-    ring reaches. Each circle is anchored at the first contact of its pair.
-    """
-    rings = np.array([radius - c.core - clearance for c in contacts], dtype=float)
-    live = [k for k in range(len(contacts)) if rings[k] > GEOMETRY_TOL]
-    if len(live) < 2:
-        return []
-    pts = shapely.points(np.array([contacts[k].anchor for k in live], dtype=float))
-    ia, ib = STRtree(pts).query(pts, predicate="dwithin", distance=2.0 * float(rings[live].max()))
-    out = []
-    for a, b in sorted(zip(ia.tolist(), ib.tolist())):
-        if a >= b:
+
+def scene_contacts(scene: Scene, radius: float) -> list[_Contact]:
+    """Every clearance boundary a turning circle of ``radius`` (u) can touch:
+    each convex corner and disc from inside (where ``radius`` exceeds its
+    core plus the clearance) and from outside, each polygon edge grown by the
+    clearance and each edge of the floor. Each is defined by the obstacles
+    alone, so the contacts (and the circles built on them) turn with the floor."""
+    d = scene.clearance
+    out: list[_Contact] = []
+    for oi, ob in enumerate(scene.obstacles):
+        if isinstance(ob, CircleObstacle):
+            if radius - ob.radius - d > GEOMETRY_TOL:
+                out.append(_Contact(ob.center, ob.radius, 0.0, None, oi, "disc"))
+            out.append(_Contact(ob.center, ob.radius, 0.0, None, oi, "disc", outer=True))
             continue
-        ca, cb = contacts[live[a]], contacts[live[b]]
-        qa, qb = rings[live[a]], rings[live[b]]
-        (ax, ay), (bx, by) = ca.anchor, cb.anchor
+        for vtx, n_in, n_out in _polygon_corners(ob):
+            width = float(ccw_gap(n_in, n_out))
+            if radius - d > GEOMETRY_TOL:
+                out.append(_Contact(vtx, 0.0, n_in, width, oi, "corner"))
+            out.append(_Contact(vtx, 0.0, n_in, width, oi, "corner", outer=True))
+        v = ob.vertices
+        for i in range(len(v)):
+            a, b = v[i], v[(i + 1) % len(v)]
+            ex, ey = b[0] - a[0], b[1] - a[1]
+            el = math.hypot(ex, ey)
+            if el <= GEOMETRY_TOL:
+                continue
+            u = (ex / el, ey / el)
+            # Outward normal of a CCW edge.
+            out.append(_Contact(a, 0.0, 0.0, None, oi, "edge", along=u, normal=(u[1], -u[0]), length=el, offset=d))
+    xmin, ymin, xmax, ymax = scene.bounds
+    for a, u, n in (
+        ((xmin, ymin), (1.0, 0.0), (0.0, 1.0)),
+        ((xmin, ymax), (1.0, 0.0), (0.0, -1.0)),
+        ((xmin, ymin), (0.0, 1.0), (1.0, 0.0)),
+        ((xmax, ymin), (0.0, 1.0), (-1.0, 0.0)),
+    ):
+        out.append(_Contact(a, 0.0, 0.0, None, -1, "bound", along=u, normal=n))
+    return out
+
+
+def _contact_geometry(c: _Contact):
+    """The contact's shape for the pair query: its anchor or its edge (the floor's edge: the whole line)."""
+    if not c.is_line:
+        return shapely.Point(c.anchor)
+    if math.isinf(c.length):
+        big = 1e12
+        a = (c.anchor[0] - big * c.along[0], c.anchor[1] - big * c.along[1])
+        b = (c.anchor[0] + big * c.along[0], c.anchor[1] + big * c.along[1])
+        return shapely.LineString([a, b])
+    a = c.anchor
+    return shapely.LineString([a, (a[0] + c.length * c.along[0], a[1] + c.length * c.along[1])])
+
+
+def _centres_touching(a: _Contact, qa: float, b: _Contact, qb: float) -> list[Point]:
+    """Centres (u) at ``qa`` from contact ``a`` (its anchor, or its line on
+    the free side) and ``qb`` from ``b``, in closed form: two circles' or a
+    line's and a circle's crossings, or two lines' crossing."""
+    if a.is_line and not b.is_line:
+        a, qa, b, qb = b, qb, a, qa
+    if not a.is_line and not b.is_line:
+        (ax, ay), (bx, by) = a.anchor, b.anchor
         dist = math.hypot(bx - ax, by - ay)
         if dist <= GEOMETRY_TOL or dist > qa + qb or dist < abs(qa - qb):
-            continue
+            return []
         along = (qa * qa - qb * qb + dist * dist) / (2 * dist)
         h = math.sqrt(max(qa * qa - along * along, 0.0))
         ux, uy = (bx - ax) / dist, (by - ay) / dist
-        for sgn in (1.0, -1.0) if h > GEOMETRY_TOL else (1.0,):
-            centre = (ax + along * ux - sgn * h * uy, ay + along * uy + sgn * h * ux)
+        return [
+            (ax + along * ux - sgn * h * uy, ay + along * uy + sgn * h * ux)
+            for sgn in ((1.0, -1.0) if h > GEOMETRY_TOL else (1.0,))
+        ]
+    if not a.is_line:
+        # A point contact and a line: the centre runs along the line shifted by qb.
+        (px, py), (lx, ly) = a.anchor, b.anchor
+        (ux, uy), (nx, ny) = b.along, b.normal
+        t0 = (px - lx) * ux + (py - ly) * uy
+        s0 = (px - lx) * nx + (py - ly) * ny
+        h2 = qa * qa - (qb - s0) ** 2
+        if h2 < 0:
+            if h2 < -GEOMETRY_TOL * max(qa, 1.0):
+                return []
+            h2 = 0.0
+        h = math.sqrt(h2)
+        return [
+            (lx + (t0 + sgn * h) * ux + qb * nx, ly + (t0 + sgn * h) * uy + qb * ny)
+            for sgn in ((1.0, -1.0) if h > GEOMETRY_TOL else (1.0,))
+        ]
+    # Two lines, each shifted to the free side: where the shifted lines cross.
+    (ax, ay), (bx, by) = a.anchor, b.anchor
+    (u1x, u1y), (n1x, n1y) = a.along, a.normal
+    (u2x, u2y), (n2x, n2y) = b.along, b.normal
+    det = u1x * (-u2y) - u1y * (-u2x)
+    if abs(det) <= ANGLE_TOL:
+        return []
+    px, py = ax + qa * n1x, ay + qa * n1y
+    rx, ry = bx + qb * n2x - px, by + qb * n2y - py
+    t = (rx * (-u2y) - ry * (-u2x)) / det
+    return [(px + t * u1x, py + t * u1y)]
+
+
+def _anchored(a: _Contact, b: _Contact) -> _Contact:
+    """Which of two contacts anchors a circle touching both: an inner point contact if either is one."""
+    if not a.is_line and not a.outer:
+        return a
+    return b
+
+
+def two_contact_circles(contacts: list[_Contact], radius: float, clearance: float) -> list[Circle]:
+    """Turning circles of ``radius`` (u) that touch two contacts at once
+    (:class:`_Contact`: a corner or a disc from inside or outside, a grown
+    edge, the floor's edge), kept where both touching points lie on the
+    boundaries they belong to. These are exact, in closed form: a wide turn
+    squeezed between two corners, wedged into the corner between two walls,
+    or swung through a gap past one obstacle while wrapping the other, bends
+    at exactly the clearance from both, where no sample of one ring lies.
+    Each is anchored as :meth:`_Contact.circle` says (by the first inner
+    point contact of its pair)."""
+    q = np.array([c.reach(radius, clearance) for c in contacts], dtype=float)
+    live = [k for k in range(len(contacts)) if q[k] > GEOMETRY_TOL]
+    if len(live) < 2:
+        return []
+    geoms = np.array([_contact_geometry(contacts[k]) for k in live], dtype=object)
+    ia, ib = STRtree(geoms).query(geoms, predicate="dwithin", distance=2.0 * float(q[live].max()))
+    out = []
+    for i, j in sorted(zip(ia.tolist(), ib.tolist())):
+        if i >= j:
+            continue
+        ca, cb = contacts[live[i]], contacts[live[j]]
+        if ca.obstacle == cb.obstacle and ca.obstacle >= 0 and ca.anchor == cb.anchor and not ca.is_line:
+            continue  # one corner from inside and outside
+        for centre in _centres_touching(ca, q[live[i]], cb, q[live[j]]):
             if ca.touches(centre) and cb.touches(centre):
-                out.append(Circle(centre, radius, ca.kind, ca.obstacle, ca.anchor, ca.core))
+                out.append(_anchored(ca, cb).circle(centre, radius, clearance))
     return out
 
 
@@ -1322,36 +1490,47 @@ def point_contact_circles(
     contacts: list[_Contact], points: tuple[Point, ...], radius: float, clearance: float
 ) -> list[Circle]:
     """Turning circles of ``radius`` (u) that pass through a route point and
-    touch the clearance of a contact: centres where the circle of ``radius``
-    about the point crosses the contact's ring. A route that must turn tightly
-    right after its start (or just before its end), within a turning radius
-    of a corner, starts on such a circle: no circle it could join on a tangent
-    is both legal and outside the point."""
-    rings = np.array([radius - c.core - clearance for c in contacts], dtype=float)
-    live = [k for k in range(len(contacts)) if rings[k] > GEOMETRY_TOL]
+    touch a contact (:class:`_Contact`), in closed form. A route that must
+    turn tightly right after its start (or just before its end), within a
+    turning radius of a corner or a wall, starts on such a circle: no circle
+    it could join on a tangent is both legal and outside the point."""
+    return [c.circle(centre, radius, clearance) for c, centre in _through_point(contacts, points, radius, clearance)]
+
+
+def _through_point(
+    contacts: list[_Contact], points: tuple[Point, ...], radius: float, clearance: float
+) -> list[tuple[_Contact, Point]]:
+    """(contact, centre) of each circle of ``radius`` (u) through one of
+    ``points`` (u) that touches a contact."""
+    q = np.array([c.reach(radius, clearance) for c in contacts], dtype=float)
+    live = [k for k in range(len(contacts)) if q[k] > GEOMETRY_TOL]
     if not live or not points or radius <= GEOMETRY_TOL:
         return []
-    anchors = shapely.points(np.array([contacts[k].anchor for k in live], dtype=float))
-    ip, ij = STRtree(anchors).query(
-        shapely.points(np.array(points, dtype=float)), predicate="dwithin", distance=radius + float(rings[live].max())
+    geoms = np.array([_contact_geometry(contacts[k]) for k in live], dtype=object)
+    ip, ij = STRtree(geoms).query(
+        shapely.points(np.array(points, dtype=float)), predicate="dwithin", distance=radius + float(q[live].max())
     )
     out = []
     for pi, j in sorted(zip(ip.tolist(), ij.tolist())):
-        p = points[pi]
         c = contacts[live[j]]
-        q = rings[live[j]]
-        (ax, ay) = c.anchor
-        dist = math.hypot(p[0] - ax, p[1] - ay)
-        if dist <= GEOMETRY_TOL or dist > q + radius or dist < abs(q - radius):
-            continue
-        along = (q * q - radius * radius + dist * dist) / (2 * dist)
-        h = math.sqrt(max(q * q - along * along, 0.0))
-        ux, uy = (p[0] - ax) / dist, (p[1] - ay) / dist
-        for sgn in (1.0, -1.0) if h > GEOMETRY_TOL else (1.0,):
-            centre = (ax + along * ux - sgn * h * uy, ay + along * uy + sgn * h * ux)
+        at = _Contact(points[pi], 0.0, 0.0, None, -1, "point")
+        for centre in _centres_touching(at, radius, c, float(q[live[j]])):
             if c.touches(centre):
-                out.append(Circle(centre, radius, c.kind, c.obstacle, c.anchor, c.core))
+                out.append((c, centre))
     return out
+
+
+def waypoint_contact_circles(scene: Scene, w: Point, radius: float) -> list[Circle]:
+    """The turning circles of ``radius`` (u) through waypoint ``w`` (u) that
+    touch a contact of the scene (:func:`scene_contacts`), as waypoint
+    circles: where a waypoint sits in a bay or a passage no wider than a
+    turn, the circles of a fixed ring of centre angles all cut a wall, and
+    these are the ones that fit (exact, and turning with the floor)."""
+    contacts = scene_contacts(scene, radius)
+    return [
+        Circle(centre, radius, "waypoint", -1, w)
+        for _, centre in _through_point(contacts, (w,), radius, scene.clearance)
+    ]
 
 
 def build_graph(
@@ -1392,7 +1571,6 @@ def build_graph(
     ring = scene.min_turn_radius > d + GEOMETRY_TOL
     circles: list[Circle] = []
     corners_of: dict[int, list] = {}
-    contacts: list[_Contact] = []
     for oi, ob in enumerate(scene.obstacles):
         if isinstance(ob, CircleObstacle):
             rho = max(ob.radius + d, scene.min_turn_radius)
@@ -1400,10 +1578,10 @@ def build_graph(
             if back <= GEOMETRY_TOL:
                 circles.append(Circle(ob.center, ob.radius + d, "disc", oi, ob.center, ob.radius))
             else:
+                start = _disc_frame(scene, oi)
                 for a in _DISC_OFFSET_DIRECTIONS:
-                    c = (ob.center[0] + back * math.cos(a), ob.center[1] + back * math.sin(a))
+                    c = (ob.center[0] + back * math.cos(start + a), ob.center[1] + back * math.sin(start + a))
                     circles.append(Circle(c, rho, "disc", oi, ob.center, ob.radius))
-            contacts.append(_Contact(ob.center, ob.radius, 0.0, None, oi, "disc"))
         else:
             corners = _polygon_corners(ob)
             corners_of[oi] = corners
@@ -1413,8 +1591,8 @@ def build_graph(
                         circles += ring_circles(vtx, n_in, n_out, rho, d, oi)
                     else:
                         circles.append(corner_circle(vtx, n_in, n_out, rho, d, oi))
-                contacts.append(_Contact(vtx, 0.0, n_in, float(ccw_gap(n_in, n_out)), oi, "corner"))
     if ring:
+        contacts = scene_contacts(scene, radii[0])
         circles += two_contact_circles(contacts, radii[0], d)
         circles += point_contact_circles(contacts, tuple(points), radii[0], d)
     obs = _obstacle_index(scene)

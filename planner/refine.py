@@ -788,7 +788,34 @@ def _box(bounds: list) -> tuple[np.ndarray, np.ndarray]:
     return lo, hi
 
 
+#: Bisections between the last valid and the first invalid point when the
+#: constrained solver's answer fails the exact test (:func:`_constrained`):
+#: 2^-24 of the step, far below any length that matters.
+_STEP_BACK_BISECTIONS = 24
+
+
+#: Rounds of the constrained solver (:func:`_constrained`), each from the
+#: last round's valid answer, while they improve: near a tangent of length 0
+#: SLSQP can stop short ("constraints incompatible"), at a point that depends
+#: on round-off (the floor's rotation); started again from there it goes on.
+_CONSTRAINED_ROUNDS = 3
+
+
 def _constrained(ref: Refiner, graph: TangentGraph, x0: np.ndarray, bounds: list, start_cost: float):
+    """:func:`_constrained_once`, again from its answer while that improves
+    (:data:`_CONSTRAINED_ROUNDS` at most). Returns (x, cost) or None if
+    nothing beats ``start_cost``."""
+    best = None
+    for _ in range(_CONSTRAINED_ROUNDS):
+        found = _constrained_once(ref, graph, x0, bounds, start_cost if best is None else best[1])
+        if found is None:
+            break
+        best = found
+        x0 = found[0]
+    return best
+
+
+def _constrained_once(ref: Refiner, graph: TangentGraph, x0: np.ndarray, bounds: list, start_cost: float):
     """The best valid placement the constrained solver finds from the valid
     ``x0``: SLSQP on the cost with :meth:`Refiner.margins` as inequalities,
     then, if its answer still fails the exact test, the farthest valid point
@@ -819,7 +846,10 @@ def _constrained(ref: Refiner, graph: TangentGraph, x0: np.ndarray, bounds: list
     if ref.valid(graph, x):
         cost = ref.total(x)
         return (x, cost) if cost < start_cost else None
-    # The constraints are a model of the exact test: step back towards x0.
+    # The constraints are a model of the exact test: step back towards x0,
+    # to the last valid point on the way (bisected, so a solver answer that
+    # misses the exact test by round-off still gives its cost, whatever the
+    # floor's rotation).
     good, step = None, 1.0
     for _ in range(12):
         step *= 0.5
@@ -829,6 +859,14 @@ def _constrained(ref: Refiner, graph: TangentGraph, x0: np.ndarray, bounds: list
             break
     if good is None:
         return None
+    lo_t, hi_t = step, min(2.0 * step, 1.0)
+    for _ in range(_STEP_BACK_BISECTIONS):
+        mid = 0.5 * (lo_t + hi_t)
+        trial = x0 + mid * (x - x0)
+        if ref.valid(graph, trial):
+            lo_t, good = mid, trial
+        else:
+            hi_t = mid
     cost = ref.total(good)
     return (good, cost) if cost < start_cost else None
 

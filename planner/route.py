@@ -33,7 +33,15 @@ import numpy as np
 
 from .errors import NoPathError
 from .geometry import Line, Path, Point
-from .graph import Circle, FreeArcs, TangentGraph, TangentTable, build_graph, free_arcs_bulk
+from .graph import (
+    Circle,
+    FreeArcs,
+    TangentGraph,
+    TangentTable,
+    build_graph,
+    free_arcs_bulk,
+    waypoint_contact_circles,
+)
 from .refine import Stop, refine_stops
 from .scene import Scene
 from .search import CostModel, SearchResult, Terminal, search
@@ -105,11 +113,12 @@ def graph_for(
 # ---------------------------------------------------------------- topology
 
 
-def _waypoint_circles(w: Point, radii: tuple[float, ...], n_angles: int) -> list[Circle]:
+def _waypoint_circles(w: Point, radii: tuple[float, ...], n_angles: int, start: float = 0.0) -> list[Circle]:
+    """A ring of ``n_angles`` turning circles through ``w`` per radius (u), centre angles from ``start`` (rad)."""
     out = []
     for rho in radii:
         for k in range(n_angles):
-            phi = TWO_PI * k / n_angles
+            phi = start + TWO_PI * k / n_angles
             c = (w[0] + rho * math.cos(phi), w[1] + rho * math.sin(phi))
             out.append(Circle(c, rho, "waypoint", -1, w))
     return out
@@ -446,9 +455,19 @@ def ring_layers(scene: Scene, points: list[Point], objective: str, params: Route
     else:
         radii = (base,)
     layers: list[list[Circle]] = [[Circle(points[0], 0.0, "point", -1, points[0])]]
-    for w in points[1:-1]:
+    wide = base > scene.clearance + GEOMETRY_TOL
+    for k, w in enumerate(points[1:-1], 1):
         if base == 0 and objective == "length":
             layers.append([Circle(w, 0.0, "point", -1, w)])
+        elif wide:
+            # Turns wider than the clearance: the ring starts from the
+            # direction of the previous route point, and the circles through
+            # the waypoint that touch a wall, a corner or a disc join it
+            # (exact, where a bay or a passage leaves no ring angle room).
+            prev = points[k - 1]
+            start = math.atan2(prev[1] - w[1], prev[0] - w[0])
+            ring = _waypoint_circles(w, radii, params.waypoint_angles, start)
+            layers.append(ring + [c for rho in radii for c in waypoint_contact_circles(scene, w, rho)])
         else:
             layers.append(_waypoint_circles(w, radii, params.waypoint_angles))
     layers.append([Circle(points[-1], 0.0, "point", -1, points[-1])])
