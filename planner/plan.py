@@ -9,7 +9,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
-from .errors import PathCheckError, UnsupportedError
+from .errors import NoPathError, PathCheckError, UnsupportedError
 from .geometry import Arc, Path, Point, Segment
 from .graph import TangentGraph
 from .profile import drive_time
@@ -235,13 +235,19 @@ class Planner:
             )
             return aco.path, aco, None
         graph = self.graph_for(objective, points)
-        best = best_route(graph, list(points), objective, self.params, labels=labels)
         if objective != "time":
-            return best.path, None, None
+            return best_route(graph, list(points), objective, self.params, labels=labels).path, None, None
         # The time search offers a few radii per corner; the shortest route,
         # refined for time, can still be faster. Keep whichever is, by the
         # time the result reports (the refiner's closed-form sum can differ
-        # from it in the last bits).
+        # from it in the last bits). Where the time search finds nothing but
+        # the shortest route exists, that route, retimed, is the answer: a
+        # time plan is never slower than the length plan.
+        try:
+            best = best_route(graph, list(points), objective, self.params, labels=labels)
+        except NoPathError:
+            length = best_route(self.graph_for("length", points), list(points), "length", self.params, labels=labels)
+            return retime(graph, length, self.params).path, None, TOPOLOGY_SHORTEST
         shortest = retime(
             graph, best_route(self.graph_for("length", points), list(points), "length", self.params), self.params
         )

@@ -12,6 +12,7 @@ nothing moves. The refiner must do at least as well.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -93,11 +94,20 @@ def test_constrained_refinement_matches_a_coordinate_search(objective):
     graph = planner.graph_for(objective, points)
     params = RouteParams()
     plan = best_route(graph, points, objective, params)
+    # The turn starts on the circle touching both of the right wall's end
+    # corners (the search's start before issue 22, which now starts on an
+    # exact circle whose free optimum is valid).
+    squeezed = next(
+        c
+        for c in graph.circles
+        if c.center[0] > 106.0 and all(abs(math.dist(c.center, v) - 25.0) <= 1e-9 for v in ((106, 100), (106, 104)))
+    )
+    stops = [plan.stops[0], replace(plan.stops[1], circle=squeezed), plan.stops[2]]
     cost = CostModel.for_scene(scene, objective)
-    ref = Refiner(list(plan.stops), scene, cost, params.max_radius_gain)
+    ref = Refiner(stops, scene, cost, params.max_radius_gain)
     x0, bounds = ref.x0()
     unrefined = ref.total(x0)
-    refined, path = refine_stops(graph, list(plan.stops), cost, params.max_radius_gain)
+    refined, path = refine_stops(graph, stops, cost, params.max_radius_gain)
     assert check_path(path, scene, points).ok
     witness = _corner_search(ref, scene, points, objective, x0, bounds)
     assert witness < unrefined  # there is something to gain ...
@@ -105,9 +115,9 @@ def test_constrained_refinement_matches_a_coordinate_search(objective):
     if objective == "length":
         assert refined < 181.0 < unrefined
         # The all-or-nothing refinement from before issue 12 keeps the unrefined turn.
-        old = Planner(scene, RouteParams(constrained=False)).plan(points)
-        assert old.length == pytest.approx(unrefined, abs=1e-9)
-        assert planner.plan(points).length == pytest.approx(refined, abs=1e-9)
+        old, _ = refine_stops(graph, stops, cost, params.max_radius_gain, constrained=False)
+        assert old == pytest.approx(unrefined, abs=1e-9)
+        assert planner.plan(points).length <= refined * (1 + OPTIMUM_MATCH_RTOL)
 
 
 @pytest.mark.parametrize(
