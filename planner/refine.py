@@ -802,16 +802,18 @@ _CONSTRAINED_ROUNDS = 3
 
 
 def _constrained(ref: Refiner, graph: TangentGraph, x0: np.ndarray, bounds: list, start_cost: float):
-    """:func:`_constrained_once`, again from its answer while that improves
-    (:data:`_CONSTRAINED_ROUNDS` at most). Returns (x, cost) or None if
-    nothing beats ``start_cost``."""
+    """:func:`_constrained_once`, again from its answer while it had to step
+    back from the solver's (:data:`_CONSTRAINED_ROUNDS` at most). Returns
+    (x, cost) or None if nothing beats ``start_cost``."""
     best = None
     for _ in range(_CONSTRAINED_ROUNDS):
         found = _constrained_once(ref, graph, x0, bounds, start_cost if best is None else best[1])
         if found is None:
             break
-        best = found
-        x0 = found[0]
+        x0, cost, stepped_back = found
+        best = (x0, cost)
+        if not stepped_back:
+            break
     return best
 
 
@@ -819,7 +821,8 @@ def _constrained_once(ref: Refiner, graph: TangentGraph, x0: np.ndarray, bounds:
     """The best valid placement the constrained solver finds from the valid
     ``x0``: SLSQP on the cost with :meth:`Refiner.margins` as inequalities,
     then, if its answer still fails the exact test, the farthest valid point
-    on the way there. Returns (x, cost) or None if nothing beats ``start_cost``."""
+    on the way there. Returns (x, cost, whether it stepped back) or None if
+    nothing beats ``start_cost``."""
     # SLSQP (and SciPy's import, about 0.3 s) only here, on the rare
     # constrained refinements; held to one BLAS thread: its linear algebra is
     # tiny, and on a shared machine a pool of spinning threads costs more
@@ -845,7 +848,7 @@ def _constrained_once(ref: Refiner, graph: TangentGraph, x0: np.ndarray, bounds:
         return None
     if ref.valid(graph, x):
         cost = ref.total(x)
-        return (x, cost) if cost < start_cost else None
+        return (x, cost, False) if cost < start_cost else None
     # The constraints are a model of the exact test: step back towards x0,
     # to the last valid point on the way (bisected, so a solver answer that
     # misses the exact test by round-off still gives its cost, whatever the
@@ -868,7 +871,7 @@ def _constrained_once(ref: Refiner, graph: TangentGraph, x0: np.ndarray, bounds:
         else:
             hi_t = mid
     cost = ref.total(good)
-    return (good, cost) if cost < start_cost else None
+    return (good, cost, True) if cost < start_cost else None
 
 
 def refine_stops(

@@ -201,22 +201,22 @@ def door_floor(angle_deg: float = 35.0, width: float = 9.0) -> Floor:
     return Floor(scene, (s, (10.0, 60.0)))
 
 
-def zigzag_floor(width: float = 9.0, bends: Sequence[float] = (50.0, -100.0, 100.0, -50.0)) -> Floor:
+def zigzag_floor(width: float = 9.0, bends: Sequence[float] = (50.0, -100.0, 100.0, -50.0), leg: float = 40.0) -> Floor:
     """Issue 22, "also found": a corridor ``width`` u wide (2 d + 3 at d = 3)
-    along a centre line of five legs of 40 u turning by ``bends`` (degrees)
+    along a centre line of five legs of ``leg`` u turning by ``bends`` (degrees)
     at its four bends, each wall a strip 4 u thick beside it (r = 10)."""
     heading, p = 0.0, (0.0, 0.0)
     pts = [p]
     for b in (0.0, *bends):
         heading += math.radians(b)
-        p = (p[0] + 40 * math.cos(heading), p[1] + 40 * math.sin(heading))
+        p = (p[0] + leg * math.cos(heading), p[1] + leg * math.sin(heading))
         pts.append(p)
     # Walls: each leg's two side strips, lengthened past the bends so they meet.
     obstacles: list[Obstacle] = []
     half = width / 2
     for i in range(len(pts) - 1):
         (ax, ay), (bx, by) = pts[i], pts[i + 1]
-        ux, uy = (bx - ax) / 40, (by - ay) / 40
+        ux, uy = (bx - ax) / leg, (by - ay) / leg
         nx, ny = -uy, ux
         ext = 0.0 if i == 0 else 12.0
         ext2 = 0.0 if i == len(pts) - 2 else 12.0

@@ -12,9 +12,10 @@ witness the issue gives. Jittering every coordinate by 1e-6 u changes no
 length by more than 1e-6 (relative). Random seeded passages of width 2 d to
 2 r + 2 d are held against the waypoint witness of :mod:`tests.witness`.
 
-Before issue 22 the L-corridor, the bay and the zig-zag gave "no path" at
-every rotation tried, and the disc facing a corner across 2 d + 0.1 gave
-lengths from 125.7229 to 125.8211 u depending on the rotation.
+Before issue 22 the L-corridor gave "no path" at every rotation, the bay
+at every rotation off a 15-degree grid, the disc gap detoured by 112 % at
+22.5 degrees, and the disc facing a corner across 2 d + 0.1 gave lengths
+from 125.7229 to 126.3964 u depending on the rotation.
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ from arcpath.planner.generate import NarrowPassageParams, narrow_passage_scene
 from arcpath.planner.geometry import Arc, Line, Path
 from arcpath.planner.plan import TOPOLOGY_SHORTEST, Planner
 from arcpath.planner.scene import Scene
-from arcpath.planner.tolerances import PLAN_MATCH_RTOL, WITNESS_GAP_RTOL
+from arcpath.planner.tolerances import OPTIMUM_MATCH_RTOL, PLAN_MATCH_RTOL, WITNESS_GAP_RTOL
 
 from .manoeuvres import (
     Floor,
@@ -46,9 +47,12 @@ from .manoeuvres import (
 )
 from .witness import waypoint_witness
 
-#: Lengths at different rotations agree to this (relative): the constructions
-#: are closed form, the constrained refinement converges to 1e-12 or so.
-ROTATION_RTOL = 1e-7
+#: Lengths at different rotations agree to this (relative): the circles are
+#: closed form, but where a turn is squeezed the placement comes out of the
+#: constrained refinement (SLSQP within the clearance's tolerance), whose
+#: answer moves with round-off (measured: 1.1e-7 over 6 rotations of the disc
+#: facing a corner across 2 d + 0.1; 0 to 1e-13 on the others).
+ROTATION_RTOL = OPTIMUM_MATCH_RTOL
 
 #: Jittering every coordinate by 1e-6 u moves a length by at most this (relative).
 JITTER_RTOL = 1e-6
@@ -77,10 +81,10 @@ def _two_arcs(a, qa, oa, b, qb, ob, count=36):
 CASES = {
     "l-corridor": (l_corridor_floor(), None, 24),
     "l-corridor narrow arm": (l_corridor_floor(6.5), None, 8),
-    "disc gap": (disc_gap_floor(), [_two_arcs((-4.1, 0), 6, 1.0, (4.1, 0), 6, -1.0)], 12),
+    "disc gap": (disc_gap_floor(), [_two_arcs((-4.1, 0), 6, 1.0, (4.1, 0), 6, -1.0)], 16),
     "disc facing a corner at 2d": (disc_corner_floor(0.0), [_two_arcs((0, 0), 7, 1.0, (8.0, 0), 5, -1.0)], 4),
     "disc facing a corner at 2d+0.1": (disc_corner_floor(0.1), [_two_arcs((0, 0), 7, 1.0, (8.1, 0), 5, -1.0)], 6),
-    "bay u-turn": (bay_floor(), [_two_arcs((0, 57), 10, -1.0, (13.5, 0), 7, 1.0)], 6),
+    "bay u-turn": (bay_floor(), [_two_arcs((0, 57), 10, -1.0, (13.5, 0), 7, 1.0)], 7),
     "oblique door": (
         door_floor(),
         [
@@ -114,8 +118,10 @@ def _length(scene: Scene, route, objective: str = "length") -> float:
 
 @pytest.mark.parametrize("name", list(CASES))
 def test_never_beaten_by_the_witness_at_any_rotation(name):
-    """At every rotation (24 for the L-corridor, 4 to 12 for the slower
-    floors, 0 and pi/2 always among them) the plan exists, has the same length to ROTATION_RTOL, and is
+    """At every rotation (24 for the L-corridor, 4 to 16 for the slower
+    floors: the disc gap's 16 include 22.5 degrees, where it detoured by
+    112 % before issue 22, the bay's 7 angles off the waypoint ring's old
+    15-degree grid, where it had no path) the plan exists, has the same length to ROTATION_RTOL, and is
     no longer than the witness (turned with the floor, checked there again)
     by more than WITNESS_GAP_RTOL."""
     floor, manoeuvres, count = CASES[name]
@@ -133,8 +139,9 @@ def test_never_beaten_by_the_witness_at_any_rotation(name):
 
 
 def test_zigzag_corridor_plans_at_every_rotation():
-    """Four bends of 50 and 100 degrees in a corridor 2 d + 3 wide (exit 3
-    before issue 22): a checked path, the same length at each rotation."""
+    """Four bends of 50 and 100 degrees in a corridor 2 d + 3 wide (the
+    issue's floor, which exited 3, is not given; this one plans on main too):
+    a checked path, the same length at each rotation."""
     floor = zigzag_floor()
     lengths = [_length(f.scene, f.route) for f in (turned(floor, a) for a in (0.0, 0.7, math.pi / 2))]
     assert max(lengths) - min(lengths) <= ROTATION_RTOL * min(lengths), lengths
