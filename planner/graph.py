@@ -1596,7 +1596,14 @@ def build_graph(
         circles += two_contact_circles(contacts, radii[0], d)
         circles += point_contact_circles(contacts, tuple(points), radii[0], d)
     obs = _obstacle_index(scene)
-    lazy = len(circles) > LAZY_CIRCLES if lazy is None else lazy
+    # The exact contact circles anchored at their own centres ("touch", see
+    # _Contact.circle) do not count towards going lazy: they roughly double
+    # a small floor's circles with turns wider than the clearance, and the
+    # lazy search costs such a floor's tours far more than the eager pairs
+    # (seed floor at clearance 5, radius 30, tour O A B C O: 5.7 s lazy,
+    # 0.8 s eager, CPU).
+    if lazy is None:
+        lazy = sum(c.kind != "touch" for c in circles) > LAZY_CIRCLES
     free = FreeArcsTable(tuple(circles), scene, obs, corners_of)
     if lazy:
         e = np.empty(0)
