@@ -794,6 +794,14 @@ def _box(bounds: list) -> tuple[np.ndarray, np.ndarray]:
 _STEP_BACK_BISECTIONS = 24
 
 
+#: SciPy's SLSQP status for "iteration limit reached", and how many more
+#: iterations :func:`_constrained_once` then allows from where it stopped
+#: (the disc facing a corner across 2 d + 0.1 of issue 22, turned by 0.6483
+#: rad: 147 in all, valid; stopped at 100 it was outside the constraints and
+#: no step back towards the start was valid).
+_SLSQP_ITERATION_LIMIT = 9
+_SLSQP_MORE_ITERATIONS = 200
+
 #: Rounds of the constrained solver (:func:`_constrained`), each from the
 #: last round's valid answer, while they improve: near a tangent of length 0
 #: SLSQP can stop short ("constraints incompatible"), at a point that depends
@@ -831,18 +839,26 @@ def _constrained_once(ref: Refiner, graph: TangentGraph, x0: np.ndarray, bounds:
     from threadpoolctl import threadpool_limits
 
     lo, hi = _box(bounds)
-    with threadpool_limits(limits=1):
-        res = minimize(
+
+    def solve(start: np.ndarray, iterations: int):
+        return minimize(
             ref.value_and_grad,
-            x0,
+            start,
             jac=True,
             method="SLSQP",
             bounds=bounds,
             constraints=[
                 {"type": "ineq", "fun": lambda x: ref.margins(x) + _MARGIN_SLACK, "jac": ref.margins_jacobian}
             ],
-            options={"maxiter": 100, "ftol": 1e-12},
+            options={"maxiter": iterations, "ftol": 1e-12},
         )
+
+    with threadpool_limits(limits=1):
+        res = solve(x0, 100)
+        if res.status == _SLSQP_ITERATION_LIMIT and np.all(np.isfinite(res.x)) and not ref.valid(graph, res.x):
+            # Stopped outside the constraints (the floor's rotation decides
+            # where): go on from there; it converges within a few hundred.
+            res = solve(np.clip(np.asarray(res.x, dtype=float), lo, hi), _SLSQP_MORE_ITERATIONS)
     x = np.clip(np.asarray(res.x, dtype=float), lo, hi)
     if not np.all(np.isfinite(x)):
         return None

@@ -97,6 +97,11 @@ CASES = {
 }
 
 
+#: Angles (rad) tried besides the evenly spaced ones: where a floor once
+#: failed (the constrained refinement stopped outside its constraints there).
+EXTRA_ANGLES = {"disc facing a corner at 2d+0.1": (0.6483185914717801,)}
+
+
 def _witness(floor: Floor, manoeuvres) -> Path:
     if manoeuvres is None:
         assert floor.witness is not None
@@ -127,8 +132,8 @@ def test_never_beaten_by_the_witness_at_any_rotation(name):
     floor, manoeuvres, count = CASES[name]
     witness = _witness(floor, manoeuvres)
     lengths = []
-    for k in range(count):
-        angle = 2 * math.pi * k / count
+    angles = [2 * math.pi * k / count for k in range(count)] + list(EXTRA_ANGLES.get(name, ()))
+    for k, angle in enumerate(angles):
         f = turned(floor, angle)
         w = _turn_path(witness, angle)
         assert check_path(w, f.scene, f.route).ok, (name, k)
