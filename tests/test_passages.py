@@ -207,3 +207,29 @@ def test_random_passages_from_2d_to_2r_plus_2d(seed, gap):
     assert length <= witness.length * (1 + WITNESS_GAP_RTOL), (scene.name, length, witness.length)
     f = turned(Floor(scene, route), 0.1 + seed)
     assert _length(f.scene, f.route) == pytest.approx(length, rel=ROTATION_RTOL)
+
+
+#: Issue 22's bay, as filed (turned 0.6 rad): S W E exited 3 for every objective.
+ISSUE_BAY = """
+bounds=[-150,-150,150,150]
+clearance=3.0
+min_turn_radius=10.0
+points={S=[-2.1744,-49.9527],E=[63.8525,-4.7813],W=[-20.6954,48.8462]}
+obstacles=[{name="l",polygon=[[-18.9827,-12.9868],[-2.4760,-1.6939],[-47.6474,64.3329],[-64.1541,53.0401]]},
+{name="r",polygon=[[19.8081,13.5514],[36.3148,24.8443],[-8.8566,90.8711],[-25.3633,79.5783]]},
+{name="end",polygon=[[-52.8613,36.5334],[2.4362,74.3644],[-8.8566,90.8711],[-64.1541,53.0401]]}]
+"""
+
+
+def test_issue_bay_plans_for_every_objective():
+    """The bay as filed: length 215.24 u (the unturned bay's), and the time
+    objectives never slower than it (the issue's witness: 269.25 u)."""
+    from arcpath.planner.scene_io import parse_scene
+
+    scene = parse_scene(ISSUE_BAY)
+    route = [scene.point(n) for n in ("S", "W", "E")]
+    length = Planner(scene).plan(route)
+    assert length.length == pytest.approx(215.2421, abs=1e-3)
+    for objective in ("time", "drive-time"):
+        res = Planner(scene).plan(route, objective=objective)
+        assert res.time <= length.time * (1 + PLAN_MATCH_RTOL)
