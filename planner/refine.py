@@ -892,7 +892,53 @@ def _box(bounds: list) -> tuple[np.ndarray, np.ndarray]:
     return lo, hi
 
 
+#: Bisections between the last valid and the first invalid point when the
+#: constrained solver's answer fails the exact test (:func:`_constrained`):
+#: 2^-24 of the step, far below any length that matters.
+_STEP_BACK_BISECTIONS = 24
+
+
+#: SciPy's SLSQP status for "iteration limit reached", and how many more
+#: iterations :func:`_constrained_once` then allows from where it stopped
+#: (the disc facing a corner across 2 d + 0.1 of issue 22, turned by 0.6483
+#: rad: 147 in all, valid; stopped at 100 it was outside the constraints and
+#: no step back towards the start was valid).
+_SLSQP_ITERATION_LIMIT = 9
+_SLSQP_MORE_ITERATIONS = 200
+
+#: Rounds of the constrained solver (:func:`_constrained`), each from the
+#: last round's valid answer, while they improve: near a tangent of length 0
+#: SLSQP can stop short ("constraints incompatible"), at a point that depends
+#: on round-off (the floor's rotation); started again from there it goes on.
+_CONSTRAINED_ROUNDS = 3
+
+
 def _constrained(
+    ref: Refiner,
+    graph: TangentGraph,
+    x0: np.ndarray,
+    bounds: list,
+    start_cost: float,
+    fun: Callable[[np.ndarray], tuple[float, np.ndarray]] | None = None,
+    total: Callable[[np.ndarray], float] | None = None,
+):
+    """:func:`_constrained_once`, again from its answer while it had to step
+    back from the solver's (:data:`_CONSTRAINED_ROUNDS` at most). ``fun`` and
+    ``total`` default to the refiner's cost and its gradient, and its total.
+    Returns (x, cost) or None if nothing beats ``start_cost``."""
+    best = None
+    for _ in range(_CONSTRAINED_ROUNDS):
+        found = _constrained_once(ref, graph, x0, bounds, start_cost if best is None else best[1], fun, total)
+        if found is None:
+            break
+        x0, cost, stepped_back = found
+        best = (x0, cost)
+        if not stepped_back:
+            break
+    return best
+
+
+def _constrained_once(
     ref: Refiner,
     graph: TangentGraph,
     x0: np.ndarray,
@@ -904,7 +950,8 @@ def _constrained(
     """The best valid placement the constrained solver finds from the valid
     ``x0``: SLSQP on the cost with :meth:`Refiner.margins` as inequalities,
     then, if its answer still fails the exact test, the farthest valid point
-    on the way there. Returns (x, cost) or None if nothing beats ``start_cost``."""
+    on the way there. Returns (x, cost, whether it stepped back) or None if
+    nothing beats ``start_cost``."""
     # SLSQP (and SciPy's import, about 0.3 s) only here, on the rare
     # constrained refinements; held to one BLAS thread: its linear algebra is
     # tiny, and on a shared machine a pool of spinning threads costs more
@@ -913,27 +960,38 @@ def _constrained(
     from threadpoolctl import threadpool_limits
 
     lo, hi = _box(bounds)
-    fun = ref.value_and_grad if fun is None else fun
-    total = ref.total if total is None else total
-    with threadpool_limits(limits=1):
-        res = minimize(
-            fun,
-            x0,
+    cost_and_grad = ref.value_and_grad if fun is None else fun
+    cost_of = ref.total if total is None else total
+
+    def solve(start: np.ndarray, iterations: int):
+        return minimize(
+            cost_and_grad,
+            start,
             jac=True,
             method="SLSQP",
             bounds=bounds,
             constraints=[
                 {"type": "ineq", "fun": lambda x: ref.margins(x) + _MARGIN_SLACK, "jac": ref.margins_jacobian}
             ],
-            options={"maxiter": 100, "ftol": 1e-12},
+            options={"maxiter": iterations, "ftol": 1e-12},
         )
+
+    with threadpool_limits(limits=1):
+        res = solve(x0, 100)
+        if res.status == _SLSQP_ITERATION_LIMIT and np.all(np.isfinite(res.x)) and not ref.valid(graph, res.x):
+            # Stopped outside the constraints (the floor's rotation decides
+            # where): go on from there; it converges within a few hundred.
+            res = solve(np.clip(np.asarray(res.x, dtype=float), lo, hi), _SLSQP_MORE_ITERATIONS)
     x = np.clip(np.asarray(res.x, dtype=float), lo, hi)
     if not np.all(np.isfinite(x)):
         return None
     if ref.valid(graph, x):
-        cost = total(x)
-        return (x, cost) if cost < start_cost else None
-    # The constraints are a model of the exact test: step back towards x0.
+        cost = cost_of(x)
+        return (x, cost, False) if cost < start_cost else None
+    # The constraints are a model of the exact test: step back towards x0,
+    # to the last valid point on the way (bisected, so a solver answer that
+    # misses the exact test by round-off still gives its cost, whatever the
+    # floor's rotation).
     good, step = None, 1.0
     for _ in range(12):
         step *= 0.5
@@ -943,8 +1001,16 @@ def _constrained(
             break
     if good is None:
         return None
-    cost = total(good)
-    return (good, cost) if cost < start_cost else None
+    lo_t, hi_t = step, min(2.0 * step, 1.0)
+    for _ in range(_STEP_BACK_BISECTIONS):
+        mid = 0.5 * (lo_t + hi_t)
+        trial = x0 + mid * (x - x0)
+        if ref.valid(graph, trial):
+            lo_t, good = mid, trial
+        else:
+            hi_t = mid
+    cost = cost_of(good)
+    return (good, cost, True) if cost < start_cost else None
 
 
 def refine_stops(
