@@ -141,5 +141,7 @@ def run_fleet(
     if path is not None:
         from arcpath.sim.recording.fleet import record_fleet
 
-        record_fleet(path, plan, result, robot_radius=(robot if robot is not None else plan.scene.robot).radius)
+        record_fleet(
+            path, plan, result, robot_radius=(robot if robot is not None else plan.scene.robot).radius, delays=delays
+        )
     return FleetRun(plan, result, path)

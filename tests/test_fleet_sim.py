@@ -127,7 +127,7 @@ def test_cli_json_and_recording(tmp_path, capsys):
         assert f"/metrics/speed/{name}" in summary.entities
         assert f"/world/robots/{name}/plan" in summary.static_entities
     assert "/metrics/separation" in summary.entities
-    assert any(v[0] == "2D" for v in summary.views)
+    assert ("3D", "Floor", "/world") in summary.views  # the z-up map, no y-flip
 
 
 def test_cli_delay_without_rule_exits_4_and_bad_delay_exits_2(tmp_path, capsys):

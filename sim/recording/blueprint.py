@@ -15,7 +15,7 @@ import rerun.blueprint as rrb
 
 from .names import SIM_TIMELINE
 
-__all__ = ["VIEW_NAMES", "PlotRanges", "run_blueprint"]
+__all__ = ["VIEW_NAMES", "PlotRanges", "map_view", "run_blueprint", "series_view"]
 
 #: Names of the views :func:`run_blueprint` declares (tests and the viewer test look for them).
 VIEW_NAMES = (
@@ -56,14 +56,15 @@ class PlotRanges:
     radius_log10: tuple[float, float] = (0.0, 3.25)
 
 
-def _map_view(r: PlotRanges) -> rrb.Spatial3DView:
-    xmin, ymin, xmax, ymax = r.bounds
+def map_view(bounds: tuple[float, float, float, float], name: str = "Map") -> rrb.Spatial3DView:
+    """The floor ``bounds`` (xmin, ymin, xmax, ymax; u) seen from straight above its centre, +y up."""
+    xmin, ymin, xmax, ymax = bounds
     cx, cy = 0.5 * (xmin + xmax), 0.5 * (ymin + ymax)
     # The default field of view is about 55 degrees: a height of 1.12 times the
     # larger side shows the whole floor with a small margin.
     height = 1.12 * max(xmax - xmin, ymax - ymin, 1.0)
     return rrb.Spatial3DView(
-        name="Map",
+        name=name,
         origin="/world",
         contents=["/world/**"],
         line_grid=rrb.LineGrid3D(visible=False),
@@ -76,9 +77,10 @@ def _map_view(r: PlotRanges) -> rrb.Spatial3DView:
     )
 
 
-def _series(
+def series_view(
     name: str, entities: list[str], lo: float, hi: float, corner: rrb.Corner2D = rrb.Corner2D.RightBottom
 ) -> rrb.TimeSeriesView:
+    """A time series of ``entities`` over the whole run on the fixed y range ``lo`` to ``hi``."""
     whole_run = rrb.VisibleTimeRange(
         SIM_TIMELINE,
         start=rrb.TimeRangeBoundary.infinite(),
@@ -103,16 +105,16 @@ def run_blueprint(r: PlotRanges) -> rrb.Blueprint:
     v = 1.25 * r.speed_max
     d = r.clearance
     clearance_top = 4.0 * d if d > 0 else 10.0
-    speed = _series("Speed vs limit (u/s)", ["/metrics/speed", "/metrics/speed_limit"], 0.0, v)
-    clearance = _series("Clearance (u)", ["/metrics/clearance", "/metrics/clearance_required"], 0.0, clearance_top)
-    cross = _series(
+    speed = series_view("Speed vs limit (u/s)", ["/metrics/speed", "/metrics/speed_limit"], 0.0, v)
+    clearance = series_view("Clearance (u)", ["/metrics/clearance", "/metrics/clearance_required"], 0.0, clearance_top)
+    cross = series_view(
         "Cross-track error (u)", ["/metrics/cross_track_error"], 0.0, r.cross_track_max, rrb.Corner2D.RightTop
     )
-    radius = _series("Turn radius (log10 u)", ["/plots/turn_radius_log10"], *r.radius_log10)
-    wheels = _series("Wheels (u/s)", ["/metrics/wheel_left", "/metrics/wheel_right"], min(0.0, -0.25 * v), 1.5 * v)
+    radius = series_view("Turn radius (log10 u)", ["/plots/turn_radius_log10"], *r.radius_log10)
+    wheels = series_view("Wheels (u/s)", ["/metrics/wheel_left", "/metrics/wheel_right"], min(0.0, -0.25 * v), 1.5 * v)
     return rrb.Blueprint(
         rrb.Horizontal(
-            _map_view(r),
+            map_view(r.bounds),
             rrb.Vertical(
                 speed,
                 clearance,

@@ -1,66 +1,199 @@
 """Writing a fleet's run to one ``.rrd`` file: :func:`record_fleet`.
 
-What it holds (entity paths), on the ``sim_time`` duration timeline:
+The map is the one of a single run (:mod:`.writer`): the plane z = 0 of a
+z-up 3D space with no transform, so the viewer's hover readout is in scene
+coordinates. What it holds (entity paths), on the ``sim_time`` duration
+timeline:
 
-* static: ``world`` (the y-flip), ``world/bounds``, ``world/obstacles/<name>``,
-  ``world/hazard``, ``world/points`` (as in a single run) and, per robot,
-  ``world/robots/<name>/plan`` (its planned path);
-* per controller tick: ``world/robots/<name>`` (centre, radius, label),
-  ``world/robots/<name>/trail`` (the path driven so far, every
-  ``trail_stride`` ticks), ``metrics/speed/<name>`` (u/s) and
-  ``metrics/separation`` (the least centre distance of any two robots, u)
-  with ``metrics/separation_required``;
-* events: ``events`` (TextLog naming the robot) and ``world/events`` (markers);
-* a blueprint: the floor with every robot beside the separation plot, the
-  speeds and the event log.
+* static: ``world``, ``world/bounds``, ``world/obstacles/<name>``,
+  ``world/hazard``, ``world/points`` (as in a single run), per robot
+  ``world/robots/<name>/plan`` (its planned path, thin and translucent in the
+  robot's colour), and ``fleet/summary`` (a Markdown text: makespan against
+  the plan and its bound, contacts, the closest pair and when, per robot its
+  arrival, waits and delays);
+* per controller tick: ``world/robots/<name>`` (its centre, a disc of fixed
+  screen size), ``world/robots/<name>/heading`` (an arrow labelled with its
+  name, long enough to read at full-floor zoom; the label goes once it has
+  arrived), ``metrics/speed/<name>`` (u/s) and ``metrics/separation`` (the
+  least centre distance of any two robots, u) with
+  ``metrics/separation_required``;
+* ``world/robots/<name>/trail/<k>``: the path driven so far, wide and opaque
+  over the plan, in pieces that grow (:class:`.writer.TrailWriter`: linear in
+  the run);
+* events: ``events`` (TextLog naming the robot: goal and waits INFO, delays
+  and rollovers WARN, collisions and faults ERROR) and ``world/events``
+  (markers, labelled where no other label is near);
+* a blueprint: the floor beside the separation and speed plots (whole run,
+  fixed ranges), the fleet summary and the event log.
 
 Lengths u, times s.
 """
 
 from __future__ import annotations
 
+import math
 import os
 import pathlib
+from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from arcpath.planner.fleet import FleetPlan
+from arcpath.planner.fleet import FleetPlan, dependencies
 
-from ..fleet import FleetSimResult
-from .geometry import closed, hazard_strips, obstacle_strip
-from .names import SIM_TIMELINE, duration_ns, partial_path, sanitize_name, unique_names
-from .style import BOUNDS, EVENT_COLORS, EVENT_DEFAULT, GREY, HAZARD, POINT
+from ..fleet import Delay, FleetSimResult
+from .blueprint import map_view, series_view
+from .geometry import spread_labels
+from .names import SIM_TIMELINE, duration_ns, partial_path, unique_names
+from .style import EVENT_COLORS, EVENT_DEFAULT, FLEET_COLORS
+from .writer import PLAN_Z, TRAIL_Z, TrailWriter, log_floor
 
-__all__ = ["fleet_blueprint", "record_fleet", "robot_color"]
+__all__ = [
+    "FLEET_EVENT_LEVELS",
+    "FLEET_VIEW_NAMES",
+    "Wait",
+    "closest_pair",
+    "fleet_blueprint",
+    "fleet_summary",
+    "record_fleet",
+    "robot_color",
+    "waits",
+]
+
+#: Names of the views :func:`fleet_blueprint` declares.
+FLEET_VIEW_NAMES = ("Floor", "Least separation (u)", "Speed (u/s)", "Fleet", "Events")
+
+#: Heights (u) of a robot's plan and trail: the wide trail over the thin plan, both under the map plane.
+FLEET_PLAN_Z = TRAIL_Z
+FLEET_TRAIL_Z = PLAN_Z
+
+#: A robot counts as standing still below this speed (u/s) ...
+STILL_SPEED = 0.05
+#: ... for at least this long (s), to be reported as waiting.
+MIN_WAIT = 0.5
+
+#: Event levels of the fleet's event log (a kind not listed is WARN).
+FLEET_EVENT_LEVELS = {"goal": "INFO", "wait": "INFO", "collision": "ERROR", "fault": "ERROR"}
 
 
 def robot_color(k: int) -> tuple[int, int, int, int]:
-    """A distinct display colour (RGBA) for the ``k``-th robot (golden-angle hues)."""
-    import colorsys
-
-    r, g, b = colorsys.hsv_to_rgb((k * 0.618034) % 1.0, 0.75, 0.85)
-    return (int(r * 255), int(g * 255), int(b * 255), 255)
+    """Display colour (RGBA) of the ``k``-th robot: :data:`.style.FLEET_COLORS`, in turn."""
+    return FLEET_COLORS[k % len(FLEET_COLORS)]
 
 
-def fleet_blueprint() -> rrb.Blueprint:
-    """The floor with every robot beside the separation, the speeds and the events."""
+@dataclass(frozen=True, slots=True)
+class Wait:
+    """Robot ``robot`` stood still from ``t0`` to ``t1`` (s) at ``position`` (u), waiting for
+    ``reason``: another robot's name (its plan's order), ``"departure"`` (its planned start) or
+    ``""`` (none of those: held by a delay or a monitor)."""
+
+    robot: str
+    t0: float
+    t1: float
+    position: tuple[float, float]
+    reason: str
+
+
+def _still_spans(t: np.ndarray, still: np.ndarray) -> list[tuple[int, int]]:
+    """(first, last) index of every run of True in ``still``."""
+    edges = np.diff(np.concatenate([[0], still.astype(np.int8), [0]]))
+    starts = np.flatnonzero(edges == 1)
+    ends = np.flatnonzero(edges == -1) - 1
+    return list(zip(starts.tolist(), ends.tolist()))
+
+
+def waits(plan: FleetPlan, result: FleetSimResult, delays: Sequence[Delay] = ()) -> list[Wait]:
+    """Every stretch of at least :data:`MIN_WAIT` s a robot stood still before arriving, with why.
+
+    Read from the traces: a robot is still below :data:`STILL_SPEED`. It waits
+    for robot ``b`` when a dependency of the plan (:func:`planner.fleet.dependencies`)
+    stops it short of ``enter`` while ``b`` has not reached ``left``; for its
+    departure when the plan starts it later; a stop inside one of ``delays``
+    is not a wait (it is logged as the delay).
+    """
+    deps = dependencies(plan) if result.rule == "dependencies" else ()
+    by_name = {r.name: r for r in result.robots}
+    depart = {r.name: r.depart for r in plan.robots}
+    out: list[Wait] = []
+    for r in result.robots:
+        tr = r.trace
+        t = tr["t"]
+        if t.size == 0:
+            continue
+        arrived = t >= r.time if r.reached_goal else np.zeros(t.size, bool)
+        held = np.zeros(t.size, bool)
+        for d in delays:
+            if d.robot == r.name:
+                held |= (t >= d.t) & (t < d.t + d.duration + MIN_WAIT)
+        still = (tr["speed"] < STILL_SPEED) & ~arrived & ~held
+        for i, j in _still_spans(t, still):
+            if t[j] - t[i] < MIN_WAIT:
+                continue
+            reason = ""
+            if t[i] < depart.get(r.name, 0.0):
+                reason = "departure"
+            else:
+                s = tr["progress"][i]
+                ahead = [d for d in deps if d.robot == r.name and d.enter >= s - 1e-6]
+                for d in sorted(ahead, key=lambda d: d.enter):
+                    other = by_name.get(d.after)
+                    if other is None or other.trace["t"].size == 0:
+                        continue
+                    k = min(int(np.searchsorted(other.trace["t"], t[i])), other.trace["t"].size - 1)
+                    if other.trace["progress"][k] < d.left:
+                        reason = d.after
+                        break
+            out.append(Wait(r.name, float(t[i]), float(t[j]), (float(tr["x"][i]), float(tr["y"][i])), reason))
+    return sorted(out, key=lambda w: w.t0)
+
+
+def closest_pair(result: FleetSimResult) -> tuple[str, str, float, float] | None:
+    """(robot a, robot b, distance u, time s) of the least centre distance over the controller
+    ticks (the traces), or None with fewer than two robots."""
+    robots = [r for r in result.robots if r.trace["t"].size]
+    if len(robots) < 2:
+        return None
+    n = min(r.trace["t"].size for r in robots)
+    xy = np.stack([np.column_stack([r.trace["x"][:n], r.trace["y"][:n]]) for r in robots])  # (R, n, 2)
+    best = (math.inf, 0, 1, 0)
+    for a in range(len(robots)):
+        for b in range(a + 1, len(robots)):
+            d = np.hypot(*(xy[a] - xy[b]).T)
+            k = int(np.argmin(d))
+            if d[k] < best[0]:
+                best = (float(d[k]), a, b, k)
+    dist, a, b, k = best
+    return robots[a].name, robots[b].name, dist, float(robots[a].trace["t"][k])
+
+
+def fleet_blueprint(bounds: tuple[float, float, float, float], separation: float, speed_max: float) -> rrb.Blueprint:
+    """The floor beside the separation (0 to 4 times the required, u) and the speeds (0 to 1.25
+    times the top speed, u/s) over the whole run, the fleet summary and the events."""
     return rrb.Blueprint(
         rrb.Horizontal(
-            rrb.Spatial2DView(name="Floor", origin="/", contents=["/world/**"]),
+            map_view(bounds, name="Floor"),
             rrb.Vertical(
-                rrb.TimeSeriesView(
-                    name="Least separation (u)",
-                    origin="/metrics",
-                    contents=["/metrics/separation", "/metrics/separation_required"],
+                series_view(
+                    "Least separation (u)",
+                    ["/metrics/separation", "/metrics/separation_required"],
+                    0.0,
+                    4.0 * separation if separation > 0 else 10.0,
                 ),
-                rrb.TimeSeriesView(name="Speed (u/s)", origin="/metrics/speed"),
-                rrb.TextLogView(name="Events", origin="/events"),
+                series_view("Speed (u/s)", ["/metrics/speed/**"], 0.0, 1.25 * speed_max, rrb.Corner2D.RightTop),
+                rrb.Horizontal(
+                    rrb.TextDocumentView(name="Fleet", origin="/fleet/summary"),
+                    rrb.TextLogView(name="Events", origin="/events"),
+                    column_shares=[2, 3],
+                ),
                 row_shares=[2, 2, 2],
             ),
-            column_shares=[3, 2],
+            column_shares=[1, 1],
         ),
+        rrb.BlueprintPanel(state="collapsed"),
+        rrb.SelectionPanel(state="collapsed"),
+        rrb.TimePanel(state="collapsed"),
         collapse_panels=False,
     )
 
@@ -71,25 +204,33 @@ def record_fleet(
     result: FleetSimResult,
     *,
     robot_radius: float | None = None,
+    delays: Sequence[Delay] = (),
     trail_stride: int = 6,
     plan_step: float = 1.0,
 ) -> pathlib.Path:
     """Write the fleet's run to ``path`` (an ``.rrd``); returns the path.
 
-    The file is written under a temporary name and renamed when complete; a
-    failure leaves ``<stem>.partial.rrd``.
+    ``delays`` are the holds the run was given (logged as events and in the
+    summary). The trail keeps every ``trail_stride``-th controller tick; plans
+    are drawn every ``plan_step`` u. The file is written under a temporary
+    name and renamed when complete; a failure leaves ``<stem>.partial.rrd``.
     """
     final = pathlib.Path(path)
     final.parent.mkdir(parents=True, exist_ok=True)
     temp = final.with_name(f"{final.name}.partial-{os.getpid()}")
-    radius = robot_radius if robot_radius is not None else 2.0
+    radius = robot_radius if robot_radius is not None else plan.scene.robot.radius
     rec = rr.RecordingStream("arcpath", send_properties=True)
     rec.set_log_time_enabled(False)
     rec.set_log_tick_enabled(False)
-    rec.save(temp, default_blueprint=fleet_blueprint())
+    rec.save(temp)
+    rec.send_blueprint(
+        fleet_blueprint(plan.scene.bounds, plan.separation, float(plan.scene.speed.straight)),
+        make_active=True,
+        make_default=True,
+    )
     rec.send_recording_name(final.stem)
     try:
-        _write(rec, plan, result, radius, trail_stride, plan_step)
+        _write(rec, plan, result, radius, tuple(delays), trail_stride, plan_step)
         rec.flush()
         rec.disconnect()
     except BaseException:
@@ -100,124 +241,187 @@ def record_fleet(
     return final
 
 
+def _fmt_xy(x: float, y: float) -> str:
+    """``(x, y)`` to 3 decimals, with no negative zero."""
+    return f"({x:.3f}, {y:.3f})".replace("-0.000", "0.000")
+
+
 def _write(
-    rec: rr.RecordingStream, plan: FleetPlan, result: FleetSimResult, radius: float, stride: int, plan_step: float
+    rec: rr.RecordingStream,
+    plan: FleetPlan,
+    result: FleetSimResult,
+    radius: float,
+    delays: tuple[Delay, ...],
+    stride: int,
+    plan_step: float,
 ) -> None:
     scene = plan.scene
     log = rec.log
-    log("world", rr.Transform3D(scale=[1.0, -1.0, 1.0]), static=True)
+    log_floor(rec, scene, 0.5)
     xmin, ymin, xmax, ymax = scene.bounds
-    log(
-        "world/bounds",
-        rr.LineStrips2D(
-            [closed([(xmin, ymin), (xmax, ymin), (xmax, ymax), (xmin, ymax)])],
-            colors=[BOUNDS],
-            radii=rr.Radius.ui_points(1.0),
-            draw_order=5.0,
-        ),
-        static=True,
-    )
-    for ob, name in zip(scene.obstacles, unique_names(ob.name for ob in scene.obstacles)):
-        log(
-            f"world/obstacles/{name}",
-            rr.LineStrips2D([obstacle_strip(ob, 0.5)], colors=[GREY], radii=rr.Radius.ui_points(1.5), draw_order=20.0),
-            static=True,
-        )
-    hazard = hazard_strips(scene, 0.5)
-    if hazard:
-        log(
-            "world/hazard",
-            rr.LineStrips2D(hazard, colors=[HAZARD] * len(hazard), radii=rr.Radius.ui_points(1.0), draw_order=10.0),
-            static=True,
-        )
-    if scene.points:
-        log(
-            "world/points",
-            rr.Points2D(
-                [p for _, p in scene.points],
-                labels=[n for n, _ in scene.points],
-                colors=[POINT] * len(scene.points),
-                radii=rr.Radius.ui_points(4.0),
-                show_labels=True,
-                draw_order=50.0,
-            ),
-            static=True,
-        )
+    side = max(xmax - xmin, ymax - ymin, 1.0)
+    arrow = max(2.0 * radius, 0.03 * side)  # reads at the zoom that shows the whole floor
     names = unique_names(r.name for r in result.robots)
     trajs = {t.name: t for t in plan.trajectories}
     events: list[tuple[float, str, tuple[float, float], str]] = []
     for k, (r, name) in enumerate(zip(result.robots, names)):
         color = robot_color(k)
+        faint = (*color[:3], 110)
         base = f"world/robots/{name}"
         log(
             f"{base}/plan",
-            rr.LineStrips2D(
-                [trajs[r.name].path.sample(plan_step)], colors=[color], radii=rr.Radius.ui_points(1.0), draw_order=30.0
+            rr.LineStrips3D(
+                [_z(trajs[r.name].path.sample(plan_step), FLEET_PLAN_Z)], colors=[faint], radii=rr.Radius.ui_points(1.0)
             ),
             static=True,
         )
         log(f"metrics/speed/{name}", rr.SeriesLines(names=[r.name], colors=[color], widths=[1.5]), static=True)
+        log(
+            base,
+            rr.Points3D.from_fields(
+                colors=[color], radii=rr.Radius.ui_points(6.0), point_shading=rr.components.PointShading.Flat
+            ),
+            static=True,
+        )
+        log(
+            f"{base}/heading",
+            rr.Arrows3D.from_fields(colors=[color], radii=rr.Radius.ui_points(2.0), labels=[r.name], show_labels=True),
+            static=True,
+        )
         tr = r.trace
         if tr["t"].size == 0:
             continue
-        times = [rr.TimeColumn(SIM_TIMELINE, duration=duration_ns(tr["t"]))]
+        t = tr["t"]
+        times = [rr.TimeColumn(SIM_TIMELINE, duration=duration_ns(t))]
         xy = np.column_stack([tr["x"], tr["y"]])
-        n = xy.shape[0]
-        log(
-            base,
-            rr.Points2D.from_fields(colors=[color], labels=[r.name], show_labels=True, draw_order=60.0),
-            static=True,
-        )
+        rec.send_columns(base, indexes=times, columns=rr.Points3D.columns(positions=_z(xy, 0.0)), strict=True)
+        vec = np.column_stack([arrow * np.cos(tr["heading"]), arrow * np.sin(tr["heading"]), np.zeros(t.size)])
         rec.send_columns(
-            base, indexes=times, columns=rr.Points2D.columns(positions=xy, radii=np.full(n, radius, dtype=np.float32))
+            f"{base}/heading",
+            indexes=times,
+            columns=rr.Arrows3D.columns(origins=_z(xy, 0.0), vectors=vec),
+            strict=True,
         )
+        if r.reached_goal:  # parked at its goal: its label goes, so the goals' labels stay readable
+            rec.set_time(SIM_TIMELINE, duration=duration_ns(float(r.time)))
+            log(f"{base}/heading", rr.Arrows3D.from_fields(show_labels=False))
         rec.send_columns(f"metrics/speed/{name}", indexes=times, columns=rr.Scalars.columns(scalars=tr["speed"]))
-        log(
+        trail = TrailWriter(
+            rec,
             f"{base}/trail",
-            rr.LineStrips2D.from_fields(colors=[color], radii=rr.Radius.ui_points(1.0), draw_order=40.0),
-            static=True,
+            rr.LineStrips3D.columns(colors=[color], radii=rr.Radius.ui_points(3.0)),
+            FLEET_TRAIL_Z,
+            update_points=4,
+            segment_points=100,
         )
-        for i in range(stride, n + stride, stride):
-            j = min(i, n)
-            rec.set_time(SIM_TIMELINE, duration=float(tr["t"][j - 1]))
-            log(f"{base}/trail", rr.LineStrips2D([xy[: j : max(1, stride // 2)]]))
+        keep = np.arange(0, t.size, stride)
+        trail.add(t[keep], xy[keep])
+        trail.close(float(t[-1]), (float(xy[-1, 0]), float(xy[-1, 1])))
         for e in r.events:
             what = ", ".join(
                 f"{key}={v:.4g}" if isinstance(v, float) else f"{key}={v}"
                 for key, v in e.details.items()
                 if key != "robot"
             )
-            events.append((e.t, e.kind, e.position, f"{r.name}: {e.kind} at t={e.t:.3f} s ({what})"))
+            where = _fmt_xy(*e.position)
+            events.append((e.t, e.kind, e.position, f"{r.name}: {e.kind} at t={e.t:.3f} s, {where} ({what})"))
+    traces = {x.name: x.trace for x in result.robots}
+    for d in delays:
+        held = traces.get(d.robot)
+        if held is None or held["t"].size == 0:
+            continue
+        k = min(int(np.searchsorted(held["t"], d.t)), held["t"].size - 1)
+        pos = (float(held["x"][k]), float(held["y"][k]))
+        events.append(
+            (d.t, "delay", pos, f"{d.robot}: delay at t={d.t:.3f} s, {_fmt_xy(*pos)}: held still for {d.duration:g} s")
+        )
+    found = waits(plan, result, delays)
+    for w in found:
+        why = {"": "stopped", "departure": "waits for its planned departure"}.get(w.reason, f"waits for {w.reason}")
+        events.append(
+            (
+                w.t0,
+                "wait",
+                w.position,
+                f"{w.robot}: wait at t={w.t0:.3f} s, {_fmt_xy(*w.position)}: {why} until t={w.t1:.3f} s "
+                f"({w.t1 - w.t0:.2f} s)",
+            )
+        )
     sep = result.separation
+    log("metrics/separation", rr.SeriesLines(names=["least separation (u)"], colors=[(40, 110, 240, 255)]), static=True)
+    log("metrics/separation_required", rr.SeriesLines(names=["required (u)"], colors=[(215, 35, 70, 255)]), static=True)
     if sep["t"].size:
         finite = np.isfinite(sep["min_distance"])
-        times = [rr.TimeColumn(SIM_TIMELINE, duration=duration_ns(sep["t"][finite]))]
-        log(
-            "metrics/separation",
-            rr.SeriesLines(names=["least separation (u)"], colors=[(40, 110, 230, 255)]),
-            static=True,
-        )
-        log(
-            "metrics/separation_required",
-            rr.SeriesLines(names=["required (u)"], colors=[(220, 40, 40, 255)]),
-            static=True,
-        )
-        rec.send_columns(
-            "metrics/separation", indexes=times, columns=rr.Scalars.columns(scalars=sep["min_distance"][finite])
-        )
+        if finite.any():
+            rec.send_columns(
+                "metrics/separation",
+                indexes=[rr.TimeColumn(SIM_TIMELINE, duration=duration_ns(sep["t"][finite]))],
+                columns=rr.Scalars.columns(scalars=sep["min_distance"][finite]),
+            )
         rec.send_columns(
             "metrics/separation_required",
-            indexes=times,
-            columns=rr.Scalars.columns(scalars=np.full(int(finite.sum()), plan.separation)),
+            indexes=[rr.TimeColumn(SIM_TIMELINE, duration=duration_ns(np.array([sep["t"][0], sep["t"][-1]])))],
+            columns=rr.Scalars.columns(scalars=np.full(2, plan.separation)),
         )
     events.sort(key=lambda e: e[0])
-    for t, kind, pos, text in events:
-        rec.set_time(SIM_TIMELINE, duration=float(t))
-        level = rr.TextLogLevel.INFO if kind == "goal" else rr.TextLogLevel.WARN
-        log("events", rr.TextLog(text, level=level))
+    labelled = spread_labels([e[2] for e in events if e[1] != "goal"], 0.04 * side)
+    shown: list[tuple[float, str, tuple[float, float], bool]] = []
+    marks = iter(labelled)
+    for te, kind, pos, text in events:
+        rec.set_time(SIM_TIMELINE, duration=duration_ns(float(te)))
+        log("events", rr.TextLog(text, level=FLEET_EVENT_LEVELS.get(kind, "WARN")))
+        if kind == "goal":
+            continue
+        shown.append((te, kind, pos, next(marks)))
         log(
-            f"world/events/{sanitize_name(kind)}",
-            rr.Points2D(
-                [pos], colors=[EVENT_COLORS.get(kind, EVENT_DEFAULT)], radii=rr.Radius.ui_points(5.0), draw_order=70.0
+            "world/events",
+            rr.Points3D(
+                [(*e[2], 0.0) for e in shown],
+                labels=[e[1] if e[3] else "" for e in shown],
+                colors=[EVENT_COLORS.get(e[1], EVENT_DEFAULT) for e in shown],
+                radii=rr.Radius.ui_points(5.0),
+                show_labels=True,
+                point_shading=rr.components.PointShading.Flat,
             ),
         )
+    log(
+        "fleet/summary",
+        rr.TextDocument(fleet_summary(plan, result, delays, found), media_type="text/markdown"),
+        static=True,
+    )
+
+
+def fleet_summary(
+    plan: FleetPlan, result: FleetSimResult, delays: Sequence[Delay] = (), found: Sequence[Wait] = ()
+) -> str:
+    """The fleet's outcome as Markdown: makespan against the plan and its bound, contacts, the
+    least separation, the closest pair and when, and one line per robot."""
+    bound = plan.lower_bound
+    ratio = f" (x{result.makespan / bound:.3f})" if bound > 0 else ""
+    clean = "clean" if result.clean else "**not clean**"
+    lines = [
+        "# Fleet",
+        "",
+        f"* scene: `{plan.scene.name}`, {len(result.robots)} robots, rule: {result.rule}",
+        f"* outcome: {clean}; robot contacts: {result.robot_contacts}",
+        f"* makespan: {result.makespan:.2f} s simulated, {plan.makespan:.2f} s planned, "
+        f"lower bound {bound:.2f} s{ratio}",
+    ]
+    sep = "inf" if not math.isfinite(result.min_separation) else f"{result.min_separation:.3f} u"
+    lines.append(f"* least separation: {sep} (required {plan.separation:g} u)")
+    pair = closest_pair(result)
+    if pair is not None:
+        a, b, d, t = pair
+        lines.append(f"* closest pair: {a} and {b}, {d:.3f} u apart at t={t:.2f} s")
+    for hold in delays:
+        lines.append(f"* delay: {hold.robot} held still for {hold.duration:g} s from t={hold.t:g} s")
+    lines += ["", "| robot | arrived | at (s) | waits (s) |", "|---|---|---:|---:|"]
+    for r in result.robots:
+        waited = sum(w.t1 - w.t0 for w in found if w.robot == r.name)
+        lines.append(f"| {r.name} | {'yes' if r.reached_goal else '**no**'} | {r.time:.2f} | {waited:.1f} |")
+    return "\n".join(lines) + "\n"
+
+
+def _z(xy: np.ndarray, z: float) -> np.ndarray:
+    xy = np.asarray(xy, dtype=float).reshape(-1, 2)
+    return np.column_stack([xy, np.full(len(xy), z)])

@@ -16,7 +16,7 @@ from shapely.ops import unary_union
 
 from arcpath.planner.scene import CircleObstacle, PolygonObstacle, Scene
 
-__all__ = ["circle_strip", "closed", "hazard_strips", "obstacle_strip"]
+__all__ = ["circle_strip", "closed", "hazard_strips", "obstacle_strip", "spread_labels"]
 
 
 def circle_strip(center: tuple[float, float], radius: float, step: float) -> np.ndarray:
@@ -67,3 +67,18 @@ def hazard_strips(scene: Scene, step: float) -> list[np.ndarray]:
         strips.append(np.asarray(poly.exterior.coords, dtype=float))
         strips.extend(np.asarray(ring.coords, dtype=float) for ring in poly.interiors)
     return strips
+
+
+def spread_labels(points: Sequence[Sequence[float]], gap: float) -> list[bool]:
+    """Which of ``points`` (in order) get a label: each one farther than ``gap`` (u) from every
+    earlier labelled point, so labels at one place do not pile up (the first one there speaks
+    for the rest)."""
+    shown: list[tuple[float, float]] = []
+    out = []
+    for p in points:
+        x, y = float(p[0]), float(p[1])
+        ok = all(math.hypot(x - a, y - b) > gap for a, b in shown)
+        if ok:
+            shown.append((x, y))
+        out.append(ok)
+    return out

@@ -11,6 +11,7 @@ __all__ = [
     "EVENT_COLORS",
     "EVENT_DEFAULT",
     "EVENT_LEVELS",
+    "FLEET_COLORS",
     "GREY",
     "HAZARD",
     "HEADING",
@@ -59,3 +60,15 @@ SERIES_STYLE = {
 }
 #: Label and colour of the display-only ``plots/turn_radius_log10`` series.
 TURN_RADIUS_STYLE = ("log10 turn radius (log10 u)", (140, 140, 140, 255))
+#: Robot colours of a fleet, in turn: one green, nothing near the hazard orange or the obstacles'
+#: grey, at least 32 apart in CIELAB (Delta E 1976) and a contrast >= 2.7 on both themes.
+FLEET_COLORS = (
+    (40, 110, 240, 255),  # blue
+    (215, 35, 70, 255),  # crimson
+    (30, 160, 60, 255),  # green
+    (140, 70, 230, 255),  # violet
+    (0, 150, 200, 255),  # sky
+    (230, 80, 160, 255),  # pink
+    (120, 80, 40, 255),  # brown
+    (0, 120, 120, 255),  # dark teal
+)

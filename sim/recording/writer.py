@@ -37,7 +37,17 @@ from .style import (
     TURN_RADIUS_STYLE,
 )
 
-__all__ = ["HAZARD_Z", "PLAN_Z", "POSE_KEYS", "TRAIL_Z", "RecordingParams", "RunRecorder", "validate_chunk"]
+__all__ = [
+    "HAZARD_Z",
+    "PLAN_Z",
+    "POSE_KEYS",
+    "TRAIL_Z",
+    "RecordingParams",
+    "RunRecorder",
+    "TrailWriter",
+    "log_floor",
+    "validate_chunk",
+]
 
 #: Arrow type of a ``LineStrip3D`` batch (a list of 3D points per strip), as rerun builds it.
 _LINE_STRIP_TYPE = rr.components.LineStrip3DBatch([]).as_arrow_array().type
@@ -123,6 +133,104 @@ class RecordingParams:
             )
 
 
+class TrailWriter:
+    """A driven path written as it grows, so the file grows linearly with the run.
+
+    The points P[0], P[1], ... given to :meth:`add` are cut into pieces:
+    ``<prefix>/<k>`` (``k`` zero-padded to 5 digits) holds P[kS .. (k+1)S]
+    (S = ``segment_points``; a piece starts where the previous one ends) and
+    gets a row, the piece so far, at every point P[g] with g a multiple of
+    ``update_points`` or of S. A row holds at most S + 1 points, so a run of N
+    points writes fewer than N (S / U / 2 + 2) points (U = ``update_points``)
+    however long it is: size linear in the run, never the whole trail again.
+
+    Parameters
+    ----------
+    rec : the recording stream
+    prefix : entity path of the pieces' parent
+    style : static columns of every piece (colour, width), written before its first row
+    z : u, height of the points
+    update_points, segment_points : points, 1 <= U <= S
+    """
+
+    def __init__(
+        self,
+        rec: rr.RecordingStream,
+        prefix: str,
+        style: Any,
+        z: float,
+        update_points: int,
+        segment_points: int,
+    ) -> None:
+        if not (1 <= update_points <= segment_points):
+            raise ValueError(f"need 1 <= update_points <= segment_points, got {update_points}, {segment_points}")
+        self._rec, self.prefix, self._style, self.z = rec, prefix, style, float(z)
+        self.update_points, self.segment_points = update_points, segment_points
+        self.n = 0  # points so far
+        self._base = 0  # global index of self._open[0]
+        self._open = np.empty((0, 2))  # the open piece's points
+        self._t_last = 0.0  # time of the last point (s)
+        self._rowed = 0  # global index of the last point a row ends at
+        self._styled = -1  # last piece given its style
+
+    def entity(self, k: int) -> str:
+        """Entity path of piece ``k``."""
+        return f"{self.prefix}/{k:05d}"
+
+    def add(self, t: np.ndarray, xy: np.ndarray) -> None:
+        """Append points ``xy`` (M, 2) u at times ``t`` (M,) s and write the rows they complete."""
+        t = np.asarray(t, dtype=float).reshape(-1)
+        xy = np.asarray(xy, dtype=float).reshape(-1, 2)
+        if t.size == 0:
+            return
+        g = self.n + np.arange(t.size)  # global point indices
+        self._open = np.vstack([self._open, xy])
+        self.n += t.size
+        self._t_last = float(t[-1])
+        rows = (g > 0) & ((g % self.update_points == 0) | (g % self.segment_points == 0))
+        self._send_rows(g[rows], t[rows])
+
+    def close(self, t_last: float, last: tuple[float, float] | None) -> None:
+        """End the trail at ``last`` (the run's last position, at ``t_last`` s; added if it is not
+        the last point) and write the open piece's last row."""
+        if self.n == 0:
+            return
+        if last is not None and (self._open[-1, 0] != last[0] or self._open[-1, 1] != last[1]):
+            self._open = np.vstack([self._open, [last]])
+            self.n += 1
+            self._t_last = float(t_last)
+        end = self.n - 1
+        if end > self._rowed:
+            self._send_rows(np.array([end]), np.array([self._t_last]))
+
+    def _send_rows(self, ends: np.ndarray, times: np.ndarray) -> None:
+        """Rows ending at the global points ``ends`` (at ``times``, s), grouped by piece; then drop
+        the points no later row needs."""
+        s = self.segment_points
+        base = self._base
+        seg = (ends - 1) // s
+        for k in np.unique(seg).tolist():
+            mine = seg == k
+            entity = self.entity(k)
+            if k > self._styled:  # its style first (a static chunk, written in order), then its rows
+                self._rec.send_columns(entity, indexes=[], columns=self._style, strict=True)
+                self._styled = k
+            self._rec.send_columns(
+                entity,
+                indexes=[rr.TimeColumn(SIM_TIMELINE, duration=duration_ns(times[mine]))],
+                columns=rr.LineStrips3D.columns(
+                    strips=_prefix_strips(self._open[k * s - base :], ends[mine] - k * s, self.z)
+                ),
+                strict=True,
+            )
+        if ends.size:
+            self._rowed = int(ends[-1])
+        # the open piece (the one the next point joins) starts at P[((n - 1) // S) * S]
+        keep_from = max(self.n - 1, 0) // s * s
+        self._open = self._open[keep_from - base :]
+        self._base = keep_from
+
+
 class RunRecorder:
     """Write one simulated run to an ``.rrd`` file, headless.
 
@@ -173,14 +281,7 @@ class RunRecorder:
         # steps given to log_steps() and not yet written, and the time of the first of them
         self._pending: list[dict[str, np.ndarray]] = []
         self._block_t0: float | None = None
-        # trail state (see _trail): points so far, the open segment's points from global index _trail_base
-        self._trail_n = 0
-        self._trail_base = 0
-        self._trail_open = np.empty((0, 2))
-        self._trail_t_last = 0.0  # time of the last trail point (s)
-        self._trail_rowed = 0  # global index of the last point a row ends at
-        self._trail_seg_styled = -1  # last trail entity given its static style
-        self._trail_style = rr.LineStrips3D.columns(colors=[TRAIL], radii=rr.Radius.ui_points(3.5))
+        self._trail: TrailWriter | None = None  # made in log_static()
         self._events: list[tuple[float, str, tuple[float, float]]] = []
 
     # -- context manager ------------------------------------------------------
@@ -249,52 +350,7 @@ class RunRecorder:
             make_default=True,
         )
 
-        # The map is the z = 0 plane of a right-handed, z-up 3D space seen from above.
-        log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
-        log(
-            "world/bounds",
-            rr.LineStrips3D(
-                [_z0(closed([(xmin, ymin), (xmax, ymin), (xmax, ymax), (xmin, ymax)]))],
-                colors=[BOUNDS],
-                radii=rr.Radius.ui_points(1.0),
-            ),
-            static=True,
-        )
-        names = unique_names(ob.name for ob in scene.obstacles)
-        for ob, name in zip(scene.obstacles, names):
-            log(
-                f"world/obstacles/{name}",
-                rr.LineStrips3D(
-                    [_z0(obstacle_strip(ob, p.circle_step))],
-                    colors=[GREY],
-                    radii=rr.Radius.ui_points(1.5),
-                    labels=[ob.name],
-                    show_labels=False,
-                ),
-                static=True,
-            )
-        hazard = hazard_strips(scene, p.circle_step)
-        if hazard:
-            log(
-                "world/hazard",
-                rr.LineStrips3D(
-                    [_z0(h, HAZARD_Z) for h in hazard], colors=[HAZARD] * len(hazard), radii=rr.Radius.ui_points(0.75)
-                ),
-                static=True,
-            )
-        if scene.points:
-            log(
-                "world/points",
-                rr.Points3D(
-                    [(*pt, 0.0) for _, pt in scene.points],
-                    labels=[n for n, _ in scene.points],
-                    colors=[POINT] * len(scene.points),
-                    radii=rr.Radius.ui_points(4.0),
-                    show_labels=True,
-                    point_shading=rr.components.PointShading.Flat,
-                ),
-                static=True,
-            )
+        log_floor(rec, scene, p.circle_step)
         if path.segments:
             log(
                 "world/plan",
@@ -319,6 +375,14 @@ class RunRecorder:
         label, color = TURN_RADIUS_STYLE
         log("plots/turn_radius_log10", rr.SeriesLines(names=[label], colors=[color], widths=[1.5]), static=True)
         self._log_robot_style()
+        self._trail = TrailWriter(
+            rec,
+            "world/trail",
+            rr.LineStrips3D.columns(colors=[TRAIL], radii=rr.Radius.ui_points(3.5)),
+            TRAIL_Z,
+            p.trail_update_points,
+            p.trail_segment_points,
+        )
         # log() batches, send_columns() writes at once: flush, so the static scene comes first in
         # the file and a viewer reading it as it streams in shows the upright map from the start.
         rec.flush()
@@ -391,7 +455,7 @@ class RunRecorder:
                 rec.send_columns(
                     f"metrics/{sanitize_name(key)}", indexes=times, columns=_scalars(values, rows), strict=True
                 )
-        self._trail(t, xy)
+        self._add_trail(t, xy)
         self._steps += n
 
     def _send_heading(self, t: np.ndarray, origins: np.ndarray, vectors: np.ndarray) -> None:
@@ -418,52 +482,12 @@ class RunRecorder:
             static=True,
         )
 
-    def _trail(self, t: np.ndarray, xy: np.ndarray) -> None:
-        """Add the trail points of a block (every ``trail_stride``-th step of the run) and write their rows.
-
-        The trail's points P[0], P[1], ... are cut into segments: ``world/trail/<k>``
-        holds P[kS .. (k+1)S] (S = ``trail_segment_points``, so a segment starts
-        where the previous one ends) and gets a row, the segment so far, at
-        every point P[g] with g a multiple of ``trail_update_points`` or of S.
-        """
-        p = self.params
-        first = (-self._steps) % p.trail_stride  # index in this block of the next strided step
-        idx = np.arange(first, t.size, p.trail_stride)
-        if idx.size == 0:
-            return
-        g = self._trail_n + np.arange(idx.size)  # global point indices
-        self._trail_open = np.vstack([self._trail_open, xy[idx]])
-        self._trail_n += idx.size
-        self._trail_t_last = float(t[idx[-1]])
-        rows = (g > 0) & ((g % p.trail_update_points == 0) | (g % p.trail_segment_points == 0))
-        self._send_trail_rows(g[rows], t[idx[rows]])
-
-    def _send_trail_rows(self, ends: np.ndarray, times: np.ndarray) -> None:
-        """Rows ending at the global trail points ``ends`` (at ``times``, s), grouped by segment;
-        then drop the points no later row needs."""
-        s = self.params.trail_segment_points
-        base = self._trail_base
-        seg = (ends - 1) // s
-        for k in np.unique(seg).tolist():
-            mine = seg == k
-            entity = f"world/trail/{k:05d}"
-            if k > self._trail_seg_styled:  # its style first (a static chunk, written in order), then its rows
-                self._rec.send_columns(entity, indexes=[], columns=self._trail_style, strict=True)
-                self._trail_seg_styled = k
-            self._rec.send_columns(
-                entity,
-                indexes=[rr.TimeColumn(SIM_TIMELINE, duration=duration_ns(times[mine]))],
-                columns=rr.LineStrips3D.columns(
-                    strips=_prefix_strips(self._trail_open[k * s - base :], ends[mine] - k * s)
-                ),
-                strict=True,
-            )
-        if ends.size:
-            self._trail_rowed = int(ends[-1])
-        # the open segment (the one the next point joins) starts at P[((n - 1) // S) * S]
-        keep_from = max(self._trail_n - 1, 0) // s * s
-        self._trail_open = self._trail_open[keep_from - base :]
-        self._trail_base = keep_from
+    def _add_trail(self, t: np.ndarray, xy: np.ndarray) -> None:
+        """Add the block's trail points: every ``trail_stride``-th step of the run."""
+        assert self._trail is not None
+        first = (-self._steps) % self.params.trail_stride  # index in this block of the next strided step
+        idx = np.arange(first, t.size, self.params.trail_stride)
+        self._trail.add(t[idx], xy[idx])
 
     # -- events ---------------------------------------------------------------
 
@@ -507,17 +531,9 @@ class RunRecorder:
     # -- closing --------------------------------------------------------------
 
     def _close_trail(self) -> None:
-        """Write the open trail segment's last row, ending at the last written step."""
-        if self._last_pose is None or self._t_last is None or self._trail_n == 0:
-            return
-        last = self._trail_open[-1]
-        if last[0] != self._last_pose[0] or last[1] != self._last_pose[1]:  # the last step is not a trail point
-            self._trail_open = np.vstack([self._trail_open, [self._last_pose]])
-            self._trail_n += 1
-            self._trail_t_last = self._t_last
-        end = self._trail_n - 1
-        if end > self._trail_rowed:
-            self._send_trail_rows(np.array([end]), np.array([self._trail_t_last]))
+        """Write the open trail piece's last row, ending at the last written step."""
+        if self._trail is not None and self._t_last is not None:
+            self._trail.close(self._t_last, self._last_pose)
 
     def _close(self, target: pathlib.Path) -> pathlib.Path:
         self._write_block()
@@ -556,6 +572,60 @@ class RunRecorder:
         return self._close(partial_path(self.final_path))
 
 
+def log_floor(rec: rr.RecordingStream, scene: Scene, circle_step: float) -> None:
+    """Log the floor, all static: the z-up frame ``world`` (no transform: positions are scene
+    coordinates), ``world/bounds``, ``world/obstacles/<name>``, ``world/hazard`` (at
+    :data:`HAZARD_Z`) and the labelled ``world/points``. Circles are drawn every ``circle_step`` u."""
+    log = rec.log
+    xmin, ymin, xmax, ymax = scene.bounds
+    # The map is the z = 0 plane of a right-handed, z-up 3D space seen from above.
+    log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+    log(
+        "world/bounds",
+        rr.LineStrips3D(
+            [_z0(closed([(xmin, ymin), (xmax, ymin), (xmax, ymax), (xmin, ymax)]))],
+            colors=[BOUNDS],
+            radii=rr.Radius.ui_points(1.0),
+        ),
+        static=True,
+    )
+    names = unique_names(ob.name for ob in scene.obstacles)
+    for ob, name in zip(scene.obstacles, names):
+        log(
+            f"world/obstacles/{name}",
+            rr.LineStrips3D(
+                [_z0(obstacle_strip(ob, circle_step))],
+                colors=[GREY],
+                radii=rr.Radius.ui_points(1.5),
+                labels=[ob.name],
+                show_labels=False,
+            ),
+            static=True,
+        )
+    hazard = hazard_strips(scene, circle_step)
+    if hazard:
+        log(
+            "world/hazard",
+            rr.LineStrips3D(
+                [_z0(h, HAZARD_Z) for h in hazard], colors=[HAZARD] * len(hazard), radii=rr.Radius.ui_points(0.75)
+            ),
+            static=True,
+        )
+    if scene.points:
+        log(
+            "world/points",
+            rr.Points3D(
+                [(*pt, 0.0) for _, pt in scene.points],
+                labels=[n for n, _ in scene.points],
+                colors=[POINT] * len(scene.points),
+                radii=rr.Radius.ui_points(4.0),
+                show_labels=True,
+                point_shading=rr.components.PointShading.Flat,
+            ),
+            static=True,
+        )
+
+
 def _z0(xy: np.ndarray, z: float = 0.0) -> np.ndarray:
     """(N, 2) points in the plane to (N, 3) points at height ``z`` (u, default the map's z = 0)."""
     xy = np.asarray(xy, dtype=float).reshape(-1, 2)
@@ -570,15 +640,15 @@ def _scalars(values: np.ndarray, offsets: np.ndarray) -> list[rr.ComponentColumn
     return [rr.ComponentColumn(_SCALARS, batch, offsets=offsets)]
 
 
-def _prefix_strips(points: np.ndarray, ends: np.ndarray) -> pa.Array:
-    """The polylines ``points[: e + 1]`` (at ``TRAIL_Z``) for each ``e`` of ``ends``, as one
+def _prefix_strips(points: np.ndarray, ends: np.ndarray, z: float) -> pa.Array:
+    """The polylines ``points[: e + 1]`` (at height ``z``, u) for each ``e`` of ``ends``, as one
     ``LineStrip3D`` arrow array (built at once: rerun's own conversion goes strip by strip)."""
     lengths = ends.astype(np.int64) + 1
     offsets = np.concatenate([[0], np.cumsum(lengths)])
     idx = np.arange(offsets[-1]) - np.repeat(offsets[:-1], lengths)  # 0..e for each strip, end to end
     flat = np.empty((idx.size, 3), dtype=np.float32)
     flat[:, :2] = points[idx]
-    flat[:, 2] = TRAIL_Z
+    flat[:, 2] = z
     inner = pa.FixedSizeListArray.from_arrays(pa.array(flat.ravel()), type=_LINE_STRIP_TYPE.value_type)
     return pa.ListArray.from_arrays(pa.array(offsets.astype(np.int32)), inner, type=_LINE_STRIP_TYPE)
 
