@@ -281,6 +281,32 @@ class TaskResult:
         return lines
 
 
+def disturbance_text(disturbance: Disturbance | None) -> str | None:
+    """How a run is disturbed, for its recording: the ``--disturb`` spec and the seed, or None."""
+    if disturbance is None or not disturbance.active:
+        return None
+    return f"`{disturbance.spec()}`, seed {disturbance.seed}"
+
+
+def _outcome(result: SimResult) -> tuple[bool, bool, float, str]:
+    """(reached the goal, clean, t_end s, one line) of how a run ended, for its recording."""
+    counts = [
+        plural(n, word)
+        for n, word in (
+            (result.collisions, "collision"),
+            (result.rollovers, "rollover"),
+            (result.overspeeds, "overspeed"),
+            (result.clearance_violations, "clearance violation"),
+        )
+        if n
+    ]
+    if result.end_reason == END_GOAL:
+        head = "goal reached" + (f", not clean ({', '.join(counts)})" if counts else ", clean")
+    else:
+        head = f"{result.end_reason}: {result.end_detail}" + (f" ({', '.join(counts)})" if counts else "")
+    return result.end_reason == END_GOAL, result.clean, float(result.time), head
+
+
 def _short(value: Any) -> str:
     if isinstance(value, float):
         return f"{value:.4g}"
@@ -355,6 +381,18 @@ class _GuardedRecorder:
     def log_event(self, event: Any) -> None:
         self._call("log_event", event)
 
+    def describe(self, **what: Any) -> None:
+        try:
+            self._recorder.describe(**what)
+        except Exception as err:
+            reason = _write_failure(err)
+            if reason is None:
+                raise
+            raise _RecordingFailed(reason) from err
+
+    def log_outcome(self, *args: Any) -> None:
+        self._call("log_outcome", *args)
+
     def finish(self) -> pathlib.Path:
         return self._call("finish")
 
@@ -407,6 +445,12 @@ def simulate_plan(
             raise RecordingPathError(f"{rrd_path}: cannot write the recording ({reason})") from None
         guarded = _GuardedRecorder(recorder)
     try:
+        if guarded is not None:
+            guarded.describe(
+                route=list(zip(plan.route, plan.points)),
+                objective=plan.objective,
+                disturbance=disturbance_text(disturbance),
+            )
         result = simulate(
             plan.scene,
             plan.path,
@@ -417,6 +461,8 @@ def simulate_plan(
             progress=progress,
             disturbance=disturbance,
         )
+        if guarded is not None:
+            guarded.log_outcome(*_outcome(result))
         final = guarded.finish() if guarded is not None else None
     except BaseException as err:
         partial = _abort_recorder(recorder, err) if recorder is not None else None

@@ -33,7 +33,7 @@ from arcpath.sim.recording import (
     viewer_command,
 )
 from arcpath.sim.recording.blueprint import VIEW_NAMES
-from arcpath.sim.recording.writer import PLAN_Z, TRAIL_Z
+from arcpath.sim.recording.writer import HAZARD_Z, PLAN_Z, TRAIL_Z, layer_step
 
 RERUN_EXE = pathlib.Path(sys.executable).parent / "rerun"
 DT = 1.0 / 60.0  # s per physics step in the synthetic traces
@@ -179,7 +179,7 @@ def test_all_entities_present(run5000):
     for e in expected:
         if e.startswith("metrics/") and e != "metrics/clearance_required":
             assert len(rec.scalars(e)[1]) == 5000, e
-    assert rec.blueprints == 1
+    assert rec.blueprints == 2  # one as the run starts, one fitted to it when it ends
     kinds = [v[0] for v in rec.views]
     assert kinds.count("3D") == 1 and kinds.count("TextLog") == 1 and kinds.count("TimeSeries") == 5
     assert kinds.count("TextDocument") == 1
@@ -316,9 +316,17 @@ def test_map_is_upright_in_scene_coordinates(run5000):
     _, _, points = rec.column("world/points", "Points3D:positions")
     assert np.all(points.flatten().to_numpy().reshape(-1, 3)[:, 2] == 0.0)
     _, _, plan = rec.column("world/plan", "LineStrips3D:strips")
-    assert np.all(plan.flatten().flatten().to_numpy().reshape(-1, 3)[:, 2] == PLAN_Z)
+    step = layer_step(small_scene().bounds)
+    assert step >= 1e-3 * 200.0
+    plan_z = plan.flatten().flatten().to_numpy().reshape(-1, 3)[:, 2]
+    np.testing.assert_allclose(plan_z, PLAN_Z * step, rtol=1e-6)
     _, _, trail = rec.column("world/trail/00000", "LineStrips3D:strips")
-    assert np.all(trail.flatten().flatten().to_numpy().reshape(-1, 3)[:, 2] == TRAIL_Z) and TRAIL_Z < PLAN_Z < 0
+    trail_z = trail.flatten().flatten().to_numpy().reshape(-1, 3)[:, 2]
+    np.testing.assert_allclose(trail_z, TRAIL_Z * step, rtol=1e-6)
+    _, _, hazard = rec.column("world/hazard", "LineStrips3D:strips")
+    hazard_z = hazard.flatten().flatten().to_numpy().reshape(-1, 3)[:, 2]
+    np.testing.assert_allclose(hazard_z, HAZARD_Z * step, rtol=1e-6)
+    assert HAZARD_Z < TRAIL_Z < PLAN_Z < 0  # the robot (z = 0) over the plan over the trail over the hazard
 
 
 def test_the_static_scene_comes_first_in_the_file(run5000):
@@ -329,7 +337,8 @@ def test_the_static_scene_comes_first_in_the_file(run5000):
     order = [(e, st) for e, st in rec.chunk_order if e != "/__properties"]
     first_step = next(i for i, (_, st) in enumerate(order) if not st)
     late_static = {e for e, st in order[first_step:] if st}
-    assert all(e.startswith("/world/trail/") for e in late_static), late_static
+    # later static chunks: the trail pieces' styles, and the summary again with the run's outcome
+    assert all(e.startswith("/world/trail/") or e == "/plan/summary" for e in late_static), late_static
     early = {e for e, st in order[:first_step]}
     assert {"/world", "/world/obstacles/disc", "/world/plan", "/world/robot", "/plan/summary"} <= early
     assert {"/metrics/speed", "/plots/turn_radius_log10"} <= early  # the series styles
@@ -395,7 +404,7 @@ def test_plan_summary_in_a_text_view(run5000):
     _, rec = run5000
     assert ("TextDocument", "Plan", "/plan/summary") in rec.views
     _, _, text = rec.column("plan/summary", "TextDocument:text")
-    (summary,) = text.to_pylist()
+    summary = text.to_pylist()[-1]  # the last one logged (with the outcome) is the one shown
     assert f"planned time: {PLANNED_TIME:.4f} s" in summary
     assert f"path length: {small_path().length:.4f} u" in summary
     # the drive time of the scene's robot (planner.profile), longer than the speed law's time: it starts

@@ -123,8 +123,9 @@ def add_parser(sub) -> None:
         "--disturb",
         metavar="SPEC",
         type=_disturbance,
-        help="seeded disturbances, e.g. slip=0.05,push=50@0.2,pose=0.05/0.5deg: wheel slip fraction, "
-        "lateral impulses SIZE@RATE per s, pose noise SIGMA/HEADING_SIGMA seen by the controller",
+        help="seeded disturbances: wheel slip fraction, lateral impulses SIZE@RATE per s, pose noise "
+        "SIGMA/HEADING_SIGMA seen by the controller; e.g. slip=0.05,pose=0.05/0.5deg (O A runs clean), "
+        "while push=50@0.2 added rolls the robot over (seed 1: at 23 s)",
     )
     mc.add_argument(
         "--runs",

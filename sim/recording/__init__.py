@@ -10,8 +10,8 @@ transform), so positions are scene coordinates:
 
 * static: ``world/bounds``, ``world/obstacles/<name>``, ``world/points``
   (at z = 0), ``world/plan``, ``world/hazard`` (obstacles grown by the
-  clearance; the plan and the hazard outlines are drawn just under z = 0, see
-  :data:`.writer.PLAN_Z`), ``plan/time`` (planned time, s, a static scalar)
+  clearance; the plan, the trail and the hazard outlines are layered just under z = 0, see
+  :func:`.writer.layer_step`), ``plan/time`` (planned time, s, a static scalar)
   and ``plan/summary`` (a Markdown text);
 * per physics step on ``sim_time``: ``world/robot`` (``Points3D`` at z = 0,
   drawn at a fixed screen size), ``metrics/<name>`` for every trace series,

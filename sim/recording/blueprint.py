@@ -9,6 +9,7 @@ y range that includes 0 and the run's limit lines. Lengths u, speeds u/s.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import rerun.blueprint as rrb
@@ -47,6 +48,21 @@ class PlotRanges:
         Top of the cross-track error plot.
     radius_log10 : (lo, hi), log10 u
         Range of the turn-radius plot.
+    cross_track_tolerance : u, >= 0
+        The tracking tolerance line of the cross-track plot (0: none).
+    speed_seen : u/s
+        Top speed the run reached (``-inf`` before the run): the speed plot
+        reaches 1.1 times it, so an overspeed is not clipped.
+    clearance_seen : (min, max), u
+        Least and largest clearance of the run (``(inf, -inf)`` before it):
+        the clearance plot reaches 1.25 times the least, so the closest
+        approach shows even where the run never comes near the required line.
+    cross_track_seen : u, >= 0
+        Largest cross-track error of the run (0 before it): with one, the
+        plot is fitted to 1.25 times it and the tolerance, whichever is larger.
+    wheels_seen : (min, max), u/s
+        Slowest and fastest wheel speed of the run (``(inf, -inf)`` before
+        it): the wheel plot is fitted to them, so its axis has labelled ticks.
     """
 
     bounds: tuple[float, float, float, float]
@@ -54,6 +70,39 @@ class PlotRanges:
     clearance: float
     cross_track_max: float
     radius_log10: tuple[float, float] = (0.0, 3.25)
+    cross_track_tolerance: float = 0.0
+    speed_seen: float = -math.inf
+    clearance_seen: tuple[float, float] = (math.inf, -math.inf)
+    cross_track_seen: float = 0.0
+    wheels_seen: tuple[float, float] = (math.inf, -math.inf)
+
+    def wheels_range(self) -> tuple[float, float]:
+        """Range of the wheel plot (u/s): before the run -0.25 to 1.5 times ``v0``; after it 0 (or
+        1.1 times the slowest wheel if it ran backwards) to 1.1 times the fastest."""
+        lo, hi = self.wheels_seen
+        if not (math.isfinite(lo) and math.isfinite(hi)):
+            return -0.25 * 1.25 * self.speed_max, 1.5 * 1.25 * self.speed_max
+        return min(0.0, 1.1 * lo), max(1.1 * hi, 0.1 * self.speed_max)
+
+    def speed_top(self) -> float:
+        """Top of the speed plot (u/s): 1.25 v0, or 1.1 times the fastest speed seen if higher."""
+        return max(1.25 * self.speed_max, 1.1 * self.speed_seen)
+
+    def clearance_top(self) -> float:
+        """Top of the clearance plot (u): 4 times the required clearance (10 u without one), or
+        1.25 times the least clearance seen if higher (capped at 1.05 times the largest seen)."""
+        top = 4.0 * self.clearance if self.clearance > 0 else 10.0
+        lo, hi = self.clearance_seen
+        if math.isfinite(lo) and 1.25 * lo > top:
+            top = max(top, min(1.25 * lo, 1.05 * hi))
+        return top
+
+    def cross_track_top(self) -> float:
+        """Top of the cross-track plot (u): ``cross_track_max`` before the run; after it, 1.25
+        times the larger of the largest error seen and the tolerance, so both lines show."""
+        if self.cross_track_seen > 0 or self.cross_track_tolerance > 0:
+            return 1.25 * max(self.cross_track_seen, self.cross_track_tolerance)
+        return self.cross_track_max
 
 
 def map_view(bounds: tuple[float, float, float, float], name: str = "Map") -> rrb.Spatial3DView:
@@ -102,16 +151,19 @@ def series_view(
 
 def run_blueprint(r: PlotRanges) -> rrb.Blueprint:
     """The map beside the whole-run time series, the plan summary and the event log."""
-    v = 1.25 * r.speed_max
-    d = r.clearance
-    clearance_top = 4.0 * d if d > 0 else 10.0
-    speed = series_view("Speed vs limit (u/s)", ["/metrics/speed", "/metrics/speed_limit"], 0.0, v)
-    clearance = series_view("Clearance (u)", ["/metrics/clearance", "/metrics/clearance_required"], 0.0, clearance_top)
+    # Each limit line is a ``limits/`` entity: the viewer draws series in entity-path order, so it
+    # goes under the series it bounds, which shows where the two are equal.
+    speed = series_view("Speed vs limit (u/s)", ["/limits/speed", "/metrics/speed"], 0.0, r.speed_top())
+    clearance = series_view("Clearance (u)", ["/limits/clearance", "/metrics/clearance"], 0.0, r.clearance_top())
     cross = series_view(
-        "Cross-track error (u)", ["/metrics/cross_track_error"], 0.0, r.cross_track_max, rrb.Corner2D.RightTop
+        "Cross-track error (u)",
+        ["/limits/cross_track", "/metrics/cross_track_error"],
+        0.0,
+        r.cross_track_top(),
+        rrb.Corner2D.RightTop,
     )
     radius = series_view("Turn radius (log10 u)", ["/plots/turn_radius_log10"], *r.radius_log10)
-    wheels = series_view("Wheels (u/s)", ["/metrics/wheel_left", "/metrics/wheel_right"], min(0.0, -0.25 * v), 1.5 * v)
+    wheels = series_view("Wheels (u/s)", ["/metrics/wheel_left", "/metrics/wheel_right"], *r.wheels_range())
     return rrb.Blueprint(
         rrb.Horizontal(
             map_view(r.bounds),

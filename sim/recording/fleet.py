@@ -47,8 +47,8 @@ from ..fleet import Delay, FleetSimResult
 from .blueprint import map_view, series_view
 from .geometry import spread_labels
 from .names import SIM_TIMELINE, duration_ns, partial_path, unique_names
-from .style import EVENT_COLORS, EVENT_DEFAULT, FLEET_COLORS
-from .writer import PLAN_Z, TRAIL_Z, TrailWriter, log_floor
+from .style import EVENT_COLORS, EVENT_DEFAULT, EVENT_RANK, FLEET_COLORS
+from .writer import LABEL_GAP, PLAN_Z, TRAIL_Z, TrailWriter, fmt_xy, layer_step, log_floor
 
 __all__ = [
     "FLEET_EVENT_LEVELS",
@@ -65,7 +65,8 @@ __all__ = [
 #: Names of the views :func:`fleet_blueprint` declares.
 FLEET_VIEW_NAMES = ("Floor", "Least separation (u)", "Speed (u/s)", "Fleet", "Events")
 
-#: Heights (u) of a robot's plan and trail: the wide trail over the thin plan, both under the map plane.
+#: Layers (in :func:`.writer.layer_step` steps) of a robot's plan and trail: the wide trail over the
+#: thin plan, both under the map plane.
 FLEET_PLAN_Z = TRAIL_Z
 FLEET_TRAIL_Z = PLAN_Z
 
@@ -241,11 +242,6 @@ def record_fleet(
     return final
 
 
-def _fmt_xy(x: float, y: float) -> str:
-    """``(x, y)`` to 3 decimals, with no negative zero."""
-    return f"({x:.3f}, {y:.3f})".replace("-0.000", "0.000")
-
-
 def _write(
     rec: rr.RecordingStream,
     plan: FleetPlan,
@@ -260,6 +256,7 @@ def _write(
     log_floor(rec, scene, 0.5)
     xmin, ymin, xmax, ymax = scene.bounds
     side = max(xmax - xmin, ymax - ymin, 1.0)
+    step = layer_step(scene.bounds)
     arrow = max(2.0 * radius, 0.03 * side)  # reads at the zoom that shows the whole floor
     names = unique_names(r.name for r in result.robots)
     trajs = {t.name: t for t in plan.trajectories}
@@ -271,7 +268,9 @@ def _write(
         log(
             f"{base}/plan",
             rr.LineStrips3D(
-                [_z(trajs[r.name].path.sample(plan_step), FLEET_PLAN_Z)], colors=[faint], radii=rr.Radius.ui_points(1.0)
+                [_z(trajs[r.name].path.sample(plan_step), FLEET_PLAN_Z * step)],
+                colors=[faint],
+                radii=rr.Radius.ui_points(1.0),
             ),
             static=True,
         )
@@ -310,7 +309,7 @@ def _write(
             rec,
             f"{base}/trail",
             rr.LineStrips3D.columns(colors=[color], radii=rr.Radius.ui_points(3.0)),
-            FLEET_TRAIL_Z,
+            FLEET_TRAIL_Z * step,
             update_points=4,
             segment_points=100,
         )
@@ -323,7 +322,7 @@ def _write(
                 for key, v in e.details.items()
                 if key != "robot"
             )
-            where = _fmt_xy(*e.position)
+            where = fmt_xy(*e.position)
             events.append((e.t, e.kind, e.position, f"{r.name}: {e.kind} at t={e.t:.3f} s, {where} ({what})"))
     traces = {x.name: x.trace for x in result.robots}
     for d in delays:
@@ -333,7 +332,7 @@ def _write(
         k = min(int(np.searchsorted(held["t"], d.t)), held["t"].size - 1)
         pos = (float(held["x"][k]), float(held["y"][k]))
         events.append(
-            (d.t, "delay", pos, f"{d.robot}: delay at t={d.t:.3f} s, {_fmt_xy(*pos)}: held still for {d.duration:g} s")
+            (d.t, "delay", pos, f"{d.robot}: delay at t={d.t:.3f} s, {fmt_xy(*pos)}: held still for {d.duration:g} s")
         )
     found = waits(plan, result, delays)
     for w in found:
@@ -343,7 +342,7 @@ def _write(
                 w.t0,
                 "wait",
                 w.position,
-                f"{w.robot}: wait at t={w.t0:.3f} s, {_fmt_xy(*w.position)}: {why} until t={w.t1:.3f} s "
+                f"{w.robot}: wait at t={w.t0:.3f} s, {fmt_xy(*w.position)}: {why} until t={w.t1:.3f} s "
                 f"({w.t1 - w.t0:.2f} s)",
             )
         )
@@ -364,7 +363,8 @@ def _write(
             columns=rr.Scalars.columns(scalars=np.full(2, plan.separation)),
         )
     events.sort(key=lambda e: e[0])
-    labelled = spread_labels([e[2] for e in events if e[1] != "goal"], 0.04 * side)
+    marked = [e for e in events if e[1] != "goal"]
+    labelled = spread_labels([e[2] for e in marked], LABEL_GAP * side, [EVENT_RANK.get(e[1], 5) for e in marked])
     shown: list[tuple[float, str, tuple[float, float], bool]] = []
     marks = iter(labelled)
     for te, kind, pos, text in events:

@@ -69,16 +69,17 @@ def hazard_strips(scene: Scene, step: float) -> list[np.ndarray]:
     return strips
 
 
-def spread_labels(points: Sequence[Sequence[float]], gap: float) -> list[bool]:
-    """Which of ``points`` (in order) get a label: each one farther than ``gap`` (u) from every
-    earlier labelled point, so labels at one place do not pile up (the first one there speaks
-    for the rest)."""
+def spread_labels(points: Sequence[Sequence[float]], gap: float, rank: Sequence[int] | None = None) -> list[bool]:
+    """Which of ``points`` get a label: each one farther than ``gap`` (u) from every point
+    labelled before it, so labels at one place do not pile up. Points are taken by ``rank``
+    (lower first; default all equal), then in order: the first, most important one at a place
+    speaks for the rest."""
+    order = sorted(range(len(points)), key=lambda i: (rank[i] if rank is not None else 0, i))
     shown: list[tuple[float, float]] = []
-    out = []
-    for p in points:
-        x, y = float(p[0]), float(p[1])
-        ok = all(math.hypot(x - a, y - b) > gap for a, b in shown)
-        if ok:
+    out = [False] * len(points)
+    for i in order:
+        x, y = float(points[i][0]), float(points[i][1])
+        if all(math.hypot(x - a, y - b) > gap for a, b in shown):
             shown.append((x, y))
-        out.append(ok)
+            out[i] = True
     return out

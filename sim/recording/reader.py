@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import mmap
 import os
 import pathlib
 from collections.abc import Mapping
@@ -55,7 +56,7 @@ class RecordingSummary:
     static_entities : frozenset of str
         Entities with any static row.
     views : tuple of (kind, name, origin)
-        Views of the (first) blueprint, e.g. ``("3D", "Map", "/world")``.
+        Views of the last blueprint (the one the viewer shows), e.g. ``("3D", "Map", "/world")``.
     chunk_order : tuple of (entity, is_static)
         The recording's chunks in file order (what a viewer streaming the
         file sees first).
@@ -229,17 +230,29 @@ def _last(batch: pa.RecordBatch, name: str) -> Any:
     return values[-1] if values else None
 
 
+def _in_file_order(path: pathlib.Path, stores: list[Any]) -> list[Any]:
+    """``stores`` in the order they begin in the file. ``RrdReader`` lists them in no file order;
+    a store's id is written (as text) in its first message, so the offset where the id first
+    appears orders them."""
+    if len(stores) < 2:
+        return stores
+    with open(path, "rb") as f, mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ) as data:
+        first = {s.recording_id: data.find(s.recording_id.encode()) for s in stores}
+    return sorted(stores, key=lambda s: (first[s.recording_id] < 0, first[s.recording_id]))
+
+
 def _blueprint_views(
-    reader: RrdReader,
+    reader: RrdReader, path: pathlib.Path
 ) -> tuple[tuple[tuple[str, str, str], ...], Mapping[str, Mapping[str, Any]]]:
-    """The first blueprint's views as (kind, name, origin), and each view's
-    settings by name: ``{"ScalarAxis:range": [[lo, hi]], ...}``."""
-    blueprints = reader.blueprints()
+    """The last blueprint's views as (kind, name, origin), and each view's settings by name:
+    ``{"ScalarAxis:range": [[lo, hi]], ...}``. The last one sent is the one the viewer shows (a
+    run's recording sends one when it starts and one fitted to the run when it ends)."""
+    blueprints = _in_file_order(path, reader.blueprints())
     if not blueprints:
         return (), MappingProxyType({})
     heads: dict[str, dict[str, Any]] = {}
     settings: dict[str, dict[str, Any]] = {}
-    for chunk in reader.stream(store=blueprints[0]):
+    for chunk in reader.stream(store=blueprints[-1]):
         ent = str(chunk.entity_path).strip("/")
         parts = ent.split("/")
         if len(parts) < 2 or parts[0] != "view":
@@ -270,7 +283,7 @@ def read_recording(path: str | os.PathLike) -> RecordingSummary:
     if not path.is_file():
         raise FileNotFoundError(f"{path}: no such recording")
     reader = RrdReader(path)
-    views, view_settings = _blueprint_views(reader)
+    views, view_settings = _blueprint_views(reader, path)
     stores = reader.recordings()
     if not stores:
         raise ValueError(f"{path}: no recording store")

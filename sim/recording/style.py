@@ -11,10 +11,12 @@ __all__ = [
     "EVENT_COLORS",
     "EVENT_DEFAULT",
     "EVENT_LEVELS",
+    "EVENT_RANK",
     "FLEET_COLORS",
     "GREY",
     "HAZARD",
     "HEADING",
+    "LIMIT_STYLE",
     "PLAN",
     "POINT",
     "ROBOT",
@@ -42,6 +44,7 @@ EVENT_DEFAULT = (200, 160, 0, 255)
 #: Rerun TextLog level of each event kind (a kind not listed is WARN).
 EVENT_LEVELS = {
     "goal": "INFO",
+    "waypoint": "INFO",
     "overspeed": "WARN",
     "rollover": "WARN",
     "clearance": "WARN",
@@ -72,3 +75,11 @@ FLEET_COLORS = (
     (120, 80, 40, 255),  # brown
     (0, 120, 120, 255),  # dark teal
 )
+#: Label and colour of each display-only limit line ``limits/<key>`` (drawn under its series).
+LIMIT_STYLE = {
+    "speed": ("speed limit (u/s)", (235, 50, 50, 255)),
+    "clearance": ("required clearance (u)", (235, 50, 50, 255)),
+    "cross_track": ("tracking tolerance (u)", (235, 50, 50, 255)),
+}
+#: Which event's label wins where markers crowd (lower first): the worst findings first.
+EVENT_RANK = {"collision": 0, "fault": 0, "rollover": 1, "clearance": 2, "delay": 2, "overspeed": 3, "wait": 4}

@@ -5,8 +5,8 @@ from __future__ import annotations
 import math
 import os
 import pathlib
-from collections.abc import Mapping
-from dataclasses import dataclass
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, replace
 from typing import Any, Literal
 
 import numpy as np
@@ -16,19 +16,22 @@ import rerun as rr
 from arcpath.planner.geometry import Path
 from arcpath.planner.profile import drive_time
 from arcpath.planner.scene import Scene
+from arcpath.planner.tolerances import TRACKING_TOL
 
 from ..types import STEP_KEYS
 from .blueprint import PlotRanges, run_blueprint
-from .geometry import closed, hazard_strips, obstacle_strip
+from .geometry import closed, hazard_strips, obstacle_strip, spread_labels
 from .names import SIM_TIMELINE, duration_ns, partial_path, sanitize_name, unique_names
 from .style import (
     BOUNDS,
     EVENT_COLORS,
     EVENT_DEFAULT,
     EVENT_LEVELS,
+    EVENT_RANK,
     GREY,
     HAZARD,
     HEADING,
+    LIMIT_STYLE,
     PLAN,
     POINT,
     ROBOT,
@@ -39,12 +42,16 @@ from .style import (
 
 __all__ = [
     "HAZARD_Z",
+    "LABEL_GAP",
     "PLAN_Z",
     "POSE_KEYS",
     "TRAIL_Z",
+    "UNMARKED_EVENTS",
     "RecordingParams",
     "RunRecorder",
     "TrailWriter",
+    "fmt_xy",
+    "layer_step",
     "log_floor",
     "validate_chunk",
 ]
@@ -59,14 +66,46 @@ _SCALARS = rr.Scalars.descriptor_scalars()
 #: but these become metrics/<key> scalar series.
 POSE_KEYS = ("t", "x", "y", "heading")
 
-#: Heights (u) of the plan, the driven trail and the hazard outlines: just
-#: under the map plane z = 0 (where the robot, its heading arrow, the route
-#: points, the obstacles and the event markers are), so those are drawn over
-#: the plan, the plan over the trail (a wide translucent halo around it where
-#: it was driven), and both over the hazard outlines the plan runs along.
-PLAN_Z = -0.25
-TRAIL_Z = -0.5
-HAZARD_Z = -0.75
+#: Layers under the map plane z = 0 (where the robot, its heading arrow, the route points, the
+#: obstacles and the event markers are), in steps of :func:`layer_step`: the plan one step down,
+#: the driven trail (a wide translucent halo around it) two, the hazard outlines three. A 3D view
+#: has no draw order (Rerun's ``draw_order`` is for 2D views, whose y axis points down), so the
+#: layers are heights, spaced in proportion to the floor (and so to the camera's distance) for
+#: the depth buffer to tell them apart at any floor size.
+PLAN_Z = -1.0
+TRAIL_Z = -2.0
+HAZARD_Z = -3.0
+
+
+def layer_step(bounds: Sequence[float]) -> float:
+    """Height (u) of one layer step under the map plane: 0.1 % of the floor's larger side (the
+    camera looks from 1.12 times that), at least 0.25 u. A layer ``k`` steps down is at most
+    ``3 * 0.001 * side / 1.12 * 0.5`` off in x, y at the floor's edge: under 0.2 % of the floor."""
+    xmin, ymin, xmax, ymax = (float(b) for b in bounds)
+    return max(0.25, 1e-3 * max(xmax - xmin, ymax - ymin))
+
+
+#: Events with no marker on the map: the goal and the waypoints are labelled route points already.
+UNMARKED_EVENTS = ("goal", "waypoint")
+
+#: An event marker is labelled only farther than this fraction of the floor's larger side from
+#: every earlier labelled one (:func:`.geometry.spread_labels`), so labels do not pile up.
+LABEL_GAP = 0.04
+
+
+def fmt_xy(x: float, y: float) -> str:
+    """``(x, y)`` to 3 decimals, with no negative zero: ``(-0.0001, 2)`` reads ``(0.000, 2.000)``."""
+    return "(" + ", ".join(f"{v:.3f}".replace("-0.000", "0.000") for v in (x, y)) + ")"
+
+
+@dataclass(frozen=True, slots=True)
+class _Note:
+    """An event the recorder makes itself (a waypoint passed): what :meth:`RunRecorder.log_event` reads."""
+
+    t: float
+    kind: str
+    position: tuple[float, float]
+    details: dict
 
 
 @dataclass(frozen=True, slots=True)
@@ -282,7 +321,27 @@ class RunRecorder:
         self._pending: list[dict[str, np.ndarray]] = []
         self._block_t0: float | None = None
         self._trail: TrailWriter | None = None  # made in log_static()
+        self._ranges: PlotRanges | None = None  # the plots' ranges, made in log_static(), fitted at the end
+        self._plan_facts = ""
+        self._scene_name = ""
+        self._route: tuple[tuple[str, tuple[float, float]], ...] = ()
+        self._objective: str | None = None
+        self._disturbance: str | None = None
+        self._outcome: str | None = None
+        self._next_waypoint = 1  # index in the route of the next waypoint to pass
+        self._wp_best: tuple[float, float, float, float] | None = None  # (distance u, t s, x, y) nearest so far
+        # extremes seen over the run: speed, clearance (min and max), cross-track error (u/s, u)
+        self._seen = {
+            "speed": -math.inf,
+            "clearance_min": math.inf,
+            "clearance_max": -math.inf,
+            "cross": 0.0,
+            "wheel_min": math.inf,
+            "wheel_max": -math.inf,
+        }
+        self._limit_last: tuple[float, float] | None = None  # (t, value) of the last speed-limit step seen
         self._events: list[tuple[float, str, tuple[float, float]]] = []
+        self._bounds = (0.0, 0.0, 1.0, 1.0)
 
     # -- context manager ------------------------------------------------------
 
@@ -328,6 +387,7 @@ class RunRecorder:
             raise ValueError(f"planned_time must be finite and >= 0, got {planned_time}")
         self._robot_radius = float(robot_radius)
         self._clearance = float(scene.clearance)
+        self._bounds = tuple(float(b) for b in scene.bounds)  # type: ignore[assignment]
         p = self.params
         rec = self._rec
         log = rec.log
@@ -344,6 +404,7 @@ class RunRecorder:
                     clearance=float(scene.clearance),
                     cross_track_max=p.cross_track_max,
                     radius_log10=(min(0.0, lo), 3.25),
+                    cross_track_tolerance=TRACKING_TOL,
                 )
             ),
             make_active=True,
@@ -354,32 +415,52 @@ class RunRecorder:
         if path.segments:
             log(
                 "world/plan",
-                rr.LineStrips3D([_z0(path.sample(p.plan_step), PLAN_Z)], colors=[PLAN], radii=rr.Radius.ui_points(1.5)),
+                rr.LineStrips3D(
+                    [_z0(path.sample(p.plan_step), PLAN_Z * layer_step(scene.bounds))],
+                    colors=[PLAN],
+                    radii=rr.Radius.ui_points(1.5),
+                ),
                 static=True,
             )
         log("plan/time", rr.Scalars([float(planned_time)]), static=True)
         drive = drive_time(path, scene.speed, scene.robot) if path.segments else 0.0
         log("plan/drive_time", rr.Scalars([float(drive)]), static=True)
-        summary = (
-            f"# Plan\n\n"
-            f"* scene: `{scene.name}`\n"
+        self._plan_facts = (
             f"* planned time: {planned_time:.4f} s (the speed law)\n"
             f"* drive time: {drive:.4f} s (the robot, rest to rest)\n"
             f"* path length: {path.length:.4f} u in {len(path.segments)} segments\n"
             f"* clearance: {scene.clearance:g} u, min turn radius: {scene.min_turn_radius:g} u\n"
             f"* top speed: {scene.speed.straight:g} u/s, robot radius: {robot_radius:g} u\n"
         )
-        log("plan/summary", rr.TextDocument(summary, media_type=rr.MediaType.MARKDOWN), static=True)
+        self._scene_name = scene.name
+        self._log_summary()
         for key, (label, color) in SERIES_STYLE.items():
             log(f"metrics/{key}", rr.SeriesLines(names=[label], colors=[color], widths=[1.5]), static=True)
         label, color = TURN_RADIUS_STYLE
         log("plots/turn_radius_log10", rr.SeriesLines(names=[label], colors=[color], widths=[1.5]), static=True)
+        # The viewer draws a plot's series in entity-path order, the last on top: the limit lines
+        # live under ``limits/`` (before ``metrics/``), so a series equal to its limit shows over it.
+        for key, (label, color) in LIMIT_STYLE.items():
+            # no aggregation: a sparse line must not be averaged into the pixel column of a dense stretch
+            log(
+                f"limits/{key}",
+                rr.SeriesLines(names=[label], colors=[color], widths=[2.5], aggregation_policy="Off"),
+                static=True,
+            )
+        self._ranges = PlotRanges(
+            bounds=scene.bounds,
+            speed_max=float(scene.speed.straight),
+            clearance=float(scene.clearance),
+            cross_track_max=p.cross_track_max,
+            radius_log10=(min(0.0, lo), 3.25),
+            cross_track_tolerance=TRACKING_TOL,
+        )
         self._log_robot_style()
         self._trail = TrailWriter(
             rec,
             "world/trail",
             rr.LineStrips3D.columns(colors=[TRAIL], radii=rr.Radius.ui_points(3.5)),
-            TRAIL_Z,
+            TRAIL_Z * layer_step(scene.bounds),
             p.trail_update_points,
             p.trail_segment_points,
         )
@@ -456,6 +537,9 @@ class RunRecorder:
                     f"metrics/{sanitize_name(key)}", indexes=times, columns=_scalars(values, rows), strict=True
                 )
         self._add_trail(t, xy)
+        self._speed_limit_line(t, cols["speed_limit"])
+        self._observe(cols)
+        self._waypoints(t, xy)
         self._steps += n
 
     def _send_heading(self, t: np.ndarray, origins: np.ndarray, vectors: np.ndarray) -> None:
@@ -489,6 +573,132 @@ class RunRecorder:
         idx = np.arange(first, t.size, self.params.trail_stride)
         self._trail.add(t[idx], xy[idx])
 
+    # -- what the run is -------------------------------------------------------
+
+    def describe(
+        self,
+        *,
+        route: Sequence[tuple[str, tuple[float, float]]] = (),
+        objective: str | None = None,
+        disturbance: str | None = None,
+    ) -> None:
+        """Say what the run is, for the plan summary and the waypoint events.
+
+        Call it before :meth:`log_static` (or at least before the steps).
+
+        Parameters
+        ----------
+        route : (label, (x, y) u) of each route point in order; the robot
+            passing each one between the first and the last logs a
+            ``waypoint`` event (INFO) at its nearest approach
+        objective : what the plan minimised (``length``, ``time``...)
+        disturbance : how the run was disturbed, in words (None: it was not)
+        """
+        self._require_open()
+        self._route = tuple((str(n), (float(p[0]), float(p[1]))) for n, p in route)
+        self._objective = objective
+        self._disturbance = disturbance
+        if self._robot_radius is not None:
+            self._log_summary()
+
+    def log_outcome(self, reached: bool, clean: bool, t: float, text: str) -> None:
+        """How the run ended, at ``t`` (s): ``text`` in the plan summary and in the event log,
+        ``run complete`` when ``reached`` (INFO if ``clean``, else WARN), else ``run stopped`` (ERROR)."""
+        self._require_open()
+        head = "run complete" if reached else "run stopped"
+        self._outcome = f"{head} at t={t:.3f} s: {text}"
+        self._rec.set_time(SIM_TIMELINE, duration=duration_ns(float(t)))
+        level = "INFO" if reached and clean else ("WARN" if reached else "ERROR")
+        self._rec.log("events", rr.TextLog(self._outcome, level=level), strict=True)
+
+    def _log_summary(self) -> None:
+        lines = ["# Plan", "", f"* scene: `{self._scene_name}`"]
+        if self._route:
+            lines.append("* route: " + " -> ".join(n for n, _ in self._route))
+        if self._objective:
+            lines.append(f"* objective: {self._objective}")
+        text = "\n".join(lines) + "\n" + self._plan_facts
+        text += f"* disturbed: {self._disturbance}\n" if self._disturbance else "* disturbed: no\n"
+        if self._outcome:
+            text += f"* outcome: {self._outcome}\n"
+        self._rec.log("plan/summary", rr.TextDocument(text, media_type=rr.MediaType.MARKDOWN), static=True)
+
+    def _speed_limit_line(self, t: np.ndarray, limit: np.ndarray) -> None:
+        """The speed limit's display line ``limits/speed``: only its steps where it changes (the
+        step before and the step after each change, the first and the last), so it costs little."""
+        prev = None if self._limit_last is None else self._limit_last[1]
+        # changes below 1e-9 u/s are float noise of the speed law, not steps of the limit
+        quantised = np.round(limit, 9)
+        values = np.concatenate([[quantised[0] if prev is None else round(prev, 9)], quantised])
+        change = values[1:] != values[:-1]
+        keep = change | np.concatenate([change[1:], [True]])
+        if prev is None:
+            keep[0] = True
+        keep[-1] = True
+        idx = np.flatnonzero(keep & np.isfinite(limit))
+        if idx.size:
+            self._rec.send_columns(
+                "limits/speed",
+                indexes=[rr.TimeColumn(SIM_TIMELINE, duration=duration_ns(t[idx]))],
+                columns=_scalars(limit[idx], np.arange(idx.size + 1, dtype=np.int32)),
+                strict=True,
+            )
+        self._limit_last = (float(t[-1]), float(limit[-1]))
+
+    def _observe(self, cols: Mapping[str, np.ndarray]) -> None:
+        """Keep the extremes the plots' ranges are fitted to at the end."""
+        seen = self._seen
+        for key, col, fn in (
+            ("speed", "speed", np.nanmax),
+            ("clearance_min", "clearance", np.nanmin),
+            ("clearance_max", "clearance", np.nanmax),
+            ("cross", "cross_track_error", np.nanmax),
+            ("wheel_min", "wheel_left", np.nanmin),
+            ("wheel_min", "wheel_right", np.nanmin),
+            ("wheel_max", "wheel_left", np.nanmax),
+            ("wheel_max", "wheel_right", np.nanmax),
+        ):
+            values = cols[col][np.isfinite(cols[col])]
+            if values.size:
+                pick = max if fn is np.nanmax else min
+                seen[key] = pick(seen[key], float(fn(values)))
+
+    def _waypoints(self, t: np.ndarray, xy: np.ndarray) -> None:
+        """Log a ``waypoint`` event at the nearest approach to each route point between the first
+        and the last, in order: once the robot has come within ``cross_track_max`` of it and then
+        moves away again (or the run ends)."""
+        reach = self.params.cross_track_max
+        start = 0
+        while self._next_waypoint < len(self._route) - 1 and start < t.size:
+            name, (wx, wy) = self._route[self._next_waypoint]
+            d = np.hypot(xy[start:, 0] - wx, xy[start:, 1] - wy)
+            inside = np.flatnonzero(d <= reach)
+            if self._wp_best is None:
+                if inside.size == 0:
+                    return
+                first = int(inside[0])
+            else:
+                first = 0
+            # the nearest approach: the minimum of d until it leaves the reach again
+            rest = d[first:]
+            out = np.flatnonzero(rest > reach)
+            stop = int(out[0]) if out.size else rest.size
+            k = first + int(np.argmin(rest[:stop])) if stop else first
+            cand = (float(d[k]), float(t[start + k]), float(xy[start + k, 0]), float(xy[start + k, 1]))
+            if self._wp_best is None or cand[0] < self._wp_best[0]:
+                self._wp_best = cand
+            if not out.size:  # still near it at the block's end: decide in a later block
+                return
+            self._emit_waypoint(name)
+            start += first + stop
+
+    def _emit_waypoint(self, name: str) -> None:
+        assert self._wp_best is not None
+        dist, tw, x, y = self._wp_best
+        self._wp_best = None
+        self._next_waypoint += 1
+        self.log_event(_Note(tw, "waypoint", (x, y), {"point": name, "distance": dist}))
+
     # -- events ---------------------------------------------------------------
 
     def log_event(self, event: Any) -> None:
@@ -508,19 +718,23 @@ class RunRecorder:
         x, y = (float(v) for v in event.position)
         details = dict(getattr(event, "details", {}) or {})
         detail_text = ", ".join(f"{k}={_fmt(v)}" for k, v in details.items())
-        text = f"{kind} at t={t:.3f} s, ({x:.3f}, {y:.3f})" + (f": {detail_text}" if detail_text else "")
+        text = f"{kind} at t={t:.3f} s, {fmt_xy(x, y)}" + (f": {detail_text}" if detail_text else "")
         rec = self._rec
         rec.set_time(SIM_TIMELINE, duration=duration_ns(t))
         rec.log("events", rr.TextLog(text, level=EVENT_LEVELS.get(kind, "WARN")), strict=True)
-        if kind == "goal":
+        if kind in UNMARKED_EVENTS:
             return
         self._events.append((t, kind, (x, y)))
         shown = sorted((e for e in self._events if e[0] <= t), key=lambda e: e[0])
+        xmin, ymin, xmax, ymax = self._bounds
+        labelled = spread_labels(
+            [e[2] for e in shown], LABEL_GAP * max(xmax - xmin, ymax - ymin), [EVENT_RANK.get(e[1], 5) for e in shown]
+        )
         rec.log(
             "world/events",
             rr.Points3D(
                 [(*e[2], 0.0) for e in shown],
-                labels=[e[1] for e in shown],
+                labels=[e[1] if keep else "" for e, keep in zip(shown, labelled)],
                 colors=[EVENT_COLORS.get(e[1], EVENT_DEFAULT) for e in shown],
                 radii=rr.Radius.ui_points(7.0),
                 point_shading=rr.components.PointShading.Flat,
@@ -537,18 +751,35 @@ class RunRecorder:
 
     def _close(self, target: pathlib.Path) -> pathlib.Path:
         self._write_block()
+        if self._wp_best is not None:  # the run ended near a waypoint
+            self._emit_waypoint(self._route[self._next_waypoint][0])
         self._close_trail()
         if self._last_heading is not None:  # the arrow at the last step, if the stride skipped it
             t_end, origin, vector = self._last_heading
             self._send_heading(np.array([t_end]), origin, vector)
             self._last_heading = None
         if self._t_first is not None and self._t_last is not None and self._clearance is not None:
-            self._rec.send_columns(
-                "metrics/clearance_required",
-                indexes=[rr.TimeColumn(SIM_TIMELINE, duration=duration_ns(np.array([self._t_first, self._t_last])))],
-                columns=rr.Scalars.columns(scalars=np.full(2, self._clearance)),
-                strict=True,
+            span = [rr.TimeColumn(SIM_TIMELINE, duration=duration_ns(np.array([self._t_first, self._t_last])))]
+            for entity, value in (
+                ("metrics/clearance_required", self._clearance),
+                ("limits/clearance", self._clearance),
+                ("limits/cross_track", TRACKING_TOL),
+            ):
+                self._rec.send_columns(
+                    entity, indexes=span, columns=rr.Scalars.columns(scalars=np.full(2, value)), strict=True
+                )
+        if self._ranges is not None and self._steps:  # the plots' ranges fitted to what the run did
+            seen = self._seen
+            fitted = replace(
+                self._ranges,
+                speed_seen=seen["speed"],
+                clearance_seen=(seen["clearance_min"], seen["clearance_max"]),
+                cross_track_seen=seen["cross"],
+                wheels_seen=(seen["wheel_min"], seen["wheel_max"]),
             )
+            self._rec.send_blueprint(run_blueprint(fitted), make_active=True, make_default=True)
+        if self._robot_radius is not None:
+            self._log_summary()
         self._rec.flush()
         self._rec.disconnect()  # finalises the file sink: footer written, file closed
         os.replace(self.temp_path, target)
@@ -575,7 +806,7 @@ class RunRecorder:
 def log_floor(rec: rr.RecordingStream, scene: Scene, circle_step: float) -> None:
     """Log the floor, all static: the z-up frame ``world`` (no transform: positions are scene
     coordinates), ``world/bounds``, ``world/obstacles/<name>``, ``world/hazard`` (at
-    :data:`HAZARD_Z`) and the labelled ``world/points``. Circles are drawn every ``circle_step`` u."""
+    :data:`HAZARD_Z` steps of :func:`layer_step`) and the labelled ``world/points``. Circles are drawn every ``circle_step`` u."""
     log = rec.log
     xmin, ymin, xmax, ymax = scene.bounds
     # The map is the z = 0 plane of a right-handed, z-up 3D space seen from above.
@@ -607,7 +838,9 @@ def log_floor(rec: rr.RecordingStream, scene: Scene, circle_step: float) -> None
         log(
             "world/hazard",
             rr.LineStrips3D(
-                [_z0(h, HAZARD_Z) for h in hazard], colors=[HAZARD] * len(hazard), radii=rr.Radius.ui_points(0.75)
+                [_z0(h, HAZARD_Z * layer_step(scene.bounds)) for h in hazard],
+                colors=[HAZARD] * len(hazard),
+                radii=rr.Radius.ui_points(0.75),
             ),
             static=True,
         )
