@@ -128,7 +128,8 @@ def test_seed_recording_holds_the_run(seed_run, seed_recording):
     assert speed.size == limit.size == steps and np.array_equal(ts, tl)
     assert np.all(speed <= limit + SPEED_TOL)
     assert speed.max() == pytest.approx(5.0, abs=1e-3)  # it does drive at v0 on the straights
-    assert [row.text.split()[0] for row in rec.texts("events")] == ["goal"]
+    texts = [row.text for row in rec.texts("events")]
+    assert [t.split()[0] for t in texts] == ["goal", "run"] and texts[-1].endswith("goal reached, clean")
 
 
 def test_speed_check_fails_on_a_recording_that_overspeeds(fast_run):
