@@ -81,8 +81,8 @@ def test_robots_are_discs_with_heading_arrows_where_they_were(delayed):
         np.testing.assert_allclose(np.arctan2(v[:, 1], v[:, 0]), np.angle(np.exp(1j * r.trace["heading"])), atol=1e-5)
         # the name is on the arrow until the robot has arrived, then it goes (goals stay readable)
         t_show, _, show = rec.column(f"world/robots/{r.name}/heading", "Arrows3D:show_labels")
-        assert show.to_pylist()[0] is True and show.to_pylist()[-1] is False
-        assert t_show[-1] == pytest.approx(r.time, abs=1e-9)
+        assert show.to_pylist() == [True, False]
+        assert t_show.tolist() == pytest.approx([r.trace["t"][0], r.time], abs=1e-9)  # temporal: static would win
 
 
 def test_trails_follow_the_run_and_differ_from_plans(delayed):

@@ -284,7 +284,7 @@ def _write(
         )
         log(
             f"{base}/heading",
-            rr.Arrows3D.from_fields(colors=[color], radii=rr.Radius.ui_points(2.0), labels=[r.name], show_labels=True),
+            rr.Arrows3D.from_fields(colors=[color], radii=rr.Radius.ui_points(2.0), labels=[r.name]),
             static=True,
         )
         tr = r.trace
@@ -301,7 +301,11 @@ def _write(
             columns=rr.Arrows3D.columns(origins=_z(xy, 0.0), vectors=vec),
             strict=True,
         )
-        if r.reached_goal:  # parked at its goal: its label goes, so the goals' labels stay readable
+        # The name shows until the robot is parked at its goal, then goes, so the goals' labels stay
+        # readable (temporal rows: a static one would win over them in the viewer).
+        rec.set_time(SIM_TIMELINE, duration=duration_ns(float(t[0])))
+        log(f"{base}/heading", rr.Arrows3D.from_fields(show_labels=True))
+        if r.reached_goal:
             rec.set_time(SIM_TIMELINE, duration=duration_ns(float(r.time)))
             log(f"{base}/heading", rr.Arrows3D.from_fields(show_labels=False))
         rec.send_columns(f"metrics/speed/{name}", indexes=times, columns=rr.Scalars.columns(scalars=tr["speed"]))
