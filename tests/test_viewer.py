@@ -97,3 +97,51 @@ def test_the_map_is_upright_with_a_visible_robot(seen):
     row, col = robot.mean(axis=0)
     assert col < 0.5 * map_part.shape[1]
     assert row > 0.5 * height
+
+
+@pytest.fixture(scope="module")
+def fleet_seen(tmp_path_factory):
+    """Two robots crossing an open 300 u floor: ``a`` west to east along y = 150, ``b`` south to
+    north along x = 150; the recording opened in a headless viewer 10 s in."""
+    from PIL import Image
+
+    from arcpath.planner.fleet import FleetParams, FleetRobot, plan_fleet
+    from arcpath.planner.scene import Scene
+    from arcpath.sim.fleet import simulate_fleet
+    from arcpath.sim.recording.fleet import record_fleet
+
+    home = tmp_path_factory.mktemp("viewer-home-fleet")
+    with pytest.MonkeyPatch.context() as mp:
+        for var in ("HOME", "XDG_CONFIG_HOME", "XDG_DATA_HOME", "XDG_CACHE_HOME", "XDG_RUNTIME_DIR"):
+            mp.setenv(var, str(home))
+        mp.setenv("RERUN_ANALYTICS", "off")
+        scene = Scene("open", (0.0, 0.0, 300.0, 300.0), 3.0, 3.0)
+        robots = [
+            FleetRobot("a", ("w", "e"), ((60.0, 150.0), (240.0, 150.0))),
+            FleetRobot("b", ("s", "n"), ((150.0, 60.0), (150.0, 240.0))),
+        ]
+        plan = plan_fleet(scene, robots, 6.0, params=FleetParams(alternatives=0))
+        run = simulate_fleet(plan)
+        path = record_fleet(tmp_path_factory.mktemp("rrd") / "fleet.rrd", plan, run)
+        seen = look(path, [10.0])
+    shot = np.asarray(Image.open(io.BytesIO(seen.screenshots[10.0])).convert("RGB"))
+    return {"look": seen, "shot": shot, "run": run}
+
+
+def test_the_fleet_view_draws_upright_visible_robots_without_errors(fleet_seen):
+    from arcpath.sim.recording.fleet import FLEET_VIEW_NAMES, robot_color
+
+    views = fleet_seen["look"].views
+    assert sorted(v.name for v in views) == sorted(FLEET_VIEW_NAMES)
+    assert {v.name: v.view_class for v in views}["Floor"] == "3D"
+    assert [(v.name, v.reports) for v in views if v.reports] == []
+    shot = fleet_seen["shot"]
+    height, width, _ = shot.shape
+    floor = shot[:, : width // 2]
+    b = _pixels_of(floor, robot_color(1))  # robot b's disc, arrow and trail, all in its colour
+    a = _pixels_of(floor, robot_color(0))
+    assert len(a) >= 100 and len(b) >= 100, "robots not visible at full-floor zoom"
+    # 10 s in, b has driven north from y = 60 toward the centre (y = 150): upright (+y up), all of
+    # it is below the floor's centre on screen, and a's is left of it (x from 60 toward 150)
+    assert b[:, 0].mean() > 0.5 * height + 0.05 * height
+    assert a[:, 1].mean() < 0.5 * floor.shape[1] - 0.05 * floor.shape[1]
