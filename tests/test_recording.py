@@ -326,7 +326,7 @@ def test_map_is_upright_in_scene_coordinates(run5000):
     _, _, hazard = rec.column("world/hazard", "LineStrips3D:strips")
     hazard_z = hazard.flatten().flatten().to_numpy().reshape(-1, 3)[:, 2]
     np.testing.assert_allclose(hazard_z, HAZARD_Z * step, rtol=1e-6)
-    assert HAZARD_Z < TRAIL_Z < PLAN_Z < 0  # the robot (z = 0) over the plan over the trail over the hazard
+    assert HAZARD_Z < PLAN_Z < TRAIL_Z < 0  # the robot (z = 0) over the trail over the plan over the hazard
 
 
 def test_the_static_scene_comes_first_in_the_file(run5000):

@@ -20,7 +20,7 @@ import pytest
 from arcpath.sim.recording import read_recording
 from arcpath.sim.recording.blueprint import VIEW_NAMES
 from arcpath.sim.recording.look import has_vulkan, look
-from arcpath.sim.recording.style import PLAN, ROBOT
+from arcpath.sim.recording.style import PLAN, ROBOT, TRAIL
 from arcpath.sim.recording.viewer import rerun_executable
 
 pytestmark = [
@@ -89,7 +89,8 @@ def test_the_map_is_upright_with_a_visible_robot(seen):
     height, width, _ = shot.shape
     map_part = shot[:, : width // 2]  # the map is the left half of the layout
     robot = _pixels_of(map_part, ROBOT)
-    plan = _pixels_of(map_part, PLAN)
+    # the path: the plan, and the trail over it where the robot has driven (the whole plan at the end)
+    plan = np.vstack([_pixels_of(map_part, PLAN), _pixels_of(map_part, TRAIL)])
     assert len(robot) >= 50, "robot marker not visible on the map"  # a 7-point disc is > 100 pixels
     assert len(plan) >= 300, "planned path not visible on the map"
     # At the end of O->A the robot is at A = (300, 300) on the 800 x 800 floor, whose centre is the

@@ -67,13 +67,15 @@ _SCALARS = rr.Scalars.descriptor_scalars()
 POSE_KEYS = ("t", "x", "y", "heading")
 
 #: Layers under the map plane z = 0 (where the robot, its heading arrow, the route points, the
-#: obstacles and the event markers are), in steps of :func:`layer_step`: the plan one step down,
-#: the driven trail (a wide translucent halo around it) two, the hazard outlines three. A 3D view
-#: has no draw order (Rerun's ``draw_order`` is for 2D views, whose y axis points down), so the
-#: layers are heights, spaced in proportion to the floor (and so to the camera's distance) for
-#: the depth buffer to tell them apart at any floor size.
-PLAN_Z = -1.0
-TRAIL_Z = -2.0
+#: obstacles and the event markers are), in steps of :func:`layer_step`: the driven trail one step
+#: down, over the plan two steps down, over the hazard outlines three steps down. A 3D view has no
+#: draw order (Rerun's ``draw_order`` is for 2D views, whose y axis points down), so the layers are
+#: heights, spaced in proportion to the floor; and since the web viewer (WebGL) does not resolve
+#: such heights, the order is also the one it falls back to, the entity paths' (``world/plan``
+#: before ``world/trail``): the opaque trail over the plan either way (a translucent halo under
+#: the plan was drawn over it in the web viewer, and hid what lay under it in the native one).
+TRAIL_Z = -1.0
+PLAN_Z = -2.0
 HAZARD_Z = -3.0
 
 
@@ -459,7 +461,7 @@ class RunRecorder:
         self._trail = TrailWriter(
             rec,
             "world/trail",
-            rr.LineStrips3D.columns(colors=[TRAIL], radii=rr.Radius.ui_points(3.5)),
+            rr.LineStrips3D.columns(colors=[TRAIL], radii=rr.Radius.ui_points(2.5)),
             TRAIL_Z * layer_step(scene.bounds),
             p.trail_update_points,
             p.trail_segment_points,
