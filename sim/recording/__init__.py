@@ -12,19 +12,29 @@ transform), so positions are scene coordinates:
   (at z = 0), ``world/plan``, ``world/hazard`` (obstacles grown by the
   clearance; the plan, the trail and the hazard outlines are layered just under z = 0, see
   :func:`.writer.layer_step`), ``plan/time`` (planned time, s, a static scalar)
-  and ``plan/summary`` (a Markdown text);
+  and ``plan/summary`` (a Markdown text: route, objective, disturbance,
+  logged again with the outcome at the end);
 * per physics step on ``sim_time``: ``world/robot`` (``Points3D`` at z = 0,
   drawn at a fixed screen size), ``metrics/<name>`` for every trace series,
   ``plots/turn_radius_log10`` (display only); ``world/robot/heading`` every
-  :attr:`RecordingParams.heading_stride` steps and at the last;
+  :attr:`RecordingParams.heading_stride` steps and at the last; the display
+  lines ``limits/speed`` (the speed limit where it changes),
+  ``limits/clearance`` and ``limits/cross_track`` (the tracking tolerance),
+  under ``limits/`` so the viewer draws them under their series;
 * ``world/trail/<k>``: the driven path as polylines, one entity per
   :attr:`RecordingParams.trail_segment_points` trail points, each growing
   every :attr:`RecordingParams.trail_update_points` points (the file grows
   linearly with the run);
-* events: ``events`` (TextLog: goal INFO, collision and fault ERROR, the rest
-  WARN) and ``world/events`` (markers for all but the goal);
+* events: ``events`` (TextLog: waypoints and the goal INFO, collision and
+  fault ERROR, the rest WARN; last, ``run complete`` or ``run stopped``) and
+  ``world/events`` (markers for all but the goal and the waypoints, labelled
+  where no worse event's label is near);
 * a default blueprint built for the run (:mod:`.blueprint`): the map beside
-  whole-run time series, the plan summary and the event log.
+  whole-run time series, the plan summary and the event log; sent when the
+  run starts and again, its plot ranges fitted to the run, when it ends.
+
+:mod:`.fleet` writes a fleet's run (:func:`.fleet.record_fleet`) on the same
+map, with the trails written by the same :class:`.writer.TrailWriter`.
 
 The static content is flushed to the file before the first step, so a viewer
 streaming the file shows the complete map first. The steps are buffered and
