@@ -67,8 +67,8 @@ FLEET_VIEW_NAMES = ("Floor", "Least separation (u)", "Speed (u/s)", "Fleet", "Ev
 
 #: Layers (in :func:`.writer.layer_step` steps) of a robot's plan and trail: the wide trail over the
 #: thin plan, both under the map plane.
-FLEET_PLAN_Z = TRAIL_Z
-FLEET_TRAIL_Z = PLAN_Z
+FLEET_PLAN_Z = PLAN_Z
+FLEET_TRAIL_Z = TRAIL_Z
 
 #: A robot counts as standing still below this speed (u/s) ...
 STILL_SPEED = 0.05
