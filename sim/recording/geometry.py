@@ -16,7 +16,7 @@ from shapely.ops import unary_union
 
 from arcpath.planner.scene import CircleObstacle, PolygonObstacle, Scene
 
-__all__ = ["circle_strip", "closed", "hazard_strips", "obstacle_strip"]
+__all__ = ["circle_strip", "closed", "hazard_strips", "obstacle_strip", "spread_labels"]
 
 
 def circle_strip(center: tuple[float, float], radius: float, step: float) -> np.ndarray:
@@ -67,3 +67,19 @@ def hazard_strips(scene: Scene, step: float) -> list[np.ndarray]:
         strips.append(np.asarray(poly.exterior.coords, dtype=float))
         strips.extend(np.asarray(ring.coords, dtype=float) for ring in poly.interiors)
     return strips
+
+
+def spread_labels(points: Sequence[Sequence[float]], gap: float, rank: Sequence[int] | None = None) -> list[bool]:
+    """Which of ``points`` get a label: each one farther than ``gap`` (u) from every point
+    labelled before it, so labels at one place do not pile up. Points are taken by ``rank``
+    (lower first; default all equal), then in order: the first, most important one at a place
+    speaks for the rest."""
+    order = sorted(range(len(points)), key=lambda i: (rank[i] if rank is not None else 0, i))
+    shown: list[tuple[float, float]] = []
+    out = [False] * len(points)
+    for i in order:
+        x, y = float(points[i][0]), float(points[i][1])
+        if all(math.hypot(x - a, y - b) > gap for a, b in shown):
+            shown.append((x, y))
+            out[i] = True
+    return out

@@ -11,9 +11,12 @@ __all__ = [
     "EVENT_COLORS",
     "EVENT_DEFAULT",
     "EVENT_LEVELS",
+    "EVENT_RANK",
+    "FLEET_COLORS",
     "GREY",
     "HAZARD",
     "HEADING",
+    "LIMIT_STYLE",
     "PLAN",
     "POINT",
     "ROBOT",
@@ -26,7 +29,7 @@ GREY = (150, 150, 150, 255)
 BOUNDS = (130, 130, 140, 255)
 HAZARD = (240, 140, 40, 220)
 PLAN = (50, 120, 255, 255)
-TRAIL = (30, 200, 90, 120)  # a wide translucent halo under the plan where it was driven
+TRAIL = (30, 175, 80, 255)  # the driven path, opaque and wider than the plan it covers
 ROBOT = (235, 40, 60, 255)
 HEADING = (225, 150, 0, 255)  # amber: over the blue plan and beside the red robot
 POINT = (200, 70, 220, 255)
@@ -41,6 +44,7 @@ EVENT_DEFAULT = (200, 160, 0, 255)
 #: Rerun TextLog level of each event kind (a kind not listed is WARN).
 EVENT_LEVELS = {
     "goal": "INFO",
+    "waypoint": "INFO",
     "overspeed": "WARN",
     "rollover": "WARN",
     "clearance": "WARN",
@@ -59,3 +63,23 @@ SERIES_STYLE = {
 }
 #: Label and colour of the display-only ``plots/turn_radius_log10`` series.
 TURN_RADIUS_STYLE = ("log10 turn radius (log10 u)", (140, 140, 140, 255))
+#: Robot colours of a fleet, in turn: one green, nothing near the hazard orange or the obstacles'
+#: grey, at least 32 apart in CIELAB (Delta E 1976) and a contrast >= 2.7 on both themes.
+FLEET_COLORS = (
+    (40, 110, 240, 255),  # blue
+    (215, 35, 70, 255),  # crimson
+    (30, 160, 60, 255),  # green
+    (140, 70, 230, 255),  # violet
+    (0, 150, 200, 255),  # sky
+    (230, 80, 160, 255),  # pink
+    (120, 80, 40, 255),  # brown
+    (0, 120, 120, 255),  # dark teal
+)
+#: Label and colour of each display-only limit line ``limits/<key>`` (drawn under its series).
+LIMIT_STYLE = {
+    "speed": ("speed limit (u/s)", (235, 50, 50, 255)),
+    "clearance": ("required clearance (u)", (235, 50, 50, 255)),
+    "cross_track": ("tracking tolerance (u)", (235, 50, 50, 255)),
+}
+#: Which event's label wins where markers crowd (lower first): the worst findings first.
+EVENT_RANK = {"collision": 0, "fault": 0, "rollover": 1, "clearance": 2, "delay": 2, "overspeed": 3, "wait": 4}
