@@ -47,7 +47,7 @@ import numpy as np
 from .errors import NoPathError
 from .geometry import Arc, Line, Path, Point, Segment
 from .params import check_range
-from .plan import Planner
+from .plan import DRIVE_TIME_CANDIDATES, Planner
 from .profile import drive_profile
 from .robot import RobotParams
 from .scene import PolygonObstacle, Scene
@@ -65,6 +65,7 @@ __all__ = [
     "Trajectory",
     "dependencies",
     "drive_timing",
+    "fastest_path",
     "first_conflict",
     "paper_timing",
     "path_points",
@@ -632,7 +633,10 @@ class FleetPlan:
     separation : u, the least centre distance asked for
     robots : the robots, in file order
     trajectories : one per robot, in file order
-    solo : s, each robot's drive time alone (its shortest path, no waits)
+    solo : s, each robot's fastest solo drive time under the plan's timing, no
+        waits: the fastest of the planner's candidate geometries (for the default
+        timing, the ``drive-time`` objective's answer; :func:`fastest_path`), or
+        the robot's planned path if that is faster still
     order : robot names in the priority order that succeeded
     wall_time : s, planning time
     """
@@ -658,13 +662,45 @@ class FleetPlan:
 
     @property
     def lower_bound(self) -> float:
-        """s, max over robots of depart + solo drive time: no plan finishes sooner."""
+        """s, max over robots of depart + fastest solo drive time: no plan on the
+        planner's paths finishes sooner (a robot cannot beat its own fastest
+        drive, whatever the others do)."""
         return max(r.depart + s for r, s in zip(self.robots, self.solo))
 
     @property
     def sum_lower_bound(self) -> float:
-        """s, sum over robots of depart + solo drive time."""
+        """s, sum over robots of depart + fastest solo drive time."""
         return sum(r.depart + s for r, s in zip(self.robots, self.solo))
+
+
+def fastest_path(planner: Planner, robot: FleetRobot, timing: Callable[[Path], LegTiming] | None = None) -> Path:
+    """The robot's fastest solo path under ``timing``: of the planner's candidate
+    geometries (:data:`planner.plan.DRIVE_TIME_CANDIDATES`, the shortest and the
+    time objective's), the one ``timing`` drives in the least time (ties: the first).
+
+    For the default :func:`drive_timing` this is the ``drive-time`` objective's
+    answer (the same candidates, the same measure); for :func:`paper_timing`, the
+    ``time`` objective's.
+
+    Raises
+    ------
+    NoPathError : no path for the route; the message names the robot
+    """
+    timing = timing if timing is not None else drive_timing(planner.scene.speed, planner.scene.robot)
+    best: tuple[float, Path] | None = None
+    failure: NoPathError | None = None
+    for objective in DRIVE_TIME_CANDIDATES:
+        try:
+            path = planner.plan(robot.points, labels=robot.route, objective=objective).path
+        except NoPathError as err:
+            failure = failure or err
+            continue
+        t = timing(path).time
+        if best is None or t < best[0]:
+            best = (t, path)
+    if best is None:
+        raise NoPathError(f"robot {robot.name!r}: {failure}")
+    return best[1]
 
 
 def _band(
@@ -738,7 +774,7 @@ def _plan_one(
         extra = extra + _band(scene, other, at_s, half, robot.points, params, width)
         try:
             alt = Planner(scene.with_changes(obstacles=scene.obstacles + tuple(extra)), planner.params)
-            path = alt.plan(robot.points, labels=robot.route).path
+            path = fastest_path(alt, robot, timing)
         except NoPathError:
             break
     return best
@@ -768,7 +804,7 @@ def plan_fleet(
 
     Raises
     ------
-    NoPathError : a robot's route has no collision-free path on its own
+    NoPathError : a robot's route has no collision-free path on its own; the message names the robot
     FleetNoPlanError : no conflict-free plan was found; names the robots
     """
     wall0 = _time.perf_counter()
@@ -778,7 +814,7 @@ def plan_fleet(
     if len({r.name for r in robots}) != len(robots):
         raise ValueError("plan_fleet: robot names must be unique")
     sep = params.plan_separation(separation)
-    paths = {r.name: planner.plan(r.points, labels=r.route).path for r in robots}
+    paths = {r.name: fastest_path(planner, r, timing) for r in robots}
     solo = {r.name: timing(paths[r.name]).time for r in robots}
     order = sorted(robots, key=lambda r: -(r.depart + solo[r.name]))
     last_fail: tuple[str, dict[str, int]] | None = None
@@ -795,6 +831,8 @@ def plan_fleet(
             trajs[robot.name] = traj
             fixed.append(_fixed(traj, params.dt))
         if failed is None:
+            for r in robots:  # an alternative path may drive faster still: the bound stays a bound
+                solo[r.name] = min(solo[r.name], timing(trajs[r.name].path).time)
             return FleetPlan(
                 scene,
                 separation,

@@ -8,6 +8,8 @@ lives in tests/test_fleet_sim.py.
 from __future__ import annotations
 
 import itertools
+import math
+import pathlib
 
 import numpy as np
 import pytest
@@ -28,7 +30,7 @@ from arcpath.planner.fleet import (
     stop_points,
     sub_path,
 )
-from arcpath.planner.fleet_io import FleetError, parse_fleet
+from arcpath.planner.fleet_io import FleetError, load_fleet, parse_fleet
 from arcpath.planner.geometry import Line, Path
 from arcpath.planner.plan import Planner
 from arcpath.planner.profile import drive_profile, drive_time
@@ -38,6 +40,7 @@ from arcpath.planner.speed import SpeedLaw
 
 from .common import build_path
 
+SEED_FLEET = pathlib.Path(__file__).resolve().parent.parent / "scenes" / "cumcm2012.fleet.toml"
 OPEN = Scene("open", (0.0, 0.0, 300.0, 300.0), 1.0, 1.0)
 
 
@@ -130,13 +133,39 @@ def test_swap_on_the_seed_floor_takes_a_detour_and_keeps_the_separation(seed):
     assert first_conflict(t1, t2, 6.0, plan.params.dt) is None
     assert _brute_min(t1, t2, 0.05) >= 6.0
     assert t2.path.length > t1.path.length + 1.0 or t1.path.length > t2.path.length + 1.0  # one detours
-    alone = Planner(seed).plan([o, a]).path  # the shortest O->A, 471.0372 u
-    assert alone.length == pytest.approx(471.0372, abs=1e-4)
-    assert plan.lower_bound == pytest.approx(drive_time(alone, seed.speed, seed.robot), abs=1e-9)
-    assert plan.lower_bound > 96.0176  # the paper's O->A time, which ignores acceleration
+    shortest = Planner(seed).plan([o, a]).path  # the shortest O->A, 471.0372 u
+    assert shortest.length == pytest.approx(471.0372, abs=1e-4)
+    fastest = Planner(seed).plan([o, a], objective="drive-time")  # a little longer, wider arcs, faster
+    assert fastest.drive_time < drive_time(shortest, seed.speed, seed.robot) - 1.0
+    assert plan.lower_bound == pytest.approx(fastest.drive_time, abs=1e-9)
     assert plan.lower_bound <= plan.makespan <= 1.25 * plan.lower_bound
     deps = dependencies(plan)
     assert {d.robot for d in deps} <= {"r1", "r2"}
+
+
+def test_lower_bound_is_at_most_every_robots_solo_drive_time_plan():
+    # The bound is each robot's fastest solo drive: no robot alone, planned for drive time, beats it.
+    # (It used to be each robot's shortest path at its drive time: 231.12 s here, against 227.24 s
+    # for agv3 alone on its drive-time path.)
+    fleet = load_fleet(SEED_FLEET)
+    planner = Planner(fleet.scene)
+    plan = plan_fleet(fleet.scene, fleet.robots, fleet.separation, planner=planner)
+    alone = [r.depart + planner.plan(r.points, objective="drive-time").drive_time for r in fleet.robots]
+    for robot, solo, t in zip(fleet.robots, plan.solo, alone):
+        assert robot.depart + solo <= t + 1e-9, robot.name
+    assert plan.lower_bound <= max(alone) + 1e-9
+    assert plan.sum_lower_bound <= sum(alone) + 1e-9
+    assert plan.lower_bound <= plan.makespan and plan.sum_lower_bound <= plan.sum_of_times
+
+
+@pytest.mark.parametrize(("route", "depart"), [(("A", "B"), 0.0), (("O", "C"), 7.5), (("B", "A"), 0.0)])
+def test_one_robot_fleet_makespan_is_its_bound_and_its_drive_time_plan(seed, planner, route, depart):
+    pts = tuple(seed.point(n) for n in route)
+    plan = plan_fleet(seed, [FleetRobot("solo", route, pts, depart)], 6.0, planner=planner)
+    alone = planner.plan(pts, objective="drive-time").drive_time  # A->B: 93.21 s (shortest path: 95.94 s)
+    assert plan.makespan == pytest.approx(plan.lower_bound, abs=1e-9)
+    assert plan.lower_bound == pytest.approx(depart + alone, abs=1e-9)
+    assert plan.makespan <= plan.params.dt * math.ceil(depart / plan.params.dt - 1e-9) + alone + 1e-9
 
 
 def test_crossing_robots_wait_rather_than_collide():
