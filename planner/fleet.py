@@ -44,7 +44,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import NoPathError
+from .errors import InputFileError, NoPathError
 from .geometry import Arc, Line, Path, Point, Segment
 from .params import check_range
 from .plan import DRIVE_TIME_CANDIDATES, Planner
@@ -70,6 +70,7 @@ __all__ = [
     "paper_timing",
     "path_points",
     "plan_fleet",
+    "separation_message",
     "stop_points",
     "sub_path",
 ]
@@ -81,6 +82,15 @@ class FleetNoPlanError(NoPathError):
     def __init__(self, message: str, robots: Sequence[str]) -> None:
         super().__init__(message)
         self.robots = tuple(robots)
+
+
+def separation_message(separation: float, radius: float) -> str:
+    """Why ``separation`` (u) is refused for robots of radius ``radius`` (u): it must exceed
+    the diameter ``2 radius``, or two robots kept exactly ``separation`` apart overlap."""
+    return (
+        f"{separation:g} is not above twice robot.radius ({2.0 * radius:g} = 2 * {radius:g}, the scene's [robot] "
+        "table): robots that far apart would overlap (raise separation or lower robot.radius)"
+    )
 
 
 @dataclass(frozen=True, slots=True)
@@ -795,7 +805,8 @@ def plan_fleet(
     ----------
     scene : the floor
     robots : the fleet (names unique)
-    separation : u, least centre-to-centre distance between any two robots
+    separation : u, least centre-to-centre distance between any two robots; must
+        exceed the robots' diameter ``2 * scene.robot.radius``
     timing : how a leg is driven (default: :func:`drive_timing`, the scene's robot's
         exact time-optimal profile under the scene's law; :func:`paper_timing` for the
         paper's instantaneous speed changes)
@@ -804,6 +815,7 @@ def plan_fleet(
 
     Raises
     ------
+    InputFileError : ``separation`` not above ``2 * scene.robot.radius`` (exit code 2)
     NoPathError : a robot's route has no collision-free path on its own; the message names the robot
     FleetNoPlanError : no conflict-free plan was found; names the robots
     """
@@ -813,6 +825,8 @@ def plan_fleet(
     planner = planner if planner is not None else Planner(scene)
     if len({r.name for r in robots}) != len(robots):
         raise ValueError("plan_fleet: robot names must be unique")
+    if not separation > 2.0 * scene.robot.radius:
+        raise InputFileError(scene.name, "separation", separation_message(separation, scene.robot.radius))
     sep = params.plan_separation(separation)
     paths = {r.name: fastest_path(planner, r, timing) for r in robots}
     solo = {r.name: timing(paths[r.name]).time for r in robots}

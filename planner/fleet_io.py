@@ -15,7 +15,9 @@ Every problem raises :class:`FleetError` (exit code 2), one line naming the
 file, the field and the value: unknown keys, wrong types, duplicate names,
 route points that are unknown, outside the floor or closer than the
 clearance to an obstacle, and two robots that start (or end) closer than
-``separation``. A bad scene file raises the scene loader's own error.
+``separation``, and a separation not above the robots' diameter
+(``2 * robot.radius``, the scene's ``[robot]`` table: the bodies would
+overlap). A bad scene file raises the scene loader's own error.
 """
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from .errors import InputFileError, RouteError
-from .fleet import FleetRobot
+from .fleet import FleetRobot, separation_message
 from .geometry import Point
 from .scene import Scene
 from .scene_io import check_route_point, load_scene, read_input_text, resolve_point
@@ -137,6 +139,9 @@ def fleet_from_dict(data: Any, source: str, robot_radius: float | None = None) -
         separation = _number(source, "separation", data["separation"], 0.0, lo_open=True)
     else:
         separation = 2.0 * (scene.robot.radius if robot_radius is None else robot_radius) + 2.0
+    radius = scene.robot.radius if robot_radius is None else robot_radius
+    if not separation > 2.0 * radius:
+        raise FleetError(source, "separation", separation_message(separation, radius))
     robots_data = data.get("robots")
     if not isinstance(robots_data, list) or not robots_data:
         raise FleetError(source, "robots", f"expected one or more [[robots]] tables, got {_show(robots_data)}")

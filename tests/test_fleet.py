@@ -14,7 +14,7 @@ import pathlib
 import numpy as np
 import pytest
 
-from arcpath.planner.errors import EXIT_INPUT, EXIT_NO_PATH
+from arcpath.planner.errors import EXIT_INPUT, EXIT_NO_PATH, NoPathError
 from arcpath.planner.fleet import (
     FleetNoPlanError,
     FleetParams,
@@ -258,6 +258,8 @@ BAD = [
         "goal 2 apart",
     ),
     ('scene = "cumcm2012"\n[[robots]]\nname="a"\nroute=["O","O"]\n', "robots[1].route[2]", "repeats"),
+    ('scene = "cumcm2012"\nseparation = 1.0\n[[robots]]\nname="a"\nroute=["O","A"]\n', "separation", "robot.radius"),
+    ('scene = "cumcm2012"\nseparation = 4\n[[robots]]\nname="a"\nroute=["O","A"]\n', "separation", "overlap"),
     ('scene = "cumcm2012"\n[[robots]\n', "", "invalid TOML"),
     ('scene = "cumcm2012"\nrobots = [1]\n', "robots[1]", "expected a table"),
 ]
@@ -295,3 +297,42 @@ def test_params_are_checked():
     with pytest.raises(ValueError, match="FleetParams.restarts"):
         FleetParams(restarts=-1)
     assert FleetParams().plan_separation(6.0) == pytest.approx(6.0 + 0.4 + 0.75)
+
+
+def test_a_separation_inside_the_robot_body_is_refused_naming_both_fields(seed, tmp_path, capsys):
+    # Radius 2: a separation of 1 used to be planned "conflict-free", and the bodies then collided.
+    from arcpath.cli import main
+
+    assert seed.robot.radius == 2.0
+    robots = [FleetRobot("a", ("O", "A"), (seed.point("O"), seed.point("A")))]
+    for sep in (1.0, 4.0):
+        with pytest.raises(Exception) as err:
+            plan_fleet(seed, robots, sep)
+        assert err.value.exit_code == EXIT_INPUT  # type: ignore[attr-defined]
+        assert "separation" in str(err.value) and "robot.radius" in str(err.value)
+    assert parse_fleet(GOOD.replace("[[robots]]", "separation = 4.001\n[[robots]]", 1)).separation == 4.001
+    (tmp_path / "f.toml").write_text(GOOD.replace("[[robots]]", "separation = 1.0\n[[robots]]", 1))
+    assert main(["fleet", str(tmp_path / "f.toml"), "--no-rrd"]) == EXIT_INPUT
+    out = capsys.readouterr().err.strip()
+    assert "\n" not in out and "separation" in out and "robot.radius" in out, out
+
+
+def _boxed() -> Scene:
+    ring = (
+        PolygonObstacle("w", ((100.0, 100.0), (110.0, 100.0), (110.0, 200.0), (100.0, 200.0))),
+        PolygonObstacle("e", ((190.0, 100.0), (200.0, 100.0), (200.0, 200.0), (190.0, 200.0))),
+        PolygonObstacle("s", ((100.0, 100.0), (200.0, 100.0), (200.0, 110.0), (100.0, 110.0))),
+        PolygonObstacle("n", ((100.0, 190.0), (200.0, 190.0), (200.0, 200.0), (100.0, 200.0))),
+    )
+    return Scene("box", (0.0, 0.0, 300.0, 300.0), 2.0, 2.0, obstacles=ring)
+
+
+def test_an_unreachable_goal_names_the_robot():
+    robots = [
+        FleetRobot("free", ("a", "b"), ((20.0, 20.0), (280.0, 20.0))),
+        FleetRobot("boxed", ("c", "in"), ((20.0, 280.0), (150.0, 150.0))),
+    ]
+    with pytest.raises(NoPathError) as err:
+        plan_fleet(_boxed(), robots, 6.0)
+    assert err.value.exit_code == EXIT_NO_PATH
+    assert str(err.value).startswith("robot 'boxed': ") and "in" in str(err.value)
