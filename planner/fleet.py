@@ -36,6 +36,7 @@ Units: u, s, u/s.
 from __future__ import annotations
 
 import heapq
+import itertools
 import math
 import time as _time
 from collections.abc import Callable, Sequence
@@ -52,6 +53,7 @@ from .profile import drive_profile
 from .robot import RobotParams
 from .scene import PolygonObstacle, Scene
 from .speed import SpeedLaw
+from .tolerances import FLEET_LANE_MARGIN
 
 __all__ = [
     "Conflict",
@@ -67,6 +69,7 @@ __all__ = [
     "drive_timing",
     "fastest_path",
     "first_conflict",
+    "give_way_width",
     "paper_timing",
     "path_points",
     "plan_fleet",
@@ -137,7 +140,14 @@ class FleetParams:
         this robot's path) turned into an obstacle band when planning an
         alternative (the last alternative blocks the whole path).
     restarts : count
-        Priority restarts before the fleet is declared unplannable.
+        Priority restarts before the fallback search.
+    fallback_robots : count
+        Most robots the fallback search (:func:`plan_fleet`) re-plans jointly.
+    fallback_nodes : count
+        Most nodes (whole prioritised plans, each a lane assignment and an
+        order) the fallback search tries before giving up (0: no fallback).
+    fallback_seconds : s
+        Wall-time budget of the fallback search (checked between nodes).
     """
 
     dt: float = 0.1
@@ -149,6 +159,9 @@ class FleetParams:
     alternatives: int = 4
     band: float = 60.0
     restarts: int = 8
+    fallback_robots: int = 6
+    fallback_nodes: int = 64
+    fallback_seconds: float = 120.0
 
     def __post_init__(self) -> None:
         for name, lo in (
@@ -158,10 +171,11 @@ class FleetParams:
             ("wait_step", 0.0),
             ("max_wait", 0.0),
             ("band", 0.0),
+            ("fallback_seconds", 0.0),
         ):
             check_range("FleetParams", name, getattr(self, name), lo, lo_open=True)
         check_range("FleetParams", "track_tol", self.track_tol, 0.0, lo_open=False)
-        for name in ("alternatives", "restarts"):
+        for name in ("alternatives", "restarts", "fallback_robots", "fallback_nodes"):
             value = getattr(self, name)
             if not (isinstance(value, int) and 0 <= value <= 1000):
                 raise ValueError(f"FleetParams.{name} must be an int in [0, 1000], got {value!r}")
@@ -724,18 +738,84 @@ def _band(
     if hi - lo < 1e-6:
         lo, hi = max(0.0, lo - 1.0), min(other.path.length, hi + 1.0)
     s = np.linspace(lo, hi, max(2, math.ceil((hi - lo) / 2.0) + 1))
-    band = shapely.LineString(path_points(other.path, s)).buffer(width, quad_segs=2)
+    # The buffer's polygon lies inside the exact band (chords of its round parts): widen by the
+    # worst chord gap so the band is never thinner than ``width``.
+    band = shapely.LineString(path_points(other.path, s)).buffer(
+        width + _chord_gap(width) + _SIMPLIFY, quad_segs=_QUAD_SEGS
+    )
     for p in keep:
         band = band.difference(shapely.Point(p).buffer(scene.clearance + width + 1.0, quad_segs=4))
-    band = band.simplify(0.2)
+    return _obstacles(band, f"fleet band {other.name}")
+
+
+#: Segments per quarter circle of the band polygons.
+_QUAD_SEGS = 4
+#: How far (u) the simplified band polygons may lie inside the exact ones (few vertices, small graphs).
+_SIMPLIFY = 0.05
+
+
+def _chord_gap(width: float) -> float:
+    """How far (u) inside a circle of radius ``width`` the chords of its ``_QUAD_SEGS`` polygon
+    come at most, over the circle's radius: ``width (1 / cos(pi / (4 q)) - 1)``."""
+    return width * (1.0 / math.cos(math.pi / (4 * _QUAD_SEGS)) - 1.0)
+
+
+def _obstacles(region: Any, name: str) -> list[PolygonObstacle]:
+    """Shapely ``region`` as polygon obstacles (holes ignored: the bands have none that matter)."""
+    import shapely
+
     out = []
-    for k, poly in enumerate(shapely.get_parts(band)):
-        if poly.is_empty or poly.area < 1e-3:
+    for k, poly in enumerate(shapely.get_parts(region.simplify(_SIMPLIFY))):
+        if poly.is_empty or poly.area < 1e-3 or poly.geom_type != "Polygon":
             continue
         coords = tuple((float(x), float(y)) for x, y in list(poly.exterior.coords)[:-1])
         if len(coords) >= 3:
-            out.append(PolygonObstacle(f"fleet band {other.name} {k}", coords))
+            out.append(PolygonObstacle(f"{name} {k}", coords))
     return out
+
+
+def give_way_width(separation: float, v_a: float, v_b: float, dt: float) -> float:
+    """Centre distance (u) two robots' paths need so that the certified check passes them at any
+    timing: the check's threshold ``separation + (v_a + v_b) dt / 2`` plus :data:`FLEET_LANE_MARGIN`
+    (``separation`` the planning separation, ``v`` the speed bounds in u/s, ``dt`` in s).
+
+    This is all the sideways room passing needs: a robot giving way keeps this far from the other's
+    path (:func:`_band`), and two robots keeping to their own sides each keep half of it from their
+    own paths (:func:`_lane_path`)."""
+    return separation + 0.5 * (v_a + v_b) * dt + FLEET_LANE_MARGIN
+
+
+def _lane_path(
+    planner: Planner, robot: FleetRobot, base: Path, shift: float, side: int, timing: Callable[[Path], LegTiming]
+) -> Path | None:
+    """The robot's fastest path kept at least ``shift`` (u) to one ``side`` of ``base`` (+1 right,
+    -1 left, looking along the path) away from its route points, or None when there is no room:
+    the other side of ``base``, and a strip ``shift`` wide on this side, become obstacles."""
+    import shapely
+
+    scene = planner.scene
+    c = scene.clearance
+    line = shapely.LineString(path_points(base, np.linspace(0.0, base.length, max(2, math.ceil(base.length) + 1))))
+    far = 4.0 * (shift + c)
+    away = side  # the side blocked, in shapely's sign: a positive single-sided buffer lies on the left
+    region = line.buffer(away * far, single_sided=True, quad_segs=_QUAD_SEGS)
+    edge = shift - c  # the region's edge this far on the robot's side of ``base``
+    edge += _chord_gap(abs(edge)) + _SIMPLIFY
+    if edge > 0:
+        region = region.union(line.buffer(-away * edge, single_sided=True, quad_segs=_QUAD_SEGS))
+    elif edge < 0:
+        region = region.difference(line.buffer(away * -edge, single_sided=True, quad_segs=_QUAD_SEGS))
+    for p in robot.points:
+        # room to leave the point and turn into the lane: a disc of the lane's width plus an S-bend
+        # of two arcs of the least turning radius
+        turn = max(scene.min_turn_radius, 1.0)
+        region = region.difference(shapely.Point(p).buffer(c + shift + 4.0 * turn, quad_segs=_QUAD_SEGS))
+    extra = _obstacles(region, f"fleet lane {robot.name}")
+    try:
+        alt = Planner(scene.with_changes(obstacles=scene.obstacles + tuple(extra)), planner.params)
+        return fastest_path(alt, robot, timing)
+    except NoPathError:
+        return None
 
 
 def _plan_one(
@@ -748,15 +828,20 @@ def _plan_one(
     timing: Callable[[Path], LegTiming],
     params: FleetParams,
     blockers: dict[str, int],
+    cache: dict[Any, Path | None] | None = None,
 ) -> Trajectory | None:
     """The earliest-arriving trajectory for ``robot`` against ``fixed``, trying
-    alternative paths when the shortest one cannot be made conflict-free."""
+    alternative paths when its base path cannot be made conflict-free (``cache``
+    keeps the alternative paths found, by robot and bands, across calls)."""
+    cache = cache if cache is not None else {}
     scene = planner.scene
     best: Trajectory | None = None
     path = base_path
-    extra: list[PolygonObstacle] = []
+    extra: dict[str, list[PolygonObstacle]] = {}  # per other robot: the band around its path
     solo = timing(base_path).time
     horizon = robot.depart + solo
+    windows = [params.band / 2.0**k for k in range(max(params.alternatives - 1, 0))] + [math.inf]
+    next_window = 0
     for attempt in range(params.alternatives + 1):
         search = _Search(robot, path, timing, fixed, sep, params)
         traj = search.run(max((f.table.shape[0] * params.dt for f in fixed), default=0.0) + horizon)
@@ -779,14 +864,29 @@ def _plan_one(
         else:
             other = trajs[max(search.blockers, key=lambda n: search.blockers[n])]
             at_s = 0.5 * other.path.length
-        half = params.band if attempt + 1 < params.alternatives else math.inf
-        width = max(sep - scene.clearance, 0.5)
-        extra = extra + _band(scene, other, at_s, half, robot.points, params, width)
-        try:
-            alt = Planner(scene.with_changes(obstacles=scene.obstacles + tuple(extra)), planner.params)
-            path = fastest_path(alt, robot, timing)
-        except NoPathError:
+        # Windows of band, band / 2, band / 4, ... u each side, the next tried when one leaves no path
+        # (a shorter window fits a passing place a longer one walls in); the last blocks the whole path.
+        width = give_way_width(sep, timing(path).v_max, other.v_max, params.dt) - scene.clearance
+        found = None
+        while found is None and next_window < len(windows):
+            half = windows[next_window]
+            next_window += 1
+            bands = dict(extra)
+            bands[other.name] = _band(scene, other, at_s, half, robot.points, params, max(width, 0.5))
+            key = (robot.name, tuple(sorted((n, tuple(g)) for n, g in bands.items())))
+            if key not in cache:
+                obstacles = scene.obstacles + tuple(o for group in bands.values() for o in group)
+                try:
+                    alt = Planner(scene.with_changes(obstacles=obstacles), planner.params)
+                    cache[key] = fastest_path(alt, robot, timing)
+                except NoPathError:
+                    cache[key] = None
+            found = cache[key]
+            if found is not None:
+                extra = bands
+        if found is None:
             break
+        path = found
     return best
 
 
@@ -831,48 +931,204 @@ def plan_fleet(
     paths = {r.name: fastest_path(planner, r, timing) for r in robots}
     solo = {r.name: timing(paths[r.name]).time for r in robots}
     order = sorted(robots, key=lambda r: -(r.depart + solo[r.name]))
-    last_fail: tuple[str, dict[str, int]] | None = None
-    for _ in range(params.restarts + 1):
+
+    def done(trajs: dict[str, Trajectory], used: Sequence[FleetRobot]) -> FleetPlan:
+        for r in robots:  # an alternative path may drive faster still: the bound stays a bound
+            solo[r.name] = min(solo[r.name], timing(trajs[r.name].path).time)
+        return FleetPlan(
+            scene,
+            separation,
+            params,
+            tuple(robots),
+            tuple(trajs[r.name] for r in robots),
+            tuple(solo[r.name] for r in robots),
+            tuple(r.name for r in used),
+            _time.perf_counter() - wall0,
+        )
+
+    cache: dict[Any, Path | None] = {}
+    trajs, used, failed = _prioritised(order, paths, planner, sep, timing, params, params.restarts, cache)
+    if trajs is not None:
+        return done(trajs, used)
+    assert failed is not None
+    trajs, used, failed, nodes, involved = _fallback(
+        robots, order, paths, failed, planner, sep, timing, params, wall0 + params.fallback_seconds, cache
+    )
+    if trajs is not None:
+        return done(trajs, used)
+    name, blockers = failed
+    others = sorted(blockers, key=lambda n: -blockers[n])[:3]
+    how = (
+        f"by prioritised planning or its fallback search ({nodes} nodes over {', '.join(map(repr, involved))})"
+        if nodes
+        else "by prioritised planning"
+    )
+    if others:
+        raise FleetNoPlanError(
+            f"no conflict-free plan found {how}: robot {name!r} could not reach its goal without meeting "
+            + ", ".join(repr(o) for o in others)
+            + f" (separation {separation:g}; one may still exist)",
+            (name, *others),
+        )
+    raise FleetNoPlanError(
+        f"no conflict-free plan found {how} for robot {name!r} (separation {separation:g}; one may still exist)",
+        (name,),
+    )
+
+
+_Failure = tuple[str, dict[str, int]]
+
+
+def _prioritised(
+    order: Sequence[FleetRobot],
+    paths: dict[str, Path],
+    planner: Planner,
+    sep: float,
+    timing: Callable[[Path], LegTiming],
+    params: FleetParams,
+    restarts: int,
+    cache: dict[Any, Path | None],
+) -> tuple[dict[str, Trajectory] | None, list[FleetRobot], _Failure | None]:
+    """Prioritised planning of every robot in ``order`` on its base path ``paths``; a robot
+    that finds no trajectory moves to the front and the fleet is planned again, at most
+    ``restarts`` times. Returns (trajectories, the order that worked, None) or (None, the
+    last order, (the robot that failed, its blockers))."""
+    order = list(order)
+    last_fail: _Failure | None = None
+    seen: set[tuple[str, ...]] = set()
+    for _ in range(restarts + 1):
+        seen.add(tuple(r.name for r in order))
         trajs: dict[str, Trajectory] = {}
         fixed: list[_Fixed] = []
         failed = None
         for robot in order:
             blockers: dict[str, int] = {}
-            traj = _plan_one(robot, paths[robot.name], planner, fixed, trajs, sep, timing, params, blockers)
+            traj = _plan_one(robot, paths[robot.name], planner, fixed, trajs, sep, timing, params, blockers, cache)
             if traj is None:
                 failed = (robot.name, blockers)
                 break
             trajs[robot.name] = traj
             fixed.append(_fixed(traj, params.dt))
         if failed is None:
-            for r in robots:  # an alternative path may drive faster still: the bound stays a bound
-                solo[r.name] = min(solo[r.name], timing(trajs[r.name].path).time)
-            return FleetPlan(
-                scene,
-                separation,
-                params,
-                tuple(robots),
-                tuple(trajs[r.name] for r in robots),
-                tuple(solo[r.name] for r in robots),
-                tuple(r.name for r in order),
-                _time.perf_counter() - wall0,
-            )
+            return trajs, order, None
         last_fail = failed
         name = failed[0]
         if order[0].name == name:
             break  # it failed first in line: the order cannot help
         order = [r for r in order if r.name == name] + [r for r in order if r.name != name]
-    assert last_fail is not None
-    name, blockers = last_fail
-    others = sorted(blockers, key=lambda n: -blockers[n])[:3]
-    if others:
-        raise FleetNoPlanError(
-            f"no conflict-free plan: robot {name!r} cannot reach its goal without meeting "
-            + ", ".join(repr(o) for o in others)
-            + f" (separation {separation:g})",
-            (name, *others),
+        if tuple(r.name for r in order) in seen:
+            break  # that order failed already
+    return None, order, last_fail
+
+
+def _fallback(
+    robots: Sequence[FleetRobot],
+    order: Sequence[FleetRobot],
+    paths: dict[str, Path],
+    failed: _Failure,
+    planner: Planner,
+    sep: float,
+    timing: Callable[[Path], LegTiming],
+    params: FleetParams,
+    deadline: float,
+    cache: dict[Any, Path | None],
+) -> tuple[dict[str, Trajectory] | None, list[FleetRobot], _Failure, int, list[str]]:
+    """The fallback when prioritised planning fails: a search over *lanes* and *orders* of the
+    robots involved (the robot that failed and the robots it could not get past, growing with
+    each failure up to ``params.fallback_robots``).
+
+    A node gives each involved robot a lane (its fastest path, or that path kept
+    :func:`give_way_width` / 2 to its right or to its left: two robots meeting head-on that
+    keep to their own sides pass ``give_way_width`` apart) and puts them first in a given order;
+    it is evaluated by prioritised planning (the other robots after them). Up to three robots,
+    every lane assignment and every order is tried (fewest lanes changed first, after the
+    uniform ones: all right, all left); more robots, the uniform assignments with priority
+    restarts. At most ``params.fallback_nodes`` nodes, until ``deadline`` (perf_counter s).
+
+    Returns (trajectories or None, order, the last failure, nodes tried, the involved robots).
+    """
+    by_name = {r.name: r for r in robots}
+    v_top = max((timing(p).v_max for p in paths.values()), default=0.0)
+    shift = 0.5 * give_way_width(sep, v_top, v_top, params.dt)
+    lanes: dict[tuple[str, int], Path | None] = {}
+
+    def lane(name: str, side: int) -> Path | None:
+        if side == 0:
+            return paths[name]
+        if (name, side) not in lanes:
+            lanes[(name, side)] = _lane_path(planner, by_name[name], paths[name], shift, side, timing)
+        return lanes[(name, side)]
+
+    import shapely
+
+    lines = {
+        n: shapely.LineString(path_points(p, np.linspace(0.0, p.length, max(2, math.ceil(p.length / 2.0) + 1))))
+        for n, p in paths.items()
+    }
+    reach = 2.0 * shift
+
+    def grow(involved: list[str], fail: _Failure) -> bool:
+        """Add the robot that failed, the robots it could not get past, then the robots whose paths
+        share a stretch with theirs (closer than the width two lanes need)."""
+        name, blockers = fail
+        first = [name, *sorted(blockers, key=lambda n: -blockers[n])]
+        near = sorted(
+            (n for n in paths if n not in first and any(lines[n].distance(lines[m]) < reach for m in first)),
+            key=lambda n: min(lines[n].distance(lines[m]) for m in first),
         )
-    raise FleetNoPlanError(f"no conflict-free plan for robot {name!r} (separation {separation:g})", (name,))
+        new = [n for n in first + near if n not in involved]
+        room = params.fallback_robots - len(involved)
+        involved.extend(new[: max(room, 0)])
+        return bool(new[: max(room, 0)])
+
+    def candidates(involved: list[str]):
+        k = len(involved)
+        uniform = [(1,) * k, (-1,) * k]
+        if k > 3:
+            for sides in uniform:
+                yield sides, tuple(involved), params.restarts
+            return
+        rest = sorted(
+            (sides for sides in itertools.product((0, 1, -1), repeat=k) if sides not in uniform),
+            key=lambda sides: sum(x != 0 for x in sides),
+        )
+        for sides in uniform + rest:
+            for perm in itertools.permutations(involved):
+                yield sides, perm, 0
+
+    involved: list[str] = []
+    grow(involved, failed)
+    tried: set[tuple[tuple[str, int], ...]] = set()
+    nodes = 0
+    last = failed
+    while nodes < params.fallback_nodes and _time.perf_counter() < deadline:
+        grew = False
+        for sides, perm, restarts in candidates(involved):
+            if nodes >= params.fallback_nodes or _time.perf_counter() >= deadline:
+                break
+            assign = dict(zip(involved, sides))
+            key = tuple((n, assign[n]) for n in perm) + (("", restarts),)
+            if key in tried:
+                continue
+            tried.add(key)
+            base = {n: lane(n, assign.get(n, 0)) for n in paths}
+            if any(p is None for p in base.values()):
+                continue  # no room for that lane
+            nodes += 1
+            first = [by_name[n] for n in perm]
+            node_order = first + [r for r in order if r.name not in perm]
+            node_paths = {n: p for n, p in base.items() if p is not None}
+            trajs, used, fail = _prioritised(node_order, node_paths, planner, sep, timing, params, restarts, cache)
+            if trajs is not None:
+                return trajs, used, last, nodes, involved
+            assert fail is not None
+            last = fail
+            if grow(involved, fail):
+                grew = True
+                break
+        if not grew:
+            break
+    return None, list(order), last, nodes, involved
 
 
 # ----------------------------------------------------------------------------

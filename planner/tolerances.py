@@ -8,6 +8,7 @@ from __future__ import annotations
 __all__ = [
     "ANGLE_TOL",
     "CLEARANCE_TOL",
+    "FLEET_LANE_MARGIN",
     "GEOMETRY_TOL",
     "HEADING_TOL",
     "HULL_MARGIN",
@@ -25,6 +26,13 @@ __all__ = [
 #: Two points closer than this are the same point (u). Far above float64
 #: round-off at 1e6-unit coordinates, far below anything a robot can resolve.
 GEOMETRY_TOL: float = 1e-7
+
+#: How much farther apart (u) than the certified conflict check's threshold the fleet
+#: planner puts two robots' lanes when it plans one round another
+#: (:func:`planner.fleet.give_way_width`): room for the exact planner's round-off and
+#: the polygon approximation of the bands, small against the 0.85 u the hand-made
+#: lanes 8 u apart leave over the 7.65 u threshold of a separation of 6.
+FLEET_LANE_MARGIN: float = 0.1
 
 #: Two angles closer than this are the same angle (rad).
 ANGLE_TOL: float = 1e-9
