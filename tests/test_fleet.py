@@ -10,6 +10,7 @@ from __future__ import annotations
 import itertools
 import math
 import pathlib
+from collections.abc import Sequence
 
 import numpy as np
 import pytest
@@ -24,6 +25,7 @@ from arcpath.planner.fleet import (
     dependencies,
     drive_timing,
     first_conflict,
+    give_way_width,
     paper_timing,
     path_points,
     plan_fleet,
@@ -206,6 +208,9 @@ def test_dead_end_swap_has_no_plan_and_names_both_robots():
     assert err.value.exit_code == EXIT_NO_PATH
     assert set(err.value.robots) == {"inner", "outer"}
     assert "'inner'" in str(err.value) and "'outer'" in str(err.value)
+    # it says what was searched, not that no plan exists
+    assert "found by prioritised planning or its fallback search" in str(err.value)
+    assert "one may still exist" in str(err.value) and "cannot reach" not in str(err.value)
 
 
 def test_dead_end_with_one_robot_only_plans():
@@ -336,3 +341,152 @@ def test_an_unreachable_goal_names_the_robot():
         plan_fleet(_boxed(), robots, 6.0)
     assert err.value.exit_code == EXIT_NO_PATH
     assert str(err.value).startswith("robot 'boxed': ") and "in" in str(err.value)
+
+
+# ----------------------------------------------------------------------------
+# Instances prioritised planning used to give up on (exit 3), with hand-made lanes as witnesses
+# ----------------------------------------------------------------------------
+
+
+def _rect(name: str, x0: float, y0: float, x1: float, y1: float) -> PolygonObstacle:
+    return PolygonObstacle(name, ((x0, y0), (x1, y0), (x1, y1), (x0, y1)))
+
+
+def _bay_corridor() -> Scene:
+    """A corridor closed at both ends (the floor's edges), one lane wide (centres at y = 50 +- 0.5),
+    with a passing bay on its north side: 7.5 u deeper for x in [100, 140], sloping back to the
+    corridor's wall at x = 70 and 170. Room beside the lane: 8 u (centres up to y = 58)."""
+    above = ((0.0, 53.5), (70.0, 53.5), (100.0, 61.0), (140.0, 61.0), (170.0, 53.5), (240.0, 53.5), (240.0, 100.0))
+    return Scene(
+        "bay",
+        (0.0, 0.0, 240.0, 100.0),
+        3.0,
+        12.0,
+        obstacles=(_rect("below", 0, 0, 240, 46.5), PolygonObstacle("above", (*above, (0.0, 100.0)))),
+    )
+
+
+def _two_lane_corridor() -> Scene:
+    """A corridor closed at both ends, 14 u wide: centres in y in [46, 54], two lanes 8 u apart."""
+    return Scene(
+        "corridor",
+        (0.0, 0.0, 240.0, 100.0),
+        3.0,
+        12.0,
+        obstacles=(_rect("below", 0, 0, 240, 43), _rect("above", 0, 57, 240, 100)),
+    )
+
+
+def _robot(name: str, *pts: tuple[float, float]) -> FleetRobot:
+    return FleetRobot(name, tuple(f"{name}{k}" for k in range(len(pts))), pts)
+
+
+def _swap(hand: bool) -> list[FleetRobot]:
+    west, east = (10.0, 50.0), (230.0, 50.0)
+    via = ((135.0, 58.0), (105.0, 58.0)) if hand else ()
+    return [_robot("west", west, east), _robot("east", east, *via, west)]
+
+
+def _head_on(hand: bool) -> list[FleetRobot]:
+    west, east = (10.0, 50.0), (230.0, 50.0)
+    if not hand:
+        return [_robot("west", west, east), _robot("east", east, west)]
+    return [
+        _robot("west", west, (60.0, 46.0), (180.0, 46.0), east),
+        _robot("east", east, (180.0, 54.0), (60.0, 54.0), west),
+    ]
+
+
+def _jam(hand: bool) -> list[FleetRobot]:
+    """Three robots at each end of the two-lane corridor, on its centre line 12 u apart; each
+    drives to the place of the robot facing it at the other end."""
+    xs = (10.0, 22.0, 34.0)
+    out = []
+    for k, x in enumerate(xs):
+        a, b = (x, 50.0), (x + 196.0, 50.0)
+        out.append(
+            _robot(f"w{k + 1}", a, (x + 40.0, 46.0), (x + 156.0, 46.0), b) if hand else _robot(f"w{k + 1}", a, b)
+        )
+    for k, x in enumerate(xs):
+        a, b = (x + 196.0, 50.0), (x, 50.0)
+        out.append(
+            _robot(f"e{k + 1}", a, (x + 156.0, 54.0), (x + 40.0, 54.0), b) if hand else _robot(f"e{k + 1}", a, b)
+        )
+    return out
+
+
+def _brute_pairs_min(trajs: Sequence[Trajectory], step: float) -> float:
+    """The least centre distance (u) of any two trajectories sampled every ``step`` s to the last arrival."""
+    t = np.arange(0.0, max(tr.arrive for tr in trajs) + 1.0, step)
+    pts = [tr.points(t) for tr in trajs]
+    return min(float(np.hypot(*(pts[i] - pts[j]).T).min()) for i in range(len(pts)) for j in range(i + 1, len(pts)))
+
+
+def _witness(planner: Planner, robots: Sequence[FleetRobot]) -> tuple[float, float]:
+    """The hand-made plan: every robot on its lane-waypoint route's drive-time path, leaving at 0, no
+    waits. Returns (its makespan s, its least centre distance u, brute force)."""
+    scene = planner.scene
+    timing = drive_timing(scene.speed, scene.robot)
+    trajs = []
+    for r in robots:
+        path = planner.plan(r.points, objective="drive-time").path
+        trajs.append(Trajectory(r.name, path, (PlannedLeg(0.0, path.length, 0.0, timing(path)),)))
+    return max(t.arrive for t in trajs), _brute_pairs_min(trajs, 0.01)
+
+
+INSTANCES = {
+    # name: (the scene, the robots with or without the hand-made lanes)
+    "swap with a passing bay": (_bay_corridor, _swap),
+    "head-on in a two-lane corridor": (_two_lane_corridor, _head_on),
+    "3+3 jam in a two-lane corridor": (_two_lane_corridor, _jam),
+}
+
+
+@pytest.mark.parametrize("name", list(INSTANCES))
+def test_instances_prioritised_planning_gave_up_on_now_plan_apart_and_match_the_hand_lanes(name):
+    # Each used to exit 3 ("robot 'east' cannot reach its goal without meeting 'west'"). Hand-made
+    # lanes 8 u apart plan and pass; the planner now finds a plan as fast, within one departure step.
+    make_scene, make_robots = INSTANCES[name]
+    scene = make_scene()
+    planner = Planner(scene)
+    witness_makespan, witness_min = _witness(planner, make_robots(True))
+    assert witness_min >= 8.0 - 1e-6  # the witness keeps its lanes 8 u apart
+    plan = plan_fleet(scene, make_robots(False), 6.0, planner=planner)
+    assert _brute_pairs_min(plan.trajectories, 0.01) >= plan.params.plan_separation(6.0) - 1e-9
+    for a, b in itertools.combinations(plan.trajectories, 2):
+        assert first_conflict(a, b, plan.params.plan_separation(6.0), plan.params.dt) is None
+    assert plan.lower_bound <= plan.makespan <= witness_makespan + plan.params.wait_step
+    if name.startswith("head-on"):  # the fallback's lanes: west keeps to the south, east to the north
+        ys = [tr.points(np.linspace(0.0, tr.arrive, 200))[:, 1] for tr in plan.trajectories]
+        assert min(ys[0]) < 46.5 and max(ys[1]) > 53.5
+    print(
+        f"{name}: makespan {plan.makespan:.2f} s, hand lanes {witness_makespan:.2f} s, bound {plan.lower_bound:.2f} s"
+    )
+
+
+def test_the_bay_swap_needs_only_the_room_the_separation_asks_for():
+    # The give-way band is derived from the separation (the certified threshold 7.65 u + 0.1 u):
+    # the bay's 8 u is enough without the fallback. With a bay 0.5 u shallower (7.5 u of room,
+    # below the threshold) there is no plan.
+    plan = plan_fleet(_bay_corridor(), _swap(False), 6.0, params=FleetParams(fallback_nodes=0))
+    assert _brute_pairs_min(plan.trajectories, 0.01) >= plan.params.plan_separation(6.0)
+    assert give_way_width(plan.params.plan_separation(6.0), 5.0, 5.0, 0.1) == pytest.approx(7.75)
+    shallow = _bay_corridor()
+    above = shallow.obstacles[1]
+    shallow = shallow.with_changes(
+        obstacles=(
+            shallow.obstacles[0],
+            PolygonObstacle("above", tuple((x, y - 0.5 if y == 61.0 else y) for x, y in above.vertices)),
+        )
+    )
+    with pytest.raises(FleetNoPlanError):
+        plan_fleet(shallow, _swap(False), 6.0, params=FleetParams(fallback_nodes=0))
+
+
+def test_the_head_on_needs_the_fallback_and_giving_up_says_what_was_searched():
+    scene = _two_lane_corridor()
+    with pytest.raises(FleetNoPlanError) as err:
+        plan_fleet(scene, _head_on(False), 6.0, params=FleetParams(fallback_nodes=0))
+    msg = str(err.value)
+    assert "found by prioritised planning" in msg and "fallback" not in msg and "one may still exist" in msg
+    assert set(err.value.robots) == {"west", "east"}
