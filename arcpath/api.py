@@ -186,9 +186,10 @@ def plan_fleet(fleet: str | os.PathLike | Fleet, *, params: FleetParams | None =
 
     Raises
     ------
-    FleetError, SceneError : a bad fleet or scene file (exit code 2)
-    NoPathError : a robot has no path even alone (exit code 3)
-    FleetNoPlanError : no conflict-free plan; ``.robots`` names them (exit code 3)
+    FleetError, SceneError : a bad fleet or scene file (exit code 2), a separation
+        not above the robots' diameter among them
+    NoPathError : a robot has no path even alone; the message names it (exit code 3)
+    FleetNoPlanError : no conflict-free plan found; ``.robots`` names them (exit code 3)
     """
     from arcpath.fleet import plan_fleet_file
 

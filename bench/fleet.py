@@ -5,12 +5,17 @@
 drives it once in one pymunk world, and again with one robot delayed by 15 s
 mid-run. ``--scale`` adds the 50-robot run on a 1000-obstacle 4000 x 4000
 random floor (``planner.generate.random_scene``, seed 1; robots' starts and
-goals drawn with seed 2). It prints one JSON object per case and a Markdown
-table; ``--out FILE.md`` writes the table too.
+goals drawn with seed 2). ``--corridors`` plans and drives the three corridor
+instances prioritised planning alone gave up on (the scenes of
+tests/test_fleet.py: a swap with a passing bay, a head-on, a 3 + 3 jam) and
+compares each with hand-made lanes 8 u apart. It prints one JSON object per
+case and a Markdown table; ``--out FILE.md`` writes the table too.
 
 Baselines measured in the same run: the lower bound (every robot alone on its
-shortest path, no waits: max over robots of depart + drive time for the
-makespan, the sum for sum-of-costs).
+fastest path, the drive-time objective's, from its departure, no waits: max
+over robots of depart + drive time for the makespan, the sum for
+sum-of-costs); for the corridors, the hand-made lanes' makespan (each robot
+alone on its lane-waypoint route's drive-time path, no waits).
 """
 
 from __future__ import annotations
@@ -67,6 +72,110 @@ def _scale_fleet(n_robots: int, obstacles: int, size: float, seed: int):
     return scene, tuple(robots), sep
 
 
+def _corridor_cases():
+    """The corridor instances of tests/test_fleet.py: (name, scene, robots, hand-laned robots)."""
+    from arcpath.planner.fleet import FleetRobot
+    from arcpath.planner.scene import PolygonObstacle, Scene
+
+    def rect(name, x0, y0, x1, y1):
+        return PolygonObstacle(name, ((x0, y0), (x1, y0), (x1, y1), (x0, y1)))
+
+    def robot(name, *pts):
+        return FleetRobot(name, tuple(f"{name}{k}" for k in range(len(pts))), pts)
+
+    above = ((0, 53.5), (70, 53.5), (100, 61), (140, 61), (170, 53.5), (240, 53.5), (240, 100), (0, 100))
+    bay = Scene(
+        "bay", (0, 0, 240, 100), 3.0, 12.0, obstacles=(rect("below", 0, 0, 240, 46.5), PolygonObstacle("above", above))
+    )
+    two = Scene(
+        "corridor", (0, 0, 240, 100), 3.0, 12.0, obstacles=(rect("b", 0, 0, 240, 43), rect("a", 0, 57, 240, 100))
+    )
+    w, e = (10.0, 50.0), (230.0, 50.0)
+    jam, jam_hand = [], []
+    for k, x in enumerate((10.0, 22.0, 34.0)):
+        a, b = (x, 50.0), (x + 196.0, 50.0)
+        jam.append(robot(f"w{k + 1}", a, b))
+        jam_hand.append(robot(f"w{k + 1}", a, (x + 40.0, 46.0), (x + 156.0, 46.0), b))
+    for k, x in enumerate((10.0, 22.0, 34.0)):
+        a, b = (x + 196.0, 50.0), (x, 50.0)
+        jam.append(robot(f"e{k + 1}", a, b))
+        jam_hand.append(robot(f"e{k + 1}", a, (x + 156.0, 54.0), (x + 40.0, 54.0), b))
+    return [
+        (
+            "swap with a passing bay",
+            bay,
+            [robot("west", w, e), robot("east", e, w)],
+            [robot("west", w, e), robot("east", e, (135.0, 58.0), (105.0, 58.0), w)],
+        ),
+        (
+            "head-on, two lanes",
+            two,
+            [robot("west", w, e), robot("east", e, w)],
+            [robot("west", w, (60.0, 46.0), (180.0, 46.0), e), robot("east", e, (180.0, 54.0), (60.0, 54.0), w)],
+        ),
+        ("3 + 3 jam, two lanes", two, jam, jam_hand),
+    ]
+
+
+def _pairs_min(trajs, step=0.01):
+    t = np.arange(0.0, max(tr.arrive for tr in trajs) + 1.0, step)
+    pts = [tr.points(t) for tr in trajs]
+    return min(float(np.hypot(*(pts[i] - pts[j]).T).min()) for i in range(len(pts)) for j in range(i + 1, len(pts)))
+
+
+def _corridors(no_sim: bool):
+    from arcpath.planner.fleet import FleetNoPlanError, FleetParams, PlannedLeg, Trajectory, drive_timing, plan_fleet
+    from arcpath.planner.plan import Planner
+    from arcpath.sim.fleet import simulate_fleet
+
+    rows = []
+    for name, scene, robots, hand in _corridor_cases():
+        planner = Planner(scene)
+        timing = drive_timing(scene.speed, scene.robot)
+        lanes = []
+        for r in hand:
+            path = planner.plan(r.points, objective="drive-time").path
+            lanes.append(Trajectory(r.name, path, (PlannedLeg(0.0, path.length, 0.0, timing(path)),)))
+        try:
+            plan_fleet(scene, robots, 6.0, params=FleetParams(fallback_nodes=0))
+            without = "plans"
+        except FleetNoPlanError:
+            without = "no plan found"
+        c0 = time.process_time()
+        plan = plan_fleet(scene, robots, 6.0, planner=planner)
+        cpu = time.process_time() - c0
+        row = {
+            "case": name,
+            "robots": len(robots),
+            "without_fallback": without,
+            "planned_makespan": plan.makespan,
+            "hand_lanes_makespan": max(t.arrive for t in lanes),
+            "hand_lanes_min_distance": _pairs_min(lanes),
+            "lower_bound": plan.lower_bound,
+            "planned_min_distance": _pairs_min(plan.trajectories),
+            "plan_wall_time": plan.wall_time,
+            "plan_cpu_time": cpu,
+        }
+        if not no_sim:
+            sim = simulate_fleet(plan)
+            row["sim"] = {"clean": sim.clean, "min_separation": sim.min_separation, "makespan": sim.makespan}
+        rows.append(row)
+        print(json.dumps(row), flush=True)
+    lines = [
+        "| case | without the fallback | planned makespan | hand lanes | lower bound | least distance plan / sim (u) "
+        "| sim clean | planning wall / CPU (s) |",
+        "|---|---|---:|---:|---:|---:|---|---:|",
+    ]
+    for r in rows:
+        s = r.get("sim", {})
+        lines.append(
+            f"| {r['case']} | {r['without_fallback']} | {r['planned_makespan']:.2f} s | {r['hand_lanes_makespan']:.2f} s "
+            f"| {r['lower_bound']:.2f} s | {r['planned_min_distance']:.3f} / {s.get('min_separation', float('nan')):.3f} "
+            f"| {s.get('clean', '')} | {r['plan_wall_time']:.2f} / {r['plan_cpu_time']:.2f} |"
+        )
+    return "\n".join(lines)
+
+
 def _row(name, plan, runs):
     run = runs[0]
     row = {
@@ -111,8 +220,15 @@ def main(argv=None) -> int:
     ap.add_argument("--obstacles", type=int, default=1000)
     ap.add_argument("--size", type=float, default=4000.0)
     ap.add_argument("--no-sim", action="store_true", help="plan only")
+    ap.add_argument("--corridors", action="store_true", help="only the corridor instances, against hand-made lanes")
     ap.add_argument("--out", type=Path)
     args = ap.parse_args(argv)
+    if args.corridors:
+        table = _corridors(args.no_sim)
+        print(table)
+        if args.out:
+            args.out.write_text(table + "\n")
+        return 0
     rows = []
     if not args.scale_only:
         fleet = _seed_fleet()

@@ -1,7 +1,9 @@
 """Many robots on one floor: conflict-free line–arc trajectories in space and time.
 
 Method: **prioritised planning over safe intervals** (SIPP along each
-robot's path), with alternative line–arc topologies and priority restarts.
+robot's fastest path, :func:`fastest_path`), with alternative line–arc
+topologies and priority restarts, then a bounded fallback search over lanes
+and orders of the robots involved.
 
 * A robot's *trajectory* is its checked line–arc path driven in *legs*
   between stop points (the path's joints and points along long lines); each
@@ -11,12 +13,17 @@ robot's path), with alternative line–arc topologies and priority restarts.
 * Robots are planned one at a time, in priority order, against the
   trajectories fixed before them: a Dijkstra search over (stop, safe
   interval) states on a time grid of ``dt`` finds the earliest arrival,
-  waiting at stops where that helps. Where waiting cannot help (a head-on
-  swap in one corridor), alternative paths are planned with a band around the
-  conflicting robot's path near the conflict added as an obstacle.
+  waiting at stops where that helps. Where waiting cannot help (a swap in one
+  corridor), alternative paths are planned with a band around the conflicting
+  robot's path near the conflict added as an obstacle, as wide as the
+  separation needs (:func:`give_way_width`) and in shrinking windows.
 * A robot that finds no trajectory moves to the front of the order and the
-  fleet is planned again (at most ``restarts`` times); when that fails too the
-  fleet has no plan and :class:`FleetNoPlanError` names the robots.
+  fleet is planned again (at most ``restarts`` times, no order twice).
+* When that fails, the robots involved are searched jointly (:func:`_fallback`):
+  each on its fastest path or a lane half the passing width to its right or
+  left, in every order (up to three robots), within a node and time budget.
+  When that fails too, :class:`FleetNoPlanError` names the robots and says what
+  was searched (a plan may still exist).
 
 Conflict detection is **certified sampling**: two trajectories are sampled at
 the same instants ``k dt`` (positions in closed form); their distance changes

@@ -1,8 +1,10 @@
 """``arcpath fleet``: plan a fleet on one floor without conflicts and drive it in one physics world.
 
 Exit 0 when every robot arrived cleanly, 2 for bad input (the fleet file, the
-scene, a ``--delay``), 3 when no conflict-free plan was found (the message
-names the robots), 4 when the run was not clean (a collision, a robot–robot
+scene, a separation not above the robots' diameter, a ``--delay``), 3 when no
+conflict-free plan was found (the message names the robots and what was
+searched) or a robot has no path even alone (the message names it), 4 when the
+run was not clean (a collision, a robot–robot
 contact, a rollover, or a robot that did not arrive).
 """
 
@@ -38,8 +40,9 @@ def add_parser(sub) -> None:
         "fleet",
         help="plan many robots on one floor without conflicts and drive them in one world",
         description="Plan every robot of a fleet file conflict-free (prioritised safe-interval planning over "
-        "line-arc paths) and drive them together in one pymunk world, keeping the plan's order at every shared "
-        "stretch. Exit 0: all arrived cleanly; 3: no conflict-free plan; 4: the run was not clean.",
+        "line-arc drive-time paths, then a bounded search over lanes and orders of the robots involved) and drive "
+        "them together in one pymunk world, keeping the plan's order at every shared stretch. Exit 0: all arrived "
+        "cleanly; 2: bad input; 3: no conflict-free plan found; 4: the run was not clean.",
     )
     p.add_argument("fleet", metavar="FILE.toml", help="fleet file (see docs/fleet.md)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a summary")
