@@ -959,7 +959,16 @@ def plan_fleet(
         return done(trajs, used)
     assert failed is not None
     trajs, used, failed, nodes, involved = _fallback(
-        robots, order, paths, failed, planner, sep, timing, params, wall0 + params.fallback_seconds, cache
+        robots,
+        order,
+        paths,
+        failed,
+        planner,
+        sep,
+        timing,
+        params,
+        _time.perf_counter() + params.fallback_seconds,
+        cache,
     )
     if trajs is not None:
         return done(trajs, used)

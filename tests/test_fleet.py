@@ -301,6 +301,10 @@ def test_params_are_checked():
         FleetParams(dt=0.0)
     with pytest.raises(ValueError, match="FleetParams.restarts"):
         FleetParams(restarts=-1)
+    with pytest.raises(ValueError, match="FleetParams.fallback_nodes"):
+        FleetParams(fallback_nodes=-1)
+    with pytest.raises(ValueError, match="FleetParams.fallback_seconds"):
+        FleetParams(fallback_seconds=0.0)
     assert FleetParams().plan_separation(6.0) == pytest.approx(6.0 + 0.4 + 0.75)
 
 
