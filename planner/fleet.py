@@ -719,18 +719,17 @@ def fastest_path(planner: Planner, robot: FleetRobot, timing: Callable[[Path], L
     """
     timing = timing if timing is not None else drive_timing(planner.scene.speed, planner.scene.robot)
     best: tuple[float, Path] | None = None
-    failure: NoPathError | None = None
     for objective in DRIVE_TIME_CANDIDATES:
         try:
             path = planner.plan(robot.points, labels=robot.route, objective=objective).path
         except NoPathError as err:
-            failure = failure or err
+            if best is None:  # the shortest route's search found none: the others search the same floor
+                raise NoPathError(f"robot {robot.name!r}: {err}") from None
             continue
         t = timing(path).time
         if best is None or t < best[0]:
             best = (t, path)
-    if best is None:
-        raise NoPathError(f"robot {robot.name!r}: {failure}")
+    assert best is not None
     return best[1]
 
 
