@@ -31,7 +31,7 @@ def plan_fleet_file(source: str | os.PathLike | Fleet, params: FleetParams | Non
     Raises
     ------
     FleetError, SceneError : a bad file (exit code 2)
-    NoPathError : a robot has no path even alone; FleetNoPlanError: no conflict-free plan (exit code 3)
+    NoPathError : a robot has no path even alone (named); FleetNoPlanError: no conflict-free plan found (exit code 3)
     """
     fleet = source if isinstance(source, Fleet) else load_fleet(source)
     return plan_fleet(fleet.scene, fleet.robots, fleet.separation, params=params)
