@@ -529,8 +529,8 @@ MUTATIONS: tuple[Mutation, ...] = (
     _m(
         "fleet-sim: min_separation over the first pair only",
         "sim/fleet.py",
-        "            dmin = float(d.min())",
-        "            dmin = float(d[0])",
+        "            k_min = int(d.argmin())",
+        "            k_min = 0",
         FLEET_SIM_TESTS,
     ),
     _m(
@@ -586,15 +586,15 @@ MUTATIONS: tuple[Mutation, ...] = (
     _m(
         "profile: arcs not capped by the wheels",
         "planner/profile.py",
-        "            out.append(SegmentLimit(min(float(law.turn_limit(rho)), robot.speed_cap(rho)), robot.accel_cap(rho)))",
-        "            out.append(SegmentLimit(float(law.turn_limit(rho)), robot.accel_cap(rho)))",
+        "            cap = min(float(law.turn_limit(rho)), robot.speed_cap(rho), math.sqrt(CENTRIPETAL_SHARE * a_body * rho))",
+        "            cap = min(float(law.turn_limit(rho)), math.sqrt(CENTRIPETAL_SHARE * a_body * rho))",
         PROFILE_TESTS,
     ),
     _m(
         "profile: lines not capped by the wheels",
         "planner/profile.py",
-        "            out.append(SegmentLimit(min(law.straight, robot.speed_cap()), robot.accel_cap()))",
-        "            out.append(SegmentLimit(law.straight, robot.accel_cap()))",
+        "            out.append(SegmentLimit(min(law.straight, robot.speed_cap()), min(robot.accel_cap(), a_body)))",
+        "            out.append(SegmentLimit(law.straight, min(robot.accel_cap(), a_body)))",
         PROFILE_TESTS,
     ),
     _m(
