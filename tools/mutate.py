@@ -778,8 +778,8 @@ MUTATIONS: tuple[Mutation, ...] = (
     _m(
         "recording: required clearance off by one",
         "sim/recording/writer.py",
-        "columns=rr.Scalars.columns(scalars=np.full(2, self._clearance)),",
-        "columns=rr.Scalars.columns(scalars=np.full(2, self._clearance + 1.0)),",
+        '("metrics/clearance_required", self._clearance),',
+        '("metrics/clearance_required", self._clearance + 1.0),',
         RECORDING_TESTS,
     ),
 )
