@@ -137,14 +137,14 @@ def waits(plan: FleetPlan, result: FleetSimResult, delays: Sequence[Delay] = ())
                 reason = "departure"
             else:
                 s = tr["progress"][i]
-                ahead = [d for d in deps if d.robot == r.name and d.enter >= s - 1e-6]
-                for d in sorted(ahead, key=lambda d: d.enter):
-                    other = by_name.get(d.after)
+                ahead = [dep for dep in deps if dep.robot == r.name and dep.enter >= s - 1e-6]
+                for dep in sorted(ahead, key=lambda dep: dep.enter):
+                    other = by_name.get(dep.after)
                     if other is None or other.trace["t"].size == 0:
                         continue
                     k = min(int(np.searchsorted(other.trace["t"], t[i])), other.trace["t"].size - 1)
-                    if other.trace["progress"][k] < d.left:
-                        reason = d.after
+                    if other.trace["progress"][k] < dep.left:
+                        reason = dep.after
                         break
             out.append(Wait(r.name, float(t[i]), float(t[j]), (float(tr["x"][i]), float(tr["y"][i])), reason))
     return sorted(out, key=lambda w: w.t0)
