@@ -29,6 +29,22 @@ A scene file looks like::
 
     [[obstacles]]
     circle = { center = [550, 450], radius = 70 }
+    appears = 45.0                        # optional, s, >= 0: absent, and unknown to every plan, until then
+
+    [sensor]                              # optional, each key defaults as shown
+    range = 40.0                          # u, > 0
+    beams = 360                           # integer >= 1, over 360 degrees
+    rate = 10.0                           # Hz, > 0
+    noise = 0.0                           # u, >= 0, standard deviation of each range
+    seed = 0                              # integer >= 0, of the noise
+
+    [[movers]]                            # optional: bodies that move on their own
+    name = "walker"                       # optional, default "mover N"
+    radius = 3.0                          # u, > 0
+    path = [[420, 40], [420, 260]]        # >= 2 points, walked in order, the disc on the floor
+    speed = 1.2                           # u/s, > 0
+    depart = 0.0                          # optional, s, >= 0
+    repeat = "pingpong"                   # optional, "once" (default) | "loop" | "pingpong"
 
 A floor without obstacles needs no ``[[obstacles]]`` (or ``obstacles = []``).
 
@@ -59,11 +75,25 @@ import shapely
 from .errors import InputFileError, RouteError, SceneError
 from .geometry import Point
 from .robot import RobotParams
-from .scene import CircleObstacle, Obstacle, PolygonObstacle, Scene, polygon_shapes, signed_area
+from .scene import (
+    MOVER_REPEATS,
+    AppearingObstacle,
+    CircleObstacle,
+    Mover,
+    Obstacle,
+    PolygonObstacle,
+    Scene,
+    SensorParams,
+    polygon_shapes,
+    signed_area,
+)
 from .speed import SpeedLaw
 from .tolerances import CLEARANCE_TOL, GEOMETRY_TOL, MAX_COORDINATE
 
 __all__ = [
+    "MAX_BEAMS",
+    "MAX_MOVERS",
+    "MAX_MOVER_POINTS",
     "MAX_OBSTACLES",
     "MAX_POINTS",
     "MAX_POLYGON_VERTICES",
@@ -90,6 +120,12 @@ MAX_TOTAL_VERTICES: int = 100_000
 MAX_OBSTACLES: int = 10_000
 #: Most named route points a scene may have.
 MAX_POINTS: int = 10_000
+#: Most movers a scene may have.
+MAX_MOVERS: int = 1_000
+#: Most points one mover's path may have.
+MAX_MOVER_POINTS: int = 10_000
+#: Most beams a sensor may have.
+MAX_BEAMS: int = 100_000
 
 _TOP_KEYS = (
     "name",
@@ -101,6 +137,8 @@ _TOP_KEYS = (
     "robot",
     "points",
     "obstacles",
+    "sensor",
+    "movers",
 )
 _SPEED_KEYS = ("straight", "turn_a", "turn_b")
 #: Keys of ``[robot]`` and the range each must lie in: (low, high, low included).
@@ -117,7 +155,9 @@ _ROBOT_RANGES: dict[str, tuple[float, float, bool]] = {
     "elasticity": (0.0, 1.0, True),
 }
 _ROBOT_KEYS = tuple(_ROBOT_RANGES)
-_OBSTACLE_KEYS = ("name", "polygon", "circle")
+_OBSTACLE_KEYS = ("name", "polygon", "circle", "appears")
+_SENSOR_KEYS = ("range", "beams", "rate", "noise", "seed")
+_MOVER_KEYS = ("name", "radius", "path", "speed", "depart", "repeat")
 _CIRCLE_KEYS = ("center", "radius")
 _BARE_KEY = re.compile(r"[A-Za-z0-9_-]+")
 _LOCATION = re.compile(r"\[\s*([^\s\]]+)\s+([^\s\]]+)")
@@ -437,7 +477,9 @@ def _inside_bounds(box: tuple[float, float, float, float], bounds: tuple[float, 
     )
 
 
-def _obstacles(source: str, value: Any, bounds: tuple[float, ...]) -> tuple[Obstacle, ...]:
+def _obstacles(
+    source: str, value: Any, bounds: tuple[float, ...]
+) -> tuple[tuple[Obstacle, ...], tuple[AppearingObstacle, ...]]:
     if not isinstance(value, list):
         raise SceneError(source, "obstacles", f"expected an array of tables ([[obstacles]]), got {_show(value)}")
     if len(value) > MAX_OBSTACLES:
@@ -456,10 +498,12 @@ def _obstacles(source: str, value: Any, bounds: tuple[float, ...]) -> tuple[Obst
 
 def _obstacle_list(
     source: str, value: list, bounds: tuple[float, ...], outlines: list[tuple[str, tuple[Point, ...], Any]]
-) -> tuple[Obstacle, ...]:
-    """The obstacles of ``value``, each checked but for its polygon's shape:
-    the outlines (field, vertices, raw value) go to ``outlines``."""
+) -> tuple[tuple[Obstacle, ...], tuple[AppearingObstacle, ...]]:
+    """The obstacles of ``value`` (known ones, and those with ``appears``), each
+    checked but for its polygon's shape: the outlines (field, vertices, raw
+    value) go to ``outlines``."""
     out: list[Obstacle] = []
+    later: list[AppearingObstacle] = []
     seen: dict[str, str] = {}
     budget = MAX_TOTAL_VERTICES
     for i, item in enumerate(value, start=1):
@@ -494,7 +538,98 @@ def _obstacle_list(
                 f"obstacle {name!r} spans ({', '.join(_num(b) for b in ob.bbox)}), "
                 f"not inside the bounds ({', '.join(_num(b) for b in bounds)})",
             )
-        out.append(ob)
+        if "appears" in table:
+            appears = _number(source, f"{where}.appears", table["appears"])
+            if appears < 0:
+                raise SceneError(source, f"{where}.appears", f"must be >= 0, got {_num(appears)}")
+            later.append(AppearingObstacle(ob, appears))
+        else:
+            out.append(ob)
+    return tuple(out), tuple(later)
+
+
+def _integer(source: str, field: str, value: Any, lo: int, hi: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise SceneError(source, field, f"expected an integer, got {_show(value)}{_bool_note(value)}")
+    if not lo <= value <= hi:
+        raise SceneError(source, field, f"must be >= {lo} and <= {hi}, got {value}")
+    return value
+
+
+def _sensor(source: str, value: Any) -> SensorParams:
+    table = _table(source, "sensor", value, "a table [sensor]")
+    _reject_unknown(source, "sensor.", table, _SENSOR_KEYS)
+    values: dict[str, Any] = {}
+    for key, closed in (("range", False), ("rate", False), ("noise", True)):
+        if key in table:
+            x = _number(source, f"sensor.{key}", table[key])
+            if x < 0 or (x == 0 and not closed):
+                raise SceneError(source, f"sensor.{key}", f"must be {'>=' if closed else '>'} 0, got {_num(x)}")
+            if x > MAX_COORDINATE:
+                raise SceneError(source, f"sensor.{key}", f"must be <= {MAX_COORDINATE:g}, got {_num(x)}")
+            values[key] = x
+    if "beams" in table:
+        values["beams"] = _integer(source, "sensor.beams", table["beams"], 1, MAX_BEAMS)
+    if "seed" in table:
+        values["seed"] = _integer(source, "sensor.seed", table["seed"], 0, 2**63 - 1)
+    return SensorParams(**values)
+
+
+def _movers(source: str, value: Any, bounds: tuple[float, ...]) -> tuple[Mover, ...]:
+    if not isinstance(value, list):
+        raise SceneError(source, "movers", f"expected an array of tables ([[movers]]), got {_show(value)}")
+    if len(value) > MAX_MOVERS:
+        raise SceneError(source, "movers", f"too many movers: {len(value)} (limit {MAX_MOVERS})")
+    out: list[Mover] = []
+    seen: dict[str, str] = {}
+    for i, item in enumerate(value, start=1):
+        where = f"movers[{i}]"
+        table = _table(source, where, item, "a table with radius, path and speed")
+        _reject_unknown(source, where + ".", table, _MOVER_KEYS)
+        if "name" in table:
+            name_field = f"{where}.name"
+            name = _name(source, name_field, table["name"])
+        else:
+            name_field, name = where, f"mover {i}"
+        if name in seen:
+            raise SceneError(source, name_field, f"duplicate mover name {_short_text(name)!r} (also {seen[name]})")
+        seen[name] = name_field
+        values: dict[str, float] = {}
+        for key, closed in (("radius", False), ("speed", False), ("depart", True)):
+            if key == "depart" and key not in table:
+                continue
+            x = _number(source, f"{where}.{key}", _required(source, table, key, where + "."))
+            if x < 0 or (x == 0 and not closed):
+                raise SceneError(source, f"{where}.{key}", f"must be {'>=' if closed else '>'} 0, got {_num(x)}")
+            if x > MAX_COORDINATE:
+                raise SceneError(source, f"{where}.{key}", f"must be <= {MAX_COORDINATE:g}, got {_num(x)}")
+            values[key] = x
+        raw = _required(source, table, "path", where + ".")
+        if not isinstance(raw, list) or len(raw) < 2:
+            n = f"{len(raw)} point{'s' if len(raw) != 1 else ''}" if isinstance(raw, list) else _show(raw)
+            raise SceneError(source, f"{where}.path", f"expected at least 2 [x, y] points, got {n}")
+        if len(raw) > MAX_MOVER_POINTS:
+            raise SceneError(source, f"{where}.path", f"too many points: {len(raw)} (limit {MAX_MOVER_POINTS})")
+        path = [_xy(source, f"{where}.path[{k}]", p) for k, p in enumerate(raw, start=1)]
+        r = values["radius"]
+        for k, p in enumerate(path, start=1):
+            if k > 1 and p == path[k - 2]:
+                raise SceneError(source, f"{where}.path[{k}]", f"{_xy_text(p)} repeats the point before it")
+            if not _inside_bounds((p[0] - r, p[1] - r, p[0] + r, p[1] + r), bounds):
+                raise SceneError(
+                    source,
+                    f"{where}.path[{k}]",
+                    f"mover {_short_text(name)!r} of radius {_num(r)} at {_xy_text(p)} is off the floor "
+                    f"(bounds {', '.join(_num(b) for b in bounds)})",
+                )
+        repeat = "once"
+        if "repeat" in table:
+            repeat = table["repeat"]
+            if not isinstance(repeat, str) or repeat not in MOVER_REPEATS:
+                raise SceneError(
+                    source, f"{where}.repeat", f"expected one of {', '.join(MOVER_REPEATS)}, got {_show(repeat)}"
+                )
+        out.append(Mover(name, r, tuple(path), values["speed"], values.get("depart", 0.0), repeat))
     return tuple(out)
 
 
@@ -697,7 +832,9 @@ def scene_from_dict(data: dict, source: str) -> Scene:
         field = f"points.{_short_text(_toml_key(pname))}"
         points.append((_point_name(source, field, pname), _xy(source, field, value)))
 
-    obstacles = _obstacles(source, data.get("obstacles", []), b)
+    obstacles, appearing = _obstacles(source, data.get("obstacles", []), b)
+    sensor = _sensor(source, data["sensor"]) if "sensor" in data else None
+    movers = _movers(source, data["movers"], b) if "movers" in data else ()
 
     scene = Scene(
         name=name,
@@ -709,6 +846,9 @@ def scene_from_dict(data: dict, source: str) -> Scene:
         obstacles=obstacles,
         robot=robot,
         meters_per_unit=mpu,
+        sensor=sensor,
+        movers=movers,
+        appearing=appearing,
     )
     if scene.points:
         index = _ClearanceIndex(scene)
@@ -849,7 +989,7 @@ def scene_to_toml(scene: Scene) -> str:
     ]
     if scene.meters_per_unit != 1.0:
         out.append(f"meters_per_unit = {f(scene.meters_per_unit)}")
-    if not scene.obstacles:
+    if not scene.obstacles and not scene.appearing:
         out.append("obstacles = []")
     out += [
         "",
@@ -865,11 +1005,22 @@ def scene_to_toml(scene: Scene) -> str:
         out += [""]
     out += ["[points]"]
     out += [f"{_toml_key(n)} = [{f(p[0])}, {f(p[1])}]" for n, p in scene.points]
-    for ob in scene.obstacles:
+    later: list[tuple[Obstacle, float | None]] = [(a.obstacle, a.appears) for a in scene.appearing]
+    for ob, appears in [(ob, None) for ob in scene.obstacles] + later:
         out += ["", "[[obstacles]]", f"name = {_toml_str(ob.name)}"]
         if isinstance(ob, PolygonObstacle):
             verts = ", ".join(f"[{f(x)}, {f(y)}]" for x, y in ob.vertices)
             out.append(f"polygon = [{verts}]")
         else:
             out.append(f"circle = {{ center = [{f(ob.center[0])}, {f(ob.center[1])}], radius = {f(ob.radius)} }}")
+        if appears is not None:
+            out.append(f"appears = {f(appears)}")
+    if scene.sensor is not None:
+        sn = scene.sensor
+        out += ["", "[sensor]", f"range = {f(sn.range)}", f"beams = {sn.beams}", f"rate = {f(sn.rate)}"]
+        out += [f"noise = {f(sn.noise)}", f"seed = {sn.seed}"]
+    for m in scene.movers:
+        path = ", ".join(f"[{f(x)}, {f(y)}]" for x, y in m.path)
+        out += ["", "[[movers]]", f"name = {_toml_str(m.name)}", f"radius = {f(m.radius)}", f"path = [{path}]"]
+        out += [f"speed = {f(m.speed)}", f"depart = {f(m.depart)}", f"repeat = {_toml_str(m.repeat)}"]
     return "\n".join(out) + "\n"
