@@ -18,6 +18,7 @@ __all__ = [
     "OPTIMUM_MATCH_RTOL",
     "PLAN_MATCH_RTOL",
     "SPEED_TOL",
+    "STRAIGHT_CURVATURE",
     "TRACKING_TOL",
     "WAYPOINT_TOL",
     "WITNESS_GAP_RTOL",
@@ -121,3 +122,8 @@ OPTIMUM_MATCH_RTOL: float = 1e-6
 #: two end corners on two arcs joined by a 0.6 u line, the planner on one arc
 #: touching both), 5 times below this; see docs/guarantees.md.
 WITNESS_GAP_RTOL: float = 5e-4
+
+#: Below this curvature (1/u) the protective field sweeps the footprint along
+#: a straight line instead of an arc: the arc's radius would exceed 1e12 u, and
+#: a straight departs from it by under ``L^2 * k / 2`` = 5e-7 u within L = 1000 u.
+STRAIGHT_CURVATURE: float = 1e-12
