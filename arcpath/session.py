@@ -245,6 +245,7 @@ class TaskResult:
                 },
                 "events": events,
                 "rrd": str(self.recording) if self.recording is not None else None,
+                **({"online": r.online.as_dict()} if r.online is not None else {}),
             }
         )
 

@@ -29,6 +29,7 @@ import numpy as np
 
 from arcpath.controllers.drive import wheel_speeds
 from arcpath.controllers.params import MAX_SLIP_MARGIN, PursuitParams
+from arcpath.controllers.protective import ProtectiveParams
 from arcpath.controllers.pursuit import Pose, PurePursuitController, goal_tolerance
 from arcpath.controllers.speed_profile import slip_aware_law
 from arcpath.planner.errors import UnsupportedError
@@ -47,6 +48,7 @@ from .monitors import (
     TrackingMonitor,
     invalid_state,
 )
+from .online import OnlineGuard, is_online
 from .params import RobotParams, SimParams
 from .types import (
     END_GOAL,
@@ -314,6 +316,7 @@ class Run:
         recorder: Recorder | None,
         progress: Callable[[float], None] | None,
         disturbance: Disturbance | None = None,
+        protective: ProtectiveParams | None = None,
     ) -> None:
         if not path.segments or path.length <= 0.0:
             raise ValueError("simulate needs a path of positive length")
@@ -363,6 +366,11 @@ class Run:
         self._last_report = -math.inf
         # Seeded slip, pushes and pose noise (sim.disturb); the monitors judge the true state.
         self.disturber = Disturber(disturbance) if disturbance is not None and disturbance.active else None
+        # A floor that changes (movers, appearing obstacles) and the sensor with its protective field.
+        self.online: OnlineGuard | None = None
+        self._base_steps, self._base_t_limit = self.max_steps, self.t_limit
+        if is_online(scene):
+            self.online = OnlineGuard(scene, self.world, robot, sim.control_rate, pursuit.stop_speed, protective)
 
     def control(self) -> bool:
         """One controller tick: read the body, command the wheels. False when the
@@ -382,15 +390,22 @@ class Run:
         if cmd.done:
             self.reached = True
             return False
-        stalled = self.stall.update(world.time, cmd.progress)
+        held = self.online.allowance if self.online is not None else 0.0  # time the field held is no stall
+        stalled = self.stall.update(world.time - held, cmd.progress)
         if stalled:
             self.end_reason = END_STALLED
             where = f"at {cmd.progress:.2f} of {self.path.length:.2f} u, t={world.time:.3f} s"
             self.end_detail = f"{stalled} (stuck {where})"
             return False
         scale = self.sim.speed_scale
-        self.v_command = cmd.v * scale
-        vl, vr = wheel_speeds(self.v_command, cmd.omega * scale, self.robot.track_width, self.robot.wheel_max_speed)
+        v_cmd, omega_cmd = cmd.v, cmd.omega
+        if self.online is not None:
+            v_cmd, omega_cmd = self.online.limit(Pose(p.x, p.y, body.angle), v_fwd, v_cmd, omega_cmd)
+            extra = math.ceil(self.online.allowance / self.sim.dt - 1e-9)
+            self.max_steps = self._base_steps + extra  # the time limit grows by the time held
+            self.t_limit = self._base_t_limit + self.online.allowance
+        self.v_command = v_cmd * scale
+        vl, vr = wheel_speeds(self.v_command, omega_cmd * scale, self.robot.track_width, self.robot.wheel_max_speed)
         if self.disturber is not None:
             vl, vr = self.disturber.wheels(world.time, vl, vr)
         world.set_wheel_targets(vl, vr)
@@ -411,7 +426,11 @@ class Run:
         if self.disturber is not None:
             self.disturber.before_step(body, self.sim.dt)
         self._wheels_before = (world.wheel_left, world.wheel_right)
+        if self.online is not None:
+            self.online.before_step(self.sim.dt)
         world.step(self.sim.dt)
+        if self.online is not None:
+            self.online.after_step()
         self.steps += 1
         p, vel = body.position, body.velocity
         self.log.append(
@@ -467,6 +486,14 @@ class Run:
             out.append(Event(c.t, "collision", c.position, details))
         return out
 
+    def _online_events(self, t_last: float) -> list[Event]:
+        """The protective stops up to ``t_last`` (s) not yet reported."""
+        if self.online is None:
+            return []
+        out = [e for e in self.online.events if e.t <= t_last + 1e-12]
+        del self.online.events[: len(out)]
+        return out
+
     def flush(self) -> bool:
         """Monitor the logged batch, keep its rows and events; True when the run must stop."""
         if self.log.n == 0:
@@ -477,7 +504,7 @@ class Run:
             self.end_reason, self.end_detail, self.end_t = found.stop
         self.chunks.append(rows)
         t_last = float(rows["t"][-1])
-        new_events = list(found.events) + self._contact_events(t_last)
+        new_events = list(found.events) + self._contact_events(t_last) + self._online_events(t_last)
         if self.end_reason in (END_INVALID, END_TRACKING):
             where = _last_finite(rows["x"], rows["y"], self.chunks[:-1], self.start)
             new_events.append(Event(t_last, "fault", where, {"reason": self.end_reason, "detail": self.end_detail}))
@@ -562,6 +589,7 @@ def build_result(run: Run, reached: bool, t_end: float, reason: str, detail: str
         planned_time=run.planned_time,
         drive_time=run.schedule.time,
         trace=trace,
+        online=run.online.stats() if run.online is not None else None,
     )
 
 
@@ -607,6 +635,7 @@ def simulate(
     recorder: Recorder | None = None,
     progress: Callable[[float], None] | None = None,
     disturbance: Disturbance | None = None,
+    protective: ProtectiveParams | None = None,
 ) -> SimResult:
     """Simulate the robot driving ``path`` through ``scene``.
 
@@ -624,6 +653,10 @@ def simulate(
         path's length driven, at most every ``sim.progress_interval`` s of wall time
     disturbance : optional seeded wheel slip, lateral pushes and pose noise
         (:class:`~sim.disturb.Disturbance`); the monitors judge the true state
+    protective : the protective field's parameters where the scene has a
+        ``[sensor]``; None means :func:`~sim.online.default_protective`.
+        A scene with a sensor, movers or appearing obstacles runs them
+        (:mod:`sim.online`) and its result has ``online`` figures
 
     Returns
     -------
@@ -641,7 +674,7 @@ def simulate(
     if path.segments and path.length <= 0.0:  # a route that starts at its goal: nothing to drive
         return _at_the_goal(scene, path, robot, recorder, _time.perf_counter() - wall0)
     check_followable(path, scene, robot, sim)
-    run = Run(scene, path, robot, sim, pursuit, recorder, progress, disturbance)
+    run = Run(scene, path, robot, sim, pursuit, recorder, progress, disturbance, protective)
     if recorder is not None:
         recorder.log_static(scene, path, robot.radius, run.planned_time)
     sub = sim.substeps

@@ -26,6 +26,7 @@ __all__ = [
     "EVENT_KINDS",
     "STEP_KEYS",
     "Event",
+    "OnlineStats",
     "Recorder",
     "SimResult",
     "Trace",
@@ -35,8 +36,9 @@ __all__ = [
 #: edge; the speed exceeded the turn limit ``v(rho)`` of the actual turn
 #: radius; the speed exceeded ``v0`` where the turn does not limit it; the
 #: robot centre came closer to an obstacle than allowed; the run ended on a
-#: fault; the goal was reached.
-EVENT_KINDS = ("collision", "rollover", "overspeed", "clearance", "fault", "goal")
+#: fault; the goal was reached; the protective field stopped the robot for
+#: something it sensed ahead (:mod:`sim.online`).
+EVENT_KINDS = ("collision", "rollover", "overspeed", "clearance", "fault", "goal", "stop")
 
 END_GOAL = "goal reached"
 END_ROLLOVER = "rollover"
@@ -154,6 +156,36 @@ class Trace:
 
 
 @dataclass(frozen=True, slots=True)
+class OnlineStats:
+    """How a run on a changing floor went (:mod:`sim.online`): only for a
+    scene with a sensor, movers or appearing obstacles.
+
+    Attributes
+    ----------
+    stops : protective stops: episodes from the field's first cap to 0 until
+        it lets the robot drive at its commanded speed again
+    mover_contacts : contacts with a mover that began while the robot moved
+        (faster than the controller's stop speed)
+    contacts_at_rest : contacts with a mover that began while it stood
+    min_mover_gap : u, least surface distance between the robot's footprint
+        and a mover over the run (negative for an overlap; inf without movers)
+    scans : sensor scans taken
+    time_held : s, time lost to the field's slowing and stopping: each control
+        tick's period times the fraction of the commanded speed it took away
+    """
+
+    stops: int
+    mover_contacts: int
+    contacts_at_rest: int
+    min_mover_gap: float
+    scans: int
+    time_held: float
+
+    def as_dict(self) -> dict[str, Any]:
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
+@dataclass(frozen=True, slots=True)
 class SimResult:
     """Outcome of :func:`sim.run.simulate`.
 
@@ -176,6 +208,8 @@ class SimResult:
     drive_time : s, the plan's time for this robot (:mod:`planner.profile`):
         the schedule the controller follows, what a clean run should take
     trace : per-step series
+    online : OnlineStats or None
+        For a scene with a sensor, movers or appearing obstacles; None otherwise.
     """
 
     reached_goal: bool
@@ -195,16 +229,19 @@ class SimResult:
     planned_time: float
     drive_time: float
     trace: Trace = field(repr=False)
+    online: OnlineStats | None = None
 
     @property
     def clean(self) -> bool:
-        """Goal reached with no collision, rollover, overspeed or clearance violation."""
+        """Goal reached with no collision, rollover, overspeed or clearance
+        violation, and no contact with a mover while moving."""
         return (
             self.reached_goal
             and self.collisions == 0
             and self.rollovers == 0
             and self.overspeeds == 0
             and self.clearance_violations == 0
+            and (self.online is None or self.online.mover_contacts == 0)
         )
 
     def events_of(self, kind: str) -> tuple[Event, ...]:
