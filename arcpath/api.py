@@ -93,6 +93,7 @@ def plan(
     method: str = "exact",
     aco_params: AcoParams | None = None,
     planner: Planner | None = None,
+    start_heading: float | None = None,
 ) -> PlanResult:
     """The best checked line–arc path through ``route``'s points, in order.
 
@@ -107,6 +108,11 @@ def plan(
         on the same graph; ``aco_params`` tunes it)
     planner : a :class:`~arcpath.planner.plan.Planner` for ``scene`` to reuse
         its tangent graphs across many queries
+    start_heading : radians, counter-clockwise from +x (None: any): plan from
+        a pose, leaving the start along this heading on a turning circle
+        tangent to it (either side, radius >= min_turn_radius), then the usual
+        line-arc path (:mod:`arcpath.planner.pose`); ``.start_heading`` of the
+        result. Exact method only.
 
     Returns
     -------
@@ -115,8 +121,9 @@ def plan(
 
     Raises
     ------
-    RouteError, UnsupportedError : bad points or options (exit code 2)
-    NoPathError : no collision-free path (exit code 3)
+    RouteError, UnsupportedError : bad points or options, a start heading not
+        finite (exit code 2)
+    NoPathError : no collision-free path, or none from the start heading (exit code 3)
     PathCheckError : the independent checker rejected the path, a bug (exit code 1)
     """
     labels, points = resolve_points(scene, route)
@@ -124,7 +131,9 @@ def plan(
         planner = Planner(scene)
     elif planner.scene is not scene:
         raise ValueError("plan: the planner was made for another scene")
-    return planner.plan(points, labels=labels, objective=objective, method=method, aco_params=aco_params)
+    return planner.plan(
+        points, labels=labels, objective=objective, method=method, aco_params=aco_params, start_heading=start_heading
+    )
 
 
 def simulate(

@@ -445,6 +445,7 @@ def run_task(
     recording_params: Any = None,
     disturbance: Disturbance | None = None,
     on_plan: Callable[[PlanResult], None] | None = None,
+    start_heading: float | None = None,
 ) -> TaskResult:
     """Plan ``points`` (u, in order, named ``labels``) on ``scene`` for
     ``objective``, then :func:`simulate_plan` it. ``on_plan(plan)`` is called
@@ -453,7 +454,8 @@ def run_task(
     ``rrd_path`` is checked before planning, so an unwritable recording (or a
     full disk) fails before any work; once planned, the room the recording may
     need is checked again before simulating. ``planner`` reuses a :class:`Planner` (and its tangent
-    graphs) across tasks on the same scene.
+    graphs) across tasks on the same scene. ``start_heading`` (rad) plans
+    from that pose (:func:`arcpath.plan`); the robot starts facing it.
 
     Raises
     ------
@@ -467,7 +469,7 @@ def run_task(
         planner = Planner(scene)
     elif planner.scene is not scene:
         raise ValueError("run_task: the planner was made for another scene")
-    plan = planner.plan(points, labels=labels, objective=objective)
+    plan = planner.plan(points, labels=labels, objective=objective, start_heading=start_heading)
     if on_plan is not None:
         on_plan(plan)
     task = simulate_plan(

@@ -27,6 +27,10 @@ Checks (each failure is one :class:`Finding`):
                  CLEARANCE_TOL - clearance).
 ``bounds``       a segment leaves ``scene.bounds`` by more than GEOMETRY_TOL.
 ``waypoint``     a route point is not passed within WAYPOINT_TOL, in order.
+``start_heading`` (only when a start heading is given and the minimum turn
+                 radius is > 0) the direction of travel where the path starts
+                 (its first segment longer than JOIN_TOL) differs from it by
+                 more than HEADING_TOL.
 """
 
 from __future__ import annotations
@@ -66,7 +70,18 @@ __all__ = [
 _TWO_PI = 2.0 * math.pi
 
 #: Finding kinds, in the order the checks run.
-KINDS = ("empty", "nonfinite", "join", "heading", "radius", "arc_endpoint", "clearance", "bounds", "waypoint")
+KINDS = (
+    "empty",
+    "nonfinite",
+    "join",
+    "heading",
+    "radius",
+    "arc_endpoint",
+    "clearance",
+    "bounds",
+    "waypoint",
+    "start_heading",
+)
 
 
 @dataclass(frozen=True, slots=True)
@@ -77,7 +92,7 @@ class Finding:
     ----------
     kind : str
         One of ``"empty", "nonfinite", "join", "heading", "radius",
-        "arc_endpoint", "clearance", "bounds", "waypoint"``.
+        "arc_endpoint", "clearance", "bounds", "waypoint", "start_heading"``.
     segment : int or None
         Index of the offending segment (for a joint: the second segment).
     position : (x, y) or None, u
@@ -778,6 +793,31 @@ def _waypoint_findings(segs: Sequence[_Seg], route: Sequence[Point], tol: float)
     return findings
 
 
+def _start_heading_findings(segs: Sequence[_Seg], heading: float, tol: CheckTolerances) -> list[Finding]:
+    """A ``start_heading`` finding when the direction of travel (rad) of the
+    first segment longer than ``tol.join`` (u) differs from ``heading`` (rad)
+    by more than ``tol.heading``; none for a path with no such segment."""
+    for i, s in enumerate(segs):
+        if s.length <= tol.join:
+            continue
+        h0, _ = _end_headings(s)
+        diff = abs((h0 - heading + math.pi) % _TWO_PI - math.pi)
+        if diff <= tol.heading:
+            return []
+        return [
+            Finding(
+                "start_heading",
+                i,
+                s.p0,
+                diff,
+                tol.heading,
+                f"the path leaves {_fmt_pt(s.p0)} at heading {_fmt(math.degrees(h0))} deg, "
+                f"not the start heading {_fmt(math.degrees(heading))} deg (off by {_fmt(math.degrees(diff))} deg)",
+            )
+        ]
+    return []
+
+
 def check_path(
     path: Path,
     scene: Scene,
@@ -786,6 +826,7 @@ def check_path(
     clearance: float | None = None,
     min_turn_radius: float | None = None,
     tol: CheckTolerances = CheckTolerances(),
+    start_heading: float | None = None,
 ) -> CheckReport:
     """Check ``path`` against ``scene``'s rules and the ``route`` it must visit.
 
@@ -802,6 +843,9 @@ def check_path(
         Least allowed arc radius; default ``scene.min_turn_radius``. When 0,
         heading kinks are allowed (a point robot turning on the spot).
     tol : CheckTolerances
+    start_heading : rad, optional
+        The direction the path must leave its start in (counter-clockwise
+        from +x); checked when the minimum turn radius is > 0.
 
     Returns
     -------
@@ -825,6 +869,8 @@ def check_path(
     findings += near
     findings += _bounds_findings(segs, scene.bounds, tol.geometry)
     findings += _waypoint_findings(segs, [(float(w[0]), float(w[1])) for w in route], tol.waypoint)
+    if start_heading is not None and r_min > 0.0:
+        findings += _start_heading_findings(segs, float(start_heading), tol)
     return CheckReport(tuple(findings), min_clear, min_name, math.fsum(s.length for s in segs))
 
 

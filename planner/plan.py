@@ -5,6 +5,7 @@ This is what the CLI and the tests call.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
@@ -12,6 +13,7 @@ from typing import TYPE_CHECKING
 from .errors import PathCheckError, UnsupportedError
 from .geometry import Arc, Path, Point, Segment
 from .graph import TangentGraph
+from .pose import check_heading
 from .profile import drive_time
 from .route import RouteParams, best_route, graph_for, retime
 from .scene import Scene
@@ -94,6 +96,9 @@ class PlanResult:
         path refines: ``TOPOLOGY_TIME`` (the time objective's own search) or
         ``TOPOLOGY_SHORTEST`` (the shortest route, refined for time, when that
         is faster); None otherwise. In the JSON as ``"topology"``.
+    start_heading : rad, counter-clockwise from +x: the direction the path
+        leaves its start in (:mod:`planner.pose`); None when it was free.
+        In the JSON as ``"start_heading_deg"`` (degrees).
     """
 
     scene: Scene = field(repr=False)
@@ -106,6 +111,7 @@ class PlanResult:
     drive_time: float
     aco: AcoResult | None = field(default=None, repr=False)
     topology: str | None = None
+    start_heading: float | None = None
 
     @property
     def segments(self) -> tuple[Segment, ...]:
@@ -124,6 +130,7 @@ class PlanResult:
             "segments": segment_table(self.path, self.scene),
             **({"aco": self.aco.to_json()} if self.aco is not None else {}),
             **({"topology": self.topology} if self.topology is not None else {}),
+            **({"start_heading_deg": math.degrees(self.start_heading)} if self.start_heading is not None else {}),
         }
 
 
@@ -170,6 +177,7 @@ class Planner:
         check: bool = True,
         method: str = "exact",
         aco_params: AcoParams | None = None,
+        start_heading: float | None = None,
     ) -> PlanResult:
         """Plan through ``points`` in order; see :func:`plan_route`."""
         if method not in METHODS:
@@ -180,7 +188,11 @@ class Planner:
         if len(points) < 2:
             raise UnsupportedError("a route needs at least two points")
         labels = tuple(labels) if labels is not None else tuple(f"{p[0]:g},{p[1]:g}" for p in points)
-        path, aco, topology = self._best(points, labels, objective, method, aco_params)
+        if start_heading is not None:
+            start_heading = check_heading(start_heading)
+            if method != "exact":
+                raise UnsupportedError("a start heading works with the exact method only")
+        path, aco, topology = self._best(points, labels, objective, method, aco_params, start_heading)
         scene = self.scene
         result = PlanResult(
             scene,
@@ -193,6 +205,7 @@ class Planner:
             drive_time(path, scene.speed, scene.robot),
             aco,
             topology,
+            start_heading,
         )
         if check:
             verify(result)
@@ -205,16 +218,17 @@ class Planner:
         objective: str,
         method: str,
         aco_params: AcoParams | None,
+        start_heading: float | None = None,
     ) -> tuple[Path, AcoResult | None, str | None]:
         """The searched path for ``objective``; for ``drive-time`` the candidate
         of :data:`DRIVE_TIME_CANDIDATES` with the least drive time (ties: the
         first; its ``topology`` is not reported)."""
         if objective != "drive-time":
-            return self._search(points, labels, objective, method, aco_params)
+            return self._search(points, labels, objective, method, aco_params, start_heading)
         if method != "exact":
             raise UnsupportedError("objective drive-time works with the exact method only")
         scene = self.scene
-        found = [self._search(points, labels, obj, method, aco_params) for obj in DRIVE_TIME_CANDIDATES]
+        found = [self._search(points, labels, obj, method, aco_params, start_heading) for obj in DRIVE_TIME_CANDIDATES]
         path, aco, _ = min(found, key=lambda item: drive_time(item[0], scene.speed, scene.robot))
         return path, aco, None
 
@@ -225,6 +239,7 @@ class Planner:
         objective: str,
         method: str,
         aco_params: AcoParams | None,
+        start_heading: float | None = None,
     ) -> tuple[Path, AcoResult | None, str | None]:
         aco = None
         if method == "aco":
@@ -235,7 +250,7 @@ class Planner:
             )
             return aco.path, aco, None
         graph = self.graph_for(objective, points)
-        best = best_route(graph, list(points), objective, self.params, labels=labels)
+        best = best_route(graph, list(points), objective, self.params, labels=labels, start_heading=start_heading)
         if objective != "time":
             return best.path, None, None
         # The time search offers a few radii per corner; the shortest route,
@@ -243,7 +258,11 @@ class Planner:
         # time the result reports (the refiner's closed-form sum can differ
         # from it in the last bits).
         shortest = retime(
-            graph, best_route(self.graph_for("length", points), list(points), "length", self.params), self.params
+            graph,
+            best_route(
+                self.graph_for("length", points), list(points), "length", self.params, start_heading=start_heading
+            ),
+            self.params,
         )
         if path_time(shortest.path, self.scene.speed) < path_time(best.path, self.scene.speed):
             return shortest.path, None, TOPOLOGY_SHORTEST
@@ -254,7 +273,7 @@ def verify(result: PlanResult) -> None:
     """Run the independent checker; a path it rejects is a bug, never an answer."""
     from .checker import check_path
 
-    report = check_path(result.path, result.scene, result.points)
+    report = check_path(result.path, result.scene, result.points, start_heading=result.start_heading)
     if not report.ok:
         first = report.findings[0]
         raise PathCheckError(
@@ -272,6 +291,7 @@ def plan_route(
     check: bool = True,
     method: str = "exact",
     aco_params: AcoParams | None = None,
+    start_heading: float | None = None,
 ) -> PlanResult:
     """Plan the best path through ``points`` (u) in order.
 
@@ -287,14 +307,27 @@ def plan_route(
     method : ``"exact"`` (the exact search) or ``"aco"`` (the ant colony picks
         the route; the JSON gains an ``"aco"`` block with its convergence)
     aco_params : :class:`planner.aco.AcoParams` for ``method="aco"`` (default: the paper's)
+    start_heading : rad, counter-clockwise from +x, or None (any): the path
+        leaves the start along it, on a turning circle tangent to it (radius
+        >= min_turn_radius, either side) and then the usual line-arc path
+        (:mod:`planner.pose`); with the first heading of the free optimum it
+        gives the free optimum. The exact method only; ignored when
+        ``min_turn_radius`` is 0. Not finite: :class:`RouteError` (exit 2).
 
     Raises
     ------
     NoPathError : no route found; the message names the leg, and says "no
         collision-free path" and why only where the grown obstacles prove it
-        (:mod:`planner.diagnose`), "no path found" and what was searched otherwise
+        (:mod:`planner.diagnose`), "no path found" and what was searched otherwise;
+        from a start heading that has none, what its tightest turns run into
     UnsupportedError : a combination not implemented
     """
     return Planner(scene).plan(
-        points, labels=labels, objective=objective, check=check, method=method, aco_params=aco_params
+        points,
+        labels=labels,
+        objective=objective,
+        check=check,
+        method=method,
+        aco_params=aco_params,
+        start_heading=start_heading,
     )

@@ -57,13 +57,16 @@ class Stop:
     """One circle of a route's topology, driven in ``orient``.
 
     ``waypoint`` is set on a waypoint's turning circle (the point it must
-    pass); ``point`` marks the route's start and end.
+    pass); ``point`` marks the route's start and end. ``pose`` marks a first
+    stop that is a turning circle tangent to the start heading
+    (:mod:`planner.pose`): the route leaves from ``waypoint`` (the start) on it.
     """
 
     circle: Circle
     orient: float
     waypoint: Point | None = None
     point: bool = False
+    pose: bool = False
 
 
 def _known(value: _T | None) -> _T:
@@ -107,7 +110,9 @@ class Refiner:
     ``rho - core - clearance``), ``"offset"`` (for a circle wider than its
     core plus the clearance, at its fixed radius: the direction psi and the
     distance from its anchor, up to ``rho - core - clearance``, so a turn
-    that touches one corner can slide off it to touch the next) or None.
+    that touches one corner can slide off it to touch the next), ``"pose"``
+    (a start pose's circle: its radius, the centre on the heading's normal at
+    the start; the arc leaves from the start) or None.
 
     The cost is worked out in a local frame centred on the route's start, so
     that round-off does not grow with the scene's coordinates: at 1e6 u the
@@ -145,7 +150,11 @@ class Refiner:
         self.owner: list[int] = []  # stop index of each parameter
         for i, st in enumerate(stops):
             c = st.circle
-            if st.point or c.radius == 0:
+            if st.pose:
+                # The start pose's circle: its centre stays on the normal to the
+                # heading at the start, only its radius moves.
+                kind, lo = "pose", max(scene.min_turn_radius, GEOMETRY_TOL)
+            elif st.point or c.radius == 0:
                 kind, lo = None, 0.0
             elif st.waypoint is not None:
                 kind, lo = "waypoint", max(scene.min_turn_radius, GEOMETRY_TOL)
@@ -158,7 +167,7 @@ class Refiner:
             self.kinds.append(kind)
             self.lows.append(lo)
             self.offsets.append(len(self.owner))
-            self.owner += [i] * {"waypoint": 2, "corner": 2, "offset": 2, None: 0}[kind]
+            self.owner += [i] * {"waypoint": 2, "corner": 2, "offset": 2, "pose": 1, None: 0}[kind]
         self.max_gain = max_gain
         self._features: dict[tuple[str, int], dict[str, np.ndarray]] | None = None
 
@@ -428,6 +437,12 @@ class Refiner:
             out.append(to_points(f["centres"]))
         return np.concatenate(out) if out else np.zeros((0, dq1.shape[1]))
 
+    def _pose_normal(self, i: int) -> tuple[float, float]:
+        """Unit vector from the start to the centre of start pose stop ``i``'s circle."""
+        c, w = self.stops[i].circle.center, _known(self.stops[i].waypoint)
+        n = math.hypot(c[0] - w[0], c[1] - w[1])
+        return (c[0] - w[0]) / n, (c[1] - w[1]) / n
+
     def circle(self, i: int, x) -> tuple[Point, float]:
         """Centre (u) and radius (u) of stop ``i`` under placements ``x``."""
         st, kind, k = self.stops[i], self.kinds[i], self.offsets[i]
@@ -436,6 +451,9 @@ class Refiner:
             phi, rho = x[k], x[k + 1]
             w = _known(st.waypoint)
             return (w[0] + rho * math.cos(phi), w[1] + rho * math.sin(phi)), rho
+        if kind == "pose":
+            w, (nx, ny) = _known(st.waypoint), self._pose_normal(i)
+            return (w[0] + x[k] * nx, w[1] + x[k] * ny), x[k]
         if kind is None:
             return c.center, c.radius
         a = _known(c.anchor)
@@ -457,6 +475,9 @@ class Refiner:
                 w = _known(stop.waypoint)
                 x += [math.atan2(c.center[1] - w[1], c.center[0] - w[0]), c.radius]
                 bounds += [(None, None), (lo, lo + self.max_gain)]
+            elif kind == "pose":
+                x += [c.radius]
+                bounds += [(lo, max(lo + self.max_gain, c.radius))]
             elif kind is not None:
                 a = _known(c.anchor)
                 if c.radius - c.core - d > GEOMETRY_TOL:
@@ -511,6 +532,13 @@ class Refiner:
                 if sweep > TWO_PI - ARC_SLACK:
                     sweep = 0.0
             arcs[i] = (arr, sweep)
+        st = self.stops[first]
+        if st.pose and first < last:
+            # The start pose's arc: from the start, along the circle, to the first tangent.
+            (c, _), w, p_out = circles[first], _known(st.waypoint), lines[first][0]
+            arr = math.atan2(w[1] - c[1], w[0] - c[0])
+            sweep = sweep_between(arr, math.atan2(p_out[1] - c[1], p_out[0] - c[0]), st.orient)
+            arcs[first] = (arr, 0.0 if sweep > TWO_PI - ARC_SLACK else sweep)
         return {"circles": circles, "lines": lines, "arcs": arcs, "parts": parts}
 
     def _window_cost(self, x, first: int, last: int) -> float:
@@ -584,7 +612,8 @@ class Refiner:
             gc[i][2] += c_r
             o = self.stops[i].orient
             w_dir[i] += o * c_sweep  # departs along line i
-            w_dir[i - 1] -= o * c_sweep  # arrives along line i - 1
+            if i > 0:  # (a start pose's arc arrives at a fixed angle: the start)
+                w_dir[i - 1] -= o * c_sweep  # arrives along line i - 1
         for i, (_, _, L) in lines.items():
             s1, s2 = self.stops[i].orient, self.stops[i + 1].orient
             dx, dy, k, Lg, ax, ay = _tangent_partials(circles[i], s1, circles[i + 1], s2, L)
@@ -616,6 +645,9 @@ class Refiner:
             phi, rho = x[k], x[k + 1]
             cp, sp = math.cos(phi), math.sin(phi)
             return [(-rho * sp, rho * cp, 0.0), (cp, sp, 1.0)]
+        if kind == "pose":
+            nx, ny = self._pose_normal(i)
+            return [(nx, ny, 1.0)]
         if kind == "offset":
             back, psi = x[k], x[k + 1]
             cp, sp = math.cos(psi), math.sin(psi)

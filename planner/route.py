@@ -34,6 +34,7 @@ import numpy as np
 from .errors import NoPathError
 from .geometry import Line, Path, Point
 from .graph import Circle, FreeArcs, TangentGraph, TangentTable, build_graph, free_arcs_bulk
+from .pose import POSE_KINDS, cc_paths, no_pose_path, pose_circles, pose_radii
 from .refine import Stop, refine_stops
 from .scene import Scene
 from .search import CostModel, SearchResult, Terminal, search
@@ -122,13 +123,14 @@ def _waypoint_angle(c: Circle) -> float:
 
 
 def circle_terminals(circles: list[Circle], flip: bool = False) -> list[Terminal]:
-    """Both turn directions on each waypoint circle, entered or left at the waypoint."""
+    """Both turn directions on each waypoint circle, entered or left at the
+    waypoint; a start pose's circle (:mod:`planner.pose`) in its one direction."""
     out = []
     for i, c in enumerate(circles):
         if c.radius == 0:
             out.append(Terminal(i, 1.0, 0.0))
             continue
-        for o in (1.0, -1.0):
+        for o in (POSE_KINDS[c.kind],) if c.kind in POSE_KINDS else (1.0, -1.0):
             out.append(Terminal(i, -o if flip else o, _waypoint_angle(c)))
     return out
 
@@ -149,7 +151,9 @@ def chain_pairs(chain: list[int], t: TangentTable, circles: list[Circle]) -> lis
 def as_stops(pairs: list[tuple[Circle, float]]) -> list[Stop]:
     out = []
     for k, (c, o) in enumerate(pairs):
-        if k == 0 or k == len(pairs) - 1:
+        if k == 0 and c.kind in POSE_KINDS:
+            out.append(Stop(c, o, c.anchor, pose=True))
+        elif k == 0 or k == len(pairs) - 1:
             out.append(Stop(c, 1.0, None, point=True))
         elif c.kind == "waypoint" or (c.kind == "point" and c.radius == 0):
             out.append(Stop(c, o, c.anchor))
@@ -473,8 +477,16 @@ def best_route(
     *,
     bounded: bool = True,
     labels: Sequence[str] | None = None,
+    start_heading: float | None = None,
 ) -> RoutePlan:
     """Best route through ``points`` in order for ``objective`` (``"length"`` or ``"time"``).
+
+    ``start_heading`` (rad, counter-clockwise from +x; None: any) is the
+    direction the route must leave its start in (:mod:`planner.pose`): the
+    start's turning circles tangent to it replace the start point, and on a
+    route of two points the closed-form turn-turn paths into the goal
+    (:func:`planner.pose.cc_paths`) compete too. It is ignored when
+    ``min_turn_radius`` is 0 (the robot turns on the spot).
 
     ``bounded=False`` runs every leg search to the end instead of stopping
     them early and proving that enough (the same answer, slower; for tests).
@@ -496,8 +508,22 @@ def best_route(
     if len(points) == 1:
         return RoutePlan(0.0, Path((Line(points[0], points[0]),)), ())
     layers = ring_layers(scene, points, objective, params)
+    posed = start_heading is not None and scene.min_turn_radius > 0
+    if posed:
+        assert start_heading is not None
+        time_radii = tuple(max(scene.min_turn_radius, scene.clearance) + r for r in params.waypoint_time_radii)
+        radii = pose_radii(scene, objective, time_radii)
+        layers[0] = pose_circles(points[0], start_heading, radii)
     candidates = _topologies(graph, layers, cost, params.candidates, points, bounded=bounded)
-    if not candidates:
+    turns = []
+    if posed and len(points) == 2:
+        assert start_heading is not None
+        turns = cc_paths(graph, points[0], start_heading, points[1], cost, radii)
+    if not candidates and not turns:
+        if posed:
+            assert start_heading is not None
+            best_route(graph, points, objective, params, bounded=bounded, labels=names)  # the point's own reason
+            raise no_pose_path(graph, points[0], names[0], names[-1], start_heading)
         raise _no_route(graph, points, names, objective, params)
     best: RoutePlan | None = None
     for stops, _ in candidates:
@@ -511,6 +537,9 @@ def best_route(
         )
         if best is None or c < best.cost:
             best = RoutePlan(c, p, tuple(stops))
+    for c, p in turns:
+        if best is None or c < best.cost:
+            best = RoutePlan(c, p, ())
     assert best is not None
     return best
 

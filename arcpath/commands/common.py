@@ -22,6 +22,8 @@ __all__ = [
     "SIM_STEPS_PER_SECOND",
     "add_rrd_args",
     "add_scene_args",
+    "add_start_heading_arg",
+    "heading_degrees",
     "load_scene_arg",
     "long_run_warning",
     "make_parent",
@@ -59,6 +61,29 @@ def add_scene_args(p: argparse.ArgumentParser, *, route_required: bool = True, m
         default="length",
         help="what to minimise: length, the paper's time (instant speed changes) or the robot's "
         "drive time (wheel speed and acceleration)",
+    )
+
+
+def heading_degrees(text: str) -> float:
+    """``type=`` for ``--start-heading``: a finite angle in degrees, returned
+    in radians (the library's unit); anything else is a usage error (exit 2)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be a finite angle in degrees, got {text!r}")
+    return math.radians(value)
+
+
+def add_start_heading_arg(p: argparse.ArgumentParser) -> None:
+    """``--start-heading DEG``: plan from a pose (the robot leaves the start facing DEG)."""
+    p.add_argument(
+        "--start-heading",
+        metavar="DEG",
+        type=heading_degrees,
+        help="leave the start facing this heading (degrees counter-clockwise from +x): the path starts "
+        "on a turning circle tangent to it",
     )
 
 

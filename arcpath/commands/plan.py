@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 
 from arcpath.api import plan, resolve_points
 from arcpath.planner.errors import UnsupportedError
 from arcpath.planner.plan import METHODS, Planner, PlanResult
 
-from .common import add_scene_args, load_scene_arg, make_parent, png_path
+from .common import add_scene_args, add_start_heading_arg, load_scene_arg, make_parent, png_path
 
 __all__ = ["add_parser", "convergence_png", "format_table", "run"]
 
@@ -17,6 +18,7 @@ __all__ = ["add_parser", "convergence_png", "format_table", "run"]
 def add_parser(sub) -> None:
     p = sub.add_parser("plan", help="plan a path and print it", description="Plan an exact line-arc path.")
     add_scene_args(p, many_routes=True)
+    add_start_heading_arg(p)
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     p.add_argument(
         "--plot",
@@ -84,7 +86,8 @@ def format_table(result: PlanResult) -> str:
     rows = result.to_json()["segments"]
     head = f"{'No':>3}  {'Start':<22} {'End':<22} {'Type':<5} {'Centre':<22} {'Radius':>8} {'Speed':>7} {'Length':>10} {'Time':>9}"
     lines = [
-        f"scene {result.scene.name}: {' -> '.join(result.route)} (objective: {result.objective})",
+        f"scene {result.scene.name}: {' -> '.join(result.route)} (objective: {result.objective}"
+        + (f", start heading {math.degrees(result.start_heading):g} deg)" if result.start_heading is not None else ")"),
         head,
         "-" * len(head),
     ]
@@ -110,7 +113,15 @@ def run(args: argparse.Namespace) -> int:
         resolve_points(scene, tokens)
     planner = Planner(scene)
     results = [
-        plan(scene, tokens, objective=args.objective, method=args.method, aco_params=aco_params, planner=planner)
+        plan(
+            scene,
+            tokens,
+            objective=args.objective,
+            method=args.method,
+            aco_params=aco_params,
+            planner=planner,
+            start_heading=args.start_heading,
+        )
         for tokens in args.route
     ]
     colonies = [r.aco.to_json() if r.aco is not None else None for r in results]

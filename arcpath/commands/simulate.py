@@ -17,6 +17,7 @@ import sys
 from .common import (
     add_rrd_args,
     add_scene_args,
+    add_start_heading_arg,
     load_scene_arg,
     long_run_warning,
     make_parent,
@@ -78,6 +79,7 @@ def add_parser(sub) -> None:
         "or fault.",
     )
     add_scene_args(p)
+    add_start_heading_arg(p)
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a summary")
     add_recording_args(p)
     p.add_argument(
@@ -186,6 +188,9 @@ def run(args: argparse.Namespace) -> int:
 
         expected_slip(sim_options(args)[1], args.disturb)  # more slip than the limits allow for: exit 2 now
     if args.runs is not None:
+        if args.start_heading is not None:
+            print("arcpath simulate: --start-heading does not apply to --runs", file=sys.stderr)
+            return 2
         return _monte_carlo(args, scene, labels, points)
     if args.workers is not None or args.scheduler is not None:
         print("arcpath simulate: --workers and --scheduler need --runs", file=sys.stderr)
@@ -212,6 +217,7 @@ def run(args: argparse.Namespace) -> int:
                 pursuit=pursuit,
                 disturbance=disturbance,
                 on_plan=announce,
+                start_heading=args.start_heading,
             )
             if task.sim.reached_goal:
                 bar(1.0)
