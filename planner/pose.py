@@ -220,7 +220,7 @@ def no_pose_path(graph: TangentGraph, start: Point, name: str, goal_name: str, h
         run = _free_run(circle, o, graph)
         if run >= TWO_PI - ARC_SLACK:
             parts.append(f"turning {side} is free all round")
-        elif run <= ARC_SLACK:
+        elif math.degrees(run) < 0.01:
             parts.append(f"turning {side} {_what_blocks(circle, o, run, graph.scene)} at once")
         else:
             what = _what_blocks(circle, o, run, graph.scene)

@@ -125,15 +125,11 @@ def _arc(c: Point, r: float, a_from: float, a_to: float, turn: float) -> tuple[A
     return (Arc(c, r, a_from, turn * s) if s * r > 1e-9 else None), s * r
 
 
-def _blocked(scene: Scene, lines: list[tuple[Point, Point]]) -> list[bool]:
-    """True where a line certainly breaks the clearance: it meets an obstacle
-    grown by ``clearance - 1e-3`` (shapely's buffer lies inside the true grown
-    shape) or leaves the floor. A pre-filter; the checker decides."""
-    import numpy as np
+def _grown(scene: Scene):
+    """The obstacles grown by ``clearance - 1e-3`` (shapely's buffer, which lies
+    inside the true grown shape), as one prepared geometry (None: no obstacles)."""
     import shapely
 
-    if not lines:
-        return []
     d = scene.clearance - 1e-3
     shapes = []
     for ob in scene.obstacles:
@@ -141,10 +137,23 @@ def _blocked(scene: Scene, lines: list[tuple[Point, Point]]) -> list[bool]:
             shapes.append(shapely.Point(ob.center).buffer(ob.radius + d, quad_segs=32))
         else:
             shapes.append(shapely.Polygon(ob.vertices).buffer(d, quad_segs=32))
-    grown = shapely.union_all(shapes) if shapes else None
+    if not shapes:
+        return None
+    grown = shapely.union_all(shapes)
+    shapely.prepare(grown)
+    return grown
+
+
+def _blocked(scene: Scene, grown, lines: list[tuple[Point, Point]]) -> list[bool]:
+    """True where a line certainly breaks the clearance: it meets ``grown``
+    (:func:`_grown`) or leaves the floor. A pre-filter; the checker decides."""
+    import numpy as np
+    import shapely
+
+    if not lines:
+        return []
     arr = np.array(lines, dtype=float)
-    geoms = shapely.linestrings(arr)
-    hit = shapely.intersects(geoms, grown) if grown is not None else np.zeros(len(lines), dtype=bool)
+    hit = shapely.intersects(shapely.linestrings(arr), grown) if grown is not None else np.zeros(len(lines), bool)
     xmin, ymin, xmax, ymax = scene.bounds
     out = (arr[..., 0] < xmin - 1e-6).any(axis=1) | (arr[..., 0] > xmax + 1e-6).any(axis=1)
     out |= (arr[..., 1] < ymin - 1e-6).any(axis=1) | (arr[..., 1] > ymax + 1e-6).any(axis=1)
@@ -167,6 +176,7 @@ def pose_witness(
     circles each wrapped either way and joined by tangents, then a line to
     the goal. inf when none is shorter and checks out."""
     feats = _features(scene)
+    grown = _grown(scene)
     nodes = [(c, r, t) for c, r in feats for t in (1.0, -1.0)]
     goal_node = (goal, 0.0, 1.0)
     # Tangents between clearance circles and into the goal: once.
@@ -184,7 +194,7 @@ def pose_witness(
                 if t is not None:
                     keys.append((i, j))
                     lines.append(t)
-    free = {k: ln for k, ln, bad in zip(keys, lines, _blocked(scene, lines)) if not bad}
+    free = {k: ln for k, ln, bad in zip(keys, lines, _blocked(scene, grown, lines)) if not bad}
     after: dict[int, list[int]] = {}
     for i, j in free:
         if j >= 0:
@@ -201,7 +211,9 @@ def pose_witness(
                 if t is not None:
                     first_keys.append(i - 1)
                     first_lines.append(t)
-            firsts = {k: ln for k, ln, bad in zip(first_keys, first_lines, _blocked(scene, first_lines)) if not bad}
+            firsts = {
+                k: ln for k, ln, bad in zip(first_keys, first_lines, _blocked(scene, grown, first_lines)) if not bad
+            }
             chains = [[k] for k in firsts if k < 0 or (k, -1) in free]
             if corners >= 2:
                 chains += [[k, j] for k in firsts if k >= 0 for j in after.get(k, ()) if (j, -1) in free]
