@@ -238,7 +238,16 @@ class TaskResult:
                 "scene": self.plan.scene.name,
                 "route": list(self.plan.route),
                 "objective": self.plan.objective,
-                "planned": {"length": self.plan.length, "time": self.plan.time, "drive_time": self.plan.drive_time},
+                "planned": {
+                    "length": self.plan.length,
+                    "time": self.plan.time,
+                    "drive_time": self.plan.drive_time,
+                    **(
+                        {"start_heading_deg": math.degrees(self.plan.start_heading)}
+                        if self.plan.start_heading is not None
+                        else {}
+                    ),
+                },
                 "sim": {
                     **{k: v for k, v in r.summary().items() if k not in ("planned_time", "drive_time")},
                     "clean": r.clean,
