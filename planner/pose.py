@@ -30,7 +30,7 @@ from .errors import NoPathError, RouteError
 from .geometry import Arc, Path, Point, Segment
 from .graph import ARC_SLACK, Circle, TangentGraph, free_arcs
 from .scene import CircleObstacle, Scene
-from .search import CostModel, arc_ok_at
+from .search import CostModel, arc_ok_at, sweep_between
 from .tangents import TWO_PI, ccw_gap
 from .tolerances import GEOMETRY_TOL, JOIN_TOL
 
@@ -55,7 +55,7 @@ POSE_KINDS = {"pose left": 1.0, "pose right": -1.0}
 #: (``min_turn_radius``): the smallest is the shortest way round when it is
 #: free; the wider ones are there for when it is blocked. The refinement moves
 #: the chosen one continuously (up to ``RouteParams.max_radius_gain`` above the smallest).
-POSE_RADIUS_FACTORS = (1.0, 1.5, 2.0, 3.0)
+POSE_RADIUS_FACTORS = (1.0, 2.0)
 
 
 def check_heading(heading: float) -> float:
@@ -110,6 +110,12 @@ def initial_heading(segments: tuple[Segment, ...], min_length: float = JOIN_TOL)
     return None
 
 
+def _turn(a_from: float, a_to: float, orient: float) -> float:
+    """Sweep (rad) from ``a_from`` to ``a_to`` driven in ``orient``; a near-full turn is none."""
+    sweep = float(sweep_between(a_from, a_to, orient))
+    return 0.0 if sweep > TWO_PI - ARC_SLACK else sweep
+
+
 def _arc(
     free_of, centre: Point, radius: float, a_from: float, a_to: float, orient: float
 ) -> tuple[bool, Arc | None, float]:
@@ -126,7 +132,13 @@ def _arc(
 
 
 def cc_paths(
-    graph: TangentGraph, start: Point, heading: float, goal: Point, cost: CostModel, radii: tuple[float, ...]
+    graph: TangentGraph,
+    start: Point,
+    heading: float,
+    goal: Point,
+    cost: CostModel,
+    radii: tuple[float, ...],
+    bound: float = math.inf,
 ) -> list[tuple[float, Path]]:
     """Paths from the pose (``start`` u, ``heading`` rad) that turn one way on
     a pose circle and then the other way on a circle through ``goal`` (u),
@@ -135,7 +147,8 @@ def cc_paths(
     For a first radius ``r1`` and a second ``r2`` (both from ``radii``, u)
     the second centre is ``r1 + r2`` from the first and ``r2`` from the goal:
     where those two circles cross, two at most per side, in closed form.
-    The goal must be at least ``r1`` from the first centre.
+    The goal must be at least ``r1`` from the first centre. Only those
+    cheaper than ``bound`` (u or s) are checked and returned.
     """
     scene = graph.scene
     cache: dict[tuple[Point, float], object] = {}
@@ -164,10 +177,15 @@ def cc_paths(
                     c2 = (c1[0] + along * ux - sgn * h * uy, c1[1] + along * uy + sgn * h * ux)
                     touch = math.atan2(c2[1] - c1[1], c2[0] - c1[0])
                     a_start = math.atan2(start[1] - c1[1], start[0] - c1[0])
+                    a_goal = math.atan2(goal[1] - c2[1], goal[0] - c2[0])
+                    price = cost.arc_scalar(r1, _turn(a_start, touch, o)) + cost.arc_scalar(
+                        r2, _turn(touch + math.pi, a_goal, -o)
+                    )
+                    if price >= bound:
+                        continue
                     ok1, arc1, s1 = _arc(free_of, c1, r1, a_start, touch, o)
                     if not ok1:
                         continue
-                    a_goal = math.atan2(goal[1] - c2[1], goal[0] - c2[0])
                     ok2, arc2, s2 = _arc(free_of, c2, r2, touch + math.pi, a_goal, -o)
                     if not ok2:
                         continue

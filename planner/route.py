@@ -518,7 +518,10 @@ def best_route(
     turns = []
     if posed and len(points) == 2:
         assert start_heading is not None
-        turns = cc_paths(graph, points[0], start_heading, points[1], cost, radii)
+        # Only turn-turn paths cheaper than the best unrefined topology: the
+        # refinement never makes one dearer.
+        bound = min((c for _, c in candidates), default=math.inf) * (1 + 1e-9) + GEOMETRY_TOL
+        turns = cc_paths(graph, points[0], start_heading, points[1], cost, radii, bound)
     if not candidates and not turns:
         if posed:
             assert start_heading is not None

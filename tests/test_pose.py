@@ -275,3 +275,66 @@ def test_checker_flags_a_wrong_start_heading(seed):
     arc = Path((Arc(c.center, 10.0, 0.0, 1.0),))
     assert check_path(arc, seed, (), start_heading=math.pi / 2).ok
     assert not check_path(arc, seed, (), start_heading=-math.pi / 2).ok
+
+
+# ---------------------------------------------------------------- the refiner's pose stop
+
+
+def _fd_gradient(ref, x, h: float = 1e-5):
+    import numpy as np
+
+    out = np.zeros(len(x))
+    for j in range(len(x)):
+        xp, xm = np.array(x, dtype=float), np.array(x, dtype=float)
+        xp[j] += h
+        xm[j] -= h
+        out[j] = (ref.total(xp) - ref.total(xm)) / (2 * h)
+    return out
+
+
+@pytest.mark.parametrize("objective", ["length", "time"])
+def test_pose_stop_gradient_matches_finite_differences(objective):
+    """The refiner's pose stop (radius free, centre on the heading's normal):
+    its analytic gradient against central differences of the closed-form
+    cost, with waypoint circles after it, on random poses. (Dropping the
+    guard that keeps a pose arc's arrival term off the last line fails this.)"""
+    import numpy as np
+
+    from arcpath.planner.graph import Circle
+    from arcpath.planner.refine import Refiner, Stop
+    from arcpath.planner.search import CostModel
+
+    rng = np.random.default_rng(25)
+    scene = Scene("open", (-500.0, -500.0, 2000.0, 2000.0), 2.0, 10.0)
+    cost = CostModel(objective)
+    checked = 0
+    for _ in range(60):
+        heading, orient = float(rng.uniform(0, 2 * math.pi)), float(rng.choice([-1.0, 1.0]))
+        start = (0.0, 0.0)
+        c = pose_circle(start, heading, float(rng.uniform(10.0, 20.0)), orient)
+        stops = [Stop(c, orient, start, pose=True)]
+        for m in range(1, int(rng.integers(1, 4))):
+            w = (80.0 * m, float(rng.uniform(-30, 30)))
+            phi, rho, o = float(rng.uniform(0, 2 * math.pi)), float(rng.uniform(10.0, 15.0)), float(rng.choice([-1, 1]))
+            cw = (w[0] + rho * math.cos(phi), w[1] + rho * math.sin(phi))
+            stops.append(Stop(Circle(cw, rho, "waypoint", -1, w), o, w))
+        end = (80.0 * len(stops), float(rng.uniform(-30, 30)))
+        stops.append(Stop(Circle(end, 0.0, "point", -1, end), 1.0, None, point=True))
+        ref = Refiner(stops, scene, cost, 40.0)
+        assert ref.kinds[0] == "pose"
+        x0, _ = ref.x0()
+        geo = ref.geometry(x0, 0, len(stops) - 1)
+        if geo is None or not all(0.01 < s < 2 * math.pi - 0.01 for _, s in geo["arcs"].values()):
+            continue
+        if any(
+            0.01 > p % (2 * math.pi) or p % (2 * math.pi) > 2 * math.pi - 0.01
+            for ps in geo["parts"].values()
+            for p in ps
+        ):
+            continue
+        value, grad = ref.value_and_grad(x0)
+        assert value == pytest.approx(ref.total(x0), rel=1e-12)
+        fd = _fd_gradient(ref, x0)
+        assert np.max(np.abs(grad - fd) / np.maximum(1.0, np.abs(fd))) < 1e-5
+        checked += 1
+    assert checked >= 20
