@@ -338,3 +338,14 @@ def test_pose_stop_gradient_matches_finite_differences(objective):
         assert np.max(np.abs(grad - fd) / np.maximum(1.0, np.abs(fd))) < 1e-5
         checked += 1
     assert checked >= 20
+
+
+def test_tour_from_a_pose(seed_planner, seed):
+    """A route through waypoints from a pose: checked, along the heading, no
+    shorter than the free tour, at headings into the floor from O."""
+    points = [seed.point(p) for p in ("O", "A", "B", "C", "O")]
+    free = seed_planner.plan(points)
+    for deg in (0.0, 30.0, 90.0):
+        res = seed_planner.plan(points, start_heading=math.radians(deg))
+        _heading_ok(res, math.radians(deg))
+        assert free.length - 1e-9 <= res.length <= free.length + 20.0

@@ -92,3 +92,17 @@ def test_simulate_start_heading(capsys):
 def test_simulate_heading_with_runs_is_refused(capsys):
     code, _, err = run_cli(capsys, "simulate", "--route", "O", "A", "--start-heading", "45", "--runs", "2")
     assert code == EXIT_INPUT and "--start-heading" in err
+
+
+def test_pose_speed_bench_runs(capsys):
+    """bench/pose_speed.py prints its table (two headings, one repeat; no timings asserted)."""
+    import sys
+
+    from .common import REPO
+
+    sys.path.insert(0, str(REPO / "bench"))
+    from pose_speed import main as bench_main
+
+    assert bench_main(["--repeats", "1", "--headings", "2"]) == 0
+    out = capsys.readouterr().out
+    assert "| O -> A |" in out and "ratio" in out
