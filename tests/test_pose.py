@@ -249,14 +249,19 @@ def test_time_objectives_leave_along_the_heading(seed_planner, seed):
     """Fastest from a pose: checked, along the heading, never slower than the
     shortest pose path driven at the speed law."""
     start, goal = (260.0, 250.0), seed.point("A")
+    wider = 0
     for th in HEADINGS[::4]:
         fast = seed_planner.plan([start, goal], start_heading=th, objective="time")
         short = seed_planner.plan([start, goal], start_heading=th)
         _heading_ok(fast, th)
         assert fast.time <= short.time + 1e-9
+        first = fast.path.segments[0]
+        # The time objective swings wider than the tightest turn (driven faster).
+        wider += isinstance(first, Arc) and first.radius > seed.min_turn_radius + 0.5
         drive = seed_planner.plan([start, goal], start_heading=th, objective="drive-time")
         _heading_ok(drive, th)
         assert drive.drive_time <= min(fast.drive_time, short.drive_time) + 1e-9
+    assert wider >= 3
 
 
 # ---------------------------------------------------------------- the checker's start heading
