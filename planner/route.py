@@ -330,21 +330,10 @@ def _topologies(
             legs[i] = (res, keep)
             prev = res.cost
         prev = legs[-1][0].cost if n_legs else None
-        if bounded and not single and prev is None:
-            # No waypoints but several start circles (a start pose's,
-            # planner.pose): as a leg's first try, up to a slack past the first.
-            back = _leg(
-                graph,
-                goal + last,
-                frees[-1] + frees[-2],
-                circle_terminals(goal),
-                back_targets,
-                cost,
-                *_cut(-1.0, math.dist(points[0], points[-1]), cost, scene),
-            )
-            return _select(legs, back, back.cost, k, n_static)
         if not bounded or single or prev is None:
-            back = backward(back_targets, stop_at_first=single)
+            # (No waypoints but a start pose's several circles, planner.pose:
+            # the cheapest, as for a start point.)
+            back = backward(back_targets, stop_at_first=single or (bounded and prev is None))
             total = back.cost if prev is None else prev + back.cost
             return _select(legs, back, total, k, n_static)
         priced = [replace(t, cost=float(c)) for t, c in zip(back_targets, prev)]
