@@ -354,3 +354,19 @@ def test_tour_from_a_pose(seed_planner, seed):
         res = seed_planner.plan(points, start_heading=math.radians(deg))
         _heading_ok(res, math.radians(deg))
         assert free.length - 1e-9 <= res.length <= free.length + 20.0
+
+
+@pytest.mark.parametrize("objective", ["length", "time"])
+def test_bounded_search_loses_nothing_to_the_exhaustive_one(seed, seed_planner, objective):
+    """The backward search into the pose circles stops at the first (as for a
+    start point); searching on until every circle settles, with the best 4
+    topologies refined, finds nothing better at 8 headings from two starts."""
+    from arcpath.planner.route import best_route
+
+    for start in ((260.0, 250.0), (420.0, 360.0)):
+        route = [start, seed.point("A") if start[0] < 300 else seed.point("B")]
+        graph = seed_planner.graph_for(objective, route)
+        for th in HEADINGS[::3]:
+            fast = best_route(graph, route, objective, start_heading=th)
+            full = best_route(graph, route, objective, bounded=False, start_heading=th)
+            assert fast.cost <= full.cost * (1 + 1e-9), (start, math.degrees(th))
