@@ -20,12 +20,14 @@ demo: setup
 	$(BIN)/arcpath demo
 
 test: setup
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest --strict-skips
 
+# mypy runs on the package as installed (tools/typecheck.py builds that layout out of
+# links), so that the types crossing arcpath.planner, arcpath.sim, ... are checked too.
 check: setup
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
-	$(BIN)/mypy
+	$(BIN)/python tools/typecheck.py
 
 # Build the wheel a user installs, install it into a fresh venv and use it from
 # another folder (tests/test_wheel.py, which `make test` runs too).
@@ -37,7 +39,8 @@ bench: setup
 
 # Mutation testing (not part of `make test`): tools/mutate.py applies a fixed
 # list of small bugs, one at a time, to a copy of the code and reports the
-# ones the tests do not notice. Takes about 15 minutes.
+# ones the tests do not notice (98 mutations: about 40 minutes on 2 cores; select
+# with `python tools/mutate.py -k TEXT,TEXT`). A stale mutation is an error.
 mutate: setup
 	$(BIN)/python tools/mutate.py
 

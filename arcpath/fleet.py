@@ -31,7 +31,7 @@ def plan_fleet_file(source: str | os.PathLike | Fleet, params: FleetParams | Non
     Raises
     ------
     FleetError, SceneError : a bad file (exit code 2)
-    NoPathError : a robot has no path even alone; FleetNoPlanError: no conflict-free plan (exit code 3)
+    NoPathError : a robot has no path even alone (named); FleetNoPlanError: no conflict-free plan found (exit code 3)
     """
     fleet = source if isinstance(source, Fleet) else load_fleet(source)
     return plan_fleet(fleet.scene, fleet.robots, fleet.separation, params=params)
@@ -158,5 +158,7 @@ def run_fleet(
     if path is not None:
         from arcpath.sim.recording.fleet import record_fleet
 
-        record_fleet(path, plan, result, robot_radius=(robot if robot is not None else plan.scene.robot).radius)
+        record_fleet(
+            path, plan, result, robot_radius=(robot if robot is not None else plan.scene.robot).radius, delays=delays
+        )
     return FleetRun(plan, result, path)

@@ -8,9 +8,11 @@ from __future__ import annotations
 __all__ = [
     "ANGLE_TOL",
     "CLEARANCE_TOL",
+    "FLEET_LANE_MARGIN",
     "GEOMETRY_TOL",
     "HEADING_TOL",
     "HULL_MARGIN",
+    "JOINT_DEVIATION",
     "JOIN_TOL",
     "LENGTH_MATCH_TOL",
     "MAX_COORDINATE",
@@ -25,6 +27,13 @@ __all__ = [
 #: Two points closer than this are the same point (u). Far above float64
 #: round-off at 1e6-unit coordinates, far below anything a robot can resolve.
 GEOMETRY_TOL: float = 1e-7
+
+#: How much farther apart (u) than the certified conflict check's threshold the fleet
+#: planner puts two robots' lanes when it plans one round another
+#: (:func:`planner.fleet.give_way_width`): room for the exact planner's round-off and
+#: the polygon approximation of the bands, small against the 0.85 u the hand-made
+#: lanes 8 u apart leave over the 7.65 u threshold of a separation of 6.
+FLEET_LANE_MARGIN: float = 0.1
 
 #: Two angles closer than this are the same angle (rad).
 ANGLE_TOL: float = 1e-9
@@ -49,6 +58,17 @@ CLEARANCE_TOL: float = 1e-6
 #: below what would change an answer. A pair it cannot prove blocked still
 #: gets the exact test.
 HULL_MARGIN: float = 1e-5
+
+#: How far (u) the robot may leave the path where its curvature steps (a line
+#: meeting an arc, an S-bend): the wheels ramp the curvature over a stretch
+#: ``lam`` of arc length, which puts the robot ``dkappa lam^2 / 24`` inside the
+#: turn; the drive profile (:func:`planner.profile.joint_windows`) slows the
+#: robot at such a joint until the ramp it needs keeps within this. Far below
+#: the tracking allowance :data:`TRACKING_TOL`: on the steep part of the speed
+#: law (radius 10, d ln v / d rho = 1 per u) every correction back onto the
+#: path caps the speed at the turn limit of a tighter turn, so a 0.02 u offset
+#: cost a wide-track robot 14 % of an S-bend; 0.0005 u costs it 0.15 %.
+JOINT_DEVIATION: float = 0.0005
 
 #: Consecutive segments of a path must meet within this distance (u).
 JOIN_TOL: float = 1e-6

@@ -19,6 +19,7 @@ ended; :func:`build_result` assembles the :class:`~sim.types.SimResult`.
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 import time as _time
 from collections.abc import Callable
@@ -63,13 +64,17 @@ from .types import (
 from .world import World
 
 __all__ = [
+    "KINK_ANGLE",
+    "MAX_STEPS",
     "BatchFindings",
     "Run",
     "StepLog",
     "build_result",
     "check_batch",
+    "check_followable",
     "end_of_run",
     "expected_slip",
+    "follow_problem",
     "simulate",
     "time_limit",
 ]
@@ -125,6 +130,56 @@ def expected_slip(pursuit: PursuitParams, disturbance: Disturbance | None) -> fl
             "(--no-turn-limit)"
         )
     return max(pursuit.slip_allowance, disturbance.slip)
+
+
+#: A heading change (rad) at a joint above this is a kink the robot cannot
+#: drive through (far above the planner's G1 tolerance, 1e-6 rad).
+KINK_ANGLE = 1e-3
+
+#: Most physics steps a run may need (its time limit over ``dt``): about 48 days of
+#: robot time at 240 Hz. A plan slower than that (an arc at 1e-300 u/s under a
+#: steep speed law) is refused, not simulated for ever.
+MAX_STEPS = 1_000_000_000
+
+
+def follow_problem(path: Path, scene: Scene, robot: RobotParams, sim: SimParams = SimParams()) -> str | None:
+    """Why the controller cannot follow ``path`` at all with ``robot`` (one
+    line), or None when it can.
+
+    * a heading kink at a joint (a plan with ``min_turn_radius = 0`` turns on
+      the spot at a waypoint or a corner): pure pursuit drives through a
+      kink at speed, and the drive profile has no stop for it;
+    * a drive time that is not finite, or a run that would take more than
+      :data:`MAX_STEPS` physics steps (an arc so slow under the speed law
+      that it would be driven for ever).
+    """
+    segs = [seg for seg in path.segments if seg.length > 0]
+    for a, b in itertools.pairwise(segs):
+        turn = math.remainder(b.start_heading - a.end_heading, 2.0 * math.pi)
+        if abs(turn) > KINK_ANGLE:
+            x, y = b.start
+            return (
+                f"the path turns on the spot by {math.degrees(abs(turn)):.1f} deg at ({x:g}, {y:g}): the "
+                "controller cannot follow a kink (plan with min_turn_radius > 0 to simulate)"
+            )
+    prof = drive_profile(path, scene.speed, robot)
+    steps = time_limit(sim, prof.time) / sim.dt
+    if not math.isfinite(prof.time) or steps > MAX_STEPS:
+        slow = min(prof.pieces, key=lambda p: max(p.v0, p.v1), default=None)
+        where = "" if slow is None else f", {max(slow.v0, slow.v1):.3g} u/s at {slow.s0:.2f} u"
+        return (
+            f"the plan's drive time is {prof.time:.3g} s{where}: more than {MAX_STEPS:.0e} physics steps "
+            f"of {sim.dt:g} s, a run that would not end"
+        )
+    return None
+
+
+def check_followable(path: Path, scene: Scene, robot: RobotParams | None = None, sim: SimParams = SimParams()) -> None:
+    """Raise :class:`~planner.errors.UnsupportedError` (exit 2) with
+    :func:`follow_problem`'s reason where the controller cannot follow ``path``."""
+    problem = follow_problem(path, scene, scene.robot if robot is None else robot, sim)
+    if problem is not None:
+        raise UnsupportedError(f"cannot simulate: {problem}")
 
 
 def time_limit(sim: SimParams, planned: float) -> float:
@@ -267,7 +322,10 @@ class Run:
         self.planned_time = path_time(path, scene.speed)
         # The controller's slip allowance and detection are for this robot's
         # track and wheels, whatever the params say.
-        pursuit = dataclasses.replace(pursuit, track_width=robot.track_width, wheel_accel=robot.wheel_max_accel)
+        # The wheel rate the slip detection allows for is the rate the body follows the
+        # wheels at: the drives' (force / mass, and the torque's at the wheels) where they are slower.
+        follow = min(robot.wheel_max_accel, robot.body_accel, 0.5 * robot.track_width * robot.turn_accel)
+        pursuit = dataclasses.replace(pursuit, track_width=robot.track_width, wheel_accel=follow)
         # The plan's schedule, which the controller follows while it trusts its wheels.
         plan_schedule = drive_profile(path, scene.speed, robot)
         # The schedule the stall monitor and the time limit judge the run against:
@@ -275,7 +333,7 @@ class Run:
         margin = expected_slip(pursuit, disturbance)
         if margin > 0.0:
             drive_law = slip_aware_law(scene.speed, dataclasses.replace(pursuit, slip_margin=margin), schedule=True)
-            self.schedule = drive_profile(path, drive_law, robot)  # type: ignore[arg-type]
+            self.schedule = drive_profile(path, drive_law, robot)
         else:
             self.schedule = plan_schedule
         self.t_limit = time_limit(sim, self.schedule.time)
@@ -380,7 +438,8 @@ class Run:
         inside that step: they brake at ``wheel_max_accel``, so from their
         speed ``w`` before the step they stop ``w / wheel_max_accel`` later
         (clamped to the step's ends): event location, so that a run's time
-        is not rounded up to a whole physics step."""
+        is not rounded up to a whole physics step; no faster than the drive
+        force lets them, and never past the step's end."""
         p = self.pursuit
         tol = goal_tolerance(self.path, p)
         if self.s_progress < self.path.length - tol:
@@ -394,7 +453,8 @@ class Run:
             dt = self.sim.dt
             w = max(abs(self._wheels_before[0]), abs(self._wheels_before[1]))
             t0 = world.time - dt
-            self.goal_time = t0 + min(max(w / self.robot.wheel_max_accel, 0.0), 2.0 * dt)
+            brake = min(self.robot.wheel_max_accel, self.robot.body_accel)  # sim.world's traction control
+            self.goal_time = t0 + min(max(w / brake, 0.0), dt)
 
     def _contact_events(self, t_last: float) -> list[Event]:
         """Collision events for the contacts that began up to ``t_last`` (s) not yet reported."""
@@ -572,12 +632,15 @@ def simulate(
     Raises
     ------
     SceneError : the scene's clearance is not above the robot's radius (exit 2)
+    UnsupportedError : the controller cannot follow the path at all
+        (:func:`follow_problem`: a kink, a run that would not end; exit 2)
     """
     wall0 = _time.perf_counter()
     robot = scene.robot if robot is None else robot
     check_robot_fits(scene, robot=robot)
     if path.segments and path.length <= 0.0:  # a route that starts at its goal: nothing to drive
         return _at_the_goal(scene, path, robot, recorder, _time.perf_counter() - wall0)
+    check_followable(path, scene, robot, sim)
     run = Run(scene, path, robot, sim, pursuit, recorder, progress, disturbance)
     if recorder is not None:
         recorder.log_static(scene, path, robot.radius, run.planned_time)

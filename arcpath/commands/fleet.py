@@ -1,10 +1,11 @@
 """``arcpath fleet``: plan a fleet on one floor without conflicts and drive it in one physics world.
 
 Exit 0 when every robot arrived cleanly, 2 for bad input (the fleet file, the
-scene, a ``--delay``), 3 when no conflict-free plan was found (the message
-names the robots), 4 when the run was not clean (a collision, a robot–robot
-contact, two robots closer than the separation, a rollover, or a robot that
-did not arrive).
+scene, a separation not above the robots' diameter, a ``--delay``), 3 when no
+conflict-free plan was found (the message names the robots and what was
+searched) or a robot has no path even alone (the message names it), 4 when the
+run was not clean (a collision, a robot–robot contact, two robots closer than
+the separation, a rollover, or a robot that did not arrive).
 """
 
 from __future__ import annotations
@@ -14,7 +15,16 @@ import json
 import math
 import pathlib
 
-from .common import add_rrd_args, make_parent, png_path, run_exit
+from .common import (
+    add_rrd_args,
+    add_vda5050_args,
+    make_parent,
+    output_dir,
+    png_path,
+    run_exit,
+    vda5050_header,
+    write_messages,
+)
 from .simulate import DEFAULT_LOGS_DIR, recording_path
 
 __all__ = ["add_parser", "parse_delay", "run"]
@@ -39,9 +49,10 @@ def add_parser(sub) -> None:
         "fleet",
         help="plan many robots on one floor without conflicts and drive them in one world",
         description="Plan every robot of a fleet file conflict-free (prioritised safe-interval planning over "
-        "line-arc paths) and drive them together in one pymunk world, keeping the plan's order at every shared "
-        "stretch. Exit 0: all arrived cleanly; 3: no conflict-free plan; 4: the run was not clean (a contact, "
-        "two robots closer than the separation, a rollover, or a robot that did not arrive).",
+        "line-arc drive-time paths, then a bounded search over lanes and orders of the robots involved) and drive "
+        "them together in one pymunk world, keeping the plan's order at every shared stretch. Exit 0: all arrived "
+        "cleanly; 2: bad input; 3: no conflict-free plan found; 4: the run was not clean (a contact, two robots "
+        "closer than the separation, a rollover, or a robot that did not arrive).",
     )
     p.add_argument("fleet", metavar="FILE.toml", help="fleet file (see docs/fleet.md)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a summary")
@@ -55,6 +66,14 @@ def add_parser(sub) -> None:
         default=[],
         help="hold robot NAME still for D seconds from time T (repeatable)",
     )
+    p.add_argument(
+        "--vda5050",
+        metavar="DIR",
+        type=output_dir,
+        help="write each robot's VDA 5050 2.1.0 order (DIR/<robot>.json) and the order between them "
+        "(DIR/schedule.json); docs/vda5050.md",
+    )
+    add_vda5050_args(p, serial=False)
     p.add_argument(
         "--no-dependencies",
         action="store_true",
@@ -85,6 +104,14 @@ def run(args: argparse.Namespace) -> int:
 
         check_recording_path(rrd)
     plan = plan_fleet(fleet.scene, fleet.robots, fleet.separation)
+    if args.vda5050:
+        from arcpath.interop.vda5050 import fleet_orders
+
+        orders, schedule = fleet_orders(plan, vda5050_header(args), corridor_clearance=args.corridor_clearance)
+        out_dir = pathlib.Path(args.vda5050)
+        files: dict[str, object] = {str(out_dir / f"{name}.json"): order for name, order in orders.items()}
+        files[str(out_dir / "schedule.json")] = schedule
+        write_messages(files)
     result = run_fleet(plan, delays=delays, rule="schedule" if args.no_dependencies else "dependencies", rrd=rrd)
     if args.plot:
         from arcpath.sim.fleet_plot import plot_fleet
@@ -116,4 +143,6 @@ def run(args: argparse.Namespace) -> int:
             print(f"  recording: {result.recording}")
         if args.plot:
             print(f"  figure: {args.plot}")
+        if args.vda5050:
+            print(f"  VDA 5050 orders and schedule.json: {args.vda5050}")
     return run_exit("fleet", result.failure_reason())
