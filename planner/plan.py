@@ -250,9 +250,14 @@ class Planner:
             )
             return aco.path, aco, None
         graph = self.graph_for(objective, points)
-        heading = {"start_heading": start_heading}
         if objective != "time":
-            return best_route(graph, list(points), objective, self.params, labels=labels, **heading).path, None, None
+            return (
+                best_route(
+                    graph, list(points), objective, self.params, labels=labels, start_heading=start_heading
+                ).path,
+                None,
+                None,
+            )
         # The time search offers a few radii per corner; the shortest route,
         # refined for time, can still be faster. Keep whichever is, by the
         # time the result reports (the refiner's closed-form sum can differ
@@ -260,10 +265,15 @@ class Planner:
         # the shortest route exists, that route, retimed, is the answer: a
         # time plan is never slower than the length plan.
         try:
-            best = best_route(graph, list(points), objective, self.params, labels=labels, **heading)
+            best = best_route(graph, list(points), objective, self.params, labels=labels, start_heading=start_heading)
         except NoPathError:
             length = best_route(
-                self.graph_for("length", points), list(points), "length", self.params, labels=labels, **heading
+                self.graph_for("length", points),
+                list(points),
+                "length",
+                self.params,
+                labels=labels,
+                start_heading=start_heading,
             )
             return retime(graph, length, self.params).path, None, TOPOLOGY_SHORTEST
         shortest = retime(

@@ -285,15 +285,16 @@ def test_checker_flags_a_wrong_start_heading(seed):
 # ---------------------------------------------------------------- the refiner's pose stop
 
 
-def _fd_gradient(ref, x, h: float = 1e-5):
+def _fd_gradient(ref, x, h: float = 1e-5, total=None):
     import numpy as np
 
+    f = ref.total if total is None else total
     out = np.zeros(len(x))
     for j in range(len(x)):
         xp, xm = np.array(x, dtype=float), np.array(x, dtype=float)
         xp[j] += h
         xm[j] -= h
-        out[j] = (ref.total(xp) - ref.total(xm)) / (2 * h)
+        out[j] = (f(xp) - f(xm)) / (2 * h)
     return out
 
 
@@ -341,6 +342,10 @@ def test_pose_stop_gradient_matches_finite_differences(objective):
         assert value == pytest.approx(ref.total(x0), rel=1e-12)
         fd = _fd_gradient(ref, x0)
         assert np.max(np.abs(grad - fd) / np.maximum(1.0, np.abs(fd))) < 1e-5
+        if objective == "time":  # the log-domain form the steep speed laws use
+            _, lgrad = ref.log_value_and_grad(x0)
+            lfd = _fd_gradient(ref, x0, total=ref.log_total)
+            assert np.max(np.abs(lgrad - lfd) / np.maximum(1.0, np.abs(lfd))) < 1e-5
         checked += 1
     assert checked >= 20
 
