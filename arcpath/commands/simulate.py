@@ -17,6 +17,7 @@ import sys
 from .common import (
     add_rrd_args,
     add_scene_args,
+    add_start_heading_arg,
     add_vda5050_args,
     load_scene_arg,
     long_run_warning,
@@ -82,6 +83,7 @@ def add_parser(sub) -> None:
         "or fault.",
     )
     add_scene_args(p)
+    add_start_heading_arg(p)
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a summary")
     add_recording_args(p)
     p.add_argument(
@@ -211,6 +213,9 @@ def run(args: argparse.Namespace) -> int:
 
         expected_slip(sim_options(args)[1], args.disturb)  # more slip than the limits allow for: exit 2 now
     if args.runs is not None:
+        if args.start_heading is not None:
+            print("arcpath simulate: --start-heading does not apply to --runs", file=sys.stderr)
+            return 2
         if args.vda5050 or args.vda5050_state:
             print(
                 "arcpath simulate: --runs writes no VDA 5050 messages: drop --vda5050 and --vda5050-state",
@@ -243,6 +248,7 @@ def run(args: argparse.Namespace) -> int:
                 pursuit=pursuit,
                 disturbance=disturbance,
                 on_plan=announce,
+                start_heading=args.start_heading,
             )
             if task.sim.reached_goal:
                 bar(1.0)
