@@ -25,6 +25,7 @@ import shapely
 from shapely import STRtree
 
 from .geometry import Point
+from .merge import merged_scene
 from .scene import CircleObstacle, PolygonObstacle, Scene, polygon_shapes
 from .tangents import (
     TWO_PI,
@@ -1362,9 +1363,15 @@ def build_graph(
     points: tuple[Point, ...] = (),
     prune: bool = True,
     prune_reach: float = BLOCKER_REACH,
+    merge: bool = True,
 ) -> TangentGraph:
     """Build the tangent graph of ``scene``: corner and disc circles, their
     free arcs and the valid tangents between them.
+
+    ``merge``: first replace polygons that touch or overlap by their union
+    (:func:`planner.merge.merged_scene`, the same free space); the graph's
+    ``scene`` is then the merged one. False plans on the obstacles as
+    written (for measuring).
 
     ``radii`` lists the turning radii (u) offered at each corner; the default
     is the smallest allowed, ``max(clearance, min_turn_radius)``. A radius
@@ -1380,6 +1387,8 @@ def build_graph(
     ``points`` changes nothing. ``prune`` and ``prune_reach`` (the latter
     lazy graphs only): see :attr:`TangentGraph.prune`.
     """
+    if merge:
+        scene = merged_scene(scene)
     d = scene.clearance
     base = max(d, scene.min_turn_radius)
     radii = tuple(sorted(set(radii))) if radii else (base,)

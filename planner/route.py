@@ -70,6 +70,9 @@ class RouteParams:
     constrained : where the free optimum of a topology cuts the clearance,
         optimise again with each segment's clearance as a constraint (False:
         keep the unrefined placement, as before issue 12; for measuring the gain)
+    merge : plan on the union of polygons that touch or overlap
+        (:func:`planner.merge.merged_scene`, the same free space; False: on
+        the obstacles as written, for measuring the gain)
     """
 
     waypoint_angles: int = 24
@@ -78,6 +81,7 @@ class RouteParams:
     waypoint_time_radii: tuple[float, ...] = (2.0, 3.0)
     max_radius_gain: float = 40.0
     constrained: bool = True
+    merge: bool = True
 
     def __post_init__(self) -> None:
         if self.waypoint_angles < 4:
@@ -98,8 +102,8 @@ def graph_for(
     points = tuple(p for _, p in scene.points) if points is None else points
     if objective == "time":
         base = max(scene.clearance, scene.min_turn_radius)
-        return build_graph(scene, tuple(base + r for r in params.time_radius_steps), points=points)
-    return build_graph(scene, points=points)
+        return build_graph(scene, tuple(base + r for r in params.time_radius_steps), points=points, merge=params.merge)
+    return build_graph(scene, points=points, merge=params.merge)
 
 
 # ---------------------------------------------------------------- topology

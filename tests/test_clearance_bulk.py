@@ -131,7 +131,7 @@ def test_bulk_clearance_matches_shapely_pair_by_pair(seed, n, clearance):
 
 def test_polygon_distances_match_shapely():
     scene = _floor(7, 30, 10.0)
-    obs = build_graph(scene, lazy=True).obstacles
+    obs = build_graph(scene, lazy=True, merge=False).obstacles  # indexed as the scene's obstacles
     p1, p2 = _segments(scene, 7, 200)
     poly = [k for k, ob in enumerate(scene.obstacles) if isinstance(ob, PolygonObstacle)]
     si, oi = np.divmod(np.arange(len(p1) * len(poly)), len(poly))

@@ -16,7 +16,7 @@ flattened to chords within a small tolerance and the result grown by that
 tolerance plus ezdxf's Bezier error bound, so the obstacle covers the true
 curve. Obstacles that touch or overlap are merged into one, and a
 merged area with holes (a room's walls) is cut into hole-free pieces
-(:func:`~arcpath.interop.trace.split_holes`). ``$INSUNITS`` gives the
+(:func:`~arcpath.planner.merge.split_holes`). ``$INSUNITS`` gives the
 scene's ``meters_per_unit`` (1 when unitless).
 """
 
@@ -30,10 +30,10 @@ from dataclasses import dataclass
 import shapely
 
 from arcpath.planner.geometry import Point
+from arcpath.planner.merge import split_holes
 from arcpath.planner.scene import CircleObstacle
 
 from .errors import MapError
-from .trace import split_holes
 
 __all__ = ["DxfFloor", "read_dxf"]
 

@@ -28,8 +28,6 @@ Coordinates: the grid's row 0 is the top of the map (the largest y), and
 
 from __future__ import annotations
 
-import itertools
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -38,6 +36,7 @@ from scipy import ndimage
 from shapely import STRtree
 
 from arcpath.planner.geometry import Point
+from arcpath.planner.merge import split_holes
 from arcpath.planner.params import check_range
 from arcpath.planner.scene_io import MAX_POLYGON_VERTICES
 
@@ -244,115 +243,6 @@ def _ring_area(ring: np.ndarray) -> float:
 def _next(a: np.ndarray) -> np.ndarray:
     """``a`` shifted so row k holds row k + 1 (cyclically): ``np.roll(a, -1, 0)``, cheaper on small arrays."""
     return np.concatenate([a[1:], a[:1]])
-
-
-def _crossings(edges_lo: np.ndarray, edges_hi: np.ndarray, cut: float) -> int:
-    return int(np.count_nonzero((edges_lo < cut) & (edges_hi > cut)))
-
-
-def _choose_cuts(holes: list[np.ndarray], axis: int, rings: list[np.ndarray], on_grid: bool) -> tuple[list[float], int]:
-    """Cut positions along ``axis`` (0: lines x = c) that stab every hole,
-    and how many ring edges they cross in all.
-
-    Holes are grouped greedily (the fewest lines that stab all their spans);
-    within a group's common span the line crossing fewest edges is taken:
-    among half-integers on a grid (``on_grid``), else among a few evenly
-    spaced positions strictly inside the span."""
-    los, his = [], []
-    for ring in rings:
-        a = ring[:, axis]
-        b = np.roll(ring[:, axis], -1)
-        los.append(np.minimum(a, b))
-        his.append(np.maximum(a, b))
-    lo_all = np.concatenate(los).astype(float)
-    hi_all = np.concatenate(his).astype(float)
-    spans = sorted(((float(h[:, axis].min()), float(h[:, axis].max())) for h in holes), key=lambda s: s[1])
-    cuts: list[float] = []
-    total = 0
-
-    def close(lo: float, hi: float) -> None:
-        nonlocal total
-        if on_grid:
-            cands = np.arange(math.floor(lo), math.ceil(hi)) + 0.5
-            cands = cands[(cands > lo) & (cands < hi)]
-            if cands.size > 64:
-                cands = cands[np.linspace(0, cands.size - 1, 64).astype(int)]
-        else:
-            cands = lo + (hi - lo) * (np.arange(1, 16) / 16.0)
-        counts = [_crossings(lo_all, hi_all, c) for c in cands]
-        best = int(np.argmin(counts))
-        cuts.append(float(cands[best]))
-        total += counts[best]
-
-    group: tuple[float, float] | None = None
-    for lo, hi in spans:
-        if group is None or lo >= group[1]:
-            if group is not None:
-                close(*group)
-            group = (lo, hi)
-        else:
-            group = (max(group[0], lo), group[1])
-    if group is not None:
-        close(*group)
-    return sorted(cuts), total
-
-
-def _polygon_parts(geom) -> list[shapely.Polygon]:
-    if isinstance(geom, shapely.Polygon):
-        return [geom] if not geom.is_empty and geom.area > 0 else []
-    if hasattr(geom, "geoms"):
-        out: list[shapely.Polygon] = []
-        for g in geom.geoms:
-            out += _polygon_parts(g)
-        return out
-    return []
-
-
-def _strip_split(poly: shapely.Polygon, cuts: list[float], axis: int) -> list[shapely.Polygon]:
-    minx, miny, maxx, maxy = poly.bounds
-    edges = [minx - 1.0 if axis == 0 else miny - 1.0, *cuts, maxx + 1.0 if axis == 0 else maxy + 1.0]
-    out: list[shapely.Polygon] = []
-    for a, b in itertools.pairwise(edges):
-        box = shapely.box(a, miny - 1, b, maxy + 1) if axis == 0 else shapely.box(minx - 1, a, maxx + 1, b)
-        out += _polygon_parts(shapely.intersection(poly, box))
-    return out
-
-
-def split_holes(
-    poly: shapely.Polygon, max_vertices: int = MAX_POLYGON_VERTICES, *, on_grid: bool = False, depth: int = 0
-) -> list[shapely.Polygon]:
-    """Hole-free pieces of ``poly`` whose union is ``poly``, each with at most
-    ``max_vertices`` corners, cut along straight lines through the holes.
-
-    ``on_grid``: the corners are whole numbers, and the cuts go along
-    half-integer lines (so the pieces' corners stay on a half-cell grid).
-
-    >>> ring = shapely.box(0, 0, 3, 3).difference(shapely.box(1, 1, 2, 2))
-    >>> parts = split_holes(ring)
-    >>> len(parts), [len(p.interiors) for p in parts], sum(p.area for p in parts)
-    (2, [0, 0], 8.0)
-    """
-    holes = [np.asarray(r.coords[:-1]) for r in poly.interiors]
-    nverts = len(poly.exterior.coords) - 1 + sum(len(h) for h in holes)
-    if not holes and nverts <= max_vertices:
-        return [poly]
-    if depth > 40:
-        raise ValueError("cannot split a region into hole-free pieces")
-    if holes:
-        rings = [np.asarray(poly.exterior.coords[:-1])] + holes
-        vcuts, vcost = _choose_cuts(holes, 0, rings, on_grid)
-        hcuts, hcost = _choose_cuts(holes, 1, rings, on_grid)
-        cuts, axis = (vcuts, 0) if vcost <= hcost else (hcuts, 1)
-    else:  # too many corners: halve across the longer side
-        minx, miny, maxx, maxy = poly.bounds
-        axis = 0 if maxx - minx >= maxy - miny else 1
-        lo, hi = (minx, maxx) if axis == 0 else (miny, maxy)
-        mid = (lo + hi) / 2
-        cuts = [math.floor(mid) + 0.5 if on_grid else mid]
-    out: list[shapely.Polygon] = []
-    for piece in _strip_split(poly, cuts, axis):
-        out += split_holes(shapely.simplify(piece, 0.0), max_vertices, on_grid=on_grid, depth=depth + 1)
-    return out
 
 
 def _ccw(coords: np.ndarray) -> np.ndarray:
