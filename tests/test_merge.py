@@ -23,6 +23,7 @@ from arcpath.planner.merge import merge_obstacles, merged_scene
 from arcpath.planner.plan import Planner
 from arcpath.planner.route import RouteParams
 from arcpath.planner.scene import CircleObstacle, Obstacle, PolygonObstacle, Scene
+from arcpath.planner.scene_io import parse_scene, scene_to_toml
 
 from .strategies import free_point
 
@@ -280,3 +281,61 @@ def test_separate_obstacles_are_left_as_written() -> None:
     assert merge_obstacles([a, b, c]) == (a, b, c)
     scene = _scene("apart", [a, b, c])
     assert merged_scene(scene) is scene
+
+
+HAND_WRITTEN = """
+name = "two rooms"
+bounds = [0, 0, 120, 80]
+clearance = 2.0
+min_turn_radius = 2.0
+
+[points]
+A = [10, 40]
+B = [110, 40]
+
+[[obstacles]]
+name = "west wall"
+polygon = [[40, 0], [44, 0], [44, 35], [40, 35]]
+
+[[obstacles]]
+name = "west wall top"
+polygon = [[40, 45], [44, 45], [44, 80], [40, 80]]
+
+[[obstacles]]
+name = "corridor north"
+polygon = [[44, 45], [80, 45], [80, 49], [44, 49]]
+
+[[obstacles]]
+name = "corridor south"
+polygon = [[44, 31], [80, 31], [80, 35], [44, 35]]
+
+[[obstacles]]
+name = "east wall"
+polygon = [[76, 0], [80, 0], [80, 31], [76, 31]]
+
+[[obstacles]]
+name = "pillar"
+circle = { center = [82, 47], radius = 2 }
+"""
+
+
+def test_hand_written_walls_load_as_written_and_plan_as_one() -> None:
+    """A floor typed by hand (walls meeting flush, as a drawing's do): the
+        loaded scene and its file keep every wall and name, the graph is built on
+    X, and the path
+        is the one planned on the walls as written."""
+    scene = parse_scene(HAND_WRITTEN, "two-rooms.toml")
+    assert [ob.name for ob in scene.obstacles][:2] == ["west wall", "west wall top"]
+    assert parse_scene(scene_to_toml(scene), "again.toml") == scene
+    graph = Planner(scene).graph
+    assert [ob.name for ob in graph.scene.obstacles] == [
+        "west wall and 2 more",
+        "west wall top and 1 more",
+        "pillar",
+    ]
+    area = [shapely.union_all([_shape(ob) for ob in s.obstacles]) for s in (scene, graph.scene)]
+    assert area[0].symmetric_difference(area[1]).area <= 1e-9
+    route = [scene.point("A"), scene.point("B")]
+    merged = Planner(scene).plan(route)
+    written = Planner(scene, RouteParams(merge=False)).plan(route)
+    assert merged.length == pytest.approx(written.length, rel=1e-9)
