@@ -36,6 +36,8 @@ sys.path.insert(0, str(REPO))
 
 import arcpath
 from arcpath.interop.scene_import import ImportParams, MapImport, import_map
+from arcpath.planner.plan import Planner
+from arcpath.planner.route import RouteParams
 from arcpath.planner.scene import PolygonObstacle, Scene
 
 MAPS = REPO / "tests" / "data" / "maps"
@@ -232,10 +234,14 @@ def main(argv: list[str] | None = None) -> int:
         )
         print(f"| hand-written (border as 4 overlapping walls) | {len(hand.obstacles)} | {lh:.4f} | {th:.2f} | 1.00 |")
         print(
-            "\nThe traced floors against the crude import (every run of blocked cells in a row a rectangle, touching)\n"
+            "\nThe traced floors against the crude import (every run of blocked cells in a row a rectangle, touching),"
+            " which the planner merges (bench/merge_touching.py) or, as before, plans as written\n"
         )
-        print("| map | route | traced: obstacles, plan (s) | crude: obstacles, plan (s) | lengths equal |")
-        print("|---|---|---:|---:|---|")
+        print(
+            "| map | route | traced: obstacles, plan (s) | crude: obstacles, plan (s) | crude as written: plan (s) "
+            "| lengths equal |"
+        )
+        print("|---|---|---:|---:|---:|---|")
         from arcpath.interop.movingai import read_movingai
         from arcpath.interop.ros_map import read_ros_map
 
@@ -247,10 +253,14 @@ def main(argv: list[str] | None = None) -> int:
             crude = scene.with_changes(obstacles=row_rectangles(grid))
             pt, tt = timed_plan(scene, route)
             pc, tc = timed_plan(crude, route)
-            same = abs(pt.length - pc.length) <= 1e-9 * pt.length
+            t0 = time.perf_counter()
+            pw = Planner(crude, RouteParams(merge=False)).plan([crude.point(n) for n in route])
+            tw = time.perf_counter() - t0
+            same = max(abs(pt.length - pc.length), abs(pw.length - pc.length)) <= 1e-9 * pt.length
             print(
                 f"| {label} | {' → '.join(route)} | {len(scene.obstacles)}, {tt:.2f} | "
-                f"{len(crude.obstacles)}, {tc:.2f} | {'yes' if same else f'no: {pt.length:.6f} vs {pc.length:.6f}'} |"
+                f"{len(crude.obstacles)}, {tc:.2f} | {tw:.2f} | "
+                f"{'yes' if same else f'no: {pt.length:.6f} vs {pc.length:.6f} vs {pw.length:.6f}'} |"
             )
     if args.plot:
         panels = [
