@@ -18,7 +18,7 @@ machine is shared so wall time says little), each plan on a fresh
 :class:`Planner` (graph built inside the timing); the merge's own cost is
 in the merged figure and shown alone. Lengths must agree to 1e-9.
 
-Run: ``.venv/bin/python bench/merge_touching.py [--runs 3] [--quick]``
+Run: ``.venv/bin/python bench/merge_touching.py [--runs 3] [--quick] [--synthetic 600]``
 """
 
 from __future__ import annotations
@@ -27,6 +27,7 @@ import argparse
 import os
 import statistics
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -34,11 +35,20 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 sys.path.insert(0, str(REPO / "bench"))
 
-from map_import import CASES, TB3, WAREHOUSE, hand_written_warehouse, row_rectangles
+from map_import import (
+    CASES,
+    TB3,
+    WAREHOUSE,
+    hand_written_warehouse,
+    row_rectangles,
+    synthetic_blocked,
+    write_ros_map,
+)
 
 from arcpath.interop.movingai import read_movingai
 from arcpath.interop.ros_map import read_ros_map
-from arcpath.interop.scene_import import import_map
+from arcpath.interop.scene_import import ImportParams, import_map
+from arcpath.interop.trace import Grid
 from arcpath.planner.merge import merged_scene
 from arcpath.planner.plan import Planner
 from arcpath.planner.route import RouteParams
@@ -60,6 +70,12 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--runs", type=int, default=3, help="plans per row (median); default 3")
     ap.add_argument("--quick", action="store_true", help="the short routes only")
+    ap.add_argument(
+        "--synthetic",
+        type=int,
+        default=0,
+        help="also bench_map's synthetic warehouse of SIZE x SIZE cells (0.05 u), e.g. 600 (slow as written: ~1 min)",
+    )
     args = ap.parse_args(argv)
 
     params = {path: p for _, path, p, _ in CASES}
@@ -70,7 +86,16 @@ def main(argv: list[str] | None = None) -> int:
         ("TurtleBot3 world, crude", tb3.with_changes(obstacles=row_rectangles(read_ros_map(TB3).grid())), tb3),
         ("warehouse, hand-written border", hand_written_warehouse(warehouse), None),
     ]
+    if args.synthetic:
+        n = args.synthetic
+        with tempfile.TemporaryDirectory() as d:
+            path = write_ros_map(synthetic_blocked(n), d)
+            corners = (("A", (1.5, 1.5)), ("B", (n * 0.05 - 1.5, n * 0.05 - 1.5)))
+            traced = import_map(path, ImportParams(clearance=0.2, points=corners)).scene
+        crude = traced.with_changes(obstacles=row_rectangles(Grid(synthetic_blocked(n), (0.0, 0.0), 0.05)))
+        floors.append((f"synthetic {n} x {n}, crude", crude, traced))
     routes = {
+        **{label: [["A", "B"]] for label, _, _ in floors},
         "warehouse, crude": [["A", "B"]] + ([] if args.quick else [["A", "C"]]),
         "TurtleBot3 world, crude": [["A", "B"]] + ([] if args.quick else [["A", "B", "C"]]),
         "warehouse, hand-written border": [["A", "B"]],
