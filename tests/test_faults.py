@@ -383,10 +383,14 @@ def test_a_disk_that_is_full_from_the_first_byte_fails_before_simulating(tmp_pat
 @pytest.mark.skipif(sys.platform != "linux", reason="needs RLIMIT_FSIZE and SIGXFSZ")
 def test_a_disk_filling_up_mid_run_ends_in_one_clear_line_end_to_end(tmp_path):
     """A real write failure in the recorder's writer thread: the process may
-    write at most 150 kB per file (RLIMIT_FSIZE, SIGXFSZ ignored: EFBIG)."""
+    write at most 300 kB per file (RLIMIT_FSIZE, SIGXFSZ ignored: EFBIG),
+    past the static scene and plan (150-300 kB for the seed floor) and short of
+    the whole run (about 760 kB), so the disk fills up mid-run. (When it fills
+    up during the static part's blocking flush, rerun-sdk 0.41's file sink
+    never finishes the flush: a known limit, not what this test is about.)"""
     import resource
 
-    limit = 150_000
+    limit = 300_000
 
     def small_files():
         signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
