@@ -73,6 +73,7 @@ __all__ = [
     "scene_contacts",
     "segments_clear",
     "simple_free_arcs",
+    "squeezed_circles",
     "tangents_between",
     "two_contact_circles",
     "waypoint_contact_circles",
@@ -725,25 +726,31 @@ def free_arcs(circle: Circle, scene: Scene, obs: _Obstacles, corners_of: dict[in
     # circle that only touches the clearance boundary (a waypoint in a gap of
     # exactly 2 d) keeps the touching point as a short free arc instead of a
     # free set of zero width, which no interval midpoint would ever find.
-    cut = d - 0.5 * CLEARANCE_TOL if d > CLEARANCE_TOL else d
+    # It is cut at the checker's limit d - CLEARANCE_TOL too, so that each
+    # piece between cuts lies wholly on one side of that limit and its
+    # midpoint's test holds for all of it: a circle a hair off a corner (in a
+    # gap a hair narrower than 2 d, squeezed_circles) runs inside the first
+    # cut from the corner's edge into its vertex's reach, with no cut between.
+    cuts = (d - 0.5 * CLEARANCE_TOL, d - CLEARANCE_TOL) if d > CLEARANCE_TOL else (d,)
     crit: list[float] = []
     near = obs.tree.query(shapely.Point(c), predicate="dwithin", distance=r + d + float(obs.radius.max(initial=0.0)))
-    for oi in near:
-        ob = scene.obstacles[oi]
-        if isinstance(ob, CircleObstacle):
-            crit += circle_circle_angles(c, r, ob.center, ob.radius + cut)
-            continue
-        v = ob.vertices
-        for i in range(len(v)):
-            a, b = v[i], v[(i + 1) % len(v)]
-            ex, ey = b[0] - a[0], b[1] - a[1]
-            el = math.hypot(ex, ey)
-            nx, ny = ey / el * cut, -ex / el * cut
-            for sgn in (1.0, -1.0):
-                pa = (a[0] + sgn * nx, a[1] + sgn * ny)
-                pb = (b[0] + sgn * nx, b[1] + sgn * ny)
-                crit += circle_line_angles(c, r, pa, pb)
-            crit += circle_circle_angles(c, r, a, cut)
+    for cut in cuts:
+        for oi in near:
+            ob = scene.obstacles[oi]
+            if isinstance(ob, CircleObstacle):
+                crit += circle_circle_angles(c, r, ob.center, ob.radius + cut)
+                continue
+            v = ob.vertices
+            for i in range(len(v)):
+                a, b = v[i], v[(i + 1) % len(v)]
+                ex, ey = b[0] - a[0], b[1] - a[1]
+                el = math.hypot(ex, ey)
+                nx, ny = ey / el * cut, -ex / el * cut
+                for sgn in (1.0, -1.0):
+                    pa = (a[0] + sgn * nx, a[1] + sgn * ny)
+                    pb = (b[0] + sgn * nx, b[1] + sgn * ny)
+                    crit += circle_line_angles(c, r, pa, pb)
+                crit += circle_circle_angles(c, r, a, cut)
     if circle.kind == "corner" and circle.center == circle.anchor:
         for vtx, n_in, n_out in corners_of.get(circle.obstacle, []):
             if vtx == circle.center:
@@ -1183,6 +1190,9 @@ def simple_free_arcs(circles: list[Circle], scene: Scene, obs: _Obstacles, corne
             dist[circ] = np.hypot(*(centres[a[circ]] - obs.centres[b[circ]]).T) - obs.radius[b[circ]]
         near[a[dist < reach[a] - CLEARANCE_TOL]] = True
         close[a[dist < reach[a] - CLEARANCE_TOL + GEOMETRY_TOL]] = True
+    # The cone widened to where the circle meets the edges grown by the
+    # checker's limit d - CLEARANCE_TOL (d cos(slack)), as free_arcs cuts it.
+    slack = math.acos(1.0 - CLEARANCE_TOL / d) if d > CLEARANCE_TOL else 0.0
     for k, c in enumerate(circles):
         if near[k] or not inside[k]:
             continue
@@ -1196,7 +1206,9 @@ def simple_free_arcs(circles: list[Circle], scene: Scene, obs: _Obstacles, corne
             for vtx, n_in, n_out in corners_of[c.obstacle]:
                 if vtx == c.center:
                     if _own_far(poly.vertices, vtx, 2 * d):
-                        out[k] = FreeArcs(False, np.array([n_in % TWO_PI]), np.array([n_out % TWO_PI]))
+                        out[k] = FreeArcs(
+                            False, np.array([(n_in - slack) % TWO_PI]), np.array([(n_out + slack) % TWO_PI])
+                        )
                     break
     return out
 
@@ -1533,6 +1545,68 @@ def waypoint_contact_circles(scene: Scene, w: Point, radius: float) -> list[Circ
     ]
 
 
+def squeezed_circles(scene: Scene, radius: float) -> list[Circle]:
+    """Turning circles through gaps a hair narrower than ``2 clearance``: one
+    per corner or disc wrapped through each such gap, passing both of its ends
+    at half the gap, as a straight route through its middle does.
+
+    A gap ``g`` between two corners or discs (``g`` from ``2 (clearance -
+    CLEARANCE_TOL)`` to ``2 clearance``) is open to a straight route, which
+    passes both ends at ``g / 2``, within what the checker allows. A turn
+    that wraps one end on its own circle (the corner circle, or one of
+    :func:`two_contact_circles`) passes it at the clearance and the other end
+    at ``g - clearance``: it would need twice the tolerance. The circle here
+    wraps end ``a`` and swings past end ``b`` with its centre on the line from
+    ``b`` through ``a``, ``radius - core_a - g / 2`` (u) beyond ``a``: it
+    passes both at exactly ``g / 2``, so the same test decides the curved route
+    and the straight one (both open down to ``g = 2 (clearance -
+    CLEARANCE_TOL)``; the circle, GEOMETRY_TOL short of that, so that
+    round-off never puts its arc a hair inside the checker's limit). Kept where the touching directions lie in both ends'
+    normal cones (the ends, not their edges, are the nearest points). Its
+    radius is ``max(radius, core_a + clearance)``; it is anchored at its own
+    centre (``"touch"``, see :meth:`_Contact.circle`). Exact, in closed form,
+    and turning with the floor.
+    """
+    d = scene.clearance
+    if d <= CLEARANCE_TOL:
+        return []
+    feats: list[tuple[Point, float, float, float | None, int]] = []
+    for oi, ob in enumerate(scene.obstacles):
+        if isinstance(ob, CircleObstacle):
+            feats.append((ob.center, ob.radius, 0.0, None, oi))
+        else:
+            feats += [(v, 0.0, n_in, float(ccw_gap(n_in, n_out)), oi) for v, n_in, n_out in _polygon_corners(ob)]
+    if len(feats) < 2:
+        return []
+    core_max = max(f[1] for f in feats)
+    pts = shapely.points(np.array([f[0] for f in feats], dtype=float))
+    ia, ib = STRtree(pts).query(pts, predicate="dwithin", distance=2.0 * (d + core_max))
+
+    def in_cone(f: tuple[Point, float, float, float | None, int], angle: float) -> bool:
+        width = f[3]
+        return width is None or float(ccw_gap(f[2] - ANGLE_TOL, angle)) <= width + 2 * ANGLE_TOL
+
+    out = []
+    for i, j in sorted(zip(ia.tolist(), ib.tolist())):
+        if i >= j:
+            continue
+        fi, fj = feats[i], feats[j]
+        dist = math.dist(fi[0], fj[0])
+        gap = dist - fi[1] - fj[1]
+        if not 2.0 * (d - CLEARANCE_TOL + GEOMETRY_TOL) <= gap < 2.0 * d or dist <= GEOMETRY_TOL:
+            continue
+        for a, b in ((fi, fj), (fj, fi)):
+            ux, uy = (a[0][0] - b[0][0]) / dist, (a[0][1] - b[0][1]) / dist  # from b through a
+            toward_b, toward_a = math.atan2(-uy, -ux), math.atan2(uy, ux)
+            if not (in_cone(a, toward_b) and in_cone(b, toward_a)):
+                continue
+            rho = max(radius, a[1] + d)
+            reach = rho - a[1] - 0.5 * gap
+            centre = (a[0][0] + reach * ux, a[0][1] + reach * uy)
+            out.append(Circle(centre, rho, "touch", a[4], centre, rho - d))
+    return out
+
+
 def build_graph(
     scene: Scene,
     radii: tuple[float, ...] | None = None,
@@ -1595,6 +1669,7 @@ def build_graph(
         contacts = scene_contacts(scene, radii[0])
         circles += two_contact_circles(contacts, radii[0], d)
         circles += point_contact_circles(contacts, tuple(points), radii[0], d)
+    circles += squeezed_circles(scene, radii[0])
     obs = _obstacle_index(scene)
     # The exact contact circles anchored at their own centres ("touch", see
     # _Contact.circle) do not count towards going lazy: they roughly double

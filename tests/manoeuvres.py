@@ -41,6 +41,7 @@ __all__ = [
     "l_corridor_floor",
     "manoeuvre_witness",
     "ring_centres",
+    "tip_gap_floor",
     "turned",
     "zigzag_floor",
 ]
@@ -168,6 +169,31 @@ def disc_corner_floor(gap_extra: float = 0.0) -> Floor:
     )
     scene = Scene("disc-corner", (-120, -80, 120, 80), d, 10.0, obstacles=obstacles)
     return Floor(scene, ((-30.0, -50.0), (45.0, 50.0)))
+
+
+def tip_gap_floor(gap: float, disc: bool = False, wrap: str = "none", radius: float = 3.0) -> Floor:
+    """Issue 22, item 6: two square corners (tips of squares turned 45
+    degrees, 8 u from tip to side corner), or a disc of radius 2 on the left
+    and a corner on the right, facing across ``gap`` (u) on the x-axis (d = 3,
+    min turn radius ``radius``), walls to 400 u either side so that no route
+    goes round at any rotation. ``wrap`` "none": S straight below the gap's
+    middle, G straight above; "left" or "right": S and G both on that side,
+    below and above, so the route bends through the gap round that end."""
+    d, k, h = 3.0, 8.0, gap / 2
+    obstacles: list[Obstacle] = [
+        PolygonObstacle("right tip", ((h, 0.0), (h + k, -k), (h + 2 * k, 0.0), (h + k, k))),
+        _rect("wall right", h + 2 * k - 0.5, -1, 400, 1),
+    ]
+    if disc:
+        obstacles += [CircleObstacle("disc", (-h - 2.0, 0.0), 2.0), _rect("wall left", -400, -1, -h - 2.0, 1)]
+    else:
+        obstacles += [
+            PolygonObstacle("left tip", ((-h, 0.0), (-h - k, k), (-h - 2 * k, 0.0), (-h - k, -k))),
+            _rect("wall left", -400, -1, -h - 2 * k + 0.5, 1),
+        ]
+    scene = Scene("tip-gap", (-120, -80, 120, 80), d, radius, obstacles=tuple(obstacles))
+    x = {"none": 0.0, "left": -30.0, "right": 30.0}[wrap]
+    return Floor(scene, ((x, -40.0 if wrap == "none" else -30.0), (x, 40.0 if wrap == "none" else 30.0)))
 
 
 def bay_floor() -> Floor:
