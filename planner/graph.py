@@ -1155,10 +1155,11 @@ def free_arcs_bulk(circles: list[Circle], scene: Scene, obs: _Obstacles, corners
 def simple_free_arcs(circles: list[Circle], scene: Scene, obs: _Obstacles, corners_of: dict) -> list[FreeArcs | None]:
     """Free arcs of the circles whose surroundings are empty, in bulk; None for the rest.
 
-    A corner circle of radius ``d`` centred on its vertex is free exactly over
-    the vertex's normal cone when nothing else (another obstacle, a
-    non-adjacent edge of its own polygon, the floor's edge) lies within
-    ``2 d`` of the vertex; a disc circle is wholly free when nothing else lies
+    A corner circle of radius ``d`` centred on its vertex is free over the
+    vertex's normal cone, widened on each side to where the circle comes
+    ``d - CLEARANCE_TOL`` from the edge (as :func:`free_arcs` cuts it), when
+    nothing else (another obstacle, a non-adjacent edge of its own polygon,
+    the floor's edge) lies within ``2 d`` of the vertex; a disc circle is wholly free when nothing else lies
     within ``d`` of it; so is a waypoint's turning circle (of any radius) when
     nothing lies within ``d`` of it, a hair more against round-off.
     """

@@ -34,10 +34,13 @@ ANGLE_TOL: float = 1e-9
 #: (u). Tangent segments touch their own corner discs exactly, so comparisons
 #: against the clearance need a little slack for round-off. Consequences, on
 #: purpose: a gap of exactly 2 * clearance is open (and one of 2 * clearance
-#: - 1e-9 too), one narrower than 2 * (clearance - CLEARANCE_TOL) is closed.
+#: - 1e-9 too), one narrower than 2 * (clearance - CLEARANCE_TOL) is closed,
+#: for a straight route through its middle and a turn through it alike (both
+#: pass its two ends at half the gap: planner.graph.squeezed_circles).
 #: Free arcs are cut where a circle meets the obstacles grown by
 #: clearance - CLEARANCE_TOL / 2, so a circle that only touches the clearance
-#: boundary keeps a free arc there. At a clearance within CLEARANCE_TOL of 0,
+#: boundary keeps a free arc there, and where it meets them grown by
+#: clearance - CLEARANCE_TOL, the checker's limit. At a clearance within CLEARANCE_TOL of 0,
 #: where the distance of a segment that touches an obstacle and of one that
 #: crosses it are both 0, the planner and the checker test for entering the
 #: obstacle instead: touching is allowed, crossing is not.

@@ -47,20 +47,23 @@ def _plans(floor) -> bool:
     return True
 
 
+@pytest.mark.parametrize(("radius", "angles"), [(D, ANGLES), (10.0, (0.7,))], ids=["r=d", "r=10"])
 @pytest.mark.parametrize("disc", [False, True], ids=["corner-corner", "disc-corner"])
 @pytest.mark.parametrize("wrap", ["none", "left", "right"], ids=["straight", "bend-left", "bend-right"])
-def test_one_threshold_decides_straight_and_curved_routes(disc, wrap):
+def test_one_threshold_decides_straight_and_curved_routes(disc, wrap, radius, angles):
     """Plans exactly when g >= 2 (d - CLEARANCE_TOL) (k >= -7 here), exit 3
-    below it (k <= -9), straight or bending round either end, at each angle."""
-    for angle in ANGLES:
+    below it (k <= -9), straight or bending round either end, at each angle;
+    with turns of radius d and wider (r = 10, where a bending route planned
+    only from k = -4 or -3 before, depending on the rotation)."""
+    for angle in angles:
         got = {}
         for k in range(-12, 5):
             if k == EDGE:
                 continue
             gap = 2 * D + k * CLEARANCE_TOL / 4
-            got[k] = _plans(turned(tip_gap_floor(gap, disc, wrap), angle))
+            got[k] = _plans(turned(tip_gap_floor(gap, disc, wrap, radius), angle))
         want = {k: k > EDGE for k in got}
-        assert got == want, (disc, wrap, angle, [k for k in got if got[k] != want[k]])
+        assert got == want, (disc, wrap, radius, angle, [k for k in got if got[k] != want[k]])
 
 
 @pytest.mark.parametrize("disc", [False, True], ids=["corner-corner", "disc-corner"])

@@ -20,7 +20,7 @@ import pytest
 
 from arcpath.planner import graph as graph_module
 from arcpath.planner.generate import RandomSceneParams, random_scene
-from arcpath.planner.graph import build_graph, free_arcs, on_free_arcs, segments_clear, tangents_between
+from arcpath.planner.graph import build_graph, free_arcs, on_free_arcs, tangents_between
 from arcpath.planner.route import RouteParams, best_route, circle_terminals, ring_layers
 from arcpath.planner.scene import Scene
 from arcpath.planner.search import CostModel, search
@@ -108,8 +108,11 @@ def test_every_candidate_costs_the_same_without_the_dropped_tangents(scene: Scen
 
 def test_some_dropped_tangents_keep_the_clearance() -> None:
     """Not vacuous: on the seed floor the filter drops most ring-to-static
-    candidates, among them tangents the clearance test would keep (a
-    clearance test in their place would not do the filter's job)."""
+    candidates. Since free arcs are cut at the checker's limit (issue 22,
+    item 6) it drops no tangent the clearance test keeps there: a tangent
+    off the free arcs starts inside that limit (before, the corner circles'
+    free arcs ended exactly at their normal cones, and the filter dropped
+    clear tangents leaving a hair beyond them)."""
     scene = seed_scene()
     points = [scene.point(p) for p in "OABCO"]
     graph = _graph(scene, "length", points, True)
@@ -123,9 +126,8 @@ def test_some_dropped_tangents_keep_the_clearance() -> None:
     on = on_free_arcs(free, every.frm, every.a1) & on_free_arcs(free, every.to, every.a2)
     # the rows kept are the clear ones on the free arcs, in the same order
     assert np.array_equal(kept.p1, every.p1[on]) and np.array_equal(kept.to, every.to[on])
-    # some clear tangents are dropped (``every`` holds the clear ones only)
-    assert len(kept.length) < len(every.length)
-    assert segments_clear(graph.obstacles, scene, every.p1[~on], every.p2[~on]).all()
+    # no clear tangent is dropped (``every`` holds the clear ones only)
+    assert len(kept.length) == len(every.length)
     # the candidates before the clearance test: most are off the free arcs
     blank = replace(scene, obstacles=())
     candidates = tangents_between(circles, pairs, blank, build_graph(blank, lazy=False).obstacles)
