@@ -1579,9 +1579,14 @@ def squeezed_circles(scene: Scene, radius: float) -> list[Circle]:
             feats += [(v, 0.0, n_in, float(ccw_gap(n_in, n_out)), oi) for v, n_in, n_out in _polygon_corners(ob)]
     if len(feats) < 2:
         return []
-    core_max = max(f[1] for f in feats)
+    # Each feature finds the others no bigger than itself (every pair within
+    # 2 d + core_i + core_j is found from its bigger end), so one large disc
+    # does not make every corner query the whole floor.
+    cores = np.array([f[1] for f in feats], dtype=float)
     pts = shapely.points(np.array([f[0] for f in feats], dtype=float))
-    ia, ib = STRtree(pts).query(pts, predicate="dwithin", distance=2.0 * (d + core_max))
+    qa, qb = STRtree(pts).query(pts, predicate="dwithin", distance=2.0 * (d + cores))
+    ia, ib = np.minimum(qa, qb), np.maximum(qa, qb)
+    ia, ib = np.unique(np.stack([ia, ib], axis=1), axis=0).T.reshape(2, -1)
 
     def in_cone(f: tuple[Point, float, float, float | None, int], angle: float) -> bool:
         width = f[3]
