@@ -15,6 +15,17 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 os.environ["RERUN_ANALYTICS"] = "off"
 
 
+@pytest.fixture
+def private_home(tmp_path_factory: pytest.TempPathFactory, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A HOME (and XDG folders) of the test's own, with rerun's analytics off: for the tests
+    that run rerun, which may write config or analytics there."""
+    home = tmp_path_factory.mktemp("home")
+    monkeypatch.setenv("HOME", str(home))
+    for var in ("XDG_CONFIG_HOME", "XDG_CACHE_HOME", "XDG_DATA_HOME", "XDG_STATE_HOME"):
+        monkeypatch.setenv(var, str(home / var.lower()))
+    monkeypatch.setenv("RERUN_ANALYTICS", "off")
+
+
 def pytest_unconfigure(config: pytest.Config) -> None:
     # The run's HOME goes with it: every run used to leave one in the temp directory.
     shutil.rmtree(_HOME, ignore_errors=True)

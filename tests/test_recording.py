@@ -41,14 +41,8 @@ ROBOT_RADIUS = 1.5  # u
 PLANNED_TIME = 42.125  # s
 
 
-@pytest.fixture(autouse=True)
-def _private_home(tmp_path_factory, monkeypatch):
-    """Rerun may write config/analytics under HOME: keep it in a temp dir."""
-    home = tmp_path_factory.mktemp("home")
-    monkeypatch.setenv("HOME", str(home))
-    for var in ("XDG_CONFIG_HOME", "XDG_CACHE_HOME", "XDG_DATA_HOME", "XDG_STATE_HOME"):
-        monkeypatch.setenv(var, str(home / var.lower()))
-    monkeypatch.setenv("RERUN_ANALYTICS", "off")
+#: Rerun may write config/analytics under HOME: each test gets its own (tests/conftest.py).
+pytestmark = pytest.mark.usefixtures("private_home")
 
 
 def small_scene() -> Scene:

@@ -22,14 +22,8 @@ from .common import square_wrap_path
 METRICS = tuple(k for k in STEP_KEYS if k not in ("t", "x", "y", "heading"))
 
 
-@pytest.fixture(autouse=True)
-def _private_home(tmp_path_factory, monkeypatch):
-    """Rerun may write config/analytics under HOME: keep it in a temp dir."""
-    home = tmp_path_factory.mktemp("home")
-    monkeypatch.setenv("HOME", str(home))
-    for var in ("XDG_CONFIG_HOME", "XDG_CACHE_HOME", "XDG_DATA_HOME", "XDG_STATE_HOME"):
-        monkeypatch.setenv(var, str(home / var.lower()))
-    monkeypatch.setenv("RERUN_ANALYTICS", "off")
+#: Rerun may write config/analytics under HOME: each test gets its own (tests/conftest.py).
+pytestmark = pytest.mark.usefixtures("private_home")
 
 
 @pytest.fixture(scope="module")

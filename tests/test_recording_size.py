@@ -29,13 +29,8 @@ GROWTH_RATIO = 1.25
 SHORT, LONG = 100.0, 400.0  # s
 
 
-@pytest.fixture(autouse=True)
-def _private_home(tmp_path_factory, monkeypatch):
-    home = tmp_path_factory.mktemp("home")
-    monkeypatch.setenv("HOME", str(home))
-    for var in ("XDG_CONFIG_HOME", "XDG_CACHE_HOME", "XDG_DATA_HOME", "XDG_STATE_HOME"):
-        monkeypatch.setenv(var, str(home / var.lower()))
-    monkeypatch.setenv("RERUN_ANALYTICS", "off")
+#: Rerun may write config/analytics under HOME: each test gets its own (tests/conftest.py).
+pytestmark = pytest.mark.usefixtures("private_home")
 
 
 def arrow_bytes(path) -> int:

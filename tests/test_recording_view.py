@@ -23,13 +23,8 @@ from .test_recording import PLANNED_TIME, ROBOT_RADIUS, small_path, small_scene,
 ROUTE = (("A", (0.0, 0.0)), ("W", (30.0, 30.0)), ("B", (70.0, 60.0)))  # W lies on the path's north leg
 
 
-@pytest.fixture(autouse=True)
-def _private_home(tmp_path_factory, monkeypatch):
-    home = tmp_path_factory.mktemp("home")
-    monkeypatch.setenv("HOME", str(home))
-    for var in ("XDG_CONFIG_HOME", "XDG_CACHE_HOME", "XDG_DATA_HOME", "XDG_STATE_HOME"):
-        monkeypatch.setenv(var, str(home / var.lower()))
-    monkeypatch.setenv("RERUN_ANALYTICS", "off")
+#: Rerun may write config/analytics under HOME: each test gets its own (tests/conftest.py).
+pytestmark = pytest.mark.usefixtures("private_home")
 
 
 def record(path, trace, *, events=(), batch=700, outcome=None, **describe):
