@@ -30,8 +30,6 @@ from collections.abc import Sequence
 
 import numpy as np
 import shapely
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 
 from .scene import Obstacle, PolygonObstacle, Scene, polygon_shapes
 from .scene_io import MAX_POLYGON_VERTICES
@@ -148,6 +146,25 @@ def split_holes(
     return out
 
 
+def _components(n: int, a: np.ndarray, b: np.ndarray) -> list[int]:
+    """Connected components of the undirected graph on ``0..n-1`` with edges ``a[k]--b[k]``:
+    each node's label, the least node of its component (union-find with path halving; no
+    SciPy, which a plan's process does not import)."""
+    parent = list(range(n))
+
+    def root(i: int) -> int:
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    for i, j in zip(a.tolist(), b.tolist()):
+        ri, rj = root(i), root(j)
+        if ri != rj:
+            parent[max(ri, rj)] = min(ri, rj)
+    return [root(i) for i in range(n)]
+
+
 def merge_obstacles(obstacles: Sequence[Obstacle], max_vertices: int = MAX_POLYGON_VERTICES) -> tuple[Obstacle, ...]:
     """``obstacles`` with every group of polygons that touch or overlap replaced
     by their union, cut into hole-free pieces of at most ``max_vertices`` corners.
@@ -169,7 +186,7 @@ def merge_obstacles(obstacles: Sequence[Obstacle], max_vertices: int = MAX_POLYG
     geoms = polygon_shapes([obstacles[k].vertices for k in polys])  # type: ignore[union-attr]
     a, b = shapely.STRtree(geoms).query(geoms, predicate="intersects")
     n = len(polys)
-    _, label = connected_components(coo_matrix((np.ones(len(a)), (a, b)), shape=(n, n)), directed=False)
+    label = _components(n, a, b)
     members: dict[int, list[int]] = {}
     for i, lab in enumerate(label):
         members.setdefault(int(lab), []).append(i)

@@ -339,3 +339,20 @@ def test_hand_written_walls_load_as_written_and_plan_as_one() -> None:
     merged = Planner(scene).plan(route)
     written = Planner(scene, RouteParams(merge=False)).plan(route)
     assert merged.length == pytest.approx(written.length, rel=1e-9)
+
+
+def test_components_match_scipy_on_random_graphs():
+    """The union-find that groups touching polygons (no SciPy in a plan's process) against
+    SciPy's connected components, on seeded random graphs sparse to dense, and no edges."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    from arcpath.planner.merge import _components
+
+    rng = np.random.default_rng(7)
+    for n, m in [(1, 0), (5, 0), (30, 10), (30, 40), (200, 150), (200, 2000)]:
+        a, b = rng.integers(0, n, size=(2, m))
+        ours = np.array(_components(n, a, b))
+        _, theirs = connected_components(coo_matrix((np.ones(m), (a, b)), shape=(n, n)), directed=False)
+        # the same partition: equal labels exactly where SciPy's are equal
+        assert np.array_equal(ours[:, None] == ours[None, :], theirs[:, None] == theirs[None, :])

@@ -728,8 +728,8 @@ MUTATIONS: tuple[Mutation, ...] = (
     _m(
         "scene_io: duplicate obstacle names accepted",
         "planner/scene_io.py",
-        "        if name in seen:\n",
-        "        if False:\n",
+        '        if name in seen:\n            raise SceneError(source, name_field, f"duplicate obstacle name',
+        '        if False:\n            raise SceneError(source, name_field, f"duplicate obstacle name',
         SCENE_IO_TESTS,
     ),
     _m(
