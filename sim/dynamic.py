@@ -23,9 +23,9 @@ from dataclasses import dataclass
 import pymunk
 
 from arcpath.planner.geometry import Point
-from arcpath.planner.scene import CircleObstacle, Mover, PolygonObstacle, Scene, mover_state
+from arcpath.planner.scene import Mover, Scene, mover_state
 
-from .world import OBSTACLE_TYPE, ROBOT_TYPE, World, convex_pieces
+from .world import ROBOT_TYPE, World, obstacle_shapes
 
 __all__ = ["MOVER_TYPE", "DynamicFloor", "MoverContact"]
 
@@ -108,16 +108,8 @@ class DynamicFloor:
         world = self.world
         while self._pending and self._pending[0].appears <= t:
             ob = self._pending.pop(0).obstacle
-            static = world.space.static_body
-            shapes: list[pymunk.Shape]
-            if isinstance(ob, PolygonObstacle):
-                shapes = [pymunk.Poly(static, piece) for piece in convex_pieces(ob.vertices)]
-            elif isinstance(ob, CircleObstacle):
-                shapes = [pymunk.Circle(static, ob.radius, ob.center)]
-            else:  # pragma: no cover - the scene types are closed
-                raise TypeError(f"unknown obstacle type {type(ob).__name__}")
+            shapes = obstacle_shapes(world.space.static_body, ob)
             for sh in shapes:
-                sh.collision_type = OBSTACLE_TYPE
                 sh.friction, sh.elasticity = world.robot.friction, world.robot.elasticity
                 world.shape_names[sh] = ob.name
             world.space.add(*shapes)

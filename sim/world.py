@@ -27,7 +27,7 @@ from shapely.geometry import Polygon as _ShapelyPolygon
 
 from arcpath.controllers.drive import body_speeds
 from arcpath.planner.geometry import Point
-from arcpath.planner.scene import CircleObstacle, PolygonObstacle, Scene, signed_area
+from arcpath.planner.scene import CircleObstacle, Obstacle, PolygonObstacle, Scene, signed_area
 from arcpath.planner.tolerances import GEOMETRY_TOL
 
 from .params import RobotParams
@@ -44,6 +44,7 @@ __all__ = [
     "add_robot",
     "convex_pieces",
     "drive_wheels",
+    "obstacle_shapes",
     "traction_binds",
 ]
 
@@ -62,6 +63,21 @@ _WALL_RADIUS = 1.0  # u; thick walls so nothing tunnels through them
 WALL_SLACK = 1e-3
 
 
+def obstacle_shapes(static: pymunk.Body, ob: Obstacle) -> list[pymunk.Shape]:
+    """The static pymunk shapes of obstacle ``ob`` on body ``static`` (a polygon's convex
+    pieces, or a circle), of collision type :data:`OBSTACLE_TYPE`; not yet added to a space."""
+    shapes: list[pymunk.Shape]
+    if isinstance(ob, PolygonObstacle):
+        shapes = [pymunk.Poly(static, piece) for piece in convex_pieces(ob.vertices)]
+    elif isinstance(ob, CircleObstacle):
+        shapes = [pymunk.Circle(static, ob.radius, ob.center)]
+    else:  # pragma: no cover - the scene types are closed
+        raise TypeError(f"unknown obstacle type {type(ob).__name__}")
+    for sh in shapes:
+        sh.collision_type = OBSTACLE_TYPE
+    return shapes
+
+
 def add_floor(space: pymunk.Space, scene: Scene, robot: RobotParams) -> dict[pymunk.Shape, str]:
     """Add the scene's obstacles and the floor's four walls to ``space`` as static shapes.
 
@@ -73,15 +89,8 @@ def add_floor(space: pymunk.Space, scene: Scene, robot: RobotParams) -> dict[pym
     names: dict[pymunk.Shape, str] = {}
     static = space.static_body
     for ob in scene.obstacles:
-        shapes: list[pymunk.Shape]
-        if isinstance(ob, PolygonObstacle):
-            shapes = [pymunk.Poly(static, piece) for piece in convex_pieces(ob.vertices)]
-        elif isinstance(ob, CircleObstacle):
-            shapes = [pymunk.Circle(static, ob.radius, ob.center)]
-        else:  # pragma: no cover - the scene types are closed
-            raise TypeError(f"unknown obstacle type {type(ob).__name__}")
+        shapes = obstacle_shapes(static, ob)
         for sh in shapes:
-            sh.collision_type = OBSTACLE_TYPE
             names[sh] = ob.name
         space.add(*shapes)
     xmin, ymin, xmax, ymax = scene.bounds

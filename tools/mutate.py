@@ -270,8 +270,8 @@ MUTATIONS: tuple[Mutation, ...] = (
     _m(
         "world: no body for disc obstacles",
         "sim/world.py",
-        "            shapes = [pymunk.Circle(static, ob.radius, ob.center)]",
-        "            shapes = []",
+        "        shapes = [pymunk.Circle(static, ob.radius, ob.center)]",
+        "        shapes = []",
         MONITOR_TESTS,
     ),
     # --- controllers/
