@@ -491,27 +491,11 @@ def test_cli_bad_input_one_line_exit_2_nothing_written(tmp_path, capsys) -> None
         assert not out.exists() and not (tmp_path / "out" / f"{label}.toml.part").exists(), label
 
 
-def row_rectangles(grid: Grid) -> tuple[PolygonObstacle, ...]:
-    """The crude import: every run of blocked cells in a row as its own rectangle (they touch)."""
-    rows, _ = grid.blocked.shape
-    x0, y0 = grid.origin
-    s = grid.cell
-    out = []
-    for r, row in enumerate(grid.blocked):
-        padded = np.concatenate([[False], row, [False]]).astype(np.int8)
-        starts = np.flatnonzero(np.diff(padded) == 1)
-        ends = np.flatnonzero(np.diff(padded) == -1)
-        y = y0 + (rows - 1 - r) * s
-        for a, b in zip(starts, ends):
-            xa, xb = x0 + a * s, x0 + b * s
-            out.append(PolygonObstacle(f"run {len(out) + 1}", ((xa, y), (xb, y), (xb, y + s), (xa, y + s))))
-    return tuple(out)
-
-
 def test_touching_rectangles_same_free_space_same_path() -> None:
     """The traced floor and the crude one of touching rectangles (the same free
     space) give the same shortest path on the TurtleBot3 world."""
     import arcpath
+    from bench.map_import import row_rectangles  # the crude import the bench compares against
 
     res = import_map(TB3, ImportParams(clearance=0.1, points=(("A", (-1.8, -0.5)), ("B", (1.8, 0.5)))))
     crude = res.scene.with_changes(obstacles=row_rectangles(read_ros_map(TB3).grid()))
