@@ -28,6 +28,7 @@ __all__ = [
     "Event",
     "OnlineStats",
     "Recorder",
+    "Replan",
     "SimResult",
     "Trace",
 ]
@@ -186,6 +187,29 @@ class OnlineStats:
 
 
 @dataclass(frozen=True, slots=True)
+class Replan:
+    """A path the robot planned while it drove (:mod:`sim.online`).
+
+    Attributes
+    ----------
+    t : s, when the plan was made
+    pose : (x u, y u, heading rad) it was planned from
+    speed : u/s, the robot's forward speed then
+    path : the new path to the goal, or None when none exists on what the
+        robot knew (it stops, and retries while its patience lasts)
+    ms : wall-clock milliseconds the planning took
+    reason : one line: what made it replan (what it saw, or a mover's prediction)
+    """
+
+    t: float
+    pose: tuple[float, float, float]
+    speed: float
+    path: Path | None = field(repr=False)
+    ms: float
+    reason: str
+
+
+@dataclass(frozen=True, slots=True)
 class SimResult:
     """Outcome of :func:`sim.run.simulate`.
 
@@ -210,6 +234,8 @@ class SimResult:
     trace : per-step series
     online : OnlineStats or None
         For a scene with a sensor, movers or appearing obstacles; None otherwise.
+    replans : the paths planned while driving, in time order (empty unless
+        the scene has a sensor)
     """
 
     reached_goal: bool
@@ -230,6 +256,7 @@ class SimResult:
     drive_time: float
     trace: Trace = field(repr=False)
     online: OnlineStats | None = None
+    replans: tuple[Replan, ...] = ()
 
     @property
     def clean(self) -> bool:

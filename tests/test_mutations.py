@@ -28,10 +28,12 @@ def test_every_mutation_applies_exactly_once():
 
 def test_a_stale_mutation_stops_the_tool_before_it_runs_anything(monkeypatch, capsys):
     mutate = _mutate()
-    gone = mutate.Mutation("test: gone", "planner/fleet.py", "text that is not there", "x", ("tests/test_fleet.py",))
+    gone = mutate.Mutation(
+        "test: gone", "planner/fleet/sipp.py", "text that is not there", "x", ("tests/test_fleet.py",)
+    )
     monkeypatch.setattr(mutate, "MUTATIONS", (*mutate.MUTATIONS[:1], gone))
     monkeypatch.setattr(mutate, "run_mutation", lambda *a, **k: (_ for _ in ()).throw(AssertionError("ran")))
     monkeypatch.setattr(mutate, "_baseline", lambda *a, **k: (_ for _ in ()).throw(AssertionError("ran")))
     assert mutate.main(["-k", "test: gone"]) == 2
     err = capsys.readouterr().err
-    assert "error: stale mutation 'test: gone': the text to mutate occurs 0 times in planner/fleet.py" in err
+    assert "error: stale mutation 'test: gone': the text to mutate occurs 0 times in planner/fleet/sipp.py" in err

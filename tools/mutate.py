@@ -4,7 +4,7 @@ A fixed list of mutations (one small edit each) to the code that decides
 whether a path or a run is safe: ``planner/checker.py``, ``sim/monitors.py``,
 ``sim/world.py``, ``controllers/``, ``sim/disturb.py`` (and the run loop's use of it),
 ``sim/recording/``, what ``clean`` means (``sim/types.py``), the fleet planner
-(``planner/fleet.py``: reservations, bounds, dependencies) and its execution
+(``planner/fleet/sipp.py``: reservations, bounds, dependencies) and its execution
 (``sim/fleet.py``), the drive profile (``planner/profile.py``), the Monte Carlo
 (``arcpath/montecarlo.py``) and the scene loader (``planner/scene_io.py``).
 For each one the
@@ -440,87 +440,87 @@ MUTATIONS: tuple[Mutation, ...] = (
         "",
         ("tests/test_fleet_trace.py", *MONITOR_TESTS),
     ),
-    # --- planner/fleet.py: the fleet's reservations, bounds and dependencies (issue 23)
+    # --- planner/fleet/sipp.py: the fleet's reservations, bounds and dependencies (issue 23)
     _m(
         "fleet-plan: reservation one step late",
-        "planner/fleet.py",
+        "planner/fleet/sipp.py",
         "        k = kj[moving] - i[moving]\n",
         "        k = kj[moving] - i[moving] + 1\n",
         FLEET_PLAN_TESTS,
     ),
     _m(
         "fleet-plan: parked-at-goal branch disabled",
-        "planner/fleet.py",
+        "planner/fleet/sipp.py",
         "        if near_goal.size:",
         "        if False:",
         FLEET_PLAN_TESTS,
     ),
     _m(
         "fleet-plan: sum_lower_bound without departures",
-        "planner/fleet.py",
+        "planner/fleet/sipp.py",
         "        return sum(r.depart + s for r, s in zip(self.robots, self.solo))",
         "        return sum(s for r, s in zip(self.robots, self.solo))",
         FLEET_PLAN_TESTS,
     ),
     _m(
         "fleet-plan: lower_bound without departures",
-        "planner/fleet.py",
+        "planner/fleet/sipp.py",
         "        return max(r.depart + s for r, s in zip(self.robots, self.solo))",
         "        return max(s for r, s in zip(self.robots, self.solo))",
         FLEET_PLAN_TESTS,
     ),
     _m(
         "fleet-plan: moving reservations without the sampling margin",
-        "planner/fleet.py",
+        "planner/fleet/sipp.py",
         "        thresh = [self.sep + 0.5 * (f.v_max + v_top) * dt for f in fixed]",
         "        thresh = [self.sep for f in fixed]",
         FLEET_PLAN_TESTS,
     ),
     _m(
         "fleet-plan: waiting reservations without the sampling margin",
-        "planner/fleet.py",
+        "planner/fleet/sipp.py",
         "        park = [self.sep + 0.5 * f.v_max * dt for f in fixed]",
         "        park = [self.sep for f in fixed]",
         FLEET_PLAN_TESTS,
     ),
     _m(
         "fleet-plan: first_conflict without the sampling margin",
-        "planner/fleet.py",
+        "planner/fleet/sipp.py",
         "    bad = np.flatnonzero(d < separation + 0.5 * (a.v_max + b.v_max) * dt)",
         "    bad = np.flatnonzero(d < separation)",
         FLEET_PLAN_TESTS,
     ),
     _m(
         "fleet-plan: plan separation without the cells",
-        "planner/fleet.py",
+        "planner/fleet/sipp.py",
         "        return self.exec_separation(separation) + 3.0 * self.cell",
         "        return self.exec_separation(separation)",
         FLEET_PLAN_TESTS,
     ),
     _m(
         "fleet-plan: earliest departure ignored",
-        "planner/fleet.py",
+        "planner/fleet/sipp.py",
         "        k_dep0 = math.ceil(self.robot.depart / dt - 1e-9)",
         "        k_dep0 = 0",
         FLEET_PLAN_TESTS,
     ),
     _m(
         "fleet-plan: arrival before the goal is free for good",
-        "planner/fleet.py",
+        "planner/fleet/sipp.py",
         "                    good = good[good + n - 1 >= final_start]",
         "                    good = good",
         FLEET_PLAN_TESTS,
     ),
     _m(
         "fleet-plan: shared cells without the cell's reach",
-        "planner/fleet.py",
+        "planner/fleet/sipp.py",
         "    reach = plan.params.exec_separation(plan.separation) + c\n",
         "    reach = plan.params.exec_separation(plan.separation) - c\n",
         FLEET_PLAN_TESTS + FLEET_SIM_TESTS,
     ),
     _m(
         "fleet-plan: a dependency keeps the nearest cell, not the furthest",
-        "planner/fleet.py",
+        "planner/fleet/sipp.py",
         "                        need_i[b] = max(need_i.get(b, 0.0), ei[a + 1])",
         "                        need_i[b] = min(need_i.get(b, math.inf), ei[a + 1])",
         FLEET_PLAN_TESTS + FLEET_SIM_TESTS,

@@ -52,15 +52,15 @@ from typing import Any
 
 import numpy as np
 
-from .errors import InputFileError, NoPathError
-from .geometry import Arc, Line, Path, Point, Segment
-from .params import check_range
-from .plan import DRIVE_TIME_CANDIDATES, Planner
-from .profile import drive_profile
-from .robot import RobotParams
-from .scene import PolygonObstacle, Scene
-from .speed import SpeedLaw
-from .tolerances import FLEET_LANE_MARGIN
+from ..errors import InputFileError, NoPathError
+from ..geometry import Arc, Line, Path, Point, Segment
+from ..params import check_range
+from ..plan import DRIVE_TIME_CANDIDATES, Planner
+from ..profile import drive_profile
+from ..robot import RobotParams
+from ..scene import PolygonObstacle, Scene
+from ..speed import SpeedLaw
+from ..tolerances import FLEET_LANE_MARGIN
 
 __all__ = [
     "Conflict",
