@@ -1,5 +1,6 @@
 """``arcpath scene random``: write a reproducible random scene file;
-``arcpath scene import``: make a scene of a floor map (ROS map_server, MovingAI, DXF)."""
+``arcpath scene import``: make a scene of a floor map (ROS map_server, MovingAI, DXF);
+``arcpath scene warehouse``: a warehouse floor of racks, pick faces, drop stations and docks."""
 
 from __future__ import annotations
 
@@ -50,6 +51,24 @@ def add_parser(sub) -> None:
         "--layer", action="append", default=[], metavar="NAME", help="DXF layer to read (repeatable; default all)"
     )
     m.add_argument("--wall-thickness", type=float, help="width of a DXF's lines as walls")
+    w = kinds.add_parser(
+        "warehouse",
+        help="a warehouse floor: racks, pick faces, stations, docks",
+        description="Write a warehouse scene (TOML): ROWS x COLS racks with aisles between them, pick faces "
+        "rackK-south / rackK-north, drop stations station1.. along the north wall and docks dock1.. along the "
+        "south wall (docs/fleet.md).",
+    )
+    w.add_argument("--rows", type=int, required=True, help="racks north to south (>= 1)")
+    w.add_argument("--cols", type=int, required=True, help="racks west to east (>= 1)")
+    w.add_argument(
+        "--aisle", type=float, help="aisle width, u (default 20; refused below what two passing robots need)"
+    )
+    w.add_argument("--docks", type=int, help="docks along the south wall (default: as many as fit 12 u apart)")
+    w.add_argument("--stations", type=int, help="drop stations along the north wall (default: one per column)")
+    w.add_argument(
+        "--separation", type=float, default=6.0, help="the fleet's separation the aisles are for (default 6)"
+    )
+    w.add_argument("--out", type=output_path, help="file to write (default: standard output)")
     p.set_defaults(run=run)
 
 
@@ -95,9 +114,60 @@ def run_import(args: argparse.Namespace) -> int:
     return 0
 
 
+def _write(path: str, text: str) -> None:
+    tmp = f"{path}.part"
+    try:
+        make_parent(path)
+        with open(tmp, "w", encoding="utf-8") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except OSError as err:
+        raise UnsupportedError(f"cannot write {path}: {err.strerror}") from None
+
+
+def run_warehouse(args: argparse.Namespace) -> int:
+    from arcpath.planner.scene_io import scene_to_toml
+    from arcpath.planner.warehouse import WarehouseParams, warehouse_scene
+
+    try:
+        params = WarehouseParams(
+            rows=args.rows,
+            cols=args.cols,
+            aisle=args.aisle,
+            docks=args.docks,
+            stations=args.stations,
+            separation=args.separation,
+        )
+        scene = warehouse_scene(params)
+    except ValueError as err:
+        raise UnsupportedError(str(err)) from None
+    command = f"arcpath scene warehouse --rows {args.rows} --cols {args.cols}"
+    for flag in ("aisle", "docks", "stations"):
+        if getattr(args, flag) is not None:
+            command += f" --{flag} {getattr(args, flag):g}"
+    if args.separation != 6.0:
+        command += f" --separation {args.separation:g}"
+    text = f"# Made by: {command}\n" + scene_to_toml(scene)
+    names = [n for n, _ in scene.points]
+    summary = (
+        f"{len(scene.obstacles)} racks, aisles {params.aisle_width:g} u (at least {params.min_aisle:g}), "
+        f"{sum(n.startswith('rack') for n in names)} pick faces, {sum(n.startswith('station') for n in names)} "
+        f"stations, {sum(n.startswith('dock') for n in names)} docks, floor {params.width:g} x {params.height:g} u"
+    )
+    if args.out:
+        _write(args.out, text)
+        print(f"wrote {args.out}: {summary}", file=sys.stderr)
+    else:
+        sys.stdout.write(text)
+        print(summary, file=sys.stderr)
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
     if args.scene_command == "import":
         return run_import(args)
+    if args.scene_command == "warehouse":
+        return run_warehouse(args)
     from arcpath.planner.generate import RandomSceneParams, random_scene
     from arcpath.planner.scene_io import scene_to_toml
 
