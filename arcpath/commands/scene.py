@@ -51,6 +51,12 @@ def add_parser(sub) -> None:
         "--layer", action="append", default=[], metavar="NAME", help="DXF layer to read (repeatable; default all)"
     )
     m.add_argument("--wall-thickness", type=float, help="width of a DXF's lines as walls")
+    m.add_argument(
+        "--name-points",
+        action="store_true",
+        help="grid maps: name pick faces shelfK-J beside shelf blocks, docks dockN in the largest open area and "
+        "stations stationN along the walls of the next (docs/fleet.md)",
+    )
     w = kinds.add_parser(
         "warehouse",
         help="a warehouse floor: racks, pick faces, stations, docks",
@@ -100,18 +106,40 @@ def run_import(args: argparse.Namespace) -> int:
         )
     except ValueError as err:
         raise UnsupportedError(str(err)) from None
+    if args.name_points and args.map.lower().endswith(".dxf"):
+        raise UnsupportedError("--name-points applies to grid maps (ROS, MovingAI), not a DXF drawing")
     result = import_map(args.map, params)
-    text = scene_to_toml(result.scene)
-    tmp = f"{args.out}.part"
-    try:
-        make_parent(args.out)
-        with open(tmp, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, args.out)
-    except OSError as err:
-        raise UnsupportedError(f"cannot write {args.out}: {err.strerror}") from None
-    print(f"wrote {args.out}: {result.summary()}", file=sys.stderr)
+    scene, named = result.scene, ""
+    if args.name_points:
+        scene, named = _name_points(args, scene)
+    text = scene_to_toml(scene)
+    _write(args.out, text)
+    print(f"wrote {args.out}: {result.summary()}{named}", file=sys.stderr)
     return 0
+
+
+def _name_points(args: argparse.Namespace, scene):
+    """``scene`` with the grid's pick faces, docks and stations named, and the summary's tail."""
+    from arcpath.interop.grid_points import with_grid_points
+    from arcpath.interop.movingai import read_movingai
+    from arcpath.interop.ros_map import read_ros_map
+    from arcpath.interop.scene_import import detect_format
+
+    kind = detect_format(args.map)
+    if kind == "movingai":
+        grid = read_movingai(args.map, 1.0 if args.cell is None else args.cell)
+    elif kind == "ros":
+        ros = read_ros_map(args.map)
+        if ros.origin[2] != 0.0:
+            raise UnsupportedError("--name-points: a ROS map with a turned origin (yaw != 0) is not supported")
+        grid = ros.grid(unknown_blocked=args.unknown == "obstacle")
+    else:
+        raise UnsupportedError("--name-points applies to grid maps (ROS, MovingAI), not a DXF drawing")
+    try:
+        scene, named = with_grid_points(scene, grid)
+    except ValueError as err:
+        raise UnsupportedError(f"--name-points: {err}") from None
+    return scene, f"; named {named.summary()}"
 
 
 def _write(path: str, text: str) -> None:
