@@ -245,3 +245,14 @@ def test_round_trip(tmp_path) -> None:
         shift.separation,
         shift.robots,
     )
+
+
+def test_bundled_goal_shift() -> None:
+    """scenes/warehouse-3x5.fleet.toml: the issue's goal shift, 12 robots on every other dock and
+    60 tasks from rack faces to stations over 20 minutes."""
+    shift = load_any(REPO / "scenes" / "warehouse-3x5.fleet.toml")
+    assert isinstance(shift, Shift)
+    assert shift.scene == load_scene(WAREHOUSE) and shift.dwell == 5.0
+    assert [r.start for r in shift.robots] == [f"dock{2 * i + 1}" for i in range(12)]
+    assert len(shift.tasks) == 60 and all(0.0 <= t.release < 1200.0 for t in shift.tasks)
+    assert all(t.pickup.startswith("rack") and t.drop.startswith("station") for t in shift.tasks)
