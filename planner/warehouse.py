@@ -26,9 +26,16 @@ planner's give-way width (:func:`~planner.fleet.sipp.give_way_width` of the
 planning separation at full speed: 7.75 u for the fleet default separation
 6 u and the seed robot) from it and the clearance from the rack across the
 aisle. So ``aisle >= clearance + margin + give_way + clearance``
-(:attr:`WarehouseParams.min_aisle`, 14.75 u for the defaults); a narrower
-aisle is refused. The default aisle is 20 u, or ``min_aisle + 5`` rounded up
-when that is more.
+(:attr:`WarehouseParams.min_aisle`, 28.75 u for the defaults); a narrower
+aisle is refused. The default aisle is ``min_aisle + 5`` rounded up (34 u).
+
+**The clearance.** The default clearance and turning radius are the seed
+floor's, 10 u (the seed robot, radius 2 u): with the turning radius equal to
+the clearance, a two-point query on the 3 x 5 floor plans in 48 ms median,
+0.39 s at worst (30 dock/face/station legs, time objective), against 0.55 s
+median and 5.4 s at worst at clearance 3 and radius 10, the radius above the
+clearance (turning rings); the aisles are wider and the drives about 30 %
+longer.
 
 Docks and stations sit ``clearance + margin`` from their wall in strips
 ``2 (clearance + margin)`` deep, so a parked robot is out of the aisle in
@@ -83,7 +90,7 @@ class WarehouseParams:
     stations: int | None = None
     rack_length: float = 40.0
     rack_depth: float = 10.0
-    clearance: float = 3.0
+    clearance: float = 10.0
     min_turn_radius: float = 10.0
     separation: float = 6.0
     margin: float = 1.0
@@ -104,6 +111,11 @@ class WarehouseParams:
             if not (math.isfinite(value) and value >= 0):
                 raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
         radius = RobotParams().radius
+        if not self.clearance > radius:
+            raise ValueError(
+                f"clearance {self.clearance:g} must exceed the robot's radius {radius:g} (the seed robot), "
+                "or its body would touch the racks"
+            )
         if not self.separation > 2.0 * radius:
             raise ValueError(f"separation {self.separation:g} must exceed the robots' diameter {2 * radius:g}")
         if self.aisle is not None:
@@ -151,7 +163,7 @@ class WarehouseParams:
         """The aisle width used (u)."""
         if self.aisle is not None:
             return float(self.aisle)
-        return max(20.0, float(math.ceil(self.min_aisle + 5.0)))
+        return float(math.ceil(self.min_aisle + 5.0))
 
     @property
     def parking_spacing(self) -> float:
@@ -192,7 +204,7 @@ def warehouse_scene(params: WarehouseParams) -> Scene:
 
     >>> s = warehouse_scene(WarehouseParams(rows=1, cols=2))
     >>> [ob.name for ob in s.obstacles], s.bounds
-    (['rack1', 'rack2'], (0.0, 0.0, 140.0, 66.0))
+    (['rack1', 'rack2'], (0.0, 0.0, 182.0, 122.0))
     >>> [n for n, _ in s.points][:4]
     ['rack1-south', 'rack1-north', 'rack2-south', 'rack2-north']
     """

@@ -21,7 +21,7 @@ from arcpath.planner.warehouse import WarehouseParams, warehouse_scene
 from .common import REPO
 
 SHAPES = [(1, 1), (1, 6), (3, 5), (4, 2), (2, 3)]
-AISLES = [None, 14.75, 25.0]
+AISLES = [None, 28.75, 40.0]
 
 
 def _named(scene: Scene, prefix: str) -> dict[str, tuple[float, float]]:
@@ -52,7 +52,7 @@ def test_layout_numbers(rows: int, cols: int, aisle: float | None) -> None:
     params = WarehouseParams(rows=rows, cols=cols, aisle=aisle)
     scene = warehouse_scene(params)
     w = params.aisle_width
-    assert w == (20.0 if aisle is None else aisle)
+    assert w == (34.0 if aisle is None else aisle)
     racks = _racks(scene)
     assert len(racks) == rows * cols == len(scene.obstacles)
     assert [ob.name for ob in scene.obstacles] == [f"rack{k}" for k in range(1, rows * cols + 1)]
@@ -102,16 +102,18 @@ def test_layout_numbers(rows: int, cols: int, aisle: float | None) -> None:
 
 def test_passing_room_is_the_fleet_give_way_width() -> None:
     """The narrowest accepted aisle is exactly stand + give-way + clearance (7.75 u for separation 6);
-    a hair below is refused, and a wider separation needs a wider aisle."""
+    a hair below is refused, and a wider separation or a smaller clearance moves it."""
     p = WarehouseParams(rows=1, cols=1)
-    assert (p.stand, p.pass_width, p.min_aisle) == pytest.approx((4.0, 7.75, 14.75))
-    WarehouseParams(rows=1, cols=1, aisle=14.75)
-    with pytest.raises(ValueError, match=r"too narrow for two robots to pass.*need at least 14\.75"):
-        WarehouseParams(rows=1, cols=1, aisle=14.7)
+    assert (p.stand, p.pass_width, p.min_aisle) == pytest.approx((11.0, 7.75, 28.75))
+    WarehouseParams(rows=1, cols=1, aisle=28.75)
+    with pytest.raises(ValueError, match=r"too narrow for two robots to pass.*need at least 28\.75"):
+        WarehouseParams(rows=1, cols=1, aisle=28.7)
     wide = WarehouseParams(rows=1, cols=1, separation=10.0)
-    assert wide.min_aisle == pytest.approx(18.75) and wide.aisle_width == 24.0
+    assert wide.min_aisle == pytest.approx(32.75) and wide.aisle_width == 38.0
     with pytest.raises(ValueError, match="too narrow"):
-        WarehouseParams(rows=1, cols=1, aisle=18.0, separation=10.0)
+        WarehouseParams(rows=1, cols=1, aisle=32.0, separation=10.0)
+    tight = WarehouseParams(rows=1, cols=1, clearance=3.0)
+    assert tight.min_aisle == pytest.approx(4.0 + 7.75 + 3.0) and tight.aisle_width == 20.0
 
 
 def test_bad_parameters() -> None:
@@ -119,14 +121,15 @@ def test_bad_parameters() -> None:
         ({"rows": 0, "cols": 1}, "rows must be an integer >= 1"),
         ({"rows": 1, "cols": 1.5}, "cols must be an integer >= 1"),
         ({"rows": 30, "cols": 30}, "at most 400 racks"),
-        ({"rows": 1, "cols": 1, "docks": 7}, r"7 docks do not fit .* at most 6"),
+        ({"rows": 1, "cols": 1, "docks": 8}, r"8 docks do not fit .* at most 7"),
         ({"rows": 1, "cols": 1, "stations": 0}, "stations must be an integer >= 1"),
         ({"rows": 1, "cols": 1, "separation": 4.0}, "must exceed the robots' diameter"),
+        ({"rows": 1, "cols": 1, "clearance": 2.0}, "clearance 2 must exceed the robot's radius 2"),
         ({"rows": 1, "cols": 1, "aisle": math.nan}, "aisle must be a finite number"),
     ):
         with pytest.raises(ValueError, match=match):
             warehouse_scene(WarehouseParams(**kw))
-    assert len(_named(warehouse_scene(WarehouseParams(1, 1, docks=6)), "dock")) == 6
+    assert len(_named(warehouse_scene(WarehouseParams(1, 1, docks=7)), "dock")) == 7
 
 
 def _reach(scene: Scene, pairs) -> None:
@@ -140,7 +143,7 @@ def _reach(scene: Scene, pairs) -> None:
         assert report.ok, (a, b, report.findings)
 
 
-@pytest.mark.parametrize(("rows", "cols", "aisle"), [(1, 1, None), (3, 5, None), (2, 3, 14.75)])
+@pytest.mark.parametrize(("rows", "cols", "aisle"), [(1, 1, None), (3, 5, None), (2, 3, 28.75)])
 def test_named_points_reachable(rows: int, cols: int, aisle: float | None) -> None:
     """Every kind of named point to every other kind, planned and passed by the independent checker:
     the extremes of the layout (first and last rack, the docks at both ends, the narrowest aisle)."""
@@ -155,16 +158,20 @@ def test_named_points_reachable(rows: int, cols: int, aisle: float | None) -> No
 
 def test_round_trip_and_cli(tmp_path, capsys) -> None:
     out = tmp_path / "w.toml"
-    assert main(["scene", "warehouse", "--rows", "2", "--cols", "3", "--aisle", "16", "--out", str(out)]) == 0
+    assert main(["scene", "warehouse", "--rows", "2", "--cols", "3", "--aisle", "30", "--out", str(out)]) == 0
     err = capsys.readouterr().err
-    assert "6 racks, aisles 16 u (at least 14.75), 12 pick faces, 3 stations" in err
-    want = warehouse_scene(WarehouseParams(rows=2, cols=3, aisle=16.0))
+    assert "6 racks, aisles 30 u (at least 28.75), 12 pick faces, 3 stations" in err
+    want = warehouse_scene(WarehouseParams(rows=2, cols=3, aisle=30.0))
     assert load_scene(out) == want
     assert parse_scene(scene_to_toml(want)) == want
-    assert main(["scene", "warehouse", "--rows", "2", "--cols", "3", "--aisle", "16"]) == 0
+    assert main(["scene", "warehouse", "--rows", "2", "--cols", "3", "--aisle", "30"]) == 0
     printed = capsys.readouterr()
     assert parse_scene(printed.out) == want and "6 racks" in printed.err
-    assert out.read_text().startswith("# Made by: arcpath scene warehouse --rows 2 --cols 3 --aisle 16\n")
+    assert out.read_text().startswith("# Made by: arcpath scene warehouse --rows 2 --cols 3 --aisle 30\n")
+    argv = ["--rows", "1", "--cols", "2", "--clearance", "5", "--min-turn-radius", "5", "--out", str(out)]
+    assert main(["scene", "warehouse", *argv]) == 0
+    assert load_scene(out) == warehouse_scene(WarehouseParams(1, 2, clearance=5.0, min_turn_radius=5.0))
+    assert out.read_text().splitlines()[0].endswith("--clearance 5.0 --min-turn-radius 5.0")
 
 
 @pytest.mark.parametrize(

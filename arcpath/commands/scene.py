@@ -67,13 +67,17 @@ def add_parser(sub) -> None:
     w.add_argument("--rows", type=int, required=True, help="racks north to south (>= 1)")
     w.add_argument("--cols", type=int, required=True, help="racks west to east (>= 1)")
     w.add_argument(
-        "--aisle", type=float, help="aisle width, u (default 20; refused below what two passing robots need)"
+        "--aisle",
+        type=float,
+        help="aisle width, u (default 34 for the defaults; refused below what two passing robots need)",
     )
     w.add_argument("--docks", type=int, help="docks along the south wall (default: as many as fit 12 u apart)")
     w.add_argument("--stations", type=int, help="drop stations along the north wall (default: one per column)")
     w.add_argument(
         "--separation", type=float, default=6.0, help="the fleet's separation the aisles are for (default 6)"
     )
+    w.add_argument("--clearance", type=float, default=10.0, help="the scene's clearance, u (default 10)")
+    w.add_argument("--min-turn-radius", type=float, default=10.0, help="least turning radius, u (default 10)")
     w.add_argument("--out", type=output_path, help="file to write (default: standard output)")
     p.set_defaults(run=run)
 
@@ -165,6 +169,8 @@ def run_warehouse(args: argparse.Namespace) -> int:
             docks=args.docks,
             stations=args.stations,
             separation=args.separation,
+            clearance=args.clearance,
+            min_turn_radius=args.min_turn_radius,
         )
         scene = warehouse_scene(params)
     except ValueError as err:
@@ -173,8 +179,9 @@ def run_warehouse(args: argparse.Namespace) -> int:
     for flag in ("aisle", "docks", "stations"):
         if getattr(args, flag) is not None:
             command += f" --{flag} {getattr(args, flag):g}"
-    if args.separation != 6.0:
-        command += f" --separation {args.separation:g}"
+    for flag, default in (("separation", 6.0), ("clearance", 10.0), ("min_turn_radius", 10.0)):
+        if getattr(args, flag) != default:
+            command += f" --{flag.replace('_', '-')} {getattr(args, flag)!r}"
     text = f"# Made by: {command}\n" + scene_to_toml(scene)
     names = [n for n, _ in scene.points]
     summary = (
