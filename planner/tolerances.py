@@ -18,6 +18,12 @@ __all__ = [
     "MAX_COORDINATE",
     "OPTIMUM_MATCH_RTOL",
     "PLAN_MATCH_RTOL",
+    "SENSED_CLUSTER_GAP",
+    "SENSED_DEPTH",
+    "SENSED_KNOWN_TOL",
+    "SENSED_MARGIN",
+    "SENSED_POINT_RADIUS",
+    "SENSED_STATIC_SPEED",
     "SPEED_TOL",
     "STRAIGHT_CURVATURE",
     "TRACKING_TOL",
@@ -138,3 +144,38 @@ WITNESS_GAP_RTOL: float = 5e-4
 #: a straight line instead of an arc: the arc's radius would exceed 1e12 u, and
 #: a straight departs from it by under ``L^2 * k / 2`` = 5e-7 u within L = 1000 u.
 STRAIGHT_CURVATURE: float = 1e-12
+
+
+#: A sensor hit within this distance (u) of a known obstacle's boundary is that
+#: obstacle (:func:`planner.sensed.unexplained`); the sensor's noise widens it
+#: (three standard deviations are added). Far above the ray caster's round-off,
+#: far below any obstacle a robot must plan round.
+SENSED_KNOWN_TOL: float = 0.05
+
+#: Sensor hits closer than this (u) to one another belong to one sensed
+#: obstacle (:func:`planner.sensed.cluster_indices`; single linkage). The
+#: seed floor's 360-beam lidar spaces its hits 0.70 u apart at its 40 u range;
+#: the runs widen it to 2.5 beam spacings at the sensor's range.
+SENSED_CLUSTER_GAP: float = 2.0
+
+#: How deep (u) a sensed obstacle is assumed behind the surface the sensor
+#: saw: each hit's *shadow*, this far beyond it along its beam, is part of the
+#: obstacle (:func:`planner.sensed.cluster_obstacle`). Unseen depth is unknown;
+#: a robot that drives round sees the rest and its map grows.
+SENSED_DEPTH: float = 2.0
+
+#: Radius (u) added round a sensed obstacle too thin to be a polygon (one hit,
+#: or hits on a line): it becomes a disc (:func:`planner.sensed.cluster_obstacle`).
+SENSED_POINT_RADIUS: float = 0.25
+
+#: A tracked obstacle slower than this (u/s) over its track window is static:
+#: it joins the robot's map and is planned round (:func:`planner.sensed.update_tracks`).
+#: Walkers go 0.5 u/s and up; a faster one is waited for, not planned round.
+SENSED_STATIC_SPEED: float = 0.25
+
+#: Sensed obstacles are planned round grown by this much more (u) than the
+#: clearance (:func:`planner.sensed.inflate`), and the path ahead is replanned
+#: only when one comes within the clearance itself: as the robot sees more of
+#: an obstacle its outline may grow this much before the new path is replanned
+#: again. Small against the clearance; above the outline's jitter from scan to scan.
+SENSED_MARGIN: float = 1.0

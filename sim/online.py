@@ -9,30 +9,71 @@ control tick, which scans at the sensor's rate and caps the commanded speed
 :func:`~controllers.protective.protective_field` on the latest scan's hit
 points. The robot stops short of what it sees and drives on when it is gone.
 Without a ``[sensor]`` the movers still walk, and the robot drives blind.
+
+With a sensor it also replans (:meth:`OnlineGuard.replan_step`, after
+:meth:`limit` at each control tick). Each scan's hits that no known obstacle
+explains are tracked (:func:`planner.sensed.update_tracks`); the static
+tracks are its map's sensed obstacles. At each scan
+:func:`controllers.replan.decide` looks at the path ahead:
+
+* *replan*: the robot first brakes to rest within its wheels' limits (from
+  the top speed 5 u/s at 20 u/s^2 that is 0.25 s and 0.63 u on the seed
+  floor), then plans from its pose on the map
+  (:class:`planner.sensed.MapPlanner`, the exact planner from a pose): from
+  rest every turn of at least ``min_turn_radius`` is legal under ``v(rho)``,
+  and the new path's drive profile (rest to rest) is exactly what the robot
+  can drive. A robot that has drifted inside the clearance of an obstacle
+  (tracking error on an arc that hugs it) plans from its path's point at its
+  progress instead, facing along the path (within the cross-track error of
+  its pose). The new path goes to the old one's end (the goal);
+* *stop*: a mover is predicted into its way: it holds, and decides again at
+  the next scan;
+* no path on the map: it holds and retries at each scan for ``patience`` s
+  (:attr:`SimParams.patience`); then the run ends blocked, saying what shut
+  the way.
 """
 
 from __future__ import annotations
 
 import math
+import time as _time
 
 import numpy as np
 
 from arcpath.controllers.protective import FieldCheck, ProtectiveParams, protective_field
 from arcpath.controllers.pursuit import Pose
+from arcpath.controllers.replan import Decision, ReplanParams, decide
+from arcpath.planner.geometry import Path
 from arcpath.planner.scene import Scene
+from arcpath.planner.sensed import (
+    MapPlanner,
+    SensedParams,
+    Track,
+    replan_radius,
+    sensed_obstacles,
+    unexplained,
+    update_tracks,
+)
+from arcpath.planner.tolerances import CLEARANCE_TOL, SENSED_CLUSTER_GAP, SENSED_KNOWN_TOL, SENSED_MARGIN
 
 from .dynamic import DynamicFloor
 from .params import RobotParams
 from .sensor import Scan, Sensor, scan_due
-from .types import Event, OnlineStats
+from .types import Event, OnlineStats, Replan
 from .world import World
 
-__all__ = ["PATIENCE", "OnlineGuard", "default_protective", "is_online"]
+__all__ = ["PATIENCE", "REPLAN_OBJECTIVE", "OnlineGuard", "default_protective", "is_online"]
 
 #: Most time (s) the field's holds may add to a run's time limit and take off
 #: its stall clock: a way shut for good ends the run (stalled or out of time)
 #: instead of holding the robot for ever.
 PATIENCE = 30.0
+
+
+#: What a replanned path minimises (:data:`planner.plan.OBJECTIVES`): its length,
+#: on turns no tighter than :func:`planner.sensed.replan_radius` (the time
+#: objective's search takes 0.3-1.3 s on the seed floor, far over the budget).
+REPLAN_OBJECTIVE = "length"
 
 
 def is_online(scene: Scene) -> bool:
@@ -69,6 +110,8 @@ class OnlineGuard:
         control_rate: float,
         stop_speed: float,
         protective: ProtectiveParams | None = None,
+        patience: float = PATIENCE,
+        replan: ReplanParams | None = None,
     ) -> None:
         self.world, self.robot = world, robot
         self.floor = DynamicFloor(world, scene)
@@ -85,10 +128,11 @@ class OnlineGuard:
         self._stopped = False
         self._stops = 0
         self._min_gap = self.floor.min_gap()
+        self._init_replan(scene, patience, replan)
 
     @property
     def allowance(self) -> float:
-        return min(self.time_held, PATIENCE)
+        return min(self.time_held, self.patience) + self.time_blocked
 
     def before_step(self, dt: float) -> None:
         self.floor.before_step(self.world.time, dt)
@@ -123,9 +167,11 @@ class OnlineGuard:
             self._stopped = False
         return capped, omega * (capped / v)
 
-    def stats(self) -> OnlineStats:
+    def stats(self, time_lost: float | None = None) -> OnlineStats:
+        """The run's figures; ``time_lost`` (s) as :class:`OnlineStats` defines it."""
         contacts = self.floor.mover_contacts
         moving = sum(1 for c in contacts if c.speed > self.stop_speed)
+        ms = sorted(self._replan_ms)
         return OnlineStats(
             stops=self._stops,
             mover_contacts=moving,
@@ -133,4 +179,162 @@ class OnlineGuard:
             min_mover_gap=self._min_gap if math.isfinite(self._min_gap) else math.inf,
             scans=self._scans,
             time_held=self.time_held,
+            replans=sum(1 for r in self.replans if r.path is not None),
+            replan_attempts=len(ms),
+            replan_ms={
+                "p50": float(np.percentile(ms, 50)) if ms else None,
+                "p99": float(np.percentile(ms, 99)) if ms else None,
+                "max": ms[-1] if ms else None,
+            },
+            blocked=bool(self.blocked_detail),
+            blocked_by=self.blocked_detail,
+            time_lost=time_lost,
         )
+
+    # --- replanning (issue 25): the map, the decision, planning from the pose ---
+
+    def _init_replan(self, scene: Scene, patience: float, replan: ReplanParams | None) -> None:
+        self.scene = scene
+        self.patience = patience
+        self.replan_params = replan if replan is not None else ReplanParams()
+        sensor = scene.sensor
+        spacing = 2.0 * math.pi * sensor.range / sensor.beams if sensor is not None else 0.0
+        noise = sensor.noise if sensor is not None else 0.0
+        self.sensed_params = SensedParams(
+            known_tol=SENSED_KNOWN_TOL + 3.0 * noise, gap=max(SENSED_CLUSTER_GAP, 2.5 * spacing + 3.0 * noise)
+        )
+        self.known = scene.obstacles
+        self.tracks: tuple[Track, ...] = ()
+        self._next_track = 0
+        self._tracked_scans = 0
+        self.map_planner = (
+            MapPlanner(scene, REPLAN_OBJECTIVE, min_turn_radius=replan_radius(scene)) if sensor is not None else None
+        )
+        self.replans: list[Replan] = []
+        self._replan_ms: list[float] = []
+        self.mode = "drive"  # "drive" | "brake" (to replan) | "blocked"
+        self.holding = False
+        self.decision: Decision | None = None
+        self._why = ""
+        self._blocked_since: float | None = None
+        self.time_blocked = 0.0
+        self.blocked_detail = ""
+
+    def sensed(self, margin: float = 0.0) -> tuple:
+        """The map's sensed obstacles now (:func:`planner.sensed.sensed_obstacles`),
+        grown by ``margin`` (u; planning grows them by :data:`SENSED_MARGIN`)."""
+        return sensed_obstacles(self.tracks, self.sensed_params, margin)
+
+    def _track(self) -> bool:
+        """Update the tracks from a scan taken since the last call; whether there was one."""
+        scan = self.last_scan
+        if scan is None or self._scans == self._tracked_scans:
+            return False
+        self._tracked_scans = self._scans
+        pts = scan.hit_points()
+        pts = pts[unexplained(pts, self.known, self.sensed_params.known_tol)]
+        self.tracks, self._next_track = update_tracks(
+            self.tracks, pts, scan.t, scan.origin, scan.heading, scan.ranges, self.sensed_params, self._next_track
+        )
+        return True
+
+    def _hold_event(self, pose: Pose, reason: str, detail: str) -> None:
+        self._stops += 1
+        self.events.append(Event(self.world.time, "stop", (pose.x, pose.y), {"reason": reason, "detail": detail}))
+
+    def replan_step(self, pose: Pose, speed: float, progress: float, path: Path) -> Path | None:
+        """One control tick's replanning for the robot at ``pose`` moving at
+        ``speed`` (u/s) at ``progress`` (u) along ``path``: the new path when it
+        replanned (the run swaps it in), else None. Sets :attr:`holding` (the
+        command must be zero: braking to replan, yielding, blocked) and, when
+        the robot's patience is out, :attr:`blocked_detail`."""
+        if self.map_planner is None:
+            return None
+        scanned = self._track()
+        t = self.world.time
+        if self.mode == "drive":
+            if self.holding and abs(speed) > self.stop_speed:
+                return None  # a yield brakes to rest before it decides again
+            if scanned:
+                d = decide(
+                    pose, max(speed, 0.0), path, progress, self.sensed(), self.tracks, self.scene,
+                    self.robot.radius, self.replan_params,
+                )  # fmt: skip
+                self.decision = d
+                if d.action == "replan":
+                    self.mode, self._why = "brake", d.reason
+                    self._hold_event(pose, "replan", d.reason)
+                elif d.action == "stop" and not self.holding:
+                    self._hold_event(pose, "yield", d.reason)
+                self.holding = d.action != "keep"
+            return None
+        self.holding = True
+        if self.mode == "brake":
+            if abs(speed) > self.stop_speed:
+                return None
+            return self._plan(pose, speed, progress, path, self._why)
+        # blocked: retry at each sensor update while the patience lasts
+        assert self._blocked_since is not None
+        if t - self._blocked_since >= self.patience:
+            last = self.replans[-1] if self.replans else None
+            what = last.reason if last is not None else "no path"
+            self.blocked_detail = f"blocked at ({pose.x:.2f}, {pose.y:.2f}) for {self.patience:g} s: {what}"
+            return None
+        if scanned:
+            return self._plan(pose, speed, progress, path, self._why, retry=True)
+        return None
+
+    def _plan(
+        self, pose: Pose, speed: float, progress: float, path: Path, why: str, retry: bool = False
+    ) -> Path | None:
+        """Plan from the robot's pose (or its path's point at ``progress``, see the
+        module docstring) to ``path``'s end on the map."""
+        assert self.map_planner is not None
+        sensed = self.sensed(SENSED_MARGIN)
+        start, heading = (pose.x, pose.y), pose.heading
+        if self.map_planner.start_clearance(start, sensed) < self.scene.clearance - CLEARANCE_TOL:
+            start, heading = path.point_at(progress), path.heading_at(progress)
+        t0 = _time.perf_counter()
+        found = self.map_planner.plan(start, heading, path.end, sensed, driving=path, s_from=progress)
+        ms = 1e3 * (_time.perf_counter() - t0)
+        self._replan_ms.append(ms)
+        t = self.world.time
+        pose3 = (float(start[0]), float(start[1]), float(heading))
+        if found.path is not None and found.path.length > 0.0:
+            self.replans.append(Replan(t, pose3, float(speed), found.path, ms, why))
+            self.mode, self.holding, self._blocked_since = "drive", False, None
+            return found.path
+        if not retry:  # the first failure of an episode is recorded; its retries are counted
+            self.replans.append(Replan(t, pose3, float(speed), None, ms, f"{why}; {found.error}"))
+            self._blocked_since = t
+        self.mode = "blocked"
+        return None
+
+    def _blocked_line(self, pose: Pose) -> str:
+        """One line: where the robot stopped, what shut its way and what the planner said."""
+        d = self.decision
+        failed = next((r for r in reversed(self.replans) if r.path is None), None)
+        error = failed.reason.split("; ", 1)[-1] if failed is not None else "no path"
+        shut = ""
+        if d is not None and d.obstacle is not None:
+            where = f" at ({d.at[0]:.1f}, {d.at[1]:.1f})" if d.at is not None else ""
+            gap = f", {math.dist((pose.x, pose.y), d.at):.1f} u ahead" if d.at is not None else ""
+            shut = f"; the way is shut by {d.obstacle!r}{where}{gap}"
+        return (
+            f"no path to the goal on what the robot knows for {self.patience:g} s, stopped at "
+            f"({pose.x:.2f}, {pose.y:.2f}){shut}: {error}"
+        )
+
+    def hold(self, v_wanted: float, v: float, omega: float) -> tuple[float, float]:
+        """The command after :meth:`replan_step`: zero while :attr:`holding` (a
+        protective stop: the wheels brake within their limits). ``v_wanted``
+        (u/s) is the controller's own command, for the time held."""
+        if not self.holding:
+            return v, omega
+        if v_wanted > 0.0:
+            share = min(v / v_wanted, 1.0) if v > 0.0 else 0.0
+            if self.mode == "blocked":
+                self.time_blocked += self.tick * share
+            else:
+                self.time_held += self.tick * share
+        return 0.0, 0.0

@@ -58,6 +58,11 @@ class SimParams:
     turn_radius_cap : u
         ``turn_radius`` sent to the recorder is capped at this (straights are
         infinite in the trace).
+    patience : s
+        On a changing floor (:mod:`sim.online`): how long the robot, stopped
+        with no path to the goal on what it knows, retries at each sensor
+        update before the run ends blocked; and the most time the protective
+        field's holds may add to the time limit and take off the stall clock.
     """
 
     dt: float = 1.0 / 240.0
@@ -74,6 +79,7 @@ class SimParams:
     batch_steps: int = 960
     progress_interval: float = 0.1
     turn_radius_cap: float = 1000.0
+    patience: float = 30.0
 
     def __post_init__(self) -> None:
         o = "SimParams"
@@ -99,6 +105,7 @@ class SimParams:
             raise ValueError(f"SimParams.batch_steps must be an int >= 1, got {self.batch_steps!r}")
         _check(o, "progress_interval", self.progress_interval, 0.0, lo_open=False)
         _check(o, "turn_radius_cap", self.turn_radius_cap, 0.0)
+        _check(o, "patience", self.patience, 0.0, 1e6, lo_open=False)
 
     @property
     def substeps(self) -> int:

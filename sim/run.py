@@ -51,6 +51,7 @@ from .monitors import (
 from .online import OnlineGuard, is_online
 from .params import RobotParams, SimParams
 from .types import (
+    END_BLOCKED,
     END_GOAL,
     END_INVALID,
     END_ROLLOVER,
@@ -369,8 +370,12 @@ class Run:
         # A floor that changes (movers, appearing obstacles) and the sensor with its protective field.
         self.online: OnlineGuard | None = None
         self._base_steps, self._base_t_limit = self.max_steps, self.t_limit
+        self._margin = margin  # the slip the schedules allow for, for a replanned path's
+        self._clock0 = 0.0  # s: when the path driven now began, on the stall clock
         if is_online(scene):
-            self.online = OnlineGuard(scene, self.world, robot, sim.control_rate, pursuit.stop_speed, protective)
+            self.online = OnlineGuard(
+                scene, self.world, robot, sim.control_rate, pursuit.stop_speed, protective, patience=sim.patience
+            )
 
     def control(self) -> bool:
         """One controller tick: read the body, command the wheels. False when the
@@ -391,7 +396,7 @@ class Run:
             self.reached = True
             return False
         held = self.online.allowance if self.online is not None else 0.0  # time the field held is no stall
-        stalled = self.stall.update(world.time - held, cmd.progress)
+        stalled = self.stall.update(world.time - held - self._clock0, cmd.progress)
         if stalled:
             self.end_reason = END_STALLED
             where = f"at {cmd.progress:.2f} of {self.path.length:.2f} u, t={world.time:.3f} s"
@@ -401,6 +406,13 @@ class Run:
         v_cmd, omega_cmd = cmd.v, cmd.omega
         if self.online is not None:
             v_cmd, omega_cmd = self.online.limit(Pose(p.x, p.y, body.angle), v_fwd, v_cmd, omega_cmd)
+            new_path = self.online.replan_step(Pose(p.x, p.y, body.angle), v_fwd, cmd.progress, self.path)
+            if self.online.blocked_detail:
+                self.end_reason, self.end_detail = END_BLOCKED, self.online.blocked_detail
+                return False
+            if new_path is not None and not self.swap_path(new_path):
+                return False
+            v_cmd, omega_cmd = self.online.hold(cmd.v, v_cmd, omega_cmd)
             extra = math.ceil(self.online.allowance / self.sim.dt - 1e-9)
             self.max_steps = self._base_steps + extra  # the time limit grows by the time held
             self.t_limit = self._base_t_limit + self.online.allowance
@@ -410,6 +422,39 @@ class Run:
             vl, vr = self.disturber.wheels(world.time, vl, vr)
         world.set_wheel_targets(vl, vr)
         self._report_progress()
+        return True
+
+    def swap_path(self, path: Path) -> bool:
+        """Drive ``path`` (replanned from the robot's pose to the goal) from the
+        next control tick: its controller, schedule, tracking and stall
+        monitors, and a time limit that allows for it. The steps logged so far
+        are monitored against the old path first; False when they end the run."""
+        if self.flush():
+            return False
+        world, sim, scene = self.world, self.sim, self.scene
+        plan_schedule = drive_profile(path, scene.speed, self.robot)
+        if self._margin > 0.0:
+            law = slip_aware_law(
+                scene.speed, dataclasses.replace(self.pursuit, slip_margin=self._margin), schedule=True
+            )
+            schedule = drive_profile(path, law, self.robot)
+        else:
+            schedule = plan_schedule
+        self.path = path
+        self.controller = PurePursuitController(
+            path,
+            scene.speed,
+            self.pursuit,
+            plan_schedule if self.pursuit.limit_turn_speed else None,
+            bounds=scene.bounds,
+        )
+        self.tracking = TrackingMonitor(path, self.pursuit.progress_window, sim.max_cross_track)
+        self.stall = StallMonitor(schedule, sim.stall_time)
+        held = self.online.allowance if self.online is not None else 0.0
+        self._clock0 = world.time - held
+        self._base_t_limit = max(self._base_t_limit, world.time - held + time_limit(sim, schedule.time))
+        self._base_steps = math.ceil(self._base_t_limit / sim.dt - 1e-9)
+        self.s_progress = 0.0
         return True
 
     def _report_progress(self) -> None:
@@ -589,7 +634,8 @@ def build_result(run: Run, reached: bool, t_end: float, reason: str, detail: str
         planned_time=run.planned_time,
         drive_time=run.schedule.time,
         trace=trace,
-        online=run.online.stats() if run.online is not None else None,
+        online=run.online.stats(t_end - run.schedule.time if reached else None) if run.online is not None else None,
+        replans=tuple(run.online.replans) if run.online is not None else (),
     )
 
 
@@ -692,7 +738,7 @@ def simulate(
     reached, t_end, reason, detail = end_of_run(run)
     body = run.world.body
     end_xy = (_finite_or_zero(float(body.position.x)), _finite_or_zero(float(body.position.y)))
-    if reason in (END_TIME_LIMIT, END_STALLED) or (reason == END_INVALID and run.end_t is None):
+    if reason in (END_TIME_LIMIT, END_STALLED, END_BLOCKED) or (reason == END_INVALID and run.end_t is None):
         run.add_event(Event(t_end, "fault", end_xy, {"reason": reason, "detail": detail}))
     if reached:
         d_end = math.hypot(end_xy[0] - path.end[0], end_xy[1] - path.end[1])

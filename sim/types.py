@@ -16,6 +16,7 @@ from arcpath.planner.geometry import Path, Point
 from arcpath.planner.scene import Scene
 
 __all__ = [
+    "END_BLOCKED",
     "END_GOAL",
     "END_INVALID",
     "END_REASONS",
@@ -47,8 +48,10 @@ END_TRACKING = "tracking fault"
 END_TIME_LIMIT = "time limit"
 END_STALLED = "stalled"
 END_INVALID = "invalid state"
+#: No path to the goal on what the robot knows, for its whole patience (:mod:`sim.online`).
+END_BLOCKED = "blocked"
 #: Every value :attr:`SimResult.end_reason` takes.
-END_REASONS = (END_GOAL, END_ROLLOVER, END_TRACKING, END_TIME_LIMIT, END_STALLED, END_INVALID)
+END_REASONS = (END_GOAL, END_ROLLOVER, END_TRACKING, END_TIME_LIMIT, END_STALLED, END_INVALID, END_BLOCKED)
 
 #: Keys of each chunk passed to :meth:`Recorder.log_steps`.
 STEP_KEYS = (
@@ -173,6 +176,18 @@ class OnlineStats:
     scans : sensor scans taken
     time_held : s, time lost to the field's slowing and stopping: each control
         tick's period times the fraction of the commanded speed it took away
+        (the holds to replan and to let a mover pass included, waiting while
+        blocked not)
+    replans : paths planned while driving (a sensor's scene only)
+    replan_attempts : planning calls, those that found no path included
+    replan_ms : wall milliseconds of those calls: ``{"p50", "p99", "max"}``
+        (None each without any)
+    blocked : the run ended because no path to the goal existed on what the
+        robot knew for its whole patience
+    blocked_by : one line, what blocked it ("" when not blocked)
+    time_lost : s, the run's time less the plan's ``drive_time`` (the
+        undisturbed run's: the robot's time on the plan, at rest to rest);
+        None when the goal was not reached
     """
 
     stops: int
@@ -181,6 +196,12 @@ class OnlineStats:
     min_mover_gap: float
     scans: int
     time_held: float
+    replans: int = 0
+    replan_attempts: int = 0
+    replan_ms: Mapping[str, float | None] = field(default_factory=lambda: {"p50": None, "p99": None, "max": None})
+    blocked: bool = False
+    blocked_by: str = ""
+    time_lost: float | None = None
 
     def as_dict(self) -> dict[str, Any]:
         return {f.name: getattr(self, f.name) for f in fields(self)}

@@ -1,19 +1,17 @@
 """Driving on a floor that changes (sim/online.py): a walker crosses the path
-and the robot stops short and drives on; a pallet dropped ahead stops it for
-good; blind, the same walker is hit. Scenes without the fields are untouched."""
+and the robot stops short and drives on; a pallet dropped ahead is driven
+round; blind, the same walker is hit. Scenes without the fields are untouched."""
 
 from __future__ import annotations
 
 import math
 
-import numpy as np
 import pytest
 
 import arcpath
 from arcpath.planner.scene_io import parse_scene
 from arcpath.sim.params import SimParams
 from arcpath.sim.run import simulate
-from arcpath.sim.types import END_STALLED, END_TIME_LIMIT
 
 from .common import run_arcpath, strict_json
 
@@ -64,19 +62,14 @@ def test_blind_the_same_walker_is_hit_while_moving():
     assert not r.clean
 
 
-def test_a_pallet_dropped_ahead_stops_the_robot_short_for_good():
-    # No replanning yet: the robot stops before the pallet and the run ends
-    # out of time or stalled, with no contact.
-    _, r = _run(FLOOR + SENSOR + PALLET, SimParams(time_limit=40.0))
-    assert r.collisions == 0 and not r.reached_goal
-    assert r.end_reason in (END_TIME_LIMIT, END_STALLED)
-    assert r.online is not None and r.online.stops == 1
-    x_end = float(r.trace.x[np.isfinite(r.trace.x)][-1])
-    # the footprint (radius 2) stops the margin (1 u) plus the side margin (0.5 u, the
-    # widened disc's) short of the pallet's face, as the field prescribes
-    gap = 120.0 - 2.0 - x_end
-    assert 1.5 - 1e-6 <= gap <= 1.5 + 0.2
-    assert r.time <= 40.0 + 30.0 + 1e-6  # the hold extended the limit by PATIENCE at most
+def test_a_pallet_dropped_ahead_is_driven_round():
+    # The robot replans round it (sim/online.py; tests/test_replan_sim.py for the
+    # seed floor): the goal is reached with no contact, later than the plan.
+    _, r = _run(FLOOR + SENSOR + PALLET, SimParams(time_limit=60.0))
+    assert r.collisions == 0 and r.reached_goal and r.clean
+    assert r.online is not None and r.online.replans >= 1 and len(r.replans) >= 1
+    assert r.online.time_lost is not None and r.time > r.drive_time
+    assert r.online.time_lost == pytest.approx(r.time - r.drive_time)
 
 
 def test_a_pallet_that_appears_after_the_robot_has_passed_changes_nothing():
@@ -90,6 +83,7 @@ def test_a_pallet_that_appears_after_the_robot_has_passed_changes_nothing():
 
 def test_simulate_json_gains_online_figures_only_for_such_scenes(tmp_path):
     keys = {"stops", "mover_contacts", "contacts_at_rest", "min_mover_gap", "scans", "time_held"}
+    keys |= {"replans", "replan_attempts", "replan_ms", "blocked", "blocked_by", "time_lost"}  # replanning
     for text, online in ((FLOOR + SENSOR + WALKER, True), (FLOOR, False)):
         path = tmp_path / "scene.toml"
         path.write_text(text, encoding="utf-8")

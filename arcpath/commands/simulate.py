@@ -65,7 +65,11 @@ def sim_options(args: argparse.Namespace):
     from arcpath.controllers.params import PursuitParams
     from arcpath.sim.params import SimParams
 
-    sim_params = SimParams(stop_on_rollover=not args.no_stop_on_rollover, speed_scale=args.speed_scale)
+    sim_params = SimParams(
+        stop_on_rollover=not args.no_stop_on_rollover,
+        speed_scale=args.speed_scale,
+        patience=getattr(args, "patience", SimParams().patience),
+    )
     pursuit = PursuitParams(
         limit_turn_speed=not args.no_turn_limit,
         slip_margin=getattr(args, "slip_margin", 0.0),
@@ -116,6 +120,14 @@ def add_parser(sub) -> None:
         "--no-stop-on-rollover",
         action="store_true",
         help="keep driving after a rollover (every episode is still counted)",
+    )
+    p.add_argument(
+        "--patience",
+        type=_patience,
+        default=30.0,
+        metavar="S",
+        help="on a floor that changes (a scene with a [sensor]): how long the robot, stopped with no path on "
+        "what it knows, retries at each sensor update before the run ends blocked, exit 4 (default 30)",
     )
     adv = p.add_argument_group("advanced (to see the monitors fire)")
     adv.add_argument(
@@ -179,6 +191,16 @@ def add_parser(sub) -> None:
         help="with --runs: run on the Dask distributed scheduler at ADDRESS (needs the dask extra)",
     )
     p.set_defaults(run=run)
+
+
+def _patience(text: str) -> float:
+    try:
+        x = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text}: not a number") from None
+    if not 0.0 <= x <= 1e6:
+        raise argparse.ArgumentTypeError(f"{text}: must be >= 0 and <= 1e6 s")
+    return x
 
 
 def _fraction(text: str) -> float:
@@ -328,7 +350,7 @@ def _monte_carlo(args: argparse.Namespace, scene, labels, points) -> int:
     warning = long_run_warning("simulate", plan.drive_time, sim_params.dt, runs=args.runs)
     if warning is not None:
         print(warning, file=sys.stderr)
-    sim_over = {k: v for k, v in asdict(sim_params).items() if k in ("stop_on_rollover", "speed_scale")}
+    sim_over = {k: v for k, v in asdict(sim_params).items() if k in ("stop_on_rollover", "speed_scale", "patience")}
     pur_over = {k: v for k, v in asdict(pursuit).items() if k in ("limit_turn_speed", "slip_margin", "slip_allowance")}
     scene_file = _scene_file(args.scene)
     cases = monte_carlo_cases(
