@@ -381,10 +381,10 @@ def _velocity(times: Sequence[float], centroids: Sequence[Point]) -> Point:
 
 def surface_distances(new: np.ndarray, old: np.ndarray, gap: float) -> np.ndarray:
     """Distance (u) from each of the hits ``new`` ((n, 2), u) to the surface
-    the hits ``old`` ((m, 2), u) sampled: the polyline through them in angle
-    order about their centroid, links no longer than ``gap`` (u), and the
-    points themselves; only for the new hits within ``gap`` of an old one
-    (where both saw the same surface), the others are left out.
+    the hits ``old`` ((m, 2), u) sampled: the segments between every two old
+    hits closer than ``gap`` (u), and the old hits themselves; only for the
+    new hits within ``gap`` of an old one (where both saw the same surface),
+    the others are left out.
 
     A static surface seen again, from anywhere, is at distance ~0 (exactly 0
     on a flat face); one that moved by ``d`` along its normal, at ``d``.
@@ -402,14 +402,11 @@ def surface_distances(new: np.ndarray, old: np.ndarray, gap: float) -> np.ndarra
     keep = near <= gap
     if not keep.any():
         return np.empty(0)
-    c = old.mean(axis=0)
-    order = np.argsort(np.arctan2(old[:, 1] - c[1], old[:, 0] - c[0]))
-    ring = old[order]
-    a, b = ring, np.roll(ring, -1, axis=0)
-    link = np.hypot(*(b - a).T) <= gap
+    pair = old[:, None, :] - old[None, :, :]
+    ii, jj = np.nonzero(np.triu(np.einsum("ijk,ijk->ij", pair, pair) < gap * gap, 1))
     d = near[keep]
-    if link.any():
-        d = np.minimum(d, _segment_distances(new[keep], a[link], b[link]))
+    if len(ii):
+        d = np.minimum(d, _segment_distances(new[keep], old[ii], old[jj]))
     return d
 
 

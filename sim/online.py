@@ -276,9 +276,7 @@ class OnlineGuard:
         # blocked: retry at each sensor update while the patience lasts
         assert self._blocked_since is not None
         if t - self._blocked_since >= self.patience:
-            last = self.replans[-1] if self.replans else None
-            what = last.reason if last is not None else "no path"
-            self.blocked_detail = f"blocked at ({pose.x:.2f}, {pose.y:.2f}) for {self.patience:g} s: {what}"
+            self.blocked_detail = self._blocked_line(pose)
             return None
         if scanned:
             return self._plan(pose, speed, progress, path, self._why, retry=True)
