@@ -206,3 +206,16 @@ def test_the_map_planner_gives_the_whole_maps_answer(start, heading, pallet):
     whole = mp.map_scene(sensed)  # every known obstacle and the pallet
     want = Planner(whole).plan([start, goal], start_heading=heading).path
     assert got.path.length == pytest.approx(want.length, rel=1e-9)
+
+
+@pytest.mark.parametrize("goal", ["B", "C"])
+def test_the_map_planner_adds_the_obstacles_its_path_meets(goal):
+    # From the ends' obstacles alone the first plan runs through others (1000.3 u to C
+    # where the floor's best is 1065.4): it must plan again with them.
+    scene = seed_scene()
+    mp = MapPlanner(scene, min_turn_radius=replan_radius(scene))
+    start, heading = (20.0, 20.0), 0.8
+    got = mp.plan(start, heading, scene.point(goal))
+    want = Planner(mp.map_scene(())).plan([start, scene.point(goal)], start_heading=heading).path
+    assert got.path is not None and got.rounds >= 2
+    assert got.path.length == pytest.approx(want.length, rel=1e-9)
