@@ -39,7 +39,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import NoPathError
-from .geometry import Path, Point
+from .geometry import Arc, Path, Point
 from .params import check_range
 from .route import RouteParams
 from .scene import CircleObstacle, Obstacle, PolygonObstacle, Scene
@@ -65,6 +65,7 @@ __all__ = [
     "map_distance",
     "obstacle_distances",
     "replan_radius",
+    "sample_from",
     "sensed_obstacles",
     "shadows",
     "surface_distances",
@@ -578,6 +579,35 @@ class MapPlan:
     rounds: int
 
 
+def sample_from(path: Path, s_from: float = 0.0, step: float = 1.0) -> np.ndarray:
+    """Points ((n, 2), u) of ``path`` from arc length ``s_from`` (u) to its end,
+    at most ``step`` (u) apart along it, each segment's ends included; in
+    closed form per segment (lines: linear; arcs: their angles).
+
+    >>> from arcpath.planner.geometry import Line
+    >>> sample_from(Path((Line((0.0, 0.0), (4.0, 0.0)),)), 1.0, 1.5).tolist()
+    [[1.0, 0.0], [2.5, 0.0], [4.0, 0.0]]
+    """
+    out = []
+    for seg, start in zip(path.segments, path.segment_starts):
+        a, b = max(s_from - start, 0.0), seg.length
+        if b <= a:
+            continue
+        n = max(math.ceil((b - a) / step), 1)
+        t = np.linspace(a, b, n + 1)
+        if isinstance(seg, Arc):
+            sign = 1.0 if seg.sweep >= 0 else -1.0
+            ang = seg.start_angle + sign * t / seg.radius
+            out.append(
+                np.column_stack([seg.center[0] + seg.radius * np.cos(ang), seg.center[1] + seg.radius * np.sin(ang)])
+            )
+        else:
+            f = t / seg.length
+            (x0, y0), (x1, y1) = seg.start, seg.end
+            out.append(np.column_stack([x0 + f * (x1 - x0), y0 + f * (y1 - y0)]))
+    return np.vstack(out) if out else np.empty((0, 2))
+
+
 def replan_radius(scene: Scene) -> float:
     """The tightest turn (u) a replanned path takes: ``min_turn_radius``, or
     where the speed law allows only half its straight speed there, the radius
@@ -629,33 +659,29 @@ class MapPlanner:
     def _box_hits(self, x0: np.ndarray, y0: np.ndarray, x1: np.ndarray, y1: np.ndarray) -> set[int]:
         """Known obstacles whose boxes overlap any of the windows ``[x0, x1] x [y0, y1]`` (u)."""
         b = self._boxes
-        if not len(b):
+        if not len(b) or not len(x0):
             return set()
-        hit = np.zeros(len(b), dtype=bool)
-        for k in range(len(x0)):
-            hit |= (b[:, 0] <= x1[k]) & (b[:, 2] >= x0[k]) & (b[:, 1] <= y1[k]) & (b[:, 3] >= y0[k])
+        hit = (
+            (b[:, None, 0] <= x1[None, :])
+            & (b[:, None, 2] >= x0[None, :])
+            & (b[:, None, 1] <= y1[None, :])
+            & (b[:, None, 3] >= y0[None, :])
+        ).any(axis=1)
         return set(np.flatnonzero(hit).tolist())
 
     def near_path(self, path: Path, reach: float, s_from: float = 0.0, step: float = 1.0) -> set[int]:
         """Indices of known obstacles whose bounding box comes within ``reach``
         (u) of ``path`` from arc length ``s_from`` (u) on: windows round runs
-        of points sampled ``step`` (u) apart, widened by ``step`` (an arc's
-        bulge between samples is far less)."""
-        if path.length - s_from <= 0.0:
+        of points sampled at most ``step`` (u) apart along it (:func:`sample_from`),
+        widened by ``step`` (an arc's bulge between samples is far less)."""
+        pts = sample_from(path, s_from, step)
+        if len(pts) < 2:
             return set()
-        n = max(math.ceil((path.length - s_from) / step), 1)
-        s = np.linspace(s_from, path.length, n + 1)
-        pts = np.array([path.point_at(float(v)) for v in s])
         chunk = 16
-        x0, y0, x1, y1 = [], [], [], []
-        for k in range(0, len(pts) - 1, chunk):
-            part = pts[k : k + chunk + 1]
-            lo, hi = part.min(axis=0) - reach - step, part.max(axis=0) + reach + step
-            x0.append(lo[0])
-            y0.append(lo[1])
-            x1.append(hi[0])
-            y1.append(hi[1])
-        return self._box_hits(np.array(x0), np.array(y0), np.array(x1), np.array(y1))
+        starts = np.arange(0, len(pts) - 1, chunk)
+        lo = np.array([pts[k : k + chunk + 1].min(axis=0) for k in starts]) - reach - step
+        hi = np.array([pts[k : k + chunk + 1].max(axis=0) for k in starts]) + reach + step
+        return self._box_hits(lo[:, 0], lo[:, 1], hi[:, 0], hi[:, 1])
 
     def near_point(self, p: Point, reach: float) -> set[int]:
         """Indices of known obstacles whose bounding box comes within ``reach`` (u) of ``p``."""
