@@ -655,6 +655,7 @@ class MapPlanner:
         boxes = np.array([ob.bbox for ob in self.known], dtype=float).reshape(-1, 4)
         self._boxes = boxes
         self.reach = scene.clearance + 4.0 * radius
+        self.driving_reach = scene.clearance + 1.0
 
     def _box_hits(self, x0: np.ndarray, y0: np.ndarray, x1: np.ndarray, y1: np.ndarray) -> set[int]:
         """Known obstacles whose boxes overlap any of the windows ``[x0, x1] x [y0, y1]`` (u)."""
@@ -715,8 +716,16 @@ class MapPlanner:
         from .plan import Planner
 
         subset = self.near_point(start, self.reach) | self.near_point(goal, self.reach)
-        if driving is not None:
-            subset |= self.near_path(driving, self.reach, s_from)
+        for ob in sensed:  # what the new path may turn round to pass them
+            x0, y0, x1, y1 = ob.bbox
+            subset |= self._box_hits(
+                np.array([x0 - self.reach]),
+                np.array([y0 - self.reach]),
+                np.array([x1 + self.reach]),
+                np.array([y1 + self.reach]),
+            )
+        if driving is not None:  # the obstacles the path it was driving passes
+            subset |= self.near_path(driving, self.driving_reach, s_from)
         rounds = 0
         while True:
             rounds += 1

@@ -98,8 +98,17 @@ class OnlineGuard:
     last_scan : the latest scan, or None
     events : stop events, in order
     time_held : s, see :class:`~sim.types.OnlineStats`
-    allowance : s, the time held, at most :data:`PATIENCE`: what the run's
+    allowance : s, the time held, at most ``patience`` (default
+        :data:`PATIENCE`), plus the time waited while blocked: what the run's
         time limit and stall clock allow for
+    tracks : the sensed things followed (:class:`~planner.sensed.Track`)
+    replans : the paths planned while driving (:class:`~sim.types.Replan`),
+        and the first failed attempt of each blocked episode (its ``path`` None)
+    mode : "drive", "brake" (to rest, then replan) or "blocked" (retrying)
+    holding : the command is held at zero (braking to replan, yielding to a
+        mover, blocked)
+    blocked_detail : the one line saying what blocked the run, once its
+        patience is out ("" before)
     """
 
     def __init__(
