@@ -382,10 +382,11 @@ def _velocity(times: Sequence[float], centroids: Sequence[Point]) -> Point:
 
 def surface_distances(new: np.ndarray, old: np.ndarray, gap: float) -> np.ndarray:
     """Distance (u) from each of the hits ``new`` ((n, 2), u) to the surface
-    the hits ``old`` ((m, 2), u) sampled: the segments between every two old
-    hits closer than ``gap`` (u), and the old hits themselves; only for the
-    new hits within ``gap`` of an old one (where both saw the same surface),
-    the others are left out.
+    the hits ``old`` ((m, 2), u) sampled: the segments from each old hit to
+    its two nearest (the samples beside it on the surface) when closer than
+    ``gap`` (u), and the old hits themselves; only for the new hits within
+    ``gap`` of an old one (where both saw the same surface), the others are
+    left out.
 
     A static surface seen again, from anywhere, is at distance ~0 (exactly 0
     on a flat face); one that moved by ``d`` along its normal, at ``d``.
@@ -404,7 +405,13 @@ def surface_distances(new: np.ndarray, old: np.ndarray, gap: float) -> np.ndarra
     if not keep.any():
         return np.empty(0)
     pair = old[:, None, :] - old[None, :, :]
-    ii, jj = np.nonzero(np.triu(np.einsum("ijk,ijk->ij", pair, pair) < gap * gap, 1))
+    d2 = np.einsum("ijk,ijk->ij", pair, pair)
+    np.fill_diagonal(d2, np.inf)
+    k = min(2, len(old) - 1)
+    ii = np.repeat(np.arange(len(old)), k)
+    jj = np.argsort(d2, axis=1)[:, :k].reshape(-1) if k > 0 else np.empty(0, dtype=int)
+    linked = d2[ii, jj] < gap * gap if k > 0 else np.zeros(0, dtype=bool)
+    ii, jj = ii[linked], jj[linked]
     d = near[keep]
     if len(ii):
         d = np.minimum(d, _segment_distances(new[keep], old[ii], old[jj]))

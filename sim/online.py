@@ -28,7 +28,8 @@ tracks are its map's sensed obstacles. At each scan
   its pose). The new path goes to the old one's end (the goal);
 * *stop*: a mover is predicted into its way: it holds, and decides again at
   the next scan;
-* no path on the map: it holds and retries at each scan for ``patience`` s
+* no path on the map: it holds and retries at each scan that changed its map (the
+  same map gives the same answer) for ``patience`` s
   (:attr:`SimParams.patience`); then the run ends blocked, saying what shut
   the way.
 """
@@ -228,6 +229,7 @@ class OnlineGuard:
         self._blocked_since: float | None = None
         self.time_blocked = 0.0
         self.blocked_detail = ""
+        self._failed_key: tuple | None = None
 
     def sensed(self, margin: float = 0.0) -> tuple:
         """The map's sensed obstacles now (:func:`planner.sensed.sensed_obstacles`),
@@ -287,9 +289,13 @@ class OnlineGuard:
         if t - self._blocked_since >= self.patience:
             self.blocked_detail = self._blocked_line(pose)
             return None
-        if scanned:
+        if scanned and self._map_key() != self._failed_key:  # the same map gives the same answer
             return self._plan(pose, speed, progress, path, self._why, retry=True)
         return None
+
+    def _map_key(self) -> tuple:
+        """What a plan from here depends on that may change while the robot stands: the sensed obstacles."""
+        return tuple((ob.name, getattr(ob, "vertices", None), getattr(ob, "radius", None)) for ob in self.sensed())
 
     def _plan(
         self, pose: Pose, speed: float, progress: float, path: Path, why: str, retry: bool = False
@@ -315,6 +321,7 @@ class OnlineGuard:
             self.replans.append(Replan(t, pose3, float(speed), None, ms, f"{why}; {found.error}"))
             self._blocked_since = t
         self.mode = "blocked"
+        self._failed_key = self._map_key()
         return None
 
     def _blocked_line(self, pose: Pose) -> str:

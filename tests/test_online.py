@@ -41,6 +41,9 @@ def test_a_walker_crossing_the_path_stops_the_robot_short_and_it_drives_on():
     o = r.online
     assert r.reached_goal and r.clean and r.collisions == 0
     assert o is not None and o.stops >= 1
+    # waited for, never planned round (taken for static, it was: surface_distances linking
+    # every two hits within the gap filled its arc in; 1 replan and 122 attempts)
+    assert o.replans == 0 and o.replan_attempts == 0
     assert o.mover_contacts == 0 and o.contacts_at_rest == 0
     assert o.min_mover_gap > 0.5  # never closer than the side margin
     assert o.scans == pytest.approx(r.time * 10, abs=2)

@@ -75,7 +75,8 @@ def test_the_corridor_shut_for_good_ends_blocked_with_exit_4():
     assert code == 4, err
     data = strict_json(out)
     o = data["online"]
-    assert o["blocked"] is True and o["replans"] == 0 and o["replan_attempts"] >= 10  # retried at each scan
+    # retried at each scan whose map changed (the cart's outline grows as more of it is seen)
+    assert o["blocked"] is True and o["replans"] == 0 and o["replan_attempts"] >= 1
     assert data["sim"]["end_reason"] == END_BLOCKED and not data["sim"]["reached_goal"]
     assert o["time_lost"] is None
     line = o["blocked_by"]
