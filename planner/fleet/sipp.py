@@ -523,6 +523,10 @@ class _Search:
     sep: float
     params: FleetParams
     blockers: dict[str, int] = field(default_factory=dict)
+    #: Steps the robot must be able to stay parked at the goal after arriving (None: for ever, the
+    #: fleet's rule). A shift's trips end at a pickup or drop it leaves after its dwell; the next
+    #: trip's search checks the stay from then on.
+    goal_hold: int | None = None
 
     def run(self, horizon: float) -> Trajectory | None:
         from scipy.spatial import cKDTree
@@ -574,6 +578,13 @@ class _Search:
             return None
 
         unsafe_goal = np.flatnonzero(~safe[m])
+        hold = self.goal_hold
+        goal_run_end = np.zeros(0, dtype=np.int64)
+        if hold is not None:
+            # last step of the safe run at the goal holding each step (a finite stay, checked per arrival)
+            nxt = np.searchsorted(unsafe_goal, np.arange(n_steps))
+            goal_run_end = np.append(unsafe_goal, n_steps)[nxt] - 1
+            unsafe_goal = unsafe_goal[:0]
         if unsafe_goal.size and unsafe_goal[-1] == n_steps - 1:
             for f, th in zip(fixed, park):  # someone is at the goal at the horizon: it can never park there
                 if math.hypot(f.table[-1, 0] - pts[m, 0], f.table[-1, 1] - pts[m, 1]) <= th:
@@ -603,7 +614,7 @@ class _Search:
             done.add(key)
             a, end = key
             if a == m:
-                if end == n_steps - 1:
+                if end == n_steps - 1 or (hold is not None and end >= k_arr + hold):
                     goal_key = key
                     break
                 continue
@@ -615,7 +626,10 @@ class _Search:
                 ks = np.arange(k_first, end + 1, step)
                 ks = ks[ks + n - 1 < n_steps]
                 good = ks[~bad[ks] & safe[b][ks + n - 1]]
-                if b == m:
+                if b == m and hold is not None:
+                    arr = good + n - 1
+                    good = good[(arr + hold < n_steps) & (goal_run_end[np.minimum(arr, n_steps - 1)] >= arr + hold)]
+                elif b == m:
                     good = good[good + n - 1 >= final_start]  # parked at the goal for ever from then on
                 if not good.size:
                     continue

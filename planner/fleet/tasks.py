@@ -14,6 +14,7 @@ These are frozen data classes only; :mod:`planner.fleet.shift` plans them and
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -77,6 +78,10 @@ class Trip:
     trajectory : the drive, in absolute time (its ``name`` is the robot's)
     dwell_until : s, the robot stays parked at the trip's end until then
         (``>= trajectory.arrive``; the dwell at a pickup or drop)
+    partial : the trip stops short of its goal (cut where a robot was re-planned from,
+        or where it braked for a breakdown); the robot's next trip goes on from there, and
+        its end counts as no pickup or drop (``dwell_until`` is then its arrival, or the
+        end of the breakdown)
     """
 
     robot: str
@@ -84,6 +89,7 @@ class Trip:
     task: str | None
     trajectory: Trajectory = field(repr=False)
     dwell_until: float
+    partial: bool = False
 
     def __post_init__(self) -> None:
         if self.kind not in TRIP_KINDS:
@@ -145,3 +151,15 @@ class ShiftPlan:
     lower_bound: float
     wall_time: float
     extra: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def makespan(self) -> float:
+        """s, the last task's drop (end of its dwell); inf when a task was not dropped, 0 with no tasks."""
+        if any(r.dropped is None for r in self.tasks):
+            return math.inf
+        return max((r.dropped for r in self.tasks if r.dropped is not None), default=0.0)
+
+    @property
+    def completed(self) -> int:
+        """Tasks dropped within the plan."""
+        return sum(r.dropped is not None for r in self.tasks)

@@ -1,0 +1,171 @@
+"""Shift figures: 12 robots work 60 transport tasks released over a 20-minute shift.
+
+``python bench/shift.py`` builds a 15-rack floor by hand (a 3 x 5 grid of racks
+40 x 10 u with a named pick face north and south of each, 4 drop stations along
+the top wall, 12 docks on the side walls; clearance 3, least turn radius 12),
+draws 60 tasks (seeded: a random pick face to a random station, releases
+uniform over the first 18 minutes) and plans the shift with
+:func:`planner.fleet.shift.plan_shift` twice, with Hungarian and with greedy
+assignment, then again with the default rule and one robot broken down for
+120 s mid-shift. It prints, per case, the makespan (last drop) against the
+lower bound (``ShiftPlan.lower_bound``: the larger of the latest ``release +
+solo pickup-to-drop drive + 2 dwell`` and the total of that work over the
+robots), whether every task was done, the per-task planning time p50 / p99
+(ms, wall clock, all of a task's searches) and the mean flow time (release to
+drop), and checks every pair of robots by the certified conflict check.
+
+Goals (issue 26): makespan within 1.3 x the bound, per-task planning p99 < 300 ms.
+``--seeds`` repeats the comparison over several task draws.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import statistics
+import sys
+import time
+
+import numpy as np
+
+
+def warehouse(rows: int = 3, cols: int = 5):
+    """The hand-made floor, its docks (12) and its pick faces and stations (labels)."""
+    from arcpath.planner.scene import PolygonObstacle, Scene
+
+    obstacles = []
+    points: list[tuple[str, tuple[float, float]]] = []
+    faces = []
+    for r in range(rows):
+        for c in range(cols):
+            x0, y0 = 50.0 + 64.0 * c, 50.0 + 50.0 * r
+            x1, y1 = x0 + 40.0, y0 + 10.0
+            obstacles.append(PolygonObstacle(f"rack{r}{c}", ((x0, y0), (x1, y0), (x1, y1), (x0, y1))))
+            for side, y in (("south", y0 - 6.0), ("north", y1 + 6.0)):
+                name = f"rack{r}{c}-{side}"
+                points.append((name, (x0 + 20.0, y)))
+                faces.append(name)
+    width = 50.0 + 64.0 * cols + 10.0
+    height = 50.0 + 50.0 * rows + 40.0
+    stations = []
+    for k in range(4):
+        name = f"station{k + 1}"
+        points.append((name, (70.0 + (width - 140.0) * k / 3.0, height - 20.0)))
+        stations.append(name)
+    docks = []
+    for k in range(12):
+        side, j = divmod(k, 6)
+        name = f"dock{k + 1}"
+        points.append((name, (10.0 if side == 0 else width - 10.0, 40.0 + 30.0 * j)))
+        docks.append(name)
+    scene = Scene("warehouse", (0.0, 0.0, width, height), 3.0, 12.0, points=tuple(points), obstacles=tuple(obstacles))
+    return scene, docks, faces, stations
+
+
+def tasks_for(scene, faces, stations, n: int, span: float, seed: int):
+    from arcpath.planner.fleet.tasks import Task
+
+    rng = np.random.default_rng(seed)
+    out = []
+    releases = np.sort(rng.uniform(0.0, span, size=n))
+    for i in range(n):
+        pickup = faces[int(rng.integers(len(faces)))]
+        drop = stations[int(rng.integers(len(stations)))]
+        out.append(Task(f"t{i + 1}", pickup, drop, scene.point(pickup), scene.point(drop), float(releases[i])))
+    return out
+
+
+def check_pairs(plan) -> float:
+    """Least certified margin (u) over every pair of robots (negative: a conflict)."""
+    from arcpath.planner.fleet.shift import shift_positions
+
+    dt = plan.params.dt
+    sep = plan.params.plan_separation(plan.separation)
+    end = max((tr.trajectory.arrive for trips in plan.trips for tr in trips), default=0.0)
+    t = np.arange(0, math.ceil(end / dt) + 2) * dt
+    pos = [shift_positions(r.point, trips, t) for r, trips in zip(plan.robots, plan.trips)]
+    vmax = [max((tr.trajectory.v_max for tr in trips), default=0.0) for trips in plan.trips]
+    worst = math.inf
+    for i in range(len(pos)):
+        for j in range(i + 1, len(pos)):
+            d = np.hypot(*(pos[i] - pos[j]).T)
+            worst = min(worst, float(d.min()) - sep - 0.5 * (vmax[i] + vmax[j]) * dt)
+    return worst
+
+
+def run_case(label, scene, robots, tasks, *, assign, breakdowns=(), planner=None):
+    from arcpath.planner.fleet.shift import plan_shift
+
+    t0 = time.perf_counter()
+    plan = plan_shift(scene, robots, tasks, 6.0, dwell=5.0, assign=assign, breakdowns=breakdowns, planner=planner)
+    wall = time.perf_counter() - t0
+    done = plan.completed
+    flow = [r.dropped - r.release for r in plan.tasks if r.dropped is not None]
+    ms = [r.plan_ms for r in plan.tasks if r.assigned is not None]
+    out = {
+        "case": label,
+        "assign": assign,
+        "tasks_done": f"{done}/{len(tasks)}",
+        "makespan": round(plan.makespan, 2),
+        "lower_bound": round(plan.lower_bound, 2),
+        "ratio": round(plan.makespan / plan.lower_bound, 4) if plan.lower_bound > 0 else None,
+        "flow_mean": round(statistics.mean(flow), 2) if flow else None,
+        "plan_ms_p50": round(float(np.percentile(ms, 50)), 1) if ms else None,
+        "plan_ms_p99": round(float(np.percentile(ms, 99)), 1) if ms else None,
+        "wall_s": round(wall, 2),
+        "min_pair_margin_u": round(check_pairs(plan), 3),
+        "extra": {k: v for k, v in plan.extra.items() if k not in ("search_ms", "plan_ms")},
+    }
+    print(json.dumps(out), flush=True)
+    return plan, out
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--robots", type=int, default=12)
+    ap.add_argument("--tasks", type=int, default=60)
+    ap.add_argument("--span", type=float, default=1080.0, help="s over which tasks are released")
+    ap.add_argument("--seeds", type=int, nargs="+", default=[1])
+    ap.add_argument("--no-breakdown", action="store_true")
+    args = ap.parse_args(argv)
+    from arcpath.planner.fleet.tasks import Breakdown, ShiftRobot
+    from arcpath.planner.plan import Planner
+
+    scene, docks, faces, stations = warehouse()
+    planner = Planner(scene)
+    robots = [ShiftRobot(f"agv{k + 1}", d, scene.point(d)) for k, d in enumerate(docks[: args.robots])]
+    rows = []
+    for seed in args.seeds:
+        tasks = tasks_for(scene, faces, stations, args.tasks, args.span, seed)
+        for assign in ("hungarian", "greedy"):
+            rows.append(run_case(f"seed {seed}", scene, robots, tasks, assign=assign, planner=planner)[1])
+        if not args.no_breakdown:
+            b = (Breakdown(robots[0].name, 0.5 * args.span, 120.0),)
+            for assign in ("hungarian", "greedy"):
+                rows.append(
+                    run_case(
+                        f"seed {seed}, {robots[0].name} down 120 s at {0.5 * args.span:g} s",
+                        scene,
+                        robots,
+                        tasks,
+                        assign=assign,
+                        breakdowns=b,
+                        planner=planner,
+                    )[1]
+                )
+    print()
+    print(
+        "| case | assign | tasks done | makespan / bound (s) | ratio | mean flow (s) | plan ms p50 / p99 | pair margin (u) |"
+    )
+    print("|---|---|---|---:|---:|---:|---:|---:|")
+    for r in rows:
+        print(
+            f"| {r['case']} | {r['assign']} | {r['tasks_done']} | {r['makespan']} / {r['lower_bound']} | "
+            f"{r['ratio']} | {r['flow_mean']} | {r['plan_ms_p50']} / {r['plan_ms_p99']} | {r['min_pair_margin_u']} |"
+        )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,803 @@
+"""A shift: transport tasks released over time, assigned and planned as they come.
+
+:func:`plan_shift` is an *online* planner run as a discrete-event loop in plan
+time. A task is known only from its release, a breakdown only from its start.
+Events: a release, a robot becoming free (the end of its dwell at a drop), a
+breakdown starting or ending, and retries of what could not be planned yet.
+
+* **Assignment.** At each event the *idle* robots (parked at their dock, or
+  driving back to it: then from the next point where they are at rest) are
+  matched to the open tasks by estimated arrival time at the pickup (when the
+  robot is free plus its solo drive time there). ``assign="hungarian"``
+  minimises the sum of those arrival times over the matching
+  (:func:`hungarian_assignment`); ``"greedy"`` takes the earliest pair, then
+  the earliest of the rest, and so on (:func:`greedy_assignment`). Each pair
+  is then planned for real (SIPP, below), earliest estimate first.
+* **Rolling planning.** A robot's *commitment* is its list of trips; it always
+  ends with a trip to its dock, so every committed plan leaves its robot
+  parked at its dock for ever after its last trip, and a trajectory planned
+  against the others' commitments stays sound whatever is planned later. A
+  task's trips (to the pickup, dwell, to the drop, dwell, back to the dock)
+  are each planned by the fleet's safe-interval search
+  (:class:`planner.fleet.sipp._Search`) along the fastest solo path, against
+  every other robot's whole commitment, starting where and when the robot's
+  commitment leaves it free (on the ``dt`` grid). A trip ending at a pickup or
+  drop needs that point free only for the dwell (``goal_hold``; the next trip's
+  search checks the stay after it); the trip to the dock needs it for ever. If
+  that chain cannot be planned it is planned again with every stay for ever.
+  No window is used: the others' commitments reach at most one task ahead, so
+  each search spans about a minute of plan time (RHCR's windowing bounds a
+  search that would otherwise span the whole horizon; here the horizon is
+  already that short).
+* **Breakdowns.** At ``at`` the robot brakes on its path at each segment's
+  acceleration bound (:func:`planner.profile.segment_limits`, the bound its
+  drive profile brakes at, so it stops no later than the end of the leg it is
+  on: the stop is at most ``v^2 / (2 a)`` past its position at ``at``, and
+  before that leg's end) and stays there until ``at + duration``. A task it
+  had not yet reached the pickup of goes back to the open tasks (another robot
+  may take it at once); a task it reached or loaded it finishes after the
+  repair (a dwell it was in is done again in full). Its trips after the repair
+  are planned at ``at``. Every other robot whose commitment now conflicts with
+  a changed one is re-planned from its next rest point at or after ``at``
+  (the end of the leg it is on, or where it waits), or, if even that leg
+  conflicts, it brakes at ``at`` as well; this repeats until no pair
+  conflicts.
+* ``until``: the loop stops there; tasks not dropped have ``dropped=None``.
+
+Units: u, s.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+import time as _time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+
+from ..errors import InputFileError, NoPathError
+from ..geometry import Path, Point
+from ..plan import Planner
+from ..profile import segment_limits
+from ..scene import Scene
+from .sipp import (
+    FleetParams,
+    FleetRobot,
+    LegTiming,
+    PlannedLeg,
+    Trajectory,
+    _Fixed,
+    _Search,
+    drive_timing,
+    fastest_path,
+    separation_message,
+    sub_path,
+)
+from .tasks import Breakdown, ShiftPlan, ShiftRobot, Task, TaskRecord, Trip
+
+__all__ = [
+    "ASSIGN_RULES",
+    "brake_leg",
+    "greedy_assignment",
+    "hungarian_assignment",
+    "plan_shift",
+    "shift_lower_bound",
+    "shift_positions",
+]
+
+#: The assignment rules of :func:`plan_shift` (the first is the default: see bench/shift.py).
+ASSIGN_RULES = ("hungarian", "greedy")
+
+#: s between retries when a task or a robot's trips could not be planned at an event.
+_RETRY = 5.0
+
+
+# ----------------------------------------------------------------------------
+# Assignment
+# ----------------------------------------------------------------------------
+
+
+def greedy_assignment(cost: np.ndarray) -> list[tuple[int, int]]:
+    """Pairs (row, column): repeatedly the cheapest finite entry of rows and columns not yet used
+    (ties: the lowest row, then column). ``cost`` (R, C); inf marks a pair that cannot be made."""
+    cost = np.asarray(cost, dtype=float)
+    out: list[tuple[int, int]] = []
+    if cost.size == 0:
+        return out
+    c = cost.copy()
+    for _ in range(min(c.shape)):
+        k = int(np.argmin(c))
+        i, j = divmod(k, c.shape[1])
+        if not math.isfinite(c[i, j]):
+            break
+        out.append((i, j))
+        c[i, :] = math.inf
+        c[:, j] = math.inf
+    return out
+
+
+def hungarian_assignment(cost: np.ndarray) -> list[tuple[int, int]]:
+    """Pairs (row, column) of a matching of ``min(R, C)`` pairs with the least total cost
+    (:func:`scipy.optimize.linear_sum_assignment`); pairs of infinite cost are left out."""
+    from scipy.optimize import linear_sum_assignment
+
+    cost = np.asarray(cost, dtype=float)
+    if cost.size == 0:
+        return []
+    finite = np.isfinite(cost)
+    big = (np.abs(cost[finite]).max() + 1.0) * (min(cost.shape) + 1) if finite.any() else 1.0
+    rows, cols = linear_sum_assignment(np.where(finite, cost, big))
+    return [(int(i), int(j)) for i, j in zip(rows, cols) if finite[i, j]]
+
+
+# ----------------------------------------------------------------------------
+# Positions of a robot's commitment
+# ----------------------------------------------------------------------------
+
+
+def shift_positions(start: Point, trips: Sequence[Trip], t: np.ndarray) -> np.ndarray:
+    """Positions (N, 2) in u at times ``t`` (s) of a robot parked at ``start`` that drives
+    ``trips`` in order (each trip governs from its departure to the next one's; parked at the
+    last trip's end for ever)."""
+    t = np.asarray(t, dtype=float)
+    out = np.empty((t.size, 2))
+    out[:] = start
+    if not trips:
+        return out
+    departs = np.array([tr.trajectory.depart for tr in trips])
+    idx = np.searchsorted(departs, t, side="right") - 1
+    for i, tr in enumerate(trips):
+        mask = idx == i
+        if mask.any():
+            out[mask] = tr.trajectory.points(t[mask])
+    return out
+
+
+def _v_max(trips: Sequence[Trip]) -> float:
+    return max((tr.trajectory.v_max for tr in trips), default=0.0)
+
+
+def _end_time(trips: Sequence[Trip]) -> float:
+    return max((tr.trajectory.arrive for tr in trips), default=0.0)
+
+
+# ----------------------------------------------------------------------------
+# Braking on the path
+# ----------------------------------------------------------------------------
+
+
+def brake_leg(traj: Trajectory, t: float, scene: Scene) -> tuple[Trajectory, float] | None:
+    """``traj`` cut at time ``t`` (s): the robot brakes on its path at each segment's acceleration
+    bound from its state at ``t`` and stays where it stops. Returns (the cut trajectory, its stop
+    time) or None when it is not moving at ``t`` (at rest before a leg, in a wait or after the end).
+
+    The stop is within the leg it is on: the leg's own profile brakes at those bounds or less,
+    so braking at them from the same state stops no later along the path.
+    """
+    for j, leg in enumerate(traj.legs):
+        if not (leg.depart < t < leg.arrive):
+            continue
+        tm = leg.timing
+        tau = t - leg.depart
+        i = int(np.clip(np.searchsorted(tm.t, tau, side="right") - 1, 0, tm.a.size - 1))
+        dtau = tau - tm.t[i]
+        v = float(tm.v[i] + tm.a[i] * dtau)
+        s = float(tm.s[i] + tm.v[i] * dtau + 0.5 * tm.a[i] * dtau * dtau)
+        ts, ss, vs, acc = list(tm.t[: i + 1]) + [tau], list(tm.s[: i + 1]) + [s], list(tm.v[: i + 1]) + [v], []
+        acc = list(tm.a[:i])
+        acc.append(float(tm.a[i]))
+        limits = segment_limits(traj.path, scene.speed, scene.robot)
+        starts = traj.path.segment_starts
+        s_abs = leg.s0 + s
+        k = int(np.clip(np.searchsorted(np.asarray(starts[:-1]), s_abs, side="right") - 1, 0, len(limits) - 1))
+        t_cur = tau
+        while v > 1e-9:
+            a = max(limits[k].accel, 1e-9)
+            seg_end = starts[k] + traj.path.segments[k].length
+            room = max(seg_end - s_abs, 0.0)
+            need = v * v / (2.0 * a)
+            if need <= room or k == len(limits) - 1:
+                ds = min(need, room) if k == len(limits) - 1 else need
+                v1 = math.sqrt(max(v * v - 2.0 * a * ds, 0.0))
+                dt = (v - v1) / a
+                acc.append(-a)
+                t_cur += dt
+                s_abs += ds
+                ts.append(t_cur)
+                ss.append(s_abs - leg.s0)
+                vs.append(v1)
+                v = 0.0
+                break
+            v1 = math.sqrt(max(v * v - 2.0 * a * room, 0.0))
+            dt = (v - v1) / a
+            acc.append(-a)
+            t_cur += dt
+            s_abs = seg_end
+            ts.append(t_cur)
+            ss.append(s_abs - leg.s0)
+            vs.append(v1)
+            v = v1
+            k += 1
+        s_stop = min(leg.s0 + ss[-1], leg.s1)
+        ss[-1] = s_stop - leg.s0
+        vs[-1] = 0.0
+        timing = LegTiming(np.array(ts), np.array(ss), np.array(vs), np.array(acc), float(max(vs)))
+        legs = (*traj.legs[:j], PlannedLeg(leg.s0, s_stop, leg.depart, timing))
+        if s_stop <= 1e-9:
+            return None
+        path = sub_path(traj.path, 0.0, s_stop)
+        return Trajectory(traj.name, path, legs), leg.depart + timing.time
+    return None
+
+
+# ----------------------------------------------------------------------------
+# The planner's state
+# ----------------------------------------------------------------------------
+
+
+@dataclass
+class _Step:
+    """One trip still to plan: ``kind`` to ``point`` for ``task`` (None: the dock)."""
+
+    kind: str
+    task: str | None
+    point: Point
+
+
+@dataclass
+class _Cut:
+    """A robot's commitment cut at a time: the trips kept, where (u) and from when (s) it is
+    free, and the trips it still has to drive (in order)."""
+
+    kept: list[Trip]
+    point: Point
+    t_free: float
+    steps: list[_Step]
+
+
+@dataclass
+class _Robot:
+    spec: ShiftRobot
+    trips: list[Trip] = field(default_factory=list)
+    broken_until: float = -math.inf
+    pending: _Cut | None = None  # trips that could not be planned yet, from where and when
+    version: int = 0
+
+    @property
+    def name(self) -> str:
+        return self.spec.name
+
+
+@dataclass
+class _Stats:
+    searches: int = 0
+    hold_fallbacks: int = 0
+    failed_chains: int = 0
+    breakdown_replans: int = 0
+    braked: int = 0
+    reopened: int = 0
+    retries: int = 0
+    unresolved: int = 0
+    search_ms: list[float] = field(default_factory=list)
+
+
+class _Shift:
+    """The discrete-event loop's state (see the module docstring)."""
+
+    def __init__(
+        self,
+        scene: Scene,
+        robots: Sequence[ShiftRobot],
+        tasks: Sequence[Task],
+        separation: float,
+        dwell: float,
+        params: FleetParams,
+        timing: Callable[[Path], LegTiming],
+        planner: Planner,
+    ) -> None:
+        self.scene = scene
+        self.params = params
+        self.timing = timing
+        self.planner = planner
+        self.dwell = dwell
+        self.sep = params.plan_separation(separation)
+        self.robots = [_Robot(r) for r in robots]
+        self.by_name = {r.name: r for r in self.robots}
+        self.tasks = {t.name: t for t in tasks}
+        self.labels = {p: n for n, p in scene.points}
+        self.paths: dict[tuple[Point, Point], Path] = {}
+        self.record: dict[str, dict[str, Any]] = {
+            t.name: {"robot": None, "assigned": None, "picked": None, "dropped": None, "plan_ms": 0.0} for t in tasks
+        }
+        self.open: list[str] = []
+        self.stats = _Stats()
+        self._fixed_cache: dict[tuple[str, int, int], _Fixed] = {}
+
+    # -- paths -------------------------------------------------------------------
+
+    def label(self, p: Point) -> str:
+        return self.labels.get(p, f"{p[0]:.3f},{p[1]:.3f}")
+
+    def path(self, a: Point, b: Point) -> Path:
+        key = (a, b)
+        if key not in self.paths:
+            la, lb = self.label(a), self.label(b)
+            self.paths[key] = fastest_path(self.planner, FleetRobot(f"{la}->{lb}", (la, lb), (a, b)), self.timing)
+        return self.paths[key]
+
+    def solo(self, a: Point, b: Point) -> float:
+        """s, the fastest solo drive from ``a`` to ``b`` (0 when they coincide)."""
+        if math.dist(a, b) < 1e-9:
+            return 0.0
+        return self.timing(self.path(a, b)).time
+
+    # -- the others, as fixed tables --------------------------------------------
+
+    def fixed(self, robot: _Robot, k0: int) -> _Fixed:
+        """``robot``'s commitment sampled at ``k dt`` from ``k0`` on (parked after the table)."""
+        from scipy.spatial import cKDTree
+
+        key = (robot.name, robot.version, k0)
+        if key not in self._fixed_cache:
+            dt = self.params.dt
+            k_end = max(k0, math.ceil(_end_time(robot.trips) / dt - 1e-9) + 1)
+            table = shift_positions(robot.spec.point, robot.trips, np.arange(k0, k_end + 1) * dt)
+            if len(self._fixed_cache) > 8 * len(self.robots):
+                self._fixed_cache.clear()
+            self._fixed_cache[key] = _Fixed(
+                robot.name, table, _v_max(robot.trips), table.min(axis=0), table.max(axis=0), cKDTree(table)
+            )
+        return self._fixed_cache[key]
+
+    def conflict(self, a: _Robot, b: _Robot, k_from: int, k_to: int | None = None) -> bool:
+        """Whether ``a``'s and ``b``'s commitments may come closer than the planning separation
+        at some instant from step ``k_from`` (to ``k_to``), by the certified check."""
+        dt = self.params.dt
+        end = max(_end_time(a.trips), _end_time(b.trips))
+        k_end = max(k_from, math.ceil(end / dt - 1e-9) + 1) if k_to is None else k_to
+        t = np.arange(k_from, k_end + 1) * dt
+        pa = shift_positions(a.spec.point, a.trips, t)
+        pb = shift_positions(b.spec.point, b.trips, t)
+        d = np.hypot(pa[:, 0] - pb[:, 0], pa[:, 1] - pb[:, 1])
+        return bool(np.any(d < self.sep + 0.5 * (_v_max(a.trips) + _v_max(b.trips)) * dt))
+
+    # -- planning trips -----------------------------------------------------------
+
+    def plan_trip(self, robot: _Robot, a: Point, b: Point, t_free: float, hold: int | None) -> Trajectory | None:
+        """The earliest trajectory from ``a`` (free from ``t_free``) to ``b`` against every other
+        robot's commitment, or None."""
+        dt = self.params.dt
+        k0 = math.ceil(t_free / dt - 1e-9)
+        path = self.path(a, b)
+        w0 = _time.perf_counter()
+        fixed = [self.fixed(o, k0) for o in self.robots if o is not robot]
+        search = _Search(
+            FleetRobot(robot.name, (self.label(a), self.label(b)), (a, b)),
+            path,
+            self.timing,
+            fixed,
+            self.sep,
+            self.params,
+            goal_hold=hold,
+        )
+        horizon = max((f.table.shape[0] * dt for f in fixed), default=0.0) + self.timing(path).time
+        traj = search.run(horizon)
+        self.stats.search_ms.append(1000.0 * (_time.perf_counter() - w0))
+        self.stats.searches += 1
+        if traj is None:
+            return None
+        t0 = k0 * dt
+        legs = tuple(PlannedLeg(g.s0, g.s1, g.depart + t0, g.timing) for g in traj.legs)
+        return Trajectory(robot.name, path, legs)
+
+    def plan_chain(self, robot: _Robot, cut: _Cut) -> list[Trip] | None:
+        """Trips for ``cut.steps`` from ``cut.point`` free at ``cut.t_free``: first with each stay
+        at a pickup or drop for its dwell only, then (if that fails) with every stay for ever."""
+        hold = math.ceil(self.dwell / self.params.dt - 1e-9) + 1
+        for finite in (True, False):
+            trips: list[Trip] = []
+            at, t = cut.point, cut.t_free
+            ok = True
+            for step in cut.steps:
+                last = step.kind == "to_dock"
+                if math.dist(at, step.point) < 1e-9:  # already there (stopped at its goal)
+                    continue
+                traj = self.plan_trip(robot, at, step.point, t, None if last or not finite else hold)
+                if traj is None:
+                    ok = False
+                    break
+                until = traj.arrive if last else traj.arrive + self.dwell
+                trips.append(Trip(robot.name, step.kind, step.task, traj, until))
+                at, t = step.point, until
+            if ok:
+                return trips
+            if finite:
+                self.stats.hold_fallbacks += 1
+        self.stats.failed_chains += 1
+        return None
+
+    def commit(self, robot: _Robot, trips: list[Trip]) -> None:
+        robot.trips = trips
+        robot.version += 1
+        for tr in trips:
+            if tr.task is None or tr.partial:
+                continue
+            rec = self.record[tr.task]
+            rec["robot"] = robot.name
+            if tr.kind == "to_pickup":
+                rec["picked"] = tr.dwell_until
+            elif tr.kind == "to_drop":
+                rec["dropped"] = tr.dwell_until
+
+    def settle(self, robot: _Robot, cut: _Cut) -> bool:
+        """Plan ``cut``'s steps and commit them after its kept trips; when that fails, commit the
+        kept trips alone (parked at the cut point for ever) and keep the steps for a retry."""
+        chain = self.plan_chain(robot, cut) if cut.steps else []
+        if chain is None:
+            self.commit(robot, cut.kept)
+            robot.pending = cut
+            return False
+        self.commit(robot, cut.kept + chain)
+        robot.pending = None
+        return True
+
+    # -- cutting a commitment -------------------------------------------------------
+
+    def step_of(self, trip: Trip) -> _Step:
+        if trip.partial and trip.task is not None:
+            task = self.tasks[trip.task]
+            goal = task.pickup_point if trip.kind == "to_pickup" else task.drop_point
+        elif trip.partial:
+            goal = self.by_name[trip.robot].spec.point
+        else:
+            goal = trip.trajectory.path.end
+        return _Step(trip.kind, trip.task, goal)
+
+    def cut(self, robot: _Robot, t: float, hard: bool = False) -> _Cut:
+        """``robot``'s commitment cut at ``t``: at its next rest point (the end of the leg it is
+        on, where it waits, or where it is parked), or, ``hard``, where it stops braking at ``t``."""
+        trips = robot.trips
+        for i, tr in enumerate(trips):
+            traj = tr.trajectory
+            rest = [self.step_of(x) for x in trips[i + 1 :]]
+            if t <= traj.depart:
+                prev = trips[i - 1].dwell_until if i else 0.0
+                return _Cut(list(trips[:i]), traj.path.start, max(t, prev), [self.step_of(tr), *rest])
+            if t >= traj.arrive:
+                continue
+            for j, leg in enumerate(traj.legs):
+                if t >= leg.arrive and j + 1 < len(traj.legs) and t <= traj.legs[j + 1].depart:
+                    part = Trajectory(traj.name, sub_path(traj.path, 0.0, leg.s1), traj.legs[: j + 1])
+                    kept = [*trips[:i], replace(tr, trajectory=part, dwell_until=t, partial=True)]
+                    return _Cut(kept, part.path.end, t, [self.step_of(tr), *rest])
+                if not (leg.depart < t < leg.arrive):
+                    continue
+                if hard:
+                    braked = brake_leg(traj, t, self.scene)
+                    if braked is not None:
+                        part, t_stop = braked
+                        self.stats.braked += 1
+                        kept = [*trips[:i], replace(tr, trajectory=part, dwell_until=t_stop, partial=True)]
+                        return _Cut(kept, part.path.end, t_stop, [self.step_of(tr), *rest])
+                if j == len(traj.legs) - 1:
+                    return _Cut(list(trips[: i + 1]), traj.path.end, tr.dwell_until, rest)
+                part = Trajectory(traj.name, sub_path(traj.path, 0.0, leg.s1), traj.legs[: j + 1])
+                kept = [*trips[:i], replace(tr, trajectory=part, dwell_until=leg.arrive, partial=True)]
+                return _Cut(kept, part.path.end, leg.arrive, [self.step_of(tr), *rest])
+        end = trips[-1].trajectory.path.end if trips else robot.spec.point
+        return _Cut(list(trips), end, max(t, trips[-1].dwell_until if trips else 0.0), [])
+
+    # -- assignment -------------------------------------------------------------
+
+    def idle(self, t: float) -> list[tuple[_Robot, _Cut]]:
+        """Robots free for a task at ``t`` (parked at the dock or driving there), with their cuts."""
+        out = []
+        for r in self.robots:
+            if r.pending is not None or r.broken_until > t:
+                continue
+            cut = self.cut(r, t)
+            if all(s.kind == "to_dock" for s in cut.steps) and not (
+                cut.kept and cut.kept[-1].kind != "to_dock" and cut.kept[-1].dwell_until > t
+            ):
+                cut.steps = []
+                out.append((r, cut))
+        return out
+
+    def assign(self, t: float, rule: str) -> int:
+        """Match idle robots to open tasks at ``t`` and plan them; returns how many were committed."""
+        if not self.open:
+            return 0
+        idle = self.idle(t)
+        if not idle:
+            return 0
+        tasks = [self.tasks[n] for n in self.open]
+        cost = np.array([[c.t_free + self.solo(c.point, task.pickup_point) for task in tasks] for _, c in idle])
+        pairs = hungarian_assignment(cost) if rule == "hungarian" else greedy_assignment(cost)
+        done = 0
+        for i, j in sorted(pairs, key=lambda ij: cost[ij[0], ij[1]]):
+            robot, cut = idle[i]
+            task = tasks[j]
+            w0 = _time.perf_counter()
+            cut.steps = [
+                _Step("to_pickup", task.name, task.pickup_point),
+                _Step("to_drop", task.name, task.drop_point),
+                _Step("to_dock", None, robot.spec.point),
+            ]
+            chain = self.plan_chain(robot, cut)
+            self.record[task.name]["plan_ms"] += 1000.0 * (_time.perf_counter() - w0)
+            if chain is None:
+                continue
+            self.commit(robot, cut.kept + chain)
+            self.record[task.name]["assigned"] = t
+            self.open.remove(task.name)
+            done += 1
+        return done
+
+    def free_times(self, robot: _Robot) -> list[float]:
+        """When ``robot`` becomes free: the end of its last drop's dwell."""
+        return [tr.dwell_until for tr in robot.trips if tr.kind == "to_drop" and not tr.partial][-1:]
+
+    # -- breakdowns --------------------------------------------------------------
+
+    def breakdown(self, b: Breakdown) -> list[_Robot]:
+        """Apply ``b`` at ``b.at``: the robot brakes and waits for the repair; its trips after the
+        repair are planned; every robot then in conflict is re-planned. Returns the robots changed."""
+        x = self.by_name[b.robot]
+        at, repair = b.at, b.at + b.duration
+        x.broken_until = repair
+        cut = self.cut(x, at, hard=True)
+        if x.pending is not None:  # already stranded: it stays where it is
+            cut = replace(x.pending, t_free=max(x.pending.t_free, repair))
+        steps = cut.steps
+        if steps and steps[0].kind == "to_pickup" and steps[0].task is not None:
+            # not loaded yet: the task goes back to the open ones (another robot may take it)
+            name = steps[0].task
+            self.open.append(name)
+            self.record[name].update(robot=None, assigned=None, picked=None, dropped=None)
+            self.stats.reopened += 1
+            steps = [s for s in steps if s.task != name]
+        kept = list(cut.kept)
+        t_free = max(cut.t_free, repair)
+        if kept and kept[-1].kind in ("to_pickup", "to_drop") and not kept[-1].partial and kept[-1].dwell_until > at:
+            # broken in a dwell: the dwell is done again in full after the repair
+            t_free = repair + self.dwell
+            kept[-1] = replace(kept[-1], dwell_until=t_free)
+        new = _Cut(kept, cut.point, t_free, steps)
+        if not steps and not kept:
+            return []
+        if not steps and kept == x.trips:
+            return []  # parked (at its dock, its work done): nothing changes
+        self.settle(x, new)
+        return self.cascade(x, at)
+
+    def cascade(self, first: _Robot, at: float) -> list[_Robot]:
+        """Re-plan every robot whose commitment conflicts with a changed one, from its next rest
+        point at or after ``at`` (braking at ``at`` when even the leg to it conflicts)."""
+        dt = self.params.dt
+        k_at = math.floor(at / dt)
+        changed = [first]
+        touched = [first]
+        budget = 4 * len(self.robots)
+        while changed and budget > 0:
+            r = changed.pop(0)
+            for y in self.robots:
+                if y is r or y is first or not self.conflict(y, r, k_at):
+                    continue
+                budget -= 1
+                self.stats.breakdown_replans += 1
+                old = y.trips
+                soft = self.cut(y, at)
+                y.trips, y.version = soft.kept, y.version + 1
+                k_to = math.ceil(soft.t_free / dt - 1e-9) + 1
+                clash = any(o is not y and self.conflict(y, o, k_at, k_to) for o in self.robots)
+                y.trips, y.version = old, y.version + 1
+                cut = self.cut(y, at, hard=True) if clash else soft
+                self.settle(y, cut)
+                changed.append(y)
+                if y not in touched:
+                    touched.append(y)
+        for y in self.robots:
+            if y is not first and self.conflict(y, first, k_at):
+                self.stats.unresolved += 1
+        return touched
+
+    def retry_pending(self) -> list[_Robot]:
+        out = []
+        for r in self.robots:
+            if r.pending is not None:
+                self.stats.retries += 1
+                if self.settle(r, r.pending):
+                    out.append(r)
+        return out
+
+
+# ----------------------------------------------------------------------------
+# The shift
+# ----------------------------------------------------------------------------
+
+
+def shift_lower_bound(solo: Sequence[float], releases: Sequence[float], dwell: float, robots: int) -> float:
+    """s, the makespan bound: the larger of ``max(release + solo + 2 dwell)`` over tasks and the
+    total work ``sum(solo + 2 dwell)`` divided by ``robots`` (``solo``: each task's fastest solo
+    drive time from its pickup to its drop, s). 0 with no tasks."""
+    if not solo:
+        return 0.0
+    latest = max(r + s + 2.0 * dwell for r, s in zip(releases, solo))
+    work = sum(s + 2.0 * dwell for s in solo)
+    return max(latest, work / max(robots, 1))
+
+
+def _percentile(values: Sequence[float], q: float) -> float | None:
+    return float(np.percentile(np.asarray(values), q)) if len(values) else None
+
+
+def plan_shift(
+    scene: Scene,
+    robots: Sequence[ShiftRobot],
+    tasks: Sequence[Task],
+    separation: float,
+    *,
+    dwell: float,
+    breakdowns: Sequence[Breakdown] = (),
+    until: float = math.inf,
+    assign: str = "hungarian",
+    params: FleetParams | None = None,
+    timing: Callable[[Path], LegTiming] | None = None,
+    planner: Planner | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> ShiftPlan:
+    """Plan a shift online: tasks assigned at their release or when a robot becomes free, each
+    robot's trips planned against the others' commitments, breakdowns gone round.
+
+    Parameters
+    ----------
+    scene : the floor
+    robots : the shift's robots, each parked at its dock at time 0 (names unique; docks at
+        least ``separation`` apart)
+    tasks : the transport orders (names unique); each is used only from its ``release``
+    separation : u, least centre-to-centre distance; must exceed ``2 * scene.robot.radius``
+    dwell : s parked at each pickup and each drop
+    breakdowns : each known only from its ``at``: the robot brakes on its path and stays for
+        ``duration`` s (module docstring)
+    until : s, the plan's end: events after it are not handled, and tasks not dropped by then
+        have ``dropped=None``
+    assign : ``"hungarian"`` (least total estimated arrival at the pickups) or ``"greedy"``
+        (:data:`ASSIGN_RULES`; bench/shift.py compares them)
+    params, timing, planner : as for :func:`planner.fleet.plan_fleet`
+    progress : called with (tasks dropped, tasks) after each event
+
+    Returns
+    -------
+    ShiftPlan : ``extra`` holds ``assign``, ``window`` (None: the whole commitments are searched),
+        ``searches``, ``search_ms`` / ``plan_ms`` {p50, p99}, ``breakdown_replans``,
+        ``braked``, ``reopened``, ``hold_fallbacks``, ``failed_chains``, ``unresolved``
+
+    Raises
+    ------
+    InputFileError : ``separation`` not above ``2 * scene.robot.radius`` (exit code 2)
+    ValueError : duplicate names, an unknown assignment rule, a negative dwell, a breakdown of an
+        unknown robot
+    NoPathError : a pickup or drop that no path reaches
+    """
+    wall0 = _time.perf_counter()
+    params = params if params is not None else FleetParams()
+    timing = timing if timing is not None else drive_timing(scene.speed, scene.robot)
+    planner = planner if planner is not None else Planner(scene)
+    if assign not in ASSIGN_RULES:
+        raise ValueError(f"plan_shift: unknown assignment rule {assign!r} (choose from {', '.join(ASSIGN_RULES)})")
+    if len({r.name for r in robots}) != len(robots) or len({t.name for t in tasks}) != len(tasks):
+        raise ValueError("plan_shift: robot names and task names must be unique")
+    if not (math.isfinite(dwell) and dwell >= 0):
+        raise ValueError(f"plan_shift: dwell must be finite and >= 0, got {dwell}")
+    if not separation > 2.0 * scene.robot.radius:
+        raise InputFileError(scene.name, "separation", separation_message(separation, scene.robot.radius))
+    names = {r.name for r in robots}
+    for b in breakdowns:
+        if b.robot not in names:
+            raise ValueError(f"plan_shift: breakdown of unknown robot {b.robot!r}")
+    state = _Shift(scene, robots, tasks, separation, dwell, params, timing, planner)
+    try:
+        solo = [state.solo(t.pickup_point, t.drop_point) for t in tasks]
+    except NoPathError as err:
+        raise NoPathError(f"a task's pickup-to-drop route: {err}") from None
+    bound = shift_lower_bound(solo, [t.release for t in tasks], dwell, len(robots))
+
+    events: list[tuple[float, int, int, str, Any]] = []
+    seq = 0
+
+    def push(t: float, prio: int, kind: str, data: Any = None) -> None:
+        nonlocal seq
+        heapq.heappush(events, (t, prio, seq, kind, data))
+        seq += 1
+
+    for b in breakdowns:
+        push(b.at, 0, "breakdown", b)
+        push(b.at + b.duration, 2, "repair", b)
+    for t in tasks:
+        push(t.release, 1, "release", t.name)
+    idle_retries = 0
+    while events:
+        now = events[0][0]
+        if now > until:
+            break
+        kinds = []
+        while events and events[0][0] <= now:
+            _, _, _, kind, data = heapq.heappop(events)
+            kinds.append(kind)
+            if kind == "breakdown":
+                for r in state.breakdown(data):
+                    for f in state.free_times(r):
+                        push(f, 3, "free")
+            elif kind == "release":
+                state.open.append(data)
+        settled = state.retry_pending()
+        for r in settled:
+            for f in state.free_times(r):
+                push(f, 3, "free")
+        before = {r.name: r.version for r in state.robots}
+        n = state.assign(now, assign)
+        for r in state.robots:
+            if r.version != before[r.name]:
+                for f in state.free_times(r):
+                    push(f, 3, "free")
+        if progress is not None:
+            progress(sum(rec["dropped"] is not None for rec in state.record.values()), len(tasks))
+        stuck = state.open or any(r.pending is not None for r in state.robots)
+        if n or settled or any(k != "retry" for k in kinds):
+            idle_retries = 0
+        else:
+            idle_retries += 1
+        if stuck and idle_retries < 100 and not any(e[3] == "retry" for e in events):
+            push(now + _RETRY, 4, "retry")
+
+    def cap(x: float | None) -> float | None:
+        return x if x is not None and x <= until else None
+
+    records = []
+    for t in tasks:
+        rec = state.record[t.name]
+        records.append(
+            TaskRecord(
+                t.name,
+                rec["robot"],
+                t.release,
+                cap(rec["assigned"]),
+                cap(rec["picked"]),
+                cap(rec["dropped"]),
+                rec["plan_ms"],
+            )
+        )
+    plan_ms = [r.plan_ms for r in records if r.assigned is not None]
+    st = state.stats
+    extra = {
+        "assign": assign,
+        "window": None,
+        "searches": st.searches,
+        "search_ms": {"p50": _percentile(st.search_ms, 50), "p99": _percentile(st.search_ms, 99)},
+        "plan_ms": {"p50": _percentile(plan_ms, 50), "p99": _percentile(plan_ms, 99)},
+        "breakdown_replans": st.breakdown_replans,
+        "braked": st.braked,
+        "reopened": st.reopened,
+        "hold_fallbacks": st.hold_fallbacks,
+        "failed_chains": st.failed_chains,
+        "retries": st.retries,
+        "unresolved": st.unresolved,
+        "stranded": [r.name for r in state.robots if r.pending is not None],
+    }
+    return ShiftPlan(
+        scene,
+        separation,
+        params,
+        dwell,
+        tuple(robots),
+        tuple(tuple(r.trips) for r in state.robots),
+        tuple(records),
+        tuple(breakdowns),
+        until,
+        bound,
+        _time.perf_counter() - wall0,
+        extra,
+    )
