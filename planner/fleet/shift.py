@@ -59,7 +59,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputFileError, NoPathError
-from ..geometry import Path, Point
+from ..geometry import Line, Path, Point
 from ..plan import Planner
 from ..profile import segment_limits
 from ..scene import Scene
@@ -86,6 +86,7 @@ __all__ = [
     "plan_shift",
     "shift_lower_bound",
     "shift_positions",
+    "shift_trajectory",
 ]
 
 #: The assignment rules of :func:`plan_shift` (the first is the default: see bench/shift.py).
@@ -154,6 +155,24 @@ def shift_positions(start: Point, trips: Sequence[Trip], t: np.ndarray) -> np.nd
         if mask.any():
             out[mask] = tr.trajectory.points(t[mask])
     return out
+
+
+def shift_trajectory(robot: ShiftRobot, trips: Sequence[Trip]) -> Trajectory | None:
+    """A robot's whole commitment as one :class:`Trajectory` (None with no trips): the trips'
+    paths joined end to end and their legs in order, so that the fleet's tools
+    (:func:`~planner.fleet.sipp.first_conflict`, :func:`~planner.fleet.sipp.dependencies`) apply to
+    it; parked at its dock before the first trip, and at the last trip's end for ever. Its legs
+    are rest to rest, so the joints between trips (where the heading may jump: the robot turns
+    on the spot in a dwell) cost nothing in position."""
+    if not trips:
+        return None
+    legs: list[PlannedLeg] = []
+    offset = 0.0
+    for tr in trips:
+        traj = tr.trajectory
+        legs.extend(PlannedLeg(g.s0 + offset, g.s1 + offset, g.depart, g.timing) for g in traj.legs)
+        offset += traj.path.length
+    return Trajectory(robot.name, Path.concat(tr.trajectory.path for tr in trips), tuple(legs))
 
 
 def _v_max(trips: Sequence[Trip]) -> float:
@@ -371,6 +390,8 @@ class _Shift:
         robot's commitment, or None."""
         dt = self.params.dt
         k0 = math.ceil(t_free / dt - 1e-9)
+        if math.dist(a, b) < 1e-9:
+            return self.stay(robot, a, k0, hold)
         path = self.path(a, b)
         w0 = _time.perf_counter()
         fixed = [self.fixed(o, k0) for o in self.robots if o is not robot]
@@ -393,6 +414,22 @@ class _Shift:
         legs = tuple(PlannedLeg(g.s0, g.s1, g.depart + t0, g.timing) for g in traj.legs)
         return Trajectory(robot.name, path, legs)
 
+    def stay(self, robot: _Robot, p: Point, k0: int, hold: int | None) -> Trajectory | None:
+        """A trip of length 0 at ``p`` from step ``k0`` (the task's point is where the robot is),
+        if ``p`` is clear of every other robot for ``hold`` steps (None: for ever)."""
+        dt = self.params.dt
+        for o in self.robots:
+            if o is robot:
+                continue
+            f = self.fixed(o, k0)
+            table = f.table if hold is None else f.table[: hold + 1]
+            d = np.hypot(table[:, 0] - p[0], table[:, 1] - p[1])
+            if np.any(d < self.sep + 0.5 * f.v_max * dt):
+                return None
+        path = Path((Line(p, p),))
+        still = LegTiming(np.zeros(2), np.zeros(2), np.zeros(2), np.zeros(1), 0.0)
+        return Trajectory(robot.name, path, (PlannedLeg(0.0, 0.0, k0 * dt, still),))
+
     def plan_chain(self, robot: _Robot, cut: _Cut) -> list[Trip] | None:
         """Trips for ``cut.steps`` from ``cut.point`` free at ``cut.t_free``: first with each stay
         at a pickup or drop for its dwell only, then (if that fails) with every stay for ever."""
@@ -403,8 +440,8 @@ class _Shift:
             ok = True
             for step in cut.steps:
                 last = step.kind == "to_dock"
-                if math.dist(at, step.point) < 1e-9:  # already there (stopped at its goal)
-                    continue
+                if last and math.dist(at, step.point) < 1e-9:
+                    continue  # already at the dock
                 traj = self.plan_trip(robot, at, step.point, t, None if last or not finite else hold)
                 if traj is None:
                     ok = False
