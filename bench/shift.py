@@ -113,9 +113,11 @@ def run_case(label, scene, robots, tasks, *, assign, breakdowns=(), planner=None
         "flow_mean": round(statistics.mean(flow), 2) if flow else None,
         "plan_ms_p50": round(float(np.percentile(ms, 50)), 1) if ms else None,
         "plan_ms_p99": round(float(np.percentile(ms, 99)), 1) if ms else None,
+        "plan_ms_without_paths_p99": round(plan.extra["plan_ms_without_paths"]["p99"], 1) if ms else None,
+        "path_s": round(plan.extra["path_s"], 1),
         "wall_s": round(wall, 2),
         "min_pair_margin_u": round(check_pairs(plan), 3),
-        "extra": {k: v for k, v in plan.extra.items() if k not in ("search_ms", "plan_ms")},
+        "extra": {k: v for k, v in plan.extra.items() if k not in ("search_ms", "plan_ms", "plan_ms_without_paths")},
     }
     print(json.dumps(out), flush=True)
     return plan, out
@@ -162,7 +164,8 @@ def main(argv=None) -> int:
     for r in rows:
         print(
             f"| {r['case']} | {r['assign']} | {r['tasks_done']} | {r['makespan']} / {r['lower_bound']} | "
-            f"{r['ratio']} | {r['flow_mean']} | {r['plan_ms_p50']} / {r['plan_ms_p99']} | {r['min_pair_margin_u']} |"
+            f"{r['ratio']} | {r['flow_mean']} | {r['plan_ms_p50']} / {r['plan_ms_p99']} | "
+            f"{r['plan_ms_without_paths_p99']} | {r['min_pair_margin_u']} |"
         )
     return 0
 

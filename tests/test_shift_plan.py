@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from arcpath.planner.fleet.shift import (
+    PathLengths,
     greedy_assignment,
     hungarian_assignment,
     plan_shift,
@@ -268,6 +269,23 @@ def test_lower_bound_against_a_hand_computation():
     plan2 = plan_shift(OPEN, two, tasks, SEP, dwell=DWELL)
     assert plan2.lower_bound == pytest.approx(60.25, abs=1e-6)
     assert plan2.makespan >= plan2.lower_bound
+
+
+def test_assignment_estimate_is_below_every_planned_path(plans):
+    # PathLengths claims no line-arc path keeping the clearance is shorter: every planned trip's path
+    lengths = PathLengths(SCENE)
+    n = 0
+    for _, plan in plans:
+        for trips in plan.trips:
+            for tr in trips:
+                path = tr.trajectory.path
+                if path.length > 0:
+                    est = lengths.length(path.start, path.end)
+                    assert est <= path.length + 1e-6
+                    assert est >= 0.8 * path.length  # and close to it on this floor
+                    n += 1
+    assert n > 20
+    assert PathLengths(OPEN).length((0.0, 0.0), (30.0, 40.0)) == pytest.approx(50.0)
 
 
 def test_makespan_is_never_below_the_bound(plans):

@@ -80,6 +80,7 @@ from .tasks import Breakdown, ShiftPlan, ShiftRobot, Task, TaskRecord, Trip
 
 __all__ = [
     "ASSIGN_RULES",
+    "PathLengths",
     "brake_leg",
     "greedy_assignment",
     "hungarian_assignment",
@@ -253,6 +254,90 @@ def brake_leg(traj: Trajectory, t: float, scene: Scene) -> tuple[Trajectory, flo
 
 
 # ----------------------------------------------------------------------------
+# Arrival estimates for the assignment
+# ----------------------------------------------------------------------------
+
+
+class PathLengths:
+    """Shortest distances (u) on ``scene`` around its obstacles grown by the clearance, ignoring
+    the turning radius: a visibility graph over the grown outlines' vertices (Dijkstra between
+    them once, then each query joins its two points to the vertices they see).
+
+    No line–arc path is shorter (a path keeps the clearance and is a curve in the free region,
+    whose shortest curves run on this graph), so the time to drive that far on a straight line
+    (:meth:`drive_estimate`) under-estimates the drive; it is what the assignment ranks by,
+    without planning a path for every robot and task.
+    """
+
+    def __init__(self, scene: Scene) -> None:
+        import shapely
+        from scipy.sparse.csgraph import shortest_path
+
+        from ..scene import CircleObstacle
+
+        shapes = []
+        for o in scene.obstacles:
+            if isinstance(o, CircleObstacle):
+                shapes.append(shapely.Point(o.center).buffer(o.radius, quad_segs=4))
+            else:
+                shapes.append(shapely.Polygon(o.vertices))
+        c = scene.clearance
+        # nodes on the outline grown by the clearance; what blocks a sight line is a little inside
+        # it, so lines along the outline (and the nodes' own) stay visible
+        grown = shapely.union_all(shapes).buffer(c, quad_segs=2) if shapes else shapely.Polygon()
+        self._block = grown.buffer(-min(0.05 * c, 0.05)) if c > 0 else grown
+        shapely.prepare(self._block)
+        nodes: list[tuple[float, float]] = []
+        for part in shapely.get_parts(grown):
+            if part.geom_type != "Polygon":
+                continue
+            for ring in (part.exterior, *part.interiors):
+                nodes.extend((float(x), float(y)) for x, y in list(ring.coords)[:-1])
+        self._nodes = np.array(nodes, dtype=float).reshape(-1, 2)
+        n = len(self._nodes)
+        if n:
+            i, j = np.triu_indices(n, 1)
+            ok = self._sees(self._nodes[i], self._nodes[j])
+            w = np.full((n, n), np.inf)
+            d = np.hypot(*(self._nodes[i[ok]] - self._nodes[j[ok]]).T)
+            w[i[ok], j[ok]] = d
+            w[j[ok], i[ok]] = d
+            np.fill_diagonal(w, 0.0)
+            self._between = shortest_path(np.where(np.isfinite(w), w, 0.0), method="D", directed=False)
+            self._between[~np.isfinite(self._between)] = np.inf
+        else:
+            self._between = np.zeros((0, 0))
+        self._seen: dict[Point, np.ndarray] = {}
+
+    def _sees(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        import shapely
+
+        a, b = np.atleast_2d(a), np.atleast_2d(b)
+        lines = shapely.linestrings(np.stack([a, b], axis=1))
+        return ~shapely.intersects(self._block, lines)
+
+    def _from(self, p: Point) -> np.ndarray:
+        """Distances (u) from ``p`` to each node it sees (inf where it does not)."""
+        if p not in self._seen:
+            if len(self._nodes):
+                ok = self._sees(np.tile(p, (len(self._nodes), 1)), self._nodes)
+                self._seen[p] = np.where(ok, np.hypot(*(self._nodes - np.asarray(p)).T), np.inf)
+            else:
+                self._seen[p] = np.zeros(0)
+        return self._seen[p]
+
+    def length(self, p: Point, q: Point) -> float:
+        """u, the shortest distance from ``p`` to ``q`` around the grown obstacles (inf: none)."""
+        if bool(self._sees(np.asarray(p), np.asarray(q))[0]):
+            return math.dist(p, q)
+        a, b = self._from(p), self._from(q)
+        ia, ib = np.flatnonzero(np.isfinite(a)), np.flatnonzero(np.isfinite(b))
+        if not ia.size or not ib.size:
+            return math.inf
+        return float((a[ia][:, None] + self._between[np.ix_(ia, ib)] + b[ib][None, :]).min())
+
+
+# ----------------------------------------------------------------------------
 # The planner's state
 # ----------------------------------------------------------------------------
 
@@ -316,6 +401,7 @@ class _Shift:
         params: FleetParams,
         timing: Callable[[Path], LegTiming],
         planner: Planner,
+        paths: dict[tuple[Point, Point], Path] | None = None,
     ) -> None:
         self.scene = scene
         self.params = params
@@ -327,9 +413,13 @@ class _Shift:
         self.by_name = {r.name: r for r in self.robots}
         self.tasks = {t.name: t for t in tasks}
         self.labels = {p: n for n, p in scene.points}
-        self.paths: dict[tuple[Point, Point], Path] = {}
+        self.paths: dict[tuple[Point, Point], Path] = paths if paths is not None else {}
+        self.path_seconds = 0.0  # wall-clock s spent planning paths
+        self._lengths: PathLengths | None = None
+        self._line_times: dict[float, float] = {}
         self.record: dict[str, dict[str, Any]] = {
-            t.name: {"robot": None, "assigned": None, "picked": None, "dropped": None, "plan_ms": 0.0} for t in tasks
+            t.name: {"robot": None, "assigned": None, "picked": None, "dropped": None, "plan_ms": 0.0, "path_ms": 0.0}
+            for t in tasks
         }
         self.open: list[str] = []
         self.stats = _Stats()
@@ -343,9 +433,26 @@ class _Shift:
     def path(self, a: Point, b: Point) -> Path:
         key = (a, b)
         if key not in self.paths:
+            w0 = _time.perf_counter()
             la, lb = self.label(a), self.label(b)
             self.paths[key] = fastest_path(self.planner, FleetRobot(f"{la}->{lb}", (la, lb), (a, b)), self.timing)
+            self.path_seconds += _time.perf_counter() - w0
         return self.paths[key]
+
+    def estimate(self, a: Point, b: Point) -> float:
+        """s, the assignment's estimate of the drive from ``a`` to ``b``: the timing law on a straight
+        line as long as the shortest way round the obstacles (:class:`PathLengths`)."""
+        if self._lengths is None:
+            self._lengths = PathLengths(self.scene)
+        length = self._lengths.length(a, b)
+        if not math.isfinite(length):
+            return math.inf
+        key = round(length, 3)
+        if key < 1e-6:
+            return 0.0
+        if key not in self._line_times:
+            self._line_times[key] = self.timing(Path((Line((0.0, 0.0), (key, 0.0)),))).time
+        return self._line_times[key]
 
     def solo(self, a: Point, b: Point) -> float:
         """s, the fastest solo drive from ``a`` to ``b`` (0 when they coincide)."""
@@ -529,8 +636,9 @@ class _Shift:
 
     # -- assignment -------------------------------------------------------------
 
-    def idle(self, t: float) -> list[tuple[_Robot, _Cut]]:
-        """Robots free for a task at ``t`` (parked at the dock or driving there), with their cuts."""
+    def idle(self, t: float) -> list[tuple[_Robot, list[_Cut]]]:
+        """Robots free for a task at ``t`` with where they may start it: parked at the dock, or
+        driving there (then from the next point where it is at rest, or from the dock)."""
         out = []
         for r in self.robots:
             if r.pending is not None or r.broken_until > t:
@@ -539,8 +647,11 @@ class _Shift:
             if all(s.kind == "to_dock" for s in cut.steps) and not (
                 cut.kept and cut.kept[-1].kind != "to_dock" and cut.kept[-1].dwell_until > t
             ):
-                cut.steps = []
-                out.append((r, cut))
+                options = [replace(cut, steps=[])]
+                if cut.steps and r.trips:
+                    home = r.trips[-1]
+                    options.append(_Cut(list(r.trips), r.spec.point, max(t, home.dwell_until), []))
+                out.append((r, options))
         return out
 
     def assign(self, t: float, rule: str) -> int:
@@ -551,20 +662,29 @@ class _Shift:
         if not idle:
             return 0
         tasks = [self.tasks[n] for n in self.open]
-        cost = np.array([[c.t_free + self.solo(c.point, task.pickup_point) for task in tasks] for _, c in idle])
+        w0 = _time.perf_counter()
+        est = [
+            [[c.t_free + self.estimate(c.point, task.pickup_point) for c in options] for task in tasks]
+            for _, options in idle
+        ]
+        cost = np.array([[min(row) for row in per_robot] for per_robot in est])
         pairs = hungarian_assignment(cost) if rule == "hungarian" else greedy_assignment(cost)
+        share = 1000.0 * (_time.perf_counter() - w0) / max(len(pairs), 1)
         done = 0
         for i, j in sorted(pairs, key=lambda ij: cost[ij[0], ij[1]]):
-            robot, cut = idle[i]
+            robot, options = idle[i]
+            cut = replace(options[int(np.argmin(est[i][j]))])
             task = tasks[j]
             w0 = _time.perf_counter()
+            p0 = self.path_seconds
             cut.steps = [
                 _Step("to_pickup", task.name, task.pickup_point),
                 _Step("to_drop", task.name, task.drop_point),
                 _Step("to_dock", None, robot.spec.point),
             ]
             chain = self.plan_chain(robot, cut)
-            self.record[task.name]["plan_ms"] += 1000.0 * (_time.perf_counter() - w0)
+            self.record[task.name]["plan_ms"] += share + 1000.0 * (_time.perf_counter() - w0)
+            self.record[task.name]["path_ms"] += 1000.0 * (self.path_seconds - p0)
             if chain is None:
                 continue
             self.commit(robot, cut.kept + chain)
@@ -685,6 +805,7 @@ def plan_shift(
     timing: Callable[[Path], LegTiming] | None = None,
     planner: Planner | None = None,
     progress: Callable[[int, int], None] | None = None,
+    paths: dict[tuple[Point, Point], Path] | None = None,
 ) -> ShiftPlan:
     """Plan a shift online: tasks assigned at their release or when a robot becomes free, each
     robot's trips planned against the others' commitments, breakdowns gone round.
@@ -705,6 +826,8 @@ def plan_shift(
         (:data:`ASSIGN_RULES`; bench/shift.py compares them)
     params, timing, planner : as for :func:`planner.fleet.plan_fleet`
     progress : called with (tasks dropped, tasks) after each event
+    paths : a cache of fastest solo paths by (from, to) point (u), filled as paths are planned;
+        pass the same dict to plans of the same floor to plan each path once
 
     Returns
     -------
@@ -735,7 +858,7 @@ def plan_shift(
     for b in breakdowns:
         if b.robot not in names:
             raise ValueError(f"plan_shift: breakdown of unknown robot {b.robot!r}")
-    state = _Shift(scene, robots, tasks, separation, dwell, params, timing, planner)
+    state = _Shift(scene, robots, tasks, separation, dwell, params, timing, planner, paths)
     try:
         solo = [state.solo(t.pickup_point, t.drop_point) for t in tasks]
     except NoPathError as err:
@@ -805,9 +928,11 @@ def plan_shift(
                 cap(rec["picked"]),
                 cap(rec["dropped"]),
                 rec["plan_ms"],
+                rec["path_ms"],
             )
         )
     plan_ms = [r.plan_ms for r in records if r.assigned is not None]
+    search_only = [r.plan_ms - r.path_ms for r in records if r.assigned is not None]
     st = state.stats
     extra = {
         "assign": assign,
@@ -815,6 +940,8 @@ def plan_shift(
         "searches": st.searches,
         "search_ms": {"p50": _percentile(st.search_ms, 50), "p99": _percentile(st.search_ms, 99)},
         "plan_ms": {"p50": _percentile(plan_ms, 50), "p99": _percentile(plan_ms, 99)},
+        "plan_ms_without_paths": {"p50": _percentile(search_only, 50), "p99": _percentile(search_only, 99)},
+        "path_s": state.path_seconds,
         "breakdown_replans": st.breakdown_replans,
         "braked": st.braked,
         "reopened": st.reopened,

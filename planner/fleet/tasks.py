@@ -107,7 +107,10 @@ class TaskRecord:
     assigned : s, when the robot was given it
     picked : s, end of the dwell at the pickup
     dropped : s, end of the dwell at the drop
-    plan_ms : wall-clock ms spent planning its trips
+    plan_ms : wall-clock ms spent planning its trips (its share of the assignment, its
+        safe-interval searches, and any solo paths planned for them)
+    path_ms : the part of ``plan_ms`` spent planning solo paths not planned before (the
+        shift's path cache: a floor's paths between named points can be planned once, ahead)
     """
 
     name: str
@@ -117,6 +120,7 @@ class TaskRecord:
     picked: float | None
     dropped: float | None
     plan_ms: float
+    path_ms: float = 0.0
 
 
 @dataclass(frozen=True, slots=True)
