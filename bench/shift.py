@@ -94,11 +94,22 @@ def check_pairs(plan) -> float:
     return worst
 
 
-def run_case(label, scene, robots, tasks, *, assign, breakdowns=(), planner=None):
+def run_case(label, scene, robots, tasks, *, assign, breakdowns=(), planner=None, paths=None, reassign=True):
     from arcpath.planner.fleet.shift import plan_shift
 
     t0 = time.perf_counter()
-    plan = plan_shift(scene, robots, tasks, 6.0, dwell=5.0, assign=assign, breakdowns=breakdowns, planner=planner)
+    plan = plan_shift(
+        scene,
+        robots,
+        tasks,
+        6.0,
+        dwell=5.0,
+        assign=assign,
+        breakdowns=breakdowns,
+        planner=planner,
+        paths=paths,
+        reassign=reassign,
+    )
     wall = time.perf_counter() - t0
     done = plan.completed
     flow = [r.dropped - r.release for r in plan.tasks if r.dropped is not None]
@@ -111,6 +122,7 @@ def run_case(label, scene, robots, tasks, *, assign, breakdowns=(), planner=None
         "lower_bound": round(plan.lower_bound, 2),
         "ratio": round(plan.makespan / plan.lower_bound, 4) if plan.lower_bound > 0 else None,
         "flow_mean": round(statistics.mean(flow), 2) if flow else None,
+        "flow_max": round(max(flow), 2) if flow else None,
         "plan_ms_p50": round(float(np.percentile(ms, 50)), 1) if ms else None,
         "plan_ms_p99": round(float(np.percentile(ms, 99)), 1) if ms else None,
         "plan_ms_without_paths_p99": round(plan.extra["plan_ms_without_paths"]["p99"], 1) if ms else None,
@@ -123,6 +135,9 @@ def run_case(label, scene, robots, tasks, *, assign, breakdowns=(), planner=None
     return plan, out
 
 
+ASSIGN = ("hungarian", "greedy")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--robots", type=int, default=12)
@@ -130,6 +145,9 @@ def main(argv=None) -> int:
     ap.add_argument("--span", type=float, default=1080.0, help="s over which tasks are released")
     ap.add_argument("--seeds", type=int, nargs="+", default=[1])
     ap.add_argument("--no-breakdown", action="store_true")
+    ap.add_argument(
+        "--burst", type=float, default=300.0, help="s: also the same number of tasks released over this (0: not)"
+    )
     args = ap.parse_args(argv)
     from arcpath.planner.fleet.tasks import Breakdown, ShiftRobot
     from arcpath.planner.plan import Planner
@@ -138,24 +156,58 @@ def main(argv=None) -> int:
     planner = Planner(scene)
     robots = [ShiftRobot(f"agv{k + 1}", d, scene.point(d)) for k, d in enumerate(docks[: args.robots])]
     rows = []
+    paths: dict = {}  # solo paths by (from, to): planned once per floor, shared by the cases
     for seed in args.seeds:
         tasks = tasks_for(scene, faces, stations, args.tasks, args.span, seed)
-        for assign in ("hungarian", "greedy"):
-            rows.append(run_case(f"seed {seed}", scene, robots, tasks, assign=assign, planner=planner)[1])
+        if not paths:
+            rows.append(
+                run_case(
+                    f"seed {seed}, paths cold", scene, robots, tasks, assign=ASSIGN[0], planner=planner, paths=paths
+                )[1]
+            )
+        plans = {}
+        for assign in ASSIGN:
+            plans[assign], row = run_case(
+                f"seed {seed}", scene, robots, tasks, assign=assign, planner=planner, paths=paths
+            )
+            rows.append(row)
         if not args.no_breakdown:
-            b = (Breakdown(robots[0].name, 0.5 * args.span, 120.0),)
-            for assign in ("hungarian", "greedy"):
-                rows.append(
-                    run_case(
-                        f"seed {seed}, {robots[0].name} down 120 s at {0.5 * args.span:g} s",
-                        scene,
-                        robots,
-                        tasks,
-                        assign=assign,
-                        breakdowns=b,
-                        planner=planner,
-                    )[1]
-                )
+            # the robot driving to a pickup at mid-shift (or the first to after it) breaks down mid-drive
+            base = plans[ASSIGN[0]]
+            mid = 0.5 * args.span
+            name, at = min(
+                (
+                    (r.name, max(mid, tr.trajectory.depart + 0.3 * (tr.trajectory.arrive - tr.trajectory.depart)))
+                    for r, trips in zip(base.robots, base.trips)
+                    for tr in trips
+                    if tr.kind == "to_pickup" and tr.trajectory.arrive > mid + 1.0
+                ),
+                key=lambda x: x[1],
+            )
+            b = (Breakdown(name, round(at, 1), 120.0),)
+            for reassign in (True, False):
+                for assign in ASSIGN if reassign else ASSIGN[:1]:
+                    label = f"seed {seed}, {name} down 120 s at {b[0].at:g} s" + (
+                        "" if reassign else ", keeps its task"
+                    )
+                    rows.append(
+                        run_case(
+                            label,
+                            scene,
+                            robots,
+                            tasks,
+                            assign=assign,
+                            breakdowns=b,
+                            planner=planner,
+                            paths=paths,
+                            reassign=reassign,
+                        )[1]
+                    )
+        if args.burst:
+            burst = tasks_for(scene, faces, stations, args.tasks, args.burst, seed)
+            for assign in ASSIGN:
+                label = f"seed {seed}, released over {args.burst:g} s"
+                rows.append(run_case(label, scene, robots, burst, assign=assign, planner=planner, paths=paths)[1])
     print()
     print(
         "| case | assign | tasks done | makespan / bound (s) | ratio | mean flow (s) | plan ms p50 / p99 | pair margin (u) |"

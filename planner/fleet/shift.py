@@ -402,8 +402,10 @@ class _Shift:
         timing: Callable[[Path], LegTiming],
         planner: Planner,
         paths: dict[tuple[Point, Point], Path] | None = None,
+        reassign: bool = True,
     ) -> None:
         self.scene = scene
+        self.reassign = reassign
         self.params = params
         self.timing = timing
         self.planner = planner
@@ -709,7 +711,7 @@ class _Shift:
         if x.pending is not None:  # already stranded: it stays where it is
             cut = replace(x.pending, t_free=max(x.pending.t_free, repair))
         steps = cut.steps
-        if steps and steps[0].kind == "to_pickup" and steps[0].task is not None:
+        if self.reassign and steps and steps[0].kind == "to_pickup" and steps[0].task is not None:
             # not loaded yet: the task goes back to the open ones (another robot may take it)
             name = steps[0].task
             self.open.append(name)
@@ -806,6 +808,7 @@ def plan_shift(
     planner: Planner | None = None,
     progress: Callable[[int, int], None] | None = None,
     paths: dict[tuple[Point, Point], Path] | None = None,
+    reassign: bool = True,
 ) -> ShiftPlan:
     """Plan a shift online: tasks assigned at their release or when a robot becomes free, each
     robot's trips planned against the others' commitments, breakdowns gone round.
@@ -828,6 +831,8 @@ def plan_shift(
     progress : called with (tasks dropped, tasks) after each event
     paths : a cache of fastest solo paths by (from, to) point (u), filled as paths are planned;
         pass the same dict to plans of the same floor to plan each path once
+    reassign : a broken robot's task it has not reached the pickup of goes back to the open tasks
+        (True, the default: bench/shift.py measures both) or waits for the repair (False)
 
     Returns
     -------
@@ -858,7 +863,7 @@ def plan_shift(
     for b in breakdowns:
         if b.robot not in names:
             raise ValueError(f"plan_shift: breakdown of unknown robot {b.robot!r}")
-    state = _Shift(scene, robots, tasks, separation, dwell, params, timing, planner, paths)
+    state = _Shift(scene, robots, tasks, separation, dwell, params, timing, planner, paths, reassign)
     try:
         solo = [state.solo(t.pickup_point, t.drop_point) for t in tasks]
     except NoPathError as err:
@@ -936,6 +941,7 @@ def plan_shift(
     st = state.stats
     extra = {
         "assign": assign,
+        "reassign": reassign,
         "window": None,
         "searches": st.searches,
         "search_ms": {"p50": _percentile(st.search_ms, 50), "p99": _percentile(st.search_ms, 99)},
