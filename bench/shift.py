@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import statistics
 import sys
 import time
@@ -76,22 +75,27 @@ def tasks_for(scene, faces, stations, n: int, span: float, seed: int):
     return out
 
 
-def check_pairs(plan) -> float:
-    """Least certified margin (u) over every pair of robots (negative: a conflict)."""
+def check_pairs(plan) -> int:
+    """Pairs of robots the certified check finds closer than the planning separation (0: none)."""
+    from arcpath.planner.fleet.shift import shift_conflict
+
+    sep = plan.params.plan_separation(plan.separation)
+    bad = 0
+    for i in range(len(plan.robots)):
+        for j in range(i + 1, len(plan.robots)):
+            a, b = plan.robots[i], plan.robots[j]
+            bad += shift_conflict(a, plan.trips[i], b, plan.trips[j], sep, plan.params.dt) is not None
+    return bad
+
+
+def least_distance(plan, step: float = 0.05) -> float:
+    """Least centre distance (u) over every pair of robots, sampled every ``step`` s."""
     from arcpath.planner.fleet.shift import shift_positions
 
-    dt = plan.params.dt
-    sep = plan.params.plan_separation(plan.separation)
     end = max((tr.trajectory.arrive for trips in plan.trips for tr in trips), default=0.0)
-    t = np.arange(0, math.ceil(end / dt) + 2) * dt
+    t = np.arange(0.0, end + 1.0, step)
     pos = [shift_positions(r.point, trips, t) for r, trips in zip(plan.robots, plan.trips)]
-    vmax = [max((tr.trajectory.v_max for tr in trips), default=0.0) for trips in plan.trips]
-    worst = math.inf
-    for i in range(len(pos)):
-        for j in range(i + 1, len(pos)):
-            d = np.hypot(*(pos[i] - pos[j]).T)
-            worst = min(worst, float(d.min()) - sep - 0.5 * (vmax[i] + vmax[j]) * dt)
-    return worst
+    return min(float(np.hypot(*(pos[i] - pos[j]).T).min()) for i in range(len(pos)) for j in range(i + 1, len(pos)))
 
 
 def run_case(label, scene, robots, tasks, *, assign, breakdowns=(), planner=None, paths=None, reassign=True):
@@ -128,7 +132,8 @@ def run_case(label, scene, robots, tasks, *, assign, breakdowns=(), planner=None
         "plan_ms_without_paths_p99": round(plan.extra["plan_ms_without_paths"]["p99"], 1) if ms else None,
         "path_s": round(plan.extra["path_s"], 1),
         "wall_s": round(wall, 2),
-        "min_pair_margin_u": round(check_pairs(plan), 3),
+        "conflicting_pairs": check_pairs(plan),
+        "least_distance_u": round(least_distance(plan), 3),
         "extra": {k: v for k, v in plan.extra.items() if k not in ("search_ms", "plan_ms", "plan_ms_without_paths")},
     }
     print(json.dumps(out), flush=True)
@@ -217,7 +222,7 @@ def main(argv=None) -> int:
         print(
             f"| {r['case']} | {r['assign']} | {r['tasks_done']} | {r['makespan']} / {r['lower_bound']} | "
             f"{r['ratio']} | {r['flow_mean']} | {r['plan_ms_p50']} / {r['plan_ms_p99']} | "
-            f"{r['plan_ms_without_paths_p99']} | {r['min_pair_margin_u']} |"
+            f"{r['plan_ms_without_paths_p99']} | {r['conflicting_pairs']} | {r['least_distance_u']} |"
         )
     return 0
 

@@ -13,11 +13,13 @@ from arcpath.planner.fleet.shift import (
     greedy_assignment,
     hungarian_assignment,
     plan_shift,
+    shift_conflict,
     shift_lower_bound,
     shift_trajectory,
 )
-from arcpath.planner.fleet.sipp import FleetParams, first_conflict
-from arcpath.planner.fleet.tasks import Breakdown, ShiftRobot, Task
+from arcpath.planner.fleet.sipp import FleetParams, PlannedLeg, Trajectory, drive_timing, first_conflict
+from arcpath.planner.fleet.tasks import Breakdown, ShiftRobot, Task, Trip
+from arcpath.planner.geometry import Line, Path
 from arcpath.planner.plan import Planner
 from arcpath.planner.profile import segment_limits
 from arcpath.planner.scene import PolygonObstacle, Scene
@@ -106,6 +108,8 @@ def _certified_pairs(plan) -> int:
     for a, b in itertools.combinations([t for t in trajs if t is not None], 2):
         assert first_conflict(a, b, sep, plan.params.dt) is None, (a.name, b.name)
         n += 1
+    for (ra, ta), (rb, tb) in itertools.combinations(list(zip(plan.robots, plan.trips)), 2):
+        assert shift_conflict(ra, ta, rb, tb, sep, plan.params.dt) is None
     return n
 
 
@@ -115,6 +119,36 @@ def test_every_pair_keeps_the_separation(plans):
         assert _least_distance(plan) >= sep - 1e-6
         assert _certified_pairs(plan) == 3
         assert plan.extra["unresolved"] == 0
+
+
+def _drive(robot: ShiftRobot, a, b, depart: float) -> Trip:
+    path = Path((Line(a, b),))
+    timing = drive_timing(OPEN.speed, OPEN.robot)(path)
+    return Trip(
+        robot.name,
+        "to_dock",
+        None,
+        Trajectory(robot.name, path, (PlannedLeg(0.0, path.length, depart, timing),)),
+        depart + timing.time,
+    )
+
+
+@pytest.mark.parametrize("gap", [0.3, -0.01])
+def test_shift_conflict_counts_a_parked_robot_at_rest(gap):
+    # b drives past a, parked, at a closest distance of sep + gap (between two samples); a leaves later
+    sep, dt = 7.15, 0.1
+    a = ShiftRobot("a", "pa", (100.0, 50.0 + sep + gap))
+    b = ShiftRobot("b", "pb", (20.0, 50.0))
+    ta = [_drive(a, a.point, (100.0, 95.0), 60.0)]
+    tb = [_drive(b, b.point, (180.0, 50.0), 0.03)]  # passes x = 100 between samples
+    found = shift_conflict(a, ta, b, tb, sep, dt)
+    # a at rest: only b's 5 u/s count (sep + 0.25 u); sipp's first_conflict counts both (sep + 0.5 u)
+    assert (found is None) == (gap > 0)
+    whole = [Trajectory(r.name, t[0].trajectory.path, t[0].trajectory.legs) for r, t in ((a, ta), (b, tb))]
+    assert first_conflict(whole[0], whole[1], sep, dt) is not None
+    t = np.arange(0.0, 60.0, 0.001)
+    witness = np.hypot(*(_timeline(a, ta, t) - _timeline(b, tb, t)).T).min()
+    assert witness == pytest.approx(sep + gap, abs=1e-3)
 
 
 def test_trips_respect_release_order_dwell_and_chain(plans):

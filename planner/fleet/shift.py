@@ -64,6 +64,7 @@ from ..plan import Planner
 from ..profile import segment_limits
 from ..scene import Scene
 from .sipp import (
+    Conflict,
     FleetParams,
     FleetRobot,
     LegTiming,
@@ -85,6 +86,7 @@ __all__ = [
     "greedy_assignment",
     "hungarian_assignment",
     "plan_shift",
+    "shift_conflict",
     "shift_lower_bound",
     "shift_positions",
     "shift_trajectory",
@@ -174,6 +176,50 @@ def shift_trajectory(robot: ShiftRobot, trips: Sequence[Trip]) -> Trajectory | N
         legs.extend(PlannedLeg(g.s0 + offset, g.s1 + offset, g.depart, g.timing) for g in traj.legs)
         offset += traj.path.length
     return Trajectory(robot.name, Path.concat(tr.trajectory.path for tr in trips), tuple(legs))
+
+
+def _moving(table: np.ndarray) -> np.ndarray:
+    """Per sample ``k`` of positions at ``k dt``: whether the robot moves at some instant within
+    ``dt`` of it (legs run forward along a path, so a move shows between neighbouring samples)."""
+    step = np.any(table[1:] != table[:-1], axis=1)
+    out = np.zeros(table.shape[0], dtype=bool)
+    out[1:] |= step
+    out[:-1] |= step
+    return out
+
+
+def shift_conflict(
+    a: ShiftRobot,
+    trips_a: Sequence[Trip],
+    b: ShiftRobot,
+    trips_b: Sequence[Trip],
+    separation: float,
+    dt: float = 0.1,
+    t_from: float = 0.0,
+    t_to: float | None = None,
+) -> Conflict | None:
+    """The first sample (from ``t_from`` to ``t_to``, s) at which two robots' commitments may be
+    closer than ``separation`` (u), or None: certified as :func:`~planner.fleet.sipp.first_conflict`
+    is, with each robot's speed bound counted only where it moves within ``dt`` of the sample (a
+    robot at rest there stays on its point, as the safe-interval search counts a wait at a stop),
+    so None proves the centres ``separation`` apart at every instant in the range.
+    """
+    end = max(_end_time(trips_a), _end_time(trips_b))
+    k_from = math.floor(t_from / dt + 1e-9)
+    k_to = (math.ceil(end / dt - 1e-9) + 2) if t_to is None else math.ceil(t_to / dt - 1e-9) + 1
+    k_to = max(k_to, k_from + 1)
+    t = np.arange(k_from - 1, k_to + 2) * dt  # one sample each side: who moves near the ends
+    pa, pb = shift_positions(a.point, trips_a, t), shift_positions(b.point, trips_b, t)
+    va = _v_max(trips_a) * _moving(pa)
+    vb = _v_max(trips_b) * _moving(pb)
+    d = np.hypot(pa[:, 0] - pb[:, 0], pa[:, 1] - pb[:, 1])
+    bad = np.flatnonzero(d[1:-1] < separation + 0.5 * (va + vb)[1:-1] * dt) + 1
+    if not bad.size:
+        return None
+    k = int(bad[0])
+    return Conflict(
+        a.name, b.name, float(t[k]), float(d[k]), (float(pa[k, 0]), float(pa[k, 1])), (float(pb[k, 0]), float(pb[k, 1]))
+    )
 
 
 def _v_max(trips: Sequence[Trip]) -> float:
@@ -484,13 +530,10 @@ class _Shift:
         """Whether ``a``'s and ``b``'s commitments may come closer than the planning separation
         at some instant from step ``k_from`` (to ``k_to``), by the certified check."""
         dt = self.params.dt
-        end = max(_end_time(a.trips), _end_time(b.trips))
-        k_end = max(k_from, math.ceil(end / dt - 1e-9) + 1) if k_to is None else k_to
-        t = np.arange(k_from, k_end + 1) * dt
-        pa = shift_positions(a.spec.point, a.trips, t)
-        pb = shift_positions(b.spec.point, b.trips, t)
-        d = np.hypot(pa[:, 0] - pb[:, 0], pa[:, 1] - pb[:, 1])
-        return bool(np.any(d < self.sep + 0.5 * (_v_max(a.trips) + _v_max(b.trips)) * dt))
+        found = shift_conflict(
+            a.spec, a.trips, b.spec, b.trips, self.sep, dt, k_from * dt, None if k_to is None else k_to * dt
+        )
+        return found is not None
 
     # -- planning trips -----------------------------------------------------------
 
@@ -758,9 +801,10 @@ class _Shift:
                 changed.append(y)
                 if y not in touched:
                     touched.append(y)
-        for y in self.robots:
-            if y is not first and self.conflict(y, first, k_at):
-                self.stats.unresolved += 1
+        for i, y in enumerate(self.robots):  # what the budget or a stranded robot left in conflict
+            for z in self.robots[i + 1 :]:
+                if self.conflict(y, z, k_at):
+                    self.stats.unresolved += 1
         return touched
 
     def retry_pending(self) -> list[_Robot]:
