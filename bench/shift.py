@@ -22,6 +22,8 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
+import pickle
 import statistics
 import sys
 import time
@@ -62,12 +64,16 @@ def warehouse(rows: int = 3, cols: int = 5):
     return scene, docks, faces, stations
 
 
-def tasks_for(scene, faces, stations, n: int, span: float, seed: int):
+def tasks_for(scene, faces, stations, n: int, span: float, seed: int, wave: float = 0.0):
+    """``n`` tasks, a random pick face to a random station, released uniformly over ``span`` s
+    (``wave`` > 0: rounded down to multiples of ``wave`` s, so they come in batches)."""
     from arcpath.planner.fleet.tasks import Task
 
     rng = np.random.default_rng(seed)
     out = []
     releases = np.sort(rng.uniform(0.0, span, size=n))
+    if wave > 0:
+        releases = np.floor(releases / wave) * wave
     for i in range(n):
         pickup = faces[int(rng.integers(len(faces)))]
         drop = stations[int(rng.integers(len(stations)))]
@@ -150,6 +156,12 @@ def main(argv=None) -> int:
     ap.add_argument("--span", type=float, default=1080.0, help="s over which tasks are released")
     ap.add_argument("--seeds", type=int, nargs="+", default=[1])
     ap.add_argument("--no-breakdown", action="store_true")
+    ap.add_argument("--shift", action="store_true", default=True, help=argparse.SUPPRESS)
+    ap.add_argument("--no-shift", dest="shift", action="store_false", help="skip the plain shift cases")
+    ap.add_argument(
+        "--wave", type=float, default=0.0, help="s: also the tasks released in batches this far apart (0: not)"
+    )
+    ap.add_argument("--paths", help="pickle file of solo paths to load and save (the floor's path cache)")
     ap.add_argument(
         "--burst", type=float, default=300.0, help="s: also the same number of tasks released over this (0: not)"
     )
@@ -162,21 +174,24 @@ def main(argv=None) -> int:
     robots = [ShiftRobot(f"agv{k + 1}", d, scene.point(d)) for k, d in enumerate(docks[: args.robots])]
     rows = []
     paths: dict = {}  # solo paths by (from, to): planned once per floor, shared by the cases
+    if args.paths and os.path.exists(args.paths):
+        with open(args.paths, "rb") as fh:
+            paths = pickle.load(fh)
     for seed in args.seeds:
         tasks = tasks_for(scene, faces, stations, args.tasks, args.span, seed)
-        if not paths:
+        if not paths and args.shift:
             rows.append(
                 run_case(
                     f"seed {seed}, paths cold", scene, robots, tasks, assign=ASSIGN[0], planner=planner, paths=paths
                 )[1]
             )
         plans = {}
-        for assign in ASSIGN:
+        for assign in ASSIGN if args.shift else ():
             plans[assign], row = run_case(
                 f"seed {seed}", scene, robots, tasks, assign=assign, planner=planner, paths=paths
             )
             rows.append(row)
-        if not args.no_breakdown:
+        if args.shift and not args.no_breakdown:
             # the robot driving to a pickup at mid-shift (or the first to after it) breaks down mid-drive
             base = plans[ASSIGN[0]]
             mid = 0.5 * args.span
@@ -208,11 +223,19 @@ def main(argv=None) -> int:
                             reassign=reassign,
                         )[1]
                     )
+        if args.wave:
+            waves = tasks_for(scene, faces, stations, args.tasks, args.span, seed, wave=args.wave)
+            for assign in ASSIGN:
+                label = f"seed {seed}, released in batches every {args.wave:g} s"
+                rows.append(run_case(label, scene, robots, waves, assign=assign, planner=planner, paths=paths)[1])
         if args.burst:
             burst = tasks_for(scene, faces, stations, args.tasks, args.burst, seed)
             for assign in ASSIGN:
                 label = f"seed {seed}, released over {args.burst:g} s"
                 rows.append(run_case(label, scene, robots, burst, assign=assign, planner=planner, paths=paths)[1])
+    if args.paths:
+        with open(args.paths, "wb") as fh:
+            pickle.dump(paths, fh)
     print()
     print(
         "| case | assign | tasks done | makespan / bound (s) | ratio | mean flow (s) | plan ms p50 / p99 | pair margin (u) |"
