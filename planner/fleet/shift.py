@@ -19,7 +19,7 @@ breakdown starting or ending, and retries of what could not be planned yet.
   against the others' commitments stays sound whatever is planned later. A
   task's trips (to the pickup, dwell, to the drop, dwell, back to the dock)
   are each planned by the fleet's safe-interval search
-  (:class:`planner.fleet.sipp._Search`) along the fastest solo path, against
+  (:func:`planner.fleet.sipp.search_path`) along the fastest solo path, against
   every other robot's whole commitment, starting where and when the robot's
   commitment leaves it free (on the ``dt`` grid). A trip ending at a pickup or
   drop needs that point free only for the dwell (``goal_hold``; the next trip's
@@ -70,10 +70,10 @@ from .sipp import (
     LegTiming,
     PlannedLeg,
     Trajectory,
-    _Fixed,
-    _Search,
     drive_timing,
     fastest_path,
+    fixed_motion,
+    search_path,
     separation_message,
     sub_path,
 )
@@ -471,7 +471,7 @@ class _Shift:
         }
         self.open: list[str] = []
         self.stats = _Stats()
-        self._fixed_cache: dict[tuple[str, int, int], _Fixed] = {}
+        self._fixed_cache: dict[tuple[str, int, int], Any] = {}  # fixed_motion tables
 
     # -- paths -------------------------------------------------------------------
 
@@ -510,10 +510,8 @@ class _Shift:
 
     # -- the others, as fixed tables --------------------------------------------
 
-    def fixed(self, robot: _Robot, k0: int) -> _Fixed:
+    def fixed(self, robot: _Robot, k0: int) -> Any:
         """``robot``'s commitment sampled at ``k dt`` from ``k0`` on (parked after the table)."""
-        from scipy.spatial import cKDTree
-
         key = (robot.name, robot.version, k0)
         if key not in self._fixed_cache:
             dt = self.params.dt
@@ -521,9 +519,7 @@ class _Shift:
             table = shift_positions(robot.spec.point, robot.trips, np.arange(k0, k_end + 1) * dt)
             if len(self._fixed_cache) > 8 * len(self.robots):
                 self._fixed_cache.clear()
-            self._fixed_cache[key] = _Fixed(
-                robot.name, table, _v_max(robot.trips), table.min(axis=0), table.max(axis=0), cKDTree(table)
-            )
+            self._fixed_cache[key] = fixed_motion(robot.name, table, _v_max(robot.trips))
         return self._fixed_cache[key]
 
     def conflict(self, a: _Robot, b: _Robot, k_from: int, k_to: int | None = None) -> bool:
@@ -547,17 +543,9 @@ class _Shift:
         path = self.path(a, b)
         w0 = _time.perf_counter()
         fixed = [self.fixed(o, k0) for o in self.robots if o is not robot]
-        search = _Search(
-            FleetRobot(robot.name, (self.label(a), self.label(b)), (a, b)),
-            path,
-            self.timing,
-            fixed,
-            self.sep,
-            self.params,
-            goal_hold=hold,
-        )
         horizon = max((f.table.shape[0] * dt for f in fixed), default=0.0) + self.timing(path).time
-        traj = search.run(horizon)
+        me = FleetRobot(robot.name, (self.label(a), self.label(b)), (a, b))
+        traj = search_path(me, path, self.timing, fixed, self.sep, self.params, horizon, goal_hold=hold)
         self.stats.search_ms.append(1000.0 * (_time.perf_counter() - w0))
         self.stats.searches += 1
         if traj is None:

@@ -76,10 +76,12 @@ __all__ = [
     "drive_timing",
     "fastest_path",
     "first_conflict",
+    "fixed_motion",
     "give_way_width",
     "paper_timing",
     "path_points",
     "plan_fleet",
+    "search_path",
     "separation_message",
     "stop_points",
     "sub_path",
@@ -477,6 +479,34 @@ def _fixed(traj: Trajectory, dt: float) -> _Fixed:
 
     table = traj.table(dt)
     return _Fixed(traj.name, table, traj.v_max, table.min(axis=0), table.max(axis=0), cKDTree(table))
+
+
+def fixed_motion(name: str, table: np.ndarray, v_max: float) -> _Fixed:
+    """A fixed robot's motion for :func:`search_path`: its positions (N, 2) in u at ``k dt`` for
+    ``k = 0 .. N - 1`` (parked at the last for ever after) and its speed bound ``v_max`` (u/s)."""
+    from scipy.spatial import cKDTree
+
+    table = np.asarray(table, dtype=float)
+    return _Fixed(name, table, float(v_max), table.min(axis=0), table.max(axis=0), cKDTree(table))
+
+
+def search_path(
+    robot: FleetRobot,
+    path: Path,
+    timing: Callable[[Path], LegTiming],
+    fixed: Sequence[_Fixed],
+    separation: float,
+    params: FleetParams,
+    horizon: float,
+    goal_hold: int | None = None,
+) -> Trajectory | None:
+    """The earliest conflict-free trajectory of ``robot`` along ``path`` against ``fixed``
+    (:func:`fixed_motion`), by the safe-interval search :func:`plan_fleet` runs for each robot,
+    or None. ``separation`` (u) is the planning separation (:meth:`FleetParams.plan_separation`);
+    ``horizon`` (s) bounds the search, which departs no earlier than ``robot.depart``.
+    ``goal_hold``: steps of ``params.dt`` the robot must be able to stay at the goal (None: for
+    ever, as in a fleet)."""
+    return _Search(robot, path, timing, list(fixed), separation, params, goal_hold=goal_hold).run(horizon)
 
 
 def _bad_steps(xy: np.ndarray, tree: Any, f: _Fixed, thresh: float, n_steps: int) -> np.ndarray:
