@@ -17,7 +17,16 @@ from arcpath.planner.fleet.shift import (
     shift_lower_bound,
     shift_trajectory,
 )
-from arcpath.planner.fleet.sipp import FleetParams, PlannedLeg, Trajectory, drive_timing, first_conflict
+from arcpath.planner.fleet.sipp import (
+    FleetParams,
+    FleetRobot,
+    PlannedLeg,
+    Trajectory,
+    drive_timing,
+    first_conflict,
+    fixed_motion,
+    search_path,
+)
 from arcpath.planner.fleet.tasks import Breakdown, ShiftRobot, Task, Trip
 from arcpath.planner.geometry import Line, Path
 from arcpath.planner.plan import Planner
@@ -149,6 +158,33 @@ def test_shift_conflict_counts_a_parked_robot_at_rest(gap):
     t = np.arange(0.0, 60.0, 0.001)
     witness = np.hypot(*(_timeline(a, ta, t) - _timeline(b, tb, t)).T).min()
     assert witness == pytest.approx(sep + gap, abs=1e-3)
+
+
+@pytest.mark.parametrize("b_depart", [32.0, 15.0])
+def test_goal_hold_asks_the_goal_free_only_for_the_stay(b_depart):
+    # b crosses a's goal at b_depart + 8 s; a alone arrives in 20.25 s. Parked at its goal for ever
+    # (the fleet's rule) a must wait until b has passed; asked to stay 5 s only, it goes at once
+    # when b passes after the stay (40 s), and waits for b when b passes during it (23 s).
+    params = FleetParams()
+    goal = (120.0, 50.0)
+    b = ShiftRobot("b", "pb", (120.0, 10.0))
+    tb = [_drive(b, b.point, (120.0, 90.0), b_depart)]
+    t = np.arange(0.0, 80.0, params.dt)
+    table = _timeline(b, tb, t)
+    fixed = [fixed_motion("b", table, 5.0)]
+    me = FleetRobot("a", ("p", "g"), ((20.0, 50.0), goal))
+    path = Path((Line((20.0, 50.0), goal),))
+    timing = drive_timing(OPEN.speed, OPEN.robot)
+    sep = params.plan_separation(SEP)
+    forever = search_path(me, path, timing, fixed, sep, params, 100.0)
+    brief = search_path(me, path, timing, fixed, sep, params, 100.0, goal_hold=50)
+    assert forever is not None and brief is not None
+    assert forever.arrive > b_depart + 8.0
+    if b_depart > 30.0:
+        assert brief.arrive == pytest.approx(20.25, abs=params.dt)
+    # and the stay it was asked for is free: b is more than sep away for 5 s after the arrival
+    during = (t >= brief.arrive) & (t <= brief.arrive + 5.0)
+    assert np.hypot(*(table[during] - np.asarray(goal)).T).min() > sep
 
 
 def test_trips_respect_release_order_dwell_and_chain(plans):
