@@ -311,6 +311,36 @@ def test_breakdown_robot_stays_others_keep_clear_all_done():
     assert plan.makespan >= plan.lower_bound
 
 
+@pytest.mark.parametrize("reassign", [True, False])
+def test_breakdown_before_the_pickup_gives_the_task_away_or_keeps_it(reassign):
+    tasks = _tasks(4, n=6, span=40.0)
+    base = plan_shift(SCENE, ROBOTS, tasks, SEP, dwell=DWELL, planner=PLANNER)
+    trip = next(tr for tr in base.trips[0] if tr.kind == "to_pickup" and tr.trajectory.legs[0].timing.time > 2.0)
+    leg = trip.trajectory.legs[0]
+    at = leg.depart + 0.5 * leg.timing.time  # a1 is driving to the pickup of trip.task
+    plan = plan_shift(
+        SCENE,
+        ROBOTS,
+        tasks,
+        SEP,
+        dwell=DWELL,
+        planner=PLANNER,
+        breakdowns=[Breakdown("a1", at, 20.0)],
+        reassign=reassign,
+    )
+    assert plan.extra["braked"] >= 1 and plan.extra["reopened"] == int(reassign)
+    rec = next(r for r in plan.tasks if r.name == trip.task)
+    if not reassign:
+        assert rec.robot == "a1" and rec.picked > at + 20.0  # picked after the repair
+    assert plan.completed == len(tasks) and plan.extra["unresolved"] == 0
+    assert _least_distance(plan) >= plan.params.plan_separation(SEP) - 1e-6
+    assert _certified_pairs(plan) == 3
+    # the broken robot's cut trip is partial and nothing counts it as the pickup
+    cut = [tr for tr in plan.trips[0] if tr.partial and tr.task == trip.task]
+    assert cut and cut[0].trajectory.depart <= at <= cut[0].dwell_until
+    assert rec.picked is not None and rec.picked >= rec.release
+
+
 OPEN = Scene(
     "open", (0.0, 0.0, 300.0, 100.0), 1.0, 1.0, points=(("p", (20.0, 50.0)), ("q", (220.0, 50.0)), ("r", (120.0, 50.0)))
 )
