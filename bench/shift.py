@@ -192,15 +192,17 @@ def main(argv=None) -> int:
             )
             rows.append(row)
         if args.shift and not args.no_breakdown:
-            # the robot driving to a pickup at mid-shift (or the first to after it) breaks down mid-drive
+            # the first robot driving to a pickup at mid-shift breaks down in the middle of a leg
             base = plans[ASSIGN[0]]
             mid = 0.5 * args.span
             name, at = min(
                 (
-                    (r.name, max(mid, tr.trajectory.depart + 0.3 * (tr.trajectory.arrive - tr.trajectory.depart)))
+                    (r.name, leg.depart + 0.5 * leg.timing.time)
                     for r, trips in zip(base.robots, base.trips)
                     for tr in trips
-                    if tr.kind == "to_pickup" and tr.trajectory.arrive > mid + 1.0
+                    if tr.kind == "to_pickup"
+                    for leg in tr.trajectory.legs
+                    if leg.depart + 0.5 * leg.timing.time >= mid and leg.timing.time > 2.0
                 ),
                 key=lambda x: x[1],
             )
@@ -238,9 +240,10 @@ def main(argv=None) -> int:
             pickle.dump(paths, fh)
     print()
     print(
-        "| case | assign | tasks done | makespan / bound (s) | ratio | mean flow (s) | plan ms p50 / p99 | pair margin (u) |"
+        "| case | assign | tasks done | makespan / bound (s) | ratio | mean flow (s) | plan ms p50 / p99 "
+        "| p99 without new paths | conflicting pairs | least distance (u) |"
     )
-    print("|---|---|---|---:|---:|---:|---:|---:|")
+    print("|---|---|---|---:|---:|---:|---:|---:|---:|---:|")
     for r in rows:
         print(
             f"| {r['case']} | {r['assign']} | {r['tasks_done']} | {r['makespan']} / {r['lower_bound']} | "

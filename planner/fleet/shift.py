@@ -6,13 +6,20 @@ Events: a release, a robot becoming free (the end of its dwell at a drop), a
 breakdown starting or ending, and retries of what could not be planned yet.
 
 * **Assignment.** At each event the *idle* robots (parked at their dock, or
-  driving back to it: then from the next point where they are at rest) are
-  matched to the open tasks by estimated arrival time at the pickup (when the
-  robot is free plus its solo drive time there). ``assign="hungarian"``
-  minimises the sum of those arrival times over the matching
-  (:func:`hungarian_assignment`); ``"greedy"`` takes the earliest pair, then
-  the earliest of the rest, and so on (:func:`greedy_assignment`). Each pair
-  is then planned for real (SIPP, below), earliest estimate first.
+  driving back to it: then from the next point where they are at rest, or from
+  the dock, whichever the estimate prefers) are matched to the open tasks by
+  estimated arrival time at the pickup: when the robot is free plus the drive
+  time of a straight line as long as the shortest way round the obstacles
+  grown by the clearance (:class:`PathLengths`, a visibility graph; planning a
+  line–arc path for every pair cost 274 of 370 s on bench/shift.py's floor).
+  ``assign="hungarian"`` minimises the sum of those arrival times over the
+  matching (:func:`hungarian_assignment`); ``"greedy"`` takes the earliest
+  pair, then the earliest of the rest (:func:`greedy_assignment`). Each pair
+  is then planned for real (below), earliest estimate first; a pair that
+  cannot be planned now is retried at the next event. Hungarian is the
+  default: where the rules differ at all (tasks released in batches; with one
+  release per event both pick the same pair), it gave a 7 % lower mean flow
+  time at the same makespan (bench/shift.py ``--wave``).
 * **Rolling planning.** A robot's *commitment* is its list of trips; it always
   ends with a trip to its dock, so every committed plan leaves its robot
   parked at its dock for ever after its last trip, and a trajectory planned
@@ -25,24 +32,40 @@ breakdown starting or ending, and retries of what could not be planned yet.
   drop needs that point free only for the dwell (``goal_hold``; the next trip's
   search checks the stay after it); the trip to the dock needs it for ever. If
   that chain cannot be planned it is planned again with every stay for ever.
+  A task whose pickup is where the robot stands is a trip of length 0 (its
+  stay checked against the others).
   No window is used: the others' commitments reach at most one task ahead, so
-  each search spans about a minute of plan time (RHCR's windowing bounds a
-  search that would otherwise span the whole horizon; here the horizon is
-  already that short).
+  each search spans a minute or two of plan time (p99 about 0.1 s on
+  bench/shift.py's floor); RHCR's windowing bounds searches that span a whole
+  horizon, which these do not.
 * **Breakdowns.** At ``at`` the robot brakes on its path at each segment's
   acceleration bound (:func:`planner.profile.segment_limits`, the bound its
   drive profile brakes at, so it stops no later than the end of the leg it is
-  on: the stop is at most ``v^2 / (2 a)`` past its position at ``at``, and
-  before that leg's end) and stays there until ``at + duration``. A task it
-  had not yet reached the pickup of goes back to the open tasks (another robot
-  may take it at once); a task it reached or loaded it finishes after the
-  repair (a dwell it was in is done again in full). Its trips after the repair
-  are planned at ``at``. Every other robot whose commitment now conflicts with
-  a changed one is re-planned from its next rest point at or after ``at``
-  (the end of the leg it is on, or where it waits), or, if even that leg
-  conflicts, it brakes at ``at`` as well; this repeats until no pair
-  conflicts.
-* ``until``: the loop stops there; tasks not dropped have ``dropped=None``.
+  on: at most ``v^2 / (2 a)`` past where it was at ``at`` and within ``v / a``
+  s; :func:`brake_leg`) and stays there until ``at + duration``. A task whose
+  pickup it had not reached goes back to the open tasks and another robot may
+  take it at once (``reassign=True``, the default: on bench/shift.py's shift
+  the mean flow time was 81.3 s against 85.1 s when the robot keeps it); a
+  task it reached or loaded it finishes after the repair (a dwell it was in is
+  done again in full). Its trips after the repair are planned at ``at``.
+  Every other robot whose commitment now conflicts with a changed one is
+  re-planned from its next rest point at or after ``at`` (the end of the leg
+  it is on, where it waits, or after its dwell), or, when even the leg to that
+  point conflicts, it brakes at ``at`` too; this repeats until no pair
+  conflicts (``extra["unresolved"]`` counts pairs left, 0 in every test and
+  bench case).
+* **Certification.** :func:`shift_conflict` checks two commitments as
+  :func:`~planner.fleet.sipp.first_conflict` checks two trajectories, counting
+  a robot's speed only where it moves within ``dt`` of a sample, as the search
+  counts a wait at a stop (first_conflict counts both top speeds always, so it
+  may flag a robot waiting ``separation + v dt / 2`` from a passing one, which
+  the search rightly allowed).
+* ``until``: the loop stops there; tasks not dropped by then have
+  ``dropped=None`` (their trips stay in the plan as committed).
+* **Not done**: no re-planning of committed trips to improve them (only
+  breakdowns change them), no alternative paths (bands) when a trip waits
+  long (the fleet's ``_plan_one`` does this for one-shot fleets), no
+  pre-planning of a floor's paths (pass ``paths=`` to reuse them).
 
 Units: u, s.
 """
