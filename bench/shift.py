@@ -104,7 +104,7 @@ def least_distance(plan, step: float = 0.05) -> float:
     return min(float(np.hypot(*(pos[i] - pos[j]).T).min()) for i in range(len(pos)) for j in range(i + 1, len(pos)))
 
 
-def run_case(label, scene, robots, tasks, *, assign, breakdowns=(), planner=None, paths=None, reassign=True):
+def run_case(label, scene, robots, tasks, *, assign, breakdowns=(), planner=None, paths=None, reassign=True, dwell=5.0):
     from arcpath.planner.fleet.shift import plan_shift
 
     t0 = time.perf_counter()
@@ -113,7 +113,7 @@ def run_case(label, scene, robots, tasks, *, assign, breakdowns=(), planner=None
         robots,
         tasks,
         6.0,
-        dwell=5.0,
+        dwell=dwell,
         assign=assign,
         breakdowns=breakdowns,
         planner=planner,
@@ -149,6 +149,25 @@ def run_case(label, scene, robots, tasks, *, assign, breakdowns=(), planner=None
 ASSIGN = ("hungarian", "greedy")
 
 
+def shift_file(path: str):
+    """(scene, robots, tasks, dwell) of a shift fleet file (robots with ``start``, ``[[tasks]]``),
+    read with tomllib here (planner/fleet_io.py's loader is the lead's to use instead)."""
+    import tomllib
+    from pathlib import Path
+
+    from arcpath.planner.fleet.tasks import ShiftRobot, Task
+    from arcpath.planner.scene_io import load_scene
+
+    data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
+    scene = load_scene(Path(path).parent / data["scene"])
+    robots = [ShiftRobot(r["name"], r["start"], scene.point(r["start"])) for r in data["robots"]]
+    tasks = [
+        Task(t["name"], t["pickup"], t["drop"], scene.point(t["pickup"]), scene.point(t["drop"]), float(t["release"]))
+        for t in data["tasks"]
+    ]
+    return scene, robots, tasks, float(data.get("dwell", 5.0))
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--robots", type=int, default=12)
@@ -162,6 +181,7 @@ def main(argv=None) -> int:
         "--wave", type=float, default=0.0, help="s: also the tasks released in batches this far apart (0: not)"
     )
     ap.add_argument("--paths", help="pickle file of solo paths to load and save (the floor's path cache)")
+    ap.add_argument("--fleet", help="plan this shift file instead (robots with start, [[tasks]]), both rules")
     ap.add_argument(
         "--burst", type=float, default=300.0, help="s: also the same number of tasks released over this (0: not)"
     )
@@ -169,6 +189,23 @@ def main(argv=None) -> int:
     from arcpath.planner.fleet.tasks import Breakdown, ShiftRobot
     from arcpath.planner.plan import Planner
 
+    if args.fleet:
+        scene, robots, tasks, dwell = shift_file(args.fleet)
+        planner = Planner(scene)
+        paths: dict = {}
+        for label in ("paths cold", "warm"):
+            for assign in ASSIGN if label == "warm" else ASSIGN[:1]:
+                run_case(
+                    f"{args.fleet}, {label}",
+                    scene,
+                    robots,
+                    tasks,
+                    assign=assign,
+                    planner=planner,
+                    paths=paths,
+                    dwell=dwell,
+                )
+        return 0
     scene, docks, faces, stations = warehouse()
     planner = Planner(scene)
     robots = [ShiftRobot(f"agv{k + 1}", d, scene.point(d)) for k, d in enumerate(docks[: args.robots])]

@@ -44,8 +44,11 @@ breakdown starting or ending, and retries of what could not be planned yet.
   on: at most ``v^2 / (2 a)`` past where it was at ``at`` and within ``v / a``
   s; :func:`brake_leg`) and stays there until ``at + duration``. A task whose
   pickup it had not reached goes back to the open tasks and another robot may
-  take it at once (``reassign=True``, the default: on bench/shift.py's shift
-  the mean flow time was 81.3 s against 85.1 s when the robot keeps it); a
+  take it at once (``reassign=True``, the default: on bench/shift.py's shift,
+  a robot broken mid-drive to a pickup for 120 s, the longest flow time was
+  137.6 s against 192.2 s when the robot keeps the task, for a mean 0.4 s
+  higher, 83.5 s against 83.1 s; broken while waiting at a stop, the mean was
+  81.3 s against 85.1 s); a
   task it reached or loaded it finishes after the repair (a dwell it was in is
   done again in full). Its trips after the repair are planned at ``at``.
   Every other robot whose commitment now conflicts with a changed one is
