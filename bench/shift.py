@@ -56,9 +56,9 @@ def warehouse(rows: int = 3, cols: int = 5):
         stations.append(name)
     docks = []
     for k in range(12):
-        side, j = divmod(k, 6)
+        wall, row = divmod(k, 6)
         name = f"dock{k + 1}"
-        points.append((name, (10.0 if side == 0 else width - 10.0, 40.0 + 30.0 * j)))
+        points.append((name, (10.0 if wall == 0 else width - 10.0, 40.0 + 30.0 * row)))
         docks.append(name)
     scene = Scene("warehouse", (0.0, 0.0, width, height), 3.0, 12.0, points=tuple(points), obstacles=tuple(obstacles))
     return scene, docks, faces, stations
@@ -149,6 +149,21 @@ def run_case(label, scene, robots, tasks, *, assign, breakdowns=(), planner=None
 ASSIGN = ("hungarian", "greedy")
 
 
+def mid_drive(plan, mid: float):
+    """(robot, time): the first robot driving to a pickup in the middle of a leg at or after ``mid``."""
+    return min(
+        (
+            (r.name, leg.depart + 0.5 * leg.timing.time)
+            for r, trips in zip(plan.robots, plan.trips)
+            for tr in trips
+            if tr.kind == "to_pickup"
+            for leg in tr.trajectory.legs
+            if leg.depart + 0.5 * leg.timing.time >= mid and leg.timing.time > 2.0
+        ),
+        key=lambda x: x[1],
+    )
+
+
 def shift_file(path: str):
     """(scene, robots, tasks, dwell) of a shift fleet file (robots with ``start``, ``[[tasks]]``),
     read with tomllib here (planner/fleet_io.py's loader is the lead's to use instead)."""
@@ -192,18 +207,34 @@ def main(argv=None) -> int:
     if args.fleet:
         scene, robots, tasks, dwell = shift_file(args.fleet)
         planner = Planner(scene)
-        paths: dict = {}
+        cache: dict = {}
         for label in ("paths cold", "warm"):
             for assign in ASSIGN if label == "warm" else ASSIGN[:1]:
-                run_case(
+                plan, _ = run_case(
                     f"{args.fleet}, {label}",
                     scene,
                     robots,
                     tasks,
                     assign=assign,
                     planner=planner,
-                    paths=paths,
+                    paths=cache,
                     dwell=dwell,
+                )
+        if not args.no_breakdown:
+            name, at = mid_drive(plan, 0.5 * max(t.release for t in tasks))
+            b = (Breakdown(name, round(at, 1), 120.0),)
+            for reassign in (True, False):
+                run_case(
+                    f"{args.fleet}, {name} down 120 s at {b[0].at:g} s" + ("" if reassign else ", keeps its task"),
+                    scene,
+                    robots,
+                    tasks,
+                    assign=ASSIGN[0],
+                    breakdowns=b,
+                    planner=planner,
+                    paths=cache,
+                    dwell=dwell,
+                    reassign=reassign,
                 )
         return 0
     scene, docks, faces, stations = warehouse()
@@ -230,19 +261,7 @@ def main(argv=None) -> int:
             rows.append(row)
         if args.shift and not args.no_breakdown:
             # the first robot driving to a pickup at mid-shift breaks down in the middle of a leg
-            base = plans[ASSIGN[0]]
-            mid = 0.5 * args.span
-            name, at = min(
-                (
-                    (r.name, leg.depart + 0.5 * leg.timing.time)
-                    for r, trips in zip(base.robots, base.trips)
-                    for tr in trips
-                    if tr.kind == "to_pickup"
-                    for leg in tr.trajectory.legs
-                    if leg.depart + 0.5 * leg.timing.time >= mid and leg.timing.time > 2.0
-                ),
-                key=lambda x: x[1],
-            )
+            name, at = mid_drive(plans[ASSIGN[0]], 0.5 * args.span)
             b = (Breakdown(name, round(at, 1), 120.0),)
             for reassign in (True, False):
                 for assign in ASSIGN if reassign else ASSIGN[:1]:

@@ -927,6 +927,8 @@ def plan_shift(
     except NoPathError as err:
         raise NoPathError(f"a task's pickup-to-drop route: {err}") from None
     bound = shift_lower_bound(solo, [t.release for t in tasks], dwell, len(robots))
+    if robots:  # the estimate's graph, once per shift (not in the first task's planning time)
+        state.estimate(robots[0].point, robots[0].point)
 
     events: list[tuple[float, int, int, str, Any]] = []
     seq = 0
