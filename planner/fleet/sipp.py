@@ -76,10 +76,12 @@ __all__ = [
     "drive_timing",
     "fastest_path",
     "first_conflict",
+    "fixed_motion",
     "give_way_width",
     "paper_timing",
     "path_points",
     "plan_fleet",
+    "search_path",
     "separation_message",
     "stop_points",
     "sub_path",
@@ -479,6 +481,34 @@ def _fixed(traj: Trajectory, dt: float) -> _Fixed:
     return _Fixed(traj.name, table, traj.v_max, table.min(axis=0), table.max(axis=0), cKDTree(table))
 
 
+def fixed_motion(name: str, table: np.ndarray, v_max: float) -> _Fixed:
+    """A fixed robot's motion for :func:`search_path`: its positions (N, 2) in u at ``k dt`` for
+    ``k = 0 .. N - 1`` (parked at the last for ever after) and its speed bound ``v_max`` (u/s)."""
+    from scipy.spatial import cKDTree
+
+    table = np.asarray(table, dtype=float)
+    return _Fixed(name, table, float(v_max), table.min(axis=0), table.max(axis=0), cKDTree(table))
+
+
+def search_path(
+    robot: FleetRobot,
+    path: Path,
+    timing: Callable[[Path], LegTiming],
+    fixed: Sequence[_Fixed],
+    separation: float,
+    params: FleetParams,
+    horizon: float,
+    goal_hold: int | None = None,
+) -> Trajectory | None:
+    """The earliest conflict-free trajectory of ``robot`` along ``path`` against ``fixed``
+    (:func:`fixed_motion`), by the safe-interval search :func:`plan_fleet` runs for each robot,
+    or None. ``separation`` (u) is the planning separation (:meth:`FleetParams.plan_separation`);
+    ``horizon`` (s) bounds the search, which departs no earlier than ``robot.depart``.
+    ``goal_hold``: steps of ``params.dt`` the robot must be able to stay at the goal (None: for
+    ever, as in a fleet)."""
+    return _Search(robot, path, timing, list(fixed), separation, params, goal_hold=goal_hold).run(horizon)
+
+
 def _bad_steps(xy: np.ndarray, tree: Any, f: _Fixed, thresh: float, n_steps: int) -> np.ndarray:
     """Steps ``k`` (bool, length ``n_steps``) at which starting the motion ``xy`` (its sample
     ``i`` at step ``k + i``; ``tree`` its cKDTree) comes within ``thresh`` (u) of ``f`` at some
@@ -523,6 +553,10 @@ class _Search:
     sep: float
     params: FleetParams
     blockers: dict[str, int] = field(default_factory=dict)
+    #: Steps the robot must be able to stay parked at the goal after arriving (None: for ever, the
+    #: fleet's rule). A shift's trips end at a pickup or drop it leaves after its dwell; the next
+    #: trip's search checks the stay from then on.
+    goal_hold: int | None = None
 
     def run(self, horizon: float) -> Trajectory | None:
         from scipy.spatial import cKDTree
@@ -574,6 +608,13 @@ class _Search:
             return None
 
         unsafe_goal = np.flatnonzero(~safe[m])
+        hold = self.goal_hold
+        goal_run_end = np.zeros(0, dtype=np.int64)
+        if hold is not None:
+            # last step of the safe run at the goal holding each step (a finite stay, checked per arrival)
+            nxt = np.searchsorted(unsafe_goal, np.arange(n_steps))
+            goal_run_end = np.append(unsafe_goal, n_steps)[nxt] - 1
+            unsafe_goal = unsafe_goal[:0]
         if unsafe_goal.size and unsafe_goal[-1] == n_steps - 1:
             for f, th in zip(fixed, park):  # someone is at the goal at the horizon: it can never park there
                 if math.hypot(f.table[-1, 0] - pts[m, 0], f.table[-1, 1] - pts[m, 1]) <= th:
@@ -603,7 +644,7 @@ class _Search:
             done.add(key)
             a, end = key
             if a == m:
-                if end == n_steps - 1:
+                if end == n_steps - 1 or (hold is not None and end >= k_arr + hold):
                     goal_key = key
                     break
                 continue
@@ -615,7 +656,10 @@ class _Search:
                 ks = np.arange(k_first, end + 1, step)
                 ks = ks[ks + n - 1 < n_steps]
                 good = ks[~bad[ks] & safe[b][ks + n - 1]]
-                if b == m:
+                if b == m and hold is not None:
+                    arr = good + n - 1
+                    good = good[(arr + hold < n_steps) & (goal_run_end[np.minimum(arr, n_steps - 1)] >= arr + hold)]
+                elif b == m:
                     good = good[good + n - 1 >= final_start]  # parked at the goal for ever from then on
                 if not good.size:
                     continue
