@@ -163,11 +163,19 @@ def add_parser(sub) -> None:
         "many runs rolled over or collided",
     )
     mc.add_argument(
+        "--walkers",
+        type=functools.partial(whole_number, minimum=0),
+        metavar="N",
+        help="put N random walkers on the floor (seeded routes between free points, 0.5-1.5 u/s; a scene "
+        "without a [sensor] gets the default one); with --runs, each run draws its own and the report gives "
+        "the clean fraction, contacts, the closest approach, replan latency and the time lost",
+    )
+    mc.add_argument(
         "--seed",
         type=functools.partial(whole_number, minimum=0),
         default=0,
         metavar="S",
-        help="master seed of the disturbances (default 0)",
+        help="master seed of the disturbances and the walkers (default 0)",
     )
     where = mc.add_mutually_exclusive_group()
     where.add_argument(
@@ -222,10 +230,14 @@ def run(args: argparse.Namespace) -> int:
                 file=sys.stderr,
             )
             return 2
+        if args.walkers is not None:
+            return _walker_monte_carlo(args, scene, labels, points)
         return _monte_carlo(args, scene, labels, points)
     if args.workers is not None or args.scheduler is not None:
         print("arcpath simulate: --workers and --scheduler need --runs", file=sys.stderr)
         return 2
+    if args.walkers is not None:
+        scene = _walker_scene(scene, args.walkers, args.seed, points)
     rrd = recording_path(args, scene.name, labels, args.objective)
     sim_params, pursuit = sim_options(args)
     disturbance = args.disturb.with_seed(args.seed) if args.disturb is not None else None
@@ -369,5 +381,84 @@ def _monte_carlo(args: argparse.Namespace, scene, labels, points) -> int:
             f"{disturbance.spec()}, seed {args.seed}"
         )
         print("\n".join(robustness_lines(figures, scene.clearance)))
+    bad = figures["runs"] - round(figures["clean"] * figures["runs"])
+    return run_exit("simulate", f"{bad} of {figures['runs']} runs not clean" if bad else None)
+
+
+def _walker_scene(scene, count: int, seed: int, points):
+    """``scene`` with ``count`` random walkers drawn under ``seed`` (exit 2 when they do not fit)."""
+    from arcpath.planner.errors import UnsupportedError
+    from arcpath.sim.walkers import WalkerParams, walker_scene
+
+    try:
+        return walker_scene(scene, WalkerParams(count, seed=seed), points)
+    except ValueError as err:
+        raise UnsupportedError(str(err)) from None
+
+
+def _walker_monte_carlo(args: argparse.Namespace, scene, labels, points) -> int:
+    """``--walkers N --runs K``: plan once here, draw the first run's walkers here (so a
+    floor too crowded for them fails at once, exit 2), then run the baseline (no walker)
+    and the K seeded runs through the sweep's executor."""
+    from dataclasses import asdict
+
+    from arcpath.montecarlo import run_seeds, walker_cases, walker_figures, walker_lines
+    from arcpath.planner.plan import Planner
+    from arcpath.progress import ProgressBar
+    from arcpath.sweep import run_sweep
+
+    if args.plot or args.rrd:
+        print("arcpath simulate: --runs records nothing: drop --rrd and --plot", file=sys.stderr)
+        return 2
+    plan = Planner(scene).plan(points, labels=labels, objective=args.objective)
+    _walker_scene(scene, args.walkers, run_seeds(args.seed, args.runs)[0], points)
+    sim_params, pursuit = sim_options(args)
+    warning = long_run_warning("simulate", plan.drive_time, sim_params.dt, runs=args.runs + 1)
+    if warning is not None:
+        print(warning, file=sys.stderr)
+    sim_over = {k: v for k, v in asdict(sim_params).items() if k in ("stop_on_rollover", "speed_scale")}
+    pur_over = {k: v for k, v in asdict(pursuit).items() if k in ("limit_turn_speed", "slip_margin", "slip_allowance")}
+    scene_file = _scene_file(args.scene)
+    cases = walker_cases(
+        str(scene_file),
+        list(args.route),
+        args.walkers,
+        args.runs,
+        args.seed,
+        objective=args.objective,
+        scene_text=scene_file.read_text(encoding="utf-8"),
+        pursuit=pur_over,
+        sim=sim_over,
+        disturbance=args.disturb,
+    )
+    try:
+        with ProgressBar("simulating", enabled=args.progress) as bar:
+            rows = run_sweep(
+                cases, workers=args.workers, scheduler=args.scheduler, progress=lambda done, total: bar(done / total)
+            )
+    except KeyboardInterrupt:
+        print("arcpath simulate: interrupted", file=sys.stderr)
+        return 130
+    figures = walker_figures(rows[1:], rows[0])
+    sensor = "the scene's" if scene.sensor is not None else "default (the scene has none)"
+    if args.json:
+        out = {
+            "walkers": args.walkers,
+            "seed": args.seed,
+            "scene": scene.name,
+            "route": list(labels),
+            "objective": args.objective,
+            "sensor": sensor,
+            **({"disturbance": args.disturb.spec()} if args.disturb is not None else {}),
+            **figures,
+        }
+        print(json.dumps(out, allow_nan=False))
+    else:
+        disturbed = f", disturbance {args.disturb.spec()}" if args.disturb is not None else ""
+        print(
+            f"Monte Carlo: {scene.name}, {' -> '.join(labels)} ({args.objective}), {args.walkers} walkers"
+            f"{disturbed}, seed {args.seed}, sensor {sensor}"
+        )
+        print("\n".join(walker_lines(figures)))
     bad = figures["runs"] - round(figures["clean"] * figures["runs"])
     return run_exit("simulate", f"{bad} of {figures['runs']} runs not clean" if bad else None)

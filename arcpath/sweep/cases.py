@@ -22,6 +22,7 @@ from arcpath.planner.scene import Scene
 from arcpath.planner.scene_io import load_scene, parse_scene, read_input_text
 from arcpath.sim.disturb import Disturbance
 from arcpath.sim.params import RobotParams, SimParams
+from arcpath.sim.walkers import WalkerParams
 
 __all__ = [
     "MAX_CASES",
@@ -150,6 +151,10 @@ class Case:
         Overrides of :class:`~sim.disturb.Disturbance` fields (seeded wheel
         slip, lateral pushes and pose noise; none by default), kept as
         ``disturb_params``.
+    walkers : dict
+        :class:`~sim.walkers.WalkerParams` fields (``count``, ``seed``, ...):
+        random walkers put on the floor where the case runs (none by default),
+        kept as ``walker_params`` (None without walkers).
 
     A Case pickles and hashes (its overrides by value).
     """
@@ -167,6 +172,8 @@ class Case:
     robot_params: RobotParams = field(init=False, repr=False, compare=False, default=RobotParams())
     sim_params: SimParams = field(init=False, repr=False, compare=False, default=SimParams())
     disturb_params: Disturbance = field(init=False, repr=False, compare=False, default=Disturbance())
+    walkers: Mapping[str, Any] = field(default_factory=dict)
+    walker_params: WalkerParams | None = field(init=False, repr=False, compare=False, default=None)
 
     def __post_init__(self) -> None:
         if isinstance(self.scene, os.PathLike):
@@ -193,6 +200,15 @@ class Case:
             params = _build_params(name, cls, overrides)
             object.__setattr__(self, name, dict(overrides))
             object.__setattr__(self, f"{name}_params", params)
+        if not isinstance(self.walkers, Mapping):
+            raise _FieldError("walkers", f"expected a table of WalkerParams fields, got {_show(self.walkers)}")
+        walkers = {k: tuple(v) if isinstance(v, list) else v for k, v in self.walkers.items()}
+        object.__setattr__(self, "walkers", walkers)
+        if walkers:
+            try:
+                object.__setattr__(self, "walker_params", WalkerParams(**walkers))
+            except (TypeError, ValueError) as err:
+                raise _FieldError("walkers", str(err)) from None
 
     def __hash__(self) -> int:
         return hash(
@@ -203,6 +219,7 @@ class Case:
                 self.id,
                 self.scene_text,
                 *(tuple(sorted(getattr(self, name).items())) for name, _ in _OVERRIDES),
+                tuple(sorted(self.walkers.items())),
             )
         )
 

@@ -10,7 +10,7 @@ import traceback
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from arcpath.planner.errors import ArcpathError
+from arcpath.planner.errors import ArcpathError, UnsupportedError
 from arcpath.planner.robot import RobotParams
 from arcpath.planner.scene import Scene
 from arcpath.planner.scene_io import resolve_route
@@ -18,7 +18,7 @@ from arcpath.session import json_safe, run_task
 
 from .cases import Case, build_scene
 
-__all__ = ["ROW_FIELDS", "case_robot", "results_table", "run_case", "summarize"]
+__all__ = ["ROW_FIELDS", "case_robot", "online_figures", "results_table", "run_case", "summarize"]
 
 #: The keys of every row :func:`run_case` returns, in table order.
 ROW_FIELDS = (
@@ -42,6 +42,7 @@ ROW_FIELDS = (
     "max_tracking_error",
     "end_reason",
     "end_detail",
+    "online",
     "error_type",
     "error",
     "traceback",
@@ -74,6 +75,31 @@ def case_robot(case: Case, scene: Scene) -> RobotParams:
     return dataclasses.replace(scene.robot, **overrides)
 
 
+def _with_walkers(scene: Scene, case: Case, points) -> Scene:
+    """The case's scene with its random walkers (:func:`sim.walkers.walker_scene`),
+    kept clear of the route's points; a floor too crowded for them is an input error."""
+    from arcpath.sim.walkers import walker_scene
+
+    assert case.walker_params is not None
+    try:
+        return walker_scene(scene, case.walker_params, points)
+    except ValueError as err:
+        raise UnsupportedError(str(err)) from None
+
+
+def online_figures(result: Any) -> dict[str, Any] | None:
+    """A run's figures on a changing floor (:class:`~sim.types.OnlineStats`) plus ``replans``,
+    ``replan_ms`` (each replan's wall-clock ms, in order) and ``blocked``; None for a run
+    without a sensor, movers or appearing obstacles."""
+    if result.online is None:
+        return None
+    out = result.online.as_dict()
+    out["replans"] = len(result.replans)
+    out["replan_ms"] = [float(r.ms) for r in result.replans]
+    out["blocked"] = bool(getattr(result.online, "blocked", False))
+    return out
+
+
 def run_case(case: Case) -> dict[str, Any]:
     """Run one case: build its scene, plan and simulate (no recording); one JSON-ready row.
 
@@ -100,6 +126,8 @@ def run_case(case: Case) -> dict[str, Any]:
         scene = scene.with_changes(robot=case_robot(case, scene))  # plan and drive for the case's robot
         row["scene"] = scene.name
         labels, points = resolve_route(scene, case.route)
+        if case.walker_params is not None:
+            scene = _with_walkers(scene, case, points)
         task = run_task(
             scene,
             labels,
@@ -128,6 +156,7 @@ def run_case(case: Case) -> dict[str, Any]:
             drive_time=task.plan.drive_time,
             sim_time=task.sim.time,
             clean=task.sim.clean,
+            online=online_figures(task.sim),
         )
     row["wall_time"] = _time.perf_counter() - wall0
     return json_safe(row)
