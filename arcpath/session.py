@@ -403,6 +403,9 @@ class _GuardedRecorder:
     def log_outcome(self, *args: Any) -> None:
         self._call("log_outcome", *args)
 
+    def log_online(self, result: Any) -> None:
+        self._call("log_online", result)
+
     def finish(self) -> pathlib.Path:
         return self._call("finish")
 
@@ -473,6 +476,8 @@ def simulate_plan(
             disturbance=disturbance,
         )
         if guarded is not None:
+            if result.online is not None:  # a floor that changed: movers, scans, replans
+                guarded.log_online(result)
             guarded.log_outcome(*_outcome(result))
         final = guarded.finish() if guarded is not None else None
     except BaseException as err:

@@ -590,6 +590,7 @@ def build_result(run: Run, reached: bool, t_end: float, reason: str, detail: str
         drive_time=run.schedule.time,
         trace=trace,
         online=run.online.stats() if run.online is not None else None,
+        scans=tuple(run.online.scan_log) if run.online is not None else (),
     )
 
 

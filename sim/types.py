@@ -29,6 +29,7 @@ __all__ = [
     "OnlineStats",
     "Recorder",
     "Replan",
+    "SensedScan",
     "SimResult",
     "Trace",
 ]
@@ -210,6 +211,29 @@ class Replan:
 
 
 @dataclass(frozen=True, slots=True)
+class SensedScan:
+    """What one sensor scan hit, kept for the recording (:mod:`sim.online`
+    keeps every :data:`~sim.online.SCAN_LOG_PERIOD` s' worth of scans).
+
+    Attributes
+    ----------
+    t : s
+    origin : (x, y), u, where the sensor was
+    points : (k, 2) read-only array, u, world-frame hit points (k may be 0)
+    """
+
+    t: float
+    origin: Point
+    points: np.ndarray = field(repr=False)
+
+    def __post_init__(self) -> None:
+        pts = np.array(self.points, dtype=float).reshape(-1, 2)
+        pts.setflags(write=False)
+        object.__setattr__(self, "points", pts)
+        object.__setattr__(self, "origin", (float(self.origin[0]), float(self.origin[1])))
+
+
+@dataclass(frozen=True, slots=True)
 class SimResult:
     """Outcome of :func:`sim.run.simulate`.
 
@@ -236,6 +260,8 @@ class SimResult:
         For a scene with a sensor, movers or appearing obstacles; None otherwise.
     replans : the paths planned while driving, in time order (empty unless
         the scene has a sensor)
+    scans : some of the sensor's scans, in time order, for the recording
+        (:class:`SensedScan`; empty without a sensor)
     """
 
     reached_goal: bool
@@ -257,6 +283,7 @@ class SimResult:
     trace: Trace = field(repr=False)
     online: OnlineStats | None = None
     replans: tuple[Replan, ...] = ()
+    scans: tuple[SensedScan, ...] = field(default=(), repr=False)
 
     @property
     def clean(self) -> bool:

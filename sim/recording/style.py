@@ -7,6 +7,7 @@ background: mid-luminance, saturated hues, no near-black or near-white.
 from __future__ import annotations
 
 __all__ = [
+    "APPEARED",
     "BOUNDS",
     "EVENT_COLORS",
     "EVENT_DEFAULT",
@@ -17,9 +18,14 @@ __all__ = [
     "HAZARD",
     "HEADING",
     "LIMIT_STYLE",
+    "MOVER",
+    "MOVER_TRAIL",
     "PLAN",
+    "PLAN_DIM",
     "POINT",
+    "REPLAN",
     "ROBOT",
+    "SCAN",
     "SERIES_STYLE",
     "TRAIL",
     "TURN_RADIUS_STYLE",
@@ -33,12 +39,23 @@ TRAIL = (30, 175, 80, 255)  # the driven path, opaque and wider than the plan it
 ROBOT = (235, 40, 60, 255)
 HEADING = (225, 150, 0, 255)  # amber: over the blue plan and beside the red robot
 POINT = (200, 70, 220, 255)
+# A floor that changes (sim/online.py): the walkers in teal (nothing else on the map is), their
+# recent path a translucent tail; the sensor's hits in amber-yellow, small; the path planned
+# while driving in cyan over the blue plan, which dims once superseded; an obstacle that
+# appeared in raspberry, apart from the grey ones known from the start and the orange hazard.
+MOVER = (0, 160, 160, 255)
+MOVER_TRAIL = (0, 160, 160, 150)
+SCAN = (225, 175, 0, 255)
+REPLAN = (0, 175, 215, 255)
+PLAN_DIM = (50, 120, 255, 110)
+APPEARED = (200, 50, 110, 255)
 EVENT_COLORS = {
     "rollover": (200, 0, 200, 255),
     "collision": (230, 0, 0, 255),
     "clearance": (255, 120, 0, 255),
     "overspeed": (255, 60, 140, 255),
     "fault": (140, 60, 230, 255),
+    "stop": (230, 60, 200, 255),
 }
 EVENT_DEFAULT = (200, 160, 0, 255)
 #: Rerun TextLog level of each event kind (a kind not listed is WARN).
@@ -50,6 +67,10 @@ EVENT_LEVELS = {
     "clearance": "WARN",
     "collision": "ERROR",
     "fault": "ERROR",
+    "stop": "WARN",
+    "replan": "INFO",
+    "no path": "WARN",
+    "blocked": "ERROR",
 }
 SERIES_STYLE = {
     "speed": ("speed (u/s)", (50, 120, 255, 255)),
@@ -82,4 +103,13 @@ LIMIT_STYLE = {
     "cross_track": ("tracking tolerance (u)", (235, 50, 50, 255)),
 }
 #: Which event's label wins where markers crowd (lower first): the worst findings first.
-EVENT_RANK = {"collision": 0, "fault": 0, "rollover": 1, "clearance": 2, "delay": 2, "overspeed": 3, "wait": 4}
+EVENT_RANK = {
+    "collision": 0,
+    "fault": 0,
+    "rollover": 1,
+    "clearance": 2,
+    "delay": 2,
+    "overspeed": 3,
+    "wait": 4,
+    "stop": 4,
+}

@@ -15,7 +15,7 @@ import rerun as rr
 
 from arcpath.planner.geometry import Arc, Path
 from arcpath.planner.profile import drive_time
-from arcpath.planner.scene import Scene
+from arcpath.planner.scene import Scene, mover_state
 from arcpath.planner.tolerances import TRACKING_TOL
 
 from ..types import STEP_KEYS
@@ -23,6 +23,7 @@ from .blueprint import PlotRanges, run_blueprint
 from .geometry import closed, hazard_strips, obstacle_strip, spread_labels
 from .names import SIM_TIMELINE, duration_ns, partial_path, sanitize_name, unique_names
 from .style import (
+    APPEARED,
     BOUNDS,
     EVENT_COLORS,
     EVENT_DEFAULT,
@@ -32,9 +33,14 @@ from .style import (
     HAZARD,
     HEADING,
     LIMIT_STYLE,
+    MOVER,
+    MOVER_TRAIL,
     PLAN,
+    PLAN_DIM,
     POINT,
+    REPLAN,
     ROBOT,
+    SCAN,
     SERIES_STYLE,
     TRAIL,
     TURN_RADIUS_STYLE,
@@ -43,6 +49,7 @@ from .style import (
 __all__ = [
     "HAZARD_Z",
     "LABEL_GAP",
+    "MOVER_MIN_SIZE",
     "PLAN_Z",
     "POSE_KEYS",
     "TRAIL_Z",
@@ -86,6 +93,10 @@ def layer_step(bounds: Sequence[float]) -> float:
     xmin, ymin, xmax, ymax = (float(b) for b in bounds)
     return max(0.25, 1e-3 * max(xmax - xmin, ymax - ymin))
 
+
+#: Least radius of a mover's disc on the map, as a fraction of the floor's larger side: a walker
+#: of 3 u on the 800 u seed floor is drawn 6 u wide (about 5 screen pixels at the default zoom).
+MOVER_MIN_SIZE = 0.0075
 
 #: Events with no marker on the map: the goal and the waypoints are labelled route points already.
 UNMARKED_EVENTS = ("goal", "waypoint")
@@ -145,6 +156,12 @@ class RecordingParams:
     cross_track_max : u
         Top of the cross-track error plot (the default is the simulator's
         tracking-fault limit, ``SimParams.max_cross_track``).
+    mover_rate : Hz
+        Positions of the movers (walkers) logged per second of simulated time.
+    mover_trail_seconds : s
+        Length in time of each mover's trail: the tail of where it walked.
+    mover_trail_rate : Hz
+        Trail rows (and points) per second.
     """
 
     plan_step: float = 0.5
@@ -157,9 +174,22 @@ class RecordingParams:
     robot_marker: float = 7.0
     cross_track_max: float = 2.0
     block_seconds: float = 10.0
+    mover_rate: float = 10.0
+    mover_trail_seconds: float = 10.0
+    mover_trail_rate: float = 2.0
 
     def __post_init__(self) -> None:
-        for name in ("plan_step", "circle_step", "heading_length", "robot_marker", "cross_track_max", "block_seconds"):
+        for name in (
+            "plan_step",
+            "circle_step",
+            "heading_length",
+            "robot_marker",
+            "cross_track_max",
+            "block_seconds",
+            "mover_rate",
+            "mover_trail_seconds",
+            "mover_trail_rate",
+        ):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"RecordingParams.{name} must be finite and > 0, got {value}")
@@ -344,6 +374,8 @@ class RunRecorder:
         self._limit_last: tuple[float, float] | None = None  # (t, value) of the last speed-limit step seen
         self._events: list[tuple[float, str, tuple[float, float]]] = []
         self._bounds = (0.0, 0.0, 1.0, 1.0)
+        self._scene: Scene | None = None  # set in log_static()
+        self._plan_temporal = False  # the plan logged at t = 0 (a scene with a sensor), not statically
 
     # -- context manager ------------------------------------------------------
 
@@ -414,7 +446,13 @@ class RunRecorder:
         )
 
         log_floor(rec, scene, p.circle_step)
+        self._scene = scene
+        # With a sensor the robot may replan (sim.online): the plan is then logged at t = 0, not
+        # statically, so that it can dim when a new path supersedes it (log_online).
+        self._plan_temporal = scene.sensor is not None
         if path.segments:
+            if self._plan_temporal:
+                rec.set_time(SIM_TIMELINE, duration=duration_ns(0.0))
             log(
                 "world/plan",
                 rr.LineStrips3D(
@@ -422,7 +460,7 @@ class RunRecorder:
                     colors=[PLAN],
                     radii=rr.Radius.ui_points(1.5),
                 ),
-                static=True,
+                static=not self._plan_temporal,
             )
         log("plan/time", rr.Scalars([float(planned_time)]), static=True)
         drive = drive_time(path, scene.speed, scene.robot) if path.segments else 0.0
@@ -433,7 +471,7 @@ class RunRecorder:
             f"* path length: {path.length:.4f} u in {len(path.segments)} segments\n"
             f"* clearance: {scene.clearance:g} u, min turn radius: {scene.min_turn_radius:g} u\n"
             f"* top speed: {scene.speed.straight:g} u/s, robot radius: {robot_radius:g} u\n"
-        )
+        ) + _changing_floor_facts(scene)
         self._scene_name = scene.name
         self._log_summary()
         for key, (label, color) in SERIES_STYLE.items():
@@ -744,6 +782,165 @@ class RunRecorder:
             strict=True,
         )
 
+    # -- a floor that changes ---------------------------------------------------
+
+    def log_online(self, result: Any) -> None:
+        """Log what changed on the floor during a run (:mod:`sim.online`), after the run.
+
+        ``result`` is the run's :class:`~sim.types.SimResult`; the scene is the
+        one given to :meth:`log_static`. Logged on ``sim_time``:
+
+        * each mover as a disc of its radius, but at least :data:`MOVER_MIN_SIZE`
+          of the floor's larger side so that it shows when the whole floor does
+          (``world/movers/<name>``, every
+          ``1 / mover_rate`` s, exactly where :func:`~planner.scene.mover_state`
+          puts it) with the tail of where it walked over the last
+          ``mover_trail_seconds`` (``world/movers/<name>/trail``);
+        * each obstacle that appeared, from its time on (``world/appeared/<name>``;
+          absent before);
+        * the sensor's hits of the scans the run kept (``world/scan``, one row
+          per scan, :data:`~sim.online.SCAN_LOG_PERIOD` apart);
+        * each path planned while driving, from the moment it was made
+          (``world/replans/<k>``), the one it superseded dimmed and the one
+          before that cleared (the plan first: ``world/plan``);
+        * replans, failed replans and a blocked end as lines of the event log
+          (protective stops are events of the run, logged with the steps).
+        """
+        self._require_open()
+        scene = self._scene
+        if scene is None:
+            raise RuntimeError("log_static() must be called before log_online()")
+        t_end = max(float(result.time), 0.0)
+        self._log_movers(scene, t_end)
+        self._log_appeared(scene, t_end)
+        self._log_scans(tuple(getattr(result, "scans", ()) or ()))
+        self._log_replans(tuple(getattr(result, "replans", ()) or ()))
+        online = getattr(result, "online", None)
+        if online is not None and getattr(online, "blocked", False):
+            self._rec.set_time(SIM_TIMELINE, duration=duration_ns(t_end))
+            text = f"blocked at t={t_end:.3f} s: {getattr(result, 'end_detail', '')}".rstrip(": ")
+            self._rec.log("events", rr.TextLog(text, level=EVENT_LEVELS["blocked"]), strict=True)
+
+    def _log_movers(self, scene: Scene, t_end: float) -> None:
+        if not scene.movers:
+            return
+        p, rec = self.params, self._rec
+        times = _sample_times(t_end, p.mover_rate)
+        trail_times = _sample_times(t_end, p.mover_trail_rate)
+        window = max(1, round(p.mover_trail_seconds * p.mover_trail_rate))
+        z_trail = TRAIL_Z * layer_step(self._bounds)
+        xmin, ymin, xmax, ymax = self._bounds
+        least = MOVER_MIN_SIZE * max(xmax - xmin, ymax - ymin)
+        for m, name in zip(scene.movers, unique_names(m.name for m in scene.movers)):
+            entity = f"world/movers/{name}"
+            rec.log(
+                entity,
+                rr.Points3D.from_fields(
+                    colors=[MOVER],
+                    radii=[max(float(m.radius), least)],
+                    labels=[f"{m.name} (radius {m.radius:g} u)"],
+                    show_labels=False,
+                    point_shading=rr.components.PointShading.Flat,
+                ),
+                static=True,
+            )
+            xy = np.array([mover_state(m, float(t))[0] for t in times])
+            rec.send_columns(
+                entity,
+                indexes=[rr.TimeColumn(SIM_TIMELINE, duration=duration_ns(times))],
+                columns=rr.Points3D.columns(positions=_z0(xy)),
+                strict=True,
+            )
+            tail = np.array([mover_state(m, float(t))[0] for t in trail_times])
+            strips = [_z0(tail[max(0, j - window) : j + 1], z_trail) for j in range(1, len(trail_times))]
+            if strips:
+                rec.log(
+                    f"{entity}/trail",
+                    rr.LineStrips3D.from_fields(colors=[MOVER_TRAIL], radii=rr.Radius.ui_points(2.0)),
+                    static=True,
+                )
+                rec.send_columns(
+                    f"{entity}/trail",
+                    indexes=[rr.TimeColumn(SIM_TIMELINE, duration=duration_ns(trail_times[1:]))],
+                    columns=rr.LineStrips3D.columns(strips=strips),
+                    strict=True,
+                )
+
+    def _log_appeared(self, scene: Scene, t_end: float) -> None:
+        rec = self._rec
+        names = unique_names(a.name for a in scene.appearing)
+        for a, name in zip(scene.appearing, names):
+            if a.appears > t_end:
+                continue  # the run ended before it came
+            rec.set_time(SIM_TIMELINE, duration=duration_ns(a.appears))
+            rec.log(
+                f"world/appeared/{name}",
+                rr.LineStrips3D(
+                    [_z0(obstacle_strip(a.obstacle, self.params.circle_step))],
+                    colors=[APPEARED],
+                    radii=rr.Radius.ui_points(2.0),
+                    labels=[f"{a.name} (appeared at {a.appears:g} s)"],
+                    show_labels=False,
+                ),
+                strict=True,
+            )
+            rec.log("events", rr.TextLog(f"{a.name} appeared at t={a.appears:.3f} s", level="INFO"), strict=True)
+
+    def _log_scans(self, scans: Sequence[Any]) -> None:
+        if not scans:
+            return
+        rec = self._rec
+        rec.log(
+            "world/scan",
+            rr.Points3D.from_fields(
+                colors=[SCAN], radii=rr.Radius.ui_points(2.5), point_shading=rr.components.PointShading.Flat
+            ),
+            static=True,
+        )
+        t = np.array([float(s.t) for s in scans])
+        lengths = [len(s.points) for s in scans]
+        flat = np.vstack([np.asarray(s.points, dtype=float).reshape(-1, 2) for s in scans])
+        rec.send_columns(
+            "world/scan",
+            indexes=[rr.TimeColumn(SIM_TIMELINE, duration=duration_ns(t))],
+            columns=rr.Points3D.columns(positions=_z0(flat)).partition(lengths),
+            strict=True,
+        )
+
+    def _log_replans(self, replans: Sequence[Any]) -> None:
+        rec = self._rec
+        z = PLAN_Z * layer_step(self._bounds)
+        superseded = "world/plan" if self._plan_temporal else None  # the path shown now
+        older: str | None = None  # the one before it, shown dimmed
+        k = 0
+        for r in replans:
+            t = float(r.t)
+            x, y, heading = (float(v) for v in r.pose)
+            rec.set_time(SIM_TIMELINE, duration=duration_ns(t))
+            where = f"from {fmt_xy(x, y)} heading {math.degrees(heading):.1f} deg at {float(r.speed):.2f} u/s"
+            if r.path is None or not r.path.segments:
+                text = f"no path at t={t:.3f} s {where} ({float(r.ms):.1f} ms): {r.reason}"
+                rec.log("events", rr.TextLog(text, level=EVENT_LEVELS["no path"]), strict=True)
+                continue
+            text = (
+                f"replan at t={t:.3f} s {where}: {r.path.length:.2f} u to the goal in {float(r.ms):.1f} ms; {r.reason}"
+            )
+            rec.log("events", rr.TextLog(text, level=EVENT_LEVELS["replan"]), strict=True)
+            entity = f"world/replans/{k:03d}"
+            k += 1
+            rec.log(
+                entity,
+                rr.LineStrips3D(
+                    [_z0(r.path.sample(self.params.plan_step), z)], colors=[REPLAN], radii=rr.Radius.ui_points(2.0)
+                ),
+                strict=True,
+            )
+            if older is not None:
+                rec.log(older, rr.Clear(recursive=False), strict=True)
+            if superseded is not None:
+                rec.log(superseded, rr.LineStrips3D.from_fields(colors=[PLAN_DIM]), strict=True)
+            older, superseded = superseded, entity
+
     # -- closing --------------------------------------------------------------
 
     def _close_trail(self) -> None:
@@ -859,6 +1056,23 @@ def log_floor(rec: rr.RecordingStream, scene: Scene, circle_step: float) -> None
             ),
             static=True,
         )
+
+
+def _sample_times(t_end: float, rate: float) -> np.ndarray:
+    """0, 1/rate, 2/rate, ... up to ``t_end`` (s), and ``t_end`` itself."""
+    times = np.arange(0.0, t_end, 1.0 / rate)
+    return np.append(times, t_end) if times.size == 0 or times[-1] < t_end else times
+
+
+def _changing_floor_facts(scene: Scene) -> str:
+    """The plan summary's lines on a floor that changes: movers, appearing obstacles, the sensor."""
+    out = ""
+    if scene.movers or scene.appearing:
+        out += f"* changing floor: {len(scene.movers)} movers, {len(scene.appearing)} obstacles that appear\n"
+    if scene.sensor is not None:
+        s = scene.sensor
+        out += f"* sensor: {s.beams} beams, {s.range:g} u, {s.rate:g} Hz, noise {s.noise:g} u\n"
+    return out
 
 
 def _z0(xy: np.ndarray, z: float = 0.0) -> np.ndarray:
