@@ -219,3 +219,20 @@ def test_log_online_needs_the_static_scene_first(tmp_path):
     with pytest.raises(RuntimeError, match="log_static"):
         rec.log_online(None)
     rec.abort("test")
+
+
+def test_simulate_walkers_records_one_run_with_its_walkers(tmp_path):
+    """``simulate --walkers N --seed S --rrd`` (no --runs): one run with N walkers, recorded."""
+    from .common import run_arcpath, strict_json
+
+    scene = tmp_path / "floor.toml"
+    scene.write_text(FLOOR + BOX)
+    out = tmp_path / "w.rrd"
+    argv = ["simulate", "--scene", str(scene), "--route", "A", "B", "--walkers", "2", "--seed", "3", "--rrd", str(out)]
+    rc, text, _ = run_arcpath([*argv, "--json"])
+    fig = strict_json(text)
+    assert rc in (0, 4) and fig["online"]["scans"] > 0  # the default sensor, given to the blind scene
+    rec = read_recording(out)
+    movers = sorted(e for e in rec.entities if e.startswith("/world/movers/") and not e.endswith("/trail"))
+    assert movers == ["/world/movers/walker_1", "/world/movers/walker_2"]
+    assert rec.has("world/scan") and "/world/plan" not in rec.static_entities
