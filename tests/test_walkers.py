@@ -248,3 +248,20 @@ def test_a_floor_too_crowded_for_the_walkers_is_exit_2(tmp_path):
     )
     rc, _, err = run_arcpath(["simulate", "--scene", str(scene), "--route", "A", "B", "--walkers", "3", "--runs", "2"])
     assert rc == 2 and "too crowded" in err and err.count("\n") == 1
+
+
+def test_bench_online_prints_the_goal_figures(capsys, tmp_path):
+    import sys
+
+    from .common import REPO
+
+    sys.path.insert(0, str(REPO / "bench"))
+    from online import main
+
+    out = tmp_path / "online.json"
+    assert main(["--runs", "2", "--walkers", "2", "--route", "O", "60,20", "--workers", "1", "--json", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "goal >= 99 % clean: " in text and "goal zero contacts while moving: " in text
+    assert "goal replan p99 < 50 ms" in text
+    fig = strict_json(out.read_text())
+    assert fig["runs"] == 2 and fig["walkers"] == 2 and fig["route"] == ["O", "60,20"]
