@@ -31,8 +31,9 @@ task without walkers (the baseline run, same sensor):
                       over all runs; ``runs_with_mover_contacts`` how many runs had one
 ``contacts_at_rest``  contacts that began while it stood (a walker walking into it)
 ``min_mover_gap``     ``worst``: the least surface gap (u) to a walker of any run
-``replans``           paths planned while driving, over all runs
-``replan_ms``         ``p50``, ``p99``, ``max``: their wall-clock latency (ms), pooled (None without replans)
+``replans``           new paths planned while driving, over all runs
+``replan_ms``         ``p50``, ``p99``, ``max``: the wall-clock latency (ms) of every planning
+                      while driving (those that found no path too), pooled (None without any)
 ``stops``             protective stops, over all runs
 ``blocked``           runs that ended with the way shut
 ``time_lost``         ``median``, ``p95``, ``max``: run time minus the baseline's (s),
@@ -219,7 +220,7 @@ def walker_figures(rows: Sequence[Mapping[str, Any]], baseline: Mapping[str, Any
         "runs_with_mover_contacts": sum(1 for o in online if o.get("mover_contacts")),
         "contacts_at_rest": sum(int(o.get("contacts_at_rest") or 0) for o in online),
         "min_mover_gap": {"worst": float(gaps.min()) if gaps.size else None},
-        "replans": int(ms.size),
+        "replans": sum(int(o.get("replans") or 0) for o in online),
         "replan_ms": {"p50": _pct(ms, 50.0), "p99": _pct(ms, 99.0), "max": float(ms.max()) if ms.size else None},
         "stops": sum(int(o.get("stops") or 0) for o in online),
         "blocked": sum(1 for o in online if o.get("blocked")),

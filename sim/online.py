@@ -23,28 +23,17 @@ from arcpath.planner.scene import Scene
 
 from .dynamic import DynamicFloor
 from .params import RobotParams
+from .scanlog import ScanLog
 from .sensor import Scan, Sensor, scan_due
-from .types import Event, OnlineStats, SensedScan
+from .types import Event, OnlineStats
 from .world import World
 
-__all__ = ["PATIENCE", "SCAN_LOG_PERIOD", "OnlineGuard", "default_protective", "is_online", "scan_log_every"]
+__all__ = ["PATIENCE", "OnlineGuard", "default_protective", "is_online"]
 
 #: Most time (s) the field's holds may add to a run's time limit and take off
 #: its stall clock: a way shut for good ends the run (stalled or out of time)
 #: instead of holding the robot for ever.
 PATIENCE = 30.0
-
-
-#: Time (s) between the scans kept for the recording (:attr:`OnlineGuard.scan_log`):
-#: every ``k``-th scan, ``k = scan_log_every(rate)``; 2 a second keeps a recording's
-#: hits at about 2 x 4 kB a second with 360 beams.
-SCAN_LOG_PERIOD = 0.5
-
-
-def scan_log_every(rate: float) -> int:
-    """``k``: keep every ``k``-th scan of a sensor scanning at ``rate`` (Hz),
-    about one each :data:`SCAN_LOG_PERIOD` s (every scan at 2 Hz or slower)."""
-    return max(1, round(rate * SCAN_LOG_PERIOD))
 
 
 def is_online(scene: Scene) -> bool:
@@ -71,7 +60,6 @@ class OnlineGuard:
     time_held : s, see :class:`~sim.types.OnlineStats`
     allowance : s, the time held, at most :data:`PATIENCE`: what the run's
         time limit and stall clock allow for
-    scan_log : every :func:`scan_log_every`-th scan's hits, for the recording
     """
 
     def __init__(
@@ -91,6 +79,7 @@ class OnlineGuard:
         self.stop_speed = stop_speed
         self.last_scan: Scan | None = None
         self._scans = 0
+        self.scan_log = ScanLog(scene.sensor)  # the scans kept for the recording
         self.events: list[Event] = []
         self.time_held = 0.0
         self.last: FieldCheck | None = None
@@ -98,8 +87,6 @@ class OnlineGuard:
         self._stopped = False
         self._stops = 0
         self._min_gap = self.floor.min_gap()
-        self.scan_log: list[SensedScan] = []
-        self._log_every = scan_log_every(scene.sensor.rate) if scene.sensor is not None else 1
 
     @property
     def allowance(self) -> float:
@@ -121,8 +108,7 @@ class OnlineGuard:
             scan = self.sensor.scan(t, (pose.x, pose.y), pose.heading)
             self.last_scan, self._scans = scan, self._scans + 1
             self._points = scan.hit_points()
-            if (self._scans - 1) % self._log_every == 0:
-                self.scan_log.append(SensedScan(t, scan.origin, self._points))
+            self.scan_log.add(scan, self._points)
         if v <= 0.0:
             return v, omega
         check = protective_field(self.params, self.robot, pose, max(speed, 0.0), omega / v, self._points)

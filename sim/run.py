@@ -584,13 +584,13 @@ def build_result(run: Run, reached: bool, t_end: float, reason: str, detail: str
         steps=len(trace),
         wall_time=wall_time,
         events=tuple(events),
+        scans=tuple(run.online.scan_log.kept) if run.online is not None else (),
         end_reason=reason,
         end_detail=detail,
         planned_time=run.planned_time,
         drive_time=run.schedule.time,
         trace=trace,
         online=run.online.stats() if run.online is not None else None,
-        scans=tuple(run.online.scan_log) if run.online is not None else (),
     )
 
 

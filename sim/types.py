@@ -212,8 +212,8 @@ class Replan:
 
 @dataclass(frozen=True, slots=True)
 class SensedScan:
-    """What one sensor scan hit, kept for the recording (:mod:`sim.online`
-    keeps every :data:`~sim.online.SCAN_LOG_PERIOD` s' worth of scans).
+    """What one sensor scan hit, kept for the recording (:mod:`sim.scanlog`
+    keeps one scan each :data:`~sim.scanlog.SCAN_LOG_PERIOD` s).
 
     Attributes
     ----------

@@ -17,10 +17,10 @@ import arcpath
 from arcpath.planner.scene import mover_state
 from arcpath.planner.scene_io import parse_scene
 from arcpath.session import run_task
-from arcpath.sim.online import SCAN_LOG_PERIOD, scan_log_every
 from arcpath.sim.recording import RecordingParams, RunRecorder, read_recording
 from arcpath.sim.recording.style import MOVER, PLAN, PLAN_DIM, REPLAN, SCAN
 from arcpath.sim.run import simulate
+from arcpath.sim.scanlog import SCAN_LOG_PERIOD, scan_log_every
 from arcpath.sim.types import Replan
 
 pytestmark = pytest.mark.usefixtures("private_home")

@@ -178,8 +178,8 @@ def _row(clean=True, reached=True, sim_time=20.0, **online):
 
 def test_walker_figures_pool_the_runs():
     rows = [
-        _row(sim_time=21.0, min_mover_gap=1.5, replan_ms=[10.0, 30.0], stops=1),
-        _row(clean=False, sim_time=25.0, min_mover_gap=-0.25, mover_contacts=2, replan_ms=[20.0]),
+        _row(sim_time=21.0, min_mover_gap=1.5, replans=2, replan_ms=[10.0, 30.0], stops=1),
+        _row(clean=False, sim_time=25.0, min_mover_gap=-0.25, mover_contacts=2, replans=0, replan_ms=[20.0]),
         _row(sim_time=20.0, contacts_at_rest=1, min_mover_gap=None),
         {"status": "error", "error_type": "NoPathError", "error": "no path"},
     ]
@@ -187,11 +187,12 @@ def test_walker_figures_pool_the_runs():
     assert fig["runs"] == 4 and fig["clean"] == 0.5 and fig["errors"] == 1
     assert fig["mover_contacts"] == 2 and fig["runs_with_mover_contacts"] == 1 and fig["contacts_at_rest"] == 1
     assert fig["min_mover_gap"]["worst"] == -0.25
-    assert fig["replans"] == 3
+    assert fig["replans"] == 2  # new paths; the latency counts every planning, the failed one too
     assert fig["replan_ms"] == {"p50": 20.0, "p99": pytest.approx(29.8), "max": 30.0}
     assert fig["time_lost"]["median"] == pytest.approx(1.0) and fig["time_lost"]["max"] == pytest.approx(5.0)
     assert fig["time_lost"]["baseline"] == 20.0 and fig["stops"] == 1
     text = "\n".join(walker_lines(fig))
+    assert "replans: 2," in text
     assert "clean: 2 (50.0 %)" in text and "-0.250 u" in text and "p99 29.8 ms" in text
     # no replans and no baseline: the figures say n/a, not 0
     none = walker_figures([_row()], {"status": "error"})

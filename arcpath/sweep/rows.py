@@ -88,13 +88,14 @@ def _with_walkers(scene: Scene, case: Case, points) -> Scene:
 
 
 def online_figures(result: Any) -> dict[str, Any] | None:
-    """A run's figures on a changing floor (:class:`~sim.types.OnlineStats`) plus ``replans``,
-    ``replan_ms`` (each replan's wall-clock ms, in order) and ``blocked``; None for a run
+    """A run's figures on a changing floor (:class:`~sim.types.OnlineStats`) plus ``replans``
+    (new paths), ``replan_ms`` (each planning's wall-clock ms, in order, those that found no
+    path too) and ``blocked``; None for a run
     without a sensor, movers or appearing obstacles."""
     if result.online is None:
         return None
     out = result.online.as_dict()
-    out["replans"] = len(result.replans)
+    out["replans"] = sum(1 for r in result.replans if r.path is not None)
     out["replan_ms"] = [float(r.ms) for r in result.replans]
     out["blocked"] = bool(getattr(result.online, "blocked", False))
     return out

@@ -799,7 +799,7 @@ class RunRecorder:
         * each obstacle that appeared, from its time on (``world/appeared/<name>``;
           absent before);
         * the sensor's hits of the scans the run kept (``world/scan``, one row
-          per scan, :data:`~sim.online.SCAN_LOG_PERIOD` apart);
+          per scan, :data:`~sim.scanlog.SCAN_LOG_PERIOD` apart);
         * each path planned while driving, from the moment it was made
           (``world/replans/<k>``), the one it superseded dimmed and the one
           before that cleared (the plan first: ``world/plan``);
