@@ -19,6 +19,7 @@ from arcpath.planner.scene_io import parse_scene
 from arcpath.session import run_task
 from arcpath.sim.recording import RecordingParams, RunRecorder, read_recording
 from arcpath.sim.recording.style import MOVER, PLAN, PLAN_DIM, REPLAN, SCAN
+from arcpath.sim.recording.writer import FLOOR_EVENTS
 from arcpath.sim.run import simulate
 from arcpath.sim.scanlog import SCAN_LOG_PERIOD, scan_log_every
 from arcpath.sim.types import Replan
@@ -96,7 +97,7 @@ def test_the_appearing_obstacle_is_absent_before_its_time(online_run):
     (outline,) = rows[0]
     assert outline.min(axis=0) == pytest.approx((60.0, 115.0)) and outline.max(axis=0) == pytest.approx((72.0, 127.0))
     assert not rec.has("world/obstacles/pallet")  # not drawn as a known obstacle
-    assert any(r.t == 5.0 and "pallet appeared" in r.text for r in rec.texts())
+    assert any(r.t == 5.0 and "pallet appeared" in r.text for r in rec.texts(FLOOR_EVENTS))
 
 
 def test_the_sensor_hits_every_kth_scan(online_run):
@@ -184,7 +185,7 @@ def test_each_replanned_path_shows_from_its_time_and_the_superseded_one_dims(rep
 
 def test_replans_and_a_failed_one_are_in_the_event_log(replanned):
     _, rec = replanned
-    rows = [r for r in rec.texts() if r.text.startswith(("replan at", "no path at"))]
+    rows = [r for r in rec.texts(FLOOR_EVENTS) if r.text.startswith(("replan at", "no path at"))]
     assert [(r.t, r.level) for r in rows] == [(8.0, "INFO"), (12.0, "INFO"), (14.0, "WARN")]
     assert "12.5 ms" in rows[0].text and "walker ahead" in rows[0].text
     assert "no path on what it knows" in rows[2].text

@@ -47,11 +47,13 @@ from .style import (
 )
 
 __all__ = [
+    "FLOOR_EVENTS",
     "HAZARD_Z",
     "LABEL_GAP",
     "MOVER_MIN_SIZE",
     "PLAN_Z",
     "POSE_KEYS",
+    "REPLAN_Z",
     "TRAIL_Z",
     "UNMARKED_EVENTS",
     "RecordingParams",
@@ -77,11 +79,13 @@ POSE_KEYS = ("t", "x", "y", "heading")
 #: obstacles and the event markers are), in steps of :func:`layer_step`: the driven trail one step
 #: down, over the plan two steps down, over the hazard outlines three steps down. A 3D view has no
 #: draw order (Rerun's ``draw_order`` is for 2D views, whose y axis points down), so the layers are
-#: heights, spaced in proportion to the floor; and since the web viewer (WebGL) does not resolve
+#: heights, spaced in proportion to the floor (a path planned while driving, half a step over the
+#: plan it supersedes); and since the web viewer (WebGL) does not resolve
 #: such heights, the order is also the one it falls back to, the entity paths' (``world/plan``
 #: before ``world/trail``): the opaque trail over the plan either way (a translucent halo under
 #: the plan was drawn over it in the web viewer, and hid what lay under it in the native one).
 TRAIL_Z = -1.0
+REPLAN_Z = -1.5
 PLAN_Z = -2.0
 HAZARD_Z = -3.0
 
@@ -93,6 +97,12 @@ def layer_step(bounds: Sequence[float]) -> float:
     xmin, ymin, xmax, ymax = (float(b) for b in bounds)
     return max(0.25, 1e-3 * max(xmax - xmin, ymax - ymin))
 
+
+#: Entity of the event log's lines that :meth:`RunRecorder.log_online` writes after the run
+#: (replans, appearances, a blocked end), under ``events`` so the Events view shows them with
+#: the rest. Not ``events`` itself: rows logged there before their time (after the goal's) make
+#: the viewer (rerun 0.41) show the run's last line with another row's level.
+FLOOR_EVENTS = "events/floor"
 
 #: Least radius of a mover's disc on the map, as a fraction of the floor's larger side: a walker
 #: of 3 u on the 800 u seed floor is drawn 6 u wide (about 5 screen pixels at the default zoom).
@@ -803,8 +813,9 @@ class RunRecorder:
         * each path planned while driving, from the moment it was made
           (``world/replans/<k>``), the one it superseded dimmed and the one
           before that cleared (the plan first: ``world/plan``);
-        * replans, failed replans and a blocked end as lines of the event log
-          (protective stops are events of the run, logged with the steps).
+        * replans, failed replans, appearances and a blocked end as lines of the
+          event log (:data:`FLOOR_EVENTS`; protective stops are events of the
+          run, logged on ``events`` with the steps).
         """
         self._require_open()
         scene = self._scene
@@ -819,7 +830,7 @@ class RunRecorder:
         if online is not None and getattr(online, "blocked", False):
             self._rec.set_time(SIM_TIMELINE, duration=duration_ns(t_end))
             text = f"blocked at t={t_end:.3f} s: {getattr(result, 'end_detail', '')}".rstrip(": ")
-            self._rec.log("events", rr.TextLog(text, level=EVENT_LEVELS["blocked"]), strict=True)
+            self._rec.log(FLOOR_EVENTS, rr.TextLog(text, level=EVENT_LEVELS["blocked"]), strict=True)
 
     def _log_movers(self, scene: Scene, t_end: float) -> None:
         if not scene.movers:
@@ -884,7 +895,7 @@ class RunRecorder:
                 ),
                 strict=True,
             )
-            rec.log("events", rr.TextLog(f"{a.name} appeared at t={a.appears:.3f} s", level="INFO"), strict=True)
+            rec.log(FLOOR_EVENTS, rr.TextLog(f"{a.name} appeared at t={a.appears:.3f} s", level="INFO"), strict=True)
 
     def _log_scans(self, scans: Sequence[Any]) -> None:
         if not scans:
@@ -909,7 +920,7 @@ class RunRecorder:
 
     def _log_replans(self, replans: Sequence[Any]) -> None:
         rec = self._rec
-        z = PLAN_Z * layer_step(self._bounds)
+        z = REPLAN_Z * layer_step(self._bounds)  # over the (dimmed) plan, under the driven trail
         superseded = "world/plan" if self._plan_temporal else None  # the path shown now
         older: str | None = None  # the one before it, shown dimmed
         k = 0
@@ -920,12 +931,12 @@ class RunRecorder:
             where = f"from {fmt_xy(x, y)} heading {math.degrees(heading):.1f} deg at {float(r.speed):.2f} u/s"
             if r.path is None or not r.path.segments:
                 text = f"no path at t={t:.3f} s {where} ({float(r.ms):.1f} ms): {r.reason}"
-                rec.log("events", rr.TextLog(text, level=EVENT_LEVELS["no path"]), strict=True)
+                rec.log(FLOOR_EVENTS, rr.TextLog(text, level=EVENT_LEVELS["no path"]), strict=True)
                 continue
             text = (
                 f"replan at t={t:.3f} s {where}: {r.path.length:.2f} u to the goal in {float(r.ms):.1f} ms; {r.reason}"
             )
-            rec.log("events", rr.TextLog(text, level=EVENT_LEVELS["replan"]), strict=True)
+            rec.log(FLOOR_EVENTS, rr.TextLog(text, level=EVENT_LEVELS["replan"]), strict=True)
             entity = f"world/replans/{k:03d}"
             k += 1
             rec.log(
