@@ -68,9 +68,10 @@ def test_the_mover_is_a_disc_where_it_walked_at_10_hz(online_run):
     assert t[0] == 0.0 and t[-1] == pytest.approx(t_end, abs=1e-9)
     assert len(t) == math.ceil(t_end * RecordingParams().mover_rate - 1e-9) + 1
     assert np.diff(t[:-1]) == pytest.approx(0.1, abs=1e-9)
-    # the closed form of this walker (independent of mover_state): up from (100, 80) at 1.2 u/s
-    assert t_end < 50.0 / 1.2
-    assert np.allclose(xy[:, 0], 100.0) and np.allclose(xy[:, 1], 80.0 + 1.2 * t, atol=1e-6)
+    # the closed form of this walker (independent of mover_state): up from (100, 80) to (100, 130)
+    # at 1.2 u/s and back down, over and over
+    s = np.mod(1.2 * t, 100.0)
+    assert np.allclose(xy[:, 0], 100.0) and np.allclose(xy[:, 1], 80.0 + np.minimum(s, 100.0 - s), atol=1e-6)
     _, _, radii = rec.column("world/movers/walker", "Points3D:radii")
     assert radii.to_pylist() == [3.0]  # its true size, in scene units
     _, _, colors = rec.column("world/movers/walker", "Points3D:colors")
@@ -127,10 +128,12 @@ def test_stops_are_events_of_the_run(online_run):
 
 
 def test_the_plan_is_logged_at_t0_so_that_it_can_dim(online_run):
-    _, _, rec = online_run
+    _, task, rec = online_run
     assert "/world/plan" not in rec.static_entities
     t, colors = _colors(rec, "world/plan")
-    assert t.tolist() == [0.0] and colors == [PLAN]  # no replans: never dimmed
+    # drawn at 0 and dimmed at the first new path, if the robot made one (it does once it replans)
+    made = [r.t for r in task.sim.replans if r.path is not None]
+    assert t.tolist() == pytest.approx([0.0, *made[:1]]) and colors == [PLAN, *[PLAN_DIM] * len(made[:1])]
 
 
 def _replans(scene, result):
