@@ -31,7 +31,8 @@ task without walkers (the baseline run, same sensor):
                       over all runs; ``runs_with_mover_contacts`` how many runs had one
 ``contacts_at_rest``  contacts that began while it stood (a walker walking into it)
 ``min_mover_gap``     ``worst``: the least surface gap (u) to a walker of any run
-``replans``           new paths planned while driving, over all runs
+``replans``           new paths planned while driving, over all runs; ``replan_attempts``
+                      every planning while driving (those that found no path too)
 ``replan_ms``         ``p50``, ``p99``, ``max``: the wall-clock latency (ms) of every planning
                       while driving (those that found no path too), pooled (None without any)
 ``stops``             protective stops, over all runs
@@ -221,6 +222,7 @@ def walker_figures(rows: Sequence[Mapping[str, Any]], baseline: Mapping[str, Any
         "contacts_at_rest": sum(int(o.get("contacts_at_rest") or 0) for o in online),
         "min_mover_gap": {"worst": float(gaps.min()) if gaps.size else None},
         "replans": sum(int(o.get("replans") or 0) for o in online),
+        "replan_attempts": int(ms.size),
         "replan_ms": {"p50": _pct(ms, 50.0), "p99": _pct(ms, 99.0), "max": float(ms.max()) if ms.size else None},
         "stops": sum(int(o.get("stops") or 0) for o in online),
         "blocked": sum(1 for o in online if o.get("blocked")),
@@ -252,8 +254,8 @@ def walker_lines(figures: Mapping[str, Any]) -> list[str]:
         f"  closest approach to a walker: {_u(figures['min_mover_gap']['worst'])} (surface to surface)",
         f"  protective stops: {figures['stops']}, runs blocked: {figures['blocked']}, "
         f"runs with a collision: {figures['collisions']}",
-        f"  replans: {figures['replans']}, latency p50 {_s(ms['p50'], 'ms', 1)}, p99 {_s(ms['p99'], 'ms', 1)}, "
-        f"max {_s(ms['max'], 'ms', 1)}",
+        f"  replans: {figures['replans']} new paths of {figures['replan_attempts']} plannings, latency "
+        f"p50 {_s(ms['p50'], 'ms', 1)}, p99 {_s(ms['p99'], 'ms', 1)}, max {_s(ms['max'], 'ms', 1)}",
         f"  time lost vs the run without walkers ({_s(lost['baseline'])}): median {_s(lost['median'])}, "
         f"95th percentile {_s(lost['p95'])}, max {_s(lost['max'])}",
     ]

@@ -79,6 +79,8 @@ def main(argv: list[str] | None = None) -> int:
     ends = collections.Counter(r["end_reason"] or r["status"] for r in rows)
     print("\n".join(walker_lines(fig)))
     print(f"  ends: {dict(ends)}; wall time {wall:.0f} s")
+    for r in [r for r in rows if r["status"] != "ok" or not r["clean"]][:5]:  # what went wrong, briefly
+        print(f"  not clean: {r['case']}: {r['end_reason'] or r['status']}: {r['end_detail'] or r['error']}")
     n_clean = round(fig["clean"] * fig["runs"])
     verdict = "meets" if fig["clean"] >= CLEAN_GOAL else "misses"
     print(f"goal >= {100 * CLEAN_GOAL:.0f} % clean: {n_clean}/{fig['runs']} = {100 * fig['clean']:.1f} % ({verdict})")
@@ -89,7 +91,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"goal replan p99 < {LATENCY_GOAL_MS:g} ms: n/a (no replans in these runs)")
     else:
         print(
-            f"goal replan p99 < {LATENCY_GOAL_MS:g} ms: {p99:.1f} ms over {fig['replans']} replans "
+            f"goal replan p99 < {LATENCY_GOAL_MS:g} ms: {p99:.1f} ms over {fig['replan_attempts']} plannings "
             f"({'meets' if p99 < LATENCY_GOAL_MS else 'misses'})"
         )
     if args.json:

@@ -192,7 +192,7 @@ def test_walker_figures_pool_the_runs():
     assert fig["time_lost"]["median"] == pytest.approx(1.0) and fig["time_lost"]["max"] == pytest.approx(5.0)
     assert fig["time_lost"]["baseline"] == 20.0 and fig["stops"] == 1
     text = "\n".join(walker_lines(fig))
-    assert "replans: 2," in text
+    assert fig["replan_attempts"] == 3 and "replans: 2 new paths of 3 plannings" in text
     assert "clean: 2 (50.0 %)" in text and "-0.250 u" in text and "p99 29.8 ms" in text
     # no replans and no baseline: the figures say n/a, not 0
     none = walker_figures([_row()], {"status": "error"})
