@@ -59,6 +59,7 @@ from arcpath.planner.tolerances import CLEARANCE_TOL, SENSED_CLUSTER_GAP, SENSED
 
 from .dynamic import DynamicFloor
 from .params import RobotParams
+from .scanlog import ScanLog
 from .sensor import Scan, Sensor, scan_due
 from .types import Event, OnlineStats, Replan
 from .world import World
@@ -131,6 +132,7 @@ class OnlineGuard:
         self.stop_speed = stop_speed
         self.last_scan: Scan | None = None
         self._scans = 0
+        self.scan_log = ScanLog(scene.sensor)  # the scans kept for the recording
         self.events: list[Event] = []
         self.time_held = 0.0
         self.last: FieldCheck | None = None
@@ -160,6 +162,7 @@ class OnlineGuard:
             scan = self.sensor.scan(t, (pose.x, pose.y), pose.heading)
             self.last_scan, self._scans = scan, self._scans + 1
             self._points = scan.hit_points()
+            self.scan_log.add(scan, self._points)
         if v <= 0.0:
             return v, omega
         check = protective_field(self.params, self.robot, pose, max(speed, 0.0), omega / v, self._points)

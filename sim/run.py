@@ -629,6 +629,7 @@ def build_result(run: Run, reached: bool, t_end: float, reason: str, detail: str
         steps=len(trace),
         wall_time=wall_time,
         events=tuple(events),
+        scans=tuple(run.online.scan_log.kept) if run.online is not None else (),
         end_reason=reason,
         end_detail=detail,
         planned_time=run.planned_time,
