@@ -76,17 +76,18 @@ def _repo_path(text: str, tree: Path) -> str:
     """``text`` with every path inside ``tree`` replaced by the repository file it links to."""
     pattern = re.compile(re.escape(str(tree)) + r"/[^\s:]+")
 
-    def repl(m: re.Match[str]) -> str:
-        p = Path(m.group(0))
+    def to_repo(path: str) -> str:
         try:
-            return str(p.resolve().relative_to(REPO))
+            return str(Path(path).resolve().relative_to(REPO))
         except ValueError:
-            return m.group(0)
+            return path
 
-    out = pattern.sub(repl, text)
-    # mypy prints paths relative to its working directory (the tree's root)
+    out = pattern.sub(lambda m: to_repo(m.group(0)), text)
+    # mypy prints paths relative to its working directory (the tree's root); a
+    # mapped path may itself start with "arcpath/" (the app's own files), so
+    # this second pass maps each once and does not recurse
     rel = re.compile(r"^(" + re.escape(PACKAGE) + r"/[^\s:]+)", re.MULTILINE)
-    return rel.sub(lambda m: _repo_path(str(tree / m.group(1)), tree), out)
+    return rel.sub(lambda m: to_repo(str(tree / m.group(1))), out)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -202,7 +202,7 @@ class Case:
             object.__setattr__(self, f"{name}_params", params)
         if not isinstance(self.walkers, Mapping):
             raise _FieldError("walkers", f"expected a table of WalkerParams fields, got {_show(self.walkers)}")
-        walkers = {k: tuple(v) if isinstance(v, list) else v for k, v in self.walkers.items()}
+        walkers: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v for k, v in self.walkers.items()}
         object.__setattr__(self, "walkers", walkers)
         if walkers:
             try:
