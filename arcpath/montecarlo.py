@@ -111,13 +111,11 @@ def robustness(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     figures are unknown and left out of ``min_clearance`` and
     ``max_tracking_error`` (None when no run ran).
     """
-    ran = [r for r in rows if r["status"] == "ok"]
+    ran, counts = _ran(rows)
     clear = np.array([r["min_clearance"] for r in ran if r["min_clearance"] is not None], dtype=float)
     errors = np.array([r["max_tracking_error"] for r in ran if r["max_tracking_error"] is not None], dtype=float)
-    n = len(rows)
     return {
-        "runs": n,
-        "clean": (sum(1 for r in ran if r["clean"]) / n) if n else 0.0,
+        **counts,
         "min_clearance": {
             "worst": float(clear.min()) if clear.size else None,
             "p01": float(np.percentile(clear, 1.0)) if clear.size else None,
@@ -125,9 +123,29 @@ def robustness(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
         "max_tracking_error": float(errors.max()) if errors.size else None,
         "rollovers": sum(1 for r in ran if r["rollovers"]),
         "collisions": sum(1 for r in ran if r["collisions"]),
+    }
+
+
+def _ran(rows: Sequence[Mapping[str, Any]]) -> tuple[list[Mapping[str, Any]], dict[str, Any]]:
+    """The rows that ran, and the counts every Monte Carlo reports: ``runs``,
+    ``clean`` (the fraction of all runs; one that did not run is not clean),
+    ``errors`` (runs that did not run) and ``error_reasons``."""
+    ran = [r for r in rows if r["status"] == "ok"]
+    n = len(rows)
+    return ran, {
+        "runs": n,
+        "clean": (sum(1 for r in ran if r["clean"]) / n) if n else 0.0,
         "errors": n - len(ran),
         "error_reasons": _reasons(r for r in rows if r["status"] != "ok"),
     }
+
+
+def _not_run_lines(figures: Mapping[str, Any]) -> list[str]:
+    """The line on runs that did not run, if any."""
+    if not figures.get("errors"):
+        return []
+    why = "; ".join(f"{k} x {reason}" for reason, k in figures.get("error_reasons") or [])
+    return [f"  runs that did not run: {figures['errors']} ({why or 'no reason recorded'})"]
 
 
 def _reasons(failed: Iterable[Mapping[str, Any]]) -> list[list[Any]]:
@@ -153,10 +171,7 @@ def robustness_lines(figures: Mapping[str, Any], required_clearance: float | Non
         f"  max tracking error: {_u(figures['max_tracking_error'])}",
         f"  runs with a rollover: {figures['rollovers']}, with a collision: {figures['collisions']}",
     ]
-    if figures.get("errors"):
-        why = "; ".join(f"{k} x {reason}" for reason, k in figures.get("error_reasons") or [])
-        lines.append(f"  runs that did not run: {figures['errors']} ({why or 'no reason recorded'})")
-    return lines
+    return lines + _not_run_lines(figures)
 
 
 def walker_cases(
@@ -204,9 +219,8 @@ def _pct(values: np.ndarray, q: float) -> float | None:
 def walker_figures(rows: Sequence[Mapping[str, Any]], baseline: Mapping[str, Any]) -> dict[str, Any]:
     """The figures of a Monte Carlo with walkers (see the module docstring) from its
     runs' ``rows`` and the ``baseline`` row (the same task without walkers)."""
-    ran = [r for r in rows if r["status"] == "ok"]
+    ran, counts = _ran(rows)
     online = [r["online"] or {} for r in ran]
-    n = len(rows)
     gaps = np.array([o["min_mover_gap"] for o in online if o.get("min_mover_gap") is not None], dtype=float)
     ms = np.array([m for o in online for m in o.get("replan_ms") or ()], dtype=float)
     t0 = baseline.get("sim_time") if baseline.get("status") == "ok" and baseline.get("reached_goal") else None
@@ -215,8 +229,7 @@ def walker_figures(rows: Sequence[Mapping[str, Any]], baseline: Mapping[str, Any
         dtype=float,
     )
     return {
-        "runs": n,
-        "clean": (sum(1 for r in ran if r["clean"]) / n) if n else 0.0,
+        **counts,
         "mover_contacts": sum(int(o.get("mover_contacts") or 0) for o in online),
         "runs_with_mover_contacts": sum(1 for o in online if o.get("mover_contacts")),
         "contacts_at_rest": sum(int(o.get("contacts_at_rest") or 0) for o in online),
@@ -233,8 +246,6 @@ def walker_figures(rows: Sequence[Mapping[str, Any]], baseline: Mapping[str, Any
             "max": float(lost.max()) if lost.size else None,
             "baseline": t0,
         },
-        "errors": n - len(ran),
-        "error_reasons": _reasons(r for r in rows if r["status"] != "ok"),
     }
 
 
@@ -259,7 +270,4 @@ def walker_lines(figures: Mapping[str, Any]) -> list[str]:
         f"  time lost vs the run without walkers ({_s(lost['baseline'])}): median {_s(lost['median'])}, "
         f"95th percentile {_s(lost['p95'])}, max {_s(lost['max'])}",
     ]
-    if figures.get("errors"):
-        why = "; ".join(f"{k} x {reason}" for reason, k in figures.get("error_reasons") or [])
-        lines.append(f"  runs that did not run: {figures['errors']} ({why or 'no reason recorded'})")
-    return lines
+    return lines + _not_run_lines(figures)
