@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import math
 import time as _time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -43,7 +43,7 @@ import pymunk
 from arcpath.controllers.drive import wheel_speeds
 from arcpath.controllers.params import PursuitParams
 from arcpath.controllers.pursuit import Pose, PurePursuitController
-from arcpath.planner.fleet import Dependency, FleetPlan, Trajectory, dependencies
+from arcpath.planner.fleet import FleetPlan, Trajectory, dependencies
 from arcpath.planner.profile import drive_profile
 from arcpath.planner.scene import Scene
 from arcpath.planner.scene_io import check_robot_fits
@@ -173,20 +173,15 @@ class _Robot:
         sim: SimParams,
         pursuit: PursuitParams,
     ) -> None:
-        self.name, self.path, self.robot = traj.name, traj.path, robot
+        self.name, self.robot = traj.name, robot
+        self.scene, self.sim, self.pursuit = scene, sim, pursuit
         x, y = traj.path.start
         self.body, self.foot, self.control = add_robot(space, robot, (x, y, traj.path.segments[0].start_heading))
         self.wheel_left = self.wheel_right = 0.0
         self.target_left = self.target_right = 0.0
-        # The speed schedule is the whole path's drive profile (the plan's legs only add stops,
-        # which the gates enforce); without turn limits (a monitor test) there is none, as in sim.run.
-        schedule = drive_profile(traj.path, scene.speed, robot) if pursuit.limit_turn_speed else None
-        self.controller = PurePursuitController(traj.path, scene.speed, pursuit, schedule)
         self.rollover = RolloverMonitor(scene.speed)
         self.clearance = ClearanceMonitor(scene, sim.clearance_tol)
-        self.tracking = TrackingMonitor(traj.path, pursuit.progress_window, sim.max_cross_track)
-        self.progress = 0.0
-        self.reached = False
+        self.follow(traj)
         self.stopped = False  # a monitor ended this robot's run
         self.t_end = math.nan
         self.events: list[Event] = []
@@ -197,6 +192,31 @@ class _Robot:
         self.held = False  # this tick's speed is 0 by a delay, a departure or stop time, or a gate
         self.collisions = 0
         self.robot_contacts = 0
+
+    def follow(self, traj: Trajectory) -> None:
+        """Drive ``traj``'s path from now on: its controller and tracking monitor, progress 0.
+        The logged batch must have been checked first (:func:`_check`: its progress is along the old path)."""
+        self.path = traj.path
+        # The speed schedule is the whole path's drive profile (the plan's legs only add stops,
+        # which the gates enforce); without turn limits (a monitor test) there is none, as in sim.run.
+        schedule = drive_profile(traj.path, self.scene.speed, self.robot) if self.pursuit.limit_turn_speed else None
+        self.controller = PurePursuitController(traj.path, self.scene.speed, self.pursuit, schedule)
+        self.tracking = TrackingMonitor(traj.path, self.pursuit.progress_window, self.sim.max_cross_track)
+        self.progress = 0.0
+        self.reached = False
+
+    @property
+    def idle(self) -> bool:
+        """Nothing this robot does can change before the next clock time: arrived, stopped or held."""
+        return self.reached or self.stopped or self.held
+
+    def log_step(self, t: float, x: float, y: float, tick: bool) -> None:
+        """Log the physics step that ended at ``t`` (s) with the body at ``x``, ``y`` (u): a row of
+        the monitors' batch, and on a controller tick (``tick``) a row of the trace."""
+        b = self.body
+        self.batch.append((t, x, y, b.angle, b.velocity.x, b.velocity.y, b.angular_velocity, self.progress))
+        if tick:
+            self.trace.append((t, x, y, b.angle, math.hypot(b.velocity.x, b.velocity.y), self.progress))
 
     def drive(self, dt: float) -> None:
         """Slew the wheels toward their set-points and drive the control body (as :meth:`sim.world.World.step`)."""
@@ -226,14 +246,23 @@ class FleetWorld:
     contacts : (t, robot a, robot b, x, y) of every robot–robot contact that began
     """
 
-    def __init__(self, plan: FleetPlan, robot: RobotParams, sim: SimParams, pursuit: PursuitParams) -> None:
+    def __init__(
+        self,
+        scene: Scene,
+        trajectories: Sequence[Trajectory],
+        robot: RobotParams,
+        sim: SimParams,
+        pursuit: PursuitParams,
+        robot_type: type[_Robot] | None = None,
+    ) -> None:
+        """A body per trajectory, parked at its path's start; ``robot_type`` (default :class:`_Robot`) holds each."""
         space = pymunk.Space()
         space.gravity = (0.0, 0.0)
         self.space, self.time = space, 0.0
         self.shape_names: dict[pymunk.Shape, str] = {}
-        scene = plan.scene
         self.shape_names.update(add_floor(space, scene, robot))
-        self.robots = [_Robot(space, traj, scene, robot, sim, pursuit) for traj in plan.trajectories]
+        kind = robot_type if robot_type is not None else _Robot
+        self.robots = [kind(space, traj, scene, robot, sim, pursuit) for traj in trajectories]
         self._by_shape: dict[pymunk.Shape, _Robot] = {r.foot: r for r in self.robots}
         self.contacts: list[tuple[float, str, str, float, float]] = []
         self._t_step = 0.0
@@ -303,14 +332,15 @@ class _Gates:
         names = [t.name for t in plan.trajectories]
         self.index = {n: i for i, n in enumerate(names)}
         self.depart = [r.depart for r in plan.robots]
-        self.pairs: list[dict[str, list[Dependency]]] = [{} for _ in names]
+        #: per robot, per robot it waits for (index): (enter, left) arc lengths, enter ascending
+        self.pairs: list[dict[int, list[tuple[float, float]]]] = [{} for _ in names]
         self.legs = [t.legs for t in plan.trajectories]
         if rule == "dependencies":
             for dep in dependencies(plan):
-                self.pairs[self.index[dep.robot]].setdefault(dep.after, []).append(dep)
+                self.pairs[self.index[dep.robot]].setdefault(self.index[dep.after], []).append((dep.enter, dep.left))
             for per in self.pairs:
                 for deps in per.values():
-                    deps.sort(key=lambda d: d.enter)
+                    deps.sort()
         self.pointer = [{k: 0 for k in per} for per in self.pairs]
         #: every clock time at which a gate opens (a departure or a planned stop's end)
         self.clock_times = sorted({*self.depart, *(leg.depart for legs in self.legs for leg in legs)})
@@ -324,16 +354,26 @@ class _Gates:
                 if t < leg.depart:
                     return leg.s0
             return math.inf
-        out = math.inf
-        for after, deps in self.pairs[i].items():
-            k = self.pointer[i][after]
-            p = progress[self.index[after]]
-            while k < len(deps) and p >= deps[k].left:
-                k += 1
-            self.pointer[i][after] = k
-            if k < len(deps):
-                out = min(out, deps[k].enter)
-        return out
+        return gate_limit(self.pairs[i], self.pointer[i], progress)
+
+
+def gate_limit(
+    pairs: dict[int, list[tuple[float, float]]], pointer: dict[int, int], progress: Sequence[float]
+) -> float:
+    """The least ``enter`` (u) of a robot's dependencies not yet met, inf when all are: ``pairs``
+    maps each robot it waits for (an index of ``progress``, u) to its ``(enter, left)`` pairs,
+    ``enter`` ascending, ``left`` ascending (the Pareto front); ``pointer`` holds, per robot, how
+    many of them are met (advanced here: progress only grows)."""
+    out = math.inf
+    for after, deps in pairs.items():
+        k = pointer[after]
+        p = progress[after]
+        while k < len(deps) and p >= deps[k][1]:
+            k += 1
+        pointer[after] = k
+        if k < len(deps):
+            out = min(out, deps[k][0])
+    return out
 
 
 def simulate_fleet(
@@ -367,16 +407,13 @@ def simulate_fleet(
     """
     if rule not in RULES:
         raise ValueError(f"unknown execution rule {rule!r} (choose from {', '.join(RULES)})")
-    robot = robot if robot is not None else plan.scene.robot
-    check_robot_fits(plan.scene, robot=robot)
-    sim = sim if sim is not None else SimParams()
-    pursuit = pursuit if pursuit is not None else PursuitParams()
+    robot, sim, pursuit = run_params(plan.scene, robot, sim, pursuit)
     names = [t.name for t in plan.trajectories]
     for d in delays:
         if d.robot not in names:
             raise ValueError(f"delay for unknown robot {d.robot!r} (robots: {', '.join(names)})")
     wall0 = _time.perf_counter()
-    world = FleetWorld(plan, robot, sim, pursuit)
+    world = FleetWorld(plan.scene, plan.trajectories, robot, sim, pursuit)
     gates = _Gates(plan, rule)
     total_delay = sum(d.duration for d in delays)
     t_limit = (
@@ -385,59 +422,24 @@ def simulate_fleet(
         else (sim.time_limit_factor * plan.makespan + sim.time_limit_slack + total_delay)
     )
     max_steps = math.ceil(t_limit / sim.dt - 1e-9)
-    sub = sim.substeps
     robots = world.robots
-    sep_t: list[float] = []
-    sep_d: list[float] = []
-    min_sep, closest, t_closest = math.inf, None, math.nan
-    n = len(robots)
-    iu = np.triu_indices(n, 1)
     # every clock time at which a held robot may be released or a delay begins (s)
     switches = sorted({*gates.clock_times, *(d.t for d in delays), *(d.t + d.duration for d in delays)})
-    steps = physics_steps = unchecked = 0
-    while steps < max_steps and not all(r.reached or r.stopped for r in robots):
-        t = world.time
-        skipped = 0
-        if steps % sub == 0:
-            progress = [r.path.length if r.reached else r.progress for r in robots]
-            for i, r in enumerate(robots):
-                _control(r, i, t, gates, progress, delays, brake, stop_margin, robot)
-            if skip_rest and all(r.reached or r.stopped or r.held for r in robots) and world.at_rest():
-                skipped = _skippable(t, switches, sim.dt, sub, max_steps - steps)
-        if skipped:
-            # nothing moves and no gate can open before the next switch: jump to the tick before it
-            world.skip(skipped * sim.dt)
-            steps += skipped
-        else:
-            world.step(sim.dt)
-            steps += 1
-            physics_steps += 1
-        t = world.time
-        pos = world.positions()
-        if n > 1:
-            d = np.hypot(pos[iu[0], 0] - pos[iu[1], 0], pos[iu[0], 1] - pos[iu[1], 1])
-            k_min = int(d.argmin())
-            dmin = float(d[k_min])
-            if dmin < min_sep:
-                min_sep, t_closest = dmin, t
-                closest = (robots[int(iu[0][k_min])].name, robots[int(iu[1][k_min])].name)
-        else:
-            dmin = math.inf
-        if steps % sub == 0:
-            sep_t.append(t)
-            sep_d.append(dmin)
-        for k, r in enumerate(robots):
-            b = r.body
-            r.batch.append(
-                (t, pos[k, 0], pos[k, 1], b.angle, b.velocity.x, b.velocity.y, b.angular_velocity, r.progress)
-            )
-            if steps % sub == 0:
-                r.trace.append((t, pos[k, 0], pos[k, 1], b.angle, math.hypot(b.velocity.x, b.velocity.y), r.progress))
-        unchecked += 1
-        if unchecked >= sim.batch_steps:
-            unchecked = 0
-            for r in robots:
-                _check(r, sim)
+
+    def tick(t: float) -> None:
+        progress = [r.path.length if r.reached else r.progress for r in robots]
+        for i, r in enumerate(robots):
+            _control(r, i, t, gates, progress, delays, brake, stop_margin, robot)
+
+    loop = drive_loop(
+        world,
+        sim,
+        max_steps,
+        tick,
+        lambda t: next((c for c in switches if c > t), math.inf),
+        lambda: all(r.reached or r.stopped for r in robots),
+        skip_rest,
+    )
     for r in robots:
         _check(r, sim)
         if not r.reached and not r.stopped:
@@ -469,28 +471,120 @@ def simulate_fleet(
     return FleetSimResult(
         results,
         len(world.contacts),
-        min_sep,
+        loop.min_separation,
         makespan,
-        {"t": np.array(sep_t), "min_distance": np.array(sep_d)},
+        loop.separation,
         rule,
         _time.perf_counter() - wall0,
         plan.separation,
-        closest,
-        t_closest,
-        physics_steps,
+        loop.closest_pair,
+        loop.t_min_separation,
+        loop.physics_steps,
     )
 
 
-def _skippable(t: float, switches: Sequence[float], dt: float, sub: int, left: int) -> int:
+def run_params(
+    scene: Scene, robot: RobotParams | None, sim: SimParams | None, pursuit: PursuitParams | None
+) -> tuple[RobotParams, SimParams, PursuitParams]:
+    """A run's robot body (default: the scene's ``[robot]``, checked to fit the scene), run and
+    controller parameters (defaults where None)."""
+    robot = robot if robot is not None else scene.robot
+    check_robot_fits(scene, robot=robot)
+    return robot, sim if sim is not None else SimParams(), pursuit if pursuit is not None else PursuitParams()
+
+
+def _skippable(t: float, nxt: float, dt: float, sub: int, left: int) -> int:
     """How many physics steps (a multiple of ``sub``) a run at rest at time
     ``t`` (s), on a controller tick, may skip: up to the last tick before the
-    first of ``switches`` (s) after ``t``, and at most ``left`` steps (to the
+    next switch ``nxt`` (s, the first clock time after ``t`` at which a held
+    robot may be released; inf: none), and at most ``left`` steps (to the
     time limit). 0 when that is less than one tick. The tick that reaches the
     switch is stepped as usual, so it decides the release as a run without
     the skip would."""
-    nxt = next((c for c in switches if c > t), math.inf)
     ticks = left // sub if math.isinf(nxt) else math.ceil((nxt - t) / (sub * dt)) - 1
     return max(min(ticks * sub, left - left % sub), 0)
+
+
+@dataclass(frozen=True)
+class LoopResult:
+    """What :func:`drive_loop` measured: the least centre distance of any two
+    robots (u; inf with one robot), the pair (names) and the first time (s) it
+    happened, the per-tick series ``t`` / ``min_distance``, and the physics steps taken."""
+
+    min_separation: float
+    closest_pair: tuple[str, str] | None
+    t_min_separation: float
+    separation: dict[str, np.ndarray] = field(repr=False)
+    physics_steps: int
+
+
+def drive_loop(
+    world: FleetWorld,
+    sim: SimParams,
+    max_steps: int,
+    tick: Callable[[float], None],
+    next_switch: Callable[[float], float],
+    finished: Callable[[], bool],
+    skip_rest: bool = True,
+) -> LoopResult:
+    """Step ``world`` until ``finished()`` or ``max_steps`` physics steps.
+
+    On every controller tick ``tick(t)`` sets every robot's wheel targets and
+    its ``held`` flag; when every robot is :attr:`_Robot.idle` and the world
+    is at rest, the clock skips to the tick before ``next_switch(t)`` (s)
+    without stepping the physics (``skip_rest``). Every step is logged
+    (:meth:`_Robot.log_step`), the least separation measured, and the
+    monitors run every ``sim.batch_steps`` steps (:func:`_check`)."""
+    sub = sim.substeps
+    robots = world.robots
+    sep_t: list[float] = []
+    sep_d: list[float] = []
+    min_sep, closest, t_closest = math.inf, None, math.nan
+    n = len(robots)
+    iu = np.triu_indices(n, 1)
+    steps = physics_steps = unchecked = 0
+    while steps < max_steps and not finished():
+        t = world.time
+        skipped = 0
+        if steps % sub == 0:
+            tick(t)
+            if finished():
+                break
+            if skip_rest and all(r.idle for r in robots) and world.at_rest():
+                skipped = _skippable(t, next_switch(t), sim.dt, sub, max_steps - steps)
+        if skipped:
+            # nothing moves and no gate can open before the next switch: jump to the tick before it
+            world.skip(skipped * sim.dt)
+            steps += skipped
+        else:
+            world.step(sim.dt)
+            steps += 1
+            physics_steps += 1
+        t = world.time
+        pos = world.positions()
+        if n > 1:
+            d = np.hypot(pos[iu[0], 0] - pos[iu[1], 0], pos[iu[0], 1] - pos[iu[1], 1])
+            k_min = int(d.argmin())
+            dmin = float(d[k_min])
+            if dmin < min_sep:
+                min_sep, t_closest = dmin, t
+                closest = (robots[int(iu[0][k_min])].name, robots[int(iu[1][k_min])].name)
+        else:
+            dmin = math.inf
+        on_tick = steps % sub == 0
+        if on_tick:
+            sep_t.append(t)
+            sep_d.append(dmin)
+        for k, r in enumerate(robots):
+            r.log_step(t, pos[k, 0], pos[k, 1], on_tick)
+        unchecked += 1
+        if unchecked >= sim.batch_steps:
+            unchecked = 0
+            for r in robots:
+                _check(r, sim)
+    return LoopResult(
+        min_sep, closest, t_closest, {"t": np.array(sep_t), "min_distance": np.array(sep_d)}, physics_steps
+    )
 
 
 def _control(
@@ -509,6 +603,25 @@ def _control(
     if r.reached or r.stopped:
         r.target_left = r.target_right = 0.0
         return
+    hold = any(d.robot == r.name and d.t <= t < d.t + d.duration for d in delays)
+    pursue(r, t, lambda: gates.gate(i, t, progress), hold, brake, stop_margin, robot)
+
+
+def pursue(
+    r: _Robot,
+    t: float,
+    gate: Callable[[], float],
+    hold: bool,
+    brake: float,
+    stop_margin: float,
+    robot: RobotParams,
+    goal_event: bool = True,
+) -> bool:
+    """One pursuit tick of ``r`` along its path at time ``t`` (s): the speed is capped so as to stop
+    ``stop_margin`` (u) short of the arc length ``gate()`` (u along its path; inf: no gate) at
+    ``brake`` (u/s^2), and is 0 while ``hold``. Sets the wheel targets and ``r.held`` (stopped by the
+    gate or the hold, not by its own command); returns True when the robot has arrived (then
+    ``r.reached``, ``r.t_end`` and, with ``goal_event``, a ``goal`` event)."""
     b = r.body
     vel = b.velocity
     v_fwd = vel.x * math.cos(b.angle) + vel.y * math.sin(b.angle)
@@ -517,19 +630,22 @@ def _control(
     if cmd.done:
         r.reached, r.t_end = True, t
         r.target_left = r.target_right = 0.0
-        r.event(t, "goal", {"distance_to_end": math.hypot(b.position.x - r.path.end[0], b.position.y - r.path.end[1])})
-        return
+        if goal_event:
+            end = r.path.end
+            r.event(t, "goal", {"distance_to_end": math.hypot(b.position.x - end[0], b.position.y - end[1])})
+        return True
     v = cmd.v
-    gate = gates.gate(i, t, progress)
-    if math.isfinite(gate):
-        room = gate - stop_margin - cmd.progress
+    limit = gate()
+    if math.isfinite(limit):
+        room = limit - stop_margin - cmd.progress
         v = min(v, math.sqrt(2.0 * brake * room) if room > 0 else 0.0)
     # held: stopped by a gate or a delay (not by the controller's own command, which may change)
     r.held = v == 0.0 and cmd.v > 0
-    if any(d.robot == r.name and d.t <= t < d.t + d.duration for d in delays):
+    if hold:
         v, r.held = 0.0, True
     omega = cmd.omega * (v / cmd.v) if cmd.v > 0 else 0.0
     r.target_left, r.target_right = wheel_speeds(v, omega, robot.track_width, robot.wheel_max_speed)
+    return False
 
 
 def _check(r: _Robot, sim: SimParams) -> None:
