@@ -180,6 +180,10 @@ def crossing(planner: Planner, planned: bool, gap: float = 2.0) -> ShiftPlan:
         t_pass = float(drop.time_at(np.array([BREAK_X + reach + PARAMS.cell - 50.0]))[0]) + gap
     b_pick = (BREAK_X, 60.0)
     b0 = chain(planner, "b", b_dock, [("to_pickup", "tb", b_pick)])
+    if not planned:
+        # b sets out for its drop 1 s into the breakdown (its dependencies are found then, with a
+        # standing short of the crossing): its pickup trip leaves that much later
+        b0 = chain(planner, "b", b_dock, [("to_pickup", "tb", b_pick)], round(at + 1.0 - b0[0].dwell_until, 1))
     # b's drop trip leaves so that it comes within reach (and a cell) of a's line at t_pass
     probe = plan_trip(planner, "b", b_pick, (BREAK_X, 270.0), 0.0)
     lead = float(probe.time_at(np.array([150.0 - 60.0 - reach - PARAMS.cell]))[0])

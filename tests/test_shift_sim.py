@@ -15,7 +15,7 @@ from arcpath.fleet import run_shift, shift_json
 from arcpath.planner.plan import Planner
 from arcpath.sim.shift import simulate_shift
 
-from .shift_cases import BREAK_FOR, DWELL, OPEN, SEPARATION, crossing, shift_plan, two_lanes
+from .shift_cases import DWELL, OPEN, SEPARATION, crossing, shift_plan, two_lanes
 
 #: s: how far an executed pick or drop may be from the plan's (the controller's tick is 1/60 s,
 #: the pursuit's arrival at rest within a few ticks of the profile's).
@@ -122,12 +122,14 @@ def test_an_unplanned_breakdown_makes_the_other_wait_without_deadlock(surprise):
     end = a.breakdowns[0][1]
     assert run.completed == 2 and run.clean and run.robot_contacts == 0
     assert run.min_separation >= SEPARATION
-    # b waited for a at its gate: its drop is late by most of the breakdown
+    # b waited for a at its gate, standing while a stood short of the crossing
     tb = run.tasks[1]
-    assert tb.dropped - tb.planned_dropped > 0.5 * BREAK_FOR
-    # and it was standing behind its gate while a stood in the crossing
-    moved, _ = _still(b, end - 2.0, end)
+    assert tb.dropped - tb.planned_dropped > 1.0
+    moved, _ = _still(b, end - 1.0, end)
     assert moved < 1e-3
+    # it stood clear of a: a robot's width and more from a's line until a had gone past
+    b_y = b.trace["y"][(b.trace["t"] > end - 1.0) & (b.trace["t"] < end)]
+    assert b_y.size and b_y.max() < 150.0 - SEPARATION
 
 
 def test_without_the_rule_the_unplanned_breakdown_collides(surprise):
