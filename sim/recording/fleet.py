@@ -34,7 +34,7 @@ from __future__ import annotations
 import math
 import os
 import pathlib
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -42,8 +42,10 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from arcpath.planner.fleet import FleetPlan, dependencies
+from arcpath.planner.scene import Scene
 
 from ..fleet import Delay, FleetSimResult
+from ..types import Event
 from .blueprint import map_view, series_view
 from .geometry import spread_labels
 from .names import SIM_TIMELINE, duration_ns, partial_path, unique_names
@@ -55,11 +57,16 @@ __all__ = [
     "FLEET_VIEW_NAMES",
     "Wait",
     "closest_pair",
+    "event_text",
     "fleet_blueprint",
     "fleet_summary",
+    "floor_blueprint",
+    "log_fleet_floor",
+    "log_poses",
     "record_fleet",
     "robot_color",
     "waits",
+    "write_rrd",
 ]
 
 #: Names of the views :func:`fleet_blueprint` declares.
@@ -172,30 +179,24 @@ def closest_pair(result: FleetSimResult) -> tuple[str, str, float, float] | None
 def fleet_blueprint(bounds: tuple[float, float, float, float], separation: float, speed_max: float) -> rrb.Blueprint:
     """The floor beside the separation (0 to 4 times the required, u) and the speeds (0 to 1.25
     times the top speed, u/s) over the whole run, the fleet summary and the events."""
-    return rrb.Blueprint(
-        rrb.Horizontal(
-            map_view(bounds, name="Floor"),
-            rrb.Vertical(
-                series_view(
-                    "Least separation (u)",
-                    ["/metrics/separation", "/metrics/separation_required"],
-                    0.0,
-                    4.0 * separation if separation > 0 else 10.0,
-                ),
-                series_view("Speed (u/s)", ["/metrics/speed/**"], 0.0, 1.25 * speed_max, rrb.Corner2D.RightTop),
-                rrb.Horizontal(
-                    rrb.TextDocumentView(name="Fleet", origin="/fleet/summary"),
-                    rrb.TextLogView(name="Events", origin="/events"),
-                    column_shares=[2, 3],
-                ),
-                row_shares=[2, 2, 2],
+    return floor_blueprint(
+        bounds,
+        (1, 1),
+        rrb.Vertical(
+            series_view(
+                "Least separation (u)",
+                ["/metrics/separation", "/metrics/separation_required"],
+                0.0,
+                4.0 * separation if separation > 0 else 10.0,
             ),
-            column_shares=[1, 1],
+            series_view("Speed (u/s)", ["/metrics/speed/**"], 0.0, 1.25 * speed_max, rrb.Corner2D.RightTop),
+            rrb.Horizontal(
+                rrb.TextDocumentView(name="Fleet", origin="/fleet/summary"),
+                rrb.TextLogView(name="Events", origin="/events"),
+                column_shares=[2, 3],
+            ),
+            row_shares=[2, 2, 2],
         ),
-        rrb.BlueprintPanel(state="collapsed"),
-        rrb.SelectionPanel(state="collapsed"),
-        rrb.TimePanel(state="collapsed"),
-        collapse_panels=False,
     )
 
 
@@ -216,22 +217,31 @@ def record_fleet(
     are drawn every ``plan_step`` u. The file is written under a temporary
     name and renamed when complete; a failure leaves ``<stem>.partial.rrd``.
     """
+    radius = robot_radius if robot_radius is not None else plan.scene.robot.radius
+    return write_rrd(
+        path,
+        fleet_blueprint(plan.scene.bounds, plan.separation, float(plan.scene.speed.straight)),
+        lambda rec: _write(rec, plan, result, radius, tuple(delays), trail_stride, plan_step),
+    )
+
+
+def write_rrd(
+    path: str | os.PathLike, blueprint: rrb.Blueprint, write: Callable[[rr.RecordingStream], None]
+) -> pathlib.Path:
+    """Write a recording to ``path`` (an ``.rrd``) with ``write`` and return the path: the
+    ``blueprint`` first, under a temporary name renamed when complete; a failure leaves
+    ``<stem>.partial.rrd``."""
     final = pathlib.Path(path)
     final.parent.mkdir(parents=True, exist_ok=True)
     temp = final.with_name(f"{final.name}.partial-{os.getpid()}")
-    radius = robot_radius if robot_radius is not None else plan.scene.robot.radius
     rec = rr.RecordingStream("arcpath", send_properties=True)
     rec.set_log_time_enabled(False)
     rec.set_log_tick_enabled(False)
     rec.save(temp)
-    rec.send_blueprint(
-        fleet_blueprint(plan.scene.bounds, plan.separation, float(plan.scene.speed.straight)),
-        make_active=True,
-        make_default=True,
-    )
+    rec.send_blueprint(blueprint, make_active=True, make_default=True)
     rec.send_recording_name(final.stem)
     try:
-        _write(rec, plan, result, radius, tuple(delays), trail_stride, plan_step)
+        write(rec)
         rec.flush()
         rec.disconnect()
     except BaseException:
@@ -240,6 +250,55 @@ def record_fleet(
         raise
     temp.replace(final)
     return final
+
+
+def floor_blueprint(
+    bounds: tuple[float, float, float, float], shares: tuple[int, int], side: rrb.Container
+) -> rrb.Blueprint:
+    """The floor ``bounds`` (view ``Floor``) beside the views ``side``, widths in ``shares``, the
+    side and time panels collapsed (the views fill the window)."""
+    return rrb.Blueprint(
+        rrb.Horizontal(map_view(bounds, name="Floor"), side, column_shares=list(shares)),
+        rrb.BlueprintPanel(state="collapsed"),
+        rrb.SelectionPanel(state="collapsed"),
+        rrb.TimePanel(state="collapsed"),
+        collapse_panels=False,
+    )
+
+
+def log_fleet_floor(rec: rr.RecordingStream, scene: Scene, radius: float) -> tuple[float, float, float]:
+    """Log the floor (:func:`.writer.log_floor`) and return the drawing's sizes: the floor's larger
+    side (u), its layer step (:func:`.writer.layer_step`) and the heading arrows' length (u; reads at
+    the zoom that shows the whole floor)."""
+    log_floor(rec, scene, 0.5)
+    xmin, ymin, xmax, ymax = scene.bounds
+    side = max(xmax - xmin, ymax - ymin, 1.0)
+    return side, layer_step(scene.bounds), max(2.0 * radius, 0.03 * side)
+
+
+def log_poses(
+    rec: rr.RecordingStream, base: str, trace: dict[str, np.ndarray], arrow: float
+) -> tuple[np.ndarray, np.ndarray, list[rr.TimeColumn]]:
+    """Send a robot's trace (``t``, ``x``, ``y``, ``heading``) as columns: its centre to ``base``
+    and its heading arrow (``arrow`` u long) to ``base/heading``. Returns its ``t`` (s), centres
+    (N, 2; u) and time index."""
+    t = trace["t"]
+    times = [rr.TimeColumn(SIM_TIMELINE, duration=duration_ns(t))]
+    xy = np.column_stack([trace["x"], trace["y"]])
+    rec.send_columns(base, indexes=times, columns=rr.Points3D.columns(positions=_z(xy, 0.0)), strict=True)
+    vec = np.column_stack([arrow * np.cos(trace["heading"]), arrow * np.sin(trace["heading"]), np.zeros(t.size)])
+    rec.send_columns(
+        f"{base}/heading", indexes=times, columns=rr.Arrows3D.columns(origins=_z(xy, 0.0), vectors=vec), strict=True
+    )
+    return t, xy, times
+
+
+def event_text(robot: str, e: Event) -> str:
+    """One line of the event log for robot ``robot``'s event ``e``: kind, time, place and details."""
+    what = ", ".join(
+        f"{key}={v:.4g}" if isinstance(v, float) else f"{key}={v}" for key, v in e.details.items() if key != "robot"
+    )
+    return f"{robot}: {e.kind} at t={e.t:.3f} s, {fmt_xy(*e.position)} ({what})"
 
 
 def _write(
@@ -251,13 +310,8 @@ def _write(
     stride: int,
     plan_step: float,
 ) -> None:
-    scene = plan.scene
     log = rec.log
-    log_floor(rec, scene, 0.5)
-    xmin, ymin, xmax, ymax = scene.bounds
-    side = max(xmax - xmin, ymax - ymin, 1.0)
-    step = layer_step(scene.bounds)
-    arrow = max(2.0 * radius, 0.03 * side)  # reads at the zoom that shows the whole floor
+    side, step, arrow = log_fleet_floor(rec, plan.scene, radius)
     names = unique_names(r.name for r in result.robots)
     trajs = {t.name: t for t in plan.trajectories}
     events: list[tuple[float, str, tuple[float, float], str]] = []
@@ -290,17 +344,7 @@ def _write(
         tr = r.trace
         if tr["t"].size == 0:
             continue
-        t = tr["t"]
-        times = [rr.TimeColumn(SIM_TIMELINE, duration=duration_ns(t))]
-        xy = np.column_stack([tr["x"], tr["y"]])
-        rec.send_columns(base, indexes=times, columns=rr.Points3D.columns(positions=_z(xy, 0.0)), strict=True)
-        vec = np.column_stack([arrow * np.cos(tr["heading"]), arrow * np.sin(tr["heading"]), np.zeros(t.size)])
-        rec.send_columns(
-            f"{base}/heading",
-            indexes=times,
-            columns=rr.Arrows3D.columns(origins=_z(xy, 0.0), vectors=vec),
-            strict=True,
-        )
+        t, xy, times = log_poses(rec, base, tr, arrow)
         # The name shows until the robot is parked at its goal, then goes, so the goals' labels stay
         # readable (temporal rows: a static one would win over them in the viewer).
         rec.set_time(SIM_TIMELINE, duration=duration_ns(float(t[0])))
@@ -321,13 +365,7 @@ def _write(
         trail.add(t[keep], xy[keep])
         trail.close(float(t[-1]), (float(xy[-1, 0]), float(xy[-1, 1])))
         for e in r.events:
-            what = ", ".join(
-                f"{key}={v:.4g}" if isinstance(v, float) else f"{key}={v}"
-                for key, v in e.details.items()
-                if key != "robot"
-            )
-            where = fmt_xy(*e.position)
-            events.append((e.t, e.kind, e.position, f"{r.name}: {e.kind} at t={e.t:.3f} s, {where} ({what})"))
+            events.append((e.t, e.kind, e.position, event_text(r.name, e)))
     traces = {x.name: x.trace for x in result.robots}
     for d in delays:
         held = traces.get(d.robot)

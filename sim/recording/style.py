@@ -8,6 +8,8 @@ from __future__ import annotations
 
 __all__ = [
     "BOUNDS",
+    "BROKEN",
+    "EMPTY",
     "EVENT_COLORS",
     "EVENT_DEFAULT",
     "EVENT_LEVELS",
@@ -17,10 +19,13 @@ __all__ = [
     "HAZARD",
     "HEADING",
     "LIMIT_STYLE",
+    "LOADED",
     "PLAN",
     "POINT",
+    "QUEUE_STYLE",
     "ROBOT",
     "SERIES_STYLE",
+    "SHIFT_EVENT_LEVELS",
     "TRAIL",
     "TURN_RADIUS_STYLE",
 ]
@@ -83,3 +88,25 @@ LIMIT_STYLE = {
 }
 #: Which event's label wins where markers crowd (lower first): the worst findings first.
 EVENT_RANK = {"collision": 0, "fault": 0, "rollover": 1, "clearance": 2, "delay": 2, "overspeed": 3, "wait": 4}
+
+#: A shift's robot disc: carrying a load (picked, not yet dropped), empty, or broken down. Amber and
+#: slate read on both themes and apart from the fleet's robot colours (the heading arrow keeps those);
+#: broken is the collision red's darker magenta, which nothing else on the floor uses.
+LOADED = (245, 165, 20, 255)
+EMPTY = (120, 140, 170, 255)
+BROKEN = (200, 0, 120, 255)
+#: Label and colour of the shift's queue series ``metrics/queue/<key>``: tasks released and not yet
+#: picked up (open), and picked up, not yet dropped (carried).
+QUEUE_STYLE = {
+    "open": ("open tasks", (215, 35, 70, 255)),
+    "carried": ("tasks carried", (245, 165, 20, 255)),
+}
+#: TextLog level of each shift milestone and event kind (a kind not listed is WARN).
+SHIFT_EVENT_LEVELS = {
+    "picked": "INFO",
+    "dropped": "INFO",
+    "repaired": "INFO",
+    "breakdown": "WARN",
+    "collision": "ERROR",
+    "fault": "ERROR",
+}
