@@ -179,6 +179,8 @@ class _Robot:
         self.body, self.foot, self.control = add_robot(space, robot, (x, y, traj.path.segments[0].start_heading))
         self.wheel_left = self.wheel_right = 0.0
         self.target_left = self.target_right = 0.0
+        self.control_still = False  # the last drive() left the control body at rest with the wheels stopped
+        self.parked = False  # at rest, held, nothing to drive: its position need not be read (FleetWorld.positions)
         self.rollover = RolloverMonitor(scene.speed)
         self.clearance = ClearanceMonitor(scene, sim.clearance_tol)
         self.follow(traj)
@@ -219,7 +221,13 @@ class _Robot:
             self.trace.append((t, x, y, b.angle, math.hypot(b.velocity.x, b.velocity.y), self.progress))
 
     def drive(self, dt: float) -> None:
-        """Slew the wheels toward their set-points and drive the control body (as :meth:`sim.world.World.step`)."""
+        """Slew the wheels toward their set-points and drive the control body (as :meth:`sim.world.World.step`).
+        Wheels stopped and told to stay so leave the control body at rest, where the last call put it:
+        nothing to do."""
+        still = self.wheel_left == self.wheel_right == self.target_left == self.target_right == 0.0
+        if still and self.control_still:
+            return
+        self.control_still = still
         self.wheel_left, self.wheel_right = drive_wheels(
             self.body,
             self.control,
@@ -264,6 +272,7 @@ class FleetWorld:
         kind = robot_type if robot_type is not None else _Robot
         self.robots = [kind(space, traj, scene, robot, sim, pursuit) for traj in trajectories]
         self._by_shape: dict[pymunk.Shape, _Robot] = {r.foot: r for r in self.robots}
+        self._points = [(r.body.position.x, r.body.position.y) for r in self.robots]
         self.contacts: list[tuple[float, str, str, float, float]] = []
         self._t_step = 0.0
         space.on_collision(ROBOT_TYPE, OBSTACLE_TYPE, begin=self._on_obstacle)
@@ -320,8 +329,14 @@ class FleetWorld:
         return True
 
     def positions(self) -> np.ndarray:
-        """(N, 2) robot centres (u)."""
-        return np.array([(r.body.position.x, r.body.position.y) for r in self.robots])
+        """(N, 2) robot centres (u). A robot ``parked`` (at rest on its joints, nothing to drive) keeps
+        the centre read when it was last not: only a contact could move it, and contacts are counted."""
+        pts = self._points
+        for k, r in enumerate(self.robots):
+            if not r.parked:
+                p = r.body.position
+                pts[k] = (p.x, p.y)
+        return np.array(pts)
 
 
 class _Gates:

@@ -584,7 +584,7 @@ def _shift_control(r: _ShiftRobot, j: int, t: float, progress: list[float], rule
                 r.t_start = t  # it sets out
             _drive(r, j, t, progress, rules)
     b = r.body
-    r.quiet = (
+    r.quiet = r.parked = (
         r.held
         and (r.wheel_left, r.wheel_right, r.target_left, r.target_right) == (0.0, 0.0, 0.0, 0.0)
         and math.hypot(b.velocity.x, b.velocity.y) <= REST_SPEED
@@ -664,10 +664,10 @@ def simulate_shift(
         r.trips, r.offsets, r.trace_stride = tuple(trips), tab.offsets, trace_stride
         r.breaks = [d for d in plan.breakdowns if d.robot == r.name]
         r.service = [False] * len(trips)
-    for j, k in _service_trips(plan.trips):
-        robots[j].service[k] = True
         if not trips:
             r.phase = "done"
+    for j, k in _service_trips(plan.trips):
+        robots[j].service[k] = True
     progress = [r.shift_progress for r in robots]
     for j, r in enumerate(robots):
         if r.trips:
