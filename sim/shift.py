@@ -446,6 +446,7 @@ class _ShiftRobot(_Robot):
         self.service: list[bool] = []  # per trip: it ends at its task's pickup or drop (a service dwell)
         self.milestones: list[Milestone] = []
         self.was_broken = False
+        self.wake = 0.0  # s: while quiet, nothing to do before then
         self.quiet = False  # parked at rest: no monitor rows, a sparse trace
         self.tick_count = 0
         self.trace_stride = 1
@@ -504,10 +505,11 @@ class _Rules:
 
 
 def _next_clock(r: _ShiftRobot, t: float) -> float:
-    """The next time (s) after ``t`` at which robot ``r``, held, may be released by the clock."""
+    """The next time (s) after ``t`` at which robot ``r``, held, may be released by the clock (at or
+    before ``t``: on the next tick; inf: never)."""
     out = math.inf
-    if r.phase == "dwell" and r.dwell_end > t:
-        out = r.dwell_end
+    if r.phase == "dwell":
+        out = r.dwell_end  # at or before t: it leaves on the next tick (unless broken down)
     elif r.phase == "drive":
         depart = r.trips[r.k].trajectory.depart
         if depart > t:
@@ -549,6 +551,8 @@ def _begin_trip(r: _ShiftRobot, j: int, t: float, gates: ShiftGates | None, prog
 
 def _shift_control(r: _ShiftRobot, j: int, t: float, progress: list[float], rules: _Rules) -> None:
     """One controller tick of ``r``: its dwell, trip changes, breakdowns, turn and pursuit."""
+    if r.quiet and t < r.wake:
+        return  # parked at rest until a clock time: held, wheels stopped, nothing can change
     r.held = False
     broken = any(d.at <= t < d.at + d.duration for d in r.breaks)
     if broken != r.was_broken:
@@ -590,6 +594,10 @@ def _shift_control(r: _ShiftRobot, j: int, t: float, progress: list[float], rule
         and math.hypot(b.velocity.x, b.velocity.y) <= REST_SPEED
         and abs(b.angular_velocity) <= REST_SPEED
     )
+    # held by the clock (a dwell, a departure, a breakdown, done) rather than by a gate: it sleeps
+    # until the next clock time; behind a gate it looks again every tick (others' motion opens it)
+    by_clock = r.phase in ("dwell", "done") or broken or (r.phase == "drive" and t < r.trips[r.k].trajectory.depart)
+    r.wake = _next_clock(r, t) if r.quiet and by_clock else t
 
 
 def _drive(r: _ShiftRobot, j: int, t: float, progress: list[float], rules: _Rules) -> None:

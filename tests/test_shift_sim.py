@@ -81,6 +81,30 @@ def test_picks_and_drops_follow_the_plan_in_order_and_time(lanes):
         -math.pi, abs=0.05
     )
     assert run.robot_contacts == 0 and run.collisions == 0 and run.min_separation >= SEPARATION
+    # the run ends when the last robot is home (not at the time limit after a skip-ahead)
+    assert run.end == pytest.approx(max(r.trip_times[-1][2] for r in run.robots), abs=2 / 60)
+
+
+def test_the_skip_ahead_changes_nothing_but_the_steps(lanes, planned_break):
+    for plan, run in (lanes, planned_break):
+        slow = simulate_shift(plan, skip_rest=False)
+        assert slow.physics_steps > run.physics_steps
+        for a, b in zip(run.tasks, slow.tasks):
+            assert (a.picked, a.dropped) == pytest.approx((b.picked, b.dropped), abs=1e-9)
+        assert run.end == pytest.approx(slow.end, abs=1e-9)
+
+
+def test_a_robot_without_trips_stays_parked(planner):
+    base = two_lanes(planner)
+    plan = shift_plan(
+        {**{r.name: r.point for r in base.robots}, "c": (20.0, 280.0)},
+        {**{r.name: list(t) for r, t in zip(base.robots, base.trips)}, "c": []},
+        {"t1": 0.0, "t2": 0.0, "t3": 3.0},
+    )
+    run = simulate_shift(plan)
+    c = run.robots[2]
+    assert run.completed == 3 and run.clean and c.trips == c.trips_done == 0 and c.busy == 0.0
+    assert np.hypot(c.trace["x"] - 20.0, c.trace["y"] - 280.0).max() < 1e-6
 
 
 def test_every_dwell_is_kept_standing_still(lanes):
