@@ -15,7 +15,8 @@ The shift is driven by :func:`arcpath.sim.shift.simulate_shift` (all its
 machinery: trip changes, dwells, the lazy dependency computation at every trip
 start against every other robot's cells, contacts, separation) at the default
 240 Hz physics / 60 Hz control, and again at ``--dt`` / ``--control-rate`` if
-given. Reports the wall time, the real-time factor (simulated s per wall s),
+given, with a trace row every 6th controller tick of a moving robot and every
+60th of a parked one (the traces are held in memory). Reports the wall time, the real-time factor (simulated s per wall s),
 physics steps, trips and tasks done, contacts, and how the wall time splits
 between the physics step and the rest (from a profile of a short run).
 
@@ -104,7 +105,7 @@ def _run(plan, dt: float | None, rate: float | None):
     sim = SimParams() if dt is None else SimParams(dt=dt, control_rate=rate or 30.0)
     t0 = time.perf_counter()
     cpu0 = time.process_time()
-    res = simulate_shift(plan, sim=sim, trace_stride=6)
+    res = simulate_shift(plan, sim=sim, trace_stride=6, parked_stride=60)
     return res, time.perf_counter() - t0, time.process_time() - cpu0
 
 

@@ -51,7 +51,8 @@ contact counting, separation measure and skip-ahead, :func:`sim.fleet.drive_loop
   for a departure, broken down, behind a gate, or done), the clock jumps to the
   next time one of them may be released (:func:`sim.fleet.drive_loop`). A
   robot parked at rest logs no monitor rows (nothing it does can be judged) and
-  its trace a row every ``trace_stride`` controller ticks.
+  its trace a row every ``parked_stride`` controller ticks (a moving one every
+  ``trace_stride``).
 
 The run ends when every robot has driven its trips, at ``plan.until`` (the
 shift's end; tasks not dropped by then are left undone) or at the time limit.
@@ -175,7 +176,8 @@ class ShiftRobotResult:
     events : its monitors' events (``details["robot"]`` names it)
     trace : ``t``, ``x``, ``y``, ``heading``, ``speed``, ``progress`` (u, along the shift: the trips'
         lengths added up) and ``trip`` (index of the trip it drives or dwells after; ``trips`` when
-        done) at every ``trace_stride``-th controller tick, every tick while it moves
+        done) at every ``trace_stride``-th controller tick while it moves, every
+        ``parked_stride``-th while parked at rest (none over a skip-ahead)
     stopped : a monitor ended its run
     """
 
@@ -449,7 +451,7 @@ class _ShiftRobot(_Robot):
         self.wake = 0.0  # s: while quiet, nothing to do before then
         self.quiet = False  # parked at rest: no monitor rows, a sparse trace
         self.tick_count = 0
-        self.trace_stride = 1
+        self.trace_stride = self.parked_stride = 1
 
     @property
     def idle(self) -> bool:
@@ -485,7 +487,8 @@ class _ShiftRobot(_Robot):
             super().log_step(t, x, y, False)
         if tick:
             self.tick_count += 1
-            if not self.quiet or self.tick_count % self.trace_stride == 0:
+            stride = self.parked_stride if self.quiet else self.trace_stride
+            if self.tick_count % stride == 0:
                 b = self.body
                 speed = math.hypot(b.velocity.x, b.velocity.y)
                 self.trace.append((t, x, y, b.angle, speed, self.shift_progress, float(self.k)))
@@ -629,6 +632,7 @@ def simulate_shift(
     stop_margin: float = 0.05,
     skip_rest: bool = True,
     trace_stride: int = 1,
+    parked_stride: int = 1,
 ) -> ShiftSimResult:
     """Drive every robot's trips of ``plan`` in one world (see the module docstring).
 
@@ -641,7 +645,9 @@ def simulate_shift(
     brake : u/s^2, the deceleration used to stop short of a gate
     stop_margin : u, how far short of a gate a robot stops
     skip_rest : skip ahead while every robot is held at rest (False: the witness)
-    trace_stride : a robot parked at rest logs a trace row every this many controller ticks
+    trace_stride, parked_stride : controller ticks between two trace rows of a moving robot and of
+        one parked at rest (1: every tick; more for long shifts of many robots: the traces are
+        kept in memory)
 
     Returns
     -------
@@ -649,8 +655,9 @@ def simulate_shift(
     """
     if rule not in ("dependencies", "none"):
         raise ValueError(f"unknown execution rule {rule!r} (choose from dependencies, none)")
-    if not (isinstance(trace_stride, int) and trace_stride >= 1):
-        raise ValueError(f"trace_stride must be an int >= 1, got {trace_stride!r}")
+    for what, stride in (("trace_stride", trace_stride), ("parked_stride", parked_stride)):
+        if not (isinstance(stride, int) and stride >= 1):
+            raise ValueError(f"{what} must be an int >= 1, got {stride!r}")
     robot, sim, pursuit = run_params(plan.scene, robot, sim, pursuit)
     names = [r.name for r in plan.robots]
     if len(plan.trips) != len(names):
@@ -669,7 +676,8 @@ def simulate_shift(
     reach = plan.params.exec_separation(plan.separation) + plan.params.cell
     gates = ShiftGates(names, tables, reach) if rule == "dependencies" else None
     for r, trips, tab in zip(robots, plan.trips, tables):
-        r.trips, r.offsets, r.trace_stride = tuple(trips), tab.offsets, trace_stride
+        r.trips, r.offsets = tuple(trips), tab.offsets
+        r.trace_stride, r.parked_stride = trace_stride, parked_stride
         r.breaks = [d for d in plan.breakdowns if d.robot == r.name]
         r.service = [False] * len(trips)
         if not trips:
