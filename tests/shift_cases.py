@@ -196,3 +196,27 @@ def crossing(planner: Planner, planned: bool, gap: float = 2.0) -> ShiftPlan:
         {"ta": 0.0, "tb": 0.0},
         breakdowns=[Breakdown("a", at, BREAK_FOR)],
     )
+
+
+def late_crosser(planner: Planner) -> ShiftPlan:
+    """``a`` sets out east along y = 150 at about 6 s; ``b`` crosses its line at x = 200 going north,
+    planned ahead of ``a`` (it clears the crossing about 5 s before ``a`` comes within reach), but
+    ``b`` breaks down 3 u short of ``a``'s line for BREAK_FOR s. ``a``'s dependency on ``b`` was due
+    when ``a`` set out, long before: ``a`` must wait for ``b`` at its gate."""
+    reach = PARAMS.exec_separation(SEPARATION) + PARAMS.cell
+    x_cross = 200.0
+    a = chain(planner, "a", (30.0, 150.0), [("to_pickup", "ta", (50.0, 150.0)), ("to_drop", "ta", (270.0, 150.0))])
+    t_a_near = float(a[1].trajectory.time_at(np.array([x_cross - reach - PARAMS.cell - 50.0]))[0])
+    b0 = chain(planner, "b", (x_cross, 30.0), [("to_pickup", "tb", (x_cross, 60.0))])
+    probe = plan_trip(planner, "b", (x_cross, 60.0), (x_cross, 270.0), 0.0)
+    clear = float(probe.time_at(np.array([150.0 + reach + PARAMS.cell - 60.0]))[0])
+    depart = max(round(t_a_near - 5.0 - clear, 1), b0[0].dwell_until)
+    b1 = plan_trip(planner, "b", (x_cross, 60.0), (x_cross, 270.0), depart)
+    at = float(b1.time_at(np.array([150.0 - 3.0 - 60.0]))[0])
+    b = [*b0, Trip("b", "to_drop", "tb", b1, b1.arrive + DWELL)]
+    return shift_plan(
+        {"a": (30.0, 150.0), "b": (x_cross, 30.0)},
+        {"a": a, "b": b},
+        {"ta": 0.0, "tb": 0.0},
+        breakdowns=[Breakdown("b", at, BREAK_FOR)],
+    )

@@ -13,9 +13,9 @@ import pytest
 
 from arcpath.fleet import run_shift, shift_json
 from arcpath.planner.plan import Planner
-from arcpath.sim.shift import simulate_shift
+from arcpath.sim.shift import cell_table, simulate_shift
 
-from .shift_cases import DWELL, OPEN, SEPARATION, crossing, shift_plan, two_lanes
+from .shift_cases import DWELL, OPEN, SEPARATION, crossing, late_crosser, shift_plan, two_lanes
 
 #: s: how far an executed pick or drop may be from the plan's (the controller's tick is 1/60 s,
 #: the pursuit's arrival at rest within a few ticks of the profile's).
@@ -36,6 +36,12 @@ def lanes(planner):
 @pytest.fixture(scope="module")
 def planned_break(planner):
     plan = crossing(planner, planned=True)
+    return plan, simulate_shift(plan)
+
+
+@pytest.fixture(scope="module")
+def crosser(planner):
+    plan = late_crosser(planner)
     return plan, simulate_shift(plan)
 
 
@@ -156,6 +162,20 @@ def test_an_unplanned_breakdown_makes_the_other_wait_without_deadlock(surprise):
     assert b_y.size and b_y.max() < 150.0 - SEPARATION
 
 
+def test_a_robot_that_set_out_long_before_waits_for_one_broken_down_ahead(crosser):
+    _, run = crosser
+    a, b = run.robots
+    _, end = b.breakdowns[0]
+    assert run.completed == 2 and run.clean and run.robot_contacts == 0
+    assert run.min_separation >= SEPARATION
+    # a stood at its gate, clear of b's line, while b stood short of the crossing
+    moved, _ = _still(a, end - 1.0, end)
+    assert moved < 1e-3
+    x = a.trace["x"][(a.trace["t"] > end - 1.0) & (a.trace["t"] < end)]
+    assert x.size and x.max() < 200.0 - SEPARATION
+    assert run.tasks[0].dropped - run.tasks[0].planned_dropped > 1.0
+
+
 def test_without_the_rule_the_unplanned_breakdown_collides(surprise):
     plan, _ = surprise
     run = simulate_shift(plan, rule="none")
@@ -237,3 +257,38 @@ def test_run_shift_exits_4_naming_what_was_left_undone(planner):
     assert run.sim.end == pytest.approx(40.0, abs=1e-6)
     out = shift_json(plan, run.sim, None)
     assert out["completed"] == 1 and {t["name"] for t in out["left_undone"]} == {"t2", "t3", "t9"}
+
+
+def _all_dependencies(plan, reach: float) -> list[tuple[int, float, int, float]]:
+    """Every dependency of the occupancy rule, by brute force over all cell pairs of all trips of
+    every two robots (no pruning): (robot j, enter S, robot i, left S) where j's cell is near i's
+    and i's is planned to be left before j's is entered."""
+    tables = [cell_table(trips, plan.params.cell) for trips in plan.trips]
+    out = []
+    for j, tj in enumerate(tables):
+        for i, ti in enumerate(tables):
+            if i == j:
+                continue
+            d = np.hypot(tj.mid[:, None, 0] - ti.mid[None, :, 0], tj.mid[:, None, 1] - ti.mid[None, :, 1])
+            b, a = np.nonzero((d < reach) & (ti.leave[None, :] <= tj.enter[:, None]))
+            out.extend(zip([j] * b.size, tj.s0[b].tolist(), [i] * b.size, ti.s1[a].tolist()))
+    return out
+
+
+@pytest.mark.parametrize("case", ["planned_break", "surprise", "crosser"])
+def test_every_unpruned_dependency_is_kept_in_physics(case, request):
+    """The lazy, pruned dependencies are sound: every dependency of the unpruned rule holds in the
+    run's traces (no robot passes ``enter`` before the other has reached ``left``)."""
+    plan, run = request.getfixturevalue(case)
+    reach = plan.params.exec_separation(plan.separation) + plan.params.cell
+    deps = _all_dependencies(plan, reach)
+    assert len(deps) > 100
+    tick = 1.0 / 60.0
+    for j, enter, i, left in deps:
+        tj, tr_i = run.robots[j].trace, run.robots[i].trace
+        passed = tj["progress"] > enter + 1e-9
+        if not passed.any():
+            continue
+        t_enter = tj["t"][np.argmax(passed)]
+        reached = tr_i["progress"] >= left - 1e-9
+        assert reached.any() and tr_i["t"][np.argmax(reached)] <= t_enter + tick
