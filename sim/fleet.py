@@ -54,7 +54,22 @@ from .run import check_batch
 from .types import Event
 from .world import OBSTACLE_TYPE, ROBOT_TYPE, WALL_TYPE, add_floor, add_robot, drive_wheels
 
-__all__ = ["REST_SPEED", "RULES", "Delay", "FleetRobotResult", "FleetSimResult", "FleetWorld", "simulate_fleet"]
+__all__ = [
+    "REST_SPEED",
+    "RULES",
+    "Delay",
+    "FleetBody",
+    "FleetRobotResult",
+    "FleetSimResult",
+    "FleetWorld",
+    "LoopResult",
+    "check_monitors",
+    "drive_loop",
+    "gate_limit",
+    "pursue",
+    "run_params",
+    "simulate_fleet",
+]
 
 #: How execution keeps robots apart: the plan's order (dependencies) or the plan's clock (schedule).
 RULES = ("dependencies", "schedule")
@@ -161,7 +176,7 @@ class FleetSimResult:
 _BATCH_KEYS = ("t", "x", "y", "heading", "vx", "vy", "omega", "progress")
 
 
-class _Robot:
+class FleetBody:
     """One robot's body, drive, controller, monitors and bookkeeping."""
 
     def __init__(
@@ -197,7 +212,7 @@ class _Robot:
 
     def follow(self, traj: Trajectory) -> None:
         """Drive ``traj``'s path from now on: its controller and tracking monitor, progress 0.
-        The logged batch must have been checked first (:func:`_check`: its progress is along the old path)."""
+        The logged batch must have been checked first (:func:`check_monitors`: its progress is along the old path)."""
         self.path = traj.path
         # The speed schedule is the whole path's drive profile (the plan's legs only add stops,
         # which the gates enforce); without turn limits (a monitor test) there is none, as in sim.run.
@@ -261,17 +276,17 @@ class FleetWorld:
         robot: RobotParams,
         sim: SimParams,
         pursuit: PursuitParams,
-        robot_type: type[_Robot] | None = None,
+        robot_type: type[FleetBody] | None = None,
     ) -> None:
-        """A body per trajectory, parked at its path's start; ``robot_type`` (default :class:`_Robot`) holds each."""
+        """A body per trajectory, parked at its path's start; ``robot_type`` (default :class:`FleetBody`) holds each."""
         space = pymunk.Space()
         space.gravity = (0.0, 0.0)
         self.space, self.time = space, 0.0
         self.shape_names: dict[pymunk.Shape, str] = {}
         self.shape_names.update(add_floor(space, scene, robot))
-        kind = robot_type if robot_type is not None else _Robot
+        kind = robot_type if robot_type is not None else FleetBody
         self.robots = [kind(space, traj, scene, robot, sim, pursuit) for traj in trajectories]
-        self._by_shape: dict[pymunk.Shape, _Robot] = {r.foot: r for r in self.robots}
+        self._by_shape: dict[pymunk.Shape, FleetBody] = {r.foot: r for r in self.robots}
         self._points = [(r.body.position.x, r.body.position.y) for r in self.robots]
         self.contacts: list[tuple[float, str, str, float, float]] = []
         self._t_step = 0.0
@@ -456,7 +471,7 @@ def simulate_fleet(
         skip_rest,
     )
     for r in robots:
-        _check(r, sim)
+        check_monitors(r, sim)
         if not r.reached and not r.stopped:
             r.t_end = world.time
             r.event(
@@ -545,11 +560,11 @@ def drive_loop(
     """Step ``world`` until ``finished()`` or ``max_steps`` physics steps.
 
     On every controller tick ``tick(t)`` sets every robot's wheel targets and
-    its ``held`` flag; when every robot is :attr:`_Robot.idle` and the world
+    its ``held`` flag; when every robot is :attr:`FleetBody.idle` and the world
     is at rest, the clock skips to the tick before ``next_switch(t)`` (s)
     without stepping the physics (``skip_rest``). Every step is logged
-    (:meth:`_Robot.log_step`), the least separation measured, and the
-    monitors run every ``sim.batch_steps`` steps (:func:`_check`)."""
+    (:meth:`FleetBody.log_step`), the least separation measured, and the
+    monitors run every ``sim.batch_steps`` steps (:func:`check_monitors`)."""
     sub = sim.substeps
     robots = world.robots
     sep_t: list[float] = []
@@ -596,14 +611,14 @@ def drive_loop(
         if unchecked >= sim.batch_steps:
             unchecked = 0
             for r in robots:
-                _check(r, sim)
+                check_monitors(r, sim)
     return LoopResult(
         min_sep, closest, t_closest, {"t": np.array(sep_t), "min_distance": np.array(sep_d)}, physics_steps
     )
 
 
 def _control(
-    r: _Robot,
+    r: FleetBody,
     i: int,
     t: float,
     gates: _Gates,
@@ -623,7 +638,7 @@ def _control(
 
 
 def pursue(
-    r: _Robot,
+    r: FleetBody,
     t: float,
     gate: Callable[[], float],
     hold: bool,
@@ -663,7 +678,7 @@ def pursue(
     return False
 
 
-def _check(r: _Robot, sim: SimParams) -> None:
+def check_monitors(r: FleetBody, sim: SimParams) -> None:
     """Run ``r``'s monitors over its logged batch: :func:`sim.run.check_batch`,
     the single robot's, so a fleet robot stops for the same findings (a
     rollover, a tracking fault, a non-finite or exploding state) at the same

@@ -74,7 +74,7 @@ from arcpath.controllers.params import PursuitParams
 from arcpath.planner.fleet import Trajectory, path_points
 from arcpath.planner.fleet.tasks import Breakdown, ShiftPlan, Trip
 
-from .fleet import REST_SPEED, FleetWorld, _check, _Robot, drive_loop, gate_limit, pursue, run_params
+from .fleet import REST_SPEED, FleetBody, FleetWorld, check_monitors, drive_loop, gate_limit, pursue, run_params
 from .params import RobotParams, SimParams
 from .types import Event
 
@@ -430,7 +430,7 @@ class ShiftGates:
 # ----------------------------------------------------------------------------
 
 
-class _ShiftRobot(_Robot):
+class _ShiftRobot(FleetBody):
     """A fleet robot that drives a list of trips, dwells between them and may break down."""
 
     def __init__(self, *args: Any) -> None:
@@ -571,7 +571,7 @@ def _shift_control(r: _ShiftRobot, j: int, t: float, progress: list[float], rule
             if r.service[r.k]:
                 r.milestone(t, _SERVICE[trip.kind])
             r.k += 1
-            _check(r, rules.sim)  # the batch's progress is along the old path
+            check_monitors(r, rules.sim)  # the batch's progress is along the old path
             if r.k == len(r.trips):
                 r.phase = "done"
                 r.target_left = r.target_right = 0.0
@@ -715,7 +715,7 @@ def simulate_shift(
     )
     end = world.time
     for r in robots:
-        _check(r, sim)
+        check_monitors(r, sim)
         if r.phase != "done" and not r.stopped:
             why = "the shift's end" if end >= plan.until - 1e-9 else "the time limit"
             r.event(end, "fault", {"reason": why, "detail": f"{r.name} did not finish its trips by t={end:.3f} s"})

@@ -557,15 +557,15 @@ MUTATIONS: tuple[Mutation, ...] = (
     _m(
         "fleet-sim: delays ignored",
         "sim/fleet.py",
-        "    if any(d.robot == r.name and d.t <= t < d.t + d.duration for d in delays):",
-        "    if False:",
+        "    hold = any(d.robot == r.name and d.t <= t < d.t + d.duration for d in delays)",
+        "    hold = False",
         FLEET_SIM_TESTS,
     ),
     _m(
         "fleet-sim: a gate stopped at 1 u past it",
         "sim/fleet.py",
-        "        room = gate - stop_margin - cmd.progress",
-        "        room = gate + 1.0 - cmd.progress",
+        "        room = limit - stop_margin - cmd.progress",
+        "        room = limit + 1.0 - cmd.progress",
         FLEET_SIM_TESTS,
     ),
     _m(

@@ -66,6 +66,7 @@ __all__ = [
     "record_fleet",
     "robot_color",
     "waits",
+    "with_z",
     "write_rrd",
 ]
 
@@ -285,10 +286,10 @@ def log_poses(
     t = trace["t"]
     times = [rr.TimeColumn(SIM_TIMELINE, duration=duration_ns(t))]
     xy = np.column_stack([trace["x"], trace["y"]])
-    rec.send_columns(base, indexes=times, columns=rr.Points3D.columns(positions=_z(xy, 0.0)), strict=True)
+    rec.send_columns(base, indexes=times, columns=rr.Points3D.columns(positions=with_z(xy, 0.0)), strict=True)
     vec = np.column_stack([arrow * np.cos(trace["heading"]), arrow * np.sin(trace["heading"]), np.zeros(t.size)])
     rec.send_columns(
-        f"{base}/heading", indexes=times, columns=rr.Arrows3D.columns(origins=_z(xy, 0.0), vectors=vec), strict=True
+        f"{base}/heading", indexes=times, columns=rr.Arrows3D.columns(origins=with_z(xy, 0.0), vectors=vec), strict=True
     )
     return t, xy, times
 
@@ -322,7 +323,7 @@ def _write(
         log(
             f"{base}/plan",
             rr.LineStrips3D(
-                [_z(trajs[r.name].path.sample(plan_step), FLEET_PLAN_Z * step)],
+                [with_z(trajs[r.name].path.sample(plan_step), FLEET_PLAN_Z * step)],
                 colors=[faint],
                 radii=rr.Radius.ui_points(1.0),
             ),
@@ -464,6 +465,6 @@ def fleet_summary(
     return "\n".join(lines) + "\n"
 
 
-def _z(xy: np.ndarray, z: float) -> np.ndarray:
+def with_z(xy: np.ndarray, z: float) -> np.ndarray:
     xy = np.asarray(xy, dtype=float).reshape(-1, 2)
     return np.column_stack([xy, np.full(len(xy), z)])

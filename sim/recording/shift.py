@@ -44,7 +44,7 @@ from arcpath.planner.fleet.tasks import ShiftPlan
 
 from ..shift import ShiftSimResult
 from .blueprint import series_view
-from .fleet import FLEET_PLAN_Z, _z, event_text, floor_blueprint, log_fleet_floor, log_poses, robot_color, write_rrd
+from .fleet import FLEET_PLAN_Z, event_text, floor_blueprint, log_fleet_floor, log_poses, robot_color, with_z, write_rrd
 from .geometry import spread_labels
 from .names import SIM_TIMELINE, duration_ns, unique_names
 from .style import BROKEN, EMPTY, EVENT_COLORS, EVENT_DEFAULT, EVENT_RANK, LOADED, QUEUE_STYLE, SHIFT_EVENT_LEVELS
@@ -199,7 +199,7 @@ def _write(rec: rr.RecordingStream, plan: ShiftPlan, result: ShiftSimResult, rad
                 log(
                     f"{base}/plan",
                     rr.LineStrips3D(
-                        [_z(path.sample(plan_step), FLEET_PLAN_Z * step)],
+                        [with_z(path.sample(plan_step), FLEET_PLAN_Z * step)],
                         colors=[faint],
                         radii=rr.Radius.ui_points(1.0),
                     ),
