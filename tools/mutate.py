@@ -61,6 +61,7 @@ SLIP_TESTS = ("tests/test_slip_detect.py", "tests/test_pose_filter.py")
 RECORDING_TESTS = ("tests/test_recording.py", "tests/test_recording_metrics.py")
 FLEET_PLAN_TESTS = ("tests/test_fleet.py", "tests/test_reservations.py")
 FLEET_SIM_TESTS = ("tests/test_fleet_trace.py", "tests/test_fleet_sim.py")
+SHIFT_SIM_TESTS = ("tests/test_shift_sim.py",)
 PROFILE_TESTS = ("tests/test_profile.py", "tests/test_profile_joints.py")
 MONTE_CARLO_TESTS = ("tests/test_disturb.py",)
 SCENE_IO_TESTS = ("tests/test_scene_io.py", "tests/test_scene_limits.py")
@@ -781,6 +782,56 @@ MUTATIONS: tuple[Mutation, ...] = (
         '("metrics/clearance_required", self._clearance),',
         '("metrics/clearance_required", self._clearance + 1.0),',
         RECORDING_TESTS,
+    ),
+    # --- sim/shift.py: a shift in physics (issue 26)
+    _m(
+        "shift-sim: dwell not kept",
+        "sim/shift.py",
+        "r.dwell_end = max(t + (rules.service if r.service[r.k] else 0.0), trip.dwell_until)",
+        "r.dwell_end = max(t, trip.dwell_until - 0.05)",
+        SHIFT_SIM_TESTS,
+    ),
+    _m(
+        "shift-sim: breakdowns ignored",
+        "sim/shift.py",
+        "    broken = any(d.at <= t < d.at + d.duration for d in r.breaks)\n",
+        "    broken = False\n",
+        SHIFT_SIM_TESTS,
+    ),
+    _m(
+        "shift-sim: 30 u of the others' cells not yet left skipped",
+        "sim/shift.py",
+        'lo = int(np.searchsorted(other.s1, progress[i], side="right"))',
+        'lo = int(np.searchsorted(other.s1, progress[i] + 30.0, side="right"))',
+        SHIFT_SIM_TESTS,
+    ),
+    _m(
+        "shift-sim: candidates cut at the trip's first entry",
+        "sim/shift.py",
+        'hi = int(np.searchsorted(other.leave, t_hi, side="right"))',
+        'hi = int(np.searchsorted(other.leave, float(tab.enter[group].min()), side="right"))',
+        SHIFT_SIM_TESTS,
+    ),
+    _m(
+        "shift-sim: picked at the arrival",
+        "sim/shift.py",
+        "done[key] = r.trip_times[k][2]",
+        "done[key] = r.trip_times[k][1]",
+        SHIFT_SIM_TESTS,
+    ),
+    _m(
+        "shift-sim: throughput over the run's end",
+        "sim/shift.py",
+        "return 3600.0 * self.completed / self.makespan if self.makespan > 0 else 0.0",
+        "return 3600.0 * self.completed / self.end if self.end > 0 else 0.0",
+        SHIFT_SIM_TESTS,
+    ),
+    _m(
+        "shift-recording: a picked task stays open",
+        "sim/recording/shift.py",
+        "            if name in open_now:\n                open_now.remove(name)\n",
+        "            pass\n",
+        ("tests/test_shift_recording.py",),
     ),
 )
 
