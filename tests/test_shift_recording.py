@@ -110,3 +110,13 @@ def test_pickups_drops_and_the_breakdown_are_events(recorded):
     _, _, summary = rec.column("shift/summary", "TextDocument:text")
     text = summary.to_pylist()[-1]
     assert "done: 2 of 2" in text and "breakdown: a from" in text
+
+
+def test_the_queue_plot_fits_the_largest_count(recorded):
+    _, _, rec = recorded
+    _, opens = rec.scalars("metrics/queue/open")
+    _, carried = rec.scalars("metrics/queue/carried")
+    peak = max(opens.max(), carried.max())
+    ((lo, hi),) = rec.view_settings["Task queue"]["ScalarAxis:range"]
+    # from the largest count, not the number of tasks (a shift of hundreds of tasks queues a few)
+    assert lo <= 0.0 and hi == pytest.approx(1.1 * peak)

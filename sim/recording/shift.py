@@ -24,8 +24,8 @@ plane z = 0 of a z-up 3D space, scene coordinates. What it holds, on the
 * events: ``events`` (TextLog: each pickup and drop INFO, breakdowns WARN,
   repairs INFO, collisions and faults ERROR) and ``world/events`` (markers of
   the breakdowns, collisions and faults, labelled where no worse one is near);
-* a blueprint: the floor beside the queue plot, the queue, the summary and the
-  event log.
+* a blueprint: the floor beside the queue plot (up to the largest count), the
+  queue, the summary and the event log.
 
 Lengths u, times s.
 """
@@ -116,14 +116,14 @@ def queue_counts(result: ShiftSimResult) -> tuple[np.ndarray, np.ndarray, np.nda
     return np.array(ts), np.array(opens), np.array(carries), names
 
 
-def shift_blueprint(bounds: tuple[float, float, float, float], n_tasks: int) -> rrb.Blueprint:
-    """The floor beside the queue counts (0 to the number of tasks, the whole run), the open tasks,
-    the shift's summary and the events."""
+def shift_blueprint(bounds: tuple[float, float, float, float], peak: int) -> rrb.Blueprint:
+    """The floor beside the queue counts (0 to a little above ``peak``, the largest count, over the
+    whole run), the open tasks, the shift's summary and the events."""
     return floor_blueprint(
         bounds,
         (3, 2),
         rrb.Vertical(
-            series_view("Task queue", ["/metrics/queue/**"], 0.0, max(float(n_tasks), 1.0) * 1.05),
+            series_view("Task queue", ["/metrics/queue/**"], 0.0, max(float(peak), 1.0) * 1.1),
             rrb.Horizontal(
                 rrb.TextDocumentView(name="Open tasks", origin="/shift/queue"),
                 rrb.TextDocumentView(name="Shift", origin="/shift/summary"),
@@ -147,9 +147,11 @@ def record_shift(
     ``plan_step`` u. Written under a temporary name and renamed when complete; a failure leaves
     ``<stem>.partial.rrd``."""
     radius = robot_radius if robot_radius is not None else plan.scene.robot.radius
+    _, opens, carried, _ = queue_counts(result)
+    peak = int(max(opens.max(initial=0), carried.max(initial=0)))
     return write_rrd(
         path,
-        shift_blueprint(plan.scene.bounds, len(plan.tasks)),
+        shift_blueprint(plan.scene.bounds, peak),
         lambda rec: _write(rec, plan, result, radius, plan_step),
     )
 
