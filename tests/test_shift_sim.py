@@ -6,6 +6,7 @@ The plans are built by hand (tests/shift_cases.py): every trip planned alone and
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 
 import numpy as np
@@ -198,6 +199,7 @@ def test_a_plan_with_two_robots_in_one_place_at_once_is_refused(planner):
 def test_shift_json_numbers_by_hand(lanes):
     plan, run = lanes
     out = shift_json(plan, run, None)
+    json.dumps(out, allow_nan=False)
     for key in (
         "tasks",
         "completed",
@@ -256,6 +258,7 @@ def test_run_shift_exits_4_naming_what_was_left_undone(planner):
     assert "t9 (never assigned)" in reason and "t1" not in reason.split("undone")[1]
     assert run.sim.end == pytest.approx(40.0, abs=1e-6)
     out = shift_json(plan, run.sim, None)
+    json.dumps(out, allow_nan=False)  # what arcpath fleet --json prints
     assert out["completed"] == 1 and {t["name"] for t in out["left_undone"]} == {"t2", "t3", "t9"}
 
 
