@@ -295,3 +295,17 @@ def test_every_unpruned_dependency_is_kept_in_physics(case, request):
         t_enter = tj["t"][np.argmax(passed)]
         reached = tr_i["progress"] >= left - 1e-9
         assert reached.any() and tr_i["t"][np.argmax(reached)] <= t_enter + tick
+
+
+def test_the_bench_shift_runs_clean():
+    """bench/shift_sim.py's synthetic shift (a few robots, a minute): every task done, no contact."""
+    import sys
+
+    from .common import REPO
+
+    sys.path.insert(0, str(REPO / "bench"))
+    from shift_sim import lanes_shift
+
+    plan = lanes_shift(4, 70.0)
+    run = simulate_shift(plan, trace_stride=6, parked_stride=60)
+    assert len(plan.tasks) >= 4 and run.completed == len(plan.tasks) and run.clean
