@@ -73,6 +73,7 @@ import numpy as np
 from arcpath.controllers.params import PursuitParams
 from arcpath.planner.fleet import Trajectory, path_points
 from arcpath.planner.fleet.tasks import Breakdown, ShiftPlan, Trip
+from arcpath.planner.tolerances import GEOMETRY_TOL
 
 from .fleet import REST_SPEED, FleetBody, FleetWorld, check_monitors, drive_loop, gate_limit, pursue, run_params
 from .params import RobotParams, SimParams
@@ -540,13 +541,23 @@ def _turn(r: _ShiftRobot, robot: RobotParams) -> bool:
     return True
 
 
-def _begin_trip(r: _ShiftRobot, j: int, t: float, gates: ShiftGates | None, progress: list[float]) -> None:
-    """Robot ``r`` sets out on trip ``r.k``: its path, dependencies and whether it first turns."""
+def _begin_trip(
+    r: _ShiftRobot, j: int, t: float, gates: ShiftGates | None, progress: list[float], service: float
+) -> None:
+    """Robot ``r`` sets out on trip ``r.k``: its path, dependencies and whether it first turns. A
+    trip of no length (it is there already) is arrived at once, at its departure: its dwell begins."""
     trip = r.trips[r.k]
-    r.follow(trip.trajectory)
-    r.phase, r.t_start = "drive", math.nan
     if gates is not None:
         gates.add_trip(j, r.k, progress)
+    if trip.trajectory.path.length <= GEOMETRY_TOL:
+        r.milestone(t, "trip")
+        r.phase = "dwell"
+        r.t_start = r.t_arrive = max(t, trip.trajectory.depart)
+        r.dwell_end = max(r.t_arrive + (service if r.service[r.k] else 0.0), trip.dwell_until)
+        r.milestone(r.t_arrive, "arrive")
+        return
+    r.follow(trip.trajectory)
+    r.phase, r.t_start = "drive", math.nan
     err = math.remainder(trip.trajectory.path.segments[0].start_heading - r.body.angle, 2.0 * math.pi)
     r.turning = abs(err) > TURN_TOL
     r.milestone(t, "trip")
@@ -577,7 +588,7 @@ def _shift_control(r: _ShiftRobot, j: int, t: float, progress: list[float], rule
                 r.target_left = r.target_right = 0.0
                 r.held = True
             else:
-                _begin_trip(r, j, t, rules.gates, progress)
+                _begin_trip(r, j, t, rules.gates, progress, rules.service)
         else:
             r.target_left = r.target_right = 0.0
             r.held = True
@@ -666,9 +677,11 @@ def simulate_shift(
         if d.robot not in names:
             raise ValueError(f"breakdown of unknown robot {d.robot!r} (robots: {', '.join(names)})")
     wall0 = _time.perf_counter()
-    # a robot with no trip stays parked at its start: a trajectory of zero motion stands for it
+    # each body starts where the first trip it drives starts (a trip of no length has no path to
+    # follow); a robot with no such trip stays parked at its start: a stand-in trajectory
     firsts = [
-        trips[0].trajectory if trips else _parked(sr.name, sr.point) for sr, trips in zip(plan.robots, plan.trips)
+        next((tr.trajectory for tr in trips if tr.trajectory.path.length > GEOMETRY_TOL), _parked(sr.name, sr.point))
+        for sr, trips in zip(plan.robots, plan.trips)
     ]
     world = FleetWorld(plan.scene, firsts, robot, sim, pursuit, robot_type=_ShiftRobot)
     robots: list[_ShiftRobot] = world.robots  # type: ignore[assignment]
@@ -687,7 +700,7 @@ def simulate_shift(
     progress = [r.shift_progress for r in robots]
     for j, r in enumerate(robots):
         if r.trips:
-            _begin_trip(r, j, 0.0, gates, progress)
+            _begin_trip(r, j, 0.0, gates, progress, plan.dwell)
     plan_end = max((trips[-1].dwell_until for trips in plan.trips if trips), default=0.0)
     total_break = sum(d.duration for d in plan.breakdowns)
     t_limit = (

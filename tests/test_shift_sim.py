@@ -309,3 +309,35 @@ def test_the_bench_shift_runs_clean():
     plan = lanes_shift(4, 70.0)
     run = simulate_shift(plan, trace_stride=6, parked_stride=60)
     assert len(plan.tasks) >= 4 and run.completed == len(plan.tasks) and run.clean
+
+
+def test_trips_of_no_length_are_arrived_at_once(planner, lanes):
+    """A trip that starts where it ends (first or last) is arrived at its departure: the other
+    trips and the tasks' times are those of the run without them."""
+    from arcpath.planner.fleet import PlannedLeg, Trajectory
+    from arcpath.planner.fleet.tasks import Trip
+    from arcpath.planner.geometry import Line, Path
+
+    base, run0 = lanes
+    b_trips = list(base.trips[1])
+
+    def stay(point, depart, until):
+        timing = b_trips[0].trajectory.legs[0].timing
+        path = Path((Line(point, point),))
+        leg = PlannedLeg(
+            0.0,
+            0.0,
+            depart,
+            dataclasses.replace(timing, t=timing.t[:1], s=timing.s[:1], v=timing.v[:1], a=timing.a[:0]),
+        )
+        return Trip("b", "to_dock", None, Trajectory("b", path, (leg,)), until)
+
+    end = b_trips[-1]
+    trips = [stay((20.0, 200.0), 0.0, 1.0), *b_trips, stay(end.trajectory.path.end, end.dwell_until, end.dwell_until)]
+    plan = dataclasses.replace(base, trips=(base.trips[0], tuple(trips)))
+    run = simulate_shift(plan)
+    b = run.robots[1]
+    assert run.clean and run.completed == 3 and b.trips_done == b.trips == len(trips)
+    for t, t0 in zip(run.tasks, run0.tasks):
+        assert (t.picked, t.dropped) == pytest.approx((t0.picked, t0.dropped), abs=1e-9)
+    assert b.trip_times[0] == pytest.approx((0.0, 0.0, 1.0 + 1 / 60), abs=1 / 60)
