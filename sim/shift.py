@@ -764,12 +764,13 @@ def _parked(name: str, point: tuple[float, float]) -> Trajectory:
 
 def _service_trips(trips: Sequence[Sequence[Trip]]) -> list[tuple[int, int]]:
     """(robot index, trip index) of the trip that ends at each task's pickup and at its drop: of the
-    trips of that task and kind (a trip cut short by a breakdown and its continuation, or a task
-    handed to another robot), the one that arrives last."""
+    trips of that task and kind (a trip cut short by a breakdown or a re-plan and its continuation,
+    or a task handed to another robot), the one that arrives last; a trip marked ``partial`` (cut
+    short, where a shift planner marks it so) never."""
     best: dict[tuple[str, str], tuple[float, int, int]] = {}
     for j, per in enumerate(trips):
         for k, trip in enumerate(per):
-            if trip.kind in _SERVICE and trip.task is not None:
+            if trip.kind in _SERVICE and trip.task is not None and not getattr(trip, "partial", False):
                 key = (trip.task, trip.kind)
                 if key not in best or trip.trajectory.arrive >= best[key][0]:
                     best[key] = (trip.trajectory.arrive, j, k)
