@@ -20,8 +20,12 @@ given, with a trace row every 6th controller tick of a moving robot and every
 physics steps, trips and tasks done, contacts, and how the wall time splits
 between the physics step and the rest (from a profile of a short run).
 
+With ``--fleet FILE [--breakdown NAME:T:D]`` the shift is a shift file planned
+by ``plan_shift`` (the shift planner's branch) instead, and the run's makespan
+against the plan's bound and its least separation are printed too.
+
 Run: ``.venv/bin/python bench/shift_sim.py [--robots 100] [--seconds 120] [--runs 1]
-[--dt 0.008333 --control-rate 30]``. Wall-clock figures on a shared machine (the
+[--dt 0.008333 --control-rate 30] [--fleet scenes/warehouse-3x5.fleet.toml]``. Wall-clock figures on a shared machine (the
 load average is printed); no assertions.
 """
 
@@ -98,6 +102,37 @@ def lanes_shift(robots: int, seconds: float, lane: float = 60.0, dwell: float = 
     )
 
 
+def planned_shift(path: str, breakdown: str | None = None):
+    """A shift file (robots with ``start``, ``[[tasks]]``, ``dwell``; read with tomllib) planned by
+    :func:`arcpath.planner.fleet.shift.plan_shift` (the shift planner's branch), with an optional
+    breakdown ``NAME:T:D``. Returns (plan, planning wall s)."""
+    import importlib
+    import tomllib
+
+    from arcpath.planner.fleet.tasks import Breakdown, ShiftRobot, Task
+    from arcpath.planner.scene_io import load_scene
+
+    try:
+        plan_shift = importlib.import_module("arcpath.planner.fleet.shift").plan_shift
+    except ImportError as err:
+        raise SystemExit(f"--fleet needs the shift planner (arcpath.planner.fleet.shift): {err}") from None
+    data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
+    scene = load_scene(Path(path).parent / data["scene"])
+    robots = [ShiftRobot(r["name"], r["start"], scene.point(r["start"])) for r in data["robots"]]
+    tasks = [
+        Task(t["name"], t["pickup"], t["drop"], scene.point(t["pickup"]), scene.point(t["drop"]), float(t["release"]))
+        for t in data["tasks"]
+    ]
+    breaks = []
+    if breakdown:
+        name, at, duration = breakdown.split(":")
+        breaks.append(Breakdown(name, float(at), float(duration)))
+    t0 = time.perf_counter()
+    sep, dwell = float(data.get("separation", 6.0)), float(data.get("dwell", 5.0))
+    plan = plan_shift(scene, robots, tasks, sep, dwell=dwell, breakdowns=breaks)
+    return plan, time.perf_counter() - t0
+
+
 def _run(plan, dt: float | None, rate: float | None):
     from arcpath.sim.params import SimParams
     from arcpath.sim.shift import simulate_shift
@@ -117,12 +152,17 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--dt", type=float, default=None, help="also run at this physics step (s)")
     ap.add_argument("--control-rate", type=float, default=None, help="with --dt: controller Hz (default 30)")
     ap.add_argument("--profile", action="store_true", help="profile one run and print the top functions")
+    ap.add_argument("--fleet", help="instead, a shift file planned by plan_shift (the shift planner's branch)")
+    ap.add_argument("--breakdown", help="with --fleet: NAME:T:D")
     args = ap.parse_args(argv)
-    plan = lanes_shift(args.robots, args.seconds)
+    if args.fleet:
+        plan, plan_wall = planned_shift(args.fleet, args.breakdown)
+        what = f"{args.fleet} planned by plan_shift in {plan_wall:.1f} s, makespan bound {plan.lower_bound:.2f} s"
+    else:
+        plan = lanes_shift(args.robots, args.seconds)
+        what = f"{args.robots} lanes, {args.seconds:g} s"
     n_trips = sum(len(t) for t in plan.trips)
-    print(
-        f"# shift simulation speed: {args.robots} robots, {args.seconds:g} s, {n_trips} trips, {len(plan.tasks)} tasks"
-    )
+    print(f"# shift simulation speed: {what}; {len(plan.robots)} robots, {n_trips} trips, {len(plan.tasks)} tasks")
     print(f"load average {os.getloadavg()[0]:.2f} (2 cores shared)")
     print()
     print(
@@ -144,6 +184,12 @@ def main(argv: list[str] | None = None) -> int:
             f"| {d:.5f} | {r:g} | {wall:.1f} | {cpu:.1f} | {res.end / wall:.2f} | {res.end / cpu:.2f} | "
             f"{res.physics_steps} | {res.completed}/{len(res.tasks)} | {res.robot_contacts + res.collisions} |"
         )
+        if args.fleet:
+            ratio = res.makespan / plan.lower_bound if plan.lower_bound > 0 else math.nan
+            print(
+                f"\nmakespan {res.makespan:.2f} s (x{ratio:.3f} the bound), least separation "
+                f"{res.min_separation:.3f} u (required {plan.separation:g}), flow time {res.flow_time}\n"
+            )
     if args.profile:
         import cProfile
         import pstats
