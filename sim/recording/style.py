@@ -9,6 +9,8 @@ from __future__ import annotations
 __all__ = [
     "APPEARED",
     "BOUNDS",
+    "BROKEN",
+    "EMPTY",
     "EVENT_COLORS",
     "EVENT_DEFAULT",
     "EVENT_LEVELS",
@@ -18,15 +20,18 @@ __all__ = [
     "HAZARD",
     "HEADING",
     "LIMIT_STYLE",
+    "LOADED",
     "MOVER",
     "MOVER_TRAIL",
     "PLAN",
     "PLAN_DIM",
     "POINT",
+    "QUEUE_STYLE",
     "REPLAN",
     "ROBOT",
     "SCAN",
     "SERIES_STYLE",
+    "SHIFT_EVENT_LEVELS",
     "TRAIL",
     "TURN_RADIUS_STYLE",
 ]
@@ -112,4 +117,26 @@ EVENT_RANK = {
     "overspeed": 3,
     "wait": 4,
     "stop": 4,
+}
+
+#: A shift's robot disc: carrying a load (picked, not yet dropped), empty, or broken down. Amber and
+#: slate read on both themes and apart from the fleet's robot colours (the heading arrow keeps those);
+#: broken is the collision red's darker magenta, which nothing else on the floor uses.
+LOADED = (245, 165, 20, 255)
+EMPTY = (120, 140, 170, 255)
+BROKEN = (200, 0, 120, 255)
+#: Label and colour of the shift's queue series ``metrics/queue/<key>``: tasks released and not yet
+#: picked up (open), and picked up, not yet dropped (carried).
+QUEUE_STYLE = {
+    "open": ("open tasks", (215, 35, 70, 255)),
+    "carried": ("tasks carried", (245, 165, 20, 255)),
+}
+#: TextLog level of each shift milestone and event kind (a kind not listed is WARN).
+SHIFT_EVENT_LEVELS = {
+    "picked": "INFO",
+    "dropped": "INFO",
+    "repaired": "INFO",
+    "breakdown": "WARN",
+    "collision": "ERROR",
+    "fault": "ERROR",
 }
