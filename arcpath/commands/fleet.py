@@ -1,6 +1,10 @@
 """``arcpath fleet``: plan a fleet on one floor without conflicts and drive it in one physics world.
 
-Exit 0 when every robot arrived cleanly, 2 for bad input (the fleet file, the
+A fleet file lists one-way routes (planned at once, :func:`planner.fleet.plan_fleet`) or, for a
+shift, robots parked at docks and transport tasks released over time (planned online as they
+arrive, :func:`planner.fleet.shift.plan_shift`; ``--breakdown`` and ``--until`` apply).
+
+Exit 0 when every robot arrived cleanly (a shift: every task dropped and the run clean), 2 for bad input (the fleet file, the
 scene, a separation not above the robots' diameter, a ``--delay``), 3 when no
 conflict-free plan was found (the message names the robots and what was
 searched) or a robot has no path even alone (the message names it), 4 when the
@@ -31,7 +35,7 @@ __all__ = ["add_parser", "parse_delay", "run"]
 
 
 def parse_delay(text: str) -> tuple[str, float, float]:
-    """``NAME:T:D`` (robot name, start s >= 0, duration s > 0) for ``--delay``."""
+    """``NAME:T:D`` (robot name, start s >= 0, duration s > 0) for ``--delay`` and ``--breakdown``."""
     parts = text.rsplit(":", 2)
     if len(parts) != 3 or not parts[0]:
         raise argparse.ArgumentTypeError(f"{text}: expected NAME:T:D (robot, start s, duration s)")
@@ -74,6 +78,28 @@ def add_parser(sub) -> None:
         "(DIR/schedule.json); docs/vda5050.md",
     )
     add_vda5050_args(p, serial=False)
+    shift = p.add_argument_group("shifts (a fleet file with tasks; docs/fleet.md)")
+    shift.add_argument(
+        "--breakdown",
+        metavar="NAME:T:D",
+        type=parse_delay,
+        action="append",
+        default=[],
+        help="robot NAME breaks down at time T for D seconds, unknown to the plan before T (repeatable)",
+    )
+    shift.add_argument(
+        "--until",
+        metavar="S",
+        type=positive_seconds,
+        default=math.inf,
+        help="end the shift at S seconds (exit 4 and the tasks left undone if any; default: when all are done)",
+    )
+    shift.add_argument(
+        "--assign",
+        choices=("hungarian", "greedy"),
+        default="hungarian",
+        help="how idle robots are matched to open tasks (default hungarian; bench/shift.py compares them)",
+    )
     p.add_argument(
         "--no-dependencies",
         action="store_true",
@@ -82,21 +108,42 @@ def add_parser(sub) -> None:
     p.set_defaults(run=run)
 
 
+def positive_seconds(text: str) -> float:
+    """A time in s > 0 for ``--until``."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text}: expected a number of seconds") from None
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"{text}: needs S > 0 (s)")
+    return value
+
+
+def _check_names(flag: str, given: list[tuple[str, float, float]], names: set[str]) -> None:
+    from arcpath.planner.errors import RouteError
+
+    for name, _, _ in given:
+        if name not in names:
+            raise RouteError(f"{flag}: unknown robot {name!r} (robots: {', '.join(sorted(names))})")
+
+
 def run(args: argparse.Namespace) -> int:
 
     from arcpath.fleet import fleet_json, run_fleet, separation_line
     from arcpath.planner.errors import RouteError
     from arcpath.planner.fleet import plan_fleet
-    from arcpath.planner.fleet_io import load_fleet
+    from arcpath.planner.fleet_io import Shift, load_any
     from arcpath.planner.scene_io import check_robot_fits
     from arcpath.sim.fleet import Delay
 
-    fleet = load_fleet(args.fleet)
+    fleet = load_any(args.fleet)
     check_robot_fits(fleet.scene)  # planning would pass; the robots' bodies would not
-    names = {r.name for r in fleet.robots}
-    for name, _, _ in args.delay:
-        if name not in names:
-            raise RouteError(f"--delay: unknown robot {name!r} (robots: {', '.join(sorted(names))})")
+    if isinstance(fleet, Shift):
+        return run_shift_file(args, fleet)
+    for flag, used in (("--breakdown", args.breakdown), ("--until", math.isfinite(args.until))):
+        if used:
+            raise RouteError(f"{flag} is for a shift (a fleet file with tasks); {args.fleet} lists routes")
+    _check_names("--delay", args.delay, {r.name for r in fleet.robots})
     delays = [Delay(n, t, d) for n, t, d in args.delay]
     rrd = recording_path(args, "fleet", [pathlib.Path(args.fleet).name.removesuffix(".toml")], "plan")
     if rrd is not None:
@@ -145,4 +192,68 @@ def run(args: argparse.Namespace) -> int:
             print(f"  figure: {args.plot}")
         if args.vda5050:
             print(f"  VDA 5050 orders and schedule.json: {args.vda5050}")
+    return run_exit("fleet", result.failure_reason())
+
+
+def run_shift_file(args: argparse.Namespace, shift) -> int:
+    """``arcpath fleet`` on a shift file: plan the shift online, drive it, report its tasks."""
+    from arcpath.fleet import left_undone_line, run_shift, separation_line, shift_json
+    from arcpath.planner.errors import RouteError
+    from arcpath.planner.fleet.shift import plan_shift
+    from arcpath.planner.fleet.tasks import Breakdown
+    from arcpath.progress import ProgressBar
+
+    for flag, used in (("--delay", args.delay), ("--vda5050", args.vda5050), ("--plot", args.plot)):
+        if used:
+            raise RouteError(f"{flag} is for a fleet of routes; a shift ({args.fleet}) takes --breakdown")
+    _check_names("--breakdown", args.breakdown, {r.name for r in shift.robots})
+    breakdowns = [Breakdown(n, t, d) for n, t, d in args.breakdown]
+    rrd = recording_path(args, "shift", [pathlib.Path(args.fleet).name.removesuffix(".toml")], "plan")
+    if rrd is not None:
+        from arcpath.session import check_recording_path
+
+        check_recording_path(rrd)
+    with ProgressBar("planning the shift", enabled=None if not args.json else False) as bar:
+        plan = plan_shift(
+            shift.scene,
+            shift.robots,
+            shift.tasks,
+            shift.separation,
+            dwell=shift.dwell,
+            breakdowns=breakdowns,
+            until=args.until,
+            assign=args.assign,
+            progress=lambda done, total: bar(done / total if total else 1.0, f"{done}/{total} tasks"),
+        )
+    result = run_shift(plan, rrd=rrd, rule="none" if args.no_dependencies else "dependencies")
+    out = shift_json(plan, result.sim, result.recording)
+    if args.json:
+        print(json.dumps(out, allow_nan=False))
+    else:
+        sim = result.sim
+        n, m = len(plan.robots), len(plan.tasks)
+        print(f"shift {args.fleet}: {n} robots, {m} tasks on {plan.scene.name}, separation {plan.separation:g} u")
+        flow = out["flow_time"]
+        flow_text = (
+            f"flow time mean {flow['mean']:.1f} s, p95 {flow['p95']:.1f} s" if flow["mean"] is not None else "no flow"
+        )
+        ms = out["replan_ms"]
+        print(
+            f"  done {out['completed']}/{m}, makespan {sim.makespan:.2f} s, lower bound {plan.lower_bound:.2f} s "
+            f"(x{sim.makespan / plan.lower_bound:.3f}), throughput {out['throughput_per_hour']:.1f}/h, {flow_text}"
+        )
+        print(
+            f"  planning {plan.wall_time:.2f} s, per task p50 {ms['p50'] or 0:.0f} ms, p99 {ms['p99'] or 0:.0f} ms "
+            f"({args.assign}); utilisation {100.0 * (sim.utilisation or 0.0):.0f} %"
+        )
+        print(
+            f"  robot contacts {sim.robot_contacts}, collisions {sim.collisions}, min separation {separation_line(sim)}"
+        )
+        for b in plan.breakdowns:
+            print(f"  breakdown: {b.robot} at {b.at:g} s for {b.duration:g} s")
+        undone = left_undone_line(sim)
+        if undone:
+            print(f"  {undone}")
+        if result.recording is not None:
+            print(f"  recording: {result.recording}")
     return run_exit("fleet", result.failure_reason())
