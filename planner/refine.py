@@ -99,15 +99,19 @@ def tangent_scalar(c1: Point, r1: float, s1: float, c2: Point, r2: float, s2: fl
     dx, dy = c2[0] - c1[0], c2[1] - c1[1]
     k = s2 * r2 - s1 * r1
     dd = dx * dx + dy * dy
-    disc = dd - k * k
-    if disc < 0:
-        if disc < -GEOMETRY_TOL * max(dd, 1.0):
-            return None
-        disc = 0.0
     if dd == 0:
         return None
+    disc = dd - k * k
+    clamped = disc < 0
+    if clamped:
+        # |k| - |d| = -disc / (|d| + |k|) (u): how far one circle reaches into the other.
+        if -disc > GEOMETRY_TOL * (math.sqrt(dd) + abs(k)):
+            return None
+        disc = 0.0
     L = math.sqrt(disc)
     u = complex(dx, dy) / complex(L, k)
+    if clamped:
+        u /= abs(u)  # unit, so that both tangent points lie on their circles (|d| / |k| off otherwise)
     nx, ny = -u.imag, u.real
     return (c1[0] - s1 * r1 * nx, c1[1] - s1 * r1 * ny), (c2[0] - s2 * r2 * nx, c2[1] - s2 * r2 * ny), L
 

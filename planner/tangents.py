@@ -55,15 +55,22 @@ def tangent_segments(c1, r1, s1, c2, r2, s2):
     k = s2 * r2 - s1 * r1
     dd = d[:, 0] ** 2 + d[:, 1] ** 2
     disc = dd - k * k
-    # A point exactly on the other circle gives disc ~ 0 with round-off of either sign.
-    scale = np.maximum(dd, 1.0)
-    disc = np.where((disc < 0) & (disc > -GEOMETRY_TOL * scale), 0.0, disc)
+    # A point exactly on the other circle gives disc ~ 0 with round-off of either sign, and so
+    # do two circles touching from inside. Where one reaches into the other by at most
+    # GEOMETRY_TOL (|k| - |d| = -disc / (|d| + |k|), u) they touch: the tangent has length 0.
+    reach = np.sqrt(dd) + np.abs(k)
+    clamped = (disc < 0) & (disc >= -GEOMETRY_TOL * reach)
+    disc = np.where(clamped, 0.0, disc)
     ok = (disc >= 0) & (dd > 0)
     L = np.sqrt(np.where(ok, disc, 0.0))
     dz = d[:, 0] + 1j * d[:, 1]
     denom = L + 1j * k
     with np.errstate(invalid="ignore", divide="ignore"):
         u = np.where(ok, dz / np.where(denom == 0, 1.0, denom), 0.0)
+        # There |dz / denom| = |d| / |k| is not 1: scaled to 1, both tangent points lie on
+        # their circles (unscaled, r |1 - |d| / |k|| off them: 135 times the reach for two
+        # radius 13 circles 0.1 apart).
+        u = np.where(clamped & ok, u / np.where(np.abs(u) == 0, 1.0, np.abs(u)), u)
     ux, uy = u.real, u.imag
     nx, ny = -uy, ux
     p1 = np.stack([c1[:, 0] - s1 * r1 * nx, c1[:, 1] - s1 * r1 * ny], axis=1)
