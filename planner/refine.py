@@ -33,7 +33,7 @@ from .scene import CircleObstacle, Scene
 from .search import CostModel, arc_ok
 from .speed import log_turn_pace, saturation_radius, turn_exponent, turn_pace, turn_pace_slope
 from .tangents import TWO_PI, point_segment_distance
-from .tolerances import CLEARANCE_TOL, GEOMETRY_TOL
+from .tolerances import CLEARANCE_TOL, GEOMETRY_TOL, TOUCH_TOL
 
 __all__ = [
     "FREE_SEARCH",
@@ -95,23 +95,28 @@ def _known(value: _T | None) -> _T:
 def tangent_scalar(c1: Point, r1: float, s1: float, c2: Point, r2: float, s2: float):
     """The tangent leaving circle 1 (centre ``c1``, radius ``r1`` u, driven in
     orientation ``s1``) for circle 2: (p1, p2, length u), or None where there is
-    none. Scalar form of :func:`planner.tangents.tangent_segments`."""
+    none. Scalar form of :func:`planner.tangents.tangent_segments` (circles that
+    touch: one point, see there)."""
     dx, dy = c2[0] - c1[0], c2[1] - c1[1]
     k = s2 * r2 - s1 * r1
     dd = dx * dx + dy * dy
     if dd == 0:
         return None
     disc = dd - k * k
-    clamped = disc < 0
-    if clamped:
+    if disc < 0:
         # |k| - |d| = -disc / (|d| + |k|) (u): how far one circle reaches into the other.
-        if -disc > GEOMETRY_TOL * (math.sqrt(dd) + abs(k)):
+        if -disc > TOUCH_TOL * (math.sqrt(dd) + abs(k)):
             return None
-        disc = 0.0
+        u = complex(dx, dy) / complex(0.0, k)
+        u /= abs(u)
+        nx, ny = -u.imag, u.real
+        q1 = (c1[0] - s1 * r1 * nx, c1[1] - s1 * r1 * ny)
+        q2 = (c2[0] - s2 * r2 * nx, c2[1] - s2 * r2 * ny)
+        w = r1 / (r1 + r2)
+        p = (q1[0] + w * (q2[0] - q1[0]), q1[1] + w * (q2[1] - q1[1]))
+        return p, p, 0.0
     L = math.sqrt(disc)
     u = complex(dx, dy) / complex(L, k)
-    if clamped:
-        u /= abs(u)  # unit, so that both tangent points lie on their circles (|d| / |k| off otherwise)
     nx, ny = -u.imag, u.real
     return (c1[0] - s1 * r1 * nx, c1[1] - s1 * r1 * ny), (c2[0] - s2 * r2 * nx, c2[1] - s2 * r2 * ny), L
 

@@ -9,6 +9,10 @@ tangent satisfies ``p = c - s * r * n`` at both ends, where ``n`` is the left
 normal of the direction of travel ``u``. Writing ``D = c2 - c1`` and
 ``k = s2 r2 - s1 r1`` gives ``D = u (L + i k)`` as complex numbers, so the
 tangent exists when ``|D| >= |k|`` and has length ``L = sqrt(|D|^2 - k^2)``.
+Where one circle reaches into the other by at most TOUCH_TOL (``|k| - |D|``:
+round-off of a point on its circle, or two circles the time refinement widened
+until they touch) they touch: the tangent has length 0 and one point, at most
+TOUCH_TOL off either circle.
 """
 
 from __future__ import annotations
@@ -17,7 +21,7 @@ import math
 
 import numpy as np
 
-from .tolerances import GEOMETRY_TOL
+from .tolerances import TOUCH_TOL
 
 __all__ = [
     "ccw_gap",
@@ -55,11 +59,12 @@ def tangent_segments(c1, r1, s1, c2, r2, s2):
     k = s2 * r2 - s1 * r1
     dd = d[:, 0] ** 2 + d[:, 1] ** 2
     disc = dd - k * k
-    # A point exactly on the other circle gives disc ~ 0 with round-off of either sign, and so
-    # do two circles touching from inside. Where one reaches into the other by at most
-    # GEOMETRY_TOL (|k| - |d| = -disc / (|d| + |k|), u) they touch: the tangent has length 0.
-    reach = np.sqrt(dd) + np.abs(k)
-    clamped = (disc < 0) & (disc >= -GEOMETRY_TOL * reach)
+    # A point exactly on the other circle gives disc ~ 0 with round-off of either sign, and so do
+    # two circles touching (from inside or outside) at a placement the refinement optimised to
+    # the limit. Where one reaches into the other by at most TOUCH_TOL (|k| - |d| = -disc /
+    # (|d| + |k|), u) they touch: the tangent has length 0, and both its ends are the point
+    # between the two circles' nearest points, weighted by the radii (a point stays itself).
+    clamped = (disc < 0) & (disc >= -TOUCH_TOL * (np.sqrt(dd) + np.abs(k)))
     disc = np.where(clamped, 0.0, disc)
     ok = (disc >= 0) & (dd > 0)
     L = np.sqrt(np.where(ok, disc, 0.0))
@@ -67,14 +72,20 @@ def tangent_segments(c1, r1, s1, c2, r2, s2):
     denom = L + 1j * k
     with np.errstate(invalid="ignore", divide="ignore"):
         u = np.where(ok, dz / np.where(denom == 0, 1.0, denom), 0.0)
-        # There |dz / denom| = |d| / |k| is not 1: scaled to 1, both tangent points lie on
-        # their circles (unscaled, r |1 - |d| / |k|| off them: 135 times the reach for two
-        # radius 13 circles 0.1 apart).
-        u = np.where(clamped & ok, u / np.where(np.abs(u) == 0, 1.0, np.abs(u)), u)
+        # Touching, |dz / denom| = |d| / |k| is not 1: unscaled, the points would lie r |1 - |d| / |k||
+        # off their circles, 135 times the reach for two radius 13 circles 0.1 apart.
+        size = np.abs(u)
+        u = np.where(clamped & ok, u / np.where(size == 0, 1.0, size), u)
     ux, uy = u.real, u.imag
     nx, ny = -uy, ux
     p1 = np.stack([c1[:, 0] - s1 * r1 * nx, c1[:, 1] - s1 * r1 * ny], axis=1)
     p2 = np.stack([c2[:, 0] - s2 * r2 * nx, c2[:, 1] - s2 * r2 * ny], axis=1)
+    total = r1 + r2
+    w = np.where(total > 0, r1 / np.where(total > 0, total, 1.0), 0.5)[:, None]
+    joint = p1 + w * (p2 - p1)
+    touch = (clamped & ok)[:, None]
+    p1 = np.where(touch, joint, p1)
+    p2 = np.where(touch, joint, p2)
     return p1, p2, np.where(ok, L, np.nan)
 
 

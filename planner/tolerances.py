@@ -20,6 +20,7 @@ __all__ = [
     "PLAN_MATCH_RTOL",
     "SPEED_TOL",
     "STRAIGHT_CURVATURE",
+    "TOUCH_TOL",
     "TRACKING_TOL",
     "WAYPOINT_TOL",
     "WITNESS_GAP_RTOL",
@@ -83,6 +84,21 @@ HEADING_TOL: float = 1e-6
 #: Reference lengths in the tests and the paper are quoted to 1e-4; we match
 #: them to this (u).
 LENGTH_MATCH_TOL: float = 1e-3
+
+#: Two circles (or a point and a circle) whose common tangent would need one to
+#: reach into the other by at most this (u) touch: the tangent has length 0 and
+#: one point, between the two circles' nearest points and weighted by the radii
+#: (:func:`planner.tangents.tangent_segments`): a point stays itself, two equal
+#: circles meet half way, and the arcs ending on the circles are at most
+#: ``reach * r_other / (r1 + r2)`` from it, within JOIN_TOL. The time refinement
+#: widens two corner circles round a short rack end until they touch from inside
+#: (radii 13.13 and 13.03 u, centres 0.097 u apart), where the old rule (1e-7 of
+#: the discriminant, with a normal of length |d| / |k|) put the point 135 times
+#: the reach off the circles. It is also where the refinements' cost ends (no
+#: tangent beyond): the constrained refinement of an S-bend squeezed between a
+#: disc and a corner stops there, and half of it moves that answer by 2e-5
+#: relative between rotations.
+TOUCH_TOL: float = JOIN_TOL
 
 #: A route point counts as visited when the path passes within this (u).
 WAYPOINT_TOL: float = 1e-6

@@ -6,11 +6,12 @@ on its two corners' circles and widens both until they touch from inside (the op
 is one arc round both corners; radii 13.13 and 13.03 u, centres 0.097 u apart). Their
 tangent there has length 0 and a discriminant of round-off size below 0, which the
 tangent construction accepted (up to 1e-7 * max(|d|^2, 1)) but with a normal of length
-|d| / |k|, not 1: the tangent points were r (1 - |d| / |k|) off their circles, and the
+|d| / |k|, not 1: the tangent point was r (1 - |d| / |k|) off both circles, and the
 arcs ending on the circles missed the tangent by 1e-5 u, 10 times the join tolerance,
 so ``plan`` raised "the planned path failed the checker" (dock9 -> rack6-north ->
 station4, dock8 -> rack5-north -> station1). Now touching circles are those reaching
-into each other by at most GEOMETRY_TOL, and their tangent points lie on them.
+into each other by at most TOUCH_TOL, and their tangent's one point lies between
+them, at most that reach off either.
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ from arcpath.planner.checker import check_path
 from arcpath.planner.plan import Planner
 from arcpath.planner.refine import tangent_scalar
 from arcpath.planner.tangents import tangent_segments
-from arcpath.planner.tolerances import GEOMETRY_TOL, JOIN_TOL, OPTIMUM_MATCH_RTOL
+from arcpath.planner.tolerances import JOIN_TOL, OPTIMUM_MATCH_RTOL, TOUCH_TOL
 from arcpath.planner.warehouse import WarehouseParams, warehouse_scene
 
 from .manoeuvres import Floor, turned
@@ -36,59 +37,56 @@ def _floor(clearance: float) -> Planner:
 
 def _touching_pairs(seed: int, count: int):
     """Seeded oriented circle pairs (centre u, radius u, orientation) where one reaches
-    into the other by -2 to +2 GEOMETRY_TOL (negative: a gap), from inside (same
+    into the other by -2 to +2 TOUCH_TOL (negative: a gap), from inside (same
     orientation, |d| ~ |r1 - r2|) or outside (opposite, |d| ~ r1 + r2), centres 1e-3 to
-    10 u apart, radii 3 to 40 u, at coordinates up to 1e3 u."""
+    100 u apart, radii 0 (a point) to 60 u, at coordinates up to 1e3 u."""
     rng = np.random.default_rng(seed)
     for _ in range(count):
         s1 = float(rng.choice([-1.0, 1.0]))
-        s2 = s1 if rng.random() < 0.7 else -s1
-        r1 = float(rng.uniform(3.0, 40.0))
-        dist = float(10 ** rng.uniform(-3.0, 1.0))
-        k_abs = dist + float(rng.uniform(-2.0, 2.0)) * GEOMETRY_TOL
+        s2 = s1 if rng.random() < 0.6 else -s1
+        dist = float(10 ** rng.uniform(-3.0, 2.0))
+        k_abs = dist + float(rng.uniform(-2.0, 2.0)) * TOUCH_TOL
+        r1 = 0.0 if rng.random() < 0.1 else float(rng.uniform(3.0, 60.0))
         r2 = r1 + k_abs if s2 == s1 else k_abs - r1
-        if r2 <= 0.0:
+        if r2 < 0.0:
             continue
+        if s2 == s1 and rng.random() < 0.5:  # the larger circle first or second
+            r1, r2 = r2, r1
         c1 = (float(rng.uniform(-1e3, 1e3)), float(rng.uniform(-1e3, 1e3)))
         a = float(rng.uniform(0.0, 2 * math.pi))
-        # a circle of the same orientation with the larger radius first or second
-        if s2 == s1 and rng.random() < 0.5:
-            r1, r2 = r2, r1
         yield c1, r1, s1, (c1[0] + dist * math.cos(a), c1[1] + dist * math.sin(a)), r2, s2
 
 
-def _joins(c1, r1, c2, r2, p1, p2, length) -> tuple[float, float, float]:
-    """How far the tangent points are off their circles, and by how much the line
-    p1-p2 is longer than the tangent length (u)."""
-    off1 = abs(math.dist(c1, p1) - r1)
-    off2 = abs(math.dist(c2, p2) - r2)
-    return off1, off2, math.dist(p1, p2) - length
-
-
 def test_touching_circles_have_tangent_points_on_them() -> None:
-    """Seeded sweep over circles touching to within 2 GEOMETRY_TOL (from inside and
-    outside): where a tangent is given, both of its points lie on their circles to
-    round-off and the line joins them, so the arcs ending there meet the line within
-    JOIN_TOL; and every pair reaching in by at most GEOMETRY_TOL has one (both forms,
-    scalar and vectorised, agree)."""
-    given = 0
-    for c1, r1, s1, c2, r2, s2 in _touching_pairs(seed=22, count=3000):
+    """Seeded sweep over circles touching to within 2 TOUCH_TOL (from inside and
+    outside, and points on circles): every pair reaching in by at most TOUCH_TOL has a
+    tangent; where one is given (scalar and vectorised forms alike) its points lie on
+    their circles to round-off or, touching, its one point lies at most the reach,
+    shared by the radii, off either circle, so the arcs ending there meet it within
+    JOIN_TOL."""
+    given = touching = 0
+    for c1, r1, s1, c2, r2, s2 in _touching_pairs(seed=22, count=4000):
         reach = abs(s2 * r2 - s1 * r1) - math.dist(c1, c2)
         t = tangent_scalar(c1, r1, s1, c2, r2, s2)
         p1v, p2v, lv = tangent_segments(
             np.array([c1]), np.array([r1]), np.array([s1]), np.array([c2]), np.array([r2]), np.array([s2])
         )
-        if reach <= 0.99 * GEOMETRY_TOL:
-            assert t is not None, (c1, r1, s1, c2, r2, s2, reach)
-        assert (t is None) == bool(np.isnan(lv[0]))
+        case = (c1, r1, s1, c2, r2, s2, reach)
+        if reach <= 0.99 * TOUCH_TOL:
+            assert t is not None, case
+        assert (t is None) == bool(np.isnan(lv[0])), case
         if t is None:
             continue
         given += 1
+        touching += reach > 0
+        share = max(reach, 0.0) * max(r1, r2) / (r1 + r2) + 1e-9
         for p1, p2, length in (t, (tuple(p1v[0]), tuple(p2v[0]), float(lv[0]))):
-            off1, off2, extra = _joins(c1, r1, c2, r2, p1, p2, length)
-            assert off1 <= 1e-9 and off2 <= 1e-9, (c1, r1, s1, c2, r2, s2, off1, off2)
-            assert abs(extra) <= 1.01 * GEOMETRY_TOL < JOIN_TOL, (c1, r1, s1, c2, r2, s2, extra)
-    assert given > 1000
+            off1 = abs(math.dist(c1, p1) - r1)
+            off2 = abs(math.dist(c2, p2) - r2)
+            assert off1 <= share and off2 <= share, (case, off1, off2)
+            assert max(off1, off2) <= JOIN_TOL, (case, off1, off2)
+            assert abs(math.dist(p1, p2) - length) <= 1e-9, (case, math.dist(p1, p2), length)
+    assert given > 1500 and touching > 500, (given, touching)
 
 
 #: (clearance and turning radius, route): the routes the bug report found failing.
