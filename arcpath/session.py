@@ -471,6 +471,7 @@ def simulate_plan(
             recorder=guarded,
             progress=progress,
             disturbance=disturbance,
+            waypoints=plan.points[1:-1],
         )
         if guarded is not None:
             guarded.log_outcome(*_outcome(result))

@@ -50,6 +50,7 @@ from .tolerances import (
     SENSED_KNOWN_TOL,
     SENSED_POINT_RADIUS,
     SENSED_STATIC_SPEED,
+    WAYPOINT_TOL,
 )
 
 __all__ = [
@@ -71,6 +72,7 @@ __all__ = [
     "surface_distances",
     "unexplained",
     "update_tracks",
+    "visit_arc_lengths",
 ]
 
 
@@ -615,6 +617,34 @@ def sample_from(path: Path, s_from: float = 0.0, step: float = 1.0) -> np.ndarra
     return np.vstack(out) if out else np.empty((0, 2))
 
 
+def visit_arc_lengths(path: Path, points: Sequence[Point], tol: float = WAYPOINT_TOL) -> tuple[float | None, ...]:
+    """The arc length (u) at which ``path`` first passes within ``tol`` (u) of
+    each of ``points`` in order, each at or after the previous one's visit
+    (None for a point it does not pass there; the next is looked for after
+    the last visit found); in closed form per segment, as the checker tests
+    waypoints (:func:`planner.checker.check_path`, kind ``waypoint``).
+
+    >>> from arcpath.planner.geometry import Line
+    >>> p = Path((Line((0.0, 0.0), (4.0, 0.0)), Line((4.0, 0.0), (4.0, 3.0))))
+    >>> visit_arc_lengths(p, [(4.0, 1.0), (2.0, 0.0)], 1e-6)
+    (5.0, None)
+    """
+    from .checker import _first_visit, _to_seg
+
+    segs = [_to_seg(seg) for seg in path.segments]
+    starts = path.segment_starts
+    out: list[float | None] = []
+    seg_i, s_from = 0, 0.0
+    for w in points:
+        hit = _first_visit(segs, (float(w[0]), float(w[1])), seg_i, s_from, tol) if segs else None
+        if hit is None:
+            out.append(None)
+            continue
+        seg_i, s_from = hit
+        out.append(float(starts[seg_i] + s_from))
+    return tuple(out)
+
+
 def replan_radius(scene: Scene) -> float:
     """The tightest turn (u) a replanned path takes: ``min_turn_radius``, or
     where the speed law allows only half its straight speed there, the radius
@@ -716,13 +746,18 @@ class MapPlanner:
         sensed: Sequence[Obstacle] = (),
         driving: Path | None = None,
         s_from: float = 0.0,
+        via: Sequence[Point] = (),
     ) -> MapPlan:
-        """The best path from ``start`` (u) leaving along ``heading`` (rad) to
-        ``goal`` (u) on the map with ``sensed`` added; ``driving`` (and the
-        arc length ``s_from`` reached on it, u) seeds the obstacles planned on."""
+        """The best path from ``start`` (u) leaving along ``heading`` (rad)
+        through the waypoints ``via`` (u) in order to ``goal`` (u) on the map
+        with ``sensed`` added; ``driving`` (and the arc length ``s_from``
+        reached on it, u) seeds the obstacles planned on."""
         from .plan import Planner
 
-        subset = self.near_point(start, self.reach) | self.near_point(goal, self.reach)
+        route = [start, *via, goal]
+        subset: set[int] = set()
+        for p in route:
+            subset |= self.near_point(p, self.reach)
         for ob in sensed:  # what the new path may turn round to pass them
             x0, y0, x1, y1 = ob.bbox
             subset |= self._box_hits(
@@ -739,7 +774,7 @@ class MapPlanner:
             scene = self.map_scene(sensed, subset)
             try:
                 result = Planner(scene, self.params).plan(
-                    [start, goal], objective=self.objective, start_heading=heading, check=False
+                    route, objective=self.objective, start_heading=heading, check=False
                 )
             except NoPathError as err:
                 return MapPlan(None, str(err), len(subset), rounds)

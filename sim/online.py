@@ -38,13 +38,14 @@ from __future__ import annotations
 
 import math
 import time as _time
+from collections.abc import Sequence
 
 import numpy as np
 
 from arcpath.controllers.protective import FieldCheck, ProtectiveParams, protective_field
 from arcpath.controllers.pursuit import Pose
 from arcpath.controllers.replan import Decision, ReplanParams, decide
-from arcpath.planner.geometry import Path
+from arcpath.planner.geometry import Path, Point
 from arcpath.planner.scene import Scene
 from arcpath.planner.sensed import (
     MapPlanner,
@@ -54,8 +55,15 @@ from arcpath.planner.sensed import (
     sensed_obstacles,
     unexplained,
     update_tracks,
+    visit_arc_lengths,
 )
-from arcpath.planner.tolerances import CLEARANCE_TOL, SENSED_CLUSTER_GAP, SENSED_KNOWN_TOL, SENSED_MARGIN
+from arcpath.planner.tolerances import (
+    CLEARANCE_TOL,
+    SENSED_CLUSTER_GAP,
+    SENSED_KNOWN_TOL,
+    SENSED_MARGIN,
+    WAYPOINT_TOL,
+)
 
 from .dynamic import DynamicFloor
 from .params import RobotParams
@@ -230,6 +238,30 @@ class OnlineGuard:
         self.time_blocked = 0.0
         self.blocked_detail = ""
         self._failed_key: tuple | None = None
+        self.via: tuple[Point, ...] = ()  # the route's inner points not yet reached, in order
+        self._via_s: tuple[float | None, ...] = ()  # where the path driven now visits them (u)
+
+    def set_route(self, path: Path, waypoints: Sequence[Point]) -> None:
+        """The route's inner points (its start and goal excluded), in order, that
+        ``path`` (the one driven now) visits: a replanned path goes through
+        those not yet reached (:meth:`remaining_via`)."""
+        self.via = tuple((float(w[0]), float(w[1])) for w in waypoints)
+        self._via_s = visit_arc_lengths(path, self.via)
+
+    def remaining_via(self, progress: float, start: Point) -> tuple[Point, ...]:
+        """The waypoints a path from ``start`` (u), the robot at ``progress`` (u)
+        along the path driven now, must still visit: all from the first whose
+        visit on that path lies ahead of ``progress`` (a waypoint is *reached*
+        once the robot's progress has passed where its path visits it), less
+        one ``start`` stands on (within :data:`WAYPOINT_TOL`). A waypoint the
+        path does not visit (None) is never reached."""
+        for k, s in enumerate(self._via_s):
+            if s is None or s > progress:
+                rest = self.via[k:]
+                if rest and math.dist(rest[0], start) <= WAYPOINT_TOL:
+                    rest = rest[1:]
+                return rest
+        return ()
 
     def sensed(self, margin: float = 0.0) -> tuple:
         """The map's sensed obstacles now (:func:`planner.sensed.sensed_obstacles`),
@@ -307,8 +339,9 @@ class OnlineGuard:
         start, heading = (pose.x, pose.y), pose.heading
         if self.map_planner.start_clearance(start, sensed) < self.scene.clearance - CLEARANCE_TOL:
             start, heading = path.point_at(progress), path.heading_at(progress)
+        via = self.remaining_via(progress, start)
         t0 = _time.perf_counter()
-        found = self.map_planner.plan(start, heading, path.end, sensed, driving=path, s_from=progress)
+        found = self.map_planner.plan(start, heading, path.end, sensed, driving=path, s_from=progress, via=via)
         ms = 1e3 * (_time.perf_counter() - t0)
         self._replan_ms.append(ms)
         t = self.world.time
@@ -316,6 +349,7 @@ class OnlineGuard:
         if found.path is not None and found.path.length > 0.0:
             self.replans.append(Replan(t, pose3, float(speed), found.path, ms, why))
             self.mode, self.holding, self._blocked_since = "drive", False, None
+            self.via, self._via_s = via, visit_arc_lengths(found.path, via)
             return found.path
         if not retry:  # the first failure of an episode is recorded; its retries are counted
             self.replans.append(Replan(t, pose3, float(speed), None, ms, f"{why}; {found.error}"))

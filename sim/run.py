@@ -22,7 +22,7 @@ import dataclasses
 import itertools
 import math
 import time as _time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -318,6 +318,7 @@ class Run:
         progress: Callable[[float], None] | None,
         disturbance: Disturbance | None = None,
         protective: ProtectiveParams | None = None,
+        waypoints: Sequence[Point] = (),
     ) -> None:
         if not path.segments or path.length <= 0.0:
             raise ValueError("simulate needs a path of positive length")
@@ -376,6 +377,7 @@ class Run:
             self.online = OnlineGuard(
                 scene, self.world, robot, sim.control_rate, pursuit.stop_speed, protective, patience=sim.patience
             )
+            self.online.set_route(path, waypoints)  # a replan goes through those not yet reached
 
     def control(self) -> bool:
         """One controller tick: read the body, command the wheels. False when the
@@ -425,7 +427,8 @@ class Run:
         return True
 
     def swap_path(self, path: Path) -> bool:
-        """Drive ``path`` (replanned from the robot's pose to the goal) from the
+        """Drive ``path`` (replanned from the robot's pose through the waypoints
+        not yet reached to the goal) from the
         next control tick: its controller, schedule, tracking and stall
         monitors, and a time limit that allows for it. The steps logged so far
         are monitored against the old path first; False when they end the run."""
@@ -682,6 +685,7 @@ def simulate(
     progress: Callable[[float], None] | None = None,
     disturbance: Disturbance | None = None,
     protective: ProtectiveParams | None = None,
+    waypoints: Sequence[Point] = (),
 ) -> SimResult:
     """Simulate the robot driving ``path`` through ``scene``.
 
@@ -703,6 +707,9 @@ def simulate(
         ``[sensor]``; None means :func:`~sim.online.default_protective`.
         A scene with a sensor, movers or appearing obstacles runs them
         (:mod:`sim.online`) and its result has ``online`` figures
+    waypoints : the route's inner points (u; its start and goal excluded) that
+        ``path`` visits in order: a path replanned while driving goes through
+        those the robot has not reached yet (:meth:`~sim.online.OnlineGuard.remaining_via`)
 
     Returns
     -------
@@ -720,7 +727,7 @@ def simulate(
     if path.segments and path.length <= 0.0:  # a route that starts at its goal: nothing to drive
         return _at_the_goal(scene, path, robot, recorder, _time.perf_counter() - wall0)
     check_followable(path, scene, robot, sim)
-    run = Run(scene, path, robot, sim, pursuit, recorder, progress, disturbance, protective)
+    run = Run(scene, path, robot, sim, pursuit, recorder, progress, disturbance, protective, waypoints)
     if recorder is not None:
         recorder.log_static(scene, path, robot.radius, run.planned_time)
     sub = sim.substeps

@@ -14,6 +14,7 @@ import pytest
 import arcpath
 from arcpath.planner.checker import check_path
 from arcpath.planner.scene_io import load_scene
+from arcpath.planner.sensed import visit_arc_lengths
 from arcpath.scenes import bundled_scene_path
 from arcpath.sim.params import SimParams
 from arcpath.sim.run import simulate
@@ -102,3 +103,41 @@ def test_patience_sets_how_long_it_waits():
     assert times[1] - times[0] == pytest.approx(1.0, abs=0.2)
     code, _, err = run_arcpath(["simulate", "--scene", "corridor-shut", "--route", "S", "G", "--patience", "-1"])
     assert code == 2 and "patience" in err
+
+
+def test_a_replan_before_a_waypoint_still_visits_it_in_order():
+    # O -> W -> A on the pallet floor: the pallet falls on the leg to W. A replan that
+    # went from the pose straight to A (the old behaviour) missed W by 1.7 u.
+    scene = load_scene(bundled_scene_path("cumcm2012-pallet"))
+    w = (245.0, 265.0)
+    scene = scene.with_changes(points=scene.points + (("W", w),))
+    plan = arcpath.plan(scene, ["O", "W", "A"])
+    r = arcpath.simulate(plan).sim  # the API passes the route's inner points to the run
+    (pallet,) = scene.appearing
+    floor = scene.with_changes(obstacles=scene.obstacles + (pallet.obstacle,), appearing=(), sensor=None)
+    assert r.reached_goal and r.clean and r.collisions == 0
+    assert r.online is not None and r.online.replans >= 1
+    for rp in r.replans:  # each replan leaves before W: it visits W, then A, within WAYPOINT_TOL
+        assert rp.path is not None
+        x, y, heading = rp.pose
+        assert visit_arc_lengths(rp.path, [w, scene.point("A")])[0] is not None
+        report = check_path(rp.path, floor, [(x, y), w, scene.point("A")], start_heading=heading)
+        assert "waypoint" not in report.kinds(), report.findings
+    last = r.replans[-1]
+    x, y, heading = last.pose
+    report = check_path(last.path, floor, [(x, y), w, scene.point("A")], start_heading=heading)
+    assert report.ok, report.findings  # and the path it drove last keeps the clearance of the real pallet
+    gap = np.hypot(r.trace.x - w[0], r.trace.y - w[1]).min()
+    assert gap < 0.5  # the robot itself passed W
+
+
+def test_visit_arc_lengths_against_the_checker():
+    # where a path visits points, in order, and None for one it passes only before the previous one
+    scene = load_scene(bundled_scene_path("cumcm2012-pallet"))
+    plan = arcpath.plan(scene, ["O", "A", "B"])
+    a = scene.point("A")
+    (s_a, s_o) = visit_arc_lengths(plan.path, [a, scene.point("O")])
+    assert s_a is not None and math.dist(plan.path.point_at(s_a), a) < 1e-6 and s_o is None
+    mid = plan.path.point_at(0.5 * s_a)
+    s_mid, s_a2 = visit_arc_lengths(plan.path, [mid, a])
+    assert s_mid == pytest.approx(0.5 * s_a, abs=1e-6) and s_a2 == pytest.approx(s_a, abs=1e-6)
