@@ -693,6 +693,13 @@ class MapPlanner:
         self._boxes = boxes
         self.reach = scene.clearance + 4.0 * radius
         self.driving_reach = scene.clearance + 1.0
+        # What the planner imports on first use (the refinement's optimiser, the
+        # no-path diagnosis: 0.3 s on the seed floor) is loaded here, before the
+        # robot moves, not in its first replan.
+        import scipy.optimize  # noqa: F401
+        import threadpoolctl  # noqa: F401
+
+        from . import diagnose, plan  # noqa: F401
 
     def _box_hits(self, x0: np.ndarray, y0: np.ndarray, x1: np.ndarray, y1: np.ndarray) -> set[int]:
         """Known obstacles whose boxes overlap any of the windows ``[x0, x1] x [y0, y1]`` (u)."""

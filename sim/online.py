@@ -25,7 +25,9 @@ tracks are its map's sensed obstacles. At each scan
   can drive. A robot that has drifted inside the clearance of an obstacle
   (tracking error on an arc that hugs it) plans from its path's point at its
   progress instead, facing along the path (within the cross-track error of
-  its pose). The new path goes to the old one's end (the goal);
+  its pose). The new path goes through the route's waypoints the robot has
+  not reached yet (:meth:`OnlineGuard.remaining_via`), in order, to the old
+  one's end (the goal);
 * *stop*: a mover is predicted into its way: it holds, and decides again at
   the next scan;
 * no path on the map: it holds and retries at each scan that changed its map (the
@@ -316,7 +318,7 @@ class OnlineGuard:
             if abs(speed) > self.stop_speed:
                 return None
             return self._plan(pose, speed, progress, path, self._why)
-        # blocked: retry at each sensor update while the patience lasts
+        # blocked: retry at each sensor update that changed the map while the patience lasts
         assert self._blocked_since is not None
         if t - self._blocked_since >= self.patience:
             self.blocked_detail = self._blocked_line(pose)
@@ -369,7 +371,8 @@ class OnlineGuard:
             gap = f", {math.dist((pose.x, pose.y), d.at):.1f} u ahead" if d.at is not None else ""
             shut = f"; the way is shut by {d.obstacle!r}{where}{gap}"
         return (
-            f"no path to the goal on what the robot knows for {self.patience:g} s, stopped at "
+            f"no path to the goal on what the robot knows for {self.patience:g} s (retried at each scan "
+            f"that changed its map; the same map gives the same answer), stopped at "
             f"({pose.x:.2f}, {pose.y:.2f}){shut}: {error}"
         )
 

@@ -127,7 +127,8 @@ def add_parser(sub) -> None:
         default=30.0,
         metavar="S",
         help="on a floor that changes (a scene with a [sensor]): how long the robot, stopped with no path on "
-        "what it knows, retries at each sensor update before the run ends blocked, exit 4 (default 30)",
+        "what it knows, retries at each sensor update that changed its map (the same map gives the same "
+        "answer) before the run ends blocked, exit 4 (default 30)",
     )
     adv = p.add_argument_group("advanced (to see the monitors fire)")
     adv.add_argument(
