@@ -667,13 +667,17 @@ class MapPlanner:
     **Only the known obstacles near the answer.** A plan is made on the
     sensed obstacles and the known ones whose bounding boxes come within
     ``reach`` (u: the clearance plus two turning diameters) of the robot,
-    of the goal and of the path it was driving. Dropping obstacles only
+    of the waypoints, of the goal and of the sensed obstacles, or within
+    ``driving_reach`` (u: the clearance plus three turning radii) of the
+    path it was driving. Dropping obstacles only
     removes constraints, so that plan is at least as good as the map's best
     (and when it finds none, the map has none). When every known obstacle
     whose bounding box comes within the clearance (plus 1 u) of the found
     path is among those planned on, the path keeps the clearance from every
     obstacle of the map, so it *is* the map's best; otherwise those obstacles
-    are added and it plans again. The answer is the one planning on the
+    (and those within ``driving_reach`` of the found path) are added and it
+    plans again. Once that is ``whole_share`` (a half) of the known
+    obstacles or more, it plans on all of them, once. The answer is the one planning on the
     whole map would give, at the cost of a small scene.
     """
 
@@ -692,7 +696,16 @@ class MapPlanner:
         boxes = np.array([ob.bbox for ob in self.known], dtype=float).reshape(-1, 4)
         self._boxes = boxes
         self.reach = scene.clearance + 4.0 * radius
-        self.driving_reach = scene.clearance + 1.0
+        # Obstacles off the driven path, left out, open shortcuts the first plan
+        # takes and the next must close (1000-obstacle floor, O -> Z: at the
+        # clearance plus 1 u, 3 rounds on 78 obstacles, 1.5-2.9 s; at the
+        # clearance plus three turning radii, one round on 48, 0.4 s).
+        self.driving_reach = scene.clearance + 3.0 * radius
+        self.proof_reach = scene.clearance + 1.0
+        # Planning on this share of the known obstacles or more, plan on them all
+        # (one round; the seed floor's tour O -> A -> B -> C -> O: p99 430 ms in
+        # rounds on 8 of 12, 300 ms on all 12 in one).
+        self.whole_share = 0.5
         # What the planner imports on first use (the refinement's optimiser, the
         # no-path diagnosis: 0.3 s on the seed floor) is loaded here, before the
         # robot moves, not in its first replan.
@@ -778,6 +791,8 @@ class MapPlanner:
         rounds = 0
         while True:
             rounds += 1
+            if len(subset) >= self.whole_share * len(self.known):  # one plan on all beats rounds on most
+                subset = set(range(len(self.known)))
             scene = self.map_scene(sensed, subset)
             try:
                 result = Planner(scene, self.params).plan(
@@ -785,7 +800,8 @@ class MapPlanner:
                 )
             except NoPathError as err:
                 return MapPlan(None, str(err), len(subset), rounds)
-            extra = self.near_path(result.path, self.scene.clearance + 1.0) - subset
+            extra = self.near_path(result.path, self.proof_reach) - subset
             if not extra:
                 return MapPlan(result.path, "", len(subset), rounds)
-            subset |= extra
+            # those it met and, as for the driven path, those round it (fewer rounds)
+            subset |= extra | self.near_path(result.path, self.driving_reach)

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 import shapely
 
+from arcpath.planner.errors import NoPathError
 from arcpath.planner.plan import Planner
 from arcpath.planner.scene import CircleObstacle, PolygonObstacle
 from arcpath.planner.sensed import (
@@ -26,6 +27,7 @@ from arcpath.planner.sensed import (
     surface_distances,
     unexplained,
     update_tracks,
+    visit_arc_lengths,
 )
 
 from .common import seed_scene
@@ -219,3 +221,39 @@ def test_the_map_planner_adds_the_obstacles_its_path_meets(goal):
     want = Planner(mp.map_scene(())).plan([start, scene.point(goal)], start_heading=heading).path
     assert got.path is not None and got.rounds >= 2
     assert got.path.length == pytest.approx(want.length, rel=1e-9)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_map_planner_equals_the_whole_map_on_seeded_random_sensed_obstacles(seed):
+    # A random box (6-20 u a side, turned) dropped 20-40 u ahead on the tour
+    # O -> A -> B -> C -> O at a random pose, and a random disc beside the path:
+    # replanning through the waypoints still ahead gives the whole map's length.
+    scene = seed_scene()
+    rng = np.random.default_rng(seed)
+    route = [scene.point(p) for p in ("O", "A", "B", "C", "O")]
+    mp = MapPlanner(scene, min_turn_radius=replan_radius(scene))
+    driving = Planner(scene).plan(route).path
+    visits = visit_arc_lengths(driving, route[1:-1])
+    while True:
+        s = float(rng.uniform(0.0, visits[-1] - 10.0))  # before C: a waypoint or more ahead
+        c = np.array(driving.point_at(s + rng.uniform(20.0, 40.0)))
+        half, turn = rng.uniform(3.0, 10.0), rng.uniform(0.0, math.pi)
+        box = c + _rot(np.array([[-half, -half], [half, -half], [half, half], [-half, half]]), turn)
+        disc = CircleObstacle("sensed disc", tuple(c + rng.uniform(-30.0, 30.0, 2)), float(rng.uniform(1.0, 4.0)))
+        sensed = (inflate(PolygonObstacle("sensed box", tuple(map(tuple, box))), 0.5), disc)
+        start = driving.point_at(s)
+        free = all(obstacle_distances(np.array([start]), ob)[0] > scene.clearance for ob in sensed)
+        if free and all(obstacle_distances(np.array(route), ob).min() > scene.clearance for ob in sensed):
+            break
+    via = tuple(w for w, sw in zip(route[1:-1], visits) if sw > s)
+    assert via
+    heading = driving.heading_at(s)
+    got = mp.plan(start, heading, route[-1], sensed, driving=driving, s_from=s, via=via)
+    try:
+        want = Planner(mp.map_scene(sensed)).plan([start, *via, route[-1]], start_heading=heading).path
+    except NoPathError:
+        want = None
+    assert (got.path is None) == (want is None)
+    if want is not None:
+        assert got.path.length == pytest.approx(want.length, rel=1e-9)
+        assert all(v is not None for v in visit_arc_lengths(got.path, via))
