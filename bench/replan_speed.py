@@ -15,9 +15,9 @@ interleaved in the same run:
   no cached graph applies), from the same pose.
 
 Both at the replanning turn radius (:func:`planner.sensed.replan_radius`).
-A third, the **previous** map planner (the obstacles of the driven path only
-within the clearance plus 1 u, as before this bench's last change), is timed
-too. The tour row replans through the route's waypoints not yet passed.
+A third, the **previous** map planner (as on main before branch replan2: the
+obstacles of the driven path only within the clearance plus 1 u, rounds on
+subsets however large, no free arcs kept across replans), is timed too. The tour row replans through the route's waypoints not yet passed.
 Prints per floor the medians, p99 and max (ms), the ratios, how many of the
 answers have equal lengths (rel 1e-9) in all three and how many found none. The 1000-obstacle
 floor is ``random_scene(RandomSceneParams(1000, seed, 4000))``, route O -> Z, as
@@ -83,12 +83,14 @@ def _same(a, b) -> bool:
 
 def measure(scene: Scene, route: list, poses: int, baseline: bool = True) -> dict:
     """Wall times (ms) of the map planner, of the previous map planner (its
-    driven path's obstacles only within the clearance plus 1 u) and of the
+    seeding and caching before branch replan2) and of the
     baseline over the cases, interleaved."""
     radius = replan_radius(scene)
     mp = MapPlanner(scene, min_turn_radius=radius)
     prev = MapPlanner(scene, min_turn_radius=radius)
-    prev.driving_reach = prev.proof_reach  # the seeding before this bench's last change
+    # as before this change: the driven path's obstacles within the clearance plus 1 u,
+    # rounds on subsets however large, no free arcs kept across replans
+    prev.driving_reach, prev.whole_share, prev.arc_cache = prev.proof_reach, math.inf, None
     fast, old, slow, same, none, used = [], [], [], 0, 0, []
     todo = cases(scene, route, poses)
     for start, heading, goal, pallet, driving, s, via in todo:

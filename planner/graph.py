@@ -716,12 +716,38 @@ def directions_covered(starts: np.ndarray, ends: np.ndarray, lo: np.ndarray, hi:
 _BLOCKER_RINGS = (4.0, 16.0)
 
 
-def free_arcs(circle: Circle, scene: Scene, obs: _Obstacles, corners_of: dict[int, list]) -> FreeArcs:
+def free_arcs(
+    circle: Circle, scene: Scene, obs: _Obstacles, corners_of: dict[int, list], cache: dict | None = None
+) -> FreeArcs:
     """Exact free angular intervals of ``circle``: where its points keep the
-    clearance from every obstacle and stay in bounds."""
+    clearance from every obstacle and stay in bounds.
+
+    ``cache`` (optional, the caller's: :class:`planner.sensed.MapPlanner`
+    keeps one across the scenes it plans on) maps everything the answer
+    depends on -- the circle's centre and radius, the corner normals it
+    keeps, the clearance, the bounds and the obstacles near it, in the
+    order they are met -- to the answer, which is then the same bit for bit.
+    """
     c, r, d = circle.center, circle.radius, scene.clearance
     if r == 0:
         return FreeArcs(True, np.empty(0), np.empty(0))
+    near = obs.tree.query(shapely.Point(c), predicate="dwithin", distance=r + d + float(obs.radius.max(initial=0.0)))
+    own: tuple = ()
+    if circle.kind == "corner" and circle.center == circle.anchor:
+        own = tuple((n_in, n_out) for vtx, n_in, n_out in corners_of.get(circle.obstacle, []) if vtx == circle.center)
+    if cache is None:
+        return _free_arcs(c, r, scene, obs, near, own)
+    key = (c, r, own, d, scene.bounds, tuple(scene.obstacles[oi] for oi in near))
+    found = cache.get(key)
+    if found is None:
+        found = cache[key] = _free_arcs(c, r, scene, obs, near, own)
+    return found
+
+
+def _free_arcs(c: Point, r: float, scene: Scene, obs: _Obstacles, near, own: tuple) -> FreeArcs:
+    """:func:`free_arcs` of the circle of centre ``c`` and radius ``r`` (u) with
+    the obstacles ``near`` it (indices) and the corner normals ``own`` it keeps."""
+    d = scene.clearance
     # Cut the circle where it meets the obstacles grown by a hair less than the
     # clearance (CLEARANCE_TOL / 2, within what a path may come closer): a
     # circle that only touches the clearance boundary (a waypoint in a gap of
@@ -734,7 +760,6 @@ def free_arcs(circle: Circle, scene: Scene, obs: _Obstacles, corners_of: dict[in
     # cut from the corner's edge into its vertex's reach, with no cut between.
     cuts = (d - 0.5 * CLEARANCE_TOL, d - CLEARANCE_TOL) if d > CLEARANCE_TOL else (d,)
     crit: list[float] = []
-    near = obs.tree.query(shapely.Point(c), predicate="dwithin", distance=r + d + float(obs.radius.max(initial=0.0)))
     for cut in cuts:
         for oi in near:
             ob = scene.obstacles[oi]
@@ -752,10 +777,8 @@ def free_arcs(circle: Circle, scene: Scene, obs: _Obstacles, corners_of: dict[in
                     pb = (b[0] + sgn * nx, b[1] + sgn * ny)
                     crit += circle_line_angles(c, r, pa, pb)
                 crit += circle_circle_angles(c, r, a, cut)
-    if circle.kind == "corner" and circle.center == circle.anchor:
-        for vtx, n_in, n_out in corners_of.get(circle.obstacle, []):
-            if vtx == circle.center:
-                crit += [n_in, n_out]
+    for n_in, n_out in own:
+        crit += [n_in, n_out]
     xmin, ymin, xmax, ymax = scene.bounds
     for a, b in (((xmin, 0), (xmin, 1)), ((xmax, 0), (xmax, 1)), ((0, ymin), (1, ymin)), ((0, ymax), (1, ymax))):
         crit += circle_line_angles(c, r, a, b)
@@ -996,11 +1019,14 @@ class FreeArcsTable:
     and iteration give :class:`FreeArcs` as a tuple would.
     """
 
-    def __init__(self, circles: tuple[Circle, ...], scene: Scene, obs: _Obstacles, corners_of: dict) -> None:
+    def __init__(
+        self, circles: tuple[Circle, ...], scene: Scene, obs: _Obstacles, corners_of: dict, cache: dict | None = None
+    ) -> None:
         self._circles = circles
         self._scene = scene
         self._obs = obs
         self._corners_of = corners_of
+        self._cache = cache  # free_arcs's, kept by the caller across graphs
         self._arcs: list[FreeArcs | None] = [None] * len(circles)
 
     def __len__(self) -> int:
@@ -1009,7 +1035,7 @@ class FreeArcsTable:
     def __getitem__(self, k: int) -> FreeArcs:
         f = self._arcs[k]
         if f is None:
-            f = self._arcs[k] = free_arcs(self._circles[k], self._scene, self._obs, self._corners_of)
+            f = self._arcs[k] = free_arcs(self._circles[k], self._scene, self._obs, self._corners_of, self._cache)
         return f
 
     def __iter__(self):
@@ -1025,7 +1051,7 @@ class FreeArcsTable:
         todo = [int(k) for k in ks if self._arcs[int(k)] is None]
         if not todo:
             return
-        found = free_arcs_bulk([self._circles[k] for k in todo], self._scene, self._obs, self._corners_of)
+        found = free_arcs_bulk([self._circles[k] for k in todo], self._scene, self._obs, self._corners_of, self._cache)
         for k, f in zip(todo, found):
             self._arcs[k] = f
 
@@ -1146,11 +1172,13 @@ class TangentGraph:
 LAZY_CIRCLES = 200
 
 
-def free_arcs_bulk(circles: list[Circle], scene: Scene, obs: _Obstacles, corners_of: dict) -> list[FreeArcs]:
+def free_arcs_bulk(
+    circles: list[Circle], scene: Scene, obs: _Obstacles, corners_of: dict, cache: dict | None = None
+) -> list[FreeArcs]:
     """:func:`free_arcs` of every circle: those with empty surroundings in one
-    vectorised pass (:func:`simple_free_arcs`), the others one by one."""
+    vectorised pass (:func:`simple_free_arcs`), the others one by one (through ``cache``)."""
     simple = simple_free_arcs(circles, scene, obs, corners_of)
-    return [f if f is not None else free_arcs(c, scene, obs, corners_of) for c, f in zip(circles, simple)]
+    return [f if f is not None else free_arcs(c, scene, obs, corners_of, cache) for c, f in zip(circles, simple)]
 
 
 def simple_free_arcs(circles: list[Circle], scene: Scene, obs: _Obstacles, corners_of: dict) -> list[FreeArcs | None]:
@@ -1623,9 +1651,12 @@ def build_graph(
     prune: bool = True,
     prune_reach: float = BLOCKER_REACH,
     merge: bool = True,
+    arc_cache: dict | None = None,
 ) -> TangentGraph:
     """Build the tangent graph of ``scene``: corner and disc circles, their
     free arcs and the valid tangents between them.
+
+    ``arc_cache``: the caller's cache of :func:`free_arcs` (the same answers).
 
     ``merge``: first replace polygons that touch or overlap by their union
     (:func:`planner.merge.merged_scene`, the same free space); the graph's
@@ -1694,7 +1725,7 @@ def build_graph(
     # 0.8 s eager, CPU).
     if lazy is None:
         lazy = sum(c.kind != "touch" for c in circles) > LAZY_CIRCLES
-    free = FreeArcsTable(tuple(circles), scene, obs, corners_of)
+    free = FreeArcsTable(tuple(circles), scene, obs, corners_of, arc_cache)
     if lazy:
         e = np.empty(0)
         ei = np.empty(0, dtype=int)

@@ -137,10 +137,12 @@ class PlanResult:
 class Planner:
     """Plans routes on one scene, reusing its tangent graphs between queries."""
 
-    def __init__(self, scene: Scene, params: RouteParams | None = None) -> None:
+    def __init__(self, scene: Scene, params: RouteParams | None = None, arc_cache: dict | None = None) -> None:
         self.scene = scene
         self.params = params if params is not None else RouteParams()
         self._graphs: dict[str, TangentGraph] = {}
+        # free arcs kept across planners by the caller (planner.graph.free_arcs; the same answers)
+        self._arc_cache = arc_cache
 
     def graph_for(self, objective: str = "length", points: Sequence[Point] = ()) -> TangentGraph:
         """The static tangent graph used for ``objective`` (built on first use).
@@ -151,7 +153,7 @@ class Planner:
         not named get a graph of their own, kept until the next such query.
         """
         if objective not in self._graphs:
-            self._graphs[objective] = graph_for(self.scene, objective, self.params)
+            self._graphs[objective] = graph_for(self.scene, objective, self.params, arc_cache=self._arc_cache)
         graph = self._graphs[objective]
         known = set(graph.points)
         extra = tuple(dict.fromkeys(p for p in points if p not in known))
@@ -160,7 +162,9 @@ class Planner:
         key = f"{objective} {extra}"
         if key not in self._graphs:
             self._graphs = {k: g for k, g in self._graphs.items() if k in OBJECTIVES}
-            self._graphs[key] = graph_for(self.scene, objective, self.params, points=graph.points + extra)
+            self._graphs[key] = graph_for(
+                self.scene, objective, self.params, points=graph.points + extra, arc_cache=self._arc_cache
+            )
         return self._graphs[key]
 
     @property

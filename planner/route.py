@@ -102,17 +102,23 @@ class RouteParams:
 
 
 def graph_for(
-    scene: Scene, objective: str, params: RouteParams | None = None, points: tuple[Point, ...] | None = None
+    scene: Scene,
+    objective: str,
+    params: RouteParams | None = None,
+    points: tuple[Point, ...] | None = None,
+    arc_cache: dict | None = None,
 ) -> TangentGraph:
     """The static tangent graph suited to ``objective``, holding the turning
     circles through route ``points`` (u; default: the scene's named points)
-    that turns wider than the clearance need (:func:`planner.graph.point_contact_circles`)."""
+    that turns wider than the clearance need (:func:`planner.graph.point_contact_circles`);
+    ``arc_cache``: see :func:`planner.graph.build_graph`."""
     params = params if params is not None else RouteParams()
     points = tuple(p for _, p in scene.points) if points is None else points
     if objective == "time":
         base = max(scene.clearance, scene.min_turn_radius)
-        return build_graph(scene, tuple(base + r for r in params.time_radius_steps), points=points, merge=params.merge)
-    return build_graph(scene, points=points, merge=params.merge)
+        radii = tuple(base + r for r in params.time_radius_steps)
+        return build_graph(scene, radii, points=points, merge=params.merge, arc_cache=arc_cache)
+    return build_graph(scene, points=points, merge=params.merge, arc_cache=arc_cache)
 
 
 # ---------------------------------------------------------------- topology

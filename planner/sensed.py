@@ -659,6 +659,10 @@ def replan_radius(scene: Scene) -> float:
     return max(scene.min_turn_radius, math.sqrt(law.turn_a / law.turn_b))
 
 
+#: Most entries :attr:`MapPlanner.arc_cache` holds before it starts again.
+ARC_CACHE_SIZE = 50_000
+
+
 class MapPlanner:
     """Plans from a pose to a goal on the robot's map: ``scene``'s known
     obstacles plus sensed ones, with the exact planner and the scene's
@@ -706,6 +710,10 @@ class MapPlanner:
         # (one round; the seed floor's tour O -> A -> B -> C -> O: p99 430 ms in
         # rounds on 8 of 12, 300 ms on all 12 in one).
         self.whole_share = 0.5
+        # The free arcs of the circles the scenes planned on share (most of the
+        # known floor's, away from what was sensed): the same answers, worked
+        # out once (planner.graph.free_arcs). Cleared past ARC_CACHE_SIZE entries.
+        self.arc_cache: dict | None = {}  # None: none kept
         # What the planner imports on first use (the refinement's optimiser, the
         # no-path diagnosis: 0.3 s on the seed floor) is loaded here, before the
         # robot moves, not in its first replan.
@@ -794,8 +802,10 @@ class MapPlanner:
             if len(subset) >= self.whole_share * len(self.known):  # one plan on all beats rounds on most
                 subset = set(range(len(self.known)))
             scene = self.map_scene(sensed, subset)
+            if self.arc_cache is not None and len(self.arc_cache) > ARC_CACHE_SIZE:
+                self.arc_cache.clear()
             try:
-                result = Planner(scene, self.params).plan(
+                result = Planner(scene, self.params, arc_cache=self.arc_cache).plan(
                     route, objective=self.objective, start_heading=heading, check=False
                 )
             except NoPathError as err:

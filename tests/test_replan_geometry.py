@@ -12,6 +12,8 @@ import pytest
 import shapely
 
 from arcpath.planner.errors import NoPathError
+from arcpath.planner.geometry import Arc
+from arcpath.planner.graph import build_graph
 from arcpath.planner.plan import Planner
 from arcpath.planner.scene import CircleObstacle, PolygonObstacle
 from arcpath.planner.sensed import (
@@ -223,15 +225,13 @@ def test_the_map_planner_adds_the_obstacles_its_path_meets(goal):
     assert got.path.length == pytest.approx(want.length, rel=1e-9)
 
 
-@pytest.mark.parametrize("seed", range(6))
-def test_the_map_planner_equals_the_whole_map_on_seeded_random_sensed_obstacles(seed):
-    # A random box (6-20 u a side, turned) dropped 20-40 u ahead on the tour
-    # O -> A -> B -> C -> O at a random pose, and a random disc beside the path:
-    # replanning through the waypoints still ahead gives the whole map's length.
+def _random_replan(seed: int):
+    """A random box (6-20 u a side, turned) dropped 20-40 u ahead on the seed floor's
+    tour O -> A -> B -> C -> O at a random pose before C, and a random disc beside the
+    path: (scene, start, heading, goal, sensed, driving path, s, waypoints ahead)."""
     scene = seed_scene()
     rng = np.random.default_rng(seed)
     route = [scene.point(p) for p in ("O", "A", "B", "C", "O")]
-    mp = MapPlanner(scene, min_turn_radius=replan_radius(scene))
     driving = Planner(scene).plan(route).path
     visits = visit_arc_lengths(driving, route[1:-1])
     while True:
@@ -247,13 +247,84 @@ def test_the_map_planner_equals_the_whole_map_on_seeded_random_sensed_obstacles(
             break
     via = tuple(w for w, sw in zip(route[1:-1], visits) if sw > s)
     assert via
-    heading = driving.heading_at(s)
-    got = mp.plan(start, heading, route[-1], sensed, driving=driving, s_from=s, via=via)
+    return scene, start, driving.heading_at(s), route[-1], sensed, driving, s, via
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_map_planner_equals_the_whole_map_on_seeded_random_sensed_obstacles(seed):
+    # replanning through the waypoints still ahead gives the whole map's length
+    scene, start, heading, goal, sensed, driving, s, via = _random_replan(seed)
+    mp = MapPlanner(scene, min_turn_radius=replan_radius(scene))
+    got = mp.plan(start, heading, goal, sensed, driving=driving, s_from=s, via=via)
     try:
-        want = Planner(mp.map_scene(sensed)).plan([start, *via, route[-1]], start_heading=heading).path
+        want = Planner(mp.map_scene(sensed)).plan([start, *via, goal], start_heading=heading).path
     except NoPathError:
         want = None
     assert (got.path is None) == (want is None)
     if want is not None:
         assert got.path.length == pytest.approx(want.length, rel=1e-9)
         assert all(v is not None for v in visit_arc_lengths(got.path, via))
+
+
+def test_the_free_arcs_kept_across_replans_change_no_answer():
+    # one map planner over a run of replans (its arc cache warm from the earlier ones)
+    # gives, segment for segment, what one keeping nothing gives
+    scene = seed_scene()
+    warm = MapPlanner(scene, min_turn_radius=replan_radius(scene))
+    cold = MapPlanner(scene, min_turn_radius=replan_radius(scene))
+    cold.arc_cache = None
+    found = 0
+    for seed in range(6, 10):
+        _, start, heading, goal, sensed, driving, s, via = _random_replan(seed)
+        a = warm.plan(start, heading, goal, sensed, driving=driving, s_from=s, via=via)
+        b = cold.plan(start, heading, goal, sensed, driving=driving, s_from=s, via=via)
+        assert (a.path is None) == (b.path is None) and a.error == b.error
+        assert a.path is None or a.path.segments == b.path.segments
+        found += a.path is not None
+    assert found >= 2 and warm.arc_cache
+
+
+def test_a_sensed_box_on_a_known_corners_turn_is_not_met_with_its_kept_free_arcs():
+    # The turn O -> A takes round a known corner: a box dropped on it cuts that corner
+    # circle's free arcs, so the arcs kept from the plan before it came must not serve.
+    scene = seed_scene()
+    start, goal = scene.point("O"), scene.point("A")
+    warm = MapPlanner(scene, min_turn_radius=replan_radius(scene))
+    cold = MapPlanner(scene, min_turn_radius=replan_radius(scene))
+    cold.arc_cache = None
+    first = warm.plan(start, 0.8, goal)
+    assert first.path is not None
+    arc = max((seg for seg in first.path.segments if isinstance(seg, Arc)), key=lambda seg: seg.length)
+    mid = np.array(arc.point_at(0.5 * arc.length))
+    out = (mid - np.array(arc.center)) / np.linalg.norm(mid - np.array(arc.center))
+    c = mid + 3.0 * out  # 3 u outside the turn: within its clearance
+    box = (PolygonObstacle("sensed box", tuple(map(tuple, c + np.array([[-2, -2], [2, -2], [2, 2], [-2, 2]])))),)
+    a = warm.plan(start, 0.8, goal, box, driving=first.path)
+    b = cold.plan(start, 0.8, goal, box, driving=first.path)
+    assert a.path is not None and b.path is not None
+    assert a.path.segments == b.path.segments and a.path.length > first.path.length + 1e-6
+
+
+def test_kept_free_arcs_are_the_ones_worked_out_afresh():
+    # build_graph's free arcs through a cache warmed on the floor without the box equal
+    # those of a graph keeping none, circle by circle, bit for bit; the box sits just
+    # outside a kept circle's free arc, within the clearance of it (it cuts that arc)
+    scene = seed_scene()
+    cache: dict = {}
+    build_graph(scene, arc_cache=cache)
+    (c, r, *_), arcs = next((k, f) for k, f in cache.items() if not f.whole and len(f.lo))
+    gap = (arcs.hi[0] - arcs.lo[0]) % (2 * math.pi)
+    mid = arcs.lo[0] + 0.5 * gap
+    p = np.array(c) + (r + 0.5 * scene.clearance) * np.array([math.cos(mid), math.sin(mid)])
+    box = PolygonObstacle(
+        "sensed box", tuple(map(tuple, p + np.array([[-0.5, -0.5], [0.5, -0.5], [0.5, 0.5], [-0.5, 0.5]])))
+    )
+    with_box = scene.with_changes(obstacles=scene.obstacles + (box,))
+    kept, fresh = build_graph(with_box, arc_cache=cache), build_graph(with_box)
+    assert len(kept.circles) == len(fresh.circles)
+    cut = 0
+    for k in range(len(kept.circles)):
+        a, b = kept.free[k], fresh.free[k]
+        assert a.whole == b.whole and np.array_equal(a.lo, b.lo) and np.array_equal(a.hi, b.hi)
+        cut += kept.circles[k].center == c and kept.circles[k].radius == r and len(b.lo) > len(arcs.lo)
+    assert cut == 1  # the box did cut the kept circle's arc in two
