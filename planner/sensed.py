@@ -672,7 +672,7 @@ class MapPlanner:
     sensed obstacles and the known ones whose bounding boxes come within
     ``reach`` (u: the clearance plus two turning diameters) of the robot,
     of the waypoints, of the goal and of the sensed obstacles, or within
-    ``driving_reach`` (u: the clearance plus three turning radii) of the
+    ``driving_reach`` (u: the clearance plus 1.5 turning radii) of the
     path it was driving. Dropping obstacles only
     removes constraints, so that plan is at least as good as the map's best
     (and when it finds none, the map has none). When every known obstacle
@@ -701,10 +701,11 @@ class MapPlanner:
         self._boxes = boxes
         self.reach = scene.clearance + 4.0 * radius
         # Obstacles off the driven path, left out, open shortcuts the first plan
-        # takes and the next must close (1000-obstacle floor, O -> Z: at the
-        # clearance plus 1 u, 3 rounds on 78 obstacles, 1.5-2.9 s; at the
-        # clearance plus three turning radii, one round on 48, 0.4 s).
-        self.driving_reach = scene.clearance + 3.0 * radius
+        # takes and the next must close. 1000-obstacle floors (seeds 0, 1), O -> Z,
+        # 8 replans each, best of 2, same run: the driven path's obstacles within
+        # the clearance plus 1 u: 1857 / 1420 ms in all; plus 1.5 turning radii:
+        # 1428 / 1357 ms; plus 3: 1997 / 1692 ms.
+        self.driving_reach = scene.clearance + 1.5 * radius
         self.proof_reach = scene.clearance + 1.0
         # Planning on this share of the known obstacles or more, plan on them all
         # (one round; the seed floor's tour O -> A -> B -> C -> O: p99 430 ms in
