@@ -63,6 +63,7 @@ __all__ = [
     "CheckTolerances",
     "Finding",
     "check_path",
+    "first_visits",
     "format_report",
     "sampled_min_clearance",
 ]
@@ -771,6 +772,26 @@ def _first_visit(segs: Sequence[_Seg], w: Point, seg_i: int, s_from: float, tol:
         if local is not None:
             return j, local
     return None
+
+
+def first_visits(path: Path, points: Sequence[Point], tol: float = WAYPOINT_TOL) -> tuple[float | None, ...]:
+    """The arc length (u) at which ``path`` first passes within ``tol`` (u) of
+    each of ``points`` in order, each at or after the previous one's visit, as
+    the ``waypoint`` check finds them (closed form per segment); None for a
+    point not passed there (the next is looked for after the last visit found).
+    """
+    segs = [_to_seg(seg) for seg in path.segments]
+    starts = path.segment_starts
+    out: list[float | None] = []
+    seg_i, s_from = 0, 0.0
+    for w in points:
+        hit = _first_visit(segs, (float(w[0]), float(w[1])), seg_i, s_from, tol) if segs else None
+        if hit is None:
+            out.append(None)
+            continue
+        seg_i, s_from = hit
+        out.append(float(starts[seg_i] + s_from))
+    return tuple(out)
 
 
 def _waypoint_findings(segs: Sequence[_Seg], route: Sequence[Point], tol: float) -> list[Finding]:

@@ -626,23 +626,12 @@ def visit_arc_lengths(path: Path, points: Sequence[Point], tol: float = WAYPOINT
 
     >>> from arcpath.planner.geometry import Line
     >>> p = Path((Line((0.0, 0.0), (4.0, 0.0)), Line((4.0, 0.0), (4.0, 3.0))))
-    >>> visit_arc_lengths(p, [(4.0, 1.0), (2.0, 0.0)], 1e-6)
+    >>> visit_arc_lengths(p, [(4.0, 1.0), (2.0, 0.0)], 0.0)
     (5.0, None)
     """
-    from .checker import _first_visit, _to_seg
+    from .checker import first_visits
 
-    segs = [_to_seg(seg) for seg in path.segments]
-    starts = path.segment_starts
-    out: list[float | None] = []
-    seg_i, s_from = 0, 0.0
-    for w in points:
-        hit = _first_visit(segs, (float(w[0]), float(w[1])), seg_i, s_from, tol) if segs else None
-        if hit is None:
-            out.append(None)
-            continue
-        seg_i, s_from = hit
-        out.append(float(starts[seg_i] + s_from))
-    return tuple(out)
+    return first_visits(path, points, tol)
 
 
 def replan_radius(scene: Scene) -> float:
