@@ -474,6 +474,7 @@ def simulate_plan(
             recorder=guarded,
             progress=progress,
             disturbance=disturbance,
+            waypoints=plan.points[1:-1],
         )
         if guarded is not None:
             if result.online is not None:  # a floor that changed: movers, scans, replans

@@ -50,6 +50,7 @@ from .tolerances import (
     SENSED_KNOWN_TOL,
     SENSED_POINT_RADIUS,
     SENSED_STATIC_SPEED,
+    WAYPOINT_TOL,
 )
 
 __all__ = [
@@ -71,6 +72,7 @@ __all__ = [
     "surface_distances",
     "unexplained",
     "update_tracks",
+    "visit_arc_lengths",
 ]
 
 
@@ -615,6 +617,23 @@ def sample_from(path: Path, s_from: float = 0.0, step: float = 1.0) -> np.ndarra
     return np.vstack(out) if out else np.empty((0, 2))
 
 
+def visit_arc_lengths(path: Path, points: Sequence[Point], tol: float = WAYPOINT_TOL) -> tuple[float | None, ...]:
+    """The arc length (u) at which ``path`` first passes within ``tol`` (u) of
+    each of ``points`` in order, each at or after the previous one's visit
+    (None for a point it does not pass there; the next is looked for after
+    the last visit found); in closed form per segment, as the checker tests
+    waypoints (:func:`planner.checker.check_path`, kind ``waypoint``).
+
+    >>> from arcpath.planner.geometry import Line
+    >>> p = Path((Line((0.0, 0.0), (4.0, 0.0)), Line((4.0, 0.0), (4.0, 3.0))))
+    >>> visit_arc_lengths(p, [(4.0, 1.0), (2.0, 0.0)], 0.0)
+    (5.0, None)
+    """
+    from .checker import first_visits
+
+    return first_visits(path, points, tol)
+
+
 def replan_radius(scene: Scene) -> float:
     """The tightest turn (u) a replanned path takes: ``min_turn_radius``, or
     where the speed law allows only half its straight speed there, the radius
@@ -629,6 +648,10 @@ def replan_radius(scene: Scene) -> float:
     return max(scene.min_turn_radius, math.sqrt(law.turn_a / law.turn_b))
 
 
+#: Most entries :attr:`MapPlanner.arc_cache` holds before it starts again.
+ARC_CACHE_SIZE = 50_000
+
+
 class MapPlanner:
     """Plans from a pose to a goal on the robot's map: ``scene``'s known
     obstacles plus sensed ones, with the exact planner and the scene's
@@ -637,13 +660,17 @@ class MapPlanner:
     **Only the known obstacles near the answer.** A plan is made on the
     sensed obstacles and the known ones whose bounding boxes come within
     ``reach`` (u: the clearance plus two turning diameters) of the robot,
-    of the goal and of the path it was driving. Dropping obstacles only
+    of the waypoints, of the goal and of the sensed obstacles, or within
+    ``driving_reach`` (u: the clearance plus 1.5 turning radii) of the
+    path it was driving. Dropping obstacles only
     removes constraints, so that plan is at least as good as the map's best
     (and when it finds none, the map has none). When every known obstacle
     whose bounding box comes within the clearance (plus 1 u) of the found
     path is among those planned on, the path keeps the clearance from every
     obstacle of the map, so it *is* the map's best; otherwise those obstacles
-    are added and it plans again. The answer is the one planning on the
+    (and those within ``driving_reach`` of the found path) are added and it
+    plans again. Once that is ``whole_share`` (a half) of the known
+    obstacles or more, it plans on all of them, once. The answer is the one planning on the
     whole map would give, at the cost of a small scene.
     """
 
@@ -662,7 +689,28 @@ class MapPlanner:
         boxes = np.array([ob.bbox for ob in self.known], dtype=float).reshape(-1, 4)
         self._boxes = boxes
         self.reach = scene.clearance + 4.0 * radius
-        self.driving_reach = scene.clearance + 1.0
+        # Obstacles off the driven path, left out, open shortcuts the first plan
+        # takes and the next must close. 1000-obstacle floors (seeds 0, 1), O -> Z,
+        # 8 replans each, best of 2, same run: the driven path's obstacles within
+        # the clearance plus 1 u: 1857 / 1420 ms in all; plus 1.5 turning radii:
+        # 1428 / 1357 ms; plus 3: 1997 / 1692 ms.
+        self.driving_reach = scene.clearance + 1.5 * radius
+        self.proof_reach = scene.clearance + 1.0
+        # Planning on this share of the known obstacles or more, plan on them all
+        # (one round; the seed floor's tour O -> A -> B -> C -> O: p99 430 ms in
+        # rounds on 8 of 12, 300 ms on all 12 in one).
+        self.whole_share = 0.5
+        # The free arcs of the circles the scenes planned on share (most of the
+        # known floor's, away from what was sensed): the same answers, worked
+        # out once (planner.graph.free_arcs). Cleared past ARC_CACHE_SIZE entries.
+        self.arc_cache: dict | None = {}  # None: none kept
+        # What the planner imports on first use (the refinement's optimiser, the
+        # no-path diagnosis: 0.3 s on the seed floor) is loaded here, before the
+        # robot moves, not in its first replan.
+        import scipy.optimize  # noqa: F401
+        import threadpoolctl  # noqa: F401
+
+        from . import diagnose, plan  # noqa: F401
 
     def _box_hits(self, x0: np.ndarray, y0: np.ndarray, x1: np.ndarray, y1: np.ndarray) -> set[int]:
         """Known obstacles whose boxes overlap any of the windows ``[x0, x1] x [y0, y1]`` (u)."""
@@ -716,13 +764,18 @@ class MapPlanner:
         sensed: Sequence[Obstacle] = (),
         driving: Path | None = None,
         s_from: float = 0.0,
+        via: Sequence[Point] = (),
     ) -> MapPlan:
-        """The best path from ``start`` (u) leaving along ``heading`` (rad) to
-        ``goal`` (u) on the map with ``sensed`` added; ``driving`` (and the
-        arc length ``s_from`` reached on it, u) seeds the obstacles planned on."""
+        """The best path from ``start`` (u) leaving along ``heading`` (rad)
+        through the waypoints ``via`` (u) in order to ``goal`` (u) on the map
+        with ``sensed`` added; ``driving`` (and the arc length ``s_from``
+        reached on it, u) seeds the obstacles planned on."""
         from .plan import Planner
 
-        subset = self.near_point(start, self.reach) | self.near_point(goal, self.reach)
+        route = [start, *via, goal]
+        subset: set[int] = set()
+        for p in route:
+            subset |= self.near_point(p, self.reach)
         for ob in sensed:  # what the new path may turn round to pass them
             x0, y0, x1, y1 = ob.bbox
             subset |= self._box_hits(
@@ -736,14 +789,19 @@ class MapPlanner:
         rounds = 0
         while True:
             rounds += 1
+            if len(subset) >= self.whole_share * len(self.known):  # one plan on all beats rounds on most
+                subset = set(range(len(self.known)))
             scene = self.map_scene(sensed, subset)
+            if self.arc_cache is not None and len(self.arc_cache) > ARC_CACHE_SIZE:
+                self.arc_cache.clear()
             try:
-                result = Planner(scene, self.params).plan(
-                    [start, goal], objective=self.objective, start_heading=heading, check=False
+                result = Planner(scene, self.params, arc_cache=self.arc_cache).plan(
+                    route, objective=self.objective, start_heading=heading, check=False
                 )
             except NoPathError as err:
                 return MapPlan(None, str(err), len(subset), rounds)
-            extra = self.near_path(result.path, self.scene.clearance + 1.0) - subset
+            extra = self.near_path(result.path, self.proof_reach) - subset
             if not extra:
                 return MapPlan(result.path, "", len(subset), rounds)
-            subset |= extra
+            # those it met and, as for the driven path, those round it (fewer rounds)
+            subset |= extra | self.near_path(result.path, self.driving_reach)
