@@ -33,7 +33,7 @@ from arcpath.planner.scene_io import check_robot_fits
 from arcpath.sim.disturb import Disturbance
 from arcpath.sim.params import RobotParams, SimParams
 from arcpath.sim.run import check_followable, simulate, time_limit
-from arcpath.sim.types import END_GOAL, SimResult
+from arcpath.sim.types import END_GOAL, OnlineStats, SimResult
 
 __all__ = [
     "RECORDING_BYTES_PER_STEP",
@@ -41,6 +41,7 @@ __all__ = [
     "TaskResult",
     "check_recording_path",
     "json_safe",
+    "online_line",
     "plural",
     "recording_budget",
     "run_task",
@@ -286,9 +287,24 @@ class TaskResult:
             ),
             f"  recording: {self.recording}" if self.recording is not None else "  recording: off",
         ]
+        if r.online is not None:
+            lines.insert(5, online_line(r.online))
         if not r.reached_goal:
             lines.insert(3, f"  end: {r.end_detail}")
         return lines
+
+
+def online_line(o: OnlineStats) -> str:
+    """One summary line for a run on a changing floor: replans and their latency, stops, walkers."""
+    ms = o.replan_ms
+    latency = f" (p50 {ms['p50']:.0f} ms, max {ms['max']:.0f} ms)" if ms.get("p50") is not None else ""
+    gap = f", closest to a mover {o.min_mover_gap:.3f} u" if math.isfinite(o.min_mover_gap) else ""
+    blocked = ", BLOCKED" if o.blocked else ""
+    return (
+        f"  online: {plural(o.replans, 'replan')} of {plural(o.replan_attempts, 'planning')}{latency}, "
+        f"{plural(o.stops, 'protective stop')}, mover contacts {o.mover_contacts} moving / "
+        f"{o.contacts_at_rest} at rest{gap}{blocked}"
+    )
 
 
 def disturbance_text(disturbance: Disturbance | None) -> str | None:
