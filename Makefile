@@ -39,7 +39,7 @@ bench: setup
 
 # Mutation testing (not part of `make test`): tools/mutate.py applies a fixed
 # list of small bugs, one at a time, to a copy of the code and reports the
-# ones the tests do not notice (98 mutations: about 40 minutes on 2 cores; select
+# ones the tests do not notice (105 mutations: about 45 minutes on 2 cores; select
 # with `python tools/mutate.py -k TEXT,TEXT`). A stale mutation is an error.
 mutate: setup
 	$(BIN)/python tools/mutate.py
