@@ -500,6 +500,15 @@ class PurePursuitController:
         self._wheels, self._t_last = (cmd.v - half, cmd.v + half), t
         return cmd
 
+    def applied(self, v: float, omega: float) -> None:
+        """The command (``v`` u/s, ``omega`` rad/s) the wheels were really given
+        after :meth:`command`, where something outside the controller cut it
+        (a protective field, a hold for a mover): the slip detection compares
+        the motion with this, not with the controller's own command, so a
+        robot held still is not taken for one whose wheels slip."""
+        half = 0.5 * omega * self.params.track_width
+        self._wheels = (v - half, v + half)
+
     def _command(self, pose: Pose, velocity: float) -> Command:
         p = self.params
         path = self.path

@@ -81,6 +81,12 @@ __all__ = ["PATIENCE", "REPLAN_OBJECTIVE", "OnlineGuard", "default_protective", 
 #: instead of holding the robot for ever.
 PATIENCE = 30.0
 
+#: A robot recovering from a hold is back at speed within this fraction of its command.
+RECOVERED_TOL = 0.02
+#: ... and recovers for at most this many times the time to accelerate from rest
+#: to the command; slower than that is no longer the hold's doing.
+RECOVERY_SPAN = 1.5
+
 
 #: What a replanned path minimises (:data:`planner.plan.OBJECTIVES`): its length,
 #: on turns no tighter than :func:`planner.sensed.replan_radius` (the time
@@ -150,6 +156,7 @@ class OnlineGuard:
         self._stopped = False
         self._stops = 0
         self._min_gap = self.floor.min_gap()
+        self._recovering, self._cut_t = False, 0.0  # back to speed after a hold or the field's cut (see :meth:`hold`)
         self._init_replan(scene, patience, replan)
 
     @property
@@ -379,12 +386,33 @@ class OnlineGuard:
             f"({pose.x:.2f}, {pose.y:.2f}){shut}: {error}"
         )
 
-    def hold(self, v_wanted: float, v: float, omega: float) -> tuple[float, float]:
+    def hold(self, v_wanted: float, v: float, omega: float, speed: float) -> tuple[float, float]:
         """The command after :meth:`replan_step`: zero while :attr:`holding` (a
         protective stop: the wheels brake within their limits). ``v_wanted``
-        (u/s) is the controller's own command, for the time held."""
+        (u/s) is the controller's own command and ``speed`` (u/s) the robot's
+        forward speed, for the time held.
+
+        Once a hold or the field has cut the command, the robot is
+        *recovering* until its speed is back at the command: each tick of it
+        counts ``(command - speed) / v_wanted`` of the tick as held, the time
+        the re-acceleration the cut caused costs against the schedule (v/(2a)
+        s after a stop from v at acceleration a). Without it, a robot yielding
+        at each scan and starting again between scans lost that time on
+        every cycle and stalled while it waited for a walker."""
         if not self.holding:
+            if v_wanted <= 0.0:
+                return v, omega
+            if v < v_wanted:
+                self._recovering, self._cut_t = True, self.world.time
+            elif self._recovering:
+                accel = min(self.robot.wheel_max_accel, self.robot.body_accel)
+                late = self.world.time - self._cut_t > RECOVERY_SPAN * v_wanted / accel
+                if late or speed >= v - RECOVERED_TOL * max(v, 1.0):
+                    self._recovering = False  # a robot slow for other reasons is the stall monitor's
+                else:
+                    self.time_held += self.tick * max(min(v, v_wanted) - max(speed, 0.0), 0.0) / v_wanted
             return v, omega
+        self._recovering, self._cut_t = True, self.world.time
         if v_wanted > 0.0:
             share = min(v / v_wanted, 1.0) if v > 0.0 else 0.0
             if self.mode == "blocked":

@@ -414,7 +414,9 @@ class Run:
                 return False
             if new_path is not None and not self.swap_path(new_path):
                 return False
-            v_cmd, omega_cmd = self.online.hold(cmd.v, v_cmd, omega_cmd)
+            v_cmd, omega_cmd = self.online.hold(cmd.v, v_cmd, omega_cmd, v_fwd)
+            if (v_cmd, omega_cmd) != (cmd.v, cmd.omega):
+                self.controller.applied(v_cmd, omega_cmd)  # no slip seen in a command it did not give
             extra = math.ceil(self.online.allowance / self.sim.dt - 1e-9)
             self.max_steps = self._base_steps + extra  # the time limit grows by the time held
             self.t_limit = self._base_t_limit + self.online.allowance

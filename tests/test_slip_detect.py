@@ -192,3 +192,23 @@ def test_the_cli_flag_sets_the_allowance():
     assert (default.slip_allowance, off.slip_allowance) == (0.05, 0.0)
     with pytest.raises(SystemExit):
         parser.parse_args(["simulate", "--route", "O", "A", "--slip-allowance", "0.5"])
+
+
+def test_a_command_cut_outside_the_controller_is_not_taken_for_slip():
+    """A protective hold zeroes the command on an arc: the wheels go straight
+    where the controller asked them to turn. Told what was applied
+    (``applied``), the controller sees no slip; judged against its own command
+    (what it did before, which made a robot yielding to a walker on the seed
+    floor's radius-10 turn crawl at the slip law's 0.56 u/s and stall) it does."""
+    seen = {}
+    for told in (True, False):
+        path = build_path((0.0, 0.0), 0.0, [("arc", 10.0, math.pi / 2), ("line", 50.0)])
+        ctrl = PurePursuitController(path, LAW, PursuitParams())
+        arc = Pose(0.0, 0.0, 0.0)  # at the arc's start: the controller turns
+        for k in range(30):
+            cmd = ctrl.command(arc, 1.0, k / 60.0, 0.0)  # held: braking at 1 u/s, not turning
+            assert abs(cmd.omega) > 0.0
+            if told:
+                ctrl.applied(0.0, 0.0)
+        seen[told] = ctrl.slip_detected
+    assert seen == {True: False, False: True}

@@ -266,3 +266,22 @@ def test_bench_online_prints_the_goal_figures(capsys, tmp_path):
     assert "goal replan p99 < 50 ms" in text
     fig = strict_json(out.read_text())
     assert fig["runs"] == 2 and fig["walkers"] == 2 and fig["route"] == ["O", "60,20"]
+
+
+def test_run_23_waits_for_its_walker_on_the_turn_and_reaches_the_goal():
+    """Run 23 of ``bench/online.py --runs 40`` (master seed 1): the robot yields
+    at each scan to a walker at the seed floor's radius-10 turn. Its held
+    command once looked like wheel slip to the controller, which then crawled
+    round the turn at the slip law's 0.56 u/s and stalled 5 s behind the plan
+    (the time held was counted, the crawl was not)."""
+    from arcpath import plan
+    from arcpath.sim.run import simulate
+
+    base = seed_scene()
+    route = plan(base, ["O", "A"])
+    seed = run_seeds(1, 40)[22]
+    scene = walker_scene(base, WalkerParams(5, seed=seed), (base.point("O"), base.point("A")))
+    r = simulate(scene, route.path)
+    assert r.reached_goal and r.clean, (r.end_reason, r.end_detail)
+    o = r.online
+    assert o is not None and o.mover_contacts == 0 and o.stops >= 10  # it did wait, again and again
