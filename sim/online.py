@@ -38,6 +38,7 @@ tracks are its map's sensed obstacles. At each scan
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time as _time
 from collections.abc import Sequence
@@ -53,6 +54,7 @@ from arcpath.planner.sensed import (
     MapPlanner,
     SensedParams,
     Track,
+    map_distance,
     replan_radius,
     sensed_obstacles,
     unexplained,
@@ -235,6 +237,7 @@ class OnlineGuard:
         )
         self.known = scene.obstacles
         self.tracks: tuple[Track, ...] = ()
+        self._movers_near: set[int] = set()  # static tracks taken for movers (see :meth:`_demote_near`)
         self._next_track = 0
         self._tracked_scans = 0
         self.map_planner = (
@@ -278,7 +281,36 @@ class OnlineGuard:
     def sensed(self, margin: float = 0.0) -> tuple:
         """The map's sensed obstacles now (:func:`planner.sensed.sensed_obstacles`),
         grown by ``margin`` (u; planning grows them by :data:`SENSED_MARGIN`)."""
-        return sensed_obstacles(self.tracks, self.sensed_params, margin)
+        return sensed_obstacles(self._view(), self.sensed_params, margin)
+
+    def _view(self) -> tuple[Track, ...]:
+        """The tracks as the map and the decisions see them: those of
+        :meth:`_demote_near` as movers (not static)."""
+        if not self._movers_near:
+            return self.tracks
+        near = self._movers_near
+        return tuple(dataclasses.replace(tr, static=False) if tr.static and tr.id in near else tr for tr in self.tracks)
+
+    def _demote_near(self, pose: Pose) -> None:
+        """Take the static tracks whose map obstacle comes within the clearance
+        of the robot at ``pose`` for movers, for as long as they are tracked.
+
+        The robot never drives within the clearance of a static obstacle it
+        knows (it replans or stops first), so such a track is something that
+        came to it: a walker that stood still next to it, or one whose slow
+        steps smeared its outline over the robot. Kept on the map it leaves no
+        free space round the robot and no plan can start (the robot stood
+        blocked until its patience ran out); as a mover it is waited for
+        (:func:`~controllers.replan.decide` yields while it is predicted in
+        the way) and the protective field still keeps the moving robot off it."""
+        lim = self.scene.clearance - CLEARANCE_TOL
+        at = (pose.x, pose.y)
+        view = self._view()
+        statics = [tr for tr in view if tr.static]
+        for tr, ob in zip(statics, sensed_obstacles(view, self.sensed_params, SENSED_MARGIN), strict=True):
+            if map_distance(at, [ob]) < lim:
+                self._movers_near.add(tr.id)
+        self._movers_near &= {tr.id for tr in self.tracks}  # dropped tracks are forgotten
 
     def _track(self) -> bool:
         """Update the tracks from a scan taken since the last call; whether there was one."""
@@ -312,7 +344,7 @@ class OnlineGuard:
                 return None  # a yield brakes to rest before it decides again
             if scanned:
                 d = decide(
-                    pose, max(speed, 0.0), path, progress, self.sensed(), self.tracks, self.scene,
+                    pose, max(speed, 0.0), path, progress, self.sensed(), self._view(), self.scene,
                     self.robot.radius, self.replan_params,
                 )  # fmt: skip
                 self.decision = d
@@ -347,6 +379,7 @@ class OnlineGuard:
         """Plan from the robot's pose (or its path's point at ``progress``, see the
         module docstring) to ``path``'s end on the map."""
         assert self.map_planner is not None
+        self._demote_near(pose)
         sensed = self.sensed(SENSED_MARGIN)
         start, heading = (pose.x, pose.y), pose.heading
         if self.map_planner.start_clearance(start, sensed) < self.scene.clearance - CLEARANCE_TOL:

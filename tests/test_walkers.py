@@ -285,3 +285,21 @@ def test_run_23_waits_for_its_walker_on_the_turn_and_reaches_the_goal():
     assert r.reached_goal and r.clean, (r.end_reason, r.end_detail)
     o = r.online
     assert o is not None and o.mover_contacts == 0 and o.stops >= 10  # it did wait, again and again
+
+
+def test_run_33_a_walker_that_stands_by_the_robot_is_waited_for_not_mapped():
+    """Run 33 of ``bench/online.py --runs 40`` (master seed 1): a walker stood
+    within the clearance of the robot, its track turned static and joined the
+    map round the robot, which then had no free space to plan from and ended
+    blocked after its 30 s of patience. Taken for a mover, it is waited for."""
+    from arcpath import plan
+    from arcpath.sim.run import simulate
+
+    base = seed_scene()
+    route = plan(base, ["O", "A"])
+    seed = run_seeds(1, 40)[32]
+    scene = walker_scene(base, WalkerParams(5, seed=seed), (base.point("O"), base.point("A")))
+    r = simulate(scene, route.path)
+    assert r.reached_goal and r.clean, (r.end_reason, r.end_detail)
+    o = r.online
+    assert o is not None and not o.blocked and o.mover_contacts == 0 and o.min_mover_gap > 0.0
