@@ -9,10 +9,14 @@ contact counting, separation measure and skip-ahead, :func:`sim.fleet.drive_loop
   planned departure. When the controller says it has arrived it parks for its
   *dwell*: until ``max(arrival + service, trip.dwell_until)`` (s), where the
   service is ``plan.dwell`` at a pickup or a drop and 0 at the dock. The end of
-  that dwell is the task's executed ``picked`` (or ``dropped``) time. A trip
-  whose path starts in another heading than the robot stands in begins with a
-  turn on the spot (wheels opposite, within their speed and acceleration), so
-  the pursuit starts on its heading.
+  that dwell is the task's executed ``picked`` (or ``dropped``) time. The
+  robot cannot turn on the spot, and a plan of
+  :func:`~planner.fleet.shift.plan_shift` never asks it to: every trip after a
+  robot's first leaves along the heading the trip before arrived in. Only a
+  plan built otherwise (by hand, trips planned alone: tests/shift_cases.py)
+  may have a trip start more than :data:`TURN_TOL` off the robot's heading;
+  such a trip begins with a turn on the spot (wheels opposite, within their
+  speed and acceleration), counted in ``ShiftRobotResult.turns_on_spot``.
 * **The plan's order across trips** (the action-dependency rule of
   :mod:`sim.fleet`): a robot's trips are one path in *shift arc length* ``S``
   (its trips' lengths added up), cut into cells of ``plan.params.cell``. A
@@ -180,6 +184,8 @@ class ShiftRobotResult:
         done) at every ``trace_stride``-th controller tick while it moves, every
         ``parked_stride``-th while parked at rest (none over a skip-ahead)
     stopped : a monitor ended its run
+    turns_on_spot : trips begun with a turn on the spot (0 on a plan of
+        :func:`~planner.fleet.shift.plan_shift`: its trips join in heading)
     """
 
     name: str
@@ -197,6 +203,7 @@ class ShiftRobotResult:
     events: tuple[Event, ...] = field(repr=False)
     trace: dict[str, np.ndarray] = field(repr=False)
     stopped: bool = False
+    turns_on_spot: int = 0
 
     @property
     def clean(self) -> bool:
@@ -441,6 +448,7 @@ class _ShiftRobot(FleetBody):
         self.k = 0  # the trip it drives, or dwells after
         self.phase = "drive"  # drive | dwell | done
         self.turning = False
+        self.turns_on_spot = 0
         self.dwell_end = math.nan
         self.t_start = 0.0
         self.t_arrive = math.nan
@@ -560,6 +568,7 @@ def _begin_trip(
     r.phase, r.t_start = "drive", math.nan
     err = math.remainder(trip.trajectory.path.segments[0].start_heading - r.body.angle, 2.0 * math.pi)
     r.turning = abs(err) > TURN_TOL
+    r.turns_on_spot += int(r.turning)
     r.milestone(t, "trip")
 
 
@@ -802,6 +811,7 @@ def _robot_result(r: _ShiftRobot, end: float) -> ShiftRobotResult:
         tuple(sorted(r.events, key=lambda e: e.t)),
         trace,
         r.stopped,
+        r.turns_on_spot,
     )
 
 

@@ -34,6 +34,18 @@ breakdown starting or ending, and retries of what could not be planned yet.
   that chain cannot be planned it is planned again with every stay for ever.
   A task whose pickup is where the robot stands is a trip of length 0 (its
   stay checked against the others).
+* **Headings.** The robot cannot turn on the spot, so every trip after a
+  robot's first leaves along the heading it arrived in (:func:`arrival_heading`,
+  the end tangent of the path before it: after a dwell, a stay, a cut at a rest
+  point or a brake, or at the dock it came back to): its path is planned from
+  that pose (``start_heading``, :mod:`planner.pose`) and ends in whatever
+  heading it ends in (the goal heading is free). A robot's first trip leaves
+  its dock in any heading: the docks have none (:mod:`planner.warehouse`
+  gives points only), and the simulation sets the body on the first path's
+  heading. Paths are cached by the exact ``(from, heading, to)``; the heading
+  is not rounded (a rounded one would give a path that does not start along
+  the robot), so a path is reused exactly where the path before it is: the
+  same dock-to-pickup path is followed by the same pickup-to-drop one.
   No window is used: the others' commitments reach at most one task ahead, so
   each search spans a minute or two of plan time (p99 about 0.1 s on
   bench/shift.py's floor); RHCR's windowing bounds searches that span a whole
@@ -85,7 +97,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputFileError, NoPathError
-from ..geometry import Line, Path, Point
+from ..geometry import Arc, Line, Path, Point
 from ..plan import Planner
 from ..profile import segment_limits
 from ..scene import Scene
@@ -108,7 +120,10 @@ from .tasks import Breakdown, ShiftPlan, ShiftRobot, Task, TaskRecord, Trip
 __all__ = [
     "ASSIGN_RULES",
     "PathLengths",
+    "arrival_heading",
     "brake_leg",
+    "end_heading",
+    "first_pass",
     "greedy_assignment",
     "hungarian_assignment",
     "plan_shift",
@@ -118,11 +133,61 @@ __all__ = [
     "shift_trajectory",
 ]
 
+#: A key of the shift's path cache: (from u, start heading rad or None for any, to u, the point
+#: u it arrives towards or None; :meth:`_Shift.path`).
+PathKey = tuple[Point, float | None, Point, Point | None]
+
 #: The assignment rules of :func:`plan_shift` (the first is the default: see bench/shift.py).
 ASSIGN_RULES = ("hungarian", "greedy")
 
 #: s between retries when a task or a robot's trips could not be planned at an event.
 _RETRY = 5.0
+
+
+# ----------------------------------------------------------------------------
+# Headings where trips join
+# ----------------------------------------------------------------------------
+
+
+def end_heading(path: Path) -> float | None:
+    """rad, the direction of travel where ``path`` ends: the end tangent of its last segment of
+    any length (an arc's tangent is defined however short it is; a line's from its end points);
+    None for a path of no length (a stay)."""
+    for seg in reversed(path.segments):
+        if seg.length > 0.0:
+            return seg.end_heading
+    return None
+
+
+def first_pass(path: Path, p: Point, tol: float = 1e-6) -> float | None:
+    """u, the arc length where ``path`` first passes within ``tol`` (u) of ``p``, in closed form
+    (the foot of ``p`` on each line, its polar angle on each arc); None when it never does."""
+    for seg, s0 in zip(path.segments, path.segment_starts):
+        if isinstance(seg, Arc):
+            a = math.atan2(p[1] - seg.center[1], p[0] - seg.center[0])
+            along = ((a - seg.start_angle) * seg.sign) % (2.0 * math.pi)
+            if along > abs(seg.sweep) and along > math.pi + 0.5 * abs(seg.sweep):
+                along = 0.0  # just before the start: the start is the nearest point
+            local = min(along, abs(seg.sweep)) * seg.radius
+        else:
+            (x0, y0), (x1, y1) = seg.start, seg.end
+            n2 = (x1 - x0) ** 2 + (y1 - y0) ** 2
+            t = 0.0 if n2 == 0.0 else ((p[0] - x0) * (x1 - x0) + (p[1] - y0) * (y1 - y0)) / n2
+            local = min(max(t, 0.0), 1.0) * seg.length
+        if math.dist(seg.point_at(local), p) <= tol:
+            return s0 + local
+    return None
+
+
+def arrival_heading(trips: Sequence[Trip], default: float | None = None) -> float | None:
+    """rad, the heading a robot stands in after ``trips``: the end heading (:func:`end_heading`)
+    of the last one that moves it, or ``default`` (its heading at the dock: None, any) when none does.
+    The next trip leaves along it (the robot cannot turn on the spot)."""
+    for tr in reversed(trips):
+        h = end_heading(tr.trajectory.path)
+        if h is not None:
+            return h
+    return default
 
 
 # ----------------------------------------------------------------------------
@@ -426,12 +491,17 @@ class _Step:
 @dataclass
 class _Cut:
     """A robot's commitment cut at a time: the trips kept, where (u) and from when (s) it is
-    free, and the trips it still has to drive (in order)."""
+    free, and the trips it still has to drive (in order). It stands in the heading its kept
+    trips leave it in (:func:`arrival_heading`; none kept: any, at its dock)."""
 
     kept: list[Trip]
     point: Point
     t_free: float
     steps: list[_Step]
+
+    @property
+    def heading(self) -> float | None:
+        return arrival_heading(self.kept)
 
 
 @dataclass
@@ -457,6 +527,8 @@ class _Stats:
     reopened: int = 0
     retries: int = 0
     unresolved: int = 0
+    lookaheads: int = 0  # trips planned again to arrive towards the next point (a dead end)
+    dead_ends: int = 0  # trips with no path from the heading the robot stands in
     search_ms: list[float] = field(default_factory=list)
 
 
@@ -473,7 +545,7 @@ class _Shift:
         params: FleetParams,
         timing: Callable[[Path], LegTiming],
         planner: Planner,
-        paths: dict[tuple[Point, Point], Path] | None = None,
+        paths: dict[PathKey, Path] | None = None,
         reassign: bool = True,
     ) -> None:
         self.scene = scene
@@ -487,7 +559,7 @@ class _Shift:
         self.by_name = {r.name: r for r in self.robots}
         self.tasks = {t.name: t for t in tasks}
         self.labels = {p: n for n, p in scene.points}
-        self.paths: dict[tuple[Point, Point], Path] = paths if paths is not None else {}
+        self.paths: dict[PathKey, Path] = paths if paths is not None else {}
         self.path_seconds = 0.0  # wall-clock s spent planning paths
         self._lengths: PathLengths | None = None
         self._line_times: dict[float, float] = {}
@@ -504,12 +576,32 @@ class _Shift:
     def label(self, p: Point) -> str:
         return self.labels.get(p, f"{p[0]:.3f},{p[1]:.3f}")
 
-    def path(self, a: Point, b: Point) -> Path:
-        key = (a, b)
+    def path(self, a: Point, b: Point, heading: float | None = None, then: Point | None = None) -> Path:
+        """The fastest solo path from ``a`` leaving along ``heading`` (rad; None: any) to ``b``;
+        with ``then`` (u), the part up to ``b`` of the fastest path from ``a`` through ``b`` on to
+        ``then``, so that it arrives at ``b`` in a heading it can leave in towards ``then`` (the
+        bare path, when that route has none). Cached by the exact ``(a, heading, b, then)``: a
+        heading is the end heading of the path before, so a path is reused where the one before
+        it is."""
+        key = (a, heading, b, then)
         if key not in self.paths:
             w0 = _time.perf_counter()
             la, lb = self.label(a), self.label(b)
-            self.paths[key] = fastest_path(self.planner, FleetRobot(f"{la}->{lb}", (la, lb), (a, b)), self.timing)
+            found: Path | None = None
+            if then is not None and math.dist(b, then) > 1e-9:
+                lc = self.label(then)
+                me = FleetRobot(f"{la}->{lb}->{lc}", (la, lb, lc), (a, b, then))
+                try:
+                    route = fastest_path(self.planner, me, self.timing, start_heading=heading)
+                except NoPathError:
+                    route = None
+                s_b = None if route is None else first_pass(route, b)
+                if route is not None and s_b is not None and s_b > 0.0:
+                    found = sub_path(route, 0.0, s_b)
+            if found is None:
+                me = FleetRobot(f"{la}->{lb}", (la, lb), (a, b))
+                found = fastest_path(self.planner, me, self.timing, start_heading=heading)
+            self.paths[key] = found
             self.path_seconds += _time.perf_counter() - w0
         return self.paths[key]
 
@@ -559,14 +651,24 @@ class _Shift:
 
     # -- planning trips -----------------------------------------------------------
 
-    def plan_trip(self, robot: _Robot, a: Point, b: Point, t_free: float, hold: int | None) -> Trajectory | None:
-        """The earliest trajectory from ``a`` (free from ``t_free``) to ``b`` against every other
-        robot's commitment, or None."""
+    def plan_trip(
+        self,
+        robot: _Robot,
+        a: Point,
+        heading: float | None,
+        b: Point,
+        t_free: float,
+        hold: int | None,
+        then: Point | None = None,
+    ) -> Trajectory | None:
+        """The earliest trajectory from ``a`` (free from ``t_free``, leaving along ``heading``, rad,
+        None: any) to ``b`` (arriving so as to leave towards ``then``: :meth:`path`) against every
+        other robot's commitment, or None."""
         dt = self.params.dt
         k0 = math.ceil(t_free / dt - 1e-9)
         if math.dist(a, b) < 1e-9:
             return self.stay(robot, a, k0, hold)
-        path = self.path(a, b)
+        path = self.path(a, b, heading, then)
         w0 = _time.perf_counter()
         fixed = [self.fixed(o, k0) for o in self.robots if o is not robot]
         horizon = max((f.table.shape[0] * dt for f in fixed), default=0.0) + self.timing(path).time
@@ -600,21 +702,45 @@ class _Shift:
         """Trips for ``cut.steps`` from ``cut.point`` free at ``cut.t_free``: first with each stay
         at a pickup or drop for its dwell only, then (if that fails) with every stay for ever."""
         hold = math.ceil(self.dwell / self.params.dt - 1e-9) + 1
+        steps = cut.steps
         for finite in (True, False):
             trips: list[Trip] = []
-            at, t = cut.point, cut.t_free
+            before: list[tuple[int, Point, float, float | None]] = []  # (step, at, t, heading) of each trip
+            ahead: set[int] = set()  # steps planned to arrive towards the next step's point
+            at, t, heading = cut.point, cut.t_free, cut.heading
             ok = True
-            for step in cut.steps:
+            i = 0
+            while i < len(steps):
+                step = steps[i]
                 last = step.kind == "to_dock"
                 if last and math.dist(at, step.point) < 1e-9:
+                    i += 1
                     continue  # already at the dock
-                traj = self.plan_trip(robot, at, step.point, t, None if last or not finite else hold)
+                # to the dock: arrive so as to leave it back towards where the robot came from
+                then = at if last else (steps[i + 1].point if i in ahead and i + 1 < len(steps) else None)
+                try:
+                    traj = self.plan_trip(robot, at, heading, step.point, t, None if last or not finite else hold, then)
+                except NoPathError:
+                    if before and before[-1][0] not in ahead:
+                        # the trip before arrived in a heading with no way on: plan it again so that
+                        # it arrives towards this step's point, and this step again from there
+                        j, at, t, heading = before.pop()
+                        trips.pop()
+                        ahead.add(j)
+                        self.stats.lookaheads += 1
+                        i = j
+                        continue
+                    self.stats.dead_ends += 1
+                    traj = None
                 if traj is None:
                     ok = False
                     break
                 until = traj.arrive if last else traj.arrive + self.dwell
+                before.append((i, at, t, heading))
                 trips.append(Trip(robot.name, step.kind, step.task, traj, until))
                 at, t = step.point, until
+                heading = arrival_heading(trips[-1:], heading)
+                i += 1
             if ok:
                 return trips
             if finite:
@@ -865,7 +991,7 @@ def plan_shift(
     timing: Callable[[Path], LegTiming] | None = None,
     planner: Planner | None = None,
     progress: Callable[[int, int], None] | None = None,
-    paths: dict[tuple[Point, Point], Path] | None = None,
+    paths: dict[PathKey, Path] | None = None,
     reassign: bool = True,
 ) -> ShiftPlan:
     """Plan a shift online: tasks assigned at their release or when a robot becomes free, each
@@ -887,8 +1013,9 @@ def plan_shift(
         (:data:`ASSIGN_RULES`; bench/shift.py compares them)
     params, timing, planner : as for :func:`planner.fleet.plan_fleet`
     progress : called with (tasks dropped, tasks) after each event
-    paths : a cache of fastest solo paths by (from, to) point (u), filled as paths are planned;
-        pass the same dict to plans of the same floor to plan each path once
+    paths : a cache of fastest solo paths by (from point u, start heading rad or None for any,
+        to point u), filled as paths are planned; pass the same dict to plans of the same floor
+        to plan each path once
     reassign : a broken robot's task it has not reached the pickup of goes back to the open tasks
         (True, the default: bench/shift.py measures both) or waits for the repair (False)
 
@@ -1015,6 +1142,8 @@ def plan_shift(
         "failed_chains": st.failed_chains,
         "retries": st.retries,
         "unresolved": st.unresolved,
+        "lookaheads": st.lookaheads,
+        "dead_ends": st.dead_ends,
         "stranded": [r.name for r in state.robots if r.pending is not None],
     }
     return ShiftPlan(

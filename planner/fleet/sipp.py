@@ -748,10 +748,17 @@ class FleetPlan:
         return sum(r.depart + s for r, s in zip(self.robots, self.solo))
 
 
-def fastest_path(planner: Planner, robot: FleetRobot, timing: Callable[[Path], LegTiming] | None = None) -> Path:
+def fastest_path(
+    planner: Planner,
+    robot: FleetRobot,
+    timing: Callable[[Path], LegTiming] | None = None,
+    start_heading: float | None = None,
+) -> Path:
     """The robot's fastest solo path under ``timing``: of the planner's candidate
     geometries (:data:`planner.plan.DRIVE_TIME_CANDIDATES`, the shortest and the
     time objective's), the one ``timing`` drives in the least time (ties: the first).
+    With ``start_heading`` (rad, None: any) every candidate leaves the start
+    along it (planning from a pose, :mod:`planner.pose`).
 
     For the default :func:`drive_timing` this is the ``drive-time`` objective's
     answer (the same candidates, the same measure); for :func:`paper_timing`, the
@@ -765,7 +772,7 @@ def fastest_path(planner: Planner, robot: FleetRobot, timing: Callable[[Path], L
     best: tuple[float, Path] | None = None
     for objective in DRIVE_TIME_CANDIDATES:
         try:
-            path = planner.plan(robot.points, labels=robot.route, objective=objective).path
+            path = planner.plan(robot.points, labels=robot.route, objective=objective, start_heading=start_heading).path
         except NoPathError as err:
             if best is None:  # the shortest route's search found none: the others search the same floor
                 raise NoPathError(f"robot {robot.name!r}: {err}") from None
