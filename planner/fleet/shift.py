@@ -42,10 +42,19 @@ breakdown starting or ending, and retries of what could not be planned yet.
   heading it ends in (the goal heading is free). A robot's first trip leaves
   its dock in any heading: the docks have none (:mod:`planner.warehouse`
   gives points only), and the simulation sets the body on the first path's
-  heading. Paths are cached by the exact ``(from, heading, to)``; the heading
-  is not rounded (a rounded one would give a path that does not start along
-  the robot), so a path is reused exactly where the path before it is: the
-  same dock-to-pickup path is followed by the same pickup-to-drop one.
+  heading. A free end heading may leave the robot facing a wall or a rack
+  with no forward way out (a dock 10 u from a wall, turn radius 12): when
+  the next trip of the chain has no path from that pose, the trip before is
+  planned again as the part up to its goal of the fastest path through the
+  goal on to the next trip's goal (``extra["lookaheads"]`` counts them;
+  ``extra["dead_ends"]``, trips with no path even so, is 0 in every test and
+  bench case). The trip to the dock, whose next trip is not known yet, is
+  always planned that way, on to the point it left from, so that the robot
+  parks facing a way out. Paths are cached by the exact ``(from, heading,
+  to, towards)``; the heading is not rounded (a rounded one would give a path
+  that does not start along the robot), so a path is reused exactly where
+  the path before it is: the same dock-to-pickup path is followed by the same
+  pickup-to-drop one.
   No window is used: the others' commitments reach at most one task ahead, so
   each search spans a minute or two of plan time (p99 about 0.1 s on
   bench/shift.py's floor); RHCR's windowing bounds searches that span a whole
@@ -139,6 +148,9 @@ PathKey = tuple[Point, float | None, Point, Point | None]
 
 #: The assignment rules of :func:`plan_shift` (the first is the default: see bench/shift.py).
 ASSIGN_RULES = ("hungarian", "greedy")
+
+#: u: a trip cut this close to a joint of its route is cut at the joint.
+_SLIVER = 1e-6
 
 #: s between retries when a task or a robot's trips could not be planned at an event.
 _RETRY = 5.0
@@ -596,8 +608,13 @@ class _Shift:
                 except NoPathError:
                     route = None
                 s_b = None if route is None else first_pass(route, b)
-                if route is not None and s_b is not None and s_b > 0.0:
-                    found = sub_path(route, 0.0, s_b)
+                if route is not None and s_b is not None:
+                    # on a joint, cut there (no sliver of the next segment: the drive profile
+                    # of a sliver ending at rest divides by its speeds)
+                    near = min(route.segment_starts, key=lambda x: abs(x - s_b))
+                    s_b = near if abs(near - s_b) <= _SLIVER else s_b
+                    if s_b > _SLIVER:
+                        found = sub_path(route, 0.0, s_b)
             if found is None:
                 me = FleetRobot(f"{la}->{lb}", (la, lb), (a, b))
                 found = fastest_path(self.planner, me, self.timing, start_heading=heading)
