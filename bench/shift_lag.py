@@ -49,8 +49,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--fleet", default="scenes/warehouse-3x5.fleet.toml")
     ap.add_argument("--breakdown", help="NAME:T:D")
     args = ap.parse_args(argv)
-    from arcpath.sim.shift import simulate_shift
     from shift_sim import planned_shift
+
+    from arcpath.sim.shift import simulate_shift
 
     plan, wall = planned_shift(args.fleet, args.breakdown)
     t0 = time.perf_counter()
