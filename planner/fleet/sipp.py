@@ -205,13 +205,21 @@ class FleetParams:
 # ----------------------------------------------------------------------------
 
 
+#: u: a piece of a segment this short at a cut (a cut a rounding error past a joint) is left
+#: out of a sub-path, unless it is all there is: a drive profile of it ending at rest divides by 0.
+SLIVER = 1e-9
+
+
 def sub_path(path: Path, s0: float, s1: float) -> Path:
-    """The part of ``path`` between arc lengths ``s0 < s1`` (u), cut exactly."""
+    """The part of ``path`` between arc lengths ``s0 < s1`` (u), cut exactly (a piece of a
+    segment no longer than :data:`SLIVER` at either end left out)."""
     out: list[Segment] = []
     for seg, a in zip(path.segments, path.segment_starts):
         b = a + seg.length
         lo, hi = max(s0, a), min(s1, b)
         if hi <= lo:
+            continue
+        if hi - lo <= SLIVER and s1 - s0 > 2.0 * SLIVER and (lo == s0 or hi == s1):
             continue
         if isinstance(seg, Arc):
             start = seg.start_angle + seg.sign * (lo - a) / seg.radius
