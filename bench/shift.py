@@ -21,6 +21,7 @@ Goals (issue 26): makespan within 1.3 x the bound, per-task planning p99 < 300 m
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import os
 import pickle
@@ -104,7 +105,20 @@ def least_distance(plan, step: float = 0.05) -> float:
     return min(float(np.hypot(*(pos[i] - pos[j]).T).min()) for i in range(len(pos)) for j in range(i + 1, len(pos)))
 
 
-def run_case(label, scene, robots, tasks, *, assign, breakdowns=(), planner=None, paths=None, reassign=True, dwell=5.0):
+def run_case(
+    label,
+    scene,
+    robots,
+    tasks,
+    *,
+    assign,
+    breakdowns=(),
+    planner=None,
+    paths=None,
+    reassign=True,
+    dwell=5.0,
+    join_headings=False,
+):
     from arcpath.planner.fleet.shift import plan_shift
 
     t0 = time.perf_counter()
@@ -119,6 +133,7 @@ def run_case(label, scene, robots, tasks, *, assign, breakdowns=(), planner=None
         planner=planner,
         paths=paths,
         reassign=reassign,
+        join_headings=join_headings,
     )
     wall = time.perf_counter() - t0
     done = plan.completed
@@ -200,7 +215,9 @@ def main(argv=None) -> int:
     ap.add_argument(
         "--burst", type=float, default=300.0, help="s: also the same number of tasks released over this (0: not)"
     )
+    ap.add_argument("--join-headings", action="store_true", help="plan each trip from the pose it arrives in")
     args = ap.parse_args(argv)
+    run = functools.partial(run_case, join_headings=args.join_headings)
     from arcpath.planner.fleet.tasks import Breakdown, ShiftRobot
     from arcpath.planner.plan import Planner
 
@@ -210,7 +227,7 @@ def main(argv=None) -> int:
         cache: dict = {}
         for label in ("paths cold", "warm"):
             for assign in ASSIGN if label == "warm" else ASSIGN[:1]:
-                plan, _ = run_case(
+                plan, _ = run(
                     f"{args.fleet}, {label}",
                     scene,
                     robots,
@@ -224,7 +241,7 @@ def main(argv=None) -> int:
             name, at = mid_drive(plan, 0.5 * max(t.release for t in tasks))
             b = (Breakdown(name, round(at, 1), 120.0),)
             for reassign in (True, False):
-                run_case(
+                run(
                     f"{args.fleet}, {name} down 120 s at {b[0].at:g} s" + ("" if reassign else ", keeps its task"),
                     scene,
                     robots,
@@ -249,15 +266,11 @@ def main(argv=None) -> int:
         tasks = tasks_for(scene, faces, stations, args.tasks, args.span, seed)
         if not paths and args.shift:
             rows.append(
-                run_case(
-                    f"seed {seed}, paths cold", scene, robots, tasks, assign=ASSIGN[0], planner=planner, paths=paths
-                )[1]
+                run(f"seed {seed}, paths cold", scene, robots, tasks, assign=ASSIGN[0], planner=planner, paths=paths)[1]
             )
         plans = {}
         for assign in ASSIGN if args.shift else ():
-            plans[assign], row = run_case(
-                f"seed {seed}", scene, robots, tasks, assign=assign, planner=planner, paths=paths
-            )
+            plans[assign], row = run(f"seed {seed}", scene, robots, tasks, assign=assign, planner=planner, paths=paths)
             rows.append(row)
         if args.shift and not args.no_breakdown:
             # the first robot driving to a pickup at mid-shift breaks down in the middle of a leg
@@ -269,7 +282,7 @@ def main(argv=None) -> int:
                         "" if reassign else ", keeps its task"
                     )
                     rows.append(
-                        run_case(
+                        run(
                             label,
                             scene,
                             robots,
@@ -285,12 +298,12 @@ def main(argv=None) -> int:
             waves = tasks_for(scene, faces, stations, args.tasks, args.span, seed, wave=args.wave)
             for assign in ASSIGN:
                 label = f"seed {seed}, released in batches every {args.wave:g} s"
-                rows.append(run_case(label, scene, robots, waves, assign=assign, planner=planner, paths=paths)[1])
+                rows.append(run(label, scene, robots, waves, assign=assign, planner=planner, paths=paths)[1])
         if args.burst:
             burst = tasks_for(scene, faces, stations, args.tasks, args.burst, seed)
             for assign in ASSIGN:
                 label = f"seed {seed}, released over {args.burst:g} s"
-                rows.append(run_case(label, scene, robots, burst, assign=assign, planner=planner, paths=paths)[1])
+                rows.append(run(label, scene, robots, burst, assign=assign, planner=planner, paths=paths)[1])
     if args.paths:
         with open(args.paths, "wb") as fh:
             pickle.dump(paths, fh)

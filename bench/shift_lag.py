@@ -48,12 +48,13 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--fleet", default="scenes/warehouse-3x5.fleet.toml")
     ap.add_argument("--breakdown", help="NAME:T:D")
+    ap.add_argument("--join-headings", action="store_true", help="plan each trip from the pose it arrives in")
     args = ap.parse_args(argv)
     from shift_sim import planned_shift
 
     from arcpath.sim.shift import simulate_shift
 
-    plan, wall = planned_shift(args.fleet, args.breakdown)
+    plan, wall = planned_shift(args.fleet, args.breakdown, args.join_headings)
     t0 = time.perf_counter()
     run = simulate_shift(plan, trace_stride=6, parked_stride=60)
     sim_wall = time.perf_counter() - t0
@@ -63,7 +64,7 @@ def main(argv: list[str] | None = None) -> int:
             x
             for t in run.tasks
             for x in (t.picked - t.planned_picked, t.dropped - t.planned_dropped)
-            if t.picked is not None and t.dropped is not None
+            if None not in (t.picked, t.planned_picked, t.dropped, t.planned_dropped)
         ]
     )
     arrive = np.array(

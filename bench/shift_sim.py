@@ -102,7 +102,7 @@ def lanes_shift(robots: int, seconds: float, lane: float = 60.0, dwell: float = 
     )
 
 
-def planned_shift(path: str, breakdown: str | None = None):
+def planned_shift(path: str, breakdown: str | None = None, join_headings: bool = False):
     """A shift file (robots with ``start``, ``[[tasks]]``, ``dwell``; read with tomllib) planned by
     :func:`arcpath.planner.fleet.shift.plan_shift` (the shift planner's branch), with an optional
     breakdown ``NAME:T:D``. Returns (plan, planning wall s)."""
@@ -129,7 +129,7 @@ def planned_shift(path: str, breakdown: str | None = None):
         breaks.append(Breakdown(name, float(at), float(duration)))
     t0 = time.perf_counter()
     sep, dwell = float(data.get("separation", 6.0)), float(data.get("dwell", 5.0))
-    plan = plan_shift(scene, robots, tasks, sep, dwell=dwell, breakdowns=breaks)
+    plan = plan_shift(scene, robots, tasks, sep, dwell=dwell, breakdowns=breaks, join_headings=join_headings)
     return plan, time.perf_counter() - t0
 
 

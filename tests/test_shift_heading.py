@@ -70,7 +70,7 @@ def shifts():
     out = []
     for seed in (4, 5):
         tasks = _tasks(seed, n=5, span=60.0)
-        out.append(plan_shift(SCENE, ROBOTS, tasks, SEP, dwell=DWELL, planner=PLANNER, paths=paths))
+        out.append(plan_shift(SCENE, ROBOTS, tasks, SEP, dwell=DWELL, planner=PLANNER, paths=paths, join_headings=True))
     first = out[0]
     name, trips = next((r.name, t) for r, t in zip(first.robots, first.trips) if len(t) >= 2)
     mid = trips[1].trajectory
@@ -85,6 +85,7 @@ def shifts():
             planner=PLANNER,
             paths=paths,
             breakdowns=(Breakdown(name, at, 20.0),),
+            join_headings=True,
         )
     )
     return out
@@ -140,7 +141,7 @@ def test_no_turn_on_the_spot_in_physics():
         Task(f"t{i}", p, s, SCENE.point(p), SCENE.point(s), 8.0 * i)
         for i, (p, s) in enumerate(zip(faces, ("st1", "st2", "st1")))
     ]
-    plan = plan_shift(SCENE, robots, tasks, SEP, dwell=DWELL, planner=PLANNER)
+    plan = plan_shift(SCENE, robots, tasks, SEP, dwell=DWELL, planner=PLANNER, join_headings=True)
     run = simulate_shift(plan, trace_stride=6, parked_stride=60)
     assert run.completed == len(tasks) and run.clean
     assert sum(r.turns_on_spot for r in run.robots) == 0

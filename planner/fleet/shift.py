@@ -559,8 +559,10 @@ class _Shift:
         planner: Planner,
         paths: dict[PathKey, Path] | None = None,
         reassign: bool = True,
+        join_headings: bool = False,
     ) -> None:
         self.scene = scene
+        self.join = join_headings
         self.reassign = reassign
         self.params = params
         self.timing = timing
@@ -611,10 +613,11 @@ class _Shift:
                 if route is not None and s_b is not None:
                     # on a joint, cut there (no sliver of the next segment: the drive profile
                     # of a sliver ending at rest divides by its speeds)
-                    near = min(route.segment_starts, key=lambda x: abs(x - s_b))
-                    s_b = near if abs(near - s_b) <= _SLIVER else s_b
-                    if s_b > _SLIVER:
-                        found = sub_path(route, 0.0, s_b)
+                    cut_at: float = s_b
+                    near = min(route.segment_starts, key=lambda x: abs(x - cut_at))
+                    cut_at = near if abs(near - cut_at) <= _SLIVER else cut_at
+                    if cut_at > _SLIVER:
+                        found = sub_path(route, 0.0, cut_at)
             if found is None:
                 me = FleetRobot(f"{la}->{lb}", (la, lb), (a, b))
                 found = fastest_path(self.planner, me, self.timing, start_heading=heading)
@@ -724,7 +727,7 @@ class _Shift:
             trips: list[Trip] = []
             before: list[tuple[int, Point, float, float | None]] = []  # (step, at, t, heading) of each trip
             ahead: set[int] = set()  # steps planned to arrive towards the next step's point
-            at, t, heading = cut.point, cut.t_free, cut.heading
+            at, t, heading = cut.point, cut.t_free, cut.heading if self.join else None
             ok = True
             i = 0
             while i < len(steps):
@@ -734,7 +737,7 @@ class _Shift:
                     i += 1
                     continue  # already at the dock
                 # to the dock: arrive so as to leave it back towards where the robot came from
-                then = at if last else (steps[i + 1].point if i in ahead and i + 1 < len(steps) else None)
+                then = at if last and self.join else (steps[i + 1].point if i in ahead and i + 1 < len(steps) else None)
                 try:
                     traj = self.plan_trip(robot, at, heading, step.point, t, None if last or not finite else hold, then)
                 except NoPathError:
@@ -756,7 +759,7 @@ class _Shift:
                 before.append((i, at, t, heading))
                 trips.append(Trip(robot.name, step.kind, step.task, traj, until))
                 at, t = step.point, until
-                heading = arrival_heading(trips[-1:], heading)
+                heading = arrival_heading(trips[-1:], heading) if self.join else None
                 i += 1
             if ok:
                 return trips
@@ -1010,6 +1013,7 @@ def plan_shift(
     progress: Callable[[int, int], None] | None = None,
     paths: dict[PathKey, Path] | None = None,
     reassign: bool = True,
+    join_headings: bool = False,
 ) -> ShiftPlan:
     """Plan a shift online: tasks assigned at their release or when a robot becomes free, each
     robot's trips planned against the others' commitments, breakdowns gone round.
@@ -1033,6 +1037,11 @@ def plan_shift(
     paths : a cache of fastest solo paths by (from point u, start heading rad or None for any,
         to point u), filled as paths are planned; pass the same dict to plans of the same floor
         to plan each path once
+    join_headings : every trip after a robot's first leaves along the heading the trip before
+        arrived in (module docstring, "Headings"); False (the default for now): each trip's path
+        has a free start heading and the simulation turns on the spot where they join (with
+        True, on tests/test_shift_plan.py's breakdown cases chains fail and robots are stranded,
+        and on scenes/warehouse-3x5.fleet.toml 57 of 60 tasks are done: see the branch report)
     reassign : a broken robot's task it has not reached the pickup of goes back to the open tasks
         (True, the default: bench/shift.py measures both) or waits for the repair (False)
 
@@ -1065,7 +1074,7 @@ def plan_shift(
     for b in breakdowns:
         if b.robot not in names:
             raise ValueError(f"plan_shift: breakdown of unknown robot {b.robot!r}")
-    state = _Shift(scene, robots, tasks, separation, dwell, params, timing, planner, paths, reassign)
+    state = _Shift(scene, robots, tasks, separation, dwell, params, timing, planner, paths, reassign, join_headings)
     try:
         solo = [state.solo(t.pickup_point, t.drop_point) for t in tasks]
     except NoPathError as err:
