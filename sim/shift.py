@@ -11,10 +11,10 @@ contact counting, separation measure and skip-ahead, :func:`sim.fleet.drive_loop
   service is ``plan.dwell`` at a pickup or a drop and 0 at the dock. The end of
   that dwell is the task's executed ``picked`` (or ``dropped``) time. The
   robot cannot turn on the spot, and a plan of
-  :func:`~planner.fleet.shift.plan_shift` never asks it to: every trip after a
-  robot's first leaves along the heading the trip before arrived in. Only a
-  plan built otherwise (by hand, trips planned alone: tests/shift_cases.py)
-  may have a trip start more than :data:`TURN_TOL` off the robot's heading;
+  :func:`~planner.fleet.shift.plan_shift` with ``join_headings=True`` never
+  asks it to: every trip after a robot's first leaves along the heading the
+  trip before arrived in. A plan without it (the default for now), or built
+  otherwise (by hand, trips planned alone: tests/shift_cases.py), may have a trip start more than :data:`TURN_TOL` off the robot's heading;
   such a trip begins with a turn on the spot (wheels opposite, within their
   speed and acceleration), counted in ``ShiftRobotResult.turns_on_spot``.
 * **The plan's order across trips** (the action-dependency rule of
@@ -185,7 +185,7 @@ class ShiftRobotResult:
         ``parked_stride``-th while parked at rest (none over a skip-ahead)
     stopped : a monitor ended its run
     turns_on_spot : trips begun with a turn on the spot (0 on a plan of
-        :func:`~planner.fleet.shift.plan_shift`: its trips join in heading)
+        :func:`~planner.fleet.shift.plan_shift` with ``join_headings=True``: its trips join in heading)
     """
 
     name: str

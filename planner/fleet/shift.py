@@ -34,7 +34,8 @@ breakdown starting or ending, and retries of what could not be planned yet.
   that chain cannot be planned it is planned again with every stay for ever.
   A task whose pickup is where the robot stands is a trip of length 0 (its
   stay checked against the others).
-* **Headings.** The robot cannot turn on the spot, so every trip after a
+* **Headings** (``join_headings=True``; off by default until it completes
+  bench/shift.py's shifts). The robot cannot turn on the spot, so every trip after a
   robot's first leaves along the heading it arrived in (:func:`arrival_heading`,
   the end tangent of the path before it: after a dwell, a stay, a cut at a rest
   point or a brake, or at the dock it came back to): its path is planned from
