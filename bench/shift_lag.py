@@ -63,8 +63,8 @@ def main(argv: list[str] | None = None) -> int:
         [
             x
             for t in run.tasks
-            for x in (t.picked - t.planned_picked, t.dropped - t.planned_dropped)
             if None not in (t.picked, t.planned_picked, t.dropped, t.planned_dropped)
+            for x in (t.picked - t.planned_picked, t.dropped - t.planned_dropped)
         ]
     )
     arrive = np.array(
