@@ -205,13 +205,21 @@ class FleetParams:
 # ----------------------------------------------------------------------------
 
 
+#: u: a piece of a segment this short at a cut (a cut a rounding error past a joint) is left
+#: out of a sub-path, unless it is all there is: a drive profile of it ending at rest divides by 0.
+SLIVER = 1e-9
+
+
 def sub_path(path: Path, s0: float, s1: float) -> Path:
-    """The part of ``path`` between arc lengths ``s0 < s1`` (u), cut exactly."""
+    """The part of ``path`` between arc lengths ``s0 < s1`` (u), cut exactly (a piece of a
+    segment no longer than :data:`SLIVER` at either end left out)."""
     out: list[Segment] = []
     for seg, a in zip(path.segments, path.segment_starts):
         b = a + seg.length
         lo, hi = max(s0, a), min(s1, b)
         if hi <= lo:
+            continue
+        if hi - lo <= SLIVER and s1 - s0 > 2.0 * SLIVER and (lo == s0 or hi == s1):
             continue
         if isinstance(seg, Arc):
             start = seg.start_angle + seg.sign * (lo - a) / seg.radius
@@ -748,10 +756,17 @@ class FleetPlan:
         return sum(r.depart + s for r, s in zip(self.robots, self.solo))
 
 
-def fastest_path(planner: Planner, robot: FleetRobot, timing: Callable[[Path], LegTiming] | None = None) -> Path:
+def fastest_path(
+    planner: Planner,
+    robot: FleetRobot,
+    timing: Callable[[Path], LegTiming] | None = None,
+    start_heading: float | None = None,
+) -> Path:
     """The robot's fastest solo path under ``timing``: of the planner's candidate
     geometries (:data:`planner.plan.DRIVE_TIME_CANDIDATES`, the shortest and the
     time objective's), the one ``timing`` drives in the least time (ties: the first).
+    With ``start_heading`` (rad, None: any) every candidate leaves the start
+    along it (planning from a pose, :mod:`planner.pose`).
 
     For the default :func:`drive_timing` this is the ``drive-time`` objective's
     answer (the same candidates, the same measure); for :func:`paper_timing`, the
@@ -765,7 +780,7 @@ def fastest_path(planner: Planner, robot: FleetRobot, timing: Callable[[Path], L
     best: tuple[float, Path] | None = None
     for objective in DRIVE_TIME_CANDIDATES:
         try:
-            path = planner.plan(robot.points, labels=robot.route, objective=objective).path
+            path = planner.plan(robot.points, labels=robot.route, objective=objective, start_heading=start_heading).path
         except NoPathError as err:
             if best is None:  # the shortest route's search found none: the others search the same floor
                 raise NoPathError(f"robot {robot.name!r}: {err}") from None
