@@ -34,7 +34,7 @@ import shapely
 from .scene import Obstacle, PolygonObstacle, Scene, polygon_shapes
 from .scene_io import MAX_POLYGON_VERTICES
 
-__all__ = ["merge_obstacles", "merged_scene", "polygon_parts", "split_holes"]
+__all__ = ["components", "merge_obstacles", "merged_scene", "polygon_parts", "split_holes"]
 
 
 def _crossings(edges_lo: np.ndarray, edges_hi: np.ndarray, cut: float) -> int:
@@ -146,7 +146,7 @@ def split_holes(
     return out
 
 
-def _components(n: int, a: np.ndarray, b: np.ndarray) -> list[int]:
+def components(n: int, a: np.ndarray, b: np.ndarray) -> list[int]:
     """Connected components of the undirected graph on ``0..n-1`` with edges ``a[k]--b[k]``:
     each node's label, the least node of its component (union-find with path halving; no
     SciPy, which a plan's process does not import)."""
@@ -186,7 +186,7 @@ def merge_obstacles(obstacles: Sequence[Obstacle], max_vertices: int = MAX_POLYG
     geoms = polygon_shapes([obstacles[k].vertices for k in polys])  # type: ignore[union-attr]
     a, b = shapely.STRtree(geoms).query(geoms, predicate="intersects")
     n = len(polys)
-    label = _components(n, a, b)
+    label = components(n, a, b)
     members: dict[int, list[int]] = {}
     for i, lab in enumerate(label):
         members.setdefault(int(lab), []).append(i)

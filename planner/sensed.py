@@ -40,6 +40,7 @@ import numpy as np
 
 from .errors import NoPathError
 from .geometry import Arc, Path, Point
+from .merge import components
 from .params import check_range
 from .route import RouteParams
 from .scene import CircleObstacle, Obstacle, PolygonObstacle, Scene
@@ -228,25 +229,12 @@ def cluster_indices(points: np.ndarray, gap: float = SENSED_CLUSTER_GAP) -> list
     """
     pts = np.asarray(points, dtype=float).reshape(-1, 2)
     n = len(pts)
-    parent = list(range(n))
-
-    def root(i: int) -> int:
-        while parent[i] != i:
-            parent[i] = parent[parent[i]]
-            i = parent[i]
-        return i
-
-    if n > 1:
-        diff = pts[:, None, :] - pts[None, :, :]
-        close = np.einsum("ijk,ijk->ij", diff, diff) < gap * gap
-        ii, jj = np.nonzero(np.triu(close, 1))
-        for i, j in zip(ii.tolist(), jj.tolist()):
-            ri, rj = root(i), root(j)
-            if ri != rj:
-                parent[max(ri, rj)] = min(ri, rj)
+    diff = pts[:, None, :] - pts[None, :, :]
+    close = np.einsum("ijk,ijk->ij", diff, diff) < gap * gap
+    ii, jj = np.nonzero(np.triu(close, 1))
     groups: dict[int, list[int]] = {}
-    for i in range(n):
-        groups.setdefault(root(i), []).append(i)
+    for i, label in enumerate(components(n, ii, jj)):
+        groups.setdefault(label, []).append(i)
     return [np.array(g, dtype=int) for g in groups.values()]
 
 

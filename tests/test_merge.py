@@ -347,12 +347,12 @@ def test_components_match_scipy_on_random_graphs():
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
 
-    from arcpath.planner.merge import _components
+    from arcpath.planner.merge import components
 
     rng = np.random.default_rng(7)
     for n, m in [(1, 0), (5, 0), (30, 10), (30, 40), (200, 150), (200, 2000)]:
         a, b = rng.integers(0, n, size=(2, m))
-        ours = np.array(_components(n, a, b))
+        ours = np.array(components(n, a, b))
         _, theirs = connected_components(coo_matrix((np.ones(m), (a, b)), shape=(n, n)), directed=False)
         # the same partition: equal labels exactly where SciPy's are equal
         assert np.array_equal(ours[:, None] == ours[None, :], theirs[:, None] == theirs[None, :])

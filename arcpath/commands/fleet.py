@@ -127,6 +127,17 @@ def _check_names(flag: str, given: list[tuple[str, float, float]], names: set[st
             raise RouteError(f"{flag}: unknown robot {name!r} (robots: {', '.join(sorted(names))})")
 
 
+def _recording(args: argparse.Namespace, kind: str) -> pathlib.Path | None:
+    """Where the run's recording goes (``kind``: "fleet" or "shift" in its default name), checked
+    writable before any planning, or None with ``--no-rrd``."""
+    rrd = recording_path(args, kind, [pathlib.Path(args.fleet).name.removesuffix(".toml")], "plan")
+    if rrd is not None:
+        from arcpath.session import check_recording_path
+
+        check_recording_path(rrd)
+    return rrd
+
+
 def run(args: argparse.Namespace) -> int:
 
     from arcpath.fleet import fleet_json, run_fleet, separation_line
@@ -145,11 +156,7 @@ def run(args: argparse.Namespace) -> int:
             raise RouteError(f"{flag} is for a shift (a fleet file with tasks); {args.fleet} lists routes")
     _check_names("--delay", args.delay, {r.name for r in fleet.robots})
     delays = [Delay(n, t, d) for n, t, d in args.delay]
-    rrd = recording_path(args, "fleet", [pathlib.Path(args.fleet).name.removesuffix(".toml")], "plan")
-    if rrd is not None:
-        from arcpath.session import check_recording_path
-
-        check_recording_path(rrd)
+    rrd = _recording(args, "fleet")
     plan = plan_fleet(fleet.scene, fleet.robots, fleet.separation)
     if args.vda5050:
         from arcpath.interop.vda5050 import fleet_orders
@@ -208,11 +215,7 @@ def run_shift_file(args: argparse.Namespace, shift) -> int:
             raise RouteError(f"{flag} is for a fleet of routes; a shift ({args.fleet}) takes --breakdown")
     _check_names("--breakdown", args.breakdown, {r.name for r in shift.robots})
     breakdowns = [Breakdown(n, t, d) for n, t, d in args.breakdown]
-    rrd = recording_path(args, "shift", [pathlib.Path(args.fleet).name.removesuffix(".toml")], "plan")
-    if rrd is not None:
-        from arcpath.session import check_recording_path
-
-        check_recording_path(rrd)
+    rrd = _recording(args, "shift")
     with ProgressBar("planning the shift", enabled=None if not args.json else False) as bar:
         plan = plan_shift(
             shift.scene,
