@@ -352,7 +352,6 @@ def _monte_carlo(args: argparse.Namespace, scene, labels, points) -> int:
     from arcpath.montecarlo import monte_carlo_cases, robustness, robustness_lines
     from arcpath.planner.plan import Planner
     from arcpath.sim.disturb import Disturbance
-    from arcpath.sweep import run_sweep
 
     if args.plot or args.rrd:
         print("arcpath simulate: --runs records nothing: drop --rrd and --plot", file=sys.stderr)
@@ -377,15 +376,8 @@ def _monte_carlo(args: argparse.Namespace, scene, labels, points) -> int:
         pursuit=pur_over,
         sim=sim_over,
     )
-    from arcpath.progress import ProgressBar
-
-    try:
-        with ProgressBar("simulating", enabled=args.progress) as bar:
-            rows = run_sweep(
-                cases, workers=args.workers, scheduler=args.scheduler, progress=lambda done, total: bar(done / total)
-            )
-    except KeyboardInterrupt:
-        print("arcpath simulate: interrupted", file=sys.stderr)
+    rows = _run_cases(args, cases)
+    if rows is None:
         return 130
     figures = robustness(rows)
     if args.json:
@@ -427,8 +419,6 @@ def _walker_monte_carlo(args: argparse.Namespace, scene, labels, points) -> int:
 
     from arcpath.montecarlo import run_seeds, walker_cases, walker_figures, walker_lines
     from arcpath.planner.plan import Planner
-    from arcpath.progress import ProgressBar
-    from arcpath.sweep import run_sweep
 
     if args.plot or args.rrd:
         print("arcpath simulate: --runs records nothing: drop --rrd and --plot", file=sys.stderr)
@@ -454,13 +444,8 @@ def _walker_monte_carlo(args: argparse.Namespace, scene, labels, points) -> int:
         sim=sim_over,
         disturbance=args.disturb,
     )
-    try:
-        with ProgressBar("simulating", enabled=args.progress) as bar:
-            rows = run_sweep(
-                cases, workers=args.workers, scheduler=args.scheduler, progress=lambda done, total: bar(done / total)
-            )
-    except KeyboardInterrupt:
-        print("arcpath simulate: interrupted", file=sys.stderr)
+    rows = _run_cases(args, cases)
+    if rows is None:
         return 130
     figures = walker_figures(rows[1:], rows[0])
     sensor = "the scene's" if scene.sensor is not None else "default (the scene has none)"
@@ -485,3 +470,19 @@ def _walker_monte_carlo(args: argparse.Namespace, scene, labels, points) -> int:
         print("\n".join(walker_lines(figures)))
     bad = figures["runs"] - round(figures["clean"] * figures["runs"])
     return run_exit("simulate", f"{bad} of {figures['runs']} runs not clean" if bad else None)
+
+
+def _run_cases(args: argparse.Namespace, cases: list) -> list | None:
+    """The Monte Carlo's rows, run through the sweep's executor with a progress bar; None when
+    interrupted (Ctrl-C: the caller exits 130)."""
+    from arcpath.progress import ProgressBar
+    from arcpath.sweep import run_sweep
+
+    try:
+        with ProgressBar("simulating", enabled=args.progress) as bar:
+            return run_sweep(
+                cases, workers=args.workers, scheduler=args.scheduler, progress=lambda done, total: bar(done / total)
+            )
+    except KeyboardInterrupt:
+        print("arcpath simulate: interrupted", file=sys.stderr)
+        return None
