@@ -62,6 +62,7 @@ __all__ = [
     "fmt_xy",
     "layer_step",
     "log_floor",
+    "point_labels",
     "validate_chunk",
 ]
 
@@ -1013,6 +1014,16 @@ class RunRecorder:
         return self._close(partial_path(self.final_path))
 
 
+def point_labels(scene: Scene) -> list[str]:
+    """The label of each of ``scene``'s named points on the map: its name, or "" where it would
+    pile onto a label before it (closer than :data:`LABEL_GAP` of the floor's larger side; a row of
+    docks 12 u apart on a 404 u floor shows every other name, the seed's O, A, B, C all theirs).
+    Every point is drawn either way."""
+    side = max(scene.bounds[2] - scene.bounds[0], scene.bounds[3] - scene.bounds[1])
+    keep = spread_labels([pt for _, pt in scene.points], LABEL_GAP * side)
+    return [name if k else "" for (name, _), k in zip(scene.points, keep)]
+
+
 def log_floor(rec: rr.RecordingStream, scene: Scene, circle_step: float) -> None:
     """Log the floor, all static: the z-up frame ``world`` (no transform: positions are scene
     coordinates), ``world/bounds``, ``world/obstacles/<name>``, ``world/hazard`` (at
@@ -1059,7 +1070,7 @@ def log_floor(rec: rr.RecordingStream, scene: Scene, circle_step: float) -> None
             "world/points",
             rr.Points3D(
                 [(*pt, 0.0) for _, pt in scene.points],
-                labels=[n for n, _ in scene.points],
+                labels=point_labels(scene),
                 colors=[POINT] * len(scene.points),
                 radii=rr.Radius.ui_points(4.0),
                 show_labels=True,
