@@ -441,20 +441,15 @@ class RunRecorder:
         self._heading_length = max(p.heading_length * self._robot_radius, 0.06 * max(xmax - xmin, ymax - ymin))
         arcs = [abs(seg.radius) for seg in path.segments if isinstance(seg, Arc) and seg.radius]
         lo = math.floor(math.log10(min(arcs))) if arcs else 0.0
-        rec.send_blueprint(
-            run_blueprint(
-                PlotRanges(
-                    bounds=scene.bounds,
-                    speed_max=float(scene.speed.straight),
-                    clearance=float(scene.clearance),
-                    cross_track_max=p.cross_track_max,
-                    radius_log10=(min(0.0, lo), 3.25),
-                    cross_track_tolerance=TRACKING_TOL,
-                )
-            ),
-            make_active=True,
-            make_default=True,
+        self._ranges = PlotRanges(
+            bounds=scene.bounds,
+            speed_max=float(scene.speed.straight),
+            clearance=float(scene.clearance),
+            cross_track_max=p.cross_track_max,
+            radius_log10=(min(0.0, lo), 3.25),
+            cross_track_tolerance=TRACKING_TOL,
         )
+        rec.send_blueprint(run_blueprint(self._ranges), make_active=True, make_default=True)
 
         log_floor(rec, scene, p.circle_step)
         self._scene = scene
@@ -498,14 +493,6 @@ class RunRecorder:
                 rr.SeriesLines(names=[label], colors=[color], widths=[2.5], aggregation_policy="Off"),
                 static=True,
             )
-        self._ranges = PlotRanges(
-            bounds=scene.bounds,
-            speed_max=float(scene.speed.straight),
-            clearance=float(scene.clearance),
-            cross_track_max=p.cross_track_max,
-            radius_log10=(min(0.0, lo), 3.25),
-            cross_track_tolerance=TRACKING_TOL,
-        )
         self._log_robot_style()
         self._trail = TrailWriter(
             rec,
