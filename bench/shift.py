@@ -180,22 +180,12 @@ def mid_drive(plan, mid: float):
 
 
 def shift_file(path: str):
-    """(scene, robots, tasks, dwell) of a shift fleet file (robots with ``start``, ``[[tasks]]``),
-    read with tomllib here (planner/fleet_io.py's loader is the lead's to use instead)."""
-    import tomllib
-    from pathlib import Path
+    """(scene, robots, tasks, dwell) of a shift fleet file, loaded and checked by
+    :func:`planner.fleet_io.load_shift` (what ``arcpath fleet`` reads)."""
+    from arcpath.planner.fleet_io import load_shift
 
-    from arcpath.planner.fleet.tasks import ShiftRobot, Task
-    from arcpath.planner.scene_io import load_scene
-
-    data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
-    scene = load_scene(Path(path).parent / data["scene"])
-    robots = [ShiftRobot(r["name"], r["start"], scene.point(r["start"])) for r in data["robots"]]
-    tasks = [
-        Task(t["name"], t["pickup"], t["drop"], scene.point(t["pickup"]), scene.point(t["drop"]), float(t["release"]))
-        for t in data["tasks"]
-    ]
-    return scene, robots, tasks, float(data.get("dwell", 5.0))
+    shift = load_shift(path)
+    return shift.scene, list(shift.robots), list(shift.tasks), shift.dwell
 
 
 def main(argv=None) -> int:

@@ -103,33 +103,28 @@ def lanes_shift(robots: int, seconds: float, lane: float = 60.0, dwell: float = 
 
 
 def planned_shift(path: str, breakdown: str | None = None, join_headings: bool = False):
-    """A shift file (robots with ``start``, ``[[tasks]]``, ``dwell``; read with tomllib) planned by
-    :func:`arcpath.planner.fleet.shift.plan_shift` (the shift planner's branch), with an optional
+    """A shift file (loaded by :func:`planner.fleet_io.load_shift`) planned by
+    :func:`arcpath.planner.fleet.shift.plan_shift`, with an optional
     breakdown ``NAME:T:D``. Returns (plan, planning wall s)."""
-    import importlib
-    import tomllib
+    from arcpath.planner.fleet.shift import plan_shift
+    from arcpath.planner.fleet.tasks import Breakdown
+    from arcpath.planner.fleet_io import load_shift
 
-    from arcpath.planner.fleet.tasks import Breakdown, ShiftRobot, Task
-    from arcpath.planner.scene_io import load_scene
-
-    try:
-        plan_shift = importlib.import_module("arcpath.planner.fleet.shift").plan_shift
-    except ImportError as err:
-        raise SystemExit(f"--fleet needs the shift planner (arcpath.planner.fleet.shift): {err}") from None
-    data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
-    scene = load_scene(Path(path).parent / data["scene"])
-    robots = [ShiftRobot(r["name"], r["start"], scene.point(r["start"])) for r in data["robots"]]
-    tasks = [
-        Task(t["name"], t["pickup"], t["drop"], scene.point(t["pickup"]), scene.point(t["drop"]), float(t["release"]))
-        for t in data["tasks"]
-    ]
+    shift = load_shift(path)
     breaks = []
     if breakdown:
         name, at, duration = breakdown.split(":")
         breaks.append(Breakdown(name, float(at), float(duration)))
     t0 = time.perf_counter()
-    sep, dwell = float(data.get("separation", 6.0)), float(data.get("dwell", 5.0))
-    plan = plan_shift(scene, robots, tasks, sep, dwell=dwell, breakdowns=breaks, join_headings=join_headings)
+    plan = plan_shift(
+        shift.scene,
+        shift.robots,
+        shift.tasks,
+        shift.separation,
+        dwell=shift.dwell,
+        breakdowns=breaks,
+        join_headings=join_headings,
+    )
     return plan, time.perf_counter() - t0
 
 
